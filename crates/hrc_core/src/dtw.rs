@@ -1,0 +1,943 @@
+//! Dynamic time warping, closed-end and open-end (OE-DTW, Tormene et al. 2009; dissertation
+//! §3.2.3), batch and streaming.
+//!
+//! Conventions follow dtw-python exactly, so that it can serve as the test oracle:
+//! - the query `a_1..a_n` indexes rows `i`, the reference `r_1..r_m` indexes columns `j`;
+//! - `g[0,0] = d[0,0]`; cells no step pattern can reach are *missing* (NaN in the outputs);
+//! - `symmetric1`: `g[i,j] = d[i,j] + min(g[i-1,j-1], g[i,j-1], g[i-1,j])`, not normalizable
+//!   (its "normalized" distance is the raw one);
+//! - `symmetric2`: `g[i,j] = min(g[i-1,j-1] + 2d, g[i,j-1] + d, g[i-1,j] + d)`, normalized by
+//!   `n + m` (for an open end at column `j`, by `n + j + 1`);
+//! - `asymmetric`: `g[i,j] = d[i,j] + min(g[i-1,j], g[i-1,j-1], g[i-1,j-2])`, normalized by `n`;
+//!   the query advances by exactly one sample per step, so the first row holds `g[0,0]` only;
+//! - open end: the end index `j*` minimizes the normalized last row; ties go to the smallest `j`;
+//! - Sakoe-Chiba window of half-width `w`: only cells with `|i - j| <= w` exist.
+//!
+//! The batch and the streaming forms run the same per-cell arithmetic, so a streaming result
+//! after `k` pushes equals the batch result on the `k`-sample prefix bit for bit.
+
+use crate::error::{ensure_finite, ensure_len, HrcError, Result};
+
+/// Internal marker of an unreachable cell; never leaves this module (outputs use NaN).
+const UNREACHABLE: f64 = f64::INFINITY;
+
+/// The local slope constraint of the warping path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StepPattern {
+    /// Steps (1,1), (0,1), (1,0), each weighted 1; no normalization.
+    Symmetric1,
+    /// Steps (1,1) weighted 2, (0,1) and (1,0) weighted 1; normalized by N+M.
+    Symmetric2,
+    /// Steps (1,0), (1,1), (1,2) in (query, reference), each weighted 1; normalized by N.
+    Asymmetric,
+}
+
+impl StepPattern {
+    /// The names accepted by [`StepPattern::parse`].
+    pub const NAMES: [&'static str; 3] = ["symmetric1", "symmetric2", "asymmetric"];
+
+    /// Parses a dtw-python step pattern name.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "symmetric1" => Ok(StepPattern::Symmetric1),
+            "symmetric2" => Ok(StepPattern::Symmetric2),
+            "asymmetric" => Ok(StepPattern::Asymmetric),
+            other => Err(HrcError::unknown("step pattern", other, &Self::NAMES)),
+        }
+    }
+
+    /// The dtw-python name of the pattern.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepPattern::Symmetric1 => "symmetric1",
+            StepPattern::Symmetric2 => "symmetric2",
+            StepPattern::Asymmetric => "asymmetric",
+        }
+    }
+
+    /// The normalization constant of an alignment of `n` query samples ending at reference
+    /// index `j` (0-based).
+    #[inline]
+    fn norm(self, n: usize, j: usize) -> f64 {
+        match self {
+            StepPattern::Symmetric1 => 1.0,
+            StepPattern::Symmetric2 => (n + j + 1) as f64,
+            StepPattern::Asymmetric => n as f64,
+        }
+    }
+}
+
+/// Options shared by every DTW entry point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DtwOptions {
+    pub step: StepPattern,
+    /// Sakoe-Chiba half-width; `None` for no window.
+    pub window: Option<usize>,
+    /// Open end (OE-DTW): the alignment may stop at any reference index.
+    pub open_end: bool,
+    /// Also return the warping path (costs O(n·m) memory).
+    pub path: bool,
+}
+
+impl Default for DtwOptions {
+    fn default() -> Self {
+        DtwOptions {
+            step: StepPattern::Symmetric2,
+            window: None,
+            open_end: false,
+            path: false,
+        }
+    }
+}
+
+/// The outcome of an alignment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DtwResult {
+    /// Normalized distance (the raw one for `symmetric1`).
+    pub distance: f64,
+    /// Accumulated cost `g[n-1, end]`.
+    pub raw: f64,
+    /// 0-based reference index where the alignment ends (`m - 1` for a closed end).
+    pub end: usize,
+    /// The normalized last row `g[n-1, j] / norm(j)`, NaN where unreachable.
+    pub row: Vec<f64>,
+    /// The warping path as (query index, reference index) pairs, when requested.
+    pub path: Option<Vec<(usize, usize)>>,
+}
+
+/// A borrowed series: 1-D values, `(len, dim)` row-major vectors, or integer labels.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SeriesRef<'a> {
+    Scalar(&'a [f64]),
+    Vector { data: &'a [f64], dim: usize },
+    Labels(&'a [i64]),
+}
+
+/// An owned series, as kept by the streaming aligner.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Series {
+    Scalar(Vec<f64>),
+    Vector { data: Vec<f64>, dim: usize },
+    Labels(Vec<i64>),
+}
+
+/// One sample of a query series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SampleRef<'a> {
+    Scalar(f64),
+    Vector(&'a [f64]),
+    Label(i64),
+}
+
+impl<'a> SeriesRef<'a> {
+    /// The number of samples.
+    pub fn len(&self) -> usize {
+        match *self {
+            SeriesRef::Scalar(v) => v.len(),
+            SeriesRef::Vector { data, dim } => {
+                if dim == 0 {
+                    0
+                } else {
+                    data.len() / dim
+                }
+            }
+            SeriesRef::Labels(v) => v.len(),
+        }
+    }
+
+    /// True when the series holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn kind(&self) -> &'static str {
+        match self {
+            SeriesRef::Scalar(_) => "1-D float series",
+            SeriesRef::Vector { .. } => "multivariate (n, d) series",
+            SeriesRef::Labels(_) => "integer label series",
+        }
+    }
+
+    /// Sample `i` (must be in range).
+    #[inline]
+    pub fn sample(&self, i: usize) -> SampleRef<'a> {
+        match *self {
+            SeriesRef::Scalar(v) => SampleRef::Scalar(v[i]),
+            SeriesRef::Vector { data, dim } => SampleRef::Vector(&data[i * dim..(i + 1) * dim]),
+            SeriesRef::Labels(v) => SampleRef::Label(v[i]),
+        }
+    }
+
+    /// Checks that the series is non-empty, finite and well formed.
+    pub fn validate(&self, what: &str) -> Result<()> {
+        match *self {
+            SeriesRef::Scalar(v) => {
+                ensure_len(what, v.len(), 1)?;
+                ensure_finite(what, v)
+            }
+            SeriesRef::Vector { data, dim } => {
+                if dim == 0 {
+                    return Err(HrcError::shape(what, "a dimension d >= 1", "d = 0"));
+                }
+                if data.len() % dim != 0 {
+                    return Err(HrcError::shape(
+                        what,
+                        format!("a multiple of d = {dim} values"),
+                        data.len(),
+                    ));
+                }
+                ensure_len(what, data.len() / dim, 1)?;
+                ensure_finite(what, data)
+            }
+            SeriesRef::Labels(v) => ensure_len(what, v.len(), 1),
+        }
+    }
+
+    /// Writes `d(sample, r_j)` for every reference sample `j` into `out` (`out.len() == len`).
+    #[inline]
+    fn costs_into(&self, sample: SampleRef<'_>, out: &mut [f64]) {
+        match (*self, sample) {
+            (SeriesRef::Scalar(r), SampleRef::Scalar(x)) => {
+                for (o, &y) in out.iter_mut().zip(r) {
+                    *o = (x - y).abs();
+                }
+            }
+            (SeriesRef::Vector { data, dim }, SampleRef::Vector(x)) => {
+                for (o, y) in out.iter_mut().zip(data.chunks_exact(dim)) {
+                    let mut s = 0.0;
+                    for k in 0..dim {
+                        let e = x[k] - y[k];
+                        s += e * e;
+                    }
+                    *o = s.sqrt();
+                }
+            }
+            (SeriesRef::Labels(r), SampleRef::Label(x)) => {
+                for (o, &y) in out.iter_mut().zip(r) {
+                    *o = if x == y { 0.0 } else { 1.0 };
+                }
+            }
+            // Kinds are checked to agree before any cost is computed.
+            _ => out.fill(f64::NAN),
+        }
+    }
+
+    /// Fails unless `sample` is of this series' kind and dimension and finite.
+    fn check_sample(&self, sample: SampleRef<'_>) -> Result<()> {
+        match (*self, sample) {
+            (SeriesRef::Scalar(_), SampleRef::Scalar(x)) => ensure_finite("query sample", &[x]),
+            (SeriesRef::Vector { dim, .. }, SampleRef::Vector(x)) => {
+                if x.len() != dim {
+                    return Err(HrcError::shape(
+                        "query sample",
+                        format!("{dim} values (the reference's dimension)"),
+                        format!("{} values", x.len()),
+                    ));
+                }
+                ensure_finite("query sample", x)
+            }
+            (SeriesRef::Labels(_), SampleRef::Label(_)) => Ok(()),
+            (r, _) => Err(HrcError::invalid(
+                "query sample",
+                format!(
+                    "the reference is a {}; the sample must be of the same kind",
+                    r.kind()
+                ),
+            )),
+        }
+    }
+}
+
+impl Series {
+    /// A borrowed view.
+    pub fn as_ref(&self) -> SeriesRef<'_> {
+        match self {
+            Series::Scalar(v) => SeriesRef::Scalar(v),
+            Series::Vector { data, dim } => SeriesRef::Vector { data, dim: *dim },
+            Series::Labels(v) => SeriesRef::Labels(v),
+        }
+    }
+
+    /// The number of samples.
+    pub fn len(&self) -> usize {
+        self.as_ref().len()
+    }
+
+    /// True when the series holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// One cell of the recurrence. `diag = g[i-1,j-1]`, `left = g[i,j-1]`, `up = g[i-1,j]`,
+/// `skip = g[i-1,j-2]` (asymmetric only). Both batch and streaming go through this function.
+#[inline(always)]
+fn cell(step: StepPattern, diag: f64, left: f64, up: f64, skip: f64, d: f64) -> f64 {
+    match step {
+        StepPattern::Symmetric1 => fmin(fmin(diag, left), up) + d,
+        StepPattern::Symmetric2 => fmin(fmin(diag + 2.0 * d, left + d), up + d),
+        StepPattern::Asymmetric => fmin(fmin(up, diag), skip) + d,
+    }
+}
+
+#[inline(always)]
+fn in_window(window: Option<usize>, i: usize, j: usize) -> bool {
+    match window {
+        None => true,
+        Some(w) => i.abs_diff(j) <= w,
+    }
+}
+
+/// Row 0 of the cost matrix from its local costs.
+fn first_row(step: StepPattern, window: Option<usize>, d: &[f64], out: &mut [f64]) {
+    out[0] = d[0];
+    for j in 1..d.len() {
+        out[j] = if step == StepPattern::Asymmetric || !in_window(window, 0, j) {
+            UNREACHABLE
+        } else {
+            out[j - 1] + d[j]
+        };
+    }
+}
+
+/// Row `i >= 1` from row `i - 1` (`prev`) and the local costs `d` of row `i`.
+fn next_row(
+    step: StepPattern,
+    window: Option<usize>,
+    i: usize,
+    prev: &[f64],
+    d: &[f64],
+    out: &mut [f64],
+) {
+    let m = d.len();
+    let mut left = UNREACHABLE;
+    for j in 0..m {
+        let v = if in_window(window, i, j) {
+            let diag = if j >= 1 { prev[j - 1] } else { UNREACHABLE };
+            let skip = if j >= 2 { prev[j - 2] } else { UNREACHABLE };
+            cell(step, diag, left, prev[j], skip, d[j])
+        } else {
+            UNREACHABLE
+        };
+        out[j] = v;
+        left = v;
+    }
+}
+
+/// Rows `i0 .. i0 + K` at once from row `i0 - 1` (`prev`), for the symmetric patterns whose
+/// cells depend on their left neighbour. Row `r` runs `r` columns behind row `r - 1`, so the
+/// `K` cells of one sweep are independent and the CPU overlaps their latency chains.
+/// `d` holds the K rows of local costs, `rows` receives the K cost rows (both row-major).
+fn strip_rows<const K: usize>(
+    step: StepPattern,
+    window: Option<usize>,
+    i0: usize,
+    prev: &[f64],
+    d: &[f64],
+    rows: &mut [f64],
+) {
+    let m = prev.len();
+    let at = |rows: &[f64], r: usize, j: usize| -> f64 {
+        if r == 0 {
+            prev[j]
+        } else {
+            rows[(r - 1) * m + j]
+        }
+    };
+    let compute = |rows: &mut [f64], r: usize, j: usize| {
+        let i = i0 + r;
+        let v = if in_window(window, i, j) {
+            let up = at(rows, r, j);
+            let diag = if j >= 1 { at(rows, r, j - 1) } else { UNREACHABLE };
+            let left = if j >= 1 { rows[r * m + j - 1] } else { UNREACHABLE };
+            cell(step, diag, left, up, UNREACHABLE, d[r * m + j])
+        } else {
+            UNREACHABLE
+        };
+        rows[r * m + j] = v;
+    };
+    for t in 0..m + K - 1 {
+        for r in 0..K {
+            if t >= r && t - r < m {
+                compute(rows, r, t - r);
+            }
+        }
+    }
+}
+
+/// Validates the shapes and values of a query/reference pair.
+fn check_pair(query: &SeriesRef<'_>, reference: &SeriesRef<'_>) -> Result<()> {
+    query.validate("query")?;
+    reference.validate("reference")?;
+    match (query, reference) {
+        (SeriesRef::Scalar(_), SeriesRef::Scalar(_))
+        | (SeriesRef::Labels(_), SeriesRef::Labels(_)) => Ok(()),
+        (SeriesRef::Vector { dim: a, .. }, SeriesRef::Vector { dim: b, .. }) => {
+            if a == b {
+                Ok(())
+            } else {
+                Err(HrcError::shape(
+                    "query",
+                    format!("dimension {b} (the reference's)"),
+                    format!("dimension {a}"),
+                ))
+            }
+        }
+        (q, r) => Err(HrcError::invalid(
+            "query",
+            format!(
+                "query is a {} but reference is a {}; both must be of one kind",
+                q.kind(),
+                r.kind()
+            ),
+        )),
+    }
+}
+
+/// Normalizes the last row and picks the end index; NaN marks unreachable cells.
+fn finish(
+    step: StepPattern,
+    open_end: bool,
+    n: usize,
+    last: &[f64],
+    window: Option<usize>,
+) -> Result<(f64, f64, usize, Vec<f64>)> {
+    let m = last.len();
+    let row: Vec<f64> = last
+        .iter()
+        .enumerate()
+        .map(|(j, &g)| {
+            if g == UNREACHABLE {
+                f64::NAN
+            } else {
+                g / step.norm(n, j)
+            }
+        })
+        .collect();
+    let end = if open_end {
+        let mut best: Option<usize> = None;
+        for (j, &v) in row.iter().enumerate() {
+            if !v.is_nan() && best.is_none_or(|b| v < row[b]) {
+                best = Some(j);
+            }
+        }
+        best.ok_or_else(|| {
+            HrcError::Infeasible(format!(
+                "no warping path reaches the last query sample (query length {n}, reference \
+                 length {m}, window {window:?}); widen the window"
+            ))
+        })?
+    } else {
+        if row[m - 1].is_nan() {
+            let hint = match step {
+                StepPattern::Asymmetric => format!(
+                    "the asymmetric pattern advances the query by one sample per step and the \
+                     reference by at most two, so a closed end needs reference length <= \
+                     2 * query length - 1 = {}",
+                    2 * n - 1
+                ),
+                _ => "the window is too narrow for the lengths".to_string(),
+            };
+            return Err(HrcError::Infeasible(format!(
+                "no warping path reaches the end cell (query length {n}, reference length \
+                 {m}, step pattern {}, window {window:?}): {hint}",
+                step.name()
+            )));
+        }
+        m - 1
+    };
+    Ok((row[end], last[end], end, row))
+}
+
+/// DTW of `query` against `reference` with local cost |x−y| (1-D), Euclidean (vectors) or
+/// 0/1 mismatch (labels).
+pub fn dtw(query: SeriesRef<'_>, reference: SeriesRef<'_>, opts: DtwOptions) -> Result<DtwResult> {
+    check_pair(&query, &reference)?;
+    let (n, m) = (query.len(), reference.len());
+    run(n, m, opts, |i, out| reference.costs_into(query.sample(i), out))
+}
+
+/// DTW on a caller-supplied local cost matrix `costs` of shape `(n, m)`, row-major, query along
+/// rows.
+pub fn dtw_cost_matrix(costs: &[f64], n: usize, m: usize, opts: DtwOptions) -> Result<DtwResult> {
+    ensure_len("cost matrix rows (query length)", n, 1)?;
+    ensure_len("cost matrix columns (reference length)", m, 1)?;
+    if costs.len() != n * m {
+        return Err(HrcError::shape(
+            "cost matrix",
+            format!("{n} x {m} = {} values", n * m),
+            costs.len(),
+        ));
+    }
+    ensure_finite("cost matrix", costs)?;
+    run(n, m, opts, |i, out| {
+        out.copy_from_slice(&costs[i * m..(i + 1) * m])
+    })
+}
+
+/// The batch driver: `fill(i, out)` writes the local costs of query row `i`.
+fn run(
+    n: usize,
+    m: usize,
+    opts: DtwOptions,
+    mut fill: impl FnMut(usize, &mut [f64]),
+) -> Result<DtwResult> {
+    if opts.path {
+        return run_with_path(n, m, opts, fill);
+    }
+    const K: usize = 4;
+    let mut prev = vec![0.0; m];
+    let mut d = vec![0.0; K * m];
+    let mut rows = vec![0.0; K * m];
+    fill(0, &mut d[..m]);
+    first_row(opts.step, opts.window, &d[..m], &mut prev);
+    let mut i = 1;
+    let strips = opts.step != StepPattern::Asymmetric;
+    while strips && i + K <= n {
+        for r in 0..K {
+            fill(i + r, &mut d[r * m..(r + 1) * m]);
+        }
+        strip_rows::<K>(opts.step, opts.window, i, &prev, &d, &mut rows);
+        prev.copy_from_slice(&rows[(K - 1) * m..]);
+        i += K;
+    }
+    while i < n {
+        fill(i, &mut d[..m]);
+        next_row(opts.step, opts.window, i, &prev, &d[..m], &mut rows[..m]);
+        prev.copy_from_slice(&rows[..m]);
+        i += 1;
+    }
+    let (distance, raw, end, row) = finish(opts.step, opts.open_end, n, &prev, opts.window)?;
+    Ok(DtwResult {
+        distance,
+        raw,
+        end,
+        row,
+        path: None,
+    })
+}
+
+/// The full cost matrix kept, then backtracked. Among equal predecessors the first in
+/// dtw-python's step order wins (symmetric: (1,1), (0,1), (1,0); asymmetric: (1,0), (1,1),
+/// (1,2)), as its direction matrix does.
+fn run_with_path(
+    n: usize,
+    m: usize,
+    opts: DtwOptions,
+    mut fill: impl FnMut(usize, &mut [f64]),
+) -> Result<DtwResult> {
+    let mut g = vec![0.0; n * m];
+    let mut d = vec![0.0; n * m];
+    fill(0, &mut d[..m]);
+    first_row(opts.step, opts.window, &d[..m], &mut g[..m]);
+    for i in 1..n {
+        fill(i, &mut d[i * m..(i + 1) * m]);
+        let (done, rest) = g.split_at_mut(i * m);
+        let prev = &done[(i - 1) * m..];
+        next_row(opts.step, opts.window, i, prev, &d[i * m..(i + 1) * m], &mut rest[..m]);
+    }
+    let (distance, raw, end, row) =
+        finish(opts.step, opts.open_end, n, &g[(n - 1) * m..], opts.window)?;
+    let path = backtrack(opts.step, &g, &d, m, n - 1, end)?;
+    Ok(DtwResult {
+        distance,
+        raw,
+        end,
+        row,
+        path: Some(path),
+    })
+}
+
+/// Follows the cheapest predecessors from `(i, j)` back to `(0, 0)`.
+fn backtrack(
+    step: StepPattern,
+    g: &[f64],
+    d: &[f64],
+    m: usize,
+    mut i: usize,
+    mut j: usize,
+) -> Result<Vec<(usize, usize)>> {
+    let mut path = vec![(i, j)];
+    while i > 0 || j > 0 {
+        let dij = d[i * m + j];
+        // (di, dj, weight of the local cost) in the pattern's order.
+        let steps: [(usize, usize, f64); 3] = match step {
+            StepPattern::Symmetric1 => [(1, 1, 1.0), (0, 1, 1.0), (1, 0, 1.0)],
+            StepPattern::Symmetric2 => [(1, 1, 2.0), (0, 1, 1.0), (1, 0, 1.0)],
+            StepPattern::Asymmetric => [(1, 0, 1.0), (1, 1, 1.0), (1, 2, 1.0)],
+        };
+        let mut best: Option<(usize, usize, f64)> = None;
+        for (di, dj, w) in steps {
+            if di > i || dj > j {
+                continue;
+            }
+            let (pi, pj) = (i - di, j - dj);
+            let v = g[pi * m + pj];
+            if v == UNREACHABLE {
+                continue;
+            }
+            let total = v + w * dij;
+            if best.is_none_or(|(_, _, b)| total < b) {
+                best = Some((pi, pj, total));
+            }
+        }
+        let (pi, pj, _) = best.ok_or_else(|| {
+            HrcError::Numerical(format!("backtracking found no predecessor of cell ({i}, {j})"))
+        })?;
+        i = pi;
+        j = pj;
+        path.push((i, j));
+    }
+    path.reverse();
+    Ok(path)
+}
+
+/// The state of a streaming alignment after the last push.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StreamStep {
+    /// Normalized open-end distance of the prefix pushed so far.
+    pub distance: f64,
+    /// Accumulated cost at the end index.
+    pub raw: f64,
+    /// 0-based end index j*.
+    pub end: usize,
+}
+
+/// Streaming open-end DTW against a fixed reference: each push costs O(m) time and no
+/// allocation, and its result equals [`dtw`] with `open_end = true` on the prefix pushed.
+#[derive(Debug, Clone)]
+pub struct StreamingOeDtw {
+    reference: Series,
+    step: StepPattern,
+    window: Option<usize>,
+    pushed: usize,
+    row: Vec<f64>,
+    scratch: Vec<f64>,
+    costs: Vec<f64>,
+}
+
+impl StreamingOeDtw {
+    /// A new aligner; fails on an empty or non-finite reference.
+    pub fn new(reference: Series, step: StepPattern, window: Option<usize>) -> Result<Self> {
+        reference.as_ref().validate("reference")?;
+        let m = reference.len();
+        Ok(StreamingOeDtw {
+            reference,
+            step,
+            window,
+            pushed: 0,
+            row: vec![UNREACHABLE; m],
+            scratch: vec![UNREACHABLE; m],
+            costs: vec![0.0; m],
+        })
+    }
+
+    /// Forgets every pushed sample.
+    pub fn reset(&mut self) {
+        self.pushed = 0;
+        self.row.fill(UNREACHABLE);
+    }
+
+    /// The number of query samples pushed since creation or the last reset.
+    pub fn len(&self) -> usize {
+        self.pushed
+    }
+
+    /// True before the first push.
+    pub fn is_empty(&self) -> bool {
+        self.pushed == 0
+    }
+
+    /// The reference length.
+    pub fn reference_len(&self) -> usize {
+        self.row.len()
+    }
+
+    /// The reference series.
+    pub fn reference(&self) -> &Series {
+        &self.reference
+    }
+
+    /// The step pattern.
+    pub fn step_pattern(&self) -> StepPattern {
+        self.step
+    }
+
+    /// Appends one query sample; returns the open-end result on the prefix.
+    pub fn push(&mut self, sample: SampleRef<'_>) -> Result<StreamStep> {
+        let reference = self.reference.as_ref();
+        reference.check_sample(sample)?;
+        reference.costs_into(sample, &mut self.costs);
+        if self.pushed == 0 {
+            first_row(self.step, self.window, &self.costs, &mut self.row);
+        } else {
+            next_row(
+                self.step,
+                self.window,
+                self.pushed,
+                &self.row,
+                &self.costs,
+                &mut self.scratch,
+            );
+            std::mem::swap(&mut self.row, &mut self.scratch);
+        }
+        self.pushed += 1;
+        let n = self.pushed;
+        let mut best: Option<(usize, f64)> = None;
+        for (j, &g) in self.row.iter().enumerate() {
+            if g != UNREACHABLE {
+                let v = g / self.step.norm(n, j);
+                if best.is_none_or(|(_, b)| v < b) {
+                    best = Some((j, v));
+                }
+            }
+        }
+        match best {
+            Some((end, distance)) => Ok(StreamStep {
+                distance,
+                raw: self.row[end],
+                end,
+            }),
+            None => {
+                // Leave the aligner as it was before this push: the sample is rejected.
+                self.pushed -= 1;
+                if self.pushed > 0 {
+                    std::mem::swap(&mut self.row, &mut self.scratch);
+                } else {
+                    self.row.fill(UNREACHABLE);
+                }
+                Err(HrcError::Infeasible(format!(
+                    "query sample {n} cannot be aligned: the window {:?} allows no reference \
+                     index (reference length {})",
+                    self.window,
+                    self.row.len()
+                )))
+            }
+        }
+    }
+
+    /// The normalized last row after the last push (NaN where unreachable); empty before it.
+    pub fn normalized_row(&self) -> Vec<f64> {
+        if self.pushed == 0 {
+            return Vec::new();
+        }
+        self.row
+            .iter()
+            .enumerate()
+            .map(|(j, &g)| {
+                if g == UNREACHABLE {
+                    f64::NAN
+                } else {
+                    g / self.step.norm(self.pushed, j)
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn oe(step: StepPattern) -> DtwOptions {
+        DtwOptions {
+            step,
+            open_end: true,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn identical_series_have_zero_distance() {
+        let x = [1.0, 2.0, 3.0, 2.0];
+        for step in [
+            StepPattern::Symmetric1,
+            StepPattern::Symmetric2,
+            StepPattern::Asymmetric,
+        ] {
+            let r = dtw(
+                SeriesRef::Scalar(&x),
+                SeriesRef::Scalar(&x),
+                DtwOptions {
+                    step,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(r.distance, 0.0);
+            assert_eq!(r.end, 3);
+        }
+    }
+
+    #[test]
+    fn hand_computed_symmetric2() {
+        // d = |q_i - r_j| for q = [0, 1], r = [0, 2, 1]:
+        //   row0: 0 2 1 ; row1: 1 1 0
+        // g row0: 0, 2, 3 ; g row1: j0 = 0+1 = 1; j1 = min(0+2*1, 1+1, 2+1) = 2;
+        //   j2 = min(2+0, 2+0, 3+0) = 2.
+        let r = dtw(
+            SeriesRef::Scalar(&[0.0, 1.0]),
+            SeriesRef::Scalar(&[0.0, 2.0, 1.0]),
+            Default::default(),
+        )
+        .unwrap();
+        assert_eq!(r.raw, 2.0);
+        assert!((r.distance - 2.0 / 5.0).abs() < 1e-15);
+        // Open end: normalized row = [1/3, 2/4, 2/5] → j* = 0.
+        let o = dtw(
+            SeriesRef::Scalar(&[0.0, 1.0]),
+            SeriesRef::Scalar(&[0.0, 2.0, 1.0]),
+            oe(StepPattern::Symmetric2),
+        )
+        .unwrap();
+        assert_eq!(o.end, 0);
+        assert!((o.distance - 1.0 / 3.0).abs() < 1e-15);
+        assert_eq!(o.row.len(), 3);
+    }
+
+    #[test]
+    fn open_end_matches_a_prefix() {
+        let reference = [1, 2, 3, 4, 5, 6];
+        let r = dtw(
+            SeriesRef::Labels(&[1, 1, 2, 3]),
+            SeriesRef::Labels(&reference),
+            oe(StepPattern::Symmetric2),
+        )
+        .unwrap();
+        assert_eq!(r.end, 2);
+        assert_eq!(r.distance, 0.0);
+    }
+
+    #[test]
+    fn asymmetric_first_row_and_unreachable_end() {
+        let q = [0.0, 0.0];
+        let r = [0.0, 0.0, 0.0, 0.0];
+        let err = dtw(
+            SeriesRef::Scalar(&q),
+            SeriesRef::Scalar(&r),
+            DtwOptions {
+                step: StepPattern::Asymmetric,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(err, HrcError::Infeasible(_)));
+        let o = dtw(
+            SeriesRef::Scalar(&q),
+            SeriesRef::Scalar(&r),
+            oe(StepPattern::Asymmetric),
+        )
+        .unwrap();
+        assert!(o.row[3].is_nan());
+        assert_eq!(o.end, 0);
+    }
+
+    #[test]
+    fn strips_equal_single_rows_bitwise() {
+        let q: Vec<f64> = (0..23).map(|i| ((i * 7919) % 13) as f64 * 0.37).collect();
+        let r: Vec<f64> = (0..17).map(|i| ((i * 104729) % 11) as f64 * 0.41).collect();
+        for step in [StepPattern::Symmetric1, StepPattern::Symmetric2] {
+            for window in [None, Some(3), Some(9)] {
+                let opts = DtwOptions {
+                    step,
+                    window,
+                    open_end: true,
+                    path: false,
+                };
+                let fast = dtw(SeriesRef::Scalar(&q), SeriesRef::Scalar(&r), opts);
+                let slow = dtw(
+                    SeriesRef::Scalar(&q),
+                    SeriesRef::Scalar(&r),
+                    DtwOptions { path: true, ..opts },
+                );
+                match (fast, slow) {
+                    (Ok(a), Ok(b)) => {
+                        assert_eq!(a.raw.to_bits(), b.raw.to_bits());
+                        assert_eq!(a.end, b.end);
+                    }
+                    (Err(_), Err(_)) => {}
+                    (a, b) => panic!("batch forms disagree: {a:?} vs {b:?}"),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn streaming_equals_batch_at_every_prefix() {
+        let q: Vec<f64> = (0..40).map(|i| (i as f64 * 0.7).sin()).collect();
+        let r: Vec<f64> = (0..25).map(|i| (i as f64 * 0.5).sin()).collect();
+        for step in [
+            StepPattern::Symmetric1,
+            StepPattern::Symmetric2,
+            StepPattern::Asymmetric,
+        ] {
+            let mut s = StreamingOeDtw::new(Series::Scalar(r.clone()), step, None).unwrap();
+            for k in 1..=q.len() {
+                let got = s.push(SampleRef::Scalar(q[k - 1])).unwrap();
+                let want = dtw(SeriesRef::Scalar(&q[..k]), SeriesRef::Scalar(&r), oe(step))
+                    .unwrap();
+                assert_eq!(got.distance.to_bits(), want.distance.to_bits());
+                assert_eq!(got.end, want.end);
+            }
+        }
+    }
+
+    #[test]
+    fn path_cost_equals_raw_distance_symmetric1() {
+        let q = [0.0, 1.0, 2.0, 2.5, 1.0];
+        let r = [0.0, 2.0, 1.0, 3.0];
+        let res = dtw(
+            SeriesRef::Scalar(&q),
+            SeriesRef::Scalar(&r),
+            DtwOptions {
+                step: StepPattern::Symmetric1,
+                path: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let path = res.path.unwrap();
+        let cost: f64 = path.iter().map(|&(i, j)| (q[i] - r[j]).abs()).sum();
+        assert!((cost - res.raw).abs() < 1e-12);
+        assert_eq!(path[0], (0, 0));
+        assert_eq!(*path.last().unwrap(), (4, 3));
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let ok = [1.0];
+        assert!(dtw(SeriesRef::Scalar(&[]), SeriesRef::Scalar(&ok), Default::default()).is_err());
+        assert!(dtw(
+            SeriesRef::Scalar(&[f64::NAN]),
+            SeriesRef::Scalar(&ok),
+            Default::default()
+        )
+        .is_err());
+        assert!(dtw(
+            SeriesRef::Vector {
+                data: &[1.0, 2.0],
+                dim: 2
+            },
+            SeriesRef::Vector {
+                data: &[1.0, 2.0, 3.0],
+                dim: 3
+            },
+            Default::default()
+        )
+        .is_err());
+        assert!(StepPattern::parse("symmetricP05").is_err());
+        let mut s = StreamingOeDtw::new(Series::Labels(vec![1, 2]), StepPattern::Symmetric2, None)
+            .unwrap();
+        assert!(s.push(SampleRef::Scalar(1.0)).is_err());
+        assert!(s.is_empty());
+    }
+}

@@ -1,0 +1,312 @@
+//! Plan inference over a plan library with streaming OE-DTW (dissertation §3.2.3) and posterior
+//! action correction (§3.2.4).
+//!
+//! `P(g | a_1:k) ∝ exp(−β · D_OE(a_1:k, R_g)) · P(g)`: the likelihood is a Boltzmann policy on
+//! the open-end distance of the whole prefix, so the posterior is recomputed from the current
+//! distances at every step (not multiplied over time). Actions are integer labels compared by
+//! 0/1 mismatch; a label that no plan holds is a valid observation that mismatches every plan.
+
+use crate::dtw::{SampleRef, Series, StepPattern, StreamStep, StreamingOeDtw};
+use crate::error::{HrcError, Result};
+
+/// Named reference action sequences.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanLibrary {
+    names: Vec<String>,
+    plans: Vec<Vec<i64>>,
+}
+
+impl PlanLibrary {
+    /// A library from (name, actions) pairs; names must be unique, plans non-empty.
+    pub fn new(entries: Vec<(String, Vec<i64>)>) -> Result<Self> {
+        if entries.is_empty() {
+            return Err(HrcError::Empty {
+                what: "plan library".into(),
+                min: 1,
+                got: 0,
+            });
+        }
+        let mut names = Vec::with_capacity(entries.len());
+        let mut plans = Vec::with_capacity(entries.len());
+        for (name, actions) in entries {
+            if names.contains(&name) {
+                return Err(HrcError::invalid(
+                    "plan library",
+                    format!("plan name '{name}' appears twice"),
+                ));
+            }
+            if actions.is_empty() {
+                return Err(HrcError::Empty {
+                    what: format!("plan '{name}'"),
+                    min: 1,
+                    got: 0,
+                });
+            }
+            names.push(name);
+            plans.push(actions);
+        }
+        Ok(PlanLibrary { names, plans })
+    }
+
+    /// The plan names in library order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The reference action sequence of plan `index`.
+    pub fn plan(&self, index: usize) -> &[i64] {
+        &self.plans[index]
+    }
+
+    /// The number of plans.
+    pub fn len(&self) -> usize {
+        self.plans.len()
+    }
+
+    /// Never true: a library holds at least one plan.
+    pub fn is_empty(&self) -> bool {
+        self.plans.is_empty()
+    }
+
+    /// The index of the plan called `name`.
+    pub fn index_of(&self, name: &str) -> Result<usize> {
+        self.names.iter().position(|n| n == name).ok_or_else(|| {
+            let known: Vec<&str> = self.names.iter().map(String::as_str).collect();
+            HrcError::unknown("plan", name, &known)
+        })
+    }
+}
+
+/// The online plan posterior of one person.
+#[derive(Debug, Clone)]
+pub struct PlanRecognizer {
+    library: PlanLibrary,
+    beta: f64,
+    log_prior: Vec<f64>,
+    streams: Vec<StreamingOeDtw>,
+    matches: Vec<Option<StreamStep>>,
+    posterior: Vec<f64>,
+}
+
+impl PlanRecognizer {
+    /// A recognizer with Boltzmann rationality `beta > 0` and an optional prior over plans
+    /// (non-negative weights in library order, normalized here; uniform when `None`).
+    pub fn new(
+        library: PlanLibrary,
+        beta: f64,
+        prior: Option<Vec<f64>>,
+        step: StepPattern,
+    ) -> Result<Self> {
+        if !(beta.is_finite() && beta > 0.0) {
+            return Err(HrcError::invalid(
+                "beta",
+                format!("expected a finite number > 0, got {beta}"),
+            ));
+        }
+        let n = library.len();
+        let prior = match prior {
+            None => vec![1.0 / n as f64; n],
+            Some(p) => {
+                if p.len() != n {
+                    return Err(HrcError::shape(
+                        "prior",
+                        format!("{n} weights (one per plan)"),
+                        p.len(),
+                    ));
+                }
+                if let Some(bad) = p.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+                    return Err(HrcError::invalid(
+                        "prior",
+                        format!("weights must be finite and >= 0, got {bad}"),
+                    ));
+                }
+                let total: f64 = p.iter().sum();
+                if total <= 0.0 {
+                    return Err(HrcError::invalid("prior", "weights sum to zero"));
+                }
+                p.iter().map(|v| v / total).collect()
+            }
+        };
+        let streams = (0..n)
+            .map(|g| StreamingOeDtw::new(Series::Labels(library.plan(g).to_vec()), step, None))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(PlanRecognizer {
+            beta,
+            log_prior: prior.iter().map(|p| p.ln()).collect(),
+            posterior: prior,
+            matches: vec![None; n],
+            streams,
+            library,
+        })
+    }
+
+    /// The library the recognizer matches against.
+    pub fn library(&self) -> &PlanLibrary {
+        &self.library
+    }
+
+    /// Boltzmann rationality β.
+    pub fn beta(&self) -> f64 {
+        self.beta
+    }
+
+    /// Observes one action and returns the posterior over plans (library order).
+    pub fn update(&mut self, action: i64) -> Result<&[f64]> {
+        for (g, stream) in self.streams.iter_mut().enumerate() {
+            self.matches[g] = Some(stream.push(SampleRef::Label(action))?);
+        }
+        let mut max_logit = f64::NEG_INFINITY;
+        for g in 0..self.posterior.len() {
+            let d = self.matches[g].map_or(0.0, |s| s.distance);
+            let logit = self.log_prior[g] - self.beta * d;
+            self.posterior[g] = logit;
+            max_logit = max_logit.max(logit);
+        }
+        // Softmax shifted by the largest logit; plans with zero prior stay at zero.
+        let mut total = 0.0;
+        for p in self.posterior.iter_mut() {
+            *p = (*p - max_logit).exp();
+            total += *p;
+        }
+        for p in self.posterior.iter_mut() {
+            *p /= total;
+        }
+        Ok(&self.posterior)
+    }
+
+    /// The current posterior (the prior before the first update).
+    pub fn posterior(&self) -> &[f64] {
+        &self.posterior
+    }
+
+    /// The number of actions observed since creation or the last reset.
+    pub fn steps(&self) -> usize {
+        self.streams[0].len()
+    }
+
+    /// The `k` most probable plans as (index, probability), most probable first; equal
+    /// probabilities keep library order.
+    pub fn best(&self, k: usize) -> Vec<(usize, f64)> {
+        let mut order: Vec<usize> = (0..self.posterior.len()).collect();
+        order.sort_by(|&a, &b| self.posterior[b].total_cmp(&self.posterior[a]).then(a.cmp(&b)));
+        order
+            .into_iter()
+            .take(k)
+            .map(|g| (g, self.posterior[g]))
+            .collect()
+    }
+
+    /// The 0-based index j* where plan `g`'s reference is matched so far (None before any
+    /// update).
+    pub fn match_end(&self, g: usize) -> Option<usize> {
+        self.matches.get(g).copied().flatten().map(|s| s.end)
+    }
+
+    /// The open-end distance of plan `g` (None before any update).
+    pub fn distance(&self, g: usize) -> Option<f64> {
+        self.matches.get(g).copied().flatten().map(|s| s.distance)
+    }
+
+    /// Posterior action correction a_post = R*(j*) of the most probable plan (None before any
+    /// update).
+    pub fn corrected_action(&self) -> Option<i64> {
+        let (g, _) = self.best(1)[0];
+        self.match_end(g).map(|j| self.library.plan(g)[j])
+    }
+
+    /// The actions of plan `g` after its match point (the whole plan before any update).
+    pub fn next_actions(&self, g: usize) -> &[i64] {
+        let plan = self.library.plan(g);
+        match self.match_end(g) {
+            None => plan,
+            Some(j) => &plan[j + 1..],
+        }
+    }
+
+    /// Forgets every observation; the posterior returns to the prior.
+    pub fn reset(&mut self) {
+        for s in self.streams.iter_mut() {
+            s.reset();
+        }
+        self.matches.fill(None);
+        for (p, lp) in self.posterior.iter_mut().zip(&self.log_prior) {
+            *p = lp.exp();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn library() -> PlanLibrary {
+        PlanLibrary::new(vec![
+            ("abc".into(), vec![1, 2, 3]),
+            ("acb".into(), vec![1, 3, 2]),
+            ("bac".into(), vec![2, 1, 3]),
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn posterior_follows_the_matching_plan() {
+        let mut r = PlanRecognizer::new(library(), 5.0, None, StepPattern::Symmetric2).unwrap();
+        for a in [1, 1, 3, 3] {
+            r.update(a).unwrap();
+        }
+        assert_eq!(r.best(1)[0].0, 1);
+        assert_eq!(r.corrected_action(), Some(3));
+        assert_eq!(r.next_actions(1), &[2]);
+        let total: f64 = r.posterior().iter().sum();
+        assert!((total - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn change_of_plan_switches_the_posterior() {
+        let mut r = PlanRecognizer::new(library(), 5.0, None, StepPattern::Symmetric2).unwrap();
+        for a in [2, 2, 2] {
+            r.update(a).unwrap();
+        }
+        assert_eq!(r.best(1)[0].0, 2);
+        for a in [1, 1, 3, 3, 3, 3] {
+            r.update(a).unwrap();
+        }
+        assert_eq!(r.best(1)[0].0, 2);
+        r.reset();
+        assert_eq!(r.steps(), 0);
+        assert!(r.corrected_action().is_none());
+    }
+
+    #[test]
+    fn zero_prior_plan_never_wins() {
+        let mut r = PlanRecognizer::new(
+            library(),
+            1.0,
+            Some(vec![0.0, 1.0, 1.0]),
+            StepPattern::Symmetric2,
+        )
+        .unwrap();
+        r.update(1).unwrap();
+        r.update(2).unwrap();
+        assert_eq!(r.posterior()[0], 0.0);
+    }
+
+    #[test]
+    fn bad_arguments() {
+        assert!(PlanLibrary::new(vec![]).is_err());
+        assert!(PlanLibrary::new(vec![("a".into(), vec![])]).is_err());
+        assert!(PlanLibrary::new(vec![("a".into(), vec![1]), ("a".into(), vec![2])]).is_err());
+        assert!(PlanRecognizer::new(library(), 0.0, None, StepPattern::Symmetric2).is_err());
+        assert!(
+            PlanRecognizer::new(library(), 1.0, Some(vec![1.0]), StepPattern::Symmetric2).is_err()
+        );
+        assert!(PlanRecognizer::new(
+            library(),
+            1.0,
+            Some(vec![0.0, 0.0, 0.0]),
+            StepPattern::Symmetric2
+        )
+        .is_err());
+        assert!(library().index_of("zzz").is_err());
+    }
+}

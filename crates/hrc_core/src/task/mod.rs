@@ -1,0 +1,1 @@
+//! (reserved for its issue; see DESIGN.md)

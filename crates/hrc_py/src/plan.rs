@@ -1,0 +1,232 @@
+//! Bindings of `hrc_core::plan`: `PlanLibrary`, `PlanRecognizer`.
+
+use hrc_core::dtw::StepPattern;
+use hrc_core::plan::{PlanLibrary, PlanRecognizer};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert::{labels, type_name};
+use crate::errors::{IntoPy, ShapeError};
+
+/// Named reference action sequences (plan name → integer action labels).
+#[pyclass(module = "hrc._core", frozen, name = "PlanLibrary")]
+pub struct PyPlanLibrary {
+    inner: PlanLibrary,
+}
+
+#[pymethods]
+impl PyPlanLibrary {
+    #[new]
+    fn new(plans: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let dict = plans.cast::<PyDict>().map_err(|_| {
+            ShapeError::new_err(format!(
+                "plans: expected a dict of plan name -> list of integer actions, got {}",
+                type_name(plans)
+            ))
+        })?;
+        let mut entries = Vec::with_capacity(dict.len());
+        for (k, v) in dict.iter() {
+            let name: String = k.extract().map_err(|_| {
+                ShapeError::new_err(format!(
+                    "plans: plan names must be str, got {}",
+                    type_name(&k)
+                ))
+            })?;
+            let actions = labels(&v, &format!("plan '{name}'"))?;
+            entries.push((name, actions));
+        }
+        Ok(PyPlanLibrary {
+            inner: PlanLibrary::new(entries).py()?,
+        })
+    }
+
+    /// The plan names in library order.
+    #[getter]
+    fn names(&self) -> Vec<String> {
+        self.inner.names().to_vec()
+    }
+
+    /// The reference action sequence of plan `name`.
+    fn __getitem__(&self, name: &str) -> PyResult<Vec<i64>> {
+        let g = self.inner.index_of(name).py()?;
+        Ok(self.inner.plan(g).to_vec())
+    }
+
+    fn __contains__(&self, name: &str) -> bool {
+        self.inner.index_of(name).is_ok()
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+
+    /// The library as a plain dict.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (g, name) in self.inner.names().iter().enumerate() {
+            d.set_item(name, self.inner.plan(g).to_vec())?;
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("PlanLibrary({} plans: {})", self.inner.len(), self.inner.names().join(", "))
+    }
+}
+
+/// The online plan posterior P(g | a_1:k) ∝ exp(−β·D_OE(a_1:k, R_g))·P(g).
+#[pyclass(module = "hrc._core", name = "PlanRecognizer")]
+pub struct PyPlanRecognizer {
+    inner: PlanRecognizer,
+}
+
+impl PyPlanRecognizer {
+    fn posterior_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, p) in self.inner.library().names().iter().zip(self.inner.posterior()) {
+            d.set_item(name, *p)?;
+        }
+        Ok(d)
+    }
+}
+
+#[pymethods]
+impl PyPlanRecognizer {
+    #[new]
+    #[pyo3(signature = (library, *, beta=1.0, prior=None, step_pattern="symmetric2"))]
+    fn new(
+        library: &PyPlanLibrary,
+        beta: f64,
+        prior: Option<&Bound<'_, PyAny>>,
+        step_pattern: &str,
+    ) -> PyResult<Self> {
+        let lib = library.inner.clone();
+        let prior = match prior {
+            None => None,
+            Some(p) => Some(if let Ok(d) = p.cast::<PyDict>() {
+                let mut w = vec![0.0; lib.len()];
+                for (k, v) in d.iter() {
+                    let name: String = k.extract().map_err(|_| {
+                        ShapeError::new_err("prior: dict keys must be plan names (str)")
+                    })?;
+                    let g = lib.index_of(&name).py()?;
+                    w[g] = v.extract().map_err(|_| {
+                        ShapeError::new_err(format!("prior: weight of '{name}' must be a float"))
+                    })?;
+                }
+                w
+            } else {
+                p.extract::<Vec<f64>>().map_err(|_| {
+                    ShapeError::new_err(
+                        "prior: expected a dict plan -> weight or a sequence of weights in library order",
+                    )
+                })?
+            }),
+        };
+        let step = StepPattern::parse(step_pattern).py()?;
+        Ok(PyPlanRecognizer {
+            inner: PlanRecognizer::new(lib, beta, prior, step).py()?,
+        })
+    }
+
+    /// Observes one action label; returns the posterior as a dict plan → probability.
+    fn update<'py>(&mut self, py: Python<'py>, action: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+        let a: i64 = action.extract().map_err(|_| {
+            ShapeError::new_err(format!(
+                "action: expected an integer label, got {}",
+                type_name(action)
+            ))
+        })?;
+        self.inner.update(a).py()?;
+        self.posterior_dict(py)
+    }
+
+    /// The current posterior as a dict plan → probability.
+    #[getter]
+    fn posterior<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.posterior_dict(py)
+    }
+
+    /// The k most probable plans as (name, probability), most probable first.
+    #[pyo3(signature = (k=2))]
+    fn best<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyList>> {
+        let names = self.inner.library().names();
+        let items: Vec<(String, f64)> = self
+            .inner
+            .best(k)
+            .into_iter()
+            .map(|(g, p)| (names[g].clone(), p))
+            .collect();
+        PyList::new(py, items)
+    }
+
+    /// Posterior action correction R*(j*) of the most probable plan; None before any update.
+    fn corrected_action(&self) -> Option<i64> {
+        self.inner.corrected_action()
+    }
+
+    /// The actions of `plan` after its match point (the whole plan before any update).
+    fn next_actions(&self, plan: &str) -> PyResult<Vec<i64>> {
+        let g = self.inner.library().index_of(plan).py()?;
+        Ok(self.inner.next_actions(g).to_vec())
+    }
+
+    /// The 0-based index j* where `plan` is matched so far; None before any update.
+    fn match_end(&self, plan: &str) -> PyResult<Option<usize>> {
+        let g = self.inner.library().index_of(plan).py()?;
+        Ok(self.inner.match_end(g))
+    }
+
+    /// The open-end distances D_OE per plan; empty before any update.
+    #[getter]
+    fn distances<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (g, name) in self.inner.library().names().iter().enumerate() {
+            if let Some(v) = self.inner.distance(g) {
+                d.set_item(name, v)?;
+            }
+        }
+        Ok(d)
+    }
+
+    /// Boltzmann rationality β.
+    #[getter]
+    fn beta(&self) -> f64 {
+        self.inner.beta()
+    }
+
+    /// The number of actions observed since creation or the last reset.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.inner.steps()
+    }
+
+    /// The plan library.
+    #[getter]
+    fn library(&self) -> PyPlanLibrary {
+        PyPlanLibrary {
+            inner: self.inner.library().clone(),
+        }
+    }
+
+    /// Forgets every observation.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "PlanRecognizer({} plans, beta={}, steps={})",
+            self.inner.library().len(),
+            self.inner.beta(),
+            self.inner.steps()
+        )
+    }
+}
+
+/// Registers the plan bindings.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyPlanLibrary>()?;
+    m.add_class::<PyPlanRecognizer>()?;
+    Ok(())
+}

@@ -1,0 +1,239 @@
+"""Type stubs of the compiled core ``hrc._core`` (Rust, pyo3).
+
+Arrays are float64 and C-contiguous unless said otherwise; anything numpy can convert is
+accepted where an array is expected. Every error on bad input is an :class:`HrcError`
+(a :class:`ValueError`) subclass naming what was wrong and what was expected.
+"""
+
+from typing import Literal, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.ArrayLike
+StepPatternName = Literal["symmetric1", "symmetric2", "asymmetric"]
+MetricName = Literal["euclidean", "mismatch", "precomputed"]
+
+# ---------------------------------------------------------------- errors
+class HrcError(ValueError):
+    """Base class of every error hrc raises on bad input or numerical failure."""
+
+class ShapeError(HrcError):
+    """An array or sequence of the wrong size or shape."""
+
+class EmptyInputError(HrcError):
+    """An empty (or too short) series or argument."""
+
+class NonFiniteError(HrcError):
+    """A NaN or infinite value where a finite one is required."""
+
+class InvalidArgumentError(HrcError):
+    """An argument outside its documented domain."""
+
+class UnknownNameError(HrcError):
+    """A name (step pattern, metric, plan, link, ...) that is not known."""
+
+class InfeasibleError(HrcError):
+    """A problem that, as posed, has no solution (e.g. no warping path reaches the end)."""
+
+class NumericalError(HrcError):
+    """A numerical procedure that failed despite valid input."""
+
+class UrdfError(HrcError):
+    """A robot description that cannot be used."""
+
+class FileReadError(HrcError):
+    """A file that cannot be read."""
+
+# ---------------------------------------------------------------- DTW (dissertation §3.2.3)
+class DtwResult:
+    """The result of an alignment.
+
+    Attributes
+    ----------
+    distance : float
+        Normalized distance: raw / (n + j* + 1) for symmetric2, raw / n for asymmetric, the
+        raw distance for symmetric1 (not normalizable).
+    raw : float
+        Accumulated cost g[n-1, j*].
+    end : int
+        0-based reference index j* where the alignment ends (m - 1 for a closed end).
+    row : numpy.ndarray
+        (m,) normalized last row g[n-1, j] / norm(j); NaN where no path reaches.
+    path : numpy.ndarray or None
+        (L, 2) int64 (query index, reference index) pairs from (0, 0) to (n-1, j*), when
+        requested with ``path=True``.
+    """
+
+    @property
+    def distance(self) -> float: ...
+    @property
+    def raw(self) -> float: ...
+    @property
+    def end(self) -> int: ...
+    @property
+    def row(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def path(self) -> Optional[npt.NDArray[np.int64]]: ...
+
+def dtw(
+    query: ArrayLike,
+    reference: Optional[ArrayLike] = None,
+    *,
+    step_pattern: StepPatternName = "symmetric2",
+    metric: Optional[MetricName] = None,
+    window: Optional[int] = None,
+    path: bool = False,
+) -> DtwResult:
+    """Closed-end dynamic time warping, defined exactly as dtw-python defines it.
+
+    Parameters
+    ----------
+    query
+        (n,) or (n, d) float series; (n,) integer labels with ``metric="mismatch"``; the
+        (n, m) local cost matrix with ``metric="precomputed"`` (then ``reference=None``).
+    reference
+        (m,) or (m, d) series of the same kind as ``query``.
+    step_pattern
+        ``"symmetric1"`` (no normalization), ``"symmetric2"`` (normalized by n + m) or
+        ``"asymmetric"`` (normalized by n; the reference may be at most 2n - 1 long).
+    metric
+        None or ``"euclidean"``: |x - y| for 1-D, Euclidean for (n, d); ``"mismatch"``: 0/1
+        for integer labels; ``"precomputed"``: ``query`` is the cost matrix.
+    window
+        Sakoe-Chiba half-width: only cells with |i - j| <= window exist; None for no window.
+    path
+        Also return the warping path (O(n m) memory).
+
+    Raises
+    ------
+    EmptyInputError, NonFiniteError, ShapeError
+        Empty series, NaN/inf, mismatched kinds or dimensions.
+    UnknownNameError
+        Unknown step pattern or metric.
+    InfeasibleError
+        No warping path reaches the end cell (window too narrow, or an asymmetric reference
+        longer than 2n - 1).
+    """
+
+def oedtw(
+    query: ArrayLike,
+    reference: Optional[ArrayLike] = None,
+    *,
+    step_pattern: StepPatternName = "symmetric2",
+    metric: Optional[MetricName] = None,
+    window: Optional[int] = None,
+    path: bool = False,
+) -> DtwResult:
+    """Open-end DTW (Tormene et al. 2009): the alignment may end at any reference index.
+
+    ``end`` is the j* minimizing the normalized last row (ties to the smallest j), and
+    ``distance`` is that minimum: D_OE(A, R) = min_j D_DTW(A, R^j). Arguments and errors as
+    in :func:`dtw`.
+    """
+
+class OpenEndDtw:
+    """Streaming open-end DTW against a fixed reference.
+
+    Each :meth:`push` costs O(m) time and memory; after k pushes the result equals
+    ``oedtw(query[:k], reference, ...)`` exactly (bit for bit).
+
+    Parameters
+    ----------
+    reference
+        (m,) or (m, d) floats, or (m,) integer labels with ``metric="mismatch"``.
+    step_pattern, metric, window
+        As in :func:`dtw` (``"precomputed"`` is not available).
+    """
+
+    def __init__(
+        self,
+        reference: ArrayLike,
+        *,
+        step_pattern: StepPatternName = "symmetric2",
+        metric: Optional[Literal["euclidean", "mismatch"]] = None,
+        window: Optional[int] = None,
+    ) -> None: ...
+    def push(self, x: Union[float, int, ArrayLike]) -> DtwResult:
+        """Append one query sample (float, (d,) vector, or int label); return the result on the
+        prefix. A rejected sample (wrong kind, NaN) leaves the state unchanged."""
+    def reset(self) -> None:
+        """Forget every pushed sample."""
+    def __len__(self) -> int: ...
+    @property
+    def reference_length(self) -> int: ...
+    @property
+    def step_pattern(self) -> str: ...
+
+# ---------------------------------------------------------------- plan inference (§3.2.3-3.2.4)
+class PlanLibrary:
+    """Named reference action sequences: plan name -> integer action labels.
+
+    Raises
+    ------
+    EmptyInputError
+        No plan, or an empty plan.
+    InvalidArgumentError
+        A duplicate plan name.
+    """
+
+    def __init__(self, plans: dict[str, Sequence[int]]) -> None: ...
+    @property
+    def names(self) -> list[str]: ...
+    def __getitem__(self, name: str) -> list[int]: ...
+    def __contains__(self, name: str) -> bool: ...
+    def __len__(self) -> int: ...
+    def to_dict(self) -> dict[str, list[int]]: ...
+
+class PlanRecognizer:
+    """Online plan inference: P(g | a_1:k) ∝ exp(-beta * D_OE(a_1:k, R_g)) * P(g).
+
+    The likelihood is a Boltzmann policy on the open-end DTW distance (0/1 mismatch cost) of the
+    whole observed prefix, so the posterior is recomputed from the current distances at every
+    update. A label no plan holds is a valid observation that mismatches every plan.
+
+    Parameters
+    ----------
+    library
+        The plan library.
+    beta
+        Boltzmann rationality, > 0. Normalized distances lie in [0, 1] (symmetric2, asymmetric),
+        so a larger beta (e.g. 10-30) gives sharper posteriors.
+    prior
+        Plan weights (dict name -> weight, or a sequence in library order); uniform if None.
+    step_pattern
+        DTW step pattern of the matching.
+    """
+
+    def __init__(
+        self,
+        library: PlanLibrary,
+        *,
+        beta: float = 1.0,
+        prior: Optional[Union[dict[str, float], Sequence[float]]] = None,
+        step_pattern: StepPatternName = "symmetric2",
+    ) -> None: ...
+    def update(self, action: int) -> dict[str, float]:
+        """Observe one action label; return the posterior plan -> probability."""
+    @property
+    def posterior(self) -> dict[str, float]: ...
+    def best(self, k: int = 2) -> list[tuple[str, float]]:
+        """The k most probable plans, most probable first (ties in library order)."""
+    def corrected_action(self) -> Optional[int]:
+        """Posterior action correction a_post = R*(j*) (§3.2.4); None before any update."""
+    def next_actions(self, plan: str) -> list[int]:
+        """The actions of ``plan`` after its match point j* (the whole plan before any update)."""
+    def match_end(self, plan: str) -> Optional[int]:
+        """0-based j* of ``plan`` so far; None before any update."""
+    @property
+    def distances(self) -> dict[str, float]: ...
+    @property
+    def beta(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def library(self) -> PlanLibrary: ...
+    def reset(self) -> None:
+        """Forget every observation; the posterior returns to the prior."""

@@ -1,0 +1,86 @@
+"""The ``hrc`` command.
+
+``hrc reproduce [NAME ...] [--quick] [--out DIR] [--seed N]`` reruns the dissertation's
+experiments in simulation (see :mod:`hrc.experiments`); ``hrc list`` names them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Optional, Sequence
+
+
+def _progress_bar(label: str, width: int = 30):
+    """A one-line progress bar on stderr, redrawn at most 10 times a second."""
+    state = {"last": 0.0}
+    tty = sys.stderr.isatty()
+
+    def update(fraction: float) -> None:
+        now = time.monotonic()
+        if fraction < 1.0 and now - state["last"] < 0.1:
+            return
+        state["last"] = now
+        fraction = min(max(fraction, 0.0), 1.0)
+        filled = int(round(width * fraction))
+        bar = "#" * filled + "-" * (width - filled)
+        if tty:
+            sys.stderr.write(f"\r{label:<18} [{bar}] {100 * fraction:5.1f}%")
+            if fraction >= 1.0:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+
+    return update
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from hrc.experiments import EXPERIMENTS, run_experiment
+
+    names = args.names or list(EXPERIMENTS)
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        print(
+            f"hrc reproduce: unknown experiment(s) {', '.join(unknown)}; "
+            f"expected any of: {', '.join(EXPERIMENTS)}",
+            file=sys.stderr,
+        )
+        return 2
+    out = Path(args.out)
+    failed = []
+    for i, name in enumerate(names, 1):
+        print(f"[{i}/{len(names)}] {name}", file=sys.stderr)
+        try:
+            results = run_experiment(
+                name, out, seed=args.seed, quick=args.quick, progress=_progress_bar(name)
+            )
+        except ImportError as err:
+            print(f"  {name}: {err}", file=sys.stderr)
+            failed.append(name)
+            continue
+        print(f"  {name}: {results['seconds']:.1f} s -> {out / name / 'report.md'}", file=sys.stderr)
+    if failed:
+        print(f"hrc reproduce: failed: {', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``hrc`` command."""
+    parser = argparse.ArgumentParser(prog="hrc", description="Safe and efficient human-robot collaboration.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    rep = sub.add_parser("reproduce", help="rerun the dissertation's experiments in simulation")
+    rep.add_argument("names", nargs="*", metavar="NAME", help="experiments to run (default: all)")
+    rep.add_argument("--quick", action="store_true", help="reduced runs, each under 30 s")
+    rep.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
+    rep.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default: 0)")
+    rep.set_defaults(func=_reproduce)
+    lst = sub.add_parser("list", help="list the experiments")
+    lst.set_defaults(func=lambda args: print("\n".join(__import__("hrc.experiments", fromlist=["EXPERIMENTS"]).EXPERIMENTS)) or 0)
+    args = parser.parse_args(argv)
+    return int(args.func(args))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Task models learned from demonstrations and the separation planner (ch. 6)."""

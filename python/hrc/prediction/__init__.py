@@ -1,0 +1,1 @@
+"""Human motion prediction: short-term (ch. 4) and long-term (ch. 5)."""

@@ -1,0 +1,1 @@
+"""The simulated work cell: simulated humans, perception noise, scenarios."""
