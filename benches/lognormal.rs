@@ -1,0 +1,2 @@
+// Criterion bench (reserved for its issue).
+fn main() {}
