@@ -1,0 +1,131 @@
+"""hrc.PlanLibrary / hrc.PlanRecognizer: the posterior of §3.2.3 recomputed with dtw-python."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hrc
+from hrc.sim import desktop_task
+
+dtwpy = pytest.importorskip("dtw", reason="dtw-python is the oracle of these tests (extra 'test')")
+
+
+def oracle_posterior(library: dict[str, list[int]], actions: list[int], beta: float, prior=None):
+    """P(g | a) ∝ exp(-beta * D_OE(a, R_g)) P(g), D_OE by dtw-python on the 0/1 cost matrix."""
+    names = list(library)
+    prior = np.ones(len(names)) if prior is None else np.asarray(prior, float)
+    prior = prior / prior.sum()
+    dist, ends = [], []
+    for name in names:
+        ref = np.asarray(library[name])
+        lm = (np.asarray(actions)[:, None] != ref[None, :]).astype(float)
+        al = dtwpy.dtw(lm, step_pattern="symmetric2", open_end=True)
+        dist.append(al.normalizedDistance)
+        ends.append(al.jmin)
+    logits = np.log(prior) - beta * np.asarray(dist)
+    p = np.exp(logits - logits.max())
+    return dict(zip(names, p / p.sum())), dict(zip(names, ends))
+
+
+def test_posterior_matches_the_oracle_at_every_step() -> None:
+    library = desktop_task.plan_library_dict()
+    rng = np.random.default_rng(0)
+    labels = sorted({a for seq in library.values() for a in seq})
+    for trial in range(10):
+        beta = float(rng.uniform(0.5, 30.0))
+        prior = rng.uniform(0.1, 1.0, size=len(library))
+        rec = hrc.PlanRecognizer(hrc.PlanLibrary(library), beta=beta, prior=list(prior))
+        truth = library[list(library)[trial % len(library)]]
+        actions: list[int] = []
+        for a in truth:
+            for _ in range(int(rng.integers(1, 5))):
+                obs = a if rng.random() < 0.7 else int(rng.choice(labels + [99]))
+                actions.append(obs)
+                got = rec.update(obs)
+                want, ends = oracle_posterior(library, actions, beta, prior)
+                for name in library:
+                    assert got[name] == pytest.approx(want[name], rel=1e-9, abs=1e-12)
+                    assert rec.match_end(name) == ends[name]
+                best_name = max(want, key=lambda n: (want[n], -list(library).index(n)))
+                assert rec.best(1)[0][0] == best_name
+                assert rec.corrected_action() == library[best_name][ends[best_name]]
+                assert rec.next_actions(best_name) == library[best_name][ends[best_name] + 1 :]
+        assert rec.steps == len(actions)
+
+
+def test_best_is_sorted_and_posterior_sums_to_one() -> None:
+    rec = hrc.PlanRecognizer(hrc.PlanLibrary(desktop_task.plan_library_dict()), beta=10.0)
+    assert sum(rec.posterior.values()) == pytest.approx(1.0)  # the prior before any update
+    assert rec.corrected_action() is None
+    for a in desktop_task.plan_library_dict()["cables>cpu_fan>system_fan"][:4]:
+        post = rec.update(a)
+        assert sum(post.values()) == pytest.approx(1.0)
+    ranked = rec.best(6)
+    assert [p for _, p in ranked] == sorted((p for _, p in ranked), reverse=True)
+    assert ranked[0][0] == "cables>cpu_fan>system_fan"
+    assert len(rec.best(2)) == 2
+
+
+def test_a_change_of_plan_switches_the_posterior() -> None:
+    """§3.4: the person starts on the CPU fan, then tapes the cables instead."""
+    library = desktop_task.plan_library_dict()
+    rec = hrc.PlanRecognizer(hrc.PlanLibrary(library), beta=20.0)
+    h = {k: v.label for k, v in desktop_task.HUMAN_ACTIONS.items()}
+    for _ in range(6):
+        rec.update(h["H1"])
+    assert rec.best(1)[0][0].startswith("cpu_fan")
+    for name in ("H7", "H8", "H9", "H1", "H2"):
+        for _ in range(6):
+            rec.update(h[name])
+    assert rec.best(1)[0][0] == "cables>cpu_fan>system_fan"
+    assert rec.next_actions("cables>cpu_fan>system_fan")[0] == h["H3"]
+    rec.reset()
+    assert rec.steps == 0 and rec.corrected_action() is None
+
+
+def test_zero_prior_plan_stays_at_zero() -> None:
+    lib = hrc.PlanLibrary({"a": [1, 2], "b": [1, 3]})
+    rec = hrc.PlanRecognizer(lib, prior={"a": 0.0, "b": 1.0})
+    for x in (1, 2, 2):
+        post = rec.update(x)
+    assert post["a"] == 0.0 and post["b"] == 1.0
+
+
+@pytest.mark.parametrize(
+    "call, error, words",
+    [
+        (lambda: hrc.PlanLibrary({}), hrc.EmptyInputError, "plan library"),
+        (lambda: hrc.PlanLibrary({"a": []}), hrc.EmptyInputError, "plan 'a'"),
+        (lambda: hrc.PlanLibrary([1, 2]), hrc.ShapeError, "dict"),
+        (lambda: hrc.PlanLibrary({"a": [1.5]}), hrc.ShapeError, "integer"),
+        (lambda: hrc.PlanLibrary({1: [1]}), hrc.ShapeError, "str"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), beta=0.0), hrc.InvalidArgumentError, "beta"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), beta=float("nan")), hrc.InvalidArgumentError, "beta"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), prior=[1.0, 2.0]), hrc.ShapeError, "prior"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), prior=[-1.0]), hrc.InvalidArgumentError, "prior"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), prior={"zz": 1.0}), hrc.UnknownNameError, "zz"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), step_pattern="nope"), hrc.UnknownNameError, "step pattern"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]})).update("x"), hrc.ShapeError, "integer label"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]})).next_actions("b"), hrc.UnknownNameError, "plan 'b'"),
+        (lambda: hrc.PlanLibrary({"a": [1]})["b"], hrc.UnknownNameError, "expected one of: a"),
+    ],
+)
+def test_bad_input_raises_a_clear_value_error(call, error, words) -> None:
+    with pytest.raises(error, match=words):
+        call()
+
+
+def test_desktop_task_definition() -> None:
+    plans = desktop_task.plans()
+    assert len(plans) == 6 and all(len(seq) == 9 for seq in plans.values())
+    assert all(sorted(seq) == sorted(desktop_task.HUMAN_ACTIONS) for seq in plans.values())
+    labels = [a.label for a in desktop_task.HUMAN_ACTIONS.values()]
+    assert len(set(labels)) == 9
+    assert desktop_task.robot_actions_after("cpu_fan>system_fan>cables", 0) == ["R1", "R2", "R3"]
+    assert desktop_task.robot_actions_after("cpu_fan>system_fan>cables", 4) == ["R3"]
+    assert desktop_task.consistent_plans(("H1",)) == {"cpu_fan>system_fan>cables", "cpu_fan>cables>system_fan"}
+    with pytest.raises(hrc.UnknownNameError):
+        desktop_task.action_label("juggling", "cpu_fan")
+    with pytest.raises(hrc.UnknownNameError):
+        desktop_task.robot_actions_after("nope", 0)
