@@ -16,10 +16,10 @@
 //! The batch and the streaming forms run the same per-cell arithmetic, so a streaming result
 //! after `k` pushes equals the batch result on the `k`-sample prefix bit for bit.
 
-use crate::error::{ensure_finite, ensure_len, HrcError, Result};
+mod kernel;
 
-/// Internal marker of an unreachable cell; never leaves this module (outputs use NaN).
-const UNREACHABLE: f64 = f64::INFINITY;
+use crate::error::{ensure_finite, ensure_len, HrcError, Result};
+use kernel::{first_row, next_row, strip_rows, STRIP, UNREACHABLE};
 
 /// The local slope constraint of the warping path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -134,13 +134,7 @@ impl<'a> SeriesRef<'a> {
     pub fn len(&self) -> usize {
         match *self {
             SeriesRef::Scalar(v) => v.len(),
-            SeriesRef::Vector { data, dim } => {
-                if dim == 0 {
-                    0
-                } else {
-                    data.len() / dim
-                }
-            }
+            SeriesRef::Vector { data, dim } => data.len().checked_div(dim).unwrap_or(0),
             SeriesRef::Labels(v) => v.len(),
         }
     }
@@ -269,111 +263,6 @@ impl Series {
     }
 }
 
-#[inline(always)]
-fn fmin(a: f64, b: f64) -> f64 {
-    if a < b {
-        a
-    } else {
-        b
-    }
-}
-
-/// One cell of the recurrence. `diag = g[i-1,j-1]`, `left = g[i,j-1]`, `up = g[i-1,j]`,
-/// `skip = g[i-1,j-2]` (asymmetric only). Both batch and streaming go through this function.
-#[inline(always)]
-fn cell(step: StepPattern, diag: f64, left: f64, up: f64, skip: f64, d: f64) -> f64 {
-    match step {
-        StepPattern::Symmetric1 => fmin(fmin(diag, left), up) + d,
-        StepPattern::Symmetric2 => fmin(fmin(diag + 2.0 * d, left + d), up + d),
-        StepPattern::Asymmetric => fmin(fmin(up, diag), skip) + d,
-    }
-}
-
-#[inline(always)]
-fn in_window(window: Option<usize>, i: usize, j: usize) -> bool {
-    match window {
-        None => true,
-        Some(w) => i.abs_diff(j) <= w,
-    }
-}
-
-/// Row 0 of the cost matrix from its local costs.
-fn first_row(step: StepPattern, window: Option<usize>, d: &[f64], out: &mut [f64]) {
-    out[0] = d[0];
-    for j in 1..d.len() {
-        out[j] = if step == StepPattern::Asymmetric || !in_window(window, 0, j) {
-            UNREACHABLE
-        } else {
-            out[j - 1] + d[j]
-        };
-    }
-}
-
-/// Row `i >= 1` from row `i - 1` (`prev`) and the local costs `d` of row `i`.
-fn next_row(
-    step: StepPattern,
-    window: Option<usize>,
-    i: usize,
-    prev: &[f64],
-    d: &[f64],
-    out: &mut [f64],
-) {
-    let m = d.len();
-    let mut left = UNREACHABLE;
-    for j in 0..m {
-        let v = if in_window(window, i, j) {
-            let diag = if j >= 1 { prev[j - 1] } else { UNREACHABLE };
-            let skip = if j >= 2 { prev[j - 2] } else { UNREACHABLE };
-            cell(step, diag, left, prev[j], skip, d[j])
-        } else {
-            UNREACHABLE
-        };
-        out[j] = v;
-        left = v;
-    }
-}
-
-/// Rows `i0 .. i0 + K` at once from row `i0 - 1` (`prev`), for the symmetric patterns whose
-/// cells depend on their left neighbour. Row `r` runs `r` columns behind row `r - 1`, so the
-/// `K` cells of one sweep are independent and the CPU overlaps their latency chains.
-/// `d` holds the K rows of local costs, `rows` receives the K cost rows (both row-major).
-fn strip_rows<const K: usize>(
-    step: StepPattern,
-    window: Option<usize>,
-    i0: usize,
-    prev: &[f64],
-    d: &[f64],
-    rows: &mut [f64],
-) {
-    let m = prev.len();
-    let at = |rows: &[f64], r: usize, j: usize| -> f64 {
-        if r == 0 {
-            prev[j]
-        } else {
-            rows[(r - 1) * m + j]
-        }
-    };
-    let compute = |rows: &mut [f64], r: usize, j: usize| {
-        let i = i0 + r;
-        let v = if in_window(window, i, j) {
-            let up = at(rows, r, j);
-            let diag = if j >= 1 { at(rows, r, j - 1) } else { UNREACHABLE };
-            let left = if j >= 1 { rows[r * m + j - 1] } else { UNREACHABLE };
-            cell(step, diag, left, up, UNREACHABLE, d[r * m + j])
-        } else {
-            UNREACHABLE
-        };
-        rows[r * m + j] = v;
-    };
-    for t in 0..m + K - 1 {
-        for r in 0..K {
-            if t >= r && t - r < m {
-                compute(rows, r, t - r);
-            }
-        }
-    }
-}
-
 /// Validates the shapes and values of a query/reference pair.
 fn check_pair(query: &SeriesRef<'_>, reference: &SeriesRef<'_>) -> Result<()> {
     query.validate("query")?;
@@ -494,26 +383,25 @@ fn run(
     if opts.path {
         return run_with_path(n, m, opts, fill);
     }
-    const K: usize = 4;
     let mut prev = vec![0.0; m];
-    let mut d = vec![0.0; K * m];
-    let mut rows = vec![0.0; K * m];
+    let mut d = vec![0.0; STRIP * m];
     fill(0, &mut d[..m]);
     first_row(opts.step, opts.window, &d[..m], &mut prev);
     let mut i = 1;
-    let strips = opts.step != StepPattern::Asymmetric;
-    while strips && i + K <= n {
-        for r in 0..K {
+    // Strips of rows only pay off where a cell waits for its left neighbour.
+    let strips = opts.window.is_none() && opts.step != StepPattern::Asymmetric;
+    while strips && i + STRIP <= n {
+        for r in 0..STRIP {
             fill(i + r, &mut d[r * m..(r + 1) * m]);
         }
-        strip_rows::<K>(opts.step, opts.window, i, &prev, &d, &mut rows);
-        prev.copy_from_slice(&rows[(K - 1) * m..]);
-        i += K;
+        strip_rows(opts.step, &mut prev, &d);
+        i += STRIP;
     }
+    let mut next = vec![0.0; m];
     while i < n {
         fill(i, &mut d[..m]);
-        next_row(opts.step, opts.window, i, &prev, &d[..m], &mut rows[..m]);
-        prev.copy_from_slice(&rows[..m]);
+        next_row(opts.step, opts.window, i, &prev, &d[..m], &mut next);
+        std::mem::swap(&mut prev, &mut next);
         i += 1;
     }
     let (distance, raw, end, row) = finish(opts.step, opts.open_end, n, &prev, opts.window)?;
@@ -622,6 +510,7 @@ pub struct StreamingOeDtw {
     pushed: usize,
     row: Vec<f64>,
     scratch: Vec<f64>,
+    scratch_norm: Vec<f64>,
     costs: Vec<f64>,
 }
 
@@ -637,6 +526,7 @@ impl StreamingOeDtw {
             pushed: 0,
             row: vec![UNREACHABLE; m],
             scratch: vec![UNREACHABLE; m],
+            scratch_norm: vec![UNREACHABLE; m],
             costs: vec![0.0; m],
         })
     }
@@ -692,15 +582,33 @@ impl StreamingOeDtw {
         }
         self.pushed += 1;
         let n = self.pushed;
-        let mut best: Option<(usize, f64)> = None;
-        for (j, &g) in self.row.iter().enumerate() {
-            if g != UNREACHABLE {
-                let v = g / self.step.norm(n, j);
-                if best.is_none_or(|(_, b)| v < b) {
-                    best = Some((j, v));
+        // Normalize into a buffer first (a loop that vectorizes), then take the first minimum.
+        let norm = &mut self.scratch_norm;
+        match self.step {
+            StepPattern::Symmetric1 => norm.copy_from_slice(&self.row),
+            StepPattern::Symmetric2 => {
+                let mut k = (n + 1) as f64;
+                for (o, &g) in norm.iter_mut().zip(&self.row) {
+                    *o = g / k;
+                    k += 1.0;
+                }
+            }
+            StepPattern::Asymmetric => {
+                let k = n as f64;
+                for (o, &g) in norm.iter_mut().zip(&self.row) {
+                    *o = g / k;
                 }
             }
         }
+        let mut best_j = usize::MAX;
+        let mut best_v = UNREACHABLE;
+        for (j, &v) in norm.iter().enumerate() {
+            if v < best_v {
+                best_v = v;
+                best_j = j;
+            }
+        }
+        let best = (best_j != usize::MAX).then_some((best_j, best_v));
         match best {
             Some((end, distance)) => Ok(StreamStep {
                 distance,
