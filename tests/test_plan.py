@@ -123,7 +123,8 @@ def test_desktop_task_definition() -> None:
     labels = [a.label for a in desktop_task.HUMAN_ACTIONS.values()]
     assert len(set(labels)) == 9
     assert desktop_task.robot_actions_after("cpu_fan>system_fan>cables", 0) == ["R1", "R2", "R3"]
-    assert desktop_task.robot_actions_after("cpu_fan>system_fan>cables", 4) == ["R3"]
+    assert desktop_task.robot_actions_after("cpu_fan>system_fan>cables", 4) == ["R2", "R3"]
+    assert desktop_task.robot_actions_after("cpu_fan>system_fan>cables", 5) == ["R3"]
     assert desktop_task.consistent_plans(("H1",)) == {"cpu_fan>system_fan>cables", "cpu_fan>cables>system_fan"}
     with pytest.raises(hrc.UnknownNameError):
         desktop_task.action_label("juggling", "cpu_fan")

@@ -59,6 +59,15 @@ def shifted_rates(delta_pct: float, base: dict[str, float] = BOOK_TRUE_POSITIVE_
     return {k: float(np.clip(v + delta_pct / 100.0, 0.0, 1.0)) for k, v in base.items()}
 
 
+def classify(true_type: str, rates: dict[str, float], rng: np.random.Generator) -> str:
+    """A noisy classifier's output for one frame: ``true_type`` with probability
+    ``rates[true_type]``, otherwise one of the other trajectory types, uniformly."""
+    if rng.random() < rates[true_type]:
+        return true_type
+    others = [o for o in desktop_task.TRAJECTORY_TYPES if o != true_type]
+    return others[int(rng.integers(len(others)))]
+
+
 def simulate_trial(
     plan: str,
     rates: dict[str, float],
@@ -114,13 +123,7 @@ def simulate_trial(
         index += [k] * frames
         true_types += [action.trajectory_type] * frames
         objs += [action.obj] * frames
-    observed_types = []
-    for t in true_types:
-        if rng.random() < rates[t]:
-            observed_types.append(t)
-        else:
-            others = [o for o in types if o != t]
-            observed_types.append(others[int(rng.integers(len(others)))])
+    observed_types = [classify(t, rates, rng) for t in true_types]
     true_labels = [desktop_task.action_label(t, o) for t, o in zip(true_types, objs)]
     observed = [desktop_task.action_label(t, o) for t, o in zip(observed_types, objs)]
     return Trial(

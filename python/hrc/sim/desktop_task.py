@@ -141,8 +141,9 @@ def plan_library_dict() -> dict[str, list[int]]:
 def robot_actions_after(plan: str, j: int) -> list[str]:
     """The robot actions still to do when the person is at reference index ``j`` of ``plan``.
 
-    A subtask's robot action is pending while its receiving action lies after ``j``: the tool
-    must be delivered before the person reaches for it (Algorithm 1, nextActionSequence).
+    A subtask's robot action is pending while its receiving action lies at or after ``j``: the
+    tool must be delivered before the person can take it (Algorithm 1, nextActionSequence).
+    Pass ``j = -1`` for a task not yet begun.
 
     Raises
     ------
@@ -159,7 +160,7 @@ def robot_actions_after(plan: str, j: int) -> list[str]:
     for s in plan.split(">"):
         sub = SUBTASKS[s]
         receiving = next(h for h in sub.human if HUMAN_ACTIONS[h].trajectory_type == "receiving")
-        if seq.index(receiving) > j:
+        if seq.index(receiving) >= j:
             pending.append(sub.robot)
     return pending
 
