@@ -25,12 +25,24 @@ pub(super) const STRIP: usize = 4;
 /// Block length of the carried single-row kernel.
 const BLOCK: usize = 8;
 
+/// `a < b ? a : b`. On x86-64 this is MINSD, written as the intrinsic so that the optimizer
+/// cannot turn it into a compare and a data-dependent branch (it did, when vectorizing strips).
 #[inline(always)]
 fn fmin(a: f64, b: f64) -> f64 {
-    if a < b {
-        a
-    } else {
-        b
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{_mm_cvtsd_f64, _mm_min_sd, _mm_set_sd};
+        // SAFETY: SSE2 is part of the x86-64 baseline, so these register-only intrinsics are
+        // always available; they touch no memory.
+        unsafe { _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(a), _mm_set_sd(b))) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        if a < b {
+            a
+        } else {
+            b
+        }
     }
 }
 
@@ -173,18 +185,49 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64]) {
 /// that a row reads its upper neighbour's history before that row moves on. Row `STRIP - 1`
 /// writes column `j` at sweep `j + 2(STRIP - 1)`, after row 0 read it for the last time (sweep
 /// `j + 1`), so one buffer serves as input and output.
-pub(super) fn strip_rows(step: StepPattern, rows: &mut [f64], d: &[f64]) {
+pub(super) fn strip_rows<C: StripCosts>(step: StepPattern, rows: &mut [f64], d: &C) {
     if step == StepPattern::Symmetric2 {
-        strip_rows_impl::<true>(rows, d)
+        strip_rows_impl::<true, C>(rows, d)
     } else {
-        strip_rows_impl::<false>(rows, d)
+        strip_rows_impl::<false, C>(rows, d)
+    }
+}
+
+/// The local costs of a strip's `STRIP` rows: `cost(r, j)` of strip row `r`, column `j`.
+pub(super) trait StripCosts {
+    fn cost(&self, r: usize, j: usize) -> f64;
+}
+
+/// Costs tabulated row-major, `STRIP` rows of `m`.
+pub(super) struct CostTable<'a> {
+    pub d: &'a [f64],
+    pub m: usize,
+}
+
+impl StripCosts for CostTable<'_> {
+    #[inline(always)]
+    fn cost(&self, r: usize, j: usize) -> f64 {
+        self.d[r * self.m + j]
+    }
+}
+
+/// |q_r - y_j| computed where it is used: for 1-D series this saves a pass over memory.
+pub(super) struct AbsDiff<'a> {
+    pub q: [f64; STRIP],
+    pub reference: &'a [f64],
+}
+
+impl StripCosts for AbsDiff<'_> {
+    #[inline(always)]
+    fn cost(&self, r: usize, j: usize) -> f64 {
+        (self.q[r] - self.reference[j]).abs()
     }
 }
 
 /// The rows' histories: `h1[r]` is row `r`'s newest value, `h2[r]`, `h3[r]` the two before.
 type History = [[f64; STRIP]; 3];
 
-fn strip_rows_impl<const SYM2: bool>(rows: &mut [f64], d: &[f64]) {
+fn strip_rows_impl<const SYM2: bool, C: StripCosts>(rows: &mut [f64], d: &C) {
     const K: usize = STRIP;
     const LAG: usize = 2;
     let m = rows.len();
@@ -192,19 +235,19 @@ fn strip_rows_impl<const SYM2: bool>(rows: &mut [f64], d: &[f64]) {
     let sweeps = m + LAG * (K - 1);
     let first_full = LAG * (K - 1);
     for t in 0..first_full.min(sweeps) {
-        ragged_sweep::<SYM2>(t, rows, d, &mut h);
+        ragged_sweep::<SYM2, C>(t, rows, d, &mut h);
     }
     if m > first_full {
-        full_sweeps::<SYM2>(rows, d, &mut h);
+        full_sweeps::<SYM2, C>(rows, d, &mut h);
     }
     for t in m.max(first_full)..sweeps {
-        ragged_sweep::<SYM2>(t, rows, d, &mut h);
+        ragged_sweep::<SYM2, C>(t, rows, d, &mut h);
     }
 }
 
 /// A sweep in which some rows have not started (nothing to do) or have finished (their history
 /// still shifts, so that the row below keeps reading the right columns).
-fn ragged_sweep<const SYM2: bool>(t: usize, rows: &mut [f64], d: &[f64], h: &mut History) {
+fn ragged_sweep<const SYM2: bool, C: StripCosts>(t: usize, rows: &mut [f64], d: &C, h: &mut History) {
     let m = rows.len();
     for r in (0..STRIP).rev() {
         if t < 2 * r {
@@ -217,7 +260,7 @@ fn ragged_sweep<const SYM2: bool>(t: usize, rows: &mut [f64], d: &[f64], h: &mut
             } else {
                 (h[1][r - 1], h[2][r - 1])
             };
-            let x = d[r * m + j];
+            let x = d.cost(r, j);
             let v = fmin(vertical::<SYM2>(diag, up, x), h[0][r] + x);
             if r == STRIP - 1 {
                 rows[j] = v;
@@ -232,35 +275,50 @@ fn ragged_sweep<const SYM2: bool>(t: usize, rows: &mut [f64], d: &[f64], h: &mut
     }
 }
 
+/// One sweep of [`full_sweeps`]: `(newest, middle, oldest)` name each upper row's history, and
+/// the new value goes into the oldest slot, so the names rotate instead of the values.
+macro_rules! full_sweep {
+    ($sym2:ident, $rows:ident, $d:ident, $t:expr, ($a0:ident, $b0:ident, $c0:ident),
+     ($a1:ident, $b1:ident, $c1:ident), ($a2:ident, $b2:ident, $c2:ident), $l3:ident) => {{
+        let t = $t;
+        let x3 = $d.cost(3, t - 6);
+        $l3 = fmin(vertical::<$sym2>($c2, $b2, x3), $l3 + x3);
+        $rows[t - 6] = $l3;
+        let x2 = $d.cost(2, t - 4);
+        $c2 = fmin(vertical::<$sym2>($c1, $b1, x2), $a2 + x2);
+        let x1 = $d.cost(1, t - 2);
+        $c1 = fmin(vertical::<$sym2>($c0, $b0, x1), $a1 + x1);
+        let x0 = $d.cost(0, t);
+        $c0 = fmin(vertical::<$sym2>($rows[t - 1], $rows[t], x0), $a0 + x0);
+    }};
+}
+
 /// The sweeps in which all four rows hold a cell, with the histories in named locals so that
-/// they stay in registers.
+/// they stay in registers, unrolled by three so that shifting a history costs no moves.
 #[inline(always)]
-fn full_sweeps<const SYM2: bool>(rows: &mut [f64], d: &[f64], h: &mut History) {
+fn full_sweeps<const SYM2: bool, C: StripCosts>(rows: &mut [f64], d: &C, h: &mut History) {
     const { assert!(STRIP == 4) };
     let m = rows.len();
-    let (d0, rest) = d.split_at(m);
-    let (d1, rest) = rest.split_at(m);
-    let (d2, d3) = rest.split_at(m);
-    let [mut a0, mut a1, mut a2, mut a3] = h[0];
+    let [mut a0, mut a1, mut a2, mut l3] = h[0];
     let [mut b0, mut b1, mut b2, _] = h[1];
     let [mut c0, mut c1, mut c2, _] = h[2];
-    for t in 6..m {
-        let x3 = d3[t - 6];
-        let v3 = fmin(vertical::<SYM2>(c2, b2, x3), a3 + x3);
-        a3 = v3;
-        rows[t - 6] = v3;
-        let x2 = d2[t - 4];
-        let v2 = fmin(vertical::<SYM2>(c1, b1, x2), a2 + x2);
-        (c2, b2, a2) = (b2, a2, v2);
-        let x1 = d1[t - 2];
-        let v1 = fmin(vertical::<SYM2>(c0, b0, x1), a1 + x1);
-        (c1, b1, a1) = (b1, a1, v1);
-        let x0 = d0[t];
-        let v0 = fmin(vertical::<SYM2>(rows[t - 1], rows[t], x0), a0 + x0);
-        (c0, b0, a0) = (b0, a0, v0);
+    let mut t = 6;
+    while t + 3 <= m {
+        full_sweep!(SYM2, rows, d, t, (a0, b0, c0), (a1, b1, c1), (a2, b2, c2), l3);
+        full_sweep!(SYM2, rows, d, t + 1, (c0, a0, b0), (c1, a1, b1), (c2, a2, b2), l3);
+        full_sweep!(SYM2, rows, d, t + 2, (b0, c0, a0), (b1, c1, a1), (b2, c2, a2), l3);
+        t += 3;
+    }
+    // Here (a, b, c) are (newest, middle, oldest) again; finish one sweep at a time.
+    while t < m {
+        full_sweep!(SYM2, rows, d, t, (a0, b0, c0), (a1, b1, c1), (a2, b2, c2), l3);
+        (a0, b0, c0) = (c0, a0, b0);
+        (a1, b1, c1) = (c1, a1, b1);
+        (a2, b2, c2) = (c2, a2, b2);
+        t += 1;
     }
     // Row 3's older history is never read (no row below it in the strip).
-    *h = [[a0, a1, a2, a3], [b0, b1, b2, UNREACHABLE], [c0, c1, c2, UNREACHABLE]];
+    *h = [[a0, a1, a2, l3], [b0, b1, b2, UNREACHABLE], [c0, c1, c2, UNREACHABLE]];
 }
 
 #[cfg(test)]
@@ -327,7 +385,7 @@ mod tests {
                 let mut rows = vec![0.0; m];
                 first_row(step, None, &c[0], &mut rows);
                 let d: Vec<f64> = c[1..].iter().flatten().copied().collect();
-                strip_rows(step, &mut rows, &d);
+                strip_rows(step, &mut rows, &CostTable { d: &d, m });
                 let same = want.iter().zip(&rows).all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(same, "{step:?} m={m}: {want:?} vs {rows:?}");
             }

@@ -19,7 +19,7 @@
 mod kernel;
 
 use crate::error::{ensure_finite, ensure_len, HrcError, Result};
-use kernel::{first_row, next_row, strip_rows, STRIP, UNREACHABLE};
+use kernel::{first_row, next_row, strip_rows, AbsDiff, CostTable, STRIP, UNREACHABLE};
 
 /// The local slope constraint of the warping path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -352,7 +352,11 @@ fn finish(
 pub fn dtw(query: SeriesRef<'_>, reference: SeriesRef<'_>, opts: DtwOptions) -> Result<DtwResult> {
     check_pair(&query, &reference)?;
     let (n, m) = (query.len(), reference.len());
-    run(n, m, opts, |i, out| reference.costs_into(query.sample(i), out))
+    let scalar = match (query, reference) {
+        (SeriesRef::Scalar(q), SeriesRef::Scalar(r)) => Some((q, r)),
+        _ => None,
+    };
+    run(n, m, opts, scalar, |i, out| reference.costs_into(query.sample(i), out))
 }
 
 /// DTW on a caller-supplied local cost matrix `costs` of shape `(n, m)`, row-major, query along
@@ -368,16 +372,18 @@ pub fn dtw_cost_matrix(costs: &[f64], n: usize, m: usize, opts: DtwOptions) -> R
         ));
     }
     ensure_finite("cost matrix", costs)?;
-    run(n, m, opts, |i, out| {
+    run(n, m, opts, None, |i, out| {
         out.copy_from_slice(&costs[i * m..(i + 1) * m])
     })
 }
 
-/// The batch driver: `fill(i, out)` writes the local costs of query row `i`.
+/// The batch driver: `fill(i, out)` writes the local costs of query row `i`; `scalar` holds the
+/// two 1-D series when the strips may compute |x - y| themselves.
 fn run(
     n: usize,
     m: usize,
     opts: DtwOptions,
+    scalar: Option<(&[f64], &[f64])>,
     mut fill: impl FnMut(usize, &mut [f64]),
 ) -> Result<DtwResult> {
     if opts.path {
@@ -391,10 +397,16 @@ fn run(
     // Strips of rows only pay off where a cell waits for its left neighbour.
     let strips = opts.window.is_none() && opts.step != StepPattern::Asymmetric;
     while strips && i + STRIP <= n {
-        for r in 0..STRIP {
-            fill(i + r, &mut d[r * m..(r + 1) * m]);
+        if let Some((q, reference)) = scalar {
+            let mut qs = [0.0; STRIP];
+            qs.copy_from_slice(&q[i..i + STRIP]);
+            strip_rows(opts.step, &mut prev, &AbsDiff { q: qs, reference });
+        } else {
+            for r in 0..STRIP {
+                fill(i + r, &mut d[r * m..(r + 1) * m]);
+            }
+            strip_rows(opts.step, &mut prev, &CostTable { d: &d, m });
         }
-        strip_rows(opts.step, &mut prev, &d);
         i += STRIP;
     }
     let mut next = vec![0.0; m];
