@@ -51,3 +51,11 @@ __all__ = [
     "PlanLibrary",
     "PlanRecognizer",
 ]
+
+# ---- task model and separation planner (ch. 6) ----------------------------------------------
+from hrc._core import solve_separation  # noqa: E402
+from hrc.planning.task_model import TaskModel  # noqa: E402
+from hrc.planning.separation import SeparationPlanner  # noqa: E402
+
+__all__ += ["solve_separation", "TaskModel", "SeparationPlanner"]
+

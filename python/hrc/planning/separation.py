@@ -1,0 +1,197 @@
+"""The separation planner (§6.5): plan over the planning horizon with the MILP (6.1), receding.
+
+The planning horizon is (1) the sequential subtask the human is conducting, assigned whole to
+the human, and (2) the not-yet-executed subtasks parallel to it. Readings of §6.5:
+
+- The human's current sequential subtask is the rest of the chain of atomic actions the human's
+  current action belongs to (its parent, when that parent is sequential over actions); its
+  remaining time is ``t_o`` = what is left of the current action plus the human's times of the
+  rest of the chain. When the parent is not sequential, it is the current action alone.
+- The candidate subtasks are the lowest-level subtasks that are enabled now: a sequential node
+  over actions is one subtask (its not-yet-executed rest), a sequential node over composite
+  children offers only its first unfinished child, and independent/parallel nodes offer each of
+  their children. A candidate is in the horizon when it shares no object of interaction with
+  the human's current subtask, i.e. it is parallel to it (§6.2). Parallelism is judged on
+  objects at the action level, so that "apply labels to hood" stays parallel to installing the
+  CPU fan although the root node is only independent (it is not parallel to "close hood").
+- ``t1``, ``t2`` are sums of the actions' human and robot times (the *attribute*); a subtask
+  holding an action outside ``C_h`` (``C_r``) is forbidden to the human (robot).
+- The robot's next action is the first action of the first subtask the optimum assigns to it
+  (in tree order); with none, the robot waits (None). It plans again when it is free.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Mapping, Optional, Union
+
+from hrc._core import InvalidArgumentError, UnknownNameError, solve_separation
+from hrc.planning.task_model import TaskModel
+
+
+@dataclass(frozen=True)
+class TaskState:
+    """The execution state the planner sees.
+
+    Attributes
+    ----------
+    done
+        Executed actions (the execution indicator ``s``).
+    human_action
+        The action the human is doing, or None.
+    human_remaining
+        What is left of it (s).
+    robot_action
+        The action the robot is doing, or None (the planner is called when it is free).
+    """
+
+    done: frozenset[int] = frozenset()
+    human_action: Optional[int] = None
+    human_remaining: float = 0.0
+    robot_action: Optional[int] = None
+
+    @classmethod
+    def coerce(cls, state: Union["TaskState", Mapping[str, object]]) -> "TaskState":
+        if isinstance(state, TaskState):
+            return state
+        if isinstance(state, Mapping):
+            unknown = set(state) - {"done", "human_action", "human_remaining", "robot_action"}
+            if unknown:
+                raise UnknownNameError(
+                    f"unknown state key(s) {sorted(unknown)}; expected: done, human_action, "
+                    "human_remaining, robot_action"
+                )
+            return cls(
+                frozenset(int(a) for a in state.get("done", ())),  # type: ignore[union-attr]
+                None if state.get("human_action") is None else int(state["human_action"]),  # type: ignore[arg-type]
+                float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
+                None if state.get("robot_action") is None else int(state["robot_action"]),  # type: ignore[arg-type]
+            )
+        raise InvalidArgumentError(f"state: expected a TaskState or a dict, got {type(state).__name__}")
+
+
+@dataclass(frozen=True)
+class Horizon:
+    """A planning horizon: the human's chain, its remaining time and the candidate subtasks."""
+
+    human_chain: tuple[int, ...]
+    t_o: float
+    subtasks: tuple[tuple[int, ...], ...]
+
+
+def human_chain(model: TaskModel, state: TaskState) -> tuple[int, ...]:
+    """The human's current sequential subtask: current action and the rest of its chain."""
+    a = state.human_action
+    if a is None:
+        return ()
+    p = model.parent(a)
+    if p is not None and model.relation(p) == "s" and all(model.is_atom(c) for c in model.children(p)):
+        kids = model.children(p)
+        rest = [c for c in kids[kids.index(a) + 1 :] if c not in state.done and c != state.robot_action]
+        return (a, *rest)
+    return (a,)
+
+
+def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] = ()) -> list[tuple[int, ...]]:
+    """The lowest-level enabled subtasks not yet executed (see the module docstring)."""
+    busy = set(exclude) | {x for x in (state.human_action, state.robot_action) if x is not None}
+    done = state.done
+
+    def walk(node: int) -> list[tuple[int, ...]]:
+        atoms = model.atoms(node)
+        if all(a in done for a in atoms):
+            return []
+        if model.is_atom(node):
+            return [] if node in busy else [(node,)]
+        kids = model.children(node)
+        if model.relation(node) == "s":
+            if all(model.is_atom(c) for c in kids):
+                rest = tuple(c for c in kids if c not in done)
+                return [] if any(c in busy for c in rest) else [rest]
+            first = next(c for c in kids if not all(a in done for a in model.atoms(c)))
+            return walk(first)
+        return [u for c in kids for u in walk(c)]
+
+    return walk(model.root)
+
+
+class SeparationPlanner:
+    """The human-aware separation planner of §6.5.
+
+    Parameters
+    ----------
+    model
+        The sequential/parallel task model (its actions carry the human and robot times).
+    human_capability, robot_capability
+        The action sets ``C_h`` and ``C_r``; None means every action.
+    """
+
+    def __init__(
+        self,
+        model: TaskModel,
+        *,
+        human_capability: Optional[Iterable[int]] = None,
+        robot_capability: Optional[Iterable[int]] = None,
+    ) -> None:
+        self.model = model
+        every = set(model.actions)
+        self.human_capability = every if human_capability is None else {int(a) for a in human_capability}
+        self.robot_capability = every if robot_capability is None else {int(a) for a in robot_capability}
+        for name, cap in (("human_capability", self.human_capability), ("robot_capability", self.robot_capability)):
+            bad = sorted(cap - every)
+            if bad:
+                raise UnknownNameError(f"{name}: unknown action(s) {bad}; expected ids in {sorted(every)}")
+
+    def horizon(self, state: Union[TaskState, Mapping[str, object]]) -> Horizon:
+        """The planning horizon of ``state`` (§6.5, Fig. 6.5)."""
+        st = TaskState.coerce(state)
+        self._check(st)
+        chain = human_chain(self.model, st)
+        acts = self.model.actions
+        t_o = (max(st.human_remaining, 0.0) + sum(acts[a].human_time for a in chain[1:])) if chain else 0.0
+        held = {acts[a].object for a in chain}
+        subtasks = tuple(
+            u for u in enabled_subtasks(self.model, st, exclude=chain) if not ({acts[a].object for a in u} & held)
+        )
+        return Horizon(chain, t_o, subtasks)
+
+    def _check(self, st: TaskState) -> None:
+        every = set(self.model.actions)
+        for what, xs in (("done", st.done), ("human_action", [st.human_action]), ("robot_action", [st.robot_action])):
+            bad = sorted(x for x in xs if x is not None and x not in every)
+            if bad:
+                raise UnknownNameError(f"state.{what}: unknown action(s) {bad}; expected ids in {sorted(every)}")
+
+    def solve(self, horizon: Horizon) -> tuple[float, list[bool]]:
+        """The MILP (6.1) over a horizon: completion time and the human's assignment."""
+        acts = self.model.actions
+        t1 = [sum(acts[a].human_time for a in u) for u in horizon.subtasks]
+        t2 = [sum(acts[a].robot_time for a in u) for u in horizon.subtasks]
+        fh = [k for k, u in enumerate(horizon.subtasks) if not set(u) <= self.human_capability]
+        fr = [k for k, u in enumerate(horizon.subtasks) if not set(u) <= self.robot_capability]
+        # A subtask neither can do is left out (it cannot be planned); the MILP would be infeasible.
+        both = set(fh) & set(fr)
+        if both:
+            keep = [k for k in range(len(t1)) if k not in both]
+            t1 = [t1[k] for k in keep]
+            t2 = [t2[k] for k in keep]
+            remap = {k: n for n, k in enumerate(keep)}
+            fh = [remap[k] for k in fh if k in remap]
+            fr = [remap[k] for k in fr if k in remap]
+            t, x = solve_separation(t1, t2, horizon.t_o, forbid_human=fh, forbid_robot=fr)
+            full = [True] * len(horizon.subtasks)
+            for k, n in remap.items():
+                full[k] = x[n]
+            return t, full
+        return solve_separation(t1, t2, horizon.t_o, forbid_human=fh, forbid_robot=fr)
+
+    def plan(self, state: Union[TaskState, Mapping[str, object]]) -> Optional[int]:
+        """The robot's next action for ``state``, or None to wait (receding horizon)."""
+        hz = self.horizon(state)
+        if not hz.subtasks:
+            return None
+        _, x_h = self.solve(hz)
+        for u, to_human in zip(hz.subtasks, x_h):
+            if not to_human and set(u) <= self.robot_capability:
+                return u[0]
+        return None

@@ -1,0 +1,585 @@
+"""The sequential/parallel task model (§6.2) learned from demonstrations by Algorithm 4 (§6.4).
+
+An action is ``a = [{motion, object}, attribute]`` (§6.2); the attributes kept here are the
+human's and the robot's empirical completion times (s), used by the planner's MILP (6.1).
+Nodes are sequential (``s``: children in order), independent (``i``: any order, one at a
+time) or parallel (``p``: independent and sharing no object of interaction, so they may run
+simultaneously).
+
+Algorithm 4, as implemented (:func:`learn_table`):
+
+1. ``findLCS(Ξ)``: the longest subsequence common to all sequences with consecutive positions
+   (§6.4.1); if longer than 1 it becomes a sequential meta-action and ``refresh`` replaces it in
+   every sequence, discarding repeated sequences.
+2. For pairs ``{ξ_i, ξ_j}``: ``findLCS(reverse(ξ_i), ξ_j)`` (Theorem 1); a common part longer
+   than 1 becomes an independent meta-action, and ``refresh`` replaces every consecutive window
+   holding the same actions in any order.
+3. Repeat until ``T`` is unchanged; then every ``i`` entry whose children share no object of
+   interaction (compared across children: the actions *inside* one child, e.g. "obtain" and
+   "insert CPU fan", naturally share theirs) becomes ``p``.
+
+Readings where the algorithm is not specific:
+
+- Order of the steps: step 1 is repeated until it finds nothing before each step 2 (the book
+  alternates them; taking a reversed match while some sequential pairs are still atoms nests
+  the children of one independent node wrongly, e.g. ``i(i(1,2),...)`` for the three
+  motherboard subtasks).
+- Ties: the first longest substring in the first sequence is taken. In step 2 the longest
+  reversed common part over *all* pairs is taken (one per pass), and only if its actions are a
+  consecutive window of *every* sequence (the children of a node always are, §6.4.1); a
+  shorter match from incomplete demonstrations would otherwise nest nodes wrongly.
+- Stall (our extension, reported in :attr:`TaskModel.fallbacks`): when several sequences remain
+  and neither rule applies (incomplete demonstrations without a reversed pair, e.g. three of
+  the six orders of three subtasks), the largest set of actions that occupies a consecutive
+  window in every sequence, in at least two different orders, becomes an independent node.
+  Failing that, the demonstrations are not a sequential/parallel task and an error is raised.
+- Complexity: ``findLCS`` is a binary search on the length with hashed windows,
+  ``O(n·m·log m)`` over all sequences and ``O(m log m)`` per pair, hence one pass of the loop is
+  ``O(m·n²·log m)`` (§6.4.5); the number of passes is bounded by the number of meta-actions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import combinations
+from typing import Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from hrc._core import EmptyInputError, InvalidArgumentError, ShapeError, UnknownNameError
+
+RELATIONS = ("s", "i", "p")
+
+
+@dataclass(frozen=True)
+class Action:
+    """An atomic action ``[{motion, object}, attribute]`` (§6.2).
+
+    Attributes
+    ----------
+    id
+        Its number (e.g. 1-9 of Fig. 6.4).
+    motion, object
+        The type of movement and the object of interaction.
+    human_time, robot_time
+        Empirical completion times (s) of the human and of the robot (the attribute).
+    """
+
+    id: int
+    motion: str
+    object: str
+    human_time: float = 1.0
+    robot_time: float = 1.0
+
+    @property
+    def name(self) -> str:
+        return f"{self.motion} {self.object}".strip()
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One row of the table ``T``: meta-action ``id`` aggregates ``children`` by ``relation``."""
+
+    id: int
+    relation: str
+    children: tuple[int, ...]
+
+
+# ---------------------------------------------------------------- longest common substring
+def _has_common(seqs: Sequence[tuple[int, ...]], length: int) -> Optional[tuple[int, ...]]:
+    """A window of ``length`` common to all ``seqs`` (first in ``seqs[0]``), else None."""
+    common: Optional[set[tuple[int, ...]]] = None
+    for s in seqs[1:]:
+        windows = {s[k : k + length] for k in range(len(s) - length + 1)}
+        common = windows if common is None else common & windows
+        if not common:
+            return None
+    first = seqs[0]
+    for k in range(len(first) - length + 1):
+        w = first[k : k + length]
+        if common is None or w in common:
+            return w
+    return None
+
+
+def find_lcs(seqs: Sequence[Sequence[int]]) -> tuple[int, ...]:
+    """The longest consecutive subsequence common to all ``seqs`` (§6.4.1).
+
+    Binary search on the length (a common window of length L implies one of L-1), each test
+    hashing the windows of every sequence. Returns ``()`` when the sequences share no action.
+    """
+    seqs = [tuple(s) for s in seqs]
+    if not seqs:
+        return ()
+    lo, hi = 0, min(len(s) for s in seqs)
+    best: tuple[int, ...] = ()
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        w = _has_common(seqs, mid)
+        if w is not None:
+            lo, best = mid, w
+        else:
+            hi = mid - 1
+    return best
+
+
+# ---------------------------------------------------------------- Algorithm 4
+def _validate(sequences: object) -> list[tuple[int, ...]]:
+    if isinstance(sequences, (str, bytes)) or not isinstance(sequences, Iterable):
+        raise ShapeError("sequences: expected a list of action sequences (lists of int)")
+    seqs: list[tuple[int, ...]] = []
+    for n, s in enumerate(sequences):  # type: ignore[arg-type]
+        if isinstance(s, (str, bytes)) or not isinstance(s, Iterable):
+            raise ShapeError(f"sequences[{n}]: expected a sequence of integer action ids")
+        try:
+            t = tuple(int(a) for a in s)
+        except (TypeError, ValueError):
+            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(s)!r}") from None
+        if any(int(a) != a for a in s):
+            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(s)!r}")
+        seqs.append(t)
+    if not seqs:
+        raise EmptyInputError("sequences is empty: expected at least 1 demonstration")
+    m = len(seqs[0])
+    if m == 0:
+        raise EmptyInputError("sequences[0] is empty: expected at least 1 action")
+    for n, s in enumerate(seqs):
+        if len(s) != m:
+            raise ShapeError(
+                f"sequences[{n}]: expected {m} actions like sequences[0] (every plan of an "
+                f"assembly has the same number of steps, §6.4), got {len(s)}"
+            )
+        if len(set(s)) != m:
+            dup = sorted({a for a in s if s.count(a) > 1})
+            raise InvalidArgumentError(
+                f"sequences[{n}]: action(s) {dup} repeated; each action occurs once per plan"
+            )
+    ref = set(seqs[0])
+    for n, s in enumerate(seqs):
+        if set(s) != ref:
+            extra = sorted(set(s) - ref)
+            raise UnknownNameError(
+                f"sequences[{n}]: action(s) {extra} not in sequences[0]; expected the same "
+                f"actions in every plan: {sorted(ref)}"
+            )
+    return seqs
+
+
+def _dedupe(seqs: Iterable[tuple[int, ...]]) -> list[tuple[int, ...]]:
+    return list(dict.fromkeys(seqs))
+
+
+def _refresh_sequential(seqs: list[tuple[int, ...]], psi: tuple[int, ...], meta: int) -> list[tuple[int, ...]]:
+    out = []
+    L = len(psi)
+    for s in seqs:
+        for k in range(len(s) - L + 1):
+            if s[k : k + L] == psi:
+                s = s[:k] + (meta,) + s[k + L :]
+                break
+        out.append(s)
+    return _dedupe(out)
+
+
+def _refresh_independent(seqs: list[tuple[int, ...]], members: frozenset[int], meta: int) -> list[tuple[int, ...]]:
+    out = []
+    L = len(members)
+    for s in seqs:
+        for k in range(len(s) - L + 1):
+            if frozenset(s[k : k + L]) == members:
+                s = s[:k] + (meta,) + s[k + L :]
+                break
+        out.append(s)
+    return _dedupe(out)
+
+
+def _is_window_everywhere(seqs: list[tuple[int, ...]], members: frozenset[int]) -> bool:
+    """Whether ``members`` occupy consecutive positions (in some order) in every sequence."""
+    L = len(members)
+    return all(
+        any(frozenset(s[k : k + L]) == members for k in range(len(s) - L + 1)) for s in seqs
+    )
+
+
+def _set_window(seqs: list[tuple[int, ...]]) -> Optional[tuple[int, ...]]:
+    """The fallback: the largest action set that is a consecutive window of every sequence,
+    seen in at least two orders. Returns the window as it appears in ``seqs[0]``."""
+    first = seqs[0]
+    for L in range(len(first), 1, -1):
+        for k in range(len(first) - L + 1):
+            w = first[k : k + L]
+            target = frozenset(w)
+            orders = set()
+            for s in seqs:
+                found = None
+                for j in range(len(s) - L + 1):
+                    if frozenset(s[j : j + L]) == target:
+                        found = s[j : j + L]
+                        break
+                if found is None:
+                    break
+                orders.add(found)
+            else:
+                if len(orders) > 1:
+                    return w
+    return None
+
+
+def learn_table(
+    sequences: Sequence[Sequence[int]], objects: Mapping[int, str]
+) -> tuple[list[Entry], int, int]:
+    """Algorithm 4: the table ``T`` of meta-actions from the demonstration set ``Ξ``.
+
+    Parameters
+    ----------
+    sequences
+        The demonstrations, each a list of ``m`` distinct integer action ids, all over the same
+        actions.
+    objects
+        The object of interaction of every action id.
+
+    Returns
+    -------
+    (T, root, fallbacks)
+        The table rows in creation order, the id of the root meta-action (or of the single
+        action when ``m == 1``) and how many times the stall fallback was used.
+
+    Raises
+    ------
+    hrc.EmptyInputError, hrc.ShapeError, hrc.UnknownNameError, hrc.InvalidArgumentError
+        Empty input, unequal lengths, an action missing from ``objects`` or from a sequence,
+        repeated actions, demonstrations that are not a sequential/parallel task.
+    """
+    seqs = _dedupe(_validate(sequences))
+    missing = sorted(set(seqs[0]) - set(objects))
+    if missing:
+        raise UnknownNameError(
+            f"action(s) {missing} have no object of interaction in `objects`; expected a "
+            f"mapping of every action id to its object (known: {sorted(objects)})"
+        )
+    atoms = set(seqs[0])
+    next_id = max(max(atoms), 0) + 1
+    table: list[Entry] = []
+    fallbacks = 0
+    while len(seqs) > 1 or len(seqs[0]) > 1:
+        psi = find_lcs(seqs)
+        if len(psi) > 1:
+            seqs = _refresh_sequential(seqs, psi, next_id)
+            table.append(Entry(next_id, "s", psi))
+            next_id += 1
+            continue
+        best: tuple[int, ...] = ()
+        for a, b in combinations(range(len(seqs)), 2):
+            cand = find_lcs([seqs[a][::-1], seqs[b]])
+            if len(cand) > len(best) and _is_window_everywhere(seqs, frozenset(cand)):
+                best = cand
+        if len(best) > 1:
+            seqs = _refresh_independent(seqs, frozenset(best), next_id)
+            table.append(Entry(next_id, "i", best))
+            next_id += 1
+            continue
+        w = _set_window(seqs)
+        if w is None:
+            raise InvalidArgumentError(
+                "the demonstrations cannot be aggregated into a sequential/parallel task "
+                f"model; stalled at {[list(s) for s in seqs]}"
+            )
+        seqs = _refresh_independent(seqs, frozenset(w), next_id)
+        table.append(Entry(next_id, "i", w))
+        next_id += 1
+        fallbacks += 1
+    root = seqs[0][0]
+    # Lines 20-25: independent entries whose children share no object become parallel.
+    children_of = {e.id: e.children for e in table}
+
+    def atoms_of(x: int) -> list[int]:
+        if x not in children_of:
+            return [x]
+        return [a for c in children_of[x] for a in atoms_of(c)]
+
+    # A sequential child of a sequential node is inlined: s(s(a,b),c) and s(a,b,c) allow the
+    # same plans, and the chain s(a,b,c) is the sequential subtask of §6.5.
+    rel = {e.id: e.relation for e in table}
+    inlined: set[int] = set()
+
+    def flat(e: Entry) -> Entry:
+        if e.relation != "s":
+            return e
+        kids: list[int] = []
+        for c in e.children:
+            if rel.get(c) == "s":
+                inlined.add(c)
+                kids.extend(flat(Entry(c, "s", children_of[c])).children)
+            else:
+                kids.append(c)
+        return Entry(e.id, "s", tuple(kids))
+
+    table = [flat(e) for e in table]
+    table = [e for e in table if e.id not in inlined]
+    children_of = {e.id: e.children for e in table}
+
+    final = []
+    for e in table:
+        if e.relation == "i":
+            groups = [{objects[a] for a in atoms_of(c)} for c in e.children]
+            disjoint = all(not (g & h) for g, h in combinations(groups, 2))
+            e = Entry(e.id, "p" if disjoint else "i", e.children)
+        final.append(e)
+    return final, root, fallbacks
+
+
+# ---------------------------------------------------------------- the model
+@dataclass
+class TaskModel:
+    """A sequential/parallel task model (§6.2): the table ``T`` and the actions.
+
+    Build it with :meth:`from_demonstrations` (Algorithm 4) or :meth:`from_nested`.
+
+    Attributes
+    ----------
+    actions
+        Action id -> :class:`Action`.
+    table
+        The rows of ``T`` (meta-action id, relation 's'/'i'/'p', children ids).
+    root
+        The id of the root node.
+    fallbacks
+        How many independent nodes came from the stall fallback (0 for a run of Algorithm 4
+        proper; see the module docstring).
+    """
+
+    actions: dict[int, Action]
+    table: list[Entry]
+    root: int
+    fallbacks: int = 0
+    _children: dict[int, tuple[int, ...]] = field(init=False, repr=False)
+    _relation: dict[int, str] = field(init=False, repr=False)
+    _parent: dict[int, int] = field(init=False, repr=False)
+    _order: list[int] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._children = {e.id: e.children for e in self.table}
+        self._relation = {e.id: e.relation for e in self.table}
+        self._parent = {c: e.id for e in self.table for c in e.children}
+        self._order = sorted(self.actions)
+
+    # ---- construction
+    @classmethod
+    def from_demonstrations(
+        cls,
+        sequences: Sequence[Sequence[int]],
+        objects: Union[Mapping[int, str], Mapping[int, Action], None] = None,
+    ) -> "TaskModel":
+        """Learn the model from demonstrations by Algorithm 4.
+
+        Parameters
+        ----------
+        sequences
+            Demonstrations: lists of integer action ids, all of the same length and actions.
+        objects
+            Action id -> its object of interaction (str), or -> :class:`Action` (object and
+            durations). None: every action its own object (then every independent node is
+            parallel).
+
+        Raises
+        ------
+        hrc.HrcError
+            See :func:`learn_table`.
+        """
+        seqs = _validate(sequences)
+        if objects is None:
+            objects = {a: f"object {a}" for a in seqs[0]}
+        actions: dict[int, Action] = {}
+        for a in seqs[0]:
+            if a not in objects:
+                raise UnknownNameError(
+                    f"action {a} has no entry in `objects`; expected every action id of the "
+                    f"demonstrations (known: {sorted(objects)})"
+                )
+            v = objects[a]
+            actions[a] = v if isinstance(v, Action) else Action(a, "", str(v))
+        table, root, fallbacks = learn_table(seqs, {a: actions[a].object for a in actions})
+        return cls(actions, table, root, fallbacks)
+
+    @classmethod
+    def from_nested(cls, nested: str, actions: Mapping[int, Action]) -> "TaskModel":
+        """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth)."""
+        pos = 0
+        table: list[Entry] = []
+        next_id = max(actions) + 1
+
+        def parse() -> int:
+            nonlocal pos, next_id
+            if nested[pos].isdigit():
+                k = pos
+                while pos < len(nested) and nested[pos].isdigit():
+                    pos += 1
+                a = int(nested[k:pos])
+                if a not in actions:
+                    raise UnknownNameError(f"action {a} in {nested!r} is not in `actions`")
+                return a
+            rel = nested[pos]
+            if rel not in RELATIONS or nested[pos + 1] != "(":
+                raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}")
+            pos += 2
+            kids = [parse()]
+            while nested[pos] == ",":
+                pos += 1
+                kids.append(parse())
+            pos += 1  # ')'
+            table.append(Entry(next_id, rel, tuple(kids)))
+            next_id += 1
+            return next_id - 1
+
+        nested = nested.replace(" ", "")
+        root = parse()
+        return cls(dict(actions), table, root)
+
+    # ---- structure
+    def is_atom(self, node: int) -> bool:
+        return node not in self._children
+
+    def relation(self, node: int) -> str:
+        """'s', 'i', 'p', or 'a' for an atomic action."""
+        return self._relation.get(node, "a")
+
+    def children(self, node: int) -> tuple[int, ...]:
+        return self._children.get(node, ())
+
+    def parent(self, node: int) -> Optional[int]:
+        return self._parent.get(node)
+
+    def atoms(self, node: int) -> list[int]:
+        """The atomic actions a node represents (``retrieveAtomicActions``), in tree order."""
+        if self.is_atom(node):
+            return [node]
+        return [a for c in self._children[node] for a in self.atoms(c)]
+
+    def _canonical(self, node: int) -> list[int]:
+        """Children in display order: sequential as is, i/p by their smallest action id."""
+        kids = list(self.children(node))
+        if self.relation(node) in ("i", "p"):
+            kids.sort(key=lambda c: min(self.atoms(c)))
+        return kids
+
+    def nested(self, node: Optional[int] = None) -> str:
+        """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``."""
+        node = self.root if node is None else node
+        if self.is_atom(node):
+            return str(node)
+        return f"{self.relation(node)}({','.join(self.nested(c) for c in self._canonical(node))})"
+
+    def tree(self, format: str = "text") -> str:
+        """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``)."""
+        names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
+        if format == "text":
+            lines: list[str] = []
+
+            def walk(node: int, prefix: str, last: bool, top: bool) -> None:
+                label = (
+                    f"{node} {self.actions[node].name}".rstrip()
+                    if self.is_atom(node)
+                    else f"[{node}] {names[self.relation(node)]}"
+                )
+                lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
+                kids = self._canonical(node)
+                ext = "" if top else prefix + ("   " if last else "│  ")
+                for n, c in enumerate(kids):
+                    walk(c, ext, n == len(kids) - 1, False)
+
+            walk(self.root, "", True, True)
+            return "\n".join(lines)
+        if format == "dot":
+            out = ["digraph task {", "  node [fontname=Helvetica];"]
+            stack = [self.root]
+            while stack:
+                node = stack.pop()
+                if self.is_atom(node):
+                    out.append(f'  n{node} [shape=box, label="{node}: {self.actions[node].name}"];')
+                else:
+                    out.append(f'  n{node} [shape=ellipse, label="{names[self.relation(node)]}"];')
+                    for c in self._canonical(node):
+                        style = "red" if self.relation(node) == "s" else "black"
+                        out.append(f"  n{node} -> n{c} [color={style}];")
+                        stack.append(c)
+            out.append("}")
+            return "\n".join(out)
+        raise UnknownNameError(f"unknown tree format '{format}'; expected one of: text, dot")
+
+    # ---- execution indicators (§6.2)
+    def _index(self, a: int) -> int:
+        try:
+            return self._order.index(a)
+        except ValueError:
+            raise UnknownNameError(
+                f"unknown action {a}; expected one of: {self._order}"
+            ) from None
+
+    def _as_list(self, x: Union[int, Sequence[int]]) -> list[int]:
+        return [int(x)] if isinstance(x, (int, np.integer)) else [int(a) for a in x]
+
+    def prod(self, x: Union[int, Sequence[int]]) -> np.ndarray:
+        """Resulting execution indicator of an action or sequence: its own actions executed
+        (effects are additive, prod(abc) = prod(a)+prod(b)+prod(c)); shape (m,), 0/1, in
+        ascending action-id order."""
+        v = np.zeros(len(self._order), dtype=np.uint8)
+        for a in self._as_list(x):
+            v[self._index(a)] = 1
+        return v
+
+    def req(self, x: Union[int, Sequence[int]]) -> np.ndarray:
+        """Requisite execution indicator: the actions that must be done before (every earlier
+        sibling of a sequential ancestor); for a sequence, the union over its actions."""
+        v = np.zeros(len(self._order), dtype=np.uint8)
+        for a in self._as_list(x):
+            self._index(a)
+            node = a
+            while (p := self.parent(node)) is not None:
+                if self.relation(p) == "s":
+                    kids = self.children(p)
+                    for c in kids[: kids.index(node)]:
+                        for b in self.atoms(c):
+                            v[self._index(b)] = 1
+                node = p
+        return v
+
+    def depends(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
+        """``a ⊥̸ b``: ``req(a) ∧ prod(b) = prod(b)`` (§6.2)."""
+        pb = self.prod(b)
+        return bool(np.array_equal(self.req(a) & pb, pb))
+
+    def independent(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
+        """``a ⊥ b``: ``req(a) ∧ prod(b) = 0`` and ``req(b) ∧ prod(a) = 0`` (§6.2)."""
+        return not (self.req(a) & self.prod(b)).any() and not (self.req(b) & self.prod(a)).any()
+
+    def parallel(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
+        """``a ∥ b``: independent and sharing no object of interaction (§6.2)."""
+        oa = {self.actions[x].object for x in self._as_list(a)}
+        ob = {self.actions[x].object for x in self._as_list(b)}
+        return self.independent(a, b) and not (oa & ob)
+
+    def enabled(self, a: int, done: Iterable[int]) -> bool:
+        """Whether every requisite action of ``a`` is executed."""
+        d = self.prod(list(done)) if done else np.zeros(len(self._order), dtype=np.uint8)
+        r = self.req(a)
+        return bool(np.array_equal(r & d, r))
+
+    def plans(self, node: Optional[int] = None) -> list[tuple[int, ...]]:
+        """Every action sequence the model allows (sequential actions uninterrupted, §6.4.1)."""
+        from itertools import permutations, product
+
+        node = self.root if node is None else node
+        if self.is_atom(node):
+            return [(node,)]
+        kid_plans = [self.plans(c) for c in self.children(node)]
+        orders = [tuple(range(len(kid_plans)))]
+        if self.relation(node) in ("i", "p"):
+            orders = list(permutations(range(len(kid_plans))))
+        out = []
+        for order in orders:
+            for combo in product(*(kid_plans[k] for k in order)):
+                out.append(tuple(a for part in combo for a in part))
+        return out
+
+    def __repr__(self) -> str:
+        return f"TaskModel({self.nested()})"
