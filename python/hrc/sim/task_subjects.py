@@ -1,0 +1,233 @@
+"""Simulated subjects for the chapter-6 planner comparison (§6.6.3-6.6.6).
+
+The book's six people dragged objects with a mouse; here six simulated people, each with
+
+- their own action durations (a personal speed factor times a personal jitter per action
+  around the task's nominal times, and a small trial-to-trial noise),
+- their own plan preference (a preferred plan of the task, followed with probability
+  ``1 - deviation``, otherwise a random enabled action),
+- the habit the book builds on (§6.4.1, H2): after an action, finish the sequential subtask
+  it belongs to before anything else,
+- a reaction to the robot: when the chosen action is the one the robot is doing, or its object
+  is the one the robot is handling, the subject notices it beforehand with probability
+  ``attention`` and picks another; otherwise the subject reaches for it: a conflict (after
+  which the subject has noticed and picks another).
+
+Conflicts (§6.6.6, "the percentage of robot actions that conflict with the human's"): a robot
+action conflicts when the robot reaches for the object the human is handling, when the human
+reaches for the object the robot is handling, or when the human takes the action the robot had
+committed to and was waiting for. Every conflict costs the agent(s) involved ``t_conflict``
+seconds of hesitation; a robot that conflicts abandons its action and plans again.
+
+:func:`run_trial` simulates one trial and returns its completion time (the timer starts when
+the human starts the first action) and the conflict counts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional, Protocol
+
+import numpy as np
+
+from hrc.planning.task_model import TaskModel
+
+
+@dataclass(frozen=True)
+class SimView:
+    """What a robot policy sees when it chooses."""
+
+    model: TaskModel  # the ground truth, used only for `enabled` checks by the simulator
+    done: frozenset[int]
+    started: tuple[int, ...]  # actions started so far (both agents), in start order
+    human_action: Optional[int]
+    human_remaining: float
+    human_history: tuple[int, ...]
+    time: float
+
+
+class RobotPolicy(Protocol):
+    """A robot planner in the simulation: M1, M2, M3 or ours."""
+
+    name: str
+
+    def reset(self, rng: np.random.Generator) -> None: ...
+
+    def choose(self, view: SimView) -> Optional[int]: ...
+
+
+@dataclass
+class Subject:
+    """One simulated person."""
+
+    name: str
+    speed: float
+    jitter: dict[int, float]
+    preferred: tuple[int, ...]
+    deviation: float
+    attention: float
+    noise: float = 0.08
+
+    def duration(self, model: TaskModel, a: int, rng: np.random.Generator) -> float:
+        return model.actions[a].human_time * self.speed * self.jitter[a] * float(np.exp(rng.normal(0.0, self.noise)))
+
+    def choose(
+        self,
+        model: TaskModel,
+        done: set[int],
+        last: Optional[int],
+        unavailable: set[int],
+        rng: np.random.Generator,
+    ) -> Optional[int]:
+        cands = [a for a in model.actions if a not in done and a not in unavailable and model.enabled(a, done)]
+        if not cands:
+            return None
+        if last is not None:
+            p = model.parent(last)
+            if p is not None and model.relation(p) == "s":
+                kids = model.children(p)
+                nxt = kids[kids.index(last) + 1] if kids.index(last) + 1 < len(kids) else None
+                if nxt is not None and nxt in cands:
+                    return nxt
+        if rng.random() < self.deviation:
+            return int(rng.choice(cands))
+        rank = {a: k for k, a in enumerate(self.preferred)}
+        return min(cands, key=lambda a: rank[a])
+
+
+def make_subjects(model: TaskModel, rng: np.random.Generator, n: int = 6) -> list[Subject]:
+    """``n`` simulated people for ``model`` (six in §6.6.3)."""
+    plans = model.plans()
+    subjects = []
+    for k in range(n):
+        subjects.append(
+            Subject(
+                name=f"subject {k + 1}",
+                speed=float(rng.uniform(0.8, 1.25)),
+                jitter={a: float(np.exp(rng.normal(0.0, 0.12))) for a in model.actions},
+                preferred=plans[int(rng.integers(len(plans)))],
+                deviation=float(rng.uniform(0.05, 0.25)),
+                attention=float(rng.uniform(0.75, 0.95)),
+            )
+        )
+    return subjects
+
+
+@dataclass
+class TrialResult:
+    completion_time: float
+    robot_actions: int
+    conflicts: int
+    human_actions: list[int] = field(default_factory=list)
+    robot_done: list[int] = field(default_factory=list)
+
+
+def run_trial(
+    model: TaskModel,
+    subject: Subject,
+    policy: RobotPolicy,
+    rng: np.random.Generator,
+    *,
+    robot_capability: Optional[set[int]] = None,
+    t_conflict: float = 1.0,
+    max_time: float = 600.0,
+) -> TrialResult:
+    """Simulate one collaborative trial of ``model`` (the ground truth) with ``subject``."""
+    acts = model.actions
+    cap = set(acts) if robot_capability is None else robot_capability
+    obj = {a: acts[a].object for a in acts}
+    done: set[int] = set()
+    started: list[int] = []
+    history: list[int] = []
+    robot_done: list[int] = []
+    policy.reset(rng)
+    # Human: (action, end) or None; blocked until `h_block`.
+    human: Optional[tuple[int, float]] = None
+    h_block = 0.0
+    h_last: Optional[int] = None
+    # Robot: mode in {"idle", "busy", "wait", "backoff"}.
+    r_mode, r_action, r_until = "idle", None, 0.0
+    r_conflicted = False
+    commitments = conflicts = 0
+    t = 0.0
+    eps = 1e-9
+    for _ in range(10_000):
+        if human is not None and human[1] <= t + eps:
+            done.add(human[0])
+            h_last = human[0]
+            human = None
+        if r_mode == "busy" and r_until <= t + eps:
+            done.add(r_action)  # type: ignore[arg-type]
+            robot_done.append(r_action)  # type: ignore[arg-type]
+            r_mode, r_action = "idle", None
+        if r_mode == "backoff" and r_until <= t + eps:
+            r_mode, r_action = "idle", None
+        if len(done) == len(acts):
+            break
+        # The human decides first; the robot observes what the human started.
+        if human is None and h_block <= t + eps:
+            unavailable: set[int] = set()
+            while True:
+                a = subject.choose(model, done, h_last, unavailable, rng)
+                if a is None:
+                    break
+                if r_mode == "busy" and (a == r_action or obj[a] == obj[r_action]):  # type: ignore[index]
+                    if rng.random() < subject.attention:
+                        unavailable.add(a)
+                        continue
+                    conflicts += 0 if r_conflicted else 1
+                    r_conflicted = True
+                    h_block = t + t_conflict
+                    break
+                if r_mode == "wait" and (a == r_action or obj[a] == obj[r_action]):  # type: ignore[index]
+                    conflicts += 0 if r_conflicted else 1
+                    r_mode, r_until = "backoff", t + t_conflict
+                human = (a, t + subject.duration(model, a, rng))
+                started.append(a)
+                history.append(a)
+                break
+        if r_mode == "wait":
+            a = r_action
+            if a in done or (human is not None and human[0] == a):
+                r_mode, r_action = "idle", None
+            elif model.enabled(a, done) and (human is None or obj[human[0]] != obj[a]):  # type: ignore[arg-type]
+                r_mode, r_until = "busy", t + acts[a].robot_time  # type: ignore[index]
+                started.append(a)  # type: ignore[arg-type]
+        if r_mode == "idle":
+            view = SimView(
+                model,
+                frozenset(done),
+                tuple(started),
+                None if human is None else human[0],
+                0.0 if human is None else human[1] - t,
+                tuple(history),
+                t,
+            )
+            a = policy.choose(view)
+            if a is not None:
+                if a not in acts or a in done or a not in cap or a in started:
+                    raise RuntimeError(f"policy {policy.name} chose an invalid action {a}")
+                commitments += 1
+                r_action, r_conflicted = a, False
+                if human is not None and obj[human[0]] == obj[a]:
+                    conflicts += 1
+                    r_conflicted = True
+                    r_mode, r_until = "backoff", t + t_conflict
+                elif model.enabled(a, done):
+                    r_mode, r_until = "busy", t + acts[a].robot_time
+                    started.append(a)
+                else:
+                    r_mode = "wait"
+        times = []
+        if human is not None:
+            times.append(human[1])
+        if h_block > t + eps:
+            times.append(h_block)
+        if r_mode in ("busy", "backoff"):
+            times.append(r_until)
+        if not times:
+            raise RuntimeError(f"simulation stalled at t={t:.2f} s with {sorted(done)} done")
+        t = min(times)
+        if t > max_time:
+            break
+    return TrialResult(t, commitments, conflicts, history, robot_done)
