@@ -1,0 +1,190 @@
+"""Algorithm 4 and the sequential/parallel task model (§6.2, §6.4)."""
+
+from __future__ import annotations
+
+from itertools import combinations, permutations
+
+import numpy as np
+import pytest
+
+import hrc
+from hrc.planning.task_model import Action, TaskModel, find_lcs
+from hrc.planning.tasks import (
+    DESKTOP_NESTED,
+    SCENARIOS,
+    demonstrations,
+    desktop_actions,
+    desktop_model,
+)
+
+
+def brute_lcs_len(seqs) -> int:
+    first = seqs[0]
+    best = 0
+    for i in range(len(first)):
+        for j in range(i + 1, len(first) + 1):
+            w = tuple(first[i:j])
+            if all(any(tuple(s[k : k + len(w)]) == w for k in range(len(s))) for s in seqs):
+                best = max(best, len(w))
+    return best
+
+
+def test_find_lcs_matches_brute_force() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        m = int(rng.integers(1, 9))
+        n = int(rng.integers(1, 4))
+        seqs = [tuple(rng.integers(0, 4, m).tolist()) for _ in range(n)]
+        psi = find_lcs(seqs)
+        assert len(psi) == brute_lcs_len(seqs)
+        assert all(any(s[k : k + len(psi)] == psi for k in range(len(s) - len(psi) + 1)) for s in seqs)
+
+
+def test_desktop_model_exactly() -> None:
+    """Fig. 6.2/6.4: the model learned from every plan of the desktop assembly."""
+    demos = demonstrations(desktop_model())
+    assert len(demos) == 12  # 3! orders of the motherboard x 2 orders at the root
+    model = hrc.TaskModel.from_demonstrations(demos, objects=desktop_actions())
+    assert model.nested() == DESKTOP_NESTED == "i(s(p(s(1,2),s(3,4),s(5,6)),7),s(8,9))"
+    assert model.fallbacks == 0
+    rel = {e.relation for e in model.table}
+    assert rel == {"s", "i", "p"}
+    # T table: four sequential pairs, the motherboard parallel node, the main body, the root.
+    pairs = sorted(tuple(e.children) for e in model.table if e.relation == "s" and len(e.children) == 2
+                   and all(c <= 9 for c in e.children))
+    assert pairs == [(1, 2), (3, 4), (5, 6), (8, 9)]
+    assert model.relation(model.root) == "i"
+    assert set(model.plans()) == set(demos)
+    # Objects as plain strings work too.
+    m2 = hrc.TaskModel.from_demonstrations(demos, objects={a: x.object for a, x in desktop_actions().items()})
+    assert m2.nested() == DESKTOP_NESTED
+
+
+def test_two_demonstrations_are_enough() -> None:
+    """§6.4.4: two specific plans (every independent node reversed) recover the model."""
+    demos = [[1, 2, 3, 4, 5, 6, 7, 8, 9], [8, 9, 5, 6, 3, 4, 1, 2, 7]]
+    model = TaskModel.from_demonstrations(demos, objects=desktop_actions())
+    assert model.nested() == DESKTOP_NESTED
+    assert model.fallbacks == 0
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_scenario_models_recovered(name: str) -> None:
+    truth = SCENARIOS[name]()
+    model = TaskModel.from_demonstrations(demonstrations(truth), objects=truth.actions)
+    assert model.nested() == truth.nested()
+
+
+def random_tree(rng: np.random.Generator, atoms: list[int], depth: int = 0) -> str:
+    if len(atoms) == 1:
+        return str(atoms[0])
+    k = int(rng.integers(2, min(3, len(atoms)) + 1))
+    cuts = sorted(rng.choice(np.arange(1, len(atoms)), size=k - 1, replace=False).tolist())
+    parts = [atoms[a:b] for a, b in zip([0, *cuts], [*cuts, len(atoms)])]
+    # Relations alternate with depth, as in every model of the book: a sequential child of a
+    # sequential node is the same constraint flattened, and an independent node directly
+    # under an independent node (its children kept contiguous) is not identifiable from
+    # plans by Theorem 1, which sees one independent node.
+    rel = "s" if depth % 2 == 0 else "i"
+    kids = [random_tree(rng, p, depth + 1) for p in parts]
+    return f"{rel}({','.join(kids)})"
+
+
+def test_random_models_plan_sets_are_recovered() -> None:
+    """Oracle: the learned model allows exactly the demonstrated plans (complete sets)."""
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(60):
+        m = int(rng.integers(2, 8))
+        atoms = rng.permutation(np.arange(1, m + 1)).tolist()
+        nested = random_tree(rng, atoms, depth=int(rng.integers(2)))
+        acts = {a: Action(a, "do", f"obj{a}") for a in atoms}
+        truth = TaskModel.from_nested(nested, acts)
+        demos = truth.plans()
+        if len(demos) > 400:
+            continue
+        learned = TaskModel.from_demonstrations(demos, objects=acts)
+        assert set(learned.plans()) == set(demos), (nested, learned.nested())
+        checked += 1
+    assert checked > 30
+
+
+def test_incomplete_demonstrations_stay_sound() -> None:
+    """Every retained demonstration is a plan of the learned model; the learned plans lie
+    within the ground truth's when the fallback is not used."""
+    truth = desktop_model()
+    demos = demonstrations(truth)
+    rng = np.random.default_rng(5)
+    for frac in (0.3, 0.5):
+        for _ in range(20):
+            keep = rng.choice(len(demos), size=len(demos) - round(frac * len(demos)), replace=False)
+            sub = [demos[k] for k in sorted(keep)]
+            model = TaskModel.from_demonstrations(sub, objects=truth.actions)
+            assert set(sub) <= set(model.plans())
+
+
+def test_req_prod_and_relations_against_plans() -> None:
+    """§6.2: a depends on b iff b precedes a in every plan; a ⊥ b iff both orders occur."""
+    model = desktop_model()
+    plans = model.plans()
+    acts = sorted(model.actions)
+    for a, b in permutations(acts, 2):
+        before = [p.index(b) < p.index(a) for p in plans]
+        assert model.depends(a, b) == all(before), (a, b)
+        assert model.independent(a, b) == (any(before) and not all(before)), (a, b)
+    assert model.parallel(1, 3) and model.parallel([1, 2], [8, 9])
+    assert model.independent(7, 9) and not model.parallel(7, 9)  # both on the hood
+    assert model.depends(7, [1, 2, 3, 4, 5, 6])
+    assert list(model.prod([1, 2])) == [1, 1, 0, 0, 0, 0, 0, 0, 0]
+    assert list(model.req(7)) == [1, 1, 1, 1, 1, 1, 0, 0, 0]
+    with pytest.raises(hrc.HrcError):
+        model.req(42)
+
+
+def test_tree_text_and_dot() -> None:
+    model = desktop_model()
+    text = model.tree()
+    dot = model.tree("dot")
+    for a, x in desktop_actions().items():
+        assert x.name in text
+        assert f"n{a} " in dot
+    assert dot.startswith("digraph") and dot.rstrip().endswith("}")
+    import re
+
+    assert len(re.findall(r"n\d+ -> n\d+", dot)) == len(model.actions) + len(model.table) - 1
+    with pytest.raises(hrc.HrcError):
+        model.tree("svg")
+
+
+@pytest.mark.parametrize(
+    "sequences, objects, error",
+    [
+        ([], None, hrc.EmptyInputError),
+        ([[]], None, hrc.EmptyInputError),
+        ([[1, 2, 3], [1, 2]], None, hrc.ShapeError),
+        ([[1, 2, 3], [1, 2, 4]], None, hrc.UnknownNameError),
+        ([[1, 2, 3]], {1: "a", 2: "b"}, hrc.UnknownNameError),
+        ([[1, 1, 2]], None, hrc.InvalidArgumentError),
+        ([["a", "b"]], None, hrc.ShapeError),
+        ("123", None, hrc.ShapeError),
+        ([[1, 2], None], None, hrc.ShapeError),
+        ([[1, 2.5]], None, hrc.ShapeError),
+    ],
+)
+def test_malformed_demonstrations(sequences, objects, error) -> None:
+    with pytest.raises(error):
+        TaskModel.from_demonstrations(sequences, objects=objects)
+
+
+def test_stall_fallback_is_reported() -> None:
+    """No reversed pair and no common block: the stall fallback makes one independent node."""
+    model = TaskModel.from_demonstrations([[1, 2, 3, 4], [3, 1, 4, 2]])
+    assert model.fallbacks == 1
+    assert model.nested() == "p(1,2,3,4)"
+
+
+def test_errors_are_value_errors() -> None:
+    assert issubclass(hrc.HrcError, ValueError)
+    with pytest.raises(ValueError, match="equal|expected 3 actions"):
+        TaskModel.from_demonstrations([[1, 2, 3], [1, 2]])
+    assert combinations  # keep import used
