@@ -1,0 +1,144 @@
+"""The separation planner (§6.5), the baselines and the simulated subjects (§6.6)."""
+
+from __future__ import annotations
+
+from itertools import product
+
+import numpy as np
+import pytest
+
+import hrc
+from hrc.planning.baselines import (
+    AnticipatoryPolicy,
+    OursPolicy,
+    RandomPolicy,
+    ShortestTimePolicy,
+    durations_of,
+    learned_precedence,
+)
+from hrc.planning.separation import TaskState
+from hrc.planning.tasks import ROBOT_FORBIDDEN, SCENARIOS, demonstrations, desktop_actions, desktop_model
+from hrc.sim.task_subjects import make_subjects, run_trial
+
+CAP = set(range(1, 10)) - {7}
+
+
+def planner() -> hrc.SeparationPlanner:
+    model = hrc.TaskModel.from_demonstrations(demonstrations(desktop_model()), objects=desktop_actions())
+    return hrc.SeparationPlanner(model, human_capability=range(1, 10), robot_capability=CAP)
+
+
+def test_horizon_of_fig_6_5_reading() -> None:
+    p = planner()
+    hz = p.horizon({"done": [], "human_action": 1, "human_remaining": 0.5})
+    assert hz.human_chain == (1, 2)
+    assert hz.t_o == pytest.approx(0.5 + desktop_actions()[2].human_time)
+    assert set(hz.subtasks) == {(3, 4), (5, 6), (8, 9)}
+    # Closing the hood shares the hood with the labels: no parallel subtask remains.
+    hz = p.horizon(TaskState(frozenset({1, 2, 3, 4, 5, 6}), 7, 1.0))
+    assert hz.subtasks == ()
+    assert p.plan(TaskState(frozenset({1, 2, 3, 4, 5, 6}), 7, 1.0)) is None
+    # Labelling: the hood is held, the motherboard subtasks are parallel, close hood is not.
+    hz = p.horizon(TaskState(frozenset(), 8, 0.3))
+    assert set(hz.subtasks) == {(1, 2), (3, 4), (5, 6)}
+
+
+def brute_makespan(t1, t2, t_o, forbid_robot) -> float:
+    best = np.inf
+    for x in product([False, True], repeat=len(t1)):
+        if any(not x[k] for k in forbid_robot):
+            continue
+        h = t_o + sum(a for a, xi in zip(t1, x) if xi)
+        r = sum(b for b, xi in zip(t2, x) if not xi)
+        best = min(best, max(h, r))
+    return best
+
+
+def test_plans_are_valid_and_optimal_over_reachable_states() -> None:
+    """Over random reachable states: the robot's action is enabled, robot-capable, shares no
+    object with the human's chain, and the horizon's assignment is optimal (brute force)."""
+    p = planner()
+    truth = desktop_model()
+    acts = desktop_actions()
+    rng = np.random.default_rng(4)
+    plans = truth.plans()
+    for _ in range(300):
+        plan = plans[int(rng.integers(len(plans)))]
+        k = int(rng.integers(0, 9))
+        done = frozenset(plan[:k])
+        human = plan[k]
+        st = TaskState(done, human, float(rng.uniform(0, 1)))
+        hz = p.horizon(st)
+        t, x_h = p.solve(hz)
+        t1 = [sum(acts[a].human_time for a in u) for u in hz.subtasks]
+        t2 = [sum(acts[a].robot_time for a in u) for u in hz.subtasks]
+        fr = [j for j, u in enumerate(hz.subtasks) if not set(u) <= CAP]
+        assert t == pytest.approx(brute_makespan(t1, t2, hz.t_o, fr))
+        a = p.plan(st)
+        if a is not None:
+            assert a in CAP and a not in done and a != human
+            assert truth.enabled(a, done)
+            assert acts[a].object not in {acts[b].object for b in hz.human_chain}
+
+
+def test_plan_rejects_bad_state() -> None:
+    p = planner()
+    with pytest.raises(hrc.HrcError):
+        p.plan({"done": [42]})
+    with pytest.raises(hrc.HrcError):
+        p.plan({"human": 1})
+    with pytest.raises(hrc.HrcError):
+        hrc.SeparationPlanner(p.model, robot_capability=[99])
+
+
+def test_learned_precedence_from_complete_demos_matches_model() -> None:
+    truth = desktop_model()
+    pre = learned_precedence(demonstrations(truth))
+    acts = sorted(truth.actions)
+    for a in acts:
+        assert pre[a] == {b for b in acts if truth.req(a)[acts.index(b)]}
+
+
+@pytest.mark.parametrize("scenario", list(SCENARIOS))
+def test_every_planner_finishes_every_trial(scenario: str) -> None:
+    truth = SCENARIOS[scenario]()
+    demos = demonstrations(truth)
+    cap = set(truth.actions) - ROBOT_FORBIDDEN[scenario]
+    model = hrc.TaskModel.from_demonstrations(demos, objects=truth.actions)
+    policies = [
+        OursPolicy(model, cap),
+        RandomPolicy(demos, cap),
+        AnticipatoryPolicy(demos, durations_of(truth), cap, episodes=50),
+        ShortestTimePolicy(truth, cap),
+    ]
+    subjects = make_subjects(truth, np.random.default_rng(0))
+    alone = sum(x.human_time for x in truth.actions.values())
+    for pol in policies:
+        for s in subjects[:3]:
+            r = run_trial(truth, s, pol, np.random.default_rng(1), robot_capability=cap)
+            assert sorted(r.human_actions + r.robot_done) == sorted(truth.actions)
+            assert not set(r.robot_done) - cap
+            assert 0 <= r.conflicts <= r.robot_actions
+            assert 0 < r.completion_time < 3 * alone
+
+
+def test_a_robot_that_helps_beats_working_alone() -> None:
+    """With a robot doing parallel subtasks, the task finishes sooner than the subject alone."""
+    truth = desktop_model()
+    model = hrc.TaskModel.from_demonstrations(demonstrations(truth), objects=truth.actions)
+
+    class Idle:
+        name = "idle"
+
+        def reset(self, rng):
+            pass
+
+        def choose(self, view):
+            return None
+
+    subjects = make_subjects(truth, np.random.default_rng(2))
+    t_ours = np.mean([run_trial(truth, s, OursPolicy(model, CAP), np.random.default_rng(k),
+                                robot_capability=CAP).completion_time for k, s in enumerate(subjects)])
+    t_idle = np.mean([run_trial(truth, s, Idle(), np.random.default_rng(k),
+                                robot_capability=CAP).completion_time for k, s in enumerate(subjects)])
+    assert t_ours < 0.85 * t_idle
