@@ -40,6 +40,25 @@ def test_find_lcs_matches_brute_force() -> None:
         assert all(any(s[k : k + len(psi)] == psi for k in range(len(s) - len(psi) + 1)) for s in seqs)
 
 
+def test_find_lcs_distinct_fast_path_matches_brute_force() -> None:
+    rng = np.random.default_rng(8)
+    for _ in range(300):
+        m = int(rng.integers(1, 9))
+        n = int(rng.integers(1, 5))
+        base = np.arange(m)
+        seqs = []
+        for _ in range(n):
+            s = base.copy()
+            # Swap a few blocks so that long common runs exist.
+            for _ in range(int(rng.integers(0, 3))):
+                i, j = sorted(rng.integers(0, m, 2).tolist())
+                s[i : j + 1] = s[i : j + 1][::-1] if rng.random() < 0.5 else np.roll(s[i : j + 1], 1)
+            seqs.append(tuple(s.tolist()))
+        psi = find_lcs(seqs)
+        assert len(psi) == brute_lcs_len(seqs)
+        assert all(any(s[k : k + len(psi)] == psi for k in range(len(s) - len(psi) + 1)) for s in seqs)
+
+
 def test_desktop_model_exactly() -> None:
     """Fig. 6.2/6.4: the model learned from every plan of the desktop assembly."""
     demos = demonstrations(desktop_model())

@@ -33,9 +33,10 @@ Readings where the algorithm is not specific:
   the six orders of three subtasks), the largest set of actions that occupies a consecutive
   window in every sequence, in at least two different orders, becomes an independent node.
   Failing that, the demonstrations are not a sequential/parallel task and an error is raised.
-- Complexity: ``findLCS`` is a binary search on the length with hashed windows,
-  ``O(n·m·log m)`` over all sequences and ``O(m log m)`` per pair, hence one pass of the loop is
-  ``O(m·n²·log m)`` (§6.4.5); the number of passes is bounded by the number of meta-actions.
+- Complexity: actions are distinct within a demonstration, so ``findLCS`` is a linear scan of
+  adjacencies, ``O(n·m)`` over all sequences and ``O(m)`` per pair, hence one pass of the
+  loop is ``O(m·n²)``, within the ``O(m·n²·log m)`` of §6.4.5; the number of passes is
+  bounded by the number of meta-actions.
 """
 
 from __future__ import annotations
@@ -102,15 +103,60 @@ def _has_common(seqs: Sequence[tuple[int, ...]], length: int) -> Optional[tuple[
     return None
 
 
+def _lcs_distinct(seqs: Sequence[tuple[int, ...]]) -> tuple[int, ...]:
+    """``find_lcs`` when no sequence repeats an element: ``first[k], first[k+1]`` can continue a
+    common window iff every other sequence has ``first[k+1]`` right after ``first[k]``, so one
+    scan of adjacencies finds the longest run, ``O(n·m)``."""
+    first = seqs[0]
+    others = seqs[1:]
+    succ = [{s[k]: s[k + 1] for k in range(len(s) - 1)} for s in others]
+    members = [set(s) for s in others]
+    best_start, best_len = 0, 0
+    start = -1  # start of the current run, -1 when none
+    for k, x in enumerate(first):
+        if not all(x in m for m in members):
+            start = -1
+            continue
+        if start < 0 or not all(sc.get(first[k - 1]) == x for sc in succ):
+            start = k
+        if k - start + 1 > best_len:
+            best_start, best_len = start, k - start + 1
+    return first[best_start : best_start + best_len]
+
+
+def _reversed_pair_lcs(a: tuple[int, ...], pos_b: dict[int, int]) -> tuple[int, ...]:
+    """``find_lcs([reverse(a), b])`` for distinct elements, ``b`` given by its positions."""
+    r = a[::-1]
+    best_start, best_len = 0, 0
+    start = -1
+    prev: Optional[int] = None
+    for k, x in enumerate(r):
+        p = pos_b.get(x)
+        if p is None:
+            start, prev = -1, None
+            continue
+        if start < 0 or prev is None or p != prev + 1:
+            start = k
+        prev = p
+        if k - start + 1 > best_len:
+            best_start, best_len = start, k - start + 1
+    return r[best_start : best_start + best_len]
+
+
 def find_lcs(seqs: Sequence[Sequence[int]]) -> tuple[int, ...]:
     """The longest consecutive subsequence common to all ``seqs`` (§6.4.1).
 
-    Binary search on the length (a common window of length L implies one of L-1), each test
-    hashing the windows of every sequence. Returns ``()`` when the sequences share no action.
+    Sequences of distinct elements (every demonstration: each action occurs once, and so does
+    each meta-action) take a linear scan of adjacencies, ``O(n·m)``; otherwise a binary search
+    on the length (a common window of length L implies one of L-1), each test hashing the
+    windows of every sequence, ``O(n·m·L·log m)``. Ties: the first window in ``seqs[0]``.
+    Returns ``()`` when the sequences share no element.
     """
     seqs = [tuple(s) for s in seqs]
     if not seqs:
         return ()
+    if all(len(set(s)) == len(s) for s in seqs):
+        return _lcs_distinct(seqs)
     lo, hi = 0, min(len(s) for s in seqs)
     best: tuple[int, ...] = ()
     while lo < hi:
@@ -226,7 +272,10 @@ def _set_window(seqs: list[tuple[int, ...]]) -> Optional[tuple[int, ...]]:
 
 
 def learn_table(
-    sequences: Sequence[Sequence[int]], objects: Mapping[int, str]
+    sequences: Sequence[Sequence[int]],
+    objects: Mapping[int, str],
+    trace: Optional[list[tuple[Entry, list[tuple[int, ...]]]]] = None,
+    _validated: bool = False,
 ) -> tuple[list[Entry], int, int]:
     """Algorithm 4: the table ``T`` of meta-actions from the demonstration set ``Ξ``.
 
@@ -237,6 +286,9 @@ def learn_table(
         actions.
     objects
         The object of interaction of every action id.
+    trace
+        If given, receives (new entry, updated demonstration set Ξ') after every update, as
+        in Fig. 6.4 (relations before the parallel check of lines 20-25).
 
     Returns
     -------
@@ -250,7 +302,7 @@ def learn_table(
         Empty input, unequal lengths, an action missing from ``objects`` or from a sequence,
         repeated actions, demonstrations that are not a sequential/parallel task.
     """
-    seqs = _dedupe(_validate(sequences))
+    seqs = _dedupe(sequences if _validated else _validate(sequences))  # type: ignore[arg-type]
     missing = sorted(set(seqs[0]) - set(objects))
     if missing:
         raise UnknownNameError(
@@ -267,16 +319,21 @@ def learn_table(
             seqs = _refresh_sequential(seqs, psi, next_id)
             table.append(Entry(next_id, "s", psi))
             next_id += 1
+            if trace is not None:
+                trace.append((table[-1], list(seqs)))
             continue
         best: tuple[int, ...] = ()
+        positions = [{x: k for k, x in enumerate(q)} for q in seqs]
         for a, b in combinations(range(len(seqs)), 2):
-            cand = find_lcs([seqs[a][::-1], seqs[b]])
+            cand = _reversed_pair_lcs(seqs[a], positions[b])
             if len(cand) > len(best) and _is_window_everywhere(seqs, frozenset(cand)):
                 best = cand
         if len(best) > 1:
             seqs = _refresh_independent(seqs, frozenset(best), next_id)
             table.append(Entry(next_id, "i", best))
             next_id += 1
+            if trace is not None:
+                trace.append((table[-1], list(seqs)))
             continue
         w = _set_window(seqs)
         if w is None:
@@ -288,6 +345,8 @@ def learn_table(
         table.append(Entry(next_id, "i", w))
         next_id += 1
         fallbacks += 1
+        if trace is not None:
+            trace.append((table[-1], list(seqs)))
     root = seqs[0][0]
     # Lines 20-25: independent entries whose children share no object become parallel.
     children_of = {e.id: e.children for e in table}
@@ -398,7 +457,7 @@ class TaskModel:
                 )
             v = objects[a]
             actions[a] = v if isinstance(v, Action) else Action(a, "", str(v))
-        table, root, fallbacks = learn_table(seqs, {a: actions[a].object for a in actions})
+        table, root, fallbacks = learn_table(seqs, {a: actions[a].object for a in actions}, _validated=True)
         return cls(actions, table, root, fallbacks)
 
     @classmethod
