@@ -237,3 +237,40 @@ class PlanRecognizer:
     def library(self) -> PlanLibrary: ...
     def reset(self) -> None:
         """Forget every observation; the posterior returns to the prior."""
+
+# ---------------------------------------------------------------- task planning (ch. 6, eq. 6.1)
+def solve_separation(
+    t1: ArrayLike,
+    t2: ArrayLike,
+    t_o: float,
+    *,
+    forbid_human: Sequence[int] = (),
+    forbid_robot: Sequence[int] = (),
+) -> tuple[float, list[bool]]:
+    """Exact optimum of the separation MILP (6.1).
+
+    ``min t  s.t.  x_h·t1 + t_o <= t,  x_r·t2 <= t,  x_h + x_r = 1,  x binary``, with the
+    subtasks in ``forbid_human`` (outside C_h) given to the robot and those in ``forbid_robot``
+    (outside C_r) to the human. Meet-in-the-middle over the free subtasks (at most 40).
+
+    Parameters
+    ----------
+    t1, t2
+        Human's and robot's completion times of the k subtasks (s), shape (k,), finite, >= 0.
+    t_o
+        Remaining time of the human's current subtask (s), >= 0.
+    forbid_human, forbid_robot
+        Indices of subtasks the human (robot) cannot do.
+
+    Returns
+    -------
+    (t, x_h)
+        The completion time of the horizon (recomputed from the assignment) and the human's
+        assignment (True = human); the robot's is its negation.
+
+    Raises
+    ------
+    ShapeError, NonFiniteError, InvalidArgumentError, InfeasibleError
+        Unequal lengths, NaN/inf, negative times or indices out of range, a subtask neither
+        agent can do.
+    """
