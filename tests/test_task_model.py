@@ -207,3 +207,10 @@ def test_errors_are_value_errors() -> None:
     with pytest.raises(ValueError, match="equal|expected 3 actions"):
         TaskModel.from_demonstrations([[1, 2, 3], [1, 2]])
     assert combinations  # keep import used
+
+
+@pytest.mark.parametrize("bad", ["s(1,p(2,3)", "s(1,2)", "s(1,2,3))", "q(1,2,3)", "s(1,2,4)"])
+def test_from_nested_rejects_malformed(bad: str) -> None:
+    acts = {a: Action(a, "x", str(a)) for a in (1, 2, 3)}
+    with pytest.raises(hrc.HrcError):
+        TaskModel.from_nested(bad, acts)

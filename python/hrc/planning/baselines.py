@@ -87,6 +87,8 @@ class AnticipatoryPolicy:
     """M2: Q-learning on an MDP learned from demonstrations, with the human-habit ratio."""
 
     name = "anticipatory"
+    #: Cost (s) of taking the action the human is predicted to take.
+    CONFLICT_COST = 5.0
 
     def __init__(
         self,
@@ -180,14 +182,13 @@ class AnticipatoryPolicy:
         self._last_history = ()
 
     def _observe(self, view: SimView) -> None:
-        """Update the habit ratio with the human actions started since the last call."""
+        """Update the habit ratio with the human actions started since the last call: a hit
+        when the habit model predicted the action from the actions started before it."""
         new = view.human_history[len(self._last_history) :]
-        done_before = set(view.started[: len(view.started) - len(new)]) if new else set()
         for a in new:
-            pred = self.habit(frozenset(done_before), set())
-            self.hits += int(pred == a)
+            before = frozenset(view.started[: view.started.index(a)])
+            self.hits += int(self.habit(before, set()) == a)
             self.seen += 1
-            done_before.add(a)
         self._last_history = view.human_history
 
     def choose(self, view: SimView) -> Optional[int]:
@@ -204,8 +205,9 @@ class AnticipatoryPolicy:
         nxt_done = done | ({view.human_action} if view.human_action is not None else set())
         habit = self.habit(frozenset(nxt_done), busy)
         best = max(opts, key=lambda x: qs.get(x, 0.0))
+        # The predicted human action is penalized by CONFLICT_COST seconds times its probability.
         penalty = {a: rho * (a == habit) + (1 - rho) * (a == best and len(opts) > 1) for a in opts}
-        return max(opts, key=lambda x: qs.get(x, 0.0) - 5.0 * penalty[x])
+        return max(opts, key=lambda x: qs.get(x, 0.0) - self.CONFLICT_COST * penalty[x])
 
 
 class ShortestTimePolicy:

@@ -491,7 +491,14 @@ class TaskModel:
             return next_id - 1
 
         nested = nested.replace(" ", "")
-        root = parse()
+        try:
+            root = parse()
+        except IndexError:
+            raise InvalidArgumentError(f"bad nested model {nested!r}: unbalanced parentheses") from None
+        if pos != len(nested):
+            raise InvalidArgumentError(f"bad nested model {nested!r}: trailing text at {pos}")
+        if sorted(set(a for e in table for a in e.children if a in actions) | ({root} & set(actions))) != sorted(actions):
+            raise InvalidArgumentError(f"nested model {nested!r} must use every action of `actions` exactly once")
         return cls(dict(actions), table, root)
 
     # ---- structure
