@@ -88,6 +88,12 @@ def test_plan_rejects_bad_state() -> None:
     with pytest.raises(hrc.HrcError):
         p.plan({"human": 1})
     with pytest.raises(hrc.HrcError):
+        p.plan({"done": 3})
+    with pytest.raises(hrc.HrcError):
+        p.plan({"human_action": 1, "human_remaining": float("nan")})
+    with pytest.raises(hrc.HrcError):
+        p.plan(42)
+    with pytest.raises(hrc.HrcError):
         hrc.SeparationPlanner(p.model, robot_capability=[99])
 
 

@@ -25,6 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterable, Mapping, Optional, Union
 
+import numpy as np
+
 from hrc._core import InvalidArgumentError, UnknownNameError, solve_separation
 from hrc.planning.task_model import TaskModel
 
@@ -61,12 +63,23 @@ class TaskState:
                     f"unknown state key(s) {sorted(unknown)}; expected: done, human_action, "
                     "human_remaining, robot_action"
                 )
-            return cls(
-                frozenset(int(a) for a in state.get("done", ())),  # type: ignore[union-attr]
-                None if state.get("human_action") is None else int(state["human_action"]),  # type: ignore[arg-type]
-                float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
-                None if state.get("robot_action") is None else int(state["robot_action"]),  # type: ignore[arg-type]
-            )
+            try:
+                st = cls(
+                    frozenset(int(a) for a in state.get("done", ())),  # type: ignore[union-attr]
+                    None if state.get("human_action") is None else int(state["human_action"]),  # type: ignore[arg-type]
+                    float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
+                    None if state.get("robot_action") is None else int(state["robot_action"]),  # type: ignore[arg-type]
+                )
+            except (TypeError, ValueError):
+                raise InvalidArgumentError(
+                    "state: expected done = iterable of int action ids, human_action and "
+                    "robot_action = int or None, human_remaining = float (s)"
+                ) from None
+            if not np.isfinite(st.human_remaining) or st.human_remaining < 0:
+                raise InvalidArgumentError(
+                    f"state.human_remaining must be a finite time >= 0 s, got {st.human_remaining}"
+                )
+            return st
         raise InvalidArgumentError(f"state: expected a TaskState or a dict, got {type(state).__name__}")
 
 
