@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from itertools import combinations, permutations
+from itertools import permutations
 
 import numpy as np
 import pytest
@@ -206,7 +206,6 @@ def test_errors_are_value_errors() -> None:
     assert issubclass(hrc.HrcError, ValueError)
     with pytest.raises(ValueError, match="equal|expected 3 actions"):
         TaskModel.from_demonstrations([[1, 2, 3], [1, 2]])
-    assert combinations  # keep import used
 
 
 @pytest.mark.parametrize("bad", ["s(1,p(2,3)", "s(1,2)", "s(1,2,3))", "q(1,2,3)", "s(1,2,4)"])

@@ -78,11 +78,14 @@ def run(ctx: Context) -> Outcome:
     trace: list = []
     objects = {a: x.object for a, x in truth.actions.items()}
     learn_table(demos, objects, trace)
-    reps = 50 if ctx.quick else 500
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        model = TaskModel.from_demonstrations(demos, objects=truth.actions)
-    alg_ms = (time.perf_counter() - t0) / reps * 1e3
+    # Best of 5 batches (the machine is shared; the best batch is the least disturbed).
+    reps = 10 if ctx.quick else 100
+    alg_ms = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(reps):
+            model = TaskModel.from_demonstrations(demos, objects=truth.actions)
+        alg_ms = min(alg_ms, (time.perf_counter() - t0) / reps * 1e3)
     measured["desktop_assembly_tree"] = model.nested()
     measured["desktop_table"] = [[e.id, e.relation, list(e.children)] for e in model.table]
     measured["algorithm4_desktop_ms"] = alg_ms
@@ -92,7 +95,7 @@ def run(ctx: Context) -> Outcome:
     report.append("## Desktop assembly (Fig. 6.2, 6.4)\n")
     report.append(
         f"Learned from the complete demonstration set ({len(demos)} plans of actions 1-9) in "
-        f"{alg_ms:.3f} ms per run of Algorithm 4.\n"
+        f"{alg_ms:.3f} ms per run of Algorithm 4 (best of 5 batches of {reps}).\n"
     )
     report.append(f"- paper (Fig. 6.2, read from §6.2): `{PAPER_DESKTOP}`")
     report.append(f"- measured: `{model.nested()}`\n")
@@ -192,6 +195,6 @@ def run(ctx: Context) -> Outcome:
             "two_demonstrations_enough": True,
         },
         measured=measured,
-        config={"removal_draws": draws, "timing_repeats": reps, "levels_pct": [0, 30, 50]},
+        config={"removal_draws": draws, "timing_batches": 5, "timing_repeats": reps, "levels_pct": [0, 30, 50]},
         report="\n".join(report),
     )
