@@ -16,8 +16,10 @@ the human, and (2) the not-yet-executed subtasks parallel to it. Readings of §6
   CPU fan although the root node is only independent (it is not parallel to "close hood").
 - ``t1``, ``t2`` are sums of the actions' human and robot times (the *attribute*); a subtask
   holding an action outside ``C_h`` (``C_r``) is forbidden to the human (robot).
-- The robot's next action is the first action of the first subtask the optimum assigns to it
-  (in tree order); with none, the robot waits (None). It plans again when it is free.
+- The robot's next action is the first action of the longest (robot time) subtask the optimum
+  assigns to it — the order within its share leaves the horizon's makespan unchanged, and
+  longest-first leaves the short ones to balance the later plans; ties go to the first in tree
+  order. With none, the robot waits (None). It plans again when it is free.
 """
 
 from __future__ import annotations
@@ -204,7 +206,10 @@ class SeparationPlanner:
         if not hz.subtasks:
             return None
         _, x_h = self.solve(hz)
-        for u, to_human in zip(hz.subtasks, x_h):
-            if not to_human and set(u) <= self.robot_capability:
-                return u[0]
-        return None
+        acts = self.model.actions
+        mine = [u for u, to_human in zip(hz.subtasks, x_h) if not to_human and set(u) <= self.robot_capability]
+        if not mine:
+            return None
+        # Longest processing time first: the order within the robot's share does not change the
+        # horizon's makespan; starting the longest leaves the short ones to balance later plans.
+        return max(mine, key=lambda u: sum(acts[a].robot_time for a in u))[0]
