@@ -23,6 +23,7 @@ fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<usize>> {
 #[pyfunction]
 #[pyo3(signature = (t1, t2, t_o, *, forbid_human=None, forbid_robot=None))]
 fn solve_separation(
+    py: Python<'_>,
     t1: &Bound<'_, PyAny>,
     t2: &Bound<'_, PyAny>,
     t_o: &Bound<'_, PyAny>,
@@ -42,8 +43,12 @@ fn solve_separation(
         Some(o) => indices(o, "forbid_robot")?,
         None => Vec::new(),
     };
-    // Microseconds for k <= 20: not worth releasing the GIL.
-    let s = task::solve_separation(&a, &b, t_o, &fh, &fr).py()?;
+    // Microseconds for k <= 20: not worth releasing the GIL; large horizons take longer.
+    let s = if a.len() > 24 {
+        py.detach(|| task::solve_separation(&a, &b, t_o, &fh, &fr)).py()?
+    } else {
+        task::solve_separation(&a, &b, t_o, &fh, &fr).py()?
+    };
     Ok((s.makespan, s.human))
 }
 
