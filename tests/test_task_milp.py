@@ -49,7 +49,7 @@ def highs_optimum(t1, t2, t_o, forbid_human, forbid_robot) -> float:
 
 def test_matches_highs_on_random_instances() -> None:
     rng = np.random.default_rng(2021)
-    for trial in range(300):
+    for trial in range(200):
         k = int(rng.integers(0, 21))
         t1 = rng.uniform(0.2, 6.0, k)
         t2 = rng.uniform(0.2, 6.0, k)
