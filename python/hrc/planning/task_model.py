@@ -105,40 +105,37 @@ def _has_common(seqs: Sequence[tuple[int, ...]], length: int) -> Optional[tuple[
 
 def _lcs_distinct(seqs: Sequence[tuple[int, ...]]) -> tuple[int, ...]:
     """``find_lcs`` when no sequence repeats an element: ``first[k], first[k+1]`` can continue a
-    common window iff every other sequence has ``first[k+1]`` right after ``first[k]``, so one
-    scan of adjacencies finds the longest run, ``O(n·m)``."""
+    common window iff every sequence has ``first[k+1]`` right after ``first[k]``, so one scan
+    over the common adjacencies finds the longest run, ``O(n·m)``."""
     first = seqs[0]
-    others = seqs[1:]
-    succ = [{s[k]: s[k + 1] for k in range(len(s) - 1)} for s in others]
-    members = [set(s) for s in others]
+    common = set(first).intersection(*seqs[1:])
+    adjacent = set(zip(first, first[1:])).intersection(*(zip(s, s[1:]) for s in seqs[1:]))
     best_start, best_len = 0, 0
     start = -1  # start of the current run, -1 when none
     for k, x in enumerate(first):
-        if not all(x in m for m in members):
+        if x not in common:
             start = -1
             continue
-        if start < 0 or not all(sc.get(first[k - 1]) == x for sc in succ):
+        if start < 0 or (first[k - 1], x) not in adjacent:
             start = k
         if k - start + 1 > best_len:
             best_start, best_len = start, k - start + 1
     return first[best_start : best_start + best_len]
 
 
-def _reversed_pair_lcs(a: tuple[int, ...], pos_b: dict[int, int]) -> tuple[int, ...]:
-    """``find_lcs([reverse(a), b])`` for distinct elements, ``b`` given by its positions."""
-    r = a[::-1]
+def _reversed_pair_lcs(r: tuple[int, ...], pos_b: dict[int, int]) -> tuple[int, ...]:
+    """``find_lcs([r, b])`` for distinct elements, with ``r`` an already reversed sequence and
+    ``b`` given by its positions: a run continues while ``b`` holds the next element of ``r``
+    right after the previous one."""
     best_start, best_len = 0, 0
-    start = -1
-    prev: Optional[int] = None
+    start = 0
+    prev = -2
     for k, x in enumerate(r):
-        p = pos_b.get(x)
-        if p is None:
-            start, prev = -1, None
-            continue
-        if start < 0 or prev is None or p != prev + 1:
+        p = pos_b.get(x, -2)
+        if p < 0 or p != prev + 1:
             start = k
-        prev = p
-        if k - start + 1 > best_len:
+        prev = p if p >= 0 else -2
+        if p >= 0 and k - start + 1 > best_len:
             best_start, best_len = start, k - start + 1
     return r[best_start : best_start + best_len]
 
@@ -177,12 +174,13 @@ def _validate(sequences: object) -> list[tuple[int, ...]]:
     for n, s in enumerate(sequences):  # type: ignore[arg-type]
         if isinstance(s, (str, bytes)) or not isinstance(s, Iterable):
             raise ShapeError(f"sequences[{n}]: expected a sequence of integer action ids")
+        raw = tuple(s)
         try:
-            t = tuple(int(a) for a in s)
+            t = tuple(map(int, raw))
         except (TypeError, ValueError):
-            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(s)!r}") from None
-        if any(int(a) != a for a in s):
-            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(s)!r}")
+            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(raw)!r}") from None
+        if t != raw and any(isinstance(a, str) or a != b for a, b in zip(raw, t)):
+            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(raw)!r}")
         seqs.append(t)
     if not seqs:
         raise EmptyInputError("sequences is empty: expected at least 1 demonstration")
@@ -324,8 +322,9 @@ def learn_table(
             continue
         best: tuple[int, ...] = ()
         positions = [{x: k for k, x in enumerate(q)} for q in seqs]
+        reverses = [q[::-1] for q in seqs]
         for a, b in combinations(range(len(seqs)), 2):
-            cand = _reversed_pair_lcs(seqs[a], positions[b])
+            cand = _reversed_pair_lcs(reverses[a], positions[b])
             if len(cand) > len(best) and _is_window_everywhere(seqs, frozenset(cand)):
                 best = cand
         if len(best) > 1:
