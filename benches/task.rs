@@ -8,7 +8,9 @@ use std::hint::black_box;
 fn instance(k: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
     let mut s = seed;
     let mut next = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         0.5 + 4.5 * ((s >> 11) as f64 / (1u64 << 53) as f64)
     };
     let t1 = (0..k).map(|_| next()).collect();

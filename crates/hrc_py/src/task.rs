@@ -45,7 +45,8 @@ fn solve_separation(
     };
     // Microseconds for k <= 20: not worth releasing the GIL; large horizons take longer.
     let s = if a.len() > 24 {
-        py.detach(|| task::solve_separation(&a, &b, t_o, &fh, &fr)).py()?
+        py.detach(|| task::solve_separation(&a, &b, t_o, &fh, &fr))
+            .py()?
     } else {
         task::solve_separation(&a, &b, t_o, &fh, &fr).py()?
     };

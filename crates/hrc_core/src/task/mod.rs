@@ -122,16 +122,25 @@ pub fn solve_separation(
         if let Some(j) = times.iter().position(|&v| v < 0.0) {
             return Err(HrcError::invalid(
                 what,
-                format!("completion times must be >= 0 s, got {} at index {j}", times[j]),
+                format!(
+                    "completion times must be >= 0 s, got {} at index {j}",
+                    times[j]
+                ),
             ));
         }
     }
     if t_o < 0.0 {
-        return Err(HrcError::invalid("t_o", format!("must be >= 0 s, got {t_o}")));
+        return Err(HrcError::invalid(
+            "t_o",
+            format!("must be >= 0 s, got {t_o}"),
+        ));
     }
     // 0 = free, 1 = human only, 2 = robot only.
     let mut fixed = vec![0u8; k];
-    for (list, what, tag) in [(forbid_human, "forbid_human", 2u8), (forbid_robot, "forbid_robot", 1u8)] {
+    for (list, what, tag) in [
+        (forbid_human, "forbid_human", 2u8),
+        (forbid_robot, "forbid_robot", 1u8),
+    ] {
         for &i in list {
             if i >= k {
                 return Err(HrcError::invalid(
@@ -238,7 +247,10 @@ mod tests {
     struct Lcg(u64);
     impl Lcg {
         fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
     }
@@ -248,14 +260,22 @@ mod tests {
         let mut g = Lcg(7);
         for trial in 0..400 {
             let k = trial % 13;
-            let t1: Vec<f64> = (0..k).map(|_| (g.next() * 5.0 * 4.0).round() / 4.0).collect();
+            let t1: Vec<f64> = (0..k)
+                .map(|_| (g.next() * 5.0 * 4.0).round() / 4.0)
+                .collect();
             let t2: Vec<f64> = (0..k).map(|_| g.next() * 5.0).collect();
             let t_o = g.next() * 3.0;
             let fh: Vec<usize> = (0..k).filter(|_| g.next() < 0.1).collect();
-            let fr: Vec<usize> = (0..k).filter(|i| !fh.contains(i) && g.next() < 0.1).collect();
+            let fr: Vec<usize> = (0..k)
+                .filter(|i| !fh.contains(i) && g.next() < 0.1)
+                .collect();
             let s = solve_separation(&t1, &t2, t_o, &fh, &fr).unwrap();
             let b = brute(&t1, &t2, t_o, &fh, &fr);
-            assert!((s.makespan - b).abs() < 1e-9, "trial {trial}: {} vs {b}", s.makespan);
+            assert!(
+                (s.makespan - b).abs() < 1e-9,
+                "trial {trial}: {} vs {b}",
+                s.makespan
+            );
             assert!(fh.iter().all(|&i| !s.human[i]) && fr.iter().all(|&i| s.human[i]));
         }
     }
@@ -263,7 +283,10 @@ mod tests {
     #[test]
     fn closed_form_cases() {
         // Nothing to assign: the human's remaining time.
-        assert_eq!(solve_separation(&[], &[], 2.5, &[], &[]).unwrap().makespan, 2.5);
+        assert_eq!(
+            solve_separation(&[], &[], 2.5, &[], &[]).unwrap().makespan,
+            2.5
+        );
         // Two equal subtasks and an idle human: one each.
         let s = solve_separation(&[1.0, 1.0], &[1.0, 1.0], 0.0, &[], &[]).unwrap();
         assert_eq!(s.makespan, 1.0);
