@@ -1,0 +1,337 @@
+"""Trajectory-type classification with an LSTM (§3.2.1, Fig. 3.2, §3.3.4).
+
+One LSTM layer of 50 units reads x_k = {w_k, h_k} in R^45 (42 keypoint velocities, 3 hand
+coordinates) and a fully connected layer maps its output to the n_m trajectory types at every
+frame (sequence-to-sequence classification, as MATLAB's ``lstmLayer(..., 'OutputMode',
+'sequence')`` + ``fullyConnectedLayer`` + ``softmaxLayer``). Training as §3.3.4: mini-batches
+of 10 sequences, initial learning rate 0.01, 15 epochs. The solver is Adam (MATLAB's
+``trainingOptions('adam')``; the book names no solver), with the gradient norm clipped to 1.
+
+Features are standardized with the training set's mean and standard deviation (stored with the
+weights; MATLAB's ``sequenceInputLayer`` normalization).
+
+torch trains the network and runs :meth:`predict` (the batch path); :meth:`step`, the causal
+one-frame-at-a-time path used online, is a float64 numpy implementation of the same cell (torch's
+gate order i, f, g, o), so loading and running a trained model needs no torch, and the online
+step costs a few microseconds.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Optional, Sequence, Union
+
+import numpy as np
+
+from hrc.recognition.features import FEATURE_SIZE
+
+
+def _check_sequence(x: np.ndarray, name: str, width: int) -> np.ndarray:
+    from hrc import EmptyInputError, NonFiniteError, ShapeError
+
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 2 or a.shape[1] != width:
+        raise ShapeError(f"{name}: expected a (T, {width}) feature sequence, got shape {a.shape}")
+    if a.shape[0] == 0:
+        raise EmptyInputError(f"{name}: empty sequence")
+    if not np.isfinite(a).all():
+        raise NonFiniteError(f"{name}: features must be finite (drop lost-hand frames first)")
+    return a
+
+
+def _sigmoid(x: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * x))
+
+
+class TrajectoryTypeClassifier:
+    """The per-frame trajectory-type LSTM.
+
+    Parameters
+    ----------
+    types
+        Names of the n_m trajectory types (output order).
+    hidden
+        LSTM units (50 in §3.3.4).
+    input_size
+        Feature size (45 = 42 keypoint velocities + 3 hand coordinates).
+    seed
+        Seed of the weight initialization and the mini-batch shuffling.
+    """
+
+    def __init__(
+        self,
+        types: Sequence[str],
+        *,
+        hidden: int = 50,
+        input_size: int = FEATURE_SIZE,
+        seed: int = 0,
+    ) -> None:
+        from hrc import InvalidArgumentError
+
+        types = tuple(str(t) for t in types)
+        if len(types) < 2 or len(set(types)) != len(types):
+            raise InvalidArgumentError(
+                f"types: expected at least two distinct trajectory type names, got {types}"
+            )
+        if hidden < 1 or input_size < 1:
+            raise InvalidArgumentError("hidden and input_size must be positive")
+        self.types = types
+        self.hidden = int(hidden)
+        self.input_size = int(input_size)
+        self.seed = int(seed)
+        self.mean = np.zeros(self.input_size)
+        self.std = np.ones(self.input_size)
+        self._weights: Optional[dict[str, np.ndarray]] = None
+        self.history: list[float] = []
+        self.reset()
+
+    # ---------------------------------------------------------------- state
+    @property
+    def n_types(self) -> int:
+        return len(self.types)
+
+    @property
+    def trained(self) -> bool:
+        return self._weights is not None
+
+    def reset(self) -> None:
+        """Forget the online state (start of a new recording)."""
+        self._h = np.zeros(self.hidden)
+        self._c = np.zeros(self.hidden)
+
+    def _require_trained(self) -> dict[str, np.ndarray]:
+        from hrc import InvalidArgumentError
+
+        if self._weights is None:
+            raise InvalidArgumentError(
+                "the classifier has no weights: call fit() or load() first"
+            )
+        return self._weights
+
+    # ---------------------------------------------------------------- torch model
+    def _module(self):  # noqa: ANN202 - torch types are optional
+        from hrc._extras import require
+
+        torch = require("torch")
+
+        class _Net(torch.nn.Module):
+            def __init__(self, n_in: int, n_h: int, n_out: int) -> None:
+                super().__init__()
+                self.lstm = torch.nn.LSTM(n_in, n_h, batch_first=True)
+                self.fc = torch.nn.Linear(n_h, n_out)
+
+            def forward(self, x):  # (B, T, n_in) -> (B, T, n_out) logits
+                y, _ = self.lstm(x)
+                return self.fc(y)
+
+        torch.manual_seed(self.seed)
+        net = _Net(self.input_size, self.hidden, self.n_types)
+        if self._weights is not None:
+            w = self._weights
+            with torch.no_grad():
+                net.lstm.weight_ih_l0.copy_(torch.as_tensor(w["w_ih"]))
+                net.lstm.weight_hh_l0.copy_(torch.as_tensor(w["w_hh"]))
+                net.lstm.bias_ih_l0.copy_(torch.as_tensor(w["b"]))
+                net.lstm.bias_hh_l0.zero_()
+                net.fc.weight.copy_(torch.as_tensor(w["w_fc"]))
+                net.fc.bias.copy_(torch.as_tensor(w["b_fc"]))
+        return torch, net
+
+    def fit(
+        self,
+        sequences: Sequence[np.ndarray],
+        labels: Sequence[np.ndarray],
+        *,
+        epochs: int = 15,
+        batch_size: int = 10,
+        lr: float = 0.01,
+    ) -> list[float]:
+        """Train on labelled sequences (§3.3.4: batch 10, learning rate 0.01, 15 epochs).
+
+        Parameters
+        ----------
+        sequences
+            (T_i, 45) feature sequences (lengths may differ; shorter ones are padded and the
+            padding is masked out of the loss, which a causal LSTM makes exact).
+        labels
+            (T_i,) integer type indices per frame.
+
+        Returns
+        -------
+        list of float
+            Mean training cross-entropy per epoch (also kept in ``history``).
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.EmptyInputError, hrc.NonFiniteError, hrc.InvalidArgumentError
+            Mismatched lengths, no sequences, non-finite features, labels out of range, or a
+            non-positive epochs/batch_size/lr.
+        """
+        from hrc import EmptyInputError, InvalidArgumentError, ShapeError
+
+        if len(sequences) == 0:
+            raise EmptyInputError("fit: no training sequences")
+        if len(sequences) != len(labels):
+            raise ShapeError(
+                f"fit: {len(sequences)} sequences but {len(labels)} label sequences"
+            )
+        if epochs < 1 or batch_size < 1 or not lr > 0:
+            raise InvalidArgumentError("fit: epochs, batch_size and lr must be positive")
+        xs = [_check_sequence(x, f"sequences[{i}]", self.input_size) for i, x in
+              enumerate(sequences)]
+        ys = []
+        for i, (x, y) in enumerate(zip(xs, labels)):
+            y = np.asarray(y)
+            if y.shape != (x.shape[0],) or not np.issubdtype(y.dtype, np.integer):
+                raise ShapeError(
+                    f"labels[{i}]: expected ({x.shape[0]},) integers, got {y.shape} {y.dtype}"
+                )
+            if y.min() < 0 or y.max() >= self.n_types:
+                raise InvalidArgumentError(
+                    f"labels[{i}]: type indices must lie in [0, {self.n_types}), got "
+                    f"[{y.min()}, {y.max()}]"
+                )
+            ys.append(y.astype(np.int64))
+        allx = np.concatenate(xs)
+        self.mean = allx.mean(axis=0)
+        std = allx.std(axis=0)
+        self.std = np.where(std > 1e-9, std, 1.0)
+
+        self._weights = None
+        torch, net = self._module()
+        opt = torch.optim.Adam(net.parameters(), lr=lr)
+        loss_fn = torch.nn.CrossEntropyLoss(reduction="sum")
+        rng = np.random.default_rng(self.seed)
+        norm = [((x - self.mean) / self.std).astype(np.float32) for x in xs]
+        self.history = []
+        for _ in range(epochs):
+            order = rng.permutation(len(norm))
+            total, frames = 0.0, 0
+            for start in range(0, len(order), batch_size):
+                idx = order[start : start + batch_size]
+                tmax = max(norm[i].shape[0] for i in idx)
+                xb = np.zeros((len(idx), tmax, self.input_size), dtype=np.float32)
+                yb = np.full((len(idx), tmax), -100, dtype=np.int64)  # -100: ignored
+                for j, i in enumerate(idx):
+                    xb[j, : norm[i].shape[0]] = norm[i]
+                    yb[j, : ys[i].shape[0]] = ys[i]
+                logits = net(torch.from_numpy(xb))
+                target = torch.from_numpy(yb)
+                loss = loss_fn(logits.reshape(-1, self.n_types), target.reshape(-1))
+                count = int((yb >= 0).sum())
+                opt.zero_grad()
+                (loss / count).backward()
+                torch.nn.utils.clip_grad_norm_(net.parameters(), 1.0)
+                opt.step()
+                total += float(loss.detach())
+                frames += count
+            self.history.append(total / frames)
+        self._weights = {
+            "w_ih": net.lstm.weight_ih_l0.detach().double().numpy().copy(),
+            "w_hh": net.lstm.weight_hh_l0.detach().double().numpy().copy(),
+            "b": (net.lstm.bias_ih_l0 + net.lstm.bias_hh_l0).detach().double().numpy().copy(),
+            "w_fc": net.fc.weight.detach().double().numpy().copy(),
+            "b_fc": net.fc.bias.detach().double().numpy().copy(),
+        }
+        self.reset()
+        return list(self.history)
+
+    # ---------------------------------------------------------------- inference
+    def predict_proba(self, x: np.ndarray) -> np.ndarray:
+        """(T, n_m) per-frame type probabilities of a whole sequence (torch, batch path).
+
+        Each row depends only on the frames up to it (causal), and equals what
+        :meth:`step` returns frame by frame from a reset state.
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.EmptyInputError, hrc.NonFiniteError, hrc.InvalidArgumentError
+            Bad sequence, or an untrained classifier.
+        """
+        self._require_trained()
+        a = _check_sequence(x, "x", self.input_size)
+        torch, net = self._module()
+        net = net.double()
+        with torch.no_grad():
+            z = torch.from_numpy(((a - self.mean) / self.std)[None])
+            p = torch.softmax(net(z)[0], dim=-1)
+        return p.numpy()
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """(T,) most probable type index per frame (see :meth:`predict_proba`)."""
+        return np.argmax(self.predict_proba(x), axis=1)
+
+    def step(self, x: np.ndarray) -> np.ndarray:
+        """Advance the online state by one frame; return the (n_m,) type probabilities.
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
+            A feature not of size 45, non-finite, or an untrained classifier. A rejected
+            frame leaves the state unchanged.
+        """
+        from hrc import NonFiniteError, ShapeError
+
+        w = self._require_trained()
+        v = np.asarray(x, dtype=float)
+        if v.shape != (self.input_size,):
+            raise ShapeError(f"x: expected a ({self.input_size},) feature, got shape {v.shape}")
+        if not np.isfinite(v).all():
+            raise NonFiniteError("x: the feature must be finite (a lost hand gives no feature)")
+        z = w["w_ih"] @ ((v - self.mean) / self.std) + w["w_hh"] @ self._h + w["b"]
+        n = self.hidden
+        i = _sigmoid(z[:n])
+        f = _sigmoid(z[n : 2 * n])
+        g = np.tanh(z[2 * n : 3 * n])
+        o = _sigmoid(z[3 * n :])
+        self._c = f * self._c + i * g
+        self._h = o * np.tanh(self._c)
+        logits = w["w_fc"] @ self._h + w["b_fc"]
+        e = np.exp(logits - logits.max())
+        return e / e.sum()
+
+    # ---------------------------------------------------------------- persistence
+    def save(self, path: Union[str, Path]) -> Path:
+        """Write the weights, normalization and type names to an ``.npz`` file (no pickle)."""
+        w = self._require_trained()
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(".npz")
+        meta = {"types": list(self.types), "hidden": self.hidden, "input_size": self.input_size,
+                "seed": self.seed, "format": "hrc.TrajectoryTypeClassifier/1"}
+        np.savez(path, meta=np.array(json.dumps(meta)), mean=self.mean, std=self.std, **w)
+        return path
+
+    @classmethod
+    def load(cls, path: Union[str, Path]) -> "TrajectoryTypeClassifier":
+        """Read a classifier written by :meth:`save`.
+
+        Raises
+        ------
+        hrc.FileReadError
+            Missing, unreadable or not a classifier file.
+        """
+        from hrc import FileReadError
+
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                meta = json.loads(str(data["meta"]))
+                if meta.get("format") != "hrc.TrajectoryTypeClassifier/1":
+                    raise KeyError("format")
+                arrays = {k: data[k].astype(float) for k in
+                          ("mean", "std", "w_ih", "w_hh", "b", "w_fc", "b_fc")}
+        except (OSError, KeyError, ValueError) as err:
+            raise FileReadError(f"cannot read a trajectory-type classifier from {path}: {err}") \
+                from err
+        out = cls(meta["types"], hidden=meta["hidden"], input_size=meta["input_size"],
+                  seed=meta["seed"])
+        n, h, d = out.n_types, out.hidden, out.input_size
+        shapes = {"mean": (d,), "std": (d,), "w_ih": (4 * h, d), "w_hh": (4 * h, h),
+                  "b": (4 * h,), "w_fc": (n, h), "b_fc": (n,)}
+        for k, s in shapes.items():
+            if arrays[k].shape != s:
+                raise FileReadError(f"{path}: array '{k}' has shape {arrays[k].shape}, expected {s}")
+        out.mean, out.std = arrays.pop("mean"), arrays.pop("std")
+        out._weights = arrays
+        return out

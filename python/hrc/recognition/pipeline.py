@@ -1,0 +1,333 @@
+"""The per-frame plan-recognition pipeline of Fig. 3.1 and Algorithm 1 (lines 3-11).
+
+frame -> features x_k (§3.2.1) -> trajectory type m_k (LSTM) -> target object o_k (Bayes
+filter, §3.2.2) -> action a_k = {m_k, o_k} -> plan posterior P(g | a_1:k) (OE-DTW, §3.2.3) ->
+corrected action a_k^post (§3.2.4), one :meth:`Pipeline.step` per frame.
+
+What the plan recognizer receives (``plan_input``):
+
+- ``"segments"`` (default): the sequence of *actions*, as the plan library holds them (one
+  element per action, §3.2.3): the per-frame action is debounced by a majority vote over the
+  last ``window`` frames (an action is accepted once it holds at least ``majority`` of them),
+  and each newly accepted action is one observation;
+- ``"frames"``: the action of every frame, the literal action trajectory a_1:k of
+  Algorithm 1 (line 10). Open-end DTW absorbs the repetitions, but a long misclassified run
+  (a transition movement) weighs in proportion to its duration, and passing over reference
+  actions costs only one frame each, so early runs pull the estimate towards plans that begin
+  with them; the experiment reports both readings.
+
+A lost hand (non-finite keypoints or hand position) holds the last estimate: nothing is
+updated, and the returned :class:`Estimate` has ``valid=False``.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Callable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from hrc.recognition.features import FeatureStream, check_frame
+from hrc.recognition.lstm import TrajectoryTypeClassifier
+from hrc.recognition.target import TargetEstimator
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What the pipeline believes after one frame.
+
+    Attributes
+    ----------
+    t
+        The frame's time stamp (s).
+    valid
+        False when the frame was a lost hand and the previous estimate is held.
+    trajectory_type
+        Most probable type m_k (None before the first valid frame).
+    type_probabilities
+        (n_m,) LSTM output.
+    obj
+        Most probable target object o_k (None before the first valid frame).
+    object_probabilities
+        (n_o,) Bayes-filter belief.
+    action
+        The action label of {m_k, o_k} (None before the first valid frame).
+    plan
+        Most probable plan g*.
+    plan_probabilities
+        Plan -> P(g | a_1:k).
+    corrected_action
+        a_k^post = R*(j*) of the best plan (None before the first valid frame).
+    """
+
+    t: float
+    valid: bool
+    trajectory_type: Optional[str]
+    type_probabilities: np.ndarray
+    obj: Optional[str]
+    object_probabilities: np.ndarray
+    action: Optional[int]
+    plan: str
+    plan_probabilities: dict[str, float]
+    corrected_action: Optional[int]
+
+
+class Pipeline:
+    """frames -> type -> object -> action -> plan -> corrected action.
+
+    Parameters
+    ----------
+    classifier
+        A trained :class:`TrajectoryTypeClassifier`.
+    estimator
+        A :class:`TargetEstimator` whose ``types`` are the classifier's.
+    recognizer
+        An ``hrc.PlanRecognizer`` over the action labels ``action_label`` produces.
+    action_label
+        (type name, object name) -> integer action label.
+    object_positions
+        (n_o, 3) initial object positions (m), or None (then every frame must give them).
+    plan_input
+        ``"segments"`` or ``"frames"`` (see the module docstring).
+    window, majority
+        Debouncing of ``"segments"``: frames voted over, and the share an action needs.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        The classifier and the estimator disagree on the types, or the classifier is untrained.
+    """
+
+    def __init__(
+        self,
+        classifier: TrajectoryTypeClassifier,
+        estimator: TargetEstimator,
+        recognizer,  # hrc.PlanRecognizer
+        action_label: Callable[[str, str], int],
+        *,
+        object_positions: Optional[np.ndarray] = None,
+        plan_input: str = "segments",
+        window: int = 15,
+        majority: float = 0.6,
+    ) -> None:
+        from hrc import InvalidArgumentError, UnknownNameError
+
+        if plan_input not in ("segments", "frames"):
+            raise UnknownNameError(
+                f"unknown plan_input '{plan_input}'; expected 'segments' or 'frames'"
+            )
+        if window < 1 or not (0.0 < majority <= 1.0):
+            raise InvalidArgumentError("window must be >= 1 and majority in (0, 1]")
+        self.plan_input = plan_input
+        self.window = int(window)
+        self._needed = max(1, int(np.ceil(majority * window)))
+
+        if tuple(classifier.types) != tuple(estimator.types):
+            raise InvalidArgumentError(
+                f"classifier types {classifier.types} differ from the estimator's "
+                f"{estimator.types}"
+            )
+        if not classifier.trained:
+            raise InvalidArgumentError("the classifier is not trained: fit() or load() it")
+        self.classifier = classifier
+        self.estimator = estimator
+        self.recognizer = recognizer
+        self.action_label = action_label
+        self._labels = np.array(
+            [[action_label(m, o) for o in estimator.objects] for m in estimator.types]
+        )
+        self._initial_positions = (
+            None if object_positions is None else self._check_positions(object_positions)
+        )
+        self.reset()
+
+    @classmethod
+    def desktop_task(
+        cls,
+        classifier: TrajectoryTypeClassifier,
+        *,
+        plan_beta: float = 20.0,
+        object_beta: float = 2.0,
+        cell=None,  # hrc.sim.workcell.WorkCell
+        plan_input: str = "segments",
+        window: int = 45,
+        majority: float = 0.6,
+        object_rule: str = "persist",
+    ) -> "Pipeline":
+        """The pipeline of the desktop-assembly task (§3.3.1) with the work cell's layout.
+
+        Value functions: cosine for fetching and receiving (reaches), sine for taping (the
+        book's winding), distance for screwing; see :mod:`hrc.recognition.target`. The
+        defaults (β = 2 for the objects, the "persist" object transition, a 45-frame (1.5 s at
+        30 Hz) majority window of 60 %) were chosen on simulated *training* subjects, never on
+        the evaluated ones.
+        """
+        from hrc import PlanLibrary, PlanRecognizer
+        from hrc.sim import desktop_task as task
+        from hrc.sim.workcell import default_workcell
+
+        cell = cell or default_workcell()
+        compatible: dict[str, list[str]] = {m: [] for m in task.TRAJECTORY_TYPES}
+        for a in task.HUMAN_ACTIONS.values():
+            compatible[a.trajectory_type].append(a.obj)
+        estimator = TargetEstimator(
+            task.TRAJECTORY_TYPES,
+            task.OBJECTS,
+            values={"fetching": "cosine", "screwing": "distance", "receiving": "cosine",
+                    "taping": "sine"},
+            compatible=compatible,
+            beta=object_beta,
+            rule=object_rule,
+        )
+        recognizer = PlanRecognizer(PlanLibrary(task.plan_library_dict()), beta=plan_beta)
+        return cls(classifier, estimator, recognizer, task.action_label,
+                   object_positions=cell.object_positions({}, {}), plan_input=plan_input,
+                   window=window, majority=majority)
+
+    # ---------------------------------------------------------------- state
+    def reset(self) -> None:
+        """Start a new recording: every stage forgets its state."""
+        self.classifier.reset()
+        self.estimator.reset()
+        self.recognizer.reset()
+        self.features = FeatureStream()
+        self._positions = None if self._initial_positions is None else \
+            self._initial_positions.copy()
+        self._last: Optional[Estimate] = None
+        self._t_prev: Optional[float] = None
+        self._votes: deque[int] = deque()
+        self._counts: dict[int, int] = {}
+        self._accepted: Optional[int] = None
+
+    def _check_positions(self, positions: np.ndarray) -> np.ndarray:
+        from hrc import NonFiniteError, ShapeError
+
+        p = np.asarray(positions, dtype=float)
+        n = len(self.estimator.objects)
+        if p.shape != (n, 3):
+            raise ShapeError(f"objects: expected ({n}, 3) positions, got shape {p.shape}")
+        if not np.isfinite(p).all():
+            raise NonFiniteError("objects: object positions must be finite")
+        return p.copy()
+
+    def _update_positions(
+        self, objects: Union[None, np.ndarray, Mapping[str, Sequence[float]]]
+    ) -> None:
+        from hrc import InvalidArgumentError, NonFiniteError, ShapeError, UnknownNameError
+
+        if objects is None:
+            if self._positions is None:
+                raise InvalidArgumentError(
+                    "no object positions: pass objects= to step() or object_positions= to "
+                    "the constructor"
+                )
+            return
+        if isinstance(objects, Mapping):
+            if self._positions is None:
+                raise InvalidArgumentError(
+                    "objects given by name need initial positions of every object"
+                )
+            new = self._positions.copy()
+            for name, p in objects.items():
+                if name not in self.estimator.objects:
+                    raise UnknownNameError(
+                        f"unknown object '{name}'; expected one of: "
+                        + ", ".join(self.estimator.objects)
+                    )
+                q = np.asarray(p, dtype=float)
+                if q.shape != (3,):
+                    raise ShapeError(f"objects['{name}']: expected a (3,) position, got {q.shape}")
+                if not np.isfinite(q).all():
+                    raise NonFiniteError(f"objects['{name}']: position must be finite")
+                new[self.estimator.objects.index(name)] = q
+            self._positions = new
+        else:
+            self._positions = self._check_positions(objects)
+
+    def _held(self, t: float) -> Estimate:
+        if self._last is not None:
+            return Estimate(**{**self._last.__dict__, "t": t, "valid": False})
+        nm = len(self.estimator.types)
+        post = self.recognizer.posterior
+        return Estimate(
+            t=t, valid=False, trajectory_type=None, type_probabilities=np.full(nm, 1.0 / nm),
+            obj=None, object_probabilities=self.estimator.belief.copy(), action=None,
+            plan=max(post, key=post.get), plan_probabilities=post, corrected_action=None,
+        )
+
+    def _vote(self, action: int) -> dict[str, float]:
+        """Debounce the per-frame action; update the recognizer on a newly accepted one."""
+        self._votes.append(action)
+        self._counts[action] = self._counts.get(action, 0) + 1
+        if len(self._votes) > self.window:
+            old = self._votes.popleft()
+            self._counts[old] -= 1
+        if action != self._accepted and self._counts[action] >= self._needed:
+            self._accepted = action
+            return self.recognizer.update(action)
+        return self.recognizer.posterior
+
+    # ---------------------------------------------------------------- the frame
+    def step(
+        self,
+        keypoints: np.ndarray,
+        hand: np.ndarray,
+        t: float,
+        objects: Union[None, np.ndarray, Mapping[str, Sequence[float]]] = None,
+    ) -> Estimate:
+        """Process one frame.
+
+        Parameters
+        ----------
+        keypoints
+            (21, 2) finger keypoints in the image (px); NaN for a lost hand.
+        hand
+            (3,) right-hand position in the world frame (m); NaN for a lost hand.
+        t
+            Time stamp (s), increasing.
+        objects
+            Object positions now: (n_o, 3) in the estimator's order, or a dict of the objects
+            that moved (name -> (3,)); None keeps the last ones.
+
+        Raises
+        ------
+        hrc.ShapeError
+            Keypoints not (21, 2), hand not (3,), object positions of the wrong shape.
+        hrc.UnknownNameError
+            An object name the estimator does not know.
+        hrc.NonFiniteError, hrc.InvalidArgumentError
+            Non-finite object positions; time not increasing; no object positions known.
+        """
+        kp, h = check_frame(keypoints, hand)
+        self._update_positions(objects)
+        t = float(t)
+        x = self.features.step(kp, h, t)
+        if x is None:
+            return self._held(t)
+        dt = 1.0 / 30.0 if self._t_prev is None else t - self._t_prev
+        self._t_prev = t
+        p_type = self.classifier.step(x)
+        m = int(np.argmax(p_type))
+        p_obj = self.estimator.update(m, h, self._positions, dt=dt)
+        o = int(np.argmax(p_obj))
+        action = int(self._labels[m, o])
+        if self.plan_input == "frames":
+            post = self.recognizer.update(action)
+        else:
+            post = self._vote(action)
+        plan = max(post, key=post.get)
+        est = Estimate(
+            t=t,
+            valid=True,
+            trajectory_type=self.estimator.types[m],
+            type_probabilities=p_type,
+            obj=self.estimator.objects[o],
+            object_probabilities=p_obj,
+            action=action,
+            plan=plan,
+            plan_probabilities=post,
+            corrected_action=self.recognizer.corrected_action(),
+        )
+        self._last = est
+        return est

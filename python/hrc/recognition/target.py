@@ -1,0 +1,358 @@
+"""Target-object estimation: the Bayes filter of §3.2.2.
+
+The belief over the objects o in O is updated at every frame k from the classified trajectory
+types m_{k-1}, m_k and the hand positions h_{k-1}, h_k (eq. 3.2):
+
+    P(o_k | h_1:k, m_1:k) ∝ P(m_k | m_{k-1}, o_k) · P(h_k | o_k, h_{k-1}, m_k)
+                            · Σ_{o_{k-1}} P(o_k | m_{k-1}, o_{k-1}) · P(o_{k-1} | h_1:k-1, m_1:k-1)
+
+with the Boltzmann likelihood (eq. 3.3)
+
+    P(h_k | o_k, h_{k-1}, m_k) ∝ exp(β · V(h_k, o_k; m_k)).
+
+Value functions (§3.3.4), with v = h_k - h_{k-1} the hand movement and d = o - h_{k-1} the
+displacement from the hand to the object:
+
+- ``"cosine"`` (fetching, and receiving, which is a reach to the hand-over point):
+  V = g(|v|) · cos∠(v, d) - (1 - g(|v|)) · |h_k - o| / d_ref — a moving hand heads for the
+  object, a still one is at it;
+- ``"sine"`` (winding/taping): V = g(|v|) · |sin∠(v, d)| - (1 - g(|v|)) · |h_k - o| / d_ref —
+  the hand circles the object (and is near it when it pauses);
+- ``"distance"`` (screwing): V = -|h_k - o| / d_ref — the hand stays at the part. §3.3.4 says
+  "constant distance for screwing"; read literally as a constant V, screwing would carry no
+  information on its object, which in this task leaves the CPU fan and the system fan (both
+  screwed) to the prior, so we read it as the distance the hand keeps to the object being
+  constant and small. ``"constant"`` (V = 0) is available for the literal reading.
+
+The hand positions are first smoothed by an exponential moving average with time constant
+``tau`` (Kinect joint noise of a few millimetres is comparable to the hand's movement in one
+frame at 30 Hz, so raw differences give a movement direction that is mostly noise); v and d
+use the smoothed positions. ``tau=0`` uses the raw positions.
+
+g(|v|) = min(1, |v| / (v_ref · dt)) is a speed gate: the book models V "as a function of
+distance and velocity" without a formula; with Kinect noise the direction of a still hand is
+noise, so a slow hand is judged by its distance to the object instead of its direction. The normalizer of eq. 3.3 over h_k does
+not depend on the object for the cosine and sine values (they are rotation invariant in the
+movement direction), so dropping it is exact there.
+
+Transition models (Fig. 3.4, σ = 0.01), built from which objects each type acts on
+(``compatible``):
+
+- P(m_k | m_{k-1}, o_k) ∝ 1 - σ if type m_k acts on o_k, else σ (normalized over m_k);
+- P(o_k | m_{k-1}, o_{k-1}): when m_{k-1} acts on o_{k-1} the object persists (1 - σ on the
+  diagonal, σ elsewhere); otherwise the belief moves to the objects m_{k-1} acts on (1 - σ on
+  those, σ elsewhere); rows normalized over o_k.
+
+With the book's sets (fetching: every object; screwing: the CPU fan; winding: the tape) the
+second rule gives exactly the three blocks of Fig. 3.4 (right): identity for "fetch", every
+row to the CPU fan for "screw", every row to the tape for "wind". The figure's left blocks are
+not consistent as printed (rows neither normalized nor symmetric in the fans); we use the
+compatibility rule above, which states the same prior knowledge. Both tables can be passed
+explicitly.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+VALUE_FUNCTIONS = ("cosine", "sine", "distance", "constant")
+
+
+def transition_models(
+    types: Sequence[str],
+    objects: Sequence[str],
+    compatible: Mapping[str, Sequence[str]],
+    sigma: float = 0.01,
+    rule: str = "figure",
+) -> tuple[np.ndarray, np.ndarray]:
+    """The Fig. 3.4 tables from the objects each type acts on.
+
+    ``rule="figure"`` builds the object transition by the rule of the module docstring (the
+    three blocks of Fig. 3.4, right); ``rule="persist"`` uses the figure's "fetch" block
+    (persistence: 1 - σ on the diagonal) after every type, so that a single misclassified
+    frame does not move the belief off the object it was on (the type term then does all the
+    selecting, and the belief's proportions among the objects of the true type survive).
+
+    Returns
+    -------
+    type_given_object
+        (n_m, n_o, n_m) array T[m_prev, o, m] = P(m_k = m | m_{k-1} = m_prev, o_k = o).
+    object_transition
+        (n_m, n_o, n_o) array Q[m_prev, o_prev, o] = P(o_k = o | m_{k-1} = m_prev,
+        o_{k-1} = o_prev).
+
+    Raises
+    ------
+    hrc.UnknownNameError, hrc.InvalidArgumentError
+        An unknown type or object in ``compatible``; sigma outside (0, 0.5).
+    """
+    from hrc import InvalidArgumentError, UnknownNameError
+
+    if not (0.0 < sigma < 0.5):
+        raise InvalidArgumentError(f"sigma must lie in (0, 0.5), got {sigma}")
+    if rule not in ("figure", "persist"):
+        raise UnknownNameError(f"unknown rule '{rule}'; expected 'figure' or 'persist'")
+    nm, no = len(types), len(objects)
+    c = np.zeros((nm, no), dtype=bool)
+    for m, objs in compatible.items():
+        if m not in types:
+            raise UnknownNameError(f"compatible: unknown trajectory type '{m}'")
+        for o in objs:
+            if o not in objects:
+                raise UnknownNameError(
+                    f"compatible['{m}']: unknown object '{o}'; expected one of: "
+                    + ", ".join(objects)
+                )
+            c[types.index(m), objects.index(o)] = True
+    # P(m | m_prev, o): same for every m_prev.
+    tm = np.where(c.T, 1.0 - sigma, sigma)  # (n_o, n_m)
+    tm = tm / tm.sum(axis=1, keepdims=True)
+    type_given_object = np.broadcast_to(tm, (nm, no, nm)).copy()
+    q = np.empty((nm, no, no))
+    for mp in range(nm):
+        for op in range(no):
+            if c[mp, op] or rule == "persist":
+                row = np.full(no, sigma)
+                row[op] = 1.0 - sigma
+            else:
+                row = np.where(c[mp], 1.0 - sigma, sigma)
+            q[mp, op] = row / row.sum()
+    return type_given_object, q
+
+
+class TargetEstimator:
+    """The recursive Bayes filter over target objects (eqs. 3.2-3.3).
+
+    Parameters
+    ----------
+    types
+        Trajectory type names (the classifier's output order).
+    objects
+        Object names.
+    values
+        Type -> value function name (one of ``"cosine"``, ``"sine"``, ``"distance"``,
+        ``"constant"``); every type needs one.
+    compatible
+        Type -> objects the type acts on; builds the Fig. 3.4 tables (see
+        :func:`transition_models`). Ignored where a table is given explicitly.
+    sigma
+        Transition floor σ of Fig. 3.4 (0.01).
+    rule
+        ``"figure"`` or ``"persist"``, see :func:`transition_models`.
+    beta
+        Boltzmann rationality β of eq. 3.3 (the book gives no value; default 4: a frame
+        moving straight at one object and straight away from another favours the first by
+        e^{2β} ≈ 3000, while the transition floor σ = 0.01 lets a new target win within a few
+        frames).
+    v_ref
+        Reference hand speed of the speed gate (m/s).
+    d_ref
+        Length scale of the distance value (m).
+    tau
+        Time constant of the hand-position smoothing (s); 0 for none.
+    type_given_object, object_transition
+        Optional explicit tables, shapes (n_m, n_o, n_m) and (n_m, n_o, n_o), indexed as
+        returned by :func:`transition_models`; each last axis must sum to 1.
+    prior
+        Initial belief (n_o,); uniform if None.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError, hrc.UnknownNameError, hrc.ShapeError
+        Bad parameters, unknown names, tables of the wrong shape or not normalized.
+    """
+
+    def __init__(
+        self,
+        types: Sequence[str],
+        objects: Sequence[str],
+        *,
+        values: Mapping[str, str],
+        compatible: Optional[Mapping[str, Sequence[str]]] = None,
+        sigma: float = 0.01,
+        rule: str = "figure",
+        beta: float = 4.0,
+        v_ref: float = 0.15,
+        d_ref: float = 0.1,
+        tau: float = 0.1,
+        type_given_object: Optional[np.ndarray] = None,
+        object_transition: Optional[np.ndarray] = None,
+        prior: Optional[Sequence[float]] = None,
+    ) -> None:
+        from hrc import InvalidArgumentError, ShapeError, UnknownNameError
+
+        self.types = tuple(types)
+        self.objects = tuple(objects)
+        nm, no = len(self.types), len(self.objects)
+        if nm == 0 or no == 0:
+            raise InvalidArgumentError("types and objects must not be empty")
+        if not (beta > 0 and v_ref > 0 and d_ref > 0 and tau >= 0):
+            raise InvalidArgumentError("beta, v_ref and d_ref must be positive, tau >= 0")
+        self.tau = float(tau)
+        self.beta, self.v_ref, self.d_ref, self.sigma = float(beta), float(v_ref), float(d_ref), \
+            float(sigma)
+        codes = []
+        for m in self.types:
+            if m not in values:
+                raise InvalidArgumentError(f"values: no value function for type '{m}'")
+            if values[m] not in VALUE_FUNCTIONS:
+                raise UnknownNameError(
+                    f"values['{m}']: unknown value function '{values[m]}'; expected one of: "
+                    + ", ".join(VALUE_FUNCTIONS)
+                )
+            codes.append(VALUE_FUNCTIONS.index(values[m]))
+        for m in values:
+            if m not in self.types:
+                raise UnknownNameError(f"values: unknown trajectory type '{m}'")
+        self.values = {m: values[m] for m in self.types}
+        self._codes = codes
+        t_default = q_default = None
+        if type_given_object is None or object_transition is None:
+            if compatible is None:
+                compatible = {m: self.objects for m in self.types}
+            t_default, q_default = transition_models(self.types, self.objects, compatible, sigma, rule)
+        tm = t_default if type_given_object is None else np.asarray(type_given_object, float)
+        q = q_default if object_transition is None else np.asarray(object_transition, float)
+        if tm.shape != (nm, no, nm) or q.shape != (nm, no, no):
+            raise ShapeError(
+                f"type_given_object and object_transition: expected ({nm}, {no}, {nm}) and "
+                f"({nm}, {no}, {no}), got {tm.shape} and {q.shape}"
+            )
+        for name, a in (("type_given_object", tm), ("object_transition", q)):
+            if not (np.isfinite(a).all() and (a >= 0).all() and np.allclose(a.sum(-1), 1.0)):
+                raise InvalidArgumentError(
+                    f"{name}: entries must be non-negative and each last-axis row sum to 1"
+                )
+        self.type_given_object = tm
+        self.object_transition = q
+        if prior is None:
+            self.prior = np.full(no, 1.0 / no)
+        else:
+            p = np.asarray(prior, float)
+            if p.shape != (no,) or not np.isfinite(p).all() or (p < 0).any() or p.sum() <= 0:
+                raise InvalidArgumentError(
+                    f"prior: expected {no} non-negative finite weights, not all zero"
+                )
+            self.prior = p / p.sum()
+        self.reset()
+
+    def reset(self) -> None:
+        """Return to the prior and forget the previous frame."""
+        self.belief = self.prior.copy()
+        self._m_prev: Optional[int] = None
+        self._h_prev: Optional[np.ndarray] = None  # smoothed h_{k-1}
+
+    # ---------------------------------------------------------------- pieces of eq. 3.2
+    def value(self, m: int, hand: np.ndarray, hand_prev: Optional[np.ndarray],
+              positions: np.ndarray, dt: float) -> np.ndarray:
+        """(n_o,) value V(h_k, o; m) of every object (eq. 3.3)."""
+        code = self._codes[m]
+        if code == 3:
+            return np.zeros(len(self.objects))
+        if code == 2:
+            return -np.linalg.norm(positions - hand, axis=1) / self.d_ref
+        near = -np.linalg.norm(positions - hand, axis=1) / self.d_ref
+        if hand_prev is None:
+            return near
+        v = hand - hand_prev
+        speed = float(np.sqrt(v @ v))
+        if speed == 0.0:
+            return near
+        d = positions - hand_prev
+        dn = np.sqrt(np.einsum("ij,ij->i", d, d))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cos = (d @ v) / (dn * speed)
+        cos = np.where(dn > 1e-9, cos, 0.0)
+        gate = min(1.0, speed / (self.v_ref * dt))
+        if code == 0:
+            return gate * cos + (1.0 - gate) * near
+        return gate * np.sqrt(np.clip(1.0 - cos * cos, 0.0, 1.0)) + (1.0 - gate) * near
+
+    def _type_index(self, m: Union[int, str]) -> int:
+        from hrc import UnknownNameError
+
+        if isinstance(m, str):
+            if m not in self.types:
+                raise UnknownNameError(
+                    f"unknown trajectory type '{m}'; expected one of: " + ", ".join(self.types)
+                )
+            return self.types.index(m)
+        mi = int(m)
+        if not (0 <= mi < len(self.types)):
+            raise UnknownNameError(f"trajectory type index {mi} outside [0, {len(self.types)})")
+        return mi
+
+    def update(
+        self,
+        m: Union[int, str],
+        hand: np.ndarray,
+        positions: np.ndarray,
+        *,
+        dt: float = 1.0 / 30.0,
+    ) -> np.ndarray:
+        """One step of eq. 3.2; returns the (n_o,) posterior over the objects.
+
+        Parameters
+        ----------
+        m
+            The classified trajectory type m_k (index or name).
+        hand
+            (3,) hand position h_k (m). A non-finite hand (a lost hand) holds the last
+            estimate: the belief, m_{k-1} and h_{k-1} are left as they were.
+        positions
+            (n_o, 3) interaction points of the objects now (m).
+        dt
+            Time since the previous frame (s), for the speed gate.
+
+        Raises
+        ------
+        hrc.UnknownNameError, hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
+            Unknown type; positions of the wrong shape or not finite; dt not positive.
+        """
+        from hrc import InvalidArgumentError, NonFiniteError, ShapeError
+
+        mi = self._type_index(m)
+        pos = np.asarray(positions, dtype=float)
+        if pos.shape != (len(self.objects), 3):
+            raise ShapeError(
+                f"positions: expected ({len(self.objects)}, 3) object positions, got {pos.shape}"
+            )
+        if not np.isfinite(pos).all():
+            raise NonFiniteError("positions: object positions must be finite")
+        if not dt > 0:
+            raise InvalidArgumentError(f"dt must be positive, got {dt}")
+        h = np.asarray(hand, dtype=float)
+        if h.shape != (3,):
+            raise ShapeError(f"hand: expected a (3,) position, got shape {h.shape}")
+        if not np.isfinite(h).all():
+            return self.belief.copy()
+        if self._h_prev is not None and self.tau > 0:
+            alpha = 1.0 - np.exp(-dt / self.tau)
+            h = self._h_prev + alpha * (h - self._h_prev)
+        if self._m_prev is None:
+            predicted = self.belief
+            # First frame: no m_{k-1}; P(m_k | o_k) is the same for every m_{k-1} by default,
+            # take it from row m_k's own block.
+            type_term = self.type_given_object[mi, :, mi]
+        else:
+            predicted = self.belief @ self.object_transition[self._m_prev]
+            type_term = self.type_given_object[self._m_prev, :, mi]
+        v = self.value(mi, h, self._h_prev, pos, dt)
+        like = np.exp(self.beta * (v - v.max()))
+        post = type_term * like * predicted
+        s = post.sum()
+        if not (s > 0 and np.isfinite(s)):
+            post = type_term * predicted  # the motion term underflowed: keep the rest
+            s = post.sum()
+        if s > 0 and np.isfinite(s):
+            self.belief = post / s
+        self._m_prev = mi
+        self._h_prev = h.copy()
+        return self.belief.copy()
+
+    @property
+    def best(self) -> int:
+        """Index of the most probable object."""
+        return int(np.argmax(self.belief))
