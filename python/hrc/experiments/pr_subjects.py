@@ -1,0 +1,233 @@
+"""Table 3.2 again: trajectory-type and plan-recognition accuracy over simulated subjects.
+
+The whole front end of Fig. 3.1 runs frame by frame (:class:`hrc.recognition.Pipeline`) on
+eight simulated subjects (:mod:`hrc.sim.human`) doing the six plans once each (six trials per
+subject, as Table 3.2). The LSTM is trained beforehand on *other* simulated subjects (the
+"Motion Model" database of Fig. 1.2), so every evaluated subject is new to it.
+
+Accuracies are per frame, as §3.3.3 defines them: a trajectory type (or object) is correct
+when it equals the one of the action the subject is doing; a plan estimate is correct when it
+is one of the plans consistent with the actions done so far. Frames where the hand is lost
+hold the previous estimate and count like any other.
+
+Called by :mod:`hrc.experiments.plan_recognition` through :func:`table_3_2`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from hrc.experiments.framework import Context, markdown_table, verdict
+
+#: Table 3.2 of the dissertation (fractions): (TT mean, TT std, PR mean, PR std) per subject.
+PAPER_TABLE_3_2 = [
+    (0.853, 0.013, 0.976, 0.003),
+    (0.696, 0.150, 0.985, 0.005),
+    (0.814, 0.011, 0.974, 0.012),
+    (0.879, 0.070, 0.976, 0.011),
+    (0.794, 0.065, 0.964, 0.018),
+    (0.807, 0.120, 0.979, 0.001),
+    (0.848, 0.095, 0.976, 0.006),
+    (0.858, 0.088, 0.905, 0.003),
+]
+PAPER_PEARSON = -0.11
+TT_RANGE = (0.696, 0.879)
+PR_GOAL = 0.95
+
+
+def _features(trial):
+    from hrc.recognition import sequence_features
+
+    f, valid = sequence_features(trial.keypoints, trial.hand, trial.t)
+    return f, trial.type_index[valid]
+
+
+def _run_trial(pipe, trial) -> dict[str, float]:
+    """Run the pipeline over one trial; per-frame accuracies."""
+    from hrc.sim.desktop_task import HUMAN_ACTIONS, consistent_plans
+
+    pipe.reset()
+    tt = pr = ob = ca = 0
+    n = len(trial)
+    types, objects = trial.type_index, trial.object_index
+    true_label = np.array([HUMAN_ACTIONS[a].label for a in trial.actions])[trial.step]
+    consistent = [consistent_plans(trial.actions[: i + 1]) for i in range(len(trial.actions))]
+    est_types = pipe.estimator.types
+    est_objects = pipe.estimator.objects
+    for k in range(n):
+        e = pipe.step(trial.keypoints[k], trial.hand[k], trial.t[k], trial.objects[k])
+        if e.trajectory_type is not None:
+            tt += est_types.index(e.trajectory_type) == types[k]
+            ob += est_objects.index(e.obj) == objects[k]
+            ca += e.corrected_action == true_label[k]
+        pr += e.plan in consistent[trial.step[k]]
+    return {"tt_accuracy": tt / n, "pr_accuracy": pr / n, "object_accuracy": ob / n,
+            "corrected_action_accuracy": ca / n, "frames": n}
+
+
+def _pearson(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Pearson r and its two-sided p-value (scipy when available, else NaN p)."""
+    if np.std(x) == 0 or np.std(y) == 0:
+        return float("nan"), float("nan")
+    try:
+        from scipy import stats
+
+        r, p = stats.pearsonr(x, y)
+        return float(r), float(p)
+    except ImportError:
+        return float(np.corrcoef(x, y)[0, 1]), float("nan")
+
+
+def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any], str]:
+    """Rerun Table 3.2 on simulated subjects.
+
+    Returns
+    -------
+    paper, measured, config, report_markdown
+        ``measured`` holds ``subjects`` (list of {"tt_accuracy", "pr_accuracy",
+        "object_accuracy", ...} fractions, means over each subject's six trials) and
+        ``pearson`` (subject-level Pearson r between TT and PR accuracy).
+    """
+    from hrc._extras import require
+
+    torch = require("torch")
+    from hrc.recognition import Pipeline, TrajectoryTypeClassifier
+    from hrc.sim.desktop_task import TRAJECTORY_TYPES, plans
+    from hrc.sim.human import sample_subject, simulate_trial
+
+    torch.set_num_threads(1)
+    quick = ctx.quick
+    n_train_subjects = 4 if quick else 12
+    epochs = 8 if quick else 15
+    n_subjects, fps = 8, 30.0
+    plan_names = list(plans())
+    start = time.perf_counter()
+
+    # ---- training data: other simulated subjects, each doing every plan once
+    rng_train = ctx.rng(301)
+    xs, ys = [], []
+    for i in range(n_train_subjects):
+        subject = sample_subject(rng_train, f"train{i}")
+        for p in plan_names:
+            f, y = _features(simulate_trial(p, subject, rng_train, fps=fps))
+            xs.append(f)
+            ys.append(y)
+    clf = TrajectoryTypeClassifier(TRAJECTORY_TYPES, seed=ctx.seed)
+    history = clf.fit(xs, ys, epochs=epochs, batch_size=10, lr=0.01)
+    train_seconds = time.perf_counter() - start
+
+    # ---- evaluation: eight new subjects x six trials
+    pipe = Pipeline.desktop_task(clf)
+    rng_test = ctx.rng(302)
+    per_subject, per_trial = [], []
+    for s in range(n_subjects):
+        subject = sample_subject(rng_test, f"subject{s + 1}")
+        trials = []
+        for p in rng_test.permutation(plan_names):
+            r = _run_trial(pipe, simulate_trial(str(p), subject, rng_test, fps=fps))
+            r["plan"] = str(p)
+            trials.append(r)
+        per_trial.append(trials)
+        keys = ("tt_accuracy", "pr_accuracy", "object_accuracy", "corrected_action_accuracy")
+        row: dict[str, Any] = {k: float(np.mean([t[k] for t in trials])) for k in keys}
+        row.update({k.replace("accuracy", "std"): float(np.std([t[k] for t in trials]))
+                    for k in keys[:3]})
+        row["distraction"] = subject.distraction
+        per_subject.append(row)
+        ctx.progress(0.5 * (s + 1) / n_subjects)
+    eval_seconds = time.perf_counter() - start - train_seconds
+    frames = sum(t["frames"] for trials in per_trial for t in trials)
+
+    tt = np.array([r["tt_accuracy"] for r in per_subject])
+    pr = np.array([r["pr_accuracy"] for r in per_subject])
+    ob = np.array([r["object_accuracy"] for r in per_subject])
+    r_subj, p_subj = _pearson(tt, pr)
+    tt_trials = np.array([t["tt_accuracy"] for trials in per_trial for t in trials])
+    pr_trials = np.array([t["pr_accuracy"] for trials in per_trial for t in trials])
+    r_trial, p_trial = _pearson(tt_trials, pr_trials)
+
+    paper = {
+        "subjects": [{"tt_accuracy": a, "tt_std": b, "pr_accuracy": c, "pr_std": d}
+                     for a, b, c, d in PAPER_TABLE_3_2],
+        "pearson": PAPER_PEARSON,
+        "tt_range": list(TT_RANGE),
+        "pr_range": [0.905, 0.985],
+    }
+    measured = {
+        "subjects": per_subject,
+        "pearson": r_subj,
+        "pearson_p": p_subj,
+        "pearson_trials": r_trial,
+        "pearson_trials_p": p_trial,
+        "object_accuracy": float(ob.mean()),
+        "tt_accuracy_mean": float(tt.mean()),
+        "pr_accuracy_mean": float(pr.mean()),
+        "lstm_training_loss": history,
+        "frames_evaluated": frames,
+        "seconds_training": round(train_seconds, 2),
+        "seconds_pipeline": round(eval_seconds, 2),
+        "pipeline_us_per_frame": 1e6 * eval_seconds / max(frames, 1),
+    }
+    config = {
+        "subjects": n_subjects,
+        "trials_per_subject": len(plan_names),
+        "fps": fps,
+        "training_subjects": n_train_subjects,
+        "training_sequences": len(xs),
+        "lstm": {"hidden": clf.hidden, "input": clf.input_size, "epochs": epochs,
+                 "batch_size": 10, "lr": 0.01, "solver": "adam"},
+        "quick_note": ("quick mode trains on 4 subjects x 6 trials for 8 epochs (the book: "
+                       "15 epochs); the full run uses 12 subjects x 6 trials, 15 epochs")
+        if quick else "full run: 12 training subjects x 6 trials, 15 epochs",
+        "target_estimator": {"beta": pipe.estimator.beta, "sigma": pipe.estimator.sigma,
+                             "values": pipe.estimator.values, "rule": "persist",
+                             "v_ref": pipe.estimator.v_ref, "d_ref": pipe.estimator.d_ref,
+                             "tau": pipe.estimator.tau},
+        "plan_recognizer": {"beta": pipe.recognizer.beta, "input": pipe.plan_input,
+                            "window": pipe.window, "majority": 0.6},
+        "subject_population": "hrc.sim.human.sample_subject (distraction 0.2-1.0 "
+                              "episodes per action)",
+    }
+
+    tt_ok = all(TT_RANGE[0] <= v <= TT_RANGE[1] for v in tt)
+    pr_ok = all(v >= PR_GOAL for v in pr)
+    rows = []
+    for i, r in enumerate(per_subject):
+        pa = PAPER_TABLE_3_2[i]
+        rows.append([
+            f"Subject {i + 1} (6 trials)",
+            f"{100 * pa[0]:.1f} ± {100 * pa[1]:.1f}",
+            f"{100 * r['tt_accuracy']:.1f} ± {100 * r['tt_std']:.1f}",
+            f"{100 * pa[2]:.1f} ± {100 * pa[3]:.1f}",
+            f"{100 * r['pr_accuracy']:.1f} ± {100 * r['pr_std']:.1f}",
+            f"{100 * r['object_accuracy']:.1f}",
+        ])
+    report = "\n\n".join([
+        "## Table 3.2 on simulated subjects",
+        "Eight simulated subjects (hrc.sim.human) × six trials (each plan once), the whole "
+        "front end run frame by frame at 30 Hz: keypoints → LSTM trajectory type → Bayes "
+        "target object → action → OE-DTW plan. The LSTM was trained on "
+        f"{n_train_subjects} *other* simulated subjects × 6 trials for {epochs} epochs"
+        + (" (quick mode; the book trains 15)." if quick else "."),
+        markdown_table(
+            ["Subject", "TT paper (%)", "TT ours (%)", "PR paper (%)", "PR ours (%)",
+             "object ours (%)"],
+            rows,
+        ),
+        f"Pearson correlation between TT and PR accuracy over the subjects: paper "
+        f"{PAPER_PEARSON:+.2f}, ours {r_subj:+.2f} (p = {p_subj:.2g}); over the 48 trials "
+        f"{r_trial:+.2f} (p = {p_trial:.2g}). Object-estimation accuracy {100 * ob.mean():.1f} %.",
+        verdict(tt_ok, f"trajectory-type accuracy of every subject within the paper's range "
+                       f"{100 * TT_RANGE[0]:.1f}-{100 * TT_RANGE[1]:.1f} % (ours "
+                       f"{100 * tt.min():.1f}-{100 * tt.max():.1f} %)"),
+        verdict(pr_ok, f"plan-recognition accuracy ≥ {100 * PR_GOAL:.0f} % for every subject "
+                       f"(ours {100 * pr.min():.1f}-{100 * pr.max():.1f} %, paper 90.5-98.5 %)"),
+        "The trajectory-type errors come mostly from the random and transition movements the "
+        "simulated subjects make (the §3.3.5 footnote); the plan estimate lags each subtask "
+        "change by the 1.5 s debouncing window and is misled when a spurious action (a "
+        "detour classified as fetching, a misjudged fan or tool) outlasts the window.",
+    ])
+    return paper, measured, config, report
