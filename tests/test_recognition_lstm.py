@@ -1,0 +1,100 @@
+"""Trajectory-type LSTM (§3.2.1): causal step = batch output, save/load, learning, bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import hrc
+
+torch = pytest.importorskip("torch")
+torch.set_num_threads(1)
+
+from hrc.recognition import TrajectoryTypeClassifier  # noqa: E402
+
+
+def _toy(n_seq=6, t=60, seed=0):
+    """Sequences whose type follows features 0 and 44 (a learnable per-frame rule)."""
+    rng = np.random.default_rng(seed)
+    xs, ys = [], []
+    for _ in range(n_seq):
+        x = rng.normal(size=(t, 45))
+        y = np.where(x[:, 44] > 0.5, 2, (x[:, 0] > 0).astype(np.int64))
+        xs.append(x)
+        ys.append(y)
+    return xs, ys
+
+
+@pytest.fixture(scope="module")
+def trained():
+    xs, ys = _toy()
+    clf = TrajectoryTypeClassifier(["a", "b", "c"], seed=1)
+    clf.fit(xs, ys, epochs=2)
+    return clf, xs
+
+
+def test_step_equals_batch(trained):
+    clf, xs = trained
+    x = xs[0]
+    batch = clf.predict_proba(x)  # torch nn.LSTM
+    clf.reset()
+    online = np.array([clf.step(v) for v in x])  # numpy cell, one frame at a time
+    np.testing.assert_allclose(online, batch, atol=1e-10)
+    np.testing.assert_allclose(online.sum(axis=1), 1.0, atol=1e-12)
+    # Causal: the output at frame k does not depend on later frames.
+    np.testing.assert_allclose(clf.predict_proba(x[:20]), batch[:20], atol=1e-12)
+
+
+def test_save_load_round_trip(trained, tmp_path):
+    clf, xs = trained
+    path = clf.save(tmp_path / "clf")
+    back = TrajectoryTypeClassifier.load(path)
+    assert back.types == clf.types
+    np.testing.assert_array_equal(back.predict_proba(xs[1]), clf.predict_proba(xs[1]))
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, x=np.zeros(3))
+    with pytest.raises(hrc.FileReadError):
+        TrajectoryTypeClassifier.load(bad)
+    with pytest.raises(hrc.FileReadError):
+        TrajectoryTypeClassifier.load(tmp_path / "missing.npz")
+
+
+def test_it_learns():
+    xs, ys = _toy(n_seq=20, t=80, seed=3)
+    clf = TrajectoryTypeClassifier(["a", "b", "c"], seed=0)
+    hist = clf.fit(xs, ys, epochs=6)
+    assert hist[-1] < hist[0]
+    xt, yt = _toy(n_seq=4, t=80, seed=9)
+    acc = np.mean([np.mean(clf.predict(x) == y) for x, y in zip(xt, yt)])
+    chance = max(np.mean(np.concatenate(yt) == k) for k in range(3))
+    assert acc > chance + 0.1
+
+
+def test_bad_input(trained):
+    clf, xs = trained
+    with pytest.raises(hrc.ShapeError):
+        clf.step(np.zeros(44))
+    with pytest.raises(hrc.NonFiniteError):
+        clf.step(np.full(45, np.nan))
+    with pytest.raises(hrc.ShapeError):
+        clf.predict(np.zeros((5, 40)))
+    with pytest.raises(hrc.EmptyInputError):
+        clf.predict(np.zeros((0, 45)))
+    with pytest.raises(hrc.InvalidArgumentError):
+        TrajectoryTypeClassifier(["a", "b"]).step(np.zeros(45))
+    with pytest.raises(hrc.InvalidArgumentError):
+        TrajectoryTypeClassifier(["a", "b"]).fit([np.zeros((3, 45))], [np.array([0, 1, 2])],
+                                                 epochs=1)
+    with pytest.raises(hrc.ShapeError):
+        TrajectoryTypeClassifier(["a", "b"]).fit([np.zeros((3, 45))], [np.array([0, 1])])
+    with pytest.raises(hrc.InvalidArgumentError):
+        TrajectoryTypeClassifier(["a", "a"])
+
+
+def test_import_hrc_does_not_import_torch():
+    code = ("import sys, hrc, hrc.recognition; "
+            "assert 'torch' not in sys.modules, 'torch imported'")
+    subprocess.run([sys.executable, "-c", code], check=True)

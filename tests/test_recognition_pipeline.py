@@ -1,0 +1,122 @@
+"""The per-frame pipeline (Fig. 3.1): features, estimates, lost hand, bad frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hrc
+
+torch = pytest.importorskip("torch")
+torch.set_num_threads(1)
+
+from hrc.recognition import FeatureStream, Pipeline, TrajectoryTypeClassifier, sequence_features  # noqa: E402,E501
+from hrc.sim.desktop_task import OBJECTS, TRAJECTORY_TYPES, plans  # noqa: E402
+from hrc.sim.human import Subject, simulate_trial  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def setup():
+    rng = np.random.default_rng(0)
+    subject = Subject("t")
+    names = list(plans())
+    trials = [simulate_trial(p, subject, rng) for p in names[:3]]
+    xs, ys = [], []
+    for tr in trials:
+        f, v = sequence_features(tr.keypoints, tr.hand, tr.t)
+        xs.append(f)
+        ys.append(tr.type_index[v])
+    clf = TrajectoryTypeClassifier(TRAJECTORY_TYPES, seed=0)
+    clf.fit(xs, ys, epochs=1)
+    return clf, trials
+
+
+def test_stream_features_equal_batch(setup):
+    _, trials = setup
+    tr = trials[0]
+    kp = tr.keypoints.copy()
+    kp[5] = np.nan  # a lost hand in the middle
+    batch, valid = sequence_features(kp, tr.hand, tr.t)
+    fs = FeatureStream()
+    online = [fs.step(kp[k], tr.hand[k], tr.t[k]) for k in range(len(tr))]
+    assert [x is not None for x in online] == list(valid)
+    np.testing.assert_allclose(np.array([x for x in online if x is not None]), batch)
+
+
+def test_pipeline_estimates_are_distributions(setup):
+    clf, trials = setup
+    pipe = Pipeline.desktop_task(clf)
+    tr = trials[1]
+    n_valid = 0
+    for k in range(200):
+        e = pipe.step(tr.keypoints[k], tr.hand[k], tr.t[k], tr.objects[k])
+        assert abs(e.type_probabilities.sum() - 1) < 1e-9
+        assert abs(e.object_probabilities.sum() - 1) < 1e-9
+        assert abs(sum(e.plan_probabilities.values()) - 1) < 1e-9
+        assert e.plan in plans()
+        if e.valid:
+            n_valid += 1
+            assert e.trajectory_type in TRAJECTORY_TYPES and e.obj in OBJECTS
+            assert e.action == hrc.sim.desktop_task.action_label(e.trajectory_type, e.obj)
+    assert n_valid > 150
+
+
+def test_pipeline_agrees_with_the_stages_run_by_hand(setup):
+    """Oracle: the classifier's batch output and a separate filter, run on the same frames."""
+    clf, trials = setup
+    pipe = Pipeline.desktop_task(clf, plan_input="frames")
+    tr = trials[2]
+    feats, valid = sequence_features(tr.keypoints, tr.hand, tr.t)
+    p_batch = clf.predict_proba(feats)
+    rec = hrc.PlanRecognizer(hrc.PlanLibrary(hrc.sim.desktop_task.plan_library_dict()),
+                             beta=pipe.recognizer.beta)
+    est = Pipeline.desktop_task(clf).estimator
+    j = 0
+    t_prev = None
+    for k in range(150):
+        e = pipe.step(tr.keypoints[k], tr.hand[k], tr.t[k], tr.objects[k])
+        if not valid[k]:
+            assert not e.valid
+            continue
+        np.testing.assert_allclose(e.type_probabilities, p_batch[j], atol=1e-9)
+        m = int(np.argmax(p_batch[j]))
+        dt = 1 / 30 if t_prev is None else tr.t[k] - t_prev
+        t_prev = tr.t[k]
+        b = est.update(m, tr.hand[k], tr.objects[k], dt=dt)
+        np.testing.assert_allclose(e.object_probabilities, b, atol=1e-12)
+        label = hrc.sim.desktop_task.action_label(TRAJECTORY_TYPES[m], OBJECTS[int(np.argmax(b))])
+        post = rec.update(label)
+        assert e.plan_probabilities == pytest.approx(post)
+        assert e.corrected_action == rec.corrected_action()
+        j += 1
+
+
+def test_lost_hand_and_bad_frames(setup):
+    clf, trials = setup
+    tr = trials[0]
+    pipe = Pipeline.desktop_task(clf)
+    first = pipe.step(np.full((21, 2), np.nan), np.full(3, np.nan), 0.0)
+    assert not first.valid and first.trajectory_type is None
+    e1 = pipe.step(tr.keypoints[0], tr.hand[0], 0.1)
+    lost = pipe.step(np.full((21, 2), np.nan), tr.hand[1], 0.2)
+    assert not lost.valid and lost.trajectory_type == e1.trajectory_type
+    assert lost.plan == e1.plan and lost.t == 0.2
+    assert pipe.recognizer.steps <= 1
+    with pytest.raises(hrc.ShapeError):
+        pipe.step(np.zeros((20, 2)), tr.hand[2], 0.3)
+    with pytest.raises(hrc.ShapeError):
+        pipe.step(tr.keypoints[2], np.zeros(2), 0.3)
+    with pytest.raises(hrc.UnknownNameError):
+        pipe.step(tr.keypoints[2], tr.hand[2], 0.3, objects={"hammer": [0, 0, 0]})
+    with pytest.raises(hrc.ShapeError):
+        pipe.step(tr.keypoints[2], tr.hand[2], 0.3, objects=np.zeros((3, 3)))
+    with pytest.raises(hrc.InvalidArgumentError):
+        pipe.step(tr.keypoints[2], tr.hand[2], 0.05)  # time going backwards
+    # The pipeline survives all of that and carries on.
+    e = pipe.step(tr.keypoints[2], tr.hand[2], 0.3, objects={"scissors": [0.5, 0.3, 0.2]})
+    assert e.valid
+    with pytest.raises(hrc.UnknownNameError):
+        Pipeline.desktop_task(clf, plan_input="sometimes")
+    with pytest.raises(hrc.InvalidArgumentError):
+        Pipeline(TrajectoryTypeClassifier(TRAJECTORY_TYPES), pipe.estimator, pipe.recognizer,
+                 hrc.sim.desktop_task.action_label)
