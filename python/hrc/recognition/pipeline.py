@@ -154,6 +154,7 @@ class Pipeline:
         window: int = 45,
         majority: float = 0.6,
         object_rule: str = "persist",
+        step_pattern: str = "symmetric2",
     ) -> "Pipeline":
         """The pipeline of the desktop-assembly task (§3.3.1) with the work cell's layout.
 
@@ -180,7 +181,8 @@ class Pipeline:
             beta=object_beta,
             rule=object_rule,
         )
-        recognizer = PlanRecognizer(PlanLibrary(task.plan_library_dict()), beta=plan_beta)
+        recognizer = PlanRecognizer(PlanLibrary(task.plan_library_dict()), beta=plan_beta,
+                                    step_pattern=step_pattern)
         return cls(classifier, estimator, recognizer, task.action_label,
                    object_positions=cell.object_positions({}, {}), plan_input=plan_input,
                    window=window, majority=majority)

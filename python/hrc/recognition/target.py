@@ -14,10 +14,10 @@ Value functions (§3.3.4), with v = h_k - h_{k-1} the hand movement and d = o - 
 displacement from the hand to the object:
 
 - ``"cosine"`` (fetching, and receiving, which is a reach to the hand-over point):
-  V = g(|v|) · cos∠(v, d) - (1 - g(|v|)) · |h_k - o| / d_ref — a moving hand heads for the
-  object, a still one is at it;
-- ``"sine"`` (winding/taping): V = g(|v|) · |sin∠(v, d)| - (1 - g(|v|)) · |h_k - o| / d_ref —
-  the hand circles the object (and is near it when it pauses);
+  V = g(|v|) · cos∠(v, d) - (1 - g(|v|)) · min(|h_k - o|, d_cap) / d_ref — a moving hand
+  heads for the object, a still one is at it;
+- ``"sine"`` (winding/taping): V = g(|v|) · |sin∠(v, d)| - (1 - g(|v|)) · min(|h_k - o|,
+  d_cap) / d_ref — the hand circles the object (and is near it when it pauses);
 - ``"distance"`` (screwing): V = -|h_k - o| / d_ref — the hand stays at the part. §3.3.4 says
   "constant distance for screwing"; read literally as a constant V, screwing would carry no
   information on its object, which in this task leaves the CPU fan and the system fan (both
@@ -150,6 +150,8 @@ class TargetEstimator:
         Reference hand speed of the speed gate (m/s).
     d_ref
         Length scale of the distance value (m).
+    d_cap
+        Distance beyond which a slow hand's proximity carries no information (m).
     tau
         Time constant of the hand-position smoothing (s); 0 for none.
     type_given_object, object_transition
@@ -176,6 +178,7 @@ class TargetEstimator:
         beta: float = 4.0,
         v_ref: float = 0.15,
         d_ref: float = 0.1,
+        d_cap: float = 0.2,
         tau: float = 0.1,
         type_given_object: Optional[np.ndarray] = None,
         object_transition: Optional[np.ndarray] = None,
@@ -191,6 +194,9 @@ class TargetEstimator:
         if not (beta > 0 and v_ref > 0 and d_ref > 0 and tau >= 0):
             raise InvalidArgumentError("beta, v_ref and d_ref must be positive, tau >= 0")
         self.tau = float(tau)
+        if not d_cap > 0:
+            raise InvalidArgumentError("d_cap must be positive")
+        self.d_cap = float(d_cap)
         self.beta, self.v_ref, self.d_ref, self.sigma = float(beta), float(v_ref), float(d_ref), \
             float(sigma)
         codes = []
@@ -253,7 +259,9 @@ class TargetEstimator:
             return np.zeros(len(self.objects))
         if code == 2:
             return -np.linalg.norm(positions - hand, axis=1) / self.d_ref
-        near = -np.linalg.norm(positions - hand, axis=1) / self.d_ref
+        # A slow hand is judged by proximity, capped at d_cap: a hand resting far from every
+        # object (e.g. at the start of a trial) says nothing about which one comes next.
+        near = -np.minimum(np.linalg.norm(positions - hand, axis=1), self.d_cap) / self.d_ref
         if hand_prev is None:
             return near
         v = hand - hand_prev

@@ -157,14 +157,15 @@ def default_workcell() -> WorkCell:
     """The work cell used by the simulated subjects (a table 1 m deep, 1.2 m wide)."""
     cables = np.array([0.30, 0.14, 0.12])
     pickup = {
-        "cpu_fan": np.array([0.22, -0.42, 0.03]),
-        "system_fan": np.array([0.42, -0.38, 0.03]),
+        "cpu_fan": np.array([0.14, -0.46, 0.03]),
+        "system_fan": np.array([0.50, -0.32, 0.03]),
         "cables": cables,
         # The tape's loose end hangs on the cable bundle, a hand's width from the bundle's centre.
         "tape": cables + np.array([0.0, 0.13, 0.0]),
-        "screwdriver_a": np.array([0.78, 0.30, 0.02]),
-        "screwdriver_b": np.array([0.78, 0.40, 0.02]),
-        "scissors": np.array([0.78, 0.50, 0.02]),
+        # The tool area lies by the robot, away from the hand-over point on the person's left.
+        "screwdriver_a": np.array([0.85, -0.05, 0.02]),
+        "screwdriver_b": np.array([0.85, -0.15, 0.02]),
+        "scissors": np.array([0.85, -0.25, 0.02]),
     }
     work = dict(pickup)
     work["cpu_fan"] = np.array([0.30, -0.08, 0.16])
@@ -176,7 +177,7 @@ def default_workcell() -> WorkCell:
     return WorkCell(
         pickup=pickup,
         work=work,
-        handover=np.array([0.52, 0.32, 0.28]),
+        handover=np.array([0.48, 0.34, 0.28]),
         rest=np.array([0.05, -0.18, 0.10]),
         cable_axis=np.array([1.0, 0.0, 0.0]),
     )
