@@ -187,7 +187,9 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
                              "v_ref": pipe.estimator.v_ref, "d_ref": pipe.estimator.d_ref,
                              "tau": pipe.estimator.tau},
         "plan_recognizer": {"beta": pipe.recognizer.beta, "input": pipe.plan_input,
-                            "window": pipe.window, "majority": 0.6},
+                            "window": pipe.window, "majority": 0.6,
+                            "lookahead_window": pipe.lookahead_window,
+                            "lookahead_majority": 0.7, "step_pattern": "symmetric2"},
         "subject_population": "hrc.sim.human.sample_subject (distraction 0.2-1.0 "
                               "episodes per action)",
     }
@@ -226,8 +228,10 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         verdict(pr_ok, f"plan-recognition accuracy ≥ {100 * PR_GOAL:.0f} % for every subject "
                        f"(ours {100 * pr.min():.1f}-{100 * pr.max():.1f} %, paper 90.5-98.5 %)"),
         "The trajectory-type errors come mostly from the random and transition movements the "
-        "simulated subjects make (the §3.3.5 footnote); the plan estimate lags each subtask "
-        "change by the 1.5 s debouncing window and is misled when a spurious action (a "
-        "detour classified as fetching, a misjudged fan or tool) outlasts the window.",
+        "simulated subjects make (the §3.3.5 footnote). The plan estimate is wrong mainly (a) "
+        "in the first fraction of a second of a trial and of each new subtask, before the "
+        "new action wins the 0.2 s lookahead vote, and (b) when a spurious action (a detour "
+        "to a random place classified as fetching, a misjudged fan or tool) outlasts the 2 s "
+        "debouncing window and enters the committed action sequence.",
     ])
     return paper, measured, config, report

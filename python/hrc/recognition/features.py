@@ -11,9 +11,12 @@ the gap. :func:`sequence_features` and :class:`FeatureStream` agree exactly on t
 
 from __future__ import annotations
 
+import math
 from typing import Optional
 
 import numpy as np
+
+from hrc._core import InvalidArgumentError, ShapeError
 
 N_KEYPOINTS = 21
 FEATURE_SIZE = 2 * N_KEYPOINTS + 3
@@ -27,7 +30,6 @@ def check_frame(keypoints: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np
     hrc.ShapeError
         Keypoints not 21 x 2 (or 42 values), hand not 3 values.
     """
-    from hrc import ShapeError
 
     kp = np.asarray(keypoints, dtype=float)
     if kp.shape == (2 * N_KEYPOINTS,):
@@ -69,7 +71,6 @@ def sequence_features(
     hrc.ShapeError, hrc.InvalidArgumentError
         Mismatched shapes; time stamps not increasing.
     """
-    from hrc import InvalidArgumentError, ShapeError
 
     kp = np.asarray(keypoints, dtype=float)
     h = np.asarray(hand, dtype=float)
@@ -113,11 +114,10 @@ class FeatureStream:
         hrc.InvalidArgumentError
             A time stamp not after the previous valid frame's.
         """
-        from hrc import InvalidArgumentError
 
         kp, h = check_frame(keypoints, hand)
         t = float(t)
-        if not (np.isfinite(kp).all() and np.isfinite(h).all() and np.isfinite(t)):
+        if not (np.isfinite(kp).all() and np.isfinite(h).all() and math.isfinite(t)):
             return None
         x = np.empty(FEATURE_SIZE)
         flat = kp.reshape(-1)

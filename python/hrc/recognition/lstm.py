@@ -24,12 +24,18 @@ from typing import Optional, Sequence, Union
 
 import numpy as np
 
+from hrc._core import (
+    EmptyInputError,
+    FileReadError,
+    InvalidArgumentError,
+    NonFiniteError,
+    ShapeError,
+)
+
 from hrc.recognition.features import FEATURE_SIZE
 
 
 def _check_sequence(x: np.ndarray, name: str, width: int) -> np.ndarray:
-    from hrc import EmptyInputError, NonFiniteError, ShapeError
-
     a = np.asarray(x, dtype=float)
     if a.ndim != 2 or a.shape[1] != width:
         raise ShapeError(f"{name}: expected a (T, {width}) feature sequence, got shape {a.shape}")
@@ -67,8 +73,6 @@ class TrajectoryTypeClassifier:
         input_size: int = FEATURE_SIZE,
         seed: int = 0,
     ) -> None:
-        from hrc import InvalidArgumentError
-
         types = tuple(str(t) for t in types)
         if len(types) < 2 or len(set(types)) != len(types):
             raise InvalidArgumentError(
@@ -83,6 +87,7 @@ class TrajectoryTypeClassifier:
         self.mean = np.zeros(self.input_size)
         self.std = np.ones(self.input_size)
         self._weights: Optional[dict[str, np.ndarray]] = None
+        self._folded: Optional[tuple[np.ndarray, np.ndarray]] = None
         self.history: list[float] = []
         self.reset()
 
@@ -101,8 +106,6 @@ class TrajectoryTypeClassifier:
         self._c = np.zeros(self.hidden)
 
     def _require_trained(self) -> dict[str, np.ndarray]:
-        from hrc import InvalidArgumentError
-
         if self._weights is None:
             raise InvalidArgumentError(
                 "the classifier has no weights: call fit() or load() first"
@@ -168,7 +171,6 @@ class TrajectoryTypeClassifier:
             Mismatched lengths, no sequences, non-finite features, labels out of range, or a
             non-positive epochs/batch_size/lr.
         """
-        from hrc import EmptyInputError, InvalidArgumentError, ShapeError
 
         if len(sequences) == 0:
             raise EmptyInputError("fit: no training sequences")
@@ -199,6 +201,7 @@ class TrajectoryTypeClassifier:
         self.std = np.where(std > 1e-9, std, 1.0)
 
         self._weights = None
+        self._folded = None
         torch, net = self._module()
         opt = torch.optim.Adam(net.parameters(), lr=lr)
         loss_fn = torch.nn.CrossEntropyLoss(reduction="sum")
@@ -271,7 +274,6 @@ class TrajectoryTypeClassifier:
             A feature not of size 45, non-finite, or an untrained classifier. A rejected
             frame leaves the state unchanged.
         """
-        from hrc import NonFiniteError, ShapeError
 
         w = self._require_trained()
         v = np.asarray(x, dtype=float)
@@ -279,14 +281,16 @@ class TrajectoryTypeClassifier:
             raise ShapeError(f"x: expected a ({self.input_size},) feature, got shape {v.shape}")
         if not np.isfinite(v).all():
             raise NonFiniteError("x: the feature must be finite (a lost hand gives no feature)")
-        z = w["w_ih"] @ ((v - self.mean) / self.std) + w["w_hh"] @ self._h + w["b"]
+        fw = self._folded
+        if fw is None:  # fold the input standardization into the input weights once
+            w_in = w["w_ih"] / self.std
+            fw = self._folded = (w_in, w["b"] - w_in @ self.mean)
+        z = fw[0] @ v + w["w_hh"] @ self._h + fw[1]
         n = self.hidden
-        i = _sigmoid(z[:n])
-        f = _sigmoid(z[n : 2 * n])
+        sg = _sigmoid(z)
         g = np.tanh(z[2 * n : 3 * n])
-        o = _sigmoid(z[3 * n :])
-        self._c = f * self._c + i * g
-        self._h = o * np.tanh(self._c)
+        self._c = sg[n : 2 * n] * self._c + sg[:n] * g
+        self._h = sg[3 * n :] * np.tanh(self._c)
         logits = w["w_fc"] @ self._h + w["b_fc"]
         e = np.exp(logits - logits.max())
         return e / e.sum()
@@ -312,7 +316,6 @@ class TrajectoryTypeClassifier:
         hrc.FileReadError
             Missing, unreadable or not a classifier file.
         """
-        from hrc import FileReadError
 
         try:
             with np.load(Path(path), allow_pickle=False) as data:
@@ -334,4 +337,5 @@ class TrajectoryTypeClassifier:
                 raise FileReadError(f"{path}: array '{k}' has shape {arrays[k].shape}, expected {s}")
         out.mean, out.std = arrays.pop("mean"), arrays.pop("std")
         out._weights = arrays
+        out._folded = None
         return out

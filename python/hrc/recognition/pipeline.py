@@ -10,6 +10,12 @@ What the plan recognizer receives (``plan_input``):
   element per action, §3.2.3): the per-frame action is debounced by a majority vote over the
   last ``window`` frames (an action is accepted once it holds at least ``majority`` of them),
   and each newly accepted action is one observation;
+  With a ``lookahead`` recognizer, the estimate does not wait for the window: while the
+  majority of the last ``lookahead_window`` frames (at least ``lookahead_majority`` of them)
+  is an action other than the last accepted one, the plan is read from the accepted
+  sequence *plus* that candidate (a second recognizer replays them; nothing is committed),
+  so a real change of action shows within a third of a second while a brief spurious one
+  never enters the committed sequence;
 - ``"frames"``: the action of every frame, the literal action trajectory a_1:k of
   Algorithm 1 (line 10). Open-end DTW absorbs the repetitions, but a long misclassified run
   (a transition movement) weighs in proportion to its duration, and passing over reference
@@ -27,6 +33,13 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
+
+from hrc._core import (
+    InvalidArgumentError,
+    NonFiniteError,
+    ShapeError,
+    UnknownNameError,
+)
 
 from hrc.recognition.features import FeatureStream, check_frame
 from hrc.recognition.lstm import TrajectoryTypeClassifier
@@ -92,6 +105,11 @@ class Pipeline:
         ``"segments"`` or ``"frames"`` (see the module docstring).
     window, majority
         Debouncing of ``"segments"``: frames voted over, and the share an action needs.
+    lookahead
+        Optional second ``hrc.PlanRecognizer`` over the same library (same beta and step
+        pattern) for the tentative estimate of ``"segments"``; None disables it.
+    lookahead_window, lookahead_majority
+        The tentative candidate's vote.
 
     Raises
     ------
@@ -110,9 +128,10 @@ class Pipeline:
         plan_input: str = "segments",
         window: int = 15,
         majority: float = 0.6,
+        lookahead=None,  # hrc.PlanRecognizer
+        lookahead_window: int = 10,
+        lookahead_majority: float = 0.7,
     ) -> None:
-        from hrc import InvalidArgumentError, UnknownNameError
-
         if plan_input not in ("segments", "frames"):
             raise UnknownNameError(
                 f"unknown plan_input '{plan_input}'; expected 'segments' or 'frames'"
@@ -122,6 +141,13 @@ class Pipeline:
         self.plan_input = plan_input
         self.window = int(window)
         self._needed = max(1, int(np.ceil(majority * window)))
+        if lookahead_window < 1 or not (0.0 < lookahead_majority <= 1.0):
+            raise InvalidArgumentError(
+                "lookahead_window must be >= 1 and lookahead_majority in (0, 1]"
+            )
+        self.lookahead = lookahead
+        self.lookahead_window = int(lookahead_window)
+        self._look_needed = max(1, int(np.ceil(lookahead_majority * lookahead_window)))
 
         if tuple(classifier.types) != tuple(estimator.types):
             raise InvalidArgumentError(
@@ -151,18 +177,21 @@ class Pipeline:
         object_beta: float = 2.0,
         cell=None,  # hrc.sim.workcell.WorkCell
         plan_input: str = "segments",
-        window: int = 45,
+        window: int = 60,
         majority: float = 0.6,
         object_rule: str = "persist",
         step_pattern: str = "symmetric2",
+        lookahead: bool = True,
+        lookahead_window: int = 6,
+        lookahead_majority: float = 0.7,
     ) -> "Pipeline":
         """The pipeline of the desktop-assembly task (§3.3.1) with the work cell's layout.
 
         Value functions: cosine for fetching and receiving (reaches), sine for taping (the
         book's winding), distance for screwing; see :mod:`hrc.recognition.target`. The
-        defaults (β = 2 for the objects, the "persist" object transition, a 45-frame (1.5 s at
-        30 Hz) majority window of 60 %) were chosen on simulated *training* subjects, never on
-        the evaluated ones.
+        defaults (β = 2 for the objects, the "persist" object transition, a 60-frame (2 s at
+        30 Hz) majority window of 60 %, a 6-frame lookahead of 70 %) were chosen on simulated
+        development subjects (other seeds), never on the subjects the experiment evaluates.
         """
         from hrc import PlanLibrary, PlanRecognizer
         from hrc.sim import desktop_task as task
@@ -181,11 +210,14 @@ class Pipeline:
             beta=object_beta,
             rule=object_rule,
         )
-        recognizer = PlanRecognizer(PlanLibrary(task.plan_library_dict()), beta=plan_beta,
-                                    step_pattern=step_pattern)
+        library = PlanLibrary(task.plan_library_dict())
+        recognizer = PlanRecognizer(library, beta=plan_beta, step_pattern=step_pattern)
+        shadow = PlanRecognizer(library, beta=plan_beta, step_pattern=step_pattern) \
+            if lookahead else None
         return cls(classifier, estimator, recognizer, task.action_label,
                    object_positions=cell.object_positions({}, {}), plan_input=plan_input,
-                   window=window, majority=majority)
+                   window=window, majority=majority, lookahead=shadow,
+                   lookahead_window=lookahead_window, lookahead_majority=lookahead_majority)
 
     # ---------------------------------------------------------------- state
     def reset(self) -> None:
@@ -201,10 +233,17 @@ class Pipeline:
         self._votes: deque[int] = deque()
         self._counts: dict[int, int] = {}
         self._accepted: Optional[int] = None
+        self._sequence: list[int] = []
+        self._recent: deque[int] = deque()
+        self._recent_counts: dict[int, int] = {}
+        self._look_key: Optional[tuple[int, int]] = None
+        self._look_post: dict[str, float] = {}
+        self._look_corrected: Optional[int] = None
+        self._corrected: Optional[int] = None
+        self._committed_corrected: Optional[int] = None
+        self._post: dict[str, float] = self.recognizer.posterior
 
     def _check_positions(self, positions: np.ndarray) -> np.ndarray:
-        from hrc import NonFiniteError, ShapeError
-
         p = np.asarray(positions, dtype=float)
         n = len(self.estimator.objects)
         if p.shape != (n, 3):
@@ -216,8 +255,6 @@ class Pipeline:
     def _update_positions(
         self, objects: Union[None, np.ndarray, Mapping[str, Sequence[float]]]
     ) -> None:
-        from hrc import InvalidArgumentError, NonFiniteError, ShapeError, UnknownNameError
-
         if objects is None:
             if self._positions is None:
                 raise InvalidArgumentError(
@@ -258,17 +295,40 @@ class Pipeline:
             plan=max(post, key=post.get), plan_probabilities=post, corrected_action=None,
         )
 
+    @staticmethod
+    def _push(votes: deque, counts: dict, action: int, size: int) -> None:
+        votes.append(action)
+        counts[action] = counts.get(action, 0) + 1
+        if len(votes) > size:
+            counts[votes.popleft()] -= 1
+
     def _vote(self, action: int) -> dict[str, float]:
         """Debounce the per-frame action; update the recognizer on a newly accepted one."""
-        self._votes.append(action)
-        self._counts[action] = self._counts.get(action, 0) + 1
-        if len(self._votes) > self.window:
-            old = self._votes.popleft()
-            self._counts[old] -= 1
+        self._push(self._votes, self._counts, action, self.window)
         if action != self._accepted and self._counts[action] >= self._needed:
             self._accepted = action
-            return self.recognizer.update(action)
-        return self.recognizer.posterior
+            self._sequence.append(action)
+            post = self.recognizer.update(action)
+            self._corrected = self._committed_corrected = self.recognizer.corrected_action()
+        else:
+            post = self._post
+            self._corrected = self._committed_corrected
+        self._post = post
+        if self.lookahead is None:
+            return post
+        self._push(self._recent, self._recent_counts, action, self.lookahead_window)
+        if action == self._accepted or self._recent_counts[action] < self._look_needed:
+            return post
+        key = (len(self._sequence), action)
+        if key != self._look_key:
+            self.lookahead.reset()
+            for a in self._sequence:
+                self.lookahead.update(a)
+            self._look_post = self.lookahead.update(action)
+            self._look_corrected = self.lookahead.corrected_action()
+            self._look_key = key
+        self._corrected = self._look_corrected
+        return self._look_post
 
     # ---------------------------------------------------------------- the frame
     def step(
@@ -311,11 +371,14 @@ class Pipeline:
         self._t_prev = t
         p_type = self.classifier.step(x)
         m = int(np.argmax(p_type))
-        p_obj = self.estimator.update(m, h, self._positions, dt=dt)
+        # The frame and the positions are validated above: the filter's checked entry is
+        # skipped on this per-frame path.
+        p_obj = self.estimator._update(m, h, self._positions, dt)
         o = int(np.argmax(p_obj))
         action = int(self._labels[m, o])
         if self.plan_input == "frames":
             post = self.recognizer.update(action)
+            self._corrected = self.recognizer.corrected_action()
         else:
             post = self._vote(action)
         plan = max(post, key=post.get)
@@ -329,7 +392,7 @@ class Pipeline:
             action=action,
             plan=plan,
             plan_probabilities=post,
-            corrected_action=self.recognizer.corrected_action(),
+            corrected_action=self._corrected,
         )
         self._last = est
         return est

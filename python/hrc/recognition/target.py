@@ -2,7 +2,6 @@
 
 The belief over the objects o in O is updated at every frame k from the classified trajectory
 types m_{k-1}, m_k and the hand positions h_{k-1}, h_k (eq. 3.2):
-
     P(o_k | h_1:k, m_1:k) ∝ P(m_k | m_{k-1}, o_k) · P(h_k | o_k, h_{k-1}, m_k)
                             · Σ_{o_{k-1}} P(o_k | m_{k-1}, o_{k-1}) · P(o_{k-1} | h_1:k-1, m_1:k-1)
 
@@ -53,9 +52,17 @@ explicitly.
 
 from __future__ import annotations
 
+import math
 from typing import Mapping, Optional, Sequence, Union
 
 import numpy as np
+
+from hrc._core import (
+    InvalidArgumentError,
+    NonFiniteError,
+    ShapeError,
+    UnknownNameError,
+)
 
 VALUE_FUNCTIONS = ("cosine", "sine", "distance", "constant")
 
@@ -88,7 +95,6 @@ def transition_models(
     hrc.UnknownNameError, hrc.InvalidArgumentError
         An unknown type or object in ``compatible``; sigma outside (0, 0.5).
     """
-    from hrc import InvalidArgumentError, UnknownNameError
 
     if not (0.0 < sigma < 0.5):
         raise InvalidArgumentError(f"sigma must lie in (0, 0.5), got {sigma}")
@@ -184,8 +190,6 @@ class TargetEstimator:
         object_transition: Optional[np.ndarray] = None,
         prior: Optional[Sequence[float]] = None,
     ) -> None:
-        from hrc import InvalidArgumentError, ShapeError, UnknownNameError
-
         self.types = tuple(types)
         self.objects = tuple(objects)
         nm, no = len(self.types), len(self.objects)
@@ -270,17 +274,14 @@ class TargetEstimator:
             return near
         d = positions - hand_prev
         dn = np.sqrt(np.einsum("ij,ij->i", d, d))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            cos = (d @ v) / (dn * speed)
-        cos = np.where(dn > 1e-9, cos, 0.0)
+        denom = dn * speed
+        cos = np.divide(d @ v, denom, out=np.zeros_like(dn), where=denom > 1e-12)
         gate = min(1.0, speed / (self.v_ref * dt))
         if code == 0:
             return gate * cos + (1.0 - gate) * near
         return gate * np.sqrt(np.clip(1.0 - cos * cos, 0.0, 1.0)) + (1.0 - gate) * near
 
     def _type_index(self, m: Union[int, str]) -> int:
-        from hrc import UnknownNameError
-
         if isinstance(m, str):
             if m not in self.types:
                 raise UnknownNameError(
@@ -319,7 +320,6 @@ class TargetEstimator:
         hrc.UnknownNameError, hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
             Unknown type; positions of the wrong shape or not finite; dt not positive.
         """
-        from hrc import InvalidArgumentError, NonFiniteError, ShapeError
 
         mi = self._type_index(m)
         pos = np.asarray(positions, dtype=float)
@@ -336,8 +336,12 @@ class TargetEstimator:
             raise ShapeError(f"hand: expected a (3,) position, got shape {h.shape}")
         if not np.isfinite(h).all():
             return self.belief.copy()
+        return self._update(mi, h, pos, float(dt))
+
+    def _update(self, mi: int, h: np.ndarray, pos: np.ndarray, dt: float) -> np.ndarray:
+        """Eq. 3.2 on validated input (finite h, (n_o, 3) finite pos, dt > 0)."""
         if self._h_prev is not None and self.tau > 0:
-            alpha = 1.0 - np.exp(-dt / self.tau)
+            alpha = 1.0 - math.exp(-dt / self.tau)
             h = self._h_prev + alpha * (h - self._h_prev)
         if self._m_prev is None:
             predicted = self.belief
@@ -351,10 +355,10 @@ class TargetEstimator:
         like = np.exp(self.beta * (v - v.max()))
         post = type_term * like * predicted
         s = post.sum()
-        if not (s > 0 and np.isfinite(s)):
+        if not (s > 0 and math.isfinite(s)):
             post = type_term * predicted  # the motion term underflowed: keep the rest
             s = post.sum()
-        if s > 0 and np.isfinite(s):
+        if s > 0 and math.isfinite(s):
             self.belief = post / s
         self._m_prev = mi
         self._h_prev = h.copy()
