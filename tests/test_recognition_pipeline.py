@@ -120,3 +120,37 @@ def test_lost_hand_and_bad_frames(setup):
     with pytest.raises(hrc.InvalidArgumentError):
         Pipeline(TrajectoryTypeClassifier(TRAJECTORY_TYPES), pipe.estimator, pipe.recognizer,
                  hrc.sim.desktop_task.action_label)
+
+
+def test_segments_debounce_and_lookahead_against_a_fresh_recognizer(setup):
+    """Oracle: the committed sequence and the tentative estimate equal a fresh recognizer fed
+    the same actions (the debouncer is driven directly with a synthetic action stream)."""
+    clf, _ = setup
+    pipe = Pipeline.desktop_task(clf, window=10, majority=0.6, lookahead_window=4,
+                                 lookahead_majority=0.75)
+    lib = hrc.PlanLibrary(hrc.sim.desktop_task.plan_library_dict())
+    h1, h4 = (hrc.sim.desktop_task.HUMAN_ACTIONS[a].label for a in ("H1", "H4"))
+
+    def fresh(seq):
+        rec = hrc.PlanRecognizer(lib, beta=pipe.recognizer.beta)
+        for a in seq:
+            post = rec.update(a)
+        return post, rec.corrected_action()
+
+    for _ in range(6):  # 6 of 10 frames: H1 is committed
+        post = pipe._vote(h1)
+    assert pipe._sequence == [h1]
+    assert post == pytest.approx(fresh([h1])[0])
+    for _ in range(2):  # two stray frames: neither committed nor tentative
+        post = pipe._vote(h4)
+    assert post == pytest.approx(fresh([h1])[0])
+    post = pipe._vote(h4)  # 3 of the last 4: tentative H1, H4
+    assert pipe._sequence == [h1]
+    assert post == pytest.approx(fresh([h1, h4])[0])
+    assert pipe._corrected == fresh([h1, h4])[1]
+    post = pipe._vote(-1)  # an undecided frame votes for nothing
+    assert pipe._sequence == [h1]
+    for _ in range(6):
+        post = pipe._vote(h4)
+    assert pipe._sequence == [h1, h4]
+    assert post == pytest.approx(fresh([h1, h4])[0])

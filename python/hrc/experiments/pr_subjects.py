@@ -102,7 +102,8 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     quick = ctx.quick
     n_train_subjects = 4 if quick else 12
     epochs = 8 if quick else 15
-    n_subjects, fps = 8, 30.0
+    n_subjects = 8
+    fps = 20.0 if quick else 30.0  # a Kinect's body tracking runs at 20-30 Hz
     plan_names = list(plans())
     start = time.perf_counter()
 
@@ -120,7 +121,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     train_seconds = time.perf_counter() - start
 
     # ---- evaluation: eight new subjects x six trials
-    pipe = Pipeline.desktop_task(clf)
+    pipe = Pipeline.desktop_task(clf, fps=fps)
     rng_test = ctx.rng(302)
     per_subject, per_trial = [], []
     for s in range(n_subjects):
@@ -180,8 +181,9 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "lstm": {"hidden": clf.hidden, "input": clf.input_size, "epochs": epochs,
                  "batch_size": 10, "lr": 0.01, "solver": "adam"},
         "quick_note": ("quick mode trains on 4 subjects x 6 trials for 8 epochs (the book: "
-                       "15 epochs); the full run uses 12 subjects x 6 trials, 15 epochs")
-        if quick else "full run: 12 training subjects x 6 trials, 15 epochs",
+                       "15 epochs) and runs at 20 Hz; the full run uses 12 subjects x 6 "
+                       "trials, 15 epochs, 30 Hz")
+        if quick else "full run: 12 training subjects x 6 trials, 15 epochs, 30 Hz",
         "target_estimator": {"beta": pipe.estimator.beta, "sigma": pipe.estimator.sigma,
                              "values": pipe.estimator.values, "rule": "persist",
                              "v_ref": pipe.estimator.v_ref, "d_ref": pipe.estimator.d_ref,
@@ -210,8 +212,8 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     report = "\n\n".join([
         "## Table 3.2 on simulated subjects",
         "Eight simulated subjects (hrc.sim.human) × six trials (each plan once), the whole "
-        "front end run frame by frame at 30 Hz: keypoints → LSTM trajectory type → Bayes "
-        "target object → action → OE-DTW plan. The LSTM was trained on "
+        f"front end run frame by frame at {fps:.0f} Hz: keypoints → LSTM trajectory type → "
+        "Bayes target object → action → OE-DTW plan. The LSTM was trained on "
         f"{n_train_subjects} *other* simulated subjects × 6 trials for {epochs} epochs"
         + (" (quick mode; the book trains 15)." if quick else "."),
         markdown_table(

@@ -110,6 +110,9 @@ class Pipeline:
         pattern) for the tentative estimate of ``"segments"``; None disables it.
     lookahead_window, lookahead_majority
         The tentative candidate's vote.
+    min_object_probability
+        In ``"segments"``, a frame whose most probable object has less than this probability
+        votes for no action.
 
     Raises
     ------
@@ -131,6 +134,7 @@ class Pipeline:
         lookahead=None,  # hrc.PlanRecognizer
         lookahead_window: int = 10,
         lookahead_majority: float = 0.7,
+        min_object_probability: float = 0.0,
     ) -> None:
         if plan_input not in ("segments", "frames"):
             raise UnknownNameError(
@@ -145,6 +149,9 @@ class Pipeline:
             raise InvalidArgumentError(
                 "lookahead_window must be >= 1 and lookahead_majority in (0, 1]"
             )
+        if not (0.0 <= min_object_probability < 1.0):
+            raise InvalidArgumentError("min_object_probability must lie in [0, 1)")
+        self.min_object_probability = float(min_object_probability)
         self.lookahead = lookahead
         self.lookahead_window = int(lookahead_window)
         self._look_needed = max(1, int(np.ceil(lookahead_majority * lookahead_window)))
@@ -177,20 +184,23 @@ class Pipeline:
         object_beta: float = 2.0,
         cell=None,  # hrc.sim.workcell.WorkCell
         plan_input: str = "segments",
-        window: int = 60,
+        fps: float = 30.0,
+        window: Optional[int] = None,
         majority: float = 0.6,
         object_rule: str = "persist",
         step_pattern: str = "symmetric2",
         lookahead: bool = True,
-        lookahead_window: int = 6,
+        lookahead_window: Optional[int] = None,
         lookahead_majority: float = 0.7,
+        min_object_probability: float = 0.5,
     ) -> "Pipeline":
         """The pipeline of the desktop-assembly task (§3.3.1) with the work cell's layout.
 
         Value functions: cosine for fetching and receiving (reaches), sine for taping (the
         book's winding), distance for screwing; see :mod:`hrc.recognition.target`. The
-        defaults (β = 2 for the objects, the "persist" object transition, a 60-frame (2 s at
-        30 Hz) majority window of 60 %, a 6-frame lookahead of 70 %) were chosen on simulated
+        defaults (β = 2 for the objects, the "persist" object transition, a majority window of
+        2 s (``window`` frames, default round(2 fps)) and 60 %, a lookahead of 0.2 s
+        (``lookahead_window``, default round(0.2 fps)) and 70 %) were chosen on simulated
         development subjects (other seeds), never on the subjects the experiment evaluates.
         """
         from hrc import PlanLibrary, PlanRecognizer
@@ -210,6 +220,10 @@ class Pipeline:
             beta=object_beta,
             rule=object_rule,
         )
+        if window is None:
+            window = max(1, round(2.0 * fps))
+        if lookahead_window is None:
+            lookahead_window = max(1, round(0.2 * fps))
         library = PlanLibrary(task.plan_library_dict())
         recognizer = PlanRecognizer(library, beta=plan_beta, step_pattern=step_pattern)
         shadow = PlanRecognizer(library, beta=plan_beta, step_pattern=step_pattern) \
@@ -217,7 +231,8 @@ class Pipeline:
         return cls(classifier, estimator, recognizer, task.action_label,
                    object_positions=cell.object_positions({}, {}), plan_input=plan_input,
                    window=window, majority=majority, lookahead=shadow,
-                   lookahead_window=lookahead_window, lookahead_majority=lookahead_majority)
+                   lookahead_window=lookahead_window, lookahead_majority=lookahead_majority,
+                   min_object_probability=min_object_probability)
 
     # ---------------------------------------------------------------- state
     def reset(self) -> None:
@@ -305,7 +320,7 @@ class Pipeline:
     def _vote(self, action: int) -> dict[str, float]:
         """Debounce the per-frame action; update the recognizer on a newly accepted one."""
         self._push(self._votes, self._counts, action, self.window)
-        if action != self._accepted and self._counts[action] >= self._needed:
+        if action >= 0 and action != self._accepted and self._counts[action] >= self._needed:
             self._accepted = action
             self._sequence.append(action)
             post = self.recognizer.update(action)
@@ -317,7 +332,8 @@ class Pipeline:
         if self.lookahead is None:
             return post
         self._push(self._recent, self._recent_counts, action, self.lookahead_window)
-        if action == self._accepted or self._recent_counts[action] < self._look_needed:
+        if (action < 0 or action == self._accepted
+                or self._recent_counts[action] < self._look_needed):
             return post
         key = (len(self._sequence), action)
         if key != self._look_key:
@@ -380,7 +396,9 @@ class Pipeline:
             post = self.recognizer.update(action)
             self._corrected = self.recognizer.corrected_action()
         else:
-            post = self._vote(action)
+            # An undecided object (a tie, e.g. a hand resting between the fans) votes for no
+            # action: argmax would otherwise pick the first object in the list.
+            post = self._vote(action if p_obj[o] >= self.min_object_probability else -1)
         plan = max(post, key=post.get)
         est = Estimate(
             t=t,
