@@ -100,7 +100,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
 
     torch.set_num_threads(1)
     quick = ctx.quick
-    n_train_subjects = 4 if quick else 12
+    n_train_subjects = 3 if quick else 12
     epochs = 8 if quick else 15
     n_subjects = 8
     fps = 20.0 if quick else 30.0  # a Kinect's body tracking runs at 20-30 Hz
@@ -122,15 +122,24 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
 
     # ---- evaluation: eight new subjects x six trials
     pipe = Pipeline.desktop_task(clf, fps=fps)
+    # The literal reading of Algorithm 1 (every frame's action to the recognizer), full run only.
+    literal = None if quick else Pipeline.desktop_task(clf, fps=fps, plan_input="frames")
     rng_test = ctx.rng(302)
     per_subject, per_trial = [], []
+    pr_literal: list[float] = []
+    pipe_seconds = 0.0
     for s in range(n_subjects):
         subject = sample_subject(rng_test, f"subject{s + 1}")
         trials = []
         for p in rng_test.permutation(plan_names):
-            r = _run_trial(pipe, simulate_trial(str(p), subject, rng_test, fps=fps))
+            trial = simulate_trial(str(p), subject, rng_test, fps=fps)
+            t0 = time.perf_counter()
+            r = _run_trial(pipe, trial)
+            pipe_seconds += time.perf_counter() - t0
             r["plan"] = str(p)
             trials.append(r)
+            if literal is not None:
+                pr_literal.append(_run_trial(literal, trial)["pr_accuracy"])
         per_trial.append(trials)
         keys = ("tt_accuracy", "pr_accuracy", "object_accuracy", "corrected_action_accuracy")
         row: dict[str, Any] = {k: float(np.mean([t[k] for t in trials])) for k in keys}
@@ -170,7 +179,8 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "frames_evaluated": frames,
         "seconds_training": round(train_seconds, 2),
         "seconds_pipeline": round(eval_seconds, 2),
-        "pipeline_us_per_frame": 1e6 * eval_seconds / max(frames, 1),
+        "pipeline_us_per_frame": 1e6 * pipe_seconds / max(frames, 1),
+        "pr_accuracy_frames_input": float(np.mean(pr_literal)) if pr_literal else None,
     }
     config = {
         "subjects": n_subjects,
@@ -180,7 +190,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "training_sequences": len(xs),
         "lstm": {"hidden": clf.hidden, "input": clf.input_size, "epochs": epochs,
                  "batch_size": 10, "lr": 0.01, "solver": "adam"},
-        "quick_note": ("quick mode trains on 4 subjects x 6 trials for 8 epochs (the book: "
+        "quick_note": ("quick mode trains on 3 subjects x 6 trials for 8 epochs (the book: "
                        "15 epochs) and runs at 20 Hz; the full run uses 12 subjects x 6 "
                        "trials, 15 epochs, 30 Hz")
         if quick else "full run: 12 training subjects x 6 trials, 15 epochs, 30 Hz",
@@ -235,5 +245,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "new action wins the 0.2 s lookahead vote, and (b) when a spurious action (a detour "
         "to a random place classified as fetching, a misjudged fan or tool) outlasts the 2 s "
         "debouncing window and enters the committed action sequence.",
-    ])
+    ] + ([f"Feeding the recognizer every frame's action instead (the literal action "
+          f"trajectory of Algorithm 1, `plan_input='frames'`) gives a mean PR accuracy of "
+          f"{100 * np.mean(pr_literal):.1f} % on the same trials."] if pr_literal else []))
     return paper, measured, config, report

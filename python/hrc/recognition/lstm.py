@@ -31,7 +31,6 @@ from hrc._core import (
     NonFiniteError,
     ShapeError,
 )
-
 from hrc.recognition.features import FEATURE_SIZE
 
 

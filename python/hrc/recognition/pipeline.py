@@ -9,18 +9,17 @@ What the plan recognizer receives (``plan_input``):
 - ``"segments"`` (default): the sequence of *actions*, as the plan library holds them (one
   element per action, §3.2.3): the per-frame action is debounced by a majority vote over the
   last ``window`` frames (an action is accepted once it holds at least ``majority`` of them),
-  and each newly accepted action is one observation;
-  With a ``lookahead`` recognizer, the estimate does not wait for the window: while the
+  and each newly accepted action is one observation. With a ``lookahead`` recognizer, the estimate does not wait for the window: while the
   majority of the last ``lookahead_window`` frames (at least ``lookahead_majority`` of them)
   is an action other than the last accepted one, the plan is read from the accepted
   sequence *plus* that candidate (a second recognizer replays them; nothing is committed),
-  so a real change of action shows within a third of a second while a brief spurious one
+  so a real change of action shows within a fraction of a second while a brief spurious one
   never enters the committed sequence;
 - ``"frames"``: the action of every frame, the literal action trajectory a_1:k of
   Algorithm 1 (line 10). Open-end DTW absorbs the repetitions, but a long misclassified run
   (a transition movement) weighs in proportion to its duration, and passing over reference
   actions costs only one frame each, so early runs pull the estimate towards plans that begin
-  with them; the experiment reports both readings.
+  with them; the full experiment reports both readings.
 
 A lost hand (non-finite keypoints or hand position) holds the last estimate: nothing is
 updated, and the returned :class:`Estimate` has ``valid=False``.
@@ -40,7 +39,6 @@ from hrc._core import (
     ShapeError,
     UnknownNameError,
 )
-
 from hrc.recognition.features import FeatureStream, check_frame
 from hrc.recognition.lstm import TrajectoryTypeClassifier
 from hrc.recognition.target import TargetEstimator

@@ -47,7 +47,8 @@ second rule gives exactly the three blocks of Fig. 3.4 (right): identity for "fe
 row to the CPU fan for "screw", every row to the tape for "wind". The figure's left blocks are
 not consistent as printed (rows neither normalized nor symmetric in the fans); we use the
 compatibility rule above, which states the same prior knowledge. Both tables can be passed
-explicitly.
+explicitly. The desktop-task pipeline uses ``rule="persist"`` (see :func:`transition_models`):
+on simulated development subjects it kept the belief through single misclassified frames.
 """
 
 from __future__ import annotations
