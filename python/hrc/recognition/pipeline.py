@@ -108,9 +108,9 @@ class Pipeline:
         pattern) for the tentative estimate of ``"segments"``; None disables it.
     lookahead_window, lookahead_majority
         The tentative candidate's vote.
-    min_object_probability
-        In ``"segments"``, a frame whose most probable object has less than this probability
-        votes for no action.
+    min_object_probability, min_type_probability
+        In ``"segments"``, a frame whose most probable object (type) has less than this
+        probability votes for no action.
 
     Raises
     ------
@@ -133,6 +133,7 @@ class Pipeline:
         lookahead_window: int = 10,
         lookahead_majority: float = 0.7,
         min_object_probability: float = 0.0,
+        min_type_probability: float = 0.0,
     ) -> None:
         if plan_input not in ("segments", "frames"):
             raise UnknownNameError(
@@ -150,6 +151,9 @@ class Pipeline:
         if not (0.0 <= min_object_probability < 1.0):
             raise InvalidArgumentError("min_object_probability must lie in [0, 1)")
         self.min_object_probability = float(min_object_probability)
+        if not (0.0 <= min_type_probability < 1.0):
+            raise InvalidArgumentError("min_type_probability must lie in [0, 1)")
+        self.min_type_probability = float(min_type_probability)
         self.lookahead = lookahead
         self.lookahead_window = int(lookahead_window)
         self._look_needed = max(1, int(np.ceil(lookahead_majority * lookahead_window)))
@@ -396,7 +400,9 @@ class Pipeline:
         else:
             # An undecided object (a tie, e.g. a hand resting between the fans) votes for no
             # action: argmax would otherwise pick the first object in the list.
-            post = self._vote(action if p_obj[o] >= self.min_object_probability else -1)
+            decided = p_obj[o] >= self.min_object_probability and \
+                p_type[m] >= self.min_type_probability
+            post = self._vote(action if decided else -1)
         plan = max(post, key=post.get)
         est = Estimate(
             t=t,
