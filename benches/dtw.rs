@@ -12,10 +12,14 @@ use hrc_core::plan::{PlanLibrary, PlanRecognizer};
 
 /// A deterministic pseudo-random series (no RNG dependency in benches).
 fn series(n: usize, seed: u64) -> Vec<f64> {
-    let mut x = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut x = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     (0..n)
         .map(|_| {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (x >> 11) as f64 / (1u64 << 53) as f64
         })
         .collect()
@@ -25,14 +29,24 @@ fn bench_batch(c: &mut Criterion) {
     let q = series(100, 1);
     let r = series(400, 2);
     let mut g = c.benchmark_group("oedtw_batch");
-    for step in [StepPattern::Symmetric2, StepPattern::Symmetric1, StepPattern::Asymmetric] {
+    for step in [
+        StepPattern::Symmetric2,
+        StepPattern::Symmetric1,
+        StepPattern::Asymmetric,
+    ] {
         let opts = DtwOptions {
             step,
             open_end: true,
             ..Default::default()
         };
         g.bench_function(format!("float_100x400_{}", step.name()), |b| {
-            b.iter(|| dtw(SeriesRef::Scalar(black_box(&q)), SeriesRef::Scalar(&r), opts))
+            b.iter(|| {
+                dtw(
+                    SeriesRef::Scalar(black_box(&q)),
+                    SeriesRef::Scalar(&r),
+                    opts,
+                )
+            })
         });
     }
     let ql: Vec<i64> = (0..20).map(|i| (i * 7 % 9) as i64).collect();
@@ -42,7 +56,13 @@ fn bench_batch(c: &mut Criterion) {
         ..Default::default()
     };
     g.bench_function("labels_20x12_symmetric2", |b| {
-        b.iter(|| dtw(SeriesRef::Labels(black_box(&ql)), SeriesRef::Labels(&rl), opts))
+        b.iter(|| {
+            dtw(
+                SeriesRef::Labels(black_box(&ql)),
+                SeriesRef::Labels(&rl),
+                opts,
+            )
+        })
     });
     g.finish();
 }
@@ -74,8 +94,8 @@ fn bench_recognizer(c: &mut Criterion) {
         })
         .collect();
     let lib = PlanLibrary::new(plans).expect("a valid library");
-    let mut rec = PlanRecognizer::new(lib, 10.0, None, StepPattern::Symmetric2)
-        .expect("a valid recognizer");
+    let mut rec =
+        PlanRecognizer::new(lib, 10.0, None, StepPattern::Symmetric2).expect("a valid recognizer");
     let mut k = 0i64;
     c.bench_function("plan_recognizer_update_6x20", |b| {
         b.iter(|| {

@@ -15,7 +15,11 @@ pub enum HrcError {
     },
     /// A series or argument that must hold at least `min` elements holds none (or too few).
     #[error("{what} is empty or too short: expected at least {min} element(s), got {got}")]
-    Empty { what: String, min: usize, got: usize },
+    Empty {
+        what: String,
+        min: usize,
+        got: usize,
+    },
     /// A value that must be finite is NaN or infinite.
     #[error("{what} must be finite, found {value} at index {index}")]
     NonFinite {

@@ -188,7 +188,11 @@ impl PlanRecognizer {
     /// probabilities keep library order.
     pub fn best(&self, k: usize) -> Vec<(usize, f64)> {
         let mut order: Vec<usize> = (0..self.posterior.len()).collect();
-        order.sort_by(|&a, &b| self.posterior[b].total_cmp(&self.posterior[a]).then(a.cmp(&b)));
+        order.sort_by(|&a, &b| {
+            self.posterior[b]
+                .total_cmp(&self.posterior[a])
+                .then(a.cmp(&b))
+        });
         order
             .into_iter()
             .take(k)

@@ -31,6 +31,16 @@ fn parse_metric(metric: Option<&str>) -> PyResult<Metric> {
     }
 }
 
+fn parse_window(window: Option<i64>) -> PyResult<Option<usize>> {
+    match window {
+        None => Ok(None),
+        Some(w) if w >= 0 => Ok(Some(w as usize)),
+        Some(w) => Err(InvalidArgumentError::new_err(format!(
+            "invalid window: expected a half-width >= 0 or None, got {w}"
+        ))),
+    }
+}
+
 fn parse_step(name: &str) -> PyResult<StepPattern> {
     StepPattern::parse(name).py()
 }
@@ -44,7 +54,10 @@ fn series(obj: &Bound<'_, PyAny>, what: &str, metric: Metric) -> PyResult<Series
             Ok(if shape.len() == 1 {
                 Series::Scalar(data)
             } else {
-                Series::Vector { data, dim: shape[1] }
+                Series::Vector {
+                    data,
+                    dim: shape[1],
+                }
             })
         }
     }
@@ -120,15 +133,7 @@ fn align(
     path: bool,
     open_end: bool,
 ) -> PyResult<PyDtwResult> {
-    let window = match window {
-        None => None,
-        Some(w) if w >= 0 => Some(w as usize),
-        Some(w) => {
-            return Err(InvalidArgumentError::new_err(format!(
-                "invalid window: expected a half-width >= 0 or None, got {w}"
-            )))
-        }
-    };
+    let window = parse_window(window)?;
     let opts = DtwOptions {
         step: parse_step(step_pattern)?,
         window,
@@ -145,17 +150,27 @@ fn align(
         let FloatArray { data, shape } = float_array(query, "cost matrix", &[2])?;
         let (n, m) = (shape[0], shape[1]);
         let run = move || core::dtw_cost_matrix(&data, n, m, opts);
-        let r = if n * m > DETACH_CELLS { py.detach(run) } else { run() };
+        let r = if n * m > DETACH_CELLS {
+            py.detach(run)
+        } else {
+            run()
+        };
         return r.py().map(Into::into);
     }
     let reference = reference.ok_or_else(|| {
-        ShapeError::new_err("reference: expected a series, got None (None only with metric='precomputed')")
+        ShapeError::new_err(
+            "reference: expected a series, got None (None only with metric='precomputed')",
+        )
     })?;
     let q = series(query, "query", metric)?;
     let r = series(reference, "reference", metric)?;
     let cells = q.len().saturating_mul(r.len());
     let run = move || core::dtw(q.as_ref(), r.as_ref(), opts);
-    let res = if cells > DETACH_CELLS { py.detach(run) } else { run() };
+    let res = if cells > DETACH_CELLS {
+        py.detach(run)
+    } else {
+        run()
+    };
     res.py().map(Into::into)
 }
 
@@ -171,7 +186,16 @@ pub fn dtw(
     window: Option<i64>,
     path: bool,
 ) -> PyResult<PyDtwResult> {
-    align(py, query, reference, step_pattern, metric, window, path, false)
+    align(
+        py,
+        query,
+        reference,
+        step_pattern,
+        metric,
+        window,
+        path,
+        false,
+    )
 }
 
 /// Open-end DTW; see the stub for the full documentation.
@@ -186,7 +210,16 @@ pub fn oedtw(
     window: Option<i64>,
     path: bool,
 ) -> PyResult<PyDtwResult> {
-    align(py, query, reference, step_pattern, metric, window, path, true)
+    align(
+        py,
+        query,
+        reference,
+        step_pattern,
+        metric,
+        window,
+        path,
+        true,
+    )
 }
 
 /// Streaming open-end DTW against a fixed reference.
@@ -212,15 +245,7 @@ impl PyOpenEndDtw {
                 "OpenEndDtw needs a reference series; metric='precomputed' is for batch calls",
             ));
         }
-        let window = match window {
-            None => None,
-            Some(w) if w >= 0 => Some(w as usize),
-            Some(w) => {
-                return Err(InvalidArgumentError::new_err(format!(
-                    "invalid window: expected a half-width >= 0 or None, got {w}"
-                )))
-            }
-        };
+        let window = parse_window(window)?;
         let reference = series(reference, "reference", metric)?;
         let inner = core::StreamingOeDtw::new(reference, parse_step(step_pattern)?, window).py()?;
         Ok(PyOpenEndDtw { inner, metric })

@@ -6,16 +6,66 @@ use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-create_exception!(_core, HrcError, PyValueError, "Base class of every error hrc raises on bad input or numerical failure.");
-create_exception!(_core, ShapeError, HrcError, "An array or sequence of the wrong size or shape.");
-create_exception!(_core, EmptyInputError, HrcError, "An empty (or too short) series or argument.");
-create_exception!(_core, NonFiniteError, HrcError, "A NaN or infinite value where a finite one is required.");
-create_exception!(_core, InvalidArgumentError, HrcError, "An argument outside its documented domain.");
-create_exception!(_core, UnknownNameError, HrcError, "A name (step pattern, metric, plan, link, ...) that is not known.");
-create_exception!(_core, InfeasibleError, HrcError, "A problem that, as posed, has no solution.");
-create_exception!(_core, NumericalError, HrcError, "A numerical procedure that failed despite valid input.");
-create_exception!(_core, UrdfError, HrcError, "A robot description that cannot be used.");
-create_exception!(_core, FileReadError, HrcError, "A file that cannot be read.");
+create_exception!(
+    _core,
+    HrcError,
+    PyValueError,
+    "Base class of every error hrc raises on bad input or numerical failure."
+);
+create_exception!(
+    _core,
+    ShapeError,
+    HrcError,
+    "An array or sequence of the wrong size or shape."
+);
+create_exception!(
+    _core,
+    EmptyInputError,
+    HrcError,
+    "An empty (or too short) series or argument."
+);
+create_exception!(
+    _core,
+    NonFiniteError,
+    HrcError,
+    "A NaN or infinite value where a finite one is required."
+);
+create_exception!(
+    _core,
+    InvalidArgumentError,
+    HrcError,
+    "An argument outside its documented domain."
+);
+create_exception!(
+    _core,
+    UnknownNameError,
+    HrcError,
+    "A name (step pattern, metric, plan, link, ...) that is not known."
+);
+create_exception!(
+    _core,
+    InfeasibleError,
+    HrcError,
+    "A problem that, as posed, has no solution."
+);
+create_exception!(
+    _core,
+    NumericalError,
+    HrcError,
+    "A numerical procedure that failed despite valid input."
+);
+create_exception!(
+    _core,
+    UrdfError,
+    HrcError,
+    "A robot description that cannot be used."
+);
+create_exception!(
+    _core,
+    FileReadError,
+    HrcError,
+    "A file that cannot be read."
+);
 
 /// The Python exception for a core error.
 pub fn to_py(err: CoreError) -> PyErr {
@@ -51,7 +101,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ShapeError", py.get_type::<ShapeError>())?;
     m.add("EmptyInputError", py.get_type::<EmptyInputError>())?;
     m.add("NonFiniteError", py.get_type::<NonFiniteError>())?;
-    m.add("InvalidArgumentError", py.get_type::<InvalidArgumentError>())?;
+    m.add(
+        "InvalidArgumentError",
+        py.get_type::<InvalidArgumentError>(),
+    )?;
     m.add("UnknownNameError", py.get_type::<UnknownNameError>())?;
     m.add("InfeasibleError", py.get_type::<InfeasibleError>())?;
     m.add("NumericalError", py.get_type::<NumericalError>())?;

@@ -70,7 +70,11 @@ impl PyPlanLibrary {
     }
 
     fn __repr__(&self) -> String {
-        format!("PlanLibrary({} plans: {})", self.inner.len(), self.inner.names().join(", "))
+        format!(
+            "PlanLibrary({} plans: {})",
+            self.inner.len(),
+            self.inner.names().join(", ")
+        )
     }
 }
 
@@ -83,7 +87,13 @@ pub struct PyPlanRecognizer {
 impl PyPlanRecognizer {
     fn posterior_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (name, p) in self.inner.library().names().iter().zip(self.inner.posterior()) {
+        for (name, p) in self
+            .inner
+            .library()
+            .names()
+            .iter()
+            .zip(self.inner.posterior())
+        {
             d.set_item(name, *p)?;
         }
         Ok(d)
@@ -130,7 +140,11 @@ impl PyPlanRecognizer {
     }
 
     /// Observes one action label; returns the posterior as a dict plan → probability.
-    fn update<'py>(&mut self, py: Python<'py>, action: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let a: i64 = action.extract().map_err(|_| {
             ShapeError::new_err(format!(
                 "action: expected an integer label, got {}",

@@ -247,7 +247,12 @@ fn strip_rows_impl<const SYM2: bool, C: StripCosts>(rows: &mut [f64], d: &C) {
 
 /// A sweep in which some rows have not started (nothing to do) or have finished (their history
 /// still shifts, so that the row below keeps reading the right columns).
-fn ragged_sweep<const SYM2: bool, C: StripCosts>(t: usize, rows: &mut [f64], d: &C, h: &mut History) {
+fn ragged_sweep<const SYM2: bool, C: StripCosts>(
+    t: usize,
+    rows: &mut [f64],
+    d: &C,
+    h: &mut History,
+) {
     let m = rows.len();
     for r in (0..STRIP).rev() {
         if t < 2 * r {
@@ -304,21 +309,61 @@ fn full_sweeps<const SYM2: bool, C: StripCosts>(rows: &mut [f64], d: &C, h: &mut
     let [mut c0, mut c1, mut c2, _] = h[2];
     let mut t = 6;
     while t + 3 <= m {
-        full_sweep!(SYM2, rows, d, t, (a0, b0, c0), (a1, b1, c1), (a2, b2, c2), l3);
-        full_sweep!(SYM2, rows, d, t + 1, (c0, a0, b0), (c1, a1, b1), (c2, a2, b2), l3);
-        full_sweep!(SYM2, rows, d, t + 2, (b0, c0, a0), (b1, c1, a1), (b2, c2, a2), l3);
+        full_sweep!(
+            SYM2,
+            rows,
+            d,
+            t,
+            (a0, b0, c0),
+            (a1, b1, c1),
+            (a2, b2, c2),
+            l3
+        );
+        full_sweep!(
+            SYM2,
+            rows,
+            d,
+            t + 1,
+            (c0, a0, b0),
+            (c1, a1, b1),
+            (c2, a2, b2),
+            l3
+        );
+        full_sweep!(
+            SYM2,
+            rows,
+            d,
+            t + 2,
+            (b0, c0, a0),
+            (b1, c1, a1),
+            (b2, c2, a2),
+            l3
+        );
         t += 3;
     }
     // Here (a, b, c) are (newest, middle, oldest) again; finish one sweep at a time.
     while t < m {
-        full_sweep!(SYM2, rows, d, t, (a0, b0, c0), (a1, b1, c1), (a2, b2, c2), l3);
+        full_sweep!(
+            SYM2,
+            rows,
+            d,
+            t,
+            (a0, b0, c0),
+            (a1, b1, c1),
+            (a2, b2, c2),
+            l3
+        );
         (a0, b0, c0) = (c0, a0, b0);
         (a1, b1, c1) = (c1, a1, b1);
         (a2, b2, c2) = (c2, a2, b2);
         t += 1;
     }
     // Row 3's older history is never read (no row below it in the strip).
-    *h = [[a0, a1, a2, l3], [b0, b1, b2, UNREACHABLE], [c0, c1, c2, UNREACHABLE]];
+    *h = [
+        [a0, a1, a2, l3],
+        [b0, b1, b2, UNREACHABLE],
+        [c0, c1, c2, UNREACHABLE],
+    ];
 }
 
 #[cfg(test)]
@@ -344,7 +389,9 @@ mod tests {
             .map(|_| {
                 (0..m)
                     .map(|_| {
-                        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                        x = x
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
                         // Few distinct values: many exact ties between candidates.
                         ((x >> 33) % 4) as f64 * 0.5
                     })
@@ -370,7 +417,10 @@ mod tests {
                     next_row(step, None, i, &prev, d, &mut out);
                     prev = out;
                 }
-                let same = want.iter().zip(&prev).all(|(a, b)| a.to_bits() == b.to_bits());
+                let same = want
+                    .iter()
+                    .zip(&prev)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(same, "{step:?} {n}x{m}: {want:?} vs {prev:?}");
             }
         }
@@ -378,7 +428,16 @@ mod tests {
 
     #[test]
     fn strips_equal_the_plain_recurrence_bitwise() {
-        for (m, seed) in [(1, 1), (2, 2), (3, 3), (4, 4), (6, 8), (7, 5), (8, 9), (40, 6)] {
+        for (m, seed) in [
+            (1, 1),
+            (2, 2),
+            (3, 3),
+            (4, 4),
+            (6, 8),
+            (7, 5),
+            (8, 9),
+            (40, 6),
+        ] {
             for step in [StepPattern::Symmetric1, StepPattern::Symmetric2] {
                 let c = costs(1 + STRIP, m, seed);
                 let want = plain(step, None, &c);
@@ -386,7 +445,10 @@ mod tests {
                 first_row(step, None, &c[0], &mut rows);
                 let d: Vec<f64> = c[1..].iter().flatten().copied().collect();
                 strip_rows(step, &mut rows, &CostTable { d: &d, m });
-                let same = want.iter().zip(&rows).all(|(a, b)| a.to_bits() == b.to_bits());
+                let same = want
+                    .iter()
+                    .zip(&rows)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(same, "{step:?} m={m}: {want:?} vs {rows:?}");
             }
         }

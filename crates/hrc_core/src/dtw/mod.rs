@@ -292,6 +292,20 @@ fn check_pair(query: &SeriesRef<'_>, reference: &SeriesRef<'_>) -> Result<()> {
     }
 }
 
+/// `g[n-1, j] / norm(j)` for every j, NaN where unreachable.
+fn normalized(step: StepPattern, n: usize, last: &[f64]) -> Vec<f64> {
+    last.iter()
+        .enumerate()
+        .map(|(j, &g)| {
+            if g == UNREACHABLE {
+                f64::NAN
+            } else {
+                g / step.norm(n, j)
+            }
+        })
+        .collect()
+}
+
 /// Normalizes the last row and picks the end index; NaN marks unreachable cells.
 fn finish(
     step: StepPattern,
@@ -301,17 +315,7 @@ fn finish(
     window: Option<usize>,
 ) -> Result<(f64, f64, usize, Vec<f64>)> {
     let m = last.len();
-    let row: Vec<f64> = last
-        .iter()
-        .enumerate()
-        .map(|(j, &g)| {
-            if g == UNREACHABLE {
-                f64::NAN
-            } else {
-                g / step.norm(n, j)
-            }
-        })
-        .collect();
+    let row = normalized(step, n, last);
     let end = if open_end {
         let mut best: Option<usize> = None;
         for (j, &v) in row.iter().enumerate() {
@@ -356,7 +360,9 @@ pub fn dtw(query: SeriesRef<'_>, reference: SeriesRef<'_>, opts: DtwOptions) -> 
         (SeriesRef::Scalar(q), SeriesRef::Scalar(r)) => Some((q, r)),
         _ => None,
     };
-    run(n, m, opts, scalar, |i, out| reference.costs_into(query.sample(i), out))
+    run(n, m, opts, scalar, |i, out| {
+        reference.costs_into(query.sample(i), out)
+    })
 }
 
 /// DTW on a caller-supplied local cost matrix `costs` of shape `(n, m)`, row-major, query along
@@ -443,7 +449,14 @@ fn run_with_path(
         fill(i, &mut d[i * m..(i + 1) * m]);
         let (done, rest) = g.split_at_mut(i * m);
         let prev = &done[(i - 1) * m..];
-        next_row(opts.step, opts.window, i, prev, &d[i * m..(i + 1) * m], &mut rest[..m]);
+        next_row(
+            opts.step,
+            opts.window,
+            i,
+            prev,
+            &d[i * m..(i + 1) * m],
+            &mut rest[..m],
+        );
     }
     let (distance, raw, end, row) =
         finish(opts.step, opts.open_end, n, &g[(n - 1) * m..], opts.window)?;
@@ -491,7 +504,9 @@ fn backtrack(
             }
         }
         let (pi, pj, _) = best.ok_or_else(|| {
-            HrcError::Numerical(format!("backtracking found no predecessor of cell ({i}, {j})"))
+            HrcError::Numerical(format!(
+                "backtracking found no predecessor of cell ({i}, {j})"
+            ))
         })?;
         i = pi;
         j = pj;
@@ -650,17 +665,7 @@ impl StreamingOeDtw {
         if self.pushed == 0 {
             return Vec::new();
         }
-        self.row
-            .iter()
-            .enumerate()
-            .map(|(j, &g)| {
-                if g == UNREACHABLE {
-                    f64::NAN
-                } else {
-                    g / self.step.norm(self.pushed, j)
-                }
-            })
-            .collect()
+        normalized(self.step, self.pushed, &self.row)
     }
 }
 
@@ -803,8 +808,8 @@ mod tests {
             let mut s = StreamingOeDtw::new(Series::Scalar(r.clone()), step, None).unwrap();
             for k in 1..=q.len() {
                 let got = s.push(SampleRef::Scalar(q[k - 1])).unwrap();
-                let want = dtw(SeriesRef::Scalar(&q[..k]), SeriesRef::Scalar(&r), oe(step))
-                    .unwrap();
+                let want =
+                    dtw(SeriesRef::Scalar(&q[..k]), SeriesRef::Scalar(&r), oe(step)).unwrap();
                 assert_eq!(got.distance.to_bits(), want.distance.to_bits());
                 assert_eq!(got.end, want.end);
             }
@@ -835,7 +840,12 @@ mod tests {
     #[test]
     fn bad_input_is_an_error() {
         let ok = [1.0];
-        assert!(dtw(SeriesRef::Scalar(&[]), SeriesRef::Scalar(&ok), Default::default()).is_err());
+        assert!(dtw(
+            SeriesRef::Scalar(&[]),
+            SeriesRef::Scalar(&ok),
+            Default::default()
+        )
+        .is_err());
         assert!(dtw(
             SeriesRef::Scalar(&[f64::NAN]),
             SeriesRef::Scalar(&ok),
@@ -855,8 +865,8 @@ mod tests {
         )
         .is_err());
         assert!(StepPattern::parse("symmetricP05").is_err());
-        let mut s = StreamingOeDtw::new(Series::Labels(vec![1, 2]), StepPattern::Symmetric2, None)
-            .unwrap();
+        let mut s =
+            StreamingOeDtw::new(Series::Labels(vec![1, 2]), StepPattern::Symmetric2, None).unwrap();
         assert!(s.push(SampleRef::Scalar(1.0)).is_err());
         assert!(s.is_empty());
     }
