@@ -25,10 +25,20 @@ pub(super) const STRIP: usize = 4;
 /// Block length of the carried single-row kernel.
 const BLOCK: usize = 8;
 
-/// `a < b ? a : b`. On x86-64 this is MINSD, written as the intrinsic so that the optimizer
-/// cannot turn it into a compare and a data-dependent branch (it did, when vectorizing strips).
+/// `a < b ? a : b`.
 #[inline(always)]
 fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// [`fmin`] as MINSD on x86-64, written as the intrinsic so that the optimizer cannot turn it
+/// into a vector compare and data-dependent branches (it did, when vectorizing the strips).
+#[inline(always)]
+fn fmin_sd(a: f64, b: f64) -> f64 {
     #[cfg(target_arch = "x86_64")]
     {
         use core::arch::x86_64::{_mm_cvtsd_f64, _mm_min_sd, _mm_set_sd};
@@ -38,11 +48,7 @@ fn fmin(a: f64, b: f64) -> f64 {
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        if a < b {
-            a
-        } else {
-            b
-        }
+        fmin(a, b)
     }
 }
 
@@ -140,6 +146,16 @@ fn vertical<const SYM2: bool>(diag: f64, up: f64, d: f64) -> f64 {
         fmin(diag + 2.0 * d, up + d)
     } else {
         fmin(diag, up) + d
+    }
+}
+
+/// [`vertical`] with [`fmin_sd`], for the strips.
+#[inline(always)]
+fn vertical_sd<const SYM2: bool>(diag: f64, up: f64, d: f64) -> f64 {
+    if SYM2 {
+        fmin_sd(diag + 2.0 * d, up + d)
+    } else {
+        fmin_sd(diag, up) + d
     }
 }
 
@@ -266,7 +282,7 @@ fn ragged_sweep<const SYM2: bool, C: StripCosts>(
                 (h[1][r - 1], h[2][r - 1])
             };
             let x = d.cost(r, j);
-            let v = fmin(vertical::<SYM2>(diag, up, x), h[0][r] + x);
+            let v = fmin_sd(vertical_sd::<SYM2>(diag, up, x), h[0][r] + x);
             if r == STRIP - 1 {
                 rows[j] = v;
             }
@@ -287,14 +303,14 @@ macro_rules! full_sweep {
      ($a1:ident, $b1:ident, $c1:ident), ($a2:ident, $b2:ident, $c2:ident), $l3:ident) => {{
         let t = $t;
         let x3 = $d.cost(3, t - 6);
-        $l3 = fmin(vertical::<$sym2>($c2, $b2, x3), $l3 + x3);
+        $l3 = fmin_sd(vertical_sd::<$sym2>($c2, $b2, x3), $l3 + x3);
         $rows[t - 6] = $l3;
         let x2 = $d.cost(2, t - 4);
-        $c2 = fmin(vertical::<$sym2>($c1, $b1, x2), $a2 + x2);
+        $c2 = fmin_sd(vertical_sd::<$sym2>($c1, $b1, x2), $a2 + x2);
         let x1 = $d.cost(1, t - 2);
-        $c1 = fmin(vertical::<$sym2>($c0, $b0, x1), $a1 + x1);
+        $c1 = fmin_sd(vertical_sd::<$sym2>($c0, $b0, x1), $a1 + x1);
         let x0 = $d.cost(0, t);
-        $c0 = fmin(vertical::<$sym2>($rows[t - 1], $rows[t], x0), $a0 + x0);
+        $c0 = fmin_sd(vertical_sd::<$sym2>($rows[t - 1], $rows[t], x0), $a0 + x0);
     }};
 }
 

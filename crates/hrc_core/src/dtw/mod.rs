@@ -537,7 +537,6 @@ pub struct StreamingOeDtw {
     pushed: usize,
     row: Vec<f64>,
     scratch: Vec<f64>,
-    scratch_norm: Vec<f64>,
     costs: Vec<f64>,
 }
 
@@ -553,7 +552,6 @@ impl StreamingOeDtw {
             pushed: 0,
             row: vec![UNREACHABLE; m],
             scratch: vec![UNREACHABLE; m],
-            scratch_norm: vec![UNREACHABLE; m],
             costs: vec![0.0; m],
         })
     }
@@ -609,31 +607,28 @@ impl StreamingOeDtw {
         }
         self.pushed += 1;
         let n = self.pushed;
-        // Normalize into a buffer first (a loop that vectorizes), then take the first minimum.
-        let norm = &mut self.scratch_norm;
-        match self.step {
-            StepPattern::Symmetric1 => norm.copy_from_slice(&self.row),
-            StepPattern::Symmetric2 => {
-                let mut k = (n + 1) as f64;
-                for (o, &g) in norm.iter_mut().zip(&self.row) {
-                    *o = g / k;
-                    k += 1.0;
-                }
-            }
-            StepPattern::Asymmetric => {
-                let k = n as f64;
-                for (o, &g) in norm.iter_mut().zip(&self.row) {
-                    *o = g / k;
-                }
-            }
-        }
+        // The first j minimizing g[j] / c[j] (c = n + j + 1, n or 1). A quotient is computed
+        // only where g[j] < best * c[j] (with a margin far above rounding), a necessary
+        // condition for it to win: the result is that of dividing everywhere, at a fraction of
+        // the divisions.
+        const MARGIN: f64 = 1.0 + 1e-12;
+        let (base, slope) = match self.step {
+            StepPattern::Symmetric1 => (1.0, 0.0),
+            StepPattern::Symmetric2 => ((n + 1) as f64, 1.0),
+            StepPattern::Asymmetric => (n as f64, 0.0),
+        };
         let mut best_j = usize::MAX;
         let mut best_v = UNREACHABLE;
-        for (j, &v) in norm.iter().enumerate() {
-            if v < best_v {
-                best_v = v;
-                best_j = j;
+        let mut c = base;
+        for (j, &g) in self.row.iter().enumerate() {
+            if g < best_v * c * MARGIN {
+                let v = g / c;
+                if v < best_v {
+                    best_v = v;
+                    best_j = j;
+                }
             }
+            c += slope;
         }
         let best = (best_j != usize::MAX).then_some((best_j, best_v));
         match best {
