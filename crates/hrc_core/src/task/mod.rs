@@ -185,7 +185,7 @@ pub fn solve_separation(
     let right_all = sorted_assignments(t1, t2, right, 0.0, |i| t1[i]);
     let mut front: Vec<Entry> = Vec::with_capacity(right_all.len());
     for e in right_all {
-        if front.last().map_or(true, |f| e.2 < f.2) {
+        if front.last().is_none_or(|f| e.2 < f.2) {
             front.push(e);
         }
     }
