@@ -309,7 +309,8 @@ pub fn identity_beta(n: usize) -> Vec<f64> {
 /// - `t0 ∈ [t_1 - 3T, t_1 - 10⁻³ T]`: every component starts before the first sample;
 /// - `w ∈ [ln 2Δ, ln 2T]`: every component is at least two sample intervals wide, so none can
 ///   collapse into a spike that fits one noisy sample (the failure of unbounded LM);
-/// - `D` is free.
+/// - `|D| ≤ 3 Σ_j |v_j| Δ` (three times the data's path length along the axis): no pair of
+///   huge opposite components cancelling each other's tails.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitBounds {
     pub lower: Vec<f64>,
@@ -360,21 +361,30 @@ fn grad_q(c: &Component, t: f64) -> [f64; 4] {
 }
 
 impl FitBounds {
-    /// The bounds for `n` components on samples spanning `[t_first, t_last]` with `m` samples.
-    pub fn new(t_first: f64, t_last: f64, m: usize, n: usize) -> Self {
+    /// The bounds for `n` components on `m` samples spanning `[t_first, t_last]`, `|D| ≤ d_max`.
+    pub fn new(t_first: f64, t_last: f64, m: usize, n: usize, d_max: f64) -> Self {
         let span = t_last - t_first;
         let dt = span / (m.max(2) - 1) as f64;
+        let d_max = if d_max > 0.0 && d_max.is_finite() { d_max } else { 1e-9 };
         let lo = [
-            f64::NEG_INFINITY,
+            -d_max,
             t_first - 3.0 * span,
             (2.0 * dt).ln(),
             SIGMA_MIN.ln(),
         ];
-        let hi = [f64::INFINITY, t_first - 1e-3 * span, (2.0 * span).ln(), SIGMA_MAX.ln()];
+        let hi = [d_max, t_first - 1e-3 * span, (2.0 * span).ln(), SIGMA_MAX.ln()];
         FitBounds {
             lower: (0..n).flat_map(|_| lo).collect(),
             upper: (0..n).flat_map(|_| hi).collect(),
         }
+    }
+
+    /// The bounds of a fit of `n` components to samples `(t, v)` (validated by the caller).
+    pub fn for_samples(t: &[f64], v: &[f64], n: usize) -> Self {
+        let m = t.len();
+        let span = t[m - 1] - t[0];
+        let path: f64 = v.iter().map(|x| x.abs()).sum::<f64>() * span / (m.max(2) - 1) as f64;
+        FitBounds::new(t[0], t[m - 1], m, n, 3.0 * path)
     }
 
     fn project(&self, p: &mut [f64]) {
@@ -449,7 +459,7 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
 /// ±¼ of the span with a tenth of its height. Every guess is projected onto the bounds.
 pub fn initial_guesses(t: &[f64], v: &[f64], n: usize, sigmas: &[f64]) -> Vec<Vec<f64>> {
     let m = t.len();
-    let bounds = FitBounds::new(t[0], t[m - 1], m, n);
+    let bounds = FitBounds::for_samples(t, v, n);
     let span = t[m - 1] - t[0];
     let smooth: Vec<f64> = (0..m)
         .map(|i| {
@@ -696,7 +706,7 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     }
     const SIGMAS: [f64; 6] = [0.3, 0.18, 0.5, 0.12, 0.8, 0.25];
     let sigmas: Vec<f64> = (0..opts.n_starts).map(|k| SIGMAS[k % SIGMAS.len()]).collect();
-    let bounds = FitBounds::new(t[0], t[t.len() - 1], t.len(), n);
+    let bounds = FitBounds::for_samples(t, v, n);
     let mut best: Option<FitResult> = None;
     let mut total = 0;
     for p0 in initial_guesses(t, v, n, &sigmas) {

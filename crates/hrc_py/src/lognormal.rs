@@ -1,8 +1,468 @@
-//! Bindings of `hrc_core::lognormal` (reserved for its issue).
+//! Bindings of `hrc_core::lognormal`: `SigmaLognormal` (model and offline fit) and
+//! `LognormalAdapter` (online adaptation, Algorithm 3 lines 8-15).
 
+use hrc_core::lognormal::{self as core, AdaptOptions, Adapter, AxisModel, FitOptions};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
+use crate::convert::float_array;
+use crate::errors::{IntoPy, InvalidArgumentError, ShapeError};
+
+/// Samples above which a fit runs with the GIL released.
+const DETACH_SAMPLES: usize = 2_000;
+
+/// A sigma-lognormal velocity model (eq. 5.1): one set of N components per axis.
+#[pyclass(module = "hrc._core", frozen, name = "SigmaLognormal")]
+#[derive(Clone)]
+pub struct PySigmaLognormal {
+    pub axes: Vec<AxisModel>,
+    /// True when the model is of a 1-D velocity (params (N, 4), evaluate -> (T,)).
+    pub scalar: bool,
+    cost: Option<f64>,
+    iterations: usize,
+    initial: Option<Vec<Vec<f64>>>,
+}
+
+fn time_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(vec![v]);
+    }
+    Ok(float_array(obj, what, &[1])?.data)
+}
+
+fn check_finite(what: &str, v: &[f64]) -> PyResult<()> {
+    hrc_core::error::ensure_finite(what, v).py()
+}
+
+impl PySigmaLognormal {
+    fn n_components(&self) -> usize {
+        self.axes.first().map(|a| a.len()).unwrap_or(0)
+    }
+}
+
+#[pymethods]
+impl PySigmaLognormal {
+    /// A model from parameters (N, 4) (one axis) or (d, N, 4), columns (D, t0, mu, sigma).
+    #[new]
+    fn new(params: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let arr = float_array(params, "params", &[2, 3])?;
+        let (d, n) = match arr.shape.as_slice() {
+            [n, 4] => (1, *n),
+            [d, n, 4] => (*d, *n),
+            s => {
+                return Err(ShapeError::new_err(format!(
+                    "params: expected shape (N, 4) or (d, N, 4), got {s:?}"
+                )))
+            }
+        };
+        if n == 0 || d == 0 {
+            return Err(ShapeError::new_err("params: expected at least one axis and one component"));
+        }
+        let axes = arr
+            .data
+            .chunks_exact(4 * n)
+            .map(AxisModel::from_params)
+            .collect::<Result<Vec<_>, _>>()
+            .py()?;
+        Ok(PySigmaLognormal {
+            axes,
+            scalar: arr.shape.len() == 2,
+            cost: None,
+            iterations: 0,
+            initial: None,
+        })
+    }
+
+    /// Offline fit (§5.3.2) of `n_components` lognormals per axis to velocity samples.
+    ///
+    /// `t` (T,) strictly increasing seconds; `v` (T,) or (T, d) m/s.
+    #[staticmethod]
+    #[pyo3(signature = (t, v, *, n_components=3, n_starts=3, max_iter=100))]
+    fn fit(
+        py: Python<'_>,
+        t: &Bound<'_, PyAny>,
+        v: &Bound<'_, PyAny>,
+        n_components: usize,
+        n_starts: usize,
+        max_iter: usize,
+    ) -> PyResult<Self> {
+        let t = float_array(t, "t", &[1])?.data;
+        let v = float_array(v, "v", &[1, 2])?;
+        let (rows, d) = match v.shape.as_slice() {
+            [r] => (*r, 1),
+            [r, d] => (*r, *d),
+            _ => unreachable!("float_array checked the dimensions"),
+        };
+        if rows != t.len() {
+            return Err(ShapeError::new_err(format!(
+                "v: expected {} rows (one per time sample), got {rows}",
+                t.len()
+            )));
+        }
+        if d == 0 {
+            return Err(ShapeError::new_err("v: expected at least one column"));
+        }
+        if max_iter == 0 {
+            return Err(InvalidArgumentError::new_err("invalid max_iter: must be at least 1"));
+        }
+        let opts = FitOptions {
+            n_components,
+            max_iter,
+            n_starts,
+            ..FitOptions::default()
+        };
+        let cols: Vec<Vec<f64>> = (0..d)
+            .map(|k| (0..rows).map(|i| v.data[i * d + k]).collect())
+            .collect();
+        let run = || -> Result<Vec<core::FitResult>, hrc_core::HrcError> {
+            cols.iter().map(|c| core::fit_axis(&t, c, &opts)).collect()
+        };
+        let fits = if rows * d > DETACH_SAMPLES { py.detach(run) } else { run() }.py()?;
+        Ok(PySigmaLognormal {
+            cost: Some(fits.iter().map(|f| f.cost).sum()),
+            iterations: fits.iter().map(|f| f.iterations).sum(),
+            initial: Some(fits.iter().map(|f| f.initial.clone()).collect()),
+            axes: fits.into_iter().map(|f| f.model).collect(),
+            scalar: d == 1 && v.shape.len() == 1,
+        })
+    }
+
+    /// Parameters (N, 4) or (d, N, 4), columns (D, t0, mu, sigma).
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let flat: Vec<f64> = self.axes.iter().flat_map(|a| a.params()).collect();
+        let n = self.n_components();
+        let shape: Vec<usize> = if self.scalar { vec![n, 4] } else { vec![self.axes.len(), n, 4] };
+        Ok(flat.into_pyarray(py).reshape(shape)?)
+    }
+
+    /// Final least-squares cost of the fit (sum over axes), None for a model built from params.
+    #[getter]
+    fn cost(&self) -> Option<f64> {
+        self.cost
+    }
+
+    /// LM iterations of the fit (all axes and starts).
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    /// The starting point of the kept fit per axis, in internal parameters (d, 4N): see
+    /// `fit_bounds`.
+    #[getter]
+    fn initial<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<f64>>>> {
+        match &self.initial {
+            None => Ok(None),
+            Some(v) => {
+                let w = v.first().map(|x| x.len()).unwrap_or(0);
+                let flat: Vec<f64> = v.iter().flatten().copied().collect();
+                Ok(Some(flat.into_pyarray(py).reshape([v.len(), w])?))
+            }
+        }
+    }
+
+    /// Number of components per axis.
+    #[getter]
+    fn n_components_(&self) -> usize {
+        self.n_components()
+    }
+
+    /// Number of axes (1 for a scalar model).
+    #[getter]
+    fn n_axes(&self) -> usize {
+        self.axes.len()
+    }
+
+    /// Velocity at times `t`: (T,) for a scalar model, else (T, d).
+    fn evaluate<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let t = time_vector(t, "t")?;
+        check_finite("t", &t)?;
+        let d = self.axes.len();
+        let mut out = Vec::with_capacity(t.len() * d);
+        for &s in &t {
+            for a in &self.axes {
+                out.push(a.velocity(s));
+            }
+        }
+        let shape: Vec<usize> = if self.scalar { vec![t.len()] } else { vec![t.len(), d] };
+        Ok(out.into_pyarray(py).reshape(shape)?)
+    }
+
+    /// Displacement `∫_{t0}^{t1} v dt` in closed form: a float (scalar model) or (d,).
+    fn displacement<'py>(&self, py: Python<'py>, t0: f64, t1: f64) -> PyResult<Py<PyAny>> {
+        check_finite("t0, t1", &[t0, t1])?;
+        let v: Vec<f64> = self.axes.iter().map(|a| a.displacement(t0, t1)).collect();
+        if self.scalar {
+            Ok(v[0].into_pyobject(py)?.into_any().unbind())
+        } else {
+            Ok(PyArray1::from_vec(py, v).into_any().unbind())
+        }
+    }
+
+    /// Jacobian of the velocity of axis `axis` w.r.t. (D, t0, mu, sigma) of each component:
+    /// (T, 4N).
+    #[pyo3(signature = (t, axis=0))]
+    fn jacobian<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>, axis: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let a = self.axis(axis)?;
+        let t = time_vector(t, "t")?;
+        check_finite("t", &t)?;
+        let w = 4 * a.len();
+        let mut out = vec![0.0; t.len() * w];
+        for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
+            a.gradient_into(*s, row);
+        }
+        Ok(out.into_pyarray(py).reshape([t.len(), w])?)
+    }
+
+    /// Jacobian of the adapted velocity of axis `axis` w.r.t. beta = (C_s, t_s, D_s) per
+    /// component (eqs. 5.2-5.4), at `beta` (3N,): (T, 3N).
+    #[pyo3(signature = (t, beta, axis=0))]
+    fn beta_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'_, PyAny>,
+        beta: &Bound<'_, PyAny>,
+        axis: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let a = self.axis(axis)?;
+        let beta = self.check_beta(a, beta)?;
+        let t = time_vector(t, "t")?;
+        check_finite("t", &t)?;
+        let w = 3 * a.len();
+        let mut out = vec![0.0; t.len() * w];
+        for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
+            a.beta_gradient_into(&beta, *s, row);
+        }
+        Ok(out.into_pyarray(py).reshape([t.len(), w])?)
+    }
+
+    /// The model adapted by beta (eqs. 5.2-5.4): (3N,) for a scalar model, else (d, 3N).
+    fn adapted(&self, beta: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let b = float_array(beta, "beta", &[1, 2])?;
+        let n3 = 3 * self.n_components();
+        if b.data.len() != n3 * self.axes.len() {
+            return Err(ShapeError::new_err(format!(
+                "beta: expected {} values ((d, 3N) = ({}, {n3})), got shape {:?}",
+                n3 * self.axes.len(),
+                self.axes.len(),
+                b.shape
+            )));
+        }
+        let mut axes = Vec::new();
+        for (a, bb) in self.axes.iter().zip(b.data.chunks_exact(n3)) {
+            let bb = self.check_beta(a, &PyArray1::from_slice(beta.py(), bb).into_any())?;
+            axes.push(a.adapted(&bb));
+        }
+        Ok(PySigmaLognormal {
+            axes,
+            scalar: self.scalar,
+            cost: None,
+            iterations: 0,
+            initial: None,
+        })
+    }
+
+    /// Box bounds (lower, upper), each (4N,), of the offline fit in its internal parameters
+    /// (D, t0, w = mu + ln sigma, s = ln sigma) per component, for samples `(t, v)` of one axis.
+    #[staticmethod]
+    #[pyo3(signature = (t, v, n_components=3))]
+    fn fit_bounds<'py>(
+        py: Python<'py>,
+        t: &Bound<'_, PyAny>,
+        v: &Bound<'_, PyAny>,
+        n_components: usize,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let t = float_array(t, "t", &[1])?.data;
+        let v = float_array(v, "v", &[1])?.data;
+        core::validate_samples(&t, &v, n_components).py()?;
+        let b = core::FitBounds::for_samples(&t, &v, n_components);
+        Ok((PyArray1::from_vec(py, b.lower), PyArray1::from_vec(py, b.upper)))
+    }
+
+    /// Internal fit parameters (…, 4) (D, t0, w, s) to model parameters (D, t0, mu, sigma).
+    #[staticmethod]
+    fn from_internal<'py>(py: Python<'py>, q: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = float_array(q, "q", &[1])?.data;
+        if q.len() % 4 != 0 || q.is_empty() {
+            return Err(ShapeError::new_err(format!("q: expected a non-empty multiple of 4 values, got {}", q.len())));
+        }
+        check_finite("q", &q)?;
+        Ok(PyArray1::from_vec(py, core::from_internal(&q)))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "SigmaLognormal(axes={}, n_components={}, cost={:?})",
+            self.axes.len(),
+            self.n_components(),
+            self.cost
+        )
+    }
+}
+
+impl PySigmaLognormal {
+    fn axis(&self, axis: usize) -> PyResult<&AxisModel> {
+        self.axes.get(axis).ok_or_else(|| {
+            InvalidArgumentError::new_err(format!(
+                "invalid axis: expected 0..{}, got {axis}",
+                self.axes.len()
+            ))
+        })
+    }
+
+    fn check_beta(&self, a: &AxisModel, beta: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+        let b = float_array(beta, "beta", &[1])?.data;
+        if b.len() != 3 * a.len() {
+            return Err(ShapeError::new_err(format!(
+                "beta: expected {} values (C_s, t_s, D_s per component), got {}",
+                3 * a.len(),
+                b.len()
+            )));
+        }
+        check_finite("beta", &b)?;
+        if let Some(i) = b.chunks_exact(3).position(|c| c[0] <= 0.0) {
+            return Err(InvalidArgumentError::new_err(format!(
+                "invalid beta: C_s of component {i} must be > 0"
+            )));
+        }
+        Ok(b)
+    }
+}
+
+/// Online adaptation of a three-axis sigma-lognormal model (Algorithm 3, lines 8-15).
+#[pyclass(module = "hrc._core", name = "LognormalAdapter")]
+pub struct PyLognormalAdapter {
+    inner: Adapter,
+}
+
+fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
+    let v = float_array(obj, what, &[1])?.data;
+    if v.len() != 3 {
+        return Err(ShapeError::new_err(format!("{what}: expected 3 values (x, y, z), got {}", v.len())));
+    }
+    check_finite(what, &v)?;
+    Ok([v[0], v[1], v[2]])
+}
+
+#[pymethods]
+impl PyLognormalAdapter {
+    #[new]
+    #[pyo3(signature = (model, *, lam=(50.0, 50.0, 5.0), lam_goal=(1e-4, 1e-4, 1e-4), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        model: &PySigmaLognormal,
+        lam: (f64, f64, f64),
+        lam_goal: (f64, f64, f64),
+        gamma: (f64, f64, f64),
+        iters_sample: usize,
+        iters_goal: usize,
+        threshold: f64,
+        horizon: f64,
+    ) -> PyResult<Self> {
+        if model.axes.len() != 3 {
+            return Err(ShapeError::new_err(format!(
+                "model: expected a three-axis SigmaLognormal, got {} axis/axes",
+                model.axes.len()
+            )));
+        }
+        let opts = AdaptOptions {
+            lambda: [lam.0, lam.1, lam.2],
+            lambda_goal: [lam_goal.0, lam_goal.1, lam_goal.2],
+            gamma: [gamma.0, gamma.1, gamma.2],
+            iters_sample,
+            iters_goal,
+            threshold,
+            horizon,
+            ..AdaptOptions::default()
+        };
+        let axes = [model.axes[0].clone(), model.axes[1].clone(), model.axes[2].clone()];
+        Ok(PyLognormalAdapter {
+            inner: Adapter::new(axes, opts).py()?,
+        })
+    }
+
+    /// Lines 8-10: update beta with the measured velocity `v` (3,) at time `t` (eqs. 5.5-5.7).
+    fn update_sample(&mut self, t: f64, v: &Bound<'_, PyAny>) -> PyResult<()> {
+        check_finite("t", &[t])?;
+        let v = vec3(v, "v")?;
+        self.inner.update_sample(t, v);
+        Ok(())
+    }
+
+    /// Lines 11-15: the goal-aware update (eqs. 5.8-5.13); returns t_f.
+    fn update_goal(&mut self, t: f64, v: &Bound<'_, PyAny>, d_togo: &Bound<'_, PyAny>) -> PyResult<f64> {
+        check_finite("t", &[t])?;
+        let v = vec3(v, "v")?;
+        let d = vec3(d_togo, "d_togo")?;
+        Ok(self.inner.update_goal(t, v, d))
+    }
+
+    /// Lines 8-15 in one call: the sample update, then (with `d_togo`) the goal update;
+    /// returns t_f.
+    #[pyo3(signature = (t, v, d_togo=None))]
+    fn step(&mut self, t: f64, v: &Bound<'_, PyAny>, d_togo: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+        check_finite("t", &[t])?;
+        let v = vec3(v, "v")?;
+        let d = d_togo.map(|d| vec3(d, "d_togo")).transpose()?;
+        self.inner.update_sample(t, v);
+        Ok(match d {
+            Some(d) => self.inner.update_goal(t, v, d),
+            None => self.inner.final_time(t),
+        })
+    }
+
+    /// The stable zero crossing of the adapted speed after `t` (threshold, line 11).
+    fn final_time(&self, t: f64) -> PyResult<f64> {
+        check_finite("t", &[t])?;
+        Ok(self.inner.final_time(t))
+    }
+
+    /// Adapted velocity at times `t`: (T, 3).
+    fn velocity<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let t = time_vector(t, "t")?;
+        check_finite("t", &t)?;
+        let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.velocity(s)).collect();
+        Ok(flat.into_pyarray(py).reshape([t.len(), 3])?)
+    }
+
+    /// Adapted displacement from `a` to each time in `t`: (T, 3), closed form (line 17).
+    fn displacement<'py>(&self, py: Python<'py>, a: f64, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let t = time_vector(t, "t")?;
+        check_finite("t", &t)?;
+        check_finite("a", &[a])?;
+        let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.displacement(a, s)).collect();
+        Ok(flat.into_pyarray(py).reshape([t.len(), 3])?)
+    }
+
+    /// The adaptation factors (3, 3N): (C_s, t_s, D_s) per component, per axis.
+    #[getter]
+    fn beta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n3 = self.inner.beta[0].len();
+        let flat: Vec<f64> = self.inner.beta.iter().flatten().copied().collect();
+        Ok(flat.into_pyarray(py).reshape([3, n3])?)
+    }
+
+    /// The current adapted model (three axes).
+    fn model(&self) -> PySigmaLognormal {
+        PySigmaLognormal {
+            axes: (0..3).map(|k| self.inner.axes[k].adapted(&self.inner.beta[k])).collect(),
+            scalar: false,
+            cost: None,
+            iterations: 0,
+            initial: None,
+        }
+    }
+
+    /// Back to the offline model (beta = identity).
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
 /// Registers the lognormal bindings.
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySigmaLognormal>()?;
+    m.add_class::<PyLognormalAdapter>()?;
     Ok(())
 }

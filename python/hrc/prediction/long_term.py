@@ -1,0 +1,207 @@
+"""Long-term hand trajectory prediction with adaptable sigma-lognormal models (ch. 5).
+
+:class:`LongTermPredictor` runs Algorithm 3 per sample: the velocity from the last two
+positions (line 3), the per-sample update of the adaptation factors (5.5)-(5.7) and the
+goal-aware update (5.8)-(5.13) in the Rust core (:class:`hrc.LognormalAdapter`, lines 8-15),
+the hand trajectory to the final time ``t_f`` in closed form (lines 16-18) and the chained
+trajectories of the predicted future actions (lines 19-22).
+
+Time inside a model runs from the start of its action; :meth:`LongTermPredictor.step` takes
+absolute time stamps (s) and positions (m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from hrc._core import HrcError, InvalidArgumentError, LognormalAdapter, SigmaLognormal
+
+#: Default settings of the adaptation (the paper's gamma and threshold; damping from a grid
+#: search on the training trials of the simulated reaching task).
+DEFAULT_ADAPT = dict(
+    lam=(50.0, 50.0, 5.0),
+    lam_goal=(1e-4, 1e-4, 1e-4),
+    gamma=(1.0, 1.0, 0.01),
+    iters_sample=1,
+    iters_goal=10,
+    threshold=1e-4,
+    horizon=10.0,
+)
+
+#: Most points returned for one action's predicted trajectory.
+MAX_POINTS = 4000
+
+
+def _vec3(x: npt.ArrayLike, what: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.shape != (3,):
+        raise HrcError(f"{what}: expected shape (3,), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise HrcError(f"{what} must be finite, got {a}")
+    return a
+
+
+@dataclass
+class FutureAction:
+    """A predicted future action (Algorithm 3, lines 19-22): its offline model and goal."""
+
+    model: SigmaLognormal
+    goal: Optional[np.ndarray] = None
+
+
+@dataclass
+class Prediction:
+    """The last prediction: times (K,), positions (K, 3), final times of each action."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    final_time: float
+    action_final_times: list[float] = field(default_factory=list)
+
+
+class LongTermPredictor:
+    """Algorithm 3 for one current action and its predicted successors.
+
+    Parameters
+    ----------
+    model
+        The current action's offline model: a three-axis :class:`hrc.SigmaLognormal`.
+    goal
+        Target position (3,) m of the current action, or None for "ours without task context"
+        (no lines 12-15).
+    future
+        The predicted future actions, in order: ``(model, goal)`` pairs or :class:`FutureAction`.
+    start_time
+        Absolute time (s) at which the current action started; the first :meth:`step` if None.
+    dt
+        Spacing (s) of the returned trajectory; the last sample interval if None.
+    adapter
+        Keyword arguments of :class:`hrc.LognormalAdapter` (defaults :data:`DEFAULT_ADAPT`).
+    """
+
+    def __init__(
+        self,
+        model: SigmaLognormal,
+        goal: Optional[npt.ArrayLike] = None,
+        *,
+        future: Sequence[tuple[SigmaLognormal, Optional[npt.ArrayLike]] | FutureAction] = (),
+        start_time: Optional[float] = None,
+        dt: Optional[float] = None,
+        adapter: Optional[dict] = None,
+    ) -> None:
+        if not isinstance(model, SigmaLognormal) or model.n_axes != 3:
+            raise HrcError("model: expected a three-axis hrc.SigmaLognormal")
+        self.settings = {**DEFAULT_ADAPT, **(adapter or {})}
+        self.adapter = LognormalAdapter(model, **self.settings)
+        self.goal = None if goal is None else _vec3(goal, "goal")
+        self.future: list[FutureAction] = []
+        for f in future:
+            fa = f if isinstance(f, FutureAction) else FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
+            if not isinstance(fa.model, SigmaLognormal) or fa.model.n_axes != 3:
+                raise HrcError("future: every model must be a three-axis hrc.SigmaLognormal")
+            self.future.append(fa)
+        self._future_adapters = [LognormalAdapter(f.model, **self.settings) for f in self.future]
+        if start_time is not None and not np.isfinite(start_time):
+            raise HrcError("start_time must be finite")
+        self.start_time = start_time
+        if dt is not None and not (np.isfinite(dt) and dt > 0):
+            raise InvalidArgumentError(f"invalid dt: must be > 0, got {dt}")
+        self.dt = dt
+        self._last_t: Optional[float] = None
+        self._last_x: Optional[np.ndarray] = None
+        self.last: Optional[Prediction] = None
+
+    def reset(self, start_time: Optional[float] = None, *, keep_adaptation: bool = False) -> None:
+        """Start a new action: forget the samples; keep beta if ``keep_adaptation`` (§5.4.6 H3)."""
+        if not keep_adaptation:
+            self.adapter.reset()
+        self.start_time = start_time
+        self._last_t = None
+        self._last_x = None
+        self.last = None
+
+    def step(self, t: float, position: npt.ArrayLike) -> tuple[np.ndarray, float]:
+        """One sample of Algorithm 3.
+
+        Parameters
+        ----------
+        t
+            Absolute time (s), strictly after the previous sample.
+        position
+            Hand position (3,) m.
+
+        Returns
+        -------
+        trajectory
+            (K, 3) predicted positions at ``t + dt, t + 2 dt, …`` up to the current action's
+            ``t_f`` and then through each future action (see :attr:`last` for the times).
+        t_f
+            Predicted absolute final time of the current action.
+        """
+        t = float(t)
+        if not np.isfinite(t):
+            raise HrcError(f"t must be finite, got {t}")
+        x = _vec3(position, "position")
+        if self._last_t is not None and t <= self._last_t:
+            raise InvalidArgumentError(
+                f"invalid t: time must be strictly increasing, got {t} after {self._last_t}"
+            )
+        if self.start_time is None:
+            self.start_time = t
+        if self.goal is not None and self._last_t is None and np.linalg.norm(self.goal - x) < 1e-9:
+            raise InvalidArgumentError("invalid goal: equal to the start position")
+        tk = t - self.start_time
+        if self._last_t is None:
+            v = self.adapter.velocity(tk)[0]  # no velocity yet: the model's own
+            dt_obs = self.dt or 1.0 / 30.0
+        else:
+            dt_obs = t - self._last_t
+            v = (x - self._last_x) / dt_obs  # line 3
+        self._last_t, self._last_x = t, x
+        if self.goal is not None:
+            tf = self.adapter.step(tk, v, self.goal - x)  # lines 8-15
+        else:
+            tf = self.adapter.step(tk, v)  # lines 8-11 only
+        dt_out = self.dt or dt_obs
+        times, pos = _trajectory(self.adapter, tk, tf, x, dt_out)
+        all_t = [times + self.start_time]
+        all_x = [pos]
+        finals = [tf + self.start_time]
+        t_prev, x_prev = tf + self.start_time, pos[-1] if len(pos) else x
+        for fa, ad in zip(self.future, self._future_adapters):  # lines 19-22
+            ad.reset()
+            if fa.goal is not None:
+                tfi = ad.update_goal(0.0, ad.velocity(0.0)[0], fa.goal - x_prev)
+            else:
+                tfi = ad.final_time(0.0)
+            ti, xi = _trajectory(ad, 0.0, tfi, x_prev, dt_out)
+            all_t.append(ti + t_prev)
+            all_x.append(xi)
+            t_prev = t_prev + tfi
+            finals.append(t_prev)
+            if len(xi):
+                x_prev = xi[-1]
+        self.last = Prediction(
+            times=np.concatenate(all_t),
+            positions=np.concatenate(all_x, axis=0),
+            final_time=finals[0],
+            action_final_times=finals,
+        )
+        return self.last.positions, self.last.final_time
+
+
+def _trajectory(ad: LognormalAdapter, tk: float, tf: float, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lines 16-18: ``x(t) = x(t_k) + ∫_{t_k}^t v̂ ds`` at ``t_k + dt, …`` up to ``t_f`` (included)."""
+    if tf <= tk:
+        return np.array([tk]), x[None, :].copy()
+    n = int(min(MAX_POINTS, max(1, np.ceil((tf - tk) / dt))))
+    times = tk + dt * np.arange(1, n + 1)
+    times[-1] = min(times[-1], tf) if n < MAX_POINTS else tf
+    return times, x + ad.displacement(tk, times)
+
+
+__all__ = ["LongTermPredictor", "FutureAction", "Prediction", "DEFAULT_ADAPT", "SigmaLognormal"]

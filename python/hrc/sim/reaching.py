@@ -1,0 +1,217 @@
+"""Simulated reaching motions for chapter 5, and the real reach-to-grasp recordings.
+
+A simulated action moves the hand from a start to a goal with a three-lognormal velocity per
+axis (eq. 5.1): a primary stroke carrying most of the displacement and two later, smaller
+corrective strokes, their timing shared across axes up to a small jitter. Trial-to-trial
+variability: start and goal (±1 cm), stroke timing, speed and the split of the displacement;
+sensor noise: Gaussian on every position sample. The ground-truth end of an action is the
+stable zero crossing of its noise-free speed at the paper's 0.1 mm/s (§5.4.5), the same rule
+the predictor uses.
+
+The computer-assembly task (§5.4.1): subtasks "CPU fan", then "memory" or "system fan" (two
+plans), each done by reach (hand to part), obtain (part to the computer case), install (a short
+motion at the mounting point).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from hrc._core import FileReadError, SigmaLognormal
+
+#: Part and case positions of the work cell (m), §5.4.1.
+LAYOUT: dict[str, np.ndarray] = {
+    "home": np.array([0.00, -0.30, 0.10]),
+    "cpu_fan": np.array([0.35, 0.10, 0.05]),
+    "memory": np.array([-0.30, 0.15, 0.05]),
+    "system_fan": np.array([0.10, 0.40, 0.08]),
+    "case_cpu_fan": np.array([0.05, 0.05, 0.20]),
+    "case_memory": np.array([-0.05, 0.08, 0.22]),
+    "case_system_fan": np.array([0.00, 0.15, 0.25]),
+}
+
+#: Sample rate of the simulated sensor (Hz; a Kinect body stream, §5.5 D3).
+RATE = 30.0
+#: Standard deviation of the sensor noise per axis (m).
+NOISE = 1e-3
+#: Stable-zero-crossing threshold (m/s), §5.4.5.
+THRESHOLD = 1e-4
+
+
+@dataclass
+class Trial:
+    """One observed action: times (T,) from the action start, positions (T, 3)."""
+
+    t: np.ndarray
+    x: np.ndarray
+    x_true: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+    duration: float
+    model: SigmaLognormal
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """Finite-difference velocity (T, 3) of the observed positions (central, one-sided ends)."""
+        return np.gradient(self.x, self.t, axis=0)
+
+
+def _stroke_params(rng: np.random.Generator, d: np.ndarray, speed: float) -> np.ndarray:
+    """(3, 3, 4) parameters: axis × stroke × (D, t0, mu, sigma) for displacement ``d``."""
+    frac = np.array([0.86, 0.11, 0.03]) + rng.normal(0, [0.03, 0.02, 0.01])
+    frac = np.clip(frac, 0.01, None)
+    frac /= frac.sum()
+    t0 = np.array([-0.05, 0.10, 0.30]) + rng.normal(0, [0.02, 0.03, 0.04])
+    mu = np.log(np.array([0.38, 0.35, 0.30]) * speed) + rng.normal(0, 0.05, 3)
+    sigma = np.array([0.28, 0.25, 0.22]) * np.exp(rng.normal(0, 0.06, 3))
+    p = np.zeros((3, 3, 4))
+    for a in range(3):
+        p[a, :, 0] = d[a] * frac
+        p[a, :, 1] = t0 + rng.normal(0, 0.005, 3) - 0.3  # strokes begin before the action's t=0
+        p[a, :, 2] = mu + 0.0
+        p[a, :, 3] = sigma
+    # Shift so that the primary stroke's onset (t0) sits at -0.05 s relative to the action start.
+    return p
+
+
+def final_time(model: SigmaLognormal, t_max: float = 10.0, threshold: float = THRESHOLD) -> float:
+    """The stable zero crossing of ``model``'s speed (the last time it is >= ``threshold``)."""
+    grid = np.arange(0.0, t_max, 1e-3)
+    s = np.linalg.norm(model.evaluate(grid), axis=1)
+    above = np.nonzero(s >= threshold)[0]
+    return float(grid[above[-1]]) if len(above) else 0.0
+
+
+def simulate_action(
+    rng: np.random.Generator,
+    start: np.ndarray,
+    goal: np.ndarray,
+    *,
+    speed: float = 1.0,
+    jitter: float = 0.01,
+    noise: float = NOISE,
+    rate: float = RATE,
+) -> Trial:
+    """One simulated action from about ``start`` to about ``goal`` (both jittered by ``jitter``)."""
+    s = start + rng.normal(0, jitter, 3)
+    g = goal + rng.normal(0, jitter, 3)
+    p = _stroke_params(rng, g - s, speed * float(np.exp(rng.normal(0, 0.08))))
+    # The action starts when the primary stroke does: move t0 so that min t0 of stroke 1 is 0-.
+    p[:, :, 1] -= p[:, 0, 1].min() + 0.02
+    model = SigmaLognormal(p)
+    T = final_time(model)
+    n = int(np.floor(T * rate)) + 1
+    t = np.arange(n) / rate
+    x_true = s + np.array([model.displacement(0.0, ti) for ti in t]) - model.displacement(-1.0, 0.0) * 0
+    # Displacement before t = 0 (strokes started slightly earlier) belongs to the start.
+    x_true = s + np.array([model.displacement(-10.0, ti) for ti in t])
+    x = x_true + rng.normal(0, noise, x_true.shape)
+    return Trial(t=t, x=x, x_true=x_true, start=s, goal=s + (g - s), duration=T, model=model)
+
+
+def reaching_trials(
+    rng: np.random.Generator, start: np.ndarray, goal: np.ndarray, n: int, **kw: float
+) -> list[Trial]:
+    """``n`` trials of one action (42 train + 7 test in §5.4.3)."""
+    return [simulate_action(rng, start, goal, **kw) for _ in range(n)]
+
+
+ASSEMBLY_PLANS: dict[str, tuple[str, str]] = {
+    "cpu_fan>memory": ("cpu_fan", "memory"),
+    "cpu_fan>system_fan": ("cpu_fan", "system_fan"),
+}
+
+
+def assembly_actions(part: str) -> list[tuple[str, str, str]]:
+    """The (name, from, to) actions of one subtask: reach, obtain, install."""
+    case = f"case_{part}"
+    return [
+        (f"reach_{part}", "", part),
+        (f"obtain_{part}", part, case),
+        (f"install_{part}", case, case + "+"),
+    ]
+
+
+def target(name: str) -> np.ndarray:
+    """A layout point; ``NAME+`` is the mounting point 8 cm below ``NAME`` (the install motion)."""
+    if name.endswith("+"):
+        return LAYOUT[name[:-1]] + np.array([0.0, 0.0, -0.08])
+    return LAYOUT[name]
+
+
+def simulate_assembly(rng: np.random.Generator, plan: str) -> list[tuple[str, Trial]]:
+    """One run of an assembly plan: six consecutive actions, each starting where the last ended."""
+    parts = ASSEMBLY_PLANS[plan]
+    pos = LAYOUT["home"].copy()
+    out = []
+    for part in parts:
+        for name, _src, dst in assembly_actions(part):
+            speed = 0.7 if name.startswith("install") else 1.0
+            tr = simulate_action(rng, pos, target(dst), speed=speed, jitter=0.0 if name.startswith("reach") is False else 0.0)
+            out.append((name, tr))
+            pos = tr.x_true[-1].copy()
+    return out
+
+
+def read_reach_to_grasp(path: Path) -> list[Trial]:
+    """The real reach-to-grasp recordings (kinesis ``rtgData.txt``): one :class:`Trial` each.
+
+    The grip position is the midpoint of the index and thumb markers (mm -> m); time ms -> s.
+    Frames with an occluded finger are dropped. The movement is cut from its onset to its end,
+    where the speed (5-frame moving average) first exceeds / last exceeds 5 % of its peak; the
+    goal is the grip position at the end. ``model`` of each trial is a 3-lognormal fit to it.
+    """
+    path = Path(path)
+    try:
+        raw = path.read_text().splitlines()
+    except OSError as e:
+        raise FileReadError(f"cannot read {path}: {e}") from e
+    head = raw[0].split("\t")
+    col = {h: i for i, h in enumerate(head)}
+    need = ["trialN", "time", "indexXraw", "indexYraw", "indexZraw", "thumbXraw", "thumbYraw", "thumbZraw", "fingersOccluded"]
+    missing = [c for c in need if c not in col]
+    if missing:
+        raise FileReadError(f"cannot read {path}: missing columns {missing}")
+    rows = [r.split("\t") for r in raw[1:] if r.strip()]
+    data = np.array([[float(r[col[c]]) for c in need] for r in rows])
+    trials = []
+    for k in np.unique(data[:, 0]):
+        d = data[(data[:, 0] == k) & (data[:, 8] == 0)]
+        if len(d) < 20:
+            continue
+        t = (d[:, 1] - d[0, 1]) / 1000.0
+        keep = np.concatenate([[True], np.diff(t) > 0])
+        d, t = d[keep], t[keep]
+        x = 0.5 * (d[:, 2:5] + d[:, 5:8]) / 1000.0
+        v = np.gradient(x, t, axis=0)
+        sp = np.convolve(np.linalg.norm(v, axis=1), np.ones(5) / 5, mode="same")
+        thr = 0.05 * sp.max()
+        idx = np.nonzero(sp > thr)[0]
+        i0, i1 = max(idx[0] - 1, 0), min(idx[-1] + 1, len(t) - 1)
+        tt = t[i0 : i1 + 1] - t[i0]
+        xx = x[i0 : i1 + 1]
+        trials.append(
+            Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None)  # type: ignore[arg-type]
+        )
+    return trials
+
+
+__all__ = [
+    "LAYOUT",
+    "RATE",
+    "NOISE",
+    "THRESHOLD",
+    "Trial",
+    "simulate_action",
+    "reaching_trials",
+    "simulate_assembly",
+    "assembly_actions",
+    "target",
+    "final_time",
+    "read_reach_to_grasp",
+    "ASSEMBLY_PLANS",
+]
