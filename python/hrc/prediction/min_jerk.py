@@ -1,0 +1,40 @@
+"""Minimum-jerk baseline (Flash & Hogan [26]) with the final-time search of ref. [46].
+
+Given the start ``x0`` at the action start (t = 0), the goal and the samples so far, the
+duration ``T`` is the value on a grid that minimizes the squared distance between the
+minimum-jerk path ``x0 + (g - x0)(10τ³ - 15τ⁴ + 6τ⁵)``, ``τ = t/T``, and the observed
+positions (a 1-D search, as in [46]); the prediction follows that path to ``T``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def shape(tau: np.ndarray) -> np.ndarray:
+    """The minimum-jerk position profile s(τ) on [0, 1] (clamped outside)."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau**3 * (10 - 15 * tau + 6 * tau**2)
+
+
+def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float = 6.0) -> float:
+    """Grid search (1 ms steps, then a 0.1 ms refinement) of the duration T ≥ t[-1]."""
+    x0 = x[0]
+    d = goal - x0
+
+    def sse(T: np.ndarray) -> np.ndarray:
+        pred = x0 + shape(t[None, :] / T[:, None])[..., None] * d
+        return ((pred - x[None]) ** 2).sum(axis=(1, 2))
+
+    grid = np.arange(max(t[-1], 0.05), t_max, 1e-2)
+    T0 = grid[int(np.argmin(sse(grid)))]
+    fine = np.arange(max(T0 - 0.01, t[-1], 0.05), T0 + 0.01, 1e-4)
+    return float(fine[int(np.argmin(sse(fine)))])
+
+
+def predict(t: np.ndarray, x: np.ndarray, goal: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """(times, positions, T) of the minimum-jerk prediction after ``t[-1]``."""
+    T = search_duration(t, x, goal)
+    times = np.arange(t[-1] + dt, max(T, t[-1] + dt) + 1e-12, dt)
+    pos = x[0] + shape(times / T)[:, None] * (goal - x[0])
+    return times, pos, T

@@ -1,0 +1,44 @@
+"""Vector-field baseline (ref. [15]), a documented simplified version.
+
+[15] learns a map of motion vector fields and rolls a prediction forward through it. Here one
+field per action: the velocity as a Nadaraya-Watson (Gaussian kernel) average of the training
+trials' velocities at their positions, positions taken relative to the goal so that the field
+transfers between trials with jittered goals. The prediction integrates the field (forward
+Euler, step ``dt``) from the current position until the speed falls below a threshold (the
+final time, as in the dissertation's description) or a horizon is reached.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class VectorField:
+    """Field from training trials ``[(t, x, goal), …]`` with kernel width ``bandwidth`` m."""
+
+    def __init__(self, trials: list[tuple[np.ndarray, np.ndarray, np.ndarray]], bandwidth: float = 0.02, threshold: float = 0.02) -> None:
+        self.p = np.concatenate([x - g for _, x, g in trials])
+        self.v = np.concatenate([np.gradient(x, t, axis=0) for t, x, _ in trials])
+        self.h = bandwidth
+        self.threshold = threshold
+
+    def velocity(self, p: np.ndarray) -> np.ndarray:
+        w = np.exp(-0.5 * ((self.p - p) ** 2).sum(axis=1) / self.h**2)
+        s = w.sum()
+        return (w @ self.v) / s if s > 1e-12 else np.zeros(3)
+
+    def predict(self, t: np.ndarray, x: np.ndarray, goal: np.ndarray, dt: float, horizon: float = 4.0) -> tuple[np.ndarray, np.ndarray, float]:
+        p = x[-1] - goal
+        times, pos = [], []
+        tt = t[-1]
+        while tt < t[-1] + horizon:
+            v = self.velocity(p)
+            if np.linalg.norm(v) < self.threshold:
+                break
+            p = p + v * dt
+            tt += dt
+            times.append(tt)
+            pos.append(p + goal)
+        if not times:
+            return np.array([t[-1]]), x[-1][None].copy(), float(t[-1])
+        return np.array(times), np.array(pos), float(tt)
