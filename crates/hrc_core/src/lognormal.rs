@@ -305,9 +305,10 @@ pub fn identity_beta(n: usize) -> Vec<f64> {
 /// time width (the spread of `t - t0`); `μ = w - s`, `σ = e^s` ([`to_internal`]).
 ///
 /// For samples `t_1 < … < t_m` with span `T = t_m - t_1` and mean interval `Δ = T/(m-1)`:
-/// - `s ∈ [ln 0.05, ln 1.5]`: `σ > 0` always;
+/// - `s ∈ [ln 0.1, ln 0.8]`: `σ > 0` always, and no component so broad that it only holds a
+///   flat tail (the strokes of human reaching have σ of about 0.1-0.5, [75]);
 /// - `t0 ∈ [t_1 - 3T, t_1 - 10⁻³ T]`: every component starts before the first sample;
-/// - `w ∈ [ln 2Δ, ln 2T]`: every component is at least two sample intervals wide, so none can
+/// - `w ∈ [ln 2Δ, ln(T/2)]`: every component is at least two sample intervals wide, so none can
 ///   collapse into a spike that fits one noisy sample (the failure of unbounded LM);
 /// - `|D| ≤ 3 Σ_j |v_j| Δ` (three times the data's path length along the axis): no pair of
 ///   huge opposite components cancelling each other's tails.
@@ -318,9 +319,9 @@ pub struct FitBounds {
 }
 
 /// Smallest σ of the offline fit.
-pub const SIGMA_MIN: f64 = 0.05;
+pub const SIGMA_MIN: f64 = 0.1;
 /// Largest σ of the offline fit.
-pub const SIGMA_MAX: f64 = 1.5;
+pub const SIGMA_MAX: f64 = 0.8;
 
 /// Model parameters `[D, t0, μ, σ] × N` to the fit's internal `[D, t0, w, s] × N`.
 pub fn to_internal(params: &[f64]) -> Vec<f64> {
@@ -372,7 +373,7 @@ impl FitBounds {
             (2.0 * dt).ln(),
             SIGMA_MIN.ln(),
         ];
-        let hi = [d_max, t_first - 1e-3 * span, (2.0 * span).ln(), SIGMA_MAX.ln()];
+        let hi = [d_max, t_first - 1e-3 * span, (0.5 * span).ln(), SIGMA_MAX.ln()];
         FitBounds {
             lower: (0..n).flat_map(|_| lo).collect(),
             upper: (0..n).flat_map(|_| hi).collect(),
@@ -500,26 +501,75 @@ pub fn initial_guesses(t: &[f64], v: &[f64], n: usize, sigmas: &[f64]) -> Vec<Ve
         k += 1;
     }
     chosen.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let w_lo = bounds.lower[2];
     sigmas
         .iter()
         .map(|&sig| {
-            let sig = sig.clamp(SIGMA_MIN, SIGMA_MAX);
             let mut q = Vec::with_capacity(4 * n);
             for &(tp, vp) in &chosen {
-                // Mode of t - t0 is exp(μ - σ²); the width σe^μ must respect its lower bound.
-                let x_min = (w_lo - sig.ln() - sig * sig).exp() * 1.05;
-                let x_mode = (tp - t[0] + 0.1 * span).max(x_min);
-                let t0 = (tp - x_mode).min(bounds.upper[1]);
-                let mu = (tp - t0).ln() + sig * sig;
-                // Peak height of Λ at its mode: exp(σ²/2 - μ)/(σ√(2π)).
-                let d = vp * sig * SQRT_2PI * (mu - 0.5 * sig * sig).exp();
-                q.extend_from_slice(&[d, t0, mu + sig.ln(), sig.ln()]);
+                q.extend_from_slice(&seed_component(tp, vp, sig, t[0], span, &bounds));
             }
             bounds.project(&mut q);
             q
         })
         .collect()
+}
+
+/// Internal parameters of one component whose mode sits at `tp` with height `vp`.
+fn seed_component(tp: f64, vp: f64, sig: f64, t_first: f64, span: f64, bounds: &FitBounds) -> [f64; 4] {
+    let sig = sig.clamp(SIGMA_MIN, SIGMA_MAX);
+    // Mode of t - t0 is exp(μ - σ²); the width σe^μ must respect its lower bound.
+    let x_min = (bounds.lower[2] - sig.ln() - sig * sig).exp() * 1.05;
+    let x_mode = (tp - t_first + 0.1 * span).max(x_min);
+    let t0 = (tp - x_mode).min(bounds.upper[1]);
+    let mu = (tp - t0).ln() + sig * sig;
+    // Peak height of Λ at its mode: exp(σ²/2 - μ)/(σ√(2π)).
+    let d = vp * sig * SQRT_2PI * (mu - 0.5 * sig * sig).exp();
+    let mut q = [d, t0, mu + sig.ln(), sig.ln()];
+    for (i, x) in q.iter_mut().enumerate() {
+        *x = x.clamp(bounds.lower[i], bounds.upper[i]);
+    }
+    q
+}
+
+/// Greedy start: one component at the peak of the (3-point smoothed) residual, LM on all
+/// components so far, repeated until there are `n` (the peeling of sigma-lognormal extractors).
+fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions) -> (Vec<f64>, f64, usize, Vec<f64>) {
+    let m = t.len();
+    let span = t[m - 1] - t[0];
+    let mut q: Vec<f64> = Vec::with_capacity(4 * n);
+    let mut resid = v.to_vec();
+    let mut iters = 0;
+    let mut f = f64::INFINITY;
+    let mut first = Vec::new();
+    for k in 0..n {
+        let bounds = FitBounds::for_samples(t, v, k + 1);
+        let (mut ip, mut best) = (0usize, -1.0f64);
+        for i in 0..m {
+            let a = resid[i.saturating_sub(1)];
+            let c = resid[(i + 1).min(m - 1)];
+            let sm = (a + 2.0 * resid[i] + c) / 4.0;
+            if sm.abs() > best {
+                best = sm.abs();
+                ip = i;
+            }
+        }
+        let vp = (resid[ip.saturating_sub(1)] + 2.0 * resid[ip] + resid[(ip + 1).min(m - 1)]) / 4.0;
+        let vp = if vp == 0.0 { 1e-6 } else { vp };
+        let sig_k = if k == 0 { sig } else { 0.2 };
+        q.extend_from_slice(&seed_component(t[ip], vp, sig_k, t[0], span, &bounds));
+        if k == 0 {
+            first = q.clone();
+        }
+        let (qq, c, it) = levenberg_marquardt(t, v, &q, &bounds, opts.max_iter, opts.ftol);
+        q = qq;
+        f = c;
+        iters += it;
+        let comps: Vec<Component> = q.chunks_exact(4).map(comp_q).collect();
+        for (r, (&ti, &vi)) in resid.iter_mut().zip(t.iter().zip(v)) {
+            *r = vi - comps.iter().map(|c| c.velocity(ti)).sum::<f64>();
+        }
+    }
+    (q, f, iters, first)
 }
 
 /// The least-squares cost `Σ (v(t_j) - v_j)²` of a flat model parameter vector `(D, t0, μ, σ)`.
@@ -707,9 +757,14 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     const SIGMAS: [f64; 6] = [0.3, 0.18, 0.5, 0.12, 0.8, 0.25];
     let sigmas: Vec<f64> = (0..opts.n_starts).map(|k| SIGMAS[k % SIGMAS.len()]).collect();
     let bounds = FitBounds::for_samples(t, v, n);
-    let mut best: Option<FitResult> = None;
-    let mut total = 0;
-    for p0 in initial_guesses(t, v, n, &sigmas) {
+    let (gq, gc, mut total, gfirst) = greedy_fit(t, v, n, sigmas[0], opts);
+    let mut best = Some(FitResult {
+        model: AxisModel { components: gq.chunks_exact(4).map(comp_q).collect() },
+        cost: gc,
+        iterations: 0,
+        initial: gfirst,
+    });
+    for p0 in initial_guesses(t, v, n, &sigmas[1..]) {
         let (p, c, it) = levenberg_marquardt(t, v, &p0, &bounds, opts.max_iter, opts.ftol);
         total += it;
         if best.as_ref().is_none_or(|b| c < b.cost) {
@@ -750,6 +805,10 @@ pub struct AdaptOptions {
     pub threshold: f64,
     /// Longest predicted action (s, after the current time): caps `t_f`.
     pub horizon: f64,
+    /// Weights `ρ` per factor `(C_s, t_s, D_s)` of the prior term `Σ ρ_j (β_j - β⁰_j)²` added to
+    /// `K` in the goal update (β⁰ the identity): without it the 3N factors of an axis fit the
+    /// three residuals of `K` exactly and drift along the directions K does not see.
+    pub prior: [f64; 3],
     /// Bounds on `C_s` (must stay > 0) and on `|D_s|`.
     pub c_range: (f64, f64),
     pub ds_max: f64,
@@ -758,13 +817,14 @@ pub struct AdaptOptions {
 impl Default for AdaptOptions {
     fn default() -> Self {
         AdaptOptions {
-            lambda: [50.0, 50.0, 5.0],
-            lambda_goal: [1e-4, 1e-4, 1e-4],
+            lambda: [1e5, 1e5, 1e4],
+            lambda_goal: [100.0, 100.0, 1e-3],
             gamma: [1.0, 1.0, 0.01],
             iters_sample: 1,
             iters_goal: 10,
             threshold: 1e-4,
             horizon: 10.0,
+            prior: [1e-3, 1e-3, 1e-3],
             c_range: (0.25, 4.0),
             ds_max: 10.0,
         }
@@ -778,6 +838,7 @@ impl AdaptOptions {
             self.lambda.as_slice(),
             self.lambda_goal.as_slice(),
             self.gamma.as_slice(),
+            self.prior.as_slice(),
             &[self.threshold, self.horizon, self.c_range.0, self.c_range.1, self.ds_max],
         ]
         .concat();
@@ -785,8 +846,8 @@ impl AdaptOptions {
         if self.lambda.iter().chain(&self.lambda_goal).any(|&l| l <= 0.0) {
             return Err(HrcError::invalid("lambda", "damping factors must be > 0"));
         }
-        if self.gamma.iter().any(|&g| g < 0.0) {
-            return Err(HrcError::invalid("gamma", "weights must be >= 0"));
+        if self.gamma.iter().chain(&self.prior).any(|&g| g < 0.0) {
+            return Err(HrcError::invalid("gamma/prior", "weights must be >= 0"));
         }
         if self.threshold <= 0.0 || self.horizon <= 0.0 {
             return Err(HrcError::invalid("threshold/horizon", "must be > 0"));
@@ -984,7 +1045,15 @@ impl Adapter {
         let e1 = m.displacement(t_k, t_f) - d_togo;
         let e2 = v_k - m.velocity(t_k);
         let e3 = m.velocity(t_f);
-        g[0] * e1 * e1 + g[1] * e2 * e2 + g[2] * e3 * e3
+        let prior: f64 = beta
+            .chunks_exact(3)
+            .map(|b| {
+                self.opts.prior[0] * (b[0] - 1.0).powi(2)
+                    + self.opts.prior[1] * b[1].powi(2)
+                    + self.opts.prior[2] * (b[2] - 1.0).powi(2)
+            })
+            .sum();
+        g[0] * e1 * e1 + g[1] * e2 * e2 + g[2] * e3 * e3 + prior
     }
 
     /// Lines 12-15: the goal-aware update (5.11)-(5.13), `t_f` recomputed after every iteration;
@@ -1032,8 +1101,11 @@ impl Adapter {
                         for j in 0..=i {
                             a[i * n3 + j] = (0..3).map(|q| rows[q * n3 + i] * rows[q * n3 + j]).sum();
                         }
-                        a[i * n3 + i] += scale * self.opts.lambda_goal[i % 3];
-                        step[i] = -(0..3).map(|q| rows[q * n3 + i] * r[q]).sum::<f64>();
+                        // Prior rows √ρ_i (β_i - β⁰_i): diagonal ρ_i in JᵀJ, ρ_i (β_i - β⁰_i) in Jᵀr.
+                        let rho = self.opts.prior[i % 3];
+                        let b0 = if i % 3 == 1 { 0.0 } else { 1.0 };
+                        a[i * n3 + i] += rho + scale * self.opts.lambda_goal[i % 3];
+                        step[i] = -(0..3).map(|q| rows[q * n3 + i] * r[q]).sum::<f64>() - rho * (beta[i] - b0);
                     }
                     if !cholesky_solve(&mut a, &mut step, n3) {
                         scale *= 10.0;
@@ -1192,7 +1264,7 @@ mod tests {
         let before: f64 = (0..3).map(|k| ad.goal_cost(k, &ad.beta[k].clone(), t_k, ad.final_time(t_k), v[k], d[k])).sum();
         let tf = ad.update_goal(t_k, v, d);
         let after: f64 = (0..3).map(|k| ad.goal_cost(k, &ad.beta[k].clone(), t_k, tf, v[k], d[k])).sum();
-        assert!(after < before * 0.05, "{before} -> {after}");
+        assert!(after < before * 0.1, "{before} -> {after}");
         let s = |t: f64| ad.velocity(t).iter().map(|x| x * x).sum::<f64>().sqrt();
         assert!(s(tf - 1e-3) >= 1e-4 * 0.99 && s(tf + 1e-3) < 1e-4);
     }

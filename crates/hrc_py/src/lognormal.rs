@@ -348,7 +348,7 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(50.0, 50.0, 5.0), lam_goal=(1e-4, 1e-4, 1e-4), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0))]
+    #[pyo3(signature = (model, *, lam=(1e5, 1e5, 1e4), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(1e-3, 1e-3, 1e-3)))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,
@@ -359,6 +359,7 @@ impl PyLognormalAdapter {
         iters_goal: usize,
         threshold: f64,
         horizon: f64,
+        prior: (f64, f64, f64),
     ) -> PyResult<Self> {
         if model.axes.len() != 3 {
             return Err(ShapeError::new_err(format!(
@@ -374,6 +375,7 @@ impl PyLognormalAdapter {
             iters_goal,
             threshold,
             horizon,
+            prior: [prior.0, prior.1, prior.2],
             ..AdaptOptions::default()
         };
         let axes = [model.axes[0].clone(), model.axes[1].clone(), model.axes[2].clone()];

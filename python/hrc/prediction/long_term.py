@@ -23,8 +23,9 @@ from hrc._core import HrcError, InvalidArgumentError, LognormalAdapter, SigmaLog
 #: Default settings of the adaptation (the paper's gamma and threshold; damping from a grid
 #: search on the training trials of the simulated reaching task).
 DEFAULT_ADAPT = dict(
-    lam=(50.0, 50.0, 5.0),
-    lam_goal=(1e-4, 1e-4, 1e-4),
+    lam=(1e5, 1e5, 1e4),
+    lam_goal=(100.0, 100.0, 1e-3),
+    prior=(1e-3, 1e-3, 1e-3),
     gamma=(1.0, 1.0, 0.01),
     iters_sample=1,
     iters_goal=10,

@@ -61,20 +61,25 @@ class Trial:
 
 
 def _stroke_params(rng: np.random.Generator, d: np.ndarray, speed: float) -> np.ndarray:
-    """(3, 3, 4) parameters: axis × stroke × (D, t0, mu, sigma) for displacement ``d``."""
+    """(3, 3, 4) parameters: axis × stroke × (D, t0, mu, sigma) for displacement ``d``.
+
+    Three strokes that all begin just before the action's t = 0 (so the model is exactly
+    representable by a fit whose t0 precede the first sample) and peak at about 0.32, 0.60 and
+    0.85 s (divided by ``speed``) carrying about 86 %, 11 % and 3 % of the displacement.
+    """
     frac = np.array([0.86, 0.11, 0.03]) + rng.normal(0, [0.03, 0.02, 0.01])
     frac = np.clip(frac, 0.01, None)
     frac /= frac.sum()
-    t0 = np.array([-0.05, 0.10, 0.30]) + rng.normal(0, [0.02, 0.03, 0.04])
-    mu = np.log(np.array([0.38, 0.35, 0.30]) * speed) + rng.normal(0, 0.05, 3)
-    sigma = np.array([0.28, 0.25, 0.22]) * np.exp(rng.normal(0, 0.06, 3))
+    mode = np.array([0.32, 0.60, 0.85]) / speed * np.exp(rng.normal(0, [0.04, 0.05, 0.05]))
+    sigma = np.array([0.28, 0.18, 0.14]) * np.exp(rng.normal(0, 0.06, 3))
     p = np.zeros((3, 3, 4))
     for a in range(3):
+        t0 = -0.02 - np.abs(rng.normal(0, 0.01, 3))
+        m = mode * np.exp(rng.normal(0, 0.01, 3))  # small per-axis timing jitter
         p[a, :, 0] = d[a] * frac
-        p[a, :, 1] = t0 + rng.normal(0, 0.005, 3) - 0.3  # strokes begin before the action's t=0
-        p[a, :, 2] = mu + 0.0
+        p[a, :, 1] = t0
+        p[a, :, 2] = np.log(m - t0) + sigma**2  # the mode of t - t0 is exp(mu - sigma^2)
         p[a, :, 3] = sigma
-    # Shift so that the primary stroke's onset (t0) sits at -0.05 s relative to the action start.
     return p
 
 
@@ -100,17 +105,16 @@ def simulate_action(
     s = start + rng.normal(0, jitter, 3)
     g = goal + rng.normal(0, jitter, 3)
     p = _stroke_params(rng, g - s, speed * float(np.exp(rng.normal(0, 0.08))))
-    # The action starts when the primary stroke does: move t0 so that min t0 of stroke 1 is 0-.
-    p[:, :, 1] -= p[:, 0, 1].min() + 0.02
     model = SigmaLognormal(p)
     T = final_time(model)
     n = int(np.floor(T * rate)) + 1
     t = np.arange(n) / rate
-    x_true = s + np.array([model.displacement(0.0, ti) for ti in t]) - model.displacement(-1.0, 0.0) * 0
-    # Displacement before t = 0 (strokes started slightly earlier) belongs to the start.
-    x_true = s + np.array([model.displacement(-10.0, ti) for ti in t])
+    # Displacement before t = 0 (the strokes begin slightly earlier) belongs to the start.
+    before = model.displacement(-1.0, 0.0)
+    x_true = s - before + np.array([model.displacement(-1.0, ti) for ti in t])
     x = x_true + rng.normal(0, noise, x_true.shape)
-    return Trial(t=t, x=x, x_true=x_true, start=s, goal=s + (g - s), duration=T, model=model)
+    goal_true = s - before + model.displacement(-1.0, 100.0)
+    return Trial(t=t, x=x, x_true=x_true, start=x_true[0], goal=goal_true, duration=T, model=model)
 
 
 def reaching_trials(
