@@ -51,3 +51,8 @@ __all__ = [
     "PlanLibrary",
     "PlanRecognizer",
 ]
+
+# --- long-term prediction (ch. 5) ---
+from hrc._core import LognormalAdapter, SigmaLognormal  # noqa: E402
+
+__all__ += ["SigmaLognormal", "LognormalAdapter"]

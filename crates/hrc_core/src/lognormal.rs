@@ -1256,7 +1256,8 @@ mod tests {
     #[test]
     fn goal_update_lowers_the_goal_cost_and_final_time_is_a_crossing() {
         let m = model();
-        let mut ad = Adapter::new([m.clone(), m.clone(), m.clone()], AdaptOptions::default()).unwrap();
+        let opts = AdaptOptions { prior: [0.0; 3], ..AdaptOptions::default() };
+        let mut ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
         let t_k = 0.3;
         let full = m.displacement(t_k, 5.0);
         let d = [full * 1.3, full * 0.8, full];

@@ -8,6 +8,8 @@ positions (a 1-D search, as in [46]); the prediction follows that path to ``T``.
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
 
@@ -17,8 +19,11 @@ def shape(tau: np.ndarray) -> np.ndarray:
     return tau**3 * (10 - 15 * tau + 6 * tau**2)
 
 
-def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float = 6.0) -> float:
-    """Grid search (1 ms steps, then a 0.1 ms refinement) of the duration T ≥ t[-1]."""
+def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float = 6.0, t_min: Optional[float] = None) -> float:
+    """Grid search (10 ms steps, then a 0.1 ms refinement) of the duration T in [t_min, t_max]
+    (t_min defaults to the last sample time: the movement is still going on)."""
+    if t_min is None:
+        t_min = float(t[-1])
     x0 = x[0]
     d = goal - x0
 
@@ -26,9 +31,9 @@ def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float
         pred = x0 + shape(t[None, :] / T[:, None])[..., None] * d
         return ((pred - x[None]) ** 2).sum(axis=(1, 2))
 
-    grid = np.arange(max(t[-1], 0.05), t_max, 1e-2)
+    grid = np.arange(max(t_min, 0.05), max(t_max, 3.0 * t[-1] + 0.1), 1e-2)
     T0 = grid[int(np.argmin(sse(grid)))]
-    fine = np.arange(max(T0 - 0.01, t[-1], 0.05), T0 + 0.01, 1e-4)
+    fine = np.arange(max(T0 - 0.01, t_min, 0.05), T0 + 0.01, 1e-4)
     return float(fine[int(np.argmin(sse(fine)))])
 
 

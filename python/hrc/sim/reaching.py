@@ -164,7 +164,9 @@ def simulate_assembly(rng: np.random.Generator, plan: str) -> list[tuple[str, Tr
 def read_reach_to_grasp(path: Path) -> list[Trial]:
     """The real reach-to-grasp recordings (kinesis ``rtgData.txt``): one :class:`Trial` each.
 
-    The grip position is the midpoint of the index and thumb markers (mm -> m); time ms -> s.
+    The grip position is the midpoint of the index and thumb markers (mm -> m); the time stamp
+    is ``globalTime`` (ms since the trial began; ``time`` is the frame interval) -> s. The first
+    frame of a trial is dropped (it often holds the previous trial's pose).
     Frames with an occluded finger are dropped. The movement is cut from its onset to its end,
     where the speed (5-frame moving average) first exceeds / last exceeds 5 % of its peak; the
     goal is the grip position at the end. ``model`` of each trial is a 3-lognormal fit to it.
@@ -176,7 +178,7 @@ def read_reach_to_grasp(path: Path) -> list[Trial]:
         raise FileReadError(f"cannot read {path}: {e}") from e
     head = raw[0].split("\t")
     col = {h: i for i, h in enumerate(head)}
-    need = ["trialN", "time", "indexXraw", "indexYraw", "indexZraw", "thumbXraw", "thumbYraw", "thumbZraw", "fingersOccluded"]
+    need = ["trialN", "globalTime", "indexXraw", "indexYraw", "indexZraw", "thumbXraw", "thumbYraw", "thumbZraw", "fingersOccluded"]
     missing = [c for c in need if c not in col]
     if missing:
         raise FileReadError(f"cannot read {path}: missing columns {missing}")
@@ -184,7 +186,7 @@ def read_reach_to_grasp(path: Path) -> list[Trial]:
     data = np.array([[float(r[col[c]]) for c in need] for r in rows])
     trials = []
     for k in np.unique(data[:, 0]):
-        d = data[(data[:, 0] == k) & (data[:, 8] == 0)]
+        d = data[(data[:, 0] == k) & (data[:, 8] == 0)][1:]
         if len(d) < 20:
             continue
         t = (d[:, 1] - d[0, 1]) / 1000.0
@@ -193,8 +195,12 @@ def read_reach_to_grasp(path: Path) -> list[Trial]:
         x = 0.5 * (d[:, 2:5] + d[:, 5:8]) / 1000.0
         v = np.gradient(x, t, axis=0)
         sp = np.convolve(np.linalg.norm(v, axis=1), np.ones(5) / 5, mode="same")
+        if not np.all(np.isfinite(sp)) or sp.max() <= 0:
+            continue
         thr = 0.05 * sp.max()
         idx = np.nonzero(sp > thr)[0]
+        if len(idx) < 5:
+            continue
         i0, i1 = max(idx[0] - 1, 0), min(idx[-1] + 1, len(t) - 1)
         tt = t[i0 : i1 + 1] - t[i0]
         xx = x[i0 : i1 + 1]

@@ -1,0 +1,498 @@
+"""`hrc reproduce long-term`: chapter 5, Tables 5.2-5.5, Fig. 5.4 and Fig. 5.5.
+
+- Tables 5.2/5.3 (H1): simple reaching ("reach the CPU fan"), 42 training / 7 test trials;
+  duration error (%) and distance error (mm) at progress 10 … 90 % for ours, the vector field
+  [15], minimum jerk [46], DTW [60] and ours without task context.
+- Table 5.5 / Fig. 5.4 (H3): the CPU-fan model adapted, trial after trial, to "reach the memory".
+- Table 5.4 (H2): the computer-assembly task, intent unknown (a goal-direction Bayes filter
+  picks the second subtask); errors for the current action and the chained future actions.
+- Fig. 5.5 (D2): residuals of minimum-jerk and sigma-lognormal fits of the test trials.
+- Extra row: the real reach-to-grasp recordings (kinesis, 45 trials), ours vs minimum jerk.
+
+Metrics (§5.4.4): duration error = |t_f - T| / T; distance error = mean Euclidean distance
+between the predicted positions and the observed ones at every later sample of the action.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+
+from hrc._core import SigmaLognormal
+from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
+from hrc.prediction import dtw_duration, min_jerk, vector_field
+from hrc.prediction.long_term import DEFAULT_ADAPT, FutureAction, LongTermPredictor
+from hrc.sim import reaching
+from hrc.sim.reaching import LAYOUT, RATE, Trial
+
+PROGRESS = (10, 30, 40, 50, 60, 70, 80, 85, 90)
+METHODS = ("ours", "vector_field", "min_jerk", "dtw", "ours_no_context")
+
+PAPER_DURATION = {  # Table 5.2 (%), mean
+    "ours": [13.6, 3.9, 2.0, 4.0, 1.9, 3.2, 1.7, 1.2, 0.1],
+    "vector_field": [25.8, 14.1, 8.7, 8.2, 6.9, 6.7, 10.0, 10.6, 8.4],
+    "min_jerk": [25.5, 22.1, 22.4, 21.5, 18.3, 14.4, 10.0, 7.7, 6.1],
+    "dtw": [15.3, 10.9, 12.1, 11.7, 10.8, 13.7, 11.5, 14.9, 12.4],
+    "ours_no_context": [16.1, 14.1, 12.8, 9.6, 9.9, 6.2, 1.1, 3.9, 2.4],
+}
+PAPER_DISTANCE = {  # Table 5.3 (mm), mean
+    "ours": [16.4, 17.3, 13.0, 12.2, 10.3, 6.3, 5.1, 4.5, 3.2],
+    "vector_field": [69.0, 38.9, 27.4, 21.5, 20.2, 22.4, 13.4, 10.4, 7.4],
+    "min_jerk": [23.8, 18.0, 17.3, 15.6, 12.8, 9.4, 5.9, 4.3, 3.1],
+    "dtw": [42.7, 55.1, 59.5, 60.6, 59.3, 49.9, 43.9, 40.3, 32.7],
+    "ours_no_context": [28.1, 28.9, 31.2, 31.5, 29.5, 20.5, 10.1, 5.1, 2.3],
+}
+PAPER_ASSEMBLY = {  # Table 5.4
+    "duration_current_pct": [14.9, 4.9, 4.5, 4.4, 2.3, 2.4, 3.1, 2.2, 1.3],
+    "duration_future_pct": [11.2, 10.5, 8.7, 9.2, 10.3, 7.4, 6.9, 13.2, 11.2],
+    "distance_current_mm": [19.7, 14.6, 13.0, 13.4, 9.1, 7.3, 6.3, 5.4, 3.6],
+    "distance_future_mm": [21.4, 9.4, 12.3, 14.7, 8.5, 10.4, 8.9, 7.7, 12.7],
+}
+PAPER_NEW_TASK = {  # Table 5.5
+    "duration_pct": [15.1, 12.6, 5.4, 5.1, 4.2, 3.5, 3.8, 1.8, 1.2],
+    "distance_mm": [19.0, 14.8, 14.2, 13.1, 9.1, 4.3, 3.3, 1.1, 0.6],
+}
+PAPER_RESIDUALS = {"min_jerk_mm": [1.20, 1.05], "lognormal_mm": [0.52, 0.42]}
+
+# A prediction function: (trial, index k of the current sample) -> (times, positions, t_f).
+Predict = Callable[[Trial, int], tuple[np.ndarray, np.ndarray, float]]
+
+
+# ------------------------------------------------------------------------------- training
+def train_model(trials: list[Trial], rate: float = RATE, pad: float = 0.5) -> SigmaLognormal:
+    """The offline action model (§5.3.2): 3 lognormals per axis fitted to the mean velocity of
+    the training trials, each held at rest (zero velocity) after its end for ``pad`` s."""
+    n = max(len(t.t) for t in trials) + int(pad * rate)
+    v = np.zeros((len(trials), n, 3))
+    for i, tr in enumerate(trials):
+        v[i, : len(tr.t)] = tr.velocity
+    return SigmaLognormal.fit(np.arange(n) / rate, v.mean(axis=0), n_components=3)
+
+
+def progress_indices(trial: Trial) -> dict[int, int]:
+    """Sample index at each progress point (the last sample at or before p·T)."""
+    return {p: max(1, min(len(trial.t) - 1, int(np.floor(p / 100 * trial.duration * RATE + 1e-9)))) for p in PROGRESS}
+
+
+def errors(trial: Trial, k: int, times: np.ndarray, pos: np.ndarray, tf: float) -> tuple[float, float]:
+    """(duration error %, distance error mm) of one prediction made at sample ``k``."""
+    dur = abs(tf - trial.duration) / trial.duration * 100.0
+    fut = np.arange(k + 1, len(trial.t))
+    if len(fut) == 0 or len(times) == 0:
+        return dur, 0.0
+    order = np.argsort(times)
+    tt, pp = times[order], pos[order]
+    pred = np.array([np.interp(trial.t[fut], tt, pp[:, a], left=pp[0, a], right=pp[-1, a]) for a in range(3)]).T
+    return dur, float(np.linalg.norm(pred - trial.x[fut], axis=1).mean() * 1000.0)
+
+
+# ------------------------------------------------------------------------------- methods
+def run_ours(model: SigmaLognormal, trial: Trial, goal: bool, settings: dict, predictor: Optional[LongTermPredictor] = None) -> dict[int, tuple[float, float]]:
+    """Run Algorithm 3 through a trial; errors at each progress point."""
+    if predictor is None:
+        predictor = LongTermPredictor(model, trial.goal if goal else None, adapter=settings, dt=1.0 / RATE)
+    marks = {k: p for p, k in progress_indices(trial).items()}
+    out = {}
+    for k, (t, x) in enumerate(zip(trial.t, trial.x)):
+        _, tf = predictor.step(t, x)
+        if k in marks:
+            last = predictor.last
+            out[marks[k]] = errors(trial, k, last.times, last.positions, tf)
+    return out
+
+
+def run_baseline(predict: Predict, trial: Trial) -> dict[int, tuple[float, float]]:
+    out = {}
+    for p, k in progress_indices(trial).items():
+        times, pos, tf = predict(trial, k)
+        out[p] = errors(trial, k, times, pos, tf)
+    return out
+
+
+def table(results: list[dict[int, tuple[float, float]]], which: int) -> dict[str, float]:
+    return {str(p): float(np.mean([r[p][which] for r in results])) for p in PROGRESS}
+
+
+def table_std(results: list[dict[int, tuple[float, float]]], which: int) -> dict[str, float]:
+    return {str(p): float(np.std([r[p][which] for r in results])) for p in PROGRESS}
+
+
+# ------------------------------------------------------------------------------- studies
+def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> tuple[dict, dict, dict, list[Trial], SigmaLognormal]:
+    rng = ctx.rng(1)
+    trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["cpu_fan"], n_train + n_test)
+    train, test = trials[:n_train], trials[n_train:]
+    model = train_model(train)
+    dt = 1.0 / RATE
+    vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train])
+    dtwm = dtw_duration.DtwDuration([(t.t, t.x) for t in train], dt)
+    preds: dict[str, Callable[[Trial], dict]] = {
+        "ours": lambda tr: run_ours(model, tr, True, settings),
+        "ours_no_context": lambda tr: run_ours(model, tr, False, settings),
+        "min_jerk": lambda tr: run_baseline(lambda T, k: min_jerk.predict(T.t[: k + 1], T.x[: k + 1], T.goal, dt), tr),
+        "dtw": lambda tr: run_baseline(lambda T, k: dtwm.predict(T.t[: k + 1], T.x[: k + 1], dt), tr),
+        "vector_field": lambda tr: run_baseline(lambda T, k: vf.predict(T.t[: k + 1], T.x[: k + 1], T.goal, dt), tr),
+    }
+    dur, dist, std = {}, {}, {}
+    for i, m in enumerate(METHODS):
+        res = [preds[m](tr) for tr in test]
+        dur[m] = table(res, 0)
+        dist[m] = table(res, 1)
+        std[m] = {"duration": table_std(res, 0), "distance": table_std(res, 1)}
+        ctx.progress(0.1 + 0.4 * (i + 1) / len(METHODS))
+    return dur, dist, std, test, model
+
+
+def new_task(ctx: Context, model: SigmaLognormal, settings: dict, n_test: int) -> tuple[dict, list[list[float]]]:
+    """H3: adapt the CPU-fan model through consecutive "reach the memory" trials (beta kept)."""
+    rng = ctx.rng(2)
+    trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["memory"], n_test)
+    pred = LongTermPredictor(model, trials[0].goal, adapter=settings, dt=1.0 / RATE)
+    res, per_trial = [], []
+    for tr in trials:
+        pred.goal = tr.goal
+        pred.reset(None, keep_adaptation=True)
+        r = run_ours(model, tr, True, settings, predictor=pred)
+        res.append(r)
+        per_trial.append([r[p][1] for p in PROGRESS])
+    return {"duration_pct": table(res, 0), "distance_mm": table(res, 1)}, per_trial
+
+
+def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
+    """H2: the computer-assembly task with the second subtask unknown.
+
+    Models of all nine actions are trained on ``n_train`` simulated runs of the two plans. At
+    each progress point of the second subtask's reach, a Bayes filter over the two candidate
+    parts (likelihood ``exp(κ cos θ)`` of the angle between the observed velocity and the
+    direction to each part, κ = 4, speeds below 5 cm/s ignored) chooses the current goal; the
+    predictor chains the chosen subtask's obtain and install actions (Algorithm 3, lines 19-22).
+    """
+    rng = ctx.rng(3)
+    plans = list(reaching.ASSEMBLY_PLANS)
+    runs = [reaching.simulate_assembly(rng, plans[i % 2]) for i in range(n_train + n_test)]
+    train, test = runs[:n_train], runs[n_train:]
+    by_action: dict[str, list[Trial]] = {}
+    for run in train:
+        for name, tr in run:
+            by_action.setdefault(name, []).append(tr)
+    models = {name: train_model(trs) for name, trs in by_action.items()}
+    cand = ["memory", "system_fan"]
+    cur_d, cur_x, fut_d, fut_x = [], [], [], []
+    for run in test:
+        reach = run[3][1]
+        true_part = run[3][0].removeprefix("reach_")
+        futures_true = [tr for _, tr in run[4:6]]
+        logp = np.zeros(2)
+        marks = {k: p for p, k in progress_indices(reach).items()}
+        preds = {c: LongTermPredictor(
+            models[f"reach_{c}"], reaching.target(c), adapter=settings, dt=1.0 / RATE,
+            future=[FutureAction(models[f"obtain_{c}"], reaching.target(f"case_{c}")),
+                    FutureAction(models[f"install_{c}"], reaching.target(f"case_{c}+"))]) for c in cand}
+        rc, rx, fd, fx = {}, {}, {}, {}
+        for k, (t, x) in enumerate(zip(reach.t, reach.x)):
+            if k > 0:
+                v = (x - reach.x[k - 1]) * RATE
+                if np.linalg.norm(v) > 0.05:
+                    for i, c in enumerate(cand):
+                        dvec = reaching.target(c) - x
+                        cos = v @ dvec / (np.linalg.norm(v) * np.linalg.norm(dvec) + 1e-12)
+                        logp[i] += 4.0 * cos
+            outs = {c: preds[c].step(t, x) for c in cand}
+            if k in marks:
+                c = cand[int(np.argmax(logp))]
+                last = preds[c].last
+                p = marks[k]
+                n_cur = int(np.searchsorted(last.times, last.action_final_times[0], side="right"))
+                rc[p], rx[p] = errors(reach, k, last.times[:n_cur], last.positions[:n_cur], last.final_time)
+                # Future actions: their predicted durations and paths against the true ones.
+                t_end = reach.duration
+                errs_d, errs_x = [], []
+                t_start = last.action_final_times[0]
+                for j, ftr in enumerate(futures_true):
+                    t_fin = last.action_final_times[j + 1]
+                    pred_dur = t_fin - t_start
+                    errs_d.append(abs(pred_dur - ftr.duration) / ftr.duration * 100)
+                    sel = (last.times > t_start) & (last.times <= t_fin + 1e-9)
+                    tt, pp = last.times[sel] - t_start, last.positions[sel]
+                    if len(tt) == 0:
+                        tt, pp = np.array([0.0]), last.positions[-1:]
+                    pr = np.array([np.interp(ftr.t, tt, pp[:, a], left=pp[0, a], right=pp[-1, a]) for a in range(3)]).T
+                    errs_x.append(float(np.linalg.norm(pr - ftr.x, axis=1).mean() * 1000))
+                    t_start, t_end = t_fin, t_end + ftr.duration
+                fd[p], fx[p] = float(np.mean(errs_d)), float(np.mean(errs_x))
+        cur_d.append(rc), cur_x.append(rx), fut_d.append(fd), fut_x.append(fx)
+        _ = true_part
+    mean = lambda rs: {str(p): float(np.mean([r[p] for r in rs])) for p in PROGRESS}  # noqa: E731
+    return {
+        "duration_current_pct": mean(cur_d),
+        "duration_future_pct": mean(fut_d),
+        "distance_current_mm": mean(cur_x),
+        "distance_future_mm": mean(fut_x),
+    }
+
+
+def residuals(ctx: Context, test: list[Trial]) -> tuple[dict, Optional[str]]:
+    """Fig. 5.5 / D2: position residuals of a minimum-jerk and a 3-lognormal fit per test trial."""
+    mj, ln, pvals = [], [], []
+    res_mj = res_ln = None
+    for i, tr in enumerate(test):
+        T = min_jerk.search_duration(tr.t, tr.x, tr.x[-1], t_max=3 * tr.t[-1], t_min=0.1)
+        p_mj = tr.x[0] + min_jerk.shape(tr.t / T)[:, None] * (tr.x[-1] - tr.x[0])
+        fit = SigmaLognormal.fit(tr.t, tr.velocity)
+        p_ln = tr.x[0] + np.array([fit.displacement(tr.t[0], s) for s in tr.t])
+        r1 = (p_mj - tr.x).ravel() * 1000
+        r2 = (p_ln - tr.x).ravel() * 1000
+        mj.append(np.abs(r1).mean())
+        ln.append(np.abs(r2).mean())
+        if i == 0:
+            res_mj, res_ln = r1, r2
+    out = {
+        "min_jerk_mm": [float(np.mean(mj)), float(np.std(mj))],
+        "lognormal_mm": [float(np.mean(ln)), float(np.std(ln))],
+    }
+    fig_name = None
+    try:
+        from scipy import stats
+
+        out["normaltest_p_min_jerk"] = float(stats.normaltest(res_mj).pvalue)
+        out["normaltest_p_lognormal"] = float(stats.normaltest(res_ln).pvalue)
+    except ImportError:
+        pass
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axs = plt.subplots(1, 2, figsize=(9, 3.2))
+        for ax, r, name in zip(axs, (res_mj, res_ln), ("minimum jerk", "sigma-lognormal")):
+            ax.hist(r, bins=25, density=True, alpha=0.7)
+            xs = np.linspace(r.min(), r.max(), 200)
+            ax.plot(xs, np.exp(-0.5 * ((xs - r.mean()) / r.std()) ** 2) / (r.std() * np.sqrt(2 * np.pi)))
+            ax.set_title(f"{name}: mean |r| = {np.abs(r).mean():.2f} mm")
+            ax.set_xlabel("residual (mm)")
+        fig_name = ctx.save_figure(fig, "fig5_5_residuals")
+    except ImportError:
+        pass
+    return out, fig_name
+
+
+def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
+    """The real reach-to-grasp trials: train on all but the last ``n_test``, test on those."""
+    root = os.environ.get("HRC_REAL_DATA")
+    if not root:
+        return None
+    path = Path(root) / "human_motion" / "kinesis_reach_to_grasp" / "rtgData.txt"
+    if not path.exists():
+        return None
+    trials = reaching.read_reach_to_grasp(path)
+    rate = float(np.median([1.0 / np.median(np.diff(t.t)) for t in trials]))
+    # Resample to a uniform rate so that the model's time base matches the samples.
+    uni = []
+    for tr in trials:
+        tt = np.arange(0.0, tr.t[-1] + 1e-9, 1.0 / rate)
+        xx = np.array([np.interp(tt, tr.t, tr.x[:, a]) for a in range(3)]).T
+        uni.append(Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None))  # type: ignore[arg-type]
+    train, test = uni[:-n_test], uni[-n_test:]
+    n = max(len(t.t) for t in train) + int(0.5 * rate)
+    v = np.zeros((len(train), n, 3))
+    for i, tr in enumerate(train):
+        v[i, : len(tr.t)] = tr.velocity
+    model = SigmaLognormal.fit(np.arange(n) / rate, v.mean(axis=0))
+    # The recordings end at 5 % of peak speed: the crossing threshold matches that definition.
+    peak = float(np.median([np.linalg.norm(t.velocity, axis=1).max() for t in train]))
+    s = {**settings, "threshold": 0.05 * peak}
+    out: dict = {"trials": len(trials), "rate_hz": rate, "threshold_m_s": 0.05 * peak}
+    for name, fn in (
+        ("ours", lambda tr: _run_rate(model, tr, s, rate)),
+        ("min_jerk", lambda tr: _baseline_rate(tr, rate)),
+    ):
+        res = [fn(tr) for tr in test]
+        out[name] = {"duration_pct": table(res, 0), "distance_mm": table(res, 1)}
+    return out
+
+
+def _marks(trial: Trial, rate: float) -> dict[int, int]:
+    return {p: max(1, min(len(trial.t) - 1, int(np.floor(p / 100 * trial.duration * rate + 1e-9)))) for p in PROGRESS}
+
+
+def _run_rate(model: SigmaLognormal, trial: Trial, settings: dict, rate: float) -> dict:
+    pred = LongTermPredictor(model, trial.goal, adapter=settings, dt=1.0 / rate)
+    marks = {k: p for p, k in _marks(trial, rate).items()}
+    out = {}
+    for k, (t, x) in enumerate(zip(trial.t, trial.x)):
+        _, tf = pred.step(t, x)
+        if k in marks:
+            out[marks[k]] = errors(trial, k, pred.last.times, pred.last.positions, tf)
+    return out
+
+
+def _baseline_rate(trial: Trial, rate: float) -> dict:
+    out = {}
+    for p, k in _marks(trial, rate).items():
+        times, pos, tf = min_jerk.predict(trial.t[: k + 1], trial.x[: k + 1], trial.goal, 1.0 / rate)
+        out[p] = errors(trial, k, times, pos, tf)
+    return out
+
+
+# ------------------------------------------------------------------------------- report
+def _fig54(ctx: Context, per_trial: list[list[float]]) -> Optional[str]:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    arr = np.array(per_trial)
+    for j, p in enumerate(PROGRESS):
+        ax.plot(np.arange(1, len(arr) + 1), arr[:, j], marker="o", label=f"{p}%")
+    ax.set_xlabel("trial of the new task (reach the memory)")
+    ax.set_ylabel("distance error (mm)")
+    ax.legend(ncol=3, fontsize=7)
+    return ctx.save_figure(fig, "fig5_4_new_task")
+
+
+def _rows(measured: dict, paper: dict, methods) -> list[list]:
+    rows = []
+    for m in methods:
+        rows.append([f"{m} (ours now)"] + [measured[m][str(p)] for p in PROGRESS])
+        rows.append([f"{m} (paper)"] + list(paper[m]))
+    return rows
+
+
+def _best_count(table_: dict) -> int:
+    return sum(
+        1 for p in PROGRESS if table_["ours"][str(p)] <= min(table_[m][str(p)] for m in METHODS if m != "ours")
+    )
+
+
+def run(ctx: Context) -> Outcome:
+    settings = dict(DEFAULT_ADAPT)
+    n_train, n_test = 42, 7
+    n_assembly_train = 8 if ctx.quick else 42
+    ctx.progress(0.05)
+    dur, dist, std, test, model = simple_reaching(ctx, settings, n_train, n_test)
+    new, per_trial = new_task(ctx, model, settings, n_test)
+    ctx.progress(0.6)
+    asm = assembly(ctx, settings, n_assembly_train, 3 if ctx.quick else n_test)
+    ctx.progress(0.85)
+    resid, fig55 = residuals(ctx, test)
+    real = real_data(settings)
+    fig54 = _fig54(ctx, per_trial)
+    ctx.progress(1.0)
+
+    hdr = ["method"] + [f"{p}%" for p in PROGRESS]
+    after30 = [str(p) for p in PROGRESS if p > 30]
+    after60 = [str(p) for p in PROGRESS if p > 60]
+    dur_goal = all(dur["ours"][p] < 5.0 for p in after30)
+    dist_goal = all(dist["ours"][p] < 10.0 for p in after60)
+    best_d, best_x = _best_count(dur), _best_count(dist)
+    lines = [
+        "## Simple reaching (H1): Table 5.2, duration error (%)",
+        "",
+        markdown_table(hdr, _rows(dur, PAPER_DURATION, METHODS), digits=1),
+        "",
+        "## Simple reaching (H1): Table 5.3, distance error (mm)",
+        "",
+        markdown_table(hdr, _rows(dist, PAPER_DISTANCE, METHODS), digits=1),
+        "",
+        "## Goals",
+        "",
+        verdict(dur_goal, "duration error of ours below 5 % after 30 % progress "
+                f"(ours: {', '.join('%.1f' % dur['ours'][p] for p in after30)})"),
+        verdict(dist_goal, "distance error of ours below 10 mm after 60 % progress "
+                f"(ours: {', '.join('%.1f' % dist['ours'][p] for p in after60)})"),
+        verdict(best_d > len(PROGRESS) / 2, f"ours best in duration at most progress points ({best_d} of {len(PROGRESS)})"),
+        verdict(best_x > len(PROGRESS) / 2, f"ours best in distance at most progress points ({best_x} of {len(PROGRESS)})"),
+        "",
+        "## New target (H3): Table 5.5 and Fig. 5.4",
+        "",
+        markdown_table(hdr, [
+            ["duration % (ours now)"] + [new["duration_pct"][str(p)] for p in PROGRESS],
+            ["duration % (paper)"] + PAPER_NEW_TASK["duration_pct"],
+            ["distance mm (ours now)"] + [new["distance_mm"][str(p)] for p in PROGRESS],
+            ["distance mm (paper)"] + PAPER_NEW_TASK["distance_mm"],
+        ], digits=1),
+        "",
+        f"![Fig. 5.4]({fig54})" if fig54 else "(matplotlib missing: Fig. 5.4 not drawn)",
+        "",
+        "## Computer assembly, intent unknown (H2): Table 5.4",
+        "",
+        markdown_table(hdr, [
+            [f"{k} ({src})"] + vals
+            for k in PAPER_ASSEMBLY
+            for src, vals in (("ours now", [asm[k][str(p)] for p in PROGRESS]), ("paper", PAPER_ASSEMBLY[k]))
+        ], digits=1),
+        "",
+        "## Residuals (D2): Fig. 5.5",
+        "",
+        markdown_table(["model", "mean |residual| mm (now)", "std (now)", "paper"], [
+            ["minimum jerk", resid["min_jerk_mm"][0], resid["min_jerk_mm"][1], "1.20 ± 1.05"],
+            ["sigma-lognormal", resid["lognormal_mm"][0], resid["lognormal_mm"][1], "0.52 ± 0.42"],
+        ], digits=2),
+        "",
+        verdict(resid["lognormal_mm"][0] < resid["min_jerk_mm"][0], "the sigma-lognormal fits the trials better than minimum jerk"),
+        "",
+        f"![Fig. 5.5]({fig55})" if fig55 else "",
+        "",
+        "## Real reach-to-grasp recordings (extra row)",
+        "",
+    ]
+    if real is None:
+        lines.append("HRC_REAL_DATA is not set: the real-data row was not run.")
+    else:
+        lines += [
+            f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz; the last 7 are the test set; "
+            f"movement end and t_f threshold: 5 % of peak speed ({real['threshold_m_s'] * 1000:.0f} mm/s).",
+            "",
+            markdown_table(hdr, [
+                [f"{m} {q}"] + [real[m][key][str(p)] for p in PROGRESS]
+                for m in ("ours", "min_jerk")
+                for q, key in (("duration %", "duration_pct"), ("distance mm", "distance_mm"))
+            ], digits=1),
+        ]
+    lines += [
+        "",
+        "## Notes",
+        "",
+        "- Simulated data come from the same model family (three lognormals per axis) as the "
+        "predictor, with trial variability and 1 mm sensor noise at 30 Hz; the real recordings are "
+        "the honest check.",
+        "- Ground-truth duration: the stable crossing of the noise-free speed below 0.1 mm/s, the "
+        "rule the predictor uses. At 1 mm position noise the finite-difference velocity noise is "
+        "about 40 mm/s, far above that threshold, so late-progress durations rest on the model's "
+        "tail rather than on data.",
+        "- Our readings of loose equations are documented in crates/hrc_core/src/lognormal.rs "
+        "(descent sign and LM form of 5.11-5.13, norm reading of 5.5, prior term, zero-crossing rule).",
+    ]
+    measured = {
+        "duration_error_pct": dur,
+        "distance_error_mm": dist,
+        "std": std,
+        "new_task": new,
+        "new_task_distance_per_trial_mm": per_trial,
+        "assembly": asm,
+        "residuals": resid,
+        "real_reach_to_grasp": real,
+        "goals": {"duration_below_5pct_after_30": dur_goal, "distance_below_10mm_after_60": dist_goal,
+                  "ours_best_duration_points": best_d, "ours_best_distance_points": best_x},
+    }
+    paper = {
+        "duration_error_pct": {m: dict(zip(map(str, PROGRESS), v)) for m, v in PAPER_DURATION.items()},
+        "distance_error_mm": {m: dict(zip(map(str, PROGRESS), v)) for m, v in PAPER_DISTANCE.items()},
+        "new_task": PAPER_NEW_TASK,
+        "assembly": PAPER_ASSEMBLY,
+        "residuals": PAPER_RESIDUALS,
+    }
+    config = {
+        "n_train": n_train, "n_test": n_test, "assembly_train_runs": n_assembly_train,
+        "rate_hz": RATE, "noise_m": reaching.NOISE, "threshold_m_s": reaching.THRESHOLD,
+        "adapt": {k: list(v) if isinstance(v, tuple) else v for k, v in settings.items()},
+        "progress": list(PROGRESS),
+    }
+    return Outcome(paper=paper, measured=measured, config=config, report="\n".join(lines))
