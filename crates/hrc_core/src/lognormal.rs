@@ -412,7 +412,7 @@ impl Default for FitOptions {
     fn default() -> Self {
         FitOptions {
             n_components: 3,
-            max_iter: 100,
+            max_iter: 300,
             n_starts: 3,
             ftol: 1e-10,
         }
@@ -645,13 +645,15 @@ pub fn levenberg_marquardt(
     bounds.project(&mut p);
     let mut comps: Vec<Component> = p.chunks_exact(4).map(comp_q).collect();
     let mut f = cost_of(&comps, t, v);
-    let mut lambda = 1e-3;
+    let mut lambda = 1.0;
     let mut jtj = vec![0.0; np * np];
     let mut jtr = vec![0.0; np];
     let mut row = vec![0.0; np];
     let mut a = vec![0.0; np * np];
     let mut step = vec![0.0; np];
     let mut free = vec![0usize; np];
+    let mut sub = vec![0usize; np];
+    let mut clamped: Vec<Option<f64>> = vec![None; np];
     let mut trial = vec![0.0; np];
     let mut trial_comps = comps.clone();
     let mut iters = 0;
@@ -699,25 +701,69 @@ pub fn levenberg_marquardt(
         if grad_norm <= 1e-14 * (1.0 + f) {
             break;
         }
-        for (ii, &i) in free[..nf].iter().enumerate() {
-            for (jj, &j) in free[..=ii].iter().enumerate() {
-                let (hi, lo) = if i >= j { (i, j) } else { (j, i) };
-                a[ii * nf + jj] = jtj[hi * np + lo];
+        // Projected step: solve on the free set; a free variable the step would carry past its
+        // bound is moved onto the bound and held there, and the rest is solved again with that
+        // move accounted for (at most 4 passes). A plain projection bends the step and makes LM
+        // crawl along the bounds.
+        let sym = |i: usize, j: usize| if i >= j { jtj[i * np + j] } else { jtj[j * np + i] };
+        clamped.iter_mut().for_each(|d| *d = None);
+        let mut ok = true;
+        for _pass in 0..4 {
+            let mut nff = 0;
+            for &i in &free[..nf] {
+                if clamped[i].is_none() {
+                    sub[nff] = i;
+                    nff += 1;
+                }
             }
-            let dg = jtj[i * np + i];
-            a[ii * nf + ii] = dg * (1.0 + lambda) + 1e-12 * (1.0 + dg);
-            step[ii] = -jtr[i];
+            for ii in 0..nff {
+                let i = sub[ii];
+                for jj in 0..=ii {
+                    a[ii * nff + jj] = sym(i, sub[jj]);
+                }
+                let dg = jtj[i * np + i];
+                a[ii * nff + ii] = dg * (1.0 + lambda) + 1e-12 * (1.0 + dg);
+                let mut rhs = -jtr[i];
+                for (j, c) in clamped.iter().enumerate() {
+                    if let Some(dj) = c {
+                        rhs -= sym(i, j) * dj;
+                    }
+                }
+                step[ii] = rhs;
+            }
+            if !cholesky_solve(&mut a[..nff * nff], &mut step[..nff], nff) {
+                ok = false;
+                break;
+            }
+            trial.copy_from_slice(&p);
+            for (j, c) in clamped.iter().enumerate() {
+                if let Some(dj) = c {
+                    trial[j] += dj;
+                }
+            }
+            let mut hit = false;
+            for ii in 0..nff {
+                let i = sub[ii];
+                let x = p[i] + step[ii];
+                if x < bounds.lower[i] {
+                    clamped[i] = Some(bounds.lower[i] - p[i]);
+                    hit = true;
+                } else if x > bounds.upper[i] {
+                    clamped[i] = Some(bounds.upper[i] - p[i]);
+                    hit = true;
+                }
+                trial[i] = x;
+            }
+            if !hit {
+                break;
+            }
         }
-        if !cholesky_solve(&mut a[..nf * nf], &mut step[..nf], nf) {
+        if !ok {
             lambda *= 10.0;
             if lambda > 1e12 {
                 break;
             }
             continue;
-        }
-        trial.copy_from_slice(&p);
-        for (ii, &i) in free[..nf].iter().enumerate() {
-            trial[i] += step[ii];
         }
         bounds.project(&mut trial);
         for (c, q) in trial_comps.iter_mut().zip(trial.chunks_exact(4)) {
@@ -729,9 +775,12 @@ pub fn levenberg_marquardt(
             p.copy_from_slice(&trial);
             std::mem::swap(&mut comps, &mut trial_comps);
             f = f_new;
+            // Converged only when a near-Gauss-Newton step no longer helps: a tiny decrease under
+            // heavy damping is a short step, not convergence.
+            let converged = rel < ftol && lambda < 1e-2;
             lambda = (lambda / 3.0).max(1e-12);
             need_jac = true;
-            if rel < ftol {
+            if converged {
                 break;
             }
         } else {
@@ -764,7 +813,7 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
         iterations: 0,
         initial: gfirst,
     });
-    for p0 in initial_guesses(t, v, n, &sigmas[1..]) {
+    for p0 in initial_guesses(t, v, n, &sigmas) {
         let (p, c, it) = levenberg_marquardt(t, v, &p0, &bounds, opts.max_iter, opts.ftol);
         total += it;
         if best.as_ref().is_none_or(|b| c < b.cost) {

@@ -77,7 +77,7 @@ impl PySigmaLognormal {
     ///
     /// `t` (T,) strictly increasing seconds; `v` (T,) or (T, d) m/s.
     #[staticmethod]
-    #[pyo3(signature = (t, v, *, n_components=3, n_starts=3, max_iter=100))]
+    #[pyo3(signature = (t, v, *, n_components=3, n_starts=3, max_iter=300))]
     fn fit(
         py: Python<'_>,
         t: &Bound<'_, PyAny>,
@@ -278,6 +278,25 @@ impl PySigmaLognormal {
         core::validate_samples(&t, &v, n_components).py()?;
         let b = core::FitBounds::for_samples(&t, &v, n_components);
         Ok((PyArray1::from_vec(py, b.lower), PyArray1::from_vec(py, b.upper)))
+    }
+
+    /// Peak-based starting points of the fit (internal parameters), one row per sigma: (k, 4N).
+    #[staticmethod]
+    #[pyo3(signature = (t, v, n_components=3, sigmas=vec![0.3, 0.18, 0.5]))]
+    fn initial_guesses<'py>(
+        py: Python<'py>,
+        t: &Bound<'_, PyAny>,
+        v: &Bound<'_, PyAny>,
+        n_components: usize,
+        sigmas: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let t = float_array(t, "t", &[1])?.data;
+        let v = float_array(v, "v", &[1])?.data;
+        core::validate_samples(&t, &v, n_components).py()?;
+        check_finite("sigmas", &sigmas)?;
+        let g = core::initial_guesses(&t, &v, n_components, &sigmas);
+        let flat: Vec<f64> = g.iter().flatten().copied().collect();
+        Ok(flat.into_pyarray(py).reshape([g.len(), 4 * n_components])?)
     }
 
     /// Internal fit parameters (…, 4) (D, t0, w, s) to model parameters (D, t0, mu, sigma).

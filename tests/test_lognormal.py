@@ -1,0 +1,200 @@
+"""hrc.SigmaLognormal: closed forms against scipy.stats.lognorm, Jacobians against finite
+differences, the offline fit against scipy.optimize.least_squares, bad input, no NaN."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import hrc
+
+stats = pytest.importorskip("scipy.stats")
+optimize = pytest.importorskip("scipy.optimize")
+
+PARAMS = np.array([[0.30, -0.05, -1.0, 0.28], [0.04, -0.03, -0.45, 0.18], [0.01, -0.04, -0.2, 0.14]])
+
+
+def test_velocity_and_displacement_match_scipy_lognorm():
+    m = hrc.SigmaLognormal(PARAMS)
+    t = np.linspace(-0.2, 2.0, 301)
+    ref = sum(D * stats.lognorm.pdf(t, s=s, loc=t0, scale=np.exp(mu)) for D, t0, mu, s in PARAMS)
+    np.testing.assert_allclose(m.evaluate(t), ref, rtol=1e-12, atol=1e-14)
+    for a, b in [(0.0, 0.5), (-1.0, 3.0), (0.3, 0.31)]:
+        ref_d = sum(D * (stats.lognorm.cdf(b, s=s, loc=t0, scale=np.exp(mu)) - stats.lognorm.cdf(a, s=s, loc=t0, scale=np.exp(mu))) for D, t0, mu, s in PARAMS)
+        assert m.displacement(a, b) == pytest.approx(ref_d, rel=1e-12, abs=1e-15)
+
+
+def test_three_axis_model_shapes():
+    m = hrc.SigmaLognormal(np.stack([PARAMS, PARAMS * [1, 1, 1, 1], PARAMS * [-1, 1, 1, 1]]))
+    assert m.params.shape == (3, 3, 4)
+    assert m.evaluate(np.linspace(0, 1, 5)).shape == (5, 3)
+    d = m.displacement(0.0, 1.0)
+    assert d.shape == (3,) and d[0] == pytest.approx(-d[2])
+
+
+def test_jacobian_matches_finite_differences():
+    m = hrc.SigmaLognormal(PARAMS)
+    t = np.linspace(0.05, 1.2, 25)
+    J = m.jacobian(t)
+    h = 1e-6
+    p = PARAMS.ravel()
+    for i in range(p.size):
+        pp, pm = p.copy(), p.copy()
+        pp[i] += h
+        pm[i] -= h
+        fd = (hrc.SigmaLognormal(pp.reshape(3, 4)).evaluate(t) - hrc.SigmaLognormal(pm.reshape(3, 4)).evaluate(t)) / (2 * h)
+        np.testing.assert_allclose(J[:, i], fd, rtol=1e-5, atol=1e-6)
+
+
+def test_beta_jacobian_matches_finite_differences():
+    m = hrc.SigmaLognormal(PARAMS)
+    t = np.linspace(0.05, 1.2, 25)
+    beta = np.array([1.1, 0.02, 0.9, 0.95, -0.01, 1.2, 1.05, 0.03, 0.8])
+    J = m.beta_jacobian(t, beta)
+    h = 1e-6
+    for i in range(beta.size):
+        bp, bm = beta.copy(), beta.copy()
+        bp[i] += h
+        bm[i] -= h
+        fd = (m.adapted(bp).evaluate(t) - m.adapted(bm).evaluate(t)) / (2 * h)
+        np.testing.assert_allclose(J[:, i], fd, rtol=1e-5, atol=1e-6)
+
+
+def test_adaptation_of_eqs_5_2_to_5_4():
+    m = hrc.SigmaLognormal(PARAMS)
+    beta = np.tile([1.3, 0.05, 0.7], 3)
+    a = m.adapted(beta).params
+    np.testing.assert_allclose(a[:, 0], 0.7 * PARAMS[:, 0])
+    np.testing.assert_allclose(a[:, 1], 1.3 * PARAMS[:, 1] + 0.05)
+    np.testing.assert_allclose(a[:, 2], PARAMS[:, 2] + np.log(1.3))
+    # Time scaling keeps each component's total displacement times D_s.
+    assert m.adapted(beta).displacement(-5, 50) == pytest.approx(0.7 * m.displacement(-5, 50), rel=1e-9)
+
+
+def _noisy_profile(seed: int, m: int = 46):
+    rng = np.random.default_rng(seed)
+    p = PARAMS.copy()
+    p[:, 0] *= np.exp(rng.normal(0, 0.2, 3))
+    p[:, 2] += rng.normal(0, 0.05, 3)
+    t = np.linspace(0.0, 1.4, m)
+    v = hrc.SigmaLognormal(p).evaluate(t) + rng.normal(0, 0.01, m)
+    return t, v
+
+
+def _internal_residual(t, v):
+    def model(q):
+        q = q.reshape(-1, 4)
+        D, t0, w, s = q.T
+        sigma = np.exp(s)
+        mu = w - s
+        x = t[:, None] - t0[None, :]
+        safe = np.where(x > 0, x, 1.0)
+        lam = np.where(x > 0, np.exp(-((np.log(safe) - mu) ** 2) / (2 * sigma**2)) / (sigma * np.sqrt(2 * np.pi) * safe), 0.0)
+        return lam @ D - v
+
+    return model
+
+
+def _scipy_trf(t, v, q0):
+    lo, hi = hrc.SigmaLognormal.fit_bounds(t, v, 3)
+    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    q0 = np.minimum(np.maximum(q0, lo + 1e-9 * span), hi - 1e-9 * span)
+    ref = optimize.least_squares(_internal_residual(t, v), q0, bounds=(lo, hi), method="trf")
+    return float(np.sum(ref.fun**2))
+
+
+def _internal(params):
+    P = np.asarray(params).reshape(-1, 4)
+    return np.column_stack([P[:, 0], P[:, 1], P[:, 2] + np.log(P[:, 3]), np.log(P[:, 3])]).ravel()
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_fit_is_a_local_minimum_that_scipy_trf_cannot_improve(seed):
+    t, v = _noisy_profile(seed)
+    fit = hrc.SigmaLognormal.fit(t, v, n_components=3)
+    ours = float(np.sum((fit.evaluate(t) - v) ** 2))
+    assert ours == pytest.approx(fit.cost, rel=1e-9)
+    polished = _scipy_trf(t, v, _internal(fit.params))
+    assert ours <= polished * (1 + 1e-4) + 1e-12, (ours, polished)
+    # The bounds hold: sigma > 0, every t0 before the first sample, no spike narrower than 2 dt.
+    P = fit.params
+    assert np.all(P[:, 3] > 0) and np.all(P[:, 1] < t[0])
+    assert np.all(P[:, 3] * np.exp(P[:, 2]) >= 2 * (t[1] - t[0]) * (1 - 1e-9))
+
+
+def test_fit_against_scipy_trf_from_the_same_starts():
+    """The fit is multi-modal (three components on noisy data): scipy's trf from the same
+    peak-based starts sometimes lands in a lower minimum, sometimes in a higher one. Ours must be
+    no worse in most cases and never by more than 10 %."""
+    ratios = []
+    for seed in range(8):
+        t, v = _noisy_profile(seed)
+        fit = hrc.SigmaLognormal.fit(t, v, n_components=3)
+        ref = min(_scipy_trf(t, v, q0) for q0 in hrc.SigmaLognormal.initial_guesses(t, v, 3, [0.3, 0.18, 0.5]))
+        ratios.append(fit.cost / ref)
+    ratios = np.array(ratios)
+    assert np.all(ratios <= 1.10), ratios
+    assert np.sum(ratios <= 1.0 + 1e-6) >= 3, ratios
+
+
+def test_fit_of_three_axes_at_once():
+    t, v = _noisy_profile(0)
+    V = np.stack([v, -v, 0.5 * v], axis=1)
+    fit = hrc.SigmaLognormal.fit(t, V)
+    assert fit.params.shape == (3, 3, 4)
+    assert fit.evaluate(t).shape == (46, 3)
+    scale = float(np.sum(V**2))
+    assert fit.cost < 0.05 * scale
+
+
+@pytest.mark.parametrize(
+    "t, v, what",
+    [
+        (np.array([0.0, 0.1, 0.1, 0.2] + [0.3 + 0.1 * i for i in range(20)]), np.zeros(24), "strictly increasing"),
+        (np.linspace(0, 1, 5), np.zeros(5), "too short"),
+        (np.linspace(0, 1, 30), np.r_[np.zeros(29), np.nan], "finite"),
+        (np.linspace(0, 1, 30), np.r_[np.inf, np.zeros(29)], "finite"),
+        (np.r_[np.linspace(0, 1, 29), np.nan], np.zeros(30), "finite"),
+        (np.linspace(0, 1, 30), np.zeros(29), "rows"),
+    ],
+)
+def test_bad_fit_input_raises(t, v, what):
+    with pytest.raises(hrc.HrcError, match=what):
+        hrc.SigmaLognormal.fit(t, v)
+
+
+def test_bad_model_input_raises():
+    with pytest.raises(hrc.HrcError):
+        hrc.SigmaLognormal(np.array([[0.1, 0.0, 0.0, -0.2]]))  # sigma <= 0
+    with pytest.raises(hrc.HrcError):
+        hrc.SigmaLognormal(np.ones((3, 3)))
+    with pytest.raises(hrc.HrcError):
+        hrc.SigmaLognormal(PARAMS).evaluate([0.1, np.nan])
+    with pytest.raises(hrc.HrcError):
+        hrc.SigmaLognormal(PARAMS).adapted(np.tile([-1.0, 0.0, 1.0], 3))
+
+
+finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.tuples(finite, st.floats(-5, 5), st.floats(-5, 3), st.floats(0.01, 3)), min_size=1, max_size=4),
+    st.lists(st.floats(-10, 10), min_size=1, max_size=20),
+)
+def test_no_nan_from_finite_models(comps, times):
+    m = hrc.SigmaLognormal(np.array(comps))
+    assert np.all(np.isfinite(m.evaluate(np.array(times))))
+    assert np.isfinite(m.displacement(min(times), max(times)))
+    assert np.all(np.isfinite(m.jacobian(np.array(times))))
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3, allow_nan=False), min_size=13, max_size=60), st.floats(1e-3, 10))
+def test_no_nan_from_fits_of_finite_data(v, dt):
+    t = np.arange(len(v)) * dt
+    fit = hrc.SigmaLognormal.fit(t, np.array(v))
+    assert np.isfinite(fit.cost)
+    assert np.all(np.isfinite(fit.params))
