@@ -167,9 +167,10 @@ def read_reach_to_grasp(path: Path) -> list[Trial]:
     The grip position is the midpoint of the index and thumb markers (mm -> m); the time stamp
     is ``globalTime`` (ms since the trial began; ``time`` is the frame interval) -> s. The first
     frame of a trial is dropped (it often holds the previous trial's pose).
-    Frames with an occluded finger are dropped. The movement is cut from its onset to its end,
-    where the speed (5-frame moving average) first exceeds / last exceeds 5 % of its peak; the
-    goal is the grip position at the end. ``model`` of each trial is a 3-lognormal fit to it.
+    Frames with an occluded finger are dropped. Each recording holds the reach, a hold at the
+    object and the return; the reach is cut from its onset (the 5-frame mean speed first above
+    5 % of the reach's peak) to where the hand first comes within 3 % of its farthest distance
+    from the start; the goal is the grip position there. ``model`` is None (no ground truth).
     """
     path = Path(path)
     try:
@@ -197,11 +198,14 @@ def read_reach_to_grasp(path: Path) -> list[Trial]:
         sp = np.convolve(np.linalg.norm(v, axis=1), np.ones(5) / 5, mode="same")
         if not np.all(np.isfinite(sp)) or sp.max() <= 0:
             continue
-        thr = 0.05 * sp.max()
-        idx = np.nonzero(sp > thr)[0]
-        if len(idx) < 5:
+        # A recording holds the reach, a hold at the object and the return: the reach ends
+        # where the hand first comes within 3 % of its farthest distance from the start.
+        dist = np.linalg.norm(x - x[0], axis=1)
+        i1 = int(np.nonzero(dist >= 0.97 * dist.max())[0][0])
+        if i1 < 10:
             continue
-        i0, i1 = max(idx[0] - 1, 0), min(idx[-1] + 1, len(t) - 1)
+        peak = sp[: i1 + 1].max()
+        i0 = max(int(np.nonzero(sp[: i1 + 1] > 0.05 * peak)[0][0]) - 1, 0)
         tt = t[i0 : i1 + 1] - t[i0]
         xx = x[i0 : i1 + 1]
         trials.append(

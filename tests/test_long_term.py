@@ -1,0 +1,159 @@
+"""hrc.prediction.LongTermPredictor (Algorithm 3), the adapter, the baselines, the simulated
+data and the real-data reader."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import hrc
+from hrc.prediction import LongTermPredictor, dtw_duration, min_jerk, vector_field
+from hrc.sim import reaching
+
+RATE = reaching.RATE
+
+
+@pytest.fixture(scope="module")
+def trials():
+    rng = np.random.default_rng(7)
+    return reaching.reaching_trials(rng, reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"], 20, noise=0.0)
+
+
+def test_a_trial_is_consistent(trials):
+    tr = trials[0]
+    # The noise-free path ends at the goal (closed-form displacement) and its speed crossing
+    # below the threshold is the duration.
+    assert np.linalg.norm(tr.x_true[-1] - tr.goal) < 2e-3
+    s = np.linalg.norm(tr.model.evaluate(np.array([tr.duration - 2e-3, tr.duration + 2e-3])), axis=1)
+    assert s[0] >= reaching.THRESHOLD > s[1]
+
+
+def test_exact_model_with_goal_predicts_the_rest_of_the_trial(trials):
+    """With the trial's own generating model and its goal, the prediction made half-way is the
+    true future path (up to the adaptation's drift on noise-free samples)."""
+    tr = trials[0]
+    pred = LongTermPredictor(tr.model, tr.goal, dt=1.0 / RATE)
+    half = len(tr.t) // 2
+    for t, x in zip(tr.t[: half + 1], tr.x[: half + 1]):
+        traj, tf = pred.step(t, x)
+    assert traj.ndim == 2 and traj.shape[1] == 3
+    assert abs(tf - tr.duration) / tr.duration < 0.05
+    assert np.linalg.norm(traj[-1] - tr.goal) < 5e-3
+    times = pred.last.times
+    future = tr.t > tr.t[half]
+    est = np.array([np.interp(tr.t[future], times, traj[:, a], right=traj[-1, a]) for a in range(3)]).T
+    assert np.linalg.norm(est - tr.x_true[future], axis=1).mean() < 5e-3
+
+
+def test_goal_update_reaches_a_moved_goal(trials):
+    """Task context: the goal-aware update (5.8-5.13) bends the offline model to a goal 5 cm
+    away; without it (ours w/o context) the predicted end stays where the model ends."""
+    tr = trials[1]
+    goal = tr.goal + np.array([0.05, -0.03, 0.0])
+    with_goal = LongTermPredictor(tr.model, goal, dt=1.0 / RATE)
+    without = LongTermPredictor(tr.model, None, dt=1.0 / RATE)
+    k = len(tr.t) // 3
+    for t, x in zip(tr.t[: k + 1], tr.x[: k + 1]):
+        a, _ = with_goal.step(t, x)
+        b, _ = without.step(t, x)
+    assert np.linalg.norm(a[-1] - goal) < 0.5 * np.linalg.norm(b[-1] - goal)
+
+
+def test_future_actions_are_chained(trials):
+    tr = trials[2]
+    nxt = reaching.simulate_action(np.random.default_rng(1), tr.goal, tr.goal + [0.0, 0.2, 0.1], noise=0.0)
+    pred = LongTermPredictor(tr.model, tr.goal, future=[(nxt.model, nxt.goal)], dt=1.0 / RATE)
+    for t, x in zip(tr.t[:5], tr.x[:5]):
+        traj, tf = pred.step(t, x)
+    finals = pred.last.action_final_times
+    assert len(finals) == 2 and finals[1] > finals[0] == tf
+    assert np.all(np.diff(pred.last.times) > 0)
+    assert np.linalg.norm(traj[-1] - nxt.goal) < 0.02
+
+
+def test_adapter_bad_input():
+    m = hrc.SigmaLognormal(np.tile(np.array([[0.1, -0.05, -1.0, 0.3]] * 3), (3, 1, 1)))
+    ad = hrc.LognormalAdapter(m)
+    with pytest.raises(hrc.HrcError):
+        ad.update_sample(0.1, [0.0, np.nan, 0.0])
+    with pytest.raises(hrc.HrcError):
+        ad.update_goal(0.1, [0.0, 0.0, 0.0], [1.0, 2.0])
+    with pytest.raises(hrc.HrcError):
+        hrc.LognormalAdapter(m, lam=(0.0, 1.0, 1.0))
+    with pytest.raises(hrc.HrcError):
+        hrc.LognormalAdapter(hrc.SigmaLognormal(np.array([[0.1, -0.05, -1.0, 0.3]])))
+
+
+def test_predictor_bad_input(trials):
+    tr = trials[3]
+    pred = LongTermPredictor(tr.model, tr.goal)
+    pred.step(0.0, tr.x[0])
+    with pytest.raises(hrc.HrcError, match="strictly increasing"):
+        pred.step(0.0, tr.x[1])
+    with pytest.raises(hrc.HrcError):
+        pred.step(0.1, [np.inf, 0.0, 0.0])
+    with pytest.raises(hrc.HrcError):
+        pred.step(0.1, [0.0, 0.0])
+    with pytest.raises(hrc.HrcError, match="goal"):
+        LongTermPredictor(tr.model, tr.x[0]).step(0.0, tr.x[0])
+    with pytest.raises(hrc.HrcError):
+        LongTermPredictor(tr.model, [np.nan, 0.0, 0.0])
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    st.lists(st.tuples(st.floats(0.001, 0.2), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(-0.5, 0.5)), min_size=3, max_size=12),
+    st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)),
+)
+def test_no_nan_from_finite_samples(samples, goal):
+    m = hrc.SigmaLognormal(np.array([[[0.2, -0.05, -1.0, 0.3], [0.02, -0.03, -0.5, 0.2], [0.01, -0.04, -0.2, 0.15]]] * 3))
+    pred = LongTermPredictor(m, np.array(goal) + 2.0)  # never equal to a sample
+    t = 0.0
+    for dt, *x in samples:
+        t += dt
+        traj, tf = pred.step(t, x)
+        assert np.all(np.isfinite(traj)) and np.isfinite(tf)
+
+
+def test_min_jerk_search_recovers_the_duration():
+    t = np.linspace(0, 0.5, 16)
+    g = np.array([0.3, -0.1, 0.05])
+    x = min_jerk.shape(t / 0.9)[:, None] * g
+    assert min_jerk.search_duration(t, x, g) == pytest.approx(0.9, abs=2e-3)
+
+
+def test_dtw_duration_on_a_time_scaled_template(trials):
+    ref = [(tr.t, tr.x_true) for tr in trials[:5]]
+    est = dtw_duration.DtwDuration(ref, 1.0 / RATE)
+    tr = trials[5]
+    k = len(tr.t) // 2
+    _, pos, T = est.predict(tr.t[: k + 1], tr.x_true[: k + 1], 1.0 / RATE)
+    assert 0.5 * tr.duration < T < 2.0 * tr.duration
+    assert pos.shape[1] == 3
+
+
+def test_vector_field_moves_towards_the_goal(trials):
+    vf = vector_field.VectorField([(tr.t, tr.x_true, tr.goal) for tr in trials[:10]])
+    tr = trials[10]
+    k = len(tr.t) // 4
+    _, pos, _ = vf.predict(tr.t[: k + 1], tr.x_true[: k + 1], tr.goal, 1.0 / RATE)
+    assert np.linalg.norm(pos[-1] - tr.goal) < np.linalg.norm(tr.x_true[k] - tr.goal)
+
+
+def test_real_reach_to_grasp_reader(real_data):
+    path = real_data / "human_motion" / "kinesis_reach_to_grasp" / "rtgData.txt"
+    trials = reaching.read_reach_to_grasp(path)
+    assert len(trials) == 45
+    rates = [1.0 / np.median(np.diff(tr.t)) for tr in trials]
+    assert 75 < np.median(rates) < 95
+    for tr in trials:
+        assert np.all(np.diff(tr.t) > 0)
+        assert np.all(np.abs(tr.x) < 2.0)  # metres, not millimetres
+        assert np.linalg.norm(tr.x[-1] - tr.x[0]) > 0.02
+
+
+def test_reader_missing_file(tmp_path):
+    with pytest.raises(hrc.HrcError):
+        reaching.read_reach_to_grasp(tmp_path / "nope.txt")
