@@ -237,3 +237,77 @@ class PlanRecognizer:
     def library(self) -> PlanLibrary: ...
     def reset(self) -> None:
         """Forget every observation; the posterior returns to the prior."""
+
+# ---------------------------------------------------------------- long-term prediction (ch. 5)
+class SigmaLognormal:
+    """Sigma-lognormal velocity model (eq. 5.1): N weighted lognormals per axis.
+
+    Parameters
+    ----------
+    params
+        (N, 4) for one axis or (d, N, 4); columns (D, t0, mu, sigma), sigma > 0.
+    """
+
+    def __init__(self, params: ArrayLike) -> None: ...
+    @staticmethod
+    def fit(
+        t: ArrayLike, v: ArrayLike, *, n_components: int = 3, n_starts: int = 3, max_iter: int = 300
+    ) -> SigmaLognormal:
+        """Offline fit (§5.3.2): bounded Levenberg-Marquardt per axis of ``v`` (T,) or (T, d)
+        on strictly increasing ``t`` (T,); sigma in [0.1, 0.8], every t0 before t[0], every
+        component at least two sample intervals wide; greedy + peak-based starts."""
+    @property
+    def params(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def cost(self) -> Optional[float]: ...
+    @property
+    def iterations(self) -> int: ...
+    @property
+    def initial(self) -> Optional[npt.NDArray[np.float64]]: ...
+    @property
+    def n_axes(self) -> int: ...
+    def evaluate(self, t: Union[float, ArrayLike]) -> npt.NDArray[np.float64]:
+        """Velocity (T,) or (T, d)."""
+    def displacement(self, t0: float, t1: float) -> Union[float, npt.NDArray[np.float64]]:
+        """Closed-form integral of the velocity over [t0, t1] (lognormal CDF)."""
+    def jacobian(self, t: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
+        """(T, 4N) derivative w.r.t. (D, t0, mu, sigma) of each component."""
+    def beta_jacobian(self, t: ArrayLike, beta: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
+        """(T, 3N) derivative of the adapted velocity w.r.t. beta = (C_s, t_s, D_s) (5.2-5.4)."""
+    def adapted(self, beta: ArrayLike) -> SigmaLognormal:
+        """The model after (5.2)-(5.4)."""
+    @staticmethod
+    def fit_bounds(t: ArrayLike, v: ArrayLike, n_components: int = 3) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """Box bounds of the fit in internal parameters (D, t0, mu + ln sigma, ln sigma)."""
+    @staticmethod
+    def initial_guesses(t: ArrayLike, v: ArrayLike, n_components: int = 3, sigmas: Sequence[float] = ...) -> npt.NDArray[np.float64]:
+        """Peak-based starts (k, 4N) in internal parameters."""
+    @staticmethod
+    def from_internal(q: ArrayLike) -> npt.NDArray[np.float64]: ...
+
+class LognormalAdapter:
+    """Online adaptation of a three-axis model (Algorithm 3, lines 8-15, eqs. 5.5-5.13)."""
+
+    def __init__(
+        self,
+        model: SigmaLognormal,
+        *,
+        lam: tuple[float, float, float] = ...,
+        lam_goal: tuple[float, float, float] = ...,
+        gamma: tuple[float, float, float] = (1.0, 1.0, 0.01),
+        iters_sample: int = 1,
+        iters_goal: int = 10,
+        threshold: float = 1e-4,
+        horizon: float = 10.0,
+        prior: tuple[float, float, float] = ...,
+    ) -> None: ...
+    def update_sample(self, t: float, v: ArrayLike) -> None: ...
+    def update_goal(self, t: float, v: ArrayLike, d_togo: ArrayLike) -> float: ...
+    def step(self, t: float, v: ArrayLike, d_togo: Optional[ArrayLike] = None) -> float: ...
+    def final_time(self, t: float) -> float: ...
+    def velocity(self, t: Union[float, ArrayLike]) -> npt.NDArray[np.float64]: ...
+    def displacement(self, a: float, t: Union[float, ArrayLike]) -> npt.NDArray[np.float64]: ...
+    @property
+    def beta(self) -> npt.NDArray[np.float64]: ...
+    def model(self) -> SigmaLognormal: ...
+    def reset(self) -> None: ...

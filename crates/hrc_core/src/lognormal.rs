@@ -816,7 +816,7 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     for p0 in initial_guesses(t, v, n, &sigmas) {
         let (p, c, it) = levenberg_marquardt(t, v, &p0, &bounds, opts.max_iter, opts.ftol);
         total += it;
-        if best.as_ref().is_none_or(|b| c < b.cost) {
+        if best.as_ref().map_or(true, |b| c < b.cost) {
             best = Some(FitResult {
                 model: AxisModel {
                     components: p.chunks_exact(4).map(comp_q).collect(),
@@ -873,7 +873,7 @@ impl Default for AdaptOptions {
             iters_goal: 10,
             threshold: 1e-4,
             horizon: 10.0,
-            prior: [1e-3, 1e-3, 1e-3],
+            prior: [1.0, 1.0, 1e-3],
             c_range: (0.25, 4.0),
             ds_max: 10.0,
         }
@@ -994,6 +994,7 @@ impl Adapter {
     /// else the damping is ×10 and retried (at most 4 times); the damping multiplier persists
     /// across samples (÷3 after a kept step).
     pub fn update_sample(&mut self, t: f64, v: [f64; 3]) {
+        #[allow(clippy::needless_range_loop)] // k indexes axes, betas, damping and v alike
         for k in 0..3 {
             let n3 = self.beta[k].len();
             for _ in 0..self.opts.iters_sample {

@@ -8,11 +8,14 @@ use pyo3::prelude::*;
 use crate::convert::float_array;
 use crate::errors::{IntoPy, InvalidArgumentError, ShapeError};
 
+/// (lower, upper) bound arrays.
+type BoundsPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// Samples above which a fit runs with the GIL released.
 const DETACH_SAMPLES: usize = 2_000;
 
 /// A sigma-lognormal velocity model (eq. 5.1): one set of N components per axis.
-#[pyclass(module = "hrc._core", frozen, name = "SigmaLognormal")]
+#[pyclass(module = "hrc._core", frozen, name = "SigmaLognormal", skip_from_py_object)]
 #[derive(Clone)]
 pub struct PySigmaLognormal {
     pub axes: Vec<AxisModel>,
@@ -133,7 +136,7 @@ impl PySigmaLognormal {
         let flat: Vec<f64> = self.axes.iter().flat_map(|a| a.params()).collect();
         let n = self.n_components();
         let shape: Vec<usize> = if self.scalar { vec![n, 4] } else { vec![self.axes.len(), n, 4] };
-        Ok(flat.into_pyarray(py).reshape(shape)?)
+        flat.into_pyarray(py).reshape(shape)
     }
 
     /// Final least-squares cost of the fit (sum over axes), None for a model built from params.
@@ -186,7 +189,7 @@ impl PySigmaLognormal {
             }
         }
         let shape: Vec<usize> = if self.scalar { vec![t.len()] } else { vec![t.len(), d] };
-        Ok(out.into_pyarray(py).reshape(shape)?)
+        out.into_pyarray(py).reshape(shape)
     }
 
     /// Displacement `∫_{t0}^{t1} v dt` in closed form: a float (scalar model) or (d,).
@@ -212,7 +215,7 @@ impl PySigmaLognormal {
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.gradient_into(*s, row);
         }
-        Ok(out.into_pyarray(py).reshape([t.len(), w])?)
+        out.into_pyarray(py).reshape([t.len(), w])
     }
 
     /// Jacobian of the adapted velocity of axis `axis` w.r.t. beta = (C_s, t_s, D_s) per
@@ -234,7 +237,7 @@ impl PySigmaLognormal {
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.beta_gradient_into(&beta, *s, row);
         }
-        Ok(out.into_pyarray(py).reshape([t.len(), w])?)
+        out.into_pyarray(py).reshape([t.len(), w])
     }
 
     /// The model adapted by beta (eqs. 5.2-5.4): (3N,) for a scalar model, else (d, 3N).
@@ -272,7 +275,7 @@ impl PySigmaLognormal {
         t: &Bound<'_, PyAny>,
         v: &Bound<'_, PyAny>,
         n_components: usize,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<BoundsPair<'py>> {
         let t = float_array(t, "t", &[1])?.data;
         let v = float_array(v, "v", &[1])?.data;
         core::validate_samples(&t, &v, n_components).py()?;
@@ -296,7 +299,7 @@ impl PySigmaLognormal {
         check_finite("sigmas", &sigmas)?;
         let g = core::initial_guesses(&t, &v, n_components, &sigmas);
         let flat: Vec<f64> = g.iter().flatten().copied().collect();
-        Ok(flat.into_pyarray(py).reshape([g.len(), 4 * n_components])?)
+        flat.into_pyarray(py).reshape([g.len(), 4 * n_components])
     }
 
     /// Internal fit parameters (…, 4) (D, t0, w, s) to model parameters (D, t0, mu, sigma).
@@ -367,7 +370,7 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(1e5, 1e5, 1e4), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(1e-3, 1e-3, 1e-3)))]
+    #[pyo3(signature = (model, *, lam=(1e5, 1e5, 1e4), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(1.0, 1.0, 1e-3)))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,
@@ -444,7 +447,7 @@ impl PyLognormalAdapter {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.velocity(s)).collect();
-        Ok(flat.into_pyarray(py).reshape([t.len(), 3])?)
+        flat.into_pyarray(py).reshape([t.len(), 3])
     }
 
     /// Adapted displacement from `a` to each time in `t`: (T, 3), closed form (line 17).
@@ -453,7 +456,7 @@ impl PyLognormalAdapter {
         check_finite("t", &t)?;
         check_finite("a", &[a])?;
         let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.displacement(a, s)).collect();
-        Ok(flat.into_pyarray(py).reshape([t.len(), 3])?)
+        flat.into_pyarray(py).reshape([t.len(), 3])
     }
 
     /// The adaptation factors (3, 3N): (C_s, t_s, D_s) per component, per axis.
@@ -461,7 +464,7 @@ impl PyLognormalAdapter {
     fn beta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n3 = self.inner.beta[0].len();
         let flat: Vec<f64> = self.inner.beta.iter().flatten().copied().collect();
-        Ok(flat.into_pyarray(py).reshape([3, n3])?)
+        flat.into_pyarray(py).reshape([3, n3])
     }
 
     /// The current adapted model (three axes).

@@ -64,12 +64,24 @@ Predict = Callable[[Trial, int], tuple[np.ndarray, np.ndarray, float]]
 # ------------------------------------------------------------------------------- training
 def train_model(trials: list[Trial], rate: float = RATE, pad: float = 0.5) -> SigmaLognormal:
     """The offline action model (§5.3.2): 3 lognormals per axis fitted to the mean velocity of
-    the training trials, each held at rest (zero velocity) after its end for ``pad`` s."""
-    n = max(len(t.t) for t in trials) + int(pad * rate)
-    v = np.zeros((len(trials), n, 3))
+    the training trials.
+
+    Each trial (length ``T_i``, its last sample) is first time-normalized to the mean length
+    ``T̄``, ``v_i(s T_i/T̄) T_i/T̄`` (which keeps its displacement), and held at rest after its
+    end for ``pad`` s: averaging trials of different speeds without that would broaden the
+    mean profile and lengthen its tail, and so the model's final time.
+    """
+    lengths = np.array([tr.t[-1] for tr in trials])
+    t_bar = float(lengths.mean())
+    grid = np.arange(0.0, t_bar + pad, 1.0 / rate)
+    v = np.zeros((len(trials), len(grid), 3))
     for i, tr in enumerate(trials):
-        v[i, : len(tr.t)] = tr.velocity
-    return SigmaLognormal.fit(np.arange(n) / rate, v.mean(axis=0), n_components=3)
+        scale = tr.t[-1] / t_bar
+        u = grid * scale
+        vel = tr.velocity
+        for a in range(3):
+            v[i, :, a] = np.interp(u, tr.t, vel[:, a], right=0.0) * scale
+    return SigmaLognormal.fit(grid, v.mean(axis=0), n_components=3)
 
 
 def progress_indices(trial: Trial) -> dict[int, int]:
@@ -297,11 +309,7 @@ def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
         xx = np.array([np.interp(tt, tr.t, tr.x[:, a]) for a in range(3)]).T
         uni.append(Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None))  # type: ignore[arg-type]
     train, test = uni[:-n_test], uni[-n_test:]
-    n = max(len(t.t) for t in train) + int(0.5 * rate)
-    v = np.zeros((len(train), n, 3))
-    for i, tr in enumerate(train):
-        v[i, : len(tr.t)] = tr.velocity
-    model = SigmaLognormal.fit(np.arange(n) / rate, v.mean(axis=0))
+    model = train_model(train, rate=rate)
     # The recordings end at 5 % of peak speed: the crossing threshold matches that definition.
     peak = float(np.median([np.linalg.norm(t.velocity, axis=1).max() for t in train]))
     s = {**settings, "threshold": 0.05 * peak}

@@ -25,7 +25,7 @@ from hrc._core import HrcError, InvalidArgumentError, LognormalAdapter, SigmaLog
 DEFAULT_ADAPT = dict(
     lam=(1e5, 1e5, 1e4),
     lam_goal=(100.0, 100.0, 1e-3),
-    prior=(1e-3, 1e-3, 1e-3),
+    prior=(1.0, 1.0, 1e-3),
     gamma=(1.0, 1.0, 0.01),
     iters_sample=1,
     iters_goal=10,
