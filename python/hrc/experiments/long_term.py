@@ -62,7 +62,7 @@ Predict = Callable[[Trial, int], tuple[np.ndarray, np.ndarray, float]]
 
 
 # ------------------------------------------------------------------------------- training
-def train_model(trials: list[Trial], rate: float = RATE, pad: float = 0.5) -> SigmaLognormal:
+def train_model(trials: list[Trial], rate: float = RATE, pad: float = 1.0) -> SigmaLognormal:
     """The offline action model (§5.3.2): 3 lognormals per axis fitted to the mean velocity of
     the training trials.
 
