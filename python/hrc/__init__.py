@@ -59,3 +59,8 @@ from hrc.planning.separation import SeparationPlanner  # noqa: E402
 
 __all__ += ["solve_separation", "TaskModel", "SeparationPlanner"]
 
+# --- long-term prediction (ch. 5) ---
+from hrc._core import LognormalAdapter, SigmaLognormal  # noqa: E402
+
+__all__ += ["SigmaLognormal", "LognormalAdapter"]
+
