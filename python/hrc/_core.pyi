@@ -274,6 +274,7 @@ def solve_separation(
         Unequal lengths, NaN/inf, negative times or indices out of range, a subtask neither
         agent can do.
     """
+
 # ---------------------------------------------------------------- long-term prediction (ch. 5)
 class SigmaLognormal:
     """Sigma-lognormal velocity model (eq. 5.1): N weighted lognormals per axis.
