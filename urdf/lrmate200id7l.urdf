@@ -1,0 +1,1 @@
+../python/hrc/urdf/lrmate200id7l.urdf
