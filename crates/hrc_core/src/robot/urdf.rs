@@ -126,7 +126,7 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
         } else {
             (j.limit.lower, j.limit.upper)
         };
-        if !(lo <= hi) {
+        if lo.is_nan() || hi.is_nan() || lo > hi {
             return Err(err(format!("joint '{}': lower limit {lo} exceeds upper limit {hi}", j.name)));
         }
         limits.lower.push(lo);

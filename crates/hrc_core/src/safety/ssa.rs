@@ -1,0 +1,304 @@
+//! The safe set algorithm (SSA) of Liu & Tomizuka (ref. [51]) for a joint-velocity-controlled
+//! arm: the smallest change of the efficiency controller's joint velocity `u_ref` that makes the
+//! safety index decrease wherever it is non-negative, under joint velocity limits.
+//!
+//! Safety index of a robot-shape / human-capsule pair with signed distance d and rate ḋ:
+//!
+//! ```text
+//! phi = d_min^2 - d^2 - k_phi * ḋ
+//! ```
+//!
+//! Reading (documented choice). [51] states phi's decrease in continuous time with the
+//! acceleration as input. Here the command is a joint velocity held over one control period
+//! dt, so the decrease is imposed in discrete time: with ḋ(u) = n·(v_h − J u) (n the unit
+//! normal robot → human, J the point Jacobian at the robot's closest point, v_h the human
+//! point's velocity) and d' ≈ d + ḋ(u) dt, requiring phi' − phi ≤ −eta·dt for every pair with
+//! phi ≥ 0 gives, to first order, one linear inequality per pair:
+//!
+//! ```text
+//! (2 max(d, 0) dt + k_phi) · ḋ(u) ≥ k_phi ḋ_now + eta dt      ⇔      (Jᵀn)ᵀ u ≤ n·v_h − (k_phi ḋ_now + eta dt) / (2 max(d,0) dt + k_phi)
+//! ```
+//!
+//! where ḋ_now uses the joint velocity currently applied. The QP
+//! `min ½ (u − u_ref)ᵀ W (u − u_ref)  s.t.  A u ≤ b,  |u_i| ≤ v_max,i` is solved with clarabel.
+//! When the limits make it infeasible, a second QP with one slack `s ≥ 0` on the safety rows
+//! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command and reports the slack.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use nalgebra::Vector3;
+
+use super::distance::{distance_posed, shape_capsule, shape_poses, Capsules};
+use crate::error::{ensure_finite, HrcError, Result};
+use crate::robot::Robot;
+
+/// Parameters of the safe set algorithm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SsaConfig {
+    /// Safe distance d_min (m).
+    pub d_min: f64,
+    /// Gain k_phi (s) on the distance rate (> 0).
+    pub k_phi: f64,
+    /// Required decrease rate eta (m²/s) of phi when phi >= 0.
+    pub eta: f64,
+    /// Control period dt (s).
+    pub dt: f64,
+    /// Weights W (diagonal, one per joint; empty = identity).
+    pub weights: Vec<f64>,
+}
+
+impl Default for SsaConfig {
+    fn default() -> Self {
+        SsaConfig { d_min: 0.15, k_phi: 0.2, eta: 0.01, dt: 0.05, weights: Vec::new() }
+    }
+}
+
+/// What one controller step did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SsaStep {
+    /// The safe joint velocity command.
+    pub u: Vec<f64>,
+    /// Largest safety index over the pairs (phi >= 0 means the constraint set is active).
+    pub phi: f64,
+    /// Minimum signed distance (m) and its rate (m/s) at the applied velocity.
+    pub distance: f64,
+    pub distance_rate: f64,
+    /// Number of safety constraints imposed.
+    pub constraints: usize,
+    /// Slack needed (0 when the constraints were met exactly).
+    pub slack: f64,
+    /// True when the command differs from `u_ref` clamped to the limits.
+    pub modified: bool,
+}
+
+/// The SSA controller for one robot.
+#[derive(Debug, Clone)]
+pub struct SafetyController {
+    robot: Robot,
+    cfg: SsaConfig,
+    weights: Vec<f64>,
+}
+
+impl SafetyController {
+    /// Checks the configuration against the robot.
+    pub fn new(robot: Robot, cfg: SsaConfig) -> Result<Self> {
+        let pos = |v: f64, what: &str| -> Result<()> {
+            if v > 0.0 && v.is_finite() { Ok(()) } else { Err(HrcError::invalid(what, format!("must be positive and finite, got {v}"))) }
+        };
+        pos(cfg.k_phi, "k_phi")?;
+        pos(cfg.dt, "dt")?;
+        if !(cfg.d_min >= 0.0 && cfg.d_min.is_finite()) {
+            return Err(HrcError::invalid("d_min", format!("must be >= 0 and finite, got {}", cfg.d_min)));
+        }
+        if !(cfg.eta >= 0.0 && cfg.eta.is_finite()) {
+            return Err(HrcError::invalid("eta", format!("must be >= 0 and finite, got {}", cfg.eta)));
+        }
+        if robot.shapes().is_empty() {
+            return Err(HrcError::invalid("robot", "has no collision geometry"));
+        }
+        let weights = if cfg.weights.is_empty() {
+            vec![1.0; robot.dof()]
+        } else {
+            if cfg.weights.len() != robot.dof() {
+                return Err(HrcError::shape("weights", format!("{} values", robot.dof()), format!("{} values", cfg.weights.len())));
+            }
+            for (i, w) in cfg.weights.iter().enumerate() {
+                pos(*w, &format!("weights[{i}]"))?;
+            }
+            cfg.weights.clone()
+        };
+        Ok(SafetyController { robot, cfg, weights })
+    }
+
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+    pub fn config(&self) -> &SsaConfig {
+        &self.cfg
+    }
+
+    /// One control step. `dq` is the joint velocity being applied, `u_ref` the efficiency
+    /// controller's command; `v0`, `v1` (n x 3 each, flat) the velocities of the human
+    /// capsules' end points (the closest point's velocity is interpolated between them).
+    pub fn step(&self, q: &[f64], dq: &[f64], u_ref: &[f64], human: &Capsules, v0: &[f64], v1: &[f64]) -> Result<SsaStep> {
+        let r = &self.robot;
+        r.check_q(q)?;
+        let dof = r.dof();
+        for (what, v) in [("dq", dq), ("u_ref", u_ref)] {
+            if v.len() != dof {
+                return Err(HrcError::shape(what, format!("{dof} values"), format!("{} values", v.len())));
+            }
+            ensure_finite(what, v)?;
+        }
+        let n = human.len();
+        for (what, v) in [("human velocity v0", v0), ("human velocity v1", v1)] {
+            if v.len() != 3 * n {
+                return Err(HrcError::shape(what, format!("({n}, 3)"), format!("{} values", v.len())));
+            }
+            ensure_finite(what, v)?;
+        }
+        let poses = r.fk(q)?;
+        let mut sp = Vec::new();
+        shape_poses(r, &poses, &mut sp);
+        let (k, dt) = (self.cfg.k_phi, self.cfg.dt);
+        let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
+        let mut phi_max = f64::NEG_INFINITY;
+        let (mut d_best, mut rate_best) = (f64::INFINITY, 0.0);
+        for (shape, pose) in r.shapes().iter().zip(&sp) {
+            for h in 0..n {
+                let pd = shape_capsule(shape, pose, human, h);
+                let t = pd.human_t;
+                let vh = Vector3::from_fn(|c, _| (1.0 - t) * v0[3 * h + c] + t * v1[3 * h + c]);
+                let jac = r.point_jacobian_with(&poses, shape.link, &pd.robot_point);
+                let a = jac.transpose() * pd.normal; // Jᵀ n, so n·(J u) = aᵀ u
+                let nvh = pd.normal.dot(&vh);
+                let rate_now = nvh - a.iter().zip(dq).map(|(x, y)| x * y).sum::<f64>();
+                let phi = self.cfg.d_min.powi(2) - pd.distance.max(0.0).powi(2) - k * rate_now;
+                if pd.distance < d_best {
+                    d_best = pd.distance;
+                    rate_best = rate_now;
+                }
+                phi_max = phi_max.max(phi);
+                if phi >= 0.0 {
+                    let c = 2.0 * pd.distance.max(0.0) * dt + k;
+                    rows.push((a.iter().copied().collect(), nvh - (k * rate_now + self.cfg.eta * dt) / c));
+                }
+            }
+        }
+        let vmax = &r.limits().velocity;
+        let clamped: Vec<f64> = u_ref.iter().zip(vmax).map(|(u, v)| u.clamp(-v, *v)).collect();
+        let (u, slack) = if rows.is_empty() { (clamped.clone(), 0.0) } else { solve_qp(u_ref, &self.weights, &rows, vmax)? };
+        let modified = u.iter().zip(&clamped).any(|(a, b)| (a - b).abs() > 1e-9);
+        Ok(SsaStep { u, phi: phi_max, distance: d_best, distance_rate: rate_best, constraints: rows.len(), slack, modified })
+    }
+
+    /// The full distance result at q (for callers that want it beside the command).
+    pub fn distance(&self, q: &[f64], human: &Capsules) -> Result<super::DistanceResult> {
+        let poses = self.robot.fk(q)?;
+        let mut sp = Vec::new();
+        shape_poses(&self.robot, &poses, &mut sp);
+        Ok(distance_posed(&self.robot, &sp, human))
+    }
+}
+
+/// `min ½ (u − u_ref)ᵀ W (u − u_ref)` s.t. `a_kᵀ u ≤ b_k` and `|u_i| ≤ vmax_i` (infinite limits
+/// are dropped). Returns the command and the slack on the safety rows (0 when feasible).
+pub fn solve_qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> Result<(Vec<f64>, f64)> {
+    let n = u_ref.len();
+    if w.len() != n || vmax.len() != n || rows.iter().any(|(a, _)| a.len() != n) {
+        return Err(HrcError::shape("QP data", format!("{n} joints everywhere"), "mismatched lengths"));
+    }
+    ensure_finite("u_ref", u_ref)?;
+    for (a, b) in rows {
+        ensure_finite("constraint row", a)?;
+        ensure_finite("constraint bound", &[*b])?;
+    }
+    if let Some(i) = vmax.iter().position(|v| v.is_nan() || *v < 0.0) {
+        return Err(HrcError::invalid("velocity limit", format!("joint {i} has {}", vmax[i])));
+    }
+    match qp(u_ref, w, rows, vmax, None)? {
+        Some(u) => Ok((u, 0.0)),
+        None => {
+            let mut x = qp(u_ref, w, rows, vmax, Some((1e3, 1e3)))?
+                .ok_or_else(|| HrcError::Numerical("the relaxed safety QP did not solve".into()))?;
+            let s = x.pop().unwrap_or(0.0).max(0.0);
+            Ok((x, s))
+        }
+    }
+}
+
+/// One clarabel solve. With `slack = Some((linear, quadratic))` a variable s >= 0 relaxes the
+/// safety rows; returns None when clarabel reports the problem infeasible.
+fn qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64], slack: Option<(f64, f64)>) -> Result<Option<Vec<f64>>> {
+    let n = u_ref.len();
+    let nv = n + slack.is_some() as usize;
+    // P diagonal (upper triangular CSC), q linear term.
+    let mut pdiag: Vec<f64> = w.to_vec();
+    let mut q: Vec<f64> = w.iter().zip(u_ref).map(|(wi, ui)| -wi * ui).collect();
+    if let Some((lin, quad)) = slack {
+        pdiag.push(quad);
+        q.push(lin);
+    }
+    let p = CscMatrix::new(nv, nv, (0..=nv).collect(), (0..nv).collect(), pdiag);
+    // A by columns: safety rows first, then bounds u_i <= v, -u_i <= v, then -s <= 0.
+    let mut dense: Vec<Vec<f64>> = Vec::new();
+    let mut b = Vec::new();
+    for (a, bk) in rows {
+        let mut r = a.clone();
+        if slack.is_some() {
+            r.push(-1.0);
+        }
+        dense.push(r);
+        b.push(*bk);
+    }
+    for i in 0..n {
+        if vmax[i].is_finite() {
+            for sign in [1.0, -1.0] {
+                let mut r = vec![0.0; nv];
+                r[i] = sign;
+                dense.push(r);
+                b.push(vmax[i]);
+            }
+        }
+    }
+    if slack.is_some() {
+        let mut r = vec![0.0; nv];
+        r[n] = -1.0;
+        dense.push(r);
+        b.push(0.0);
+    }
+    let m = dense.len();
+    let (mut colptr, mut rowval, mut nzval) = (vec![0usize], Vec::new(), Vec::new());
+    for c in 0..nv {
+        for (ri, r) in dense.iter().enumerate() {
+            if r[c] != 0.0 {
+                rowval.push(ri);
+                nzval.push(r[c]);
+            }
+        }
+        colptr.push(rowval.len());
+    }
+    let a = CscMatrix::new(m, nv, colptr, rowval, nzval);
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .build()
+        .map_err(|e| HrcError::Numerical(format!("clarabel settings: {e}")))?;
+    let cones = [NonnegativeConeT(m)];
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+        .map_err(|e| HrcError::Numerical(format!("clarabel setup: {e:?}")))?;
+    solver.solve();
+    match solver.solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(solver.solution.x.clone())),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
+        other => Err(HrcError::Numerical(format!("the safety QP ended with status {other:?}"))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn single_constraint_is_the_closed_form_projection() {
+        let u_ref = [0.5, -0.2, 0.3];
+        let a = vec![1.0, 2.0, -0.5];
+        let b = 0.1;
+        let (u, s) = solve_qp(&u_ref, &[1.0; 3], &[(a.clone(), b)], &[f64::INFINITY; 3]).unwrap();
+        let viol: f64 = a.iter().zip(&u_ref).map(|(x, y)| x * y).sum::<f64>() - b;
+        let na2: f64 = a.iter().map(|x| x * x).sum();
+        for i in 0..3 {
+            let expect = u_ref[i] - viol.max(0.0) / na2 * a[i];
+            assert!((u[i] - expect).abs() < 1e-6, "{i}: {} vs {expect}", u[i]);
+        }
+        assert_eq!(s, 0.0);
+    }
+
+    #[test]
+    fn infeasible_limits_give_a_slack() {
+        // a·u <= -3 with |u_i| <= 1 on two joints: best is u = (-1, -1) with slack 1.
+        let (u, s) = solve_qp(&[0.0, 0.0], &[1.0; 2], &[(vec![1.0, 1.0], -3.0)], &[1.0, 1.0]).unwrap();
+        assert!((u[0] + 1.0).abs() < 1e-5 && (u[1] + 1.0).abs() < 1e-5, "{u:?}");
+        assert!((s - 1.0).abs() < 1e-4, "{s}");
+    }
+}

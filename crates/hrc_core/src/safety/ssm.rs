@@ -1,0 +1,155 @@
+//! ISO/TS 15066 speed and separation monitoring: the protective separation distance
+//!
+//! ```text
+//! S_p(v_r) = S_h + S_r + S_s + C + Z_d + Z_r
+//!          = v_h (T_r + T_s) + v_r T_r + v_r² / (2 a_s) + C + Z_d + Z_r,   T_s = v_r / a_s
+//! ```
+//!
+//! with v_h the human speed toward the robot (1.6 m/s by default, ISO 13855), v_r the robot
+//! speed toward the human, T_r the reaction time, a_s the robot's stopping deceleration
+//! (constant-deceleration reading of S_s and T_s), C the intrusion distance and Z_d, Z_r the
+//! position uncertainties of the human and the robot. The monitor compares the measured
+//! separation S with S_p: run when S ≥ S_p(v_r); otherwise the largest speed v with
+//! S_p(v) ≤ S (the positive root of a quadratic) sets a slow-down, and a stop when that speed
+//! is below `stop_speed` (or S is below the speed-free part of S_p).
+
+use crate::error::{HrcError, Result};
+
+/// Parameters of the monitor (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SsmConfig {
+    pub human_speed: f64,
+    pub reaction_time: f64,
+    pub deceleration: f64,
+    pub intrusion: f64,
+    pub human_uncertainty: f64,
+    pub robot_uncertainty: f64,
+    /// Speeds below this are a stop (m/s).
+    pub stop_speed: f64,
+}
+
+impl Default for SsmConfig {
+    fn default() -> Self {
+        SsmConfig {
+            human_speed: 1.6,
+            reaction_time: 0.1,
+            deceleration: 5.0,
+            intrusion: 0.0,
+            human_uncertainty: 0.05,
+            robot_uncertainty: 0.01,
+            stop_speed: 0.01,
+        }
+    }
+}
+
+/// The monitor's decision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SsmState {
+    Run,
+    Slow,
+    Stop,
+}
+
+/// The monitor's output for one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SsmVerdict {
+    pub state: SsmState,
+    /// S_p at the current robot speed (m).
+    pub protective_distance: f64,
+    /// The largest robot speed toward the human allowed at this separation (m/s).
+    pub speed_limit: f64,
+    /// Factor in [0, 1] to scale the robot's velocity by.
+    pub scale: f64,
+}
+
+/// The speed and separation monitor.
+#[derive(Debug, Clone)]
+pub struct SeparationMonitor {
+    cfg: SsmConfig,
+}
+
+impl SeparationMonitor {
+    pub fn new(cfg: SsmConfig) -> Result<Self> {
+        let nonneg = [
+            ("human_speed", cfg.human_speed),
+            ("reaction_time", cfg.reaction_time),
+            ("intrusion", cfg.intrusion),
+            ("human_uncertainty", cfg.human_uncertainty),
+            ("robot_uncertainty", cfg.robot_uncertainty),
+            ("stop_speed", cfg.stop_speed),
+        ];
+        for (what, v) in nonneg {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(HrcError::invalid(what, format!("must be >= 0 and finite, got {v}")));
+            }
+        }
+        if !(cfg.deceleration > 0.0 && cfg.deceleration.is_finite()) {
+            return Err(HrcError::invalid("deceleration", format!("must be positive and finite, got {}", cfg.deceleration)));
+        }
+        Ok(SeparationMonitor { cfg })
+    }
+
+    pub fn config(&self) -> &SsmConfig {
+        &self.cfg
+    }
+
+    /// S_p for robot speed `v_r` (m/s, >= 0).
+    pub fn protective_distance(&self, v_r: f64) -> f64 {
+        let c = &self.cfg;
+        let ts = v_r / c.deceleration;
+        c.human_speed * (c.reaction_time + ts) + v_r * c.reaction_time + v_r * v_r / (2.0 * c.deceleration)
+            + c.intrusion + c.human_uncertainty + c.robot_uncertainty
+    }
+
+    /// The largest v with S_p(v) <= separation (0 when even a standing robot is too close).
+    pub fn speed_limit(&self, separation: f64) -> f64 {
+        let c = &self.cfg;
+        let a2 = 1.0 / (2.0 * c.deceleration);
+        let b = c.reaction_time + c.human_speed / c.deceleration;
+        let c0 = self.protective_distance(0.0) - separation;
+        if c0 >= 0.0 {
+            return 0.0;
+        }
+        (-b + (b * b - 4.0 * a2 * c0).sqrt()) / (2.0 * a2)
+    }
+
+    /// The decision for the measured `separation` (m) and robot speed toward the human `v_r`.
+    pub fn evaluate(&self, separation: f64, v_r: f64) -> Result<SsmVerdict> {
+        if !separation.is_finite() {
+            return Err(HrcError::invalid("separation", format!("must be finite, got {separation}")));
+        }
+        if !(v_r >= 0.0 && v_r.is_finite()) {
+            return Err(HrcError::invalid("robot speed", format!("must be >= 0 and finite, got {v_r}")));
+        }
+        let sp = self.protective_distance(v_r);
+        let limit = self.speed_limit(separation);
+        let (state, scale) = if separation >= sp {
+            (SsmState::Run, 1.0)
+        } else if limit < self.cfg.stop_speed {
+            (SsmState::Stop, 0.0)
+        } else {
+            (SsmState::Slow, (limit / v_r).min(1.0))
+        };
+        Ok(SsmVerdict { state, protective_distance: sp, speed_limit: limit, scale })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn protective_distance_and_speed_limit_are_consistent() {
+        let m = SeparationMonitor::new(SsmConfig::default()).unwrap();
+        // v_r = 1: 1.6 (0.1 + 0.2) + 0.1 + 0.1 + 0.06 = 0.74
+        assert!((m.protective_distance(1.0) - 0.74).abs() < 1e-12);
+        assert!((m.speed_limit(0.74) - 1.0).abs() < 1e-12);
+        let v = m.evaluate(0.5, 1.0).unwrap();
+        assert_eq!(v.state, SsmState::Slow);
+        assert!((m.protective_distance(v.speed_limit) - 0.5).abs() < 1e-12);
+        assert_eq!(m.evaluate(0.1, 1.0).unwrap().state, SsmState::Stop);
+        assert_eq!(m.evaluate(2.0, 1.0).unwrap().state, SsmState::Run);
+        assert!(m.evaluate(f64::NAN, 1.0).is_err());
+        assert!(SeparationMonitor::new(SsmConfig { deceleration: 0.0, ..Default::default() }).is_err());
+    }
+}
