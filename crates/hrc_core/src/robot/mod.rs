@@ -10,7 +10,9 @@ pub mod geometry;
 pub mod mesh;
 pub mod urdf;
 
-use nalgebra::{Isometry3, Matrix3xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3xX, Translation3, Unit, UnitQuaternion};
+/// The nalgebra types of the public API, re-exported so the bindings need no nalgebra dependency.
+pub use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::error::{ensure_finite, HrcError, Result};
 pub use geometry::{CollisionShape, Geom};
