@@ -51,3 +51,15 @@ __all__ = [
     "PlanLibrary",
     "PlanRecognizer",
 ]
+
+# --- safety (issue 7): robot from URDF, human-robot distance, SSA controller, SSM monitor ---
+from hrc._core import (  # noqa: E402
+    Capsules,
+    DistanceResult,
+    Robot,
+    SafetyController,
+    SeparationMonitor,
+)
+
+__all__ += ["Robot", "Capsules", "DistanceResult", "SafetyController", "SeparationMonitor"]
+# --- end safety ---

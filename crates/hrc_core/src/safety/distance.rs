@@ -6,6 +6,7 @@
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 use parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD;
 use parry3d_f64::query::details::contact_support_map_support_map;
+use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{Segment, SegmentPointLocation, SupportMap};
 
 use crate::error::{ensure_finite, ensure_len, HrcError, Result};
@@ -143,7 +144,10 @@ pub fn shape_capsule(shape: &CollisionShape, pose: &Isometry3<f64>, caps: &Capsu
             }
         }
         Geom::Cuboid(s) => support_capsule(s, pose, &c, &d, rh),
-        Geom::Cylinder(s) => support_capsule(s, pose, &c, &d, rh),
+        Geom::Cylinder(s) => {
+            let pd = support_capsule(s, pose, &c, &d, rh);
+            if pd.distance + rh > 0.0 { refine_separated(s, pose, &c, &d, rh).unwrap_or(pd) } else { pd }
+        }
         Geom::Hull(s) => support_capsule(s, pose, &c, &d, rh),
     }
 }
@@ -184,6 +188,59 @@ fn support_capsule<S: SupportMap>(s: &S, pose: &Isometry3<f64>, c: &Point3<f64>,
             human_t: 0.0,
         },
     }
+}
+
+/// Polishes GJK's answer for a curved shape (a cylinder) separated from the segment: parry's
+/// GJK stops within ~1e-6 m on curved support maps, while the point-to-cylinder projection is
+/// exact, so golden-section search minimises the (convex) point distance along the segment.
+fn refine_separated<S: PointQuery>(s: &S, pose: &Isometry3<f64>, c: &Point3<f64>, d: &Point3<f64>, rh: f64) -> Option<PairDistance> {
+    let (a, b) = (pose.inverse_transform_point(c), pose.inverse_transform_point(d));
+    let at = |t: f64| Point3::from(a.coords * (1.0 - t) + b.coords * t);
+    let f = |t: f64| {
+        let p = at(t);
+        let pr = s.project_local_point(&p, true);
+        if pr.is_inside { 0.0 } else { (p - pr.point).norm() }
+    };
+    const G: f64 = 0.618_033_988_749_894_9;
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    let (mut x1, mut x2) = (hi - G * (hi - lo), lo + G * (hi - lo));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    for _ in 0..80 {
+        if f1 <= f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - G * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + G * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    // The minimum may sit on an end point.
+    let t = [(0.0, f(0.0)), (1.0, f(1.0)), (0.5 * (lo + hi), f(0.5 * (lo + hi)))]
+        .into_iter()
+        .fold((0.0, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best })
+        .0;
+    let p = at(t);
+    let pr = s.project_local_point(&p, true);
+    let delta = p - pr.point;
+    let dist = delta.norm();
+    if pr.is_inside || dist <= 1e-12 {
+        return None;
+    }
+    let normal = pose.rotation * (delta / dist);
+    let on_seg = pose * p;
+    Some(PairDistance {
+        distance: dist - rh,
+        robot_point: pose * pr.point,
+        human_point: on_seg - normal * rh,
+        normal,
+        human_t: t,
+    })
 }
 
 /// World poses of every collision shape from link poses.

@@ -1,0 +1,77 @@
+"""Glue between the prediction and the safety controller (§4.3.3, §4.4.6, ref. [51]).
+
+The short-term predictor returns M future positions of one joint (the hand) as a mean (M, 3)
+and the mean squared estimation error X_x~x~ (3M, 3M) of eq. (4.8). The controller sees each
+predicted position as an extra capsule around the forearm, its radius grown by
+k * sqrt(lambda_max) of that position's 3x3 block of X (:func:`hrc._core.uncertainty_radii`).
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+from hrc._core import Capsules, HrcError, uncertainty_radii
+
+
+def predicted_hand_capsules(
+    base: Capsules,
+    part: str,
+    mean: np.ndarray,
+    covariance: np.ndarray,
+    *,
+    k: float = 2.0,
+    dt: Optional[float] = None,
+    velocity0: Optional[np.ndarray] = None,
+    velocity1: Optional[np.ndarray] = None,
+) -> tuple[Capsules, np.ndarray, np.ndarray]:
+    """``base`` plus one capsule per predicted hand position.
+
+    The capsule of predicted step m runs from the forearm's current proximal end (the elbow,
+    ``base.p0`` of ``part``) to the predicted hand position ``mean[m]``, with the forearm's
+    radius plus k * sqrt(lambda_max(X_mm)).
+
+    Parameters
+    ----------
+    base
+        The current body capsules.
+    part
+        Name of the forearm capsule whose distal end is the predicted joint.
+    mean, covariance
+        (M, 3) predicted positions and their (3M, 3M) covariance.
+    k
+        Confidence multiplier on the standard deviation.
+    dt
+        Prediction step (s); with it the new capsules' end-point velocities are the finite
+        differences of the mean (returned for the controller's distance rate).
+    velocity0, velocity1
+        (n, 3) end-point velocities of ``base`` (zeros if None).
+
+    Returns
+    -------
+    capsules, v0, v1
+        The augmented capsules and their end-point velocities (n + M, 3).
+    """
+    mean = np.asarray(mean, dtype=float)
+    if mean.ndim != 2 or mean.shape[1] != 3 or len(mean) == 0:
+        raise HrcError(f"mean: expected shape (M, 3) with M >= 1, got {mean.shape}")
+    names = base.names
+    if part not in names:
+        raise HrcError(f"unknown part '{part}'; expected one of: {', '.join(names)}")
+    i = names.index(part)
+    radii = uncertainty_radii(np.asarray(covariance, dtype=float), k)
+    if len(radii) != len(mean):
+        raise HrcError(f"covariance is for {len(radii)} positions but mean has {len(mean)}")
+    m = len(mean)
+    p0 = np.vstack([base.p0, np.repeat(base.p0[i][None], m, axis=0)])
+    p1 = np.vstack([base.p1, mean])
+    r = np.concatenate([base.radius, base.radius[i] + radii])
+    caps = Capsules(p0, p1, r, names=list(names) + [f"{part}@{s + 1}" for s in range(m)])
+    n = len(base)
+    v0 = np.zeros((n + m, 3)) if velocity0 is None else np.vstack([velocity0, np.zeros((m, 3))])
+    v1 = np.zeros((n + m, 3)) if velocity1 is None else np.vstack([velocity1, np.zeros((m, 3))])
+    if dt is not None and m >= 1:
+        steps = np.diff(np.vstack([base.p1[i][None], mean]), axis=0) / dt
+        v1[n:] = steps
+    return caps, v0, v1

@@ -1,0 +1,88 @@
+"""The human as capsules built from skeleton joints (§4.4.6, ch. 1 motion planner).
+
+Six capsules: torso (pelvis -> neck), head (neck -> head top), the two upper arms
+(shoulder -> elbow) and the two forearms with hands (elbow -> hand tip). The hand tip is the
+``hand`` joint if given, else the wrist extended by ``hand_length`` along the forearm. Radii
+are adult envelopes (m), conservative rather than anthropometric means.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+
+from hrc._core import Capsules, HrcError
+
+#: Capsule names in order.
+PARTS: tuple[str, ...] = (
+    "torso",
+    "head",
+    "upper_arm_left",
+    "upper_arm_right",
+    "forearm_left",
+    "forearm_right",
+)
+
+#: Skeleton joints the model reads (hand_left/right optional).
+JOINTS: tuple[str, ...] = (
+    "pelvis",
+    "neck",
+    "head",
+    "shoulder_left",
+    "elbow_left",
+    "wrist_left",
+    "shoulder_right",
+    "elbow_right",
+    "wrist_right",
+)
+
+
+@dataclass(frozen=True)
+class HumanModel:
+    """Capsule radii (m) and the hand length used when no hand joint is tracked."""
+
+    torso_radius: float = 0.15
+    head_radius: float = 0.11
+    upper_arm_radius: float = 0.06
+    forearm_radius: float = 0.05
+    hand_length: float = 0.09
+
+    def segments(self, joints: Mapping[str, Sequence[float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """End points p0, p1 (6, 3) and radii (6,) of the capsules, in :data:`PARTS` order.
+
+        Raises
+        ------
+        hrc.HrcError
+            A joint is missing, not of shape (3,), or not finite.
+        """
+        pts = {}
+        for name in JOINTS + ("hand_left", "hand_right"):
+            if name not in joints:
+                if name.startswith("hand_"):
+                    continue
+                raise HrcError(f"skeleton joint '{name}' is missing; expected joints {', '.join(JOINTS)}")
+            p = np.asarray(joints[name], dtype=float)
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise HrcError(f"skeleton joint '{name}': expected 3 finite coordinates, got {p!r}")
+            pts[name] = p
+        tips = {}
+        for side in ("left", "right"):
+            if f"hand_{side}" in pts:
+                tips[side] = pts[f"hand_{side}"]
+            else:
+                fore = pts[f"wrist_{side}"] - pts[f"elbow_{side}"]
+                n = np.linalg.norm(fore)
+                tips[side] = pts[f"wrist_{side}"] + (fore / n * self.hand_length if n > 1e-9 else 0.0)
+        p0 = np.array([pts["pelvis"], pts["neck"], pts["shoulder_left"], pts["shoulder_right"], pts["elbow_left"], pts["elbow_right"]])
+        p1 = np.array([pts["neck"], pts["head"], pts["elbow_left"], pts["elbow_right"], tips["left"], tips["right"]])
+        r = np.array([self.torso_radius, self.head_radius, self.upper_arm_radius, self.upper_arm_radius, self.forearm_radius, self.forearm_radius])
+        return p0, p1, r
+
+    def capsules(self, joints: Mapping[str, Sequence[float]], extra: Optional[np.ndarray] = None) -> Capsules:
+        """The six body capsules; ``extra`` (6,) grows the radii (e.g. uncertainty)."""
+        p0, p1, r = self.segments(joints)
+        if extra is not None:
+            r = r + np.asarray(extra, dtype=float)
+        return Capsules(p0, p1, r, names=list(PARTS))

@@ -1,0 +1,141 @@
+"""Robot loading and kinematics against pinocchio on the shipped LR Mate 200iD/7L URDF."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hrc
+from hrc.safety import lrmate200id7l, lrmate200id7l_urdf
+
+from _robot_peers import pin, pin_model, random_configs
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return lrmate200id7l()
+
+
+def test_shipped_urdf_has_the_public_numbers(robot):
+    assert robot.dof == 6
+    assert robot.joint_names == [f"joint_{i}" for i in range(1, 7)]
+    lim = robot.limits
+    np.testing.assert_allclose(np.degrees(lim["lower"]), [-170, -100, -70, -190, -125, -360])
+    np.testing.assert_allclose(np.degrees(lim["upper"]), [170, 145, 213, 190, 125, 360])
+    np.testing.assert_allclose(np.degrees(lim["velocity"]), [370, 310, 410, 550, 545, 1000])
+    assert len(robot.shape_names) == 7
+    assert lrmate200id7l_urdf().is_file()
+    # Zero pose: flange at x = 0.05 + 0.42 + 0.08, z = 0.33 + 0.44 + 0.035.
+    np.testing.assert_allclose(robot.fk(np.zeros(6))["flange"][:3, 3], [0.55, 0, 0.805], atol=1e-12)
+
+
+def test_fk_of_every_link_matches_pinocchio(robot):
+    model = pin_model(lrmate200id7l_urdf())
+    data = model.createData()
+    q = random_configs(robot.limits, 50, np.random.default_rng(1))
+    ours = robot.fk(q)
+    for b in range(len(q)):
+        pin.forwardKinematics(model, data, q[b])
+        pin.updateFramePlacements(model, data)
+        for link in robot.link_names:
+            fid = model.getFrameId(link)
+            np.testing.assert_allclose(ours[link][b], data.oMf[fid].homogeneous, atol=1e-9)
+    # The single-configuration form agrees with the batch.
+    np.testing.assert_allclose(robot.fk(q[3])["tool0"], ours["tool0"][3], atol=0)
+
+
+def test_point_jacobian_matches_pinocchio(robot):
+    model = pin_model(lrmate200id7l_urdf())
+    data = model.createData()
+    rng = np.random.default_rng(2)
+    for q in random_configs(robot.limits, 10, rng):
+        for link in ("link_3", "link_6"):
+            fid = model.getFrameId(link)
+            jf = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+            o = data.oMf[fid].translation
+            p = o + rng.normal(scale=0.1, size=3)
+            # Linear velocity of p = v_o + w x (p - o).
+            r = p - o
+            skew = np.array([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+            expect = jf[:3] - skew @ jf[3:]
+            np.testing.assert_allclose(robot.jacobian(q, link, p), expect, atol=1e-9)
+
+
+def test_bad_configurations(robot):
+    with pytest.raises(hrc.ShapeError, match="6"):
+        robot.fk(np.zeros(5))
+    with pytest.raises(hrc.NonFiniteError):
+        robot.fk([0, 0, np.nan, 0, 0, 0])
+    with pytest.raises(hrc.ShapeError):
+        robot.fk(np.zeros((2, 3, 6)))
+    with pytest.raises(hrc.UnknownNameError, match="link_6"):
+        robot.jacobian(np.zeros(6), "hand", np.zeros(3))
+
+
+BAD = {
+    "bad XML": ("<robot name='x'><link name='a'>", "parse"),
+    "cycle": (
+        "<robot name='c'><link name='a'/><link name='b'/>"
+        "<joint name='j1' type='fixed'><parent link='a'/><child link='b'/></joint>"
+        "<joint name='j2' type='fixed'><parent link='b'/><child link='a'/></joint></robot>",
+        "cycle",
+    ),
+    "missing parent": (
+        "<robot name='m'><link name='a'/><joint name='j' type='fixed'><parent link='ghost'/><child link='a'/></joint></robot>",
+        "'ghost'",
+    ),
+    "unsupported joint": (
+        "<robot name='p'><link name='a'/><link name='b'/><joint name='plane' type='planar'><parent link='a'/><child link='b'/></joint></robot>",
+        "'plane'",
+    ),
+    "missing mesh": (
+        "<robot name='n'><link name='a'><collision><geometry><mesh filename='nope.stl'/></geometry></collision></link></robot>",
+        "nope.stl",
+    ),
+    "DAE mesh": (
+        "<robot name='d'><link name='a'><collision><geometry><mesh filename='{dae}'/></geometry></collision></link></robot>",
+        "not supported",
+    ),
+    "negative radius": (
+        "<robot name='r'><link name='a'><collision><geometry><sphere radius='-1'/></geometry></collision></link></robot>",
+        "radius",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_urdfs_name_element_and_file(case, tmp_path):
+    xml, needle = BAD[case]
+    dae = tmp_path / "part.dae"
+    dae.write_text("<COLLADA/>")
+    path = tmp_path / "bad.urdf"
+    path.write_text(xml.format(dae=dae.name))
+    with pytest.raises(hrc.UrdfError) as err:
+        hrc.Robot.from_urdf(path)
+    assert needle in str(err.value)
+    assert str(path) in str(err.value)
+
+
+def test_missing_file_and_package_paths(tmp_path):
+    with pytest.raises(hrc.FileReadError):
+        hrc.Robot.from_urdf(tmp_path / "absent.urdf")
+    # package:// resolves against the given directories; an ASCII STL tetrahedron.
+    pkg = tmp_path / "my_pkg" / "meshes"
+    pkg.mkdir(parents=True)
+    facets = [((0, 0, 0), (1, 0, 0), (0, 1, 0)), ((0, 0, 0), (0, 0, 1), (1, 0, 0)), ((0, 0, 0), (0, 1, 0), (0, 0, 1)), ((1, 0, 0), (0, 0, 1), (0, 1, 0))]
+    text = "solid t\n" + "".join(
+        "facet normal 0 0 0\nouter loop\n" + "".join(f"vertex {x} {y} {z}\n" for x, y, z in f) + "endloop\nendfacet\n" for f in facets
+    ) + "endsolid t\n"
+    (pkg / "t.stl").write_text(text)
+    xml = (
+        "<robot name='k'><link name='a'><visual><geometry><mesh filename='package://absent/v.dae'/></geometry></visual>"
+        "<collision><geometry><mesh filename='package://my_pkg/meshes/t.stl' scale='0.5 0.5 0.5'/></geometry></collision></link></robot>"
+    )
+    (tmp_path / "k.urdf").write_text(xml)
+    with pytest.raises(hrc.UrdfError, match="package_dirs"):
+        hrc.Robot.from_urdf(tmp_path / "k.urdf")
+    for dirs in ([tmp_path], tmp_path / "my_pkg", [str(tmp_path / "my_pkg")]):
+        r = hrc.Robot.from_urdf(tmp_path / "k.urdf", package_dirs=dirs)
+        caps = hrc.Capsules([[2.0, 0, 0]], [[2.0, 0, 1.0]], [0.1])
+        # The scaled tetrahedron's vertex (0.5, 0, 0) is the closest point: 1.5 - 0.1.
+        assert r.distance(np.zeros(0), caps).min == pytest.approx(1.4, abs=1e-9)

@@ -1,0 +1,210 @@
+"""Human-robot distances against coal, the SSA QP against its closed form, the controller's
+safety property, the ISO/TS 15066 monitor, and bad inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hrc
+from hrc._core import safety_qp, uncertainty_radii
+from hrc.safety import HumanModel, lrmate200id7l, lrmate200id7l_urdf, predicted_hand_capsules
+
+from _robot_peers import capsule_pose, coal, coal_distance, coal_shapes, pin, pin_model, random_configs
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return lrmate200id7l()
+
+
+def random_capsules(rng: np.random.Generator, n: int) -> hrc.Capsules:
+    centre = rng.uniform([-0.3, -0.7, 0.0], [0.9, 0.7, 1.1], size=(n, 3))
+    half = rng.normal(size=(n, 3))
+    half *= rng.uniform(0.05, 0.25, size=(n, 1)) / np.linalg.norm(half, axis=1, keepdims=True)
+    return hrc.Capsules(centre - half, centre + half, rng.uniform(0.03, 0.12, size=n))
+
+
+def coal_matrix(model, data, shapes, q, caps) -> np.ndarray:
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    out = np.empty((len(shapes), len(caps)))
+    for s, (link, local, geom) in enumerate(shapes):
+        m1 = data.oMf[model.getFrameId(link)].homogeneous @ local
+        for h in range(len(caps)):
+            m2, length = capsule_pose(caps.p0[h], caps.p1[h])
+            out[s, h] = coal_distance(geom, m1, coal.Capsule(caps.radius[h], length), m2)
+    return out
+
+
+def test_distance_matrix_matches_coal(robot):
+    model = pin_model(lrmate200id7l_urdf())
+    data = model.createData()
+    shapes = coal_shapes(lrmate200id7l_urdf())
+    rng = np.random.default_rng(3)
+    qs = random_configs(robot.limits, 30, rng)
+    for q in qs:
+        caps = random_capsules(rng, 4)
+        ours = robot.distance(q, caps)
+        ref = coal_matrix(model, data, shapes, q, caps)
+        np.testing.assert_allclose(ours.matrix, ref, atol=1e-6)
+        assert ours.min == pytest.approx(ref.min(), abs=1e-6)
+        s, h = np.unravel_index(np.argmin(ref), ref.shape)
+        assert ours.pair == (shapes[s][0], caps.names[h])
+        # The closest points are on the surfaces and as far apart as the distance.
+        rp, hp = ours.points
+        assert np.linalg.norm(hp - rp) == pytest.approx(abs(ours.min), abs=1e-9)
+
+
+def test_batched_distances_agree(robot):
+    rng = np.random.default_rng(4)
+    q = random_configs(robot.limits, 64, rng)
+    caps = random_capsules(rng, 4)
+    batch = robot.distances(q, caps)
+    assert batch.shape == (64,)
+    np.testing.assert_allclose(batch, [robot.distance(x, caps).min for x in q], atol=0)
+
+
+def test_primitive_shapes_match_coal(tmp_path):
+    xml = """<robot name="prims">
+      <link name="a"><collision><origin xyz="0.1 0 0.2" rpy="0.3 -0.2 0.5"/><geometry><box size="0.2 0.3 0.4"/></geometry></collision></link>
+      <link name="b"><collision><origin xyz="0 0.1 0" rpy="1.0 0.4 0"/><geometry><cylinder radius="0.08" length="0.3"/></geometry></collision>
+                    <collision><origin xyz="0 0 0.3"/><geometry><sphere radius="0.07"/></geometry></collision></link>
+      <joint name="j" type="revolute"><origin xyz="0 0 0.5"/><parent link="a"/><child link="b"/><axis xyz="0 1 0"/>
+        <limit lower="-3" upper="3" effort="1" velocity="1"/></joint></robot>"""
+    path = tmp_path / "prims.urdf"
+    path.write_text(xml)
+    r = hrc.Robot.from_urdf(path)
+    model = pin_model(path)
+    data = model.createData()
+    shapes = coal_shapes(path)
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        q = rng.uniform(-3, 3, size=1)
+        caps = hrc.Capsules(*(rng.uniform(-0.6, 0.6, size=(2, 3, 3)) + [0, 0, 0.4]), rng.uniform(0.02, 0.1, 3))
+        ref = coal_matrix(model, data, shapes, q, caps)
+        ours = r.distance(q, caps).matrix
+        # Separated pairs to 1e-6; penetrating pairs are negative in both (EPA depths differ
+        # in tolerance between libraries).
+        sep = ref > 1e-4
+        np.testing.assert_allclose(ours[sep], ref[sep], atol=1e-6)
+        assert np.all((ours[~sep] <= 1e-6) == (ref[~sep] <= 1e-6))
+
+
+def test_uncertainty_inflation_and_horizon(robot):
+    rng = np.random.default_rng(6)
+    a = rng.normal(size=(9, 9))
+    cov = a @ a.T * 1e-3
+    radii = uncertainty_radii(cov, 2.0)
+    for m in range(3):
+        assert radii[m] == pytest.approx(2.0 * np.sqrt(np.linalg.eigvalsh(cov[3 * m:3 * m + 3, 3 * m:3 * m + 3]).max()))
+    caps = random_capsules(rng, 4)
+    q = np.zeros(6)
+    d = robot.horizon_distances(q, [caps, caps.inflated(radii[0]), caps.inflated(radii[1])])
+    assert d[0] - d[1] == pytest.approx(radii[0], abs=1e-12)
+    mean = np.array([[0.6, 0.0, 0.5], [0.55, 0.0, 0.5], [0.5, 0.0, 0.5]])
+    aug, v0, v1 = predicted_hand_capsules(caps, "part3", mean, cov, k=2.0, dt=0.05)
+    assert len(aug) == 7 and v1.shape == (7, 3)
+    np.testing.assert_allclose(aug.radius[4:], caps.radius[3] + radii)
+    with pytest.raises(hrc.ShapeError):
+        uncertainty_radii(np.eye(4))
+    with pytest.raises(hrc.InvalidArgumentError):
+        uncertainty_radii(-np.eye(3))
+
+
+def test_qp_single_constraint_is_the_projection():
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        u_ref = rng.normal(size=6)
+        a = rng.normal(size=6)
+        b = float(a @ u_ref) - abs(rng.normal())  # violated
+        u, slack = safety_qp(u_ref, a[None], [b], np.full(6, np.inf))
+        expect = u_ref - (a @ u_ref - b) / (a @ a) * a
+        np.testing.assert_allclose(u, expect, atol=1e-6)
+        assert slack == 0.0
+    # Satisfied constraint: unchanged.
+    u, _ = safety_qp(u_ref, a[None], [float(a @ u_ref) + 1.0], np.full(6, np.inf))
+    np.testing.assert_allclose(u, u_ref, atol=1e-6)
+
+
+def test_ssa_decreases_phi_for_an_approaching_hand(robot):
+    """Stepping the arm with the SSA command lowers phi (the decrease condition of [51])."""
+    ctl = hrc.SafetyController(robot, d_min=0.2, k_phi=0.2, eta=0.05, dt=0.02)
+    q = np.array([0.0, 0.3, -0.2, 0.0, -0.5, 0.0])
+    ee = robot.fk(q)["flange"][:3, 3]
+    hand = ee + np.array([0.25, 0.0, 0.0])
+    u_ref = np.array([0.0, 0.6, 0.0, 0.0, 0.0, 0.0])  # pushes the arm forward, toward the hand
+    caps = hrc.Capsules([hand + [0.1, 0, 0]], [hand], [0.05])
+    vh = np.array([[-0.5, 0.0, 0.0]])
+    u, info = ctl.step(q, u_ref, u_ref, caps, vh, vh)
+    assert info["phi"] >= 0 and info["constraints"] >= 1 and info["modified"]
+    assert info["slack"] == 0.0
+    vmax = robot.limits["velocity"]
+    assert np.all(np.abs(u) <= vmax + 1e-9)
+    # phi before (with u_ref applied) and after one step with u (human moved by vh dt).
+    def phi(qq, dq, h):
+        c = hrc.Capsules([h + [0.1, 0, 0]], [h], [0.05])
+        res = robot.distance(qq, c)
+        n = res.normal
+        j = robot.jacobian(qq, res.pair[0], res.points[0])
+        ddot = n @ (vh[0] - j @ dq)
+        return 0.2**2 - max(res.min, 0) ** 2 - 0.2 * ddot
+    p0 = phi(q, u_ref, hand)
+    p1 = phi(q + u * 0.02, u, hand + vh[0] * 0.02)
+    assert p1 < p0
+    # Far away, the command is the reference clamped to the limits.
+    far = hrc.Capsules([[3.0, 0, 0]], [[3.0, 0, 1]], [0.1])
+    u2, info2 = ctl.step(q, u_ref, u_ref * 100, far)
+    np.testing.assert_allclose(u2, np.clip(u_ref * 100, -vmax, vmax))
+    assert not info2["modified"] and info2["constraints"] == 0
+
+
+def test_separation_monitor():
+    m = hrc.SeparationMonitor()
+    assert m.human_speed == 1.6
+    sp = m.protective_distance(0.5)
+    # S_p = v_h (T_r + T_s) + v_r T_r + v_r^2/(2a) + C + Z_d + Z_r, T_s = v_r / a.
+    assert sp == pytest.approx(1.6 * (0.1 + 0.1) + 0.05 + 0.025 + 0.06)
+    assert m.evaluate(sp + 0.01, 0.5)["state"] == "run"
+    slow = m.evaluate(sp - 0.05, 0.5)
+    assert slow["state"] == "slow" and 0 < slow["scale"] < 1
+    assert m.protective_distance(slow["speed_limit"]) == pytest.approx(sp - 0.05)
+    assert m.evaluate(0.1, 0.5)["state"] == "stop"
+    with pytest.raises(hrc.InvalidArgumentError):
+        hrc.SeparationMonitor(deceleration=-1)
+    with pytest.raises(hrc.InvalidArgumentError):
+        m.evaluate(1.0, -0.1)
+
+
+def test_human_model_and_bad_shapes(robot):
+    j = dict(pelvis=[1, 0, 0.2], neck=[1, 0, 0.65], head=[1, 0, 0.9], shoulder_left=[1, 0.2, 0.6],
+             elbow_left=[0.9, 0.25, 0.35], wrist_left=[0.75, 0.25, 0.3], shoulder_right=[1, -0.2, 0.6],
+             elbow_right=[0.9, -0.25, 0.35], wrist_right=[0.75, -0.25, 0.3])
+    caps = HumanModel().capsules(j)
+    assert caps.names[0] == "torso" and len(caps) == 6
+    tip = caps.p1[5]
+    assert np.linalg.norm(tip - np.array(j["wrist_right"])) == pytest.approx(0.09)
+    with pytest.raises(hrc.HrcError, match="neck"):
+        HumanModel().capsules({k: v for k, v in j.items() if k != "neck"})
+    with pytest.raises(hrc.ShapeError):
+        hrc.Capsules(np.zeros((2, 3)), np.zeros((3, 3)), [0.1, 0.1])
+    with pytest.raises(hrc.ShapeError):
+        hrc.Capsules(np.zeros((2, 2)), np.zeros((2, 2)), [0.1, 0.1])
+    with pytest.raises(hrc.NonFiniteError):
+        hrc.Capsules([[np.nan, 0, 0]], [[0, 0, 0]], [0.1])
+    with pytest.raises(hrc.InvalidArgumentError):
+        hrc.Capsules([[0, 0, 0]], [[0, 0, 1]], [-0.1])
+    with pytest.raises(hrc.ShapeError):
+        hrc.Capsules([[0, 0, 0]], [[0, 0, 1]], [0.1], names=["a", "b"])
+    with pytest.raises(hrc.EmptyInputError):
+        hrc.Capsules(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
+    caps1 = hrc.Capsules([[0, 0, 0]], [[0, 0, 1]], [0.1])
+    with pytest.raises(hrc.ShapeError):
+        robot.distances(np.zeros((3, 5)), caps1)
+    with pytest.raises(hrc.InvalidArgumentError):
+        hrc.SafetyController(robot, k_phi=0.0)
+    ctl = hrc.SafetyController(robot)
+    with pytest.raises(hrc.ShapeError):
+        ctl.step(np.zeros(6), np.zeros(6), np.zeros(5), caps1)
+    with pytest.raises(hrc.ShapeError):
+        ctl.step(np.zeros(6), np.zeros(6), np.zeros(6), caps1, np.zeros((2, 3)))
