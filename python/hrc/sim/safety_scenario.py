@@ -1,0 +1,314 @@
+"""The §4.4.6 safety scenario in simulation: a working LR Mate 200iD/7L and a human beside it.
+
+Two kinds of trial (dissertation §4.4.6):
+
+- *aggressive*: the human thrusts the right hand at the robot's end effector — a
+  minimum-jerk reach to where the end effector is at motion onset, aimed 5 cm past it, with a
+  peak hand speed drawn in [1.0, 1.6] m/s — then holds it there;
+- *normal*: the human reaches for parts in the shared workspace with minimum-jerk motions at
+  ordinary speeds, while the robot works.
+
+The robot's efficiency controller cycles through joint-space waypoints; the safety controller
+(SSA, :class:`hrc.SafetyController`) modifies its joint velocity every control period. The
+robot perceives the human through a skeleton tracker with latency and noise. Without
+prediction the controller sees the last (delayed) skeleton as a static obstacle; with
+prediction the hand's future positions (covering the latency and a short horizon) come from a
+predictor with the short-term predictor's interface — mean (M, 3) and covariance (3M, 3M) —
+and enter as extra capsules inflated by k·sqrt(λ_max) of each position's covariance block.
+
+:class:`ConstantVelocityPredictor` is a simple documented stand-in for the chapter-4
+predictor (RLS-PAA), written here so this scenario runs on its own; any object with the same
+``predict(history, dt) -> (mean, covariance)`` method can replace it.
+
+A trial counts a collision when the true (undelayed, noise-free) human capsules touch the
+robot's collision capsules (signed distance <= 0); as in the paper's setup, contact stops the
+robot and ends the trial.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional, Protocol
+
+import numpy as np
+
+from hrc._core import Capsules, Robot, SafetyController
+from hrc.safety.control import predicted_hand_capsules
+from hrc.safety.human import HumanModel
+
+
+# ---------------------------------------------------------------- prediction
+class HandPredictor(Protocol):
+    """What the scenario needs from a predictor (the chapter-4 interface)."""
+
+    def predict(self, history: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Mean (M, 3) and covariance (3M, 3M) of the next M positions after ``history[-1]``."""
+        ...
+
+
+@dataclass
+class ConstantVelocityPredictor:
+    """Constant-velocity extrapolation with a growing covariance.
+
+    The velocity is the least-squares slope of the last ``window`` observed positions (time
+    step ``dt``); position m (m = 1..M) is predicted at τ_m = m·dt after the last sample:
+    ``mean_m = p̂ + v̂ τ_m`` with p̂ the fitted position at the last sample. Its covariance is
+    isotropic per axis, X = C ⊗ I₃ with
+
+        C_ij = σ_p² + σ_v² τ_i τ_j + q · τ_<² (3 τ_> − τ_<) / 6,
+
+    where σ_p², σ_v² are the least-squares variances of the fitted position and slope under
+    measurement noise σ (``noise``), and the last term is the covariance of a position driven by
+    white acceleration noise of spectral density q (``accel_psd``, m²/s³) — the unmodelled
+    human acceleration (τ_< = min(τ_i, τ_j), τ_> = max). X therefore grows with the horizon.
+    """
+
+    horizon: int = 8
+    window: int = 4
+    noise: float = 0.01
+    accel_psd: float = 1.0
+
+    def predict(self, history: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        h = np.asarray(history, dtype=float)[-self.window:]
+        n = len(h)
+        t = (np.arange(n) - (n - 1)) * dt  # last sample at t = 0
+        if n >= 2:
+            tc = t - t.mean()
+            sxx = float(tc @ tc)
+            v = (tc @ (h - h.mean(axis=0))) / sxx
+            p = h.mean(axis=0) - v * t.mean()
+            var_v = self.noise**2 / sxx
+            var_p = self.noise**2 * (1.0 / n + t.mean() ** 2 / sxx)
+        else:
+            v, p = np.zeros(3), h[-1].copy()
+            var_v, var_p = 1.0, self.noise**2
+        tau = dt * np.arange(1, self.horizon + 1)
+        mean = p[None] + tau[:, None] * v[None]
+        lo = np.minimum.outer(tau, tau)
+        hi = np.maximum.outer(tau, tau)
+        c = var_p + var_v * np.outer(tau, tau) + self.accel_psd * lo**2 * (3 * hi - lo) / 6.0
+        return mean, np.kron(c, np.eye(3))
+
+
+# ---------------------------------------------------------------- the human
+@dataclass
+class SimulatedHuman:
+    """A standing human facing the robot (−x), right arm driven by a hand target.
+
+    The torso may lean toward an out-of-reach target by up to ``lean`` metres; the elbow comes
+    from two-link inverse kinematics with the elbow bent downward.
+    """
+
+    base: np.ndarray  # pelvis position (m) in the robot base frame
+    upper_arm: float = 0.30
+    forearm: float = 0.27  # elbow to hand tip
+    lean: float = 0.2
+    offset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # current torso lean
+
+    def shoulders(self) -> tuple[np.ndarray, np.ndarray]:
+        c = self.base + self.offset
+        return c + [0.0, -0.2, 0.42], c + [0.0, 0.2, 0.42]
+
+    def rest_hand(self) -> np.ndarray:
+        return self.shoulders()[1] + [-0.15, 0.05, -0.45]
+
+    def reach_hand(self, target: np.ndarray) -> np.ndarray:
+        """Lean toward ``target`` as needed and return the reachable hand position."""
+        reach = 0.98 * (self.upper_arm + self.forearm)
+        s = self.shoulders()[1] - self.offset
+        d = target - s
+        dist = np.linalg.norm(d)
+        need = max(0.0, dist - reach)
+        horiz = np.array([d[0], d[1], 0.0])
+        hn = np.linalg.norm(horiz)
+        self.offset = (horiz / hn * min(need, self.lean)) if hn > 1e-9 else np.zeros(3)
+        s = self.shoulders()[1]
+        d = target - s
+        dist = np.linalg.norm(d)
+        return target if dist <= reach else s + d / dist * reach
+
+    def joints(self, hand: np.ndarray) -> dict[str, np.ndarray]:
+        """Skeleton joints with the right hand tip at ``hand`` (within reach)."""
+        sl, sr = self.shoulders()
+        c = self.base + self.offset
+        d = hand - sr
+        dist = max(np.linalg.norm(d), 1e-6)
+        a, b = self.upper_arm, self.forearm
+        dist = min(dist, a + b - 1e-6)
+        # Elbow on the circle of the two-link solution, bent toward "down".
+        x = (a * a - b * b + dist * dist) / (2 * dist)
+        r = np.sqrt(max(a * a - x * x, 0.0))
+        u = d / np.linalg.norm(d)
+        down = np.array([0.0, 0.0, -1.0])
+        down = down - u * (down @ u)
+        dn = np.linalg.norm(down)
+        down = down / dn if dn > 1e-9 else np.array([0.0, 1.0, 0.0])
+        elbow_r = sr + u * x + down * r
+        wrist_r = elbow_r + (hand - elbow_r) * ((b - 0.09) / b)
+        left_hand = sl + [-0.15, -0.05, -0.45]
+        elbow_l = sl + [-0.05, -0.03, -0.28]
+        return {
+            "pelvis": c.copy(),
+            "neck": c + [0.0, 0.0, 0.45],
+            "head": c + [0.0, 0.0, 0.70],
+            "shoulder_left": sl,
+            "elbow_left": elbow_l,
+            "wrist_left": elbow_l + (left_hand - elbow_l) * (0.18 / np.linalg.norm(left_hand - elbow_l)),
+            "hand_left": left_hand,
+            "shoulder_right": sr,
+            "elbow_right": elbow_r,
+            "wrist_right": wrist_r,
+            "hand_right": hand.copy(),
+        }
+
+
+def minimum_jerk(p0: np.ndarray, p1: np.ndarray, s: float) -> np.ndarray:
+    """Minimum-jerk interpolation at phase s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return p0 + (p1 - p0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+
+# ---------------------------------------------------------------- the scenario
+@dataclass
+class ScenarioConfig:
+    """Every parameter of a trial (SI units)."""
+
+    dt: float = 0.02  # control and perception period
+    latency_steps: int = 5  # perception latency (0.1 s)
+    noise: float = 0.01  # skeleton noise std (m)
+    future_steps: int = 8  # predicted steps beyond the present (0.16 s)
+    k_sigma: float = 2.0  # inflation k in k·sqrt(λ_max)
+    d_min: float = 0.15
+    k_phi: float = 0.3
+    eta: float = 0.05
+    nominal_speed: float = 1.2  # cap on the efficiency controller's joint speeds (rad/s)
+    gain: float = 3.0  # proportional gain toward the waypoint (1/s)
+    aggressive_duration: float = 2.0
+    aggressive_speed: tuple[float, float] = (1.0, 1.6)
+    normal_duration: float = 6.0
+    normal_speed: tuple[float, float] = (0.3, 0.6)
+
+
+WAYPOINTS = np.array(
+    [
+        [0.5, 0.5, -0.3, 0.0, -0.9, 0.0],
+        [0.0, 0.6, 0.0, 0.0, -1.3, 0.0],
+        [-0.5, 0.6, -0.1, 0.0, -1.2, 0.0],
+        [0.0, 0.3, -0.5, 0.0, -0.5, 0.0],
+    ]
+)
+
+
+@dataclass
+class TrialResult:
+    collided: bool
+    min_distance: float  # m, true human vs robot over the trial
+    steps: int
+
+
+class Scenario:
+    """Runs trials of the §4.4.6 scenario for one robot."""
+
+    def __init__(self, robot: Robot, config: Optional[ScenarioConfig] = None, predictor: Optional[HandPredictor] = None):
+        self.robot = robot
+        self.cfg = config or ScenarioConfig()
+        c = self.cfg
+        self.model = HumanModel()
+        self.predictor = predictor or ConstantVelocityPredictor(
+            horizon=c.latency_steps + c.future_steps, noise=c.noise
+        )
+        self.ssa = SafetyController(robot, d_min=c.d_min, k_phi=c.k_phi, eta=c.eta, dt=c.dt)
+        self.vmax = robot.limits["velocity"]
+
+    # The efficiency controller: a P controller toward the current waypoint.
+    def _u_ref(self, q: np.ndarray, goal: int) -> tuple[np.ndarray, int]:
+        err = WAYPOINTS[goal] - q
+        if np.max(np.abs(err)) < 0.03:
+            goal = (goal + 1) % len(WAYPOINTS)
+            err = WAYPOINTS[goal] - q
+        u = self.cfg.gain * err
+        top = np.max(np.abs(u))
+        if top > self.cfg.nominal_speed:
+            u *= self.cfg.nominal_speed / top
+        return u, goal
+
+    def _perceived(self, obs: list[dict], use_prediction: bool) -> tuple[Capsules, np.ndarray, np.ndarray]:
+        """What the controller sees: capsules and their end-point velocities."""
+        c = self.cfg
+        seen = obs[-1 - c.latency_steps] if len(obs) > c.latency_steps else obs[0]
+        caps = self.model.capsules(seen)
+        n = len(caps)
+        v0, v1 = np.zeros((n, 3)), np.zeros((n, 3))
+        if not use_prediction:
+            return caps, v0, v1
+        k0 = max(0, len(obs) - 1 - c.latency_steps)
+        hist = np.array([o["hand_right"] for o in obs[max(0, k0 - 7): k0 + 1]])
+        mean, cov = self.predictor.predict(hist, c.dt)
+        return predicted_hand_capsules(caps, "forearm_right", mean, cov, k=c.k_sigma, dt=c.dt, velocity0=v0, velocity1=v1)
+
+    def trial(self, rng: np.random.Generator, *, aggressive: bool, use_prediction: bool) -> TrialResult:
+        """One trial. The same ``rng`` state gives the same human with and without prediction."""
+        c = self.cfg
+        human = SimulatedHuman(base=np.array([rng.uniform(1.0, 1.1), rng.uniform(-0.1, 0.1), -0.2]))
+        q = WAYPOINTS[int(rng.integers(len(WAYPOINTS)))].copy() + rng.normal(scale=0.05, size=6)
+        goal = int(rng.integers(len(WAYPOINTS)))
+        dq = np.zeros(6)
+        hand = human.rest_hand()
+        noise_rng = np.random.default_rng(rng.integers(2**63))
+        duration = c.aggressive_duration if aggressive else c.normal_duration
+        steps = int(round(duration / c.dt))
+        if aggressive:
+            peak = rng.uniform(*c.aggressive_speed)
+            start = int(rng.integers(5, 25))  # the hand sets off after 0.1-0.5 s
+            thrust_steps, thrust_to = 1, hand.copy()
+            plan = []
+        else:
+            # Reaches to parts in the shared area and back to rest.
+            plan = []
+            t0 = int(rng.integers(5, 30))
+            while t0 < steps:
+                target = np.array([rng.uniform(0.72, 0.85), rng.uniform(-0.35, 0.35), rng.uniform(0.0, 0.25)])
+                speed = rng.uniform(*c.normal_speed)
+                for a, b in ((None, target), (target, None)):
+                    # Minimum-jerk peak speed is 1.875 x the mean speed over a ~0.6 m leg.
+                    dur = max(int(round(1.875 * 0.6 / speed / c.dt)), 5)
+                    plan.append((t0, t0 + dur, a, b))
+                    t0 += dur + int(rng.integers(5, 20))
+        obs: list[dict] = []
+        min_d = np.inf
+        leg_start = hand.copy()
+        for k in range(steps):
+            # True human motion.
+            if aggressive:
+                if k == start:
+                    # Aim at the end effector as it is at onset, 5 cm past it (to hit it).
+                    ee = self.robot.fk(q)["flange"][:3, 3]
+                    leg_start = hand.copy()
+                    d = ee - hand
+                    thrust_to = ee + d / max(np.linalg.norm(d), 1e-9) * 0.05
+                    # Minimum-jerk peak speed = 1.875 x distance / duration.
+                    thrust_steps = max(int(round(1.875 * np.linalg.norm(thrust_to - hand) / peak / c.dt)), 3)
+                if k >= start:
+                    s_phase = min((k - start + 1) / thrust_steps, 1.0)
+                    hand = human.reach_hand(minimum_jerk(leg_start, thrust_to, s_phase))
+            else:
+                for a, b, p_from, p_to in plan:
+                    if a <= k < b:
+                        if k == a:
+                            leg_start = hand.copy()
+                        tgt = human.rest_hand() if p_to is None else p_to
+                        hand = human.reach_hand(minimum_jerk(leg_start, tgt, (k - a + 1) / (b - a)))
+                        break
+            truth = human.joints(hand)
+            true_caps = self.model.capsules(truth)
+            d_true = self.robot.distance(q, true_caps).min
+            min_d = min(min_d, d_true)
+            if d_true <= 0.0:
+                return TrialResult(True, min_d, k)
+            obs.append({j: p + noise_rng.normal(scale=c.noise, size=3) for j, p in truth.items()})
+            caps, v0, v1 = self._perceived(obs, use_prediction)
+            u_ref, goal = self._u_ref(q, goal)
+            u, _ = self.ssa.step(q, dq, u_ref, caps, v0, v1)
+            q = np.clip(q + u * c.dt, self.robot.limits["lower"], self.robot.limits["upper"])
+            dq = u
+        return TrialResult(False, float(min_d), steps)
