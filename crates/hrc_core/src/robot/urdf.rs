@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::{Geometry, JointType, Pose};
 
-use super::geometry::{CollisionShape, Geom};
+use super::geometry::CollisionShape;
 use super::mesh;
 use super::{Joint, JointKind, Limits, Robot};
 use crate::error::{HrcError, Result};
@@ -200,7 +200,7 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
                     let pts = mesh::read_stl(&bytes).map_err(|m| err(format!("{what}: mesh {}: {m}", path.display())))?;
                     let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
                     let hull = mesh::convex_hull(&pts, s).map_err(|m| err(format!("{what}: mesh {}: {m}", path.display())))?;
-                    CollisionShape { link: new_l, name, origin, geom: Geom::Hull(hull) }
+                    CollisionShape::hull(new_l, name, origin, hull)
                 }
             };
             shapes.push(shape);

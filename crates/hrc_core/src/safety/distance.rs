@@ -290,15 +290,39 @@ pub fn distance_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Caps
     DistanceResult { matrix, n_shapes: ns, n_parts: nh, shape, part, closest }
 }
 
-/// Minimum signed distance only (no matrix), for the batched paths.
+/// Minimum signed distance only (no matrix), for the batched paths. Bounding spheres give a
+/// lower bound |c_s - c_h| - R_s - R_h on each pair; the pair with the smallest bound is
+/// computed first and every pair whose bound cannot beat the running minimum is skipped, so
+/// the result is the exact minimum.
 fn min_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Capsules) -> f64 {
-    let mut m = f64::INFINITY;
-    for (shape, pose) in robot.shapes().iter().zip(shape_poses) {
-        for h in 0..caps.len() {
-            m = m.min(shape_capsule(shape, pose, caps, h).distance);
+    const STACK: usize = 64;
+    let nh = caps.len();
+    let np = robot.shapes().len() * nh;
+    let mut lb_stack = [0.0f64; STACK];
+    let mut lb_heap = Vec::new();
+    let lbs: &mut [f64] = if np <= STACK { &mut lb_stack[..np] } else { lb_heap.resize(np, 0.0); &mut lb_heap };
+    let mut first = (0usize, f64::INFINITY);
+    for (s, (shape, pose)) in robot.shapes().iter().zip(shape_poses).enumerate() {
+        let cs = pose * shape.bound.0;
+        for h in 0..nh {
+            let ch = Point3::from((caps.p0[h].coords + caps.p1[h].coords) * 0.5);
+            let rh = 0.5 * (caps.p1[h] - caps.p0[h]).norm() + caps.radius[h];
+            let lb = (cs - ch).norm() - shape.bound.1 - rh;
+            lbs[s * nh + h] = lb;
+            if lb < first.1 {
+                first = (s * nh + h, lb);
+            }
         }
     }
-    m
+    let shapes = robot.shapes();
+    let exact = |k: usize| shape_capsule(&shapes[k / nh], &shape_poses[k / nh], caps, k % nh).distance;
+    let mut best = exact(first.0);
+    for (k, lb) in lbs.iter().enumerate() {
+        if *lb < best && k != first.0 {
+            best = best.min(exact(k));
+        }
+    }
+    best
 }
 
 /// Minimum distance for each of `batch` configurations (`qs` is B x dof, row-major).

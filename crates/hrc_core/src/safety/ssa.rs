@@ -196,6 +196,15 @@ pub fn solve_qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64]
     if let Some(i) = vmax.iter().position(|v| v.is_nan() || *v < 0.0) {
         return Err(HrcError::invalid("velocity limit", format!("joint {i} has {}", vmax[i])));
     }
+    // The velocity bounds are rarely active: solve with the safety rows alone first; if that
+    // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
+    // constraints that the optimum meets cannot change a convex problem's optimum).
+    let free = vec![f64::INFINITY; n];
+    if let Some(u) = qp(u_ref, w, rows, &free, None)? {
+        if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) {
+            return Ok((u, 0.0));
+        }
+    }
     match qp(u_ref, w, rows, vmax, None)? {
         Some(u) => Ok((u, 0.0)),
         None => {
@@ -262,6 +271,8 @@ fn qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64], slack: O
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
+        .equilibrate_enable(false)
+        .max_threads(1)
         .build()
         .map_err(|e| HrcError::Numerical(format!("clarabel settings: {e}")))?;
     let cones = [NonnegativeConeT(m)];
