@@ -1,7 +1,7 @@
 //! Triangle meshes for collision: binary and ASCII STL, made into convex hulls.
 
 use nalgebra::Point3;
-use parry3d_f64::shape::ConvexPolyhedron;
+use super::geometry::HullShape;
 
 /// Reads the vertices of an STL file (binary or ASCII). `Err` carries a message for the caller
 /// to wrap with the file and element it came from.
@@ -54,7 +54,7 @@ fn read_ascii(text: &str) -> std::result::Result<Vec<Point3<f64>>, String> {
 }
 
 /// The convex hull of `points` scaled component-wise by `scale`.
-pub fn convex_hull(points: &[Point3<f64>], scale: [f64; 3]) -> std::result::Result<ConvexPolyhedron, String> {
+pub fn convex_hull(points: &[Point3<f64>], scale: [f64; 3]) -> std::result::Result<HullShape, String> {
     if let Some(p) = points.iter().find(|p| !p.coords.iter().all(|v| v.is_finite())) {
         return Err(format!("mesh vertex is not finite: {p}"));
     }
@@ -68,7 +68,12 @@ pub fn convex_hull(points: &[Point3<f64>], scale: [f64; 3]) -> std::result::Resu
     if !spans_3d(&scaled) {
         return Err("the mesh is degenerate (flat, a line or a point): no 3-D convex hull".into());
     }
-    ConvexPolyhedron::from_convex_hull(&scaled).ok_or_else(|| "the mesh is degenerate (flat or a line): no 3-D convex hull".to_string())
+    let (pts, tris) = parry3d_f64::transformation::try_convex_hull(&scaled)
+        .map_err(|e| format!("the convex hull failed: {e:?}"))?;
+    if pts.len() < 4 || tris.is_empty() {
+        return Err("the mesh is degenerate: no 3-D convex hull".into());
+    }
+    Ok(HullShape::new(pts, &tris))
 }
 
 /// True when the points are not all (nearly) on one plane.
@@ -130,6 +135,21 @@ mod tests {
         let h2 = convex_hull(&asc, [2.0, 2.0, 2.0]).unwrap();
         assert_eq!(h1.points().len(), 4);
         assert_eq!(h2.points().len(), 4);
+        // Hill-climbing support equals the brute-force support on a many-vertex hull.
+        let sphere: Vec<Point3<f64>> = (0..400)
+            .map(|i| {
+                let (t, p) = (i as f64 * 2.399963, (1.0 - 2.0 * (i as f64 + 0.5) / 400.0).acos());
+                Point3::new(p.sin() * t.cos(), p.sin() * t.sin() * 0.5, p.cos() * 0.3)
+            })
+            .collect();
+        let hs = convex_hull(&sphere, [1.0; 3]).unwrap();
+        use parry3d_f64::shape::SupportMap;
+        for k in 0..200 {
+            let d = nalgebra::Vector3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), (k as f64 * 0.37).sin() - 0.2);
+            let climb = hs.local_support_point(&d).coords.dot(&d);
+            let brute = hs.points().iter().map(|p| p.coords.dot(&d)).fold(f64::MIN, f64::max);
+            assert!((climb - brute).abs() < 1e-12, "{k}: {climb} vs {brute}");
+        }
     }
 
     #[test]

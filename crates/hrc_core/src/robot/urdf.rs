@@ -18,6 +18,8 @@ use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
 use urdf_rs::{Geometry, JointType, Pose};
 
 use super::geometry::CollisionShape;
+#[cfg(test)]
+use super::geometry::Geom;
 use super::mesh;
 use super::{Joint, JointKind, Limits, Robot};
 use crate::error::{HrcError, Result};
@@ -310,5 +312,28 @@ mod tests {
         let r = load(xml).unwrap();
         assert_eq!(r.shapes().len(), 2);
         assert_eq!(r.dof(), 0);
+    }
+}
+#[cfg(test)]
+mod hull_stats {
+    #[test]
+    #[ignore]
+    fn print_hull_sizes() {
+        let p = std::path::Path::new("/work/shared/data/robots/fanuc_lrmate200id/urdf/lrmate200id7l_expanded.urdf");
+        let r = super::from_file(p, &[]).unwrap();
+        for s in r.shapes() {
+            if let super::Geom::Hull(h) = &s.geom {
+                println!("{} {} pts {} faces", s.name, h.points().len(), 0);
+                use parry3d_f64::shape::SupportMap;
+                let mut worst = 0.0f64;
+                for k in 0..2000 {
+                    let d = nalgebra::Vector3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), (k as f64 * 0.37).sin() - 0.2);
+                    let climb = h.local_support_point(&d).coords.dot(&d);
+                    let brute = h.points().iter().map(|p| p.coords.dot(&d)).fold(f64::MIN, f64::max);
+                    worst = worst.max(brute - climb);
+                }
+                println!("  worst support gap {worst:e} climbs {} starts {}", h.climbs(), h.starts_len());
+            }
+        }
     }
 }

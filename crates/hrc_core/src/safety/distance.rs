@@ -148,7 +148,7 @@ pub fn shape_capsule(shape: &CollisionShape, pose: &Isometry3<f64>, caps: &Capsu
             let pd = support_capsule(s, pose, &c, &d, rh);
             if pd.distance + rh > 0.0 { refine_separated(s, pose, &c, &d, rh).unwrap_or(pd) } else { pd }
         }
-        Geom::Hull(s) => support_capsule(s, pose, &c, &d, rh),
+        Geom::Hull(s) => support_capsule(s.as_ref(), pose, &c, &d, rh),
     }
 }
 
