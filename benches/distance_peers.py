@@ -78,6 +78,12 @@ def compare(label: str, robot: hrc.Robot, urdf: Path, caps: hrc.Capsules, q: np.
 
     peer_t = best_of(peer, 3) / n_peer
 
+    def peer_call_only():
+        for b in range(n_peer):
+            pin.computeDistances(model, data, geom, gdata, qp[b])
+
+    call_t = best_of(peer_call_only, 3) / n_peer
+
     def fk_only():
         for b in range(n_peer):
             pin.framesForwardKinematics(model, data, qp[b])
@@ -90,9 +96,10 @@ def compare(label: str, robot: hrc.Robot, urdf: Path, caps: hrc.Capsules, q: np.
     err = float(np.max(np.abs(mine[sep] - ref[sep]))) if sep.any() else float("nan")
     print(f"{label}")
     print(f"  hrc  robot.distances (batched, FK + min of {len(robot.shape_names)}x{len(caps)}): {ours * 1e6:8.3f} us/config")
-    print(f"  peer pinocchio computeDistances (FK + {len(robot.shape_names)}x{len(caps)} pairs): {peer_t * 1e6:8.3f} us/config"
-          f"  (of which framesForwardKinematics {fk_t * 1e6:.3f} us)")
-    print(f"  ratio peer / hrc: {peer_t / ours:6.2f}x   max |difference| on separated configs: {err:.2e} m")
+    print(f"  peer pinocchio computeDistances call alone (FK + {len(robot.shape_names)}x{len(caps)} pairs): {call_t * 1e6:8.3f} us/config"
+          f"  (framesForwardKinematics alone {fk_t * 1e6:.3f} us)")
+    print(f"  peer with the minimum read out in Python:             {peer_t * 1e6:8.3f} us/config")
+    print(f"  ratio peer call / hrc: {call_t / ours:6.2f}x   max |difference| on separated configs: {err:.2e} m")
 
 
 def main() -> None:

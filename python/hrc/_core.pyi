@@ -237,3 +237,148 @@ class PlanRecognizer:
     def library(self) -> PlanLibrary: ...
     def reset(self) -> None:
         """Forget every observation; the posterior returns to the prior."""
+
+# ---------------------------------------------------------------- safety (issue 7): robot, distance, SSA, SSM
+from os import PathLike
+
+class Robot:
+    """A kinematic tree with collision geometry, loaded from URDF.
+
+    Revolute, continuous, prismatic and fixed joints; collision box, cylinder, sphere, capsule
+    and mesh (binary/ASCII STL made into a convex hull); visual elements are never loaded.
+    A configuration holds one value per movable joint in URDF order (rad or m).
+    """
+
+    @staticmethod
+    def from_urdf(path: Union[str, "PathLike[str]"], *, package_dirs: Optional[Union[str, Sequence[str]]] = None) -> "Robot":
+        """Load a URDF file; ``package_dirs`` resolve ``package://`` mesh names.
+
+        Raises
+        ------
+        UrdfError
+            Bad XML, a cycle, a missing link, an unsupported joint type, a missing or
+            unsupported (e.g. DAE) collision mesh; the message names the element and the file.
+        FileReadError
+            The file cannot be read.
+        """
+    @staticmethod
+    def from_urdf_string(xml: str, *, package_dirs: Optional[Union[str, Sequence[str]]] = None, base_dir: Optional[str] = None) -> "Robot":
+        """Load a URDF document; relative mesh names resolve against ``base_dir``."""
+    @property
+    def name(self) -> str: ...
+    @property
+    def dof(self) -> int:
+        """Number of movable joints."""
+    @property
+    def joint_names(self) -> list[str]: ...
+    @property
+    def link_names(self) -> list[str]:
+        """Link names, the root first."""
+    @property
+    def shape_names(self) -> list[str]:
+        """Collision shape names (rows of :attr:`DistanceResult.matrix`)."""
+    @property
+    def shape_links(self) -> list[str]: ...
+    @property
+    def limits(self) -> dict[str, np.ndarray]:
+        """``{"lower", "upper", "velocity"}``, each (dof,); inf where the URDF gives none."""
+    def fk(self, q: ArrayLike) -> dict[str, np.ndarray]:
+        """Link poses (link -> root): q (dof,) -> {link: (4, 4)}; Q (B, dof) -> {link: (B, 4, 4)}."""
+    def jacobian(self, q: ArrayLike, link: str, point: ArrayLike) -> np.ndarray:
+        """(3, dof) Jacobian of a point (root frame, m) attached to ``link``."""
+    def distance(self, q: ArrayLike, capsules: "Capsules") -> "DistanceResult":
+        """Every robot-shape x human-capsule signed distance at q (negative = penetration)."""
+    def distances(self, q: ArrayLike, capsules: "Capsules") -> np.ndarray:
+        """Minimum signed distance per configuration of Q (B, dof) -> (B,); releases the GIL."""
+    def horizon_distances(self, q: ArrayLike, horizon: Sequence["Capsules"]) -> np.ndarray:
+        """q (dof,) or Q (H, dof) against H capsule sets (one per predicted step) -> (H,)."""
+
+class Capsules:
+    """Human body parts: segments ``p0[i]``-``p1[i]`` (n, 3) swept by ``radius[i]`` (n,), m."""
+
+    def __init__(self, p0: ArrayLike, p1: ArrayLike, radius: ArrayLike, names: Optional[Sequence[str]] = None) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def p0(self) -> np.ndarray: ...
+    @property
+    def p1(self) -> np.ndarray: ...
+    @property
+    def radius(self) -> np.ndarray: ...
+    @property
+    def names(self) -> list[str]: ...
+    def inflated(self, extra: ArrayLike) -> "Capsules":
+        """A copy with radius[i] + extra[i] (a scalar applies to all)."""
+
+class DistanceResult:
+    """Distances of one configuration.
+
+    Attributes
+    ----------
+    min : float
+        Minimum signed distance (m).
+    pair : tuple[str, str]
+        (robot link, human part) of the minimum.
+    shape : str
+        Robot collision shape of the minimum.
+    points : numpy.ndarray
+        (2, 3): closest point on the robot, then on the human.
+    normal : numpy.ndarray
+        (3,) unit normal from the robot toward the human.
+    matrix : numpy.ndarray
+        (robot shapes, human parts) signed distances.
+    """
+
+    min: float
+    pair: tuple[str, str]
+    shape: str
+    shape_names: list[str]
+    part_names: list[str]
+    @property
+    def points(self) -> np.ndarray: ...
+    @property
+    def normal(self) -> np.ndarray: ...
+    @property
+    def matrix(self) -> np.ndarray: ...
+
+class SafetyController:
+    """The safe set algorithm (ref. [51]) on joint velocities.
+
+    Safety index per pair: phi = d_min^2 - d^2 - k_phi * d_dot. Whenever phi >= 0 the command
+    must make phi decrease by eta*dt over one period dt (first-order discrete reading, see
+    ``hrc_core::safety::ssa``); the command is the smallest weighted change of ``u_ref`` that
+    does so under the joint velocity limits (a QP solved with clarabel; a slack relaxes the
+    safety rows only when the limits make them infeasible).
+    """
+
+    def __init__(self, robot: Robot, *, d_min: float = 0.15, k_phi: float = 0.2, eta: float = 0.01, dt: float = 0.05, weights: Optional[ArrayLike] = None) -> None: ...
+    def step(self, q: ArrayLike, dq: ArrayLike, u_ref: ArrayLike, capsules: Capsules, v0: Optional[ArrayLike] = None, v1: Optional[ArrayLike] = None) -> tuple[np.ndarray, dict]:
+        """Safe joint velocity (dof,) and ``{"phi", "distance", "distance_rate", "constraints", "slack", "modified"}``.
+
+        ``dq`` is the velocity being applied; ``v0``, ``v1`` (n, 3) the capsules' end-point
+        velocities (None: a static human).
+        """
+    def distance(self, q: ArrayLike, capsules: Capsules) -> DistanceResult: ...
+    d_min: float
+    k_phi: float
+    eta: float
+    dt: float
+
+class SeparationMonitor:
+    """ISO/TS 15066 speed and separation monitoring.
+
+    S_p = v_h (T_r + T_s) + v_r T_r + v_r^2 / (2 a) + C + Z_d + Z_r with T_s = v_r / a.
+    """
+
+    def __init__(self, *, human_speed: float = 1.6, reaction_time: float = 0.1, deceleration: float = 5.0, intrusion: float = 0.0, human_uncertainty: float = 0.05, robot_uncertainty: float = 0.01, stop_speed: float = 0.01) -> None: ...
+    def protective_distance(self, v_r: float) -> float: ...
+    def speed_limit(self, separation: float) -> float:
+        """Largest robot speed toward the human (m/s) with S_p <= separation."""
+    def evaluate(self, separation: float, robot_speed: float) -> dict:
+        """``{"state": "run" | "slow" | "stop", "protective_distance", "speed_limit", "scale"}``."""
+    human_speed: float
+
+def uncertainty_radii(covariance: ArrayLike, k: float = 2.0) -> np.ndarray:
+    """k * sqrt(lambda_max) of each 3x3 diagonal block of X (3M, 3M) -> (M,) (eq. 4.8's X)."""
+
+def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
+    """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack)."""
