@@ -4,7 +4,7 @@ Two kinds of trial (dissertation §4.4.6):
 
 - *aggressive*: the human thrusts the right hand at the robot's end effector — a
   minimum-jerk reach to where the end effector is at motion onset, aimed 5 cm past it, with a
-  peak hand speed drawn in [1.0, 1.6] m/s — then holds it there;
+  peak hand speed drawn in [1.0, 1.6] m/s — holds it there for 0.3 s and retracts to rest;
 - *normal*: the human reaches for parts in the shared workspace with minimum-jerk motions at
   ordinary speeds, while the robot works.
 
@@ -185,6 +185,7 @@ class ScenarioConfig:
     gain: float = 3.0  # proportional gain toward the waypoint (1/s)
     aggressive_duration: float = 2.0
     aggressive_speed: tuple[float, float] = (1.0, 1.6)
+    aggressive_hold: float = 0.3  # the hand stays at the target this long, then retracts
     normal_duration: float = 6.0
     normal_speed: tuple[float, float] = (0.3, 0.6)
 
@@ -260,7 +261,7 @@ class Scenario:
         if aggressive:
             peak = rng.uniform(*c.aggressive_speed)
             start = int(rng.integers(5, 25))  # the hand sets off after 0.1-0.5 s
-            thrust_steps, thrust_to = 1, hand.copy()
+            thrust_steps, thrust_to, retract_from = 1, hand.copy(), hand.copy()
             plan = []
         else:
             # Reaches to parts in the shared area and back to rest.
@@ -288,9 +289,16 @@ class Scenario:
                     thrust_to = ee + d / max(np.linalg.norm(d), 1e-9) * 0.05
                     # Minimum-jerk peak speed = 1.875 x distance / duration.
                     thrust_steps = max(int(round(1.875 * np.linalg.norm(thrust_to - hand) / peak / c.dt)), 3)
-                if k >= start:
+                hold = int(round(c.aggressive_hold / c.dt))
+                if start <= k < start + thrust_steps + hold:
                     s_phase = min((k - start + 1) / thrust_steps, 1.0)
                     hand = human.reach_hand(minimum_jerk(leg_start, thrust_to, s_phase))
+                elif k >= start + thrust_steps + hold:
+                    # Retract to rest, at the same pace.
+                    if k == start + thrust_steps + hold:
+                        retract_from = hand.copy()
+                    s_phase = (k - start - thrust_steps - hold + 1) / thrust_steps
+                    hand = human.reach_hand(minimum_jerk(retract_from, human.rest_hand(), s_phase))
             else:
                 for a, b, p_from, p_to in plan:
                     if a <= k < b:
