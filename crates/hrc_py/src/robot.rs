@@ -164,7 +164,7 @@ impl PyRobot {
         let j = self.inner.point_jacobian(&qv, li, &Point3::new(p[0], p[1], p[2])).py()?;
         let dof = self.inner.dof();
         let flat: Vec<f64> = (0..3).flat_map(|r| (0..dof).map(move |c| (r, c))).map(|(r, c)| j[(r, c)]).collect();
-        Ok(flat.into_pyarray(py).reshape([3, dof])?)
+        flat.into_pyarray(py).reshape([3, dof])
     }
 
     /// Every robot-shape x human-capsule signed distance at configuration q.
@@ -241,12 +241,12 @@ impl PyCapsules {
     #[getter]
     fn p0<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat: Vec<f64> = self.inner.p0.iter().flat_map(|p| p.coords.iter().copied().collect::<Vec<_>>()).collect();
-        Ok(flat.into_pyarray(py).reshape([self.inner.len(), 3])?)
+        flat.into_pyarray(py).reshape([self.inner.len(), 3])
     }
     #[getter]
     fn p1<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat: Vec<f64> = self.inner.p1.iter().flat_map(|p| p.coords.iter().copied().collect::<Vec<_>>()).collect();
-        Ok(flat.into_pyarray(py).reshape([self.inner.len(), 3])?)
+        flat.into_pyarray(py).reshape([self.inner.len(), 3])
     }
     #[getter]
     fn radius<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -313,7 +313,7 @@ impl PyDistanceResult {
     #[getter]
     fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat: Vec<f64> = self.robot_point.iter().chain(&self.human_point).copied().collect();
-        Ok(flat.into_pyarray(py).reshape([2, 3])?)
+        flat.into_pyarray(py).reshape([2, 3])
     }
     /// Unit normal from the robot toward the human.
     #[getter]
@@ -323,7 +323,7 @@ impl PyDistanceResult {
     /// (robot shapes, human parts) signed distances.
     #[getter]
     fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        Ok(self.matrix.clone().into_pyarray(py).reshape([self.n.0, self.n.1])?)
+        self.matrix.clone().into_pyarray(py).reshape([self.n.0, self.n.1])
     }
     fn __repr__(&self) -> String {
         format!("DistanceResult(min={:.4} m, pair=({}, {}))", self.min, self.pair.0, self.pair.1)
