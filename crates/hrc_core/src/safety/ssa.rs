@@ -199,13 +199,14 @@ pub fn solve_qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64]
     // The velocity bounds are rarely active: solve with the safety rows alone first; if that
     // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
     // constraints that the optimum meets cannot change a convex problem's optimum).
+    // If the safety rows alone are infeasible, the bounded problem is too: go to the slack.
     let free = vec![f64::INFINITY; n];
-    if let Some(u) = qp(u_ref, w, rows, &free, None)? {
-        if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) {
-            return Ok((u, 0.0));
-        }
-    }
-    match qp(u_ref, w, rows, vmax, None)? {
+    let bounded = match qp(u_ref, w, rows, &free, None)? {
+        Some(u) if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) => return Ok((u, 0.0)),
+        Some(_) => qp(u_ref, w, rows, vmax, None)?,
+        None => None,
+    };
+    match bounded {
         Some(u) => Ok((u, 0.0)),
         None => {
             let mut x = qp(u_ref, w, rows, vmax, Some((1e3, 1e3)))?
