@@ -180,7 +180,11 @@ class ScenarioConfig:
     k_sigma: float = 2.0  # inflation k in k·sqrt(λ_max)
     d_min: float = 0.15
     k_phi: float = 0.3
-    eta: float = 0.05
+    # Required decrease rate of phi (m^2/s). The largest phi the scenario meets is about
+    # d_min^2 + k_phi * 1.6 m/s ~ 0.5 m^2; eta = 1 brings it back to 0 within ~0.5 s.
+    # (With a small eta, a phi well above 0 only has to shrink slowly, so the approach rate
+    # may stay negative for a long time.)
+    eta: float = 1.0
     nominal_speed: float = 1.2  # cap on the efficiency controller's joint speeds (rad/s)
     gain: float = 3.0  # proportional gain toward the waypoint (1/s)
     aggressive_duration: float = 2.0
