@@ -125,6 +125,10 @@ def run(ctx: Context) -> Outcome:
         ),
         verdict(stats[True][0] >= stats[False][0], "the minimum distance is larger with prediction than without (as in the paper)"),
     ]
+    if p_value is not None:
+        goals.append(
+            verdict(p_value > 0.05, f"the normal-trial difference is not significant, as in the paper (p > 0.05; measured p = {p_value:.3g})")
+        )
     report = f"""
 ## Safety with and without trajectory prediction (§4.4.6)
 
