@@ -8,7 +8,7 @@ import pytest
 
 import hrc
 from hrc._core import safety_qp, uncertainty_radii
-from hrc.safety import HumanModel, lrmate200id7l, lrmate200id7l_urdf, predicted_hand_capsules
+from hrc.safety import HumanModel, lrmate200id7l, lrmate200id7l_urdf, predicted_hand_capsules, separation_check
 
 from _robot_peers import capsule_pose, coal, coal_distance, coal_shapes, pin, pin_model, random_configs
 
@@ -208,3 +208,20 @@ def test_human_model_and_bad_shapes(robot):
         ctl.step(np.zeros(6), np.zeros(6), np.zeros(5), caps1)
     with pytest.raises(hrc.ShapeError):
         ctl.step(np.zeros(6), np.zeros(6), np.zeros(6), caps1, np.zeros((2, 3)))
+
+
+def test_separation_check_uses_the_speed_toward_the_human(robot):
+    m = hrc.SeparationMonitor()
+    q = np.array([0.0, 0.3, -0.2, 0.0, -0.5, 0.0])
+    ee = robot.fk(q)["flange"][:3, 3]
+    caps = hrc.Capsules([ee + [0.35, 0, -0.1]], [ee + [0.35, 0, 0.2]], [0.05])
+    res = robot.distance(q, caps)
+    dq = np.array([0.0, 2.0, -1.0, 0.0, 0.5, 0.0])
+    v = res.normal @ (robot.jacobian(q, res.pair[0], res.points[0]) @ dq)
+    for sign in (1.0, -1.0):
+        out = separation_check(m, robot, q, sign * dq, caps)
+        assert out["robot_speed"] == pytest.approx(max(0.0, sign * v), abs=1e-12)
+        assert out["separation"] == pytest.approx(res.min)
+        ref = m.evaluate(res.min, max(0.0, sign * v))
+        assert out["state"] == ref["state"] and out["scale"] == pytest.approx(ref["scale"])
+    assert abs(v) > 0.05  # the arm does move along the normal: the test is not vacuous

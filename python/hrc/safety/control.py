@@ -12,7 +12,7 @@ from typing import Optional
 
 import numpy as np
 
-from hrc._core import Capsules, HrcError, uncertainty_radii
+from hrc._core import Capsules, HrcError, Robot, SeparationMonitor, uncertainty_radii
 
 
 def predicted_hand_capsules(
@@ -75,3 +75,24 @@ def predicted_hand_capsules(
         steps = np.diff(np.vstack([base.p1[i][None], mean]), axis=0) / dt
         v1[n:] = steps
     return caps, v0, v1
+
+
+def separation_check(monitor: SeparationMonitor, robot: Robot, q: np.ndarray, dq: np.ndarray, capsules: Capsules) -> dict:
+    """ISO/TS 15066 check of one configuration: the monitor's verdict for the current minimum
+    separation and the robot's speed toward the human.
+
+    The robot speed is that of the robot's closest point along the normal toward the human,
+    ``max(0, n · J(q) dq)`` (m/s); scale the commanded velocity by the returned ``"scale"``.
+
+    Returns
+    -------
+    dict
+        The monitor's ``{"state", "protective_distance", "speed_limit", "scale"}`` plus
+        ``"separation"`` (m) and ``"robot_speed"`` (m/s).
+    """
+    res = robot.distance(q, capsules)
+    jac = robot.jacobian(q, res.pair[0], res.points[0])
+    v_r = max(0.0, float(res.normal @ (jac @ np.asarray(dq, dtype=float))))
+    out = dict(monitor.evaluate(res.min, v_r))
+    out.update(separation=res.min, robot_speed=v_r)
+    return out
