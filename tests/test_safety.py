@@ -216,8 +216,9 @@ def test_separation_check_uses_the_speed_toward_the_human(robot):
     ee = robot.fk(q)["flange"][:3, 3]
     caps = hrc.Capsules([ee + [0.35, 0, -0.1]], [ee + [0.35, 0, 0.2]], [0.05])
     res = robot.distance(q, caps)
-    dq = np.array([0.0, 2.0, -1.0, 0.0, 0.5, 0.0])
-    v = res.normal @ (robot.jacobian(q, res.pair[0], res.points[0]) @ dq)
+    jac = robot.jacobian(q, res.pair[0], res.points[0])
+    dq = jac.T @ res.normal * 3.0  # moves the closest point along the normal
+    v = res.normal @ (jac @ dq)
     for sign in (1.0, -1.0):
         out = separation_check(m, robot, q, sign * dq, caps)
         assert out["robot_speed"] == pytest.approx(max(0.0, sign * v), abs=1e-12)
