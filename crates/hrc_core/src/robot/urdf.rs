@@ -315,24 +315,24 @@ mod tests {
     }
 }
 #[cfg(test)]
-mod hull_stats {
+mod real_hulls {
+    /// Hill-climbing supports equal full scans on the real FANUC hulls. Needs HRC_REAL_DATA;
+    /// slow in debug builds: `cargo test -p hrc_core --release -- --ignored real_hulls`.
     #[test]
     #[ignore]
-    fn print_hull_sizes() {
-        let p = std::path::Path::new("/work/shared/data/robots/fanuc_lrmate200id/urdf/lrmate200id7l_expanded.urdf");
-        let r = super::from_file(p, &[]).unwrap();
+    fn climbing_support_is_exact_on_the_fanuc_meshes() {
+        let Ok(dir) = std::env::var("HRC_REAL_DATA") else { return };
+        let p = std::path::Path::new(&dir).join("robots/fanuc_lrmate200id/urdf/lrmate200id7l_expanded.urdf");
+        let r = super::from_file(&p, &[]).expect("the real description loads");
+        use parry3d_f64::shape::SupportMap;
         for s in r.shapes() {
             if let super::Geom::Hull(h) = &s.geom {
-                println!("{} {} pts {} faces", s.name, h.points().len(), 0);
-                use parry3d_f64::shape::SupportMap;
-                let mut worst = 0.0f64;
-                for k in 0..2000 {
+                for k in 0..3000 {
                     let d = nalgebra::Vector3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), (k as f64 * 0.37).sin() - 0.2);
-                    let climb = h.local_support_point(&d).coords.dot(&d);
-                    let brute = h.points().iter().map(|p| p.coords.dot(&d)).fold(f64::MIN, f64::max);
-                    worst = worst.max(brute - climb);
+                    let got = h.local_support_point(&d).coords.dot(&d);
+                    let best = h.points().iter().map(|p| p.coords.dot(&d)).fold(f64::MIN, f64::max);
+                    assert!(got >= best - 1e-12, "{}: direction {k}", s.name);
                 }
-                println!("  worst support gap {worst:e} climbs {} starts {}", h.climbs(), h.starts_len());
             }
         }
     }
