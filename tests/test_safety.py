@@ -122,6 +122,10 @@ def test_qp_single_constraint_is_the_projection():
         expect = u_ref - (a @ u_ref - b) / (a @ a) * a
         np.testing.assert_allclose(u, expect, atol=1e-6)
         assert slack == 0.0
+    with pytest.raises(hrc.ShapeError):
+        safety_qp(np.zeros(0), np.zeros((1, 0)), [1.0], np.zeros(0))
+    with pytest.raises(hrc.ShapeError):
+        safety_qp(u_ref, a[None, :5], [1.0], np.full(6, np.inf))
     # Satisfied constraint: unchanged.
     u, _ = safety_qp(u_ref, a[None], [float(a @ u_ref) + 1.0], np.full(6, np.inf))
     np.testing.assert_allclose(u, u_ref, atol=1e-6)

@@ -37,6 +37,9 @@ fn safety_qp<'py>(
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
     let u = float_array(u_ref, "u_ref", &[1])?.data;
     let n = u.len();
+    if n == 0 {
+        return Err(ShapeError::new_err("u_ref: expected at least one joint velocity, got none"));
+    }
     let am = float_array(a, "A", &[2])?;
     if am.shape[1] != n {
         return Err(ShapeError::new_err(format!("A: expected shape (m, {n}), got {:?}", am.shape)));

@@ -29,7 +29,7 @@ use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, Nonnegat
 use nalgebra::Vector3;
 
 use super::distance::{distance_posed, shape_capsule, shape_poses, Capsules};
-use crate::error::{ensure_finite, HrcError, Result};
+use crate::error::{ensure_finite, ensure_len, HrcError, Result};
 use crate::robot::Robot;
 
 /// Parameters of the safe set algorithm.
@@ -95,6 +95,9 @@ impl SafetyController {
         }
         if robot.shapes().is_empty() {
             return Err(HrcError::invalid("robot", "has no collision geometry"));
+        }
+        if robot.dof() == 0 {
+            return Err(HrcError::invalid("robot", "has no movable joint to command"));
         }
         let weights = if cfg.weights.is_empty() {
             vec![1.0; robot.dof()]
@@ -185,6 +188,7 @@ impl SafetyController {
 /// are dropped). Returns the command and the slack on the safety rows (0 when feasible).
 pub fn solve_qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> Result<(Vec<f64>, f64)> {
     let n = u_ref.len();
+    ensure_len("u_ref", n, 1)?;
     if w.len() != n || vmax.len() != n || rows.iter().any(|(a, _)| a.len() != n) {
         return Err(HrcError::shape("QP data", format!("{n} joints everywhere"), "mismatched lengths"));
     }
