@@ -64,3 +64,14 @@ from hrc._core import LognormalAdapter, SigmaLognormal  # noqa: E402
 
 __all__ += ["SigmaLognormal", "LognormalAdapter"]
 
+# --- safety (issue 7): robot from URDF, human-robot distance, SSA controller, SSM monitor ---
+from hrc._core import (  # noqa: E402
+    Capsules,
+    DistanceResult,
+    Robot,
+    SafetyController,
+    SeparationMonitor,
+)
+
+__all__ += ["Robot", "Capsules", "DistanceResult", "SafetyController", "SeparationMonitor"]
+# --- end safety ---
