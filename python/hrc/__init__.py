@@ -30,6 +30,9 @@ from hrc._core import (
     oedtw,
 )
 
+# short-term prediction core (ch. 4)
+from hrc._core import MseePropagator, RlsPaa
+
 __all__ = [
     "__version__",
     # errors
@@ -50,4 +53,7 @@ __all__ = [
     "OpenEndDtw",
     "PlanLibrary",
     "PlanRecognizer",
+    # short-term prediction core (ch. 4)
+    "RlsPaa",
+    "MseePropagator",
 ]

@@ -237,3 +237,81 @@ class PlanRecognizer:
     def library(self) -> PlanLibrary: ...
     def reset(self) -> None:
         """Forget every observation; the posterior returns to the prior."""
+
+# --- short-term prediction (ch. 4) -------------------------------------------------------
+
+class RlsPaa:
+    """RLS-PAA with forgetting for x = (I ⊗ φᵀ) θ, the last layer of the semi-adaptable
+    network (eqs. 4.3–4.7). The gain F = I ⊗ P is kept as P (n_features, n_features).
+
+    Parameters
+    ----------
+    n_features, n_outputs
+        Feature length n_f (hidden width + bias) and output length n_out (3M).
+    forgetting
+        λ1 in (0, 1]. lambda2: λ2 in (0, 2]. init_gain: δ > 0, F₀ = δ I.
+    theta0
+        Initial θ, shape (n_outputs, n_features) (row o = column o of W) or flat; zero if None.
+    max_trace
+        Bound on tr P against wind-up (default n_features · init_gain): P is scaled down to it.
+    """
+
+    def __init__(
+        self,
+        n_features: int,
+        n_outputs: int,
+        *,
+        forgetting: float = 0.998,
+        lambda2: float = 1.0,
+        init_gain: float = 1000.0,
+        theta0: Optional[ArrayLike] = None,
+        max_trace: Optional[float] = None,
+    ) -> None: ...
+    @staticmethod
+    def constant_gain(
+        n_features: int, n_outputs: int, *, gain: float, theta0: Optional[ArrayLike] = None
+    ) -> RlsPaa:
+        """Choice 3 of §4.3.2 (λ1 = 1, λ2 = 0): F = gain · I for ever."""
+    def predict(self, phi: ArrayLike) -> NDArray[np.float64]:
+        """Φθ̂ (4.4), shape (n_outputs,)."""
+    def update(self, phi: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
+        """(4.7) then (4.6) on the pair (regressor that made the prediction, measured target);
+        returns the a-priori error target − Φθ̂, shape (n_outputs,)."""
+    @property
+    def theta(self) -> NDArray[np.float64]:
+        """(n_outputs, n_features)."""
+    @property
+    def gain(self) -> NDArray[np.float64]:
+        """P (n_features, n_features)."""
+    @property
+    def last_gain_vector(self) -> NDArray[np.float64]: ...
+    @property
+    def last_dtheta(self) -> NDArray[np.float64]: ...
+    @property
+    def n_features(self) -> int: ...
+    @property
+    def n_outputs(self) -> int: ...
+    @property
+    def forgetting(self) -> float: ...
+    @property
+    def lambda2(self) -> float: ...
+    @property
+    def max_trace(self) -> float: ...
+    @property
+    def updates(self) -> int: ...
+
+class MseePropagator:
+    """MSEE propagation (4.8)–(4.11): X_θ̃θ̃ (n, n) and E[θ̃], n = n_outputs · n_features;
+    δθ is the mean of the last ``window`` parameter changes. O(n²) per step."""
+
+    def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
+    def propagate(self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike) -> None:
+        """One step after ``rls.update(phi, ...)``; ``noise`` is Var(w) (n_outputs, n_outputs)."""
+    def prediction_msee(self, phi: ArrayLike, noise: ArrayLike) -> NDArray[np.float64]:
+        """X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs)."""
+    @property
+    def param_msee(self) -> NDArray[np.float64]: ...
+    @property
+    def param_bias(self) -> NDArray[np.float64]: ...
+    @property
+    def delta_theta(self) -> NDArray[np.float64]: ...

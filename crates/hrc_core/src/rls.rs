@@ -1,1 +1,683 @@
-//! (reserved for its issue; see DESIGN.md)
+//! Recursive least squares parameter adaptation (RLS-PAA) of the last layer of the
+//! semi-adaptable network, and the propagation of its mean squared estimation error (MSEE),
+//! dissertation §4.3.2–4.3.3, eqs. (4.3)–(4.11).
+//!
+//! # Model and structure
+//! The prediction is `x = Φ θ` (4.3) with `Φ = I_{n_out} ⊗ φᵀ`: each of the `n_out` outputs
+//! is the same feature vector `φ ∈ R^{n_f}` dotted with its own weight column, and `θ` stacks
+//! the columns of the last-layer matrix `W` (`θ[o·n_f + j] = W[j, o]`). With `F₀ = δ I` the gain
+//! (4.7) keeps the form `F = I ⊗ P`, because `Φ F Φᵀ = (φᵀPφ) I` and
+//! `F Φᵀ Φ F = I ⊗ (Pφ)(Pφ)ᵀ`; so only `P` (`n_f × n_f`) is stored and one update costs
+//! `O(n_f² + n_out·n_f)` instead of `O((n_out·n_f)³)`.
+//!
+//! # Readings of the dissertation
+//! * **Gain in (4.6).** Algorithm 2 updates `F` by (4.7) (step 6) *before* adapting `θ` by
+//!   (4.6) (step 7), so the gain in (4.6) is the freshly updated one. With the a-priori error
+//!   `e = x − Φθ̂` this is the classical form
+//!   `θ̂ ← θ̂ + F_{k+1} Φᵀ e = θ̂ + F_k Φᵀ S⁻¹ e`, `S = λ1·I + λ2·Φ F_k Φᵀ`
+//!   (both equal; `F_{k+1}Φᵀ = F_kΦᵀ/(λ1 + λ2 φᵀPφ)`). Using the old `F_k = 1000 I` with the
+//!   raw error, the literal reading, would be unstable.
+//! * **Delay (4.6).** `x(k+1)` is measured `M` steps after it was predicted. [`RlsPaa::update`]
+//!   takes the pair (regressor that made the prediction, measured target): the caller pairs
+//!   `Φ_{k−M}` with `x(k+1−M)`, not `Φ_k` as (4.6) literally writes. The error is a priori with
+//!   respect to the current estimate `θ̂_k` (RLS on the delayed data stream), so the same
+//!   mistake is not corrected again by each of the `M` updates in flight.
+//! * **λ choices (§4.3.2).** (1) `λ1 = λ2 = 1` least squares, (2) `0 < λ1 < 1, λ2 = 1`
+//!   forgetting, (3) `λ1 = 1, λ2 = 0` constant gain ([`RlsPaa::constant_gain`]; the general
+//!   constructor requires `λ2 ∈ (0, 2]`).
+//! * **Wind-up guard.** With forgetting and poor excitation the unexcited directions of `P`
+//!   grow as `λ1^{-k}`. After each update, if `tr P > max_trace` (default: the initial trace
+//!   `n_f·δ`) `P` is scaled down to trace `max_trace` (a trace limit in the spirit of Landau's
+//!   constant-trace algorithm); `P` is also kept exactly symmetric.
+//! * **MSEE (4.8)–(4.11).** [`Msee`] keeps `X_θ̃θ̃` (`n × n`, `n = n_out·n_f`) and `E[θ̃]`.
+//!   (4.11) is the Joseph form of (4.9) with `K = F Φᵀ`; its `X_x̃x̃` is the MSEE of the error
+//!   that drove the update, `Φ X_θ̃θ̃(k) Φᵀ + Var(w)`, computed with the current `X_θ̃θ̃` and the
+//!   delayed regressor (consistent with the reading above; it keeps `X_θ̃θ̃ ⪰ E E ᵀ`). `Δθ` is
+//!   approximated by `δθ`, the mean of the last `n_w` parameter changes. The structure
+//!   `Φ = I ⊗ φᵀ`, `K = I ⊗ g` makes each step `O(n²)`, never `O(n³)`.
+
+use crate::error::{ensure_finite, HrcError, Result};
+
+/// RLS-PAA with forgetting for `x = (I_{n_out} ⊗ φᵀ) θ` (eqs. 4.3–4.7).
+#[derive(Debug, Clone)]
+pub struct RlsPaa {
+    n_f: usize,
+    n_out: usize,
+    lambda1: f64,
+    lambda2: f64,
+    max_trace: f64,
+    /// θ, output-major: `theta[o * n_f + j]`.
+    theta: Vec<f64>,
+    /// P (n_f × n_f, row-major, symmetric); F = I ⊗ P.
+    p: Vec<f64>,
+    /// Scratch: Pφ.
+    pphi: Vec<f64>,
+    /// Gain vector g = P_{k+1} φ of the last update (K = I ⊗ g).
+    gain_vec: Vec<f64>,
+    /// A-priori error of the last update (n_out).
+    error: Vec<f64>,
+    /// Last parameter change dθ = θ̂_{k+1} − θ̂_k (n_out·n_f).
+    dtheta: Vec<f64>,
+    updates: u64,
+}
+
+fn check_dims(n_f: usize, n_out: usize) -> Result<()> {
+    if n_f == 0 || n_out == 0 {
+        return Err(HrcError::invalid(
+            "RLS-PAA dimensions",
+            format!("n_features and n_outputs must be positive, got {n_f} and {n_out}"),
+        ));
+    }
+    Ok(())
+}
+
+impl RlsPaa {
+    /// A new estimator with gain `F₀ = init_gain · I` (Algorithm 2: 1000 I).
+    ///
+    /// `forgetting` is λ1 ∈ (0, 1], `lambda2` ∈ (0, 2], `init_gain` > 0; `theta0` is the
+    /// initial θ (output-major, `n_out·n_f`), zero when `None`; `max_trace` bounds `tr P`
+    /// (default `n_f · init_gain`).
+    pub fn new(
+        n_f: usize,
+        n_out: usize,
+        forgetting: f64,
+        lambda2: f64,
+        init_gain: f64,
+        theta0: Option<&[f64]>,
+        max_trace: Option<f64>,
+    ) -> Result<Self> {
+        check_dims(n_f, n_out)?;
+        if !(forgetting > 0.0 && forgetting <= 1.0) {
+            return Err(HrcError::invalid(
+                "forgetting",
+                format!("the forgetting factor lambda1 must lie in (0, 1], got {forgetting}"),
+            ));
+        }
+        if !(lambda2 > 0.0 && lambda2 <= 2.0) {
+            return Err(HrcError::invalid(
+                "lambda2",
+                format!(
+                    "lambda2 must lie in (0, 2], got {lambda2} (use constant_gain for lambda2 = 0)"
+                ),
+            ));
+        }
+        Self::build(n_f, n_out, forgetting, lambda2, init_gain, theta0, max_trace)
+    }
+
+    /// Choice 3 of §4.3.2: λ1 = 1, λ2 = 0, so `F = gain · I` never changes and (4.6) becomes
+    /// `θ̂ ← θ̂ + gain · Φᵀ e` (stable for `gain · |φ|² < 2`).
+    pub fn constant_gain(
+        n_f: usize,
+        n_out: usize,
+        gain: f64,
+        theta0: Option<&[f64]>,
+    ) -> Result<Self> {
+        check_dims(n_f, n_out)?;
+        Self::build(n_f, n_out, 1.0, 0.0, gain, theta0, None)
+    }
+
+    fn build(
+        n_f: usize,
+        n_out: usize,
+        lambda1: f64,
+        lambda2: f64,
+        init_gain: f64,
+        theta0: Option<&[f64]>,
+        max_trace: Option<f64>,
+    ) -> Result<Self> {
+        if !(init_gain.is_finite() && init_gain > 0.0) {
+            return Err(HrcError::invalid(
+                "init_gain",
+                format!("the initial gain must be finite and positive, got {init_gain}"),
+            ));
+        }
+        let max_trace = max_trace.unwrap_or(init_gain * n_f as f64);
+        if !(max_trace > 0.0) || max_trace.is_nan() {
+            return Err(HrcError::invalid(
+                "max_trace",
+                format!("the trace limit must be positive, got {max_trace}"),
+            ));
+        }
+        let n = n_f * n_out;
+        let theta = match theta0 {
+            None => vec![0.0; n],
+            Some(t) => {
+                if t.len() != n {
+                    return Err(HrcError::shape(
+                        "theta0",
+                        format!("{n} values (n_outputs × n_features = {n_out} × {n_f})"),
+                        t.len(),
+                    ));
+                }
+                ensure_finite("theta0", t)?;
+                t.to_vec()
+            }
+        };
+        let mut p = vec![0.0; n_f * n_f];
+        for i in 0..n_f {
+            p[i * n_f + i] = init_gain;
+        }
+        Ok(Self {
+            n_f,
+            n_out,
+            lambda1,
+            lambda2,
+            max_trace,
+            theta,
+            p,
+            pphi: vec![0.0; n_f],
+            gain_vec: vec![0.0; n_f],
+            error: vec![0.0; n_out],
+            dtheta: vec![0.0; n],
+            updates: 0,
+        })
+    }
+
+    /// Number of features `n_f` (the hidden width plus the bias).
+    pub fn n_features(&self) -> usize {
+        self.n_f
+    }
+    /// Number of outputs `n_out` (3M).
+    pub fn n_outputs(&self) -> usize {
+        self.n_out
+    }
+    /// λ1.
+    pub fn forgetting(&self) -> f64 {
+        self.lambda1
+    }
+    /// λ2.
+    pub fn lambda2(&self) -> f64 {
+        self.lambda2
+    }
+    /// The trace limit of `P`.
+    pub fn max_trace(&self) -> f64 {
+        self.max_trace
+    }
+    /// θ, output-major (`n_out · n_f`).
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+    /// `P` (`n_f × n_f`, row-major); the full gain is `F = I ⊗ P`.
+    pub fn gain(&self) -> &[f64] {
+        &self.p
+    }
+    /// `g = P_{k+1} φ` of the last update (the gain of (4.6) is `I ⊗ g`).
+    pub fn last_gain_vector(&self) -> &[f64] {
+        &self.gain_vec
+    }
+    /// The a-priori error `x − Φθ̂` of the last update.
+    pub fn last_error(&self) -> &[f64] {
+        &self.error
+    }
+    /// `dθ = θ̂_{k+1} − θ̂_k` of the last update.
+    pub fn last_dtheta(&self) -> &[f64] {
+        &self.dtheta
+    }
+    /// Number of updates so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    fn check_phi(&self, phi: &[f64]) -> Result<()> {
+        if phi.len() != self.n_f {
+            return Err(HrcError::shape("phi", format!("{} features", self.n_f), phi.len()));
+        }
+        ensure_finite("phi", phi)
+    }
+
+    /// The prediction `Φθ̂` (4.4) into `out` (`n_out`).
+    pub fn predict_into(&self, phi: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_phi(phi)?;
+        if out.len() != self.n_out {
+            return Err(HrcError::shape("output", self.n_out, out.len()));
+        }
+        for (o, y) in out.iter_mut().enumerate() {
+            *y = dot(&self.theta[o * self.n_f..(o + 1) * self.n_f], phi);
+        }
+        Ok(())
+    }
+
+    /// The prediction `Φθ̂` (4.4).
+    pub fn predict(&self, phi: &[f64]) -> Result<Vec<f64>> {
+        let mut out = vec![0.0; self.n_out];
+        self.predict_into(phi, &mut out)?;
+        Ok(out)
+    }
+
+    /// One adaptation step on the pair (`phi`, `target`): `phi` is the regressor that made the
+    /// prediction of `target` (for the delayed update of (4.6), `φ_{k−M}` and `x(k+1−M)`).
+    /// Updates `P` by (4.7), then `θ̂` by (4.6) with the a-priori error; returns that error.
+    /// On a numerical failure the state is left unchanged.
+    pub fn update(&mut self, phi: &[f64], target: &[f64]) -> Result<&[f64]> {
+        self.check_phi(phi)?;
+        if target.len() != self.n_out {
+            return Err(HrcError::shape("target", format!("{} outputs", self.n_out), target.len()));
+        }
+        ensure_finite("target", target)?;
+        let n_f = self.n_f;
+        let (l1, l2) = (self.lambda1, self.lambda2);
+        // Pφ and s = φᵀPφ (Φ F Φᵀ = s I).
+        for i in 0..n_f {
+            self.pphi[i] = dot(&self.p[i * n_f..(i + 1) * n_f], phi);
+        }
+        let s = dot(&self.pphi, phi);
+        let denom = l1 + l2 * s;
+        if !(denom.is_finite() && denom > 0.0) {
+            return Err(HrcError::Numerical(format!(
+                "RLS-PAA: lambda1 + lambda2·φᵀPφ = {denom} is not positive and finite \
+                 (features too large?)"
+            )));
+        }
+        // g = P_{k+1}φ = Pφ / (λ1 + λ2 s).
+        for i in 0..n_f {
+            self.gain_vec[i] = self.pphi[i] / denom;
+        }
+        // A-priori errors and dθ = (I ⊗ g) e.
+        for o in 0..self.n_out {
+            let th = &self.theta[o * n_f..(o + 1) * n_f];
+            let e = target[o] - dot(th, phi);
+            self.error[o] = e;
+            let d = &mut self.dtheta[o * n_f..(o + 1) * n_f];
+            for (dj, gj) in d.iter_mut().zip(&self.gain_vec) {
+                *dj = gj * e;
+            }
+        }
+        if self.dtheta.iter().any(|v| !v.is_finite()) {
+            return Err(HrcError::Numerical(
+                "RLS-PAA: the parameter change is not finite".into(),
+            ));
+        }
+        for (t, d) in self.theta.iter_mut().zip(&self.dtheta) {
+            *t += d;
+        }
+        // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1, on the upper triangle, mirrored.
+        if l2 != 0.0 {
+            let c = l2 / denom;
+            let inv_l1 = 1.0 / l1;
+            let mut trace = 0.0;
+            for i in 0..n_f {
+                let ci = c * self.pphi[i];
+                for j in i..n_f {
+                    let v = (self.p[i * n_f + j] - ci * self.pphi[j]) * inv_l1;
+                    self.p[i * n_f + j] = v;
+                    self.p[j * n_f + i] = v;
+                }
+                trace += self.p[i * n_f + i];
+            }
+            if trace > self.max_trace {
+                let scale = self.max_trace / trace;
+                for v in self.p.iter_mut() {
+                    *v *= scale;
+                }
+            }
+        }
+        self.updates += 1;
+        Ok(&self.error)
+    }
+}
+
+/// Propagation of the MSEE of the parameters and of the prediction, eqs. (4.8)–(4.11).
+#[derive(Debug, Clone)]
+pub struct Msee {
+    n_f: usize,
+    n_out: usize,
+    window: usize,
+    /// X_θ̃θ̃ (n × n, row-major, symmetric).
+    x: Vec<f64>,
+    /// E[θ̃] (n).
+    mean: Vec<f64>,
+    /// Ring of the last `window` dθ and their sum.
+    ring: Vec<f64>,
+    ring_len: usize,
+    ring_pos: usize,
+    sum: Vec<f64>,
+    /// Scratch: v = Φ X (n_out × n), δθ (n), E' (n).
+    v: Vec<f64>,
+    delta: Vec<f64>,
+    new_mean: Vec<f64>,
+}
+
+impl Msee {
+    /// `X_θ̃θ̃ = 0`, `E[θ̃] = 0` (Algorithm 2) and a window of `window` ≥ 1 changes for δθ.
+    pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
+        check_dims(n_f, n_out)?;
+        if window == 0 {
+            return Err(HrcError::invalid("window", "the window n_w must be at least 1"));
+        }
+        let n = n_f * n_out;
+        Ok(Self {
+            n_f,
+            n_out,
+            window,
+            x: vec![0.0; n * n],
+            mean: vec![0.0; n],
+            ring: vec![0.0; window * n],
+            ring_len: 0,
+            ring_pos: 0,
+            sum: vec![0.0; n],
+            v: vec![0.0; n_out * n],
+            delta: vec![0.0; n],
+            new_mean: vec![0.0; n],
+        })
+    }
+
+    /// Number of features `n_f`.
+    pub fn n_features(&self) -> usize {
+        self.n_f
+    }
+    /// Number of outputs `n_out`.
+    pub fn n_outputs(&self) -> usize {
+        self.n_out
+    }
+    /// X_θ̃θ̃ (n × n, row-major).
+    pub fn param_msee(&self) -> &[f64] {
+        &self.x
+    }
+    /// E[θ̃] (n).
+    pub fn param_bias(&self) -> &[f64] {
+        &self.mean
+    }
+    /// The current δθ, the mean of the last `n_w` parameter changes.
+    pub fn delta_theta(&self) -> Vec<f64> {
+        let k = self.ring_len.max(1) as f64;
+        self.sum.iter().map(|s| s / k).collect()
+    }
+
+    fn check(&self, what: &str, v: &[f64], len: usize) -> Result<()> {
+        if v.len() != len {
+            return Err(HrcError::shape(what, len, v.len()));
+        }
+        ensure_finite(what, v)
+    }
+
+    /// Φ X Φᵀ (n_out × n_out) for regressor `phi`, using the scratch `v = Φ X`.
+    fn phi_x_phit(&mut self, phi: &[f64], out: &mut [f64]) {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        let n = n_f * n_out;
+        // v[i, b] = Σ_p φ_p X[(i,p), b].
+        for i in 0..n_out {
+            let vi = &mut self.v[i * n..(i + 1) * n];
+            vi.iter_mut().for_each(|v| *v = 0.0);
+            for (p, &fp) in phi.iter().enumerate() {
+                if fp == 0.0 {
+                    continue;
+                }
+                let row = &self.x[(i * n_f + p) * n..(i * n_f + p + 1) * n];
+                for (vb, xb) in vi.iter_mut().zip(row) {
+                    *vb += fp * xb;
+                }
+            }
+        }
+        for i in 0..n_out {
+            for j in 0..n_out {
+                out[i * n_out + j] = dot(&self.v[i * n + j * n_f..i * n + (j + 1) * n_f], phi);
+            }
+        }
+    }
+
+    /// The a-priori MSEE of the prediction (4.8): `Φ X_θ̃θ̃ Φᵀ + Var(w)` (n_out × n_out,
+    /// row-major), `noise` = Var(w) (n_out × n_out).
+    pub fn prediction_msee(&mut self, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
+        self.check("phi", phi, self.n_f)?;
+        self.check("noise variance", noise, self.n_out * self.n_out)?;
+        let mut out = vec![0.0; self.n_out * self.n_out];
+        self.phi_x_phit(phi, &mut out);
+        for (o, w) in out.iter_mut().zip(noise) {
+            *o += w;
+        }
+        Ok(out)
+    }
+
+    /// One step of (4.10)–(4.11) after an [`RlsPaa::update`] with regressor `phi`: reads the
+    /// gain vector and dθ of that update from `rls`; `noise` = Var(w) (n_out × n_out).
+    pub fn propagate(&mut self, rls: &RlsPaa, phi: &[f64], noise: &[f64]) -> Result<()> {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        if rls.n_features() != n_f || rls.n_outputs() != n_out {
+            return Err(HrcError::shape(
+                "RLS-PAA estimator",
+                format!("{n_f} features and {n_out} outputs"),
+                format!("{} and {}", rls.n_features(), rls.n_outputs()),
+            ));
+        }
+        self.check("phi", phi, n_f)?;
+        self.check("noise variance", noise, n_out * n_out)?;
+        let n = n_f * n_out;
+        // δθ: push dθ into the window.
+        let dth = rls.last_dtheta();
+        let slot = &mut self.ring[self.ring_pos * n..(self.ring_pos + 1) * n];
+        for ((s, r), d) in self.sum.iter_mut().zip(slot.iter_mut()).zip(dth) {
+            if self.ring_len == self.window {
+                *s -= *r;
+            }
+            *r = *d;
+            *s += d;
+        }
+        self.ring_pos = (self.ring_pos + 1) % self.window;
+        self.ring_len = (self.ring_len + 1).min(self.window);
+        let k = self.ring_len as f64;
+        for (d, s) in self.delta.iter_mut().zip(&self.sum) {
+            *d = s / k;
+        }
+        // X_x̃x̃ of the error that drove the update: Φ X Φᵀ + Var(w) (also fills v = Φ X).
+        let mut xx = vec![0.0; n_out * n_out];
+        self.phi_x_phit(phi, &mut xx);
+        for (o, w) in xx.iter_mut().zip(noise) {
+            *o += w;
+        }
+        let g = rls.last_gain_vector();
+        // (4.10): E' = (I − KΦ)E + δθ, K = I ⊗ g.
+        for i in 0..n_out {
+            let pe = dot(phi, &self.mean[i * n_f..(i + 1) * n_f]);
+            for p in 0..n_f {
+                let a = i * n_f + p;
+                self.new_mean[a] = self.mean[a] - g[p] * pe + self.delta[a];
+            }
+        }
+        // (4.11): X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ, upper triangle.
+        for a in 0..n {
+            let (i, p) = (a / n_f, a % n_f);
+            let gp = g[p];
+            let va = &self.v[i * n..(i + 1) * n];
+            let (ma, da) = (self.new_mean[a], self.delta[a]);
+            for b in a..n {
+                let (j, q) = (b / n_f, b % n_f);
+                let val = self.x[a * n + b] - gp * va[b] - g[q] * self.v[j * n + a]
+                    + gp * g[q] * xx[i * n_out + j]
+                    + ma * self.delta[b]
+                    + da * self.new_mean[b]
+                    - da * self.delta[b];
+                self.x[a * n + b] = val;
+            }
+        }
+        for a in 0..n {
+            for b in 0..a {
+                self.x[a * n + b] = self.x[b * n + a];
+            }
+        }
+        std::mem::swap(&mut self.mean, &mut self.new_mean);
+        if self.x.iter().any(|v| !v.is_finite()) {
+            return Err(HrcError::Numerical("MSEE propagation is not finite".into()));
+        }
+        Ok(())
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic pseudo-random stream (no rand dependency in the core).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    #[test]
+    fn recovers_a_fixed_linear_model() {
+        let (n_f, n_out) = (5, 3);
+        let mut rng = Lcg(7);
+        let truth: Vec<f64> = (0..n_f * n_out).map(|_| rng.next()).collect();
+        let mut rls = RlsPaa::new(n_f, n_out, 1.0, 1.0, 1000.0, None, None).unwrap();
+        for _ in 0..200 {
+            let phi: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+            let x: Vec<f64> =
+                (0..n_out).map(|o| dot(&truth[o * n_f..(o + 1) * n_f], &phi)).collect();
+            rls.update(&phi, &x).unwrap();
+        }
+        for (t, e) in rls.theta().iter().zip(&truth) {
+            assert!((t - e).abs() < 1e-4, "{t} vs {e}");
+        }
+    }
+
+    #[test]
+    fn gain_update_matches_the_scalar_formula() {
+        // One output: (4.7) reduces to the textbook rank-one update.
+        let mut rls = RlsPaa::new(2, 1, 0.9, 1.0, 10.0, None, Some(1e9)).unwrap();
+        rls.update(&[1.0, 2.0], &[1.0]).unwrap();
+        // P = 10 I, s = 50, P' = (P − 100 φφᵀ / 50.9) / 0.9.
+        let expect = [
+            (10.0 - 100.0 / 50.9) / 0.9,
+            (-200.0 / 50.9) / 0.9,
+            (-200.0 / 50.9) / 0.9,
+            (10.0 - 400.0 / 50.9) / 0.9,
+        ];
+        for (g, e) in rls.gain().iter().zip(expect) {
+            assert!((g - e).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn constant_input_stays_bounded() {
+        let mut rls = RlsPaa::new(4, 2, 0.95, 1.0, 1000.0, None, None).unwrap();
+        let phi = [1.0, 0.5, 0.0, 1.0];
+        for _ in 0..100_000 {
+            rls.update(&phi, &[1.0, -1.0]).unwrap();
+        }
+        let tr: f64 = (0..4).map(|i| rls.gain()[i * 4 + i]).sum();
+        assert!(tr.is_finite() && tr <= 4000.0 + 1e-9);
+        assert!(rls.theta().iter().all(|t| t.is_finite()));
+        let y = rls.predict(&phi).unwrap()[0];
+        assert!((y - 1.0).abs() < 1e-6, "{y}");
+    }
+
+    #[test]
+    fn constant_gain_keeps_f() {
+        let mut rls = RlsPaa::constant_gain(2, 1, 0.1, None).unwrap();
+        rls.update(&[1.0, 1.0], &[2.0]).unwrap();
+        assert_eq!(rls.gain(), &[0.1, 0.0, 0.0, 0.1]);
+        assert!((rls.theta()[0] - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        assert!(RlsPaa::new(3, 2, 0.0, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.1, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, f64::NAN, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 0.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 2.5, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 1.0, 0.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 1.0, 1.0, Some(&[1.0]), None).is_err());
+        assert!(RlsPaa::new(0, 2, 1.0, 1.0, 1.0, None, None).is_err());
+        let mut rls = RlsPaa::new(3, 2, 1.0, 1.0, 1.0, None, None).unwrap();
+        assert!(rls.update(&[1.0, 2.0], &[0.0, 0.0]).is_err());
+        assert!(rls.update(&[1.0, f64::NAN, 0.0], &[0.0, 0.0]).is_err());
+        assert!(rls.update(&[1.0, 1.0, 0.0], &[0.0, f64::INFINITY]).is_err());
+        assert!(rls.update(&[1e200, 1e200, 0.0], &[0.0, 0.0]).is_err());
+        assert_eq!(rls.updates(), 0);
+        assert!(Msee::new(3, 2, 0).is_err());
+    }
+
+    /// Dense reference of (4.10)–(4.11) for a small case.
+    #[test]
+    fn msee_matches_dense_formula() {
+        let (n_f, n_out) = (3, 2);
+        let n = n_f * n_out;
+        let mut rng = Lcg(3);
+        let mut rls = RlsPaa::new(n_f, n_out, 0.98, 1.0, 100.0, None, None).unwrap();
+        let mut msee = Msee::new(n_f, n_out, 4).unwrap();
+        let noise = [0.1, 0.02, 0.02, 0.2];
+        let mut xd = vec![0.0; n * n];
+        let mut ed = vec![0.0; n];
+        let mut hist: Vec<Vec<f64>> = vec![];
+        for _ in 0..30 {
+            let phi: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+            let x: Vec<f64> = (0..n_out).map(|_| rng.next()).collect();
+            rls.update(&phi, &x).unwrap();
+            msee.propagate(&rls, &phi, &noise).unwrap();
+            // Dense: Φ (n_out × n), K = F_{k+1}Φᵀ (n × n_out).
+            let mut big_phi = vec![0.0; n_out * n];
+            for i in 0..n_out {
+                for p in 0..n_f {
+                    big_phi[i * n + i * n_f + p] = phi[p];
+                }
+            }
+            let g = rls.last_gain_vector();
+            let mut k = vec![0.0; n * n_out];
+            for i in 0..n_out {
+                for p in 0..n_f {
+                    k[(i * n_f + p) * n_out + i] = g[p];
+                }
+            }
+            hist.push(rls.last_dtheta().to_vec());
+            let w0 = hist.len().saturating_sub(4);
+            let cnt = (hist.len() - w0) as f64;
+            let delta: Vec<f64> =
+                (0..n).map(|a| hist[w0..].iter().map(|h| h[a]).sum::<f64>() / cnt).collect();
+            // KΦ (n × n)
+            let mut kphi = vec![0.0; n * n];
+            for a in 0..n {
+                for b in 0..n {
+                    kphi[a * n + b] = (0..n_out).map(|i| k[a * n_out + i] * big_phi[i * n + b]).sum();
+                }
+            }
+            // Xx = Φ X Φᵀ + V
+            let mut xx = vec![0.0; n_out * n_out];
+            for i in 0..n_out {
+                for j in 0..n_out {
+                    let mut s = noise[i * n_out + j];
+                    for a in 0..n {
+                        for b in 0..n {
+                            s += big_phi[i * n + a] * xd[a * n + b] * big_phi[j * n + b];
+                        }
+                    }
+                    xx[i * n_out + j] = s;
+                }
+            }
+            let mut e_new = vec![0.0; n];
+            for a in 0..n {
+                e_new[a] = ed[a] - (0..n).map(|b| kphi[a * n + b] * ed[b]).sum::<f64>() + delta[a];
+            }
+            let mut x_new = vec![0.0; n * n];
+            for a in 0..n {
+                for b in 0..n {
+                    let kx: f64 = (0..n).map(|c| kphi[a * n + c] * xd[c * n + b]).sum();
+                    let xk: f64 = (0..n).map(|c| xd[a * n + c] * kphi[b * n + c]).sum();
+                    let kxk: f64 = (0..n_out)
+                        .map(|i| {
+                            (0..n_out).map(|j| k[a * n_out + i] * xx[i * n_out + j] * k[b * n_out + j]).sum::<f64>()
+                        })
+                        .sum();
+                    x_new[a * n + b] = xd[a * n + b] - kx - xk + kxk + e_new[a] * delta[b]
+                        + delta[a] * e_new[b]
+                        - delta[a] * delta[b];
+                }
+            }
+            xd = x_new;
+            ed = e_new;
+        }
+        for (a, b) in msee.param_msee().iter().zip(&xd) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{a} vs {b}");
+        }
+        for (a, b) in msee.param_bias().iter().zip(&ed) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()));
+        }
+    }
+}

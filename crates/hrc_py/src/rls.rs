@@ -1,8 +1,242 @@
-//! Bindings of `hrc_core::rls` (reserved for its issue).
+//! Bindings of `hrc_core::rls`: `RlsPaa` and `MseePropagator`.
 
+use hrc_core::rls::{Msee, RlsPaa};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
+use crate::convert::float_array;
+use crate::errors::IntoPy;
+
+/// A 1-D float vector from any array-like (a 0-d scalar is refused by the length check later).
+fn vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    // Fast path for a contiguous float64 numpy vector: one copy, no conversion.
+    if let Ok(arr) = obj.cast::<PyArray1<f64>>() {
+        if let Ok(ro) = arr.try_readonly() {
+            if let Ok(s) = ro.as_slice() {
+                return Ok(s.to_vec());
+            }
+        }
+    }
+    Ok(float_array(obj, what, &[1])?.data)
+}
+
+/// A square matrix (`n × n`) given as an array-like of shape (n, n).
+fn square(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Vec<f64>> {
+    let arr = float_array(obj, what, &[2])?;
+    if arr.shape != [n, n] {
+        return Err(crate::errors::ShapeError::new_err(format!(
+            "{what}: expected shape ({n}, {n}), got {:?}",
+            arr.shape
+        )));
+    }
+    Ok(arr.data)
+}
+
+fn matrix<'py>(py: Python<'py>, data: &[f64], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    PyArray1::from_slice(py, data).reshape([rows, cols])
+}
+
+/// RLS-PAA with forgetting for the last layer of the semi-adaptable network (eqs. 4.3–4.7).
+#[pyclass(module = "hrc._core", name = "RlsPaa")]
+pub struct PyRlsPaa {
+    pub inner: RlsPaa,
+}
+
+#[pymethods]
+impl PyRlsPaa {
+    #[new]
+    #[pyo3(signature = (n_features, n_outputs, *, forgetting=0.998, lambda2=1.0, init_gain=1000.0, theta0=None, max_trace=None))]
+    fn new(
+        n_features: usize,
+        n_outputs: usize,
+        forgetting: f64,
+        lambda2: f64,
+        init_gain: f64,
+        theta0: Option<&Bound<'_, PyAny>>,
+        max_trace: Option<f64>,
+    ) -> PyResult<Self> {
+        let theta = theta0.map(|t| theta_arg(t, n_features, n_outputs)).transpose()?;
+        let inner = RlsPaa::new(
+            n_features,
+            n_outputs,
+            forgetting,
+            lambda2,
+            init_gain,
+            theta.as_deref(),
+            max_trace,
+        )
+        .py()?;
+        Ok(Self { inner })
+    }
+
+    /// Choice 3 of §4.3.2 (λ1 = 1, λ2 = 0): the gain stays ``gain · I``.
+    #[staticmethod]
+    #[pyo3(signature = (n_features, n_outputs, *, gain, theta0=None))]
+    fn constant_gain(
+        n_features: usize,
+        n_outputs: usize,
+        gain: f64,
+        theta0: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let theta = theta0.map(|t| theta_arg(t, n_features, n_outputs)).transpose()?;
+        let inner = RlsPaa::constant_gain(n_features, n_outputs, gain, theta.as_deref()).py()?;
+        Ok(Self { inner })
+    }
+
+    /// The prediction Φθ̂ (4.4), shape (n_outputs,).
+    fn predict<'py>(&self, py: Python<'py>, phi: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let phi = vector(phi, "phi")?;
+        let out = self.inner.predict(&phi).py()?;
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    /// One update on (regressor, measured target); returns the a-priori error (n_outputs,).
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        phi: &Bound<'_, PyAny>,
+        target: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let phi = vector(phi, "phi")?;
+        let target = vector(target, "target")?;
+        let err = self.inner.update(&phi, &target).py()?;
+        Ok(PyArray1::from_slice(py, err))
+    }
+
+    /// θ as (n_outputs, n_features): row o is column o of the last-layer matrix W.
+    #[getter]
+    fn theta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, self.inner.theta(), self.inner.n_outputs(), self.inner.n_features())
+    }
+
+    /// P (n_features, n_features); the full gain is F = I ⊗ P.
+    #[getter]
+    fn gain<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.n_features();
+        matrix(py, self.inner.gain(), n, n)
+    }
+
+    /// g = P φ of the last update (the gain of (4.6) is I ⊗ g).
+    #[getter]
+    fn last_gain_vector<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.last_gain_vector())
+    }
+
+    /// dθ of the last update as (n_outputs, n_features).
+    #[getter]
+    fn last_dtheta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        matrix(py, self.inner.last_dtheta(), self.inner.n_outputs(), self.inner.n_features())
+    }
+
+    #[getter]
+    fn n_features(&self) -> usize {
+        self.inner.n_features()
+    }
+    #[getter]
+    fn n_outputs(&self) -> usize {
+        self.inner.n_outputs()
+    }
+    #[getter]
+    fn forgetting(&self) -> f64 {
+        self.inner.forgetting()
+    }
+    #[getter]
+    fn lambda2(&self) -> f64 {
+        self.inner.lambda2()
+    }
+    #[getter]
+    fn max_trace(&self) -> f64 {
+        self.inner.max_trace()
+    }
+    #[getter]
+    fn updates(&self) -> u64 {
+        self.inner.updates()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "RlsPaa(n_features={}, n_outputs={}, forgetting={}, lambda2={}, updates={})",
+            self.inner.n_features(),
+            self.inner.n_outputs(),
+            self.inner.forgetting(),
+            self.inner.lambda2(),
+            self.inner.updates()
+        )
+    }
+}
+
+fn theta_arg(obj: &Bound<'_, PyAny>, n_f: usize, n_out: usize) -> PyResult<Vec<f64>> {
+    let arr = float_array(obj, "theta0", &[1, 2])?;
+    if arr.shape.len() == 2 && arr.shape != [n_out, n_f] {
+        return Err(crate::errors::ShapeError::new_err(format!(
+            "theta0: expected shape ({n_out}, {n_f}) or ({},), got {:?}",
+            n_out * n_f,
+            arr.shape
+        )));
+    }
+    Ok(arr.data)
+}
+
+/// MSEE propagation of the parameters and the prediction (eqs. 4.8–4.11).
+#[pyclass(module = "hrc._core", name = "MseePropagator")]
+pub struct PyMsee {
+    inner: Msee,
+}
+
+#[pymethods]
+impl PyMsee {
+    #[new]
+    #[pyo3(signature = (n_features, n_outputs, *, window=10))]
+    fn new(n_features: usize, n_outputs: usize, window: usize) -> PyResult<Self> {
+        Ok(Self { inner: Msee::new(n_features, n_outputs, window).py()? })
+    }
+
+    /// One step of (4.10)–(4.11) after ``rls.update(phi, ...)``; ``noise`` is Var(w)
+    /// (n_outputs, n_outputs).
+    fn propagate(&mut self, rls: PyRef<'_, PyRlsPaa>, phi: &Bound<'_, PyAny>, noise: &Bound<'_, PyAny>) -> PyResult<()> {
+        let n_out = rls.inner.n_outputs();
+        let phi = vector(phi, "phi")?;
+        let noise = square(noise, "noise", n_out)?;
+        self.inner.propagate(&rls.inner, &phi, &noise).py()
+    }
+
+    /// X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs).
+    fn prediction_msee<'py>(
+        &mut self,
+        py: Python<'py>,
+        phi: &Bound<'_, PyAny>,
+        noise: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let phi = vector(phi, "phi")?;
+        let n = self.inner.n_outputs();
+        let noise = square(noise, "noise", n)?;
+        let out = self.inner.prediction_msee(&phi, &noise).py()?;
+        matrix(py, &out, n, n)
+    }
+
+    /// X_θ̃θ̃ (n, n), n = n_outputs · n_features.
+    #[getter]
+    fn param_msee<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.param_bias().len();
+        matrix(py, self.inner.param_msee(), n, n)
+    }
+
+    /// E[θ̃] (n,).
+    #[getter]
+    fn param_bias<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.param_bias())
+    }
+
+    /// δθ, the mean of the last n_w parameter changes (n,).
+    #[getter]
+    fn delta_theta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.delta_theta())
+    }
+}
+
 /// Registers the rls bindings.
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRlsPaa>()?;
+    m.add_class::<PyMsee>()?;
     Ok(())
 }
