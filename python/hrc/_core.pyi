@@ -272,21 +272,21 @@ class RlsPaa:
         n_features: int, n_outputs: int, *, gain: float, theta0: Optional[ArrayLike] = None
     ) -> RlsPaa:
         """Choice 3 of §4.3.2 (λ1 = 1, λ2 = 0): F = gain · I for ever."""
-    def predict(self, phi: ArrayLike) -> NDArray[np.float64]:
+    def predict(self, phi: ArrayLike) -> npt.NDArray[np.float64]:
         """Φθ̂ (4.4), shape (n_outputs,)."""
-    def update(self, phi: ArrayLike, target: ArrayLike) -> NDArray[np.float64]:
+    def update(self, phi: ArrayLike, target: ArrayLike) -> npt.NDArray[np.float64]:
         """(4.7) then (4.6) on the pair (regressor that made the prediction, measured target);
         returns the a-priori error target − Φθ̂, shape (n_outputs,)."""
     @property
-    def theta(self) -> NDArray[np.float64]:
+    def theta(self) -> npt.NDArray[np.float64]:
         """(n_outputs, n_features)."""
     @property
-    def gain(self) -> NDArray[np.float64]:
+    def gain(self) -> npt.NDArray[np.float64]:
         """P (n_features, n_features)."""
     @property
-    def last_gain_vector(self) -> NDArray[np.float64]: ...
+    def last_gain_vector(self) -> npt.NDArray[np.float64]: ...
     @property
-    def last_dtheta(self) -> NDArray[np.float64]: ...
+    def last_dtheta(self) -> npt.NDArray[np.float64]: ...
     @property
     def n_features(self) -> int: ...
     @property
@@ -307,11 +307,11 @@ class MseePropagator:
     def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
     def propagate(self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike) -> None:
         """One step after ``rls.update(phi, ...)``; ``noise`` is Var(w) (n_outputs, n_outputs)."""
-    def prediction_msee(self, phi: ArrayLike, noise: ArrayLike) -> NDArray[np.float64]:
+    def prediction_msee(self, phi: ArrayLike, noise: ArrayLike) -> npt.NDArray[np.float64]:
         """X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs)."""
     @property
-    def param_msee(self) -> NDArray[np.float64]: ...
+    def param_msee(self) -> npt.NDArray[np.float64]: ...
     @property
-    def param_bias(self) -> NDArray[np.float64]: ...
+    def param_bias(self) -> npt.NDArray[np.float64]: ...
     @property
-    def delta_theta(self) -> NDArray[np.float64]: ...
+    def delta_theta(self) -> npt.NDArray[np.float64]: ...
