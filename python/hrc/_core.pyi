@@ -305,8 +305,14 @@ class MseePropagator:
     δθ is the mean of the last ``window`` parameter changes. O(n²) per step."""
 
     def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
-    def propagate(self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike) -> None:
-        """One step after ``rls.update(phi, ...)``; ``noise`` is Var(w) (n_outputs, n_outputs)."""
+    def propagate(self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike) -> npt.NDArray[np.float64]:
+        """One step after ``rls.update(phi, ...)``; ``noise`` is Var(w) (n_outputs, n_outputs).
+        Returns Φ X_θ̃θ̃ Φᵀ before the step (n_outputs, n_outputs)."""
+    def propagate_predict(
+        self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike, phi_next: ArrayLike
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """``propagate`` fused with the parameter part of (4.8) for ``phi_next``: returns
+        (Φ X_θ̃θ̃(k) Φᵀ, Φ_next X_θ̃θ̃(k+1) Φ_nextᵀ) in one pass over X_θ̃θ̃."""
     def prediction_msee(self, phi: ArrayLike, noise: ArrayLike) -> npt.NDArray[np.float64]:
         """X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs)."""
     @property

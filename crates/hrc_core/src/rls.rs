@@ -335,6 +335,8 @@ pub struct Msee {
     v: Vec<f64>,
     delta: Vec<f64>,
     new_mean: Vec<f64>,
+    diff: Vec<f64>,
+    v_next: Vec<f64>,
 }
 
 impl Msee {
@@ -358,6 +360,8 @@ impl Msee {
             v: vec![0.0; n_out * n],
             delta: vec![0.0; n],
             new_mean: vec![0.0; n],
+            diff: vec![0.0; n],
+            v_next: vec![0.0; n_out * n],
         })
     }
 
@@ -394,20 +398,8 @@ impl Msee {
     fn phi_x_phit(&mut self, phi: &[f64], out: &mut [f64]) {
         let (n_f, n_out) = (self.n_f, self.n_out);
         let n = n_f * n_out;
-        // v[i, b] = Σ_p φ_p X[(i,p), b].
-        for i in 0..n_out {
-            let vi = &mut self.v[i * n..(i + 1) * n];
-            vi.iter_mut().for_each(|v| *v = 0.0);
-            for (p, &fp) in phi.iter().enumerate() {
-                if fp == 0.0 {
-                    continue;
-                }
-                let row = &self.x[(i * n_f + p) * n..(i * n_f + p + 1) * n];
-                for (vb, xb) in vi.iter_mut().zip(row) {
-                    *vb += fp * xb;
-                }
-            }
-        }
+        self.v.iter_mut().for_each(|v| *v = 0.0);
+        kernels::phi_x(&self.x, phi, &mut self.v, n_f, n_out);
         for i in 0..n_out {
             for j in 0..n_out {
                 out[i * n_out + j] = dot(&self.v[i * n + j * n_f..i * n + (j + 1) * n_f], phi);
@@ -430,7 +422,25 @@ impl Msee {
 
     /// One step of (4.10)–(4.11) after an [`RlsPaa::update`] with regressor `phi`: reads the
     /// gain vector and dθ of that update from `rls`; `noise` = Var(w) (n_out × n_out).
-    pub fn propagate(&mut self, rls: &RlsPaa, phi: &[f64], noise: &[f64]) -> Result<()> {
+    /// Returns `Φ X_θ̃θ̃(k) Φᵀ` (before the step), the parameter part of the MSEE of the
+    /// a-priori error that drove the update (useful to estimate Var(w) from that error).
+    pub fn propagate(&mut self, rls: &RlsPaa, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
+        Ok(self.propagate_and_predict(rls, phi, noise, None)?.0)
+    }
+
+    /// [`Msee::propagate`], fused with the parameter part of (4.8) for the next regressor:
+    /// also returns `Φ_next X_θ̃θ̃(k+1) Φ_nextᵀ` (without Var(w)) when `phi_next` is given,
+    /// computed in the same pass over `X_θ̃θ̃` (the pass is memory bound).
+    pub fn propagate_and_predict(
+        &mut self,
+        rls: &RlsPaa,
+        phi: &[f64],
+        noise: &[f64],
+        phi_next: Option<&[f64]>,
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+        if let Some(pn) = phi_next {
+            self.check("phi_next", pn, self.n_f)?;
+        }
         let (n_f, n_out) = (self.n_f, self.n_out);
         if rls.n_features() != n_f || rls.n_outputs() != n_out {
             return Err(HrcError::shape(
@@ -461,6 +471,7 @@ impl Msee {
         // X_x̃x̃ of the error that drove the update: Φ X Φᵀ + Var(w) (also fills v = Φ X).
         let mut xx = vec![0.0; n_out * n_out];
         self.phi_x_phit(phi, &mut xx);
+        let param_part = xx.clone();
         for (o, w) in xx.iter_mut().zip(noise) {
             *o += w;
         }
@@ -473,38 +484,176 @@ impl Msee {
                 self.new_mean[a] = self.mean[a] - g[p] * pe + self.delta[a];
             }
         }
-        // (4.11): X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ, upper triangle.
-        for a in 0..n {
-            let (i, p) = (a / n_f, a % n_f);
-            let gp = g[p];
-            let va = &self.v[i * n..(i + 1) * n];
-            let (ma, da) = (self.new_mean[a], self.delta[a]);
-            for b in a..n {
-                let (j, q) = (b / n_f, b % n_f);
-                let val = self.x[a * n + b] - gp * va[b] - g[q] * self.v[j * n + a]
-                    + gp * g[q] * xx[i * n_out + j]
-                    + ma * self.delta[b]
-                    + da * self.new_mean[b]
-                    - da * self.delta[b];
-                self.x[a * n + b] = val;
-            }
+        // (4.11): X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ. With a = (i, p),
+        // b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
+        // (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]; the inner loop over q is four contiguous FMAs.
+        for (d, m) in self.diff.iter_mut().zip(self.new_mean.iter().zip(&self.delta)) {
+            *d = m.0 - m.1;
         }
-        for a in 0..n {
-            for b in 0..a {
-                self.x[a * n + b] = self.x[b * n + a];
-            }
-        }
+        let next = phi_next.map(|pn| {
+            self.v_next.iter_mut().for_each(|v| *v = 0.0);
+            pn
+        });
+        let check = kernels::update_x(
+            &mut self.x,
+            &kernels::Update {
+                n_f,
+                n_out,
+                g,
+                xx: &xx,
+                v: &self.v,
+                mean: &self.new_mean,
+                delta: &self.delta,
+                diff: &self.diff,
+            },
+            next.map(|pn| (pn, &mut self.v_next[..])),
+        );
         std::mem::swap(&mut self.mean, &mut self.new_mean);
-        if self.x.iter().any(|v| !v.is_finite()) {
+        if !check.is_finite() {
             return Err(HrcError::Numerical("MSEE propagation is not finite".into()));
         }
-        Ok(())
+        let predicted = phi_next.map(|pn| {
+            let mut out = vec![0.0; n_out * n_out];
+            for i in 0..n_out {
+                for j in 0..n_out {
+                    out[i * n_out + j] =
+                        dot(&self.v_next[i * n + j * n_f..i * n + (j + 1) * n_f], pn);
+                }
+            }
+            out
+        });
+        Ok((param_part, predicted))
     }
 }
 
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The O(n²) passes over X_θ̃θ̃, written once and compiled twice: for the baseline target and,
+/// chosen at run time when the CPU has them, with AVX2 + FMA enabled (the loops are plain
+/// slices the compiler vectorizes; no intrinsics).
+mod kernels {
+    /// The terms of (4.11) for one step.
+    pub struct Update<'a> {
+        pub n_f: usize,
+        pub n_out: usize,
+        pub g: &'a [f64],
+        pub xx: &'a [f64],
+        pub v: &'a [f64],
+        pub mean: &'a [f64],
+        pub delta: &'a [f64],
+        pub diff: &'a [f64],
+    }
+
+    #[inline(always)]
+    fn phi_x_body(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
+        let n = n_f * n_out;
+        for i in 0..n_out {
+            let vi = &mut v[i * n..(i + 1) * n];
+            for (p, &fp) in phi.iter().enumerate() {
+                if fp == 0.0 {
+                    continue; // ReLU features are often exactly zero
+                }
+                let row = &x[(i * n_f + p) * n..(i * n_f + p + 1) * n];
+                for (vb, xb) in vi.iter_mut().zip(row) {
+                    *vb += fp * xb;
+                }
+            }
+        }
+    }
+
+    /// X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ in place, with a = (i, p),
+    /// b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
+    /// (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]. Optionally accumulates v' = Φ_next X'.
+    /// Returns the sum of X' (non-finite iff some entry is).
+    #[inline(always)]
+    fn update_body(x: &mut [f64], u: &Update<'_>, mut next: Option<(&[f64], &mut [f64])>) -> f64 {
+        let (n_f, n_out) = (u.n_f, u.n_out);
+        let n = n_f * n_out;
+        let mut check = 0.0;
+        for a in 0..n {
+            let (i, p) = (a / n_f, a % n_f);
+            let gp = u.g[p];
+            let (ma, da) = (u.mean[a], u.delta[a]);
+            let row = &mut x[a * n..(a + 1) * n];
+            let va = &u.v[i * n..(i + 1) * n];
+            for j in 0..n_out {
+                let c1 = gp * u.xx[i * n_out + j] - u.v[j * n + a];
+                let blk = j * n_f..(j + 1) * n_f;
+                let it = row[blk.clone()]
+                    .iter_mut()
+                    .zip(u.g)
+                    .zip(&va[blk.clone()])
+                    .zip(u.delta[blk.clone()].iter().zip(&u.diff[blk]));
+                for (((r, gq), vb), (db, fb)) in it {
+                    *r += c1 * gq - gp * vb + ma * db + da * fb;
+                }
+            }
+            check += lane_sum(row);
+            if let Some((pn, vn)) = next.as_mut() {
+                let fp = pn[p];
+                if fp != 0.0 {
+                    for (vb, xb) in vn[i * n..(i + 1) * n].iter_mut().zip(row.iter()) {
+                        *vb += fp * xb;
+                    }
+                }
+            }
+        }
+        check
+    }
+
+    /// A sum with 8 independent accumulators (vectorizes, unlike a sequential fold).
+    #[inline(always)]
+    fn lane_sum(row: &[f64]) -> f64 {
+        let mut acc = [0.0f64; 8];
+        let chunks = row.chunks_exact(8);
+        let rest: f64 = chunks.remainder().iter().sum();
+        for ch in chunks {
+            for k in 0..8 {
+                acc[k] += ch[k];
+            }
+        }
+        acc.iter().sum::<f64>() + rest
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn phi_x_avx2(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
+        phi_x_body(x, phi, v, n_f, n_out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn update_avx2(x: &mut [f64], u: &Update<'_>, next: Option<(&[f64], &mut [f64])>) -> f64 {
+        update_body(x, u, next)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn has_avx2() -> bool {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    }
+
+    /// v += Φ X (v is n_out × n, zeroed by the caller).
+    pub fn phi_x(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { phi_x_avx2(x, phi, v, n_f, n_out) };
+        }
+        phi_x_body(x, phi, v, n_f, n_out)
+    }
+
+    /// See [`update_body`].
+    pub fn update_x(x: &mut [f64], u: &Update<'_>, next: Option<(&[f64], &mut [f64])>) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { update_avx2(x, u, next) };
+        }
+        update_body(x, u, next)
+    }
 }
 
 #[cfg(test)]

@@ -192,12 +192,41 @@ impl PyMsee {
     }
 
     /// One step of (4.10)–(4.11) after ``rls.update(phi, ...)``; ``noise`` is Var(w)
-    /// (n_outputs, n_outputs).
-    fn propagate(&mut self, rls: PyRef<'_, PyRlsPaa>, phi: &Bound<'_, PyAny>, noise: &Bound<'_, PyAny>) -> PyResult<()> {
+    /// (n_outputs, n_outputs). Returns Φ X_θ̃θ̃ Φᵀ before the step (n_outputs, n_outputs).
+    fn propagate<'py>(
+        &mut self,
+        py: Python<'py>,
+        rls: PyRef<'_, PyRlsPaa>,
+        phi: &Bound<'_, PyAny>,
+        noise: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n_out = rls.inner.n_outputs();
         let phi = vector(phi, "phi")?;
         let noise = square(noise, "noise", n_out)?;
-        self.inner.propagate(&rls.inner, &phi, &noise).py()
+        let out = self.inner.propagate(&rls.inner, &phi, &noise).py()?;
+        matrix(py, &out, n_out, n_out)
+    }
+
+    /// ``propagate`` fused with the parameter part of (4.8) for the next regressor: returns
+    /// (Φ X_θ̃θ̃(k) Φᵀ, Φ_next X_θ̃θ̃(k+1) Φ_nextᵀ), both (n_outputs, n_outputs), in one pass.
+    fn propagate_predict<'py>(
+        &mut self,
+        py: Python<'py>,
+        rls: PyRef<'_, PyRlsPaa>,
+        phi: &Bound<'_, PyAny>,
+        noise: &Bound<'_, PyAny>,
+        phi_next: &Bound<'_, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let n_out = rls.inner.n_outputs();
+        let phi = vector(phi, "phi")?;
+        let phi_next = vector(phi_next, "phi_next")?;
+        let noise = square(noise, "noise", n_out)?;
+        let (used, next) = self
+            .inner
+            .propagate_and_predict(&rls.inner, &phi, &noise, Some(&phi_next))
+            .py()?;
+        let next = next.unwrap_or_default();
+        Ok((matrix(py, &used, n_out, n_out)?, matrix(py, &next, n_out, n_out)?))
     }
 
     /// X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs).

@@ -1,0 +1,371 @@
+"""Short-term prediction of the hand (ch. 4): the semi-adaptable network, its online
+last-layer adaptation by RLS-PAA with MSEE propagation (Algorithm 2), and the baselines.
+
+Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``RlsPaa``):
+
+* **Input and output coordinates (4.2).** ``s_k = [x*(k), a, 1]`` holds the past ``N``
+  positions in the world frame. The network is fed the same information after a fixed
+  invertible linear map, ``[p(k), p(k−1) − p(k), …, p(k−N+1) − p(k)]``, standardized with the
+  training statistics; the first layer is linear, so this changes the conditioning of
+  training, not the functions the network can represent. The output is the future positions
+  relative to ``p(k)``: ``x(k+1) = 1_M ⊗ p(k) + Φ_k θ`` (a fixed skip connection), so RLS-PAA
+  adapts ``θ`` on the displacement ``x(k+1) − 1_M ⊗ p(k)``.
+* **Features.** ``φ = [max(0, U s_k), 1]`` (``n_h + 1 = 41``): the constant 1 inside ``s_k``
+  is the hidden layer's bias, the trailing 1 is the last layer's bias, as in §4.4.3 (369 = 9·41
+  adapted parameters).
+* **Var(w) (4.8).** Algorithm 2 lists it as a variable but gives no estimator. Here it is the
+  exponentially weighted mean (factor ``noise_memory``) of ``e eᵀ − Φ X_θ̃θ̃ Φᵀ`` over the
+  a-priori errors ``e`` of the delayed updates (whose expected second moment is
+  ``Φ X_θ̃θ̃ Φᵀ + Var(w)``), with its eigenvalues floored at ``noise_floor``.
+* **Evaluation with the offline network alone** (``adapt=False``): no update, ``X_θ̃θ̃ = 0``;
+  the covariance is the Var(w) estimate from the errors, so it is still calibrated.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+from hrc import InvalidArgumentError, MseePropagator, RlsPaa, ShapeError
+from hrc._extras import require
+
+torch = require("torch")
+nn = torch.nn
+
+
+def _check_positions(p: np.ndarray, what: str) -> np.ndarray:
+    p = np.asarray(p, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ShapeError(f"{what}: expected a (T, 3) array of positions, got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise InvalidArgumentError(f"{what}: positions must be finite")
+    return p
+
+
+def _encode(past: np.ndarray) -> np.ndarray:
+    """``past`` (..., N, 3), newest first -> [p(k), p(k−i) − p(k)] (..., 3N)."""
+    rel = past.copy()
+    rel[..., 1:, :] -= past[..., :1, :]
+    return rel.reshape(*past.shape[:-2], -1)
+
+
+def windows(traj: np.ndarray, past: int, future: int) -> tuple[np.ndarray, np.ndarray]:
+    """All (past, future) windows of a trajectory: ``past`` (K, N, 3) newest first and
+    ``future`` (K, M, 3), for every k with ``N − 1 ≤ k ≤ T − 1 − M``."""
+    traj = _check_positions(traj, "trajectory")
+    t = traj.shape[0]
+    ks = np.arange(past - 1, t - future)
+    if ks.size == 0:
+        return np.zeros((0, past, 3)), np.zeros((0, future, 3))
+    p = np.stack([traj[ks - i] for i in range(past)], axis=1)
+    f = np.stack([traj[ks + 1 + j] for j in range(future)], axis=1)
+    return p, f
+
+
+class SemiAdaptableNet(nn.Module):
+    """The network (4.2): ``s_k`` (3N + 2) -> ReLU hidden layer (n_h = 40) -> 3M outputs.
+
+    Parameters
+    ----------
+    past, future
+        N and M (§4.4.3: both 3).
+    hidden
+        n_h (40).
+    """
+
+    def __init__(self, past: int = 3, future: int = 3, hidden: int = 40) -> None:
+        super().__init__()
+        if past < 1 or future < 1 or hidden < 1:
+            raise InvalidArgumentError(
+                f"past, future and hidden must be positive, got {past}, {future}, {hidden}"
+            )
+        self.past, self.future, self.hidden = past, future, hidden
+        self.hidden_layer = nn.Linear(3 * past + 2, hidden, bias=False)  # the 1 in s_k is the bias
+        self.out = nn.Linear(hidden, 3 * future)
+        self.register_buffer("in_mean", torch.zeros(3 * past, dtype=torch.float64))
+        self.register_buffer("in_std", torch.ones(3 * past, dtype=torch.float64))
+        self.register_buffer("out_scale", torch.ones((), dtype=torch.float64))
+        self.double()
+
+    # -- inputs --------------------------------------------------------------------------
+    def inputs(self, past: np.ndarray, action: np.ndarray | float) -> np.ndarray:
+        """``s_k`` (..., 3N + 2) from past positions (..., N, 3), newest first."""
+        x = (_encode(np.asarray(past, dtype=float)) - self.in_mean.numpy()) / self.in_std.numpy()
+        a = np.broadcast_to(np.asarray(action, dtype=float), x.shape[:-1])[..., None]
+        return np.concatenate([x, a, np.ones_like(a)], axis=-1)
+
+    def features(self, s: "torch.Tensor") -> "torch.Tensor":
+        """``max(0, g(U, s))``, the fixed features of the last layer."""
+        return torch.relu(self.hidden_layer(s))
+
+    def forward(self, s: "torch.Tensor") -> "torch.Tensor":
+        """Scaled displacements ``(x − 1 ⊗ p(k)) / out_scale`` (…, 3M)."""
+        return self.out(self.features(s))
+
+    # -- frozen numpy view for the online loop ---------------------------------------------
+    def numpy_layers(self) -> tuple[np.ndarray, np.ndarray]:
+        """``U`` (n_h, 3N + 2) and the last layer in metres ``θ`` (3M, n_h + 1) = [W | b]."""
+        u = self.hidden_layer.weight.detach().numpy().copy()
+        w = self.out.weight.detach().numpy() * float(self.out_scale)
+        b = self.out.bias.detach().numpy() * float(self.out_scale)
+        return u, np.concatenate([w, b[:, None]], axis=1)
+
+    def predict(self, past: np.ndarray, action: float) -> np.ndarray:
+        """Future positions (M, 3) from past positions (N, 3), newest first."""
+        s = torch.from_numpy(self.inputs(past, action))
+        with torch.no_grad():
+            d = self(s).numpy() * float(self.out_scale)
+        return np.asarray(past)[0] + d.reshape(self.future, 3)
+
+    # -- training --------------------------------------------------------------------------
+    @classmethod
+    def fit(
+        cls,
+        trajectories: Sequence[np.ndarray],
+        *,
+        actions: Optional[Sequence[int]] = None,
+        past: int = 3,
+        future: int = 3,
+        hidden: int = 40,
+        epochs: int = 100,
+        lr: float = 1e-3,
+        batch_size: int = 32,
+        seed: int = 0,
+    ) -> "SemiAdaptableNet":
+        """Train a network offline (§4.3.1, §4.4.3: L2 loss, Adam, lr 1e-3, 100 epochs).
+
+        Parameters
+        ----------
+        trajectories
+            A list of (T, 3) arrays of positions (m).
+        actions
+            The action label of each trajectory (default 0).
+        seed
+            Seeds the initialization and the batch order.
+        """
+        if len(trajectories) == 0:
+            from hrc import EmptyInputError
+
+            raise EmptyInputError("trajectories is empty: expected at least one (T, 3) array")
+        if actions is not None and len(actions) != len(trajectories):
+            raise ShapeError(f"actions: expected {len(trajectories)} labels, got {len(actions)}")
+        if epochs < 1:
+            raise InvalidArgumentError(f"epochs must be at least 1, got {epochs}")
+        labels = list(actions) if actions is not None else [0] * len(trajectories)
+        ps, fs, acts = [], [], []
+        for traj, a in zip(trajectories, labels):
+            p, f = windows(traj, past, future)
+            ps.append(p)
+            fs.append(f)
+            acts.append(np.full(len(p), float(a)))
+        p, f, a = np.concatenate(ps), np.concatenate(fs), np.concatenate(acts)
+        if len(p) == 0:
+            from hrc import EmptyInputError
+
+            raise EmptyInputError(
+                f"no training window: every trajectory needs at least past + future = {past + future} samples"
+            )
+        torch.manual_seed(seed)
+        net = cls(past, future, hidden)
+        enc = _encode(p)
+        net.in_mean.copy_(torch.from_numpy(enc.mean(axis=0)))
+        net.in_std.copy_(torch.from_numpy(np.maximum(enc.std(axis=0), 1e-6)))
+        disp = (f - p[:, :1, :]).reshape(len(p), -1)
+        net.out_scale.fill_(float(max(disp.std(), 1e-6)))
+        x = torch.from_numpy(net.inputs(p, a))
+        y = torch.from_numpy(disp / float(net.out_scale))
+        opt = torch.optim.Adam(net.parameters(), lr=lr)
+        gen = torch.Generator().manual_seed(seed)
+        for _ in range(epochs):
+            order = torch.randperm(len(x), generator=gen)
+            for i in range(0, len(x), batch_size):
+                idx = order[i : i + batch_size]
+                opt.zero_grad()
+                loss = torch.mean((net(x[idx]) - y[idx]) ** 2)
+                loss.backward()
+                opt.step()
+        return net
+
+
+class _History:
+    """The last N positions (newest first) and the M pending predictions of the delayed update."""
+
+    def __init__(self, past: int, future: int) -> None:
+        self.past, self.future = past, future
+        self.positions: deque[np.ndarray] = deque(maxlen=max(past, future))
+        self.pending: deque[Any] = deque()
+
+    def push(self, p: np.ndarray) -> np.ndarray:
+        self.positions.appendleft(p)
+        hist = list(self.positions)[: self.past]
+        hist += [hist[-1]] * (self.past - len(hist))  # pad a fresh trial with its first sample
+        return np.array(hist)
+
+    def target(self) -> Optional[tuple[Any, np.ndarray]]:
+        """(what was stored with the prediction of M steps ago, its measured displacement)."""
+        if len(self.pending) < self.future:
+            return None
+        stored, origin = self.pending.popleft()
+        recent = list(self.positions)[: self.future][::-1]  # p(k−M+1) … p(k)
+        return stored, (np.array(recent) - origin).ravel()
+
+
+def _check_step(position: Any, action: Any) -> tuple[np.ndarray, float]:
+    p = np.asarray(position, dtype=float)
+    if p.shape != (3,):
+        raise ShapeError(f"position: expected 3 values (m), got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise InvalidArgumentError(f"position must be finite, got {p}")
+    a = float(action)
+    if not np.isfinite(a):
+        raise InvalidArgumentError(f"action must be finite, got {action}")
+    return p, a
+
+
+class ShortTermPredictor:
+    """Algorithm 2: the semi-adaptable network with RLS-PAA on its last layer and MSEE.
+
+    Parameters
+    ----------
+    net
+        A trained :class:`SemiAdaptableNet` (its hidden layer is frozen; a copy of its last
+        layer is adapted).
+    past, future
+        N and M; must match the network.
+    forgetting
+        λ1 of (4.7) (Algorithm 2: 0.998); λ2 = 1.
+    adapt
+        False: the offline network alone (no update; covariance = the Var(w) estimate).
+    init_gain
+        F₀ = init_gain · I (Algorithm 2: 1000).
+    window
+        n_w, the number of parameter changes averaged into δθ.
+    theta0
+        Initial last layer (3M, n_h + 1) in metres; the network's own by default (Fig. 4.3
+        starts from 10).
+    noise_memory, noise_init, noise_floor
+        The Var(w) estimator: EWMA factor, initial value (m², times I), eigenvalue floor (m²).
+    """
+
+    def __init__(
+        self,
+        net: SemiAdaptableNet,
+        *,
+        past: int = 3,
+        future: int = 3,
+        forgetting: float = 0.998,
+        adapt: bool = True,
+        init_gain: float = 1000.0,
+        window: int = 10,
+        theta0: Optional[np.ndarray] = None,
+        noise_memory: float = 0.98,
+        noise_init: float = 1e-4,
+        noise_floor: float = 1e-8,
+    ) -> None:
+        if (past, future) != (net.past, net.future):
+            raise InvalidArgumentError(
+                f"past/future ({past}, {future}) do not match the network's ({net.past}, {net.future})"
+            )
+        if not (0.0 < noise_memory < 1.0):
+            raise InvalidArgumentError(f"noise_memory must lie in (0, 1), got {noise_memory}")
+        self.net = net
+        self.past, self.future, self.adapt = past, future, adapt
+        self._u, theta = net.numpy_layers()
+        self._mean, self._std = net.in_mean.numpy().copy(), net.in_std.numpy().copy()
+        if theta0 is not None:
+            theta = np.broadcast_to(np.asarray(theta0, dtype=float), theta.shape).copy()
+        n_out, n_f = theta.shape
+        self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta)
+        self.msee = MseePropagator(n_f, n_out, window=window)
+        self.noise = np.eye(n_out) * noise_init
+        self.noise_memory, self.noise_floor = noise_memory, noise_floor
+        self._hist = _History(past, future)
+        self._zeros = np.zeros((n_out, n_out))
+        self._noise = self._noise_psd()  # Var(w) with its eigenvalues floored
+
+    def features(self, past: np.ndarray, action: float) -> np.ndarray:
+        """φ_k = [max(0, U s_k), 1] (n_h + 1)."""
+        x = (_encode(past) - self._mean) / self._std
+        s = np.concatenate([x, (action, 1.0)])
+        return np.concatenate([np.maximum(self._u @ s, 0.0), (1.0,)])
+
+    def new_trial(self) -> None:
+        """Forget the position history and pending predictions (keep the adapted model)."""
+        self._hist = _History(self.past, self.future)
+
+    def _noise_psd(self) -> np.ndarray:
+        w, v = np.linalg.eigh(0.5 * (self.noise + self.noise.T))
+        return (v * np.maximum(w, self.noise_floor)) @ v.T
+
+    def step(self, position: Any, action: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Observe p(k) and the action label; return ``x̂(k+1|k)`` as (M, 3) and
+        ``X_x̃x̃(k+1|k)`` (3M, 3M), ordered p(k+1)x, p(k+1)y, p(k+1)z, p(k+2)x, …
+
+        Raises
+        ------
+        hrc.HrcError
+            On a position that is not 3 finite values or a non-finite action.
+        """
+        p, a = _check_step(position, action)
+        past = self._hist.push(p)
+        phi = self.features(past, a)
+        ready = self._hist.target()
+        pxp_next = None
+        if ready is not None:
+            phi_old, target = ready
+            if self.adapt:
+                err = self.rls.update(phi_old, target)
+                pxp, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
+            else:
+                err = target - self.rls.predict(phi_old)
+                pxp = self._zeros
+            m = self.noise_memory
+            self.noise = m * self.noise + (1.0 - m) * (np.outer(err, err) - pxp)
+            self._noise = self._noise_psd()
+        self._hist.pending.append((phi, p))
+        mean = p + self.rls.predict(phi).reshape(self.future, 3)
+        if not self.adapt:
+            return mean, self._noise.copy()
+        if pxp_next is None:
+            return mean, self.msee.prediction_msee(phi, self._noise)
+        return mean, pxp_next + self._noise
+
+
+class IdentifierPredictor:
+    """The identifier-based baseline of ref. [78] (§4.4.2): every weight of a copy of the
+    network is adapted online by gradient descent on the squared error of the delayed
+    prediction (one step of size ``lr`` per measurement, same pairing as RLS-PAA)."""
+
+    def __init__(self, net: SemiAdaptableNet, *, lr: float = 0.01, adapt: bool = True) -> None:
+        import copy
+
+        if not (lr > 0 and np.isfinite(lr)):
+            raise InvalidArgumentError(f"lr must be positive, got {lr}")
+        self.net = copy.deepcopy(net)
+        self.past, self.future, self.adapt = net.past, net.future, adapt
+        self.opt = torch.optim.SGD(self.net.parameters(), lr=lr)
+        self.scale = float(net.out_scale)
+        self._hist = _History(self.past, self.future)
+
+    def new_trial(self) -> None:
+        """Forget the position history and pending predictions (keep the adapted weights)."""
+        self._hist = _History(self.past, self.future)
+
+    def step(self, position: Any, action: Any) -> np.ndarray:
+        """Observe p(k); return the predicted future positions (M, 3)."""
+        p, a = _check_step(position, action)
+        past = self._hist.push(p)
+        s = torch.from_numpy(self.net.inputs(past, a))
+        ready = self._hist.target()
+        if ready is not None and self.adapt:
+            s_old, target = ready
+            self.opt.zero_grad()
+            loss = torch.sum((self.net(s_old) - torch.from_numpy(target / self.scale)) ** 2)
+            loss.backward()
+            self.opt.step()
+        self._hist.pending.append((s, p))
+        with torch.no_grad():
+            d = self.net(s).numpy() * self.scale
+        return p + d.reshape(self.future, 3)

@@ -1,0 +1,106 @@
+"""Simulated hand motions of §4.4.1: the time-invariant (TI) and time-varying (TV) systems,
+and the smoothing filter of the Kinect data.
+
+Readings of the dissertation (it leaves the noise terms loose):
+
+* **TV.** ``p(t) = a (t + w)² + b (t + w)`` per axis, ``t ∈ [0, 5] s`` sampled every 0.05 s,
+  ``w ~ U[−1, 1]`` s. Drawn per sample, a ±1 s jitter of the time would move the hand by up to
+  2 m between samples, which no predictor could follow to the 2.2 cm² the paper reports; so
+  ``w`` is read as drawn once per trial: a random time shift that makes every trial a different
+  stretch of the same curve (and the dynamics time-varying). A quadratic in time is then
+  exactly extrapolated from three samples, so to keep the "measurement noise" the paper adds,
+  each sample's time also gets a small jitter ``U[−jitter, jitter]`` (default 5 ms, about
+  0.5–1 cm at the curve's speed): this jitter is our addition. Positions are in metres.
+* **TI.** ``p(t + Δt) = a p(t)² + b p(t) + w`` per axis in decimetres, ``Δt = 0.05`` s, from a
+  random initial position; ``w`` is process noise drawn per sample and axis from
+  ``U[−noise, noise]`` dm (default 0.1 dm = 1 cm: the paper gives no range) and the initial
+  position from ``U[−init, init]`` dm per axis (default 0.5 dm). A trial has ``steps``
+  samples (default 50, 2.5 s: with ``b = 1.05`` an axis grows by ``1.05^k``). The x map has an
+  unstable fixed point at ``(1 − b)/a`` ≈ 1.1–1.3 dm beyond which it diverges; a trial that
+  leaves ``|p| < 50`` dm is drawn again. Returned positions are in metres.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from hrc import InvalidArgumentError, ShapeError
+
+#: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
+TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95))
+#: The two TI motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (dm).
+TI_PARAMS = ((0.06, 0.92, 0.0, 0.9, 0.0, 1.05), (0.061, 0.93, 0.0, 1.05, 0.0, 0.96))
+DT = 0.05
+
+
+def _coeffs(params: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    p = np.asarray(params, dtype=float)
+    if p.shape != (6,) or not np.all(np.isfinite(p)):
+        raise ShapeError(f"params: expected 6 finite values [a_x, b_x, a_y, b_y, a_z, b_z], got {p.shape}")
+    return p[0::2], p[1::2]
+
+
+def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: float = 5.0,
+             dt: float = DT, shift: float = 1.0, jitter: float = 0.005) -> np.ndarray:
+    """One TV trial (T, 3) in metres, ``T = duration/dt + 1``; ``w ~ U[−shift, shift]`` s per
+    trial plus ``U[−jitter, jitter]`` s per sample."""
+    if not (dt > 0 and duration > 0):
+        raise InvalidArgumentError(f"duration and dt must be positive, got {duration}, {dt}")
+    if not (shift >= 0 and jitter >= 0):
+        raise InvalidArgumentError(f"shift and jitter must be non-negative, got {shift}, {jitter}")
+    a, b = _coeffs(params)
+    n = int(round(duration / dt)) + 1
+    t = np.arange(n) * dt + rng.uniform(-shift, shift) + rng.uniform(-jitter, jitter, n)
+    return a * t[:, None] ** 2 + b * t[:, None]
+
+
+def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 50,
+             noise: float = 0.1, init: float = 0.5) -> np.ndarray:
+    """One TI trial (steps, 3) in metres; the recursion runs in decimetres."""
+    if steps < 1:
+        raise InvalidArgumentError(f"steps must be at least 1, got {steps}")
+    if not (0 <= noise <= 0.2 and 0 <= init <= 1.0):
+        raise InvalidArgumentError(
+            f"noise must lie in [0, 0.2] dm and init in [0, 1] dm (beyond, trials diverge), got {noise}, {init}"
+        )
+    a, b = _coeffs(params)
+    p = np.empty((steps, 3))
+    for _ in range(1000):
+        p[0] = rng.uniform(-init, init, 3)
+        for k in range(1, steps):
+            p[k] = a * p[k - 1] ** 2 + b * p[k - 1] + rng.uniform(-noise, noise, 3)
+            if np.any(np.abs(p[k]) > 50.0):
+                break
+        else:
+            return p / 10.0
+    raise InvalidArgumentError(f"TI parameters {params} diverge from every initial position drawn")
+
+
+def dataset(kind: str, rng: np.random.Generator, trials_per_motion: int = 50, **kw) -> list[tuple[int, np.ndarray]]:
+    """``trials_per_motion`` trials of each of the two motions of ``kind`` ("TI" or "TV"),
+    as (action label, (T, 3) trajectory) pairs, motions interleaved trial by trial."""
+    if kind == "TI":
+        gen, params = ti_trial, TI_PARAMS
+    elif kind == "TV":
+        gen, params = tv_trial, TV_PARAMS
+    else:
+        from hrc import UnknownNameError
+
+        raise UnknownNameError(f"unknown dataset '{kind}'; expected one of: TI, TV")
+    out = []
+    for _ in range(trials_per_motion):
+        for label, p in enumerate(params):
+            out.append((label, gen(p, rng, **kw)))
+    return out
+
+
+def smooth(positions: np.ndarray) -> np.ndarray:
+    """The low-pass filter of §4.4.1: ``p_s(k) = 0.6 p̂(k−1) + 0.4 p̂(k)`` (``p_s(0) = p̂(0)``)."""
+    p = np.asarray(positions, dtype=float)
+    if p.ndim != 2 or p.shape[0] == 0:
+        raise ShapeError(f"positions: expected a non-empty (T, d) array, got shape {p.shape}")
+    out = p.copy()
+    out[1:] = 0.6 * p[:-1] + 0.4 * p[1:]
+    return out
