@@ -1,0 +1,285 @@
+"""``hrc reproduce short-term``: Table 4.2, Fig. 4.3 and Fig. 4.4 of chapter 4, plus the
+calibration of the MSEE the paper never reports.
+
+For each dataset (TI, TV: simulated as in §4.4.1; CMU: the real trials under
+``$HRC_REAL_DATA/human_motion/cmu``) two networks of the same architecture are trained
+offline (§4.4.3), one per method, as in the paper; the test trials then run through as one
+stream per method (the adapted model is kept from trial to trial, the position history is
+not):
+
+* RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor` (λ1 = 0.998, F₀ = 1000 I);
+* identifier-based [78]: every weight adapted by gradient descent; its step size is chosen
+  from {1e-4, 1e-3, 1e-2} on a validation stream cut from the training trials;
+* both offline networks without adaptation.
+
+MSEE (cm²) is the mean squared error per axis over every test step with a full future
+(all M horizons, all three axes). Coverage is the fraction of true future positions (each of
+the M, in 3-D) inside the 95 % ellipsoid of the matching 3 × 3 block of X_x̃x̃.
+
+CMU data: trials 01_01 (forward jumps, label 0) and 02_01 (walk, label 1), 120 Hz resampled to
+20 Hz (M = 3 is then 0.15 s as in §4.4.1); training uses the first 70 % of each recording
+(both wrists, all six 20 Hz phases of the 120 Hz frames), testing the right wrist on the last
+30 %. The paper used every walking, running and jumping trial of the database; two trials are
+what this project has.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
+
+PAPER_MSEE = {  # Table 4.2 (cm²)
+    "CMU": {"identifier": 21.9248, "rls_paa": 5.5728, "identifier_no_adapt": 27.5121, "rls_paa_no_adapt": 30.2721},
+    "Kinect": {"identifier": 27.3493, "rls_paa": 12.0419, "identifier_no_adapt": 29.6521, "rls_paa_no_adapt": 16.3973},
+    "TV": {"identifier": 2.9093, "rls_paa": 2.2261, "identifier_no_adapt": 3.1889, "rls_paa_no_adapt": 2.5108},
+    "TI": {"identifier": 4.2925, "rls_paa": 1.3180, "identifier_no_adapt": 5.3221, "rls_paa_no_adapt": 4.2642},
+}
+METHODS = ("rls_paa", "identifier", "rls_paa_no_adapt", "identifier_no_adapt")
+CHI2_3_95 = 7.814727903251178  # 95 % quantile of chi-square with 3 degrees of freedom
+PAST = FUTURE = 3
+
+
+def _cmu_trials(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int, np.ndarray]]]:
+    from hrc.sim import cmu
+
+    train, labels, test = [], [], []
+    for label, (asf, amc) in enumerate((("01.asf", "01_01.amc"), ("02.asf", "02_01.amc"))):
+        skel = cmu.read_asf(base / asf)
+        frames = cmu.read_amc(base / amc)
+        cut = int(0.7 * len(frames))
+        for side in ("r", "l"):
+            full = cmu.joint_trajectory(skel, frames, f"{side}radius")
+            for phase in range(6):
+                train.append(full[phase:cut:6])
+                labels.append(label)
+            if side == "r":
+                test.append((label, full[cut::6]))
+    return train, labels, test
+
+
+def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
+    sq, inside, norms, thetas = [], [], [], []
+    for label, traj in trials:
+        model.new_trial()
+        for k in range(len(traj)):
+            out = model.step(traj[k], label)
+            mean, cov = out if with_cov else (out, None)
+            if k >= PAST - 1 and k + FUTURE < len(traj):
+                err = mean - traj[k + 1 : k + 1 + FUTURE]
+                sq.append(err.ravel() ** 2)
+                norms.append(np.linalg.norm(err, axis=1))
+                if cov is not None:
+                    for j in range(FUTURE):
+                        blk = cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3]
+                        inside.append(float(err[j] @ np.linalg.solve(blk, err[j]) <= CHI2_3_95))
+            if hasattr(model, "rls"):
+                thetas.append(model.rls.theta.ravel())
+    sq_arr = np.array(sq)
+    half = len(sq_arr) // 2
+    return {
+        "msee_cm2": float(sq_arr.mean() * 1e4),
+        "msee_cm2_second_half": float(sq_arr[half:].mean() * 1e4),
+        "coverage": float(np.mean(inside)) if inside else None,
+        "norms": np.array(norms),
+        "steps": len(sq_arr),
+    }
+
+
+def _choose_id_lr(net: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...]) -> float:
+    from hrc.prediction.short_term import IdentifierPredictor
+
+    scores = {lr: _run_stream(IdentifierPredictor(net, lr=lr), val, False)["msee_cm2"] for lr in grid}
+    return min(scores, key=lambda lr: scores[lr] if np.isfinite(scores[lr]) else np.inf)
+
+
+def run(ctx: Context) -> Outcome:
+    import torch
+
+    from hrc.prediction.short_term import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
+    from hrc.sim.reaching_short_term import dataset
+
+    torch.set_num_threads(1)
+    cfg: dict[str, Any] = {
+        "past": PAST,
+        "future": FUTURE,
+        "hidden": 40,
+        "epochs": 12 if ctx.quick else 100,
+        "lr": 1e-3,
+        "trials_per_motion": 10 if ctx.quick else 50,
+        "train_fraction": 0.8,
+        "forgetting": 0.998,
+        "lambda2": 1.0,
+        "init_gain": 1000.0,
+        "msee_window": 10,
+        "identifier_lr_grid": [1e-4, 1e-3, 1e-2],
+        "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
+        "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0},
+        "cmu": {"rate_hz": 20, "train_fraction": 0.7, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
+    }
+    data: dict[str, Optional[tuple[list, list, list]]] = {}
+    for i, kind in enumerate(("TI", "TV")):
+        trials = dataset(kind, ctx.rng(i), cfg["trials_per_motion"])
+        n = int(cfg["train_fraction"] * len(trials))
+        data[kind] = ([t for _, t in trials[:n]], [a for a, _ in trials[:n]], trials[n:])
+    real = os.environ.get("HRC_REAL_DATA")
+    cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
+    data["CMU"] = _cmu_trials(cmu_dir) if cmu_dir is not None and cmu_dir.is_dir() else None
+
+    msee: dict[str, dict[str, Optional[float]]] = {}
+    msee_half: dict[str, dict[str, Optional[float]]] = {}
+    coverage: dict[str, Optional[float]] = {}
+    traces: dict[str, dict[str, np.ndarray]] = {}
+    id_lr: dict[str, float] = {}
+    for d, kind in enumerate(("TI", "TV", "CMU")):
+        ctx.progress(d / 3.5)
+        if data[kind] is None:
+            msee[kind] = {m: None for m in METHODS}
+            msee_half[kind] = {m: None for m in METHODS}
+            coverage[kind] = None
+            continue
+        train, labels, test = data[kind]
+        fit = dict(past=PAST, future=FUTURE, epochs=cfg["epochs"], lr=cfg["lr"])
+        net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d, **fit)
+        net_id = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d + 1, **fit)
+        # validation stream for the identifier's step size: the last 10 % of training trials
+        n_val = max(1, len(train) // 10)
+        val = list(zip(labels[-n_val:], train[-n_val:]))
+        id_lr[kind] = _choose_id_lr(net_id, val, tuple(cfg["identifier_lr_grid"]))
+        runs = {
+            "rls_paa": _run_stream(
+                ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=cfg["init_gain"],
+                                   window=cfg["msee_window"]), test, True),
+            "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
+            "identifier": _run_stream(IdentifierPredictor(net_id, lr=id_lr[kind]), test, False),
+            "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
+        }
+        msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
+        msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in METHODS}
+        coverage[kind] = runs["rls_paa"]["coverage"]
+        traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
+        if kind == "TI":
+            fig43 = _settling(ctx, net_rls, test, cfg)
+    ctx.progress(0.9)
+
+    figures = [fig43, _error_traces(ctx, traces)] if traces else []
+    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, data, figures)
+
+
+def _settling(ctx: Context, net: Any, test: list, cfg: dict) -> str:
+    """Fig. 4.3: RLS-PAA started with every parameter at 10; three random parameters."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from hrc.prediction.short_term import ShortTermPredictor
+
+    pred = ShortTermPredictor(net, forgetting=cfg["forgetting"], init_gain=cfg["init_gain"], theta0=10.0)
+    hist = []
+    for label, traj in test:
+        pred.new_trial()
+        for p in traj:
+            pred.step(p, label)
+            hist.append(pred.rls.theta.ravel())
+    hist_arr = np.array(hist)
+    picks = ctx.rng(99).choice(hist_arr.shape[1], size=3, replace=False)
+    fig, ax = plt.subplots(figsize=(6, 3))
+    for i in picks:
+        ax.plot(hist_arr[:, i], label=f"θ[{i}]")
+    ax.set_xlabel("step")
+    ax.set_ylabel("parameter value")
+    ax.set_title("RLS-PAA parameters from θ₀ = 10 (TI)")
+    ax.legend()
+    return ctx.save_figure(fig, "fig4_3_parameters")
+
+
+def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str:
+    """Fig. 4.4: prediction error (cm) per step, one row per dataset, one column per horizon."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    kinds = list(traces)
+    fig, axes = plt.subplots(len(kinds), FUTURE, figsize=(11, 2.3 * len(kinds)), squeeze=False)
+    for r, kind in enumerate(kinds):
+        for j in range(FUTURE):
+            ax = axes[r][j]
+            ax.plot(traces[kind]["identifier"][:, j] * 100, color="tab:red", lw=0.7, label="identifier-based")
+            ax.plot(traces[kind]["rls_paa"][:, j] * 100, color="tab:blue", lw=0.7, label="RLS-PAA")
+            ax.set_title(f"{kind}: step k+{j + 1}", fontsize=9)
+            if j == 0:
+                ax.set_ylabel("error (cm)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    return ctx.save_figure(fig, "fig4_4_errors")
+
+
+def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, data, figures) -> Outcome:
+    rows = []
+    for kind in ("TI", "TV", "CMU"):
+        for m in METHODS:
+            rows.append([kind, m, PAPER_MSEE[kind][m], msee[kind][m], msee_half[kind][m]])
+    table = markdown_table(["dataset", "method", "paper MSEE (cm²)", "measured MSEE (cm²)",
+                            "measured, 2nd half of stream"], rows, digits=3)
+    goals = []
+    for kind in ("TI", "TV", "CMU"):
+        v = msee[kind]
+        if v["rls_paa"] is None:
+            goals.append(f"- **Not run**: {kind} (set HRC_REAL_DATA to the folder holding human_motion/cmu)")
+            continue
+        best_off = min(v["rls_paa_no_adapt"], v["identifier_no_adapt"])
+        goals.append(verdict(v["rls_paa"] < v["identifier"] < best_off,
+                             f"{kind}: RLS-PAA < identifier-based < no adaptation "
+                             f"({v['rls_paa']:.3f} / {v['identifier']:.3f} / "
+                             f"{v['rls_paa_no_adapt']:.3f}, {v['identifier_no_adapt']:.3f} cm²)"))
+        if kind in ("TI", "TV"):
+            goals.append(verdict(v["rls_paa"] <= PAPER_MSEE[kind]["rls_paa"],
+                                 f"{kind}: RLS-PAA at or below the paper's {PAPER_MSEE[kind]['rls_paa']} cm² "
+                                 f"(measured {v['rls_paa']:.3f})"))
+        c = coverage[kind]
+        goals.append(verdict(c is not None and 0.90 <= c <= 0.99,
+                             f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f})"))
+    cov_rows = [[k, coverage[k]] for k in ("TI", "TV", "CMU")]
+    steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][2])) for k in data}
+    report = f"""
+## Table 4.2 — MSEE of the predictions
+
+{table}
+
+The paper's Kinect row (27.35 / 12.04 / 29.65 / 16.40 cm²) has no counterpart here: its data
+were never published. "2nd half" is the same MSEE over the second half of each test stream,
+after the adaptation transient.
+
+## Goals
+
+{chr(10).join(goals)}
+
+## Calibration (not in the paper)
+
+Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA):
+
+{markdown_table(["dataset", "coverage95"], cov_rows)}
+
+## Notes
+
+- Identifier-based step size chosen on a validation stream: {id_lr}.
+- Test samples per dataset: {steps}.
+- Figures: {", ".join(figures) or "none"} (Fig. 4.3: parameters settling from θ₀ = 10 on TI;
+  Fig. 4.4: error traces, RLS-PAA in blue, identifier-based in red).
+- TI/TV generators, CMU handling and every reading of the equations are documented in
+  `hrc.sim.reaching_short_term`, `hrc.experiments.short_term` and `hrc.prediction.short_term`.
+"""
+    measured = {
+        "msee_cm2": msee,
+        "coverage95": coverage,
+        "msee_cm2_second_half": msee_half,
+        "identifier_lr": id_lr,
+    }
+    paper = {"msee_cm2": PAPER_MSEE, "adapt_seconds_per_sample": {"identifier": 0.375, "rls_paa": 0.031}}
+    return Outcome(paper=paper, measured=measured, config=cfg, report=report)
