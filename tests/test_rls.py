@@ -1,0 +1,200 @@
+"""RLS-PAA (eqs. 4.3–4.7) and MSEE propagation (4.8)–(4.11) against plain dense numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hrc
+
+
+def dense_rls(phis, targets, n_f, n_out, lam1, lam2, delta, theta0, max_trace):
+    """(4.6)–(4.7) written plainly with the full Φ = I ⊗ φᵀ and F ((n_out·n_f)²)."""
+    n = n_f * n_out
+    F = delta * np.eye(n)
+    theta = theta0.ravel().copy()
+    for phi, x in zip(phis, targets):
+        Phi = np.kron(np.eye(n_out), phi[None, :])  # (n_out, n)
+        e = x - Phi @ theta
+        S = lam1 * np.eye(n_out) + lam2 * Phi @ F @ Phi.T
+        theta = theta + F @ Phi.T @ np.linalg.solve(S, e)
+        F = (F - lam2 * F @ Phi.T @ np.linalg.solve(S, Phi @ F)) / lam1
+        tr = np.trace(F) / n_out  # tr P
+        if tr > max_trace:
+            F *= max_trace / tr
+    return theta.reshape(n_out, n_f), F
+
+
+@pytest.mark.parametrize("lam1,lam2", [(1.0, 1.0), (0.95, 1.0), (0.998, 1.0), (0.9, 1.7)])
+def test_structured_equals_dense(lam1, lam2):
+    rng = np.random.default_rng(1)
+    n_f, n_out, steps = 6, 4, 300
+    theta0 = rng.normal(size=(n_out, n_f))
+    truth = rng.normal(size=(n_out, n_f))
+    phis = rng.normal(size=(steps, n_f))
+    phis[:, -1] = 1.0
+    targets = phis @ truth.T + 0.1 * rng.normal(size=(steps, n_out))
+    rls = hrc.RlsPaa(n_f, n_out, forgetting=lam1, lambda2=lam2, init_gain=100.0, theta0=theta0)
+    for phi, x in zip(phis, targets):
+        err = rls.update(phi, x)
+        assert err.shape == (n_out,)
+    theta_d, F_d = dense_rls(phis, targets, n_f, n_out, lam1, lam2, 100.0, theta0, rls.max_trace)
+    np.testing.assert_allclose(rls.theta, theta_d, rtol=0, atol=1e-9)
+    # F stays I ⊗ P
+    np.testing.assert_allclose(np.kron(np.eye(n_out), rls.gain), F_d, rtol=0, atol=1e-9)
+
+
+def test_trace_guard_matches_dense_under_poor_excitation():
+    # one direction excited only: the guard acts, and the dense formula with the same guard agrees
+    rng = np.random.default_rng(2)
+    n_f, n_out = 5, 3
+    phis = np.tile(rng.normal(size=n_f), (200, 1))
+    targets = rng.normal(size=(200, n_out))
+    rls = hrc.RlsPaa(n_f, n_out, forgetting=0.9, init_gain=10.0)
+    for phi, x in zip(phis, targets):
+        rls.update(phi, x)
+    assert np.trace(rls.gain) == pytest.approx(rls.max_trace, rel=1e-12)
+    theta_d, F_d = dense_rls(phis, targets, n_f, n_out, 0.9, 1.0, 10.0, np.zeros((n_out, n_f)), rls.max_trace)
+    np.testing.assert_allclose(rls.theta, theta_d, atol=1e-9)
+    np.testing.assert_allclose(np.kron(np.eye(n_out), rls.gain), F_d, atol=1e-9)
+
+
+def test_predict_is_phi_theta():
+    rng = np.random.default_rng(3)
+    theta = rng.normal(size=(9, 41))
+    rls = hrc.RlsPaa(41, 9, theta0=theta)
+    phi = rng.normal(size=41)
+    np.testing.assert_allclose(rls.predict(phi), theta @ phi, atol=1e-12)
+    np.testing.assert_array_equal(rls.theta, theta)
+    np.testing.assert_array_equal(rls.gain, 1000.0 * np.eye(41))
+
+
+def test_lambda_choices_of_4_3_2():
+    rng = np.random.default_rng(4)
+    phi = rng.normal(size=3)
+    # (1) least squares: after n_f exciting samples the fit is exact (up to the prior)
+    truth = rng.normal(size=(2, 3))
+    ls = hrc.RlsPaa(3, 2, forgetting=1.0, lambda2=1.0, init_gain=1e8)
+    for _ in range(10):
+        p = rng.normal(size=3)
+        ls.update(p, truth @ p)
+    np.testing.assert_allclose(ls.theta, truth, atol=1e-6)
+    # (3) constant gain: F never changes, θ moves by gain·Φᵀe (LMS)
+    cg = hrc.RlsPaa.constant_gain(3, 2, gain=0.05)
+    e = cg.update(phi, [1.0, -1.0])
+    np.testing.assert_array_equal(cg.gain, 0.05 * np.eye(3))
+    np.testing.assert_allclose(cg.theta, 0.05 * np.outer(e, phi), atol=1e-15)
+
+
+def test_million_constant_steps_stay_bounded():
+    rls = hrc.RlsPaa(41, 9, forgetting=0.998)
+    phi = np.zeros(41)
+    phi[:5] = 0.3
+    phi[-1] = 1.0
+    target = np.linspace(-1, 1, 9)
+    for _ in range(1_000_000):
+        rls.update(phi, target)
+    assert np.all(np.isfinite(rls.gain)) and np.all(np.isfinite(rls.theta))
+    assert np.trace(rls.gain) <= rls.max_trace * (1 + 1e-12)
+    assert np.min(np.linalg.eigvalsh(rls.gain)) > -1e-9
+    np.testing.assert_allclose(rls.predict(phi), target, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"forgetting": 0.0},
+        {"forgetting": 1.5},
+        {"forgetting": float("nan")},
+        {"lambda2": 0.0},
+        {"lambda2": 2.5},
+        {"init_gain": 0.0},
+        {"init_gain": -1.0},
+        {"init_gain": float("inf")},
+        {"theta0": np.zeros((2, 2))},
+        {"theta0": np.full((3, 4), np.nan)},
+    ],
+)
+def test_bad_construction(kwargs):
+    with pytest.raises(hrc.HrcError):
+        hrc.RlsPaa(4, 3, **kwargs)
+
+
+def test_bad_updates_raise_and_leave_state():
+    rls = hrc.RlsPaa(4, 3)
+    before = rls.theta.copy()
+    for phi, x in [
+        (np.ones(3), np.ones(3)),
+        (np.ones(4), np.ones(2)),
+        ([1.0, np.nan, 0, 0], np.ones(3)),
+        (np.ones(4), [np.inf, 0, 0]),
+        (np.full(4, 1e200), np.ones(3)),
+        ("abc", np.ones(3)),
+    ]:
+        with pytest.raises(hrc.HrcError):
+            rls.update(phi, x)
+    with pytest.raises(hrc.HrcError):
+        rls.predict(np.ones(5))
+    assert rls.updates == 0
+    np.testing.assert_array_equal(rls.theta, before)
+    with pytest.raises(hrc.HrcError):
+        hrc.MseePropagator(4, 3, window=0)
+    m = hrc.MseePropagator(4, 3)
+    with pytest.raises(hrc.HrcError):
+        m.propagate(hrc.RlsPaa(5, 3), np.ones(5), np.eye(3))
+    with pytest.raises(hrc.HrcError):
+        m.propagate(rls, np.ones(4), np.eye(2))
+
+
+def dense_msee(phis, rls_kw, n_f, n_out, window, noise):
+    """(4.10)–(4.11) with dense Φ and K = F_{k+1}Φᵀ, δθ the mean of the last n_w changes."""
+    n = n_f * n_out
+    rls = hrc.RlsPaa(n_f, n_out, **rls_kw)
+    X = np.zeros((n, n))
+    E = np.zeros(n)
+    hist = []
+    rng = np.random.default_rng(7)
+    preds = []
+    for phi in phis:
+        F = np.kron(np.eye(n_out), rls.gain)
+        Phi = np.kron(np.eye(n_out), phi[None, :])
+        S = rls_kw.get("forgetting", 0.998) * np.eye(n_out) + Phi @ F @ Phi.T
+        K = F @ Phi.T @ np.linalg.inv(S)
+        old = rls.theta.ravel().copy()
+        rls.update(phi, rng.normal(size=n_out))
+        hist.append(rls.theta.ravel() - old)
+        d = np.mean(hist[-window:], axis=0)
+        Xx = Phi @ X @ Phi.T + noise
+        E_new = (np.eye(n) - K @ Phi) @ E + d
+        X = (X - K @ Phi @ X - X @ Phi.T @ K.T + K @ Xx @ K.T
+             + np.outer(E_new, d) + np.outer(d, E_new) - np.outer(d, d))
+        E = E_new
+        preds.append(Phi @ X @ Phi.T + noise)
+    return X, E, preds
+
+
+def test_msee_equals_dense_formula():
+    rng = np.random.default_rng(5)
+    n_f, n_out, window = 7, 3, 4
+    phis = np.maximum(rng.normal(size=(120, n_f)), 0.0)
+    phis[:, -1] = 1.0
+    noise = np.diag([1e-2, 2e-2, 3e-2])
+    kw = {"forgetting": 0.98, "init_gain": 50.0}
+    X_d, E_d, preds_d = dense_msee(phis, kw, n_f, n_out, window, noise)
+    rls = hrc.RlsPaa(n_f, n_out, **kw)
+    m = hrc.MseePropagator(n_f, n_out, window=window)
+    r2 = np.random.default_rng(7)
+    for k, phi in enumerate(phis):
+        rls.update(phi, r2.normal(size=n_out))
+        if k % 2:
+            m.propagate(rls, phi, noise)
+            got = m.prediction_msee(phi, noise)
+        else:
+            _, nxt = m.propagate_predict(rls, phi, noise, phi)
+            got = nxt + noise
+        np.testing.assert_allclose(got, preds_d[k], rtol=1e-9, atol=1e-12)
+    scale = np.abs(X_d).max()
+    np.testing.assert_allclose(m.param_msee, X_d, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(m.param_bias, E_d, rtol=0, atol=1e-9 * max(1.0, np.abs(E_d).max()))
+    # X_θ̃θ̃ − E Eᵀ stays positive semidefinite (a second moment about a mean)
+    assert np.linalg.eigvalsh(m.param_msee - np.outer(m.param_bias, m.param_bias)).min() > -1e-9 * scale
