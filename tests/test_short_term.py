@@ -1,0 +1,174 @@
+"""Short-term predictor (Algorithm 2), its baselines and the TI/TV generators (§4.4.1)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hrc
+
+torch = pytest.importorskip("torch")
+torch.set_num_threads(1)
+
+from hrc.prediction import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor  # noqa: E402
+from hrc.prediction.short_term import windows  # noqa: E402
+from hrc.sim import reaching_short_term as sim  # noqa: E402
+
+
+def _lines(rng, n, speed, steps=30, dt=0.05):
+    out = []
+    for _ in range(n):
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        start = rng.uniform(-0.5, 0.5, 3)
+        out.append(start + np.arange(steps)[:, None] * dt * speed * d)
+    return out
+
+
+@pytest.fixture(scope="module")
+def line_net():
+    rng = np.random.default_rng(0)
+    return SemiAdaptableNet.fit(_lines(rng, 40, 0.5), epochs=40, seed=0)
+
+
+def test_fit_learns_constant_velocity(line_net):
+    rng = np.random.default_rng(1)
+    traj = _lines(rng, 1, 0.5)[0]
+    past = traj[[10, 9, 8]]
+    pred = line_net.predict(past, 0)
+    assert pred.shape == (3, 3)
+    assert np.abs(pred - traj[11:14]).max() < 0.01
+
+
+def test_step_shapes_and_covariance(line_net):
+    pred = ShortTermPredictor(line_net)
+    traj = _lines(np.random.default_rng(2), 1, 0.5)[0]
+    for p in traj:
+        mean, cov = pred.step(p, 0)
+    assert mean.shape == (3, 3) and cov.shape == (9, 9)
+    np.testing.assert_allclose(cov, cov.T, atol=1e-12)
+    assert np.linalg.eigvalsh(0.5 * (cov + cov.T)).min() > 0
+
+
+def test_delayed_pairing_matches_a_hand_fed_rls(line_net):
+    """Each error is paired with the regressor that made the prediction M steps earlier."""
+    m = 3
+    pred = ShortTermPredictor(line_net, forgetting=0.99)
+    _, theta0 = line_net.numpy_layers()
+    ref = hrc.RlsPaa(41, 9, forgetting=0.99, theta0=theta0)
+    traj = _lines(np.random.default_rng(3), 1, 1.2, steps=25)[0]
+    phis = []
+    for k, p in enumerate(traj):
+        past = np.array([traj[max(k - i, 0)] for i in range(3)])
+        phis.append(pred.features(past, 0.0))
+        if k >= m:
+            ref.update(phis[k - m], (traj[k - m + 1 : k + 1] - traj[k - m]).ravel())
+        pred.step(p, 0)
+    assert pred.rls.updates == len(traj) - m
+    np.testing.assert_allclose(pred.rls.theta, ref.theta, atol=1e-12)
+
+
+def test_no_adapt_is_the_offline_network(line_net):
+    pred = ShortTermPredictor(line_net, adapt=False)
+    traj = _lines(np.random.default_rng(4), 1, 0.8)[0]
+    theta = pred.rls.theta.copy()
+    for k, p in enumerate(traj):
+        mean, cov = pred.step(p, 0)
+        if k >= 2:
+            np.testing.assert_allclose(mean, line_net.predict(traj[[k, k - 1, k - 2]], 0), atol=1e-9)
+    np.testing.assert_array_equal(pred.rls.theta, theta)
+    assert cov.shape == (9, 9)
+
+
+def _stream_msee(model, trajs, cov=True):
+    errs = []
+    for traj in trajs:
+        model.new_trial()
+        for k, p in enumerate(traj):
+            out = model.step(p, 0)
+            mean = out[0] if cov else out
+            if k >= 2 and k + 3 < len(traj):
+                errs.append((mean - traj[k + 1 : k + 4]) ** 2)
+    return float(np.mean(errs))
+
+
+def test_adaptation_beats_the_offline_network_under_a_shift(line_net):
+    # trained at 0.5 m/s, tested at 1.5 m/s: the offline network lags, adaptation corrects it.
+    # F0 = 0.01 I: with F0 = 1000 I (Algorithm 2) and these O(1) features, least squares on
+    # the nearly collinear features overfits and is worse than no adaptation (see the
+    # experiment, which reports both).
+    test = _lines(np.random.default_rng(5), 15, 1.5, steps=40)
+    off = _stream_msee(ShortTermPredictor(line_net, adapt=False), test)
+    rls = _stream_msee(ShortTermPredictor(line_net, init_gain=0.01), test)
+    ident = _stream_msee(IdentifierPredictor(line_net, lr=1e-3), test, cov=False)
+    ident_off = _stream_msee(IdentifierPredictor(line_net, adapt=False), test, cov=False)
+    assert ident_off == pytest.approx(off, rel=1e-9)
+    assert rls < 0.5 * off
+    assert ident < off
+    # and RLS-PAA gets there without a tuned step size that can diverge (lr 1e-2 does)
+    assert not _stream_msee(IdentifierPredictor(line_net, lr=1e-1), test[:3], cov=False) <= off
+
+
+def test_bad_inputs(line_net):
+    pred = ShortTermPredictor(line_net)
+    for pos in ([0.0, 1.0], [0.0, np.nan, 1.0], [[1, 2, 3]]):
+        with pytest.raises(hrc.HrcError):
+            pred.step(pos, 0)
+    with pytest.raises(hrc.HrcError):
+        pred.step([0, 0, 0], float("inf"))
+    with pytest.raises(hrc.HrcError):
+        ShortTermPredictor(line_net, past=4)
+    with pytest.raises(hrc.HrcError):
+        ShortTermPredictor(line_net, forgetting=1.2)
+    with pytest.raises(hrc.HrcError):
+        SemiAdaptableNet.fit([])
+    with pytest.raises(hrc.HrcError):
+        SemiAdaptableNet.fit([np.zeros((3, 3))])  # shorter than past + future
+    with pytest.raises(hrc.HrcError):
+        SemiAdaptableNet.fit([np.zeros((10, 2))])
+    with pytest.raises(hrc.HrcError):
+        SemiAdaptableNet.fit([np.zeros((10, 3))], actions=[0, 1])
+
+
+def test_windows_order():
+    traj = np.arange(30.0).reshape(10, 3)
+    past, fut = windows(traj, 3, 2)
+    assert past.shape == (6, 3, 3) and fut.shape == (6, 2, 3)
+    np.testing.assert_array_equal(past[0], traj[[2, 1, 0]])
+    np.testing.assert_array_equal(fut[-1], traj[[8, 9]])
+
+
+def test_tv_is_the_shifted_quadratic():
+    rng = np.random.default_rng(0)
+    p = sim.tv_trial(sim.TV_PARAMS[1], rng, shift=0.0, jitter=0.0)
+    t = np.arange(101) * 0.05
+    a, b = np.array(sim.TV_PARAMS[1][0::2]), np.array(sim.TV_PARAMS[1][1::2])
+    np.testing.assert_allclose(p, a * t[:, None] ** 2 + b * t[:, None], atol=1e-12)
+    # a per-trial shift w: the same curve at t + w
+    q = sim.tv_trial(sim.TV_PARAMS[1], np.random.default_rng(1), jitter=0.0)
+    w = np.random.default_rng(1).uniform(-1, 1)
+    np.testing.assert_allclose(q, a * (t[:, None] + w) ** 2 + b * (t[:, None] + w), atol=1e-12)
+
+
+def test_ti_follows_its_map():
+    p = sim.ti_trial(sim.TI_PARAMS[0], np.random.default_rng(0), noise=0.0) * 10.0  # dm
+    a, b = np.array(sim.TI_PARAMS[0][0::2]), np.array(sim.TI_PARAMS[0][1::2])
+    np.testing.assert_allclose(p[1:], a * p[:-1] ** 2 + b * p[:-1], atol=1e-12)
+    noisy = sim.ti_trial(sim.TI_PARAMS[0], np.random.default_rng(0), noise=0.1) * 10.0
+    resid = noisy[1:] - (a * noisy[:-1] ** 2 + b * noisy[:-1])
+    assert np.abs(resid).max() <= 0.1 + 1e-12
+    data = sim.dataset("TI", np.random.default_rng(0), 3)
+    assert [lbl for lbl, _ in data] == [0, 1] * 3
+    with pytest.raises(hrc.HrcError):
+        sim.dataset("XX", np.random.default_rng(0))
+    with pytest.raises(hrc.HrcError):
+        sim.ti_trial(sim.TI_PARAMS[0], np.random.default_rng(0), noise=5.0)
+
+
+def test_smoothing_filter():
+    p = np.random.default_rng(0).normal(size=(20, 3))
+    s = sim.smooth(p)
+    np.testing.assert_allclose(s[5], 0.6 * p[4] + 0.4 * p[5])
+    np.testing.assert_array_equal(s[0], p[0])
+    with pytest.raises(hrc.HrcError):
+        sim.smooth(np.zeros((0, 3)))
