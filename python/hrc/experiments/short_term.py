@@ -7,9 +7,15 @@ offline (§4.4.3), one per method, as in the paper; the test trials then run thr
 stream per method (the adapted model is kept from trial to trial, the position history is
 not):
 
-* RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor` (λ1 = 0.998, F₀ = 1000 I);
+* RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor` (λ1 = 0.998). F₀ = δ I
+  with δ chosen from {1000, 10, 0.1, 0.01, 0.001} on a validation stream (the last 10 % of the
+  training trials, held out of training), exactly as the identifier's step size is: the
+  scale of δ only means something relative to the scale of the features (P's dynamics depend
+  on φ alone), and with our O(1) features Algorithm 2's δ = 1000 is plain least squares on
+  nearly collinear features, which overfits. The δ = 1000 result is reported too
+  (``rls_paa_paper_gain``);
 * identifier-based [78]: every weight adapted by gradient descent; its step size is chosen
-  from {1e-4, 1e-3, 1e-2} on a validation stream cut from the training trials;
+  from {1e-4, 1e-3, 1e-2} on the same validation stream;
 * both offline networks without adaptation.
 
 MSEE (cm²) is the mean squared error per axis over every test step with a full future
@@ -62,6 +68,14 @@ def _cmu_trials(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int
     return train, labels, test
 
 
+def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
+    """eᵀ cov⁻¹ e, with the eigenvalues of a (numerically) singular cov floored."""
+    w, v = np.linalg.eigh(0.5 * (cov + cov.T))
+    w = np.maximum(w, 1e-12 * max(float(w.max()), 1e-300))
+    z = v.T @ e
+    return float(np.sum(z * z / w))
+
+
 def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
     sq, inside, norms, thetas = [], [], [], []
     for label, traj in trials:
@@ -76,7 +90,7 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
                 if cov is not None:
                     for j in range(FUTURE):
                         blk = cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3]
-                        inside.append(float(err[j] @ np.linalg.solve(blk, err[j]) <= CHI2_3_95))
+                        inside.append(float(_mahalanobis2(blk, err[j]) <= CHI2_3_95))
             if hasattr(model, "rls"):
                 thetas.append(model.rls.theta.ravel())
     sq_arr = np.array(sq)
@@ -90,11 +104,10 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
     }
 
 
-def _choose_id_lr(net: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...]) -> float:
-    from hrc.prediction.short_term import IdentifierPredictor
-
-    scores = {lr: _run_stream(IdentifierPredictor(net, lr=lr), val, False)["msee_cm2"] for lr in grid}
-    return min(scores, key=lambda lr: scores[lr] if np.isfinite(scores[lr]) else np.inf)
+def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...], cov: bool) -> float:
+    """The grid value whose model has the smallest MSEE on the validation stream."""
+    scores = {v: _run_stream(make(v), val, cov)["msee_cm2"] for v in grid}
+    return min(scores, key=lambda v: scores[v] if np.isfinite(scores[v]) else np.inf)
 
 
 def run(ctx: Context) -> Outcome:
@@ -114,9 +127,11 @@ def run(ctx: Context) -> Outcome:
         "train_fraction": 0.8,
         "forgetting": 0.998,
         "lambda2": 1.0,
-        "init_gain": 1000.0,
+        "paper_init_gain": 1000.0,
         "msee_window": 10,
         "identifier_lr_grid": [1e-4, 1e-3, 1e-2],
+        "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001],
+        "validation_fraction": 0.1,
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
         "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0},
         "cmu": {"rate_hz": 20, "train_fraction": 0.7, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
@@ -135,43 +150,57 @@ def run(ctx: Context) -> Outcome:
     coverage: dict[str, Optional[float]] = {}
     traces: dict[str, dict[str, np.ndarray]] = {}
     id_lr: dict[str, float] = {}
+    gains: dict[str, float] = {}
+    extra: dict[str, dict[str, Optional[float]]] = {}
     for d, kind in enumerate(("TI", "TV", "CMU")):
         ctx.progress(d / 3.5)
         if data[kind] is None:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
+            extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None}
             continue
         train, labels, test = data[kind]
+        # validation stream: the last 10 % of the training trials, held out of training
+        n_val = max(1, int(cfg["validation_fraction"] * len(train)))
+        val = list(zip(labels[-n_val:], train[-n_val:]))
+        train, labels = train[:-n_val], labels[:-n_val]
         fit = dict(past=PAST, future=FUTURE, epochs=cfg["epochs"], lr=cfg["lr"])
         net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d, **fit)
         net_id = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d + 1, **fit)
-        # validation stream for the identifier's step size: the last 10 % of training trials
-        n_val = max(1, len(train) // 10)
-        val = list(zip(labels[-n_val:], train[-n_val:]))
-        id_lr[kind] = _choose_id_lr(net_id, val, tuple(cfg["identifier_lr_grid"]))
+
+        def rls(gain: float, net: Any = net_rls) -> Any:
+            return ShortTermPredictor(net, forgetting=cfg["forgetting"], init_gain=gain,
+                                      window=cfg["msee_window"])
+
+        id_lr[kind] = _choose(lambda lr: IdentifierPredictor(net_id, lr=lr), val,
+                              tuple(cfg["identifier_lr_grid"]), False)
+        gains[kind] = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
         runs = {
-            "rls_paa": _run_stream(
-                ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=cfg["init_gain"],
-                                   window=cfg["msee_window"]), test, True),
+            "rls_paa": _run_stream(rls(gains[kind]), test, True),
+            "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
             "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
             "identifier": _run_stream(IdentifierPredictor(net_id, lr=id_lr[kind]), test, False),
             "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
         }
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
-        msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in METHODS}
+        msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
+        extra[kind] = {"rls_paa_paper_gain": runs["rls_paa_paper_gain"]["msee_cm2"],
+                       "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
+                       "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
-            fig43 = _settling(ctx, net_rls, test, cfg)
+            fig43 = _settling(ctx, net_rls, test, cfg, gains[kind])
     ctx.progress(0.9)
 
     figures = [fig43, _error_traces(ctx, traces)] if traces else []
-    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, data, figures)
+    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures)
 
 
-def _settling(ctx: Context, net: Any, test: list, cfg: dict) -> str:
-    """Fig. 4.3: RLS-PAA started with every parameter at 10; three random parameters."""
+def _settling(ctx: Context, net: Any, test: list, cfg: dict, gain: float) -> str:
+    """Fig. 4.3: RLS-PAA started with every parameter at 10 (F₀ = 1000 I, as in the paper:
+    from θ = 10 the offline weights are not a prior worth keeping); three random parameters."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -179,7 +208,7 @@ def _settling(ctx: Context, net: Any, test: list, cfg: dict) -> str:
 
     from hrc.prediction.short_term import ShortTermPredictor
 
-    pred = ShortTermPredictor(net, forgetting=cfg["forgetting"], init_gain=cfg["init_gain"], theta0=10.0)
+    pred = ShortTermPredictor(net, forgetting=cfg["forgetting"], init_gain=cfg["paper_init_gain"], theta0=10.0)
     hist = []
     for label, traj in test:
         pred.new_trial()
@@ -220,11 +249,13 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
     return ctx.save_figure(fig, "fig4_4_errors")
 
 
-def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, data, figures) -> Outcome:
+def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures) -> Outcome:
     rows = []
     for kind in ("TI", "TV", "CMU"):
         for m in METHODS:
-            rows.append([kind, m, PAPER_MSEE[kind][m], msee[kind][m], msee_half[kind][m]])
+            rows.append([kind, m, PAPER_MSEE[kind][m], msee[kind][m], msee_half[kind].get(m)])
+        rows.append([kind, "rls_paa, F₀ = 1000 I", PAPER_MSEE[kind]["rls_paa"],
+                     extra[kind]["rls_paa_paper_gain"], msee_half[kind].get("rls_paa_paper_gain")])
     table = markdown_table(["dataset", "method", "paper MSEE (cm²)", "measured MSEE (cm²)",
                             "measured, 2nd half of stream"], rows, digits=3)
     goals = []
@@ -245,7 +276,8 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, data, figures) -> Outco
         c = coverage[kind]
         goals.append(verdict(c is not None and 0.90 <= c <= 0.99,
                              f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f})"))
-    cov_rows = [[k, coverage[k]] for k in ("TI", "TV", "CMU")]
+    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"]]
+                for k in ("TI", "TV", "CMU")]
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][2])) for k in data}
     report = f"""
 ## Table 4.2 — MSEE of the predictions
@@ -264,11 +296,12 @@ after the adaptation transient.
 
 Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA):
 
-{markdown_table(["dataset", "coverage95"], cov_rows)}
+{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "offline network"], cov_rows)}
 
 ## Notes
 
-- Identifier-based step size chosen on a validation stream: {id_lr}.
+- Identifier-based step size chosen on the validation stream: {id_lr}.
+- RLS-PAA initial gain δ (F₀ = δ I) chosen on the same stream: {gains}.
 - Test samples per dataset: {steps}.
 - Figures: {", ".join(figures) or "none"} (Fig. 4.3: parameters settling from θ₀ = 10 on TI;
   Fig. 4.4: error traces, RLS-PAA in blue, identifier-based in red).
@@ -280,6 +313,8 @@ Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA
         "coverage95": coverage,
         "msee_cm2_second_half": msee_half,
         "identifier_lr": id_lr,
+        "init_gain": gains,
+        "paper_gain": extra,
     }
     paper = {"msee_cm2": PAPER_MSEE, "adapt_seconds_per_sample": {"identifier": 0.375, "rls_paa": 0.031}}
     return Outcome(paper=paper, measured=measured, config=cfg, report=report)
