@@ -132,7 +132,7 @@ impl RlsPaa {
             ));
         }
         let max_trace = max_trace.unwrap_or(init_gain * n_f as f64);
-        if !(max_trace > 0.0) || max_trace.is_nan() {
+        if max_trace.is_nan() || max_trace <= 0.0 {
             return Err(HrcError::invalid(
                 "max_trace",
                 format!("the trace limit must be positive, got {max_trace}"),
@@ -273,11 +273,10 @@ impl RlsPaa {
             self.gain_vec[i] = self.pphi[i] / denom;
         }
         // A-priori errors and dθ = (I ⊗ g) e.
-        for o in 0..self.n_out {
-            let th = &self.theta[o * n_f..(o + 1) * n_f];
-            let e = target[o] - dot(th, phi);
-            self.error[o] = e;
-            let d = &mut self.dtheta[o * n_f..(o + 1) * n_f];
+        let rows = self.theta.chunks_exact(n_f).zip(self.dtheta.chunks_exact_mut(n_f));
+        for ((th, d), (err, x)) in rows.zip(self.error.iter_mut().zip(target)) {
+            let e = x - dot(th, phi);
+            *err = e;
             for (dj, gj) in d.iter_mut().zip(&self.gain_vec) {
                 *dj = gj * e;
             }
@@ -477,11 +476,11 @@ impl Msee {
         }
         let g = rls.last_gain_vector();
         // (4.10): E' = (I − KΦ)E + δθ, K = I ⊗ g.
-        for i in 0..n_out {
-            let pe = dot(phi, &self.mean[i * n_f..(i + 1) * n_f]);
-            for p in 0..n_f {
-                let a = i * n_f + p;
-                self.new_mean[a] = self.mean[a] - g[p] * pe + self.delta[a];
+        let blocks = self.mean.chunks_exact(n_f).zip(self.delta.chunks_exact(n_f));
+        for ((m, d), out) in blocks.zip(self.new_mean.chunks_exact_mut(n_f)) {
+            let pe = dot(phi, m);
+            for (((o, mp), dp), gp) in out.iter_mut().zip(m).zip(d).zip(g) {
+                *o = mp - gp * pe + dp;
             }
         }
         // (4.11): X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ. With a = (i, p),
@@ -490,10 +489,10 @@ impl Msee {
         for (d, m) in self.diff.iter_mut().zip(self.new_mean.iter().zip(&self.delta)) {
             *d = m.0 - m.1;
         }
-        let next = phi_next.map(|pn| {
+        if phi_next.is_some() {
             self.v_next.iter_mut().for_each(|v| *v = 0.0);
-            pn
-        });
+        }
+        let next = phi_next;
         let check = kernels::update_x(
             &mut self.x,
             &kernels::Update {

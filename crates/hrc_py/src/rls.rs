@@ -177,6 +177,8 @@ fn theta_arg(obj: &Bound<'_, PyAny>, n_f: usize, n_out: usize) -> PyResult<Vec<f
     Ok(arr.data)
 }
 
+type MatrixPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// MSEE propagation of the parameters and the prediction (eqs. 4.8–4.11).
 #[pyclass(module = "hrc._core", name = "MseePropagator")]
 pub struct PyMsee {
@@ -216,7 +218,7 @@ impl PyMsee {
         phi: &Bound<'_, PyAny>,
         noise: &Bound<'_, PyAny>,
         phi_next: &Bound<'_, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<MatrixPair<'py>> {
         let n_out = rls.inner.n_outputs();
         let phi = vector(phi, "phi")?;
         let phi_next = vector(phi_next, "phi_next")?;

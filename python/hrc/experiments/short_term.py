@@ -121,9 +121,9 @@ def run(ctx: Context) -> Outcome:
         "past": PAST,
         "future": FUTURE,
         "hidden": 40,
-        "epochs": 12 if ctx.quick else 100,
+        "epochs": 10 if ctx.quick else 100,
         "lr": 1e-3,
-        "trials_per_motion": 10 if ctx.quick else 50,
+        "trials_per_motion": 8 if ctx.quick else 50,
         "train_fraction": 0.8,
         "forgetting": 0.998,
         "lambda2": 1.0,
@@ -276,6 +276,31 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
         c = coverage[kind]
         goals.append(verdict(c is not None and 0.90 <= c <= 0.99,
                              f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f})"))
+    findings = []
+    for kind in ("TI", "TV", "CMU"):
+        v, e = msee[kind], extra[kind]
+        if v["rls_paa"] is None:
+            continue
+        off = v["rls_paa_no_adapt"]
+        paper_gain = e["rls_paa_paper_gain"]
+        findings.append(
+            f"- {kind}: with Algorithm 2's F₀ = 1000 I, RLS-PAA is "
+            f"{'better' if paper_gain < off else 'worse'} than its offline network "
+            f"({paper_gain:.3f} vs {off:.3f} cm²); with F₀ chosen on validation "
+            f"({gains[kind]:g} I) it is {'better' if v['rls_paa'] < off else 'not better'} "
+            f"({v['rls_paa']:.3f}). The identifier-based update is "
+            f"{'better' if v['identifier'] < v['identifier_no_adapt'] else 'not better'} than its "
+            f"offline network ({v['identifier']:.3f} vs {v['identifier_no_adapt']:.3f})."
+        )
+    ran = [k for k in ("TI", "TV", "CMU") if msee[k]["rls_paa_no_adapt"] is not None]
+    offline = ", ".join(f"{k} {msee[k]['rls_paa_no_adapt']:.3f} vs {PAPER_MSEE[k]['rls_paa_no_adapt']}" for k in ran)
+    findings.append(f"- Offline networks, ours vs the paper's (cm²): {offline}.")
+    if ran and all(msee[k]["rls_paa_no_adapt"] < PAPER_MSEE[k]["rls_paa_no_adapt"] for k in ran):
+        findings.append(
+            "- Our offline networks are better than the paper's, and the test trials come from the "
+            "same processes as the training trials, so there is little left for online adaptation "
+            "to correct."
+        )
     cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"]]
                 for k in ("TI", "TV", "CMU")]
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][2])) for k in data}
@@ -291,6 +316,10 @@ after the adaptation transient.
 ## Goals
 
 {chr(10).join(goals)}
+
+## What the numbers say
+
+{chr(10).join(findings)}
 
 ## Calibration (not in the paper)
 
