@@ -256,9 +256,14 @@ impl RlsPaa {
         ensure_finite("target", target)?;
         let n_f = self.n_f;
         let (l1, l2) = (self.lambda1, self.lambda2);
-        // Pφ and s = φᵀPφ (Φ F Φᵀ = s I).
-        for i in 0..n_f {
-            self.pphi[i] = dot(&self.p[i * n_f..(i + 1) * n_f], phi);
+        // Pφ (as Σ_j φ_j P[j, :], P symmetric: contiguous axpys) and s = φᵀPφ (Φ F Φᵀ = s I).
+        self.pphi.iter_mut().for_each(|v| *v = 0.0);
+        for (row, &fj) in self.p.chunks_exact(n_f).zip(phi) {
+            if fj != 0.0 {
+                for (acc, pj) in self.pphi.iter_mut().zip(row) {
+                    *acc += fj * pj;
+                }
+            }
         }
         let s = dot(&self.pphi, phi);
         let denom = l1 + l2 * s;
@@ -289,20 +294,17 @@ impl RlsPaa {
         for (t, d) in self.theta.iter_mut().zip(&self.dtheta) {
             *t += d;
         }
-        // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1, on the upper triangle, mirrored.
+        // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1, row by row; (Pφ)_i (Pφ)_j is formed
+        // before scaling so that P stays exactly symmetric.
         if l2 != 0.0 {
             let c = l2 / denom;
             let inv_l1 = 1.0 / l1;
-            let mut trace = 0.0;
-            for i in 0..n_f {
-                let ci = c * self.pphi[i];
-                for j in i..n_f {
-                    let v = (self.p[i * n_f + j] - ci * self.pphi[j]) * inv_l1;
-                    self.p[i * n_f + j] = v;
-                    self.p[j * n_f + i] = v;
+            for (row, &pi) in self.p.chunks_exact_mut(n_f).zip(&self.pphi) {
+                for (v, &pj) in row.iter_mut().zip(&self.pphi) {
+                    *v = (*v - (pi * pj) * c) * inv_l1;
                 }
-                trace += self.p[i * n_f + i];
             }
+            let trace: f64 = (0..n_f).map(|i| self.p[i * n_f + i]).sum();
             if trace > self.max_trace {
                 let scale = self.max_trace / trace;
                 for v in self.p.iter_mut() {
@@ -525,9 +527,18 @@ impl Msee {
     }
 }
 
+/// A dot product with four independent accumulators (vectorizes, unlike a sequential fold).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let rest: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
 }
 
 /// The O(n²) passes over X_θ̃θ̃, written once and compiled twice: for the baseline target and,
