@@ -16,7 +16,9 @@ fn features(seed: u64) -> Vec<Vec<f64>> {
         .map(|_| {
             let mut phi: Vec<f64> = (0..N_F)
                 .map(|_| {
-                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     let u = ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0;
                     u.max(0.0)
                 })
@@ -50,7 +52,10 @@ fn bench(c: &mut Criterion) {
             k = (k + 1) % phis.len();
             rls.update(&phis[k], &target).unwrap();
             let next = &phis[(k + 3) % phis.len()];
-            black_box(msee.propagate_and_predict(&rls, &phis[k], &noise, Some(next)).unwrap())
+            black_box(
+                msee.propagate_and_predict(&rls, &phis[k], &noise, Some(next))
+                    .unwrap(),
+            )
         })
     });
 }

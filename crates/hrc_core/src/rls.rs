@@ -101,7 +101,9 @@ impl RlsPaa {
                 ),
             ));
         }
-        Self::build(n_f, n_out, forgetting, lambda2, init_gain, theta0, max_trace)
+        Self::build(
+            n_f, n_out, forgetting, lambda2, init_gain, theta0, max_trace,
+        )
     }
 
     /// Choice 3 of §4.3.2: λ1 = 1, λ2 = 0, so `F = gain · I` never changes and (4.6) becomes
@@ -220,7 +222,11 @@ impl RlsPaa {
 
     fn check_phi(&self, phi: &[f64]) -> Result<()> {
         if phi.len() != self.n_f {
-            return Err(HrcError::shape("phi", format!("{} features", self.n_f), phi.len()));
+            return Err(HrcError::shape(
+                "phi",
+                format!("{} features", self.n_f),
+                phi.len(),
+            ));
         }
         ensure_finite("phi", phi)
     }
@@ -251,7 +257,11 @@ impl RlsPaa {
     pub fn update(&mut self, phi: &[f64], target: &[f64]) -> Result<&[f64]> {
         self.check_phi(phi)?;
         if target.len() != self.n_out {
-            return Err(HrcError::shape("target", format!("{} outputs", self.n_out), target.len()));
+            return Err(HrcError::shape(
+                "target",
+                format!("{} outputs", self.n_out),
+                target.len(),
+            ));
         }
         ensure_finite("target", target)?;
         let n_f = self.n_f;
@@ -278,7 +288,10 @@ impl RlsPaa {
             self.gain_vec[i] = self.pphi[i] / denom;
         }
         // A-priori errors and dθ = (I ⊗ g) e.
-        let rows = self.theta.chunks_exact(n_f).zip(self.dtheta.chunks_exact_mut(n_f));
+        let rows = self
+            .theta
+            .chunks_exact(n_f)
+            .zip(self.dtheta.chunks_exact_mut(n_f));
         for ((th, d), (err, x)) in rows.zip(self.error.iter_mut().zip(target)) {
             let e = x - dot(th, phi);
             *err = e;
@@ -345,14 +358,17 @@ impl Msee {
     pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
         check_dims(n_f, n_out)?;
         if window == 0 {
-            return Err(HrcError::invalid("window", "the window n_w must be at least 1"));
+            return Err(HrcError::invalid(
+                "window",
+                "the window n_w must be at least 1",
+            ));
         }
         let n = n_f * n_out;
         Ok(Self {
             n_f,
             n_out,
             window,
-            x: vec![0.0; n * n],
+            x: vec![0.0; n_out * (n_out + 1) / 2 * n_f * n_f],
             mean: vec![0.0; n],
             ring: vec![0.0; window * n],
             ring_len: 0,
@@ -374,9 +390,24 @@ impl Msee {
     pub fn n_outputs(&self) -> usize {
         self.n_out
     }
-    /// X_θ̃θ̃ (n × n, row-major).
-    pub fn param_msee(&self) -> &[f64] {
-        &self.x
+    /// X_θ̃θ̃ (n × n, row-major), unpacked from its block-upper storage.
+    pub fn param_msee(&self) -> Vec<f64> {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        let n = n_f * n_out;
+        let mut out = vec![0.0; n * n];
+        for i in 0..n_out {
+            for j in i..n_out {
+                let b = &self.x[kernels::block(n_f, n_out, i, j)..][..n_f * n_f];
+                for p in 0..n_f {
+                    for q in 0..n_f {
+                        let v = b[p * n_f + q];
+                        out[(i * n_f + p) * n + j * n_f + q] = v;
+                        out[(j * n_f + q) * n + i * n_f + p] = v;
+                    }
+                }
+            }
+        }
+        out
     }
     /// E[θ̃] (n).
     pub fn param_bias(&self) -> &[f64] {
@@ -478,7 +509,10 @@ impl Msee {
         }
         let g = rls.last_gain_vector();
         // (4.10): E' = (I − KΦ)E + δθ, K = I ⊗ g.
-        let blocks = self.mean.chunks_exact(n_f).zip(self.delta.chunks_exact(n_f));
+        let blocks = self
+            .mean
+            .chunks_exact(n_f)
+            .zip(self.delta.chunks_exact(n_f));
         for ((m, d), out) in blocks.zip(self.new_mean.chunks_exact_mut(n_f)) {
             let pe = dot(phi, m);
             for (((o, mp), dp), gp) in out.iter_mut().zip(m).zip(d).zip(g) {
@@ -488,7 +522,11 @@ impl Msee {
         // (4.11): X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ. With a = (i, p),
         // b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
         // (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]; the inner loop over q is four contiguous FMAs.
-        for (d, m) in self.diff.iter_mut().zip(self.new_mean.iter().zip(&self.delta)) {
+        for (d, m) in self
+            .diff
+            .iter_mut()
+            .zip(self.new_mean.iter().zip(&self.delta))
+        {
             *d = m.0 - m.1;
         }
         if phi_next.is_some() {
@@ -532,7 +570,12 @@ impl Msee {
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let rest: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    let rest: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
     for (x, y) in ca.zip(cb) {
         for k in 0..4 {
             acc[k] += x[k] * y[k];
@@ -544,7 +587,19 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// The O(n²) passes over X_θ̃θ̃, written once and compiled twice: for the baseline target and,
 /// chosen at run time when the CPU has them, with AVX2 + FMA enabled (the loops are plain
 /// slices the compiler vectorizes; no intrinsics).
+///
+/// Storage: X_θ̃θ̃ is symmetric, so only its `n_out (n_out + 1) / 2` blocks `(i, j)`, `i ≤ j`,
+/// of `n_f × n_f` are kept (row-major, blocks in row order), `X[(i,p),(j,q)] = B_ij[p, q]`;
+/// the passes are memory bound and this nearly halves the traffic.
 mod kernels {
+    use super::dot;
+
+    /// Offset of block (i, j), i ≤ j.
+    #[inline(always)]
+    pub fn block(n_f: usize, n_out: usize, i: usize, j: usize) -> usize {
+        (i * n_out - i * i.saturating_sub(1) / 2 + (j - i)) * n_f * n_f
+    }
+
     /// The terms of (4.11) for one step.
     pub struct Update<'a> {
         pub n_f: usize,
@@ -557,61 +612,28 @@ mod kernels {
         pub diff: &'a [f64],
     }
 
+    /// v[i, (j,q)] += Σ_p φ_p X[(i,p),(j,q)] for every i, j: from block (i, j) (i ≤ j) the
+    /// axpys φᵀB into v[i, j-block] and, for i < j, the dots Bφ into v[j, i-block].
     #[inline(always)]
     fn phi_x_body(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
         let n = n_f * n_out;
         for i in 0..n_out {
-            let vi = &mut v[i * n..(i + 1) * n];
-            for (p, &fp) in phi.iter().enumerate() {
-                if fp == 0.0 {
-                    continue; // ReLU features are often exactly zero
-                }
-                let row = &x[(i * n_f + p) * n..(i * n_f + p + 1) * n];
-                for (vb, xb) in vi.iter_mut().zip(row) {
-                    *vb += fp * xb;
-                }
-            }
-        }
-    }
-
-    /// X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ in place, with a = (i, p),
-    /// b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
-    /// (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]. Optionally accumulates v' = Φ_next X'.
-    /// Returns the sum of X' (non-finite iff some entry is).
-    #[inline(always)]
-    fn update_body(x: &mut [f64], u: &Update<'_>, mut next: Option<(&[f64], &mut [f64])>) -> f64 {
-        let (n_f, n_out) = (u.n_f, u.n_out);
-        let n = n_f * n_out;
-        let mut check = 0.0;
-        for a in 0..n {
-            let (i, p) = (a / n_f, a % n_f);
-            let gp = u.g[p];
-            let (ma, da) = (u.mean[a], u.delta[a]);
-            let row = &mut x[a * n..(a + 1) * n];
-            let va = &u.v[i * n..(i + 1) * n];
-            for j in 0..n_out {
-                let c1 = gp * u.xx[i * n_out + j] - u.v[j * n + a];
-                let blk = j * n_f..(j + 1) * n_f;
-                let it = row[blk.clone()]
-                    .iter_mut()
-                    .zip(u.g)
-                    .zip(&va[blk.clone()])
-                    .zip(u.delta[blk.clone()].iter().zip(&u.diff[blk]));
-                for (((r, gq), vb), (db, fb)) in it {
-                    *r += c1 * gq - gp * vb + ma * db + da * fb;
-                }
-            }
-            check += lane_sum(row);
-            if let Some((pn, vn)) = next.as_mut() {
-                let fp = pn[p];
-                if fp != 0.0 {
-                    for (vb, xb) in vn[i * n..(i + 1) * n].iter_mut().zip(row.iter()) {
-                        *vb += fp * xb;
+            for j in i..n_out {
+                let b = &x[block(n_f, n_out, i, j)..][..n_f * n_f];
+                for (p, row) in b.chunks_exact(n_f).enumerate() {
+                    let fp = phi[p];
+                    if fp != 0.0 {
+                        let vi = &mut v[i * n + j * n_f..][..n_f];
+                        for (vb, xb) in vi.iter_mut().zip(row) {
+                            *vb += fp * xb;
+                        }
+                    }
+                    if i < j {
+                        v[j * n + i * n_f + p] += dot(row, phi);
                     }
                 }
             }
         }
-        check
     }
 
     /// A sum with 8 independent accumulators (vectorizes, unlike a sequential fold).
@@ -628,6 +650,64 @@ mod kernels {
         acc.iter().sum::<f64>() + rest
     }
 
+    /// X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ in place on the stored blocks,
+    /// with a = (i, p), b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
+    /// (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]. Optionally accumulates v' = Φ_next X' the way
+    /// [`phi_x_body`] does. Returns the sum of the stored entries (non-finite iff one is).
+    #[inline(always)]
+    fn update_body<const FMA: bool>(
+        x: &mut [f64],
+        u: &Update<'_>,
+        mut next: Option<(&[f64], &mut [f64])>,
+    ) -> f64 {
+        let (n_f, n_out) = (u.n_f, u.n_out);
+        let n = n_f * n_out;
+        let mut check = 0.0;
+        for i in 0..n_out {
+            let va = &u.v[i * n..(i + 1) * n];
+            for j in i..n_out {
+                let off = block(n_f, n_out, i, j);
+                let bj = j * n_f..(j + 1) * n_f;
+                let (vb, db, fb) = (&va[bj.clone()], &u.delta[bj.clone()], &u.diff[bj.clone()]);
+                let xij = u.xx[i * n_out + j];
+                for (p, row) in x[off..off + n_f * n_f].chunks_exact_mut(n_f).enumerate() {
+                    let a = i * n_f + p;
+                    let gp = u.g[p];
+                    let (ma, da) = (u.mean[a], u.delta[a]);
+                    let c1 = gp * xij - u.v[j * n + a];
+                    let it = row.iter_mut().zip(u.g).zip(vb).zip(db.iter().zip(fb));
+                    if FMA {
+                        // fused multiply-adds: only where the CPU has them (else a libm call)
+                        for (((r, gq), vq), (dq, fq)) in it {
+                            *r = c1.mul_add(
+                                *gq,
+                                (-gp).mul_add(*vq, ma.mul_add(*dq, da.mul_add(*fq, *r))),
+                            );
+                        }
+                    } else {
+                        for (((r, gq), vq), (dq, fq)) in it {
+                            *r += c1 * gq - gp * vq + ma * dq + da * fq;
+                        }
+                    }
+                    check += lane_sum(row);
+                    if let Some((pn, vn)) = next.as_mut() {
+                        let fp = pn[p];
+                        if fp != 0.0 {
+                            for (acc, xb) in vn[i * n + j * n_f..][..n_f].iter_mut().zip(row.iter())
+                            {
+                                *acc += fp * xb;
+                            }
+                        }
+                        if i < j {
+                            vn[j * n + a] += dot(row, pn);
+                        }
+                    }
+                }
+            }
+        }
+        check
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn phi_x_avx2(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
@@ -636,8 +716,12 @@ mod kernels {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn update_avx2(x: &mut [f64], u: &Update<'_>, next: Option<(&[f64], &mut [f64])>) -> f64 {
-        update_body(x, u, next)
+    unsafe fn update_avx2(
+        x: &mut [f64],
+        u: &Update<'_>,
+        next: Option<(&[f64], &mut [f64])>,
+    ) -> f64 {
+        update_body::<true>(x, u, next)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -655,6 +739,47 @@ mod kernels {
         phi_x_body(x, phi, v, n_f, n_out)
     }
 
+    #[cfg(test)]
+    #[test]
+    fn baseline_and_fma_bodies_agree() {
+        let (n_f, n_out) = (5, 3);
+        let n = n_f * n_out;
+        let r = |k: usize| ((k * 7919 % 101) as f64) / 50.0 - 1.0;
+        let stored = n_out * (n_out + 1) / 2 * n_f * n_f;
+        let x0: Vec<f64> = (0..stored).map(r).collect();
+        let vecs: Vec<Vec<f64>> = (0..6)
+            .map(|s| (0..n).map(|k| r(k + 31 * s)).collect())
+            .collect();
+        let g: Vec<f64> = (0..n_f).map(|k| r(k + 3)).collect();
+        let xx: Vec<f64> = (0..n_out * n_out).map(|k| r(k + 11)).collect();
+        let v: Vec<f64> = (0..n_out * n).map(|k| r(k + 17)).collect();
+        let phi: Vec<f64> = (0..n_f).map(|k| r(k + 5).max(0.0)).collect();
+        let u = Update {
+            n_f,
+            n_out,
+            g: &g,
+            xx: &xx,
+            v: &v,
+            mean: &vecs[0],
+            delta: &vecs[1],
+            diff: &vecs[2],
+        };
+        let (mut xa, mut xb) = (x0.clone(), x0);
+        let (mut va, mut vb) = (vec![0.0; n_out * n], vec![0.0; n_out * n]);
+        let ca = update_body::<false>(&mut xa, &u, Some((&phi, &mut va)));
+        let cb = update_body::<true>(&mut xb, &u, Some((&phi, &mut vb)));
+        assert!((ca - cb).abs() < 1e-9);
+        for (a, b) in xa.iter().zip(&xb).chain(va.iter().zip(&vb)) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
+        // the fused v' equals a separate pass over the updated blocks
+        let mut vc = vec![0.0; n_out * n];
+        phi_x_body(&xa, &phi, &mut vc, n_f, n_out);
+        for (a, c) in va.iter().zip(&vc) {
+            assert!((a - c).abs() < 1e-12);
+        }
+    }
+
     /// See [`update_body`].
     pub fn update_x(x: &mut [f64], u: &Update<'_>, next: Option<(&[f64], &mut [f64])>) -> f64 {
         #[cfg(target_arch = "x86_64")]
@@ -662,7 +787,7 @@ mod kernels {
             // SAFETY: the CPU supports the features the callee is compiled with.
             return unsafe { update_avx2(x, u, next) };
         }
-        update_body(x, u, next)
+        update_body::<false>(x, u, next)
     }
 }
 
@@ -674,7 +799,10 @@ mod tests {
     struct Lcg(u64);
     impl Lcg {
         fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         }
     }
@@ -687,8 +815,9 @@ mod tests {
         let mut rls = RlsPaa::new(n_f, n_out, 1.0, 1.0, 1000.0, None, None).unwrap();
         for _ in 0..200 {
             let phi: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
-            let x: Vec<f64> =
-                (0..n_out).map(|o| dot(&truth[o * n_f..(o + 1) * n_f], &phi)).collect();
+            let x: Vec<f64> = (0..n_out)
+                .map(|o| dot(&truth[o * n_f..(o + 1) * n_f], &phi))
+                .collect();
             rls.update(&phi, &x).unwrap();
         }
         for (t, e) in rls.theta().iter().zip(&truth) {
@@ -788,13 +917,16 @@ mod tests {
             hist.push(rls.last_dtheta().to_vec());
             let w0 = hist.len().saturating_sub(4);
             let cnt = (hist.len() - w0) as f64;
-            let delta: Vec<f64> =
-                (0..n).map(|a| hist[w0..].iter().map(|h| h[a]).sum::<f64>() / cnt).collect();
+            let delta: Vec<f64> = (0..n)
+                .map(|a| hist[w0..].iter().map(|h| h[a]).sum::<f64>() / cnt)
+                .collect();
             // KΦ (n × n)
             let mut kphi = vec![0.0; n * n];
             for a in 0..n {
                 for b in 0..n {
-                    kphi[a * n + b] = (0..n_out).map(|i| k[a * n_out + i] * big_phi[i * n + b]).sum();
+                    kphi[a * n + b] = (0..n_out)
+                        .map(|i| k[a * n_out + i] * big_phi[i * n + b])
+                        .sum();
                 }
             }
             // Xx = Φ X Φᵀ + V
@@ -821,12 +953,14 @@ mod tests {
                     let xk: f64 = (0..n).map(|c| xd[a * n + c] * kphi[b * n + c]).sum();
                     let kxk: f64 = (0..n_out)
                         .map(|i| {
-                            (0..n_out).map(|j| k[a * n_out + i] * xx[i * n_out + j] * k[b * n_out + j]).sum::<f64>()
+                            (0..n_out)
+                                .map(|j| k[a * n_out + i] * xx[i * n_out + j] * k[b * n_out + j])
+                                .sum::<f64>()
                         })
                         .sum();
-                    x_new[a * n + b] = xd[a * n + b] - kx - xk + kxk + e_new[a] * delta[b]
-                        + delta[a] * e_new[b]
-                        - delta[a] * delta[b];
+                    x_new[a * n + b] =
+                        xd[a * n + b] - kx - xk + kxk + e_new[a] * delta[b] + delta[a] * e_new[b]
+                            - delta[a] * delta[b];
                 }
             }
             xd = x_new;

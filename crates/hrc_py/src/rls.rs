@@ -32,7 +32,12 @@ fn square(obj: &Bound<'_, PyAny>, what: &str, n: usize) -> PyResult<Vec<f64>> {
     Ok(arr.data)
 }
 
-fn matrix<'py>(py: Python<'py>, data: &[f64], rows: usize, cols: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+fn matrix<'py>(
+    py: Python<'py>,
+    data: &[f64],
+    rows: usize,
+    cols: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     PyArray1::from_slice(py, data).reshape([rows, cols])
 }
 
@@ -55,7 +60,9 @@ impl PyRlsPaa {
         theta0: Option<&Bound<'_, PyAny>>,
         max_trace: Option<f64>,
     ) -> PyResult<Self> {
-        let theta = theta0.map(|t| theta_arg(t, n_features, n_outputs)).transpose()?;
+        let theta = theta0
+            .map(|t| theta_arg(t, n_features, n_outputs))
+            .transpose()?;
         let inner = RlsPaa::new(
             n_features,
             n_outputs,
@@ -78,13 +85,19 @@ impl PyRlsPaa {
         gain: f64,
         theta0: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let theta = theta0.map(|t| theta_arg(t, n_features, n_outputs)).transpose()?;
+        let theta = theta0
+            .map(|t| theta_arg(t, n_features, n_outputs))
+            .transpose()?;
         let inner = RlsPaa::constant_gain(n_features, n_outputs, gain, theta.as_deref()).py()?;
         Ok(Self { inner })
     }
 
     /// The prediction Φθ̂ (4.4), shape (n_outputs,).
-    fn predict<'py>(&self, py: Python<'py>, phi: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        phi: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let phi = vector(phi, "phi")?;
         let out = self.inner.predict(&phi).py()?;
         Ok(PyArray1::from_vec(py, out))
@@ -106,7 +119,12 @@ impl PyRlsPaa {
     /// θ as (n_outputs, n_features): row o is column o of the last-layer matrix W.
     #[getter]
     fn theta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix(py, self.inner.theta(), self.inner.n_outputs(), self.inner.n_features())
+        matrix(
+            py,
+            self.inner.theta(),
+            self.inner.n_outputs(),
+            self.inner.n_features(),
+        )
     }
 
     /// P (n_features, n_features); the full gain is F = I ⊗ P.
@@ -125,7 +143,12 @@ impl PyRlsPaa {
     /// dθ of the last update as (n_outputs, n_features).
     #[getter]
     fn last_dtheta<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        matrix(py, self.inner.last_dtheta(), self.inner.n_outputs(), self.inner.n_features())
+        matrix(
+            py,
+            self.inner.last_dtheta(),
+            self.inner.n_outputs(),
+            self.inner.n_features(),
+        )
     }
 
     #[getter]
@@ -190,7 +213,9 @@ impl PyMsee {
     #[new]
     #[pyo3(signature = (n_features, n_outputs, *, window=10))]
     fn new(n_features: usize, n_outputs: usize, window: usize) -> PyResult<Self> {
-        Ok(Self { inner: Msee::new(n_features, n_outputs, window).py()? })
+        Ok(Self {
+            inner: Msee::new(n_features, n_outputs, window).py()?,
+        })
     }
 
     /// One step of (4.10)–(4.11) after ``rls.update(phi, ...)``; ``noise`` is Var(w)
@@ -228,7 +253,10 @@ impl PyMsee {
             .propagate_and_predict(&rls.inner, &phi, &noise, Some(&phi_next))
             .py()?;
         let next = next.unwrap_or_default();
-        Ok((matrix(py, &used, n_out, n_out)?, matrix(py, &next, n_out, n_out)?))
+        Ok((
+            matrix(py, &used, n_out, n_out)?,
+            matrix(py, &next, n_out, n_out)?,
+        ))
     }
 
     /// X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs).
@@ -249,7 +277,7 @@ impl PyMsee {
     #[getter]
     fn param_msee<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.inner.param_bias().len();
-        matrix(py, self.inner.param_msee(), n, n)
+        matrix(py, &self.inner.param_msee(), n, n)
     }
 
     /// E[θ̃] (n,).
