@@ -198,3 +198,24 @@ def test_msee_equals_dense_formula():
     np.testing.assert_allclose(m.param_bias, E_d, rtol=0, atol=1e-9 * max(1.0, np.abs(E_d).max()))
     # X_θ̃θ̃ − E Eᵀ stays positive semidefinite (a second moment about a mean)
     assert np.linalg.eigvalsh(m.param_msee - np.outer(m.param_bias, m.param_bias)).min() > -1e-9 * scale
+
+
+def test_noise_estimator_ewma_and_floor():
+    est = hrc.NoiseEstimator(3, memory=0.9, init=1e-4, floor=1e-8)
+    np.testing.assert_allclose(est.value, 1e-4 * np.eye(3))
+    rng = np.random.default_rng(0)
+    raw = 1e-4 * np.eye(3)
+    for _ in range(50):
+        e = rng.normal(size=3) * 0.01
+        pp = np.diag(rng.uniform(0, 2e-4, 3))
+        raw = 0.9 * raw + 0.1 * (np.outer(e, e) - pp)
+        got = est.update(e, pp)
+        w, v = np.linalg.eigh(raw)
+        np.testing.assert_allclose(got, (v * np.maximum(w, 1e-8)) @ v.T, atol=1e-15)
+    for bad in ({"memory": 1.0}, {"memory": 0.0}, {"floor": 0.0}, {"init": -1.0}):
+        with pytest.raises(hrc.HrcError):
+            hrc.NoiseEstimator(3, **bad)
+    with pytest.raises(hrc.HrcError):
+        est.update([np.nan, 0, 0])
+    with pytest.raises(hrc.HrcError):
+        est.update([0, 0, 0], np.eye(2))

@@ -31,7 +31,7 @@ from hrc._core import (
 )
 
 # short-term prediction core (ch. 4)
-from hrc._core import MseePropagator, RlsPaa
+from hrc._core import MseePropagator, NoiseEstimator, RlsPaa
 
 __all__ = [
     "__version__",
@@ -56,4 +56,5 @@ __all__ = [
     # short-term prediction core (ch. 4)
     "RlsPaa",
     "MseePropagator",
+    "NoiseEstimator",
 ]

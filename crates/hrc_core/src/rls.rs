@@ -565,6 +565,104 @@ impl Msee {
     }
 }
 
+/// The estimate of Var(w) in (4.8), which Algorithm 2 lists but does not define: an
+/// exponentially weighted mean of `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors `e` of the
+/// updates (their expected second moment is `Φ X_θ̃θ̃ Φᵀ + Var(w)`), read through a projection
+/// that floors its eigenvalues (the raw mean need not be positive definite).
+#[derive(Debug, Clone)]
+pub struct NoiseEstimate {
+    n: usize,
+    memory: f64,
+    floor: f64,
+    raw: Vec<f64>,
+    psd: Vec<f64>,
+}
+
+impl NoiseEstimate {
+    /// `n × n` estimate starting at `init · I`; `memory` ∈ (0, 1) is the EWMA factor and
+    /// `floor` > 0 the smallest eigenvalue of the value returned.
+    pub fn new(n: usize, memory: f64, init: f64, floor: f64) -> Result<Self> {
+        if n == 0 {
+            return Err(HrcError::invalid(
+                "noise estimate",
+                "the dimension must be positive",
+            ));
+        }
+        if !(memory > 0.0 && memory < 1.0) {
+            return Err(HrcError::invalid(
+                "memory",
+                format!("must lie in (0, 1), got {memory}"),
+            ));
+        }
+        if !(floor.is_finite() && floor > 0.0 && init.is_finite() && init >= 0.0) {
+            return Err(HrcError::invalid(
+                "noise init/floor",
+                format!("need init >= 0 and floor > 0, finite; got {init}, {floor}"),
+            ));
+        }
+        let mut raw = vec![0.0; n * n];
+        for i in 0..n {
+            raw[i * n + i] = init;
+        }
+        let mut est = Self {
+            n,
+            memory,
+            floor,
+            raw,
+            psd: vec![0.0; n * n],
+        };
+        est.project();
+        Ok(est)
+    }
+
+    /// The current estimate, eigenvalues floored (n × n, row-major).
+    pub fn value(&self) -> &[f64] {
+        &self.psd
+    }
+
+    /// One error `e` (n) and the parameter part `Φ X_θ̃θ̃ Φᵀ` of its MSEE (n × n; zeros
+    /// without adaptation); returns the new floored estimate.
+    pub fn update(&mut self, error: &[f64], param_part: &[f64]) -> Result<&[f64]> {
+        let n = self.n;
+        if error.len() != n {
+            return Err(HrcError::shape("error", n, error.len()));
+        }
+        if param_part.len() != n * n {
+            return Err(HrcError::shape("param_part", n * n, param_part.len()));
+        }
+        ensure_finite("error", error)?;
+        ensure_finite("param_part", param_part)?;
+        let m = self.memory;
+        for i in 0..n {
+            for j in 0..n {
+                let k = i * n + j;
+                let sample =
+                    0.5 * (error[i] * error[j] * 2.0 - param_part[k] - param_part[j * n + i]);
+                self.raw[k] = m * self.raw[k] + (1.0 - m) * sample;
+            }
+        }
+        self.project();
+        Ok(&self.psd)
+    }
+
+    fn project(&mut self) {
+        let n = self.n;
+        let a = nalgebra::DMatrix::from_row_slice(n, n, &self.raw);
+        let eig = nalgebra::SymmetricEigen::new(0.5 * (&a + a.transpose()));
+        let w = eig
+            .eigenvalues
+            .map(|l| if l > self.floor { l } else { self.floor });
+        let v = &eig.eigenvectors;
+        let p = v * nalgebra::DMatrix::from_diagonal(&w) * v.transpose();
+        for i in 0..n {
+            for j in 0..n {
+                // symmetric to the last bit
+                self.psd[i * n + j] = 0.5 * (p[(i, j)] + p[(j, i)]);
+            }
+        }
+    }
+}
+
 /// A dot product with four independent accumulators (vectorizes, unlike a sequential fold).
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -854,6 +952,29 @@ mod tests {
         assert!(rls.theta().iter().all(|t| t.is_finite()));
         let y = rls.predict(&phi).unwrap()[0];
         assert!((y - 1.0).abs() < 1e-6, "{y}");
+    }
+
+    #[test]
+    fn noise_estimate_is_an_ewma_projected_to_psd() {
+        let mut est = NoiseEstimate::new(2, 0.5, 1.0, 1e-6).unwrap();
+        assert_eq!(est.value(), &[1.0, 0.0, 0.0, 1.0]);
+        // raw = 0.5 I + 0.5 (e eᵀ − X) with e = (1, 1), X = 0: [[1, .5], [.5, 1]] (PSD, kept)
+        let v = est.update(&[1.0, 1.0], &[0.0; 4]).unwrap().to_vec();
+        for (a, b) in v.iter().zip([1.0, 0.5, 0.5, 1.0]) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        // a large parameter part drives the raw mean indefinite: eigenvalues are floored
+        let v = est
+            .update(&[0.0, 0.0], &[10.0, 0.0, 0.0, 0.0])
+            .unwrap()
+            .to_vec();
+        let (a, b, d) = (v[0], v[1], v[3]);
+        let det = a * d - b * b;
+        assert!(a > 0.0 && d > 0.0 && det > -1e-12);
+        assert!(NoiseEstimate::new(2, 1.0, 1.0, 1e-6).is_err());
+        assert!(NoiseEstimate::new(2, 0.5, 1.0, 0.0).is_err());
+        assert!(est.update(&[f64::NAN, 0.0], &[0.0; 4]).is_err());
+        assert!(est.update(&[0.0], &[0.0; 4]).is_err());
     }
 
     #[test]

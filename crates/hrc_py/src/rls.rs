@@ -1,6 +1,6 @@
 //! Bindings of `hrc_core::rls`: `RlsPaa` and `MseePropagator`.
 
-use hrc_core::rls::{Msee, RlsPaa};
+use hrc_core::rls::{Msee, NoiseEstimate, RlsPaa};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -293,9 +293,54 @@ impl PyMsee {
     }
 }
 
+/// The Var(w) estimate of (4.8): EWMA of e eᵀ − Φ X_θ̃θ̃ Φᵀ, eigenvalues floored.
+#[pyclass(module = "hrc._core", name = "NoiseEstimator")]
+pub struct PyNoise {
+    inner: NoiseEstimate,
+}
+
+#[pymethods]
+impl PyNoise {
+    #[new]
+    #[pyo3(signature = (n, *, memory=0.98, init=1e-4, floor=1e-8))]
+    fn new(n: usize, memory: f64, init: f64, floor: f64) -> PyResult<Self> {
+        Ok(Self {
+            inner: NoiseEstimate::new(n, memory, init, floor).py()?,
+        })
+    }
+
+    /// One a-priori error (n,) and the parameter part of its MSEE (n, n) or None (zeros);
+    /// returns the new estimate (n, n).
+    #[pyo3(signature = (error, param_part=None))]
+    fn update<'py>(
+        &mut self,
+        py: Python<'py>,
+        error: &Bound<'_, PyAny>,
+        param_part: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let e = vector(error, "error")?;
+        let n = e.len();
+        let pp = match param_part {
+            Some(obj) => square(obj, "param_part", n)?,
+            None => vec![0.0; n * n],
+        };
+        let out = self.inner.update(&e, &pp).py()?;
+        matrix(py, out, n, n)
+    }
+
+    /// The current estimate (n, n), eigenvalues floored.
+    #[getter]
+    fn value<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v = self.inner.value();
+        let n = (v.len() as f64).sqrt().round() as usize;
+        matrix(py, v, n, n)
+    }
+}
+
 /// Registers the rls bindings.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRlsPaa>()?;
     m.add_class::<PyMsee>()?;
+    m.add_class::<PyNoise>()?;
     Ok(())
 }

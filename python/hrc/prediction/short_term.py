@@ -28,7 +28,7 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from hrc import InvalidArgumentError, MseePropagator, RlsPaa, ShapeError
+from hrc import InvalidArgumentError, MseePropagator, NoiseEstimator, RlsPaa, ShapeError
 from hrc._extras import require
 
 torch = require("torch")
@@ -268,8 +268,6 @@ class ShortTermPredictor:
             raise InvalidArgumentError(
                 f"past/future ({past}, {future}) do not match the network's ({net.past}, {net.future})"
             )
-        if not (0.0 < noise_memory < 1.0):
-            raise InvalidArgumentError(f"noise_memory must lie in (0, 1), got {noise_memory}")
         self.net = net
         self.past, self.future, self.adapt = past, future, adapt
         self._u, theta = net.numpy_layers()
@@ -279,11 +277,9 @@ class ShortTermPredictor:
         n_out, n_f = theta.shape
         self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta)
         self.msee = MseePropagator(n_f, n_out, window=window)
-        self.noise = np.eye(n_out) * noise_init
-        self.noise_memory, self.noise_floor = noise_memory, noise_floor
+        self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
         self._hist = _History(past, future)
-        self._zeros = np.zeros((n_out, n_out))
-        self._noise = self._noise_psd()  # Var(w) with its eigenvalues floored
+        self._noise = self.noise.value  # Var(w), eigenvalues floored
 
     def features(self, past: np.ndarray, action: float) -> np.ndarray:
         """φ_k = [max(0, U s_k), 1] (n_h + 1)."""
@@ -294,10 +290,6 @@ class ShortTermPredictor:
     def new_trial(self) -> None:
         """Forget the position history and pending predictions (keep the adapted model)."""
         self._hist = _History(self.past, self.future)
-
-    def _noise_psd(self) -> np.ndarray:
-        w, v = np.linalg.eigh(0.5 * (self.noise + self.noise.T))
-        return (v * np.maximum(w, self.noise_floor)) @ v.T
 
     def step(self, position: Any, action: Any) -> tuple[np.ndarray, np.ndarray]:
         """Observe p(k) and the action label; return ``x̂(k+1|k)`` as (M, 3) and
@@ -318,12 +310,9 @@ class ShortTermPredictor:
             if self.adapt:
                 err = self.rls.update(phi_old, target)
                 pxp, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
+                self._noise = self.noise.update(err, pxp)
             else:
-                err = target - self.rls.predict(phi_old)
-                pxp = self._zeros
-            m = self.noise_memory
-            self.noise = m * self.noise + (1.0 - m) * (np.outer(err, err) - pxp)
-            self._noise = self._noise_psd()
+                self._noise = self.noise.update(target - self.rls.predict(phi_old))
         self._hist.pending.append((phi, p))
         mean = p + self.rls.predict(phi).reshape(self.future, 3)
         if not self.adapt:
