@@ -219,3 +219,14 @@ def test_noise_estimator_ewma_and_floor():
         est.update([np.nan, 0, 0])
     with pytest.raises(hrc.HrcError):
         est.update([0, 0, 0], np.eye(2))
+
+
+def test_import_hrc_does_not_import_torch():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, hrc, hrc.prediction; assert 'torch' not in sys.modules, 'torch imported'; "
+        "assert hrc.RlsPaa and hrc.MseePropagator"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
