@@ -34,7 +34,11 @@
 //!   that drove the update, `Φ X_θ̃θ̃(k) Φᵀ + Var(w)`, computed with the current `X_θ̃θ̃` and the
 //!   delayed regressor (consistent with the reading above; it keeps `X_θ̃θ̃ ⪰ E E ᵀ`). `Δθ` is
 //!   approximated by `δθ`, the mean of the last `n_w` parameter changes. The structure
-//!   `Φ = I ⊗ φᵀ`, `K = I ⊗ g` makes each step `O(n²)`, never `O(n³)`.
+//!   `Φ = I ⊗ φᵀ`, `K = I ⊗ g` makes each step `O(n²)`, never `O(n³)`; `X_θ̃θ̃` is stored as
+//!   its upper `n_f × n_f` blocks, and the next prediction's `Φ X Φᵀ` is accumulated in the
+//!   same pass as the update ([`Msee::propagate_and_predict`]).
+//! * **Var(w) (4.8)** is not defined by the dissertation; [`NoiseEstimate`] is the EWMA of
+//!   `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors, eigenvalues floored.
 
 use crate::error::{ensure_finite, HrcError, Result};
 

@@ -16,7 +16,15 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
 * **Var(w) (4.8).** Algorithm 2 lists it as a variable but gives no estimator. Here it is the
   exponentially weighted mean (factor ``noise_memory``) of ``e eᵀ − Φ X_θ̃θ̃ Φᵀ`` over the
   a-priori errors ``e`` of the delayed updates (whose expected second moment is
-  ``Φ X_θ̃θ̃ Φᵀ + Var(w)``), with its eigenvalues floored at ``noise_floor``.
+  ``Φ X_θ̃θ̃ Φᵀ + Var(w)``), with its eigenvalues floored at ``noise_floor``
+  (:class:`hrc.NoiseEstimator`).
+* **Initial gain.** ``init_gain`` defaults to Algorithm 2's 1000, but the meaning of
+  ``F₀ = δ I`` depends on the scale of the features (the gain's dynamics depend on φ alone):
+  with these O(1) ReLU features δ = 1000 is unregularized least squares on nearly collinear
+  features and overfits its first samples; ``hrc reproduce short-term`` therefore chooses δ on
+  a validation stream and reports δ = 1000 beside it.
+* **Identifier-based baseline [78].** Plain per-sample gradient descent (SGD, no momentum) on
+  every weight, on the same delayed (input, measured future) pairs as RLS-PAA.
 * **Evaluation with the offline network alone** (``adapt=False``): no update, ``X_θ̃θ̃ = 0``;
   the covariance is the Var(w) estimate from the errors, so it is still calibrated.
 """
