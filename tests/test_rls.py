@@ -120,6 +120,16 @@ def test_bad_construction(kwargs):
         hrc.RlsPaa(4, 3, **kwargs)
 
 
+@pytest.mark.parametrize("dims", [(0, 3), (4, 0), (-1, 3), (4, -2)])
+def test_bad_dimensions(dims):
+    with pytest.raises(hrc.HrcError):
+        hrc.RlsPaa(*dims)
+    with pytest.raises(hrc.HrcError):
+        hrc.MseePropagator(*dims)
+    with pytest.raises(hrc.HrcError):
+        hrc.RlsPaa.constant_gain(*dims, gain=0.1)
+
+
 def test_bad_updates_raise_and_leave_state():
     rls = hrc.RlsPaa(4, 3)
     before = rls.theta.copy()

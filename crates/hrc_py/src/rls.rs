@@ -7,6 +7,16 @@ use pyo3::prelude::*;
 use crate::convert::float_array;
 use crate::errors::IntoPy;
 
+/// A dimension given from Python: a non-negative integer (checked here so that a negative
+/// one is an `hrc.InvalidArgumentError`, not an OverflowError).
+fn dim(value: i64, what: &str) -> PyResult<usize> {
+    usize::try_from(value).map_err(|_| {
+        crate::errors::InvalidArgumentError::new_err(format!(
+            "invalid {what}: must be a positive integer, got {value}"
+        ))
+    })
+}
+
 /// A 1-D float vector from any array-like (a 0-d scalar is refused by the length check later).
 fn vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     // Fast path for a contiguous float64 numpy vector: one copy, no conversion.
@@ -52,14 +62,16 @@ impl PyRlsPaa {
     #[new]
     #[pyo3(signature = (n_features, n_outputs, *, forgetting=0.998, lambda2=1.0, init_gain=1000.0, theta0=None, max_trace=None))]
     fn new(
-        n_features: usize,
-        n_outputs: usize,
+        n_features: i64,
+        n_outputs: i64,
         forgetting: f64,
         lambda2: f64,
         init_gain: f64,
         theta0: Option<&Bound<'_, PyAny>>,
         max_trace: Option<f64>,
     ) -> PyResult<Self> {
+        let (n_features, n_outputs) =
+            (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
         let theta = theta0
             .map(|t| theta_arg(t, n_features, n_outputs))
             .transpose()?;
@@ -80,11 +92,13 @@ impl PyRlsPaa {
     #[staticmethod]
     #[pyo3(signature = (n_features, n_outputs, *, gain, theta0=None))]
     fn constant_gain(
-        n_features: usize,
-        n_outputs: usize,
+        n_features: i64,
+        n_outputs: i64,
         gain: f64,
         theta0: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let (n_features, n_outputs) =
+            (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
         let theta = theta0
             .map(|t| theta_arg(t, n_features, n_outputs))
             .transpose()?;
@@ -212,9 +226,10 @@ pub struct PyMsee {
 impl PyMsee {
     #[new]
     #[pyo3(signature = (n_features, n_outputs, *, window=10))]
-    fn new(n_features: usize, n_outputs: usize, window: usize) -> PyResult<Self> {
+    fn new(n_features: i64, n_outputs: i64, window: i64) -> PyResult<Self> {
+        let (n_f, n_out) = (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
         Ok(Self {
-            inner: Msee::new(n_features, n_outputs, window).py()?,
+            inner: Msee::new(n_f, n_out, dim(window, "window")?).py()?,
         })
     }
 
@@ -303,7 +318,8 @@ pub struct PyNoise {
 impl PyNoise {
     #[new]
     #[pyo3(signature = (n, *, memory=0.98, init=1e-4, floor=1e-8))]
-    fn new(n: usize, memory: f64, init: f64, floor: f64) -> PyResult<Self> {
+    fn new(n: i64, memory: f64, init: f64, floor: f64) -> PyResult<Self> {
+        let n = dim(n, "n")?;
         Ok(Self {
             inner: NoiseEstimate::new(n, memory, init, floor).py()?,
         })
