@@ -8,14 +8,14 @@ stream per method (the adapted model is kept from trial to trial, the position h
 not):
 
 * RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor` (λ1 = 0.998). F₀ = δ I
-  with δ chosen from {1000, 10, 0.1, 0.01, 0.001} on a validation stream (the last 10 % of the
+  with δ chosen from {1000, 10, 0.1, 0.01, 0.001, 0.0001} on a validation stream (the last 10 % of the
   training trials, held out of training), exactly as the identifier's step size is: the
   scale of δ only means something relative to the scale of the features (P's dynamics depend
   on φ alone), and with our O(1) features Algorithm 2's δ = 1000 is plain least squares on
   nearly collinear features, which overfits. The δ = 1000 result is reported too
   (``rls_paa_paper_gain``);
 * identifier-based [78]: every weight adapted by gradient descent; its step size is chosen
-  from {1e-4, 1e-3, 1e-2} on the same validation stream;
+  from {1e-5, 1e-4, 1e-3, 1e-2} on the same validation stream;
 * both offline networks without adaptation.
 
 MSEE (cm²) is the mean squared error per axis over every test step with a full future
@@ -129,8 +129,8 @@ def run(ctx: Context) -> Outcome:
         "lambda2": 1.0,
         "paper_init_gain": 1000.0,
         "msee_window": 10,
-        "identifier_lr_grid": [1e-4, 1e-3, 1e-2],
-        "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001],
+        "identifier_lr_grid": [1e-5, 1e-4, 1e-3, 1e-2],
+        "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
         "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0},
