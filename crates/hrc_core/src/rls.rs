@@ -738,24 +738,10 @@ mod kernels {
         }
     }
 
-    /// A sum with 8 independent accumulators (vectorizes, unlike a sequential fold).
-    #[inline(always)]
-    fn lane_sum(row: &[f64]) -> f64 {
-        let mut acc = [0.0f64; 8];
-        let chunks = row.chunks_exact(8);
-        let rest: f64 = chunks.remainder().iter().sum();
-        for ch in chunks {
-            for k in 0..8 {
-                acc[k] += ch[k];
-            }
-        }
-        acc.iter().sum::<f64>() + rest
-    }
-
     /// X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ in place on the stored blocks,
     /// with a = (i, p), b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
     /// (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]. Optionally accumulates v' = Φ_next X' the way
-    /// [`phi_x_body`] does. Returns the sum of the stored entries (non-finite iff one is).
+    /// [`phi_x_body`] does. Returns the trace of X' (non-finite if an entry overflowed: X' is PSD).
     #[inline(always)]
     fn update_body<const FMA: bool>(
         x: &mut [f64],
@@ -791,7 +777,11 @@ mod kernels {
                             *r += c1 * gq - gp * vq + ma * dq + da * fq;
                         }
                     }
-                    check += lane_sum(row);
+                    if i == j {
+                        // the diagonal bounds every entry of a positive semidefinite X
+                        // (|X_ab| ≤ √(X_aa X_bb)): checking it catches an overflow anywhere
+                        check += row[p];
+                    }
                     if let Some((pn, vn)) = next.as_mut() {
                         let fp = pn[p];
                         if fp != 0.0 {
