@@ -30,6 +30,9 @@ from hrc._core import (
     oedtw,
 )
 
+# short-term prediction core (ch. 4)
+from hrc._core import MseePropagator, NoiseEstimator, RlsPaa
+
 __all__ = [
     "__version__",
     # errors
@@ -50,6 +53,10 @@ __all__ = [
     "OpenEndDtw",
     "PlanLibrary",
     "PlanRecognizer",
+    # short-term prediction core (ch. 4)
+    "RlsPaa",
+    "MseePropagator",
+    "NoiseEstimator",
 ]
 
 # ---- task model and separation planner (ch. 6) ----------------------------------------------

@@ -1,1 +1,1091 @@
-//! (reserved for its issue; see DESIGN.md)
+//! Recursive least squares parameter adaptation (RLS-PAA) of the last layer of the
+//! semi-adaptable network, and the propagation of its mean squared estimation error (MSEE),
+//! dissertation §4.3.2–4.3.3, eqs. (4.3)–(4.11).
+//!
+//! # Model and structure
+//! The prediction is `x = Φ θ` (4.3) with `Φ = I_{n_out} ⊗ φᵀ`: each of the `n_out` outputs
+//! is the same feature vector `φ ∈ R^{n_f}` dotted with its own weight column, and `θ` stacks
+//! the columns of the last-layer matrix `W` (`θ[o·n_f + j] = W[j, o]`). With `F₀ = δ I` the gain
+//! (4.7) keeps the form `F = I ⊗ P`, because `Φ F Φᵀ = (φᵀPφ) I` and
+//! `F Φᵀ Φ F = I ⊗ (Pφ)(Pφ)ᵀ`; so only `P` (`n_f × n_f`) is stored and one update costs
+//! `O(n_f² + n_out·n_f)` instead of `O((n_out·n_f)³)`.
+//!
+//! # Readings of the dissertation
+//! * **Gain in (4.6).** Algorithm 2 updates `F` by (4.7) (step 6) *before* adapting `θ` by
+//!   (4.6) (step 7), so the gain in (4.6) is the freshly updated one. With the a-priori error
+//!   `e = x − Φθ̂` this is the classical form
+//!   `θ̂ ← θ̂ + F_{k+1} Φᵀ e = θ̂ + F_k Φᵀ S⁻¹ e`, `S = λ1·I + λ2·Φ F_k Φᵀ`
+//!   (both equal; `F_{k+1}Φᵀ = F_kΦᵀ/(λ1 + λ2 φᵀPφ)`). Using the old `F_k = 1000 I` with the
+//!   raw error, the literal reading, would be unstable.
+//! * **Delay (4.6).** `x(k+1)` is measured `M` steps after it was predicted. [`RlsPaa::update`]
+//!   takes the pair (regressor that made the prediction, measured target): the caller pairs
+//!   `Φ_{k−M}` with `x(k+1−M)`, not `Φ_k` as (4.6) literally writes. The error is a priori with
+//!   respect to the current estimate `θ̂_k` (RLS on the delayed data stream), so the same
+//!   mistake is not corrected again by each of the `M` updates in flight.
+//! * **λ choices (§4.3.2).** (1) `λ1 = λ2 = 1` least squares, (2) `0 < λ1 < 1, λ2 = 1`
+//!   forgetting, (3) `λ1 = 1, λ2 = 0` constant gain ([`RlsPaa::constant_gain`]; the general
+//!   constructor requires `λ2 ∈ (0, 2]`).
+//! * **Wind-up guard.** With forgetting and poor excitation the unexcited directions of `P`
+//!   grow as `λ1^{-k}`. After each update, if `tr P > max_trace` (default: the initial trace
+//!   `n_f·δ`) `P` is scaled down to trace `max_trace` (a trace limit in the spirit of Landau's
+//!   constant-trace algorithm); `P` is also kept exactly symmetric.
+//! * **MSEE (4.8)–(4.11).** [`Msee`] keeps `X_θ̃θ̃` (`n × n`, `n = n_out·n_f`) and `E[θ̃]`.
+//!   (4.11) is the Joseph form of (4.9) with `K = F Φᵀ`; its `X_x̃x̃` is the MSEE of the error
+//!   that drove the update, `Φ X_θ̃θ̃(k) Φᵀ + Var(w)`, computed with the current `X_θ̃θ̃` and the
+//!   delayed regressor (consistent with the reading above; it keeps `X_θ̃θ̃ ⪰ E E ᵀ`). `Δθ` is
+//!   approximated by `δθ`, the mean of the last `n_w` parameter changes. The structure
+//!   `Φ = I ⊗ φᵀ`, `K = I ⊗ g` makes each step `O(n²)`, never `O(n³)`; `X_θ̃θ̃` is stored as
+//!   its upper `n_f × n_f` blocks, and the next prediction's `Φ X Φᵀ` is accumulated in the
+//!   same pass as the update ([`Msee::propagate_and_predict`]).
+//! * **Var(w) (4.8)** is not defined by the dissertation; [`NoiseEstimate`] is the EWMA of
+//!   `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors, eigenvalues floored.
+
+use crate::error::{ensure_finite, HrcError, Result};
+
+/// RLS-PAA with forgetting for `x = (I_{n_out} ⊗ φᵀ) θ` (eqs. 4.3–4.7).
+#[derive(Debug, Clone)]
+pub struct RlsPaa {
+    n_f: usize,
+    n_out: usize,
+    lambda1: f64,
+    lambda2: f64,
+    max_trace: f64,
+    /// θ, output-major: `theta[o * n_f + j]`.
+    theta: Vec<f64>,
+    /// P (n_f × n_f, row-major, symmetric); F = I ⊗ P.
+    p: Vec<f64>,
+    /// Scratch: Pφ.
+    pphi: Vec<f64>,
+    /// Gain vector g = P_{k+1} φ of the last update (K = I ⊗ g).
+    gain_vec: Vec<f64>,
+    /// A-priori error of the last update (n_out).
+    error: Vec<f64>,
+    /// Last parameter change dθ = θ̂_{k+1} − θ̂_k (n_out·n_f).
+    dtheta: Vec<f64>,
+    updates: u64,
+}
+
+fn check_dims(n_f: usize, n_out: usize) -> Result<()> {
+    if n_f == 0 || n_out == 0 {
+        return Err(HrcError::invalid(
+            "RLS-PAA dimensions",
+            format!("n_features and n_outputs must be positive, got {n_f} and {n_out}"),
+        ));
+    }
+    Ok(())
+}
+
+impl RlsPaa {
+    /// A new estimator with gain `F₀ = init_gain · I` (Algorithm 2: 1000 I).
+    ///
+    /// `forgetting` is λ1 ∈ (0, 1], `lambda2` ∈ (0, 2], `init_gain` > 0; `theta0` is the
+    /// initial θ (output-major, `n_out·n_f`), zero when `None`; `max_trace` bounds `tr P`
+    /// (default `n_f · init_gain`).
+    pub fn new(
+        n_f: usize,
+        n_out: usize,
+        forgetting: f64,
+        lambda2: f64,
+        init_gain: f64,
+        theta0: Option<&[f64]>,
+        max_trace: Option<f64>,
+    ) -> Result<Self> {
+        check_dims(n_f, n_out)?;
+        if !(forgetting > 0.0 && forgetting <= 1.0) {
+            return Err(HrcError::invalid(
+                "forgetting",
+                format!("the forgetting factor lambda1 must lie in (0, 1], got {forgetting}"),
+            ));
+        }
+        if !(lambda2 > 0.0 && lambda2 <= 2.0) {
+            return Err(HrcError::invalid(
+                "lambda2",
+                format!(
+                    "lambda2 must lie in (0, 2], got {lambda2} (use constant_gain for lambda2 = 0)"
+                ),
+            ));
+        }
+        Self::build(
+            n_f, n_out, forgetting, lambda2, init_gain, theta0, max_trace,
+        )
+    }
+
+    /// Choice 3 of §4.3.2: λ1 = 1, λ2 = 0, so `F = gain · I` never changes and (4.6) becomes
+    /// `θ̂ ← θ̂ + gain · Φᵀ e` (stable for `gain · |φ|² < 2`).
+    pub fn constant_gain(
+        n_f: usize,
+        n_out: usize,
+        gain: f64,
+        theta0: Option<&[f64]>,
+    ) -> Result<Self> {
+        check_dims(n_f, n_out)?;
+        Self::build(n_f, n_out, 1.0, 0.0, gain, theta0, None)
+    }
+
+    fn build(
+        n_f: usize,
+        n_out: usize,
+        lambda1: f64,
+        lambda2: f64,
+        init_gain: f64,
+        theta0: Option<&[f64]>,
+        max_trace: Option<f64>,
+    ) -> Result<Self> {
+        if !(init_gain.is_finite() && init_gain > 0.0) {
+            return Err(HrcError::invalid(
+                "init_gain",
+                format!("the initial gain must be finite and positive, got {init_gain}"),
+            ));
+        }
+        let max_trace = max_trace.unwrap_or(init_gain * n_f as f64);
+        if max_trace.is_nan() || max_trace <= 0.0 {
+            return Err(HrcError::invalid(
+                "max_trace",
+                format!("the trace limit must be positive, got {max_trace}"),
+            ));
+        }
+        let n = n_f * n_out;
+        let theta = match theta0 {
+            None => vec![0.0; n],
+            Some(t) => {
+                if t.len() != n {
+                    return Err(HrcError::shape(
+                        "theta0",
+                        format!("{n} values (n_outputs × n_features = {n_out} × {n_f})"),
+                        t.len(),
+                    ));
+                }
+                ensure_finite("theta0", t)?;
+                t.to_vec()
+            }
+        };
+        let mut p = vec![0.0; n_f * n_f];
+        for i in 0..n_f {
+            p[i * n_f + i] = init_gain;
+        }
+        Ok(Self {
+            n_f,
+            n_out,
+            lambda1,
+            lambda2,
+            max_trace,
+            theta,
+            p,
+            pphi: vec![0.0; n_f],
+            gain_vec: vec![0.0; n_f],
+            error: vec![0.0; n_out],
+            dtheta: vec![0.0; n],
+            updates: 0,
+        })
+    }
+
+    /// Number of features `n_f` (the hidden width plus the bias).
+    pub fn n_features(&self) -> usize {
+        self.n_f
+    }
+    /// Number of outputs `n_out` (3M).
+    pub fn n_outputs(&self) -> usize {
+        self.n_out
+    }
+    /// λ1.
+    pub fn forgetting(&self) -> f64 {
+        self.lambda1
+    }
+    /// λ2.
+    pub fn lambda2(&self) -> f64 {
+        self.lambda2
+    }
+    /// The trace limit of `P`.
+    pub fn max_trace(&self) -> f64 {
+        self.max_trace
+    }
+    /// θ, output-major (`n_out · n_f`).
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+    /// `P` (`n_f × n_f`, row-major); the full gain is `F = I ⊗ P`.
+    pub fn gain(&self) -> &[f64] {
+        &self.p
+    }
+    /// `g = P_{k+1} φ` of the last update (the gain of (4.6) is `I ⊗ g`).
+    pub fn last_gain_vector(&self) -> &[f64] {
+        &self.gain_vec
+    }
+    /// The a-priori error `x − Φθ̂` of the last update.
+    pub fn last_error(&self) -> &[f64] {
+        &self.error
+    }
+    /// `dθ = θ̂_{k+1} − θ̂_k` of the last update.
+    pub fn last_dtheta(&self) -> &[f64] {
+        &self.dtheta
+    }
+    /// Number of updates so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    fn check_phi(&self, phi: &[f64]) -> Result<()> {
+        if phi.len() != self.n_f {
+            return Err(HrcError::shape(
+                "phi",
+                format!("{} features", self.n_f),
+                phi.len(),
+            ));
+        }
+        ensure_finite("phi", phi)
+    }
+
+    /// The prediction `Φθ̂` (4.4) into `out` (`n_out`).
+    pub fn predict_into(&self, phi: &[f64], out: &mut [f64]) -> Result<()> {
+        self.check_phi(phi)?;
+        if out.len() != self.n_out {
+            return Err(HrcError::shape("output", self.n_out, out.len()));
+        }
+        for (o, y) in out.iter_mut().enumerate() {
+            *y = dot(&self.theta[o * self.n_f..(o + 1) * self.n_f], phi);
+        }
+        Ok(())
+    }
+
+    /// The prediction `Φθ̂` (4.4).
+    pub fn predict(&self, phi: &[f64]) -> Result<Vec<f64>> {
+        let mut out = vec![0.0; self.n_out];
+        self.predict_into(phi, &mut out)?;
+        Ok(out)
+    }
+
+    /// One adaptation step on the pair (`phi`, `target`): `phi` is the regressor that made the
+    /// prediction of `target` (for the delayed update of (4.6), `φ_{k−M}` and `x(k+1−M)`).
+    /// Updates `P` by (4.7), then `θ̂` by (4.6) with the a-priori error; returns that error.
+    /// On a numerical failure the state is left unchanged.
+    pub fn update(&mut self, phi: &[f64], target: &[f64]) -> Result<&[f64]> {
+        self.check_phi(phi)?;
+        if target.len() != self.n_out {
+            return Err(HrcError::shape(
+                "target",
+                format!("{} outputs", self.n_out),
+                target.len(),
+            ));
+        }
+        ensure_finite("target", target)?;
+        let n_f = self.n_f;
+        let (l1, l2) = (self.lambda1, self.lambda2);
+        // Pφ (as Σ_j φ_j P[j, :], P symmetric: contiguous axpys) and s = φᵀPφ (Φ F Φᵀ = s I).
+        self.pphi.iter_mut().for_each(|v| *v = 0.0);
+        for (row, &fj) in self.p.chunks_exact(n_f).zip(phi) {
+            if fj != 0.0 {
+                for (acc, pj) in self.pphi.iter_mut().zip(row) {
+                    *acc += fj * pj;
+                }
+            }
+        }
+        let s = dot(&self.pphi, phi);
+        let denom = l1 + l2 * s;
+        if !(denom.is_finite() && denom > 0.0) {
+            return Err(HrcError::Numerical(format!(
+                "RLS-PAA: lambda1 + lambda2·φᵀPφ = {denom} is not positive and finite \
+                 (features too large?)"
+            )));
+        }
+        // g = P_{k+1}φ = Pφ / (λ1 + λ2 s).
+        for i in 0..n_f {
+            self.gain_vec[i] = self.pphi[i] / denom;
+        }
+        // A-priori errors and dθ = (I ⊗ g) e.
+        let rows = self
+            .theta
+            .chunks_exact(n_f)
+            .zip(self.dtheta.chunks_exact_mut(n_f));
+        for ((th, d), (err, x)) in rows.zip(self.error.iter_mut().zip(target)) {
+            let e = x - dot(th, phi);
+            *err = e;
+            for (dj, gj) in d.iter_mut().zip(&self.gain_vec) {
+                *dj = gj * e;
+            }
+        }
+        if self.dtheta.iter().any(|v| !v.is_finite()) {
+            return Err(HrcError::Numerical(
+                "RLS-PAA: the parameter change is not finite".into(),
+            ));
+        }
+        for (t, d) in self.theta.iter_mut().zip(&self.dtheta) {
+            *t += d;
+        }
+        // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1, row by row; (Pφ)_i (Pφ)_j is formed
+        // before scaling so that P stays exactly symmetric.
+        if l2 != 0.0 {
+            let c = l2 / denom;
+            let inv_l1 = 1.0 / l1;
+            for (row, &pi) in self.p.chunks_exact_mut(n_f).zip(&self.pphi) {
+                for (v, &pj) in row.iter_mut().zip(&self.pphi) {
+                    *v = (*v - (pi * pj) * c) * inv_l1;
+                }
+            }
+            let trace: f64 = (0..n_f).map(|i| self.p[i * n_f + i]).sum();
+            if trace > self.max_trace {
+                let scale = self.max_trace / trace;
+                for v in self.p.iter_mut() {
+                    *v *= scale;
+                }
+            }
+        }
+        self.updates += 1;
+        Ok(&self.error)
+    }
+}
+
+/// Propagation of the MSEE of the parameters and of the prediction, eqs. (4.8)–(4.11).
+#[derive(Debug, Clone)]
+pub struct Msee {
+    n_f: usize,
+    n_out: usize,
+    window: usize,
+    /// X_θ̃θ̃ (n × n, row-major, symmetric).
+    x: Vec<f64>,
+    /// E[θ̃] (n).
+    mean: Vec<f64>,
+    /// Ring of the last `window` dθ and their sum.
+    ring: Vec<f64>,
+    ring_len: usize,
+    ring_pos: usize,
+    sum: Vec<f64>,
+    /// Scratch: v = Φ X (n_out × n), δθ (n), E' (n).
+    v: Vec<f64>,
+    delta: Vec<f64>,
+    new_mean: Vec<f64>,
+    diff: Vec<f64>,
+    v_next: Vec<f64>,
+}
+
+impl Msee {
+    /// `X_θ̃θ̃ = 0`, `E[θ̃] = 0` (Algorithm 2) and a window of `window` ≥ 1 changes for δθ.
+    pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
+        check_dims(n_f, n_out)?;
+        if window == 0 {
+            return Err(HrcError::invalid(
+                "window",
+                "the window n_w must be at least 1",
+            ));
+        }
+        let n = n_f * n_out;
+        Ok(Self {
+            n_f,
+            n_out,
+            window,
+            x: vec![0.0; n_out * (n_out + 1) / 2 * n_f * n_f],
+            mean: vec![0.0; n],
+            ring: vec![0.0; window * n],
+            ring_len: 0,
+            ring_pos: 0,
+            sum: vec![0.0; n],
+            v: vec![0.0; n_out * n],
+            delta: vec![0.0; n],
+            new_mean: vec![0.0; n],
+            diff: vec![0.0; n],
+            v_next: vec![0.0; n_out * n],
+        })
+    }
+
+    /// Number of features `n_f`.
+    pub fn n_features(&self) -> usize {
+        self.n_f
+    }
+    /// Number of outputs `n_out`.
+    pub fn n_outputs(&self) -> usize {
+        self.n_out
+    }
+    /// X_θ̃θ̃ (n × n, row-major), unpacked from its block-upper storage.
+    pub fn param_msee(&self) -> Vec<f64> {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        let n = n_f * n_out;
+        let mut out = vec![0.0; n * n];
+        for i in 0..n_out {
+            for j in i..n_out {
+                let b = &self.x[kernels::block(n_f, n_out, i, j)..][..n_f * n_f];
+                for p in 0..n_f {
+                    for q in 0..n_f {
+                        let v = b[p * n_f + q];
+                        out[(i * n_f + p) * n + j * n_f + q] = v;
+                        out[(j * n_f + q) * n + i * n_f + p] = v;
+                    }
+                }
+            }
+        }
+        out
+    }
+    /// E[θ̃] (n).
+    pub fn param_bias(&self) -> &[f64] {
+        &self.mean
+    }
+    /// The current δθ, the mean of the last `n_w` parameter changes.
+    pub fn delta_theta(&self) -> Vec<f64> {
+        let k = self.ring_len.max(1) as f64;
+        self.sum.iter().map(|s| s / k).collect()
+    }
+
+    fn check(&self, what: &str, v: &[f64], len: usize) -> Result<()> {
+        if v.len() != len {
+            return Err(HrcError::shape(what, len, v.len()));
+        }
+        ensure_finite(what, v)
+    }
+
+    /// Φ X Φᵀ (n_out × n_out) for regressor `phi`, using the scratch `v = Φ X`.
+    fn phi_x_phit(&mut self, phi: &[f64], out: &mut [f64]) {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        let n = n_f * n_out;
+        self.v.iter_mut().for_each(|v| *v = 0.0);
+        kernels::phi_x(&self.x, phi, &mut self.v, n_f, n_out);
+        for i in 0..n_out {
+            for j in 0..n_out {
+                out[i * n_out + j] = dot(&self.v[i * n + j * n_f..i * n + (j + 1) * n_f], phi);
+            }
+        }
+    }
+
+    /// The a-priori MSEE of the prediction (4.8): `Φ X_θ̃θ̃ Φᵀ + Var(w)` (n_out × n_out,
+    /// row-major), `noise` = Var(w) (n_out × n_out).
+    pub fn prediction_msee(&mut self, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
+        self.check("phi", phi, self.n_f)?;
+        self.check("noise variance", noise, self.n_out * self.n_out)?;
+        let mut out = vec![0.0; self.n_out * self.n_out];
+        self.phi_x_phit(phi, &mut out);
+        for (o, w) in out.iter_mut().zip(noise) {
+            *o += w;
+        }
+        Ok(out)
+    }
+
+    /// One step of (4.10)–(4.11) after an [`RlsPaa::update`] with regressor `phi`: reads the
+    /// gain vector and dθ of that update from `rls`; `noise` = Var(w) (n_out × n_out).
+    /// Returns `Φ X_θ̃θ̃(k) Φᵀ` (before the step), the parameter part of the MSEE of the
+    /// a-priori error that drove the update (useful to estimate Var(w) from that error).
+    pub fn propagate(&mut self, rls: &RlsPaa, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
+        Ok(self.propagate_and_predict(rls, phi, noise, None)?.0)
+    }
+
+    /// [`Msee::propagate`], fused with the parameter part of (4.8) for the next regressor:
+    /// also returns `Φ_next X_θ̃θ̃(k+1) Φ_nextᵀ` (without Var(w)) when `phi_next` is given,
+    /// computed in the same pass over `X_θ̃θ̃` (the pass is memory bound).
+    pub fn propagate_and_predict(
+        &mut self,
+        rls: &RlsPaa,
+        phi: &[f64],
+        noise: &[f64],
+        phi_next: Option<&[f64]>,
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+        if let Some(pn) = phi_next {
+            self.check("phi_next", pn, self.n_f)?;
+        }
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        if rls.n_features() != n_f || rls.n_outputs() != n_out {
+            return Err(HrcError::shape(
+                "RLS-PAA estimator",
+                format!("{n_f} features and {n_out} outputs"),
+                format!("{} and {}", rls.n_features(), rls.n_outputs()),
+            ));
+        }
+        self.check("phi", phi, n_f)?;
+        self.check("noise variance", noise, n_out * n_out)?;
+        let n = n_f * n_out;
+        // δθ: push dθ into the window.
+        let dth = rls.last_dtheta();
+        let slot = &mut self.ring[self.ring_pos * n..(self.ring_pos + 1) * n];
+        for ((s, r), d) in self.sum.iter_mut().zip(slot.iter_mut()).zip(dth) {
+            if self.ring_len == self.window {
+                *s -= *r;
+            }
+            *r = *d;
+            *s += d;
+        }
+        self.ring_pos = (self.ring_pos + 1) % self.window;
+        self.ring_len = (self.ring_len + 1).min(self.window);
+        let k = self.ring_len as f64;
+        for (d, s) in self.delta.iter_mut().zip(&self.sum) {
+            *d = s / k;
+        }
+        // X_x̃x̃ of the error that drove the update: Φ X Φᵀ + Var(w) (also fills v = Φ X).
+        let mut xx = vec![0.0; n_out * n_out];
+        self.phi_x_phit(phi, &mut xx);
+        let param_part = xx.clone();
+        for (o, w) in xx.iter_mut().zip(noise) {
+            *o += w;
+        }
+        let g = rls.last_gain_vector();
+        // (4.10): E' = (I − KΦ)E + δθ, K = I ⊗ g.
+        let blocks = self
+            .mean
+            .chunks_exact(n_f)
+            .zip(self.delta.chunks_exact(n_f));
+        for ((m, d), out) in blocks.zip(self.new_mean.chunks_exact_mut(n_f)) {
+            let pe = dot(phi, m);
+            for (((o, mp), dp), gp) in out.iter_mut().zip(m).zip(d).zip(g) {
+                *o = mp - gp * pe + dp;
+            }
+        }
+        // (4.11): X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ. With a = (i, p),
+        // b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
+        // (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]; the inner loop over q is four contiguous FMAs.
+        for (d, m) in self
+            .diff
+            .iter_mut()
+            .zip(self.new_mean.iter().zip(&self.delta))
+        {
+            *d = m.0 - m.1;
+        }
+        if phi_next.is_some() {
+            self.v_next.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let next = phi_next;
+        let check = kernels::update_x(
+            &mut self.x,
+            &kernels::Update {
+                n_f,
+                n_out,
+                g,
+                xx: &xx,
+                v: &self.v,
+                mean: &self.new_mean,
+                delta: &self.delta,
+                diff: &self.diff,
+            },
+            next.map(|pn| (pn, &mut self.v_next[..])),
+        );
+        std::mem::swap(&mut self.mean, &mut self.new_mean);
+        if !check.is_finite() {
+            return Err(HrcError::Numerical("MSEE propagation is not finite".into()));
+        }
+        let predicted = phi_next.map(|pn| {
+            let mut out = vec![0.0; n_out * n_out];
+            for i in 0..n_out {
+                for j in 0..n_out {
+                    out[i * n_out + j] =
+                        dot(&self.v_next[i * n + j * n_f..i * n + (j + 1) * n_f], pn);
+                }
+            }
+            out
+        });
+        Ok((param_part, predicted))
+    }
+}
+
+/// The estimate of Var(w) in (4.8), which Algorithm 2 lists but does not define: an
+/// exponentially weighted mean of `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors `e` of the
+/// updates (their expected second moment is `Φ X_θ̃θ̃ Φᵀ + Var(w)`), read through a projection
+/// that floors its eigenvalues (the raw mean need not be positive definite).
+#[derive(Debug, Clone)]
+pub struct NoiseEstimate {
+    n: usize,
+    memory: f64,
+    floor: f64,
+    raw: Vec<f64>,
+    psd: Vec<f64>,
+}
+
+impl NoiseEstimate {
+    /// `n × n` estimate starting at `init · I`; `memory` ∈ (0, 1) is the EWMA factor and
+    /// `floor` > 0 the smallest eigenvalue of the value returned.
+    pub fn new(n: usize, memory: f64, init: f64, floor: f64) -> Result<Self> {
+        if n == 0 {
+            return Err(HrcError::invalid(
+                "noise estimate",
+                "the dimension must be positive",
+            ));
+        }
+        if !(memory > 0.0 && memory < 1.0) {
+            return Err(HrcError::invalid(
+                "memory",
+                format!("must lie in (0, 1), got {memory}"),
+            ));
+        }
+        if !(floor.is_finite() && floor > 0.0 && init.is_finite() && init >= 0.0) {
+            return Err(HrcError::invalid(
+                "noise init/floor",
+                format!("need init >= 0 and floor > 0, finite; got {init}, {floor}"),
+            ));
+        }
+        let mut raw = vec![0.0; n * n];
+        for i in 0..n {
+            raw[i * n + i] = init;
+        }
+        let mut est = Self {
+            n,
+            memory,
+            floor,
+            raw,
+            psd: vec![0.0; n * n],
+        };
+        est.project();
+        Ok(est)
+    }
+
+    /// The current estimate, eigenvalues floored (n × n, row-major).
+    pub fn value(&self) -> &[f64] {
+        &self.psd
+    }
+
+    /// One error `e` (n) and the parameter part `Φ X_θ̃θ̃ Φᵀ` of its MSEE (n × n; zeros
+    /// without adaptation); returns the new floored estimate.
+    pub fn update(&mut self, error: &[f64], param_part: &[f64]) -> Result<&[f64]> {
+        let n = self.n;
+        if error.len() != n {
+            return Err(HrcError::shape("error", n, error.len()));
+        }
+        if param_part.len() != n * n {
+            return Err(HrcError::shape("param_part", n * n, param_part.len()));
+        }
+        ensure_finite("error", error)?;
+        ensure_finite("param_part", param_part)?;
+        let m = self.memory;
+        for i in 0..n {
+            for j in 0..n {
+                let k = i * n + j;
+                let sample =
+                    0.5 * (error[i] * error[j] * 2.0 - param_part[k] - param_part[j * n + i]);
+                self.raw[k] = m * self.raw[k] + (1.0 - m) * sample;
+            }
+        }
+        self.project();
+        Ok(&self.psd)
+    }
+
+    fn project(&mut self) {
+        let n = self.n;
+        let a = nalgebra::DMatrix::from_row_slice(n, n, &self.raw);
+        let eig = nalgebra::SymmetricEigen::new(0.5 * (&a + a.transpose()));
+        let w = eig
+            .eigenvalues
+            .map(|l| if l > self.floor { l } else { self.floor });
+        let v = &eig.eigenvectors;
+        let p = v * nalgebra::DMatrix::from_diagonal(&w) * v.transpose();
+        for i in 0..n {
+            for j in 0..n {
+                // symmetric to the last bit
+                self.psd[i * n + j] = 0.5 * (p[(i, j)] + p[(j, i)]);
+            }
+        }
+    }
+}
+
+/// A dot product with four independent accumulators (vectorizes, unlike a sequential fold).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let rest: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest
+}
+
+/// The O(n²) passes over X_θ̃θ̃, written once and compiled twice: for the baseline target and,
+/// chosen at run time when the CPU has them, with AVX2 + FMA enabled (the loops are plain
+/// slices the compiler vectorizes; no intrinsics).
+///
+/// Storage: X_θ̃θ̃ is symmetric, so only its `n_out (n_out + 1) / 2` blocks `(i, j)`, `i ≤ j`,
+/// of `n_f × n_f` are kept (row-major, blocks in row order), `X[(i,p),(j,q)] = B_ij[p, q]`;
+/// the passes are memory bound and this nearly halves the traffic.
+mod kernels {
+    use super::dot;
+
+    /// Offset of block (i, j), i ≤ j.
+    #[inline(always)]
+    pub fn block(n_f: usize, n_out: usize, i: usize, j: usize) -> usize {
+        (i * n_out - i * i.saturating_sub(1) / 2 + (j - i)) * n_f * n_f
+    }
+
+    /// The terms of (4.11) for one step.
+    pub struct Update<'a> {
+        pub n_f: usize,
+        pub n_out: usize,
+        pub g: &'a [f64],
+        pub xx: &'a [f64],
+        pub v: &'a [f64],
+        pub mean: &'a [f64],
+        pub delta: &'a [f64],
+        pub diff: &'a [f64],
+    }
+
+    /// v[i, (j,q)] += Σ_p φ_p X[(i,p),(j,q)] for every i, j: from block (i, j) (i ≤ j) the
+    /// axpys φᵀB into v[i, j-block] and, for i < j, the dots Bφ into v[j, i-block].
+    #[inline(always)]
+    fn phi_x_body(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
+        let n = n_f * n_out;
+        for i in 0..n_out {
+            for j in i..n_out {
+                let b = &x[block(n_f, n_out, i, j)..][..n_f * n_f];
+                for (p, row) in b.chunks_exact(n_f).enumerate() {
+                    let fp = phi[p];
+                    if fp != 0.0 {
+                        let vi = &mut v[i * n + j * n_f..][..n_f];
+                        for (vb, xb) in vi.iter_mut().zip(row) {
+                            *vb += fp * xb;
+                        }
+                    }
+                    if i < j {
+                        v[j * n + i * n_f + p] += dot(row, phi);
+                    }
+                }
+            }
+        }
+    }
+
+    /// X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ in place on the stored blocks,
+    /// with a = (i, p), b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
+    /// (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]. Optionally accumulates v' = Φ_next X' the way
+    /// [`phi_x_body`] does. Returns the trace of X' (non-finite if an entry overflowed: X' is PSD).
+    #[inline(always)]
+    fn update_body<const FMA: bool>(
+        x: &mut [f64],
+        u: &Update<'_>,
+        mut next: Option<(&[f64], &mut [f64])>,
+    ) -> f64 {
+        let (n_f, n_out) = (u.n_f, u.n_out);
+        let n = n_f * n_out;
+        let mut check = 0.0;
+        for i in 0..n_out {
+            let va = &u.v[i * n..(i + 1) * n];
+            for j in i..n_out {
+                let off = block(n_f, n_out, i, j);
+                let bj = j * n_f..(j + 1) * n_f;
+                let (vb, db, fb) = (&va[bj.clone()], &u.delta[bj.clone()], &u.diff[bj.clone()]);
+                let xij = u.xx[i * n_out + j];
+                for (p, row) in x[off..off + n_f * n_f].chunks_exact_mut(n_f).enumerate() {
+                    let a = i * n_f + p;
+                    let gp = u.g[p];
+                    let (ma, da) = (u.mean[a], u.delta[a]);
+                    let c1 = gp * xij - u.v[j * n + a];
+                    let it = row.iter_mut().zip(u.g).zip(vb).zip(db.iter().zip(fb));
+                    if FMA {
+                        // fused multiply-adds: only where the CPU has them (else a libm call)
+                        for (((r, gq), vq), (dq, fq)) in it {
+                            *r = c1.mul_add(
+                                *gq,
+                                (-gp).mul_add(*vq, ma.mul_add(*dq, da.mul_add(*fq, *r))),
+                            );
+                        }
+                    } else {
+                        for (((r, gq), vq), (dq, fq)) in it {
+                            *r += c1 * gq - gp * vq + ma * dq + da * fq;
+                        }
+                    }
+                    if i == j {
+                        // the diagonal bounds every entry of a positive semidefinite X
+                        // (|X_ab| ≤ √(X_aa X_bb)): checking it catches an overflow anywhere
+                        check += row[p];
+                    }
+                    if let Some((pn, vn)) = next.as_mut() {
+                        let fp = pn[p];
+                        if fp != 0.0 {
+                            for (acc, xb) in vn[i * n + j * n_f..][..n_f].iter_mut().zip(row.iter())
+                            {
+                                *acc += fp * xb;
+                            }
+                        }
+                        if i < j {
+                            vn[j * n + a] += dot(row, pn);
+                        }
+                    }
+                }
+            }
+        }
+        check
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn phi_x_avx2(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
+        phi_x_body(x, phi, v, n_f, n_out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn update_avx2(
+        x: &mut [f64],
+        u: &Update<'_>,
+        next: Option<(&[f64], &mut [f64])>,
+    ) -> f64 {
+        update_body::<true>(x, u, next)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn has_avx2() -> bool {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    }
+
+    /// v += Φ X (v is n_out × n, zeroed by the caller).
+    pub fn phi_x(x: &[f64], phi: &[f64], v: &mut [f64], n_f: usize, n_out: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { phi_x_avx2(x, phi, v, n_f, n_out) };
+        }
+        phi_x_body(x, phi, v, n_f, n_out)
+    }
+
+    #[cfg(test)]
+    #[test]
+    fn baseline_and_fma_bodies_agree() {
+        let (n_f, n_out) = (5, 3);
+        let n = n_f * n_out;
+        let r = |k: usize| ((k * 7919 % 101) as f64) / 50.0 - 1.0;
+        let stored = n_out * (n_out + 1) / 2 * n_f * n_f;
+        let x0: Vec<f64> = (0..stored).map(r).collect();
+        let vecs: Vec<Vec<f64>> = (0..6)
+            .map(|s| (0..n).map(|k| r(k + 31 * s)).collect())
+            .collect();
+        let g: Vec<f64> = (0..n_f).map(|k| r(k + 3)).collect();
+        let xx: Vec<f64> = (0..n_out * n_out).map(|k| r(k + 11)).collect();
+        let v: Vec<f64> = (0..n_out * n).map(|k| r(k + 17)).collect();
+        let phi: Vec<f64> = (0..n_f).map(|k| r(k + 5).max(0.0)).collect();
+        let u = Update {
+            n_f,
+            n_out,
+            g: &g,
+            xx: &xx,
+            v: &v,
+            mean: &vecs[0],
+            delta: &vecs[1],
+            diff: &vecs[2],
+        };
+        let (mut xa, mut xb) = (x0.clone(), x0);
+        let (mut va, mut vb) = (vec![0.0; n_out * n], vec![0.0; n_out * n]);
+        let ca = update_body::<false>(&mut xa, &u, Some((&phi, &mut va)));
+        let cb = update_body::<true>(&mut xb, &u, Some((&phi, &mut vb)));
+        assert!((ca - cb).abs() < 1e-9);
+        for (a, b) in xa.iter().zip(&xb).chain(va.iter().zip(&vb)) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
+        // the fused v' equals a separate pass over the updated blocks
+        let mut vc = vec![0.0; n_out * n];
+        phi_x_body(&xa, &phi, &mut vc, n_f, n_out);
+        for (a, c) in va.iter().zip(&vc) {
+            assert!((a - c).abs() < 1e-12);
+        }
+    }
+
+    /// See [`update_body`].
+    pub fn update_x(x: &mut [f64], u: &Update<'_>, next: Option<(&[f64], &mut [f64])>) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { update_avx2(x, u, next) };
+        }
+        update_body::<false>(x, u, next)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic pseudo-random stream (no rand dependency in the core).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    #[test]
+    fn recovers_a_fixed_linear_model() {
+        let (n_f, n_out) = (5, 3);
+        let mut rng = Lcg(7);
+        let truth: Vec<f64> = (0..n_f * n_out).map(|_| rng.next()).collect();
+        let mut rls = RlsPaa::new(n_f, n_out, 1.0, 1.0, 1000.0, None, None).unwrap();
+        for _ in 0..200 {
+            let phi: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+            let x: Vec<f64> = (0..n_out)
+                .map(|o| dot(&truth[o * n_f..(o + 1) * n_f], &phi))
+                .collect();
+            rls.update(&phi, &x).unwrap();
+        }
+        for (t, e) in rls.theta().iter().zip(&truth) {
+            assert!((t - e).abs() < 1e-4, "{t} vs {e}");
+        }
+    }
+
+    #[test]
+    fn gain_update_matches_the_scalar_formula() {
+        // One output: (4.7) reduces to the textbook rank-one update.
+        let mut rls = RlsPaa::new(2, 1, 0.9, 1.0, 10.0, None, Some(1e9)).unwrap();
+        rls.update(&[1.0, 2.0], &[1.0]).unwrap();
+        // P = 10 I, s = 50, P' = (P − 100 φφᵀ / 50.9) / 0.9.
+        let expect = [
+            (10.0 - 100.0 / 50.9) / 0.9,
+            (-200.0 / 50.9) / 0.9,
+            (-200.0 / 50.9) / 0.9,
+            (10.0 - 400.0 / 50.9) / 0.9,
+        ];
+        for (g, e) in rls.gain().iter().zip(expect) {
+            assert!((g - e).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn constant_input_stays_bounded() {
+        let mut rls = RlsPaa::new(4, 2, 0.95, 1.0, 1000.0, None, None).unwrap();
+        let phi = [1.0, 0.5, 0.0, 1.0];
+        for _ in 0..100_000 {
+            rls.update(&phi, &[1.0, -1.0]).unwrap();
+        }
+        let tr: f64 = (0..4).map(|i| rls.gain()[i * 4 + i]).sum();
+        assert!(tr.is_finite() && tr <= 4000.0 + 1e-9);
+        assert!(rls.theta().iter().all(|t| t.is_finite()));
+        let y = rls.predict(&phi).unwrap()[0];
+        assert!((y - 1.0).abs() < 1e-6, "{y}");
+    }
+
+    #[test]
+    fn noise_estimate_is_an_ewma_projected_to_psd() {
+        let mut est = NoiseEstimate::new(2, 0.5, 1.0, 1e-6).unwrap();
+        assert_eq!(est.value(), &[1.0, 0.0, 0.0, 1.0]);
+        // raw = 0.5 I + 0.5 (e eᵀ − X) with e = (1, 1), X = 0: [[1, .5], [.5, 1]] (PSD, kept)
+        let v = est.update(&[1.0, 1.0], &[0.0; 4]).unwrap().to_vec();
+        for (a, b) in v.iter().zip([1.0, 0.5, 0.5, 1.0]) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        // a large parameter part drives the raw mean indefinite: eigenvalues are floored
+        let v = est
+            .update(&[0.0, 0.0], &[10.0, 0.0, 0.0, 0.0])
+            .unwrap()
+            .to_vec();
+        let (a, b, d) = (v[0], v[1], v[3]);
+        let det = a * d - b * b;
+        assert!(a > 0.0 && d > 0.0 && det > -1e-12);
+        assert!(NoiseEstimate::new(2, 1.0, 1.0, 1e-6).is_err());
+        assert!(NoiseEstimate::new(2, 0.5, 1.0, 0.0).is_err());
+        assert!(est.update(&[f64::NAN, 0.0], &[0.0; 4]).is_err());
+        assert!(est.update(&[0.0], &[0.0; 4]).is_err());
+    }
+
+    #[test]
+    fn constant_gain_keeps_f() {
+        let mut rls = RlsPaa::constant_gain(2, 1, 0.1, None).unwrap();
+        rls.update(&[1.0, 1.0], &[2.0]).unwrap();
+        assert_eq!(rls.gain(), &[0.1, 0.0, 0.0, 0.1]);
+        assert!((rls.theta()[0] - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bad_arguments_are_errors() {
+        assert!(RlsPaa::new(3, 2, 0.0, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.1, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, f64::NAN, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 0.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 2.5, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 1.0, 0.0, None, None).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 1.0, 1.0, Some(&[1.0]), None).is_err());
+        assert!(RlsPaa::new(0, 2, 1.0, 1.0, 1.0, None, None).is_err());
+        let mut rls = RlsPaa::new(3, 2, 1.0, 1.0, 1.0, None, None).unwrap();
+        assert!(rls.update(&[1.0, 2.0], &[0.0, 0.0]).is_err());
+        assert!(rls.update(&[1.0, f64::NAN, 0.0], &[0.0, 0.0]).is_err());
+        assert!(rls.update(&[1.0, 1.0, 0.0], &[0.0, f64::INFINITY]).is_err());
+        assert!(rls.update(&[1e200, 1e200, 0.0], &[0.0, 0.0]).is_err());
+        assert_eq!(rls.updates(), 0);
+        assert!(Msee::new(3, 2, 0).is_err());
+    }
+
+    /// Dense reference of (4.10)–(4.11) for a small case.
+    #[test]
+    fn msee_matches_dense_formula() {
+        let (n_f, n_out) = (3, 2);
+        let n = n_f * n_out;
+        let mut rng = Lcg(3);
+        let mut rls = RlsPaa::new(n_f, n_out, 0.98, 1.0, 100.0, None, None).unwrap();
+        let mut msee = Msee::new(n_f, n_out, 4).unwrap();
+        let noise = [0.1, 0.02, 0.02, 0.2];
+        let mut xd = vec![0.0; n * n];
+        let mut ed = vec![0.0; n];
+        let mut hist: Vec<Vec<f64>> = vec![];
+        for _ in 0..30 {
+            let phi: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+            let x: Vec<f64> = (0..n_out).map(|_| rng.next()).collect();
+            rls.update(&phi, &x).unwrap();
+            msee.propagate(&rls, &phi, &noise).unwrap();
+            // Dense: Φ (n_out × n), K = F_{k+1}Φᵀ (n × n_out).
+            let mut big_phi = vec![0.0; n_out * n];
+            for i in 0..n_out {
+                for p in 0..n_f {
+                    big_phi[i * n + i * n_f + p] = phi[p];
+                }
+            }
+            let g = rls.last_gain_vector();
+            let mut k = vec![0.0; n * n_out];
+            for i in 0..n_out {
+                for p in 0..n_f {
+                    k[(i * n_f + p) * n_out + i] = g[p];
+                }
+            }
+            hist.push(rls.last_dtheta().to_vec());
+            let w0 = hist.len().saturating_sub(4);
+            let cnt = (hist.len() - w0) as f64;
+            let delta: Vec<f64> = (0..n)
+                .map(|a| hist[w0..].iter().map(|h| h[a]).sum::<f64>() / cnt)
+                .collect();
+            // KΦ (n × n)
+            let mut kphi = vec![0.0; n * n];
+            for a in 0..n {
+                for b in 0..n {
+                    kphi[a * n + b] = (0..n_out)
+                        .map(|i| k[a * n_out + i] * big_phi[i * n + b])
+                        .sum();
+                }
+            }
+            // Xx = Φ X Φᵀ + V
+            let mut xx = vec![0.0; n_out * n_out];
+            for i in 0..n_out {
+                for j in 0..n_out {
+                    let mut s = noise[i * n_out + j];
+                    for a in 0..n {
+                        for b in 0..n {
+                            s += big_phi[i * n + a] * xd[a * n + b] * big_phi[j * n + b];
+                        }
+                    }
+                    xx[i * n_out + j] = s;
+                }
+            }
+            let mut e_new = vec![0.0; n];
+            for a in 0..n {
+                e_new[a] = ed[a] - (0..n).map(|b| kphi[a * n + b] * ed[b]).sum::<f64>() + delta[a];
+            }
+            let mut x_new = vec![0.0; n * n];
+            for a in 0..n {
+                for b in 0..n {
+                    let kx: f64 = (0..n).map(|c| kphi[a * n + c] * xd[c * n + b]).sum();
+                    let xk: f64 = (0..n).map(|c| xd[a * n + c] * kphi[b * n + c]).sum();
+                    let kxk: f64 = (0..n_out)
+                        .map(|i| {
+                            (0..n_out)
+                                .map(|j| k[a * n_out + i] * xx[i * n_out + j] * k[b * n_out + j])
+                                .sum::<f64>()
+                        })
+                        .sum();
+                    x_new[a * n + b] =
+                        xd[a * n + b] - kx - xk + kxk + e_new[a] * delta[b] + delta[a] * e_new[b]
+                            - delta[a] * delta[b];
+                }
+            }
+            xd = x_new;
+            ed = e_new;
+        }
+        for (a, b) in msee.param_msee().iter().zip(&xd) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "{a} vs {b}");
+        }
+        for (a, b) in msee.param_bias().iter().zip(&ed) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()));
+        }
+    }
+}
