@@ -213,6 +213,11 @@ class Pipeline:
         compatible: dict[str, list[str]] = {m: [] for m in task.TRAJECTORY_TYPES}
         for a in task.HUMAN_ACTIONS.values():
             compatible[a.trajectory_type].append(a.obj)
+        # Fetching acts on every object, as in the book's Fig. 3.4 ("fetch": the identity
+        # block over all objects): a reach is a reach whatever it heads for. Restricted to
+        # the fans, the transition reach that begins taping (a reach to the cables, which the
+        # LSTM reads as fetching) was forced onto a fan and voted for a fan's subtask.
+        compatible["fetching"] = list(task.OBJECTS)
         estimator = TargetEstimator(
             task.TRAJECTORY_TYPES,
             task.OBJECTS,
