@@ -154,3 +154,25 @@ def test_segments_debounce_and_lookahead_against_a_fresh_recognizer(setup):
         post = pipe._vote(h4)
     assert pipe._sequence == [h1, h4]
     assert post == pytest.approx(fresh([h1, h4])[0])
+
+
+def test_desktop_task_fetching_reach_reads_its_target(setup):
+    """A reach read as fetching is judged by where it goes: towards the cables it is on the
+    cables (the reach that begins taping), towards a fan in line with the tool area it stays on
+    the fan (the tools are handed over, never fetched)."""
+    from hrc.sim.workcell import default_workcell
+
+    clf, _ = setup
+    cell = default_workcell()
+    pos = cell.object_positions({}, {})
+    est = Pipeline.desktop_task(clf).estimator
+    fetching = TRAJECTORY_TYPES.index("fetching")
+    for target in ("cables", "system_fan"):
+        est.reset()
+        goal = pos[OBJECTS.index(target)]
+        for s in np.linspace(0.0, 0.9, 20):  # a straight reach from the rest position
+            belief = est.update(fetching, cell.rest + s * (goal - cell.rest), pos, dt=1 / 30)
+        assert OBJECTS[int(np.argmax(belief))] == target
+        # The handed-over tools keep only the transition floor's share.
+        tools = [OBJECTS.index(o) for o in ("screwdriver_a", "screwdriver_b", "scissors")]
+        assert belief[tools].sum() < 0.05

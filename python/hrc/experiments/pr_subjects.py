@@ -45,11 +45,40 @@ def _features(trial):
     return f, trial.type_index[valid]
 
 
+def _movement_onsets(trial) -> dict[int, int]:
+    """Frame where the movement that begins each subtask starts (steps 0, 3, 6).
+
+    The first action of a subtask may begin with random movements (and the trial with the
+    hand at rest): they carry its label but say nothing about it. The onset is the first frame
+    after the last random frame preceding the action's first typed frame at which the
+    noise-free hand moves faster than 5 cm/s.
+    """
+    from hrc.sim.human import KIND_RANDOM, KIND_TYPE
+
+    dt = float(trial.t[1] - trial.t[0]) if len(trial) > 1 else 1.0
+    speed = np.r_[0.0, np.linalg.norm(np.diff(trial.true_hand, axis=0), axis=1) / dt]
+    out = {}
+    for st in range(0, len(trial.actions), 3):
+        idx = np.flatnonzero(trial.step == st)
+        typed = np.flatnonzero(trial.kind[idx] == KIND_TYPE)
+        first = typed[0] if len(typed) else len(idx) - 1
+        rnd = np.flatnonzero(trial.kind[idx[:first]] == KIND_RANDOM)
+        start = rnd[-1] + 1 if len(rnd) else 0
+        moving = np.flatnonzero(speed[idx[start:]] > 0.05)
+        out[st] = int(idx[start + (moving[0] if len(moving) else 0)])
+    return out
+
+
 def _run_trial(pipe, trial) -> dict[str, float]:
-    """Run the pipeline over one trial; per-frame accuracies."""
+    """Run the pipeline over one trial; per-frame accuracies and where the PR errors lie."""
     from hrc.sim.desktop_task import HUMAN_ACTIONS, consistent_plans
 
     pipe.reset()
+    onsets = _movement_onsets(trial)
+    # Wrong plan frames: before a new subtask's first movement (unobservable), from that
+    # movement until the first correct estimate (lag), elsewhere.
+    before = lag = 0
+    lagging = -1  # the subtask step whose lag is being counted
     tt = pr = ob = ca = 0
     n = len(trial)
     types, objects = trial.type_index, trial.object_index
@@ -63,9 +92,21 @@ def _run_trial(pipe, trial) -> dict[str, float]:
             tt += est_types.index(e.trajectory_type) == types[k]
             ob += est_objects.index(e.obj) == objects[k]
             ca += e.corrected_action == true_label[k]
-        pr += e.plan in consistent[trial.step[k]]
+        st = int(trial.step[k])
+        ok = e.plan in consistent[st]
+        pr += ok
+        if st in onsets and k == onsets[st]:
+            lagging = st
+        if ok:
+            lagging = -1
+        elif st in onsets and k < onsets[st]:
+            before += 1
+        elif lagging == st:
+            lag += 1
     return {"tt_accuracy": tt / n, "pr_accuracy": pr / n, "object_accuracy": ob / n,
-            "corrected_action_accuracy": ca / n, "frames": n}
+            "corrected_action_accuracy": ca / n, "frames": n,
+            "pr_wrong_before_onset": before / n, "pr_wrong_lag": lag / n,
+            "pr_wrong_other": (n - pr - before - lag) / n}
 
 
 def _pearson(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
@@ -145,11 +186,17 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         row: dict[str, Any] = {k: float(np.mean([t[k] for t in trials])) for k in keys}
         row.update({k.replace("accuracy", "std"): float(np.std([t[k] for t in trials]))
                     for k in keys[:3]})
+        nf = sum(t["frames"] for t in trials)
+        for k in ("pr_wrong_before_onset", "pr_wrong_lag", "pr_wrong_other"):
+            row[k] = float(sum(t[k] * t["frames"] for t in trials) / nf)
         row["distraction"] = subject.distraction
         per_subject.append(row)
         ctx.progress(0.5 * (s + 1) / n_subjects)
     eval_seconds = time.perf_counter() - start - train_seconds
     frames = sum(t["frames"] for trials in per_trial for t in trials)
+    # Where the wrong plan frames lie, as fractions of all frames (frame-weighted).
+    wrong = {k: sum(t[k] * t["frames"] for trials in per_trial for t in trials) / frames
+             for k in ("pr_wrong_before_onset", "pr_wrong_lag", "pr_wrong_other")}
 
     tt = np.array([r["tt_accuracy"] for r in per_subject])
     pr = np.array([r["pr_accuracy"] for r in per_subject])
@@ -181,6 +228,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "seconds_pipeline": round(eval_seconds, 2),
         "pipeline_us_per_frame": 1e6 * pipe_seconds / max(frames, 1),
         "pr_accuracy_frames_input": float(np.mean(pr_literal)) if pr_literal else None,
+        **wrong,
     }
     config = {
         "subjects": n_subjects,
@@ -206,6 +254,9 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
                               "episodes per action)",
     }
 
+    worst = int(np.argmin(pr))
+    unseen_worst = per_subject[worst]["pr_wrong_before_onset"] + \
+        per_subject[worst]["pr_wrong_lag"]
     tt_ok = all(TT_RANGE[0] <= v <= TT_RANGE[1] for v in tt)
     pr_ok = all(v >= PR_GOAL for v in pr)
     rows = []
@@ -240,11 +291,21 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         verdict(pr_ok, f"plan-recognition accuracy ≥ {100 * PR_GOAL:.0f} % for every subject "
                        f"(ours {100 * pr.min():.1f}-{100 * pr.max():.1f} %, paper 90.5-98.5 %)"),
         "The trajectory-type errors come mostly from the random and transition movements the "
-        "simulated subjects make (the §3.3.5 footnote). The plan estimate is wrong mainly (a) "
-        "in the first fraction of a second of a trial and of each new subtask, before the "
-        "new action wins the 0.2 s lookahead vote, and (b) when a spurious action (a detour "
-        "to a random place classified as fetching, a misjudged fan or tool) outlasts the 2 s "
-        "debouncing window and enters the committed action sequence.",
+        "simulated subjects make (the §3.3.5 footnote). Where the plan estimate is wrong, as "
+        "shares of all frames: "
+        f"{100 * wrong['pr_wrong_before_onset']:.1f} % before the movement that begins a new "
+        "subtask has started (the trial's opening rest and the random movements that precede "
+        "a subtask's first action carry its label but no evidence of it: no recognizer can "
+        "do better than chance there), "
+        f"{100 * wrong['pr_wrong_lag']:.1f} % from that movement's onset until the first "
+        "correct estimate (the LSTM and the object filter need a few tenths of a second of "
+        "the reach, then the 0.2 s lookahead vote), and "
+        f"{100 * wrong['pr_wrong_other']:.1f} % elsewhere (a spurious action, e.g. a random "
+        "detour read as fetching, outlasting the 2 s debouncing window). "
+        + (f"The goal is missed: for the worst subject (subject {worst + 1}, PR "
+           f"{100 * pr[worst]:.1f} %) the first two, the time it takes to see which subtask "
+           f"has begun, alone cost {100 * unseen_worst:.1f} % of its frames."
+           if not pr_ok else ""),
     ] + ([f"Feeding the recognizer every frame's action instead (the literal action "
           f"trajectory of Algorithm 1, `plan_input='frames'`) gives a mean PR accuracy of "
           f"{100 * np.mean(pr_literal):.1f} % on the same trials."] if pr_literal else []))

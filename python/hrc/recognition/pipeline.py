@@ -213,11 +213,15 @@ class Pipeline:
         compatible: dict[str, list[str]] = {m: [] for m in task.TRAJECTORY_TYPES}
         for a in task.HUMAN_ACTIONS.values():
             compatible[a.trajectory_type].append(a.obj)
-        # Fetching acts on every object, as in the book's Fig. 3.4 ("fetch": the identity
-        # block over all objects): a reach is a reach whatever it heads for. Restricted to
-        # the fans, the transition reach that begins taping (a reach to the cables, which the
-        # LSTM reads as fetching) was forced onto a fan and voted for a fan's subtask.
-        compatible["fetching"] = list(task.OBJECTS)
+        # A reach on the table may head for any object the person's own hand goes to: the
+        # fans, and the cables and tape (taping begins with a reach to them, which the LSTM
+        # reads as fetching; restricted to the fans, that reach was forced onto a fan and
+        # voted for a fan's subtask). The book's Fig. 3.4 lets fetching act on every object;
+        # we leave out the tools, which the robot hands over and the person never reaches
+        # for in the tool area: with them, a reach to a fan in line with the tool area was
+        # read as fetching a tool (chosen on development subjects, other seeds).
+        handed_over = set(compatible["receiving"])
+        compatible["fetching"] = [o for o in task.OBJECTS if o not in handed_over]
         estimator = TargetEstimator(
             task.TRAJECTORY_TYPES,
             task.OBJECTS,
