@@ -72,6 +72,7 @@ def _movement_onsets(trial) -> dict[int, int]:
 def _run_trial(pipe, trial) -> dict[str, float]:
     """Run the pipeline over one trial; per-frame accuracies and where the PR errors lie."""
     from hrc.sim.desktop_task import HUMAN_ACTIONS, consistent_plans
+    from hrc.sim.human import KIND_TYPE
 
     pipe.reset()
     onsets = _movement_onsets(trial)
@@ -79,7 +80,9 @@ def _run_trial(pipe, trial) -> dict[str, float]:
     # movement until the first correct estimate (lag), elsewhere.
     before = lag = 0
     lagging = -1  # the subtask step whose lag is being counted
-    tt = pr = ob = ca = 0
+    tt = pr = ob = ca = ob_typed = 0
+    # Frames of the action's own motion (not a random or transition movement).
+    typed = trial.kind == KIND_TYPE
     n = len(trial)
     types, objects = trial.type_index, trial.object_index
     true_label = np.array([HUMAN_ACTIONS[a].label for a in trial.actions])[trial.step]
@@ -90,7 +93,9 @@ def _run_trial(pipe, trial) -> dict[str, float]:
         e = pipe.step(trial.keypoints[k], trial.hand[k], trial.t[k], trial.objects[k])
         if e.trajectory_type is not None:
             tt += est_types.index(e.trajectory_type) == types[k]
-            ob += est_objects.index(e.obj) == objects[k]
+            hit = est_objects.index(e.obj) == objects[k]
+            ob += hit
+            ob_typed += hit and typed[k]
             ca += e.corrected_action == true_label[k]
         st = int(trial.step[k])
         ok = e.plan in consistent[st]
@@ -105,6 +110,8 @@ def _run_trial(pipe, trial) -> dict[str, float]:
             lag += 1
     return {"tt_accuracy": tt / n, "pr_accuracy": pr / n, "object_accuracy": ob / n,
             "corrected_action_accuracy": ca / n, "frames": n,
+            "object_accuracy_typed": ob_typed / max(int(typed.sum()), 1),
+            "typed_frames": int(typed.sum()),
             "pr_wrong_before_onset": before / n, "pr_wrong_lag": lag / n,
             "pr_wrong_other": (n - pr - before - lag) / n}
 
@@ -220,6 +227,9 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "pearson_trials": r_trial,
         "pearson_trials_p": p_trial,
         "object_accuracy": float(ob.mean()),
+        "object_accuracy_typed": float(
+            sum(t["object_accuracy_typed"] * t["typed_frames"] for tr in per_trial for t in tr)
+            / max(sum(t["typed_frames"] for tr in per_trial for t in tr), 1)),
         "tt_accuracy_mean": float(tt.mean()),
         "pr_accuracy_mean": float(pr.mean()),
         "lstm_training_loss": history,
@@ -284,7 +294,10 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         ),
         f"Pearson correlation between TT and PR accuracy over the subjects: paper "
         f"{PAPER_PEARSON:+.2f}, ours {r_subj:+.2f} (p = {p_subj:.2g}); over the 48 trials "
-        f"{r_trial:+.2f} (p = {p_trial:.2g}). Object-estimation accuracy {100 * ob.mean():.1f} %.",
+        f"{r_trial:+.2f} (p = {p_trial:.2g}). Object-estimation accuracy {100 * ob.mean():.1f} % "
+        f"over all frames, {100 * measured['object_accuracy_typed']:.1f} % over the frames of "
+        "the actions' own motion (random and transition movements keep the label of their "
+        "action; a random one says nothing of its object).",
         verdict(tt_ok, f"trajectory-type accuracy of every subject within the paper's range "
                        f"{100 * TT_RANGE[0]:.1f}-{100 * TT_RANGE[1]:.1f} % (ours "
                        f"{100 * tt.min():.1f}-{100 * tt.max():.1f} %)"),
