@@ -163,6 +163,38 @@ def test_ssa_decreases_phi_for_an_approaching_hand(robot):
     assert not info2["modified"] and info2["constraints"] == 0
 
 
+def test_ssa_keeps_a_retreating_pair_inside_the_safe_set(robot):
+    """A pair inside d_min whose phi < 0 only because the arm is retreating (k_phi * d_dot
+    large) must not get the approaching reference back: the command keeps the next phi <= 0
+    (the discrete invariance rows). Oracle: phi of the stepped state, computed here."""
+    d_min, k_phi, dt = 0.2, 0.3, 0.02
+    ctl = hrc.SafetyController(robot, d_min=d_min, k_phi=k_phi, eta=0.05, dt=dt)
+    q = np.array([0.0, 0.3, -0.2, 0.0, -0.5, 0.0])
+    ee = robot.fk(q)["flange"][:3, 3]
+    hand = ee + np.array([0.14, 0.0, 0.0])
+    caps = hrc.Capsules([hand + [0.1, 0, 0]], [hand], [0.05])
+
+    def phi(qq, dq):
+        res = robot.distance(qq, caps)
+        j = robot.jacobian(qq, res.pair[0], res.points[0])
+        return d_min**2 - max(res.min, 0.0) ** 2 - k_phi * float(res.normal @ (-j @ dq)), res
+
+    # Retreat: the joint velocity that moves the closest point straight away from the hand.
+    _, res = phi(q, np.zeros(6))
+    j = robot.jacobian(q, res.pair[0], res.points[0])
+    away = -np.linalg.pinv(j) @ res.normal
+    dq = away / np.linalg.norm(j @ away) * 0.5  # 0.5 m/s away
+    p_now, _ = phi(q, dq)
+    assert 0.0 < res.min < d_min and p_now < 0.0  # inside d_min, phi < 0 by the rate term
+    u_ref = -dq * 2.0  # the efficiency controller drives back toward the hand at 1 m/s
+    p_ref, _ = phi(q, u_ref)
+    assert p_ref > 0.0  # applying u_ref would leave the safe set
+    u, info = ctl.step(q, dq, u_ref, caps)
+    assert info["modified"] and info["constraints"] >= 1 and info["slack"] == 0.0
+    p_next, _ = phi(q + u * dt, u)
+    assert p_next <= 1e-3, p_next
+
+
 def test_separation_monitor():
     m = hrc.SeparationMonitor()
     assert m.human_speed == 1.6

@@ -19,7 +19,26 @@
 //! (2 max(d, 0) dt + k_phi) · ḋ(u) ≥ k_phi ḋ_now + eta dt      ⇔      (Jᵀn)ᵀ u ≤ n·v_h − (k_phi ḋ_now + eta dt) / (2 max(d,0) dt + k_phi)
 //! ```
 //!
-//! where ḋ_now uses the joint velocity currently applied. The QP
+//! where ḋ_now uses the joint velocity currently applied.
+//!
+//! Invariance (documented choice). In continuous time, φ̇ ≤ −η on {φ ≥ 0} keeps a state with
+//! φ < 0 inside {φ ≤ 0}. In discrete time with a velocity command it does not: the k_phi·ḋ term
+//! depends on the command itself, so a pair with φ < 0 only because the robot is retreating
+//! (ḋ > 0 inside d_min) would be unconstrained, the efficiency command would be applied whole,
+//! and φ would jump far above 0 in one period (the controller chatters between retreat and
+//! approach while the distance shrinks). The discrete counterpart of the continuous guarantee
+//! is imposed for those pairs: the command must keep the next φ non-positive, φ'(u) ≤ 0, i.e.
+//!
+//! ```text
+//! (2 max(d, 0) dt + k_phi) · ḋ(u) ≥ d_min² − max(d, 0)²
+//! ```
+//!
+//! (linearised in ḋ; φ' is concave in ḋ so the linear row is conservative). These rows are
+//! added lazily: a row that no command within the velocity limits can violate is dropped, the
+//! rest enter the QP only if its solution violates them (the outer loop adds the violated rows
+//! and solves again; it ends because the row set only grows).
+//!
+//! The QP
 //! `min ½ (u − u_ref)ᵀ W (u − u_ref)  s.t.  A u ≤ b,  |u_i| ≤ v_max,i` is solved with clarabel.
 //! When the limits make it infeasible, a second QP with one slack `s ≥ 0` on the safety rows
 //! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command and reports the slack.
@@ -145,6 +164,8 @@ impl SafetyController {
         shape_poses(r, &poses, &mut sp);
         let (k, dt) = (self.cfg.k_phi, self.cfg.dt);
         let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
+        let mut lazy: Vec<(Vec<f64>, f64)> = Vec::new();
+        let mut solved = false;
         let mut phi_max = f64::NEG_INFINITY;
         let (mut d_best, mut rate_best) = (f64::INFINITY, 0.0);
         for (shape, pose) in r.shapes().iter().zip(&sp) {
@@ -162,15 +183,44 @@ impl SafetyController {
                     rate_best = rate_now;
                 }
                 phi_max = phi_max.max(phi);
+                let dp = pd.distance.max(0.0);
+                let c = 2.0 * dp * dt + k;
                 if phi >= 0.0 {
-                    let c = 2.0 * pd.distance.max(0.0) * dt + k;
                     rows.push((a.iter().copied().collect(), nvh - (k * rate_now + self.cfg.eta * dt) / c));
+                } else {
+                    // Keep the next phi <= 0 (see "Invariance" above); lazily imposed.
+                    let bound = nvh - (self.cfg.d_min.powi(2) - dp * dp) / c;
+                    let reach: f64 = a.iter().zip(&r.limits().velocity).map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v }).sum();
+                    if reach > bound {
+                        lazy.push((a.iter().copied().collect(), bound));
+                    }
                 }
             }
         }
         let vmax = &r.limits().velocity;
         let clamped: Vec<f64> = u_ref.iter().zip(vmax).map(|(u, v)| u.clamp(-v, *v)).collect();
-        let (u, slack) = if rows.is_empty() { (clamped.clone(), 0.0) } else { solve_qp(u_ref, &self.weights, &rows, vmax)? };
+        let mut u = clamped.clone();
+        let mut slack = 0.0;
+        loop {
+            // Move the lazy rows the current command violates into the QP.
+            let before = rows.len();
+            let mut i = 0;
+            while i < lazy.len() {
+                let viol = lazy[i].0.iter().zip(&u).map(|(x, y)| x * y).sum::<f64>() - lazy[i].1;
+                if viol > 1e-9 {
+                    rows.push(lazy.swap_remove(i));
+                } else {
+                    i += 1;
+                }
+            }
+            if rows.is_empty() || (rows.len() == before && before > 0 && solved) {
+                break;
+            }
+            let (x, s) = solve_qp(u_ref, &self.weights, &rows, vmax)?;
+            u = x;
+            slack = s;
+            solved = true;
+        }
         let modified = u.iter().zip(&clamped).any(|(a, b)| (a - b).abs() > 1e-9);
         Ok(SsaStep { u, phi: phi_max, distance: d_best, distance_rate: rate_best, constraints: rows.len(), slack, modified })
     }
