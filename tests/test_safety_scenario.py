@@ -41,3 +41,6 @@ def test_trials_are_paired_and_report_true_distances():
     assert a == b  # same seed, same trial
     assert np.isfinite(a.min_distance) and a.steps > 0
     assert a.collided == (a.min_distance <= 0.0)
+    # From the bones, the envelope's padding is gone: at least the thinnest radius farther.
+    assert a.min_skeleton_distance >= a.min_distance + min(sc.model.forearm_radius, sc.model.upper_arm_radius) - 1e-9
+    assert a.min_skeleton_distance <= a.min_distance + sc.model.torso_radius + 1e-9

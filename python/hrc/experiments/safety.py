@@ -51,6 +51,8 @@ def run(ctx: Context) -> Outcome:
     coll = {p: sum(r.collided for r in aggr[p]) for p in (True, False)}
     dmin = {p: np.array([r.min_distance for r in norm[p]]) * 100.0 for p in (True, False)}
     stats = {p: [float(dmin[p].mean()), float(dmin[p].std(ddof=1)) if len(dmin[p]) > 1 else 0.0] for p in (True, False)}
+    skel = {p: np.array([r.min_skeleton_distance for r in norm[p]]) * 100.0 for p in (True, False)}
+    skel_stats = {p: [float(skel[p].mean()), float(skel[p].std(ddof=1)) if len(skel[p]) > 1 else 0.0] for p in (True, False)}
     normal_collisions = {p: sum(r.collided for r in norm[p]) for p in (True, False)}
     aggr_min = {p: np.array([r.min_distance for r in aggr[p]]) * 100.0 for p in (True, False)}
 
@@ -66,6 +68,7 @@ def run(ctx: Context) -> Outcome:
     measured = {
         "collisions": {"trials": n_aggr, "with_prediction": coll[True], "without_prediction": coll[False]},
         "min_distance_cm": {"with_prediction": stats[True], "without_prediction": stats[False]},
+        "min_skeleton_distance_cm": {"with_prediction": skel_stats[True], "without_prediction": skel_stats[False]},
         "normal_trials": n_norm,
         "normal_collisions": {"with_prediction": normal_collisions[True], "without_prediction": normal_collisions[False]},
         "paired_t_test_p": p_value,
@@ -101,6 +104,11 @@ def run(ctx: Context) -> Outcome:
         ["collisions, aggressive, without prediction", f"{PAPER['collisions']['without_prediction']}/100", f"{coll[False]}/{n_aggr}"],
         ["min distance (cm), normal, with prediction", "36.0 ± 2", f"{stats[True][0]:.1f} ± {stats[True][1]:.1f}"],
         ["min distance (cm), normal, without prediction", "34.9 ± 3", f"{stats[False][0]:.1f} ± {stats[False][1]:.1f}"],
+        [
+            "min distance (cm), normal, from the skeleton, with / without",
+            "— (measure not stated)",
+            f"{skel_stats[True][0]:.1f} ± {skel_stats[True][1]:.1f} / {skel_stats[False][0]:.1f} ± {skel_stats[False][1]:.1f}",
+        ],
         ["paired t-test p (normal trials)", "> 0.05", "—" if p_value is None else f"{p_value:.3g}"],
     ]
     rate_with, rate_without = coll[True] / n_aggr, coll[False] / n_aggr
@@ -147,6 +155,20 @@ capsules (latency plus {cfg.future_steps * cfg.dt:.2f} s) inflated by {cfg.k_sig
 without it, the last (delayed) skeleton as a static obstacle. A collision is a true contact
 (signed distance ≤ 0 between the undelayed human capsules and the robot's capsules), which
 stops the robot and ends the trial.
+
+The SSA imposes φ's decrease where φ ≥ 0 and, where φ < 0, keeps the next φ ≤ 0 (the
+discrete-time counterpart of the invariance continuous-time SSA gets for free; without it a
+pair inside d_min whose φ < 0 only because the arm is retreating gets the approaching
+reference back, and the controller chatters into the hand).
+
+What sets the normal-trial minimum distance: the geometry, not the controller. The robot's
+wrist works 0.4-0.6 m in front of the person (about the work cell's hand-over distance) and the
+closest pair is mostly the wrist and the head or the reaching forearm; the SSA is rarely active
+(d_min = {cfg.d_min} m). The contract figure is measured between conservative envelopes
+(human capsule radii 5-15 cm plus robot capsule radii 4-9 cm); measured from the human's
+skeleton segments (what a skeleton tracker reports) to the robot's collision geometry the same
+trials give the "from the skeleton" row. The book does not state which distance it measured,
+nor its work-cell layout, so neither row is a like-for-like comparison.
 
 Minimum distance in the aggressive trials (cm): with prediction
 {measured['aggressive_min_distance_cm']['with_prediction'][0]:.1f} ± {measured['aggressive_min_distance_cm']['with_prediction'][1]:.1f},

@@ -206,9 +206,20 @@ WAYPOINTS = np.array(
 
 @dataclass
 class TrialResult:
+    """One trial's outcome.
+
+    ``min_distance`` is the contract measure: signed distance between the true human capsules
+    (conservative envelopes, 5-15 cm radii) and the robot's collision capsules.
+    ``min_skeleton_distance`` is the same minimum measured from the human's skeleton segments
+    (the capsules' axes, i.e. the bones a skeleton tracker reports) to the robot's collision
+    geometry: the envelope's padding is not counted. The book does not say which of these its
+    "minimum distance between a human subject and the robot" is; both are reported.
+    """
+
     collided: bool
-    min_distance: float  # m, true human vs robot over the trial
+    min_distance: float  # m, true human capsules vs robot over the trial
     steps: int
+    min_skeleton_distance: float = float("inf")  # m, true skeleton segments vs robot
 
 
 class Scenario:
@@ -280,7 +291,7 @@ class Scenario:
                     plan.append((t0, t0 + dur, a, b))
                     t0 += dur + int(rng.integers(5, 20))
         obs: list[dict] = []
-        min_d = np.inf
+        min_d = min_skel = np.inf
         leg_start = hand.copy()
         for k in range(steps):
             # True human motion.
@@ -313,14 +324,17 @@ class Scenario:
                         break
             truth = human.joints(hand)
             true_caps = self.model.capsules(truth)
-            d_true = self.robot.distance(q, true_caps).min
+            res = self.robot.distance(q, true_caps)
+            d_true = res.min
             min_d = min(min_d, d_true)
+            # Capsule distance + its radius = distance from its axis segment.
+            min_skel = min(min_skel, float((res.matrix + true_caps.radius[None, :]).min()))
             if d_true <= 0.0:
-                return TrialResult(True, min_d, k)
+                return TrialResult(True, min_d, k, min_skel)
             obs.append({j: p + noise_rng.normal(scale=c.noise, size=3) for j, p in truth.items()})
             caps, v0, v1 = self._perceived(obs, use_prediction)
             u_ref, goal = self._u_ref(q, goal)
             u, _ = self.ssa.step(q, dq, u_ref, caps, v0, v1)
             q = np.clip(q + u * c.dt, self.robot.limits["lower"], self.robot.limits["upper"])
             dq = u
-        return TrialResult(False, float(min_d), steps)
+        return TrialResult(False, float(min_d), steps, float(min_skel))
