@@ -457,7 +457,10 @@ class SafetyController:
     must make phi decrease by eta*dt over one period dt (first-order discrete reading, see
     ``hrc_core::safety::ssa``); the command is the smallest weighted change of ``u_ref`` that
     does so under the joint velocity limits (a QP solved with clarabel; a slack relaxes the
-    safety rows only when the limits make them infeasible).
+    safety rows only when the limits make them infeasible). Where phi < 0 the command must keep
+    the next phi <= 0 (discrete invariance: a pair inside d_min with phi < 0 only because the
+    arm is retreating does not get an approaching ``u_ref`` back); these rows enter the QP only
+    when they would otherwise be violated.
     """
 
     def __init__(self, robot: Robot, *, d_min: float = 0.15, k_phi: float = 0.2, eta: float = 0.01, dt: float = 0.05, weights: Optional[ArrayLike] = None) -> None: ...
