@@ -360,6 +360,42 @@ mod tests {
         assert_eq!(s, 0.0);
     }
 
+    /// A box on a prismatic joint along x (velocity limit 1 m/s) facing a static human capsule
+    /// on its −x side: ḋ = u exactly, so the invariance row has a closed form.
+    fn slider() -> SafetyController {
+        let urdf = r#"<robot name="s">
+          <link name="base"/>
+          <link name="box"><collision><geometry><box size="0.2 0.4 0.6"/></geometry></collision></link>
+          <joint name="j" type="prismatic"><origin xyz="2 0 0"/><parent link="base"/><child link="box"/><axis xyz="1 0 0"/><limit lower="-5" upper="5" velocity="1"/></joint>
+        </robot>"#;
+        let robot = crate::robot::urdf::from_str(urdf, "s.urdf", &[]).unwrap();
+        SafetyController::new(robot, SsaConfig { d_min: 0.2, k_phi: 0.3, eta: 0.05, dt: 0.02, weights: vec![] }).unwrap()
+    }
+
+    #[test]
+    fn a_retreating_pair_keeps_the_next_phi_non_positive() {
+        let ctl = slider();
+        let z = [0.0; 3];
+        for (x, dq) in [(1.75, 0.5), (1.35, 0.0)] {
+            // Box face at x = 1.9, human radius 0.05: d = 1.85 - x.
+            let d: f64 = 1.85 - x;
+            let human = Capsules::new(&[x, 0.0, -0.1], &[x, 0.0, 0.1], &[0.05], None).unwrap();
+            let st = ctl.step(&[0.0], &[dq], &[-1.0], &human, &z, &z).unwrap();
+            // phi < 0 now (retreating, or far); the reference approaches at the limit.
+            assert!(st.phi < 0.0, "{}", st.phi);
+            // (2 d dt + k) u >= d_min^2 - d^2, the least change of u_ref = -1.
+            let expect = (0.04 - d * d) / (2.0 * d * 0.02 + 0.3);
+            assert!((st.u[0] - expect).abs() < 1e-6, "d = {d}: {} vs {expect}", st.u[0]);
+            assert_eq!(st.constraints, 1);
+            assert_eq!(st.slack, 0.0);
+        }
+        // Far away with a slow reference, no row is needed.
+        let human = Capsules::new(&[0.5, 0.0, -0.1], &[0.5, 0.0, 0.1], &[0.05], None).unwrap();
+        let st = ctl.step(&[0.0], &[0.0], &[-0.2], &human, &z, &z).unwrap();
+        assert_eq!(st.u, vec![-0.2]);
+        assert_eq!(st.constraints, 0);
+    }
+
     #[test]
     fn infeasible_limits_give_a_slack() {
         // a·u <= -3 with |u_i| <= 1 on two joints: best is u = (-1, -1) with slack 1.
