@@ -44,3 +44,17 @@ def test_trials_are_paired_and_report_true_distances():
     # From the bones, the envelope's padding is gone: at least the thinnest radius farther.
     assert a.min_skeleton_distance >= a.min_distance + min(sc.model.forearm_radius, sc.model.upper_arm_radius) - 1e-9
     assert a.min_skeleton_distance <= a.min_distance + sc.model.torso_radius + 1e-9
+
+
+def test_with_the_safety_controller_off_prediction_changes_nothing():
+    """Prediction reaches the robot only through the SSA: switched off, both arms of a pair
+    are the same trial, and the aggressive hand (aimed at the end effector) then hits it."""
+    sc = Scenario(lrmate200id7l())
+    hits = 0
+    for i in range(6):
+        rng = lambda: np.random.default_rng(np.random.SeedSequence([3, 1, i]))  # noqa: E731
+        a = sc.trial(rng(), aggressive=True, use_prediction=True, use_safety=False)
+        b = sc.trial(rng(), aggressive=True, use_prediction=False, use_safety=False)
+        assert a == b
+        hits += a.collided
+    assert hits >= 1

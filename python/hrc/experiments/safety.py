@@ -46,7 +46,15 @@ def run(ctx: Context) -> Outcome:
     scenario = Scenario(lrmate200id7l(), cfg)
 
     aggr = _run_trials(scenario, ctx, n_aggr, aggressive=True, stream=1, progress=(0.0, 0.5))
-    norm = _run_trials(scenario, ctx, n_norm, aggressive=False, stream=2, progress=(0.5, 1.0))
+    norm = _run_trials(scenario, ctx, n_norm, aggressive=False, stream=2, progress=(0.5, 0.95))
+    # The same normal trials with the safety controller off: what the geometry alone gives.
+    free = []
+    for i in range(n_norm):
+        rng = np.random.default_rng(np.random.SeedSequence([ctx.seed, 2, i]))
+        free.append(scenario.trial(rng, aggressive=False, use_prediction=False, use_safety=False))
+    ctx.progress(1.0)
+    free_cm = np.array([r.min_distance for r in free]) * 100.0
+    free_stats = [float(free_cm.mean()), float(free_cm.std(ddof=1)) if n_norm > 1 else 0.0]
 
     coll = {p: sum(r.collided for r in aggr[p]) for p in (True, False)}
     dmin = {p: np.array([r.min_distance for r in norm[p]]) * 100.0 for p in (True, False)}
@@ -69,6 +77,7 @@ def run(ctx: Context) -> Outcome:
         "collisions": {"trials": n_aggr, "with_prediction": coll[True], "without_prediction": coll[False]},
         "min_distance_cm": {"with_prediction": stats[True], "without_prediction": stats[False]},
         "min_skeleton_distance_cm": {"with_prediction": skel_stats[True], "without_prediction": skel_stats[False]},
+        "min_distance_cm_safety_off": free_stats,
         "normal_trials": n_norm,
         "normal_collisions": {"with_prediction": normal_collisions[True], "without_prediction": normal_collisions[False]},
         "paired_t_test_p": p_value,
@@ -104,6 +113,7 @@ def run(ctx: Context) -> Outcome:
         ["collisions, aggressive, without prediction", f"{PAPER['collisions']['without_prediction']}/100", f"{coll[False]}/{n_aggr}"],
         ["min distance (cm), normal, with prediction", "36.0 ± 2", f"{stats[True][0]:.1f} ± {stats[True][1]:.1f}"],
         ["min distance (cm), normal, without prediction", "34.9 ± 3", f"{stats[False][0]:.1f} ± {stats[False][1]:.1f}"],
+        ["min distance (cm), normal, safety controller off", "—", f"{free_stats[0]:.1f} ± {free_stats[1]:.1f}"],
         [
             "min distance (cm), normal, from the skeleton, with / without",
             "— (measure not stated)",
@@ -163,8 +173,10 @@ reference back, and the controller chatters into the hand).
 
 What sets the normal-trial minimum distance: the geometry, not the controller. The robot's
 wrist works 0.4-0.6 m in front of the person (about the work cell's hand-over distance) and the
-closest pair is mostly the wrist and the head or the reaching forearm; the SSA is rarely active
-(d_min = {cfg.d_min} m). The contract figure is measured between conservative envelopes
+closest pair is mostly the wrist and the head or the reaching forearm. With the safety
+controller off the same trials give {free_stats[0]:.1f} ± {free_stats[1]:.1f} cm, so the SSA
+(d_min = {cfg.d_min} m) moves the minimum by only {stats[False][0] - free_stats[0]:.1f} cm
+(without prediction) and {stats[True][0] - free_stats[0]:.1f} cm (with). The contract figure is measured between conservative envelopes
 (human capsule radii 5-15 cm plus robot capsule radii 4-9 cm); measured from the human's
 skeleton segments (what a skeleton tracker reports) to the robot's collision geometry the same
 trials give the "from the skeleton" row. The book does not state which distance it measured,

@@ -262,8 +262,12 @@ class Scenario:
         mean, cov = self.predictor.predict(hist, c.dt)
         return predicted_hand_capsules(caps, "forearm_right", mean, cov, k=c.k_sigma, dt=c.dt, velocity0=v0, velocity1=v1)
 
-    def trial(self, rng: np.random.Generator, *, aggressive: bool, use_prediction: bool) -> TrialResult:
-        """One trial. The same ``rng`` state gives the same human with and without prediction."""
+    def trial(self, rng: np.random.Generator, *, aggressive: bool, use_prediction: bool, use_safety: bool = True) -> TrialResult:
+        """One trial. The same ``rng`` state gives the same human with and without prediction.
+
+        ``use_safety=False`` applies the efficiency command (clamped to the velocity limits)
+        unmodified: the baseline that shows what the scenario's geometry alone gives.
+        """
         c = self.cfg
         human = SimulatedHuman(base=np.array([rng.uniform(1.0, 1.1), rng.uniform(-0.1, 0.1), -0.2]))
         q = WAYPOINTS[int(rng.integers(len(WAYPOINTS)))].copy() + rng.normal(scale=0.05, size=6)
@@ -334,7 +338,10 @@ class Scenario:
             obs.append({j: p + noise_rng.normal(scale=c.noise, size=3) for j, p in truth.items()})
             caps, v0, v1 = self._perceived(obs, use_prediction)
             u_ref, goal = self._u_ref(q, goal)
-            u, _ = self.ssa.step(q, dq, u_ref, caps, v0, v1)
+            if use_safety:
+                u, _ = self.ssa.step(q, dq, u_ref, caps, v0, v1)
+            else:
+                u = np.clip(u_ref, -self.vmax, self.vmax)
             q = np.clip(q + u * c.dt, self.robot.limits["lower"], self.robot.limits["upper"])
             dq = u
         return TrialResult(False, float(min_d), steps, float(min_skel))
