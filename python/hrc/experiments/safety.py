@@ -172,8 +172,8 @@ pair inside d_min whose φ < 0 only because the arm is retreating gets the appro
 reference back, and the controller chatters into the hand).
 
 What sets the normal-trial minimum distance: the geometry, not the controller. The robot's
-wrist works 0.4-0.6 m in front of the person (about the work cell's hand-over distance) and the
-closest pair is mostly the wrist and the head or the reaching forearm. With the safety
+wrist works 0.4-0.6 m in front of the person's pelvis (about the work cell's hand-over
+distance), at the height of the person's head and reaching arm. With the safety
 controller off the same trials give {free_stats[0]:.1f} ± {free_stats[1]:.1f} cm, so the SSA
 (d_min = {cfg.d_min} m) moves the minimum by only {stats[False][0] - free_stats[0]:.1f} cm
 (without prediction) and {stats[True][0] - free_stats[0]:.1f} cm (with). The contract figure is measured between conservative envelopes
