@@ -274,7 +274,7 @@ pub fn distance_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Caps
         for h in 0..nh {
             let pd = shape_capsule(shape, pose, caps, h);
             matrix.push(pd.distance);
-            if best.as_ref().map_or(true, |b| pd.distance < b.2.distance) {
+            if best.as_ref().is_none_or(|b| pd.distance < b.2.distance) {
                 best = Some((s, h, pd));
             }
         }
