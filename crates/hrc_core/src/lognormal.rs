@@ -560,7 +560,9 @@ fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions) -> (V
         if k == 0 {
             first = q.clone();
         }
-        let (qq, c, it) = levenberg_marquardt(t, v, &q, &bounds, opts.max_iter, opts.ftol);
+        // Intermediate stages only seed the next one: a few loose iterations suffice.
+        let (mi, ft) = if k + 1 < n { (opts.max_iter.min(12), 1e-4) } else { (opts.max_iter, opts.ftol) };
+        let (qq, c, it) = varpro_lm(t, v, &q, &bounds, mi, ft);
         q = qq;
         f = c;
         iters += it;
@@ -591,6 +593,15 @@ fn cost_of(comps: &[Component], t: &[f64], v: &[f64]) -> f64 {
 /// Solves `A x = b` for symmetric positive definite `A` (n×n, row-major, only the lower
 /// triangle read) by Cholesky in place; `false` if `A` is not positive definite.
 fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    if !cholesky_factor(a, n) {
+        return false;
+    }
+    cholesky_apply(a, b, n);
+    true
+}
+
+/// In-place Cholesky factor `L` (lower triangle) of an SPD row-major `A`; `false` if not SPD.
+fn cholesky_factor(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut s = a[j * n + j];
         for k in 0..j {
@@ -609,21 +620,25 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
             a[i * n + j] = s / d;
         }
     }
+    true
+}
+
+/// `b ← (L Lᵀ)⁻¹ b` with the factor of [`cholesky_factor`].
+fn cholesky_apply(l: &[f64], b: &mut [f64], n: usize) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= a[i * n + k] * b[k];
+            s -= l[i * n + k] * b[k];
         }
-        b[i] = s / a[i * n + i];
+        b[i] = s / l[i * n + i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
-            s -= a[k * n + i] * b[k];
+            s -= l[k * n + i] * b[k];
         }
-        b[i] = s / a[i * n + i];
+        b[i] = s / l[i * n + i];
     }
-    true
 }
 
 /// Bounded Levenberg-Marquardt in internal parameters `q` ([`FitBounds`]) from `p0` (projected
@@ -641,54 +656,211 @@ pub fn levenberg_marquardt(
     ftol: f64,
 ) -> (Vec<f64>, f64, usize) {
     let np = p0.len();
+    let mut comps: Vec<Component> = p0.chunks_exact(4).map(comp_q).collect();
+    let mut row = vec![0.0; np];
+    let eval = |p: &[f64], jac: Option<(&mut [f64], &mut [f64])>| -> f64 {
+        for (c, q) in comps.iter_mut().zip(p.chunks_exact(4)) {
+            *c = comp_q(q);
+        }
+        let Some((jtj, jtr)) = jac else {
+            return cost_of(&comps, t, v);
+        };
+        jtj.iter_mut().for_each(|x| *x = 0.0);
+        jtr.iter_mut().for_each(|x| *x = 0.0);
+        let mut f = 0.0;
+        for (&ti, &vi) in t.iter().zip(v) {
+            let mut r = -vi;
+            for (c, rw) in comps.iter().zip(row.chunks_exact_mut(4)) {
+                let g = grad_q(c, ti);
+                r += c.d * g[0];
+                rw.copy_from_slice(&g);
+            }
+            f += r * r;
+            for i in 0..np {
+                let gi = row[i];
+                if gi == 0.0 {
+                    continue;
+                }
+                jtr[i] += gi * r;
+                let base = i * np;
+                for j in 0..=i {
+                    jtj[base + j] += gi * row[j];
+                }
+            }
+        }
+        f
+    };
+    lm_core(p0, &bounds.lower, &bounds.upper, max_iter, ftol, eval)
+}
+
+/// Variable projection (Golub-Pereyra, with Kaufman's Jacobian): the amplitudes `D` enter (5.1)
+/// linearly, so for shape parameters `θ = (t0, w, s) × N` the best `D(θ)` solves the `N × N`
+/// normal equations of `A(θ) D ≈ v` (`A_ji = Λ_i(t_j)`), and LM runs on `θ` alone over the
+/// projected cost `‖A D(θ) - v‖²`. Eliminating the linear parameters removes the flat valleys in
+/// which the full LM crawls on noisy data; the gradient `Jᵀr = Gᵀr` (`G_k = D_i ∂A_i/∂θ_k`) is
+/// exact and `J ≈ P⊥ G` (Kaufman), `P⊥ = I - A(AᵀA)⁻¹Aᵀ`. `D` is clamped to its bound
+/// (`|D| ≤ d_max`, rarely active). Returns the full internal parameters `q`, cost, iterations.
+pub fn varpro_lm(
+    t: &[f64],
+    v: &[f64],
+    q0: &[f64],
+    bounds: &FitBounds,
+    max_iter: usize,
+    ftol: f64,
+) -> (Vec<f64>, f64, usize) {
+    let n = q0.len() / 4;
+    let m = t.len();
+    let nt = 3 * n;
+    let pick = |x: &[f64]| -> Vec<f64> { x.chunks_exact(4).flat_map(|c| [c[1], c[2], c[3]]).collect() };
+    let (lo, hi, th0) = (pick(&bounds.lower), pick(&bounds.upper), pick(q0));
+    let d_max = bounds.upper[0];
+    let mut lam = vec![0.0; m * n];
+    let mut der = vec![0.0; m * nt];
+    let mut ata = vec![0.0; n * n];
+    let mut c = vec![0.0; n];
+    let mut y = vec![0.0; n];
+    let mut r = vec![0.0; m];
+    let mut col = vec![0.0; m];
+    let mut jcols = vec![0.0; nt * m];
+    // Builds Λ (and its θ-derivatives), solves for D, the residual r = A D - v; returns the cost.
+    let solve = |th: &[f64], want_der: bool, lam: &mut [f64], der: &mut [f64], ata: &mut [f64], c: &mut [f64], r: &mut [f64]| -> f64 {
+        for i in 0..n {
+            // Per component once: σ = e^s, μ = w - s; per sample one ln and one exp.
+            let (t0, sigma) = (th[3 * i], th[3 * i + 2].exp());
+            let mu = th[3 * i + 1] - th[3 * i + 2];
+            let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
+            for j in 0..m {
+                let x = t[j] - t0;
+                let (mut l, mut g) = (0.0, [0.0; 3]);
+                if x > 0.0 {
+                    let z = (x.ln() - mu) * inv_s;
+                    let e = -0.5 * z * z;
+                    if e >= -700.0 {
+                        l = (e.exp() * norm) / x;
+                        if want_der {
+                            // ∂Λ/∂t0, ∂Λ/∂w = ∂Λ/∂μ, ∂Λ/∂s = σ ∂Λ/∂σ - ∂Λ/∂μ (see grad_q).
+                            let dmu = l * z * inv_s;
+                            g = [l * (1.0 + z * inv_s) / x, dmu, l * (z * z - 1.0) - dmu];
+                        }
+                    }
+                }
+                lam[j * n + i] = l;
+                if want_der {
+                    der[j * nt + 3 * i..j * nt + 3 * i + 3].copy_from_slice(&g);
+                }
+            }
+        }
+        let mut trace = 0.0;
+        for a in 0..n {
+            for b in 0..=a {
+                ata[a * n + b] = (0..m).map(|j| lam[j * n + a] * lam[j * n + b]).sum();
+            }
+            trace += ata[a * n + a];
+            c[a] = (0..m).map(|j| lam[j * n + a] * v[j]).sum();
+        }
+        // A tiny ridge keeps coinciding components solvable.
+        for a in 0..n {
+            ata[a * n + a] += 1e-12 * trace + 1e-300;
+        }
+        if !cholesky_factor(ata, n) {
+            c.iter_mut().for_each(|x| *x = 0.0);
+        } else {
+            cholesky_apply(ata, c, n);
+        }
+        let mut f = 0.0;
+        for x in c.iter_mut() {
+            *x = if x.is_finite() { x.clamp(-d_max, d_max) } else { 0.0 };
+        }
+        for j in 0..m {
+            let rj: f64 = (0..n).map(|i| lam[j * n + i] * c[i]).sum::<f64>() - v[j];
+            r[j] = rj;
+            f += rj * rj;
+        }
+        f
+    };
+    let eval = |th: &[f64], jac: Option<(&mut [f64], &mut [f64])>| -> f64 {
+        let Some((jtj, jtr)) = jac else {
+            return solve(th, false, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+        };
+        let f = solve(th, true, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+        // Columns J_k = P⊥ G_k, G_k = D_i ∂Λ_i/∂θ_k.
+        for k in 0..nt {
+            let ci = c[k / 3];
+            for j in 0..m {
+                col[j] = ci * der[j * nt + k];
+            }
+            jtr[k] = col.iter().zip(r.iter()).map(|(g, rr)| g * rr).sum();
+            for (a, ya) in y.iter_mut().enumerate() {
+                *ya = (0..m).map(|j| lam[j * n + a] * col[j]).sum();
+            }
+            cholesky_apply(&ata, &mut y, n);
+            let jc = &mut jcols[k * m..(k + 1) * m];
+            for j in 0..m {
+                jc[j] = col[j] - (0..n).map(|a| lam[j * n + a] * y[a]).sum::<f64>();
+            }
+        }
+        for a in 0..nt {
+            for b in 0..=a {
+                jtj[a * nt + b] = (0..m).map(|j| jcols[a * m + j] * jcols[b * m + j]).sum();
+            }
+        }
+        f
+    };
+    let (th, _, iters) = lm_core(&th0, &lo, &hi, max_iter, ftol, eval);
+    // Final amplitudes at the solution.
+    let mut lam = vec![0.0; m * n];
+    let mut der = vec![0.0; m * nt];
+    let mut ata = vec![0.0; n * n];
+    let mut c = vec![0.0; n];
+    let mut r = vec![0.0; m];
+    let f = solve(&th, false, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+    let q: Vec<f64> = (0..n)
+        .flat_map(|i| [c[i], th[3 * i], th[3 * i + 1], th[3 * i + 2]])
+        .collect();
+    (q, f, iters)
+}
+
+/// The bounded LM loop shared by the full fit and the variable-projection fit. `eval(p, None)`
+/// returns the cost at `p`; `eval(p, Some((jtj, jtr)))` also writes the lower triangle of
+/// `JᵀJ` (row-major `np × np`) and `Jᵀr`.
+fn lm_core(
+    p0: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    max_iter: usize,
+    ftol: f64,
+    mut eval: impl FnMut(&[f64], Option<(&mut [f64], &mut [f64])>) -> f64,
+) -> (Vec<f64>, f64, usize) {
+    let np = p0.len();
     let mut p = p0.to_vec();
-    bounds.project(&mut p);
-    let mut comps: Vec<Component> = p.chunks_exact(4).map(comp_q).collect();
-    let mut f = cost_of(&comps, t, v);
-    let mut lambda = 1.0;
+    for ((x, l), h) in p.iter_mut().zip(lower).zip(upper) {
+        *x = x.clamp(*l, *h);
+    }
+    let mut f = eval(&p, None);
+    let mut lambda = 1e-2;
+    let mut nu = 2.0;
     let mut jtj = vec![0.0; np * np];
     let mut jtr = vec![0.0; np];
-    let mut row = vec![0.0; np];
     let mut a = vec![0.0; np * np];
     let mut step = vec![0.0; np];
     let mut free = vec![0usize; np];
     let mut sub = vec![0usize; np];
     let mut clamped: Vec<Option<f64>> = vec![None; np];
     let mut trial = vec![0.0; np];
-    let mut trial_comps = comps.clone();
+    let mut prev = vec![0.0; np];
     let mut iters = 0;
     let mut need_jac = true;
     while iters < max_iter {
         iters += 1;
         if need_jac {
-            jtj.iter_mut().for_each(|x| *x = 0.0);
-            jtr.iter_mut().for_each(|x| *x = 0.0);
-            for (&ti, &vi) in t.iter().zip(v) {
-                let mut r = -vi;
-                for (c, rw) in comps.iter().zip(row.chunks_exact_mut(4)) {
-                    let g = grad_q(c, ti);
-                    r += c.d * g[0];
-                    rw.copy_from_slice(&g);
-                }
-                for i in 0..np {
-                    let gi = row[i];
-                    if gi == 0.0 {
-                        continue;
-                    }
-                    jtr[i] += gi * r;
-                    let base = i * np;
-                    for j in 0..=i {
-                        jtj[base + j] += gi * row[j];
-                    }
-                }
-            }
+            f = eval(&p, Some((&mut jtj, &mut jtr)));
             need_jac = false;
         }
         // Active set: hold variables on a bound that the descent direction would leave by.
         let mut nf = 0;
         for i in 0..np {
-            let at_lo = p[i] <= bounds.lower[i] && jtr[i] > 0.0;
-            let at_hi = p[i] >= bounds.upper[i] && jtr[i] < 0.0;
+            let at_lo = p[i] <= lower[i] && jtr[i] > 0.0;
+            let at_hi = p[i] >= upper[i] && jtr[i] < 0.0;
             if !(at_lo || at_hi) {
                 free[nf] = i;
                 nf += 1;
@@ -745,11 +917,11 @@ pub fn levenberg_marquardt(
             for ii in 0..nff {
                 let i = sub[ii];
                 let x = p[i] + step[ii];
-                if x < bounds.lower[i] {
-                    clamped[i] = Some(bounds.lower[i] - p[i]);
+                if x < lower[i] {
+                    clamped[i] = Some(lower[i] - p[i]);
                     hit = true;
-                } else if x > bounds.upper[i] {
-                    clamped[i] = Some(bounds.upper[i] - p[i]);
+                } else if x > upper[i] {
+                    clamped[i] = Some(upper[i] - p[i]);
                     hit = true;
                 }
                 trial[i] = x;
@@ -765,26 +937,65 @@ pub fn levenberg_marquardt(
             }
             continue;
         }
-        bounds.project(&mut trial);
-        for (c, q) in trial_comps.iter_mut().zip(trial.chunks_exact(4)) {
-            *c = comp_q(q);
+        for ((x, l), h) in trial.iter_mut().zip(lower).zip(upper) {
+            *x = x.clamp(*l, *h);
         }
-        let f_new = cost_of(&trial_comps, t, v);
+        let f_new = eval(&trial, None);
         if f_new.is_finite() && f_new < f {
-            let rel = (f - f_new) / f.max(1e-300);
+            // Gain ratio ρ = actual / predicted decrease, the predicted one of the quadratic
+            // model `-(2 δᵀJᵀr + δᵀJᵀJδ)` on the step actually taken (after clamping).
+            for i in 0..np {
+                step[i] = trial[i] - p[i];
+            }
+            let mut pred = 0.0;
+            for i in 0..np {
+                let mut hd = 0.0;
+                for j in 0..np {
+                    hd += sym(i, j) * step[j];
+                }
+                pred -= step[i] * (2.0 * jtr[i] + hd);
+            }
+            let rho = if pred > 0.0 { (f - f_new) / pred } else { 0.0 };
+            let mut rel = (f - f_new) / f.max(1e-300);
             p.copy_from_slice(&trial);
-            std::mem::swap(&mut comps, &mut trial_comps);
             f = f_new;
+            // Pattern move: when two accepted steps point the same way, LM is crawling along a
+            // curved valley (the t0-μ-σ trade-off of a lognormal); try doubling the move along
+            // the step while it keeps lowering the cost (one cost evaluation per try).
+            let dot: f64 = step.iter().zip(&prev).map(|(a, b)| a * b).sum();
+            let n1: f64 = step.iter().map(|a| a * a).sum();
+            let n0: f64 = prev.iter().map(|a| a * a).sum();
+            prev.copy_from_slice(&step);
+            if dot > 0.9 * (n1 * n0).sqrt() && n1 > 0.0 {
+                let mut k = 1.0;
+                for _ in 0..6 {
+                    for i in 0..np {
+                        trial[i] = (p[i] + k * step[i]).clamp(lower[i], upper[i]);
+                    }
+                    let f2 = eval(&trial, None);
+                    if !(f2.is_finite() && f2 < f) {
+                        break;
+                    }
+                    rel = (rel * f + (f - f2)) / f.max(1e-300);
+                    p.copy_from_slice(&trial);
+                    f = f2;
+                    k *= 2.0;
+                }
+            }
             // Converged only when a near-Gauss-Newton step no longer helps: a tiny decrease under
             // heavy damping is a short step, not convergence.
             let converged = rel < ftol && lambda < 1e-2;
-            lambda = (lambda / 3.0).max(1e-12);
+            // Nielsen's schedule: shrink λ by up to 3 when the quadratic model predicts well.
+            let r = 2.0 * rho - 1.0;
+            lambda = (lambda * (1.0 / 3.0f64).max(1.0 - r * r * r)).max(1e-12);
+            nu = 2.0;
             need_jac = true;
             if converged {
                 break;
             }
         } else {
-            lambda *= 4.0;
+            lambda *= nu;
+            nu *= 2.0;
             if lambda > 1e12 {
                 break;
             }
@@ -814,7 +1025,7 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
         initial: gfirst,
     });
     for p0 in initial_guesses(t, v, n, &sigmas) {
-        let (p, c, it) = levenberg_marquardt(t, v, &p0, &bounds, opts.max_iter, opts.ftol);
+        let (p, c, it) = varpro_lm(t, v, &p0, &bounds, opts.max_iter, opts.ftol);
         total += it;
         if best.as_ref().map_or(true, |b| c < b.cost) {
             best = Some(FitResult {
@@ -830,6 +1041,16 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     let mut best = best.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
     if !best.cost.is_finite() {
         return Err(HrcError::Numerical("the fit produced a non-finite cost".into()));
+    }
+    // Polish with the full LM on all 4N parameters: the variable-projection solution is a
+    // stationary point only while no amplitude sits on its bound, and Kaufman's Jacobian can
+    // stall just short of the minimum; from there the full problem converges in a few steps.
+    let q = to_internal(&best.model.params());
+    let (q, c, it) = levenberg_marquardt(t, v, &q, &bounds, opts.max_iter, opts.ftol);
+    total += it;
+    if c < best.cost {
+        best.model = AxisModel { components: q.chunks_exact(4).map(comp_q).collect() };
+        best.cost = c;
     }
     best.iterations = total;
     Ok(best)
