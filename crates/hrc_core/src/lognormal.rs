@@ -395,6 +395,9 @@ impl FitBounds {
     }
 }
 
+/// LM iterations every start gets before only the lowest one continues ([`fit_axis`]).
+const RACE_ITERS: usize = 10;
+
 /// Options of the offline fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
@@ -533,7 +536,8 @@ fn seed_component(tp: f64, vp: f64, sig: f64, t_first: f64, span: f64, bounds: &
 
 /// Greedy start: one component at the peak of the (3-point smoothed) residual, LM on all
 /// components so far, repeated until there are `n` (the peeling of sigma-lognormal extractors).
-fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions) -> (Vec<f64>, f64, usize, Vec<f64>) {
+/// The last stage runs at most `final_iter` iterations.
+fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions, final_iter: usize) -> (Vec<f64>, f64, usize, Vec<f64>) {
     let m = t.len();
     let span = t[m - 1] - t[0];
     let mut q: Vec<f64> = Vec::with_capacity(4 * n);
@@ -561,7 +565,7 @@ fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions) -> (V
             first = q.clone();
         }
         // Intermediate stages only seed the next one: a few loose iterations suffice.
-        let (mi, ft) = if k + 1 < n { (opts.max_iter.min(12), 1e-4) } else { (opts.max_iter, opts.ftol) };
+        let (mi, ft) = if k + 1 < n { (opts.max_iter.min(12), 1e-4) } else { (final_iter, opts.ftol) };
         let (qq, c, it) = varpro_lm(t, v, &q, &bounds, mi, ft);
         q = qq;
         f = c;
@@ -1017,27 +1021,36 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     const SIGMAS: [f64; 6] = [0.3, 0.18, 0.5, 0.12, 0.8, 0.25];
     let sigmas: Vec<f64> = (0..opts.n_starts).map(|k| SIGMAS[k % SIGMAS.len()]).collect();
     let bounds = FitBounds::for_samples(t, v, n);
-    let (gq, gc, mut total, gfirst) = greedy_fit(t, v, n, sigmas[0], opts);
-    let mut best = Some(FitResult {
-        model: AxisModel { components: gq.chunks_exact(4).map(comp_q).collect() },
-        cost: gc,
-        iterations: 0,
-        initial: gfirst,
-    });
+    // Race: every start (the greedy peeling and the peak-based guesses) gets a few iterations,
+    // and only the lowest continues to convergence; the starts mostly differ in which basin
+    // they reach within those first iterations.
+    let race = opts.max_iter.min(RACE_ITERS);
+    let (gq, gc, mut total, gfirst) = greedy_fit(t, v, n, sigmas[0], opts, race);
+    let mut lead = (gq, gc, gfirst);
     for p0 in initial_guesses(t, v, n, &sigmas) {
-        let (p, c, it) = varpro_lm(t, v, &p0, &bounds, opts.max_iter, opts.ftol);
+        let (p, c, it) = varpro_lm(t, v, &p0, &bounds, race, opts.ftol);
         total += it;
-        if best.as_ref().map_or(true, |b| c < b.cost) {
-            best = Some(FitResult {
-                model: AxisModel {
-                    components: p.chunks_exact(4).map(comp_q).collect(),
-                },
-                cost: c,
-                iterations: 0,
-                initial: p0,
-            });
+        if c < lead.1 {
+            lead = (p, c, p0);
         }
     }
+    let (p, c, it) = varpro_lm(t, v, &lead.0, &bounds, opts.max_iter.saturating_sub(race), opts.ftol);
+    total += it;
+    let best = Some(FitResult {
+        model: AxisModel { components: p.chunks_exact(4).map(comp_q).collect() },
+        cost: c.min(lead.1),
+        iterations: 0,
+        initial: lead.2,
+    })
+    .filter(|_| c <= lead.1)
+    .or_else(|| {
+        Some(FitResult {
+            model: AxisModel { components: lead.0.chunks_exact(4).map(comp_q).collect() },
+            cost: lead.1,
+            iterations: 0,
+            initial: Vec::new(),
+        })
+    });
     let mut best = best.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
     if !best.cost.is_finite() {
         return Err(HrcError::Numerical("the fit produced a non-finite cost".into()));
