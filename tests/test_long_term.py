@@ -24,16 +24,23 @@ def trials():
 def test_a_trial_is_consistent(trials):
     tr = trials[0]
     # The noise-free path ends at the goal (closed-form displacement) and its speed crossing
-    # below the threshold is the duration.
+    # below the end threshold (5 % of the peak speed, measured here on a fine grid) is the
+    # duration; the speed stays below it afterwards.
     assert np.linalg.norm(tr.x_true[-1] - tr.goal) < 2e-3
+    grid = np.linspace(0.0, 5.0, 50001)
+    speed = np.linalg.norm(tr.model.evaluate(grid), axis=1)
+    thr = reaching.END_FRACTION * speed.max()
+    assert reaching.end_threshold(tr.model) == pytest.approx(thr, rel=1e-3)
     s = np.linalg.norm(tr.model.evaluate(np.array([tr.duration - 2e-3, tr.duration + 2e-3])), axis=1)
-    assert s[0] >= reaching.THRESHOLD > s[1]
+    assert s[0] >= thr > s[1]
+    assert np.all(speed[grid > tr.duration + 2e-3] < thr)
 
 
 def test_exact_model_with_goal_predicts_the_rest_of_the_trial(trials):
     """With the trial's own generating model and its goal, the prediction made half-way is the
     true future path (up to the adaptation's drift on noise-free samples)."""
-    tr = trials[0]
+    # The paper's end rule (0.1 mm/s, the predictor's default), so the hand is at rest at its end.
+    tr = reaching.simulate_action(np.random.default_rng(7), reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"], noise=0.0, threshold=reaching.THRESHOLD)
     pred = LongTermPredictor(tr.model, tr.goal, dt=1.0 / RATE)
     half = len(tr.t) // 2
     for t, x in zip(tr.t[: half + 1], tr.x[: half + 1]):

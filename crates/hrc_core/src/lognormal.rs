@@ -953,10 +953,7 @@ fn lm_core(
             }
             let mut pred = 0.0;
             for i in 0..np {
-                let mut hd = 0.0;
-                for j in 0..np {
-                    hd += sym(i, j) * step[j];
-                }
+                let hd: f64 = step.iter().enumerate().map(|(j, sj)| sym(i, j) * sj).sum();
                 pred -= step[i] * (2.0 * jtr[i] + hd);
             }
             let rho = if pred > 0.0 { (f - f_new) / pred } else { 0.0 };
@@ -1328,7 +1325,7 @@ impl Adapter {
         let g = self.opts.gamma;
         let e1 = m.displacement(t_k, t_f) - d_togo;
         let e2 = v_k - m.velocity(t_k);
-        let e3 = m.velocity(t_f);
+        let (e3, _) = terminal_excess(m.velocity(t_f), self.opts.threshold);
         let prior: f64 = beta
             .chunks_exact(3)
             .map(|b| {
@@ -1360,7 +1357,7 @@ impl Adapter {
                 let g = self.opts.gamma;
                 let e1 = m.displacement(t_k, t_f) - d_togo[k];
                 let vk_hat = m.velocity(t_k);
-                let vf_hat = m.velocity(t_f);
+                let (vf_hat, active) = terminal_excess(m.velocity(t_f), self.opts.threshold);
                 let kx = self.goal_cost(k, &beta, t_k, t_f, v_k[k], d_togo[k]);
                 if kx <= 0.0 {
                     continue;
@@ -1375,7 +1372,7 @@ impl Adapter {
                 for j in 0..n3 {
                     rows[j] *= w[0];
                     rows[n3 + j] *= -w[1];
-                    rows[2 * n3 + j] *= w[2];
+                    rows[2 * n3 + j] *= w[2] * active;
                 }
                 let mut scale = self.damp_goal[k];
                 for _ in 0..7 {
@@ -1414,6 +1411,23 @@ impl Adapter {
             }
         }
         t_f
+    }
+}
+
+/// `J3`'s residual of one axis, (5.10), and its derivative factor (0 or 1).
+///
+/// Reading: `t_f` is where the speed falls to `threshold`, so `v̂(t_f)` can never be 0 there;
+/// at the paper's 0.1 mm/s that is immaterial, but at a higher end threshold the literal
+/// `v̂(t_f)²` would pull the model to a slower end than its own end rule allows. We penalize the
+/// excess of `|v̂_x(t_f)|` over the axis' share `threshold/√3` (equal to the literal term up to
+/// 0.06 mm/s at the paper's threshold).
+#[inline]
+fn terminal_excess(v: f64, threshold: f64) -> (f64, f64) {
+    let share = threshold / 3f64.sqrt();
+    if v.abs() > share {
+        (v - share * v.signum(), 1.0)
+    } else {
+        (0.0, 0.0)
     }
 }
 

@@ -84,6 +84,13 @@ def train_model(trials: list[Trial], rate: float = RATE, pad: float = 1.0) -> Si
     return SigmaLognormal.fit(grid, v.mean(axis=0), n_components=3)
 
 
+def with_end_threshold(settings: dict, model: SigmaLognormal) -> dict:
+    """``settings`` with the zero-crossing threshold of ``model``'s actions,
+    :func:`hrc.sim.reaching.end_threshold` (5 % of the model's peak speed; see ``END_FRACTION``
+    for why not the paper's 0.1 mm/s)."""
+    return {**settings, "threshold": reaching.end_threshold(model)}
+
+
 def progress_indices(trial: Trial) -> dict[int, int]:
     """Sample index at each progress point (the last sample at or before p·T)."""
     return {p: max(1, min(len(trial.t) - 1, int(np.floor(p / 100 * trial.duration * RATE + 1e-9)))) for p in PROGRESS}
@@ -138,8 +145,10 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["cpu_fan"], n_train + n_test)
     train, test = trials[:n_train], trials[n_train:]
     model = train_model(train)
+    settings = with_end_threshold(settings, model)
     dt = 1.0 / RATE
-    vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train])
+    # The field's stop speed follows the same end rule as ours (5 % of the model's peak speed).
+    vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train], threshold=settings["threshold"])
     dtwm = dtw_duration.DtwDuration([(t.t, t.x) for t in train], dt)
     preds: dict[str, Callable[[Trial], dict]] = {
         "ours": lambda tr: run_ours(model, tr, True, settings),
@@ -162,6 +171,7 @@ def new_task(ctx: Context, model: SigmaLognormal, settings: dict, n_test: int) -
     """H3: adapt the CPU-fan model through consecutive "reach the memory" trials (beta kept)."""
     rng = ctx.rng(2)
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["memory"], n_test)
+    settings = with_end_threshold(settings, model)
     pred = LongTermPredictor(model, trials[0].goal, adapter=settings, dt=1.0 / RATE)
     res, per_trial = [], []
     for tr in trials:
@@ -199,8 +209,10 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
         futures_true = [tr for _, tr in run[4:6]]
         logp = np.zeros(2)
         marks = {k: p for p, k in progress_indices(reach).items()}
+        # One threshold per predictor (the adapter settings are shared along the chain): the
+        # reach model's; the chained obtain/install actions use it as well.
         preds = {c: LongTermPredictor(
-            models[f"reach_{c}"], reaching.target(c), adapter=settings, dt=1.0 / RATE,
+            models[f"reach_{c}"], reaching.target(c), adapter=with_end_threshold(settings, models[f"reach_{c}"]), dt=1.0 / RATE,
             future=[FutureAction(models[f"obtain_{c}"], reaching.target(f"case_{c}")),
                     FutureAction(models[f"install_{c}"], reaching.target(f"case_{c}+"))]) for c in cand}
         rc, rx, fd, fx = {}, {}, {}, {}
@@ -499,7 +511,7 @@ def run(ctx: Context) -> Outcome:
     }
     config = {
         "n_train": n_train, "n_test": n_test, "assembly_train_runs": n_assembly_train,
-        "rate_hz": RATE, "noise_m": reaching.NOISE, "threshold_m_s": reaching.THRESHOLD,
+        "rate_hz": RATE, "noise_m": reaching.NOISE, "end_fraction_of_peak_speed": reaching.END_FRACTION,
         "adapt": {k: list(v) if isinstance(v, tuple) else v for k, v in settings.items()},
         "progress": list(PROGRESS),
     }

@@ -33,7 +33,9 @@ class VectorField:
         tt = t[-1]
         while tt < t[-1] + horizon:
             v = self.velocity(p)
-            if np.linalg.norm(v) < self.threshold:
+            # Stop when the field is slow or would carry the hand past the goal (no longer closing
+            # in on it): training trials that end still moving never make the field slow there.
+            if np.linalg.norm(v) < self.threshold or float(v @ p) >= 0.0:
                 break
             p = p + v * dt
             tt += dt
