@@ -1288,7 +1288,10 @@ impl Adapter {
         if speed(t_up) >= thr {
             return t_up; // still moving at the cap
         }
-        let h = ((t_up - t_k) / 200.0).max(1e-3);
+        // Scan step 1/64 of the range (~15 ms for a 1 s action): the fitted components are at
+        // least two sample intervals wide (a quarter of that after the smallest C_s), so a
+        // re-crossing shorter than the step is not expected; bisection then refines to 10 µs.
+        let h = ((t_up - t_k) / 64.0).max(1e-3);
         let mut hi = t_up;
         let mut lo = hi - h;
         loop {

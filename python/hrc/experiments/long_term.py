@@ -483,10 +483,14 @@ def run(ctx: Context) -> Outcome:
         "- Simulated data come from the same model family (three lognormals per axis) as the "
         "predictor, with trial variability and 1 mm sensor noise at 30 Hz; the real recordings are "
         "the honest check.",
-        "- Ground-truth duration: the stable crossing of the noise-free speed below 0.1 mm/s, the "
-        "rule the predictor uses. At 1 mm position noise the finite-difference velocity noise is "
-        "about 40 mm/s, far above that threshold, so late-progress durations rest on the model's "
-        "tail rather than on data.",
+        "- End of an action (deviation from the paper's 0.1 mm/s, documented in "
+        "hrc.sim.reaching.END_FRACTION): the stable crossing of the speed below 5 % of the peak "
+        "speed, for the ground truth (noise-free generating model, each trial's own peak) and for "
+        "the predictor (its offline model's peak), the rule the real recordings are segmented by. "
+        "At 1 mm position noise the velocity noise is ~40 mm/s per sample, so a 0.1 mm/s crossing "
+        "lies in a tail no data can observe: with it the duration error of ours was 11-12 % at "
+        "every progress point (the offline model's tail ended 26 % after the training mean). "
+        "The goal of a simulated action is its position at that end.",
         "- Our readings of loose equations are documented in crates/hrc_core/src/lognormal.rs "
         "(descent sign and LM form of 5.11-5.13, norm reading of 5.5, prior term, zero-crossing rule).",
     ]
