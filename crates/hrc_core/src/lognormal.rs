@@ -697,6 +697,11 @@ pub fn levenberg_marquardt(
     lm_core(p0, &bounds.lower, &bounds.upper, max_iter, ftol, eval)
 }
 
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
 /// Variable projection (Golub-Pereyra, with Kaufman's Jacobian): the amplitudes `D` enter (5.1)
 /// linearly, so for shape parameters `θ = (t0, w, s) × N` the best `D(θ)` solves the `N × N`
 /// normal equations of `A(θ) D ≈ v` (`A_ji = Λ_i(t_j)`), and LM runs on `θ` alone over the
@@ -748,19 +753,22 @@ pub fn varpro_lm(
                         }
                     }
                 }
-                lam[j * n + i] = l;
+                lam[i * m + j] = l;
                 if want_der {
-                    der[j * nt + 3 * i..j * nt + 3 * i + 3].copy_from_slice(&g);
+                    for (q, gq) in g.iter().enumerate() {
+                        der[(3 * i + q) * m + j] = *gq;
+                    }
                 }
             }
         }
         let mut trace = 0.0;
         for a in 0..n {
+            let la = &lam[a * m..(a + 1) * m];
             for b in 0..=a {
-                ata[a * n + b] = (0..m).map(|j| lam[j * n + a] * lam[j * n + b]).sum();
+                ata[a * n + b] = dot(la, &lam[b * m..(b + 1) * m]);
             }
             trace += ata[a * n + a];
-            c[a] = (0..m).map(|j| lam[j * n + a] * v[j]).sum();
+            c[a] = dot(la, v);
         }
         // A tiny ridge keeps coinciding components solvable.
         for a in 0..n {
@@ -775,9 +783,15 @@ pub fn varpro_lm(
         for x in c.iter_mut() {
             *x = if x.is_finite() { x.clamp(-d_max, d_max) } else { 0.0 };
         }
-        for j in 0..m {
-            let rj: f64 = (0..n).map(|i| lam[j * n + i] * c[i]).sum::<f64>() - v[j];
-            r[j] = rj;
+        for (rj, vj) in r.iter_mut().zip(v) {
+            *rj = -vj;
+        }
+        for (i, ci) in c.iter().enumerate() {
+            for (rj, lj) in r.iter_mut().zip(&lam[i * m..(i + 1) * m]) {
+                *rj += ci * lj;
+            }
+        }
+        for rj in r.iter() {
             f += rj * rj;
         }
         f
@@ -790,22 +804,25 @@ pub fn varpro_lm(
         // Columns J_k = P⊥ G_k, G_k = D_i ∂Λ_i/∂θ_k.
         for k in 0..nt {
             let ci = c[k / 3];
-            for j in 0..m {
-                col[j] = ci * der[j * nt + k];
+            for (cj, dj) in col.iter_mut().zip(&der[k * m..(k + 1) * m]) {
+                *cj = ci * dj;
             }
-            jtr[k] = col.iter().zip(r.iter()).map(|(g, rr)| g * rr).sum();
+            jtr[k] = dot(&col, &r);
             for (a, ya) in y.iter_mut().enumerate() {
-                *ya = (0..m).map(|j| lam[j * n + a] * col[j]).sum();
+                *ya = dot(&lam[a * m..(a + 1) * m], &col);
             }
             cholesky_apply(&ata, &mut y, n);
             let jc = &mut jcols[k * m..(k + 1) * m];
-            for j in 0..m {
-                jc[j] = col[j] - (0..n).map(|a| lam[j * n + a] * y[a]).sum::<f64>();
+            jc.copy_from_slice(&col);
+            for (a, ya) in y.iter().enumerate() {
+                for (x, la) in jc.iter_mut().zip(&lam[a * m..(a + 1) * m]) {
+                    *x -= ya * la;
+                }
             }
         }
         for a in 0..nt {
             for b in 0..=a {
-                jtj[a * nt + b] = (0..m).map(|j| jcols[a * m + j] * jcols[b * m + j]).sum();
+                jtj[a * nt + b] = dot(&jcols[a * m..(a + 1) * m], &jcols[b * m..(b + 1) * m]);
             }
         }
         f
