@@ -796,11 +796,21 @@ pub fn varpro_lm(
         }
         f
     };
+    // The derivatives cost no transcendental beyond Λ's, so every evaluation keeps them; the
+    // Jacobian of an accepted trial point then reuses that evaluation.
+    let mut last_th = vec![f64::NAN; nt];
+    let mut last_f = f64::NAN;
     let eval = |th: &[f64], jac: Option<(&mut [f64], &mut [f64])>| -> f64 {
-        let Some((jtj, jtr)) = jac else {
-            return solve(th, false, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+        let f = if th == last_th.as_slice() {
+            last_f
+        } else {
+            last_th.copy_from_slice(th);
+            last_f = solve(th, true, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+            last_f
         };
-        let f = solve(th, true, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+        let Some((jtj, jtr)) = jac else {
+            return f;
+        };
         // Columns J_k = P⊥ G_k, G_k = D_i ∂Λ_i/∂θ_k.
         for k in 0..nt {
             let ci = c[k / 3];
