@@ -1298,8 +1298,9 @@ impl Adapter {
     pub fn final_time(&self, t_k: f64) -> f64 {
         let thr = self.opts.threshold;
         let mut t_up = t_k;
-        for k in 0..3 {
-            let m = self.axes[k].adapted(&self.beta[k]);
+        // The adapted models once (each adaptation costs a logarithm per component).
+        let ms: [AxisModel; 3] = std::array::from_fn(|k| self.axes[k].adapted(&self.beta[k]));
+        for m in &ms {
             let level = thr / (3.0 * m.len() as f64);
             t_up = t_up.max(m.fall_time(level));
         }
@@ -1308,10 +1309,7 @@ impl Adapter {
         if t_up <= t_k {
             return t_k;
         }
-        let speed = |s: f64| {
-            let v = self.velocity(s);
-            (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-        };
+        let speed = |s: f64| ms.iter().map(|m| m.velocity(s).powi(2)).sum::<f64>().sqrt();
         if speed(t_up) >= thr {
             return t_up; // still moving at the cap
         }
