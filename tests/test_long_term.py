@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 import hrc
 from hrc.prediction import LongTermPredictor, dtw_duration, min_jerk, vector_field
+from hrc.prediction.long_term import FutureAction
 from hrc.sim import reaching
 
 RATE = reaching.RATE
@@ -78,6 +79,18 @@ def test_future_actions_are_chained(trials):
     assert len(finals) == 2 and finals[1] > finals[0] == tf
     assert np.all(np.diff(pred.last.times) > 0)
     assert np.linalg.norm(traj[-1] - nxt.goal) < 0.02
+
+
+def test_future_action_settings_override_the_predictor(trials):
+    """A future action ends by its own threshold: the unadapted future model's duration is its
+    own stable crossing, computed here independently on a 1 ms grid."""
+    tr = trials[2]
+    nxt = reaching.simulate_action(np.random.default_rng(1), tr.goal, tr.goal + [0.0, 0.2, 0.1], noise=0.0, speed=0.7)
+    thr = reaching.end_threshold(nxt.model)
+    pred = LongTermPredictor(tr.model, tr.goal, future=[FutureAction(nxt.model, nxt.goal, {"threshold": thr})], dt=1.0 / RATE)
+    pred.step(tr.t[0], tr.x[0])
+    finals = pred.last.action_final_times
+    assert finals[1] - finals[0] == pytest.approx(reaching.final_time(nxt.model, threshold=thr), abs=2e-3)
 
 
 def test_adapter_bad_input():

@@ -209,12 +209,12 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
         futures_true = [tr for _, tr in run[4:6]]
         logp = np.zeros(2)
         marks = {k: p for p, k in progress_indices(reach).items()}
-        # One threshold per predictor (the adapter settings are shared along the chain): the
-        # reach model's; the chained obtain/install actions use it as well.
+        # Every action ends by its own model's threshold (5 % of that model's peak speed).
+        end = {n: {"threshold": reaching.end_threshold(models[n])} for n in (f"{a}_{c}" for a in ("reach", "obtain", "install") for c in cand)}
         preds = {c: LongTermPredictor(
-            models[f"reach_{c}"], reaching.target(c), adapter=with_end_threshold(settings, models[f"reach_{c}"]), dt=1.0 / RATE,
-            future=[FutureAction(models[f"obtain_{c}"], reaching.target(f"case_{c}")),
-                    FutureAction(models[f"install_{c}"], reaching.target(f"case_{c}+"))]) for c in cand}
+            models[f"reach_{c}"], reaching.target(c), adapter={**settings, **end[f"reach_{c}"]}, dt=1.0 / RATE,
+            future=[FutureAction(models[f"obtain_{c}"], reaching.target(f"case_{c}"), end[f"obtain_{c}"]),
+                    FutureAction(models[f"install_{c}"], reaching.target(f"case_{c}+"), end[f"install_{c}"])]) for c in cand}
         rc, rx, fd, fx = {}, {}, {}, {}
         for k, (t, x) in enumerate(zip(reach.t, reach.x)):
             if k > 0:

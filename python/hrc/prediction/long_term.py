@@ -48,10 +48,12 @@ def _vec3(x: npt.ArrayLike, what: str) -> np.ndarray:
 
 @dataclass
 class FutureAction:
-    """A predicted future action (Algorithm 3, lines 19-22): its offline model and goal."""
+    """A predicted future action (Algorithm 3, lines 19-22): its offline model and goal, and
+    adapter settings of its own (e.g. its end threshold) over the predictor's."""
 
     model: SigmaLognormal
     goal: Optional[np.ndarray] = None
+    adapter: Optional[dict] = None
 
 
 @dataclass
@@ -105,7 +107,7 @@ class LongTermPredictor:
             if not isinstance(fa.model, SigmaLognormal) or fa.model.n_axes != 3:
                 raise HrcError("future: every model must be a three-axis hrc.SigmaLognormal")
             self.future.append(fa)
-        self._future_adapters = [LognormalAdapter(f.model, **self.settings) for f in self.future]
+        self._future_adapters = [LognormalAdapter(f.model, **{**self.settings, **(f.adapter or {})}) for f in self.future]
         if start_time is not None and not np.isfinite(start_time):
             raise HrcError("start_time must be finite")
         self.start_time = start_time
