@@ -395,6 +395,9 @@ impl FitBounds {
     }
 }
 
+/// LM iterations every start gets before only the lowest one continues ([`fit_axis`]).
+const RACE_ITERS: usize = 10;
+
 /// Options of the offline fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
@@ -533,7 +536,8 @@ fn seed_component(tp: f64, vp: f64, sig: f64, t_first: f64, span: f64, bounds: &
 
 /// Greedy start: one component at the peak of the (3-point smoothed) residual, LM on all
 /// components so far, repeated until there are `n` (the peeling of sigma-lognormal extractors).
-fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions) -> (Vec<f64>, f64, usize, Vec<f64>) {
+/// The last stage runs at most `final_iter` iterations.
+fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions, final_iter: usize) -> (Vec<f64>, f64, usize, Vec<f64>) {
     let m = t.len();
     let span = t[m - 1] - t[0];
     let mut q: Vec<f64> = Vec::with_capacity(4 * n);
@@ -560,7 +564,9 @@ fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions) -> (V
         if k == 0 {
             first = q.clone();
         }
-        let (qq, c, it) = levenberg_marquardt(t, v, &q, &bounds, opts.max_iter, opts.ftol);
+        // Intermediate stages only seed the next one: a few loose iterations suffice.
+        let (mi, ft) = if k + 1 < n { (opts.max_iter.min(12), 1e-4) } else { (final_iter, opts.ftol) };
+        let (qq, c, it) = varpro_lm(t, v, &q, &bounds, mi, ft);
         q = qq;
         f = c;
         iters += it;
@@ -591,6 +597,15 @@ fn cost_of(comps: &[Component], t: &[f64], v: &[f64]) -> f64 {
 /// Solves `A x = b` for symmetric positive definite `A` (n×n, row-major, only the lower
 /// triangle read) by Cholesky in place; `false` if `A` is not positive definite.
 fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    if !cholesky_factor(a, n) {
+        return false;
+    }
+    cholesky_apply(a, b, n);
+    true
+}
+
+/// In-place Cholesky factor `L` (lower triangle) of an SPD row-major `A`; `false` if not SPD.
+fn cholesky_factor(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut s = a[j * n + j];
         for k in 0..j {
@@ -609,21 +624,25 @@ fn cholesky_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
             a[i * n + j] = s / d;
         }
     }
+    true
+}
+
+/// `b ← (L Lᵀ)⁻¹ b` with the factor of [`cholesky_factor`].
+fn cholesky_apply(l: &[f64], b: &mut [f64], n: usize) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
-            s -= a[i * n + k] * b[k];
+            s -= l[i * n + k] * b[k];
         }
-        b[i] = s / a[i * n + i];
+        b[i] = s / l[i * n + i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
-            s -= a[k * n + i] * b[k];
+            s -= l[k * n + i] * b[k];
         }
-        b[i] = s / a[i * n + i];
+        b[i] = s / l[i * n + i];
     }
-    true
 }
 
 /// Bounded Levenberg-Marquardt in internal parameters `q` ([`FitBounds`]) from `p0` (projected
@@ -641,54 +660,238 @@ pub fn levenberg_marquardt(
     ftol: f64,
 ) -> (Vec<f64>, f64, usize) {
     let np = p0.len();
+    let mut comps: Vec<Component> = p0.chunks_exact(4).map(comp_q).collect();
+    let mut row = vec![0.0; np];
+    let eval = |p: &[f64], jac: Option<(&mut [f64], &mut [f64])>| -> f64 {
+        for (c, q) in comps.iter_mut().zip(p.chunks_exact(4)) {
+            *c = comp_q(q);
+        }
+        let Some((jtj, jtr)) = jac else {
+            return cost_of(&comps, t, v);
+        };
+        jtj.iter_mut().for_each(|x| *x = 0.0);
+        jtr.iter_mut().for_each(|x| *x = 0.0);
+        let mut f = 0.0;
+        for (&ti, &vi) in t.iter().zip(v) {
+            let mut r = -vi;
+            for (c, rw) in comps.iter().zip(row.chunks_exact_mut(4)) {
+                let g = grad_q(c, ti);
+                r += c.d * g[0];
+                rw.copy_from_slice(&g);
+            }
+            f += r * r;
+            for i in 0..np {
+                let gi = row[i];
+                if gi == 0.0 {
+                    continue;
+                }
+                jtr[i] += gi * r;
+                let base = i * np;
+                for j in 0..=i {
+                    jtj[base + j] += gi * row[j];
+                }
+            }
+        }
+        f
+    };
+    lm_core(p0, &bounds.lower, &bounds.upper, max_iter, ftol, eval)
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Variable projection (Golub-Pereyra, with Kaufman's Jacobian): the amplitudes `D` enter (5.1)
+/// linearly, so for shape parameters `θ = (t0, w, s) × N` the best `D(θ)` solves the `N × N`
+/// normal equations of `A(θ) D ≈ v` (`A_ji = Λ_i(t_j)`), and LM runs on `θ` alone over the
+/// projected cost `‖A D(θ) - v‖²`. Eliminating the linear parameters removes the flat valleys in
+/// which the full LM crawls on noisy data; the gradient `Jᵀr = Gᵀr` (`G_k = D_i ∂A_i/∂θ_k`) is
+/// exact and `J ≈ P⊥ G` (Kaufman), `P⊥ = I - A(AᵀA)⁻¹Aᵀ`. `D` is clamped to its bound
+/// (`|D| ≤ d_max`, rarely active). Returns the full internal parameters `q`, cost, iterations.
+pub fn varpro_lm(
+    t: &[f64],
+    v: &[f64],
+    q0: &[f64],
+    bounds: &FitBounds,
+    max_iter: usize,
+    ftol: f64,
+) -> (Vec<f64>, f64, usize) {
+    let n = q0.len() / 4;
+    let m = t.len();
+    let nt = 3 * n;
+    let pick = |x: &[f64]| -> Vec<f64> { x.chunks_exact(4).flat_map(|c| [c[1], c[2], c[3]]).collect() };
+    let (lo, hi, th0) = (pick(&bounds.lower), pick(&bounds.upper), pick(q0));
+    let d_max = bounds.upper[0];
+    let mut lam = vec![0.0; m * n];
+    let mut der = vec![0.0; m * nt];
+    let mut ata = vec![0.0; n * n];
+    let mut c = vec![0.0; n];
+    let mut y = vec![0.0; n];
+    let mut r = vec![0.0; m];
+    let mut col = vec![0.0; m];
+    let mut jcols = vec![0.0; nt * m];
+    // Builds Λ (and its θ-derivatives), solves for D, the residual r = A D - v; returns the cost.
+    let solve = |th: &[f64], want_der: bool, lam: &mut [f64], der: &mut [f64], ata: &mut [f64], c: &mut [f64], r: &mut [f64]| -> f64 {
+        for i in 0..n {
+            // Per component once: σ = e^s, μ = w - s; per sample one ln and one exp.
+            let (t0, sigma) = (th[3 * i], th[3 * i + 2].exp());
+            let mu = th[3 * i + 1] - th[3 * i + 2];
+            let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
+            for j in 0..m {
+                let x = t[j] - t0;
+                let (mut l, mut g) = (0.0, [0.0; 3]);
+                if x > 0.0 {
+                    let z = (x.ln() - mu) * inv_s;
+                    let e = -0.5 * z * z;
+                    if e >= -700.0 {
+                        l = (e.exp() * norm) / x;
+                        if want_der {
+                            // ∂Λ/∂t0, ∂Λ/∂w = ∂Λ/∂μ, ∂Λ/∂s = σ ∂Λ/∂σ - ∂Λ/∂μ (see grad_q).
+                            let dmu = l * z * inv_s;
+                            g = [l * (1.0 + z * inv_s) / x, dmu, l * (z * z - 1.0) - dmu];
+                        }
+                    }
+                }
+                lam[i * m + j] = l;
+                if want_der {
+                    for (q, gq) in g.iter().enumerate() {
+                        der[(3 * i + q) * m + j] = *gq;
+                    }
+                }
+            }
+        }
+        let mut trace = 0.0;
+        for a in 0..n {
+            let la = &lam[a * m..(a + 1) * m];
+            for b in 0..=a {
+                ata[a * n + b] = dot(la, &lam[b * m..(b + 1) * m]);
+            }
+            trace += ata[a * n + a];
+            c[a] = dot(la, v);
+        }
+        // A tiny ridge keeps coinciding components solvable.
+        for a in 0..n {
+            ata[a * n + a] += 1e-12 * trace + 1e-300;
+        }
+        if !cholesky_factor(ata, n) {
+            c.iter_mut().for_each(|x| *x = 0.0);
+        } else {
+            cholesky_apply(ata, c, n);
+        }
+        let mut f = 0.0;
+        for x in c.iter_mut() {
+            *x = if x.is_finite() { x.clamp(-d_max, d_max) } else { 0.0 };
+        }
+        for (rj, vj) in r.iter_mut().zip(v) {
+            *rj = -vj;
+        }
+        for (i, ci) in c.iter().enumerate() {
+            for (rj, lj) in r.iter_mut().zip(&lam[i * m..(i + 1) * m]) {
+                *rj += ci * lj;
+            }
+        }
+        for rj in r.iter() {
+            f += rj * rj;
+        }
+        f
+    };
+    // The derivatives cost no transcendental beyond Λ's, so every evaluation keeps them; the
+    // Jacobian of an accepted trial point then reuses that evaluation.
+    let mut last_th = vec![f64::NAN; nt];
+    let mut last_f = f64::NAN;
+    let eval = |th: &[f64], jac: Option<(&mut [f64], &mut [f64])>| -> f64 {
+        let f = if th == last_th.as_slice() {
+            last_f
+        } else {
+            last_th.copy_from_slice(th);
+            last_f = solve(th, true, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+            last_f
+        };
+        let Some((jtj, jtr)) = jac else {
+            return f;
+        };
+        // Columns J_k = P⊥ G_k, G_k = D_i ∂Λ_i/∂θ_k.
+        for k in 0..nt {
+            let ci = c[k / 3];
+            for (cj, dj) in col.iter_mut().zip(&der[k * m..(k + 1) * m]) {
+                *cj = ci * dj;
+            }
+            jtr[k] = dot(&col, &r);
+            for (a, ya) in y.iter_mut().enumerate() {
+                *ya = dot(&lam[a * m..(a + 1) * m], &col);
+            }
+            cholesky_apply(&ata, &mut y, n);
+            let jc = &mut jcols[k * m..(k + 1) * m];
+            jc.copy_from_slice(&col);
+            for (a, ya) in y.iter().enumerate() {
+                for (x, la) in jc.iter_mut().zip(&lam[a * m..(a + 1) * m]) {
+                    *x -= ya * la;
+                }
+            }
+        }
+        for a in 0..nt {
+            for b in 0..=a {
+                jtj[a * nt + b] = dot(&jcols[a * m..(a + 1) * m], &jcols[b * m..(b + 1) * m]);
+            }
+        }
+        f
+    };
+    let (th, _, iters) = lm_core(&th0, &lo, &hi, max_iter, ftol, eval);
+    // Final amplitudes at the solution.
+    let mut lam = vec![0.0; m * n];
+    let mut der = vec![0.0; m * nt];
+    let mut ata = vec![0.0; n * n];
+    let mut c = vec![0.0; n];
+    let mut r = vec![0.0; m];
+    let f = solve(&th, false, &mut lam, &mut der, &mut ata, &mut c, &mut r);
+    let q: Vec<f64> = (0..n)
+        .flat_map(|i| [c[i], th[3 * i], th[3 * i + 1], th[3 * i + 2]])
+        .collect();
+    (q, f, iters)
+}
+
+/// The bounded LM loop shared by the full fit and the variable-projection fit. `eval(p, None)`
+/// returns the cost at `p`; `eval(p, Some((jtj, jtr)))` also writes the lower triangle of
+/// `JᵀJ` (row-major `np × np`) and `Jᵀr`.
+fn lm_core(
+    p0: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    max_iter: usize,
+    ftol: f64,
+    mut eval: impl FnMut(&[f64], Option<(&mut [f64], &mut [f64])>) -> f64,
+) -> (Vec<f64>, f64, usize) {
+    let np = p0.len();
     let mut p = p0.to_vec();
-    bounds.project(&mut p);
-    let mut comps: Vec<Component> = p.chunks_exact(4).map(comp_q).collect();
-    let mut f = cost_of(&comps, t, v);
-    let mut lambda = 1.0;
+    for ((x, l), h) in p.iter_mut().zip(lower).zip(upper) {
+        *x = x.clamp(*l, *h);
+    }
+    let mut f = eval(&p, None);
+    let mut lambda = 1e-2;
+    let mut nu = 2.0;
     let mut jtj = vec![0.0; np * np];
     let mut jtr = vec![0.0; np];
-    let mut row = vec![0.0; np];
     let mut a = vec![0.0; np * np];
     let mut step = vec![0.0; np];
     let mut free = vec![0usize; np];
     let mut sub = vec![0usize; np];
     let mut clamped: Vec<Option<f64>> = vec![None; np];
     let mut trial = vec![0.0; np];
-    let mut trial_comps = comps.clone();
+    let mut prev = vec![0.0; np];
     let mut iters = 0;
     let mut need_jac = true;
     while iters < max_iter {
         iters += 1;
         if need_jac {
-            jtj.iter_mut().for_each(|x| *x = 0.0);
-            jtr.iter_mut().for_each(|x| *x = 0.0);
-            for (&ti, &vi) in t.iter().zip(v) {
-                let mut r = -vi;
-                for (c, rw) in comps.iter().zip(row.chunks_exact_mut(4)) {
-                    let g = grad_q(c, ti);
-                    r += c.d * g[0];
-                    rw.copy_from_slice(&g);
-                }
-                for i in 0..np {
-                    let gi = row[i];
-                    if gi == 0.0 {
-                        continue;
-                    }
-                    jtr[i] += gi * r;
-                    let base = i * np;
-                    for j in 0..=i {
-                        jtj[base + j] += gi * row[j];
-                    }
-                }
-            }
+            f = eval(&p, Some((&mut jtj, &mut jtr)));
             need_jac = false;
         }
         // Active set: hold variables on a bound that the descent direction would leave by.
         let mut nf = 0;
         for i in 0..np {
-            let at_lo = p[i] <= bounds.lower[i] && jtr[i] > 0.0;
-            let at_hi = p[i] >= bounds.upper[i] && jtr[i] < 0.0;
+            let at_lo = p[i] <= lower[i] && jtr[i] > 0.0;
+            let at_hi = p[i] >= upper[i] && jtr[i] < 0.0;
             if !(at_lo || at_hi) {
                 free[nf] = i;
                 nf += 1;
@@ -745,11 +948,11 @@ pub fn levenberg_marquardt(
             for ii in 0..nff {
                 let i = sub[ii];
                 let x = p[i] + step[ii];
-                if x < bounds.lower[i] {
-                    clamped[i] = Some(bounds.lower[i] - p[i]);
+                if x < lower[i] {
+                    clamped[i] = Some(lower[i] - p[i]);
                     hit = true;
-                } else if x > bounds.upper[i] {
-                    clamped[i] = Some(bounds.upper[i] - p[i]);
+                } else if x > upper[i] {
+                    clamped[i] = Some(upper[i] - p[i]);
                     hit = true;
                 }
                 trial[i] = x;
@@ -765,26 +968,62 @@ pub fn levenberg_marquardt(
             }
             continue;
         }
-        bounds.project(&mut trial);
-        for (c, q) in trial_comps.iter_mut().zip(trial.chunks_exact(4)) {
-            *c = comp_q(q);
+        for ((x, l), h) in trial.iter_mut().zip(lower).zip(upper) {
+            *x = x.clamp(*l, *h);
         }
-        let f_new = cost_of(&trial_comps, t, v);
+        let f_new = eval(&trial, None);
         if f_new.is_finite() && f_new < f {
-            let rel = (f - f_new) / f.max(1e-300);
+            // Gain ratio ρ = actual / predicted decrease, the predicted one of the quadratic
+            // model `-(2 δᵀJᵀr + δᵀJᵀJδ)` on the step actually taken (after clamping).
+            for i in 0..np {
+                step[i] = trial[i] - p[i];
+            }
+            let mut pred = 0.0;
+            for i in 0..np {
+                let hd: f64 = step.iter().enumerate().map(|(j, sj)| sym(i, j) * sj).sum();
+                pred -= step[i] * (2.0 * jtr[i] + hd);
+            }
+            let rho = if pred > 0.0 { (f - f_new) / pred } else { 0.0 };
+            let mut rel = (f - f_new) / f.max(1e-300);
             p.copy_from_slice(&trial);
-            std::mem::swap(&mut comps, &mut trial_comps);
             f = f_new;
+            // Pattern move: when two accepted steps point the same way, LM is crawling along a
+            // curved valley (the t0-μ-σ trade-off of a lognormal); try doubling the move along
+            // the step while it keeps lowering the cost (one cost evaluation per try).
+            let dot: f64 = step.iter().zip(&prev).map(|(a, b)| a * b).sum();
+            let n1: f64 = step.iter().map(|a| a * a).sum();
+            let n0: f64 = prev.iter().map(|a| a * a).sum();
+            prev.copy_from_slice(&step);
+            if dot > 0.9 * (n1 * n0).sqrt() && n1 > 0.0 {
+                let mut k = 1.0;
+                for _ in 0..6 {
+                    for i in 0..np {
+                        trial[i] = (p[i] + k * step[i]).clamp(lower[i], upper[i]);
+                    }
+                    let f2 = eval(&trial, None);
+                    if !(f2.is_finite() && f2 < f) {
+                        break;
+                    }
+                    rel = (rel * f + (f - f2)) / f.max(1e-300);
+                    p.copy_from_slice(&trial);
+                    f = f2;
+                    k *= 2.0;
+                }
+            }
             // Converged only when a near-Gauss-Newton step no longer helps: a tiny decrease under
             // heavy damping is a short step, not convergence.
             let converged = rel < ftol && lambda < 1e-2;
-            lambda = (lambda / 3.0).max(1e-12);
+            // Nielsen's schedule: shrink λ by up to 3 when the quadratic model predicts well.
+            let r = 2.0 * rho - 1.0;
+            lambda = (lambda * (1.0 / 3.0f64).max(1.0 - r * r * r)).max(1e-12);
+            nu = 2.0;
             need_jac = true;
             if converged {
                 break;
             }
         } else {
-            lambda *= 4.0;
+            lambda *= nu;
+            nu *= 2.0;
             if lambda > 1e12 {
                 break;
             }
@@ -806,30 +1045,49 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     const SIGMAS: [f64; 6] = [0.3, 0.18, 0.5, 0.12, 0.8, 0.25];
     let sigmas: Vec<f64> = (0..opts.n_starts).map(|k| SIGMAS[k % SIGMAS.len()]).collect();
     let bounds = FitBounds::for_samples(t, v, n);
-    let (gq, gc, mut total, gfirst) = greedy_fit(t, v, n, sigmas[0], opts);
-    let mut best = Some(FitResult {
-        model: AxisModel { components: gq.chunks_exact(4).map(comp_q).collect() },
-        cost: gc,
-        iterations: 0,
-        initial: gfirst,
-    });
+    // Race: every start (the greedy peeling and the peak-based guesses) gets a few iterations,
+    // and only the lowest continues to convergence; the starts mostly differ in which basin
+    // they reach within those first iterations.
+    let race = opts.max_iter.min(RACE_ITERS);
+    let (gq, gc, mut total, gfirst) = greedy_fit(t, v, n, sigmas[0], opts, race);
+    let mut lead = (gq, gc, gfirst);
     for p0 in initial_guesses(t, v, n, &sigmas) {
-        let (p, c, it) = levenberg_marquardt(t, v, &p0, &bounds, opts.max_iter, opts.ftol);
+        let (p, c, it) = varpro_lm(t, v, &p0, &bounds, race, opts.ftol);
         total += it;
-        if best.as_ref().map_or(true, |b| c < b.cost) {
-            best = Some(FitResult {
-                model: AxisModel {
-                    components: p.chunks_exact(4).map(comp_q).collect(),
-                },
-                cost: c,
-                iterations: 0,
-                initial: p0,
-            });
+        if c < lead.1 {
+            lead = (p, c, p0);
         }
     }
+    let (p, c, it) = varpro_lm(t, v, &lead.0, &bounds, opts.max_iter.saturating_sub(race), opts.ftol);
+    total += it;
+    let best = Some(FitResult {
+        model: AxisModel { components: p.chunks_exact(4).map(comp_q).collect() },
+        cost: c.min(lead.1),
+        iterations: 0,
+        initial: lead.2,
+    })
+    .filter(|_| c <= lead.1)
+    .or_else(|| {
+        Some(FitResult {
+            model: AxisModel { components: lead.0.chunks_exact(4).map(comp_q).collect() },
+            cost: lead.1,
+            iterations: 0,
+            initial: Vec::new(),
+        })
+    });
     let mut best = best.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
     if !best.cost.is_finite() {
         return Err(HrcError::Numerical("the fit produced a non-finite cost".into()));
+    }
+    // Polish with the full LM on all 4N parameters: the variable-projection solution is a
+    // stationary point only while no amplitude sits on its bound, and Kaufman's Jacobian can
+    // stall just short of the minimum; from there the full problem converges in a few steps.
+    let q = to_internal(&best.model.params());
+    let (q, c, it) = levenberg_marquardt(t, v, &q, &bounds, opts.max_iter, opts.ftol);
+    total += it;
+    if c < best.cost {
+        best.model = AxisModel { components: q.chunks_exact(4).map(comp_q).collect() };
+        best.cost = c;
     }
     best.iterations = total;
     Ok(best)
@@ -1040,8 +1298,9 @@ impl Adapter {
     pub fn final_time(&self, t_k: f64) -> f64 {
         let thr = self.opts.threshold;
         let mut t_up = t_k;
-        for k in 0..3 {
-            let m = self.axes[k].adapted(&self.beta[k]);
+        // The adapted models once (each adaptation costs a logarithm per component).
+        let ms: [AxisModel; 3] = std::array::from_fn(|k| self.axes[k].adapted(&self.beta[k]));
+        for m in &ms {
             let level = thr / (3.0 * m.len() as f64);
             t_up = t_up.max(m.fall_time(level));
         }
@@ -1050,14 +1309,14 @@ impl Adapter {
         if t_up <= t_k {
             return t_k;
         }
-        let speed = |s: f64| {
-            let v = self.velocity(s);
-            (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-        };
+        let speed = |s: f64| ms.iter().map(|m| m.velocity(s).powi(2)).sum::<f64>().sqrt();
         if speed(t_up) >= thr {
             return t_up; // still moving at the cap
         }
-        let h = ((t_up - t_k) / 200.0).max(1e-3);
+        // Scan step 1/64 of the range (~15 ms for a 1 s action): the fitted components are at
+        // least two sample intervals wide (a quarter of that after the smallest C_s), so a
+        // re-crossing shorter than the step is not expected; bisection then refines to 10 µs.
+        let h = ((t_up - t_k) / 64.0).max(1e-3);
         let mut hi = t_up;
         let mut lo = hi - h;
         loop {
@@ -1094,7 +1353,7 @@ impl Adapter {
         let g = self.opts.gamma;
         let e1 = m.displacement(t_k, t_f) - d_togo;
         let e2 = v_k - m.velocity(t_k);
-        let e3 = m.velocity(t_f);
+        let (e3, _) = terminal_excess(m.velocity(t_f), self.opts.threshold);
         let prior: f64 = beta
             .chunks_exact(3)
             .map(|b| {
@@ -1126,7 +1385,7 @@ impl Adapter {
                 let g = self.opts.gamma;
                 let e1 = m.displacement(t_k, t_f) - d_togo[k];
                 let vk_hat = m.velocity(t_k);
-                let vf_hat = m.velocity(t_f);
+                let (vf_hat, active) = terminal_excess(m.velocity(t_f), self.opts.threshold);
                 let kx = self.goal_cost(k, &beta, t_k, t_f, v_k[k], d_togo[k]);
                 if kx <= 0.0 {
                     continue;
@@ -1141,7 +1400,7 @@ impl Adapter {
                 for j in 0..n3 {
                     rows[j] *= w[0];
                     rows[n3 + j] *= -w[1];
-                    rows[2 * n3 + j] *= w[2];
+                    rows[2 * n3 + j] *= w[2] * active;
                 }
                 let mut scale = self.damp_goal[k];
                 for _ in 0..7 {
@@ -1180,6 +1439,23 @@ impl Adapter {
             }
         }
         t_f
+    }
+}
+
+/// `J3`'s residual of one axis, (5.10), and its derivative factor (0 or 1).
+///
+/// Reading: `t_f` is where the speed falls to `threshold`, so `v̂(t_f)` can never be 0 there;
+/// at the paper's 0.1 mm/s that is immaterial, but at a higher end threshold the literal
+/// `v̂(t_f)²` would pull the model to a slower end than its own end rule allows. We penalize the
+/// excess of `|v̂_x(t_f)|` over the axis' share `threshold/√3` (equal to the literal term up to
+/// 0.06 mm/s at the paper's threshold).
+#[inline]
+fn terminal_excess(v: f64, threshold: f64) -> (f64, f64) {
+    let share = threshold / 3f64.sqrt();
+    if v.abs() > share {
+        (v - share * v.signum(), 1.0)
+    } else {
+        (0.0, 0.0)
     }
 }
 
