@@ -33,10 +33,19 @@
 //!   (4.11) is the Joseph form of (4.9) with `K = F Φᵀ`; its `X_x̃x̃` is the MSEE of the error
 //!   that drove the update, `Φ X_θ̃θ̃(k) Φᵀ + Var(w)`, computed with the current `X_θ̃θ̃` and the
 //!   delayed regressor (consistent with the reading above; it keeps `X_θ̃θ̃ ⪰ E E ᵀ`). `Δθ` is
-//!   approximated by `δθ`, the mean of the last `n_w` parameter changes. The structure
-//!   `Φ = I ⊗ φᵀ`, `K = I ⊗ g` makes each step `O(n²)`, never `O(n³)`; `X_θ̃θ̃` is stored as
-//!   its upper `n_f × n_f` blocks, and the next prediction's `Φ X Φᵀ` is accumulated in the
-//!   same pass as the update ([`Msee::propagate_and_predict`]).
+//!   approximated by `δθ`, the mean of the last `n_w` parameter changes.
+//! * **MSEE in covariance form.** With `Z = X_θ̃θ̃ − E[θ̃]E[θ̃]ᵀ`, (4.10)–(4.11) are exactly
+//!   `E' = (I − KΦ)E + δ`, `Z' = (I − KΦ) Z (I − KΦ)ᵀ + K Var(w) Kᵀ`: expanding `E'E'ᵀ`
+//!   cancels every δ term of (4.11) (`X' − E'E'ᵀ`, with `X_x̃x̃ = ΦXΦᵀ + Var(w)`). So [`Msee`]
+//!   keeps `Z` and `E` and returns `X = Z + EEᵀ` (the dense test checks (4.11) itself).
+//!   **Kronecker structure.** With `Φ = I ⊗ φᵀ`, `K = I ⊗ g`, `I − KΦ = I ⊗ (I − gφᵀ)`: if
+//!   `Var(w) = V` were constant, `Z = V ⊗ Q` exactly with `Q' = AQAᵀ + ggᵀ`, `A = I − gφᵀ`
+//!   (`n_f × n_f`). But Var(w) is estimated online and changes every step, and then
+//!   `Z = Σ_t V_t ⊗ H_t` is not of that form: the cheapest exact representation is the
+//!   `n_out(n_out+1)/2` blocks `Z_ij' = A Z_ij Aᵀ + V_ij ggᵀ` (two fused multiply-adds per
+//!   stored entry, against four for (4.11) on `X` directly). Each step is `O(n²)`, never
+//!   `O(n³)`; the next prediction's `Φ Z Φᵀ` is accumulated in the same pass as the update
+//!   ([`Msee::propagate_and_predict`]).
 //! * **Var(w) (4.8)** is not defined by the dissertation; [`NoiseEstimate`] is the EWMA of
 //!   `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors, eigenvalues floored.
 
@@ -340,7 +349,7 @@ pub struct Msee {
     n_f: usize,
     n_out: usize,
     window: usize,
-    /// X_θ̃θ̃ (n × n, row-major, symmetric).
+    /// Z = X_θ̃θ̃ − E[θ̃]E[θ̃]ᵀ, upper n_f × n_f blocks (see [`kernels`]).
     x: Vec<f64>,
     /// E[θ̃] (n).
     mean: Vec<f64>,
@@ -349,12 +358,11 @@ pub struct Msee {
     ring_len: usize,
     ring_pos: usize,
     sum: Vec<f64>,
-    /// Scratch: v = Φ X (n_out × n), δθ (n), E' (n).
+    /// Scratch: v = Φ Z (n_out × n), δθ (n), v' = Φ_next Z' (n_out × n), Φ E (n_out).
     v: Vec<f64>,
     delta: Vec<f64>,
-    new_mean: Vec<f64>,
-    diff: Vec<f64>,
     v_next: Vec<f64>,
+    pe: Vec<f64>,
 }
 
 impl Msee {
@@ -380,9 +388,8 @@ impl Msee {
             sum: vec![0.0; n],
             v: vec![0.0; n_out * n],
             delta: vec![0.0; n],
-            new_mean: vec![0.0; n],
-            diff: vec![0.0; n],
             v_next: vec![0.0; n_out * n],
+            pe: vec![0.0; n_out],
         })
     }
 
@@ -404,8 +411,9 @@ impl Msee {
                 let b = &self.x[kernels::block(n_f, n_out, i, j)..][..n_f * n_f];
                 for p in 0..n_f {
                     for q in 0..n_f {
-                        let v = b[p * n_f + q];
-                        out[(i * n_f + p) * n + j * n_f + q] = v;
+                        let (a, c) = (i * n_f + p, j * n_f + q);
+                        let v = b[p * n_f + q] + self.mean[a] * self.mean[c];
+                        out[a * n + c] = v;
                         out[(j * n_f + q) * n + i * n_f + p] = v;
                     }
                 }
@@ -430,7 +438,20 @@ impl Msee {
         ensure_finite(what, v)
     }
 
-    /// Φ X Φᵀ (n_out × n_out) for regressor `phi`, using the scratch `v = Φ X`.
+    /// out += (ΦE)(ΦE)ᵀ, the mean part of Φ X Φᵀ = Φ Z Φᵀ + (ΦE)(ΦE)ᵀ; leaves ΦE in `pe`.
+    fn add_mean_part(&mut self, phi: &[f64], out: &mut [f64]) {
+        let n_out = self.n_out;
+        for (pe, m) in self.pe.iter_mut().zip(self.mean.chunks_exact(self.n_f)) {
+            *pe = dot(phi, m);
+        }
+        for i in 0..n_out {
+            for j in 0..n_out {
+                out[i * n_out + j] += self.pe[i] * self.pe[j];
+            }
+        }
+    }
+
+    /// Φ Z Φᵀ (n_out × n_out) for regressor `phi`, using the scratch `v = Φ Z`.
     fn phi_x_phit(&mut self, phi: &[f64], out: &mut [f64]) {
         let (n_f, n_out) = (self.n_f, self.n_out);
         let n = n_f * n_out;
@@ -450,6 +471,7 @@ impl Msee {
         self.check("noise variance", noise, self.n_out * self.n_out)?;
         let mut out = vec![0.0; self.n_out * self.n_out];
         self.phi_x_phit(phi, &mut out);
+        self.add_mean_part(phi, &mut out);
         for (o, w) in out.iter_mut().zip(noise) {
             *o += w;
         }
@@ -504,68 +526,252 @@ impl Msee {
         for (d, s) in self.delta.iter_mut().zip(&self.sum) {
             *d = s / k;
         }
-        // X_x̃x̃ of the error that drove the update: Φ X Φᵀ + Var(w) (also fills v = Φ X).
-        let mut xx = vec![0.0; n_out * n_out];
-        self.phi_x_phit(phi, &mut xx);
-        let param_part = xx.clone();
-        for (o, w) in xx.iter_mut().zip(noise) {
-            *o += w;
+        // Φ Z Φᵀ with the regressor of the update (also fills v = Φ Z), and the parameter part
+        // of the MSEE of its error, Φ X Φᵀ = Φ Z Φᵀ + (ΦE)(ΦE)ᵀ.
+        let mut pz = vec![0.0; n_out * n_out];
+        self.phi_x_phit(phi, &mut pz);
+        let mut param_part = pz.clone();
+        self.add_mean_part(phi, &mut param_part);
+        // K Var(w) Kᵀ and the ggᵀ part of A Z Aᵀ share one coefficient per block.
+        for (c, w) in pz.iter_mut().zip(noise) {
+            *c += w;
         }
         let g = rls.last_gain_vector();
-        // (4.10): E' = (I − KΦ)E + δθ, K = I ⊗ g.
-        let blocks = self
+        // (4.10): E' = (I − KΦ)E + δθ, K = I ⊗ g (ΦE is in `pe`).
+        for (((m, d), pe), _) in self
             .mean
-            .chunks_exact(n_f)
-            .zip(self.delta.chunks_exact(n_f));
-        for ((m, d), out) in blocks.zip(self.new_mean.chunks_exact_mut(n_f)) {
-            let pe = dot(phi, m);
-            for (((o, mp), dp), gp) in out.iter_mut().zip(m).zip(d).zip(g) {
-                *o = mp - gp * pe + dp;
+            .chunks_exact_mut(n_f)
+            .zip(self.delta.chunks_exact(n_f))
+            .zip(&self.pe)
+            .zip(0..n_out)
+        {
+            for ((mp, dp), gp) in m.iter_mut().zip(d).zip(g) {
+                *mp += dp - gp * pe;
             }
         }
-        // (4.11): X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ. With a = (i, p),
-        // b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
-        // (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]; the inner loop over q is four contiguous FMAs.
-        for (d, m) in self
-            .diff
-            .iter_mut()
-            .zip(self.new_mean.iter().zip(&self.delta))
-        {
-            *d = m.0 - m.1;
-        }
+        // (4.11) in covariance form: Z' = (I ⊗ A) Z (I ⊗ A)ᵀ + Var(w) ⊗ ggᵀ, A = I − gφᵀ.
         if phi_next.is_some() {
             self.v_next.iter_mut().for_each(|v| *v = 0.0);
         }
-        let next = phi_next;
         let check = kernels::update_x(
             &mut self.x,
             &kernels::Update {
                 n_f,
                 n_out,
                 g,
-                xx: &xx,
+                coef: &pz,
                 v: &self.v,
-                mean: &self.new_mean,
-                delta: &self.delta,
-                diff: &self.diff,
             },
-            next.map(|pn| (pn, &mut self.v_next[..])),
+            phi_next.map(|pn| (pn, &mut self.v_next[..])),
         );
-        std::mem::swap(&mut self.mean, &mut self.new_mean);
-        if !check.is_finite() {
+        if !check.is_finite() || self.mean.iter().any(|m| !m.is_finite()) {
+            return Err(HrcError::Numerical("MSEE propagation is not finite".into()));
+        }
+        let predicted = match phi_next {
+            None => None,
+            Some(pn) => {
+                let mut out = vec![0.0; n_out * n_out];
+                for i in 0..n_out {
+                    for j in 0..n_out {
+                        out[i * n_out + j] =
+                            dot(&self.v_next[i * n + j * n_f..i * n + (j + 1) * n_f], pn);
+                    }
+                }
+                self.add_mean_part(pn, &mut out);
+                Some(out)
+            }
+        };
+        Ok((param_part, predicted))
+    }
+}
+
+/// The MSEE (4.8)–(4.11) for a noise of constant covariance `Var(w) = V`, in Kronecker form:
+/// `X_θ̃θ̃ = V ⊗ Q + E[θ̃]E[θ̃]ᵀ` exactly, with `Q` (`n_f × n_f`) propagated by
+/// `Q' = A Q Aᵀ + ggᵀ`, `A = I − gφᵀ` (see the module notes: the covariance form of (4.11)
+/// with `I − KΦ = I ⊗ A`, `K V Kᵀ = V ⊗ ggᵀ`). `Q` and `E` do not depend on `V`, so `V` is
+/// only needed where `X` is read: when `V` is an estimate, the current one is plugged into
+/// `V̂ ⊗ Q` (whereas [`Msee`] keeps every past estimate inside its blocks). One step costs
+/// `O(n_f² + n_out·n_f)`: about 1700 entries instead of the 75 645 stored by [`Msee`] for
+/// the paper's 369 parameters.
+#[derive(Debug, Clone)]
+pub struct KroneckerMsee {
+    n_f: usize,
+    n_out: usize,
+    window: usize,
+    /// Q (n_f × n_f, row-major, symmetric).
+    q: Vec<f64>,
+    /// E[θ̃] (n, output-major).
+    mean: Vec<f64>,
+    ring: Vec<f64>,
+    ring_len: usize,
+    ring_pos: usize,
+    sum: Vec<f64>,
+    /// Scratch: Qφ (n_f), Φ E (n_out).
+    qphi: Vec<f64>,
+    pe: Vec<f64>,
+}
+
+impl KroneckerMsee {
+    /// `Q = 0`, `E[θ̃] = 0` (Algorithm 2: `X_θ̃θ̃ = 0`) and a window of `window` ≥ 1 changes.
+    pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
+        check_dims(n_f, n_out)?;
+        if window == 0 {
+            return Err(HrcError::invalid(
+                "window",
+                "the window n_w must be at least 1",
+            ));
+        }
+        let n = n_f * n_out;
+        Ok(Self {
+            n_f,
+            n_out,
+            window,
+            q: vec![0.0; n_f * n_f],
+            mean: vec![0.0; n],
+            ring: vec![0.0; window * n],
+            ring_len: 0,
+            ring_pos: 0,
+            sum: vec![0.0; n],
+            qphi: vec![0.0; n_f],
+            pe: vec![0.0; n_out],
+        })
+    }
+
+    /// `Q` (`n_f × n_f`, row-major): `X_θ̃θ̃ = V ⊗ Q + E[θ̃]E[θ̃]ᵀ`.
+    pub fn q(&self) -> &[f64] {
+        &self.q
+    }
+    /// E[θ̃] (n).
+    pub fn param_bias(&self) -> &[f64] {
+        &self.mean
+    }
+
+    fn check(&self, what: &str, v: &[f64], len: usize) -> Result<()> {
+        if v.len() != len {
+            return Err(HrcError::shape(what, len, v.len()));
+        }
+        ensure_finite(what, v)
+    }
+
+    /// `X_θ̃θ̃ = V ⊗ Q + E Eᵀ` (n × n, row-major) for `noise` = V (n_out × n_out).
+    pub fn param_msee(&self, noise: &[f64]) -> Result<Vec<f64>> {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        self.check("noise variance", noise, n_out * n_out)?;
+        let n = n_f * n_out;
+        let mut out = vec![0.0; n * n];
+        for a in 0..n {
+            let (i, p) = (a / n_f, a % n_f);
+            for b in 0..n {
+                let (j, q) = (b / n_f, b % n_f);
+                out[a * n + b] =
+                    noise[i * n_out + j] * self.q[p * n_f + q] + self.mean[a] * self.mean[b];
+            }
+        }
+        Ok(out)
+    }
+
+    /// `Φ X_θ̃θ̃ Φᵀ = (φᵀQφ) V + (ΦE)(ΦE)ᵀ` into `out` (n_out × n_out).
+    fn param_part(&mut self, phi: &[f64], noise: &[f64], out: &mut [f64]) {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        let mut s = 0.0;
+        for (row, &fp) in self.q.chunks_exact(n_f).zip(phi) {
+            s += fp * dot(row, phi);
+        }
+        for (pe, m) in self.pe.iter_mut().zip(self.mean.chunks_exact(n_f)) {
+            *pe = dot(phi, m);
+        }
+        for i in 0..n_out {
+            for j in 0..n_out {
+                out[i * n_out + j] = s * noise[i * n_out + j] + self.pe[i] * self.pe[j];
+            }
+        }
+    }
+
+    /// The a-priori MSEE of the prediction (4.8): `Φ X_θ̃θ̃ Φᵀ + V` (n_out × n_out).
+    pub fn prediction_msee(&mut self, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
+        self.check("phi", phi, self.n_f)?;
+        self.check("noise variance", noise, self.n_out * self.n_out)?;
+        let mut out = vec![0.0; self.n_out * self.n_out];
+        self.param_part(phi, noise, &mut out);
+        for (o, w) in out.iter_mut().zip(noise) {
+            *o += w;
+        }
+        Ok(out)
+    }
+
+    /// One step of (4.10)–(4.11) after an [`RlsPaa::update`] with regressor `phi`, as
+    /// [`Msee::propagate_and_predict`]: returns `Φ X_θ̃θ̃(k) Φᵀ` (before the step, with
+    /// `noise` = V) and, when `phi_next` is given, `Φ_next X_θ̃θ̃(k+1) Φ_nextᵀ` (without V).
+    pub fn propagate_and_predict(
+        &mut self,
+        rls: &RlsPaa,
+        phi: &[f64],
+        noise: &[f64],
+        phi_next: Option<&[f64]>,
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+        let (n_f, n_out) = (self.n_f, self.n_out);
+        if rls.n_features() != n_f || rls.n_outputs() != n_out {
+            return Err(HrcError::shape(
+                "RLS-PAA estimator",
+                format!("{n_f} features and {n_out} outputs"),
+                format!("{} and {}", rls.n_features(), rls.n_outputs()),
+            ));
+        }
+        self.check("phi", phi, n_f)?;
+        self.check("noise variance", noise, n_out * n_out)?;
+        if let Some(pn) = phi_next {
+            self.check("phi_next", pn, n_f)?;
+        }
+        let n = n_f * n_out;
+        // δθ: push dθ into the window.
+        let slot = &mut self.ring[self.ring_pos * n..(self.ring_pos + 1) * n];
+        for ((s, r), d) in self.sum.iter_mut().zip(slot.iter_mut()).zip(rls.last_dtheta()) {
+            if self.ring_len == self.window {
+                *s -= *r;
+            }
+            *r = *d;
+            *s += d;
+        }
+        self.ring_pos = (self.ring_pos + 1) % self.window;
+        self.ring_len = (self.ring_len + 1).min(self.window);
+        let inv_k = 1.0 / self.ring_len as f64;
+        let mut used = vec![0.0; n_out * n_out];
+        self.param_part(phi, noise, &mut used); // also leaves ΦE in `pe`
+        let g = rls.last_gain_vector();
+        // (4.10): E' = (I − KΦ)E + δθ.
+        for ((m, s), pe) in self
+            .mean
+            .chunks_exact_mut(n_f)
+            .zip(self.sum.chunks_exact(n_f))
+            .zip(&self.pe)
+        {
+            for ((mp, sp), gp) in m.iter_mut().zip(s).zip(g) {
+                *mp += sp * inv_k - gp * pe;
+            }
+        }
+        // Q' = A Q Aᵀ + ggᵀ = Q − g(Qφ)ᵀ − (Qφ)gᵀ + (φᵀQφ + 1) ggᵀ.
+        for (qp, row) in self.qphi.iter_mut().zip(self.q.chunks_exact(n_f)) {
+            *qp = dot(row, phi);
+        }
+        let c = dot(&self.qphi, phi) + 1.0;
+        let mut trace = 0.0;
+        for (p, row) in self.q.chunks_exact_mut(n_f).enumerate() {
+            let (gp, wp) = (g[p], self.qphi[p]);
+            let c1 = c * gp - wp;
+            for ((r, gq), wq) in row.iter_mut().zip(g).zip(&self.qphi) {
+                *r += c1 * gq - gp * wq;
+            }
+            trace += row[p];
+        }
+        if !trace.is_finite() || self.mean.iter().any(|m| !m.is_finite()) {
             return Err(HrcError::Numerical("MSEE propagation is not finite".into()));
         }
         let predicted = phi_next.map(|pn| {
             let mut out = vec![0.0; n_out * n_out];
-            for i in 0..n_out {
-                for j in 0..n_out {
-                    out[i * n_out + j] =
-                        dot(&self.v_next[i * n + j * n_f..i * n + (j + 1) * n_f], pn);
-                }
-            }
+            self.param_part(pn, noise, &mut out);
             out
         });
-        Ok((param_part, predicted))
+        Ok((used, predicted))
     }
 }
 
@@ -702,16 +908,16 @@ mod kernels {
         (i * n_out - i * i.saturating_sub(1) / 2 + (j - i)) * n_f * n_f
     }
 
-    /// The terms of (4.11) for one step.
+    /// The terms of one covariance-form step of (4.11).
     pub struct Update<'a> {
         pub n_f: usize,
         pub n_out: usize,
+        /// g (K = I ⊗ g).
         pub g: &'a [f64],
-        pub xx: &'a [f64],
+        /// c_ij = φᵀZ_ijφ + Var(w)_ij (n_out × n_out).
+        pub coef: &'a [f64],
+        /// v = Φ Z (n_out × n).
         pub v: &'a [f64],
-        pub mean: &'a [f64],
-        pub delta: &'a [f64],
-        pub diff: &'a [f64],
     }
 
     /// v[i, (j,q)] += Σ_p φ_p X[(i,p),(j,q)] for every i, j: from block (i, j) (i ≤ j) the
@@ -738,10 +944,11 @@ mod kernels {
         }
     }
 
-    /// X' = X − KΦX − XΦᵀKᵀ + K X_x̃x̃ Kᵀ + E'δᵀ + δE'ᵀ − δδᵀ in place on the stored blocks,
-    /// with a = (i, p), b = (j, q): (KΦX)[a,b] = g_p v[i,b], (XΦᵀKᵀ)[a,b] = g_q v[j,a],
-    /// (K X_x̃x̃ Kᵀ)[a,b] = g_p g_q X_x̃x̃[i,j]. Optionally accumulates v' = Φ_next X' the way
-    /// [`phi_x_body`] does. Returns the trace of X' (non-finite if an entry overflowed: X' is PSD).
+    /// Z'_ij = A Z_ij Aᵀ + Var(w)_ij ggᵀ with A = I − gφᵀ, in place on the stored blocks:
+    /// with a = (i, p), b = (j, q), Z'[a,b] = Z[a,b] − g_p v[i,b] − v[j,a] g_q + c_ij g_p g_q
+    /// (v = Φ Z, c_ij = φᵀZ_ijφ + Var(w)_ij), two multiply-adds per entry. Optionally
+    /// accumulates v' = Φ_next Z' the way [`phi_x_body`] does. Returns the trace of Z'
+    /// (non-finite if an entry overflowed: Z' is PSD).
     #[inline(always)]
     fn update_body<const FMA: bool>(
         x: &mut [f64],
@@ -755,26 +962,21 @@ mod kernels {
             let va = &u.v[i * n..(i + 1) * n];
             for j in i..n_out {
                 let off = block(n_f, n_out, i, j);
-                let bj = j * n_f..(j + 1) * n_f;
-                let (vb, db, fb) = (&va[bj.clone()], &u.delta[bj.clone()], &u.diff[bj.clone()]);
-                let xij = u.xx[i * n_out + j];
+                let vb = &va[j * n_f..(j + 1) * n_f];
+                let cij = u.coef[i * n_out + j];
                 for (p, row) in x[off..off + n_f * n_f].chunks_exact_mut(n_f).enumerate() {
                     let a = i * n_f + p;
                     let gp = u.g[p];
-                    let (ma, da) = (u.mean[a], u.delta[a]);
-                    let c1 = gp * xij - u.v[j * n + a];
-                    let it = row.iter_mut().zip(u.g).zip(vb).zip(db.iter().zip(fb));
+                    let c1 = gp * cij - u.v[j * n + a];
+                    let it = row.iter_mut().zip(u.g).zip(vb);
                     if FMA {
                         // fused multiply-adds: only where the CPU has them (else a libm call)
-                        for (((r, gq), vq), (dq, fq)) in it {
-                            *r = c1.mul_add(
-                                *gq,
-                                (-gp).mul_add(*vq, ma.mul_add(*dq, da.mul_add(*fq, *r))),
-                            );
+                        for ((r, gq), vq) in it {
+                            *r = c1.mul_add(*gq, (-gp).mul_add(*vq, *r));
                         }
                     } else {
-                        for (((r, gq), vq), (dq, fq)) in it {
-                            *r += c1 * gq - gp * vq + ma * dq + da * fq;
+                        for ((r, gq), vq) in it {
+                            *r += c1 * gq - gp * vq;
                         }
                     }
                     if i == j {
@@ -839,9 +1041,6 @@ mod kernels {
         let r = |k: usize| ((k * 7919 % 101) as f64) / 50.0 - 1.0;
         let stored = n_out * (n_out + 1) / 2 * n_f * n_f;
         let x0: Vec<f64> = (0..stored).map(r).collect();
-        let vecs: Vec<Vec<f64>> = (0..6)
-            .map(|s| (0..n).map(|k| r(k + 31 * s)).collect())
-            .collect();
         let g: Vec<f64> = (0..n_f).map(|k| r(k + 3)).collect();
         let xx: Vec<f64> = (0..n_out * n_out).map(|k| r(k + 11)).collect();
         let v: Vec<f64> = (0..n_out * n).map(|k| r(k + 17)).collect();
@@ -850,11 +1049,8 @@ mod kernels {
             n_f,
             n_out,
             g: &g,
-            xx: &xx,
+            coef: &xx,
             v: &v,
-            mean: &vecs[0],
-            delta: &vecs[1],
-            diff: &vecs[2],
         };
         let (mut xa, mut xb) = (x0.clone(), x0);
         let (mut va, mut vb) = (vec![0.0; n_out * n], vec![0.0; n_out * n]);
@@ -996,6 +1192,35 @@ mod tests {
         assert!(rls.update(&[1e200, 1e200, 0.0], &[0.0, 0.0]).is_err());
         assert_eq!(rls.updates(), 0);
         assert!(Msee::new(3, 2, 0).is_err());
+    }
+
+    /// With a constant Var(w) the Kronecker form equals the block form (itself checked
+    /// against the dense (4.11) below), for X and for both returned covariances.
+    #[test]
+    fn kronecker_msee_equals_block_msee_for_constant_noise() {
+        let (n_f, n_out) = (4, 3);
+        let mut rng = Lcg(11);
+        let mut rls = RlsPaa::new(n_f, n_out, 0.97, 1.0, 10.0, None, None).unwrap();
+        let mut block = Msee::new(n_f, n_out, 3).unwrap();
+        let mut kron = KroneckerMsee::new(n_f, n_out, 3).unwrap();
+        let noise = [0.3, 0.05, 0.0, 0.05, 0.2, -0.04, 0.0, -0.04, 0.1];
+        let mut phi: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+        for _ in 0..200 {
+            let next: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+            let x: Vec<f64> = (0..n_out).map(|_| rng.next()).collect();
+            rls.update(&phi, &x).unwrap();
+            let (ub, pb) = block.propagate_and_predict(&rls, &phi, &noise, Some(&next)).unwrap();
+            let (uk, pk) = kron.propagate_and_predict(&rls, &phi, &noise, Some(&next)).unwrap();
+            for (a, b) in ub.iter().zip(&uk).chain(pb.unwrap().iter().zip(&pk.unwrap())) {
+                assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "{a} vs {b}");
+            }
+            phi = next;
+        }
+        for (a, b) in block.param_msee().iter().zip(&kron.param_msee(&noise).unwrap()) {
+            assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "{a} vs {b}");
+        }
+        assert!(kron.param_msee(&[0.0; 4]).is_err());
+        assert!(KroneckerMsee::new(n_f, n_out, 0).is_err());
     }
 
     /// Dense reference of (4.10)–(4.11) for a small case.
