@@ -3,7 +3,7 @@
 //! Budget: one RLS-PAA update ≤ 2 µs.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hrc_core::rls::{Msee, RlsPaa};
+use hrc_core::rls::{KroneckerMsee, Msee, RlsPaa};
 use std::hint::black_box;
 
 const N_F: usize = 41;
@@ -54,6 +54,18 @@ fn bench(c: &mut Criterion) {
             let next = &phis[(k + 3) % phis.len()];
             black_box(
                 msee.propagate_and_predict(&rls, &phis[k], &noise, Some(next))
+                    .unwrap(),
+            )
+        })
+    });
+    let mut kron = KroneckerMsee::new(N_F, N_OUT, 10).unwrap();
+    c.bench_function("kronecker_msee_propagate_and_predict_369", |b| {
+        b.iter(|| {
+            k = (k + 1) % phis.len();
+            rls.update(&phis[k], &target).unwrap();
+            let next = &phis[(k + 3) % phis.len()];
+            black_box(
+                kron.propagate_and_predict(&rls, &phis[k], &noise, Some(next))
                     .unwrap(),
             )
         })

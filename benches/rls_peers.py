@@ -1,7 +1,8 @@
 """RLS-PAA and the short-term predictor step against numpy peers, timed in the same run.
 
 Peers: the structured update written in numpy (P only, n_f × n_f) and the dense formula
-(4.6)–(4.7) with the full 369 × 369 gain; for the MSEE step, (4.10)–(4.11) in dense numpy.
+(4.6)–(4.7) with the full 369 × 369 gain; for the MSEE step, the Kronecker form in numpy and
+(4.10)–(4.11) in dense numpy.
 Budgets (issue 3): one update ≤ 5 µs through Python; a predictor step (network forward + RLS-PAA
 + MSEE) ≤ 100 µs.
 
@@ -101,9 +102,41 @@ def main() -> None:
         return phn @ X @ phn.T
 
     t_dense_msee = timeit(dense_msee, 20)
+    kron = hrc.KroneckerMsee(N_F, N_OUT)
+
+    def ours_kron():
+        k = next(it) % 64
+        rls.update(phis[k], target)
+        kron.propagate_predict(rls, phis[k], V, phis[(k + 3) % 64])
+
+    t_kron = timeit(ours_kron, 5000)
+    Q = np.zeros((N_F, N_F))
+    Ek = np.zeros((N_OUT, N_F))
+    hist = [np.zeros((N_OUT, N_F))] * 10
+
+    def numpy_kron():
+        # the same Kronecker form in numpy: Q' = AQAᵀ + ggᵀ, E' = E − (ΦE) gᵀ + δ
+        nonlocal Q, Ek, hist
+        k = next(it) % 64
+        phi, phn = phis[k], phis[(k + 3) % 64]
+        rls.update(phi, target)
+        g = rls.last_gain_vector
+        hist = hist[1:] + [rls.last_dtheta]
+        d = np.mean(hist, axis=0)
+        pe = Ek @ phi
+        used = (phi @ Q @ phi) * V + np.outer(pe, pe)
+        Ek = Ek - np.outer(pe, g) + d
+        qp = Q @ phi
+        Q = Q - np.outer(g, qp) - np.outer(qp, g) + (phi @ qp + 1.0) * np.outer(g, g)
+        pn = Ek @ phn
+        return used, (phn @ Q @ phn) * V + np.outer(pn, pn)
+
+    t_numpy_kron = timeit(numpy_kron, 2000)
     print("MSEE step (4.8)-(4.11), update + propagate + next prediction covariance")
-    print(f"  hrc (fused, O(n^2))     {t_msee * 1e6:9.2f} us")
-    print(f"  numpy dense (O(n^3))    {t_dense_msee * 1e6:9.2f} us   ratio {t_dense_msee / t_msee:7.1f}x")
+    print(f"  hrc KroneckerMsee (V ⊗ Q + EEᵀ, O(n_f^2))  {t_kron * 1e6:9.2f} us")
+    print(f"  numpy, same Kronecker form                  {t_numpy_kron * 1e6:9.2f} us   ratio {t_numpy_kron / t_kron:7.1f}x")
+    print(f"  hrc MseePropagator (blocks, O(n^2))         {t_msee * 1e6:9.2f} us")
+    print(f"  numpy dense (O(n^3))                        {t_dense_msee * 1e6:9.2f} us   ratio {t_dense_msee / t_msee:7.1f}x (vs blocks), {t_dense_msee / t_kron:7.1f}x (vs Kronecker)")
 
     try:
         import torch
@@ -118,6 +151,8 @@ def main() -> None:
     pred = ShortTermPredictor(net)
     pos = iter(range(10**9))
     t_step = timeit(lambda: pred.step(traj[next(pos) % 400], 0), 1000)
+    blocks = ShortTermPredictor(net, msee="blocks")
+    t_blocks = timeit(lambda: blocks.step(traj[next(pos) % 400], 0), 500)
     off = ShortTermPredictor(net, adapt=False)
     t_off = timeit(lambda: off.step(traj[next(pos) % 400], 0), 1000)
 
@@ -130,6 +165,7 @@ def main() -> None:
     t_torch = timeit(torch_forward, 2000)
     print("Predictor step (features + RLS-PAA + MSEE + covariance)")
     print(f"  ShortTermPredictor.step            {t_step * 1e6:9.2f} us")
+    print(f"  ShortTermPredictor.step msee=blocks {t_blocks * 1e6:8.2f} us")
     print(f"  ShortTermPredictor.step adapt=False {t_off * 1e6:8.2f} us")
     print(f"  peer: one torch forward pass alone {t_torch * 1e6:9.2f} us")
 

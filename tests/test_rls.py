@@ -210,6 +210,37 @@ def test_msee_equals_dense_formula():
     assert np.linalg.eigvalsh(m.param_msee - np.outer(m.param_bias, m.param_bias)).min() > -1e-9 * scale
 
 
+def test_kronecker_msee_equals_dense_formula():
+    # constant Var(w): X_θ̃θ̃ = V ⊗ Q + E Eᵀ exactly, with Q only n_f × n_f
+    rng = np.random.default_rng(6)
+    n_f, n_out, window = 7, 3, 4
+    phis = np.maximum(rng.normal(size=(120, n_f)), 0.0)
+    phis[:, -1] = 1.0
+    noise = np.array([[1e-2, 3e-3, 0.0], [3e-3, 2e-2, -4e-3], [0.0, -4e-3, 3e-2]])
+    kw = {"forgetting": 0.98, "init_gain": 50.0}
+    X_d, E_d, preds_d = dense_msee(phis, kw, n_f, n_out, window, noise)
+    rls = hrc.RlsPaa(n_f, n_out, **kw)
+    m = hrc.KroneckerMsee(n_f, n_out, window=window)
+    r2 = np.random.default_rng(7)
+    for k, phi in enumerate(phis):
+        rls.update(phi, r2.normal(size=n_out))
+        _, nxt = m.propagate_predict(rls, phi, noise, phis[(k + 1) % len(phis)])
+        np.testing.assert_allclose(m.prediction_msee(phi, noise), preds_d[k], rtol=1e-9, atol=1e-12)
+    scale = np.abs(X_d).max()
+    np.testing.assert_allclose(m.param_msee(noise), X_d, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(m.param_bias, E_d, rtol=0, atol=1e-9 * max(1.0, np.abs(E_d).max()))
+    assert m.q.shape == (n_f, n_f)
+    np.testing.assert_allclose(m.param_msee(noise), np.kron(noise, m.q) + np.outer(E_d, E_d), atol=1e-9 * scale)
+    with pytest.raises(hrc.HrcError):
+        hrc.KroneckerMsee(n_f, n_out, window=0)
+    with pytest.raises(hrc.HrcError):
+        m.propagate_predict(rls, phis[0][:-1], noise, phis[0])
+    with pytest.raises(hrc.HrcError):
+        m.prediction_msee(phis[0], np.eye(2))
+    with pytest.raises(hrc.HrcError):
+        m.propagate_predict(rls, phis[0], noise * np.nan, phis[0])
+
+
 def test_noise_estimator_ewma_and_floor():
     est = hrc.NoiseEstimator(3, memory=0.9, init=1e-4, floor=1e-8)
     np.testing.assert_allclose(est.value, 1e-4 * np.eye(3))

@@ -31,7 +31,7 @@ from hrc._core import (
 )
 
 # short-term prediction core (ch. 4)
-from hrc._core import MseePropagator, NoiseEstimator, RlsPaa
+from hrc._core import KroneckerMsee, MseePropagator, NoiseEstimator, RlsPaa
 
 __all__ = [
     "__version__",
@@ -56,6 +56,7 @@ __all__ = [
     # short-term prediction core (ch. 4)
     "RlsPaa",
     "MseePropagator",
+    "KroneckerMsee",
     "NoiseEstimator",
 ]
 

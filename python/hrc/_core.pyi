@@ -576,6 +576,24 @@ class MseePropagator:
     @property
     def delta_theta(self) -> npt.NDArray[np.float64]: ...
 
+class KroneckerMsee:
+    """MSEE propagation (4.8)–(4.11) in Kronecker form X_θ̃θ̃ = V ⊗ Q + E[θ̃]E[θ̃]ᵀ, exact for
+    a constant Var(w) = V; Q is (n_features, n_features), O(n_features²) per step."""
+
+    def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
+    def propagate_predict(
+        self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike, phi_next: ArrayLike
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """As ``MseePropagator.propagate_predict``, with X read as noise ⊗ Q + E Eᵀ."""
+    def prediction_msee(self, phi: ArrayLike, noise: ArrayLike) -> npt.NDArray[np.float64]:
+        """X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs)."""
+    def param_msee(self, noise: ArrayLike) -> npt.NDArray[np.float64]:
+        """X_θ̃θ̃ = noise ⊗ Q + E Eᵀ (n, n)."""
+    @property
+    def q(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def param_bias(self) -> npt.NDArray[np.float64]: ...
+
 class NoiseEstimator:
     """Var(w) of (4.8): exponentially weighted mean (``memory``) of e eᵀ − Φ X_θ̃θ̃ Φᵀ over
     the a-priori errors, read with its eigenvalues floored at ``floor``; starts at init · I."""

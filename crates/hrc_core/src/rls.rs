@@ -637,6 +637,14 @@ impl KroneckerMsee {
         })
     }
 
+    /// Number of features `n_f`.
+    pub fn n_features(&self) -> usize {
+        self.n_f
+    }
+    /// Number of outputs `n_out`.
+    pub fn n_outputs(&self) -> usize {
+        self.n_out
+    }
     /// `Q` (`n_f × n_f`, row-major): `X_θ̃θ̃ = V ⊗ Q + E[θ̃]E[θ̃]ᵀ`.
     pub fn q(&self) -> &[f64] {
         &self.q

@@ -1,6 +1,6 @@
 //! Bindings of `hrc_core::rls`: `RlsPaa` and `MseePropagator`.
 
-use hrc_core::rls::{Msee, NoiseEstimate, RlsPaa};
+use hrc_core::rls::{KroneckerMsee, Msee, NoiseEstimate, RlsPaa};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
@@ -308,6 +308,87 @@ impl PyMsee {
     }
 }
 
+/// MSEE (4.8)–(4.11) in Kronecker form X_θ̃θ̃ = V ⊗ Q + E Eᵀ (exact for a constant Var(w) = V).
+#[pyclass(module = "hrc._core", name = "KroneckerMsee")]
+pub struct PyKroneckerMsee {
+    inner: KroneckerMsee,
+}
+
+#[pymethods]
+impl PyKroneckerMsee {
+    #[new]
+    #[pyo3(signature = (n_features, n_outputs, *, window=10))]
+    fn new(n_features: i64, n_outputs: i64, window: i64) -> PyResult<Self> {
+        let (n_f, n_out) = (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
+        Ok(Self {
+            inner: KroneckerMsee::new(n_f, n_out, dim(window, "window")?).py()?,
+        })
+    }
+
+    /// As ``MseePropagator.propagate_predict``: (Φ X(k) Φᵀ, Φ_next X(k+1) Φ_nextᵀ) with
+    /// X = noise ⊗ Q + E Eᵀ, both (n_outputs, n_outputs).
+    fn propagate_predict<'py>(
+        &mut self,
+        py: Python<'py>,
+        rls: PyRef<'_, PyRlsPaa>,
+        phi: &Bound<'_, PyAny>,
+        noise: &Bound<'_, PyAny>,
+        phi_next: &Bound<'_, PyAny>,
+    ) -> PyResult<MatrixPair<'py>> {
+        let n_out = rls.inner.n_outputs();
+        let phi = vector(phi, "phi")?;
+        let phi_next = vector(phi_next, "phi_next")?;
+        let noise = square(noise, "noise", n_out)?;
+        let (used, next) = self
+            .inner
+            .propagate_and_predict(&rls.inner, &phi, &noise, Some(&phi_next))
+            .py()?;
+        let next = next.unwrap_or_default();
+        Ok((
+            matrix(py, &used, n_out, n_out)?,
+            matrix(py, &next, n_out, n_out)?,
+        ))
+    }
+
+    /// X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs).
+    fn prediction_msee<'py>(
+        &mut self,
+        py: Python<'py>,
+        phi: &Bound<'_, PyAny>,
+        noise: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let phi = vector(phi, "phi")?;
+        let n = self.inner.n_outputs();
+        let noise = square(noise, "noise", n)?;
+        let out = self.inner.prediction_msee(&phi, &noise).py()?;
+        matrix(py, &out, n, n)
+    }
+
+    /// X_θ̃θ̃ = noise ⊗ Q + E Eᵀ (n, n), n = n_outputs · n_features.
+    fn param_msee<'py>(
+        &self,
+        py: Python<'py>,
+        noise: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.param_bias().len();
+        let noise = square(noise, "noise", self.inner.n_outputs())?;
+        matrix(py, &self.inner.param_msee(&noise).py()?, n, n)
+    }
+
+    /// Q (n_features, n_features).
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n_f = self.inner.n_features();
+        matrix(py, self.inner.q(), n_f, n_f)
+    }
+
+    /// E[θ̃] (n,).
+    #[getter]
+    fn param_bias<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.inner.param_bias())
+    }
+}
+
 /// The Var(w) estimate of (4.8): EWMA of e eᵀ − Φ X_θ̃θ̃ Φᵀ, eigenvalues floored.
 #[pyclass(module = "hrc._core", name = "NoiseEstimator")]
 pub struct PyNoise {
@@ -357,6 +438,7 @@ impl PyNoise {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRlsPaa>()?;
     m.add_class::<PyMsee>()?;
+    m.add_class::<PyKroneckerMsee>()?;
     m.add_class::<PyNoise>()?;
     Ok(())
 }

@@ -25,6 +25,12 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   a validation stream and reports δ = 1000 beside it.
 * **Identifier-based baseline [78].** Plain per-sample gradient descent (SGD, no momentum) on
   every weight, on the same delayed (input, measured future) pairs as RLS-PAA.
+* **MSEE form.** Var(w) in (4.8)/(4.11) is the variance of the model's white noise, constant
+  in the model; then ``X_θ̃θ̃ = Var(w) ⊗ Q + E[θ̃]E[θ̃]ᵀ`` exactly (:class:`hrc.KroneckerMsee`,
+  ``Q`` of ``n_f × n_f``), and the current estimate of Var(w) is plugged in where ``X`` is
+  read (``msee="kronecker"``, the default: O(n_f²) per step). ``msee="blocks"``
+  (:class:`hrc.MseePropagator`) instead feeds each step's estimate into (4.11) as if the noise
+  variance itself changed with time (exact for that reading, O((3M·n_f)²) per step).
 * **Evaluation with the offline network alone** (``adapt=False``): no update, ``X_θ̃θ̃ = 0``;
   the covariance is the Var(w) estimate from the errors, so it is still calibrated.
 """
@@ -36,7 +42,7 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from hrc import InvalidArgumentError, MseePropagator, NoiseEstimator, RlsPaa, ShapeError
+from hrc import InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, RlsPaa, ShapeError
 from hrc._extras import require
 
 torch = require("torch")
@@ -202,22 +208,27 @@ class _History:
 
     def __init__(self, past: int, future: int) -> None:
         self.past, self.future = past, future
-        self.positions: deque[np.ndarray] = deque(maxlen=max(past, future))
+        self._buf = np.empty((max(past, future), 3))
+        self._count = 0
         self.pending: deque[Any] = deque()
 
     def push(self, p: np.ndarray) -> np.ndarray:
-        self.positions.appendleft(p)
-        hist = list(self.positions)[: self.past]
-        hist += [hist[-1]] * (self.past - len(hist))  # pad a fresh trial with its first sample
-        return np.array(hist)
+        buf = self._buf
+        if self._count == 0:
+            buf[:] = p  # pad a fresh trial with its first sample
+        else:
+            buf[1:] = buf[:-1].copy()
+            buf[0] = p
+        self._count += 1
+        return buf[: self.past].copy()
 
     def target(self) -> Optional[tuple[Any, np.ndarray]]:
         """(what was stored with the prediction of M steps ago, its measured displacement)."""
         if len(self.pending) < self.future:
             return None
         stored, origin = self.pending.popleft()
-        recent = list(self.positions)[: self.future][::-1]  # p(k−M+1) … p(k)
-        return stored, (np.array(recent) - origin).ravel()
+        recent = self._buf[: self.future][::-1]  # p(k−M+1) … p(k)
+        return stored, (recent - origin).ravel()
 
 
 def _check_step(position: Any, action: Any) -> tuple[np.ndarray, float]:
@@ -255,6 +266,8 @@ class ShortTermPredictor:
         starts from 10).
     noise_memory, noise_init, noise_floor
         The Var(w) estimator: EWMA factor, initial value (m², times I), eigenvalue floor (m²).
+    msee
+        "kronecker" (default) or "blocks": the form of the MSEE propagation (module notes).
     """
 
     def __init__(
@@ -271,7 +284,12 @@ class ShortTermPredictor:
         noise_memory: float = 0.98,
         noise_init: float = 1e-4,
         noise_floor: float = 1e-8,
+        msee: str = "kronecker",
     ) -> None:
+        if msee not in ("kronecker", "blocks"):
+            from hrc import UnknownNameError
+
+            raise UnknownNameError(f"unknown msee form '{msee}'; expected one of: kronecker, blocks")
         if (past, future) != (net.past, net.future):
             raise InvalidArgumentError(
                 f"past/future ({past}, {future}) do not match the network's ({net.past}, {net.future})"
@@ -284,16 +302,30 @@ class ShortTermPredictor:
             theta = np.broadcast_to(np.asarray(theta0, dtype=float), theta.shape).copy()
         n_out, n_f = theta.shape
         self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta)
-        self.msee = MseePropagator(n_f, n_out, window=window)
+        form = KroneckerMsee if msee == "kronecker" else MseePropagator
+        self.msee = form(n_f, n_out, window=window)
         self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
         self._hist = _History(past, future)
         self._noise = self.noise.value  # Var(w), eigenvalues floored
+        # The encoding, the standardization and U folded into one affine map of the raw past
+        # positions (the same function, one matvec per step): U s = W vec(past) + a·u_a + c.
+        d = 3 * past
+        enc = _encode(np.eye(d).reshape(d, past, 3)).T  # enc(x) = enc @ x, (3N, 3N)
+        ux = self._u[:, :d] / self._std
+        self._w = np.ascontiguousarray(ux @ enc)
+        self._ua = self._u[:, d].copy()
+        self._c = self._u[:, d + 1] - ux @ self._mean
+        self._n_f = n_f
 
     def features(self, past: np.ndarray, action: float) -> np.ndarray:
         """φ_k = [max(0, U s_k), 1] (n_h + 1)."""
-        x = (_encode(past) - self._mean) / self._std
-        s = np.concatenate([x, (action, 1.0)])
-        return np.concatenate([np.maximum(self._u @ s, 0.0), (1.0,)])
+        phi = np.empty(self._n_f)
+        h = self._w @ past.ravel()
+        h += action * self._ua
+        h += self._c
+        np.maximum(h, 0.0, out=phi[:-1])
+        phi[-1] = 1.0
+        return phi
 
     def new_trial(self) -> None:
         """Forget the position history and pending predictions (keep the adapted model)."""
