@@ -150,6 +150,30 @@ def test_tv_is_the_shifted_quadratic():
     np.testing.assert_allclose(q, a * (t[:, None] + w) ** 2 + b * (t[:, None] + w), atol=1e-12)
 
 
+def test_tv_pace_drift_makes_the_recurrence_time_varying():
+    a, b = np.array(sim.TV_PARAMS[0][0::2]), np.array(sim.TV_PARAMS[0][1::2])
+
+    def residual(p):  # every quadratic in t, shifted or not, has x(k+1) = 3x(k) − 3x(k−1) + x(k−2)
+        return p[3:] - 3 * p[2:-1] + 3 * p[1:-2] - p[:-3]
+
+    fixed = sim.tv_trial(sim.TV_PARAMS[0], np.random.default_rng(2), jitter=0.0)
+    assert np.abs(residual(fixed)).max() < 1e-9
+    for seed in range(5):
+        p = sim.tv_trial(sim.TV_PARAMS[0], np.random.default_rng(seed), jitter=0.0, pace_drift=0.05)
+        assert np.abs(residual(p)).max() > 1e-4
+        # recover t + w from y = b_y (t + w) (a_y = 0): w stays in [−1, 1] s, time runs forward
+        tau = p[:, 1] / b[1]
+        w = tau - np.arange(len(p)) * 0.05
+        assert np.all(np.abs(w) <= 1.0 + 1e-9)
+        pace = np.diff(tau) / 0.05
+        assert np.all(pace >= 0.5 - 1e-9) and np.all(pace <= 1.5 + 1e-9)
+        np.testing.assert_allclose(p[:, 0], a[0] * tau**2 + b[0] * tau, atol=1e-12)
+    with pytest.raises(hrc.HrcError):
+        sim.tv_trial(sim.TV_PARAMS[0], np.random.default_rng(0), pace_drift=-1.0)
+    with pytest.raises(hrc.HrcError):
+        sim.tv_trial(sim.TV_PARAMS[0], np.random.default_rng(0), pace_range=1.0)
+
+
 def test_ti_follows_its_map():
     p = sim.ti_trial(sim.TI_PARAMS[0], np.random.default_rng(0), noise=0.0) * 10.0  # dm
     a, b = np.array(sim.TI_PARAMS[0][0::2]), np.array(sim.TI_PARAMS[0][1::2])

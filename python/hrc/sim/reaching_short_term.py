@@ -11,6 +11,15 @@ Readings of the dissertation (it leaves the noise terms loose):
   exactly extrapolated from three samples, so to keep the "measurement noise" the paper adds,
   each sample's time also gets a small jitter ``U[−jitter, jitter]`` (default 5 ms, about
   0.5–1 cm at the curve's speed): this jitter is our addition. Positions are in metres.
+  That reading leaves (4.1) *time-invariant* for N = 3: every quadratic in t obeys
+  ``x(k+1) = 3x(k) − 3x(k−1) + x(k−2)`` whatever the shift, contrary to §4.4.1 ("the
+  resulting dynamic model in the form of (4.1) is time-varying"). So ``pace_drift > 0`` (the
+  default in ``hrc reproduce short-term``) lets ``w`` vary *within* the trial, still in
+  [−1, 1] s: the curve is traversed at a pace ``r = d(t + w)/dt`` that drifts as a random walk
+  (increments ``U[−pace_drift, pace_drift]`` per sample, ``r`` kept in ``[1 − pace_range,
+  1 + pace_range]``, mirrored about 1 whenever ``w`` would leave [−1, 1]); ``w(0)`` is the
+  per-trial ``U[−shift, shift]``. The person speeds up and slows down during the run, which an
+  offline network trained on other trials cannot know in advance.
 * **TI.** ``p(t + Δt) = a p(t)² + b p(t) + w`` per axis in decimetres, ``Δt = 0.05`` s, from a
   random initial position; ``w`` is process noise drawn per sample and axis from
   ``U[−noise, noise]`` dm (default 0.1 dm = 1 cm: the paper gives no range) and the initial
@@ -43,16 +52,33 @@ def _coeffs(params: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: float = 5.0,
-             dt: float = DT, shift: float = 1.0, jitter: float = 0.005) -> np.ndarray:
-    """One TV trial (T, 3) in metres, ``T = duration/dt + 1``; ``w ~ U[−shift, shift]`` s per
-    trial plus ``U[−jitter, jitter]`` s per sample."""
+             dt: float = DT, shift: float = 1.0, jitter: float = 0.005, pace_drift: float = 0.0,
+             pace_range: float = 0.5) -> np.ndarray:
+    """One TV trial (T, 3) in metres, ``T = duration/dt + 1``; ``w(0) ~ U[−shift, shift]`` s
+    per trial, drifting within the trial when ``pace_drift > 0`` (module notes), plus
+    ``U[−jitter, jitter]`` s per sample."""
     if not (dt > 0 and duration > 0):
         raise InvalidArgumentError(f"duration and dt must be positive, got {duration}, {dt}")
-    if not (shift >= 0 and jitter >= 0):
-        raise InvalidArgumentError(f"shift and jitter must be non-negative, got {shift}, {jitter}")
+    if not (shift >= 0 and jitter >= 0 and pace_drift >= 0):
+        raise InvalidArgumentError(
+            f"shift, jitter and pace_drift must be non-negative, got {shift}, {jitter}, {pace_drift}"
+        )
+    if not 0 <= pace_range < 1:
+        raise InvalidArgumentError(f"pace_range must lie in [0, 1), got {pace_range}")
     a, b = _coeffs(params)
     n = int(round(duration / dt)) + 1
-    t = np.arange(n) * dt + rng.uniform(-shift, shift) + rng.uniform(-jitter, jitter, n)
+    w = np.empty(n)
+    w[0] = rng.uniform(-shift, shift)
+    pace = 1.0
+    bound = max(shift, 1.0)
+    w[1:] = w[0]
+    for k in range(1, n if pace_drift > 0 else 1):
+        pace = float(np.clip(pace + rng.uniform(-pace_drift, pace_drift), 1 - pace_range, 1 + pace_range))
+        step = (pace - 1.0) * dt
+        if abs(w[k - 1] + step) > bound:
+            pace, step = 2.0 - pace, -step  # mirror the pace about 1: w stays in [−1, 1] s
+        w[k] = w[k - 1] + step
+    t = np.arange(n) * dt + w + rng.uniform(-jitter, jitter, n)
     return a * t[:, None] ** 2 + b * t[:, None]
 
 
