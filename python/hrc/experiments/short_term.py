@@ -27,6 +27,12 @@ CMU data: trials 01_01 (forward jumps, label 0) and 02_01 (walk, label 1), 120 H
 (both wrists, all six 20 Hz phases of the 120 Hz frames), testing the right wrist on the last
 30 %. The paper used every walking, running and jumping trial of the database; two trials are
 what this project has.
+
+TV uses the within-trial pace drift of :func:`hrc.sim.reaching_short_term.tv_trial`
+(``pace_drift`` 0.02 per sample, fixed a priori): with the per-trial time shift alone, (4.1) is
+exactly time-invariant for N = 3. "CMU_cross" (not in the paper, not in the contract) trains
+on the walk alone and adapts online on the jumps: a behaviour the offline network never saw,
+the case online adaptation exists for.
 """
 
 from __future__ import annotations
@@ -48,6 +54,8 @@ PAPER_MSEE = {  # Table 4.2 (cm²)
 METHODS = ("rls_paa", "identifier", "rls_paa_no_adapt", "identifier_no_adapt")
 CHI2_3_95 = 7.814727903251178  # 95 % quantile of chi-square with 3 degrees of freedom
 PAST = FUTURE = 3
+#: The datasets; "CMU_cross" (train on the walk, adapt on the jumps) is not in the paper.
+KINDS = ("TI", "TV", "CMU", "CMU_cross")
 
 
 def _cmu_trials(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int, np.ndarray]]]:
@@ -66,6 +74,22 @@ def _cmu_trials(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int
             if side == "r":
                 test.append((label, full[cut::6]))
     return train, labels, test
+
+
+def _cmu_cross(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int, np.ndarray]]]:
+    """Cross-motion CMU: train on the walk 02_01 only (both wrists, every 20 Hz phase), adapt
+    online on the jumps 01_01 (right wrist, the whole recording). One label for both: the point
+    is a behaviour the offline network never saw, not a label it never saw."""
+    from hrc.sim import cmu
+
+    train = []
+    walk = cmu.read_amc(base / "02_01.amc")
+    skel = cmu.read_asf(base / "02.asf")
+    for side in ("r", "l"):
+        full = cmu.joint_trajectory(skel, walk, f"{side}radius")
+        train += [full[phase::6] for phase in range(6)]
+    jumps = cmu.joint_trajectory(cmu.read_asf(base / "01.asf"), cmu.read_amc(base / "01_01.amc"), "rradius")
+    return train, [0] * len(train), [(0, jumps[::6])]
 
 
 def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
@@ -133,17 +157,23 @@ def run(ctx: Context) -> Outcome:
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
-        "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0},
+        "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
         "cmu": {"rate_hz": 20, "train_fraction": 0.7, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
     }
     data: dict[str, Optional[tuple[list, list, list]]] = {}
+    tv = cfg["tv"]
+    gen_kw = {"TI": {},
+              "TV": {"shift": tv["shift_s"], "jitter": tv["jitter_s"], "duration": tv["duration_s"],
+                     "pace_drift": tv["pace_drift"], "pace_range": tv["pace_range"]}}
     for i, kind in enumerate(("TI", "TV")):
-        trials = dataset(kind, ctx.rng(i), cfg["trials_per_motion"])
+        trials = dataset(kind, ctx.rng(i), cfg["trials_per_motion"], **gen_kw[kind])
         n = int(cfg["train_fraction"] * len(trials))
         data[kind] = ([t for _, t in trials[:n]], [a for a, _ in trials[:n]], trials[n:])
     real = os.environ.get("HRC_REAL_DATA")
     cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
-    data["CMU"] = _cmu_trials(cmu_dir) if cmu_dir is not None and cmu_dir.is_dir() else None
+    have_cmu = cmu_dir is not None and cmu_dir.is_dir()
+    data["CMU"] = _cmu_trials(cmu_dir) if have_cmu else None
+    data["CMU_cross"] = _cmu_cross(cmu_dir) if have_cmu else None
 
     msee: dict[str, dict[str, Optional[float]]] = {}
     msee_half: dict[str, dict[str, Optional[float]]] = {}
@@ -152,8 +182,8 @@ def run(ctx: Context) -> Outcome:
     id_lr: dict[str, float] = {}
     gains: dict[str, float] = {}
     extra: dict[str, dict[str, Optional[float]]] = {}
-    for d, kind in enumerate(("TI", "TV", "CMU")):
-        ctx.progress(d / 3.5)
+    for d, kind in enumerate(KINDS):
+        ctx.progress(d / 4.5)
         if data[kind] is None:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
@@ -251,15 +281,16 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
 
 def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures) -> Outcome:
     rows = []
-    for kind in ("TI", "TV", "CMU"):
+    for kind in KINDS:
+        paper = PAPER_MSEE.get(kind, {})
         for m in METHODS:
-            rows.append([kind, m, PAPER_MSEE[kind][m], msee[kind][m], msee_half[kind].get(m)])
-        rows.append([kind, "rls_paa, F₀ = 1000 I", PAPER_MSEE[kind]["rls_paa"],
+            rows.append([kind, m, paper.get(m), msee[kind][m], msee_half[kind].get(m)])
+        rows.append([kind, "rls_paa, F₀ = 1000 I", paper.get("rls_paa"),
                      extra[kind]["rls_paa_paper_gain"], msee_half[kind].get("rls_paa_paper_gain")])
     table = markdown_table(["dataset", "method", "paper MSEE (cm²)", "measured MSEE (cm²)",
                             "measured, 2nd half of stream"], rows, digits=3)
     goals = []
-    for kind in ("TI", "TV", "CMU"):
+    for kind in KINDS:
         v = msee[kind]
         if v["rls_paa"] is None:
             goals.append(f"- **Not run**: {kind} (set HRC_REAL_DATA to the folder holding human_motion/cmu)")
@@ -277,7 +308,7 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
         goals.append(verdict(c is not None and 0.90 <= c <= 0.99,
                              f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f})"))
     findings = []
-    for kind in ("TI", "TV", "CMU"):
+    for kind in KINDS:
         v, e = msee[kind], extra[kind]
         if v["rls_paa"] is None:
             continue
@@ -302,7 +333,7 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             "to correct."
         )
     cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"]]
-                for k in ("TI", "TV", "CMU")]
+                for k in KINDS]
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][2])) for k in data}
     report = f"""
 ## Table 4.2 — MSEE of the predictions
