@@ -733,7 +733,12 @@ impl KroneckerMsee {
         let n = n_f * n_out;
         // δθ: push dθ into the window.
         let slot = &mut self.ring[self.ring_pos * n..(self.ring_pos + 1) * n];
-        for ((s, r), d) in self.sum.iter_mut().zip(slot.iter_mut()).zip(rls.last_dtheta()) {
+        for ((s, r), d) in self
+            .sum
+            .iter_mut()
+            .zip(slot.iter_mut())
+            .zip(rls.last_dtheta())
+        {
             if self.ring_len == self.window {
                 *s -= *r;
             }
@@ -1217,14 +1222,26 @@ mod tests {
             let next: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
             let x: Vec<f64> = (0..n_out).map(|_| rng.next()).collect();
             rls.update(&phi, &x).unwrap();
-            let (ub, pb) = block.propagate_and_predict(&rls, &phi, &noise, Some(&next)).unwrap();
-            let (uk, pk) = kron.propagate_and_predict(&rls, &phi, &noise, Some(&next)).unwrap();
-            for (a, b) in ub.iter().zip(&uk).chain(pb.unwrap().iter().zip(&pk.unwrap())) {
+            let (ub, pb) = block
+                .propagate_and_predict(&rls, &phi, &noise, Some(&next))
+                .unwrap();
+            let (uk, pk) = kron
+                .propagate_and_predict(&rls, &phi, &noise, Some(&next))
+                .unwrap();
+            for (a, b) in ub
+                .iter()
+                .zip(&uk)
+                .chain(pb.unwrap().iter().zip(&pk.unwrap()))
+            {
                 assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "{a} vs {b}");
             }
             phi = next;
         }
-        for (a, b) in block.param_msee().iter().zip(&kron.param_msee(&noise).unwrap()) {
+        for (a, b) in block
+            .param_msee()
+            .iter()
+            .zip(&kron.param_msee(&noise).unwrap())
+        {
             assert!((a - b).abs() < 1e-9 * (1.0 + a.abs()), "{a} vs {b}");
         }
         assert!(kron.param_msee(&[0.0; 4]).is_err());
