@@ -80,6 +80,21 @@ def test_no_adapt_is_the_offline_network(line_net):
     assert cov.shape == (9, 9)
 
 
+def test_msee_forms_share_the_mean_and_give_psd_covariances(line_net):
+    # the MSEE form changes the covariance only (Var(w) plugged in vs kept per step), never θ
+    traj = _lines(np.random.default_rng(6), 1, 0.8)[0]
+    kron = ShortTermPredictor(line_net, init_gain=0.01)
+    blocks = ShortTermPredictor(line_net, init_gain=0.01, msee="blocks")
+    for p in traj:
+        (mk, ck), (mb, cb) = kron.step(p, 0), blocks.step(p, 0)
+        np.testing.assert_array_equal(mk, mb)
+        for c in (ck, cb):
+            np.testing.assert_allclose(c, c.T, atol=1e-15)
+            assert np.linalg.eigvalsh(c).min() > 0
+    with pytest.raises(hrc.HrcError):
+        ShortTermPredictor(line_net, msee="dense")
+
+
 def _stream_msee(model, trajs, cov=True):
     errs = []
     for traj in trajs:
