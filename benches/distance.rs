@@ -14,12 +14,19 @@ use hrc_core::robot::urdf;
 use hrc_core::safety::distance::{distances, Capsules};
 use hrc_core::safety::ssa::{solve_qp, SafetyController, SsaConfig};
 
-const SHIPPED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../python/hrc/urdf/lrmate200id7l.urdf");
+const SHIPPED: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../python/hrc/urdf/lrmate200id7l.urdf"
+);
 
 fn human() -> Capsules {
     // torso, head, right upper arm, right forearm in front of the robot
-    let p0 = [1.0, 0.0, -0.2, 1.0, 0.0, 0.25, 1.0, 0.2, 0.22, 0.9, 0.25, -0.05];
-    let p1 = [1.0, 0.0, 0.25, 1.0, 0.0, 0.5, 0.9, 0.25, -0.05, 0.65, 0.25, 0.0];
+    let p0 = [
+        1.0, 0.0, -0.2, 1.0, 0.0, 0.25, 1.0, 0.2, 0.22, 0.9, 0.25, -0.05,
+    ];
+    let p1 = [
+        1.0, 0.0, 0.25, 1.0, 0.0, 0.5, 0.9, 0.25, -0.05, 0.65, 0.25, 0.0,
+    ];
     Capsules::new(&p0, &p1, &[0.15, 0.11, 0.06, 0.05], None).expect("valid capsules")
 }
 
@@ -28,7 +35,9 @@ fn configs(b: usize, dof: usize) -> Vec<f64> {
     let mut s: u64 = 12345;
     (0..b * dof)
         .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 3.0
         })
         .collect()
@@ -45,7 +54,8 @@ fn bench_distance(c: &mut Criterion) {
         bn.iter(|| black_box(distances(&robot, black_box(&qs), b, &caps).expect("ok")))
     });
     if let Ok(dir) = std::env::var("HRC_REAL_DATA") {
-        let path = PathBuf::from(dir).join("robots/fanuc_lrmate200id/urdf/lrmate200id7l_expanded.urdf");
+        let path =
+            PathBuf::from(dir).join("robots/fanuc_lrmate200id/urdf/lrmate200id7l_expanded.urdf");
         if let Ok(mesh_robot) = urdf::from_file(&path, &[]) {
             g.bench_function("FANUC STL convex hulls, 7x4 pairs, batch 1024", |bn| {
                 bn.iter(|| black_box(distances(&mesh_robot, black_box(&qs), b, &caps).expect("ok")))

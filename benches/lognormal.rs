@@ -7,8 +7,10 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use hrc_core::lognormal::{fit_axis, AdaptOptions, Adapter, AxisModel, FitOptions};
 
 fn truth() -> AxisModel {
-    AxisModel::from_params(&[0.30, -0.05, -1.0, 0.28, 0.04, -0.03, -0.45, 0.18, 0.01, -0.04, -0.2, 0.14])
-        .expect("valid parameters")
+    AxisModel::from_params(&[
+        0.30, -0.05, -1.0, 0.28, 0.04, -0.03, -0.45, 0.18, 0.01, -0.04, -0.2, 0.14,
+    ])
+    .expect("valid parameters")
 }
 
 /// 46 samples over 1.4 s with deterministic pseudo-noise of 1 cm/s.
@@ -19,7 +21,9 @@ fn samples() -> (Vec<f64>, Vec<f64>) {
     let v = t
         .iter()
         .map(|&s| {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let u = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
             m.velocity(s) + 0.02 * u
         })
@@ -31,17 +35,22 @@ fn bench_fit(c: &mut Criterion) {
     let (t, v) = samples();
     let mut g = c.benchmark_group("lognormal_fit");
     for starts in [1usize, 3] {
-        let opts = FitOptions { n_starts: starts, ..FitOptions::default() };
-        g.bench_function(format!("fit_3_components_46_samples_{starts}_starts"), |b| {
-            b.iter(|| fit_axis(black_box(&t), black_box(&v), &opts).expect("fit"))
-        });
+        let opts = FitOptions {
+            n_starts: starts,
+            ..FitOptions::default()
+        };
+        g.bench_function(
+            format!("fit_3_components_46_samples_{starts}_starts"),
+            |b| b.iter(|| fit_axis(black_box(&t), black_box(&v), &opts).expect("fit")),
+        );
     }
     g.finish();
 }
 
 fn bench_step(c: &mut Criterion) {
     let m = truth();
-    let mut ad = Adapter::new([m.clone(), m.clone(), m.clone()], AdaptOptions::default()).expect("adapter");
+    let mut ad =
+        Adapter::new([m.clone(), m.clone(), m.clone()], AdaptOptions::default()).expect("adapter");
     let goal = [0.4, 0.3, -0.05];
     let mut k = 0usize;
     c.bench_function("lognormal_online_step_lines_8_15", |b| {

@@ -121,7 +121,12 @@ impl Component {
         // dΦ/dt0 = -φ(z)/(σ x) = -Λ; dΦ/dμ = -φ(z)/σ = -x Λ.
         (
             lam,
-            [lam * (1.0 + z / self.sigma) / x, lam * z / self.sigma, -lam, -x * lam],
+            [
+                lam * (1.0 + z / self.sigma) / x,
+                lam * z / self.sigma,
+                -lam,
+                -x * lam,
+            ],
         )
     }
 
@@ -366,14 +371,23 @@ impl FitBounds {
     pub fn new(t_first: f64, t_last: f64, m: usize, n: usize, d_max: f64) -> Self {
         let span = t_last - t_first;
         let dt = span / (m.max(2) - 1) as f64;
-        let d_max = if d_max > 0.0 && d_max.is_finite() { d_max } else { 1e-9 };
+        let d_max = if d_max > 0.0 && d_max.is_finite() {
+            d_max
+        } else {
+            1e-9
+        };
         let lo = [
             -d_max,
             t_first - 3.0 * span,
             (2.0 * dt).ln(),
             SIGMA_MIN.ln(),
         ];
-        let hi = [d_max, t_first - 1e-3 * span, (0.5 * span).ln(), SIGMA_MAX.ln()];
+        let hi = [
+            d_max,
+            t_first - 1e-3 * span,
+            (0.5 * span).ln(),
+            SIGMA_MAX.ln(),
+        ];
         FitBounds {
             lower: (0..n).flat_map(|_| lo).collect(),
             upper: (0..n).flat_map(|_| hi).collect(),
@@ -440,15 +454,29 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
         return Err(HrcError::invalid("n_components", "must be at least 1"));
     }
     if t.len() != v.len() {
-        return Err(HrcError::shape("velocity samples", format!("{} (as time)", t.len()), v.len()));
+        return Err(HrcError::shape(
+            "velocity samples",
+            format!("{} (as time)", t.len()),
+            v.len(),
+        ));
     }
-    ensure_len("time samples", t.len(), PARAMS_PER_COMPONENT * n_components + 1)?;
+    ensure_len(
+        "time samples",
+        t.len(),
+        PARAMS_PER_COMPONENT * n_components + 1,
+    )?;
     ensure_finite("time", t)?;
     ensure_finite("velocity", v)?;
     if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
         return Err(HrcError::invalid(
             "time",
-            format!("must be strictly increasing; t[{}] = {} <= t[{}] = {}", i + 1, t[i + 1], i, t[i]),
+            format!(
+                "must be strictly increasing; t[{}] = {} <= t[{}] = {}",
+                i + 1,
+                t[i + 1],
+                i,
+                t[i]
+            ),
         ));
     }
     Ok(())
@@ -488,7 +516,10 @@ pub fn initial_guesses(t: &[f64], v: &[f64], n: usize, sigmas: &[f64]) -> Vec<Ve
         if chosen.len() == n {
             break;
         }
-        if chosen.iter().all(|&(tp, _)| ((tp - t[i]) / span * (m as f64)).abs() >= 3.0) {
+        if chosen
+            .iter()
+            .all(|&(tp, _)| ((tp - t[i]) / span * (m as f64)).abs() >= 3.0)
+        {
             chosen.push((t[i], s));
         }
     }
@@ -518,7 +549,14 @@ pub fn initial_guesses(t: &[f64], v: &[f64], n: usize, sigmas: &[f64]) -> Vec<Ve
 }
 
 /// Internal parameters of one component whose mode sits at `tp` with height `vp`.
-fn seed_component(tp: f64, vp: f64, sig: f64, t_first: f64, span: f64, bounds: &FitBounds) -> [f64; 4] {
+fn seed_component(
+    tp: f64,
+    vp: f64,
+    sig: f64,
+    t_first: f64,
+    span: f64,
+    bounds: &FitBounds,
+) -> [f64; 4] {
     let sig = sig.clamp(SIGMA_MIN, SIGMA_MAX);
     // Mode of t - t0 is exp(μ - σ²); the width σe^μ must respect its lower bound.
     let x_min = (bounds.lower[2] - sig.ln() - sig * sig).exp() * 1.05;
@@ -537,7 +575,14 @@ fn seed_component(tp: f64, vp: f64, sig: f64, t_first: f64, span: f64, bounds: &
 /// Greedy start: one component at the peak of the (3-point smoothed) residual, LM on all
 /// components so far, repeated until there are `n` (the peeling of sigma-lognormal extractors).
 /// The last stage runs at most `final_iter` iterations.
-fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions, final_iter: usize) -> (Vec<f64>, f64, usize, Vec<f64>) {
+fn greedy_fit(
+    t: &[f64],
+    v: &[f64],
+    n: usize,
+    sig: f64,
+    opts: &FitOptions,
+    final_iter: usize,
+) -> (Vec<f64>, f64, usize, Vec<f64>) {
     let m = t.len();
     let span = t[m - 1] - t[0];
     let mut q: Vec<f64> = Vec::with_capacity(4 * n);
@@ -565,7 +610,11 @@ fn greedy_fit(t: &[f64], v: &[f64], n: usize, sig: f64, opts: &FitOptions, final
             first = q.clone();
         }
         // Intermediate stages only seed the next one: a few loose iterations suffice.
-        let (mi, ft) = if k + 1 < n { (opts.max_iter.min(12), 1e-4) } else { (final_iter, opts.ftol) };
+        let (mi, ft) = if k + 1 < n {
+            (opts.max_iter.min(12), 1e-4)
+        } else {
+            (final_iter, opts.ftol)
+        };
         let (qq, c, it) = varpro_lm(t, v, &q, &bounds, mi, ft);
         q = qq;
         f = c;
@@ -720,7 +769,8 @@ pub fn varpro_lm(
     let n = q0.len() / 4;
     let m = t.len();
     let nt = 3 * n;
-    let pick = |x: &[f64]| -> Vec<f64> { x.chunks_exact(4).flat_map(|c| [c[1], c[2], c[3]]).collect() };
+    let pick =
+        |x: &[f64]| -> Vec<f64> { x.chunks_exact(4).flat_map(|c| [c[1], c[2], c[3]]).collect() };
     let (lo, hi, th0) = (pick(&bounds.lower), pick(&bounds.upper), pick(q0));
     let d_max = bounds.upper[0];
     let mut lam = vec![0.0; m * n];
@@ -732,7 +782,14 @@ pub fn varpro_lm(
     let mut col = vec![0.0; m];
     let mut jcols = vec![0.0; nt * m];
     // Builds Λ (and its θ-derivatives), solves for D, the residual r = A D - v; returns the cost.
-    let solve = |th: &[f64], want_der: bool, lam: &mut [f64], der: &mut [f64], ata: &mut [f64], c: &mut [f64], r: &mut [f64]| -> f64 {
+    let solve = |th: &[f64],
+                 want_der: bool,
+                 lam: &mut [f64],
+                 der: &mut [f64],
+                 ata: &mut [f64],
+                 c: &mut [f64],
+                 r: &mut [f64]|
+     -> f64 {
         for i in 0..n {
             // Per component once: σ = e^s, μ = w - s; per sample one ln and one exp.
             let (t0, sigma) = (th[3 * i], th[3 * i + 2].exp());
@@ -781,7 +838,11 @@ pub fn varpro_lm(
         }
         let mut f = 0.0;
         for x in c.iter_mut() {
-            *x = if x.is_finite() { x.clamp(-d_max, d_max) } else { 0.0 };
+            *x = if x.is_finite() {
+                x.clamp(-d_max, d_max)
+            } else {
+                0.0
+            };
         }
         for (rj, vj) in r.iter_mut().zip(v) {
             *rj = -vj;
@@ -908,7 +969,13 @@ fn lm_core(
         // bound is moved onto the bound and held there, and the rest is solved again with that
         // move accounted for (at most 4 passes). A plain projection bends the step and makes LM
         // crawl along the bounds.
-        let sym = |i: usize, j: usize| if i >= j { jtj[i * np + j] } else { jtj[j * np + i] };
+        let sym = |i: usize, j: usize| {
+            if i >= j {
+                jtj[i * np + j]
+            } else {
+                jtj[j * np + i]
+            }
+        };
         clamped.iter_mut().for_each(|d| *d = None);
         let mut ok = true;
         for _pass in 0..4 {
@@ -1043,7 +1110,9 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
         return Err(HrcError::invalid("n_starts", "must be at least 1"));
     }
     const SIGMAS: [f64; 6] = [0.3, 0.18, 0.5, 0.12, 0.8, 0.25];
-    let sigmas: Vec<f64> = (0..opts.n_starts).map(|k| SIGMAS[k % SIGMAS.len()]).collect();
+    let sigmas: Vec<f64> = (0..opts.n_starts)
+        .map(|k| SIGMAS[k % SIGMAS.len()])
+        .collect();
     let bounds = FitBounds::for_samples(t, v, n);
     // Race: every start (the greedy peeling and the peak-based guesses) gets a few iterations,
     // and only the lowest continues to convergence; the starts mostly differ in which basin
@@ -1058,10 +1127,19 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
             lead = (p, c, p0);
         }
     }
-    let (p, c, it) = varpro_lm(t, v, &lead.0, &bounds, opts.max_iter.saturating_sub(race), opts.ftol);
+    let (p, c, it) = varpro_lm(
+        t,
+        v,
+        &lead.0,
+        &bounds,
+        opts.max_iter.saturating_sub(race),
+        opts.ftol,
+    );
     total += it;
     let best = Some(FitResult {
-        model: AxisModel { components: p.chunks_exact(4).map(comp_q).collect() },
+        model: AxisModel {
+            components: p.chunks_exact(4).map(comp_q).collect(),
+        },
         cost: c.min(lead.1),
         iterations: 0,
         initial: lead.2,
@@ -1069,7 +1147,9 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     .filter(|_| c <= lead.1)
     .or_else(|| {
         Some(FitResult {
-            model: AxisModel { components: lead.0.chunks_exact(4).map(comp_q).collect() },
+            model: AxisModel {
+                components: lead.0.chunks_exact(4).map(comp_q).collect(),
+            },
             cost: lead.1,
             iterations: 0,
             initial: Vec::new(),
@@ -1077,7 +1157,9 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     });
     let mut best = best.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
     if !best.cost.is_finite() {
-        return Err(HrcError::Numerical("the fit produced a non-finite cost".into()));
+        return Err(HrcError::Numerical(
+            "the fit produced a non-finite cost".into(),
+        ));
     }
     // Polish with the full LM on all 4N parameters: the variable-projection solution is a
     // stationary point only while no amplitude sits on its bound, and Kaufman's Jacobian can
@@ -1086,7 +1168,9 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     let (q, c, it) = levenberg_marquardt(t, v, &q, &bounds, opts.max_iter, opts.ftol);
     total += it;
     if c < best.cost {
-        best.model = AxisModel { components: q.chunks_exact(4).map(comp_q).collect() };
+        best.model = AxisModel {
+            components: q.chunks_exact(4).map(comp_q).collect(),
+        };
         best.cost = c;
     }
     best.iterations = total;
@@ -1146,11 +1230,22 @@ impl AdaptOptions {
             self.lambda_goal.as_slice(),
             self.gamma.as_slice(),
             self.prior.as_slice(),
-            &[self.threshold, self.horizon, self.c_range.0, self.c_range.1, self.ds_max],
+            &[
+                self.threshold,
+                self.horizon,
+                self.c_range.0,
+                self.c_range.1,
+                self.ds_max,
+            ],
         ]
         .concat();
         ensure_finite("adaptation options", &all)?;
-        if self.lambda.iter().chain(&self.lambda_goal).any(|&l| l <= 0.0) {
+        if self
+            .lambda
+            .iter()
+            .chain(&self.lambda_goal)
+            .any(|&l| l <= 0.0)
+        {
             return Err(HrcError::invalid("lambda", "damping factors must be > 0"));
         }
         if self.gamma.iter().chain(&self.prior).any(|&g| g < 0.0) {
@@ -1191,9 +1286,16 @@ impl Adapter {
         opts.validate()?;
         let n = axes.iter().map(|a| a.len()).max().unwrap_or(0);
         if axes.iter().any(|a| a.is_empty()) {
-            return Err(HrcError::invalid("axis models", "every axis needs at least one component"));
+            return Err(HrcError::invalid(
+                "axis models",
+                "every axis needs at least one component",
+            ));
         }
-        let beta = [identity_beta(axes[0].len()), identity_beta(axes[1].len()), identity_beta(axes[2].len())];
+        let beta = [
+            identity_beta(axes[0].len()),
+            identity_beta(axes[1].len()),
+            identity_beta(axes[2].len()),
+        ];
         Ok(Adapter {
             axes,
             beta,
@@ -1267,7 +1369,8 @@ impl Adapter {
                 for _ in 0..5 {
                     for j in 0..n3 {
                         let g = self.grad[j];
-                        self.trial[j] = self.beta[k][j] - e * g / (gg + scale * self.opts.lambda[j % 3]);
+                        self.trial[j] =
+                            self.beta[k][j] - e * g / (gg + scale * self.opts.lambda[j % 3]);
                     }
                     let mut trial = self.trial[..n3].to_vec();
                     self.clamp_beta(&mut trial);
@@ -1408,13 +1511,15 @@ impl Adapter {
                     let mut step = vec![0.0; n3];
                     for i in 0..n3 {
                         for j in 0..=i {
-                            a[i * n3 + j] = (0..3).map(|q| rows[q * n3 + i] * rows[q * n3 + j]).sum();
+                            a[i * n3 + j] =
+                                (0..3).map(|q| rows[q * n3 + i] * rows[q * n3 + j]).sum();
                         }
                         // Prior rows √ρ_i (β_i - β⁰_i): diagonal ρ_i in JᵀJ, ρ_i (β_i - β⁰_i) in Jᵀr.
                         let rho = self.opts.prior[i % 3];
                         let b0 = if i % 3 == 1 { 0.0 } else { 1.0 };
                         a[i * n3 + i] += rho + scale * self.opts.lambda_goal[i % 3];
-                        step[i] = -(0..3).map(|q| rows[q * n3 + i] * r[q]).sum::<f64>() - rho * (beta[i] - b0);
+                        step[i] = -(0..3).map(|q| rows[q * n3 + i] * r[q]).sum::<f64>()
+                            - rho * (beta[i] - b0);
                     }
                     if !cholesky_solve(&mut a, &mut step, n3) {
                         scale *= 10.0;
@@ -1474,8 +1579,10 @@ mod tests {
     use super::*;
 
     fn model() -> AxisModel {
-        AxisModel::from_params(&[0.3, -0.1, -1.2, 0.3, 0.05, -0.05, -0.6, 0.2, 0.03, -0.1, -0.105, 0.15])
-            .unwrap()
+        AxisModel::from_params(&[
+            0.3, -0.1, -1.2, 0.3, 0.05, -0.05, -0.6, 0.2, 0.03, -0.1, -0.105, 0.15,
+        ])
+        .unwrap()
     }
 
     #[test]
@@ -1488,7 +1595,11 @@ mod tests {
         for i in 0..n {
             s += m.velocity(a + (i as f64 + 0.5) * h) * h;
         }
-        assert!((s - m.displacement(a, b)).abs() < 1e-7, "{s} vs {}", m.displacement(a, b));
+        assert!(
+            (s - m.displacement(a, b)).abs() < 1e-7,
+            "{s} vs {}",
+            m.displacement(a, b)
+        );
     }
 
     #[test]
@@ -1507,7 +1618,11 @@ mod tests {
                 let fd = (AxisModel::from_params(&pp).unwrap().velocity(t)
                     - AxisModel::from_params(&pm).unwrap().velocity(t))
                     / (2.0 * h);
-                assert!((fd - row[i]).abs() < 1e-5 * (1.0 + fd.abs()), "param {i}: {fd} vs {}", row[i]);
+                assert!(
+                    (fd - row[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "param {i}: {fd} vs {}",
+                    row[i]
+                );
             }
         }
     }
@@ -1528,9 +1643,18 @@ mod tests {
             let mut bm = beta.clone();
             bm[i] -= h;
             let fd = (velocity_beta(&m, &bp, t) - velocity_beta(&m, &bm, t)) / (2.0 * h);
-            assert!((fd - g[i]).abs() < 1e-5 * (1.0 + fd.abs()), "beta {i}: {fd} vs {}", g[i]);
-            let fdd = (m.adapted(&bp).displacement(a, b) - m.adapted(&bm).displacement(a, b)) / (2.0 * h);
-            assert!((fdd - gd[i]).abs() < 1e-6 * (1.0 + fdd.abs()), "disp beta {i}: {fdd} vs {}", gd[i]);
+            assert!(
+                (fd - g[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                "beta {i}: {fd} vs {}",
+                g[i]
+            );
+            let fdd =
+                (m.adapted(&bp).displacement(a, b) - m.adapted(&bm).displacement(a, b)) / (2.0 * h);
+            assert!(
+                (fdd - gd[i]).abs() < 1e-6 * (1.0 + fdd.abs()),
+                "disp beta {i}: {fdd} vs {}",
+                gd[i]
+            );
         }
     }
 
@@ -1573,7 +1697,12 @@ mod tests {
 
     #[test]
     fn fall_time_bounds_the_component() {
-        let c = Component { d: 0.3, t0: -0.1, mu: -1.2, sigma: 0.3 };
+        let c = Component {
+            d: 0.3,
+            t0: -0.1,
+            mu: -1.2,
+            sigma: 0.3,
+        };
         let tf = c.fall_time(1e-4);
         assert!((c.velocity(tf) - 1e-4).abs() < 1e-9);
         assert!(c.velocity(tf + 0.01) < 1e-4);
@@ -1582,15 +1711,22 @@ mod tests {
     #[test]
     fn goal_update_lowers_the_goal_cost_and_final_time_is_a_crossing() {
         let m = model();
-        let opts = AdaptOptions { prior: [0.0; 3], ..AdaptOptions::default() };
+        let opts = AdaptOptions {
+            prior: [0.0; 3],
+            ..AdaptOptions::default()
+        };
         let mut ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
         let t_k = 0.3;
         let full = m.displacement(t_k, 5.0);
         let d = [full * 1.3, full * 0.8, full];
         let v = ad.velocity(t_k);
-        let before: f64 = (0..3).map(|k| ad.goal_cost(k, &ad.beta[k].clone(), t_k, ad.final_time(t_k), v[k], d[k])).sum();
+        let before: f64 = (0..3)
+            .map(|k| ad.goal_cost(k, &ad.beta[k].clone(), t_k, ad.final_time(t_k), v[k], d[k]))
+            .sum();
         let tf = ad.update_goal(t_k, v, d);
-        let after: f64 = (0..3).map(|k| ad.goal_cost(k, &ad.beta[k].clone(), t_k, tf, v[k], d[k])).sum();
+        let after: f64 = (0..3)
+            .map(|k| ad.goal_cost(k, &ad.beta[k].clone(), t_k, tf, v[k], d[k]))
+            .sum();
         assert!(after < before * 0.1, "{before} -> {after}");
         let s = |t: f64| ad.velocity(t).iter().map(|x| x * x).sum::<f64>().sqrt();
         assert!(s(tf - 1e-3) >= 1e-4 * 0.99 && s(tf + 1e-3) < 1e-4);

@@ -15,7 +15,12 @@ type BoundsPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 const DETACH_SAMPLES: usize = 2_000;
 
 /// A sigma-lognormal velocity model (eq. 5.1): one set of N components per axis.
-#[pyclass(module = "hrc._core", frozen, name = "SigmaLognormal", skip_from_py_object)]
+#[pyclass(
+    module = "hrc._core",
+    frozen,
+    name = "SigmaLognormal",
+    skip_from_py_object
+)]
 #[derive(Clone)]
 pub struct PySigmaLognormal {
     pub axes: Vec<AxisModel>,
@@ -59,7 +64,9 @@ impl PySigmaLognormal {
             }
         };
         if n == 0 || d == 0 {
-            return Err(ShapeError::new_err("params: expected at least one axis and one component"));
+            return Err(ShapeError::new_err(
+                "params: expected at least one axis and one component",
+            ));
         }
         let axes = arr
             .data
@@ -106,7 +113,9 @@ impl PySigmaLognormal {
             return Err(ShapeError::new_err("v: expected at least one column"));
         }
         if max_iter == 0 {
-            return Err(InvalidArgumentError::new_err("invalid max_iter: must be at least 1"));
+            return Err(InvalidArgumentError::new_err(
+                "invalid max_iter: must be at least 1",
+            ));
         }
         let opts = FitOptions {
             n_components,
@@ -120,7 +129,12 @@ impl PySigmaLognormal {
         let run = || -> Result<Vec<core::FitResult>, hrc_core::HrcError> {
             cols.iter().map(|c| core::fit_axis(&t, c, &opts)).collect()
         };
-        let fits = if rows * d > DETACH_SAMPLES { py.detach(run) } else { run() }.py()?;
+        let fits = if rows * d > DETACH_SAMPLES {
+            py.detach(run)
+        } else {
+            run()
+        }
+        .py()?;
         Ok(PySigmaLognormal {
             cost: Some(fits.iter().map(|f| f.cost).sum()),
             iterations: fits.iter().map(|f| f.iterations).sum(),
@@ -135,7 +149,11 @@ impl PySigmaLognormal {
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let flat: Vec<f64> = self.axes.iter().flat_map(|a| a.params()).collect();
         let n = self.n_components();
-        let shape: Vec<usize> = if self.scalar { vec![n, 4] } else { vec![self.axes.len(), n, 4] };
+        let shape: Vec<usize> = if self.scalar {
+            vec![n, 4]
+        } else {
+            vec![self.axes.len(), n, 4]
+        };
         flat.into_pyarray(py).reshape(shape)
     }
 
@@ -178,7 +196,11 @@ impl PySigmaLognormal {
     }
 
     /// Velocity at times `t`: (T,) for a scalar model, else (T, d).
-    fn evaluate<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let d = self.axes.len();
@@ -188,7 +210,11 @@ impl PySigmaLognormal {
                 out.push(a.velocity(s));
             }
         }
-        let shape: Vec<usize> = if self.scalar { vec![t.len()] } else { vec![t.len(), d] };
+        let shape: Vec<usize> = if self.scalar {
+            vec![t.len()]
+        } else {
+            vec![t.len(), d]
+        };
         out.into_pyarray(py).reshape(shape)
     }
 
@@ -206,7 +232,12 @@ impl PySigmaLognormal {
     /// Jacobian of the velocity of axis `axis` w.r.t. (D, t0, mu, sigma) of each component:
     /// (T, 4N).
     #[pyo3(signature = (t, axis=0))]
-    fn jacobian<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>, axis: usize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'_, PyAny>,
+        axis: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let a = self.axis(axis)?;
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
@@ -280,7 +311,10 @@ impl PySigmaLognormal {
         let v = float_array(v, "v", &[1])?.data;
         core::validate_samples(&t, &v, n_components).py()?;
         let b = core::FitBounds::for_samples(&t, &v, n_components);
-        Ok((PyArray1::from_vec(py, b.lower), PyArray1::from_vec(py, b.upper)))
+        Ok((
+            PyArray1::from_vec(py, b.lower),
+            PyArray1::from_vec(py, b.upper),
+        ))
     }
 
     /// Peak-based starting points of the fit (internal parameters), one row per sigma: (k, 4N).
@@ -304,10 +338,16 @@ impl PySigmaLognormal {
 
     /// Internal fit parameters (…, 4) (D, t0, w, s) to model parameters (D, t0, mu, sigma).
     #[staticmethod]
-    fn from_internal<'py>(py: Python<'py>, q: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn from_internal<'py>(
+        py: Python<'py>,
+        q: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = float_array(q, "q", &[1])?.data;
         if q.len() % 4 != 0 || q.is_empty() {
-            return Err(ShapeError::new_err(format!("q: expected a non-empty multiple of 4 values, got {}", q.len())));
+            return Err(ShapeError::new_err(format!(
+                "q: expected a non-empty multiple of 4 values, got {}",
+                q.len()
+            )));
         }
         check_finite("q", &q)?;
         Ok(PyArray1::from_vec(py, core::from_internal(&q)))
@@ -361,7 +401,10 @@ pub struct PyLognormalAdapter {
 fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
     let v = float_array(obj, what, &[1])?.data;
     if v.len() != 3 {
-        return Err(ShapeError::new_err(format!("{what}: expected 3 values (x, y, z), got {}", v.len())));
+        return Err(ShapeError::new_err(format!(
+            "{what}: expected 3 values (x, y, z), got {}",
+            v.len()
+        )));
     }
     check_finite(what, &v)?;
     Ok([v[0], v[1], v[2]])
@@ -400,7 +443,11 @@ impl PyLognormalAdapter {
             prior: [prior.0, prior.1, prior.2],
             ..AdaptOptions::default()
         };
-        let axes = [model.axes[0].clone(), model.axes[1].clone(), model.axes[2].clone()];
+        let axes = [
+            model.axes[0].clone(),
+            model.axes[1].clone(),
+            model.axes[2].clone(),
+        ];
         Ok(PyLognormalAdapter {
             inner: Adapter::new(axes, opts).py()?,
         })
@@ -415,7 +462,12 @@ impl PyLognormalAdapter {
     }
 
     /// Lines 11-15: the goal-aware update (eqs. 5.8-5.13); returns t_f.
-    fn update_goal(&mut self, t: f64, v: &Bound<'_, PyAny>, d_togo: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn update_goal(
+        &mut self,
+        t: f64,
+        v: &Bound<'_, PyAny>,
+        d_togo: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
         check_finite("t", &[t])?;
         let v = vec3(v, "v")?;
         let d = vec3(d_togo, "d_togo")?;
@@ -425,7 +477,12 @@ impl PyLognormalAdapter {
     /// Lines 8-15 in one call: the sample update, then (with `d_togo`) the goal update;
     /// returns t_f.
     #[pyo3(signature = (t, v, d_togo=None))]
-    fn step(&mut self, t: f64, v: &Bound<'_, PyAny>, d_togo: Option<&Bound<'_, PyAny>>) -> PyResult<f64> {
+    fn step(
+        &mut self,
+        t: f64,
+        v: &Bound<'_, PyAny>,
+        d_togo: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
         check_finite("t", &[t])?;
         let v = vec3(v, "v")?;
         let d = d_togo.map(|d| vec3(d, "d_togo")).transpose()?;
@@ -443,7 +500,11 @@ impl PyLognormalAdapter {
     }
 
     /// Adapted velocity at times `t`: (T, 3).
-    fn velocity<'py>(&self, py: Python<'py>, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn velocity<'py>(
+        &self,
+        py: Python<'py>,
+        t: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.velocity(s)).collect();
@@ -451,11 +512,19 @@ impl PyLognormalAdapter {
     }
 
     /// Adapted displacement from `a` to each time in `t`: (T, 3), closed form (line 17).
-    fn displacement<'py>(&self, py: Python<'py>, a: f64, t: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn displacement<'py>(
+        &self,
+        py: Python<'py>,
+        a: f64,
+        t: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         check_finite("a", &[a])?;
-        let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.displacement(a, s)).collect();
+        let flat: Vec<f64> = t
+            .iter()
+            .flat_map(|&s| self.inner.displacement(a, s))
+            .collect();
         flat.into_pyarray(py).reshape([t.len(), 3])
     }
 
@@ -470,7 +539,9 @@ impl PyLognormalAdapter {
     /// The current adapted model (three axes).
     fn model(&self) -> PySigmaLognormal {
         PySigmaLognormal {
-            axes: (0..3).map(|k| self.inner.axes[k].adapted(&self.inner.beta[k])).collect(),
+            axes: (0..3)
+                .map(|k| self.inner.axes[k].adapted(&self.inner.beta[k]))
+                .collect(),
             scalar: false,
             cost: None,
             iterations: 0,

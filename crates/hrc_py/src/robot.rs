@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use hrc_core::robot::{urdf, Robot};
-use hrc_core::safety::distance::{self, Capsules, DistanceResult};
 use hrc_core::robot::{Isometry3, Point3};
+use hrc_core::safety::distance::{self, Capsules, DistanceResult};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -56,7 +56,11 @@ impl PyRobot {
     fn configs(&self, q: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, usize, bool)> {
         let a = float_array(q, what, &[1, 2])?;
         let dof = self.inner.dof();
-        let (b, batched) = if a.shape.len() == 1 { (1, false) } else { (a.shape[0], true) };
+        let (b, batched) = if a.shape.len() == 1 {
+            (1, false)
+        } else {
+            (a.shape[0], true)
+        };
         let last = *a.shape.last().unwrap_or(&0);
         if last != dof {
             return Err(ShapeError::new_err(format!(
@@ -75,20 +79,32 @@ impl PyRobot {
     /// Loads a URDF file; `package_dirs` (a path or a list) resolve `package://` meshes.
     #[staticmethod]
     #[pyo3(signature = (path, *, package_dirs=None))]
-    fn from_urdf(py: Python<'_>, path: PathBuf, package_dirs: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn from_urdf(
+        py: Python<'_>,
+        path: PathBuf,
+        package_dirs: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let dirs = self::package_dirs(package_dirs)?;
         let robot = py.detach(|| urdf::from_file(&path, &dirs)).py()?;
-        Ok(PyRobot { inner: Arc::new(robot) })
+        Ok(PyRobot {
+            inner: Arc::new(robot),
+        })
     }
 
     /// Loads a URDF document from a string; relative meshes resolve against `base_dir`.
     #[staticmethod]
     #[pyo3(signature = (xml, *, package_dirs=None, base_dir=None))]
-    fn from_urdf_string(xml: &str, package_dirs: Option<&Bound<'_, PyAny>>, base_dir: Option<PathBuf>) -> PyResult<Self> {
+    fn from_urdf_string(
+        xml: &str,
+        package_dirs: Option<&Bound<'_, PyAny>>,
+        base_dir: Option<PathBuf>,
+    ) -> PyResult<Self> {
         let dirs = self::package_dirs(package_dirs)?;
         let label = base_dir.unwrap_or_default().join("<string>");
         let robot = urdf::from_str(xml, &label.display().to_string(), &dirs).py()?;
-        Ok(PyRobot { inner: Arc::new(robot) })
+        Ok(PyRobot {
+            inner: Arc::new(robot),
+        })
     }
 
     #[getter]
@@ -118,7 +134,11 @@ impl PyRobot {
     /// The link each collision shape belongs to.
     #[getter]
     fn shape_links(&self) -> Vec<String> {
-        self.inner.shapes().iter().map(|s| self.inner.link_names()[s.link].clone()).collect()
+        self.inner
+            .shapes()
+            .iter()
+            .map(|s| self.inner.link_names()[s.link].clone())
+            .collect()
     }
     /// {"lower", "upper", "velocity"}: arrays (dof,) in rad (m) and rad/s (m/s); inf = none.
     #[getter]
@@ -136,7 +156,12 @@ impl PyRobot {
         let (data, b, batched) = self.configs(q, "q")?;
         let r = self.inner.clone();
         let run = move || r.fk_batch(&data, b);
-        let poses = if b > DETACH_BATCH { py.detach(run) } else { run() }.py()?;
+        let poses = if b > DETACH_BATCH {
+            py.detach(run)
+        } else {
+            run()
+        }
+        .py()?;
         let d = PyDict::new(py);
         for (l, name) in self.inner.link_names().iter().enumerate() {
             let mut flat = Vec::with_capacity(16 * b);
@@ -154,16 +179,31 @@ impl PyRobot {
     }
 
     /// The (3, dof) Jacobian of a point (root frame, m) attached to `link` at q.
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'_, PyAny>, link: &str, point: &Bound<'_, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'_, PyAny>,
+        link: &str,
+        point: &Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let qv = float_array(q, "q", &[1])?.data;
         let p = float_array(point, "point", &[1])?.data;
         if p.len() != 3 {
-            return Err(ShapeError::new_err(format!("point: expected shape (3,), got {} values", p.len())));
+            return Err(ShapeError::new_err(format!(
+                "point: expected shape (3,), got {} values",
+                p.len()
+            )));
         }
         let li = self.inner.link_index(link).py()?;
-        let j = self.inner.point_jacobian(&qv, li, &Point3::new(p[0], p[1], p[2])).py()?;
+        let j = self
+            .inner
+            .point_jacobian(&qv, li, &Point3::new(p[0], p[1], p[2]))
+            .py()?;
         let dof = self.inner.dof();
-        let flat: Vec<f64> = (0..3).flat_map(|r| (0..dof).map(move |c| (r, c))).map(|(r, c)| j[(r, c)]).collect();
+        let flat: Vec<f64> = (0..3)
+            .flat_map(|r| (0..dof).map(move |c| (r, c)))
+            .map(|(r, c)| j[(r, c)])
+            .collect();
         flat.into_pyarray(py).reshape([3, dof])
     }
 
@@ -175,17 +215,32 @@ impl PyRobot {
     }
 
     /// Minimum signed distance for each configuration of Q (B, dof) -> (B,); GIL released.
-    fn distances<'py>(&self, py: Python<'py>, q: &Bound<'_, PyAny>, capsules: &PyCapsules) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn distances<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'_, PyAny>,
+        capsules: &PyCapsules,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (data, b, _) = self.configs(q, "Q")?;
         let (r, c) = (self.inner.clone(), capsules.inner.clone());
         let run = move || distance::distances(&r, &data, b, &c);
-        let out = if b > DETACH_BATCH { py.detach(run) } else { run() }.py()?;
+        let out = if b > DETACH_BATCH {
+            py.detach(run)
+        } else {
+            run()
+        }
+        .py()?;
         Ok(out.into_pyarray(py))
     }
 
     /// Minimum distance over a predicted horizon: q (dof,) or Q (H, dof) against a list of H
     /// `Capsules` (one per predicted step, already inflated) -> (H,).
-    fn horizon_distances<'py>(&self, py: Python<'py>, q: &Bound<'_, PyAny>, horizon: Vec<PyRef<'py, PyCapsules>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn horizon_distances<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'_, PyAny>,
+        horizon: Vec<PyRef<'py, PyCapsules>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (data, _, _) = self.configs(q, "Q")?;
         let caps: Vec<Capsules> = horizon.iter().map(|c| c.inner.clone()).collect();
         let out = distance::horizon_distances(&self.inner, &data, &caps).py()?;
@@ -214,7 +269,9 @@ fn points(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, usize)> {
     match a.shape.as_slice() {
         [3] => Ok((a.data, 1)),
         [n, 3] => Ok((a.data, *n)),
-        s => Err(ShapeError::new_err(format!("{what}: expected shape (n, 3), got {s:?}"))),
+        s => Err(ShapeError::new_err(format!(
+            "{what}: expected shape (n, 3), got {s:?}"
+        ))),
     }
 }
 
@@ -222,7 +279,12 @@ fn points(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<(Vec<f64>, usize)> {
 impl PyCapsules {
     #[new]
     #[pyo3(signature = (p0, p1, radius, names=None))]
-    fn new(p0: &Bound<'_, PyAny>, p1: &Bound<'_, PyAny>, radius: &Bound<'_, PyAny>, names: Option<Vec<String>>) -> PyResult<Self> {
+    fn new(
+        p0: &Bound<'_, PyAny>,
+        p1: &Bound<'_, PyAny>,
+        radius: &Bound<'_, PyAny>,
+        names: Option<Vec<String>>,
+    ) -> PyResult<Self> {
         let (a, na) = points(p0, "p0")?;
         let (b, nb) = points(p1, "p1")?;
         let r = float_array(radius, "radius", &[0, 1])?.data;
@@ -232,7 +294,9 @@ impl PyCapsules {
                 r.len()
             )));
         }
-        Ok(PyCapsules { inner: Capsules::new(&a, &b, &r, names).py()? })
+        Ok(PyCapsules {
+            inner: Capsules::new(&a, &b, &r, names).py()?,
+        })
     }
 
     fn __len__(&self) -> usize {
@@ -240,12 +304,22 @@ impl PyCapsules {
     }
     #[getter]
     fn p0<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> = self.inner.p0.iter().flat_map(|p| p.coords.iter().copied().collect::<Vec<_>>()).collect();
+        let flat: Vec<f64> = self
+            .inner
+            .p0
+            .iter()
+            .flat_map(|p| p.coords.iter().copied().collect::<Vec<_>>())
+            .collect();
         flat.into_pyarray(py).reshape([self.inner.len(), 3])
     }
     #[getter]
     fn p1<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> = self.inner.p1.iter().flat_map(|p| p.coords.iter().copied().collect::<Vec<_>>()).collect();
+        let flat: Vec<f64> = self
+            .inner
+            .p1
+            .iter()
+            .flat_map(|p| p.coords.iter().copied().collect::<Vec<_>>())
+            .collect();
         flat.into_pyarray(py).reshape([self.inner.len(), 3])
     }
     #[getter]
@@ -259,8 +333,14 @@ impl PyCapsules {
     /// A copy with radius[i] grown by extra[i] (a scalar applies to all).
     fn inflated(&self, extra: &Bound<'_, PyAny>) -> PyResult<Self> {
         let e = float_array(extra, "extra", &[0, 1])?.data;
-        let e = if e.len() == 1 { vec![e[0]; self.inner.len()] } else { e };
-        Ok(PyCapsules { inner: self.inner.inflated(&e).py()? })
+        let e = if e.len() == 1 {
+            vec![e[0]; self.inner.len()]
+        } else {
+            e
+        };
+        Ok(PyCapsules {
+            inner: self.inner.inflated(&e).py()?,
+        })
     }
     fn __repr__(&self) -> String {
         format!("Capsules({})", self.inner.names.join(", "))
@@ -294,7 +374,10 @@ impl PyDistanceResult {
         let p = |v: &Point3<f64>| [v.x, v.y, v.z];
         PyDistanceResult {
             min: r.min(),
-            pair: (robot.link_names()[sh.link].clone(), caps.names[r.part].clone()),
+            pair: (
+                robot.link_names()[sh.link].clone(),
+                caps.names[r.part].clone(),
+            ),
             shape: sh.name.clone(),
             robot_point: p(&r.closest.robot_point),
             human_point: p(&r.closest.human_point),
@@ -312,7 +395,12 @@ impl PyDistanceResult {
     /// (2, 3): the closest point on the robot, then on the human (root frame, m).
     #[getter]
     fn points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat: Vec<f64> = self.robot_point.iter().chain(&self.human_point).copied().collect();
+        let flat: Vec<f64> = self
+            .robot_point
+            .iter()
+            .chain(&self.human_point)
+            .copied()
+            .collect();
         flat.into_pyarray(py).reshape([2, 3])
     }
     /// Unit normal from the robot toward the human.
@@ -323,10 +411,16 @@ impl PyDistanceResult {
     /// (robot shapes, human parts) signed distances.
     #[getter]
     fn matrix<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        self.matrix.clone().into_pyarray(py).reshape([self.n.0, self.n.1])
+        self.matrix
+            .clone()
+            .into_pyarray(py)
+            .reshape([self.n.0, self.n.1])
     }
     fn __repr__(&self) -> String {
-        format!("DistanceResult(min={:.4} m, pair=({}, {}))", self.min, self.pair.0, self.pair.1)
+        format!(
+            "DistanceResult(min={:.4} m, pair=({}, {}))",
+            self.min, self.pair.0, self.pair.1
+        )
     }
 }
 

@@ -15,11 +15,17 @@ use crate::robot::{PyCapsules, PyDistanceResult, PyRobot};
 /// Inflation radii k * sqrt(lambda_max) of each 3x3 diagonal block of X (3M, 3M) -> (M,).
 #[pyfunction]
 #[pyo3(signature = (covariance, k=2.0))]
-fn uncertainty_radii<'py>(py: Python<'py>, covariance: &Bound<'_, PyAny>, k: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn uncertainty_radii<'py>(
+    py: Python<'py>,
+    covariance: &Bound<'_, PyAny>,
+    k: f64,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let a = float_array(covariance, "covariance", &[2])?;
     let (r, c) = (a.shape[0], a.shape[1]);
     if r != c || r % 3 != 0 || r == 0 {
-        return Err(ShapeError::new_err(format!("covariance: expected shape (3M, 3M), got ({r}, {c})")));
+        return Err(ShapeError::new_err(format!(
+            "covariance: expected shape (3M, 3M), got ({r}, {c})"
+        )));
     }
     Ok(core_radii(&a.data, r / 3, k).py()?.into_pyarray(py))
 }
@@ -38,22 +44,36 @@ fn safety_qp<'py>(
     let u = float_array(u_ref, "u_ref", &[1])?.data;
     let n = u.len();
     if n == 0 {
-        return Err(ShapeError::new_err("u_ref: expected at least one joint velocity, got none"));
+        return Err(ShapeError::new_err(
+            "u_ref: expected at least one joint velocity, got none",
+        ));
     }
     let am = float_array(a, "A", &[2])?;
     if am.shape[1] != n {
-        return Err(ShapeError::new_err(format!("A: expected shape (m, {n}), got {:?}", am.shape)));
+        return Err(ShapeError::new_err(format!(
+            "A: expected shape (m, {n}), got {:?}",
+            am.shape
+        )));
     }
     let bv = float_array(b, "b", &[1])?.data;
     if bv.len() != am.shape[0] {
-        return Err(ShapeError::new_err(format!("b: expected {} values, got {}", am.shape[0], bv.len())));
+        return Err(ShapeError::new_err(format!(
+            "b: expected {} values, got {}",
+            am.shape[0],
+            bv.len()
+        )));
     }
     let vm = float_array(vmax, "vmax", &[1])?.data;
     let w = match weights {
         Some(w) => float_array(w, "weights", &[1])?.data,
         None => vec![1.0; n],
     };
-    let rows: Vec<(Vec<f64>, f64)> = am.data.chunks_exact(n.max(1)).map(|r| r.to_vec()).zip(bv).collect();
+    let rows: Vec<(Vec<f64>, f64)> = am
+        .data
+        .chunks_exact(n.max(1))
+        .map(|r| r.to_vec())
+        .zip(bv)
+        .collect();
     let (x, s) = solve_qp(&u, &w, &rows, &vm).py()?;
     Ok((x.into_pyarray(py), s))
 }
@@ -68,13 +88,28 @@ pub struct PySafetyController {
 impl PySafetyController {
     #[new]
     #[pyo3(signature = (robot, *, d_min=0.15, k_phi=0.2, eta=0.01, dt=0.05, weights=None))]
-    fn new(robot: &PyRobot, d_min: f64, k_phi: f64, eta: f64, dt: f64, weights: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn new(
+        robot: &PyRobot,
+        d_min: f64,
+        k_phi: f64,
+        eta: f64,
+        dt: f64,
+        weights: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let weights = match weights {
             Some(w) => float_array(w, "weights", &[1])?.data,
             None => Vec::new(),
         };
-        let cfg = SsaConfig { d_min, k_phi, eta, dt, weights };
-        Ok(PySafetyController { inner: SafetyController::new((*robot.inner).clone(), cfg).py()? })
+        let cfg = SsaConfig {
+            d_min,
+            k_phi,
+            eta,
+            dt,
+            weights,
+        };
+        Ok(PySafetyController {
+            inner: SafetyController::new((*robot.inner).clone(), cfg).py()?,
+        })
     }
 
     /// One step: returns (u (dof,), info dict with phi, distance, distance_rate, constraints,
@@ -100,8 +135,15 @@ impl PySafetyController {
             }
         };
         let (a0, a1) = (vel(v0, "v0")?, vel(v1, "v1")?);
-        let (qv, dqv, ur) = (float_array(q, "q", &[1])?.data, float_array(dq, "dq", &[1])?.data, float_array(u_ref, "u_ref", &[1])?.data);
-        let s = self.inner.step(&qv, &dqv, &ur, &capsules.inner, &a0, &a1).py()?;
+        let (qv, dqv, ur) = (
+            float_array(q, "q", &[1])?.data,
+            float_array(dq, "dq", &[1])?.data,
+            float_array(u_ref, "u_ref", &[1])?.data,
+        );
+        let s = self
+            .inner
+            .step(&qv, &dqv, &ur, &capsules.inner, &a0, &a1)
+            .py()?;
         let d = PyDict::new(py);
         d.set_item("phi", s.phi)?;
         d.set_item("distance", s.distance)?;
@@ -116,7 +158,11 @@ impl PySafetyController {
     fn distance(&self, q: &Bound<'_, PyAny>, capsules: &PyCapsules) -> PyResult<PyDistanceResult> {
         let qv = float_array(q, "q", &[1])?.data;
         let r = self.inner.distance(&qv, &capsules.inner).py()?;
-        Ok(PyDistanceResult::new(self.inner.robot(), &capsules.inner, r))
+        Ok(PyDistanceResult::new(
+            self.inner.robot(),
+            &capsules.inner,
+            r,
+        ))
     }
 
     #[getter]
@@ -137,7 +183,10 @@ impl PySafetyController {
     }
     fn __repr__(&self) -> String {
         let c = self.inner.config();
-        format!("SafetyController(d_min={}, k_phi={}, eta={}, dt={})", c.d_min, c.k_phi, c.eta, c.dt)
+        format!(
+            "SafetyController(d_min={}, k_phi={}, eta={}, dt={})",
+            c.d_min, c.k_phi, c.eta, c.dt
+        )
     }
 }
 
@@ -151,15 +200,35 @@ pub struct PySeparationMonitor {
 impl PySeparationMonitor {
     #[new]
     #[pyo3(signature = (*, human_speed=1.6, reaction_time=0.1, deceleration=5.0, intrusion=0.0, human_uncertainty=0.05, robot_uncertainty=0.01, stop_speed=0.01))]
-    fn new(human_speed: f64, reaction_time: f64, deceleration: f64, intrusion: f64, human_uncertainty: f64, robot_uncertainty: f64, stop_speed: f64) -> PyResult<Self> {
-        let cfg = SsmConfig { human_speed, reaction_time, deceleration, intrusion, human_uncertainty, robot_uncertainty, stop_speed };
-        Ok(PySeparationMonitor { inner: SeparationMonitor::new(cfg).py()? })
+    fn new(
+        human_speed: f64,
+        reaction_time: f64,
+        deceleration: f64,
+        intrusion: f64,
+        human_uncertainty: f64,
+        robot_uncertainty: f64,
+        stop_speed: f64,
+    ) -> PyResult<Self> {
+        let cfg = SsmConfig {
+            human_speed,
+            reaction_time,
+            deceleration,
+            intrusion,
+            human_uncertainty,
+            robot_uncertainty,
+            stop_speed,
+        };
+        Ok(PySeparationMonitor {
+            inner: SeparationMonitor::new(cfg).py()?,
+        })
     }
 
     /// S_p (m) for robot speed v_r (m/s).
     fn protective_distance(&self, v_r: f64) -> PyResult<f64> {
         if !(v_r >= 0.0 && v_r.is_finite()) {
-            return Err(crate::errors::InvalidArgumentError::new_err(format!("invalid robot speed: must be >= 0 and finite, got {v_r}")));
+            return Err(crate::errors::InvalidArgumentError::new_err(format!(
+                "invalid robot speed: must be >= 0 and finite, got {v_r}"
+            )));
         }
         Ok(self.inner.protective_distance(v_r))
     }
@@ -170,10 +239,22 @@ impl PySeparationMonitor {
     }
 
     /// {"state": "run"|"slow"|"stop", "protective_distance", "speed_limit", "scale"}.
-    fn evaluate<'py>(&self, py: Python<'py>, separation: f64, robot_speed: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        separation: f64,
+        robot_speed: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let v = self.inner.evaluate(separation, robot_speed).py()?;
         let d = PyDict::new(py);
-        d.set_item("state", match v.state { SsmState::Run => "run", SsmState::Slow => "slow", SsmState::Stop => "stop" })?;
+        d.set_item(
+            "state",
+            match v.state {
+                SsmState::Run => "run",
+                SsmState::Slow => "slow",
+                SsmState::Stop => "stop",
+            },
+        )?;
         d.set_item("protective_distance", v.protective_distance)?;
         d.set_item("speed_limit", v.speed_limit)?;
         d.set_item("scale", v.scale)?;
@@ -186,7 +267,10 @@ impl PySeparationMonitor {
     }
     fn __repr__(&self) -> String {
         let c = self.inner.config();
-        format!("SeparationMonitor(human_speed={}, reaction_time={}, deceleration={})", c.human_speed, c.reaction_time, c.deceleration)
+        format!(
+            "SeparationMonitor(human_speed={}, reaction_time={}, deceleration={})",
+            c.human_speed, c.reaction_time, c.deceleration
+        )
     }
 }
 

@@ -25,6 +25,11 @@ pub(super) const STRIP: usize = 4;
 /// Block length of the carried single-row kernel.
 const BLOCK: usize = 8;
 
+/// `(edge + prefix) * EDGE_BOUND` is below the sequentially rounded sum `edge + d_0 + … + d_b`
+/// for every `b < BLOCK` (relative rounding error at most (BLOCK + 2) ε ≈ 1e-15 either way, and
+/// all costs are non-negative).
+const EDGE_BOUND: f64 = 1.0 - 1e-12;
+
 /// `a < b ? a : b`.
 #[inline(always)]
 fn fmin(a: f64, b: f64) -> f64 {
@@ -167,6 +172,10 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64]) {
         out[j] = vertical::<SYM2>(prev[j - 1], prev[j], d[j]);
     }
     let mut j = 1;
+    // The value left of the current block. It is carried in a register, not re-read, so that
+    // when the block's own chain provably wins at the block's end the next block can start
+    // without waiting for this block's sequential adds (the branch below predicts well).
+    let mut edge = out[0];
     while j + BLOCK <= m {
         let mut t = [0.0; BLOCK];
         t.copy_from_slice(&out[j..j + BLOCK]);
@@ -174,15 +183,26 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64]) {
         dd.copy_from_slice(&d[j..j + BLOCK]);
         let mut local = [0.0; BLOCK];
         local[0] = t[0];
+        let mut total = dd[0];
         for b in 1..BLOCK {
             local[b] = fmin(t[b], local[b - 1] + dd[b]);
+            total += dd[b];
         }
-        let mut carried = out[j - 1];
+        let last_local = local[BLOCK - 1];
+        let mut carried = edge;
         for b in 0..BLOCK {
             carried += dd[b];
             local[b] = fmin(local[b], carried);
         }
         out[j..j + BLOCK].copy_from_slice(&local);
+        // (edge + total) shrunk by far more than any rounding of either summation order is a
+        // lower bound of the carried value at the block's end; above the block's own value
+        // there, the end value is exactly that own value.
+        edge = if (edge + total) * EDGE_BOUND > last_local {
+            last_local
+        } else {
+            local[BLOCK - 1]
+        };
         j += BLOCK;
     }
     for j in j..m {

@@ -538,6 +538,7 @@ pub struct StreamingOeDtw {
     row: Vec<f64>,
     scratch: Vec<f64>,
     costs: Vec<f64>,
+    reciprocals: Reciprocals,
 }
 
 impl StreamingOeDtw {
@@ -553,12 +554,14 @@ impl StreamingOeDtw {
             row: vec![UNREACHABLE; m],
             scratch: vec![UNREACHABLE; m],
             costs: vec![0.0; m],
+            reciprocals: Reciprocals::new(m),
         })
     }
 
     /// Forgets every pushed sample.
     pub fn reset(&mut self) {
         self.pushed = 0;
+        self.reciprocals.invalidate();
         self.row.fill(UNREACHABLE);
     }
 
@@ -607,29 +610,13 @@ impl StreamingOeDtw {
         }
         self.pushed += 1;
         let n = self.pushed;
-        // The first j minimizing g[j] / c[j] (c = n + j + 1, n or 1). A quotient is computed
-        // only where g[j] < best * c[j] (with a margin far above rounding), a necessary
-        // condition for it to win: the result is that of dividing everywhere, at a fraction of
-        // the divisions.
-        const MARGIN: f64 = 1.0 + 1e-12;
         let (base, slope) = match self.step {
             StepPattern::Symmetric1 => (1.0, 0.0),
             StepPattern::Symmetric2 => ((n + 1) as f64, 1.0),
             StepPattern::Asymmetric => (n as f64, 0.0),
         };
-        let mut best_j = usize::MAX;
-        let mut best_v = UNREACHABLE;
-        let mut c = base;
-        for (j, &g) in self.row.iter().enumerate() {
-            if g < best_v * c * MARGIN {
-                let v = g / c;
-                if v < best_v {
-                    best_v = v;
-                    best_j = j;
-                }
-            }
-            c += slope;
-        }
+        let recips = self.reciprocals.advance(self.step, n);
+        let (best_j, best_v) = first_min_quotient(&self.row, base, slope, recips);
         let best = (best_j != usize::MAX).then_some((best_j, best_v));
         match best {
             Some((end, distance)) => Ok(StreamStep {
@@ -662,6 +649,109 @@ impl StreamingOeDtw {
         }
         normalized(self.step, self.pushed, &self.row)
     }
+}
+
+/// `1 / (n + 1 + j)` for `j < m`, the symmetric2 normalizers after `n` pushes, kept as a
+/// window that slides by one per push: one new reciprocal per push, O(m) memory.
+#[derive(Debug, Clone)]
+struct Reciprocals {
+    values: Vec<f64>,
+    start: usize,
+    n: usize,
+    scalar: [f64; 1],
+}
+
+impl Reciprocals {
+    fn new(m: usize) -> Self {
+        Reciprocals {
+            values: vec![0.0; 2 * m],
+            start: 0,
+            n: 0,
+            scalar: [0.0],
+        }
+    }
+
+    fn invalidate(&mut self) {
+        self.n = 0;
+    }
+
+    /// The reciprocals of the normalizers after `n` pushes: a window of m values for
+    /// symmetric2, one value (broadcast) otherwise.
+    fn advance(&mut self, step: StepPattern, n: usize) -> &[f64] {
+        let m = self.values.len() / 2;
+        match step {
+            StepPattern::Symmetric1 => {
+                self.scalar[0] = 1.0;
+                &self.scalar
+            }
+            StepPattern::Asymmetric => {
+                self.scalar[0] = 1.0 / n as f64;
+                &self.scalar
+            }
+            StepPattern::Symmetric2 => {
+                if self.n + 1 == n && self.n > 0 {
+                    self.start += 1;
+                    if self.start + m > self.values.len() {
+                        self.values.copy_within(self.start..self.start + m - 1, 0);
+                        self.start = 0;
+                    }
+                    self.values[self.start + m - 1] = 1.0 / (n + m) as f64;
+                } else {
+                    self.start = 0;
+                    for (j, r) in self.values[..m].iter_mut().enumerate() {
+                        *r = 1.0 / (n + 1 + j) as f64;
+                    }
+                }
+                self.n = n;
+                &self.values[self.start..self.start + m]
+            }
+        }
+    }
+}
+
+/// The first `j` minimizing the rounded quotient `g[j] / (base + slope·j)`, and that quotient;
+/// `(usize::MAX, inf)` when every `g` is unreachable. Products with the reciprocals `recips`
+/// (m values, or one for all) are within a few ulps of the quotients, so their minimum brackets
+/// the winner; only the indices inside that bracket are divided, which gives exactly the result
+/// of dividing everywhere.
+fn first_min_quotient(g: &[f64], base: f64, slope: f64, recips: &[f64]) -> (usize, f64) {
+    let approx = |j: usize| {
+        g[j] * if recips.len() == 1 {
+            recips[0]
+        } else {
+            recips[j]
+        }
+    };
+    // Four running minima so that the scan is not one long chain of compares.
+    let mut lanes = [UNREACHABLE; 4];
+    let chunks = g.len() / 4;
+    for c in 0..chunks {
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            let a = approx(4 * c + l);
+            if a < *lane {
+                *lane = a;
+            }
+        }
+    }
+    let mut low = lanes.iter().copied().fold(UNREACHABLE, f64::min);
+    for j in 4 * chunks..g.len() {
+        low = low.min(approx(j));
+    }
+    if low == UNREACHABLE {
+        return (usize::MAX, UNREACHABLE);
+    }
+    let bracket = low * (1.0 + 1e-12);
+    let (mut best_j, mut best_v) = (usize::MAX, UNREACHABLE);
+    for (j, &gj) in g.iter().enumerate() {
+        if approx(j) <= bracket {
+            let v = gj / (base + slope * j as f64);
+            if v < best_v {
+                best_v = v;
+                best_j = j;
+            }
+        }
+    }
+    (best_j, best_v)
 }
 
 #[cfg(test)]
@@ -830,6 +920,63 @@ mod tests {
         assert!((cost - res.raw).abs() < 1e-12);
         assert_eq!(path[0], (0, 0));
         assert_eq!(*path.last().unwrap(), (4, 3));
+    }
+
+    #[test]
+    fn bracketed_argmin_equals_dividing_everywhere() {
+        let mut x = 12345u64;
+        for trial in 0..500 {
+            let m = 1 + trial % 37;
+            let n = 1 + trial % 11;
+            let g: Vec<f64> = (0..m)
+                .map(|_| {
+                    x = x
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    match (x >> 60) % 4 {
+                        0 => UNREACHABLE,
+                        // Small integers: exact ties between different quotients are common.
+                        _ => ((x >> 33) % 7) as f64,
+                    }
+                })
+                .collect();
+            for step in [
+                StepPattern::Symmetric1,
+                StepPattern::Symmetric2,
+                StepPattern::Asymmetric,
+            ] {
+                let mut rec = Reciprocals::new(m);
+                // Slide the window up to n as a stream would.
+                let mut r = rec.advance(step, 1).to_vec();
+                for k in 2..=n {
+                    r = rec.advance(step, k).to_vec();
+                }
+                let (base, slope) = match step {
+                    StepPattern::Symmetric1 => (1.0, 0.0),
+                    StepPattern::Symmetric2 => ((n + 1) as f64, 1.0),
+                    StepPattern::Asymmetric => (n as f64, 0.0),
+                };
+                if step == StepPattern::Symmetric2 {
+                    for (j, &rj) in r.iter().enumerate() {
+                        assert_eq!(rj, 1.0 / (n + 1 + j) as f64);
+                    }
+                }
+                let want = g
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &v)| (j, v / (base + slope * j as f64)))
+                    .filter(|(_, v)| v.is_finite())
+                    .fold(
+                        (usize::MAX, UNREACHABLE),
+                        |b, (j, v)| if v < b.1 { (j, v) } else { b },
+                    );
+                assert_eq!(
+                    first_min_quotient(&g, base, slope, &r),
+                    want,
+                    "{step:?} {g:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -52,7 +52,9 @@ impl HullShape {
                         continue;
                     }
                     let d = Vector3::new(x as f64, y as f64, z as f64);
-                    let best = (0..n).max_by(|&i, &j| pts[i].coords.dot(&d).total_cmp(&pts[j].coords.dot(&d))).unwrap_or(0);
+                    let best = (0..n)
+                        .max_by(|&i, &j| pts[i].coords.dot(&d).total_cmp(&pts[j].coords.dot(&d)))
+                        .unwrap_or(0);
                     if !starts.contains(&(best as u32)) {
                         starts.push(best as u32);
                     }
@@ -66,7 +68,12 @@ impl HullShape {
                 starts.push(i as u32);
             }
         }
-        let mut shape = HullShape { pts, adj, starts, climb: false };
+        let mut shape = HullShape {
+            pts,
+            adj,
+            starts,
+            climb: false,
+        };
         shape.climb = locally_convex(&shape.pts, tris) && shape.climb_agrees_on_sphere(2000);
         shape
     }
@@ -81,7 +88,11 @@ impl HullShape {
             let t = i as f64 * 2.399_963_229_728_653;
             let d = Vector3::new(r * t.cos(), r * t.sin(), z);
             let climbed = self.local_support_point(&d).coords.dot(&d);
-            let best = self.pts.iter().map(|p| p.coords.dot(&d)).fold(f64::NEG_INFINITY, f64::max);
+            let best = self
+                .pts
+                .iter()
+                .map(|p| p.coords.dot(&d))
+                .fold(f64::NEG_INFINITY, f64::max);
             climbed >= best - 1e-12
         })
     }
@@ -215,12 +226,19 @@ impl CollisionShape {
             Geom::Hull(h) => {
                 let pts = h.points();
                 let n = pts.len().max(1) as f64;
-                let centre = Point3::from(pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n);
+                let centre =
+                    Point3::from(pts.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / n);
                 let r = pts.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max);
                 (centre, r)
             }
         };
-        CollisionShape { link, name, origin, geom, bound }
+        CollisionShape {
+            link,
+            name,
+            origin,
+            geom,
+            bound,
+        }
     }
 
     /// A convex hull.
@@ -229,8 +247,22 @@ impl CollisionShape {
     }
 
     /// A capsule from a URDF `<capsule radius length>` (length of the cylindrical part).
-    pub fn capsule(link: usize, name: String, origin: Isometry3<f64>, radius: f64, length: f64) -> Self {
-        Self::with_bound(link, name, origin, Geom::Capsule { half: 0.5 * length, radius })
+    pub fn capsule(
+        link: usize,
+        name: String,
+        origin: Isometry3<f64>,
+        radius: f64,
+        length: f64,
+    ) -> Self {
+        Self::with_bound(
+            link,
+            name,
+            origin,
+            Geom::Capsule {
+                half: 0.5 * length,
+                radius,
+            },
+        )
     }
 
     /// A sphere of `radius`.
@@ -245,18 +277,32 @@ impl CollisionShape {
     }
 
     /// A cylinder from URDF (along z, full length): parry's is along y, hence the rotation.
-    pub fn cylinder(link: usize, name: String, origin: Isometry3<f64>, radius: f64, length: f64) -> Self {
-        let y_to_z = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+    pub fn cylinder(
+        link: usize,
+        name: String,
+        origin: Isometry3<f64>,
+        radius: f64,
+        length: f64,
+    ) -> Self {
+        let y_to_z =
+            UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
         let origin = origin * Isometry3::from_parts(Default::default(), y_to_z);
-        Self::with_bound(link, name, origin, Geom::Cylinder(Cylinder::new(0.5 * length, radius)))
+        Self::with_bound(
+            link,
+            name,
+            origin,
+            Geom::Cylinder(Cylinder::new(0.5 * length, radius)),
+        )
     }
 
     /// The capsule's segment end points in the shape frame, if the shape is a capsule/sphere.
     pub fn segment(&self) -> Option<(Point3<f64>, Point3<f64>, f64)> {
         match self.geom {
-            Geom::Capsule { half, radius } => {
-                Some((Point3::new(0.0, 0.0, -half), Point3::new(0.0, 0.0, half), radius))
-            }
+            Geom::Capsule { half, radius } => Some((
+                Point3::new(0.0, 0.0, -half),
+                Point3::new(0.0, 0.0, half),
+                radius,
+            )),
             _ => None,
         }
     }

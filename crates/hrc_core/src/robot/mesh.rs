@@ -1,7 +1,7 @@
 //! Triangle meshes for collision: binary and ASCII STL, made into convex hulls.
 
-use nalgebra::Point3;
 use super::geometry::HullShape;
+use nalgebra::Point3;
 
 /// Reads the vertices of an STL file (binary or ASCII). `Err` carries a message for the caller
 /// to wrap with the file and element it came from.
@@ -14,7 +14,9 @@ pub fn read_stl(bytes: &[u8]) -> std::result::Result<Vec<Point3<f64>>, String> {
             return Ok(read_binary(bytes, n));
         }
     }
-    let text = std::str::from_utf8(bytes).map_err(|_| "neither a binary STL (size is not 84 + 50 n bytes) nor ASCII text".to_string())?;
+    let text = std::str::from_utf8(bytes).map_err(|_| {
+        "neither a binary STL (size is not 84 + 50 n bytes) nor ASCII text".to_string()
+    })?;
     if !text.trim_start().starts_with("solid") {
         return Err("not an STL file: no 'solid' header and not 84 + 50 n bytes long".into());
     }
@@ -22,7 +24,8 @@ pub fn read_stl(bytes: &[u8]) -> std::result::Result<Vec<Point3<f64>>, String> {
 }
 
 fn read_binary(bytes: &[u8], n: usize) -> Vec<Point3<f64>> {
-    let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
+    let f =
+        |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
     let mut pts = Vec::with_capacity(3 * n);
     for t in 0..n {
         let base = 84 + 50 * t + 12; // skip the facet normal
@@ -43,7 +46,10 @@ fn read_ascii(text: &str) -> std::result::Result<Vec<Point3<f64>>, String> {
         }
         let xyz: Vec<f64> = it.filter_map(|s| s.parse::<f64>().ok()).collect();
         if xyz.len() != 3 {
-            return Err(format!("ASCII STL line {}: a vertex needs 3 numbers", lineno + 1));
+            return Err(format!(
+                "ASCII STL line {}: a vertex needs 3 numbers",
+                lineno + 1
+            ));
         }
         pts.push(Point3::new(xyz[0], xyz[1], xyz[2]));
     }
@@ -54,8 +60,14 @@ fn read_ascii(text: &str) -> std::result::Result<Vec<Point3<f64>>, String> {
 }
 
 /// The convex hull of `points` scaled component-wise by `scale`.
-pub fn convex_hull(points: &[Point3<f64>], scale: [f64; 3]) -> std::result::Result<HullShape, String> {
-    if let Some(p) = points.iter().find(|p| !p.coords.iter().all(|v| v.is_finite())) {
+pub fn convex_hull(
+    points: &[Point3<f64>],
+    scale: [f64; 3],
+) -> std::result::Result<HullShape, String> {
+    if let Some(p) = points
+        .iter()
+        .find(|p| !p.coords.iter().all(|v| v.is_finite()))
+    {
         return Err(format!("mesh vertex is not finite: {p}"));
     }
     let scaled: Vec<Point3<f64>> = points
@@ -63,7 +75,10 @@ pub fn convex_hull(points: &[Point3<f64>], scale: [f64; 3]) -> std::result::Resu
         .map(|p| Point3::new(p.x * scale[0], p.y * scale[1], p.z * scale[2]))
         .collect();
     if scaled.len() < 4 {
-        return Err(format!("a convex hull needs at least 4 vertices, the mesh has {}", scaled.len()));
+        return Err(format!(
+            "a convex hull needs at least 4 vertices, the mesh has {}",
+            scaled.len()
+        ));
     }
     if !spans_3d(&scaled) {
         return Err("the mesh is degenerate (flat, a line or a point): no 3-D convex hull".into());
@@ -79,10 +94,16 @@ pub fn convex_hull(points: &[Point3<f64>], scale: [f64; 3]) -> std::result::Resu
 /// True when the points are not all (nearly) on one plane.
 fn spans_3d(pts: &[Point3<f64>]) -> bool {
     let p0 = pts[0];
-    let far = |f: &dyn Fn(&Point3<f64>) -> f64| pts.iter().copied().fold((p0, -1.0), |(bp, bd), p| {
-        let d = f(&p);
-        if d > bd { (p, d) } else { (bp, bd) }
-    });
+    let far = |f: &dyn Fn(&Point3<f64>) -> f64| {
+        pts.iter().copied().fold((p0, -1.0), |(bp, bd), p| {
+            let d = f(&p);
+            if d > bd {
+                (p, d)
+            } else {
+                (bp, bd)
+            }
+        })
+    };
     let (p1, d1) = far(&|p| (p - p0).norm());
     if d1 <= 0.0 {
         return false;
@@ -138,16 +159,27 @@ mod tests {
         // Hill-climbing support equals the brute-force support on a many-vertex hull.
         let sphere: Vec<Point3<f64>> = (0..400)
             .map(|i| {
-                let (t, p) = (i as f64 * 2.399963, (1.0 - 2.0 * (i as f64 + 0.5) / 400.0).acos());
+                let (t, p) = (
+                    i as f64 * 2.399963,
+                    (1.0 - 2.0 * (i as f64 + 0.5) / 400.0).acos(),
+                );
                 Point3::new(p.sin() * t.cos(), p.sin() * t.sin() * 0.5, p.cos() * 0.3)
             })
             .collect();
         let hs = convex_hull(&sphere, [1.0; 3]).unwrap();
         use parry3d_f64::shape::SupportMap;
         for k in 0..200 {
-            let d = nalgebra::Vector3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), (k as f64 * 0.37).sin() - 0.2);
+            let d = nalgebra::Vector3::new(
+                (k as f64 * 0.7).sin(),
+                (k as f64 * 1.3).cos(),
+                (k as f64 * 0.37).sin() - 0.2,
+            );
             let climb = hs.local_support_point(&d).coords.dot(&d);
-            let brute = hs.points().iter().map(|p| p.coords.dot(&d)).fold(f64::MIN, f64::max);
+            let brute = hs
+                .points()
+                .iter()
+                .map(|p| p.coords.dot(&d))
+                .fold(f64::MIN, f64::max);
             assert!((climb - brute).abs() < 1e-12, "{k}: {climb} vs {brute}");
         }
     }
@@ -156,7 +188,12 @@ mod tests {
     fn bad_stl_is_an_error() {
         assert!(read_stl(b"hello").is_err());
         assert!(read_stl(b"solid x\nvertex 1 2\n").is_err());
-        let flat = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0), Point3::new(1.0, 1.0, 0.0)];
+        let flat = [
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+        ];
         assert!(convex_hull(&flat, [1.0; 3]).is_err());
     }
 }

@@ -10,9 +10,9 @@ pub mod geometry;
 pub mod mesh;
 pub mod urdf;
 
-use nalgebra::{Matrix3xX, Translation3, Unit, UnitQuaternion};
 /// The nalgebra types of the public API, re-exported so the bindings need no nalgebra dependency.
 pub use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Matrix3xX, Translation3, Unit, UnitQuaternion};
 
 use crate::error::{ensure_finite, HrcError, Result};
 pub use geometry::{CollisionShape, Geom};
@@ -105,7 +105,11 @@ impl Robot {
         if q.len() != self.dof() {
             return Err(HrcError::shape(
                 "configuration q",
-                format!("{} joint values ({})", self.dof(), self.dof_names.join(", ")),
+                format!(
+                    "{} joint values ({})",
+                    self.dof(),
+                    self.dof_names.join(", ")
+                ),
                 format!("{} values", q.len()),
             ));
         }
@@ -119,12 +123,14 @@ impl Robot {
         out.resize(self.links.len(), Isometry3::identity());
         for j in &self.joints {
             let motion = match (j.kind, j.dof) {
-                (JointKind::Revolute, Some(i)) => {
-                    Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, q[i]))
-                }
-                (JointKind::Prismatic, Some(i)) => {
-                    Isometry3::from_parts(Translation3::from(j.axis.into_inner() * q[i]), UnitQuaternion::identity())
-                }
+                (JointKind::Revolute, Some(i)) => Isometry3::from_parts(
+                    Translation3::identity(),
+                    UnitQuaternion::from_axis_angle(&j.axis, q[i]),
+                ),
+                (JointKind::Prismatic, Some(i)) => Isometry3::from_parts(
+                    Translation3::from(j.axis.into_inner() * q[i]),
+                    UnitQuaternion::identity(),
+                ),
                 _ => Isometry3::identity(),
             };
             out[j.child] = out[j.parent] * j.origin * motion;
@@ -169,7 +175,12 @@ impl Robot {
     /// configuration `q` (link poses `poses` from [`Robot::fk`]): column i is
     /// `a_i x (p - o_i)` for a revolute joint and `a_i` for a prismatic joint, with `a_i`, `o_i`
     /// the joint's world axis and origin; zero for joints not on the link's chain.
-    pub fn point_jacobian_with(&self, poses: &[Isometry3<f64>], link: usize, point: &Point3<f64>) -> Matrix3xX<f64> {
+    pub fn point_jacobian_with(
+        &self,
+        poses: &[Isometry3<f64>],
+        link: usize,
+        point: &Point3<f64>,
+    ) -> Matrix3xX<f64> {
         let mut jac = Matrix3xX::zeros(self.dof());
         for &ji in &self.chains[link] {
             let j = &self.joints[ji];
@@ -177,7 +188,9 @@ impl Robot {
             let axis = frame.rotation * j.axis.into_inner();
             let Some(col) = j.dof else { continue };
             let c = match j.kind {
-                JointKind::Revolute => axis.cross(&(point - Point3::from(frame.translation.vector))),
+                JointKind::Revolute => {
+                    axis.cross(&(point - Point3::from(frame.translation.vector)))
+                }
                 JointKind::Prismatic => axis,
                 JointKind::Fixed => continue,
             };
@@ -187,9 +200,17 @@ impl Robot {
     }
 
     /// Point Jacobian (3 x dof) of `point` (root frame) attached to link `link`.
-    pub fn point_jacobian(&self, q: &[f64], link: usize, point: &Point3<f64>) -> Result<Matrix3xX<f64>> {
+    pub fn point_jacobian(
+        &self,
+        q: &[f64],
+        link: usize,
+        point: &Point3<f64>,
+    ) -> Result<Matrix3xX<f64>> {
         if link >= self.links.len() {
-            return Err(HrcError::invalid("link index", format!("{link} >= {} links", self.links.len())));
+            return Err(HrcError::invalid(
+                "link index",
+                format!("{link} >= {} links", self.links.len()),
+            ));
         }
         ensure_finite("point", point.coords.as_slice())?;
         let poses = self.fk(q)?;

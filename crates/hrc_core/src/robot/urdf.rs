@@ -35,8 +35,12 @@ pub fn from_file(path: &Path, package_dirs: &[PathBuf]) -> Result<Robot> {
 
 /// Loads a URDF document; `file` names it in errors and its folder resolves relative meshes.
 pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot> {
-    let err = |message: String| HrcError::Urdf { file: file.to_string(), message };
-    let doc = urdf_rs::read_from_string(xml).map_err(|e| err(format!("cannot parse the XML: {e}")))?;
+    let err = |message: String| HrcError::Urdf {
+        file: file.to_string(),
+        message,
+    };
+    let doc =
+        urdf_rs::read_from_string(xml).map_err(|e| err(format!("cannot parse the XML: {e}")))?;
     if doc.links.is_empty() {
         return Err(err("the robot has no <link>".into()));
     }
@@ -61,13 +65,22 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
             }
         }
         if j.mimic.is_some() {
-            return Err(err(format!("joint '{}': <mimic> joints are not supported", j.name)));
+            return Err(err(format!(
+                "joint '{}': <mimic> joints are not supported",
+                j.name
+            )));
         }
         let p = *index.get(j.parent.link.as_str()).ok_or_else(|| {
-            err(format!("joint '{}' names parent link '{}', which does not exist", j.name, j.parent.link))
+            err(format!(
+                "joint '{}' names parent link '{}', which does not exist",
+                j.name, j.parent.link
+            ))
         })?;
         let c = *index.get(j.child.link.as_str()).ok_or_else(|| {
-            err(format!("joint '{}' names child link '{}', which does not exist", j.name, j.child.link))
+            err(format!(
+                "joint '{}' names child link '{}', which does not exist",
+                j.name, j.child.link
+            ))
         })?;
         if let Some(prev) = parent_joint[c] {
             return Err(err(format!(
@@ -78,13 +91,22 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
         parent_joint[c] = Some(ji);
         children[p].push(ji);
     }
-    let roots: Vec<usize> = (0..doc.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
+    let roots: Vec<usize> = (0..doc.links.len())
+        .filter(|&l| parent_joint[l].is_none())
+        .collect();
     let root = match roots.as_slice() {
         [r] => *r,
-        [] => return Err(err("every link has a parent joint: the joints form a cycle".into())),
+        [] => {
+            return Err(err(
+                "every link has a parent joint: the joints form a cycle".into(),
+            ))
+        }
         many => {
             let names: Vec<&str> = many.iter().map(|&l| doc.links[l].name.as_str()).collect();
-            return Err(err(format!("the links do not form one tree: several roots ({})", names.join(", "))));
+            return Err(err(format!(
+                "the links do not form one tree: several roots ({})",
+                names.join(", ")
+            )));
         }
     };
 
@@ -110,13 +132,21 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
             .filter(|&l| new_index[l] == usize::MAX)
             .map(|l| doc.links[l].name.as_str())
             .collect();
-        return Err(err(format!("links not reachable from root '{}' (a cycle): {}", doc.links[root].name, lost.join(", "))));
+        return Err(err(format!(
+            "links not reachable from root '{}' (a cycle): {}",
+            doc.links[root].name,
+            lost.join(", ")
+        )));
     }
 
     // Movable joints take configuration indices in document order.
     let mut dof_of = vec![None; doc.joints.len()];
     let mut dof_names = Vec::new();
-    let mut limits = Limits { lower: vec![], upper: vec![], velocity: vec![] };
+    let mut limits = Limits {
+        lower: vec![],
+        upper: vec![],
+        velocity: vec![],
+    };
     for (ji, j) in doc.joints.iter().enumerate() {
         if j.joint_type == JointType::Fixed {
             continue;
@@ -129,12 +159,19 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
             (j.limit.lower, j.limit.upper)
         };
         if lo.is_nan() || hi.is_nan() || lo > hi {
-            return Err(err(format!("joint '{}': lower limit {lo} exceeds upper limit {hi}", j.name)));
+            return Err(err(format!(
+                "joint '{}': lower limit {lo} exceeds upper limit {hi}",
+                j.name
+            )));
         }
         limits.lower.push(lo);
         limits.upper.push(hi);
         let v = j.limit.velocity;
-        limits.velocity.push(if v > 0.0 && v.is_finite() { v } else { f64::INFINITY });
+        limits.velocity.push(if v > 0.0 && v.is_finite() {
+            v
+        } else {
+            f64::INFINITY
+        });
     }
 
     let mut out_joints = Vec::with_capacity(joints.len());
@@ -148,42 +185,75 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
         let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
         let axis = Unit::try_new(a, 1e-12)
             .filter(|_| a.iter().all(|v| v.is_finite()))
-            .ok_or_else(|| err(format!("joint '{}' has a zero or non-finite axis {:?}", j.name, j.axis.xyz.0)))?;
+            .ok_or_else(|| {
+                err(format!(
+                    "joint '{}' has a zero or non-finite axis {:?}",
+                    j.name, j.axis.xyz.0
+                ))
+            })?;
         out_joints.push(Joint {
             name: j.name.clone(),
             kind,
             parent: new_index[index[j.parent.link.as_str()]],
             child: new_index[index[j.child.link.as_str()]],
-            origin: pose(&j.origin).map_err(|m| err(format!("joint '{}' <origin>: {m}", j.name)))?,
+            origin: pose(&j.origin)
+                .map_err(|m| err(format!("joint '{}' <origin>: {m}", j.name)))?,
             axis,
             dof: dof_of[ji],
         });
     }
 
     let links: Vec<String> = order.iter().map(|&l| doc.links[l].name.clone()).collect();
-    let base_dir = Path::new(file).parent().map(Path::to_path_buf).unwrap_or_default();
+    let base_dir = Path::new(file)
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
     let mut shapes = Vec::new();
     for (new_l, &l) in order.iter().enumerate() {
         let link = &doc.links[l];
         for (ci, c) in link.collision.iter().enumerate() {
-            let what = format!("link '{}' <collision> {}", link.name, c.name.as_deref().map(|n| format!("'{n}'")).unwrap_or(ci.to_string()));
-            let name = c.name.clone().unwrap_or_else(|| format!("{}/{ci}", link.name));
+            let what = format!(
+                "link '{}' <collision> {}",
+                link.name,
+                c.name
+                    .as_deref()
+                    .map(|n| format!("'{n}'"))
+                    .unwrap_or(ci.to_string())
+            );
+            let name = c
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("{}/{ci}", link.name));
             let origin = pose(&c.origin).map_err(|m| err(format!("{what} <origin>: {m}")))?;
             let positive = |v: f64, n: &str| {
-                if v > 0.0 && v.is_finite() { Ok(v) } else { Err(err(format!("{what}: {n} must be positive and finite, got {v}"))) }
+                if v > 0.0 && v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(err(format!(
+                        "{what}: {n} must be positive and finite, got {v}"
+                    )))
+                }
             };
             let shape = match &c.geometry {
                 Geometry::Capsule { radius, length } => {
                     let r = positive(*radius, "radius")?;
                     if !(*length >= 0.0 && length.is_finite()) {
-                        return Err(err(format!("{what}: length must be >= 0 and finite, got {length}")));
+                        return Err(err(format!(
+                            "{what}: length must be >= 0 and finite, got {length}"
+                        )));
                     }
                     CollisionShape::capsule(new_l, name, origin, r, *length)
                 }
-                Geometry::Sphere { radius } => CollisionShape::sphere(new_l, name, origin, positive(*radius, "radius")?),
-                Geometry::Cylinder { radius, length } => {
-                    CollisionShape::cylinder(new_l, name, origin, positive(*radius, "radius")?, positive(*length, "length")?)
+                Geometry::Sphere { radius } => {
+                    CollisionShape::sphere(new_l, name, origin, positive(*radius, "radius")?)
                 }
+                Geometry::Cylinder { radius, length } => CollisionShape::cylinder(
+                    new_l,
+                    name,
+                    origin,
+                    positive(*radius, "radius")?,
+                    positive(*length, "length")?,
+                ),
                 Geometry::Box { size } => {
                     for v in size.iter() {
                         positive(*v, "box size")?;
@@ -191,17 +261,26 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
                     CollisionShape::cuboid(new_l, name, origin, size.0)
                 }
                 Geometry::Mesh { filename, scale } => {
-                    let path = resolve(filename, &base_dir, package_dirs).map_err(|m| err(format!("{what}: mesh '{filename}': {m}")))?;
-                    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+                    let path = resolve(filename, &base_dir, package_dirs)
+                        .map_err(|m| err(format!("{what}: mesh '{filename}': {m}")))?;
+                    let ext = path
+                        .extension()
+                        .and_then(|e| e.to_str())
+                        .unwrap_or("")
+                        .to_ascii_lowercase();
                     if ext != "stl" {
                         return Err(err(format!(
                             "{what}: mesh '{filename}' has format '{ext}', which is not supported for collision (only STL)"
                         )));
                     }
-                    let bytes = std::fs::read(&path).map_err(|e| err(format!("{what}: cannot read mesh {}: {e}", path.display())))?;
-                    let pts = mesh::read_stl(&bytes).map_err(|m| err(format!("{what}: mesh {}: {m}", path.display())))?;
+                    let bytes = std::fs::read(&path).map_err(|e| {
+                        err(format!("{what}: cannot read mesh {}: {e}", path.display()))
+                    })?;
+                    let pts = mesh::read_stl(&bytes)
+                        .map_err(|m| err(format!("{what}: mesh {}: {m}", path.display())))?;
                     let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-                    let hull = mesh::convex_hull(&pts, s).map_err(|m| err(format!("{what}: mesh {}: {m}", path.display())))?;
+                    let hull = mesh::convex_hull(&pts, s)
+                        .map_err(|m| err(format!("{what}: mesh {}: {m}", path.display())))?;
                     CollisionShape::hull(new_l, name, origin, hull)
                 }
             };
@@ -219,22 +298,42 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
         chains[j.child] = chain;
     }
 
-    Ok(Robot { name: doc.name.clone(), links, joints: out_joints, dof_names, limits, shapes, chains })
+    Ok(Robot {
+        name: doc.name.clone(),
+        links,
+        joints: out_joints,
+        dof_names,
+        limits,
+        shapes,
+        chains,
+    })
 }
 
 fn pose(p: &Pose) -> std::result::Result<Isometry3<f64>, String> {
     if !p.xyz.iter().chain(p.rpy.iter()).all(|v| v.is_finite()) {
-        return Err(format!("xyz {:?} rpy {:?} must be finite", p.xyz.0, p.rpy.0));
+        return Err(format!(
+            "xyz {:?} rpy {:?} must be finite",
+            p.xyz.0, p.rpy.0
+        ));
     }
     // URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z = Rz Ry Rx.
     let rot = UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
-    Ok(Isometry3::from_parts(Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]), rot))
+    Ok(Isometry3::from_parts(
+        Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]),
+        rot,
+    ))
 }
 
 /// Resolves a mesh file name to an existing path.
-fn resolve(name: &str, base_dir: &Path, package_dirs: &[PathBuf]) -> std::result::Result<PathBuf, String> {
+fn resolve(
+    name: &str,
+    base_dir: &Path,
+    package_dirs: &[PathBuf],
+) -> std::result::Result<PathBuf, String> {
     if let Some(rest) = name.strip_prefix("package://") {
-        let (pkg, rel) = rest.split_once('/').ok_or_else(|| "a package:// name needs package/path".to_string())?;
+        let (pkg, rel) = rest
+            .split_once('/')
+            .ok_or_else(|| "a package:// name needs package/path".to_string())?;
         let mut tried = Vec::new();
         for d in package_dirs {
             let mut candidates = Vec::new();
@@ -321,16 +420,27 @@ mod real_hulls {
     #[test]
     #[ignore]
     fn climbing_support_is_exact_on_the_fanuc_meshes() {
-        let Ok(dir) = std::env::var("HRC_REAL_DATA") else { return };
-        let p = std::path::Path::new(&dir).join("robots/fanuc_lrmate200id/urdf/lrmate200id7l_expanded.urdf");
+        let Ok(dir) = std::env::var("HRC_REAL_DATA") else {
+            return;
+        };
+        let p = std::path::Path::new(&dir)
+            .join("robots/fanuc_lrmate200id/urdf/lrmate200id7l_expanded.urdf");
         let r = super::from_file(&p, &[]).expect("the real description loads");
         use parry3d_f64::shape::SupportMap;
         for s in r.shapes() {
             if let super::Geom::Hull(h) = &s.geom {
                 for k in 0..3000 {
-                    let d = nalgebra::Vector3::new((k as f64 * 0.7).sin(), (k as f64 * 1.3).cos(), (k as f64 * 0.37).sin() - 0.2);
+                    let d = nalgebra::Vector3::new(
+                        (k as f64 * 0.7).sin(),
+                        (k as f64 * 1.3).cos(),
+                        (k as f64 * 0.37).sin() - 0.2,
+                    );
                     let got = h.local_support_point(&d).coords.dot(&d);
-                    let best = h.points().iter().map(|p| p.coords.dot(&d)).fold(f64::MIN, f64::max);
+                    let best = h
+                        .points()
+                        .iter()
+                        .map(|p| p.coords.dot(&d))
+                        .fold(f64::MIN, f64::max);
                     assert!(got >= best - 1e-12, "{}: direction {k}", s.name);
                 }
             }

@@ -27,21 +27,43 @@ impl Capsules {
         let n = radius.len();
         ensure_len("capsules", n, 1)?;
         if p0.len() != 3 * n || p1.len() != 3 * n {
-            return Err(HrcError::shape("capsule end points p0, p1", format!("({n}, 3) each"), format!("{} and {} values", p0.len(), p1.len())));
+            return Err(HrcError::shape(
+                "capsule end points p0, p1",
+                format!("({n}, 3) each"),
+                format!("{} and {} values", p0.len(), p1.len()),
+            ));
         }
         ensure_finite("capsule p0", p0)?;
         ensure_finite("capsule p1", p1)?;
         ensure_finite("capsule radius", radius)?;
         if let Some(i) = radius.iter().position(|r| *r < 0.0) {
-            return Err(HrcError::invalid("capsule radius", format!("radius[{i}] = {} is negative", radius[i])));
+            return Err(HrcError::invalid(
+                "capsule radius",
+                format!("radius[{i}] = {} is negative", radius[i]),
+            ));
         }
         let names = match names {
-            Some(v) if v.len() != n => return Err(HrcError::shape("capsule names", format!("{n} names"), format!("{} names", v.len()))),
+            Some(v) if v.len() != n => {
+                return Err(HrcError::shape(
+                    "capsule names",
+                    format!("{n} names"),
+                    format!("{} names", v.len()),
+                ))
+            }
             Some(v) => v,
             None => (0..n).map(|i| format!("part{i}")).collect(),
         };
-        let pts = |a: &[f64]| a.chunks_exact(3).map(|c| Point3::new(c[0], c[1], c[2])).collect();
-        Ok(Capsules { p0: pts(p0), p1: pts(p1), radius: radius.to_vec(), names })
+        let pts = |a: &[f64]| {
+            a.chunks_exact(3)
+                .map(|c| Point3::new(c[0], c[1], c[2]))
+                .collect()
+        };
+        Ok(Capsules {
+            p0: pts(p0),
+            p1: pts(p1),
+            radius: radius.to_vec(),
+            names,
+        })
     }
 
     /// Number of capsules.
@@ -57,11 +79,18 @@ impl Capsules {
     /// A copy with every radius grown by `extra[i]` (>= 0), e.g. prediction uncertainty.
     pub fn inflated(&self, extra: &[f64]) -> Result<Self> {
         if extra.len() != self.len() {
-            return Err(HrcError::shape("inflation", format!("{} values", self.len()), format!("{} values", extra.len())));
+            return Err(HrcError::shape(
+                "inflation",
+                format!("{} values", self.len()),
+                format!("{} values", extra.len()),
+            ));
         }
         ensure_finite("inflation", extra)?;
         if let Some(i) = extra.iter().position(|r| *r < 0.0) {
-            return Err(HrcError::invalid("inflation", format!("extra[{i}] = {} is negative", extra[i])));
+            return Err(HrcError::invalid(
+                "inflation",
+                format!("extra[{i}] = {} is negative", extra[i]),
+            ));
         }
         let mut c = self.clone();
         for (r, e) in c.radius.iter_mut().zip(extra) {
@@ -116,14 +145,27 @@ fn segment_location_t(loc: &SegmentPointLocation) -> f64 {
 }
 
 fn any_perpendicular(v: &Vector3<f64>) -> Vector3<f64> {
-    let a = if v.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let a = if v.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let p = v.cross(&a);
     let n = p.norm();
-    if n > 0.0 { p / n } else { Vector3::z() }
+    if n > 0.0 {
+        p / n
+    } else {
+        Vector3::z()
+    }
 }
 
 /// Distance between a robot shape posed at `pose` (shape frame -> root) and capsule `i`.
-pub fn shape_capsule(shape: &CollisionShape, pose: &Isometry3<f64>, caps: &Capsules, i: usize) -> PairDistance {
+pub fn shape_capsule(
+    shape: &CollisionShape,
+    pose: &Isometry3<f64>,
+    caps: &Capsules,
+    i: usize,
+) -> PairDistance {
     let (c, d, rh) = (caps.p0[i], caps.p1[i], caps.radius[i]);
     match &shape.geom {
         Geom::Capsule { half, radius } => {
@@ -134,7 +176,11 @@ pub fn shape_capsule(shape: &CollisionShape, pose: &Isometry3<f64>, caps: &Capsu
             let ph = point_at(&c, &d, &lb);
             let delta = ph - pr;
             let len = delta.norm();
-            let normal = if len > 1e-12 { delta / len } else { any_perpendicular(&(b - a)) };
+            let normal = if len > 1e-12 {
+                delta / len
+            } else {
+                any_perpendicular(&(b - a))
+            };
             PairDistance {
                 distance: len - radius - rh,
                 robot_point: pr + normal * *radius,
@@ -146,7 +192,11 @@ pub fn shape_capsule(shape: &CollisionShape, pose: &Isometry3<f64>, caps: &Capsu
         Geom::Cuboid(s) => support_capsule(s, pose, &c, &d, rh),
         Geom::Cylinder(s) => {
             let pd = support_capsule(s, pose, &c, &d, rh);
-            if pd.distance + rh > 0.0 { refine_separated(s, pose, &c, &d, rh).unwrap_or(pd) } else { pd }
+            if pd.distance + rh > 0.0 {
+                refine_separated(s, pose, &c, &d, rh).unwrap_or(pd)
+            } else {
+                pd
+            }
         }
         Geom::Hull(s) => support_capsule(s.as_ref(), pose, &c, &d, rh),
     }
@@ -161,8 +211,17 @@ fn point_at(a: &Point3<f64>, b: &Point3<f64>, loc: &SegmentPointLocation) -> Poi
 }
 
 /// GJK (EPA when penetrating) between a convex shape and the capsule's segment, minus radius.
-fn support_capsule<S: SupportMap>(s: &S, pose: &Isometry3<f64>, c: &Point3<f64>, d: &Point3<f64>, rh: f64) -> PairDistance {
-    let seg = Segment::new(pose.inverse_transform_point(c), pose.inverse_transform_point(d));
+fn support_capsule<S: SupportMap>(
+    s: &S,
+    pose: &Isometry3<f64>,
+    c: &Point3<f64>,
+    d: &Point3<f64>,
+    rh: f64,
+) -> PairDistance {
+    let seg = Segment::new(
+        pose.inverse_transform_point(c),
+        pose.inverse_transform_point(d),
+    );
     let contact = contact_support_map_support_map(&Isometry3::identity(), s, &seg, 1e9);
     match contact {
         Some(ct) => {
@@ -170,7 +229,11 @@ fn support_capsule<S: SupportMap>(s: &S, pose: &Isometry3<f64>, c: &Point3<f64>,
             let on_seg = pose * ct.point2;
             let seg_vec = d - c;
             let l2 = seg_vec.norm_squared();
-            let t = if l2 > 0.0 { ((on_seg - c).dot(&seg_vec) / l2).clamp(0.0, 1.0) } else { 0.0 };
+            let t = if l2 > 0.0 {
+                ((on_seg - c).dot(&seg_vec) / l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             PairDistance {
                 distance: ct.dist - rh,
                 robot_point: pose * ct.point1,
@@ -193,13 +256,26 @@ fn support_capsule<S: SupportMap>(s: &S, pose: &Isometry3<f64>, c: &Point3<f64>,
 /// Polishes GJK's answer for a curved shape (a cylinder) separated from the segment: parry's
 /// GJK stops within ~1e-6 m on curved support maps, while the point-to-cylinder projection is
 /// exact, so golden-section search minimises the (convex) point distance along the segment.
-fn refine_separated<S: PointQuery>(s: &S, pose: &Isometry3<f64>, c: &Point3<f64>, d: &Point3<f64>, rh: f64) -> Option<PairDistance> {
-    let (a, b) = (pose.inverse_transform_point(c), pose.inverse_transform_point(d));
+fn refine_separated<S: PointQuery>(
+    s: &S,
+    pose: &Isometry3<f64>,
+    c: &Point3<f64>,
+    d: &Point3<f64>,
+    rh: f64,
+) -> Option<PairDistance> {
+    let (a, b) = (
+        pose.inverse_transform_point(c),
+        pose.inverse_transform_point(d),
+    );
     let at = |t: f64| Point3::from(a.coords * (1.0 - t) + b.coords * t);
     let f = |t: f64| {
         let p = at(t);
         let pr = s.project_local_point(&p, true);
-        if pr.is_inside { 0.0 } else { (p - pr.point).norm() }
+        if pr.is_inside {
+            0.0
+        } else {
+            (p - pr.point).norm()
+        }
     };
     const G: f64 = 0.618_033_988_749_894_9;
     let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
@@ -221,10 +297,17 @@ fn refine_separated<S: PointQuery>(s: &S, pose: &Isometry3<f64>, c: &Point3<f64>
         }
     }
     // The minimum may sit on an end point.
-    let t = [(0.0, f(0.0)), (1.0, f(1.0)), (0.5 * (lo + hi), f(0.5 * (lo + hi)))]
-        .into_iter()
-        .fold((0.0, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best })
-        .0;
+    let t = [
+        (0.0, f(0.0)),
+        (1.0, f(1.0)),
+        (0.5 * (lo + hi), f(0.5 * (lo + hi))),
+    ]
+    .into_iter()
+    .fold(
+        (0.0, f64::INFINITY),
+        |best, x| if x.1 < best.1 { x } else { best },
+    )
+    .0;
     let p = at(t);
     let pr = s.project_local_point(&p, true);
     let delta = p - pr.point;
@@ -251,7 +334,10 @@ pub fn shape_poses(robot: &Robot, link_poses: &[Isometry3<f64>], out: &mut Vec<I
 
 fn check_robot(robot: &Robot) -> Result<()> {
     if robot.shapes().is_empty() {
-        return Err(HrcError::invalid("robot", format!("'{}' has no collision geometry", robot.name())));
+        return Err(HrcError::invalid(
+            "robot",
+            format!("'{}' has no collision geometry", robot.name()),
+        ));
     }
     Ok(())
 }
@@ -266,7 +352,11 @@ pub fn distance(robot: &Robot, q: &[f64], caps: &Capsules) -> Result<DistanceRes
 }
 
 /// The full distance result with shape poses already computed.
-pub fn distance_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Capsules) -> DistanceResult {
+pub fn distance_posed(
+    robot: &Robot,
+    shape_poses: &[Isometry3<f64>],
+    caps: &Capsules,
+) -> DistanceResult {
     let (ns, nh) = (robot.shapes().len(), caps.len());
     let mut matrix = Vec::with_capacity(ns * nh);
     let mut best: Option<(usize, usize, PairDistance)> = None;
@@ -280,14 +370,25 @@ pub fn distance_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Caps
         }
     }
     // ns, nh >= 1 were checked by the callers, so `best` is set.
-    let (shape, part, closest) = best.unwrap_or((0, 0, PairDistance {
-        distance: f64::INFINITY,
-        robot_point: Point3::origin(),
-        human_point: Point3::origin(),
-        normal: Vector3::x(),
-        human_t: 0.0,
-    }));
-    DistanceResult { matrix, n_shapes: ns, n_parts: nh, shape, part, closest }
+    let (shape, part, closest) = best.unwrap_or((
+        0,
+        0,
+        PairDistance {
+            distance: f64::INFINITY,
+            robot_point: Point3::origin(),
+            human_point: Point3::origin(),
+            normal: Vector3::x(),
+            human_t: 0.0,
+        },
+    ));
+    DistanceResult {
+        matrix,
+        n_shapes: ns,
+        n_parts: nh,
+        shape,
+        part,
+        closest,
+    }
 }
 
 /// Minimum signed distance only (no matrix), for the batched paths. Bounding spheres give a
@@ -300,7 +401,12 @@ fn min_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Capsules) -> 
     let np = robot.shapes().len() * nh;
     let mut lb_stack = [0.0f64; STACK];
     let mut lb_heap = Vec::new();
-    let lbs: &mut [f64] = if np <= STACK { &mut lb_stack[..np] } else { lb_heap.resize(np, 0.0); &mut lb_heap };
+    let lbs: &mut [f64] = if np <= STACK {
+        &mut lb_stack[..np]
+    } else {
+        lb_heap.resize(np, 0.0);
+        &mut lb_heap
+    };
     let mut first = (0usize, f64::INFINITY);
     for (s, (shape, pose)) in robot.shapes().iter().zip(shape_poses).enumerate() {
         let cs = pose * shape.bound.0;
@@ -315,7 +421,8 @@ fn min_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Capsules) -> 
         }
     }
     let shapes = robot.shapes();
-    let exact = |k: usize| shape_capsule(&shapes[k / nh], &shape_poses[k / nh], caps, k % nh).distance;
+    let exact =
+        |k: usize| shape_capsule(&shapes[k / nh], &shape_poses[k / nh], caps, k % nh).distance;
     let mut best = exact(first.0);
     for (k, lb) in lbs.iter().enumerate() {
         if *lb < best && k != first.0 {
@@ -374,22 +481,35 @@ pub fn uncertainty_radii(cov: &[f64], m: usize, k: f64) -> Result<Vec<f64>> {
     ensure_len("predicted positions M", m, 1)?;
     let n = 3 * m;
     if cov.len() != n * n {
-        return Err(HrcError::shape("covariance X", format!("({n}, {n}) for M = {m} positions"), format!("{} values", cov.len())));
+        return Err(HrcError::shape(
+            "covariance X",
+            format!("({n}, {n}) for M = {m} positions"),
+            format!("{} values", cov.len()),
+        ));
     }
     ensure_finite("covariance X", cov)?;
     if !(k >= 0.0 && k.is_finite()) {
-        return Err(HrcError::invalid("k", format!("must be >= 0 and finite, got {k}")));
+        return Err(HrcError::invalid(
+            "k",
+            format!("must be >= 0 and finite, got {k}"),
+        ));
     }
     let mut out = Vec::with_capacity(m);
     for b in 0..m {
         let blk = Matrix3::from_fn(|r, c| cov[(3 * b + r) * n + 3 * b + c]);
         let sym = (blk + blk.transpose()) * 0.5;
         if (blk - sym).abs().max() > 1e-9 * (1.0 + sym.abs().max()) {
-            return Err(HrcError::invalid("covariance X", format!("block {b} is not symmetric")));
+            return Err(HrcError::invalid(
+                "covariance X",
+                format!("block {b} is not symmetric"),
+            ));
         }
         let lmax = sym.symmetric_eigenvalues().max();
         if sym.symmetric_eigenvalues().min() < -1e-9 * (1.0 + lmax.abs()) {
-            return Err(HrcError::invalid("covariance X", format!("block {b} is not positive semi-definite")));
+            return Err(HrcError::invalid(
+                "covariance X",
+                format!("block {b} is not positive semi-definite"),
+            ));
         }
         out.push(k * lmax.max(0.0).sqrt());
     }
@@ -417,20 +537,45 @@ mod tests {
     fn closed_form_distances() {
         let robot = urdf::from_str(TWO, "t.urdf", &[]).unwrap();
         // A vertical human capsule at x = 0.5 faces the base capsule (axis x = 0, radius 0.1).
-        let res = distance(&robot, &[0.0], &caps([0.5, 0.0, 0.2], [0.5, 0.0, 0.8], 0.05)).unwrap();
+        let res = distance(
+            &robot,
+            &[0.0],
+            &caps([0.5, 0.0, 0.2], [0.5, 0.0, 0.8], 0.05),
+        )
+        .unwrap();
         assert!((res.matrix[0] - 0.35).abs() < 1e-12);
         // Box centred at x = 2 with half extent 0.1 along x: its face at x = 1.9.
-        let res = distance(&robot, &[0.0], &caps([1.5, 0.0, -0.1], [1.5, 0.0, 0.1], 0.05)).unwrap();
+        let res = distance(
+            &robot,
+            &[0.0],
+            &caps([1.5, 0.0, -0.1], [1.5, 0.0, 0.1], 0.05),
+        )
+        .unwrap();
         assert!((res.matrix[1] - 0.35).abs() < 1e-9, "{}", res.matrix[1]);
         // The URDF cylinder is along z at x = -2: a human capsule above its top cap.
-        let res = distance(&robot, &[0.0], &caps([-2.0, 0.0, 0.8], [-2.0, 0.0, 1.2], 0.1)).unwrap();
+        let res = distance(
+            &robot,
+            &[0.0],
+            &caps([-2.0, 0.0, 0.8], [-2.0, 0.0, 1.2], 0.1),
+        )
+        .unwrap();
         assert!((res.matrix[2] - 0.2).abs() < 1e-9, "{}", res.matrix[2]);
         assert_eq!(res.shape, 2);
         assert!((res.closest.robot_point.z - 0.5).abs() < 1e-9);
         // Penetration is negative.
-        let res = distance(&robot, &[0.0], &caps([0.05, 0.0, 0.2], [0.05, 0.0, 0.8], 0.05)).unwrap();
+        let res = distance(
+            &robot,
+            &[0.0],
+            &caps([0.05, 0.0, 0.2], [0.05, 0.0, 0.8], 0.05),
+        )
+        .unwrap();
         assert!((res.min() + 0.10).abs() < 1e-12);
-        let res = distance(&robot, &[0.0], &caps([2.0, 0.0, -0.1], [2.0, 0.0, 0.1], 0.05)).unwrap();
+        let res = distance(
+            &robot,
+            &[0.0],
+            &caps([2.0, 0.0, -0.1], [2.0, 0.0, 0.1], 0.05),
+        )
+        .unwrap();
         assert!((res.matrix[1] + 0.15).abs() < 1e-6, "{}", res.matrix[1]);
     }
 
@@ -443,7 +588,8 @@ mod tests {
         for (i, q) in qs.iter().enumerate() {
             assert_eq!(batch[i], distance(&robot, &[*q], &c).unwrap().min());
         }
-        let h = horizon_distances(&robot, &[0.0], &[c.clone(), c.inflated(&[0.1]).unwrap()]).unwrap();
+        let h =
+            horizon_distances(&robot, &[0.0], &[c.clone(), c.inflated(&[0.1]).unwrap()]).unwrap();
         assert!((h[0] - h[1] - 0.1).abs() < 1e-12);
     }
 

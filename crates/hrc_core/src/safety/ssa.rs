@@ -44,7 +44,9 @@
 //! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command and reports the slack.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
 use nalgebra::Vector3;
 
 use super::distance::{distance_posed, shape_capsule, shape_poses, Capsules};
@@ -68,7 +70,13 @@ pub struct SsaConfig {
 
 impl Default for SsaConfig {
     fn default() -> Self {
-        SsaConfig { d_min: 0.15, k_phi: 0.2, eta: 0.01, dt: 0.05, weights: Vec::new() }
+        SsaConfig {
+            d_min: 0.15,
+            k_phi: 0.2,
+            eta: 0.01,
+            dt: 0.05,
+            weights: Vec::new(),
+        }
     }
 }
 
@@ -102,34 +110,58 @@ impl SafetyController {
     /// Checks the configuration against the robot.
     pub fn new(robot: Robot, cfg: SsaConfig) -> Result<Self> {
         let pos = |v: f64, what: &str| -> Result<()> {
-            if v > 0.0 && v.is_finite() { Ok(()) } else { Err(HrcError::invalid(what, format!("must be positive and finite, got {v}"))) }
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(HrcError::invalid(
+                    what,
+                    format!("must be positive and finite, got {v}"),
+                ))
+            }
         };
         pos(cfg.k_phi, "k_phi")?;
         pos(cfg.dt, "dt")?;
         if !(cfg.d_min >= 0.0 && cfg.d_min.is_finite()) {
-            return Err(HrcError::invalid("d_min", format!("must be >= 0 and finite, got {}", cfg.d_min)));
+            return Err(HrcError::invalid(
+                "d_min",
+                format!("must be >= 0 and finite, got {}", cfg.d_min),
+            ));
         }
         if !(cfg.eta >= 0.0 && cfg.eta.is_finite()) {
-            return Err(HrcError::invalid("eta", format!("must be >= 0 and finite, got {}", cfg.eta)));
+            return Err(HrcError::invalid(
+                "eta",
+                format!("must be >= 0 and finite, got {}", cfg.eta),
+            ));
         }
         if robot.shapes().is_empty() {
             return Err(HrcError::invalid("robot", "has no collision geometry"));
         }
         if robot.dof() == 0 {
-            return Err(HrcError::invalid("robot", "has no movable joint to command"));
+            return Err(HrcError::invalid(
+                "robot",
+                "has no movable joint to command",
+            ));
         }
         let weights = if cfg.weights.is_empty() {
             vec![1.0; robot.dof()]
         } else {
             if cfg.weights.len() != robot.dof() {
-                return Err(HrcError::shape("weights", format!("{} values", robot.dof()), format!("{} values", cfg.weights.len())));
+                return Err(HrcError::shape(
+                    "weights",
+                    format!("{} values", robot.dof()),
+                    format!("{} values", cfg.weights.len()),
+                ));
             }
             for (i, w) in cfg.weights.iter().enumerate() {
                 pos(*w, &format!("weights[{i}]"))?;
             }
             cfg.weights.clone()
         };
-        Ok(SafetyController { robot, cfg, weights })
+        Ok(SafetyController {
+            robot,
+            cfg,
+            weights,
+        })
     }
 
     pub fn robot(&self) -> &Robot {
@@ -142,20 +174,36 @@ impl SafetyController {
     /// One control step. `dq` is the joint velocity being applied, `u_ref` the efficiency
     /// controller's command; `v0`, `v1` (n x 3 each, flat) the velocities of the human
     /// capsules' end points (the closest point's velocity is interpolated between them).
-    pub fn step(&self, q: &[f64], dq: &[f64], u_ref: &[f64], human: &Capsules, v0: &[f64], v1: &[f64]) -> Result<SsaStep> {
+    pub fn step(
+        &self,
+        q: &[f64],
+        dq: &[f64],
+        u_ref: &[f64],
+        human: &Capsules,
+        v0: &[f64],
+        v1: &[f64],
+    ) -> Result<SsaStep> {
         let r = &self.robot;
         r.check_q(q)?;
         let dof = r.dof();
         for (what, v) in [("dq", dq), ("u_ref", u_ref)] {
             if v.len() != dof {
-                return Err(HrcError::shape(what, format!("{dof} values"), format!("{} values", v.len())));
+                return Err(HrcError::shape(
+                    what,
+                    format!("{dof} values"),
+                    format!("{} values", v.len()),
+                ));
             }
             ensure_finite(what, v)?;
         }
         let n = human.len();
         for (what, v) in [("human velocity v0", v0), ("human velocity v1", v1)] {
             if v.len() != 3 * n {
-                return Err(HrcError::shape(what, format!("({n}, 3)"), format!("{} values", v.len())));
+                return Err(HrcError::shape(
+                    what,
+                    format!("({n}, 3)"),
+                    format!("{} values", v.len()),
+                ));
             }
             ensure_finite(what, v)?;
         }
@@ -186,11 +234,18 @@ impl SafetyController {
                 let dp = pd.distance.max(0.0);
                 let c = 2.0 * dp * dt + k;
                 if phi >= 0.0 {
-                    rows.push((a.iter().copied().collect(), nvh - (k * rate_now + self.cfg.eta * dt) / c));
+                    rows.push((
+                        a.iter().copied().collect(),
+                        nvh - (k * rate_now + self.cfg.eta * dt) / c,
+                    ));
                 } else {
                     // Keep the next phi <= 0 (see "Invariance" above); lazily imposed.
                     let bound = nvh - (self.cfg.d_min.powi(2) - dp * dp) / c;
-                    let reach: f64 = a.iter().zip(&r.limits().velocity).map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v }).sum();
+                    let reach: f64 = a
+                        .iter()
+                        .zip(&r.limits().velocity)
+                        .map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v })
+                        .sum();
                     if reach > bound {
                         lazy.push((a.iter().copied().collect(), bound));
                     }
@@ -198,7 +253,11 @@ impl SafetyController {
             }
         }
         let vmax = &r.limits().velocity;
-        let clamped: Vec<f64> = u_ref.iter().zip(vmax).map(|(u, v)| u.clamp(-v, *v)).collect();
+        let clamped: Vec<f64> = u_ref
+            .iter()
+            .zip(vmax)
+            .map(|(u, v)| u.clamp(-v, *v))
+            .collect();
         let mut u = clamped.clone();
         let mut slack = 0.0;
         loop {
@@ -222,7 +281,15 @@ impl SafetyController {
             solved = true;
         }
         let modified = u.iter().zip(&clamped).any(|(a, b)| (a - b).abs() > 1e-9);
-        Ok(SsaStep { u, phi: phi_max, distance: d_best, distance_rate: rate_best, constraints: rows.len(), slack, modified })
+        Ok(SsaStep {
+            u,
+            phi: phi_max,
+            distance: d_best,
+            distance_rate: rate_best,
+            constraints: rows.len(),
+            slack,
+            modified,
+        })
     }
 
     /// The full distance result at q (for callers that want it beside the command).
@@ -236,11 +303,20 @@ impl SafetyController {
 
 /// `min ½ (u − u_ref)ᵀ W (u − u_ref)` s.t. `a_kᵀ u ≤ b_k` and `|u_i| ≤ vmax_i` (infinite limits
 /// are dropped). Returns the command and the slack on the safety rows (0 when feasible).
-pub fn solve_qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> Result<(Vec<f64>, f64)> {
+pub fn solve_qp(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    vmax: &[f64],
+) -> Result<(Vec<f64>, f64)> {
     let n = u_ref.len();
     ensure_len("u_ref", n, 1)?;
     if w.len() != n || vmax.len() != n || rows.iter().any(|(a, _)| a.len() != n) {
-        return Err(HrcError::shape("QP data", format!("{n} joints everywhere"), "mismatched lengths"));
+        return Err(HrcError::shape(
+            "QP data",
+            format!("{n} joints everywhere"),
+            "mismatched lengths",
+        ));
     }
     ensure_finite("u_ref", u_ref)?;
     for (a, b) in rows {
@@ -248,7 +324,10 @@ pub fn solve_qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64]
         ensure_finite("constraint bound", &[*b])?;
     }
     if let Some(i) = vmax.iter().position(|v| v.is_nan() || *v < 0.0) {
-        return Err(HrcError::invalid("velocity limit", format!("joint {i} has {}", vmax[i])));
+        return Err(HrcError::invalid(
+            "velocity limit",
+            format!("joint {i} has {}", vmax[i]),
+        ));
     }
     // The velocity bounds are rarely active: solve with the safety rows alone first; if that
     // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
@@ -273,7 +352,13 @@ pub fn solve_qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64]
 
 /// One clarabel solve. With `slack = Some((linear, quadratic))` a variable s >= 0 relaxes the
 /// safety rows; returns None when clarabel reports the problem infeasible.
-fn qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64], slack: Option<(f64, f64)>) -> Result<Option<Vec<f64>>> {
+fn qp(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    vmax: &[f64],
+    slack: Option<(f64, f64)>,
+) -> Result<Option<Vec<f64>>> {
     let n = u_ref.len();
     let nv = n + slack.is_some() as usize;
     // P diagonal (upper triangular CSC), q linear term.
@@ -337,7 +422,9 @@ fn qp(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], vmax: &[f64], slack: O
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(solver.solution.x.clone())),
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
-        other => Err(HrcError::Numerical(format!("the safety QP ended with status {other:?}"))),
+        other => Err(HrcError::Numerical(format!(
+            "the safety QP ended with status {other:?}"
+        ))),
     }
 }
 
@@ -369,7 +456,17 @@ mod tests {
           <joint name="j" type="prismatic"><origin xyz="2 0 0"/><parent link="base"/><child link="box"/><axis xyz="1 0 0"/><limit lower="-5" upper="5" velocity="1"/></joint>
         </robot>"#;
         let robot = crate::robot::urdf::from_str(urdf, "s.urdf", &[]).unwrap();
-        SafetyController::new(robot, SsaConfig { d_min: 0.2, k_phi: 0.3, eta: 0.05, dt: 0.02, weights: vec![] }).unwrap()
+        SafetyController::new(
+            robot,
+            SsaConfig {
+                d_min: 0.2,
+                k_phi: 0.3,
+                eta: 0.05,
+                dt: 0.02,
+                weights: vec![],
+            },
+        )
+        .unwrap()
     }
 
     #[test]
@@ -385,7 +482,11 @@ mod tests {
             assert!(st.phi < 0.0, "{}", st.phi);
             // (2 d dt + k) u >= d_min^2 - d^2, the least change of u_ref = -1.
             let expect = (0.04 - d * d) / (2.0 * d * 0.02 + 0.3);
-            assert!((st.u[0] - expect).abs() < 1e-6, "d = {d}: {} vs {expect}", st.u[0]);
+            assert!(
+                (st.u[0] - expect).abs() < 1e-6,
+                "d = {d}: {} vs {expect}",
+                st.u[0]
+            );
             assert_eq!(st.constraints, 1);
             assert_eq!(st.slack, 0.0);
         }
@@ -399,8 +500,17 @@ mod tests {
     #[test]
     fn infeasible_limits_give_a_slack() {
         // a·u <= -3 with |u_i| <= 1 on two joints: best is u = (-1, -1) with slack 1.
-        let (u, s) = solve_qp(&[0.0, 0.0], &[1.0; 2], &[(vec![1.0, 1.0], -3.0)], &[1.0, 1.0]).unwrap();
-        assert!((u[0] + 1.0).abs() < 1e-5 && (u[1] + 1.0).abs() < 1e-5, "{u:?}");
+        let (u, s) = solve_qp(
+            &[0.0, 0.0],
+            &[1.0; 2],
+            &[(vec![1.0, 1.0], -3.0)],
+            &[1.0, 1.0],
+        )
+        .unwrap();
+        assert!(
+            (u[0] + 1.0).abs() < 1e-5 && (u[1] + 1.0).abs() < 1e-5,
+            "{u:?}"
+        );
         assert!((s - 1.0).abs() < 1e-4, "{s}");
     }
 }

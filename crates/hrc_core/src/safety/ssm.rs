@@ -80,11 +80,17 @@ impl SeparationMonitor {
         ];
         for (what, v) in nonneg {
             if !(v >= 0.0 && v.is_finite()) {
-                return Err(HrcError::invalid(what, format!("must be >= 0 and finite, got {v}")));
+                return Err(HrcError::invalid(
+                    what,
+                    format!("must be >= 0 and finite, got {v}"),
+                ));
             }
         }
         if !(cfg.deceleration > 0.0 && cfg.deceleration.is_finite()) {
-            return Err(HrcError::invalid("deceleration", format!("must be positive and finite, got {}", cfg.deceleration)));
+            return Err(HrcError::invalid(
+                "deceleration",
+                format!("must be positive and finite, got {}", cfg.deceleration),
+            ));
         }
         Ok(SeparationMonitor { cfg })
     }
@@ -97,8 +103,12 @@ impl SeparationMonitor {
     pub fn protective_distance(&self, v_r: f64) -> f64 {
         let c = &self.cfg;
         let ts = v_r / c.deceleration;
-        c.human_speed * (c.reaction_time + ts) + v_r * c.reaction_time + v_r * v_r / (2.0 * c.deceleration)
-            + c.intrusion + c.human_uncertainty + c.robot_uncertainty
+        c.human_speed * (c.reaction_time + ts)
+            + v_r * c.reaction_time
+            + v_r * v_r / (2.0 * c.deceleration)
+            + c.intrusion
+            + c.human_uncertainty
+            + c.robot_uncertainty
     }
 
     /// The largest v with S_p(v) <= separation (0 when even a standing robot is too close).
@@ -116,10 +126,16 @@ impl SeparationMonitor {
     /// The decision for the measured `separation` (m) and robot speed toward the human `v_r`.
     pub fn evaluate(&self, separation: f64, v_r: f64) -> Result<SsmVerdict> {
         if !separation.is_finite() {
-            return Err(HrcError::invalid("separation", format!("must be finite, got {separation}")));
+            return Err(HrcError::invalid(
+                "separation",
+                format!("must be finite, got {separation}"),
+            ));
         }
         if !(v_r >= 0.0 && v_r.is_finite()) {
-            return Err(HrcError::invalid("robot speed", format!("must be >= 0 and finite, got {v_r}")));
+            return Err(HrcError::invalid(
+                "robot speed",
+                format!("must be >= 0 and finite, got {v_r}"),
+            ));
         }
         let sp = self.protective_distance(v_r);
         let limit = self.speed_limit(separation);
@@ -130,7 +146,12 @@ impl SeparationMonitor {
         } else {
             (SsmState::Slow, (limit / v_r).min(1.0))
         };
-        Ok(SsmVerdict { state, protective_distance: sp, speed_limit: limit, scale })
+        Ok(SsmVerdict {
+            state,
+            protective_distance: sp,
+            speed_limit: limit,
+            scale,
+        })
     }
 }
 
@@ -150,6 +171,10 @@ mod tests {
         assert_eq!(m.evaluate(0.1, 1.0).unwrap().state, SsmState::Stop);
         assert_eq!(m.evaluate(2.0, 1.0).unwrap().state, SsmState::Run);
         assert!(m.evaluate(f64::NAN, 1.0).is_err());
-        assert!(SeparationMonitor::new(SsmConfig { deceleration: 0.0, ..Default::default() }).is_err());
+        assert!(SeparationMonitor::new(SsmConfig {
+            deceleration: 0.0,
+            ..Default::default()
+        })
+        .is_err());
     }
 }
