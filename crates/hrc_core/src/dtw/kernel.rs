@@ -100,9 +100,58 @@ pub(super) fn next_row(
     match (window, step) {
         (Some(_), _) => windowed_row(step, window, i, prev, d, out),
         (None, StepPattern::Asymmetric) => asymmetric_row(prev, d, out),
-        (None, StepPattern::Symmetric2) => carry_row::<true>(prev, d, out),
-        (None, StepPattern::Symmetric1) => carry_row::<false>(prev, d, out),
+        (None, StepPattern::Symmetric2) => {
+            carry_row::<true>(prev, d, out, &[]);
+        }
+        (None, StepPattern::Symmetric1) => {
+            carry_row::<false>(prev, d, out, &[]);
+        }
     }
+}
+
+/// [`next_row`] that also returns `min_j out[j] * r[j]` (`r` = `recips`, m values or one for
+/// all), the streaming aligner's bracket of its open end; the symmetric rows fold it into
+/// their single pass.
+pub(super) fn next_row_scaled_min(
+    step: StepPattern,
+    window: Option<usize>,
+    i: usize,
+    prev: &[f64],
+    d: &[f64],
+    out: &mut [f64],
+    recips: &[f64],
+) -> f64 {
+    match (window, step) {
+        (None, StepPattern::Symmetric2) => carry_row::<true>(prev, d, out, recips),
+        (None, StepPattern::Symmetric1) => carry_row::<false>(prev, d, out, recips),
+        _ => {
+            next_row(step, window, i, prev, d, out);
+            scaled_min(out, recips)
+        }
+    }
+}
+
+/// `min_j g[j] * r[j]` with `r` of length m or 1; four running minima break the compare chain.
+pub(super) fn scaled_min(g: &[f64], recips: &[f64]) -> f64 {
+    let r = |j: usize| {
+        if recips.len() == 1 {
+            recips[0]
+        } else {
+            recips[j]
+        }
+    };
+    let mut lanes = [UNREACHABLE; 4];
+    let chunks = g.len() / 4;
+    for c in 0..chunks {
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            *lane = fmin(*lane, g[4 * c + l] * r(4 * c + l));
+        }
+    }
+    let mut low = lanes.iter().copied().fold(UNREACHABLE, fmin);
+    for j in 4 * chunks..g.len() {
+        low = fmin(low, g[j] * r(j));
+    }
+    low
 }
 
 /// The plain recurrence with a Sakoe-Chiba window.
@@ -165,11 +214,22 @@ fn vertical_sd<const SYM2: bool>(diag: f64, up: f64, d: f64) -> f64 {
 }
 
 /// A symmetric row without window, by blocks with a carried left edge (module docs).
-fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64]) {
+/// Returns `min_j out[j] * recips[j]` when `recips` is not empty (m values, or one for all),
+/// `inf` otherwise.
+fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64], recips: &[f64]) -> f64 {
     let m = d.len();
+    let track = !recips.is_empty();
+    let r = |j: usize| {
+        if recips.len() == 1 {
+            recips[0]
+        } else {
+            recips[j]
+        }
+    };
     out[0] = prev[0] + d[0];
-    for j in 1..m {
-        out[j] = vertical::<SYM2>(prev[j - 1], prev[j], d[j]);
+    let mut lanes = [UNREACHABLE; BLOCK];
+    if track {
+        lanes[0] = out[0] * r(0);
     }
     let mut j = 1;
     // The value left of the current block. It is carried in a register, not re-read, so that
@@ -177,15 +237,16 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64]) {
     // without waiting for this block's sequential adds (the branch below predicts well).
     let mut edge = out[0];
     while j + BLOCK <= m {
-        let mut t = [0.0; BLOCK];
-        t.copy_from_slice(&out[j..j + BLOCK]);
         let mut dd = [0.0; BLOCK];
         dd.copy_from_slice(&d[j..j + BLOCK]);
+        let mut up = [0.0; BLOCK + 1];
+        up.copy_from_slice(&prev[j - 1..j + BLOCK]);
         let mut local = [0.0; BLOCK];
-        local[0] = t[0];
+        local[0] = vertical::<SYM2>(up[0], up[1], dd[0]);
         let mut total = dd[0];
         for b in 1..BLOCK {
-            local[b] = fmin(t[b], local[b - 1] + dd[b]);
+            let t = vertical::<SYM2>(up[b], up[b + 1], dd[b]);
+            local[b] = fmin(t, local[b - 1] + dd[b]);
             total += dd[b];
         }
         let last_local = local[BLOCK - 1];
@@ -195,6 +256,11 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64]) {
             local[b] = fmin(local[b], carried);
         }
         out[j..j + BLOCK].copy_from_slice(&local);
+        if track {
+            for b in 0..BLOCK {
+                lanes[b] = fmin(lanes[b], local[b] * r(j + b));
+            }
+        }
         // (edge + total) shrunk by far more than any rounding of either summation order is a
         // lower bound of the carried value at the block's end; above the block's own value
         // there, the end value is exactly that own value.
@@ -206,8 +272,15 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64]) {
         j += BLOCK;
     }
     for j in j..m {
-        out[j] = fmin(out[j], out[j - 1] + d[j]);
+        out[j] = fmin(
+            vertical::<SYM2>(prev[j - 1], prev[j], d[j]),
+            out[j - 1] + d[j],
+        );
+        if track {
+            lanes[0] = fmin(lanes[0], out[j] * r(j));
+        }
     }
+    lanes.iter().copied().fold(UNREACHABLE, fmin)
 }
 
 /// `STRIP` symmetric rows at once (no window): `rows` holds row `i0 - 1` on entry and row

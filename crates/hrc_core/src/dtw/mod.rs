@@ -19,7 +19,10 @@
 mod kernel;
 
 use crate::error::{ensure_finite, ensure_len, HrcError, Result};
-use kernel::{first_row, next_row, strip_rows, AbsDiff, CostTable, STRIP, UNREACHABLE};
+use kernel::{
+    first_row, next_row, next_row_scaled_min, scaled_min, strip_rows, AbsDiff, CostTable, STRIP,
+    UNREACHABLE,
+};
 
 /// The local slope constraint of the warping path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -595,28 +598,31 @@ impl StreamingOeDtw {
         let reference = self.reference.as_ref();
         reference.check_sample(sample)?;
         reference.costs_into(sample, &mut self.costs);
-        if self.pushed == 0 {
-            first_row(self.step, self.window, &self.costs, &mut self.row);
-        } else {
-            next_row(
-                self.step,
-                self.window,
-                self.pushed,
-                &self.row,
-                &self.costs,
-                &mut self.scratch,
-            );
-            std::mem::swap(&mut self.row, &mut self.scratch);
-        }
-        self.pushed += 1;
-        let n = self.pushed;
+        let n = self.pushed + 1;
         let (base, slope) = match self.step {
             StepPattern::Symmetric1 => (1.0, 0.0),
             StepPattern::Symmetric2 => ((n + 1) as f64, 1.0),
             StepPattern::Asymmetric => (n as f64, 0.0),
         };
         let recips = self.reciprocals.advance(self.step, n);
-        let (best_j, best_v) = first_min_quotient(&self.row, base, slope, recips);
+        let low = if self.pushed == 0 {
+            first_row(self.step, self.window, &self.costs, &mut self.row);
+            scaled_min(&self.row, recips)
+        } else {
+            let low = next_row_scaled_min(
+                self.step,
+                self.window,
+                self.pushed,
+                &self.row,
+                &self.costs,
+                &mut self.scratch,
+                recips,
+            );
+            std::mem::swap(&mut self.row, &mut self.scratch);
+            low
+        };
+        self.pushed = n;
+        let (best_j, best_v) = first_min_quotient(&self.row, base, slope, recips, low);
         let best = (best_j != usize::MAX).then_some((best_j, best_v));
         match best {
             Some((end, distance)) => Ok(StreamStep {
@@ -710,11 +716,11 @@ impl Reciprocals {
 }
 
 /// The first `j` minimizing the rounded quotient `g[j] / (base + slope·j)`, and that quotient;
-/// `(usize::MAX, inf)` when every `g` is unreachable. Products with the reciprocals `recips`
-/// (m values, or one for all) are within a few ulps of the quotients, so their minimum brackets
-/// the winner; only the indices inside that bracket are divided, which gives exactly the result
-/// of dividing everywhere.
-fn first_min_quotient(g: &[f64], base: f64, slope: f64, recips: &[f64]) -> (usize, f64) {
+/// `(usize::MAX, inf)` when every `g` is unreachable. `low` is `min_j g[j] * recips[j]` (m
+/// reciprocals of the divisors, or one for all): those products are within a few ulps of the
+/// quotients, so `low` brackets the winner and only the indices inside the bracket are divided,
+/// which gives exactly the result of dividing everywhere.
+fn first_min_quotient(g: &[f64], base: f64, slope: f64, recips: &[f64], low: f64) -> (usize, f64) {
     let approx = |j: usize| {
         g[j] * if recips.len() == 1 {
             recips[0]
@@ -722,21 +728,6 @@ fn first_min_quotient(g: &[f64], base: f64, slope: f64, recips: &[f64]) -> (usiz
             recips[j]
         }
     };
-    // Four running minima so that the scan is not one long chain of compares.
-    let mut lanes = [UNREACHABLE; 4];
-    let chunks = g.len() / 4;
-    for c in 0..chunks {
-        for (l, lane) in lanes.iter_mut().enumerate() {
-            let a = approx(4 * c + l);
-            if a < *lane {
-                *lane = a;
-            }
-        }
-    }
-    let mut low = lanes.iter().copied().fold(UNREACHABLE, f64::min);
-    for j in 4 * chunks..g.len() {
-        low = low.min(approx(j));
-    }
     if low == UNREACHABLE {
         return (usize::MAX, UNREACHABLE);
     }
@@ -971,7 +962,7 @@ mod tests {
                         |b, (j, v)| if v < b.1 { (j, v) } else { b },
                     );
                 assert_eq!(
-                    first_min_quotient(&g, base, slope, &r),
+                    first_min_quotient(&g, base, slope, &r, scaled_min(&g, &r)),
                     want,
                     "{step:?} {g:?}"
                 );
