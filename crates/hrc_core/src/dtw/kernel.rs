@@ -148,8 +148,8 @@ pub(super) fn scaled_min(g: &[f64], recips: &[f64]) -> f64 {
         }
     }
     let mut low = lanes.iter().copied().fold(UNREACHABLE, fmin);
-    for j in 4 * chunks..g.len() {
-        low = fmin(low, g[j] * r(j));
+    for (j, &gj) in g.iter().enumerate().skip(4 * chunks) {
+        low = fmin(low, gj * r(j));
     }
     low
 }
