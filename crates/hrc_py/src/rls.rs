@@ -52,6 +52,28 @@ fn matrix<'py>(
 }
 
 /// RLS-PAA with forgetting for the last layer of the semi-adaptable network (eqs. 4.3–4.7).
+/// (φ, Var(w), φ_next), converted.
+type MseeArgs = (Vec<f64>, Vec<f64>, Option<Vec<f64>>);
+
+/// The arguments the two MSEE forms share: the regressor, Var(w) (n_out, n_out) and the next
+/// regressor, checked and converted.
+fn msee_args(
+    phi: &Bound<'_, PyAny>,
+    noise: &Bound<'_, PyAny>,
+    phi_next: Option<&Bound<'_, PyAny>>,
+    n_out: usize,
+) -> PyResult<MseeArgs> {
+    let phi = vector(phi, "phi")?;
+    let noise = square(noise, "noise", n_out)?;
+    let phi_next = phi_next.map(|p| vector(p, "phi_next")).transpose()?;
+    Ok((phi, noise, phi_next))
+}
+
+/// Two (n, n) matrices for Python.
+fn matrix_pair<'py>(py: Python<'py>, a: &[f64], b: &[f64], n: usize) -> PyResult<MatrixPair<'py>> {
+    Ok((matrix(py, a, n, n)?, matrix(py, b, n, n)?))
+}
+
 #[pyclass(module = "hrc._core", name = "RlsPaa")]
 pub struct PyRlsPaa {
     pub inner: RlsPaa,
@@ -260,18 +282,12 @@ impl PyMsee {
         phi_next: &Bound<'_, PyAny>,
     ) -> PyResult<MatrixPair<'py>> {
         let n_out = rls.inner.n_outputs();
-        let phi = vector(phi, "phi")?;
-        let phi_next = vector(phi_next, "phi_next")?;
-        let noise = square(noise, "noise", n_out)?;
+        let (phi, noise, phi_next) = msee_args(phi, noise, Some(phi_next), n_out)?;
         let (used, next) = self
             .inner
-            .propagate_and_predict(&rls.inner, &phi, &noise, Some(&phi_next))
+            .propagate_and_predict(&rls.inner, &phi, &noise, phi_next.as_deref())
             .py()?;
-        let next = next.unwrap_or_default();
-        Ok((
-            matrix(py, &used, n_out, n_out)?,
-            matrix(py, &next, n_out, n_out)?,
-        ))
+        matrix_pair(py, &used, &next.unwrap_or_default(), n_out)
     }
 
     /// X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs).
@@ -281,11 +297,9 @@ impl PyMsee {
         phi: &Bound<'_, PyAny>,
         noise: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let phi = vector(phi, "phi")?;
         let n = self.inner.n_outputs();
-        let noise = square(noise, "noise", n)?;
-        let out = self.inner.prediction_msee(&phi, &noise).py()?;
-        matrix(py, &out, n, n)
+        let (phi, noise, _) = msee_args(phi, noise, None, n)?;
+        matrix(py, &self.inner.prediction_msee(&phi, &noise).py()?, n, n)
     }
 
     /// X_θ̃θ̃ (n, n), n = n_outputs · n_features.
@@ -336,18 +350,12 @@ impl PyKroneckerMsee {
         phi_next: &Bound<'_, PyAny>,
     ) -> PyResult<MatrixPair<'py>> {
         let n_out = rls.inner.n_outputs();
-        let phi = vector(phi, "phi")?;
-        let phi_next = vector(phi_next, "phi_next")?;
-        let noise = square(noise, "noise", n_out)?;
+        let (phi, noise, phi_next) = msee_args(phi, noise, Some(phi_next), n_out)?;
         let (used, next) = self
             .inner
-            .propagate_and_predict(&rls.inner, &phi, &noise, Some(&phi_next))
+            .propagate_and_predict(&rls.inner, &phi, &noise, phi_next.as_deref())
             .py()?;
-        let next = next.unwrap_or_default();
-        Ok((
-            matrix(py, &used, n_out, n_out)?,
-            matrix(py, &next, n_out, n_out)?,
-        ))
+        matrix_pair(py, &used, &next.unwrap_or_default(), n_out)
     }
 
     /// X_x̃x̃ = Φ X_θ̃θ̃ Φᵀ + Var(w) (4.8), (n_outputs, n_outputs).
@@ -357,11 +365,9 @@ impl PyKroneckerMsee {
         phi: &Bound<'_, PyAny>,
         noise: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let phi = vector(phi, "phi")?;
         let n = self.inner.n_outputs();
-        let noise = square(noise, "noise", n)?;
-        let out = self.inner.prediction_msee(&phi, &noise).py()?;
-        matrix(py, &out, n, n)
+        let (phi, noise, _) = msee_args(phi, noise, None, n)?;
+        matrix(py, &self.inner.prediction_msee(&phi, &noise).py()?, n, n)
     }
 
     /// X_θ̃θ̃ = noise ⊗ Q + E Eᵀ (n, n), n = n_outputs · n_features.
