@@ -365,16 +365,22 @@ pub struct Msee {
     pe: Vec<f64>,
 }
 
+/// The dimensions of either MSEE form: those of the model and a δθ window n_w ≥ 1.
+fn check_msee_dims(n_f: usize, n_out: usize, window: usize) -> Result<()> {
+    check_dims(n_f, n_out)?;
+    if window == 0 {
+        return Err(HrcError::invalid(
+            "window",
+            "the window n_w must be at least 1",
+        ));
+    }
+    Ok(())
+}
+
 impl Msee {
     /// `X_θ̃θ̃ = 0`, `E[θ̃] = 0` (Algorithm 2) and a window of `window` ≥ 1 changes for δθ.
     pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
-        check_dims(n_f, n_out)?;
-        if window == 0 {
-            return Err(HrcError::invalid(
-                "window",
-                "the window n_w must be at least 1",
-            ));
-        }
+        check_msee_dims(n_f, n_out, window)?;
         let n = n_f * n_out;
         Ok(Self {
             n_f,
@@ -614,13 +620,7 @@ pub struct KroneckerMsee {
 impl KroneckerMsee {
     /// `Q = 0`, `E[θ̃] = 0` (Algorithm 2: `X_θ̃θ̃ = 0`) and a window of `window` ≥ 1 changes.
     pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
-        check_dims(n_f, n_out)?;
-        if window == 0 {
-            return Err(HrcError::invalid(
-                "window",
-                "the window n_w must be at least 1",
-            ));
-        }
+        check_msee_dims(n_f, n_out, window)?;
         let n = n_f * n_out;
         Ok(Self {
             n_f,
