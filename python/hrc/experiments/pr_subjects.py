@@ -36,6 +36,9 @@ PAPER_TABLE_3_2 = [
 PAPER_PEARSON = -0.11
 TT_RANGE = (0.696, 0.879)
 PR_GOAL = 0.95
+#: Per-trial shares of frames aggregated frame-weighted.
+FRAME_SHARES = ("pr_wrong_before_onset", "pr_wrong_lag", "pr_wrong_other",
+                "frames_all_plans_labels", "frames_multi_labels")
 
 
 def _features(trial):
@@ -45,48 +48,33 @@ def _features(trial):
     return f, trial.type_index[valid]
 
 
-def _movement_onsets(trial) -> dict[int, int]:
-    """Frame where the movement that begins each subtask starts (steps 0, 3, 6).
-
-    The first action of a subtask may begin with random movements (and the trial with the
-    hand at rest): they carry its label but say nothing about it. The onset is the first frame
-    after the last random frame preceding the action's first typed frame at which the
-    noise-free hand moves faster than 5 cm/s.
-    """
-    from hrc.sim.human import KIND_RANDOM, KIND_TYPE
-
-    dt = float(trial.t[1] - trial.t[0]) if len(trial) > 1 else 1.0
-    speed = np.r_[0.0, np.linalg.norm(np.diff(trial.true_hand, axis=0), axis=1) / dt]
-    out = {}
-    for st in range(0, len(trial.actions), 3):
-        idx = np.flatnonzero(trial.step == st)
-        typed = np.flatnonzero(trial.kind[idx] == KIND_TYPE)
-        first = typed[0] if len(typed) else len(idx) - 1
-        rnd = np.flatnonzero(trial.kind[idx[:first]] == KIND_RANDOM)
-        start = rnd[-1] + 1 if len(rnd) else 0
-        moving = np.flatnonzero(speed[idx[start:]] > 0.05)
-        out[st] = int(idx[start + (moving[0] if len(moving) else 0)])
-    return out
-
-
 def _run_trial(pipe, trial) -> dict[str, float]:
-    """Run the pipeline over one trial; per-frame accuracies and where the PR errors lie."""
-    from hrc.sim.desktop_task import HUMAN_ACTIONS, consistent_plans
+    """Run the pipeline over one trial; per-frame accuracies and where the PR errors lie.
+
+    ``pr_accuracy`` uses the labels of :meth:`hrc.sim.human.Trial.plan_labels` ("visible":
+    the plans consistent with the actions visibly begun, §3.3.3 line 511);
+    ``pr_accuracy_step_labels`` the previous reading ("step": consistent with the action the
+    frame belongs to, its leading rest and random movements included).
+    """
+    from hrc.sim.desktop_task import HUMAN_ACTIONS
     from hrc.sim.human import KIND_TYPE
 
     pipe.reset()
-    onsets = _movement_onsets(trial)
-    # Wrong plan frames: before a new subtask's first movement (unobservable), from that
+    onsets = trial.action_onsets()
+    subtask_onset = {int(onsets[st]): st for st in range(0, len(trial.actions), 3)}
+    labels = trial.plan_labels("visible")
+    labels_step = trial.plan_labels("step")
+    n_plans = len(labels[0]) if labels else 0
+    # Wrong plan frames (visible labels): before a new subtask's first movement, from that
     # movement until the first correct estimate (lag), elsewhere.
     before = lag = 0
     lagging = -1  # the subtask step whose lag is being counted
-    tt = pr = ob = ca = ob_typed = 0
+    tt = pr = pr_step = ob = ca = ob_typed = 0
     # Frames of the action's own motion (not a random or transition movement).
     typed = trial.kind == KIND_TYPE
     n = len(trial)
     types, objects = trial.type_index, trial.object_index
     true_label = np.array([HUMAN_ACTIONS[a].label for a in trial.actions])[trial.step]
-    consistent = [consistent_plans(trial.actions[: i + 1]) for i in range(len(trial.actions))]
     est_types = pipe.estimator.types
     est_objects = pipe.estimator.objects
     for k in range(n):
@@ -98,20 +86,25 @@ def _run_trial(pipe, trial) -> dict[str, float]:
             ob_typed += hit and typed[k]
             ca += e.corrected_action == true_label[k]
         st = int(trial.step[k])
-        ok = e.plan in consistent[st]
+        ok = e.plan in labels[k]
         pr += ok
-        if st in onsets and k == onsets[st]:
-            lagging = st
+        pr_step += e.plan in labels_step[k]
+        if k in subtask_onset:
+            lagging = subtask_onset[k]
         if ok:
             lagging = -1
-        elif st in onsets and k < onsets[st]:
+        elif st % 3 == 0 and k < onsets[st]:
             before += 1
         elif lagging == st:
             lag += 1
+    n_all = sum(len(lab) == n_plans for lab in labels)
+    n_multi = sum(len(lab) > 1 for lab in labels)
     return {"tt_accuracy": tt / n, "pr_accuracy": pr / n, "object_accuracy": ob / n,
+            "pr_accuracy_step_labels": pr_step / n,
             "corrected_action_accuracy": ca / n, "frames": n,
             "object_accuracy_typed": ob_typed / max(int(typed.sum()), 1),
             "typed_frames": int(typed.sum()),
+            "frames_all_plans_labels": n_all / n, "frames_multi_labels": n_multi / n,
             "pr_wrong_before_onset": before / n, "pr_wrong_lag": lag / n,
             "pr_wrong_other": (n - pr - before - lag) / n}
 
@@ -189,12 +182,13 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
             if literal is not None:
                 pr_literal.append(_run_trial(literal, trial)["pr_accuracy"])
         per_trial.append(trials)
-        keys = ("tt_accuracy", "pr_accuracy", "object_accuracy", "corrected_action_accuracy")
+        keys = ("tt_accuracy", "pr_accuracy", "object_accuracy", "corrected_action_accuracy",
+                "pr_accuracy_step_labels")
         row: dict[str, Any] = {k: float(np.mean([t[k] for t in trials])) for k in keys}
         row.update({k.replace("accuracy", "std"): float(np.std([t[k] for t in trials]))
-                    for k in keys[:3]})
+                    for k in keys[:3] + keys[4:]})
         nf = sum(t["frames"] for t in trials)
-        for k in ("pr_wrong_before_onset", "pr_wrong_lag", "pr_wrong_other"):
+        for k in FRAME_SHARES:
             row[k] = float(sum(t[k] * t["frames"] for t in trials) / nf)
         row["distraction"] = subject.distraction
         per_subject.append(row)
@@ -203,11 +197,12 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     frames = sum(t["frames"] for trials in per_trial for t in trials)
     # Where the wrong plan frames lie, as fractions of all frames (frame-weighted).
     wrong = {k: sum(t[k] * t["frames"] for trials in per_trial for t in trials) / frames
-             for k in ("pr_wrong_before_onset", "pr_wrong_lag", "pr_wrong_other")}
+             for k in FRAME_SHARES}
 
     tt = np.array([r["tt_accuracy"] for r in per_subject])
     pr = np.array([r["pr_accuracy"] for r in per_subject])
     ob = np.array([r["object_accuracy"] for r in per_subject])
+    pr_step = np.array([r["pr_accuracy_step_labels"] for r in per_subject])
     r_subj, p_subj = _pearson(tt, pr)
     tt_trials = np.array([t["tt_accuracy"] for trials in per_trial for t in trials])
     pr_trials = np.array([t["pr_accuracy"] for trials in per_trial for t in trials])
@@ -232,6 +227,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
             / max(sum(t["typed_frames"] for tr in per_trial for t in tr), 1)),
         "tt_accuracy_mean": float(tt.mean()),
         "pr_accuracy_mean": float(pr.mean()),
+        "pr_accuracy_step_labels_mean": float(np.mean(pr_step)),
         "lstm_training_loss": history,
         "frames_evaluated": frames,
         "seconds_training": round(train_seconds, 2),

@@ -203,6 +203,78 @@ class Trial:
         """(T,) frames where the sensor saw the hand."""
         return np.isfinite(self.hand).all(axis=1) & np.isfinite(self.keypoints).all(axis=(1, 2))
 
+    def action_onsets(self, speed_threshold: float = 0.05) -> np.ndarray:
+        """(n_actions,) frame at which each action's own movement visibly begins.
+
+        An action's frames may open with rest or random movements (the trial's opening rest,
+        the §3.3.5 footnote's movements of no type): they carry the action's label but show
+        nothing of it. The onset is the first frame after the last random frame that precedes
+        the action's first frame of its own motion (KIND_TYPE) at which the noise-free hand
+        moves faster than ``speed_threshold`` (m/s): the start of the reach (or of the move to
+        the part or the cables) that begins the action.
+        """
+        dt = float(self.t[1] - self.t[0]) if len(self) > 1 else 1.0
+        speed = np.r_[0.0, np.linalg.norm(np.diff(self.true_hand, axis=0), axis=1) / dt]
+        out = np.zeros(len(self.actions), dtype=int)
+        for i in range(len(self.actions)):
+            idx = np.flatnonzero(self.step == i)
+            if len(idx) == 0:  # cannot happen for a simulated trial; keep the order sane
+                out[i] = out[i - 1] if i else 0
+                continue
+            typed = np.flatnonzero(self.kind[idx] == KIND_TYPE)
+            first = typed[0] if len(typed) else len(idx) - 1
+            rnd = np.flatnonzero(self.kind[idx[:first]] == KIND_RANDOM)
+            start = rnd[-1] + 1 if len(rnd) else 0
+            moving = np.flatnonzero(speed[idx[start:]] > speed_threshold)
+            out[i] = int(idx[start + (moving[0] if len(moving) else 0)])
+        return out
+
+    def begun(self) -> np.ndarray:
+        """(T,) number of actions the subject has visibly begun at each frame.
+
+        Action i counts from its :meth:`action_onsets` frame on; before the first onset it is
+        0 (nothing done yet).
+        """
+        on = self.action_onsets()
+        k = np.arange(len(self))
+        return (k[:, None] >= on[None, :]).sum(axis=1)
+
+    def plan_labels(self, reading: str = "visible") -> list[frozenset[str]]:
+        """Per frame, the set of plans a labeller counts as correct (§3.3.3).
+
+        §3.3.3 (dissertation line 511): "plan recognition takes place at every time step, and
+        there might be multiple plan labels in the early phase. As long as the estimate is one
+        of the labels, it is regarded as correct." The labels of a frame are the plans of the
+        library whose action sequence begins with what the subject has done so far:
+
+        - ``"visible"``: the actions *visibly begun* (:meth:`begun`): before the movement that
+          begins a subtask (the opening rest, random movements ahead of its first action) the
+          subject is not yet committed to it, so every plan consistent with the earlier
+          actions is a label (all six before the first reach of the trial);
+        - ``"step"``: the actions up to and including the one the frame belongs to (its
+          leading rest and random movements already carry its label).
+
+        Built from the ground-truth action sequence and the plan library only (never from an
+        estimate).
+
+        Raises
+        ------
+        hrc.UnknownNameError
+            Unknown ``reading``.
+        """
+        from hrc import UnknownNameError
+        from hrc.sim.desktop_task import consistent_plans
+
+        if reading == "visible":
+            done = self.begun()
+        elif reading == "step":
+            done = self.step + 1
+        else:
+            raise UnknownNameError(f"unknown reading '{reading}'; expected 'visible' or 'step'")
+        table = [frozenset(consistent_plans(self.actions[:i])) for i in
+                 range(len(self.actions) + 1)]
+        return [table[int(i)] for i in done]
+
 
 @dataclass
 class _Track:
