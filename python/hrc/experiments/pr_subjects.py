@@ -16,7 +16,7 @@ Called by :mod:`hrc.experiments.plan_recognition` through :func:`table_3_2`.
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
@@ -109,6 +109,89 @@ def _run_trial(pipe, trial) -> dict[str, float]:
             "pr_wrong_other": (n - pr - before - lag) / n}
 
 
+#: The debouncing grid searched on the validation subjects (see :func:`calibrate`): full run
+#: and quick run.
+GRID = {"min_type_probability": (0.0, 0.6, 0.7, 0.8, 0.9), "window_s": (1.0, 1.5, 2.0),
+        "lookahead_s": (0.1, 0.2, 0.3), "min_object_probability": (0.5, 0.7)}
+GRID_QUICK = {"min_type_probability": (0.0, 0.7, 0.8), "window_s": (1.5, 2.0),
+              "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5,)}
+
+
+def _record(pipe, trial) -> list[Optional[tuple[int, int, float, float]]]:
+    """Per frame, the (m_k, o_k, P(m_k), P(o_k)) estimates of ``pipe`` (None: lost hand)."""
+    pipe.reset()
+    out: list[Optional[tuple[int, int, float, float]]] = []
+    types, objects = pipe.estimator.types, pipe.estimator.objects
+    for k in range(len(trial)):
+        e = pipe.step(trial.keypoints[k], trial.hand[k], trial.t[k], trial.objects[k])
+        if not e.valid:
+            out.append(None)
+            continue
+        m, o = types.index(e.trajectory_type), objects.index(e.obj)
+        out.append((m, o, float(e.type_probabilities[m]), float(e.object_probabilities[o])))
+    return out
+
+
+def _replay_pr(pipe, records, labels) -> float:
+    """PR accuracy of ``pipe``'s plan stage replayed over recorded estimates."""
+    pipe.reset()
+    post = pipe.recognizer.posterior
+    plan = max(post, key=post.get)
+    hits = 0
+    for rec, lab in zip(records, labels):
+        if rec is not None:
+            post = pipe.plan_step(*rec)
+            plan = max(post, key=post.get)
+        hits += plan in lab
+    return hits / max(len(labels), 1)
+
+
+def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]]
+              ) -> tuple[dict[str, float], list[dict[str, float]]]:
+    """Choose the plan stage's debouncing on validation subjects of the training population.
+
+    The book feeds the recognizer every frame's action (Algorithm 1); the debouncing
+    (``min_type_probability``, ``min_object_probability``, the ``window`` majority vote and
+    the ``lookahead`` vote, see :mod:`hrc.recognition.pipeline`) is ours, so its values are
+    not the book's: they are chosen by one rule, the highest mean plan-recognition accuracy
+    (visible labels) over ``trials``, simulated subjects drawn like the training subjects
+    (never the evaluated ones), ties going to the first in grid order. The LSTM and the object
+    filter do not depend on these values, so their estimates are recorded once per trial and
+    only the plan stage is replayed per grid point.
+
+    Returns
+    -------
+    best, table
+        The chosen {"min_type_probability", "window_s", "lookahead_s",
+        "min_object_probability"} and every grid point with its validation accuracy.
+    """
+    from itertools import product
+
+    from hrc.recognition import Pipeline
+
+    base = Pipeline.desktop_task(clf, fps=fps)
+    recorded = [(_record(base, tr), tr.plan_labels("visible")) for tr in trials]
+    keys = ("min_type_probability", "window_s", "lookahead_s", "min_object_probability")
+    table = []
+    for values in product(*(grid[k] for k in keys)):
+        point = dict(zip(keys, values))
+        pipe = _pipeline(clf, fps, point)
+        acc = float(np.mean([_replay_pr(pipe, r, lab) for r, lab in recorded]))
+        table.append({**point, "pr_accuracy": acc})
+    best = max(table, key=lambda r: r["pr_accuracy"])  # first of equals: grid order
+    return {k: best[k] for k in keys}, table
+
+
+def _pipeline(clf, fps: float, point: dict[str, float], **kwargs):
+    from hrc.recognition import Pipeline
+
+    return Pipeline.desktop_task(
+        clf, fps=fps, min_type_probability=point["min_type_probability"],
+        min_object_probability=point["min_object_probability"],
+        window=max(1, round(point["window_s"] * fps)),
+        lookahead_window=max(1, round(point["lookahead_s"] * fps)), **kwargs)
+
+
 def _pearson(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     """Pearson r and its two-sided p-value (scipy when available, else NaN p)."""
     if np.std(x) == 0 or np.std(y) == 0:
@@ -161,8 +244,19 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     history = clf.fit(xs, ys, epochs=epochs, batch_size=10, lr=0.01)
     train_seconds = time.perf_counter() - start
 
+    # ---- debouncing chosen on validation subjects of the training population
+    rng_val = ctx.rng(303)
+    n_val = 3 if quick else 8
+    val_trials = []
+    for i in range(n_val):
+        subject = sample_subject(rng_val, f"validation{i}")
+        val_trials += [simulate_trial(p, subject, rng_val, fps=fps) for p in plan_names]
+    chosen, cal_table = calibrate(clf, val_trials, fps, GRID_QUICK if quick else GRID)
+    cal_seconds = time.perf_counter() - start - train_seconds
+    ctx.progress(0.3)
+
     # ---- evaluation: eight new subjects x six trials
-    pipe = Pipeline.desktop_task(clf, fps=fps)
+    pipe = _pipeline(clf, fps, chosen)
     # The literal reading of Algorithm 1 (every frame's action to the recognizer), full run only.
     literal = None if quick else Pipeline.desktop_task(clf, fps=fps, plan_input="frames")
     rng_test = ctx.rng(302)
@@ -192,8 +286,8 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
             row[k] = float(sum(t[k] * t["frames"] for t in trials) / nf)
         row["distraction"] = subject.distraction
         per_subject.append(row)
-        ctx.progress(0.5 * (s + 1) / n_subjects)
-    eval_seconds = time.perf_counter() - start - train_seconds
+        ctx.progress(0.3 + 0.6 * (s + 1) / n_subjects)
+    eval_seconds = time.perf_counter() - start - train_seconds - cal_seconds
     frames = sum(t["frames"] for trials in per_trial for t in trials)
     # Where the wrong plan frames lie, as fractions of all frames (frame-weighted).
     wrong = {k: sum(t[k] * t["frames"] for trials in per_trial for t in trials) / frames
@@ -232,6 +326,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "frames_evaluated": frames,
         "seconds_training": round(train_seconds, 2),
         "seconds_pipeline": round(eval_seconds, 2),
+        "seconds_calibration": round(cal_seconds, 2),
         "pipeline_us_per_frame": 1e6 * pipe_seconds / max(frames, 1),
         "pr_accuracy_frames_input": float(np.mean(pr_literal)) if pr_literal else None,
         **wrong,
@@ -255,7 +350,15 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "plan_recognizer": {"beta": pipe.recognizer.beta, "input": pipe.plan_input,
                             "window": pipe.window, "majority": 0.6,
                             "lookahead_window": pipe.lookahead_window,
-                            "lookahead_majority": 0.7, "step_pattern": "symmetric2"},
+                            "lookahead_majority": 0.7, "step_pattern": "symmetric2",
+                            "min_type_probability": pipe.min_type_probability,
+                            "min_object_probability": pipe.min_object_probability},
+        "calibration": {"rule": "highest mean PR accuracy (visible labels) over validation "
+                                "subjects of the training population (stream 303), first of "
+                                "equals in grid order",
+                        "validation_subjects": n_val, "grid": GRID_QUICK if quick else GRID,
+                        "chosen": chosen, "seconds": round(cal_seconds, 2),
+                        "validation_pr_accuracy": max(r["pr_accuracy"] for r in cal_table)},
         "subject_population": "hrc.sim.human.sample_subject (distraction 0.2-1.0 "
                               "episodes per action)",
     }

@@ -195,6 +195,7 @@ class Pipeline:
         lookahead_window: Optional[int] = None,
         lookahead_majority: float = 0.7,
         min_object_probability: float = 0.5,
+        min_type_probability: float = 0.0,
     ) -> "Pipeline":
         """The pipeline of the desktop-assembly task (§3.3.1) with the work cell's layout.
 
@@ -243,7 +244,8 @@ class Pipeline:
                    object_positions=cell.object_positions({}, {}), plan_input=plan_input,
                    window=window, majority=majority, lookahead=shadow,
                    lookahead_window=lookahead_window, lookahead_majority=lookahead_majority,
-                   min_object_probability=min_object_probability)
+                   min_object_probability=min_object_probability,
+                   min_type_probability=min_type_probability)
 
     # ---------------------------------------------------------------- state
     def reset(self) -> None:
@@ -357,6 +359,39 @@ class Pipeline:
         self._corrected = self._look_corrected
         return self._look_post
 
+    def plan_step(self, m: int, o: int, type_probability: float,
+                  object_probability: float) -> dict[str, float]:
+        """The plan stage alone (Algorithm 1, lines 9-11) for one valid frame.
+
+        :meth:`step` calls it after the LSTM and the object filter; replaying recorded
+        (m_k, o_k) estimates through it on a reset pipeline gives exactly what :meth:`step`
+        would, which is how the debouncing parameters are calibrated cheaply.
+
+        Parameters
+        ----------
+        m, o
+            Indices of the most probable type and object of the frame.
+        type_probability, object_probability
+            Their probabilities. In ``"segments"``, a frame whose type is less probable than
+            ``min_type_probability`` (the LSTM is unsure, as on the random and transition
+            movements of the §3.3.5 footnote) or whose object is less probable than
+            ``min_object_probability`` (a tie, e.g. a hand resting between the fans, which
+            argmax would give to the first object in the list) votes for no action.
+
+        Returns
+        -------
+        dict
+            Plan -> P(g | a_1:k) after the frame; ``corrected_action`` is updated too.
+        """
+        action = int(self._labels[m, o])
+        if self.plan_input == "frames":
+            post = self.recognizer.update(action)
+            self._corrected = self.recognizer.corrected_action()
+            return post
+        decided = object_probability >= self.min_object_probability and \
+            type_probability >= self.min_type_probability
+        return self._vote(action if decided else -1)
+
     # ---------------------------------------------------------------- the frame
     def step(
         self,
@@ -403,15 +438,7 @@ class Pipeline:
         p_obj = self.estimator._update(m, h, self._positions, dt)
         o = int(np.argmax(p_obj))
         action = int(self._labels[m, o])
-        if self.plan_input == "frames":
-            post = self.recognizer.update(action)
-            self._corrected = self.recognizer.corrected_action()
-        else:
-            # An undecided object (a tie, e.g. a hand resting between the fans) votes for no
-            # action: argmax would otherwise pick the first object in the list.
-            decided = p_obj[o] >= self.min_object_probability and \
-                p_type[m] >= self.min_type_probability
-            post = self._vote(action if decided else -1)
+        post = self.plan_step(m, o, float(p_type[m]), float(p_obj[o]))
         plan = max(post, key=post.get)
         est = Estimate(
             t=t,
