@@ -112,9 +112,11 @@ def _run_trial(pipe, trial) -> dict[str, float]:
 #: The debouncing grid searched on the validation subjects (see :func:`calibrate`): full run
 #: and quick run.
 GRID = {"min_type_probability": (0.0, 0.6, 0.7, 0.8, 0.9), "window_s": (1.0, 1.5, 2.0),
-        "lookahead_s": (0.1, 0.2, 0.3), "min_object_probability": (0.5, 0.7)}
+        "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5, 0.7),
+        "library_only": (False, True)}
 GRID_QUICK = {"min_type_probability": (0.0, 0.7, 0.8), "window_s": (1.5, 2.0),
-              "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5,)}
+              "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5,),
+              "library_only": (False, True)}
 
 
 def _record(pipe, trial) -> list[Optional[tuple[int, int, float, float]]]:
@@ -135,14 +137,11 @@ def _record(pipe, trial) -> list[Optional[tuple[int, int, float, float]]]:
 def _replay_pr(pipe, records, labels) -> float:
     """PR accuracy of ``pipe``'s plan stage replayed over recorded estimates."""
     pipe.reset()
-    post = pipe.recognizer.posterior
-    plan = max(post, key=post.get)
     hits = 0
     for rec, lab in zip(records, labels):
         if rec is not None:
-            post = pipe.plan_step(*rec)
-            plan = max(post, key=post.get)
-        hits += plan in lab
+            pipe.plan_step(*rec)
+        hits += pipe.plan in lab
     return hits / max(len(labels), 1)
 
 
@@ -151,8 +150,8 @@ def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]]
     """Choose the plan stage's debouncing on validation subjects of the training population.
 
     The book feeds the recognizer every frame's action (Algorithm 1); the debouncing
-    (``min_type_probability``, ``min_object_probability``, the ``window`` majority vote and
-    the ``lookahead`` vote, see :mod:`hrc.recognition.pipeline`) is ours, so its values are
+    (``min_type_probability``, ``min_object_probability``, ``library_only``, the ``window``
+    majority vote and the ``lookahead`` vote, see :mod:`hrc.recognition.pipeline`) is ours, so its values are
     not the book's: they are chosen by one rule, the highest mean plan-recognition accuracy
     (visible labels) over ``trials``, simulated subjects drawn like the training subjects
     (never the evaluated ones), ties going to the first in grid order. The LSTM and the object
@@ -163,7 +162,7 @@ def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]]
     -------
     best, table
         The chosen {"min_type_probability", "window_s", "lookahead_s",
-        "min_object_probability"} and every grid point with its validation accuracy.
+        "min_object_probability", "library_only"} and every grid point with its validation accuracy.
     """
     from itertools import product
 
@@ -171,7 +170,8 @@ def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]]
 
     base = Pipeline.desktop_task(clf, fps=fps)
     recorded = [(_record(base, tr), tr.plan_labels("visible")) for tr in trials]
-    keys = ("min_type_probability", "window_s", "lookahead_s", "min_object_probability")
+    keys = ("min_type_probability", "window_s", "lookahead_s", "min_object_probability",
+            "library_only")
     table = []
     for values in product(*(grid[k] for k in keys)):
         point = dict(zip(keys, values))
@@ -188,6 +188,7 @@ def _pipeline(clf, fps: float, point: dict[str, float], **kwargs):
     return Pipeline.desktop_task(
         clf, fps=fps, min_type_probability=point["min_type_probability"],
         min_object_probability=point["min_object_probability"],
+        library_only=bool(point["library_only"]),
         window=max(1, round(point["window_s"] * fps)),
         lookahead_window=max(1, round(point["lookahead_s"] * fps)), **kwargs)
 
@@ -352,7 +353,8 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
                             "lookahead_window": pipe.lookahead_window,
                             "lookahead_majority": 0.7, "step_pattern": "symmetric2",
                             "min_type_probability": pipe.min_type_probability,
-                            "min_object_probability": pipe.min_object_probability},
+                            "min_object_probability": pipe.min_object_probability,
+                            "library_only": pipe.library_only},
         "calibration": {"rule": "highest mean PR accuracy (visible labels) over validation "
                                 "subjects of the training population (stream 303), first of "
                                 "equals in grid order",

@@ -111,6 +111,11 @@ class Pipeline:
     min_object_probability, min_type_probability
         In ``"segments"``, a frame whose most probable object (type) has less than this
         probability votes for no action.
+    library_only
+        In ``"segments"``, a frame whose action {m_k, o_k} no plan of the library holds (e.g.
+        fetching the tape) votes for no action: the task has no such action, so it is a
+        misreading that can only cost the plans a mismatch (§3.2.3: a plan is a sequence of
+        the library's actions).
 
     Raises
     ------
@@ -134,6 +139,7 @@ class Pipeline:
         lookahead_majority: float = 0.7,
         min_object_probability: float = 0.0,
         min_type_probability: float = 0.0,
+        library_only: bool = False,
     ) -> None:
         if plan_input not in ("segments", "frames"):
             raise UnknownNameError(
@@ -154,6 +160,9 @@ class Pipeline:
         if not (0.0 <= min_type_probability < 1.0):
             raise InvalidArgumentError("min_type_probability must lie in [0, 1)")
         self.min_type_probability = float(min_type_probability)
+        self.library_only = bool(library_only)
+        self._plans = recognizer.library.to_dict()
+        self._library_actions = frozenset(a for seq in self._plans.values() for a in seq)
         self.lookahead = lookahead
         self.lookahead_window = int(lookahead_window)
         self._look_needed = max(1, int(np.ceil(lookahead_majority * lookahead_window)))
@@ -196,6 +205,7 @@ class Pipeline:
         lookahead_majority: float = 0.7,
         min_object_probability: float = 0.5,
         min_type_probability: float = 0.0,
+        library_only: bool = False,
     ) -> "Pipeline":
         """The pipeline of the desktop-assembly task (§3.3.1) with the work cell's layout.
 
@@ -245,7 +255,7 @@ class Pipeline:
                    window=window, majority=majority, lookahead=shadow,
                    lookahead_window=lookahead_window, lookahead_majority=lookahead_majority,
                    min_object_probability=min_object_probability,
-                   min_type_probability=min_type_probability)
+                   min_type_probability=min_type_probability, library_only=library_only)
 
     # ---------------------------------------------------------------- state
     def reset(self) -> None:
@@ -270,6 +280,8 @@ class Pipeline:
         self._corrected: Optional[int] = None
         self._committed_corrected: Optional[int] = None
         self._post: dict[str, float] = self.recognizer.posterior
+        self._committed_pick = self._plan = max(self._post, key=self._post.get)
+        self._look_pick = self._plan
 
     def _check_positions(self, positions: np.ndarray) -> np.ndarray:
         p = np.asarray(positions, dtype=float)
@@ -338,10 +350,12 @@ class Pipeline:
             self._sequence.append(action)
             post = self.recognizer.update(action)
             self._corrected = self._committed_corrected = self.recognizer.corrected_action()
+            self._committed_pick = self._pick(post, self.recognizer, action)
         else:
             post = self._post
             self._corrected = self._committed_corrected
         self._post = post
+        self._plan = self._committed_pick
         if self.lookahead is None:
             return post
         self._push(self._recent, self._recent_counts, action, self.lookahead_window)
@@ -355,9 +369,34 @@ class Pipeline:
                 self.lookahead.update(a)
             self._look_post = self.lookahead.update(action)
             self._look_corrected = self.lookahead.corrected_action()
+            self._look_pick = self._pick(self._look_post, self.lookahead, action)
             self._look_key = key
         self._corrected = self._look_corrected
+        self._plan = self._look_pick
         return self._look_post
+
+    def _pick(self, post: dict[str, float], recognizer, last: int) -> str:
+        """g* = argmax P(g | a_1:k), ties going to a plan that explains the last action.
+
+        Equal posteriors are common with a misread action in the sequence (e.g. [fetching the
+        system fan, taping the cables] is one mismatch from both the plans that begin with the
+        system fan and those that begin with the cables); among them we prefer a plan whose
+        corrected action a^post = R(j*) (§3.2.4) is the action just observed, i.e. the one
+        that explains what the person is doing now; then the library's order.
+        """
+        top = max(post.values())
+        tied = [g for g, p in post.items() if p >= top * (1.0 - 1e-9)]
+        if len(tied) > 1:
+            for g in tied:
+                j = recognizer.match_end(g)
+                if j is not None and self._plans[g][j] == last:
+                    return g
+        return tied[0]
+
+    @property
+    def plan(self) -> str:
+        """The current plan estimate g* (what :meth:`step` returns as ``plan``)."""
+        return self._plan
 
     def plan_step(self, m: int, o: int, type_probability: float,
                   object_probability: float) -> dict[str, float]:
@@ -387,9 +426,11 @@ class Pipeline:
         if self.plan_input == "frames":
             post = self.recognizer.update(action)
             self._corrected = self.recognizer.corrected_action()
+            self._plan = self._pick(post, self.recognizer, action)
             return post
         decided = object_probability >= self.min_object_probability and \
-            type_probability >= self.min_type_probability
+            type_probability >= self.min_type_probability and \
+            (not self.library_only or action in self._library_actions)
         return self._vote(action if decided else -1)
 
     # ---------------------------------------------------------------- the frame
@@ -439,7 +480,7 @@ class Pipeline:
         o = int(np.argmax(p_obj))
         action = int(self._labels[m, o])
         post = self.plan_step(m, o, float(p_type[m]), float(p_obj[o]))
-        plan = max(post, key=post.get)
+        plan = self._plan
         est = Estimate(
             t=t,
             valid=True,
