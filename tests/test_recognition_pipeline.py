@@ -176,3 +176,78 @@ def test_desktop_task_fetching_reach_reads_its_target(setup):
         # The handed-over tools keep only the transition floor's share.
         tools = [OBJECTS.index(o) for o in ("screwdriver_a", "screwdriver_b", "scissors")]
         assert belief[tools].sum() < 0.05
+
+
+def _labels(*ids):
+    return [hrc.sim.desktop_task.HUMAN_ACTIONS[a].label for a in ids]
+
+
+def test_plan_ties_go_to_the_plan_that_explains_the_last_action(setup):
+    """Oracle: a fresh recognizer fed [H4, H7] (a misread fetch of the system fan, then taping
+    the cables) ties the system-fan-first and the cables-first plans; the pipeline picks a tied
+    plan whose matched reference action R(j*) is H7, and the library order only without a tie."""
+    clf, _ = setup
+    pipe = Pipeline.desktop_task(clf, window=4, majority=0.75, lookahead=False)
+    lib = hrc.PlanLibrary(hrc.sim.desktop_task.plan_library_dict())
+    rec = hrc.PlanRecognizer(lib, beta=pipe.recognizer.beta)
+    for a in _labels("H4", "H7"):
+        post = rec.update(a)
+    top = max(post.values())
+    tied = [g for g, p in post.items() if p >= top * (1 - 1e-9)]
+    assert len(tied) > 1 and tied[0].startswith("system_fan")  # library order would say so
+    h4, h7 = _labels("H4", "H7")
+    for a in [h4] * 3 + [h7] * 3:
+        pipe._vote(a)
+    assert pipe._sequence == [h4, h7]
+    assert pipe.plan in tied and pipe.plan.startswith("cables")
+    assert lib[pipe.plan][rec.match_end(pipe.plan)] == h7
+    # No tie: the argmax itself.
+    for a in [pipe.action_label("receiving", "scissors")] * 3:
+        post = pipe._vote(a)
+    assert pipe.plan == max(post, key=post.get)
+
+
+def test_library_only_and_confidence_gates_vote_for_no_action(setup):
+    """A frame whose action no plan holds (fetching the tape), or whose type or object is less
+    probable than the gates, leaves the committed sequence as it was."""
+    clf, _ = setup
+    m_fetch = TRAJECTORY_TYPES.index("fetching")
+    tape, fan = OBJECTS.index("tape"), OBJECTS.index("cpu_fan")
+    strict = Pipeline.desktop_task(clf, window=4, majority=0.75, off_library="drop",
+                                   min_type_probability=0.8)
+    loose = Pipeline.desktop_task(clf, window=4, majority=0.75)
+    for _ in range(4):
+        strict.plan_step(m_fetch, tape, 0.99, 0.99)
+        loose.plan_step(m_fetch, tape, 0.99, 0.99)
+    assert strict._sequence == [] and loose._sequence == [loose.action_label("fetching", "tape")]
+    for _ in range(4):
+        strict.plan_step(m_fetch, fan, 0.7, 0.99)  # the LSTM is unsure
+    assert strict._sequence == []
+    for _ in range(4):
+        strict.plan_step(m_fetch, fan, 0.9, 0.99)
+    assert strict._sequence == _labels("H1")
+
+
+def test_plan_step_replay_equals_step(setup):
+    """Replaying the recorded (m, o) estimates through plan_step on a reset pipeline gives the
+    plan estimates step() gave (the calibration of the debouncing relies on it)."""
+    clf, trials = setup
+    tr = trials[2]
+    pipe = Pipeline.desktop_task(clf, min_type_probability=0.6, off_library="drop")
+    recorded, plans_step = [], []
+    for k in range(len(tr)):
+        e = pipe.step(tr.keypoints[k], tr.hand[k], tr.t[k], tr.objects[k])
+        plans_step.append(e.plan)
+        if e.valid:
+            m, o = TRAJECTORY_TYPES.index(e.trajectory_type), OBJECTS.index(e.obj)
+            recorded.append((m, o, float(e.type_probabilities[m]),
+                             float(e.object_probabilities[o])))
+        else:
+            recorded.append(None)
+    pipe.reset()
+    replayed = []
+    for r in recorded:
+        if r is not None:
+            pipe.plan_step(*r)
+        replayed.append(pipe.plan)
+    assert replayed == plans_step

@@ -113,3 +113,33 @@ def test_bad_input():
         simulate_trial("cables>cables", Subject("x"), rng)
     with pytest.raises(hrc.InvalidArgumentError):
         simulate_trial(list(plans())[0], Subject("x"), rng, fps=60.0)
+
+
+def test_plan_labels_follow_the_actions_visibly_begun():
+    """§3.3.3: the labels of a frame are the plans consistent with the actions begun so far.
+    Oracle: consistent_plans on the ground-truth action prefix, and the onsets' own definition
+    (no random frame between an onset and the action's own motion; the hand moving)."""
+    from hrc.sim.desktop_task import consistent_plans
+    from hrc.sim.human import KIND_RANDOM
+
+    rng = np.random.default_rng(5)
+    subject = sample_subject(rng)
+    tr = simulate_trial(list(plans())[4], subject, rng)
+    on = tr.action_onsets()
+    assert np.all(np.diff(on) > 0)
+    for i, k in enumerate(on):
+        idx = np.flatnonzero(tr.step == i)
+        assert idx[0] <= k <= idx[-1]
+        first_own = idx[tr.kind[idx] == KIND_TYPE][0]
+        assert not (tr.kind[k:first_own] == KIND_RANDOM).any()
+    visible, step = tr.plan_labels("visible"), tr.plan_labels("step")
+    assert visible[0] == frozenset(plans())  # nothing begun: every plan is a label
+    for k in range(len(tr)):
+        n_begun = int((on <= k).sum())
+        assert visible[k] == consistent_plans(tr.actions[:n_begun])
+        assert step[k] == consistent_plans(tr.actions[: tr.step[k] + 1])
+        assert step[k] <= visible[k]  # the visible reading only adds labels
+    # After the first subtask's first movement, at most two plans; after the second, one.
+    assert len(visible[on[0]]) == 2 and len(visible[on[3]]) == 1
+    with pytest.raises(hrc.UnknownNameError):
+        tr.plan_labels("guess")

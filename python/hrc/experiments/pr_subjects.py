@@ -113,10 +113,10 @@ def _run_trial(pipe, trial) -> dict[str, float]:
 #: and quick run.
 GRID = {"min_type_probability": (0.0, 0.6, 0.7, 0.8, 0.9), "window_s": (1.0, 1.5, 2.0),
         "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5, 0.7),
-        "library_only": (False, True)}
+        "off_library": ("keep", "drop", "object")}
 GRID_QUICK = {"min_type_probability": (0.0, 0.7, 0.8), "window_s": (1.5, 2.0),
               "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5,),
-              "library_only": (False, True)}
+              "off_library": ("keep", "drop", "object")}
 
 
 def _record(pipe, trial) -> list[Optional[tuple[int, int, float, float]]]:
@@ -145,40 +145,50 @@ def _replay_pr(pipe, records, labels) -> float:
     return hits / max(len(labels), 1)
 
 
-def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]]
+def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]],
+              subjects: Optional[Sequence[int]] = None
               ) -> tuple[dict[str, float], list[dict[str, float]]]:
     """Choose the plan stage's debouncing on validation subjects of the training population.
 
     The book feeds the recognizer every frame's action (Algorithm 1); the debouncing
-    (``min_type_probability``, ``min_object_probability``, ``library_only``, the ``window``
-    majority vote and the ``lookahead`` vote, see :mod:`hrc.recognition.pipeline`) is ours, so its values are
-    not the book's: they are chosen by one rule, the highest mean plan-recognition accuracy
-    (visible labels) over ``trials``, simulated subjects drawn like the training subjects
-    (never the evaluated ones), ties going to the first in grid order. The LSTM and the object
-    filter do not depend on these values, so their estimates are recorded once per trial and
-    only the plan stage is replayed per grid point.
+    (``min_type_probability``, ``min_object_probability``, ``off_library``, the ``window``
+    majority vote and the ``lookahead`` vote, see :mod:`hrc.recognition.pipeline`) is ours, so
+    its values are not the book's. They are chosen by one rule on ``trials``, simulated
+    subjects drawn like the training subjects (never the evaluated ones): the grid point whose
+    *worst* validation subject has the highest plan-recognition accuracy (visible labels; the
+    goal is stated per subject), ties going to the higher mean, then to the first in grid
+    order. The LSTM and the object filter do not depend on these values, so their estimates
+    are recorded once per trial and only the plan stage is replayed per grid point.
+
+    Parameters
+    ----------
+    subjects
+        The validation subject of each trial (default: one subject).
 
     Returns
     -------
     best, table
         The chosen {"min_type_probability", "window_s", "lookahead_s",
-        "min_object_probability", "library_only"} and every grid point with its validation accuracy.
+        "min_object_probability", "off_library"} and every grid point with its validation
+        accuracy (mean over the trials, and of the worst subject).
     """
     from itertools import product
 
     from hrc.recognition import Pipeline
 
+    groups = np.zeros(len(trials), dtype=int) if subjects is None else np.asarray(subjects)
     base = Pipeline.desktop_task(clf, fps=fps)
     recorded = [(_record(base, tr), tr.plan_labels("visible")) for tr in trials]
     keys = ("min_type_probability", "window_s", "lookahead_s", "min_object_probability",
-            "library_only")
+            "off_library")
     table = []
     for values in product(*(grid[k] for k in keys)):
         point = dict(zip(keys, values))
         pipe = _pipeline(clf, fps, point)
-        acc = float(np.mean([_replay_pr(pipe, r, lab) for r, lab in recorded]))
-        table.append({**point, "pr_accuracy": acc})
-    best = max(table, key=lambda r: r["pr_accuracy"])  # first of equals: grid order
+        acc = np.array([_replay_pr(pipe, r, lab) for r, lab in recorded])
+        worst = min(float(acc[groups == g].mean()) for g in np.unique(groups))
+        table.append({**point, "pr_accuracy": float(acc.mean()), "pr_accuracy_worst": worst})
+    best = max(table, key=lambda r: (r["pr_accuracy_worst"], r["pr_accuracy"]))
     return {k: best[k] for k in keys}, table
 
 
@@ -188,7 +198,7 @@ def _pipeline(clf, fps: float, point: dict[str, float], **kwargs):
     return Pipeline.desktop_task(
         clf, fps=fps, min_type_probability=point["min_type_probability"],
         min_object_probability=point["min_object_probability"],
-        library_only=bool(point["library_only"]),
+        off_library=point["off_library"],
         window=max(1, round(point["window_s"] * fps)),
         lookahead_window=max(1, round(point["lookahead_s"] * fps)), **kwargs)
 
@@ -252,7 +262,8 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     for i in range(n_val):
         subject = sample_subject(rng_val, f"validation{i}")
         val_trials += [simulate_trial(p, subject, rng_val, fps=fps) for p in plan_names]
-    chosen, cal_table = calibrate(clf, val_trials, fps, GRID_QUICK if quick else GRID)
+    chosen, cal_table = calibrate(clf, val_trials, fps, GRID_QUICK if quick else GRID,
+                                  subjects=np.repeat(np.arange(n_val), len(plan_names)))
     cal_seconds = time.perf_counter() - start - train_seconds
     ctx.progress(0.3)
 
@@ -354,13 +365,14 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
                             "lookahead_majority": 0.7, "step_pattern": "symmetric2",
                             "min_type_probability": pipe.min_type_probability,
                             "min_object_probability": pipe.min_object_probability,
-                            "library_only": pipe.library_only},
-        "calibration": {"rule": "highest mean PR accuracy (visible labels) over validation "
-                                "subjects of the training population (stream 303), first of "
-                                "equals in grid order",
+                            "off_library": pipe.off_library},
+        "calibration": {"rule": "highest PR accuracy (visible labels) of the worst validation "
+                                "subject (training population, stream 303), then highest "
+                                "mean, then grid order",
                         "validation_subjects": n_val, "grid": GRID_QUICK if quick else GRID,
                         "chosen": chosen, "seconds": round(cal_seconds, 2),
-                        "validation_pr_accuracy": max(r["pr_accuracy"] for r in cal_table)},
+                        "validation": next(r for r in cal_table if all(
+                            r[k] == v for k, v in chosen.items()))},
         "subject_population": "hrc.sim.human.sample_subject (distraction 0.2-1.0 "
                               "episodes per action)",
     }

@@ -111,11 +111,14 @@ class Pipeline:
     min_object_probability, min_type_probability
         In ``"segments"``, a frame whose most probable object (type) has less than this
         probability votes for no action.
-    library_only
-        In ``"segments"``, a frame whose action {m_k, o_k} no plan of the library holds (e.g.
-        fetching the tape) votes for no action: the task has no such action, so it is a
-        misreading that can only cost the plans a mismatch (§3.2.3: a plan is a sequence of
-        the library's actions).
+    off_library
+        In ``"segments"``, what a frame votes for when its action {m_k, o_k} is in no plan of
+        the library (e.g. screwing a screwdriver): the task has no such action, so it is a
+        misreading, and as an observation it can only cost the plans a mismatch (§3.2.3: a
+        plan is a sequence of the library's actions). ``"keep"``: the action as read;
+        ``"drop"``: no action; ``"object"``: the library's action on the same object when
+        there is exactly one (the object then decides the action, as the hierarchy of §3.2
+        has it: a tool is only ever received, the cables only taped), else no action.
 
     Raises
     ------
@@ -139,7 +142,7 @@ class Pipeline:
         lookahead_majority: float = 0.7,
         min_object_probability: float = 0.0,
         min_type_probability: float = 0.0,
-        library_only: bool = False,
+        off_library: str = "keep",
     ) -> None:
         if plan_input not in ("segments", "frames"):
             raise UnknownNameError(
@@ -160,9 +163,11 @@ class Pipeline:
         if not (0.0 <= min_type_probability < 1.0):
             raise InvalidArgumentError("min_type_probability must lie in [0, 1)")
         self.min_type_probability = float(min_type_probability)
-        self.library_only = bool(library_only)
+        if off_library not in ("keep", "drop", "object"):
+            raise UnknownNameError(
+                f"unknown off_library '{off_library}'; expected 'keep', 'drop' or 'object'")
+        self.off_library = off_library
         self._plans = recognizer.library.to_dict()
-        self._library_actions = frozenset(a for seq in self._plans.values() for a in seq)
         self.lookahead = lookahead
         self.lookahead_window = int(lookahead_window)
         self._look_needed = max(1, int(np.ceil(lookahead_majority * lookahead_window)))
@@ -181,6 +186,16 @@ class Pipeline:
         self._labels = np.array(
             [[action_label(m, o) for o in estimator.objects] for m in estimator.types]
         )
+        # What each (m, o) votes for in "segments" (see off_library).
+        in_library = frozenset(a for seq in self._plans.values() for a in seq)
+        self._vote_for = self._labels.copy()
+        for mi in range(len(estimator.types)):
+            for oi in range(len(estimator.objects)):
+                if self._labels[mi, oi] in in_library or off_library == "keep":
+                    continue
+                same_object = {int(a) for a in self._labels[:, oi] if a in in_library}
+                self._vote_for[mi, oi] = same_object.pop() if (
+                    off_library == "object" and len(same_object) == 1) else -1
         self._initial_positions = (
             None if object_positions is None else self._check_positions(object_positions)
         )
@@ -205,7 +220,7 @@ class Pipeline:
         lookahead_majority: float = 0.7,
         min_object_probability: float = 0.5,
         min_type_probability: float = 0.0,
-        library_only: bool = False,
+        off_library: str = "keep",
     ) -> "Pipeline":
         """The pipeline of the desktop-assembly task (§3.3.1) with the work cell's layout.
 
@@ -255,7 +270,7 @@ class Pipeline:
                    window=window, majority=majority, lookahead=shadow,
                    lookahead_window=lookahead_window, lookahead_majority=lookahead_majority,
                    min_object_probability=min_object_probability,
-                   min_type_probability=min_type_probability, library_only=library_only)
+                   min_type_probability=min_type_probability, off_library=off_library)
 
     # ---------------------------------------------------------------- state
     def reset(self) -> None:
@@ -429,9 +444,8 @@ class Pipeline:
             self._plan = self._pick(post, self.recognizer, action)
             return post
         decided = object_probability >= self.min_object_probability and \
-            type_probability >= self.min_type_probability and \
-            (not self.library_only or action in self._library_actions)
-        return self._vote(action if decided else -1)
+            type_probability >= self.min_type_probability
+        return self._vote(int(self._vote_for[m, o]) if decided else -1)
 
     # ---------------------------------------------------------------- the frame
     def step(
