@@ -111,12 +111,12 @@ def _run_trial(pipe, trial) -> dict[str, float]:
 
 #: The debouncing grid searched on the validation subjects (see :func:`calibrate`): full run
 #: and quick run.
-GRID = {"min_type_probability": (0.0, 0.6, 0.7, 0.8, 0.9), "window_s": (1.0, 1.5, 2.0),
-        "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5, 0.7),
-        "off_library": ("keep", "drop", "object")}
-GRID_QUICK = {"min_type_probability": (0.0, 0.7, 0.8), "window_s": (1.5, 2.0),
-              "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5,),
-              "off_library": ("keep", "drop", "object")}
+GRID = {"min_type_probability": (0.0, 0.6, 0.7, 0.8, 0.9), "window_s": (1.0, 1.5),
+        "lookahead_s": (0.1, 0.2), "min_object_probability": (0.5,),
+        "off_library": ("keep", "drop", "object"), "step_pattern": ("symmetric2", "asymmetric")}
+GRID_QUICK = {"min_type_probability": (0.0, 0.8), "window_s": (1.0, 1.5),
+              "lookahead_s": (0.1,), "min_object_probability": (0.5,),
+              "off_library": ("keep", "drop"), "step_pattern": ("symmetric2", "asymmetric")}
 
 
 def _record(pipe, trial) -> list[Optional[tuple[int, int, float, float]]]:
@@ -153,7 +153,11 @@ def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]],
     The book feeds the recognizer every frame's action (Algorithm 1); the debouncing
     (``min_type_probability``, ``min_object_probability``, ``off_library``, the ``window``
     majority vote and the ``lookahead`` vote, see :mod:`hrc.recognition.pipeline`) is ours, so
-    its values are not the book's. They are chosen by one rule on ``trials``, simulated
+    its values are not the book's; nor does the book name the DTW step pattern ("certain step
+    patterns are allowed", §3.2.3): with the 0/1 action distance, symmetric2 charges a missed
+    action (a reference action passed over) as much as a wrong one, so it prefers a wrong
+    plan that explains a missed action as one substitution; asymmetric passes over reference
+    actions cheaply but charges every spurious observed action in full. They are chosen by one rule on ``trials``, simulated
     subjects drawn like the training subjects (never the evaluated ones): the grid point whose
     *worst* validation subject has the highest plan-recognition accuracy (visible labels; the
     goal is stated per subject), ties going to the higher mean, then to the first in grid
@@ -169,7 +173,7 @@ def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]],
     -------
     best, table
         The chosen {"min_type_probability", "window_s", "lookahead_s",
-        "min_object_probability", "off_library"} and every grid point with its validation
+        "min_object_probability", "off_library", "step_pattern"} and every grid point with its validation
         accuracy (mean over the trials, and of the worst subject).
     """
     from itertools import product
@@ -180,7 +184,7 @@ def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]],
     base = Pipeline.desktop_task(clf, fps=fps)
     recorded = [(_record(base, tr), tr.plan_labels("visible")) for tr in trials]
     keys = ("min_type_probability", "window_s", "lookahead_s", "min_object_probability",
-            "off_library")
+            "off_library", "step_pattern")
     table = []
     for values in product(*(grid[k] for k in keys)):
         point = dict(zip(keys, values))
@@ -198,7 +202,7 @@ def _pipeline(clf, fps: float, point: dict[str, float], **kwargs):
     return Pipeline.desktop_task(
         clf, fps=fps, min_type_probability=point["min_type_probability"],
         min_object_probability=point["min_object_probability"],
-        off_library=point["off_library"],
+        off_library=point["off_library"], step_pattern=point["step_pattern"],
         window=max(1, round(point["window_s"] * fps)),
         lookahead_window=max(1, round(point["lookahead_s"] * fps)), **kwargs)
 
@@ -362,7 +366,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "plan_recognizer": {"beta": pipe.recognizer.beta, "input": pipe.plan_input,
                             "window": pipe.window, "majority": 0.6,
                             "lookahead_window": pipe.lookahead_window,
-                            "lookahead_majority": 0.7, "step_pattern": "symmetric2",
+                            "lookahead_majority": 0.7, "step_pattern": chosen["step_pattern"],
                             "min_type_probability": pipe.min_type_probability,
                             "min_object_probability": pipe.min_object_probability,
                             "off_library": pipe.off_library},
