@@ -7,8 +7,14 @@ subject, as Table 3.2). The LSTM is trained beforehand on *other* simulated subj
 
 Accuracies are per frame, as §3.3.3 defines them: a trajectory type (or object) is correct
 when it equals the one of the action the subject is doing; a plan estimate is correct when it
-is one of the plans consistent with the actions done so far. Frames where the hand is lost
-hold the previous estimate and count like any other.
+is one of the labels of the frame, the plans consistent with the actions the subject has
+visibly begun (:meth:`hrc.sim.human.Trial.plan_labels`; ``pr_accuracy_step_labels`` keeps
+the previous reading, the plans consistent with the action the frame belongs to). Frames where
+the hand is lost hold the previous estimate and count like any other.
+
+The plan stage's debouncing values and the DTW step pattern are not the book's; they are
+chosen by :func:`calibrate` on validation subjects of the training population, never on the
+evaluated subjects.
 
 Called by :mod:`hrc.experiments.plan_recognition` through :func:`table_3_2`.
 """
@@ -338,6 +344,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "tt_accuracy_mean": float(tt.mean()),
         "pr_accuracy_mean": float(pr.mean()),
         "pr_accuracy_step_labels_mean": float(np.mean(pr_step)),
+        "pr_accuracy_worst_trial": float(min(t["pr_accuracy"] for tr in per_trial for t in tr)),
         "lstm_training_loss": history,
         "frames_evaluated": frames,
         "seconds_training": round(train_seconds, 2),
@@ -382,8 +389,8 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     }
 
     worst = int(np.argmin(pr))
-    unseen_worst = per_subject[worst]["pr_wrong_before_onset"] + \
-        per_subject[worst]["pr_wrong_lag"]
+    trial_pr = [(t["pr_accuracy"], i, t["plan"]) for i, tr in enumerate(per_trial) for t in tr]
+    worst_trial = min(trial_pr)
     tt_ok = all(TT_RANGE[0] <= v <= TT_RANGE[1] for v in tt)
     pr_ok = all(v >= PR_GOAL for v in pr)
     rows = []
@@ -395,8 +402,10 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
             f"{100 * r['tt_accuracy']:.1f} ± {100 * r['tt_std']:.1f}",
             f"{100 * pa[2]:.1f} ± {100 * pa[3]:.1f}",
             f"{100 * r['pr_accuracy']:.1f} ± {100 * r['pr_std']:.1f}",
+            f"{100 * r['pr_accuracy_step_labels']:.1f} ± {100 * r['pr_std_step_labels']:.1f}",
             f"{100 * r['object_accuracy']:.1f}",
         ])
+    ch = chosen
     report = "\n\n".join([
         "## Table 3.2 on simulated subjects",
         "Eight simulated subjects (hrc.sim.human) × six trials (each plan once), the whole "
@@ -406,9 +415,34 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         + (" (quick mode; the book trains 15)." if quick else "."),
         markdown_table(
             ["Subject", "TT paper (%)", "TT ours (%)", "PR paper (%)", "PR ours (%)",
-             "object ours (%)"],
+             "PR ours, step labels (%)", "object ours (%)"],
             rows,
         ),
+        "**Plan labels.** §3.3.3 (line 511): \"plan recognition takes place at every time "
+        "step, and there might be multiple plan labels in the early phase. As long as the "
+        "estimate is one of the labels, it is regarded as correct.\" The labels of a frame "
+        "(`Trial.plan_labels('visible')`, from the true action sequence and the plan library "
+        "only) are the plans whose action sequence begins with the actions the subject has "
+        "*visibly begun*: an action begins with the movement that starts it, so the opening "
+        "rest and the random movements ahead of a subtask's first action do not yet commit "
+        "the subject to that subtask. All six plans are labels on "
+        f"{100 * wrong['frames_all_plans_labels']:.1f} % of the frames (before the trial's "
+        f"first reach), two or more on {100 * wrong['frames_multi_labels']:.1f} % (mostly the "
+        "first subtask, which two plans share). The column \"step labels\" is the previous "
+        "reading (the plans consistent with the action the frame belongs to, its leading rest "
+        f"and random movements included): mean {100 * pr_step.mean():.1f} % against "
+        f"{100 * pr.mean():.1f} %.",
+        "**Debouncing, chosen on validation subjects.** The book feeds the recognizer every "
+        "frame's action; we vote (`plan_input='segments'`), and the vote's values are ours, so "
+        f"they were chosen by one rule on {n_val} validation subjects drawn like the training "
+        "subjects (never the evaluated ones): the grid point whose worst validation subject "
+        "has the highest PR accuracy. Chosen: a frame votes only when the LSTM gives its type "
+        f"≥ {ch['min_type_probability']:.2f} and the filter its object ≥ "
+        f"{ch['min_object_probability']:.2f}; actions no plan holds: "
+        f"'{ch['off_library']}'; majority window {ch['window_s']:.1f} s, lookahead "
+        f"{ch['lookahead_s']:.1f} s; DTW step pattern {ch['step_pattern']} (validation: mean "
+        f"{100 * config['calibration']['validation']['pr_accuracy']:.1f} %, worst subject "
+        f"{100 * config['calibration']['validation']['pr_accuracy_worst']:.1f} %).",
         f"Pearson correlation between TT and PR accuracy over the subjects: paper "
         f"{PAPER_PEARSON:+.2f}, ours {r_subj:+.2f} (p = {p_subj:.2g}); over the 48 trials "
         f"{r_trial:+.2f} (p = {p_trial:.2g}). Object-estimation accuracy {100 * ob.mean():.1f} % "
@@ -424,18 +458,16 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "simulated subjects make (the §3.3.5 footnote). Where the plan estimate is wrong, as "
         "shares of all frames: "
         f"{100 * wrong['pr_wrong_before_onset']:.1f} % before the movement that begins a new "
-        "subtask has started (the trial's opening rest and the random movements that precede "
-        "a subtask's first action carry its label but no evidence of it: no recognizer can "
-        "do better than chance there), "
+        "subtask, "
         f"{100 * wrong['pr_wrong_lag']:.1f} % from that movement's onset until the first "
         "correct estimate (the LSTM and the object filter need a few tenths of a second of "
-        "the reach, then the 0.2 s lookahead vote), and "
-        f"{100 * wrong['pr_wrong_other']:.1f} % elsewhere (a spurious action, e.g. a random "
-        "detour read as fetching, outlasting the 2 s debouncing window). "
-        + (f"The goal is missed: for the worst subject (subject {worst + 1}, PR "
-           f"{100 * pr[worst]:.1f} %) the first two, the time it takes to see which subtask "
-           f"has begun, alone cost {100 * unseen_worst:.1f} % of its frames."
-           if not pr_ok else ""),
+        "the reach, then the lookahead vote), and "
+        f"{100 * wrong['pr_wrong_other']:.1f} % elsewhere (a spurious or a missed action that "
+        "the OE-DTW distance explains better by a wrong plan). "
+        f"The worst trial (subject {worst_trial[1] + 1}, plan {worst_trial[2]}) scores "
+        f"{100 * worst_trial[0]:.1f} %"
+        + (f"; the goal is missed through subject {worst + 1} (PR {100 * pr[worst]:.1f} %)."
+           if not pr_ok else "."),
     ] + ([f"Feeding the recognizer every frame's action instead (the literal action "
           f"trajectory of Algorithm 1, `plan_input='frames'`) gives a mean PR accuracy of "
           f"{100 * np.mean(pr_literal):.1f} % on the same trials."] if pr_literal else []))
