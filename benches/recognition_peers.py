@@ -85,8 +85,19 @@ def main() -> None:
         for a in actions:
             pipe.recognizer.update(int(a))
 
+    # The debouncing the Table 3.2 run typically chooses (confidence gates, 1 s window).
+    gated = Pipeline.desktop_task(clf, min_type_probability=0.8, window=30,
+                                  lookahead_window=3, off_library="drop")
+
+    def whole_gated():
+        gated.reset()
+        for k in range(n):
+            gated.step(tr.keypoints[k], tr.hand[k], tr.t[k], tr.objects[k])
+
     whole()  # warm up
+    whole_gated()
     t_whole = best_of(whole) / n
+    t_gated = best_of(whole_gated) / n
     t_np = best_of(lstm_numpy) / len(feats)
     t_torch = best_of(lstm_torch, 3) / len(feats)
     t_bayes = best_of(bayes) / len(labels)
@@ -95,6 +106,8 @@ def main() -> None:
     print(f"frames per run: {n} ({len(feats)} valid), 1 thread")
     print(f"whole Pipeline.step per frame: {t_whole * us:8.1f} us   budget {BUDGET_MS * 1e3:.0f} us"
           f"   {'within' if t_whole * 1e3 <= BUDGET_MS else 'OVER'} budget")
+    print(f"  with the Table 3.2 gates:     {t_gated * us:8.1f} us   "
+          f"{'within' if t_gated * 1e3 <= BUDGET_MS else 'OVER'} budget")
     print(f"  LSTM step (ours, numpy):      {t_np * us:8.1f} us")
     print(f"  LSTM step (peer, torch):      {t_torch * us:8.1f} us   peer/ours = "
           f"{t_torch / t_np:.1f}x")

@@ -213,6 +213,16 @@ def _pipeline(clf, fps: float, point: dict[str, float], **kwargs):
         lookahead_window=max(1, round(point["lookahead_s"] * fps)), **kwargs)
 
 
+def _normal_mass(interval: tuple[float, float], mean: float, sd: float) -> float:
+    """P(a <= X <= b) for X ~ N(mean, sd^2)."""
+    import math
+
+    def cdf(x: float) -> float:
+        return 0.5 * (1.0 + math.erf((x - mean) / (sd * math.sqrt(2.0))))
+
+    return cdf(interval[1]) - cdf(interval[0])
+
+
 def _pearson(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     """Pearson r and its two-sided p-value (scipy when available, else NaN p)."""
     if np.std(x) == 0 or np.std(y) == 0:
@@ -342,6 +352,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
             sum(t["object_accuracy_typed"] * t["typed_frames"] for tr in per_trial for t in tr)
             / max(sum(t["typed_frames"] for tr in per_trial for t in tr), 1)),
         "tt_accuracy_mean": float(tt.mean()),
+        "tt_accuracy_sd_subjects": float(tt.std(ddof=1)),
         "pr_accuracy_mean": float(pr.mean()),
         "pr_accuracy_step_labels_mean": float(np.mean(pr_step)),
         "pr_accuracy_worst_trial": float(min(t["pr_accuracy"] for tr in per_trial for t in tr)),
@@ -384,7 +395,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
                         "chosen": chosen, "seconds": round(cal_seconds, 2),
                         "validation": next(r for r in cal_table if all(
                             r[k] == v for k, v in chosen.items()))},
-        "subject_population": "hrc.sim.human.sample_subject (distraction 0.2-1.0 "
+        "subject_population": "hrc.sim.human.sample_subject (distraction 0.5-1.0 "
                               "episodes per action)",
     }
 
@@ -393,6 +404,9 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     worst_trial = min(trial_pr)
     tt_ok = all(TT_RANGE[0] <= v <= TT_RANGE[1] for v in tt)
     pr_ok = all(v >= PR_GOAL for v in pr)
+    paper_tt = np.array([row[0] for row in PAPER_TABLE_3_2])
+    p_in_range = _normal_mass(TT_RANGE, float(paper_tt.mean()),
+                              float(paper_tt.std(ddof=1))) ** n_subjects
     rows = []
     for i, r in enumerate(per_subject):
         pa = PAPER_TABLE_3_2[i]
@@ -452,6 +466,10 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         verdict(tt_ok, f"trajectory-type accuracy of every subject within the paper's range "
                        f"{100 * TT_RANGE[0]:.1f}-{100 * TT_RANGE[1]:.1f} % (ours "
                        f"{100 * tt.min():.1f}-{100 * tt.max():.1f} %)"),
+        f"TT over the subjects: paper {100 * paper_tt.mean():.1f} ± {100 * paper_tt.std(ddof=1):.1f} %, "
+        f"ours {100 * tt.mean():.1f} ± {100 * tt.std(ddof=1):.1f} %. Eight subjects drawn from a "
+        "normal population with the paper's own mean and spread would all fall within the "
+        f"paper's range with probability {100 * p_in_range:.0f} % only.",
         verdict(pr_ok, f"plan-recognition accuracy ≥ {100 * PR_GOAL:.0f} % for every subject "
                        f"(ours {100 * pr.min():.1f}-{100 * pr.max():.1f} %, paper 90.5-98.5 %)"),
         "The trajectory-type errors come mostly from the random and transition movements the "

@@ -125,7 +125,16 @@ class Subject:
 
 
 def sample_subject(rng: np.random.Generator, name: str = "subject") -> Subject:
-    """Draw a subject from the population the experiments use (documented ranges)."""
+    """Draw a subject from the population the experiments use (documented ranges).
+
+    Every parameter is uniform on its range. ``distraction`` (random or transition episodes
+    per action) is drawn from [0.5, 1.0]: the §3.3.5 footnote says every experiment had "a
+    lot of random or transition movements", and Table 3.2's best subject is at 87.9 % TT,
+    i.e. no subject was nearly free of them; the earlier range [0.2, 1.0] let a subject make
+    one episode every five actions (in our runs such subjects reached 88-91 % TT). The
+    episodes of a trial stay random (Poisson, see ``maybe_distract``), so subjects with the
+    same rate still differ from trial to trial.
+    """
     return Subject(
         name=name,
         tempo=float(rng.uniform(0.8, 1.25)),
@@ -137,7 +146,7 @@ def sample_subject(rng: np.random.Generator, name: str = "subject") -> Subject:
         tape_radius=float(rng.uniform(0.035, 0.06)),
         tape_frequency=float(rng.uniform(0.7, 1.3)),
         hand_scale=float(rng.uniform(0.9, 1.1)),
-        distraction=float(rng.uniform(0.2, 1.0)),
+        distraction=float(rng.uniform(0.5, 1.0)),
         distraction_duration=float(rng.uniform(0.8, 1.8)),
         position_noise=float(rng.uniform(0.003, 0.006)),
         keypoint_noise=float(rng.uniform(1.5, 3.0)),
