@@ -251,3 +251,18 @@ def test_plan_step_replay_equals_step(setup):
             pipe.plan_step(*r)
         replayed.append(pipe.plan)
     assert replayed == plans_step
+
+
+def test_plan_step_rejects_bad_input(setup):
+    clf, _ = setup
+    pipe = Pipeline.desktop_task(clf)
+    with pytest.raises(hrc.UnknownNameError):
+        pipe.plan_step(len(TRAJECTORY_TYPES), 0, 0.9, 0.9)
+    with pytest.raises(hrc.UnknownNameError):
+        pipe.plan_step(0, -1, 0.9, 0.9)
+    with pytest.raises(hrc.InvalidArgumentError):
+        pipe.plan_step(0, 0, float("nan"), 0.9)
+    with pytest.raises(hrc.InvalidArgumentError):
+        pipe.plan_step(0, 0, 0.9, 1.5)
+    with pytest.raises(hrc.UnknownNameError):
+        Pipeline.desktop_task(clf, off_library="ignore")

@@ -21,6 +21,12 @@ What the plan recognizer receives (``plan_input``):
   actions costs only one frame each, so early runs pull the estimate towards plans that begin
   with them; the full experiment reports both readings.
 
+In ``"segments"`` a frame votes for no action when the LSTM or the object filter is unsure
+(``min_type_probability``, ``min_object_probability``) and, by ``off_library``, when its action
+is in no plan. Equal plan posteriors (common after one misread action) go to a plan whose
+corrected action R(j*) (§3.2.4) is the action just observed, then to the library's order.
+:meth:`Pipeline.plan_step` runs the plan stage alone on recorded estimates (for calibration).
+
 A lost hand (non-finite keypoints or hand position) holds the last estimate: nothing is
 updated, and the returned :class:`Estimate` has ``valid=False``.
 """
@@ -435,8 +441,28 @@ class Pipeline:
         Returns
         -------
         dict
-            Plan -> P(g | a_1:k) after the frame; ``corrected_action`` is updated too.
+            Plan -> P(g | a_1:k) after the frame; :attr:`plan` is updated too.
+
+        Raises
+        ------
+        hrc.UnknownNameError
+            ``m`` or ``o`` outside the estimator's types or objects.
+        hrc.InvalidArgumentError
+            A probability outside [0, 1] or not finite.
         """
+        nm, no = self._labels.shape
+        if not (0 <= int(m) < nm and 0 <= int(o) < no):
+            raise UnknownNameError(
+                f"plan_step: type index {m} / object index {o} outside [0, {nm}) / [0, {no})")
+        for name, v in (("type_probability", type_probability),
+                        ("object_probability", object_probability)):
+            if not (0.0 <= float(v) <= 1.0):
+                raise InvalidArgumentError(f"plan_step: {name} must lie in [0, 1], got {v}")
+        return self._plan_stage(int(m), int(o), float(type_probability),
+                                float(object_probability))
+
+    def _plan_stage(self, m: int, o: int, type_probability: float,
+                    object_probability: float) -> dict[str, float]:
         action = int(self._labels[m, o])
         if self.plan_input == "frames":
             post = self.recognizer.update(action)
@@ -493,7 +519,7 @@ class Pipeline:
         p_obj = self.estimator._update(m, h, self._positions, dt)
         o = int(np.argmax(p_obj))
         action = int(self._labels[m, o])
-        post = self.plan_step(m, o, float(p_type[m]), float(p_obj[o]))
+        post = self._plan_stage(m, o, float(p_type[m]), float(p_obj[o]))
         plan = self._plan
         est = Estimate(
             t=t,
