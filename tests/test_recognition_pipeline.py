@@ -226,6 +226,15 @@ def test_library_only_and_confidence_gates_vote_for_no_action(setup):
     for _ in range(4):
         strict.plan_step(m_fetch, fan, 0.9, 0.99)
     assert strict._sequence == _labels("H1")
+    # "object": an action no plan holds becomes the one library action on its object, if
+    # there is exactly one (a screwdriver is only received, the cables only taped); the fans
+    # have two (fetching, screwing), so a misread action on a fan votes for none.
+    by_object = Pipeline.desktop_task(clf, off_library="object")
+    m_screw, m_tape = TRAJECTORY_TYPES.index("screwing"), TRAJECTORY_TYPES.index("taping")
+    assert by_object._vote_for[m_screw, OBJECTS.index("screwdriver_a")] == _labels("H2")[0]
+    assert by_object._vote_for[m_fetch, OBJECTS.index("cables")] == _labels("H7")[0]
+    assert by_object._vote_for[m_tape, fan] == -1
+    assert by_object._vote_for[m_fetch, fan] == _labels("H1")[0]  # in the library: as read
 
 
 def test_plan_step_replay_equals_step(setup):

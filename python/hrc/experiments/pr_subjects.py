@@ -463,13 +463,13 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         f"over all frames, {100 * measured['object_accuracy_typed']:.1f} % over the frames of "
         "the actions' own motion (random and transition movements keep the label of their "
         "action; a random one says nothing of its object).",
-        verdict(tt_ok, f"trajectory-type accuracy of every subject within the paper's range "
-                       f"{100 * TT_RANGE[0]:.1f}-{100 * TT_RANGE[1]:.1f} % (ours "
-                       f"{100 * tt.min():.1f}-{100 * tt.max():.1f} %)"),
         f"TT over the subjects: paper {100 * paper_tt.mean():.1f} ± {100 * paper_tt.std(ddof=1):.1f} %, "
         f"ours {100 * tt.mean():.1f} ± {100 * tt.std(ddof=1):.1f} %. Eight subjects drawn from a "
         "normal population with the paper's own mean and spread would all fall within the "
         f"paper's range with probability {100 * p_in_range:.0f} % only.",
+        verdict(tt_ok, f"trajectory-type accuracy of every subject within the paper's range "
+                       f"{100 * TT_RANGE[0]:.1f}-{100 * TT_RANGE[1]:.1f} % (ours "
+                       f"{100 * tt.min():.1f}-{100 * tt.max():.1f} %)"),
         verdict(pr_ok, f"plan-recognition accuracy ≥ {100 * PR_GOAL:.0f} % for every subject "
                        f"(ours {100 * pr.min():.1f}-{100 * pr.max():.1f} %, paper 90.5-98.5 %)"),
         "The trajectory-type errors come mostly from the random and transition movements the "
