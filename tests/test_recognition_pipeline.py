@@ -275,3 +275,24 @@ def test_plan_step_rejects_bad_input(setup):
         pipe.plan_step(0, 0, 0.9, 1.5)
     with pytest.raises(hrc.UnknownNameError):
         Pipeline.desktop_task(clf, off_library="ignore")
+
+
+def test_calibration_table_equals_full_runs(setup):
+    """Oracle: every grid point's validation accuracy equals the full pipeline run frame by
+    frame (step()) on the same trials, and the chosen point is the best worst-subject one."""
+    from hrc.experiments import pr_subjects
+
+    clf, trials = setup
+    grid = {"min_type_probability": (0.0, 0.8), "window_s": (1.0,), "lookahead_s": (0.1,),
+            "min_object_probability": (0.5,), "off_library": ("keep",),
+            "step_pattern": ("symmetric2",)}
+    subjects = [0, 1]
+    best, table = pr_subjects.calibrate(clf, trials[:2], 30.0, grid, subjects=subjects)
+    assert len(table) == 2
+    for row in table:
+        pipe = pr_subjects._pipeline(clf, 30.0, row)
+        full = [pr_subjects._run_trial(pipe, tr)["pr_accuracy"] for tr in trials[:2]]
+        assert row["pr_accuracy"] == pytest.approx(np.mean(full))
+        assert row["pr_accuracy_worst"] == pytest.approx(min(full))
+    top = max(table, key=lambda r: (r["pr_accuracy_worst"], r["pr_accuracy"]))
+    assert best == {k: top[k] for k in best}
