@@ -236,6 +236,10 @@ class Pipeline:
         2 s (``window`` frames, default round(2 fps)) and 60 %, a lookahead of 0.2 s
         (``lookahead_window``, default round(0.2 fps)) and 70 %) were chosen on simulated
         development subjects (other seeds), never on the subjects the experiment evaluates.
+        ``min_type_probability``, ``min_object_probability``, ``off_library``, ``window``,
+        ``lookahead_window`` and ``step_pattern`` are described on :class:`Pipeline`; the
+        Table 3.2 experiment chooses them by a stated rule on validation subjects of the
+        training population (:func:`hrc.experiments.pr_subjects.calibrate`).
         """
         from hrc import PlanLibrary, PlanRecognizer
         from hrc.sim import desktop_task as task
