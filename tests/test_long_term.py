@@ -93,6 +93,137 @@ def test_future_action_settings_override_the_predictor(trials):
     assert finals[1] - finals[0] == pytest.approx(reaching.final_time(nxt.model, threshold=thr), abs=2e-3)
 
 
+def _scaled_trial(model: hrc.SigmaLognormal, c: float, rng: np.random.Generator, frac: float = 0.05):
+    """A trial that is ``model`` time-scaled by ``c`` (beta = (c, 0, 1) on every component,
+    exactly representable), with 1 mm noise; its end at ``frac`` of its own peak speed."""
+    truth = model.adapted(np.tile([c, 0.0, 1.0], (3, 3)))
+    T = reaching.final_time(truth, threshold=frac * reaching.peak_speed(truth))
+    t = np.arange(int(T * RATE) + 1) / RATE
+    x = np.array([truth.displacement(0.0, s) for s in t]) + rng.normal(0, 1e-3, (len(t), 3))
+    return truth, T, t, x
+
+
+@pytest.fixture(scope="module")
+def offline(trials):
+    from hrc.experiments.long_term import train_model
+
+    return train_model(trials)
+
+
+def test_sample_update_learns_a_time_scale(trials, offline):
+    """Ours without task context (lines 8-11) on a trial 12 % slower than the offline model,
+    with the prior learned from the training trials (which vary in speed): the recursive
+    update (5.5)-(5.7) must move the duration towards the truth as samples arrive (the literal
+    fixed-damping update kept it at the offline model's)."""
+    from hrc.prediction.long_term import learn_prior
+
+    rng = np.random.default_rng(3)
+    truth, T, t, x = _scaled_trial(offline, 1.12, rng)
+    offline_T = reaching.final_time(offline, threshold=0.05 * reaching.peak_speed(offline))
+    info = learn_prior(offline, [(tr.t, tr.x) for tr in trials])
+    pred = LongTermPredictor(offline, None, adapter={"threshold_fraction": 0.05}, dt=1.0 / RATE, prior_info=info)
+    errs = []
+    for k, (tk, xk) in enumerate(zip(t, x)):
+        _, tf = pred.step(tk, xk)
+        errs.append(abs(tf - T) / T)
+    first = abs(offline_T - T) / T
+    assert first > 0.08
+    k60 = int(0.6 * len(t))
+    # Not all the way: the offline fit's late components are not the generating strokes, and
+    # a learned prior from 20 trials leaves their factors loosely tied to the primary's.
+    assert max(errs[k60:]) < 0.85 * first
+    assert np.mean(errs[k60:]) < 0.75 * first
+
+
+def test_recursive_update_matches_the_batch_least_squares(offline):
+    """The information-form update is the linearized minimizer of
+    Σ_i e_i² + Σ_j λ_j (β_j - β⁰_j)² over the samples so far: its cost must be within 5 % of
+    scipy's batch least_squares optimum of the same cost."""
+    from scipy.optimize import least_squares
+
+    rng = np.random.default_rng(4)
+    _, _, t, x = _scaled_trial(offline, 0.92, rng)
+    k = int(0.6 * len(t))
+    lam = (1.0, 10.0, 0.1)
+    ad = hrc.LognormalAdapter(offline, lam=lam)
+    v = np.diff(x[: k + 1], axis=0) * RATE
+    for tk, vk in zip(t[1 : k + 1], v):
+        ad.update_sample(tk, vk)
+    ident = np.tile([1.0, 0.0, 1.0], 3)
+    w = np.sqrt(np.tile(lam, 3))
+
+    def res(b):
+        B = b.reshape(3, 9)
+        r = (offline.adapted(B).evaluate(t[1 : k + 1]) - v).ravel()
+        return np.concatenate([r, (w * (B - ident)).ravel()])
+
+    best = least_squares(res, np.tile(ident, 3)).cost
+    ours = 0.5 * float(np.sum(res(ad.beta.ravel()) ** 2))
+    assert ours <= 1.05 * best + 1e-12
+
+
+def test_end_at_a_fraction_of_the_adapted_peak(offline):
+    """threshold_fraction: the final time is the stable crossing of that fraction of the
+    adapted model's own peak speed (oracle: a 1 ms grid in Python)."""
+    ad = hrc.LognormalAdapter(offline, threshold_fraction=0.05)
+    oracle = reaching.final_time(offline, threshold=0.05 * reaching.peak_speed(offline))
+    assert ad.final_time(0.0) == pytest.approx(oracle, abs=2e-3)
+    slower = offline.adapted(np.tile([1.2, 0.0, 1.0], (3, 3)))
+    ad2 = hrc.LognormalAdapter(slower, threshold_fraction=0.05)
+    assert ad2.final_time(0.0) == pytest.approx(reaching.final_time(slower, threshold=0.05 * reaching.peak_speed(slower)), abs=2e-3)
+
+
+def test_learned_prior_is_symmetric_positive_definite(trials, offline):
+    from hrc.prediction.long_term import learn_prior
+
+    info = learn_prior(offline, [(tr.t, tr.x) for tr in trials])
+    assert info.shape == (3, 9, 9)
+    for a in info:
+        assert np.allclose(a, a.T)
+        assert np.linalg.eigvalsh(a).min() > 0
+    ad = hrc.LognormalAdapter(offline)
+    ad.set_prior_info(info)
+    with pytest.raises(hrc.HrcError):
+        learn_prior(offline, [(trials[0].t, trials[0].x)])
+
+
+def test_set_prior_info_bad_input(offline):
+    ad = hrc.LognormalAdapter(offline)
+    good = np.tile(np.eye(9), (3, 1, 1))
+    ad.set_prior_info(good)
+    with pytest.raises(hrc.HrcError):
+        ad.set_prior_info(np.eye(9))  # one axis only
+    bad = good.copy()
+    bad[1, 0, 1] = 0.5  # not symmetric
+    with pytest.raises(hrc.HrcError):
+        ad.set_prior_info(bad)
+    bad = good.copy()
+    bad[2] = -np.eye(9)  # not positive definite
+    with pytest.raises(hrc.HrcError):
+        ad.set_prior_info(bad)
+    bad = good.copy()
+    bad[0, 0, 0] = np.nan
+    with pytest.raises(hrc.HrcError):
+        ad.set_prior_info(bad)
+    with pytest.raises(hrc.HrcError):
+        hrc.LognormalAdapter(offline, threshold_fraction=1.5)
+    with pytest.raises(hrc.HrcError):
+        hrc.LognormalAdapter(offline, forget=0.0)
+    with pytest.raises(hrc.HrcError):
+        hrc.LognormalAdapter(offline, goal_scale=-1.0)
+
+
+def test_restart_keeps_beta(offline):
+    ad = hrc.LognormalAdapter(offline)
+    for tk in (0.2, 0.25, 0.3):
+        ad.update_sample(tk, 1.1 * ad.velocity(tk)[0])
+    b = ad.beta.copy()
+    ad.restart()
+    assert np.array_equal(ad.beta, b)
+    ad.reset()
+    assert np.array_equal(ad.beta, np.tile([1.0, 0.0, 1.0], (3, 3)))
+
+
 def test_adapter_bad_input():
     m = hrc.SigmaLognormal(np.tile(np.array([[0.1, -0.05, -1.0, 0.3]] * 3), (3, 1, 1)))
     ad = hrc.LognormalAdapter(m)

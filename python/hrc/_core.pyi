@@ -338,6 +338,9 @@ class LognormalAdapter:
         threshold: float = 1e-4,
         horizon: float = 10.0,
         prior: tuple[float, float, float] = ...,
+        threshold_fraction: float = 0.0,
+        goal_scale: float = 1.0,
+        forget: float = 1.0,
     ) -> None: ...
     def update_sample(self, t: float, v: ArrayLike) -> None: ...
     def update_goal(self, t: float, v: ArrayLike, d_togo: ArrayLike) -> float: ...
@@ -349,6 +352,10 @@ class LognormalAdapter:
     def beta(self) -> npt.NDArray[np.float64]: ...
     def model(self) -> SigmaLognormal: ...
     def reset(self) -> None: ...
+    def restart(self) -> None:
+        """A new action of the same kind: keep beta, forget the samples' curvature."""
+    def set_prior_info(self, info: ArrayLike) -> None:
+        """Starting curvature (3, 3N, 3N) of every axis (symmetric positive definite)."""
 # ---------------------------------------------------------------- safety (issue 7): robot, distance, SSA, SSM
 
 class Robot:

@@ -413,7 +413,7 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(1e5, 1e5, 1e4), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(1.0, 1.0, 1e-3)))]
+    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1.0, forget=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,
@@ -425,6 +425,9 @@ impl PyLognormalAdapter {
         threshold: f64,
         horizon: f64,
         prior: (f64, f64, f64),
+        threshold_fraction: f64,
+        goal_scale: f64,
+        forget: f64,
     ) -> PyResult<Self> {
         if model.axes.len() != 3 {
             return Err(ShapeError::new_err(format!(
@@ -441,6 +444,9 @@ impl PyLognormalAdapter {
             threshold,
             horizon,
             prior: [prior.0, prior.1, prior.2],
+            threshold_fraction,
+            goal_scale,
+            forget,
             ..AdaptOptions::default()
         };
         let axes = [
@@ -552,6 +558,30 @@ impl PyLognormalAdapter {
     /// Back to the offline model (beta = identity).
     fn reset(&mut self) {
         self.inner.reset();
+    }
+
+    /// A new action of the same kind: keep beta, forget the samples' curvature (§5.4.6 H3).
+    fn restart(&mut self) {
+        self.inner.restart();
+    }
+
+    /// Sets the starting curvature of every axis from `info` (3, 3N, 3N), symmetric positive
+    /// definite per axis (the prior information `r Σ⁻¹` of the factors).
+    fn set_prior_info(&mut self, info: &Bound<'_, PyAny>) -> PyResult<()> {
+        let n3 = self.inner.beta[0].len();
+        let a = float_array(info, "info", &[3])?;
+        if a.shape != [3, n3, n3] {
+            return Err(ShapeError::new_err(format!(
+                "info: expected shape (3, {n3}, {n3}), got {:?}",
+                a.shape
+            )));
+        }
+        for k in 0..3 {
+            self.inner
+                .set_prior_info(k, &a.data[k * n3 * n3..(k + 1) * n3 * n3])
+                .py()?;
+        }
+        Ok(())
     }
 }
 

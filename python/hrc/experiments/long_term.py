@@ -24,7 +24,7 @@ import numpy as np
 from hrc._core import SigmaLognormal
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
 from hrc.prediction import dtw_duration, min_jerk, vector_field
-from hrc.prediction.long_term import DEFAULT_ADAPT, FutureAction, LongTermPredictor
+from hrc.prediction.long_term import DEFAULT_ADAPT, FutureAction, LongTermPredictor, learn_prior
 from hrc.sim import reaching
 from hrc.sim.reaching import LAYOUT, RATE, Trial
 
@@ -67,9 +67,16 @@ def train_model(trials: list[Trial], rate: float = RATE, pad: float = 1.0) -> Si
     the training trials.
 
     Each trial (length ``T_i``, its last sample) is first time-normalized to the mean length
-    ``T̄``, ``v_i(s T_i/T̄) T_i/T̄`` (which keeps its displacement), and held at rest after its
-    end for ``pad`` s: averaging trials of different speeds without that would broaden the
-    mean profile and lengthen its tail, and so the model's final time.
+    ``T̄``, ``v_i(s T_i/T̄) T_i/T̄`` (which keeps its displacement), so that averaging trials of
+    different speeds does not broaden the mean profile. After ``T̄`` the fit sees ``pad`` s of
+    rest. With ``pad`` = 0 it sees nothing there (a recording ends while the hand still moves,
+    so zeros are not observations): the fitted tail is the honest one (the simple-reaching
+    model then ends within 0.1-0.7 % of the mean training duration at 5 % of its peak), but
+    nothing constrains the fit after ``T̄`` and some assembly models grew a spike or a tail
+    ending 50-75 % late. The default 1 s of rest keeps every fit sound but pulls the tail down
+    (ending 4-6 % early at 5 % of the peak; :func:`end_fraction` calibrates that away). The
+    simple-reaching and real-data studies choose ``pad`` ∈ {0, 1} by cross-validation
+    (:func:`select_hyper`).
     """
     lengths = np.array([tr.t[-1] for tr in trials])
     t_bar = float(lengths.mean())
@@ -84,16 +91,77 @@ def train_model(trials: list[Trial], rate: float = RATE, pad: float = 1.0) -> Si
     return SigmaLognormal.fit(grid, v.mean(axis=0), n_components=3)
 
 
-def with_end_threshold(settings: dict, model: SigmaLognormal) -> dict:
-    """``settings`` with the zero-crossing threshold of ``model``'s actions,
-    :func:`hrc.sim.reaching.end_threshold` (5 % of the model's peak speed; see ``END_FRACTION``
-    for why not the paper's 0.1 mm/s)."""
-    return {**settings, "threshold": reaching.end_threshold(model)}
+def end_fraction(model: SigmaLognormal, trials: list[Trial]) -> float:
+    """The end fraction of the peak speed at which ``model`` ends at the training trials' mean
+    duration (their labels): ``|v̂(T̄)| / max |v̂|``.
+
+    The generating actions end at ``END_FRACTION`` of their own peak, but a model fitted to
+    their mean profile has its own tail (the mean of trials of different timing is flatter, and
+    the fit's tail is a lognormal's): read at 5 % of its peak it ended 4-6 % before the mean
+    training duration. Calibrating the fraction on the training labels makes the offline model
+    reproduce the mean training duration; the adapted model then ends at that fraction of its
+    own peak. Clipped to [0.2, 2] × ``END_FRACTION`` (a model whose speed at ``T̄`` is near 0
+    or still high is a failed fit, not an end rule).
+    """
+    t_bar = float(np.mean([tr.duration for tr in trials]))
+    v = float(np.linalg.norm(model.evaluate(np.array([t_bar]))[0]))
+    f = v / reaching.peak_speed(model)
+    return float(np.clip(f, 0.2 * reaching.END_FRACTION, 2.0 * reaching.END_FRACTION))
 
 
-def progress_indices(trial: Trial) -> dict[int, int]:
+def with_end_threshold(settings: dict, model: SigmaLognormal, trials: Optional[list[Trial]] = None) -> dict:
+    """``settings`` with the end rule of the simulated actions: the speed falls below
+    ``END_FRACTION`` (5 %) of the peak speed of the action being predicted, i.e. of the adapted
+    model (``threshold_fraction``; see ``END_FRACTION`` for why not the paper's 0.1 mm/s and
+    :meth:`hrc.LognormalAdapter` for why the adapted model's peak, not the offline model's);
+    ``threshold`` (5 % of the offline model's peak) is the fallback of a model without one."""
+    frac = reaching.END_FRACTION if trials is None else end_fraction(model, trials)
+    return {**settings, "threshold": reaching.end_threshold(model), "threshold_fraction": frac}
+
+
+#: Candidates of the goal update's scale ``goal_scale`` (a log grid) and of the rest padding of
+#: the offline fit (s), see :func:`select_hyper`.
+GOAL_SCALES = (1.0, 3.0, 10.0, 30.0, 100.0)
+PADS = (0.0, 1.0)
+
+
+def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: int = 6, grid: tuple[float, ...] = GOAL_SCALES, pads: tuple[float, ...] = PADS) -> tuple[float, float, dict]:
+    """The scale ``s`` of ``K`` in the goal update and the rest padding of the offline fit,
+    chosen by ``folds``-fold cross-validation on the training trials only (§5.4.3:
+    "hyperparameters are chosen by grid search cross-validation").
+
+    For every fold the offline model (:func:`train_model`), its end fraction
+    (:func:`end_fraction`) and the prior (:func:`hrc.prediction.long_term.learn_prior`) are
+    learned from the other folds and Algorithm 3 runs through the held-out trials; the score
+    of a candidate is the geometric mean of its mean duration error (%) and mean distance
+    error (mm) over all progress points and held-out trials (scale-free, so neither unit
+    dominates). Returns the best ``(goal_scale, pad)`` and every score.
+    """
+    idx = np.arange(len(train))
+    parts = np.array_split(idx, folds)
+    scores: dict[tuple[float, float], tuple[list, list]] = {(g, p): ([], []) for g in grid for p in pads}
+    for part in parts:
+        held_set = set(int(i) for i in part)
+        rest = [train[i] for i in idx if int(i) not in held_set]
+        held = [train[i] for i in part]
+        for pad in pads:
+            model = train_model(rest, rate=rate, pad=pad)
+            s = with_end_threshold(settings, model, rest)
+            info = learn_prior(model, [(t.t, t.x) for t in rest], s)
+            for g in grid:
+                sg = {**s, "goal_scale": g}
+                for tr in held:
+                    r = run_ours(model, tr, True, sg, rate=rate, prior_info=info)
+                    scores[(g, pad)][0].extend(v[0] for v in r.values())
+                    scores[(g, pad)][1].extend(v[1] for v in r.values())
+    score = {k: float(np.sqrt(np.mean(d) * np.mean(x))) for k, (d, x) in scores.items()}
+    best = min(score, key=score.get)
+    return best[0], best[1], {f"goal_scale={g:g},pad={p:g}": v for (g, p), v in score.items()}
+
+
+def progress_indices(trial: Trial, rate: float = RATE) -> dict[int, int]:
     """Sample index at each progress point (the last sample at or before p·T)."""
-    return {p: max(1, min(len(trial.t) - 1, int(np.floor(p / 100 * trial.duration * RATE + 1e-9)))) for p in PROGRESS}
+    return {p: max(1, min(len(trial.t) - 1, int(np.floor(p / 100 * trial.duration * rate + 1e-9)))) for p in PROGRESS}
 
 
 def errors(trial: Trial, k: int, times: np.ndarray, pos: np.ndarray, tf: float) -> tuple[float, float]:
@@ -109,11 +177,11 @@ def errors(trial: Trial, k: int, times: np.ndarray, pos: np.ndarray, tf: float) 
 
 
 # ------------------------------------------------------------------------------- methods
-def run_ours(model: SigmaLognormal, trial: Trial, goal: bool, settings: dict, predictor: Optional[LongTermPredictor] = None) -> dict[int, tuple[float, float]]:
+def run_ours(model: SigmaLognormal, trial: Trial, goal: bool, settings: dict, predictor: Optional[LongTermPredictor] = None, rate: float = RATE, prior_info: Optional[np.ndarray] = None) -> dict[int, tuple[float, float]]:
     """Run Algorithm 3 through a trial; errors at each progress point."""
     if predictor is None:
-        predictor = LongTermPredictor(model, trial.goal if goal else None, adapter=settings, dt=1.0 / RATE)
-    marks = {k: p for p, k in progress_indices(trial).items()}
+        predictor = LongTermPredictor(model, trial.goal if goal else None, adapter=settings, dt=1.0 / rate, prior_info=prior_info)
+    marks = {k: p for p, k in progress_indices(trial, rate).items()}
     out = {}
     for k, (t, x) in enumerate(zip(trial.t, trial.x)):
         _, tf = predictor.step(t, x)
@@ -140,19 +208,24 @@ def table_std(results: list[dict[int, tuple[float, float]]], which: int) -> dict
 
 
 # ------------------------------------------------------------------------------- studies
-def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> tuple[dict, dict, dict, list[Trial], SigmaLognormal]:
+def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> tuple[dict, dict, dict, list[Trial], SigmaLognormal, dict]:
+    """H1. Returns the tables, the test trials, the offline model and ``tuning``: the adapter
+    settings used (with the cross-validated ``goal_scale``), the CV scores and the prior."""
     rng = ctx.rng(1)
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["cpu_fan"], n_train + n_test)
     train, test = trials[:n_train], trials[n_train:]
-    model = train_model(train)
-    settings = with_end_threshold(settings, model)
+    g, pad, cv = select_hyper(train, settings)
+    model = train_model(train, pad=pad)
+    settings = with_end_threshold({**settings, "goal_scale": g}, model, train)
+    info = learn_prior(model, [(t.t, t.x) for t in train], settings)
+    tuning = {"settings": settings, "pad": pad, "cv_scores": cv, "prior_info": info}
     dt = 1.0 / RATE
     # The field's stop speed follows the same end rule as ours (5 % of the model's peak speed).
     vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train], threshold=settings["threshold"])
     dtwm = dtw_duration.DtwDuration([(t.t, t.x) for t in train], dt)
     preds: dict[str, Callable[[Trial], dict]] = {
-        "ours": lambda tr: run_ours(model, tr, True, settings),
-        "ours_no_context": lambda tr: run_ours(model, tr, False, settings),
+        "ours": lambda tr: run_ours(model, tr, True, settings, prior_info=info),
+        "ours_no_context": lambda tr: run_ours(model, tr, False, settings, prior_info=info),
         "min_jerk": lambda tr: run_baseline(lambda T, k: min_jerk.predict(T.t[: k + 1], T.x[: k + 1], T.goal, dt), tr),
         "dtw": lambda tr: run_baseline(lambda T, k: dtwm.predict(T.t[: k + 1], T.x[: k + 1], dt), tr),
         "vector_field": lambda tr: run_baseline(lambda T, k: vf.predict(T.t[: k + 1], T.x[: k + 1], T.goal, dt), tr),
@@ -164,15 +237,17 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
         dist[m] = table(res, 1)
         std[m] = {"duration": table_std(res, 0), "distance": table_std(res, 1)}
         ctx.progress(0.1 + 0.4 * (i + 1) / len(METHODS))
-    return dur, dist, std, test, model
+    return dur, dist, std, test, model, tuning
 
 
-def new_task(ctx: Context, model: SigmaLognormal, settings: dict, n_test: int) -> tuple[dict, list[list[float]]]:
-    """H3: adapt the CPU-fan model through consecutive "reach the memory" trials (beta kept)."""
+def new_task(ctx: Context, model: SigmaLognormal, settings: dict, n_test: int, prior_info: Optional[np.ndarray] = None) -> tuple[dict, list[list[float]]]:
+    """H3: adapt the CPU-fan model through consecutive "reach the memory" trials (beta kept;
+    the samples' curvature restarts with every trial, :meth:`LongTermPredictor.reset`).
+    ``settings`` carry the CPU-fan end fraction; ``prior_info`` None starts from diag(lam)."""
     rng = ctx.rng(2)
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["memory"], n_test)
-    settings = with_end_threshold(settings, model)
-    pred = LongTermPredictor(model, trials[0].goal, adapter=settings, dt=1.0 / RATE)
+    settings = {**with_end_threshold(settings, model), "threshold_fraction": settings.get("threshold_fraction", reaching.END_FRACTION)}
+    pred = LongTermPredictor(model, trials[0].goal, adapter=settings, dt=1.0 / RATE, prior_info=prior_info)
     res, per_trial = [], []
     for tr in trials:
         pred.goal = tr.goal
@@ -201,6 +276,7 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
         for name, tr in run:
             by_action.setdefault(name, []).append(tr)
     models = {name: train_model(trs) for name, trs in by_action.items()}
+    priors = {name: learn_prior(models[name], [(t.t, t.x) for t in trs], settings) for name, trs in by_action.items()}
     cand = ["memory", "system_fan"]
     cur_d, cur_x, fut_d, fut_x = [], [], [], []
     for run in test:
@@ -210,11 +286,12 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
         logp = np.zeros(2)
         marks = {k: p for p, k in progress_indices(reach).items()}
         # Every action ends by its own model's threshold (5 % of that model's peak speed).
-        end = {n: {"threshold": reaching.end_threshold(models[n])} for n in (f"{a}_{c}" for a in ("reach", "obtain", "install") for c in cand)}
+        end = {n: {"threshold": reaching.end_threshold(models[n]), "threshold_fraction": end_fraction(models[n], by_action[n])} for n in (f"{a}_{c}" for a in ("reach", "obtain", "install") for c in cand)}
         preds = {c: LongTermPredictor(
             models[f"reach_{c}"], reaching.target(c), adapter={**settings, **end[f"reach_{c}"]}, dt=1.0 / RATE,
-            future=[FutureAction(models[f"obtain_{c}"], reaching.target(f"case_{c}"), end[f"obtain_{c}"]),
-                    FutureAction(models[f"install_{c}"], reaching.target(f"case_{c}+"), end[f"install_{c}"])]) for c in cand}
+            prior_info=priors[f"reach_{c}"],
+            future=[FutureAction(models[f"obtain_{c}"], reaching.target(f"case_{c}"), end[f"obtain_{c}"], priors[f"obtain_{c}"]),
+                    FutureAction(models[f"install_{c}"], reaching.target(f"case_{c}+"), end[f"install_{c}"], priors[f"install_{c}"])]) for c in cand}
         rc, rx, fd, fx = {}, {}, {}, {}
         for k, (t, x) in enumerate(zip(reach.t, reach.x)):
             if k > 0:
@@ -321,13 +398,15 @@ def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
         xx = np.array([np.interp(tt, tr.t, tr.x[:, a]) for a in range(3)]).T
         uni.append(Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None))  # type: ignore[arg-type]
     train, test = uni[:-n_test], uni[-n_test:]
-    model = train_model(train, rate=rate)
-    # The recordings end at 5 % of peak speed: the crossing threshold matches that definition.
-    peak = float(np.median([np.linalg.norm(t.velocity, axis=1).max() for t in train]))
-    s = {**settings, "threshold": 0.05 * peak}
-    out: dict = {"trials": len(trials), "rate_hz": rate, "threshold_m_s": 0.05 * peak}
+    # The same end rule as the simulated actions: a fraction of the adapted model's peak speed,
+    # calibrated on the training durations (:func:`end_fraction`); goal scale by CV.
+    g, pad, cv = select_hyper(train, settings, rate=rate)
+    model = train_model(train, rate=rate, pad=pad)
+    s = with_end_threshold({**settings, "goal_scale": g}, model, train)
+    info = learn_prior(model, [(t.t, t.x) for t in train], s)
+    out: dict = {"trials": len(trials), "rate_hz": rate, "end_fraction": s["threshold_fraction"], "goal_scale": g, "pad_s": pad, "cv_scores": cv}
     for name, fn in (
-        ("ours", lambda tr: _run_rate(model, tr, s, rate)),
+        ("ours", lambda tr: _run_rate(model, tr, s, rate, info)),
         ("min_jerk", lambda tr: _baseline_rate(tr, rate)),
     ):
         res = [fn(tr) for tr in test]
@@ -339,8 +418,8 @@ def _marks(trial: Trial, rate: float) -> dict[int, int]:
     return {p: max(1, min(len(trial.t) - 1, int(np.floor(p / 100 * trial.duration * rate + 1e-9)))) for p in PROGRESS}
 
 
-def _run_rate(model: SigmaLognormal, trial: Trial, settings: dict, rate: float) -> dict:
-    pred = LongTermPredictor(model, trial.goal, adapter=settings, dt=1.0 / rate)
+def _run_rate(model: SigmaLognormal, trial: Trial, settings: dict, rate: float, prior_info: Optional[np.ndarray] = None) -> dict:
+    pred = LongTermPredictor(model, trial.goal, adapter=settings, dt=1.0 / rate, prior_info=prior_info)
     marks = {k: p for p, k in _marks(trial, rate).items()}
     out = {}
     for k, (t, x) in enumerate(zip(trial.t, trial.x)):
@@ -396,8 +475,11 @@ def run(ctx: Context) -> Outcome:
     n_train, n_test = 42, 7
     n_assembly_train = 8 if ctx.quick else 42
     ctx.progress(0.05)
-    dur, dist, std, test, model = simple_reaching(ctx, settings, n_train, n_test)
-    new, per_trial = new_task(ctx, model, settings, n_test)
+    dur, dist, std, test, model, tuning = simple_reaching(ctx, settings, n_train, n_test)
+    settings = {**settings, "goal_scale": tuning["settings"]["goal_scale"]}
+    # A new target lies outside the CPU-fan trials' variation that the learned prior encodes:
+    # H3 starts from the generic diag(lam) curvature instead.
+    new, per_trial = new_task(ctx, model, tuning["settings"], n_test, None)
     ctx.progress(0.6)
     asm = assembly(ctx, settings, n_assembly_train, 3 if ctx.quick else n_test)
     ctx.progress(0.85)
@@ -468,7 +550,8 @@ def run(ctx: Context) -> Outcome:
     else:
         lines += [
             f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz; the last 7 are the test set; "
-            f"movement end and t_f threshold: 5 % of peak speed ({real['threshold_m_s'] * 1000:.0f} mm/s).",
+            f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak (calibrated on the "
+            f"training durations); goal scale {real['goal_scale']:g}, fit padding {real['pad_s']:g} s (CV on the training trials).",
             "",
             markdown_table(hdr, [
                 [f"{m} {q}"] + [real[m][key][str(p)] for p in PROGRESS]
@@ -491,8 +574,17 @@ def run(ctx: Context) -> Outcome:
         "lies in a tail no data can observe: with it the duration error of ours was 11-12 % at "
         "every progress point (the offline model's tail ended 26 % after the training mean). "
         "The goal of a simulated action is its position at that end.",
-        "- Our readings of loose equations are documented in crates/hrc_core/src/lognormal.rs "
-        "(descent sign and LM form of 5.11-5.13, norm reading of 5.5, prior term, zero-crossing rule).",
+        "- Our readings of loose equations are documented in crates/hrc_core/src/lognormal/adapt.rs: "
+        "(5.5)-(5.7) as the recursive (information-form) LM step on all samples of the action, "
+        "damping = the samples' accumulated curvature (the literal fixed damping either random-walks "
+        "on the noise or, damped enough, never moves: the old 'ours w/o context' kept the offline "
+        "duration at every progress point); the goal update (5.11)-(5.13) with the descent sign, "
+        "minimizing s·K plus the samples' term around the sample estimate; the end at a fraction of "
+        "the adapted model's own peak speed (the truth ends at 5 % of each trial's own peak).",
+        "- Learned from the training trials only: the prior curvature (covariance of per-trial "
+        "factors, hrc.prediction.long_term.learn_prior), the end fraction (the offline model ends at "
+        "the mean training duration), and by 6-fold cross-validation the goal scale s and the fit's "
+        f"rest padding (chosen: s = {tuning['settings']['goal_scale']:g}, pad = {tuning['pad']:g} s).",
     ]
     measured = {
         "duration_error_pct": dur,
@@ -516,7 +608,10 @@ def run(ctx: Context) -> Outcome:
     config = {
         "n_train": n_train, "n_test": n_test, "assembly_train_runs": n_assembly_train,
         "rate_hz": RATE, "noise_m": reaching.NOISE, "end_fraction_of_peak_speed": reaching.END_FRACTION,
-        "adapt": {k: list(v) if isinstance(v, tuple) else v for k, v in settings.items()},
+        "adapt": {k: list(v) if isinstance(v, tuple) else v for k, v in tuning["settings"].items()},
+        "offline_fit_pad_s": tuning["pad"],
+        "cv_scores": tuning["cv_scores"],
+        "prior": "learned from the training trials (hrc.prediction.long_term.learn_prior); H3: diag(lam)",
         "progress": list(PROGRESS),
     }
     return Outcome(paper=paper, measured=measured, config=config, report="\n".join(lines))

@@ -5,23 +5,34 @@ use crate::error::{ensure_finite, HrcError, Result};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AdaptOptions {
-    /// Damping `λ` of (5.5)-(5.7), per factor `(C_s, t_s, D_s)` (the same for every component).
+    /// Damping `λ` of (5.5)-(5.7), per factor `(C_s, t_s, D_s)` (the same for every component):
+    /// the curvature the update starts from (see [`Adapter::update_sample`]), `λ_j = r/s_j²` for a
+    /// velocity noise variance `r` and a prior spread `s_j` of the factor.
     pub lambda: [f64; 3],
     /// Damping `λ'` of (5.11)-(5.13), per factor.
     pub lambda_goal: [f64; 3],
     /// Weights `γ = (γ1, γ2, γ3)` of `K = γ1 J1 + γ2 J2 + γ3 J3` (the paper: 1, 1, 0.01).
     pub gamma: [f64; 3],
+    /// Scale `s` of `K` against the samples' term in the goal update, `s K + (β - β̂)ᵀ A_k (β - β̂)`
+    /// (see [`Adapter::update_goal`]); 1 weighs `J2` as one velocity sample.
+    pub goal_scale: f64,
+    /// Forgetting factor `μ ∈ (0, 1]` of the samples' curvature: `A_k = A_0 + μ (A_{k-1} - A_0)
+    /// + g gᵀ` (1: every sample of the action counts alike; the prior `A_0` is never forgotten).
+    pub forget: f64,
     /// Iterations of lines 8-10.
     pub iters_sample: usize,
     /// Iterations of lines 12-15.
     pub iters_goal: usize,
     /// Speed threshold of the stable zero crossing (m/s; the paper: 0.1 mm/s).
     pub threshold: f64,
+    /// If > 0, the threshold is this fraction of the adapted model's own peak speed instead
+    /// (an action that ends at a fraction of its peak speed; see [`Adapter::end_threshold`]).
+    pub threshold_fraction: f64,
     /// Longest predicted action (s, after the current time): caps `t_f`.
     pub horizon: f64,
-    /// Weights `ρ` per factor `(C_s, t_s, D_s)` of the prior term `Σ ρ_j (β_j - β⁰_j)²` added to
-    /// `K` in the goal update (β⁰ the identity): without it the 3N factors of an axis fit the
-    /// three residuals of `K` exactly and drift along the directions K does not see.
+    /// Weights `ρ` per factor `(C_s, t_s, D_s)` of an extra prior term `Σ ρ_j (β_j - β⁰_j)²`
+    /// towards the identity `β⁰`, added to `K` in the goal update on top of the samples'
+    /// curvature `A_k` (0 by default: `A_k` already holds the prior `diag(λ)`).
     pub prior: [f64; 3],
     /// Bounds on `C_s` (must stay > 0) and on `|D_s|`.
     pub c_range: (f64, f64),
@@ -31,14 +42,17 @@ pub struct AdaptOptions {
 impl Default for AdaptOptions {
     fn default() -> Self {
         AdaptOptions {
-            lambda: [1e5, 1e5, 1e4],
+            lambda: [1.0, 10.0, 0.1],
             lambda_goal: [100.0, 100.0, 1e-3],
             gamma: [1.0, 1.0, 0.01],
+            goal_scale: 1.0,
+            forget: 1.0,
             iters_sample: 1,
             iters_goal: 10,
             threshold: 1e-4,
+            threshold_fraction: 0.0,
             horizon: 10.0,
-            prior: [1.0, 1.0, 1e-3],
+            prior: [0.0; 3],
             c_range: (0.25, 4.0),
             ds_max: 10.0,
         }
@@ -55,6 +69,9 @@ impl AdaptOptions {
             self.prior.as_slice(),
             &[
                 self.threshold,
+                self.threshold_fraction,
+                self.goal_scale,
+                self.forget,
                 self.horizon,
                 self.c_range.0,
                 self.c_range.1,
@@ -74,8 +91,20 @@ impl AdaptOptions {
         if self.gamma.iter().chain(&self.prior).any(|&g| g < 0.0) {
             return Err(HrcError::invalid("gamma/prior", "weights must be >= 0"));
         }
-        if self.threshold <= 0.0 || self.horizon <= 0.0 {
-            return Err(HrcError::invalid("threshold/horizon", "must be > 0"));
+        if self.threshold <= 0.0 || self.horizon <= 0.0 || self.goal_scale <= 0.0 {
+            return Err(HrcError::invalid(
+                "threshold/horizon/goal_scale",
+                "must be > 0",
+            ));
+        }
+        if !(self.forget > 0.0 && self.forget <= 1.0) {
+            return Err(HrcError::invalid("forget", "needs 0 < forget <= 1"));
+        }
+        if !(0.0..1.0).contains(&self.threshold_fraction) {
+            return Err(HrcError::invalid(
+                "threshold_fraction",
+                "needs 0 <= fraction < 1",
+            ));
         }
         if !(self.c_range.0 > 0.0 && self.c_range.0 <= 1.0 && self.c_range.1 >= 1.0) {
             return Err(HrcError::invalid("c_range", "needs 0 < low <= 1 <= high"));
@@ -94,9 +123,14 @@ pub struct Adapter {
     pub axes: [AxisModel; 3],
     pub beta: [Vec<f64>; 3],
     pub opts: AdaptOptions,
-    /// LM-style damping multipliers of (5.5)-(5.7) and (5.11)-(5.13) per axis, kept between
-    /// samples: ÷3 after a kept step, ×10 after a rejected one.
-    damp_sample: [f64; 3],
+    /// The curvature `A_k = diag(λ) + Σ_{i<=k} g_i g_iᵀ` of the samples seen so far, per axis
+    /// (3N × 3N row-major; see [`Adapter::update_sample`]).
+    info: [Vec<f64>; 3],
+    /// The curvature `A_0` each action starts from, per axis: `diag(λ)` unless set by
+    /// [`Adapter::set_prior_info`].
+    info0: [Vec<f64>; 3],
+    /// LM-style damping multipliers of (5.11)-(5.13) per axis, kept between samples: ÷3 after a
+    /// kept step, ×10 after a rejected one.
     damp_goal: [f64; 3],
     grad: Vec<f64>,
     grad2: Vec<f64>,
@@ -119,11 +153,17 @@ impl Adapter {
             identity_beta(axes[1].len()),
             identity_beta(axes[2].len()),
         ];
+        let info = [
+            prior_info(axes[0].len(), &opts.lambda),
+            prior_info(axes[1].len(), &opts.lambda),
+            prior_info(axes[2].len(), &opts.lambda),
+        ];
         Ok(Adapter {
             axes,
             beta,
             opts,
-            damp_sample: [1.0; 3],
+            info0: info.clone(),
+            info,
             damp_goal: [1.0; 3],
             grad: vec![0.0; 3 * n],
             grad2: vec![0.0; 3 * n],
@@ -136,8 +176,52 @@ impl Adapter {
         for (b, a) in self.beta.iter_mut().zip(&self.axes) {
             *b = identity_beta(a.len());
         }
-        self.damp_sample = [1.0; 3];
+        self.restart();
+    }
+
+    /// A new action of the same kind (§5.4.6 H3): keep `β` as the starting point but forget the
+    /// samples' curvature (the new action's factors are a new draw around it).
+    pub fn restart(&mut self) {
+        self.info = self.info0.clone();
         self.damp_goal = [1.0; 3];
+    }
+
+    /// Replaces the starting curvature `A_0` of axis `k` (3N × 3N row-major, symmetric
+    /// positive definite): `r Σ⁻¹` for a prior covariance `Σ` of that axis' factors and a
+    /// velocity noise variance `r`, e.g. learned from training trials. Takes effect at once and
+    /// at every [`Adapter::restart`]/[`Adapter::reset`].
+    pub fn set_prior_info(&mut self, k: usize, info: &[f64]) -> Result<()> {
+        let n3 = self
+            .beta
+            .get(k)
+            .map(|b| b.len())
+            .ok_or_else(|| HrcError::invalid("axis", format!("expected 0, 1 or 2, got {k}")))?;
+        if info.len() != n3 * n3 {
+            return Err(HrcError::shape(
+                "prior information",
+                format!("{n3} x {n3} values"),
+                info.len(),
+            ));
+        }
+        ensure_finite("prior information", info)?;
+        for i in 0..n3 {
+            for j in 0..i {
+                let (a, b) = (info[i * n3 + j], info[j * n3 + i]);
+                if (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs())) {
+                    return Err(HrcError::invalid("prior information", "must be symmetric"));
+                }
+            }
+        }
+        let mut f = info.to_vec();
+        if !cholesky_factor(&mut f, n3) {
+            return Err(HrcError::invalid(
+                "prior information",
+                "must be positive definite",
+            ));
+        }
+        self.info0[k] = info.to_vec();
+        self.info[k] = info.to_vec();
+        Ok(())
     }
 
     /// The adapted velocity `v̂(t; α*, β)` (3,).
@@ -169,31 +253,58 @@ impl Adapter {
 
     /// Lines 8-10: the per-sample update (5.5)-(5.7) with the measured velocity `v` at `t`.
     ///
-    /// Reading: `(∇β v̂)²` in (5.5) is the squared norm `gᵀg` of the gradient `g = ∂v̂/∂β`
-    /// and the damping `λ` is element-wise: `β_j ← β_j - e g_j/(gᵀg + λ_j)`, `e = v̂ - v`.
-    /// That is the damped Gauss-Newton (minimum-norm) step of the one residual; the literal
-    /// per-element `g_j²` lets all 3N factors each cancel the whole error at once, an
-    /// overshoot of up to 3N times. LM-style safeguard: a step is kept only if `|e|` shrinks,
-    /// else the damping is ×10 and retried (at most 4 times); the damping multiplier persists
-    /// across samples (÷3 after a kept step).
+    /// Reading: (5.5) is a Levenberg-Marquardt step on the newest residual `e = v̂ - v` with
+    /// gradient `g = ∂v̂/∂β`. Applied literally with a fixed damping, every sample's step fits
+    /// that one noisy sample as strongly as the first one did: the estimate forgets everything
+    /// older than a few samples and random-walks on the sensor noise (with `λ` large enough to
+    /// stop that, β never moves: "ours w/o task context" then kept the offline duration at
+    /// every progress point). We read the damping as the curvature of the cost so far, the
+    /// recursive (information-form) Gauss-Newton/LM step on all the samples of the action:
+    ///
+    /// `A_k = A_{k-1} + g gᵀ`, `A_0 = diag(λ)`, `β ← β - A_k⁻¹ g e`
+    /// (with a forgetting factor `μ < 1`, `A_k = A_0 + μ (A_{k-1} - A_0) + g gᵀ`: the factors
+    /// cannot change the lognormal shape σ, so when a trial's profile is not exactly a scaled
+    /// offline model the later samples must still be able to move β).
+    ///
+    /// At the first sample and a single factor this is (5.5) itself, `e g/(g² + λ)`; later the
+    /// damping holds every earlier sample's `g gᵀ`, so the step shrinks as evidence accumulates
+    /// (the minimizer of `Σ_i e_i² + Σ_j λ_j (β_j - β⁰_j)²`, linearized; `λ_j` = noise variance
+    /// over the prior variance of factor `j`). Safeguard: a step that does not shrink `|e|`
+    /// (the linearization failed) is halved, at most 4 times, else the sample is skipped.
     pub fn update_sample(&mut self, t: f64, v: [f64; 3]) {
-        #[allow(clippy::needless_range_loop)] // k indexes axes, betas, damping and v alike
+        #[allow(clippy::needless_range_loop)] // k indexes axes, betas, curvature and v alike
         for k in 0..3 {
             let n3 = self.beta[k].len();
-            for _ in 0..self.opts.iters_sample {
+            for it in 0..self.opts.iters_sample.max(1) {
                 let e = velocity_beta(&self.axes[k], &self.beta[k], t) - v[k];
                 if e == 0.0 {
                     break;
                 }
                 self.axes[k].beta_gradient_into(&self.beta[k], t, &mut self.grad[..n3]);
-                let gg: f64 = self.grad[..n3].iter().map(|g| g * g).sum();
-                let mut scale = self.damp_sample[k];
+                // The curvature gains this sample's g gᵀ once (further iterations relinearize);
+                // older samples fade by μ, the prior A_0 stays.
+                let mu = if it == 0 { self.opts.forget } else { 1.0 };
+                let mut a = self.info[k].clone();
+                for i in 0..n3 {
+                    for j in 0..n3 {
+                        let a0 = self.info0[k][i * n3 + j];
+                        a[i * n3 + j] =
+                            a0 + mu * (a[i * n3 + j] - a0) + self.grad[i] * self.grad[j];
+                    }
+                }
+                let mut step = self.grad[..n3].to_vec();
+                let mut fac = a.clone();
+                if !cholesky_solve(&mut fac, &mut step, n3) {
+                    break;
+                }
+                if it == 0 {
+                    self.info[k] = a;
+                }
                 let mut accepted = false;
+                let mut h = e;
                 for _ in 0..5 {
                     for j in 0..n3 {
-                        let g = self.grad[j];
-                        self.trial[j] =
-                            self.beta[k][j] - e * g / (gg + scale * self.opts.lambda[j % 3]);
+                        self.trial[j] = self.beta[k][j] - h * step[j];
                     }
                     let mut trial = self.trial[..n3].to_vec();
                     self.clamp_beta(&mut trial);
@@ -201,11 +312,9 @@ impl Adapter {
                     if e_new.is_finite() && e_new.abs() < e.abs() {
                         self.beta[k].copy_from_slice(&trial);
                         accepted = true;
-                        self.damp_sample[k] = (scale / 3.0).max(1e-3);
                         break;
                     }
-                    scale *= 10.0;
-                    self.damp_sample[k] = scale.min(1e8);
+                    h *= 0.5;
                 }
                 if !accepted {
                     break;
@@ -222,11 +331,40 @@ impl Adapter {
     /// the threshold; from there a backward scan finds the last sample above it and bisection
     /// refines the crossing. Capped at `t_k + horizon`; `t_k` when the speed is already below.
     pub fn final_time(&self, t_k: f64) -> f64 {
-        let thr = self.opts.threshold;
-        let mut t_up = t_k;
         // The adapted models once (each adaptation costs a logarithm per component).
-        let ms: [AxisModel; 3] = std::array::from_fn(|k| self.axes[k].adapted(&self.beta[k]));
-        for m in &ms {
+        let ms = self.adapted_models();
+        let thr = self.end_threshold(&ms);
+        self.crossing(&ms, thr, t_k)
+    }
+
+    fn adapted_models(&self) -> [AxisModel; 3] {
+        std::array::from_fn(|k| self.axes[k].adapted(&self.beta[k]))
+    }
+
+    /// The speed threshold of the end of the action modelled by `ms`: `threshold`, or with
+    /// `threshold_fraction > 0` that fraction of the models' peak speed over `t >= 0`.
+    ///
+    /// Reading: when an action's end is defined relative to its own peak speed (the simulated
+    /// actions and the real recordings end at 5 % of theirs), the predicted end must use the
+    /// peak of the action being predicted, i.e. of the adapted model, not the offline model's:
+    /// a trial 10 % faster peaks 10 % higher and ends at a 10 % higher speed, and on the slow
+    /// lognormal tail a fixed threshold puts its end up to 20 % late even once the hand stops.
+    pub fn end_threshold(&self, ms: &[AxisModel; 3]) -> f64 {
+        if self.opts.threshold_fraction <= 0.0 {
+            return self.opts.threshold;
+        }
+        let peak = peak_speed(ms);
+        if peak > 0.0 && peak.is_finite() {
+            self.opts.threshold_fraction * peak
+        } else {
+            self.opts.threshold
+        }
+    }
+
+    /// The stable crossing of `thr` by the speed of `ms` after `t_k` (see [`Adapter::final_time`]).
+    fn crossing(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
+        let mut t_up = t_k;
+        for m in ms {
             let level = thr / (3.0 * m.len() as f64);
             t_up = t_up.max(m.fall_time(level));
         }
@@ -273,7 +411,9 @@ impl Adapter {
         hi
     }
 
-    /// `K_x(t_f, β_x) = γ1 J1 + γ2 J2 + γ3 J3` for one axis, (5.8)-(5.10).
+    /// `K_x(t_f, β_x) = γ1 J1 + γ2 J2 + γ3 J3` for one axis, (5.8)-(5.10), plus the optional
+    /// extra prior `Σ ρ_j (β_j - β⁰_j)²`.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub(super) fn goal_cost(
         &self,
         k: usize,
@@ -283,11 +423,29 @@ impl Adapter {
         v_k: f64,
         d_togo: f64,
     ) -> f64 {
+        let thr = self.end_threshold(&self.adapted_models());
+        self.goal_cost_at(k, beta, beta, thr, t_k, t_f, v_k, d_togo)
+    }
+
+    /// [`Adapter::goal_cost`] plus the samples' term `(β - β̂)ᵀ A_k (β - β̂)` around `anchor`
+    /// `β̂` (the estimate of lines 8-10): what the goal update minimizes.
+    #[allow(clippy::too_many_arguments)]
+    fn goal_cost_at(
+        &self,
+        k: usize,
+        beta: &[f64],
+        anchor: &[f64],
+        thr: f64,
+        t_k: f64,
+        t_f: f64,
+        v_k: f64,
+        d_togo: f64,
+    ) -> f64 {
         let m = self.axes[k].adapted(beta);
         let g = self.opts.gamma;
         let e1 = m.displacement(t_k, t_f) - d_togo;
         let e2 = v_k - m.velocity(t_k);
-        let (e3, _) = terminal_excess(m.velocity(t_f), self.opts.threshold);
+        let (e3, _) = terminal_excess(m.velocity(t_f), thr);
         let prior: f64 = beta
             .chunks_exact(3)
             .map(|b| {
@@ -296,7 +454,16 @@ impl Adapter {
                     + self.opts.prior[2] * (b[2] - 1.0).powi(2)
             })
             .sum();
-        g[0] * e1 * e1 + g[1] * e2 * e2 + g[2] * e3 * e3 + prior
+        let n3 = beta.len();
+        let a = &self.info[k];
+        let mut quad = 0.0;
+        for i in 0..n3 {
+            let di = beta[i] - anchor[i];
+            for j in 0..n3 {
+                quad += di * a[i * n3 + j] * (beta[j] - anchor[j]);
+            }
+        }
+        self.opts.goal_scale * (g[0] * e1 * e1 + g[1] * e2 * e2 + g[2] * e3 * e3) + prior + quad
     }
 
     /// Lines 12-15: the goal-aware update (5.11)-(5.13), `t_f` recomputed after every iteration;
@@ -306,10 +473,18 @@ impl Adapter {
     /// `K`; (ii) the printed `+` of (5.11)-(5.13) would step uphill (it increases K for small
     /// steps), so we take the descent sign, `β_j ← β_j - K g_j/(g_j² + λ'_j)`, `g = ∂K/∂β`, the
     /// damped Newton step towards `K = 0`; (iv) `t_f` is held fixed inside one gradient and
-    /// refreshed after it (line 14); (v) as in [`Adapter::update_sample`], a step is kept only
-    /// if it lowers `K_x`, else `λ'` ×10 and retry (at most 6 times).
+    /// refreshed after it (line 14); (v) a step is kept only if it lowers the cost, else `λ'`
+    /// ×10 and retry (at most 6 times); (vi) the cost is `K_x` plus the samples' term
+    /// `(β - β̂)ᵀ A_k (β - β̂)` of [`Adapter::update_sample`] around its estimate `β̂`: `J2` weighs
+    /// the newest velocity sample as one sample (γ2 = 1, the samples' unit weight), and the
+    /// goal bends β only along the directions the samples so far leave loose (without it the
+    /// 3N factors of an axis fit K's three residuals exactly and drift along what K does not
+    /// see; the earlier fixed prior towards the identity ignored the samples' evidence).
     pub fn update_goal(&mut self, t_k: f64, v_k: [f64; 3], d_togo: [f64; 3]) -> f64 {
-        let mut t_f = self.final_time(t_k);
+        let ms = self.adapted_models();
+        let mut thr = self.end_threshold(&ms);
+        let mut t_f = self.crossing(&ms, thr, t_k);
+        let anchor = self.beta.clone();
         for _ in 0..self.opts.iters_goal {
             let mut changed = false;
             for k in 0..3 {
@@ -319,13 +494,14 @@ impl Adapter {
                 let g = self.opts.gamma;
                 let e1 = m.displacement(t_k, t_f) - d_togo[k];
                 let vk_hat = m.velocity(t_k);
-                let (vf_hat, active) = terminal_excess(m.velocity(t_f), self.opts.threshold);
-                let kx = self.goal_cost(k, &beta, t_k, t_f, v_k[k], d_togo[k]);
+                let (vf_hat, active) = terminal_excess(m.velocity(t_f), thr);
+                let kx = self.goal_cost_at(k, &beta, &anchor[k], thr, t_k, t_f, v_k[k], d_togo[k]);
                 if kx <= 0.0 {
                     continue;
                 }
                 // Weighted residuals r = (√γ1 e1, √γ2 e2, √γ3 e3) and their Jacobian rows.
-                let w = [g[0].sqrt(), g[1].sqrt(), g[2].sqrt()];
+                let sc = self.opts.goal_scale;
+                let w = [(sc * g[0]).sqrt(), (sc * g[1]).sqrt(), (sc * g[2]).sqrt()];
                 let r = [w[0] * e1, w[1] * (v_k[k] - vk_hat), w[2] * vf_hat];
                 let mut rows = vec![0.0; 3 * n3];
                 self.axes[k].beta_displacement_gradient_into(&beta, t_k, t_f, &mut rows[..n3]);
@@ -345,12 +521,21 @@ impl Adapter {
                             a[i * n3 + j] =
                                 (0..3).map(|q| rows[q * n3 + i] * rows[q * n3 + j]).sum();
                         }
-                        // Prior rows √ρ_i (β_i - β⁰_i): diagonal ρ_i in JᵀJ, ρ_i (β_i - β⁰_i) in Jᵀr.
+                        // The samples' term (β - β̂)ᵀ A_k (β - β̂): A_k in JᵀJ, A_k (β - β̂) in Jᵀr;
+                        // the extra prior rows √ρ_i (β_i - β⁰_i): ρ_i on the diagonal.
+                        let info = &self.info[k];
+                        for j in 0..=i {
+                            a[i * n3 + j] += info[i * n3 + j];
+                        }
                         let rho = self.opts.prior[i % 3];
                         let b0 = if i % 3 == 1 { 0.0 } else { 1.0 };
                         a[i * n3 + i] += rho + scale * self.opts.lambda_goal[i % 3];
+                        let pull: f64 = (0..n3)
+                            .map(|j| info[i * n3 + j] * (beta[j] - anchor[k][j]))
+                            .sum();
                         step[i] = -(0..3).map(|q| rows[q * n3 + i] * r[q]).sum::<f64>()
-                            - rho * (beta[i] - b0);
+                            - rho * (beta[i] - b0)
+                            - pull;
                     }
                     if !cholesky_solve(&mut a, &mut step, n3) {
                         scale *= 10.0;
@@ -358,7 +543,8 @@ impl Adapter {
                     }
                     let mut trial: Vec<f64> = beta.iter().zip(&step).map(|(b, d)| b + d).collect();
                     self.clamp_beta(&mut trial);
-                    let k_new = self.goal_cost(k, &trial, t_k, t_f, v_k[k], d_togo[k]);
+                    let k_new =
+                        self.goal_cost_at(k, &trial, &anchor[k], thr, t_k, t_f, v_k[k], d_togo[k]);
                     if k_new.is_finite() && k_new < kx {
                         self.beta[k] = trial;
                         changed = true;
@@ -369,13 +555,88 @@ impl Adapter {
                     self.damp_goal[k] = scale.min(1e12);
                 }
             }
-            t_f = self.final_time(t_k);
+            let ms = self.adapted_models();
+            thr = self.end_threshold(&ms);
+            t_f = self.crossing(&ms, thr, t_k);
             if !changed {
                 break;
             }
         }
         t_f
     }
+}
+
+/// The peak of the speed `‖(v̂_x, v̂_y, v̂_z)‖` over `t >= 0`: a 48-point scan up to the
+/// latest mode of a component carrying at least 5 % of the largest component peak, then golden
+/// section (30 steps) in the bracket of the best scan point.
+fn peak_speed(ms: &[AxisModel; 3]) -> f64 {
+    let mut cmax: f64 = 0.0;
+    for c in ms.iter().flat_map(|m| &m.components) {
+        cmax = cmax.max(component_peak(c).1);
+    }
+    if cmax <= 0.0 {
+        return 0.0;
+    }
+    let mut hi: f64 = 0.0;
+    for c in ms.iter().flat_map(|m| &m.components) {
+        let (mode, p) = component_peak(c);
+        if p >= 0.05 * cmax {
+            hi = hi.max(mode);
+        }
+    }
+    let speed = |s: f64| ms.iter().map(|m| m.velocity(s).powi(2)).sum::<f64>().sqrt();
+    if hi <= 0.0 {
+        return speed(0.0);
+    }
+    let n = 48;
+    let h = hi / (n - 1) as f64;
+    let (mut best_i, mut best) = (0usize, f64::NEG_INFINITY);
+    for i in 0..n {
+        let v = speed(i as f64 * h);
+        if v > best {
+            best = v;
+            best_i = i;
+        }
+    }
+    let (mut a, mut b) = (
+        (best_i as f64 - 1.0).max(0.0) * h,
+        (best_i as f64 + 1.0) * h,
+    );
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (speed(c), speed(d));
+    for _ in 0..30 {
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - r * (b - a);
+            fc = speed(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + r * (b - a);
+            fd = speed(d);
+        }
+    }
+    best.max(fc).max(fd)
+}
+
+/// `(mode, |D| Λ(mode))` of one component: `mode = t0 + exp(μ - σ²)`.
+fn component_peak(c: &Component) -> (f64, f64) {
+    let x = (c.mu - c.sigma * c.sigma).min(700.0).exp();
+    (c.t0 + x, c.velocity(c.t0 + x).abs())
+}
+
+/// The prior curvature `A_0 = diag(λ_j)` of one axis with `n` components (3n × 3n row-major).
+fn prior_info(n: usize, lambda: &[f64; 3]) -> Vec<f64> {
+    let n3 = 3 * n;
+    let mut a = vec![0.0; n3 * n3];
+    for i in 0..n3 {
+        a[i * n3 + i] = lambda[i % 3];
+    }
+    a
 }
 
 /// `J3`'s residual of one axis, (5.10), and its derivative factor (0 or 1).
@@ -403,4 +664,124 @@ pub(super) fn velocity_beta(m: &AxisModel, beta: &[f64], t: f64) -> f64 {
         .zip(beta.chunks_exact(3))
         .map(|(c, b)| c.adapted(b).velocity(t))
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one() -> AxisModel {
+        AxisModel::from_params(&[0.3, -0.1, -1.2, 0.3]).unwrap()
+    }
+
+    fn three() -> AxisModel {
+        AxisModel::from_params(&[
+            0.3, -0.1, -1.2, 0.3, 0.05, -0.05, -0.6, 0.2, 0.03, -0.1, -0.105, 0.15,
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn first_recursive_step_is_eq_5_5() {
+        // With the other factors pinned (λ huge) the first step on C_s is (5.5) itself:
+        // C_s ← C_s - e g/(g² + λ).
+        let lam = 0.7;
+        let opts = AdaptOptions {
+            lambda: [lam, 1e12, 1e12],
+            ..AdaptOptions::default()
+        };
+        let m = one();
+        let mut ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+        let t = 0.3;
+        let v = ad.velocity(t);
+        let meas = [v[0] * 1.05, v[1], v[2]];
+        let mut g = vec![0.0; 3];
+        m.beta_gradient_into(&identity_beta(1), t, &mut g);
+        let e = v[0] - meas[0];
+        let expect = 1.0 - e * g[0] / (g[0] * g[0] + lam);
+        ad.update_sample(t, meas);
+        assert!(
+            (ad.beta[0][0] - expect).abs() < 1e-9 * (1.0 + expect.abs()),
+            "{} vs {expect}",
+            ad.beta[0][0]
+        );
+        assert_eq!(ad.beta[1], identity_beta(1));
+    }
+
+    #[test]
+    fn later_steps_shrink_with_the_evidence() {
+        // The same residual moves β less after many samples (the curvature accumulates).
+        let m = three();
+        let mut ad =
+            Adapter::new([m.clone(), m.clone(), m.clone()], AdaptOptions::default()).unwrap();
+        let t = 0.3;
+        let step = |ad: &mut Adapter| {
+            let before = ad.beta[0].clone();
+            let v = ad.velocity(t);
+            ad.update_sample(t, [v[0] + 0.05, v[1], v[2]]);
+            ad.beta[0]
+                .iter()
+                .zip(&before)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let first = step(&mut ad);
+        for _ in 0..20 {
+            step(&mut ad);
+        }
+        let late = step(&mut ad);
+        assert!(first > 0.0 && late < 0.2 * first, "{first} -> {late}");
+        ad.restart();
+        assert!(step(&mut ad) > 0.5 * first);
+    }
+
+    #[test]
+    fn fraction_threshold_is_a_fraction_of_the_adapted_peak() {
+        let m = three();
+        let opts = AdaptOptions {
+            threshold_fraction: 0.05,
+            ..AdaptOptions::default()
+        };
+        let ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+        let speed = |t: f64| ad.velocity(t).iter().map(|x| x * x).sum::<f64>().sqrt();
+        let peak = (0..5000)
+            .map(|i| speed(i as f64 * 1e-4))
+            .fold(0.0, f64::max);
+        let thr = ad.end_threshold(&ad.adapted_models());
+        assert!(
+            (thr - 0.05 * peak).abs() < 1e-6 * peak,
+            "{thr} vs {}",
+            0.05 * peak
+        );
+        let tf = ad.final_time(0.0);
+        assert!(speed(tf - 1e-3) >= thr * 0.99 && speed(tf + 1e-3) < thr);
+    }
+
+    #[test]
+    fn prior_info_is_checked() {
+        let m = three();
+        let mut ad =
+            Adapter::new([m.clone(), m.clone(), m.clone()], AdaptOptions::default()).unwrap();
+        let mut eye = vec![0.0; 81];
+        for i in 0..9 {
+            eye[i * 9 + i] = 2.0;
+        }
+        assert!(ad.set_prior_info(0, &eye).is_ok());
+        assert!(ad.set_prior_info(3, &eye).is_err());
+        assert!(ad.set_prior_info(0, &eye[..80]).is_err());
+        let mut asym = eye.clone();
+        asym[1] = 0.5;
+        assert!(ad.set_prior_info(1, &asym).is_err());
+        let neg: Vec<f64> = eye.iter().map(|x| -x).collect();
+        assert!(ad.set_prior_info(1, &neg).is_err());
+        let mut nan = eye.clone();
+        nan[0] = f64::NAN;
+        assert!(ad.set_prior_info(1, &nan).is_err());
+        let bad = AdaptOptions {
+            forget: 0.0,
+            ..AdaptOptions::default()
+        };
+        assert!(Adapter::new([m.clone(), m.clone(), m.clone()], bad).is_err());
+    }
 }
