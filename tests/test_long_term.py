@@ -135,6 +135,25 @@ def test_sample_update_learns_a_time_scale(trials, offline):
     assert np.mean(errs[k60:]) < 0.75 * first
 
 
+def test_velocity_of_a_difference_quotient_belongs_to_the_interval_midpoint(offline):
+    """Line 3's (x_k - x_{k-1})/δT is the mean velocity of the last interval: fed a noise-free
+    trial of the offline model itself, the adaptation must stay at the identity (oracle: the
+    trial's own factors); read at t_k it lags by half a sample and drifts."""
+    rng = np.random.default_rng(5)
+    _, T, t, x = _scaled_trial(offline, 1.0, rng)
+    x = np.array([offline.displacement(0.0, s) for s in t])  # noise-free
+    pred = LongTermPredictor(offline, None, adapter={"threshold_fraction": 0.05}, dt=1.0 / RATE)
+    lagged = hrc.LognormalAdapter(offline, threshold_fraction=0.05)
+    for k, (tk, xk) in enumerate(zip(t, x)):
+        _, tf = pred.step(tk, xk)
+        if k:
+            lagged.step(tk, (xk - x[k - 1]) * RATE)
+    ident = np.tile([1.0, 0.0, 1.0], (3, 3))
+    assert np.abs(pred.adapter.beta - ident).max() < 0.02
+    assert abs(tf - T) / T < 0.01
+    assert np.abs(lagged.beta - ident).max() > 2 * np.abs(pred.adapter.beta - ident).max()
+
+
 def test_recursive_update_matches_the_batch_least_squares(offline):
     """The information-form update is the linearized minimizer of
     Σ_i e_i² + Σ_j λ_j (β_j - β⁰_j)² over the samples so far: its cost must be within 5 % of

@@ -467,34 +467,41 @@ impl PyLognormalAdapter {
         Ok(())
     }
 
-    /// Lines 11-15: the goal-aware update (eqs. 5.8-5.13); returns t_f.
+    /// Lines 11-15: the goal-aware update (eqs. 5.8-5.13); returns t_f. `t_v`: the time the
+    /// velocity `v` belongs to (default `t`; the midpoint of the last interval for a
+    /// backward difference).
+    #[pyo3(signature = (t, v, d_togo, t_v=None))]
     fn update_goal(
         &mut self,
         t: f64,
         v: &Bound<'_, PyAny>,
         d_togo: &Bound<'_, PyAny>,
+        t_v: Option<f64>,
     ) -> PyResult<f64> {
-        check_finite("t", &[t])?;
+        let t_v = t_v.unwrap_or(t);
+        check_finite("t", &[t, t_v])?;
         let v = vec3(v, "v")?;
         let d = vec3(d_togo, "d_togo")?;
-        Ok(self.inner.update_goal(t, v, d))
+        Ok(self.inner.update_goal_at(t, t_v, v, d))
     }
 
-    /// Lines 8-15 in one call: the sample update, then (with `d_togo`) the goal update;
-    /// returns t_f.
-    #[pyo3(signature = (t, v, d_togo=None))]
+    /// Lines 8-15 in one call: the sample update (velocity `v` at `t_v`, default `t`), then
+    /// (with `d_togo`) the goal update at the current time `t`; returns t_f.
+    #[pyo3(signature = (t, v, d_togo=None, t_v=None))]
     fn step(
         &mut self,
         t: f64,
         v: &Bound<'_, PyAny>,
         d_togo: Option<&Bound<'_, PyAny>>,
+        t_v: Option<f64>,
     ) -> PyResult<f64> {
-        check_finite("t", &[t])?;
+        let t_v = t_v.unwrap_or(t);
+        check_finite("t", &[t, t_v])?;
         let v = vec3(v, "v")?;
         let d = d_togo.map(|d| vec3(d, "d_togo")).transpose()?;
-        self.inner.update_sample(t, v);
+        self.inner.update_sample(t_v, v);
         Ok(match d {
-            Some(d) => self.inner.update_goal(t, v, d),
+            Some(d) => self.inner.update_goal_at(t, t_v, v, d),
             None => self.inner.final_time(t),
         })
     }

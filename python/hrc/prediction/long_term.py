@@ -174,14 +174,18 @@ class LongTermPredictor:
         if self._last_t is None:
             v = self.adapter.velocity(tk)[0]  # no velocity yet: the model's own
             dt_obs = self.dt or 1.0 / 30.0
+            tv = tk
         else:
             dt_obs = t - self._last_t
             v = (x - self._last_x) / dt_obs  # line 3
+            # The mean velocity of the last interval belongs to its midpoint (see
+            # LognormalAdapter.update_goal_at): compared at t_k it lags by half a sample.
+            tv = tk - 0.5 * dt_obs
         self._last_t, self._last_x = t, x
         if self.goal is not None:
-            tf = self.adapter.step(tk, v, self.goal - x)  # lines 8-15
+            tf = self.adapter.step(tk, v, self.goal - x, t_v=tv)  # lines 8-15
         else:
-            tf = self.adapter.step(tk, v)  # lines 8-11 only
+            tf = self.adapter.step(tk, v, t_v=tv)  # lines 8-11 only
         dt_out = self.dt or dt_obs
         times, pos = _trajectory(self.adapter, tk, tf, x, dt_out)
         all_t = [times + self.start_time]
@@ -214,21 +218,22 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
     """The adaptation factors of one whole recorded action, and its velocity residuals.
 
     Runs the per-sample update (5.5)-(5.7) (no goal) through every sample of the action, the
-    velocity from consecutive positions as in Algorithm 3 line 3.
+    velocity from consecutive positions as in Algorithm 3 line 3, at the interval midpoints.
 
     Returns
     -------
     beta
         (3, 3N) factors at the end of the action.
     residuals
-        (T - 1, 3) velocity residuals (m/s) of the final factors at the samples.
+        (T - 1, 3) velocity residuals (m/s) of the final factors at the interval midpoints.
     """
     ad = LognormalAdapter(model, **{**DEFAULT_ADAPT, **(settings or {})})
     tt = np.asarray(t, dtype=float) - float(t[0])
     v = np.diff(np.asarray(x, dtype=float), axis=0) / np.diff(tt)[:, None]
-    for tk, vk in zip(tt[1:], v):
+    mid = 0.5 * (tt[1:] + tt[:-1])  # where each difference quotient's velocity belongs
+    for tk, vk in zip(mid, v):
         ad.update_sample(float(tk), vk)
-    return ad.beta, v - ad.velocity(tt[1:])
+    return ad.beta, v - ad.velocity(mid)
 
 
 def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.ndarray]], settings: Optional[dict] = None) -> np.ndarray:

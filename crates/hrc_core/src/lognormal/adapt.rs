@@ -424,7 +424,7 @@ impl Adapter {
         d_togo: f64,
     ) -> f64 {
         let thr = self.end_threshold(&self.adapted_models());
-        self.goal_cost_at(k, beta, beta, thr, t_k, t_f, v_k, d_togo)
+        self.goal_cost_at(k, beta, beta, thr, [t_k, t_k, t_f], v_k, d_togo)
     }
 
     /// [`Adapter::goal_cost`] plus the samples' term `(β - β̂)ᵀ A_k (β - β̂)` around `anchor`
@@ -436,15 +436,14 @@ impl Adapter {
         beta: &[f64],
         anchor: &[f64],
         thr: f64,
-        t_k: f64,
-        t_f: f64,
+        [t_k, t_v, t_f]: [f64; 3],
         v_k: f64,
         d_togo: f64,
     ) -> f64 {
         let m = self.axes[k].adapted(beta);
         let g = self.opts.gamma;
         let e1 = m.displacement(t_k, t_f) - d_togo;
-        let e2 = v_k - m.velocity(t_k);
+        let e2 = v_k - m.velocity(t_v);
         let (e3, _) = terminal_excess(m.velocity(t_f), thr);
         let prior: f64 = beta
             .chunks_exact(3)
@@ -481,6 +480,19 @@ impl Adapter {
     /// 3N factors of an axis fit K's three residuals exactly and drift along what K does not
     /// see; the earlier fixed prior towards the identity ignored the samples' evidence).
     pub fn update_goal(&mut self, t_k: f64, v_k: [f64; 3], d_togo: [f64; 3]) -> f64 {
+        self.update_goal_at(t_k, t_k, v_k, d_togo)
+    }
+
+    /// [`Adapter::update_goal`] with the velocity `v_k` of `J2` (5.9) measured at `t_v`
+    /// (`J1` still integrates from the current time `t_k`).
+    ///
+    /// Reading of line 3: `(x_k - x_{k-1})/δT` is the mean velocity over the last sample
+    /// interval, i.e. the velocity at its midpoint `t_k - δT/2` (to second order), not at
+    /// `t_k`; compared at `t_k` it lags by half a sample, `a δT/2` ≈ 0.25 m/s during the
+    /// simulated reaches' acceleration (six times the noise), and the adaptation read every
+    /// rising sample as "slower than the model". The same holds for [`Adapter::update_sample`],
+    /// which takes the time its velocity belongs to.
+    pub fn update_goal_at(&mut self, t_k: f64, t_v: f64, v_k: [f64; 3], d_togo: [f64; 3]) -> f64 {
         let ms = self.adapted_models();
         let thr = self.end_threshold(&ms);
         let mut t_f = self.crossing(&ms, thr, t_k);
@@ -493,9 +505,10 @@ impl Adapter {
                 let m = self.axes[k].adapted(&beta);
                 let g = self.opts.gamma;
                 let e1 = m.displacement(t_k, t_f) - d_togo[k];
-                let vk_hat = m.velocity(t_k);
+                let vk_hat = m.velocity(t_v);
                 let (vf_hat, active) = terminal_excess(m.velocity(t_f), thr);
-                let kx = self.goal_cost_at(k, &beta, &anchor[k], thr, t_k, t_f, v_k[k], d_togo[k]);
+                let kx =
+                    self.goal_cost_at(k, &beta, &anchor[k], thr, [t_k, t_v, t_f], v_k[k], d_togo[k]);
                 if kx <= 0.0 {
                     continue;
                 }
@@ -505,7 +518,7 @@ impl Adapter {
                 let r = [w[0] * e1, w[1] * (v_k[k] - vk_hat), w[2] * vf_hat];
                 let mut rows = vec![0.0; 3 * n3];
                 self.axes[k].beta_displacement_gradient_into(&beta, t_k, t_f, &mut rows[..n3]);
-                self.axes[k].beta_gradient_into(&beta, t_k, &mut rows[n3..2 * n3]);
+                self.axes[k].beta_gradient_into(&beta, t_v, &mut rows[n3..2 * n3]);
                 self.axes[k].beta_gradient_into(&beta, t_f, &mut rows[2 * n3..]);
                 for j in 0..n3 {
                     rows[j] *= w[0];
@@ -544,7 +557,7 @@ impl Adapter {
                     let mut trial: Vec<f64> = beta.iter().zip(&step).map(|(b, d)| b + d).collect();
                     self.clamp_beta(&mut trial);
                     let k_new =
-                        self.goal_cost_at(k, &trial, &anchor[k], thr, t_k, t_f, v_k[k], d_togo[k]);
+                        self.goal_cost_at(k, &trial, &anchor[k], thr, [t_k, t_v, t_f], v_k[k], d_togo[k]);
                     if k_new.is_finite() && k_new < kx {
                         self.beta[k] = trial;
                         changed = true;
