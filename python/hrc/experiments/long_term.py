@@ -119,44 +119,53 @@ def with_end_threshold(settings: dict, model: SigmaLognormal, trials: Optional[l
     return {**settings, "threshold": reaching.end_threshold(model), "threshold_fraction": frac}
 
 
-#: Candidates of the goal update's scale ``goal_scale`` (a log grid) and of the rest padding of
-#: the offline fit (s), see :func:`select_hyper`.
+#: Candidates of the goal update's scale ``goal_scale`` (a log grid), of the rest padding of
+#: the offline fit (s) and of the end fraction (calibrated or ``END_FRACTION``), see
+#: :func:`select_hyper`.
 GOAL_SCALES = (1.0, 3.0, 10.0, 30.0, 100.0)
 PADS = (0.0, 1.0)
+CALIBRATE = (True, False)
 
 
-def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: int = 6, grid: tuple[float, ...] = GOAL_SCALES, pads: tuple[float, ...] = PADS) -> tuple[float, float, dict]:
-    """The scale ``s`` of ``K`` in the goal update and the rest padding of the offline fit,
-    chosen by ``folds``-fold cross-validation on the training trials only (§5.4.3:
-    "hyperparameters are chosen by grid search cross-validation").
+def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: int = 6, grid: tuple[float, ...] = GOAL_SCALES, pads: tuple[float, ...] = PADS, calibrate: tuple[bool, ...] = CALIBRATE) -> tuple[float, float, bool, dict]:
+    """The scale ``s`` of ``K`` in the goal update, the rest padding of the offline fit and
+    whether to calibrate the end fraction, chosen by ``folds``-fold cross-validation on the
+    training trials only (§5.4.3: "hyperparameters are chosen by grid search
+    cross-validation").
 
     For every fold the offline model (:func:`train_model`), its end fraction
-    (:func:`end_fraction`) and the prior (:func:`hrc.prediction.long_term.learn_prior`) are
-    learned from the other folds and Algorithm 3 runs through the held-out trials; the score
-    of a candidate is the geometric mean of its mean duration error (%) and mean distance
-    error (mm) over all progress points and held-out trials (scale-free, so neither unit
-    dominates). Returns the best ``(goal_scale, pad)`` and every score.
+    (:func:`end_fraction` or ``END_FRACTION``) and the prior
+    (:func:`hrc.prediction.long_term.learn_prior`) are learned from the other folds and
+    Algorithm 3 runs through the held-out trials; the score of a candidate is the geometric
+    mean of its mean duration error (%) and mean distance error (mm) over all progress points
+    and held-out trials (scale-free, so neither unit dominates). The calibrated fraction makes
+    the offline model end at the mean training duration, but once adapted to one trial the
+    model's tail is that trial's, whose end is at ``END_FRACTION`` of its peak: which matters
+    more is an empirical question, so CV decides. Returns the best ``(goal_scale, pad,
+    calibrate)`` and every score.
     """
     idx = np.arange(len(train))
     parts = np.array_split(idx, folds)
-    scores: dict[tuple[float, float], tuple[list, list]] = {(g, p): ([], []) for g in grid for p in pads}
+    keys = [(g, p, c) for g in grid for p in pads for c in calibrate]
+    scores: dict[tuple, tuple[list, list]] = {k: ([], []) for k in keys}
     for part in parts:
         held_set = set(int(i) for i in part)
         rest = [train[i] for i in idx if int(i) not in held_set]
         held = [train[i] for i in part]
         for pad in pads:
             model = train_model(rest, rate=rate, pad=pad)
-            s = with_end_threshold(settings, model, rest)
-            info = learn_prior(model, [(t.t, t.x) for t in rest], s)
-            for g in grid:
-                sg = {**s, "goal_scale": g}
-                for tr in held:
-                    r = run_ours(model, tr, True, sg, rate=rate, prior_info=info)
-                    scores[(g, pad)][0].extend(v[0] for v in r.values())
-                    scores[(g, pad)][1].extend(v[1] for v in r.values())
+            info = learn_prior(model, [(t.t, t.x) for t in rest], settings)
+            for cal in calibrate:
+                s = with_end_threshold(settings, model, rest if cal else None)
+                for g in grid:
+                    sg = {**s, "goal_scale": g}
+                    for tr in held:
+                        r = run_ours(model, tr, True, sg, rate=rate, prior_info=info)
+                        scores[(g, pad, cal)][0].extend(v[0] for v in r.values())
+                        scores[(g, pad, cal)][1].extend(v[1] for v in r.values())
     score = {k: float(np.sqrt(np.mean(d) * np.mean(x))) for k, (d, x) in scores.items()}
     best = min(score, key=score.get)
-    return best[0], best[1], {f"goal_scale={g:g},pad={p:g}": v for (g, p), v in score.items()}
+    return best[0], best[1], best[2], {f"goal_scale={g:g},pad={p:g},calibrate={c}": v for (g, p, c), v in score.items()}
 
 
 def progress_indices(trial: Trial, rate: float = RATE) -> dict[int, int]:
@@ -214,11 +223,11 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
     rng = ctx.rng(1)
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["cpu_fan"], n_train + n_test)
     train, test = trials[:n_train], trials[n_train:]
-    g, pad, cv = select_hyper(train, settings)
+    g, pad, cal, cv = select_hyper(train, settings)
     model = train_model(train, pad=pad)
-    settings = with_end_threshold({**settings, "goal_scale": g}, model, train)
+    settings = with_end_threshold({**settings, "goal_scale": g}, model, train if cal else None)
     info = learn_prior(model, [(t.t, t.x) for t in train], settings)
-    tuning = {"settings": settings, "pad": pad, "cv_scores": cv, "prior_info": info}
+    tuning = {"settings": settings, "pad": pad, "calibrate": cal, "cv_scores": cv, "prior_info": info}
     dt = 1.0 / RATE
     # The field's stop speed follows the same end rule as ours (5 % of the model's peak speed).
     vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train], threshold=settings["threshold"])
@@ -400,11 +409,11 @@ def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
     train, test = uni[:-n_test], uni[-n_test:]
     # The same end rule as the simulated actions: a fraction of the adapted model's peak speed,
     # calibrated on the training durations (:func:`end_fraction`); goal scale by CV.
-    g, pad, cv = select_hyper(train, settings, rate=rate)
+    g, pad, cal, cv = select_hyper(train, settings, rate=rate)
     model = train_model(train, rate=rate, pad=pad)
-    s = with_end_threshold({**settings, "goal_scale": g}, model, train)
+    s = with_end_threshold({**settings, "goal_scale": g}, model, train if cal else None)
     info = learn_prior(model, [(t.t, t.x) for t in train], s)
-    out: dict = {"trials": len(trials), "rate_hz": rate, "end_fraction": s["threshold_fraction"], "goal_scale": g, "pad_s": pad, "cv_scores": cv}
+    out: dict = {"trials": len(trials), "rate_hz": rate, "end_fraction": s["threshold_fraction"], "goal_scale": g, "pad_s": pad, "calibrated": cal, "cv_scores": cv}
     for name, fn in (
         ("ours", lambda tr: _run_rate(model, tr, s, rate, info)),
         ("min_jerk", lambda tr: _baseline_rate(tr, rate)),
@@ -582,9 +591,11 @@ def run(ctx: Context) -> Outcome:
         "minimizing s·K plus the samples' term around the sample estimate; the end at a fraction of "
         "the adapted model's own peak speed (the truth ends at 5 % of each trial's own peak).",
         "- Learned from the training trials only: the prior curvature (covariance of per-trial "
-        "factors, hrc.prediction.long_term.learn_prior), the end fraction (the offline model ends at "
-        "the mean training duration), and by 6-fold cross-validation the goal scale s and the fit's "
-        f"rest padding (chosen: s = {tuning['settings']['goal_scale']:g}, pad = {tuning['pad']:g} s).",
+        "factors, hrc.prediction.long_term.learn_prior), and by 6-fold cross-validation the goal "
+        "scale s, the fit's rest padding and whether the end fraction is calibrated so that the "
+        "offline model ends at the mean training duration (chosen: "
+        f"s = {tuning['settings']['goal_scale']:g}, pad = {tuning['pad']:g} s, calibrated = {tuning['calibrate']}, "
+        f"end fraction {tuning['settings']['threshold_fraction'] * 100:.2f} %).",
     ]
     measured = {
         "duration_error_pct": dur,
@@ -610,6 +621,7 @@ def run(ctx: Context) -> Outcome:
         "rate_hz": RATE, "noise_m": reaching.NOISE, "end_fraction_of_peak_speed": reaching.END_FRACTION,
         "adapt": {k: list(v) if isinstance(v, tuple) else v for k, v in tuning["settings"].items()},
         "offline_fit_pad_s": tuning["pad"],
+        "end_fraction_calibrated": tuning["calibrate"],
         "cv_scores": tuning["cv_scores"],
         "prior": "learned from the training trials (hrc.prediction.long_term.learn_prior); H3: diag(lam)",
         "progress": list(PROGRESS),
