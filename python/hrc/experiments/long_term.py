@@ -559,8 +559,9 @@ def run(ctx: Context) -> Outcome:
     else:
         lines += [
             f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz; the last 7 are the test set; "
-            f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak (calibrated on the "
-            f"training durations); goal scale {real['goal_scale']:g}, fit padding {real['pad_s']:g} s (CV on the training trials).",
+            f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak "
+            f"({'calibrated on the training durations' if real['calibrated'] else 'END_FRACTION'}); goal scale "
+            f"{real['goal_scale']:g}, fit padding {real['pad_s']:g} s (all three by CV on the training trials).",
             "",
             markdown_table(hdr, [
                 [f"{m} {q}"] + [real[m][key][str(p)] for p in PROGRESS]
