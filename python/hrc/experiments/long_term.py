@@ -109,44 +109,49 @@ def end_fraction(model: SigmaLognormal, trials: list[Trial]) -> float:
     return float(np.clip(f, 0.2 * reaching.END_FRACTION, 2.0 * reaching.END_FRACTION))
 
 
-def with_end_threshold(settings: dict, model: SigmaLognormal, trials: Optional[list[Trial]] = None) -> dict:
+def with_end_threshold(settings: dict, model: SigmaLognormal, trials: Optional[list[Trial]] = None, relative: bool = True) -> dict:
     """``settings`` with the end rule of the simulated actions: the speed falls below
     ``END_FRACTION`` (5 %) of the peak speed of the action being predicted, i.e. of the adapted
     model (``threshold_fraction``; see ``END_FRACTION`` for why not the paper's 0.1 mm/s and
-    :meth:`hrc.LognormalAdapter` for why the adapted model's peak, not the offline model's);
-    ``threshold`` (5 % of the offline model's peak) is the fallback of a model without one."""
+    :meth:`hrc.LognormalAdapter.end_threshold` for why the adapted model's peak, not the
+    offline model's); with ``trials`` the fraction is calibrated on them (:func:`end_fraction`).
+    ``relative`` False: the fixed threshold of that fraction of the offline model's peak (the
+    earlier rule; right when an action's end is not defined by its own peak speed, as for the
+    real recordings, cut at 97 % of the farthest distance)."""
     frac = reaching.END_FRACTION if trials is None else end_fraction(model, trials)
-    return {**settings, "threshold": reaching.end_threshold(model), "threshold_fraction": frac}
+    thr = frac * reaching.peak_speed(model)
+    return {**settings, "threshold": thr, "threshold_fraction": frac if relative else 0.0}
 
 
 #: Candidates of the goal update's scale ``goal_scale`` (a log grid), of the rest padding of
-#: the offline fit (s) and of the end fraction (calibrated or ``END_FRACTION``), see
-#: :func:`select_hyper`.
+#: the offline fit (s), of the end fraction (calibrated or ``END_FRACTION``) and of the end
+#: rule (relative to the adapted peak or fixed), see :func:`select_hyper`.
 GOAL_SCALES = (1.0, 3.0, 10.0, 30.0, 100.0)
 PADS = (0.0, 1.0)
 CALIBRATE = (True, False)
+RELATIVE = (True, False)
 
 
-def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: int = 6, grid: tuple[float, ...] = GOAL_SCALES, pads: tuple[float, ...] = PADS, calibrate: tuple[bool, ...] = CALIBRATE) -> tuple[float, float, bool, dict]:
-    """The scale ``s`` of ``K`` in the goal update, the rest padding of the offline fit and
-    whether to calibrate the end fraction, chosen by ``folds``-fold cross-validation on the
-    training trials only (§5.4.3: "hyperparameters are chosen by grid search
-    cross-validation").
+def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: int = 6, grid: tuple[float, ...] = GOAL_SCALES, pads: tuple[float, ...] = PADS, calibrate: tuple[bool, ...] = CALIBRATE, relative: tuple[bool, ...] = RELATIVE) -> tuple[dict, dict]:
+    """The scale ``s`` of ``K`` in the goal update, the rest padding of the offline fit, whether
+    to calibrate the end fraction and whether the end is relative to the adapted model's peak,
+    chosen by ``folds``-fold cross-validation on the training trials only (§5.4.3:
+    "hyperparameters are chosen by grid search cross-validation").
 
-    For every fold the offline model (:func:`train_model`), its end fraction
-    (:func:`end_fraction` or ``END_FRACTION``) and the prior
-    (:func:`hrc.prediction.long_term.learn_prior`) are learned from the other folds and
-    Algorithm 3 runs through the held-out trials; the score of a candidate is the geometric
-    mean of its mean duration error (%) and mean distance error (mm) over all progress points
-    and held-out trials (scale-free, so neither unit dominates). The calibrated fraction makes
-    the offline model end at the mean training duration, but once adapted to one trial the
-    model's tail is that trial's, whose end is at ``END_FRACTION`` of its peak: which matters
-    more is an empirical question, so CV decides. Returns the best ``(goal_scale, pad,
-    calibrate)`` and every score.
+    For every fold the offline model (:func:`train_model`), its end rule
+    (:func:`with_end_threshold`) and the prior (:func:`hrc.prediction.long_term.learn_prior`)
+    are learned from the other folds and Algorithm 3 runs through the held-out trials; the
+    score of a candidate is the geometric mean of its mean duration error (%) and mean
+    distance error (mm) over all progress points and held-out trials (scale-free, so neither
+    unit dominates). The calibrated fraction makes the offline model end at the mean training
+    duration, but once adapted to one trial the model's tail is that trial's, whose end is at
+    ``END_FRACTION`` of its peak; the real recordings do not end by a speed rule at all: which
+    matters more is an empirical question, so CV decides. Returns the best choice
+    (``goal_scale``, ``pad``, ``calibrate``, ``relative``) and every score.
     """
     idx = np.arange(len(train))
     parts = np.array_split(idx, folds)
-    keys = [(g, p, c) for g in grid for p in pads for c in calibrate]
+    keys = [(g, p, c, r) for g in grid for p in pads for c in calibrate for r in relative]
     scores: dict[tuple, tuple[list, list]] = {k: ([], []) for k in keys}
     for part in parts:
         held_set = set(int(i) for i in part)
@@ -156,16 +161,18 @@ def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: 
             model = train_model(rest, rate=rate, pad=pad)
             info = learn_prior(model, [(t.t, t.x) for t in rest], settings)
             for cal in calibrate:
-                s = with_end_threshold(settings, model, rest if cal else None)
-                for g in grid:
-                    sg = {**s, "goal_scale": g}
-                    for tr in held:
-                        r = run_ours(model, tr, True, sg, rate=rate, prior_info=info)
-                        scores[(g, pad, cal)][0].extend(v[0] for v in r.values())
-                        scores[(g, pad, cal)][1].extend(v[1] for v in r.values())
+                for rel in relative:
+                    s = with_end_threshold(settings, model, rest if cal else None, rel)
+                    for g in grid:
+                        sg = {**s, "goal_scale": g}
+                        for tr in held:
+                            r = run_ours(model, tr, True, sg, rate=rate, prior_info=info)
+                            scores[(g, pad, cal, rel)][0].extend(v[0] for v in r.values())
+                            scores[(g, pad, cal, rel)][1].extend(v[1] for v in r.values())
     score = {k: float(np.sqrt(np.mean(d) * np.mean(x))) for k, (d, x) in scores.items()}
-    best = min(score, key=score.get)
-    return best[0], best[1], best[2], {f"goal_scale={g:g},pad={p:g},calibrate={c}": v for (g, p, c), v in score.items()}
+    g, pad, cal, rel = min(score, key=score.get)
+    best = {"goal_scale": g, "pad": pad, "calibrate": cal, "relative": rel}
+    return best, {f"goal_scale={g:g},pad={p:g},calibrate={c},relative={r}": v for (g, p, c, r), v in score.items()}
 
 
 def progress_indices(trial: Trial, rate: float = RATE) -> dict[int, int]:
@@ -223,11 +230,11 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
     rng = ctx.rng(1)
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["cpu_fan"], n_train + n_test)
     train, test = trials[:n_train], trials[n_train:]
-    g, pad, cal, cv = select_hyper(train, settings)
-    model = train_model(train, pad=pad)
-    settings = with_end_threshold({**settings, "goal_scale": g}, model, train if cal else None)
+    best, cv = select_hyper(train, settings)
+    model = train_model(train, pad=best["pad"])
+    settings = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"])
     info = learn_prior(model, [(t.t, t.x) for t in train], settings)
-    tuning = {"settings": settings, "pad": pad, "calibrate": cal, "cv_scores": cv, "prior_info": info}
+    tuning = {"settings": settings, **best, "cv_scores": cv, "prior_info": info}
     dt = 1.0 / RATE
     # The field's stop speed follows the same end rule as ours (5 % of the model's peak speed).
     vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train], threshold=settings["threshold"])
@@ -255,7 +262,7 @@ def new_task(ctx: Context, model: SigmaLognormal, settings: dict, n_test: int, p
     ``settings`` carry the CPU-fan end fraction; ``prior_info`` None starts from diag(lam)."""
     rng = ctx.rng(2)
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["memory"], n_test)
-    settings = {**with_end_threshold(settings, model), "threshold_fraction": settings.get("threshold_fraction", reaching.END_FRACTION)}
+    settings = {**with_end_threshold(settings, model), **{k: settings[k] for k in ("threshold", "threshold_fraction") if k in settings}}
     pred = LongTermPredictor(model, trials[0].goal, adapter=settings, dt=1.0 / RATE, prior_info=prior_info)
     res, per_trial = [], []
     for tr in trials:
@@ -409,11 +416,12 @@ def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
     train, test = uni[:-n_test], uni[-n_test:]
     # The same end rule as the simulated actions: a fraction of the adapted model's peak speed,
     # calibrated on the training durations (:func:`end_fraction`); goal scale by CV.
-    g, pad, cal, cv = select_hyper(train, settings, rate=rate)
-    model = train_model(train, rate=rate, pad=pad)
-    s = with_end_threshold({**settings, "goal_scale": g}, model, train if cal else None)
+    best, cv = select_hyper(train, settings, rate=rate)
+    model = train_model(train, rate=rate, pad=best["pad"])
+    s = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"])
     info = learn_prior(model, [(t.t, t.x) for t in train], s)
-    out: dict = {"trials": len(trials), "rate_hz": rate, "end_fraction": s["threshold_fraction"], "goal_scale": g, "pad_s": pad, "calibrated": cal, "cv_scores": cv}
+    out: dict = {"trials": len(trials), "rate_hz": rate, "threshold_m_s": s["threshold"], "end_fraction": s["threshold_fraction"],
+                 "goal_scale": best["goal_scale"], "pad_s": best["pad"], "calibrated": best["calibrate"], "relative_end": best["relative"], "cv_scores": cv}
     for name, fn in (
         ("ours", lambda tr: _run_rate(model, tr, s, rate, info)),
         ("min_jerk", lambda tr: _baseline_rate(tr, rate)),
@@ -559,9 +567,10 @@ def run(ctx: Context) -> Outcome:
     else:
         lines += [
             f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz; the last 7 are the test set; "
-            f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak "
-            f"({'calibrated on the training durations' if real['calibrated'] else 'END_FRACTION'}); goal scale "
-            f"{real['goal_scale']:g}, fit padding {real['pad_s']:g} s (all three by CV on the training trials).",
+            + (f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak "
+               if real["relative_end"] else f"t_f: the adapted speed below {real['threshold_m_s'] * 1000:.0f} mm/s ")
+            + f"({'fraction calibrated on the training durations' if real['calibrated'] else 'END_FRACTION'}); goal scale "
+            f"{real['goal_scale']:g}, fit padding {real['pad_s']:g} s (all by CV on the training trials).",
             "",
             markdown_table(hdr, [
                 [f"{m} {q}"] + [real[m][key][str(p)] for p in PROGRESS]
@@ -596,7 +605,8 @@ def run(ctx: Context) -> Outcome:
         "scale s, the fit's rest padding and whether the end fraction is calibrated so that the "
         "offline model ends at the mean training duration (chosen: "
         f"s = {tuning['settings']['goal_scale']:g}, pad = {tuning['pad']:g} s, calibrated = {tuning['calibrate']}, "
-        f"end fraction {tuning['settings']['threshold_fraction'] * 100:.2f} %).",
+        f"end relative to the adapted peak = {tuning['relative']}, threshold {tuning['settings']['threshold'] * 1000:.0f} mm/s "
+        f"of the offline model, fraction {tuning['settings']['threshold_fraction'] * 100:.2f} %).",
     ]
     measured = {
         "duration_error_pct": dur,
@@ -623,6 +633,7 @@ def run(ctx: Context) -> Outcome:
         "adapt": {k: list(v) if isinstance(v, tuple) else v for k, v in tuning["settings"].items()},
         "offline_fit_pad_s": tuning["pad"],
         "end_fraction_calibrated": tuning["calibrate"],
+        "end_relative_to_adapted_peak": tuning["relative"],
         "cv_scores": tuning["cv_scores"],
         "prior": "learned from the training trials (hrc.prediction.long_term.learn_prior); H3: diag(lam)",
         "progress": list(PROGRESS),
