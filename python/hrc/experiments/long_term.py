@@ -588,7 +588,8 @@ def run(ctx: Context) -> Outcome:
         "- End of an action (deviation from the paper's 0.1 mm/s, documented in "
         "hrc.sim.reaching.END_FRACTION): the stable crossing of the speed below 5 % of the peak "
         "speed, for the ground truth (noise-free generating model, each trial's own peak) and for "
-        "the predictor (its offline model's peak), the rule the real recordings are segmented by. "
+        "the predictor (its adapted model's peak; a fixed threshold was the CV alternative), the "
+        "rule the real recordings' onsets are segmented by. "
         "At 1 mm position noise the velocity noise is ~40 mm/s per sample, so a 0.1 mm/s crossing "
         "lies in a tail no data can observe: with it the duration error of ours was 11-12 % at "
         "every progress point (the offline model's tail ended 26 % after the training mean). "
@@ -600,6 +601,16 @@ def run(ctx: Context) -> Outcome:
         "duration at every progress point); the goal update (5.11)-(5.13) with the descent sign, "
         "minimizing s·K plus the samples' term around the sample estimate; the end at a fraction of "
         "the adapted model's own peak speed (the truth ends at 5 % of each trial's own peak).",
+        "- Line 3's backward difference (x_k - x_{k-1})/δT is the velocity of the interval's midpoint: "
+        "the sample update and J2 compare the model there (read at t_k it lagged by half a sample, "
+        "~0.25 m/s while the hand accelerates, six times the velocity noise).",
+        "- Where the baselines win: the vector field at 70-90 % (it integrates the training trials' "
+        "own velocities near the goal, which is where the end is decided), DTW in duration at "
+        "30-40 % on some seeds. Our duration error is bounded below by what the adaptation factors "
+        "(C_s, t_s, D_s) cannot express: they scale and shift each lognormal but cannot change its "
+        "shape sigma: a nearly unregularized batch least-squares fit of all 27 factors to the first "
+        "90 % of a fast trial (seed 2, T = 0.72 s vs 0.87 s training mean) still put its end 11 % "
+        "late (ours online: 15 %), its tail above the trial's.",
         "- Learned from the training trials only: the prior curvature (covariance of per-trial "
         "factors, hrc.prediction.long_term.learn_prior), and by 6-fold cross-validation the goal "
         "scale s, the fit's rest padding and whether the end fraction is calibrated so that the "

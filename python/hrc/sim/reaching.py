@@ -6,7 +6,8 @@ corrective strokes, their timing shared across axes up to a small jitter. Trial-
 variability: start and goal (±1 cm), stroke timing, speed and the split of the displacement;
 sensor noise: Gaussian on every position sample. The ground-truth end of an action is the
 stable zero crossing of its noise-free speed at 5 % of its peak speed ([END_FRACTION], the
-reading of §5.4.5 documented there), the rule the predictor uses with its model's peak.
+reading of §5.4.5 documented there), the rule the predictor applies to its adapted model's
+peak (``threshold_fraction`` of :class:`hrc.LognormalAdapter`).
 
 The computer-assembly task (§5.4.1): subtasks "CPU fan", then "memory" or "system fan" (two
 plans), each done by reach (hand to part), obtain (part to the computer case), install (a short
@@ -45,7 +46,8 @@ THRESHOLD = 1e-4
 #: ~40 mm/s per sample (~6 mm/s even in the 42-trial mean), so a 0.1 mm/s crossing lies in a
 #: tail no data can observe: it is set by the model's extrapolated tail alone (the offline fit
 #: put it 26 % after the training mean). 5 % of the peak is the rule the real reach-to-grasp
-#: recordings are segmented by; truth and prediction both use it.
+#: recordings' onsets are segmented by; truth (each trial's own peak) and prediction (the
+#: adapted model's peak) both use it.
 END_FRACTION = 0.05
 
 
