@@ -20,8 +20,9 @@ import numpy.typing as npt
 
 from hrc._core import HrcError, InvalidArgumentError, LognormalAdapter, SigmaLognormal
 
-#: Default settings of the adaptation (the paper's gamma and threshold; damping from a grid
-#: search on the training trials of the simulated reaching task).
+#: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
+#: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
+#: :func:`learn_prior` where training trials exist; ``lam_goal`` the goal steps' LM damping).
 DEFAULT_ADAPT = dict(
     lam=(1.0, 10.0, 0.1),
     lam_goal=(100.0, 100.0, 1e-3),

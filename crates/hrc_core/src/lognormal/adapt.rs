@@ -7,7 +7,10 @@ use crate::error::{ensure_finite, HrcError, Result};
 pub struct AdaptOptions {
     /// Damping `λ` of (5.5)-(5.7), per factor `(C_s, t_s, D_s)` (the same for every component):
     /// the curvature the update starts from (see [`Adapter::update_sample`]), `λ_j = r/s_j²` for a
-    /// velocity noise variance `r` and a prior spread `s_j` of the factor.
+    /// velocity noise variance `r` and a prior spread `s_j` of the factor. Default (1, 10, 0.1):
+    /// at the simulated sensor's `r` ≈ 2e-3 (m/s)² (1 mm at 30 Hz, also the measured residual of
+    /// per-trial fits) spreads of 4.5 % in `C_s`, 14 ms in `t_s`, 14 % in `D_s`: a hand-set ridge
+    /// for an action without training data ([`Adapter::set_prior_info`] replaces it).
     pub lambda: [f64; 3],
     /// Damping `λ'` of (5.11)-(5.13), per factor.
     pub lambda_goal: [f64; 3],
