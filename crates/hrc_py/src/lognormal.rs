@@ -413,7 +413,7 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(1e5, 1e5, 1e4), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(1.0, 1.0, 1e-3)))]
+    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1.0, forget=1.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,
@@ -425,6 +425,9 @@ impl PyLognormalAdapter {
         threshold: f64,
         horizon: f64,
         prior: (f64, f64, f64),
+        threshold_fraction: f64,
+        goal_scale: f64,
+        forget: f64,
     ) -> PyResult<Self> {
         if model.axes.len() != 3 {
             return Err(ShapeError::new_err(format!(
@@ -441,6 +444,9 @@ impl PyLognormalAdapter {
             threshold,
             horizon,
             prior: [prior.0, prior.1, prior.2],
+            threshold_fraction,
+            goal_scale,
+            forget,
             ..AdaptOptions::default()
         };
         let axes = [
@@ -461,34 +467,41 @@ impl PyLognormalAdapter {
         Ok(())
     }
 
-    /// Lines 11-15: the goal-aware update (eqs. 5.8-5.13); returns t_f.
+    /// Lines 11-15: the goal-aware update (eqs. 5.8-5.13); returns t_f. `t_v`: the time the
+    /// velocity `v` belongs to (default `t`; the midpoint of the last interval for a
+    /// backward difference).
+    #[pyo3(signature = (t, v, d_togo, t_v=None))]
     fn update_goal(
         &mut self,
         t: f64,
         v: &Bound<'_, PyAny>,
         d_togo: &Bound<'_, PyAny>,
+        t_v: Option<f64>,
     ) -> PyResult<f64> {
-        check_finite("t", &[t])?;
+        let t_v = t_v.unwrap_or(t);
+        check_finite("t", &[t, t_v])?;
         let v = vec3(v, "v")?;
         let d = vec3(d_togo, "d_togo")?;
-        Ok(self.inner.update_goal(t, v, d))
+        Ok(self.inner.update_goal_at(t, t_v, v, d))
     }
 
-    /// Lines 8-15 in one call: the sample update, then (with `d_togo`) the goal update;
-    /// returns t_f.
-    #[pyo3(signature = (t, v, d_togo=None))]
+    /// Lines 8-15 in one call: the sample update (velocity `v` at `t_v`, default `t`), then
+    /// (with `d_togo`) the goal update at the current time `t`; returns t_f.
+    #[pyo3(signature = (t, v, d_togo=None, t_v=None))]
     fn step(
         &mut self,
         t: f64,
         v: &Bound<'_, PyAny>,
         d_togo: Option<&Bound<'_, PyAny>>,
+        t_v: Option<f64>,
     ) -> PyResult<f64> {
-        check_finite("t", &[t])?;
+        let t_v = t_v.unwrap_or(t);
+        check_finite("t", &[t, t_v])?;
         let v = vec3(v, "v")?;
         let d = d_togo.map(|d| vec3(d, "d_togo")).transpose()?;
-        self.inner.update_sample(t, v);
+        self.inner.update_sample(t_v, v);
         Ok(match d {
-            Some(d) => self.inner.update_goal(t, v, d),
+            Some(d) => self.inner.update_goal_at(t, t_v, v, d),
             None => self.inner.final_time(t),
         })
     }
@@ -552,6 +565,30 @@ impl PyLognormalAdapter {
     /// Back to the offline model (beta = identity).
     fn reset(&mut self) {
         self.inner.reset();
+    }
+
+    /// A new action of the same kind: keep beta, forget the samples' curvature (§5.4.6 H3).
+    fn restart(&mut self) {
+        self.inner.restart();
+    }
+
+    /// Sets the starting curvature of every axis from `info` (3, 3N, 3N), symmetric positive
+    /// definite per axis (the prior information `r Σ⁻¹` of the factors).
+    fn set_prior_info(&mut self, info: &Bound<'_, PyAny>) -> PyResult<()> {
+        let n3 = self.inner.beta[0].len();
+        let a = float_array(info, "info", &[3])?;
+        if a.shape != [3, n3, n3] {
+            return Err(ShapeError::new_err(format!(
+                "info: expected shape (3, {n3}, {n3}), got {:?}",
+                a.shape
+            )));
+        }
+        for k in 0..3 {
+            self.inner
+                .set_prior_info(k, &a.data[k * n3 * n3..(k + 1) * n3 * n3])
+                .py()?;
+        }
+        Ok(())
     }
 }
 
