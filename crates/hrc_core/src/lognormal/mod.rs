@@ -499,8 +499,10 @@ mod tests {
     #[test]
     fn goal_update_lowers_the_goal_cost_and_final_time_is_a_crossing() {
         let m = model();
+        // Free the goal step: the sample curvature A_0 = diag(λ) enters it as well.
         let opts = AdaptOptions {
             prior: [0.0; 3],
+            lambda: [1e-9; 3],
             ..AdaptOptions::default()
         };
         let mut ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
