@@ -58,38 +58,70 @@ PAST = FUTURE = 3
 KINDS = ("TI", "TV", "CMU", "CMU_cross")
 
 
-def _cmu_trials(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int, np.ndarray]]]:
+def _cmu_trials(base: Path, val_fraction: float, test_fraction: float) -> tuple[list, list, list, list]:
+    """CMU split in time, per recording: training on the first ``1 − val − test`` of each
+    recording (both wrists, all six 20 Hz phases of the 120 Hz frames), validation on the next
+    ``val_fraction`` and testing on the last ``test_fraction`` (right wrist, one 20 Hz phase).
+    Validation and test never overlap training in time: the phase-shifted copies of the
+    training interval are near-duplicates of it, so they cannot validate anything."""
     from hrc.sim import cmu
 
-    train, labels, test = [], [], []
+    train, labels, val, test = [], [], [], []
     for label, (asf, amc) in enumerate((("01.asf", "01_01.amc"), ("02.asf", "02_01.amc"))):
         skel = cmu.read_asf(base / asf)
         frames = cmu.read_amc(base / amc)
-        cut = int(0.7 * len(frames))
+        cut_val = int((1.0 - val_fraction - test_fraction) * len(frames))
+        cut_test = int((1.0 - test_fraction) * len(frames))
         for side in ("r", "l"):
             full = cmu.joint_trajectory(skel, frames, f"{side}radius")
             for phase in range(6):
-                train.append(full[phase:cut:6])
+                train.append(full[phase:cut_val:6])
                 labels.append(label)
             if side == "r":
-                test.append((label, full[cut::6]))
-    return train, labels, test
+                val.append((label, full[cut_val:cut_test:6]))
+                test.append((label, full[cut_test::6]))
+    return train, labels, val, test
 
 
-def _cmu_cross(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int, np.ndarray]]]:
-    """Cross-motion CMU: train on the walk 02_01 only (both wrists, every 20 Hz phase), adapt
-    online on the jumps 01_01 (right wrist, the whole recording). One label for both: the point
-    is a behaviour the offline network never saw, not a label it never saw."""
+def _cmu_cross(base: Path, val_fraction: float) -> tuple[list, list, list, list]:
+    """Cross-motion CMU: train on the walk 02_01 (both wrists, every 20 Hz phase) except its
+    last ``val_fraction`` (right wrist: the validation stream), adapt online on the jumps 01_01
+    (right wrist, the whole recording). One label for both: the point is a behaviour the
+    offline network never saw, not a label it never saw."""
     from hrc.sim import cmu
 
-    train = []
     walk = cmu.read_amc(base / "02_01.amc")
     skel = cmu.read_asf(base / "02.asf")
+    cut = int((1.0 - val_fraction) * len(walk))
+    train = []
     for side in ("r", "l"):
         full = cmu.joint_trajectory(skel, walk, f"{side}radius")
-        train += [full[phase::6] for phase in range(6)]
+        train += [full[phase:cut:6] for phase in range(6)]
+        if side == "r":
+            val = [(0, full[cut::6])]
     jumps = cmu.joint_trajectory(cmu.read_asf(base / "01.asf"), cmu.read_amc(base / "01_01.amc"), "rradius")
-    return train, [0] * len(train), [(0, jumps[::6])]
+    return train, [0] * len(train), val, [(0, jumps[::6])]
+
+
+def _ti_oracle_msee(test: list[tuple[int, np.ndarray]]) -> float:
+    """MSEE (cm²) of the true TI map iterated from the measured p(k) (the floor set by the
+    process noise of :func:`hrc.sim.reaching_short_term.ti_trial`), same steps as the methods."""
+    from hrc.sim.reaching_short_term import TI_PARAMS
+
+    sq = []
+    for label, traj in test:
+        a, b = np.asarray(TI_PARAMS[label][0::2]), np.asarray(TI_PARAMS[label][1::2])
+        dm = traj * 10.0
+        for k in range(PAST - 1, len(dm) - FUTURE):
+            p = dm[k]
+            for j in range(FUTURE):
+                p = a * p * p + b * p
+                sq.append(((p - dm[k + 1 + j]) * 10.0) ** 2)  # dm -> cm
+    return float(np.mean(sq))
+
+
+def _fmt(v: Optional[float]) -> str:
+    return "—" if v is None else f"{v:.3f}"
 
 
 def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
@@ -134,20 +166,17 @@ def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...
     return min(scores, key=lambda v: scores[v] if np.isfinite(scores[v]) else np.inf)
 
 
-def run(ctx: Context) -> Outcome:
-    import torch
-
-    from hrc.prediction.short_term import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
-    from hrc.sim.reaching_short_term import dataset
-
-    torch.set_num_threads(1)
-    cfg: dict[str, Any] = {
+def _config(quick: bool) -> dict[str, Any]:
+    """The experiment's parameters (results.json ``config``)."""
+    return {
         "past": PAST,
         "future": FUTURE,
         "hidden": 40,
-        "epochs": 10 if ctx.quick else 100,
+        "epochs": 10 if quick else 100,
         "lr": 1e-3,
-        "trials_per_motion": 8 if ctx.quick else 50,
+        "batch_size": None,  # full batch: one Adam step per epoch (SemiAdaptableNet.fit)
+        "batch_size_converged": 32,
+        "trials_per_motion": 8 if quick else 50,
         "train_fraction": 0.8,
         "forgetting": 0.998,
         "lambda2": 1.0,
@@ -158,9 +187,16 @@ def run(ctx: Context) -> Outcome:
         "validation_fraction": 0.1,
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
         "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
-        "cmu": {"rate_hz": 20, "train_fraction": 0.7, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
+        "cmu": {"rate_hz": 20, "val_fraction": 0.1, "test_fraction": 0.3, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
     }
-    data: dict[str, Optional[tuple[list, list, list]]] = {}
+
+
+def _datasets(ctx: Context, cfg: dict[str, Any]) -> dict[str, Optional[tuple[list, list, list, list]]]:
+    """(train trajectories, their labels, validation stream, test stream) per dataset; a
+    stream is a list of (label, (T, 3) trajectory); None when the real data are absent."""
+    from hrc.sim.reaching_short_term import dataset
+
+    data: dict[str, Optional[tuple[list, list, list, list]]] = {}
     tv = cfg["tv"]
     gen_kw = {"TI": {},
               "TV": {"shift": tv["shift_s"], "jitter": tv["jitter_s"], "duration": tv["duration_s"],
@@ -168,12 +204,53 @@ def run(ctx: Context) -> Outcome:
     for i, kind in enumerate(("TI", "TV")):
         trials = dataset(kind, ctx.rng(i), cfg["trials_per_motion"], **gen_kw[kind])
         n = int(cfg["train_fraction"] * len(trials))
-        data[kind] = ([t for _, t in trials[:n]], [a for a, _ in trials[:n]], trials[n:])
+        # validation: the last trials of the training share, held out of training
+        n_val = max(1, int(cfg["validation_fraction"] * n))
+        data[kind] = ([t for _, t in trials[: n - n_val]], [a for a, _ in trials[: n - n_val]],
+                      trials[n - n_val : n], trials[n:])
     real = os.environ.get("HRC_REAL_DATA")
     cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
     have_cmu = cmu_dir is not None and cmu_dir.is_dir()
-    data["CMU"] = _cmu_trials(cmu_dir) if have_cmu else None
-    data["CMU_cross"] = _cmu_cross(cmu_dir) if have_cmu else None
+    cm = cfg["cmu"]
+    data["CMU"] = _cmu_trials(cmu_dir, cm["val_fraction"], cm["test_fraction"]) if have_cmu else None
+    data["CMU_cross"] = _cmu_cross(cmu_dir, cm["val_fraction"]) if have_cmu else None
+
+    return data
+
+
+def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[int]) -> tuple:
+    """Train the two offline networks of one dataset, choose the identifier's step size and
+    RLS-PAA's F₀ on the validation stream, run every method on the test stream.
+    Returns (runs by method, the RLS-PAA network, identifier step size, F₀ scale)."""
+    from hrc.prediction.short_term import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
+
+    train, labels, val, test = data
+    fit = dict(past=PAST, future=FUTURE, epochs=cfg["epochs"], lr=cfg["lr"], batch_size=batch_size)
+    net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=seed, **fit)
+    net_id = SemiAdaptableNet.fit(train, actions=labels, seed=seed + 1, **fit)
+
+    def rls(gain: float) -> Any:
+        return ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=gain,
+                                  window=cfg["msee_window"])
+
+    lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
+    gain = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
+    runs = {
+        "rls_paa": _run_stream(rls(gain), test, True),
+        "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
+        "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
+        "identifier": _run_stream(IdentifierPredictor(net_id, lr=lr), test, False),
+        "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
+    }
+    return runs, net_rls, lr, gain
+
+
+def run(ctx: Context) -> Outcome:
+    import torch
+
+    torch.set_num_threads(1)
+    cfg = _config(ctx.quick)
+    data = _datasets(ctx, cfg)
 
     msee: dict[str, dict[str, Optional[float]]] = {}
     msee_half: dict[str, dict[str, Optional[float]]] = {}
@@ -182,6 +259,7 @@ def run(ctx: Context) -> Outcome:
     id_lr: dict[str, float] = {}
     gains: dict[str, float] = {}
     extra: dict[str, dict[str, Optional[float]]] = {}
+    converged: dict[str, dict[str, Optional[float]]] = {}
     for d, kind in enumerate(KINDS):
         ctx.progress(d / 4.5)
         if data[kind] is None:
@@ -189,30 +267,10 @@ def run(ctx: Context) -> Outcome:
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
             extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None}
+            converged[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
-        train, labels, test = data[kind]
-        # validation stream: the last 10 % of the training trials, held out of training
-        n_val = max(1, int(cfg["validation_fraction"] * len(train)))
-        val = list(zip(labels[-n_val:], train[-n_val:]))
-        train, labels = train[:-n_val], labels[:-n_val]
-        fit = dict(past=PAST, future=FUTURE, epochs=cfg["epochs"], lr=cfg["lr"])
-        net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d, **fit)
-        net_id = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d + 1, **fit)
-
-        def rls(gain: float, net: Any = net_rls) -> Any:
-            return ShortTermPredictor(net, forgetting=cfg["forgetting"], init_gain=gain,
-                                      window=cfg["msee_window"])
-
-        id_lr[kind] = _choose(lambda lr: IdentifierPredictor(net_id, lr=lr), val,
-                              tuple(cfg["identifier_lr_grid"]), False)
-        gains[kind] = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
-        runs = {
-            "rls_paa": _run_stream(rls(gains[kind]), test, True),
-            "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
-            "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
-            "identifier": _run_stream(IdentifierPredictor(net_id, lr=id_lr[kind]), test, False),
-            "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
-        }
+        seed = ctx.seed * 10 + 2 * d
+        runs, net_rls, id_lr[kind], gains[kind] = _evaluate(data[kind], cfg, seed, cfg["batch_size"])
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
         msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
@@ -221,11 +279,15 @@ def run(ctx: Context) -> Outcome:
                        "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
-            fig43 = _settling(ctx, net_rls, test, cfg, gains[kind])
+            fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
+        # the other reading of §4.4.3: minibatches, networks trained to convergence
+        conv, *_ = _evaluate(data[kind], cfg, seed, cfg["batch_size_converged"])
+        converged[kind] = {m: conv[m]["msee_cm2"] for m in METHODS}
+        converged[kind]["coverage95"] = conv["rls_paa"]["coverage"]
     ctx.progress(0.9)
 
     figures = [fig43, _error_traces(ctx, traces)] if traces else []
-    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures)
+    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged)
 
 
 def _settling(ctx: Context, net: Any, test: list, cfg: dict, gain: float) -> str:
@@ -279,7 +341,7 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
     return ctx.save_figure(fig, "fig4_4_errors")
 
 
-def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures) -> Outcome:
+def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged) -> Outcome:
     rows = []
     for kind in KINDS:
         paper = PAPER_MSEE.get(kind, {})
@@ -332,9 +394,15 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             "same processes as the training trials, so there is little left for online adaptation "
             "to correct."
         )
+    conv_rows = [[k, *(converged[k][m] for m in METHODS), converged[k]["coverage95"],
+                  None if converged[k]["rls_paa"] is None else
+                  ("yes" if converged[k]["rls_paa"] < converged[k]["identifier"]
+                   < min(converged[k]["rls_paa_no_adapt"], converged[k]["identifier_no_adapt"]) else "no")]
+                 for k in ("TI", "TV", "CMU")]
+    ti_floor = _ti_oracle_msee(data["TI"][3]) if data["TI"] is not None else None
     cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"]]
                 for k in KINDS]
-    steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][2])) for k in data}
+    steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][3])) for k in data}
     report = f"""
 ## Table 4.2 — MSEE of the predictions
 
@@ -351,6 +419,19 @@ after the adaptation transient.
 ## What the numbers say
 
 {chr(10).join(findings)}
+
+## The other reading of the offline training: minibatches of {cfg["batch_size_converged"]}
+
+§4.4.3 gives lr 1e-3 and 100 epochs but no batch size. The table above trains full-batch (one
+step per epoch, as MATLAB's `train` does); here the same networks are trained on minibatches
+of {cfg["batch_size_converged"]} (thousands of steps), everything else equal:
+
+{markdown_table(["dataset", *METHODS, "coverage95", "RLS < ID < offline"], conv_rows, digits=3)}
+
+On TI these networks reach the noise floor: the true TI map itself, iterated from the
+measured p(k), has an MSEE of {_fmt(ti_floor)} cm² on the same test stream (the process noise
+alone); nothing is left for online adaptation to correct, and the four numbers differ by
+noise.
 
 ## Calibration (not in the paper)
 
@@ -375,6 +456,8 @@ Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA
         "identifier_lr": id_lr,
         "init_gain": gains,
         "paper_gain": extra,
+        "msee_cm2_converged_nets": converged,
+        "ti_true_map_msee_cm2": ti_floor,
     }
     paper = {"msee_cm2": PAPER_MSEE, "adapt_seconds_per_sample": {"identifier": 0.375, "rls_paa": 0.031}}
     return Outcome(paper=paper, measured=measured, config=cfg, report=report)

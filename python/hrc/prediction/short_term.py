@@ -14,10 +14,13 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   is the hidden layer's bias, the trailing 1 is the last layer's bias, as in §4.4.3 (369 = 9·41
   adapted parameters).
 * **Var(w) (4.8).** Algorithm 2 lists it as a variable but gives no estimator. Here it is the
-  exponentially weighted mean (factor ``noise_memory``) of ``e eᵀ − Φ X_θ̃θ̃ Φᵀ`` over the
-  a-priori errors ``e`` of the delayed updates (whose expected second moment is
-  ``Φ X_θ̃θ̃ Φᵀ + Var(w)``), with its eigenvalues floored at ``noise_floor``
-  (:class:`hrc.NoiseEstimator`).
+  exponentially weighted mean (factor ``noise_memory``) of ``e eᵀ − Φ X_θ̃θ̃ Φᵀ`` with its
+  eigenvalues floored at ``noise_floor`` (:class:`hrc.NoiseEstimator`), where ``e`` is the
+  error of the prediction actually issued M steps earlier, ``x̃(k+1−M|k−M)`` of (4.5) (made
+  with θ̂_{k−M}), and ``Φ X_θ̃θ̃ Φᵀ`` the parameter part of (4.8) issued with it: by (4.8) that
+  error's second moment is exactly ``Φ_{k−M} X_θ̃θ̃(k−M) Φ_{k−M}ᵀ + Var(w)``. (The error
+  recomputed with the current θ̂ at update time, which drives (4.6), has already seen M − 1
+  more updates and understates the issued error.)
 * **Initial gain.** ``init_gain`` defaults to Algorithm 2's 1000, but the meaning of
   ``F₀ = δ I`` depends on the scale of the features (the gain's dynamics depend on φ alone):
   with these O(1) ReLU features δ = 1000 is unregularized least squares on nearly collinear
@@ -145,10 +148,15 @@ class SemiAdaptableNet(nn.Module):
         hidden: int = 40,
         epochs: int = 100,
         lr: float = 1e-3,
-        batch_size: int = 32,
+        batch_size: Optional[int] = 32,
         seed: int = 0,
     ) -> "SemiAdaptableNet":
         """Train a network offline (§4.3.1, §4.4.3: L2 loss, Adam, lr 1e-3, 100 epochs).
+
+        The paper gives no batch size. ``batch_size=None`` is full-batch training, one step
+        per epoch, as MATLAB's ``train`` (the platform of §4.4.4) does for a static network:
+        ``hrc reproduce short-term`` uses it. With minibatches of 32 (the default here),
+        100 epochs are thousands of steps and the network converges.
 
         Parameters
         ----------
@@ -167,6 +175,8 @@ class SemiAdaptableNet(nn.Module):
             raise ShapeError(f"actions: expected {len(trajectories)} labels, got {len(actions)}")
         if epochs < 1:
             raise InvalidArgumentError(f"epochs must be at least 1, got {epochs}")
+        if batch_size is not None and batch_size < 1:
+            raise InvalidArgumentError(f"batch_size must be at least 1 or None (full batch), got {batch_size}")
         labels = list(actions) if actions is not None else [0] * len(trajectories)
         ps, fs, acts = [], [], []
         for traj, a in zip(trajectories, labels):
@@ -192,6 +202,8 @@ class SemiAdaptableNet(nn.Module):
         y = torch.from_numpy(disp / float(net.out_scale))
         opt = torch.optim.Adam(net.parameters(), lr=lr)
         gen = torch.Generator().manual_seed(seed)
+        if batch_size is None:
+            batch_size = len(x)
         for _ in range(epochs):
             order = torch.randperm(len(x), generator=gen)
             for i in range(0, len(x), batch_size):
@@ -346,19 +358,20 @@ class ShortTermPredictor:
         ready = self._hist.target()
         pxp_next = None
         if ready is not None:
-            phi_old, target = ready
+            (phi_old, issued, issued_pxp), target = ready
             if self.adapt:
-                err = self.rls.update(phi_old, target)
-                pxp, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
-                self._noise = self.noise.update(err, pxp)
-            else:
-                self._noise = self.noise.update(target - self.rls.predict(phi_old))
-        self._hist.pending.append((phi, p))
-        mean = p + self.rls.predict(phi).reshape(self.future, 3)
+                self.rls.update(phi_old, target)
+                _, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
+            # Var(w) from the error of the prediction actually issued, x̃(k+1−M|k−M) of (4.5)
+            # (made with θ̂_{k−M}), whose second moment is Φ X_θ̃θ̃(k−M) Φᵀ + Var(w) by (4.8)
+            self._noise = self.noise.update(target - issued, issued_pxp)
+        disp = self.rls.predict(phi)
+        mean = p + disp.reshape(self.future, 3)
         if not self.adapt:
-            return mean, self._noise.copy()
-        if pxp_next is None:
-            return mean, self.msee.prediction_msee(phi, self._noise)
+            pxp_next = np.zeros_like(self._noise)
+        elif pxp_next is None:
+            pxp_next = self.msee.prediction_msee(phi, self._noise) - self._noise
+        self._hist.pending.append(((phi, disp, pxp_next), p))
         return mean, pxp_next + self._noise
 
 
