@@ -211,3 +211,45 @@ def test_smoothing_filter():
     np.testing.assert_array_equal(s[0], p[0])
     with pytest.raises(hrc.HrcError):
         sim.smooth(np.zeros((0, 3)))
+
+
+def test_full_batch_fit_is_one_adam_step_per_epoch():
+    """batch_size=None: one epoch is one Adam step, whose first step moves every parameter
+    with a nonzero gradient by exactly lr (m̂/√v̂ = ±1); minibatches take several steps."""
+    trajs = _lines(np.random.default_rng(7), 6, 0.5, steps=12)
+    torch.manual_seed(3)
+    init = SemiAdaptableNet(3, 3, 40)  # fit seeds torch the same way before building its net
+    w0 = [p.detach().clone() for p in init.parameters()]
+    lr = 1e-3
+    full = SemiAdaptableNet.fit(trajs, epochs=1, lr=lr, batch_size=None, seed=3)
+    moved = np.concatenate([(p.detach() - q).abs().numpy().ravel() for p, q in zip(full.parameters(), w0)])
+    active = moved > 1e-12
+    assert active.mean() > 0.5
+    # |step| = lr·|g|/(|g| + ε) (Adam's ε = 1e-8): lr exactly but for the tiniest gradients
+    assert moved.max() <= lr * (1 + 1e-9)
+    assert np.mean(np.abs(moved[active] - lr) < 1e-3 * lr) > 0.95
+    mini = SemiAdaptableNet.fit(trajs, epochs=1, lr=lr, batch_size=8, seed=3)
+    moved = np.concatenate([(p.detach() - q).abs().numpy().ravel() for p, q in zip(mini.parameters(), w0)])
+    assert moved.max() > 1.5 * lr  # 6 trials × 7 windows / 8 = 6 steps
+    with pytest.raises(hrc.HrcError):
+        SemiAdaptableNet.fit(trajs, epochs=1, batch_size=0)
+
+
+def test_noise_is_estimated_from_the_issued_errors(line_net):
+    """Var(w) is the EWMA of e eᵀ − Φ X_θ̃θ̃ Φᵀ over the errors of the predictions issued M
+    steps earlier (4.5) and the parameter part issued with them (4.8), replayed here with an
+    independent estimator from what step() returned."""
+    m = 3
+    pred = ShortTermPredictor(line_net, init_gain=0.1)
+    ref = hrc.NoiseEstimator(9, memory=0.98, init=1e-4, floor=1e-8)
+    traj = _lines(np.random.default_rng(4), 1, 1.5, steps=30)[0]
+    issued = []
+    for k, p in enumerate(traj):
+        mean, cov = pred.step(p, 0)
+        v = pred.noise.value.copy()
+        if k >= m:
+            (mean_old, pxp_old) = issued[k - m]
+            err = (traj[k - m + 1 : k + 1] - mean_old).ravel()
+            np.testing.assert_allclose(v, ref.update(err, pxp_old), rtol=1e-9, atol=1e-15)
+        issued.append((mean, cov - v))
+    assert not np.allclose(v, 1e-4 * np.eye(9))
