@@ -3,36 +3,57 @@ calibration of the MSEE the paper never reports.
 
 For each dataset (TI, TV: simulated as in §4.4.1; CMU: the real trials under
 ``$HRC_REAL_DATA/human_motion/cmu``) two networks of the same architecture are trained
-offline (§4.4.3), one per method, as in the paper; the test trials then run through as one
-stream per method (the adapted model is kept from trial to trial, the position history is
-not):
+offline (§4.4.3), one per method, as in the paper (Table 4.2 has two "w/o" columns); the test
+trials then run through as one stream per method, trials of the two motion classes
+alternating (Fig. 4.4's dashed lines are the class boundaries); the adapted model is kept
+from trial to trial, the position history is not.
+
+Offline training (§4.4.3: L2 loss, lr 1e-3, 100 epochs, no batch size given): full batch, one
+Adam step per epoch, as MATLAB's ``train`` (the platform of §4.4.4) trains a static network
+in batch mode. 100 steps leave the networks short of convergence, which is what the paper's
+own offline numbers show (TI: 4.26 cm² offline, 1.32 with RLS-PAA — online adaptation had a
+lot to correct). The other reading, minibatches of 32 (thousands of steps, converged
+networks), is run too and reported beside it (``msee_cm2_converged_nets``); on TI those
+networks reach the floor of the process noise (``ti_true_map_msee_cm2``, the true map's own
+MSEE), where no adaptation can help.
 
 * RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor` (λ1 = 0.998). F₀ = δ I
-  with δ chosen from {1000, 10, 0.1, 0.01, 0.001, 0.0001} on a validation stream (the last 10 % of the
-  training trials, held out of training), exactly as the identifier's step size is: the
-  scale of δ only means something relative to the scale of the features (P's dynamics depend
-  on φ alone), and with our O(1) features Algorithm 2's δ = 1000 is plain least squares on
-  nearly collinear features, which overfits. The δ = 1000 result is reported too
-  (``rls_paa_paper_gain``);
+  with δ chosen from {1000, 10, 0.1, 0.01, 0.001, 0.0001} on the validation stream, exactly
+  as the identifier's step size is: the scale of δ only means something relative to the
+  scale of the features (P's dynamics depend on φ alone), and with our O(1) features
+  Algorithm 2's δ = 1000 can be plain least squares on nearly collinear features, which
+  overfits. The δ = 1000 result is reported too (``rls_paa_paper_gain``);
 * identifier-based [78]: every weight adapted by gradient descent; its step size is chosen
   from {1e-5, 1e-4, 1e-3, 1e-2} on the same validation stream;
 * both offline networks without adaptation.
 
+Validation never overlaps test or training: TI/TV hold out the last 10 % of the training
+trials (50 trials per motion, 80 % for training as §4.4.1); CMU splits each recording in
+time.
+
 MSEE (cm²) is the mean squared error per axis over every test step with a full future
-(all M horizons, all three axes). Coverage is the fraction of true future positions (each of
-the M, in 3-D) inside the 95 % ellipsoid of the matching 3 × 3 block of X_x̃x̃.
+(all M horizons, all three axes; the first step evaluated, k = N − 1, already has N real
+past positions). Coverage is the fraction of true future positions (each of the M, in 3-D)
+inside the 95 % ellipsoid of the matching 3 × 3 block of X_x̃x̃. Beside it, the coverage of
+the best *constant* covariance (the second moment of the test errors themselves, per
+horizon: an oracle no online method has) measures how far the errors are from a stationary
+Gaussian.
 
 CMU data: trials 01_01 (forward jumps, label 0) and 02_01 (walk, label 1), 120 Hz resampled to
-20 Hz (M = 3 is then 0.15 s as in §4.4.1); training uses the first 70 % of each recording
-(both wrists, all six 20 Hz phases of the 120 Hz frames), testing the right wrist on the last
-30 %. The paper used every walking, running and jumping trial of the database; two trials are
-what this project has.
+20 Hz (M = 3 is then 0.15 s as in §4.4.1); training on the first 60 % of each recording
+(both wrists, all six 20 Hz phases of the 120 Hz frames), validation on the next 10 % (both
+wrists) and testing on the last 30 % (right wrist). The phase-shifted copies of the training
+interval are near-duplicates of it and cannot validate. The paper used every walking,
+running and jumping trial of the database; two trials are what this project has.
 
 TV uses the within-trial pace drift of :func:`hrc.sim.reaching_short_term.tv_trial`
 (``pace_drift`` 0.02 per sample, fixed a priori): with the per-trial time shift alone, (4.1) is
-exactly time-invariant for N = 3. "CMU_cross" (not in the paper, not in the contract) trains
-on the walk alone and adapts online on the jumps: a behaviour the offline network never saw,
-the case online adaptation exists for.
+exactly time-invariant for N = 3. The drift is the one noise w of §4.4.1, added to t at every
+sample and kept in [−1, 1] s; the per-sample time jitter of the earlier reading (5 ms, a
+second noise the text does not have) is off, and reported as a sensitivity run
+(``msee_cm2_tv_jitter``). "CMU_cross" (not in the paper, not in the contract) trains
+on the walk alone (its last 10 % validates) and adapts online on the jumps: a behaviour the
+offline network never saw, the case online adaptation exists for.
 """
 
 from __future__ import annotations
@@ -61,7 +82,9 @@ KINDS = ("TI", "TV", "CMU", "CMU_cross")
 def _cmu_trials(base: Path, val_fraction: float, test_fraction: float) -> tuple[list, list, list, list]:
     """CMU split in time, per recording: training on the first ``1 − val − test`` of each
     recording (both wrists, all six 20 Hz phases of the 120 Hz frames), validation on the next
-    ``val_fraction`` and testing on the last ``test_fraction`` (right wrist, one 20 Hz phase).
+    ``val_fraction`` (both wrists, one phase: the other phases of the same interval would
+    repeat it and reward memorizing it) and testing on the last ``test_fraction`` (right
+    wrist, one phase).
     Validation and test never overlap training in time: the phase-shifted copies of the
     training interval are near-duplicates of it, so they cannot validate anything."""
     from hrc.sim import cmu
@@ -77,8 +100,8 @@ def _cmu_trials(base: Path, val_fraction: float, test_fraction: float) -> tuple[
             for phase in range(6):
                 train.append(full[phase:cut_val:6])
                 labels.append(label)
+            val.append((label, full[cut_val:cut_test:6]))
             if side == "r":
-                val.append((label, full[cut_val:cut_test:6]))
                 test.append((label, full[cut_test::6]))
     return train, labels, val, test
 
@@ -132,8 +155,22 @@ def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
     return float(np.sum(z * z / w))
 
 
+def _constant_coverage(errs: np.ndarray) -> Optional[float]:
+    """Coverage of the 95 % ellipsoid of the best constant covariance: per horizon, the
+    second moment of the errors ``errs`` (K, M, 3) themselves (an oracle)."""
+    inside = []
+    for j in range(errs.shape[1]):
+        e = errs[:, j]
+        with np.errstate(all="ignore"):
+            c = e.T @ e / len(e)
+        if not np.all(np.isfinite(c)):
+            return None  # a diverged run (e.g. an identifier step size too large)
+        inside.append(np.einsum("ki,ij,kj->k", e, np.linalg.pinv(c), e) <= CHI2_3_95)
+    return float(np.mean(inside))
+
+
 def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
-    sq, inside, norms, thetas = [], [], [], []
+    sq, inside, norms, thetas, errors = [], [], [], [], []
     for label, traj in trials:
         model.new_trial()
         for k in range(len(traj)):
@@ -141,6 +178,7 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
             mean, cov = out if with_cov else (out, None)
             if k >= PAST - 1 and k + FUTURE < len(traj):
                 err = mean - traj[k + 1 : k + 1 + FUTURE]
+                errors.append(err)
                 sq.append(err.ravel() ** 2)
                 norms.append(np.linalg.norm(err, axis=1))
                 if cov is not None:
@@ -151,7 +189,9 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
                 thetas.append(model.rls.theta.ravel())
     sq_arr = np.array(sq)
     half = len(sq_arr) // 2
+    errs = np.array(errors) if errors else np.zeros((0, FUTURE, 3))
     return {
+        "coverage_constant_oracle": _constant_coverage(errs) if len(errs) and np.all(np.isfinite(errs)) else None,
         "msee_cm2": float(sq_arr.mean() * 1e4),
         "msee_cm2_second_half": float(sq_arr[half:].mean() * 1e4),
         "coverage": float(np.mean(inside)) if inside else None,
@@ -186,12 +226,13 @@ def _config(quick: bool) -> dict[str, Any]:
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
-        "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
+        "tv": {"shift_s": 1.0, "jitter_s": 0.0, "jitter_s_sensitivity": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
         "cmu": {"rate_hz": 20, "val_fraction": 0.1, "test_fraction": 0.3, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
     }
 
 
-def _datasets(ctx: Context, cfg: dict[str, Any]) -> dict[str, Optional[tuple[list, list, list, list]]]:
+def _datasets(ctx: Context, cfg: dict[str, Any],
+              kinds: tuple[str, ...] = KINDS) -> dict[str, Optional[tuple[list, list, list, list]]]:
     """(train trajectories, their labels, validation stream, test stream) per dataset; a
     stream is a list of (label, (T, 3) trajectory); None when the real data are absent."""
     from hrc.sim.reaching_short_term import dataset
@@ -202,6 +243,8 @@ def _datasets(ctx: Context, cfg: dict[str, Any]) -> dict[str, Optional[tuple[lis
               "TV": {"shift": tv["shift_s"], "jitter": tv["jitter_s"], "duration": tv["duration_s"],
                      "pace_drift": tv["pace_drift"], "pace_range": tv["pace_range"]}}
     for i, kind in enumerate(("TI", "TV")):
+        if kind not in kinds:
+            continue
         trials = dataset(kind, ctx.rng(i), cfg["trials_per_motion"], **gen_kw[kind])
         n = int(cfg["train_fraction"] * len(trials))
         # validation: the last trials of the training share, held out of training
@@ -211,6 +254,8 @@ def _datasets(ctx: Context, cfg: dict[str, Any]) -> dict[str, Optional[tuple[lis
     real = os.environ.get("HRC_REAL_DATA")
     cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
     have_cmu = cmu_dir is not None and cmu_dir.is_dir()
+    if "CMU" not in kinds:
+        return data
     cm = cfg["cmu"]
     data["CMU"] = _cmu_trials(cmu_dir, cm["val_fraction"], cm["test_fraction"]) if have_cmu else None
     data["CMU_cross"] = _cmu_cross(cmu_dir, cm["val_fraction"]) if have_cmu else None
@@ -229,15 +274,16 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
     net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=seed, **fit)
     net_id = SemiAdaptableNet.fit(train, actions=labels, seed=seed + 1, **fit)
 
-    def rls(gain: float) -> Any:
+    def rls(gain: float, subtract: bool = True) -> Any:
         return ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=gain,
-                                  window=cfg["msee_window"])
+                                  window=cfg["msee_window"], noise_subtract=subtract)
 
     lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
     gain = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
     runs = {
         "rls_paa": _run_stream(rls(gain), test, True),
         "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
+        "rls_paa_noise_unsubtracted": _run_stream(rls(gain, subtract=False), test, True),
         "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
         "identifier": _run_stream(IdentifierPredictor(net_id, lr=lr), test, False),
         "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
@@ -266,7 +312,8 @@ def run(ctx: Context) -> Outcome:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
-            extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None}
+            extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
+                           "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None}
             converged[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
         seed = ctx.seed * 10 + 2 * d
@@ -276,18 +323,29 @@ def run(ctx: Context) -> Outcome:
         coverage[kind] = runs["rls_paa"]["coverage"]
         extra[kind] = {"rls_paa_paper_gain": runs["rls_paa_paper_gain"]["msee_cm2"],
                        "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
-                       "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"]}
+                       "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"],
+                       "coverage95_constant_oracle": runs["rls_paa"]["coverage_constant_oracle"],
+                       "coverage95_noise_unsubtracted": runs["rls_paa_noise_unsubtracted"]["coverage"]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
             fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
         # the other reading of §4.4.3: minibatches, networks trained to convergence
+        if ctx.quick or kind == "CMU_cross":
+            converged[kind] = {m: None for m in (*METHODS, "coverage95")}
+            continue
         conv, *_ = _evaluate(data[kind], cfg, seed, cfg["batch_size_converged"])
         converged[kind] = {m: conv[m]["msee_cm2"] for m in METHODS}
         converged[kind]["coverage95"] = conv["rls_paa"]["coverage"]
+    tv_jitter: dict[str, Optional[float]] = {m: None for m in (*METHODS, "coverage95")}
+    if not ctx.quick:
+        jcfg = {**cfg, "tv": {**cfg["tv"], "jitter_s": cfg["tv"]["jitter_s_sensitivity"]}}
+        jrun, *_ = _evaluate(_datasets(ctx, jcfg, kinds=("TV",))["TV"], cfg, ctx.seed * 10 + 2, cfg["batch_size"])
+        tv_jitter = {m: jrun[m]["msee_cm2"] for m in METHODS}
+        tv_jitter["coverage95"] = jrun["rls_paa"]["coverage"]
     ctx.progress(0.9)
 
     figures = [fig43, _error_traces(ctx, traces)] if traces else []
-    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged)
+    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged, tv_jitter)
 
 
 def _settling(ctx: Context, net: Any, test: list, cfg: dict, gain: float) -> str:
@@ -341,7 +399,7 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
     return ctx.save_figure(fig, "fig4_4_errors")
 
 
-def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged) -> Outcome:
+def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged, tv_jitter) -> Outcome:
     rows = []
     for kind in KINDS:
         paper = PAPER_MSEE.get(kind, {})
@@ -395,12 +453,13 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             "to correct."
         )
     conv_rows = [[k, *(converged[k][m] for m in METHODS), converged[k]["coverage95"],
-                  None if converged[k]["rls_paa"] is None else
+                  "not run (--quick)" if converged[k]["rls_paa"] is None else
                   ("yes" if converged[k]["rls_paa"] < converged[k]["identifier"]
                    < min(converged[k]["rls_paa_no_adapt"], converged[k]["identifier_no_adapt"]) else "no")]
                  for k in ("TI", "TV", "CMU")]
     ti_floor = _ti_oracle_msee(data["TI"][3]) if data["TI"] is not None else None
-    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"]]
+    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"],
+                 extra[k]["coverage95_noise_unsubtracted"], extra[k]["coverage95_constant_oracle"]]
                 for k in KINDS]
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][3])) for k in data}
     report = f"""
@@ -433,11 +492,30 @@ measured p(k), has an MSEE of {_fmt(ti_floor)} cm² on the same test stream (the
 alone); nothing is left for online adaptation to correct, and the four numbers differ by
 noise.
 
+## TV with the per-sample time jitter of the earlier reading
+
+The same TV experiment with a per-sample jitter U[−{cfg["tv"]["jitter_s_sensitivity"] * 1000:g}, {cfg["tv"]["jitter_s_sensitivity"] * 1000:g}] ms on t added to
+the pace drift (a second noise, not in §4.4.1):
+
+{markdown_table(["dataset", *METHODS, "coverage95"], [["TV + jitter", *(tv_jitter[m] for m in (*METHODS, "coverage95"))]], digits=3)}
+
 ## Calibration (not in the paper)
 
 Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA):
 
-{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "offline network"], cov_rows)}
+{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "offline network",
+                 "RLS-PAA, Var(w) from e eᵀ alone", "oracle: constant covariance of the test errors"],
+                cov_rows)}
+
+"Var(w) from e eᵀ alone" does not subtract Φ X_θ̃θ̃ Φᵀ from the issued errors' second
+moment, so (4.8) counts the parameter part twice: a conservative diagnostic, not the reading
+used. Where it covers far more than the reading used, the propagated parameter part
+Φ X_θ̃θ̃ Φᵀ of (4.8)–(4.11) is mis-shaped: its bias term (Φ E[θ̃])(Φ E[θ̃])ᵀ of (4.10) is
+rank one and E[θ̃] integrates δθ in the feature directions the data do not excite, and
+subtracting it drives the Var(w) estimate to its floor in the other directions. The last
+column fits one covariance per horizon to the RLS-PAA test errors themselves: below 0.95 the
+errors are not a stationary Gaussian (heavy tails, a scale that changes with the speed of
+the motion), so no constant Var(w) can be calibrated on them.
 
 ## Notes
 
@@ -458,6 +536,7 @@ Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA
         "paper_gain": extra,
         "msee_cm2_converged_nets": converged,
         "ti_true_map_msee_cm2": ti_floor,
+        "msee_cm2_tv_jitter": tv_jitter,
     }
     paper = {"msee_cm2": PAPER_MSEE, "adapt_seconds_per_sample": {"identifier": 0.375, "rls_paa": 0.031}}
     return Outcome(paper=paper, measured=measured, config=cfg, report=report)

@@ -278,6 +278,10 @@ class ShortTermPredictor:
         starts from 10).
     noise_memory, noise_init, noise_floor
         The Var(w) estimator: EWMA factor, initial value (m², times I), eigenvalue floor (m²).
+    noise_subtract
+        True (the reading of (4.8)): Var(w) from ``e eᵀ − Φ X_θ̃θ̃ Φᵀ``. False: from ``e eᵀ``
+        alone, i.e. the Var(w) estimate is the whole MSEE of the issued predictions and (4.8)
+        adds the parameter part a second time (a conservative diagnostic, not the paper's).
     msee
         "kronecker" (default) or "blocks": the form of the MSEE propagation (module notes).
     """
@@ -296,6 +300,7 @@ class ShortTermPredictor:
         noise_memory: float = 0.98,
         noise_init: float = 1e-4,
         noise_floor: float = 1e-8,
+        noise_subtract: bool = True,
         msee: str = "kronecker",
     ) -> None:
         if msee not in ("kronecker", "blocks"):
@@ -317,6 +322,7 @@ class ShortTermPredictor:
         form = KroneckerMsee if msee == "kronecker" else MseePropagator
         self.msee = form(n_f, n_out, window=window)
         self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
+        self._noise_subtract = noise_subtract
         self._hist = _History(past, future)
         self._noise = self.noise.value  # Var(w), eigenvalues floored
         # The encoding, the standardization and U folded into one affine map of the raw past
@@ -364,7 +370,7 @@ class ShortTermPredictor:
                 _, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
             # Var(w) from the error of the prediction actually issued, x̃(k+1−M|k−M) of (4.5)
             # (made with θ̂_{k−M}), whose second moment is Φ X_θ̃θ̃(k−M) Φᵀ + Var(w) by (4.8)
-            self._noise = self.noise.update(target - issued, issued_pxp)
+            self._noise = self.noise.update(target - issued, issued_pxp if self._noise_subtract else None)
         disp = self.rls.predict(phi)
         mean = p + disp.reshape(self.future, 3)
         if not self.adapt:

@@ -19,7 +19,13 @@ Readings of the dissertation (it leaves the noise terms loose):
   (increments ``U[−pace_drift, pace_drift]`` per sample, ``r`` kept in ``[1 − pace_range,
   1 + pace_range]``, mirrored about 1 whenever ``w`` would leave [−1, 1]); ``w(0)`` is the
   per-trial ``U[−shift, shift]``. The person speeds up and slows down during the run, which an
-  offline network trained on other trials cannot know in advance.
+  offline network trained on other trials cannot know in advance. With the drift, ``w`` is
+  then what the text says, one noise added to ``t`` at every sample and within [−1, 1] s, and
+  the extra jitter (a second noise the text does not have, needed only to keep the
+  shift-only reading from being exactly extrapolable) is not needed: ``hrc reproduce
+  short-term`` sets ``jitter = 0`` and reports the 5 ms jitter as a sensitivity run. (The
+  5 ms jitter is not small on this curve: kind 2 moves along y at up to 13 m/s at t = 6 s,
+  so 5 ms is up to 6.5 cm.)
 * **TI.** ``p(t + Δt) = a p(t)² + b p(t) + w`` per axis in decimetres, ``Δt = 0.05`` s, from a
   random initial position; ``w`` is process noise drawn per sample and axis from
   ``U[−noise, noise]`` dm (default 0.1 dm = 1 cm: the paper gives no range) and the initial
