@@ -241,7 +241,7 @@ def test_noise_is_estimated_from_the_issued_errors(line_net):
     independent estimator from what step() returned."""
     m = 3
     pred = ShortTermPredictor(line_net, init_gain=0.1)
-    ref = hrc.NoiseEstimator(9, memory=0.98, init=1e-4, floor=1e-8)
+    ref = hrc.NoiseEstimator(9, memory=0.98, init=float(line_net.residual_var), floor=1e-8)
     traj = _lines(np.random.default_rng(4), 1, 1.5, steps=30)[0]
     issued = []
     for k, p in enumerate(traj):
@@ -252,4 +252,19 @@ def test_noise_is_estimated_from_the_issued_errors(line_net):
             err = (traj[k - m + 1 : k + 1] - mean_old).ravel()
             np.testing.assert_allclose(v, ref.update(err, pxp_old), rtol=1e-9, atol=1e-15)
         issued.append((mean, cov - v))
-    assert not np.allclose(v, 1e-4 * np.eye(9))
+    assert not np.allclose(v, float(line_net.residual_var) * np.eye(9))
+
+
+def test_fit_records_the_training_residual_as_the_prior_of_var_w():
+    """residual_var is the mean squared error of the fitted network on its own training
+    windows (recomputed here through predict), and the predictor's Var(w) starts there."""
+    trajs = _lines(np.random.default_rng(8), 5, 0.7, steps=15)
+    net = SemiAdaptableNet.fit(trajs, epochs=3, seed=1)
+    sq = []
+    for t in trajs:
+        p, f = windows(t, 3, 3)
+        for pk, fk in zip(p, f):
+            sq.append((net.predict(pk, 0) - fk) ** 2)
+    np.testing.assert_allclose(float(net.residual_var), np.mean(sq), rtol=1e-9)
+    pred = ShortTermPredictor(net)
+    np.testing.assert_allclose(pred.noise.value, np.mean(sq) * np.eye(9), rtol=1e-9)

@@ -170,6 +170,14 @@ def _constant_coverage(errs: np.ndarray) -> Optional[float]:
 
 
 def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
+    """Run one stream of trials through ``model``; MSEE (cm²), coverage and error norms.
+    A diverging run (an identifier step size too large, tried on validation) gives an
+    infinite MSEE, not a warning."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _run_stream_body(model, trials, with_cov)
+
+
+def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
     sq, inside, norms, thetas, errors = [], [], [], [], []
     for label, traj in trials:
         model.new_trial()

@@ -20,7 +20,10 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   with θ̂_{k−M}), and ``Φ X_θ̃θ̃ Φᵀ`` the parameter part of (4.8) issued with it: by (4.8) that
   error's second moment is exactly ``Φ_{k−M} X_θ̃θ̃(k−M) Φ_{k−M}ᵀ + Var(w)``. (The error
   recomputed with the current θ̂ at update time, which drives (4.6), has already seen M − 1
-  more updates and understates the issued error.)
+  more updates and understates the issued error.) Before the first measurement the estimate
+  is ``σ̂² I`` with ``σ̂²`` the mean squared residual of the offline fit on its training
+  windows (§4.3.1), the one estimate of the noise of (4.1) there is at that point (Algorithm 2
+  gives no initial Var(w)); the EWMA then forgets it at the rate ``noise_memory``.
 * **Initial gain.** ``init_gain`` defaults to Algorithm 2's 1000, but the meaning of
   ``F₀ = δ I`` depends on the scale of the features (the gain's dynamics depend on φ alone):
   with these O(1) ReLU features δ = 1000 is unregularized least squares on nearly collinear
@@ -104,6 +107,8 @@ class SemiAdaptableNet(nn.Module):
         self.register_buffer("in_mean", torch.zeros(3 * past, dtype=torch.float64))
         self.register_buffer("in_std", torch.ones(3 * past, dtype=torch.float64))
         self.register_buffer("out_scale", torch.ones((), dtype=torch.float64))
+        # mean squared training residual per output (m²), set by fit: the prior of Var(w)
+        self.register_buffer("residual_var", torch.full((), 1e-4, dtype=torch.float64))
         self.double()
 
     # -- inputs --------------------------------------------------------------------------
@@ -212,6 +217,9 @@ class SemiAdaptableNet(nn.Module):
                 loss = torch.mean((net(x[idx]) - y[idx]) ** 2)
                 loss.backward()
                 opt.step()
+        with torch.no_grad():
+            res = (net(x) - y).numpy() * float(net.out_scale)
+        net.residual_var.fill_(float(max(np.mean(res * res), 1e-12)))
         return net
 
 
@@ -277,7 +285,8 @@ class ShortTermPredictor:
         Initial last layer (3M, n_h + 1) in metres; the network's own by default (Fig. 4.3
         starts from 10).
     noise_memory, noise_init, noise_floor
-        The Var(w) estimator: EWMA factor, initial value (m², times I), eigenvalue floor (m²).
+        The Var(w) estimator: EWMA factor, initial value (m², times I; default: the network's
+        mean squared training residual ``net.residual_var``), eigenvalue floor (m²).
     noise_subtract
         True (the reading of (4.8)): Var(w) from ``e eᵀ − Φ X_θ̃θ̃ Φᵀ``. False: from ``e eᵀ``
         alone, i.e. the Var(w) estimate is the whole MSEE of the issued predictions and (4.8)
@@ -298,7 +307,7 @@ class ShortTermPredictor:
         window: int = 10,
         theta0: Optional[np.ndarray] = None,
         noise_memory: float = 0.98,
-        noise_init: float = 1e-4,
+        noise_init: Optional[float] = None,
         noise_floor: float = 1e-8,
         noise_subtract: bool = True,
         msee: str = "kronecker",
@@ -321,6 +330,8 @@ class ShortTermPredictor:
         self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta)
         form = KroneckerMsee if msee == "kronecker" else MseePropagator
         self.msee = form(n_f, n_out, window=window)
+        if noise_init is None:
+            noise_init = float(net.residual_var)
         self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
         self._noise_subtract = noise_subtract
         self._hist = _History(past, future)
