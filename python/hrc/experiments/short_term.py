@@ -451,6 +451,19 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             f"{'better' if v['identifier'] < v['identifier_no_adapt'] else 'not better'} than its "
             f"offline network ({v['identifier']:.3f} vs {v['identifier_no_adapt']:.3f})."
         )
+    low = [f"{k} (F₀ = {gains[k]:g} I, {coverage[k]:.3f})" for k in KINDS
+           if coverage[k] is not None and coverage[k] < 0.90]
+    ok = [f"{k} (F₀ = {gains[k]:g} I, {coverage[k]:.3f})" for k in KINDS
+          if coverage[k] is not None and coverage[k] >= 0.90]
+    oracle = [extra[k]["coverage95_constant_oracle"] for k in KINDS if extra[k]["coverage95_constant_oracle"] is not None]
+    if low:
+        findings.append(
+            f"- Coverage below 0.90: {', '.join(low)}; at or above: {', '.join(ok) or 'none'}. "
+            "See the calibration section: the parameter part of (4.8)–(4.11), and with it the "
+            "subtraction inside the Var(w) estimate, is what fails"
+            + (f" (a constant covariance fitted to the test errors covers at least {min(oracle):.3f} "
+               "on every dataset)." if oracle else ".")
+        )
     ran = [k for k in ("TI", "TV", "CMU") if msee[k]["rls_paa_no_adapt"] is not None]
     offline = ", ".join(f"{k} {msee[k]['rls_paa_no_adapt']:.3f} vs {PAPER_MSEE[k]['rls_paa_no_adapt']}" for k in ran)
     findings.append(f"- Offline networks, ours vs the paper's (cm²): {offline}.")
