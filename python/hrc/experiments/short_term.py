@@ -3,36 +3,57 @@ calibration of the MSEE the paper never reports.
 
 For each dataset (TI, TV: simulated as in §4.4.1; CMU: the real trials under
 ``$HRC_REAL_DATA/human_motion/cmu``) two networks of the same architecture are trained
-offline (§4.4.3), one per method, as in the paper; the test trials then run through as one
-stream per method (the adapted model is kept from trial to trial, the position history is
-not):
+offline (§4.4.3), one per method, as in the paper (Table 4.2 has two "w/o" columns); the test
+trials then run through as one stream per method, trials of the two motion classes
+alternating (Fig. 4.4's dashed lines are the class boundaries); the adapted model is kept
+from trial to trial, the position history is not.
+
+Offline training (§4.4.3: L2 loss, lr 1e-3, 100 epochs, no batch size given): full batch, one
+Adam step per epoch, as MATLAB's ``train`` (the platform of §4.4.4) trains a static network
+in batch mode. 100 steps leave the networks short of convergence, which is what the paper's
+own offline numbers show (TI: 4.26 cm² offline, 1.32 with RLS-PAA — online adaptation had a
+lot to correct). The other reading, minibatches of 32 (thousands of steps, converged
+networks), is run too and reported beside it (``msee_cm2_converged_nets``); on TI those
+networks reach the floor of the process noise (``ti_true_map_msee_cm2``, the true map's own
+MSEE), where no adaptation can help.
 
 * RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor` (λ1 = 0.998). F₀ = δ I
-  with δ chosen from {1000, 10, 0.1, 0.01, 0.001, 0.0001} on a validation stream (the last 10 % of the
-  training trials, held out of training), exactly as the identifier's step size is: the
-  scale of δ only means something relative to the scale of the features (P's dynamics depend
-  on φ alone), and with our O(1) features Algorithm 2's δ = 1000 is plain least squares on
-  nearly collinear features, which overfits. The δ = 1000 result is reported too
-  (``rls_paa_paper_gain``);
+  with δ chosen from {1000, 10, 0.1, 0.01, 0.001, 0.0001} on the validation stream, exactly
+  as the identifier's step size is: the scale of δ only means something relative to the
+  scale of the features (P's dynamics depend on φ alone), and with our O(1) features
+  Algorithm 2's δ = 1000 can be plain least squares on nearly collinear features, which
+  overfits. The δ = 1000 result is reported too (``rls_paa_paper_gain``);
 * identifier-based [78]: every weight adapted by gradient descent; its step size is chosen
   from {1e-5, 1e-4, 1e-3, 1e-2} on the same validation stream;
 * both offline networks without adaptation.
 
+Validation never overlaps test or training: TI/TV hold out the last 10 % of the training
+trials (50 trials per motion, 80 % for training as §4.4.1); CMU splits each recording in
+time.
+
 MSEE (cm²) is the mean squared error per axis over every test step with a full future
-(all M horizons, all three axes). Coverage is the fraction of true future positions (each of
-the M, in 3-D) inside the 95 % ellipsoid of the matching 3 × 3 block of X_x̃x̃.
+(all M horizons, all three axes; the first step evaluated, k = N − 1, already has N real
+past positions). Coverage is the fraction of true future positions (each of the M, in 3-D)
+inside the 95 % ellipsoid of the matching 3 × 3 block of X_x̃x̃. Beside it, the coverage of
+the best *constant* covariance (the second moment of the test errors themselves, per
+horizon: an oracle no online method has) measures how far the errors are from a stationary
+Gaussian.
 
 CMU data: trials 01_01 (forward jumps, label 0) and 02_01 (walk, label 1), 120 Hz resampled to
-20 Hz (M = 3 is then 0.15 s as in §4.4.1); training uses the first 70 % of each recording
-(both wrists, all six 20 Hz phases of the 120 Hz frames), testing the right wrist on the last
-30 %. The paper used every walking, running and jumping trial of the database; two trials are
-what this project has.
+20 Hz (M = 3 is then 0.15 s as in §4.4.1); training on the first 60 % of each recording
+(both wrists, all six 20 Hz phases of the 120 Hz frames), validation on the next 10 % (both
+wrists) and testing on the last 30 % (right wrist). The phase-shifted copies of the training
+interval are near-duplicates of it and cannot validate. The paper used every walking,
+running and jumping trial of the database; two trials are what this project has.
 
 TV uses the within-trial pace drift of :func:`hrc.sim.reaching_short_term.tv_trial`
 (``pace_drift`` 0.02 per sample, fixed a priori): with the per-trial time shift alone, (4.1) is
-exactly time-invariant for N = 3. "CMU_cross" (not in the paper, not in the contract) trains
-on the walk alone and adapts online on the jumps: a behaviour the offline network never saw,
-the case online adaptation exists for.
+exactly time-invariant for N = 3. The drift is the one noise w of §4.4.1, added to t at every
+sample and kept in [−1, 1] s; the per-sample time jitter of the earlier reading (5 ms, a
+second noise the text does not have) is off, and reported as a sensitivity run
+(``msee_cm2_tv_jitter``). "CMU_cross" (not in the paper, not in the contract) trains
+on the walk alone (its last 10 % validates) and adapts online on the jumps: a behaviour the
+offline network never saw, the case online adaptation exists for.
 """
 
 from __future__ import annotations
@@ -58,38 +79,72 @@ PAST = FUTURE = 3
 KINDS = ("TI", "TV", "CMU", "CMU_cross")
 
 
-def _cmu_trials(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int, np.ndarray]]]:
+def _cmu_trials(base: Path, val_fraction: float, test_fraction: float) -> tuple[list, list, list, list]:
+    """CMU split in time, per recording: training on the first ``1 − val − test`` of each
+    recording (both wrists, all six 20 Hz phases of the 120 Hz frames), validation on the next
+    ``val_fraction`` (both wrists, one phase: the other phases of the same interval would
+    repeat it and reward memorizing it) and testing on the last ``test_fraction`` (right
+    wrist, one phase).
+    Validation and test never overlap training in time: the phase-shifted copies of the
+    training interval are near-duplicates of it, so they cannot validate anything."""
     from hrc.sim import cmu
 
-    train, labels, test = [], [], []
+    train, labels, val, test = [], [], [], []
     for label, (asf, amc) in enumerate((("01.asf", "01_01.amc"), ("02.asf", "02_01.amc"))):
         skel = cmu.read_asf(base / asf)
         frames = cmu.read_amc(base / amc)
-        cut = int(0.7 * len(frames))
+        cut_val = int((1.0 - val_fraction - test_fraction) * len(frames))
+        cut_test = int((1.0 - test_fraction) * len(frames))
         for side in ("r", "l"):
             full = cmu.joint_trajectory(skel, frames, f"{side}radius")
             for phase in range(6):
-                train.append(full[phase:cut:6])
+                train.append(full[phase:cut_val:6])
                 labels.append(label)
+            val.append((label, full[cut_val:cut_test:6]))
             if side == "r":
-                test.append((label, full[cut::6]))
-    return train, labels, test
+                test.append((label, full[cut_test::6]))
+    return train, labels, val, test
 
 
-def _cmu_cross(base: Path) -> tuple[list[np.ndarray], list[int], list[tuple[int, np.ndarray]]]:
-    """Cross-motion CMU: train on the walk 02_01 only (both wrists, every 20 Hz phase), adapt
-    online on the jumps 01_01 (right wrist, the whole recording). One label for both: the point
-    is a behaviour the offline network never saw, not a label it never saw."""
+def _cmu_cross(base: Path, val_fraction: float) -> tuple[list, list, list, list]:
+    """Cross-motion CMU: train on the walk 02_01 (both wrists, every 20 Hz phase) except its
+    last ``val_fraction`` (right wrist: the validation stream), adapt online on the jumps 01_01
+    (right wrist, the whole recording). One label for both: the point is a behaviour the
+    offline network never saw, not a label it never saw."""
     from hrc.sim import cmu
 
-    train = []
     walk = cmu.read_amc(base / "02_01.amc")
     skel = cmu.read_asf(base / "02.asf")
+    cut = int((1.0 - val_fraction) * len(walk))
+    train = []
     for side in ("r", "l"):
         full = cmu.joint_trajectory(skel, walk, f"{side}radius")
-        train += [full[phase::6] for phase in range(6)]
+        train += [full[phase:cut:6] for phase in range(6)]
+        if side == "r":
+            val = [(0, full[cut::6])]
     jumps = cmu.joint_trajectory(cmu.read_asf(base / "01.asf"), cmu.read_amc(base / "01_01.amc"), "rradius")
-    return train, [0] * len(train), [(0, jumps[::6])]
+    return train, [0] * len(train), val, [(0, jumps[::6])]
+
+
+def _ti_oracle_msee(test: list[tuple[int, np.ndarray]]) -> float:
+    """MSEE (cm²) of the true TI map iterated from the measured p(k) (the floor set by the
+    process noise of :func:`hrc.sim.reaching_short_term.ti_trial`), same steps as the methods."""
+    from hrc.sim.reaching_short_term import TI_PARAMS
+
+    sq = []
+    for label, traj in test:
+        a, b = np.asarray(TI_PARAMS[label][0::2]), np.asarray(TI_PARAMS[label][1::2])
+        dm = traj * 10.0
+        for k in range(PAST - 1, len(dm) - FUTURE):
+            p = dm[k]
+            for j in range(FUTURE):
+                p = a * p * p + b * p
+                sq.append(((p - dm[k + 1 + j]) * 10.0) ** 2)  # dm -> cm
+    return float(np.mean(sq))
+
+
+def _fmt(v: Optional[float]) -> str:
+    return "—" if v is None else f"{v:.3f}"
 
 
 def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
@@ -100,8 +155,30 @@ def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
     return float(np.sum(z * z / w))
 
 
+def _constant_coverage(errs: np.ndarray) -> Optional[float]:
+    """Coverage of the 95 % ellipsoid of the best constant covariance: per horizon, the
+    second moment of the errors ``errs`` (K, M, 3) themselves (an oracle)."""
+    inside = []
+    for j in range(errs.shape[1]):
+        e = errs[:, j]
+        with np.errstate(all="ignore"):
+            c = e.T @ e / len(e)
+        if not np.all(np.isfinite(c)):
+            return None  # a diverged run (e.g. an identifier step size too large)
+        inside.append(np.einsum("ki,ij,kj->k", e, np.linalg.pinv(c), e) <= CHI2_3_95)
+    return float(np.mean(inside))
+
+
 def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
-    sq, inside, norms, thetas = [], [], [], []
+    """Run one stream of trials through ``model``; MSEE (cm²), coverage and error norms.
+    A diverging run (an identifier step size too large, tried on validation) gives an
+    infinite MSEE, not a warning."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _run_stream_body(model, trials, with_cov)
+
+
+def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
+    sq, inside, norms, thetas, errors = [], [], [], [], []
     for label, traj in trials:
         model.new_trial()
         for k in range(len(traj)):
@@ -109,6 +186,7 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
             mean, cov = out if with_cov else (out, None)
             if k >= PAST - 1 and k + FUTURE < len(traj):
                 err = mean - traj[k + 1 : k + 1 + FUTURE]
+                errors.append(err)
                 sq.append(err.ravel() ** 2)
                 norms.append(np.linalg.norm(err, axis=1))
                 if cov is not None:
@@ -119,7 +197,9 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
                 thetas.append(model.rls.theta.ravel())
     sq_arr = np.array(sq)
     half = len(sq_arr) // 2
+    errs = np.array(errors) if errors else np.zeros((0, FUTURE, 3))
     return {
+        "coverage_constant_oracle": _constant_coverage(errs) if len(errs) and np.all(np.isfinite(errs)) else None,
         "msee_cm2": float(sq_arr.mean() * 1e4),
         "msee_cm2_second_half": float(sq_arr[half:].mean() * 1e4),
         "coverage": float(np.mean(inside)) if inside else None,
@@ -134,20 +214,17 @@ def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...
     return min(scores, key=lambda v: scores[v] if np.isfinite(scores[v]) else np.inf)
 
 
-def run(ctx: Context) -> Outcome:
-    import torch
-
-    from hrc.prediction.short_term import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
-    from hrc.sim.reaching_short_term import dataset
-
-    torch.set_num_threads(1)
-    cfg: dict[str, Any] = {
+def _config(quick: bool) -> dict[str, Any]:
+    """The experiment's parameters (results.json ``config``)."""
+    return {
         "past": PAST,
         "future": FUTURE,
         "hidden": 40,
-        "epochs": 10 if ctx.quick else 100,
+        "epochs": 10 if quick else 100,
         "lr": 1e-3,
-        "trials_per_motion": 8 if ctx.quick else 50,
+        "batch_size": None,  # full batch: one Adam step per epoch (SemiAdaptableNet.fit)
+        "batch_size_converged": 32,
+        "trials_per_motion": 8 if quick else 50,
         "train_fraction": 0.8,
         "forgetting": 0.998,
         "lambda2": 1.0,
@@ -157,23 +234,77 @@ def run(ctx: Context) -> Outcome:
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
-        "tv": {"shift_s": 1.0, "jitter_s": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
-        "cmu": {"rate_hz": 20, "train_fraction": 0.7, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
+        "tv": {"shift_s": 1.0, "jitter_s": 0.0, "jitter_s_sensitivity": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
+        "cmu": {"rate_hz": 20, "val_fraction": 0.1, "test_fraction": 0.3, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
     }
-    data: dict[str, Optional[tuple[list, list, list]]] = {}
+
+
+def _datasets(ctx: Context, cfg: dict[str, Any],
+              kinds: tuple[str, ...] = KINDS) -> dict[str, Optional[tuple[list, list, list, list]]]:
+    """(train trajectories, their labels, validation stream, test stream) per dataset; a
+    stream is a list of (label, (T, 3) trajectory); None when the real data are absent."""
+    from hrc.sim.reaching_short_term import dataset
+
+    data: dict[str, Optional[tuple[list, list, list, list]]] = {}
     tv = cfg["tv"]
     gen_kw = {"TI": {},
               "TV": {"shift": tv["shift_s"], "jitter": tv["jitter_s"], "duration": tv["duration_s"],
                      "pace_drift": tv["pace_drift"], "pace_range": tv["pace_range"]}}
     for i, kind in enumerate(("TI", "TV")):
+        if kind not in kinds:
+            continue
         trials = dataset(kind, ctx.rng(i), cfg["trials_per_motion"], **gen_kw[kind])
         n = int(cfg["train_fraction"] * len(trials))
-        data[kind] = ([t for _, t in trials[:n]], [a for a, _ in trials[:n]], trials[n:])
+        # validation: the last trials of the training share, held out of training
+        n_val = max(1, int(cfg["validation_fraction"] * n))
+        data[kind] = ([t for _, t in trials[: n - n_val]], [a for a, _ in trials[: n - n_val]],
+                      trials[n - n_val : n], trials[n:])
     real = os.environ.get("HRC_REAL_DATA")
     cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
     have_cmu = cmu_dir is not None and cmu_dir.is_dir()
-    data["CMU"] = _cmu_trials(cmu_dir) if have_cmu else None
-    data["CMU_cross"] = _cmu_cross(cmu_dir) if have_cmu else None
+    if "CMU" not in kinds:
+        return data
+    cm = cfg["cmu"]
+    data["CMU"] = _cmu_trials(cmu_dir, cm["val_fraction"], cm["test_fraction"]) if have_cmu else None
+    data["CMU_cross"] = _cmu_cross(cmu_dir, cm["val_fraction"]) if have_cmu else None
+
+    return data
+
+
+def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[int]) -> tuple:
+    """Train the two offline networks of one dataset, choose the identifier's step size and
+    RLS-PAA's F₀ on the validation stream, run every method on the test stream.
+    Returns (runs by method, the RLS-PAA network, identifier step size, F₀ scale)."""
+    from hrc.prediction.short_term import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
+
+    train, labels, val, test = data
+    fit = dict(past=PAST, future=FUTURE, epochs=cfg["epochs"], lr=cfg["lr"], batch_size=batch_size)
+    net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=seed, **fit)
+    net_id = SemiAdaptableNet.fit(train, actions=labels, seed=seed + 1, **fit)
+
+    def rls(gain: float, subtract: bool = True) -> Any:
+        return ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=gain,
+                                  window=cfg["msee_window"], noise_subtract=subtract)
+
+    lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
+    gain = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
+    runs = {
+        "rls_paa": _run_stream(rls(gain), test, True),
+        "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
+        "rls_paa_noise_unsubtracted": _run_stream(rls(gain, subtract=False), test, True),
+        "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
+        "identifier": _run_stream(IdentifierPredictor(net_id, lr=lr), test, False),
+        "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
+    }
+    return runs, net_rls, lr, gain
+
+
+def run(ctx: Context) -> Outcome:
+    import torch
+
+    torch.set_num_threads(1)
+    cfg = _config(ctx.quick)
+    data = _datasets(ctx, cfg)
 
     msee: dict[str, dict[str, Optional[float]]] = {}
     msee_half: dict[str, dict[str, Optional[float]]] = {}
@@ -182,50 +313,47 @@ def run(ctx: Context) -> Outcome:
     id_lr: dict[str, float] = {}
     gains: dict[str, float] = {}
     extra: dict[str, dict[str, Optional[float]]] = {}
+    converged: dict[str, dict[str, Optional[float]]] = {}
     for d, kind in enumerate(KINDS):
         ctx.progress(d / 4.5)
         if data[kind] is None:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
-            extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None}
+            extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
+                           "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None}
+            converged[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
-        train, labels, test = data[kind]
-        # validation stream: the last 10 % of the training trials, held out of training
-        n_val = max(1, int(cfg["validation_fraction"] * len(train)))
-        val = list(zip(labels[-n_val:], train[-n_val:]))
-        train, labels = train[:-n_val], labels[:-n_val]
-        fit = dict(past=PAST, future=FUTURE, epochs=cfg["epochs"], lr=cfg["lr"])
-        net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d, **fit)
-        net_id = SemiAdaptableNet.fit(train, actions=labels, seed=ctx.seed * 10 + 2 * d + 1, **fit)
-
-        def rls(gain: float, net: Any = net_rls) -> Any:
-            return ShortTermPredictor(net, forgetting=cfg["forgetting"], init_gain=gain,
-                                      window=cfg["msee_window"])
-
-        id_lr[kind] = _choose(lambda lr: IdentifierPredictor(net_id, lr=lr), val,
-                              tuple(cfg["identifier_lr_grid"]), False)
-        gains[kind] = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
-        runs = {
-            "rls_paa": _run_stream(rls(gains[kind]), test, True),
-            "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
-            "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
-            "identifier": _run_stream(IdentifierPredictor(net_id, lr=id_lr[kind]), test, False),
-            "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
-        }
+        seed = ctx.seed * 10 + 2 * d
+        runs, net_rls, id_lr[kind], gains[kind] = _evaluate(data[kind], cfg, seed, cfg["batch_size"])
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
         msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
         extra[kind] = {"rls_paa_paper_gain": runs["rls_paa_paper_gain"]["msee_cm2"],
                        "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
-                       "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"]}
+                       "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"],
+                       "coverage95_constant_oracle": runs["rls_paa"]["coverage_constant_oracle"],
+                       "coverage95_noise_unsubtracted": runs["rls_paa_noise_unsubtracted"]["coverage"]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
-            fig43 = _settling(ctx, net_rls, test, cfg, gains[kind])
+            fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
+        # the other reading of §4.4.3: minibatches, networks trained to convergence
+        if ctx.quick or kind == "CMU_cross":
+            converged[kind] = {m: None for m in (*METHODS, "coverage95")}
+            continue
+        conv, *_ = _evaluate(data[kind], cfg, seed, cfg["batch_size_converged"])
+        converged[kind] = {m: conv[m]["msee_cm2"] for m in METHODS}
+        converged[kind]["coverage95"] = conv["rls_paa"]["coverage"]
+    tv_jitter: dict[str, Optional[float]] = {m: None for m in (*METHODS, "coverage95")}
+    if not ctx.quick:
+        jcfg = {**cfg, "tv": {**cfg["tv"], "jitter_s": cfg["tv"]["jitter_s_sensitivity"]}}
+        jrun, *_ = _evaluate(_datasets(ctx, jcfg, kinds=("TV",))["TV"], cfg, ctx.seed * 10 + 2, cfg["batch_size"])
+        tv_jitter = {m: jrun[m]["msee_cm2"] for m in METHODS}
+        tv_jitter["coverage95"] = jrun["rls_paa"]["coverage"]
     ctx.progress(0.9)
 
     figures = [fig43, _error_traces(ctx, traces)] if traces else []
-    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures)
+    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged, tv_jitter)
 
 
 def _settling(ctx: Context, net: Any, test: list, cfg: dict, gain: float) -> str:
@@ -279,7 +407,7 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
     return ctx.save_figure(fig, "fig4_4_errors")
 
 
-def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures) -> Outcome:
+def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, converged, tv_jitter) -> Outcome:
     rows = []
     for kind in KINDS:
         paper = PAPER_MSEE.get(kind, {})
@@ -323,6 +451,19 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             f"{'better' if v['identifier'] < v['identifier_no_adapt'] else 'not better'} than its "
             f"offline network ({v['identifier']:.3f} vs {v['identifier_no_adapt']:.3f})."
         )
+    low = [f"{k} (F₀ = {gains[k]:g} I, {coverage[k]:.3f})" for k in KINDS
+           if coverage[k] is not None and coverage[k] < 0.90]
+    ok = [f"{k} (F₀ = {gains[k]:g} I, {coverage[k]:.3f})" for k in KINDS
+          if coverage[k] is not None and coverage[k] >= 0.90]
+    oracle = [extra[k]["coverage95_constant_oracle"] for k in KINDS if extra[k]["coverage95_constant_oracle"] is not None]
+    if low:
+        findings.append(
+            f"- Coverage below 0.90: {', '.join(low)}; at or above: {', '.join(ok) or 'none'}. "
+            "See the calibration section: the parameter part of (4.8)–(4.11), and with it the "
+            "subtraction inside the Var(w) estimate, is what fails"
+            + (f" (a constant covariance fitted to the test errors covers at least {min(oracle):.3f} "
+               "on every dataset)." if oracle else ".")
+        )
     ran = [k for k in ("TI", "TV", "CMU") if msee[k]["rls_paa_no_adapt"] is not None]
     offline = ", ".join(f"{k} {msee[k]['rls_paa_no_adapt']:.3f} vs {PAPER_MSEE[k]['rls_paa_no_adapt']}" for k in ran)
     findings.append(f"- Offline networks, ours vs the paper's (cm²): {offline}.")
@@ -332,9 +473,16 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             "same processes as the training trials, so there is little left for online adaptation "
             "to correct."
         )
-    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"]]
+    conv_rows = [[k, *(converged[k][m] for m in METHODS), converged[k]["coverage95"],
+                  "not run (--quick)" if converged[k]["rls_paa"] is None else
+                  ("yes" if converged[k]["rls_paa"] < converged[k]["identifier"]
+                   < min(converged[k]["rls_paa_no_adapt"], converged[k]["identifier_no_adapt"]) else "no")]
+                 for k in ("TI", "TV", "CMU")]
+    ti_floor = _ti_oracle_msee(data["TI"][3]) if data["TI"] is not None else None
+    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"],
+                 extra[k]["coverage95_noise_unsubtracted"], extra[k]["coverage95_constant_oracle"]]
                 for k in KINDS]
-    steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][2])) for k in data}
+    steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][3])) for k in data}
     report = f"""
 ## Table 4.2 — MSEE of the predictions
 
@@ -352,11 +500,43 @@ after the adaptation transient.
 
 {chr(10).join(findings)}
 
+## The other reading of the offline training: minibatches of {cfg["batch_size_converged"]}
+
+§4.4.3 gives lr 1e-3 and 100 epochs but no batch size. The table above trains full-batch (one
+step per epoch, as MATLAB's `train` does); here the same networks are trained on minibatches
+of {cfg["batch_size_converged"]} (thousands of steps), everything else equal:
+
+{markdown_table(["dataset", *METHODS, "coverage95", "RLS < ID < offline"], conv_rows, digits=3)}
+
+On TI these networks reach the noise floor: the true TI map itself, iterated from the
+measured p(k), has an MSEE of {_fmt(ti_floor)} cm² on the same test stream (the process noise
+alone); nothing is left for online adaptation to correct, and the four numbers differ by
+noise.
+
+## TV with the per-sample time jitter of the earlier reading
+
+The same TV experiment with a per-sample jitter U[−{cfg["tv"]["jitter_s_sensitivity"] * 1000:g}, {cfg["tv"]["jitter_s_sensitivity"] * 1000:g}] ms on t added to
+the pace drift (a second noise, not in §4.4.1):
+
+{markdown_table(["dataset", *METHODS, "coverage95"], [["TV + jitter", *(tv_jitter[m] for m in (*METHODS, "coverage95"))]], digits=3)}
+
 ## Calibration (not in the paper)
 
 Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA):
 
-{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "offline network"], cov_rows)}
+{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "offline network",
+                 "RLS-PAA, Var(w) from e eᵀ alone", "oracle: constant covariance of the test errors"],
+                cov_rows)}
+
+"Var(w) from e eᵀ alone" does not subtract Φ X_θ̃θ̃ Φᵀ from the issued errors' second
+moment, so (4.8) counts the parameter part twice: a conservative diagnostic, not the reading
+used. Where it covers far more than the reading used, the propagated parameter part
+Φ X_θ̃θ̃ Φᵀ of (4.8)–(4.11) is mis-shaped: its bias term (Φ E[θ̃])(Φ E[θ̃])ᵀ of (4.10) is
+rank one and E[θ̃] integrates δθ in the feature directions the data do not excite, and
+subtracting it drives the Var(w) estimate to its floor in the other directions. The last
+column fits one covariance per horizon to the RLS-PAA test errors themselves: below 0.95 the
+errors are not a stationary Gaussian (heavy tails, a scale that changes with the speed of
+the motion), so no constant Var(w) can be calibrated on them.
 
 ## Notes
 
@@ -375,6 +555,9 @@ Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA
         "identifier_lr": id_lr,
         "init_gain": gains,
         "paper_gain": extra,
+        "msee_cm2_converged_nets": converged,
+        "ti_true_map_msee_cm2": ti_floor,
+        "msee_cm2_tv_jitter": tv_jitter,
     }
     paper = {"msee_cm2": PAPER_MSEE, "adapt_seconds_per_sample": {"identifier": 0.375, "rls_paa": 0.031}}
     return Outcome(paper=paper, measured=measured, config=cfg, report=report)

@@ -14,10 +14,16 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   is the hidden layer's bias, the trailing 1 is the last layer's bias, as in §4.4.3 (369 = 9·41
   adapted parameters).
 * **Var(w) (4.8).** Algorithm 2 lists it as a variable but gives no estimator. Here it is the
-  exponentially weighted mean (factor ``noise_memory``) of ``e eᵀ − Φ X_θ̃θ̃ Φᵀ`` over the
-  a-priori errors ``e`` of the delayed updates (whose expected second moment is
-  ``Φ X_θ̃θ̃ Φᵀ + Var(w)``), with its eigenvalues floored at ``noise_floor``
-  (:class:`hrc.NoiseEstimator`).
+  exponentially weighted mean (factor ``noise_memory``) of ``e eᵀ − Φ X_θ̃θ̃ Φᵀ`` with its
+  eigenvalues floored at ``noise_floor`` (:class:`hrc.NoiseEstimator`), where ``e`` is the
+  error of the prediction actually issued M steps earlier, ``x̃(k+1−M|k−M)`` of (4.5) (made
+  with θ̂_{k−M}), and ``Φ X_θ̃θ̃ Φᵀ`` the parameter part of (4.8) issued with it: by (4.8) that
+  error's second moment is exactly ``Φ_{k−M} X_θ̃θ̃(k−M) Φ_{k−M}ᵀ + Var(w)``. (The error
+  recomputed with the current θ̂ at update time, which drives (4.6), has already seen M − 1
+  more updates and understates the issued error.) Before the first measurement the estimate
+  is ``σ̂² I`` with ``σ̂²`` the mean squared residual of the offline fit on its training
+  windows (§4.3.1), the one estimate of the noise of (4.1) there is at that point (Algorithm 2
+  gives no initial Var(w)); the EWMA then forgets it at the rate ``noise_memory``.
 * **Initial gain.** ``init_gain`` defaults to Algorithm 2's 1000, but the meaning of
   ``F₀ = δ I`` depends on the scale of the features (the gain's dynamics depend on φ alone):
   with these O(1) ReLU features δ = 1000 is unregularized least squares on nearly collinear
@@ -101,6 +107,8 @@ class SemiAdaptableNet(nn.Module):
         self.register_buffer("in_mean", torch.zeros(3 * past, dtype=torch.float64))
         self.register_buffer("in_std", torch.ones(3 * past, dtype=torch.float64))
         self.register_buffer("out_scale", torch.ones((), dtype=torch.float64))
+        # mean squared training residual per output (m²), set by fit: the prior of Var(w)
+        self.register_buffer("residual_var", torch.full((), 1e-4, dtype=torch.float64))
         self.double()
 
     # -- inputs --------------------------------------------------------------------------
@@ -145,10 +153,15 @@ class SemiAdaptableNet(nn.Module):
         hidden: int = 40,
         epochs: int = 100,
         lr: float = 1e-3,
-        batch_size: int = 32,
+        batch_size: Optional[int] = 32,
         seed: int = 0,
     ) -> "SemiAdaptableNet":
         """Train a network offline (§4.3.1, §4.4.3: L2 loss, Adam, lr 1e-3, 100 epochs).
+
+        The paper gives no batch size. ``batch_size=None`` is full-batch training, one step
+        per epoch, as MATLAB's ``train`` (the platform of §4.4.4) does for a static network:
+        ``hrc reproduce short-term`` uses it. With minibatches of 32 (the default here),
+        100 epochs are thousands of steps and the network converges.
 
         Parameters
         ----------
@@ -167,6 +180,8 @@ class SemiAdaptableNet(nn.Module):
             raise ShapeError(f"actions: expected {len(trajectories)} labels, got {len(actions)}")
         if epochs < 1:
             raise InvalidArgumentError(f"epochs must be at least 1, got {epochs}")
+        if batch_size is not None and batch_size < 1:
+            raise InvalidArgumentError(f"batch_size must be at least 1 or None (full batch), got {batch_size}")
         labels = list(actions) if actions is not None else [0] * len(trajectories)
         ps, fs, acts = [], [], []
         for traj, a in zip(trajectories, labels):
@@ -192,6 +207,8 @@ class SemiAdaptableNet(nn.Module):
         y = torch.from_numpy(disp / float(net.out_scale))
         opt = torch.optim.Adam(net.parameters(), lr=lr)
         gen = torch.Generator().manual_seed(seed)
+        if batch_size is None:
+            batch_size = len(x)
         for _ in range(epochs):
             order = torch.randperm(len(x), generator=gen)
             for i in range(0, len(x), batch_size):
@@ -200,6 +217,9 @@ class SemiAdaptableNet(nn.Module):
                 loss = torch.mean((net(x[idx]) - y[idx]) ** 2)
                 loss.backward()
                 opt.step()
+        with torch.no_grad():
+            res = (net(x) - y).numpy() * float(net.out_scale)
+        net.residual_var.fill_(float(max(np.mean(res * res), 1e-12)))
         return net
 
 
@@ -265,7 +285,12 @@ class ShortTermPredictor:
         Initial last layer (3M, n_h + 1) in metres; the network's own by default (Fig. 4.3
         starts from 10).
     noise_memory, noise_init, noise_floor
-        The Var(w) estimator: EWMA factor, initial value (m², times I), eigenvalue floor (m²).
+        The Var(w) estimator: EWMA factor, initial value (m², times I; default: the network's
+        mean squared training residual ``net.residual_var``), eigenvalue floor (m²).
+    noise_subtract
+        True (the reading of (4.8)): Var(w) from ``e eᵀ − Φ X_θ̃θ̃ Φᵀ``. False: from ``e eᵀ``
+        alone, i.e. the Var(w) estimate is the whole MSEE of the issued predictions and (4.8)
+        adds the parameter part a second time (a conservative diagnostic, not the paper's).
     msee
         "kronecker" (default) or "blocks": the form of the MSEE propagation (module notes).
     """
@@ -282,8 +307,9 @@ class ShortTermPredictor:
         window: int = 10,
         theta0: Optional[np.ndarray] = None,
         noise_memory: float = 0.98,
-        noise_init: float = 1e-4,
+        noise_init: Optional[float] = None,
         noise_floor: float = 1e-8,
+        noise_subtract: bool = True,
         msee: str = "kronecker",
     ) -> None:
         if msee not in ("kronecker", "blocks"):
@@ -304,7 +330,10 @@ class ShortTermPredictor:
         self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta)
         form = KroneckerMsee if msee == "kronecker" else MseePropagator
         self.msee = form(n_f, n_out, window=window)
+        if noise_init is None:
+            noise_init = float(net.residual_var)
         self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
+        self._noise_subtract = noise_subtract
         self._hist = _History(past, future)
         self._noise = self.noise.value  # Var(w), eigenvalues floored
         # The encoding, the standardization and U folded into one affine map of the raw past
@@ -346,19 +375,20 @@ class ShortTermPredictor:
         ready = self._hist.target()
         pxp_next = None
         if ready is not None:
-            phi_old, target = ready
+            (phi_old, issued, issued_pxp), target = ready
             if self.adapt:
-                err = self.rls.update(phi_old, target)
-                pxp, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
-                self._noise = self.noise.update(err, pxp)
-            else:
-                self._noise = self.noise.update(target - self.rls.predict(phi_old))
-        self._hist.pending.append((phi, p))
-        mean = p + self.rls.predict(phi).reshape(self.future, 3)
+                self.rls.update(phi_old, target)
+                _, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
+            # Var(w) from the error of the prediction actually issued, x̃(k+1−M|k−M) of (4.5)
+            # (made with θ̂_{k−M}), whose second moment is Φ X_θ̃θ̃(k−M) Φᵀ + Var(w) by (4.8)
+            self._noise = self.noise.update(target - issued, issued_pxp if self._noise_subtract else None)
+        disp = self.rls.predict(phi)
+        mean = p + disp.reshape(self.future, 3)
         if not self.adapt:
-            return mean, self._noise.copy()
-        if pxp_next is None:
-            return mean, self.msee.prediction_msee(phi, self._noise)
+            pxp_next = np.zeros_like(self._noise)
+        elif pxp_next is None:
+            pxp_next = self.msee.prediction_msee(phi, self._noise) - self._noise
+        self._hist.pending.append(((phi, disp, pxp_next), p))
         return mean, pxp_next + self._noise
 
 
