@@ -85,9 +85,10 @@ impl PySigmaLognormal {
 
     /// Offline fit (§5.3.2) of `n_components` lognormals per axis to velocity samples.
     ///
-    /// `t` (T,) strictly increasing seconds; `v` (T,) or (T, d) m/s.
+    /// `t` (T,) strictly increasing seconds; `v` (T,) or (T, d) m/s; `max_iter` the LM budget
+    /// per axis (all starts; the default meets the 100 µs budget, 300 converges further).
     #[staticmethod]
-    #[pyo3(signature = (t, v, *, n_components=3, n_starts=3, max_iter=300))]
+    #[pyo3(signature = (t, v, *, n_components=3, n_starts=3, max_iter=core::DEFAULT_MAX_ITER))]
     fn fit(
         py: Python<'_>,
         t: &Bound<'_, PyAny>,

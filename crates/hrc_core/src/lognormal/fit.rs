@@ -14,13 +14,20 @@ use crate::error::{ensure_finite, ensure_len, HrcError, Result};
 /// - `t0 ∈ [t_1 - 3T, t_1 - 10⁻³ T]`: every component starts before the first sample;
 /// - `w ∈ [ln 2Δ, ln(T/2)]`: every component is at least two sample intervals wide, so none can
 ///   collapse into a spike that fits one noisy sample (the failure of unbounded LM);
-/// - `|D| ≤ 3 Σ_j |v_j| Δ` (three times the data's path length along the axis): no pair of
-///   huge opposite components cancelling each other's tails.
+/// - `|D| ≤ 1.5 Σ_j |v_j| Δ` ([`D_PATH_FACTOR`] times the data's path length along the axis):
+///   no component carries much more displacement than the hand travels along the axis, so no
+///   pair of large opposite components cancels into a fit of the noise (at 3× a bounded trf
+///   ended on such a pair, one amplitude on the bound, in over half of 200 noisy profiles).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitBounds {
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
 }
+
+/// `|D| ≤ D_PATH_FACTOR · Σ|v_j|Δ` ([`FitBounds`]). A stroke of one axis carries at most about
+/// the path the hand travels along it (1.15× in 2000 simulated noisy profiles with corrective
+/// strokes of opposite sign, all inside the window); 1.5 leaves a margin.
+pub const D_PATH_FACTOR: f64 = 1.5;
 
 /// Smallest σ of the offline fit.
 pub const SIGMA_MIN: f64 = 0.1;
@@ -58,13 +65,6 @@ fn comp_q(q: &[f64]) -> Component {
     }
 }
 
-/// `∂v/∂q` from `∂v/∂(D, t0, μ, σ)`: `∂/∂w = ∂/∂μ`, `∂/∂s = σ ∂/∂σ - ∂/∂μ`.
-#[inline]
-fn grad_q(c: &Component, t: f64) -> [f64; 4] {
-    let g = c.gradient(t);
-    [g[0], g[1], g[2], c.sigma * g[3] - g[2]]
-}
-
 impl FitBounds {
     /// The bounds for `n` components on `m` samples spanning `[t_first, t_last]`, `|D| ≤ d_max`.
     pub fn new(t_first: f64, t_last: f64, m: usize, n: usize, d_max: f64) -> Self {
@@ -98,7 +98,7 @@ impl FitBounds {
         let m = t.len();
         let span = t[m - 1] - t[0];
         let path: f64 = v.iter().map(|x| x.abs()).sum::<f64>() * span / (m.max(2) - 1) as f64;
-        FitBounds::new(t[0], t[m - 1], m, n, 3.0 * path)
+        FitBounds::new(t[0], t[m - 1], m, n, D_PATH_FACTOR * path)
     }
 
     fn project(&self, p: &mut [f64]) {
@@ -108,27 +108,31 @@ impl FitBounds {
     }
 }
 
-/// LM iterations every start gets before only the lowest one continues ([`fit_axis`]).
-const RACE_ITERS: usize = 10;
-
 /// Options of the offline fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
     /// Components per axis (`N ≥ 1`; the dissertation uses 3).
     pub n_components: usize,
-    /// LM iterations per start.
+    /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]). The
+    /// default [`DEFAULT_MAX_ITER`] meets the 100 µs budget of a 3-component fit to 46 samples;
+    /// a larger one converges the lead further (300: the median cost on noisy profiles drops by
+    /// about 2 %, at 3-4× the time).
     pub max_iter: usize,
-    /// Number of starts (peak-based guesses with different σ; ≥ 1).
+    /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
     pub n_starts: usize,
-    /// Stop when the relative cost decrease of an accepted step is below this.
+    /// Convergence tolerance (relative cost decrease of a near-Gauss-Newton step, and the scaled
+    /// gradient's predicted decrease; see [`lm_run`]).
     pub ftol: f64,
 }
+
+/// Default LM budget of a fit ([`FitOptions::max_iter`]).
+pub const DEFAULT_MAX_ITER: usize = 24;
 
 impl Default for FitOptions {
     fn default() -> Self {
         FitOptions {
             n_components: 3,
-            max_iter: 300,
+            max_iter: DEFAULT_MAX_ITER,
             n_starts: 3,
             ftol: 1e-10,
         }
@@ -271,68 +275,9 @@ fn seed_component(
     q
 }
 
-/// Greedy start: one component at the peak of the (3-point smoothed) residual, LM on all
-/// components so far, repeated until there are `n` (the peeling of sigma-lognormal extractors).
-/// The last stage runs at most `final_iter` iterations.
-fn greedy_fit(
-    t: &[f64],
-    v: &[f64],
-    n: usize,
-    sig: f64,
-    opts: &FitOptions,
-    final_iter: usize,
-) -> (Vec<f64>, f64, usize, Vec<f64>) {
-    let m = t.len();
-    let span = t[m - 1] - t[0];
-    let mut q: Vec<f64> = Vec::with_capacity(4 * n);
-    let mut resid = v.to_vec();
-    let mut iters = 0;
-    let mut f = f64::INFINITY;
-    let mut first = Vec::new();
-    for k in 0..n {
-        let bounds = FitBounds::for_samples(t, v, k + 1);
-        let (mut ip, mut best) = (0usize, -1.0f64);
-        for i in 0..m {
-            let a = resid[i.saturating_sub(1)];
-            let c = resid[(i + 1).min(m - 1)];
-            let sm = (a + 2.0 * resid[i] + c) / 4.0;
-            if sm.abs() > best {
-                best = sm.abs();
-                ip = i;
-            }
-        }
-        let vp = (resid[ip.saturating_sub(1)] + 2.0 * resid[ip] + resid[(ip + 1).min(m - 1)]) / 4.0;
-        let vp = if vp == 0.0 { 1e-6 } else { vp };
-        let sig_k = if k == 0 { sig } else { 0.2 };
-        q.extend_from_slice(&seed_component(t[ip], vp, sig_k, t[0], span, &bounds));
-        if k == 0 {
-            first = q.clone();
-        }
-        // Intermediate stages only seed the next one: a few loose iterations suffice.
-        let (mi, ft) = if k + 1 < n {
-            (opts.max_iter.min(12), 1e-4)
-        } else {
-            (final_iter, opts.ftol)
-        };
-        let (qq, c, it) = varpro_lm(t, v, &q, &bounds, mi, ft);
-        q = qq;
-        f = c;
-        iters += it;
-        let comps: Vec<Component> = q.chunks_exact(4).map(comp_q).collect();
-        for (r, (&ti, &vi)) in resid.iter_mut().zip(t.iter().zip(v)) {
-            *r = vi - comps.iter().map(|c| c.velocity(ti)).sum::<f64>();
-        }
-    }
-    (q, f, iters, first)
-}
-
 /// The least-squares cost `Σ (v(t_j) - v_j)²` of a flat model parameter vector `(D, t0, μ, σ)`.
 pub fn cost(params: &[f64], t: &[f64], v: &[f64]) -> f64 {
     let comps: Vec<Component> = params.chunks_exact(4).map(Component::from_slice).collect();
-    cost_of(&comps, t, v)
-}
-
-fn cost_of(comps: &[Component], t: &[f64], v: &[f64]) -> f64 {
     t.iter()
         .zip(v)
         .map(|(&ti, &vi)| {
@@ -342,12 +287,720 @@ fn cost_of(comps: &[Component], t: &[f64], v: &[f64]) -> f64 {
         .sum()
 }
 
-/// Bounded Levenberg-Marquardt in internal parameters `q` ([`FitBounds`]) from `p0` (projected
-/// onto `bounds`): returns `(q, cost, iters)`.
+/// `Σ a_j b_j` with four partial sums (they vectorize; the fit's inner products have length m).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for k in 0..4 {
+            s[k] += x[k] * y[k];
+        }
+    }
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    (s[0] + s[2]) + (s[1] + s[3]) + tail
+}
+
+/// `y ← y + a x`.
+#[inline]
+fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}
+
+/// The lognormal basis of one component with shape parameters `θ_i = (t0, w, s)` on the
+/// samples: `lam[j] = Λ(t_j)` and `der[q·m + j] = ∂Λ(t_j)/∂θ_q`, where `∂/∂w = ∂/∂μ` and
+/// `∂/∂s = σ ∂/∂σ - ∂/∂μ` (chain rule through `μ = w - s`, `σ = e^s`). One `ln`, one `exp` and
+/// one division per sample: these per-sample terms serve the cost, the amplitudes and the
+/// Jacobian of an evaluation alike.
+#[inline]
+fn basis(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
+    let m = t.len();
+    let (t0, sigma) = (th[0], th[2].exp());
+    let mu = th[1] - th[2];
+    let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
+    let (d0, rest) = der.split_at_mut(m);
+    let (d1, d2) = rest.split_at_mut(m);
+    let (lam, d0, d1, d2) = (&mut lam[..m], &mut d0[..m], &mut d1[..m], &mut d2[..m]);
+    for j in 0..m {
+        let x = t[j] - t0;
+        let (mut l, mut z, mut ix) = (0.0, 0.0, 0.0);
+        if x > 0.0 {
+            z = (x.ln() - mu) * inv_s;
+            ix = 1.0 / x;
+            let e = -0.5 * z * z;
+            if e >= -700.0 {
+                l = e.exp() * norm * ix;
+            }
+        }
+        let dmu = l * z * inv_s;
+        lam[j] = l;
+        d0[j] = (l + dmu) * ix;
+        d1[j] = dmu;
+        d2[j] = l * (z * z - 1.0) - dmu;
+    }
+}
+
+/// A least-squares problem for [`lm_run`]: cost evaluations at trial points, of which the last
+/// accepted one is the current point whose normal equations LM solves.
+trait Problem {
+    /// The cost at `p`, kept as the trial state.
+    fn trial(&mut self, p: &[f64]) -> f64;
+    /// Makes the last trial the current state.
+    fn accept(&mut self);
+    /// The lower triangle of `JᵀJ` (row-major, `np × np`) and `Jᵀr` at the current state.
+    /// `diag` gets the diagonal of `JᵀJ` (LM's damping scale).
+    fn normal_equations(&mut self, jtj: &mut [f64], jtr: &mut [f64], diag: &mut [f64]);
+}
+
+/// One evaluation of the model on the samples: basis, amplitudes, residual `A D - v`, cost.
+#[derive(Debug, Clone)]
+struct Eval {
+    lam: Vec<f64>,
+    der: Vec<f64>,
+    d: Vec<f64>,
+    /// Amplitudes strictly inside `|D| < d_max` (variable projection; the others sit on it).
+    free: Vec<usize>,
+    /// Cholesky factor of the free block of `AᵀA` (row-major, `free.len()` square).
+    chol: Vec<f64>,
+    r: Vec<f64>,
+    f: f64,
+}
+
+impl Eval {
+    fn new(n: usize, m: usize) -> Self {
+        Eval {
+            lam: vec![0.0; n * m],
+            der: vec![0.0; 3 * n * m],
+            d: vec![0.0; n],
+            free: Vec::with_capacity(n),
+            chol: vec![0.0; n * n],
+            r: vec![0.0; m],
+            f: f64::INFINITY,
+        }
+    }
+
+    /// `r = A D - v` and its squared norm.
+    fn residual(&mut self, v: &[f64]) {
+        let m = v.len();
+        for (r, x) in self.r.iter_mut().zip(v) {
+            *r = -x;
+        }
+        for (a, &d) in self.d.iter().enumerate() {
+            axpy(d, &self.lam[a * m..(a + 1) * m], &mut self.r);
+        }
+        self.f = dot(&self.r, &self.r);
+    }
+}
+
+/// The bounded linear least-squares problem `min ‖A D - v‖²` s.t. `|D_i| ≤ d_max` of the
+/// basis in `e`, exactly: the unconstrained solution when it is inside the box (the usual
+/// case), otherwise a primal active-set method on the strictly convex `N × N` quadratic (from the
+/// clamped unconstrained solution: solve on the free amplitudes, step back onto the first bound
+/// the solution crosses and fix it there, release a fixed one whose multiplier has the wrong
+/// sign; finite). The exact minimum makes the projected cost continuous in `θ`; clamping
+/// without releasing does not, and stalls LM at the jump. A tiny ridge keeps coinciding
+/// components solvable; a singular block gives zero amplitudes. Writes `e.d`, `e.free`,
+/// `e.chol`, `e.r`, `e.f`.
+fn solve_amplitudes(e: &mut Eval, v: &[f64], d_max: f64, gram: &mut [f64], sol: &mut [f64]) {
+    let n = e.d.len();
+    let m = v.len();
+    // gram: lower triangle of AᵀA + ridge I; row n holds Aᵀv.
+    for a in 0..n {
+        let la = &e.lam[a * m..(a + 1) * m];
+        for b in 0..=a {
+            gram[a * n + b] = dot(la, &e.lam[b * m..(b + 1) * m]);
+        }
+        gram[n * n + a] = dot(la, v);
+    }
+    let trace: f64 = (0..n).map(|a| gram[a * n + a]).sum();
+    let ridge = 1e-12 * trace + 1e-300;
+    for a in 0..n {
+        gram[a * n + a] += ridge;
+    }
+    let g = |gram: &[f64], a: usize, b: usize| {
+        if a >= b {
+            gram[a * n + b]
+        } else {
+            gram[b * n + a]
+        }
+    };
+    e.free.clear();
+    e.free.extend(0..n);
+    e.d.iter_mut().for_each(|x| *x = 0.0);
+    // Free-block solve `G_FF x = c_F - G_FW D_W` into sol[..|F|]; false if singular.
+    let solve_free = |e: &mut Eval, gram: &[f64], sol: &mut [f64]| -> bool {
+        let k = e.free.len();
+        for (ii, &a) in e.free.iter().enumerate() {
+            let mut c = gram[n * n + a];
+            for (b, &db) in e.d.iter().enumerate() {
+                if db != 0.0 && !e.free.contains(&b) {
+                    c -= g(gram, a, b) * db;
+                }
+            }
+            sol[ii] = c;
+            for (jj, &b) in e.free[..=ii].iter().enumerate() {
+                e.chol[ii * k + jj] = g(gram, a, b);
+            }
+        }
+        if !cholesky_factor(&mut e.chol[..k * k], k) {
+            return false;
+        }
+        cholesky_apply(&e.chol[..k * k], &mut sol[..k], k);
+        sol[..k].iter().all(|x| x.is_finite())
+    };
+    if !solve_free(e, gram, sol) {
+        e.free.clear();
+        e.residual(v);
+        return;
+    }
+    if sol[..n].iter().all(|x| x.abs() < d_max) {
+        e.d.copy_from_slice(&sol[..n]);
+        e.residual(v);
+        return;
+    }
+    // Active set from the clamped unconstrained solution (feasible).
+    for (a, x) in sol[..n].iter().enumerate() {
+        e.d[a] = x.clamp(-d_max, d_max);
+    }
+    e.free.retain(|&a| e.d[a].abs() < d_max);
+    let mut solved = false;
+    for _ in 0..4 * n + 4 {
+        let k = e.free.len();
+        solved = k == 0 || solve_free(e, gram, sol);
+        if !solved {
+            break;
+        }
+        // Step from the free amplitudes towards the solution, up to the first bound.
+        let mut alpha = 1.0;
+        let mut block = None;
+        for (ii, &a) in e.free.iter().enumerate() {
+            let (x, d) = (sol[ii], e.d[a]);
+            if x.abs() >= d_max {
+                let bound = d_max.copysign(x);
+                let s = ((bound - d) / (x - d)).clamp(0.0, 1.0);
+                if s < alpha {
+                    alpha = s;
+                    block = Some(a);
+                }
+            }
+        }
+        for (ii, &a) in e.free.iter().enumerate() {
+            e.d[a] += alpha * (sol[ii] - e.d[a]);
+        }
+        if let Some(a) = block {
+            e.d[a] = d_max.copysign(e.d[a]);
+            e.free.retain(|&b| b != a);
+            continue;
+        }
+        // At the free block's minimum: release the fixed amplitude whose gradient component
+        // `(G D - c)_a` points back into the box the most.
+        let mut release = None;
+        let mut worst = 0.0;
+        for a in 0..n {
+            if e.free.contains(&a) {
+                continue;
+            }
+            let grad: f64 = (0..n).map(|b| g(gram, a, b) * e.d[b]).sum::<f64>() - gram[n * n + a];
+            let inward = grad * e.d[a].signum();
+            if inward > worst {
+                worst = inward;
+                release = Some(a);
+            }
+        }
+        match release {
+            Some(a) => {
+                e.free.push(a);
+                e.free.sort_unstable();
+            }
+            None => break,
+        }
+    }
+    if !solved {
+        for &a in &e.free {
+            e.d[a] = 0.0;
+        }
+        e.free.clear();
+    } else {
+        // The factor of the final free block (the Jacobian's projection).
+        let k = e.free.len();
+        for (ii, &a) in e.free.iter().enumerate() {
+            for (jj, &b) in e.free[..=ii].iter().enumerate() {
+                e.chol[ii * k + jj] = g(gram, a, b);
+            }
+        }
+        if !cholesky_factor(&mut e.chol[..k * k], k) {
+            e.free.clear();
+        }
+    }
+    e.residual(v);
+}
+
+/// Variable projection (Golub-Pereyra, with Kaufman's Jacobian): the amplitudes `D` enter (5.1)
+/// linearly, so for shape parameters `θ = (t0, w, s) × N` the best `D(θ)` solves the bounded
+/// `N × N` least-squares problem of `A(θ) D ≈ v` (`A_ji = Λ_i(t_j)`, [`solve_amplitudes`]), and
+/// LM runs on `θ` alone over the projected cost `‖A D(θ) - v‖²`. Eliminating the linear
+/// parameters removes the flat valleys in which the full LM crawls on noisy data. The gradient
+/// `Jᵀr = Gᵀr` (`G_k = D_i ∂A_i/∂θ_k`) is exact (an amplitude on its bound stays there under a
+/// small change of `θ`) and `J ≈ P⊥ G` (Kaufman), `P⊥` the projection off the free amplitudes'
+/// columns of `A`.
+struct VarPro<'a> {
+    t: &'a [f64],
+    v: &'a [f64],
+    n: usize,
+    d_max: f64,
+    cur: Eval,
+    new: Eval,
+    gram: Vec<f64>,
+    sol: Vec<f64>,
+    jcols: Vec<f64>,
+    y: Vec<f64>,
+    evals: usize,
+}
+
+impl<'a> VarPro<'a> {
+    fn new(t: &'a [f64], v: &'a [f64], n: usize, d_max: f64) -> Self {
+        let m = t.len();
+        VarPro {
+            t,
+            v,
+            n,
+            d_max,
+            cur: Eval::new(n, m),
+            new: Eval::new(n, m),
+            gram: vec![0.0; n * n + n],
+            sol: vec![0.0; n],
+            jcols: vec![0.0; 3 * n * m],
+            y: vec![0.0; n],
+            evals: 0,
+        }
+    }
+
+    /// Full internal parameters `q = (D, t0, w, s) × N`: `θ` with the current amplitudes.
+    fn full_params(&self, th: &[f64]) -> Vec<f64> {
+        (0..self.n)
+            .flat_map(|i| [self.cur.d[i], th[3 * i], th[3 * i + 1], th[3 * i + 2]])
+            .collect()
+    }
+}
+
+impl Problem for VarPro<'_> {
+    fn trial(&mut self, th: &[f64]) -> f64 {
+        let m = self.t.len();
+        for i in 0..self.n {
+            basis(
+                &th[3 * i..3 * i + 3],
+                self.t,
+                &mut self.new.lam[i * m..(i + 1) * m],
+                &mut self.new.der[3 * i * m..3 * (i + 1) * m],
+            );
+        }
+        solve_amplitudes(
+            &mut self.new,
+            self.v,
+            self.d_max,
+            &mut self.gram,
+            &mut self.sol,
+        );
+        self.evals += 1;
+        self.new.f
+    }
+
+    fn accept(&mut self) {
+        std::mem::swap(&mut self.cur, &mut self.new);
+    }
+
+    fn normal_equations(&mut self, jtj: &mut [f64], jtr: &mut [f64], diag: &mut [f64]) {
+        let m = self.t.len();
+        let nt = 3 * self.n;
+        let e = &self.cur;
+        let k = e.free.len();
+        for q in 0..nt {
+            let di = e.d[q / 3];
+            let jc = &mut self.jcols[q * m..(q + 1) * m];
+            for (c, d) in jc.iter_mut().zip(&e.der[q * m..(q + 1) * m]) {
+                *c = di * d;
+            }
+            jtr[q] = dot(jc, &e.r);
+            // Kaufman: J_q = P⊥ G_q = G_q - A_F (A_Fᵀ A_F)⁻¹ A_Fᵀ G_q.
+            for (ii, &a) in e.free.iter().enumerate() {
+                self.y[ii] = dot(&e.lam[a * m..(a + 1) * m], jc);
+            }
+            cholesky_apply(&e.chol[..k * k], &mut self.y[..k], k);
+            for (ii, &a) in e.free.iter().enumerate() {
+                axpy(-self.y[ii], &e.lam[a * m..(a + 1) * m], jc);
+            }
+        }
+        for a in 0..nt {
+            let ja = &self.jcols[a * m..(a + 1) * m];
+            for b in 0..=a {
+                jtj[a * nt + b] = dot(ja, &self.jcols[b * m..(b + 1) * m]);
+            }
+            diag[a] = jtj[a * nt + a];
+        }
+    }
+}
+
+/// The full problem in all internal parameters `q = (D, t0, w, s) × N` ([`FitBounds`]).
+struct Full<'a> {
+    t: &'a [f64],
+    v: &'a [f64],
+    n: usize,
+    cur: Eval,
+    new: Eval,
+    jcols: Vec<f64>,
+}
+
+impl<'a> Full<'a> {
+    fn new(t: &'a [f64], v: &'a [f64], n: usize) -> Self {
+        let m = t.len();
+        Full {
+            t,
+            v,
+            n,
+            cur: Eval::new(n, m),
+            new: Eval::new(n, m),
+            jcols: vec![0.0; 4 * n * m],
+        }
+    }
+}
+
+impl Problem for Full<'_> {
+    fn trial(&mut self, q: &[f64]) -> f64 {
+        let m = self.t.len();
+        for i in 0..self.n {
+            basis(
+                &q[4 * i + 1..4 * i + 4],
+                self.t,
+                &mut self.new.lam[i * m..(i + 1) * m],
+                &mut self.new.der[3 * i * m..3 * (i + 1) * m],
+            );
+            self.new.d[i] = q[4 * i];
+        }
+        self.new.residual(self.v);
+        self.new.f
+    }
+
+    fn accept(&mut self) {
+        std::mem::swap(&mut self.cur, &mut self.new);
+    }
+
+    fn normal_equations(&mut self, jtj: &mut [f64], jtr: &mut [f64], diag: &mut [f64]) {
+        let m = self.t.len();
+        let np = 4 * self.n;
+        let e = &self.cur;
+        for i in 0..self.n {
+            let base = 4 * i * m;
+            self.jcols[base..base + m].copy_from_slice(&e.lam[i * m..(i + 1) * m]);
+            for (c, d) in self.jcols[base + m..base + 4 * m]
+                .iter_mut()
+                .zip(&e.der[3 * i * m..3 * (i + 1) * m])
+            {
+                *c = e.d[i] * d;
+            }
+        }
+        for a in 0..np {
+            let ja = &self.jcols[a * m..(a + 1) * m];
+            jtr[a] = dot(ja, &e.r);
+            for b in 0..=a {
+                jtj[a * np + b] = dot(ja, &self.jcols[b * m..(b + 1) * m]);
+            }
+            diag[a] = jtj[a * np + a];
+        }
+    }
+}
+
+/// The state of one bounded LM run, resumable ([`lm_run`]).
+#[derive(Debug, Clone)]
+struct LmState {
+    p: Vec<f64>,
+    f: f64,
+    lambda: f64,
+    nu: f64,
+    /// The previous accepted step (pattern moves).
+    prev: Vec<f64>,
+    iters: usize,
+    /// Stopped: converged, or no step lowers the cost any more.
+    done: bool,
+}
+
+/// Scratch buffers of [`lm_run`] for up to `np` parameters.
+struct LmWork {
+    jtj: Vec<f64>,
+    jtr: Vec<f64>,
+    a: Vec<f64>,
+    step: Vec<f64>,
+    trial: Vec<f64>,
+    sub: Vec<usize>,
+    clamped: Vec<Option<f64>>,
+    held: Vec<bool>,
+    scale: Vec<f64>,
+    du: Vec<f64>,
+    slo: Vec<f64>,
+    shi: Vec<f64>,
+    /// Largest change of each parameter in one step (a box trust region; ∞ for none).
+    smax: Vec<f64>,
+}
+
+impl LmWork {
+    fn new(np: usize) -> Self {
+        LmWork {
+            jtj: vec![0.0; np * np],
+            jtr: vec![0.0; np],
+            a: vec![0.0; np * np],
+            step: vec![0.0; np],
+            trial: vec![0.0; np],
+            sub: vec![0; np],
+            clamped: vec![None; np],
+            smax: vec![f64::INFINITY; np],
+            held: vec![false; np],
+            scale: vec![0.0; np],
+            du: vec![0.0; np],
+            slo: vec![0.0; np],
+            shi: vec![0.0; np],
+        }
+    }
+}
+
+impl LmWork {
+    /// Step limits of the shape parameters `(t0, w, s)`: a tenth of the span `span` in `t0`,
+    /// 0.5 in the log width `w`, 0.3 in `ln σ`. The Gauss-Newton step of a lognormal far from
+    /// its minimum is wild and throws components into the box's corners, where they die.
+    fn set_shape_steps(&mut self, span: f64) {
+        for (i, s) in self.smax.iter_mut().enumerate() {
+            *s = [STEP_T0 * span, STEP_W, STEP_S][i % 3];
+        }
+    }
+}
+
+const STEP_T0: f64 = 0.1;
+const STEP_W: f64 = 0.5;
+const STEP_S: f64 = 0.3;
+
+/// Starting damping of LM (relative to Marquardt's `diag JᵀJ` scaling).
+const LAMBDA0: f64 = 1e-2;
+
+/// Starts an LM run at `p0` (projected onto the box): one evaluation, made current.
+fn lm_start(prob: &mut impl Problem, p0: &[f64], lo: &[f64], hi: &[f64]) -> LmState {
+    let p: Vec<f64> = p0
+        .iter()
+        .zip(lo.iter().zip(hi))
+        .map(|(x, (l, h))| x.clamp(*l, *h))
+        .collect();
+    let f = prob.trial(&p);
+    prob.accept();
+    LmState {
+        prev: vec![0.0; p.len()],
+        p,
+        f,
+        lambda: LAMBDA0,
+        nu: 2.0,
+        iters: 0,
+        done: !f.is_finite(),
+    }
+}
+
+/// Up to `max_iter` more iterations of bounded Levenberg-Marquardt on `st`, whose point must be
+/// `prob`'s current state (after [`lm_start`], or re-synced by evaluating and accepting it).
 ///
-/// Marquardt's scaled damping `(JᵀJ + λ diag JᵀJ) δ = -Jᵀr` on the free variables; a variable
-/// sitting on a bound whose gradient points outward is held fixed for the step (active set),
-/// the trial point is projected onto the box, and a step is kept only if it lowers the cost.
+/// The damped Gauss-Newton system `(JᵀJ + λ diag JᵀJ) δ = -Jᵀr` (Marquardt's scaling) on the
+/// free variables: a
+/// variable on a bound whose gradient points outward is held fixed for the step (active set), a
+/// step that would carry a free variable past its bound or its step limit puts it there and
+/// solves the rest again, and a step is kept only if it lowers the cost. λ follows Nielsen's
+/// schedule. Stops (`st.done`) when a near-undamped step (λ ≤ 10⁻²) lowers the cost by less
+/// than `tol` relative, when the scaled projected gradient `Σ g_i²/(JᵀJ)_ii` (the decrease one
+/// Gauss-Newton step per coordinate would bring) is below `tol · f`, or when no damping finds a
+/// lower cost.
+fn lm_run(
+    prob: &mut impl Problem,
+    st: &mut LmState,
+    lo: &[f64],
+    hi: &[f64],
+    max_iter: usize,
+    tol: f64,
+    w: &mut LmWork,
+) {
+    let np = st.p.len();
+    let mut need_jac = true;
+    let mut left = max_iter;
+    while left > 0 && !st.done {
+        left -= 1;
+        st.iters += 1;
+        if need_jac {
+            prob.normal_equations(&mut w.jtj[..np * np], &mut w.jtr[..np], &mut w.scale[..np]);
+            for i in 0..np {
+                for j in 0..i {
+                    w.jtj[j * np + i] = w.jtj[i * np + j];
+                }
+            }
+            need_jac = false;
+        }
+        let p = &mut st.p;
+        // Active set: hold variables on a bound that the descent direction would leave by.
+        let mut decrement = 0.0;
+        let mut nfree = 0;
+        for i in 0..np {
+            let g = w.jtr[i];
+            let held = (p[i] <= lo[i] && g > 0.0) || (p[i] >= hi[i] && g < 0.0);
+            w.held[i] = held;
+            if !held {
+                nfree += 1;
+                if w.scale[i] > 0.0 {
+                    decrement += g * g / w.scale[i];
+                }
+            }
+        }
+        if nfree == 0 || decrement <= tol * st.f {
+            st.done = true;
+            break;
+        }
+        // Step bounds: the box and the step limit.
+        for i in 0..np {
+            w.slo[i] = (lo[i] - p[i]).max(-w.smax[i]).min(0.0);
+            w.shi[i] = (hi[i] - p[i]).min(w.smax[i]).max(0.0);
+        }
+        let (h, g) = (&w.jtj, &w.jtr);
+        w.clamped.iter_mut().for_each(|d| *d = None);
+        let mut ok = true;
+        for _pass in 0..4 {
+            let mut nff = 0;
+            for i in 0..np {
+                if !w.held[i] && w.clamped[i].is_none() {
+                    w.sub[nff] = i;
+                    nff += 1;
+                }
+            }
+            for ii in 0..nff {
+                let i = w.sub[ii];
+                for jj in 0..=ii {
+                    w.a[ii * nff + jj] = h[i * np + w.sub[jj]];
+                }
+                let sc = w.scale[i];
+                w.a[ii * nff + ii] += st.lambda * sc + 1e-12 * (1.0 + sc);
+                let mut rhs = -g[i];
+                for (j, c) in w.clamped.iter().enumerate() {
+                    if let Some(dj) = c {
+                        rhs -= h[i * np + j] * dj;
+                    }
+                }
+                w.step[ii] = rhs;
+            }
+            if !cholesky_solve(&mut w.a[..nff * nff], &mut w.step[..nff], nff) {
+                ok = false;
+                break;
+            }
+            w.du[..np].iter_mut().for_each(|x| *x = 0.0);
+            for (j, c) in w.clamped.iter().enumerate() {
+                if let Some(dj) = c {
+                    w.du[j] = *dj;
+                }
+            }
+            let mut hit = false;
+            for ii in 0..nff {
+                let i = w.sub[ii];
+                let x = w.step[ii];
+                w.du[i] = x;
+                if x < w.slo[i] {
+                    w.clamped[i] = Some(w.slo[i]);
+                    hit = true;
+                } else if x > w.shi[i] {
+                    w.clamped[i] = Some(w.shi[i]);
+                    hit = true;
+                }
+            }
+            if !hit {
+                break;
+            }
+        }
+        if !ok {
+            // Not positive definite (numerically): damp more.
+            st.lambda = (st.lambda * 10.0).max(1e-3);
+            if st.lambda > 1e12 {
+                st.done = true;
+            }
+            continue;
+        }
+        for i in 0..np {
+            w.du[i] = w.du[i].clamp(w.slo[i], w.shi[i]);
+            w.trial[i] = p[i] + w.du[i];
+        }
+        let f_new = prob.trial(&w.trial[..np]);
+        if !(f_new.is_finite() && f_new < st.f) {
+            st.lambda *= st.nu;
+            st.nu *= 2.0;
+            if st.lambda > 1e12 {
+                st.done = true;
+            }
+            continue;
+        }
+        prob.accept();
+        // Gain ratio ρ = actual / predicted decrease, the predicted one of the quadratic model
+        // `-(2 δᵀg + δᵀHδ)` on the step taken.
+        let mut pred = 0.0;
+        for i in 0..np {
+            let hd: f64 = (0..np).map(|j| h[i * np + j] * w.du[j]).sum();
+            pred -= w.du[i] * (2.0 * g[i] + hd);
+        }
+        let rho = if pred > 0.0 {
+            (st.f - f_new) / pred
+        } else {
+            0.0
+        };
+        let mut gain = st.f - f_new;
+        p.copy_from_slice(&w.trial[..np]);
+        st.f = f_new;
+        // Pattern move: when two accepted steps point the same way, LM is crawling along a
+        // curved valley (the t0-μ-σ trade-off of a lognormal); try doubling the move along the
+        // step while it keeps lowering the cost (one evaluation per try).
+        let step = &w.du[..np];
+        let d: f64 = dot(step, &st.prev);
+        let n1 = dot(step, step);
+        let n0 = dot(&st.prev, &st.prev);
+        st.prev.copy_from_slice(step);
+        if d > 0.9 * (n1 * n0).sqrt() && n1 > 0.0 {
+            let mut k = 1.0;
+            for _ in 0..6 {
+                for i in 0..np {
+                    w.trial[i] = (p[i] + k * step[i]).clamp(lo[i], hi[i]);
+                }
+                let f2 = prob.trial(&w.trial[..np]);
+                if !(f2.is_finite() && f2 < st.f) {
+                    break;
+                }
+                prob.accept();
+                gain += st.f - f2;
+                p.copy_from_slice(&w.trial[..np]);
+                st.f = f2;
+                k *= 2.0;
+            }
+        }
+        // Converged only when a near-undamped step no longer helps: a tiny decrease under
+        // heavy damping is a short step, not convergence.
+        let converged = gain < tol * st.f && st.lambda <= 1e-2;
+        // Nielsen's schedule: shrink λ by up to 3 when the quadratic model predicts well.
+        let r = 2.0 * rho - 1.0;
+        st.lambda = (st.lambda * (1.0 / 3.0f64).max(1.0 - r * r * r)).max(1e-12);
+        st.nu = 2.0;
+        need_jac = true;
+        if converged {
+            st.done = true;
+        }
+    }
+}
+
+/// Bounded Levenberg-Marquardt on all internal parameters `q = (D, t0, w, s) × N`
+/// ([`FitBounds`]) from `p0` (projected onto `bounds`): returns `(q, cost, iterations)`; see
+/// [`varpro_lm`] for the variable-projection form the fit mostly runs.
 pub fn levenberg_marquardt(
     t: &[f64],
     v: &[f64],
@@ -356,56 +1009,29 @@ pub fn levenberg_marquardt(
     max_iter: usize,
     ftol: f64,
 ) -> (Vec<f64>, f64, usize) {
-    let np = p0.len();
-    let mut comps: Vec<Component> = p0.chunks_exact(4).map(comp_q).collect();
-    let mut row = vec![0.0; np];
-    let eval = |p: &[f64], jac: Option<(&mut [f64], &mut [f64])>| -> f64 {
-        for (c, q) in comps.iter_mut().zip(p.chunks_exact(4)) {
-            *c = comp_q(q);
-        }
-        let Some((jtj, jtr)) = jac else {
-            return cost_of(&comps, t, v);
-        };
-        jtj.iter_mut().for_each(|x| *x = 0.0);
-        jtr.iter_mut().for_each(|x| *x = 0.0);
-        let mut f = 0.0;
-        for (&ti, &vi) in t.iter().zip(v) {
-            let mut r = -vi;
-            for (c, rw) in comps.iter().zip(row.chunks_exact_mut(4)) {
-                let g = grad_q(c, ti);
-                r += c.d * g[0];
-                rw.copy_from_slice(&g);
-            }
-            f += r * r;
-            for i in 0..np {
-                let gi = row[i];
-                if gi == 0.0 {
-                    continue;
-                }
-                jtr[i] += gi * r;
-                let base = i * np;
-                for j in 0..=i {
-                    jtj[base + j] += gi * row[j];
-                }
-            }
-        }
-        f
-    };
-    lm_core(p0, &bounds.lower, &bounds.upper, max_iter, ftol, eval)
+    let n = p0.len() / 4;
+    let mut prob = Full::new(t, v, n);
+    let mut w = LmWork::new(4 * n);
+    let mut st = lm_start(&mut prob, p0, &bounds.lower, &bounds.upper);
+    lm_run(
+        &mut prob,
+        &mut st,
+        &bounds.lower,
+        &bounds.upper,
+        max_iter,
+        ftol,
+        &mut w,
+    );
+    (st.p, st.f, st.iters)
 }
 
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// `θ = (t0, w, s) × N` of internal parameters `q = (D, t0, w, s) × N`.
+fn shape_of(q: &[f64]) -> Vec<f64> {
+    q.chunks_exact(4).flat_map(|c| [c[1], c[2], c[3]]).collect()
 }
 
-/// Variable projection (Golub-Pereyra, with Kaufman's Jacobian): the amplitudes `D` enter (5.1)
-/// linearly, so for shape parameters `θ = (t0, w, s) × N` the best `D(θ)` solves the `N × N`
-/// normal equations of `A(θ) D ≈ v` (`A_ji = Λ_i(t_j)`), and LM runs on `θ` alone over the
-/// projected cost `‖A D(θ) - v‖²`. Eliminating the linear parameters removes the flat valleys in
-/// which the full LM crawls on noisy data; the gradient `Jᵀr = Gᵀr` (`G_k = D_i ∂A_i/∂θ_k`) is
-/// exact and `J ≈ P⊥ G` (Kaufman), `P⊥ = I - A(AᵀA)⁻¹Aᵀ`. `D` is clamped to its bound
-/// (`|D| ≤ d_max`, rarely active). Returns the full internal parameters `q`, cost, iterations.
+/// Bounded LM with variable projection ([`VarPro`]) from `q0` (internal parameters, its
+/// amplitudes ignored): returns the full internal parameters `q`, cost, iterations.
 pub fn varpro_lm(
     t: &[f64],
     v: &[f64],
@@ -415,412 +1041,160 @@ pub fn varpro_lm(
     ftol: f64,
 ) -> (Vec<f64>, f64, usize) {
     let n = q0.len() / 4;
-    let m = t.len();
-    let nt = 3 * n;
-    let pick =
-        |x: &[f64]| -> Vec<f64> { x.chunks_exact(4).flat_map(|c| [c[1], c[2], c[3]]).collect() };
-    let (lo, hi, th0) = (pick(&bounds.lower), pick(&bounds.upper), pick(q0));
-    let d_max = bounds.upper[0];
-    let mut lam = vec![0.0; m * n];
-    let mut der = vec![0.0; m * nt];
-    let mut ata = vec![0.0; n * n];
-    let mut c = vec![0.0; n];
-    let mut y = vec![0.0; n];
-    let mut r = vec![0.0; m];
-    let mut col = vec![0.0; m];
-    let mut jcols = vec![0.0; nt * m];
-    // Builds Λ (and its θ-derivatives), solves for D, the residual r = A D - v; returns the cost.
-    let solve = |th: &[f64],
-                 want_der: bool,
-                 lam: &mut [f64],
-                 der: &mut [f64],
-                 ata: &mut [f64],
-                 c: &mut [f64],
-                 r: &mut [f64]|
-     -> f64 {
-        for i in 0..n {
-            // Per component once: σ = e^s, μ = w - s; per sample one ln and one exp.
-            let (t0, sigma) = (th[3 * i], th[3 * i + 2].exp());
-            let mu = th[3 * i + 1] - th[3 * i + 2];
-            let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
-            for j in 0..m {
-                let x = t[j] - t0;
-                let (mut l, mut g) = (0.0, [0.0; 3]);
-                if x > 0.0 {
-                    let z = (x.ln() - mu) * inv_s;
-                    let e = -0.5 * z * z;
-                    if e >= -700.0 {
-                        l = (e.exp() * norm) / x;
-                        if want_der {
-                            // ∂Λ/∂t0, ∂Λ/∂w = ∂Λ/∂μ, ∂Λ/∂s = σ ∂Λ/∂σ - ∂Λ/∂μ (see grad_q).
-                            let dmu = l * z * inv_s;
-                            g = [l * (1.0 + z * inv_s) / x, dmu, l * (z * z - 1.0) - dmu];
-                        }
-                    }
-                }
-                lam[i * m + j] = l;
-                if want_der {
-                    for (q, gq) in g.iter().enumerate() {
-                        der[(3 * i + q) * m + j] = *gq;
-                    }
-                }
-            }
-        }
-        let mut trace = 0.0;
-        for a in 0..n {
-            let la = &lam[a * m..(a + 1) * m];
-            for b in 0..=a {
-                ata[a * n + b] = dot(la, &lam[b * m..(b + 1) * m]);
-            }
-            trace += ata[a * n + a];
-            c[a] = dot(la, v);
-        }
-        // A tiny ridge keeps coinciding components solvable.
-        for a in 0..n {
-            ata[a * n + a] += 1e-12 * trace + 1e-300;
-        }
-        if !cholesky_factor(ata, n) {
-            c.iter_mut().for_each(|x| *x = 0.0);
-        } else {
-            cholesky_apply(ata, c, n);
-        }
-        let mut f = 0.0;
-        for x in c.iter_mut() {
-            *x = if x.is_finite() {
-                x.clamp(-d_max, d_max)
-            } else {
-                0.0
-            };
-        }
-        for (rj, vj) in r.iter_mut().zip(v) {
-            *rj = -vj;
-        }
-        for (i, ci) in c.iter().enumerate() {
-            for (rj, lj) in r.iter_mut().zip(&lam[i * m..(i + 1) * m]) {
-                *rj += ci * lj;
-            }
-        }
-        for rj in r.iter() {
-            f += rj * rj;
-        }
-        f
-    };
-    // The derivatives cost no transcendental beyond Λ's, so every evaluation keeps them; the
-    // Jacobian of an accepted trial point then reuses that evaluation.
-    let mut last_th = vec![f64::NAN; nt];
-    let mut last_f = f64::NAN;
-    let eval = |th: &[f64], jac: Option<(&mut [f64], &mut [f64])>| -> f64 {
-        let f = if th == last_th.as_slice() {
-            last_f
-        } else {
-            last_th.copy_from_slice(th);
-            last_f = solve(th, true, &mut lam, &mut der, &mut ata, &mut c, &mut r);
-            last_f
-        };
-        let Some((jtj, jtr)) = jac else {
-            return f;
-        };
-        // Columns J_k = P⊥ G_k, G_k = D_i ∂Λ_i/∂θ_k.
-        for k in 0..nt {
-            let ci = c[k / 3];
-            for (cj, dj) in col.iter_mut().zip(&der[k * m..(k + 1) * m]) {
-                *cj = ci * dj;
-            }
-            jtr[k] = dot(&col, &r);
-            for (a, ya) in y.iter_mut().enumerate() {
-                *ya = dot(&lam[a * m..(a + 1) * m], &col);
-            }
-            cholesky_apply(&ata, &mut y, n);
-            let jc = &mut jcols[k * m..(k + 1) * m];
-            jc.copy_from_slice(&col);
-            for (a, ya) in y.iter().enumerate() {
-                for (x, la) in jc.iter_mut().zip(&lam[a * m..(a + 1) * m]) {
-                    *x -= ya * la;
-                }
-            }
-        }
-        for a in 0..nt {
-            for b in 0..=a {
-                jtj[a * nt + b] = dot(&jcols[a * m..(a + 1) * m], &jcols[b * m..(b + 1) * m]);
-            }
-        }
-        f
-    };
-    let (th, _, iters) = lm_core(&th0, &lo, &hi, max_iter, ftol, eval);
-    // Final amplitudes at the solution.
-    let mut lam = vec![0.0; m * n];
-    let mut der = vec![0.0; m * nt];
-    let mut ata = vec![0.0; n * n];
-    let mut c = vec![0.0; n];
-    let mut r = vec![0.0; m];
-    let f = solve(&th, false, &mut lam, &mut der, &mut ata, &mut c, &mut r);
-    let q: Vec<f64> = (0..n)
-        .flat_map(|i| [c[i], th[3 * i], th[3 * i + 1], th[3 * i + 2]])
-        .collect();
-    (q, f, iters)
+    let (lo, hi) = (shape_of(&bounds.lower), shape_of(&bounds.upper));
+    let mut prob = VarPro::new(t, v, n, bounds.upper[0]);
+    let mut w = LmWork::new(3 * n);
+    w.set_shape_steps(t[t.len() - 1] - t[0]);
+    let mut st = lm_start(&mut prob, &shape_of(q0), &lo, &hi);
+    lm_run(&mut prob, &mut st, &lo, &hi, max_iter, ftol, &mut w);
+    (prob.full_params(&st.p), st.f, st.iters)
 }
 
-/// The bounded LM loop shared by the full fit and the variable-projection fit. `eval(p, None)`
-/// returns the cost at `p`; `eval(p, Some((jtj, jtr)))` also writes the lower triangle of
-/// `JᵀJ` (row-major `np × np`) and `Jᵀr`.
-fn lm_core(
-    p0: &[f64],
-    lower: &[f64],
-    upper: &[f64],
-    max_iter: usize,
-    ftol: f64,
-    mut eval: impl FnMut(&[f64], Option<(&mut [f64], &mut [f64])>) -> f64,
-) -> (Vec<f64>, f64, usize) {
-    let np = p0.len();
-    let mut p = p0.to_vec();
-    for ((x, l), h) in p.iter_mut().zip(lower).zip(upper) {
-        *x = x.clamp(*l, *h);
-    }
-    let mut f = eval(&p, None);
-    let mut lambda = 1e-2;
-    let mut nu = 2.0;
-    let mut jtj = vec![0.0; np * np];
-    let mut jtr = vec![0.0; np];
-    let mut a = vec![0.0; np * np];
-    let mut step = vec![0.0; np];
-    let mut free = vec![0usize; np];
-    let mut sub = vec![0usize; np];
-    let mut clamped: Vec<Option<f64>> = vec![None; np];
-    let mut trial = vec![0.0; np];
-    let mut prev = vec![0.0; np];
-    let mut iters = 0;
-    let mut need_jac = true;
-    while iters < max_iter {
-        iters += 1;
-        if need_jac {
-            f = eval(&p, Some((&mut jtj, &mut jtr)));
-            need_jac = false;
-        }
-        // Active set: hold variables on a bound that the descent direction would leave by.
-        let mut nf = 0;
-        for i in 0..np {
-            let at_lo = p[i] <= lower[i] && jtr[i] > 0.0;
-            let at_hi = p[i] >= upper[i] && jtr[i] < 0.0;
-            if !(at_lo || at_hi) {
-                free[nf] = i;
-                nf += 1;
-            }
-        }
-        if nf == 0 {
-            break;
-        }
-        let grad_norm: f64 = free[..nf].iter().map(|&i| jtr[i].abs()).fold(0.0, f64::max);
-        if grad_norm <= 1e-14 * (1.0 + f) {
-            break;
-        }
-        // Projected step: solve on the free set; a free variable the step would carry past its
-        // bound is moved onto the bound and held there, and the rest is solved again with that
-        // move accounted for (at most 4 passes). A plain projection bends the step and makes LM
-        // crawl along the bounds.
-        let sym = |i: usize, j: usize| {
-            if i >= j {
-                jtj[i * np + j]
-            } else {
-                jtj[j * np + i]
-            }
-        };
-        clamped.iter_mut().for_each(|d| *d = None);
-        let mut ok = true;
-        for _pass in 0..4 {
-            let mut nff = 0;
-            for &i in &free[..nf] {
-                if clamped[i].is_none() {
-                    sub[nff] = i;
-                    nff += 1;
-                }
-            }
-            for ii in 0..nff {
-                let i = sub[ii];
-                for jj in 0..=ii {
-                    a[ii * nff + jj] = sym(i, sub[jj]);
-                }
-                let dg = jtj[i * np + i];
-                a[ii * nff + ii] = dg * (1.0 + lambda) + 1e-12 * (1.0 + dg);
-                let mut rhs = -jtr[i];
-                for (j, c) in clamped.iter().enumerate() {
-                    if let Some(dj) = c {
-                        rhs -= sym(i, j) * dj;
-                    }
-                }
-                step[ii] = rhs;
-            }
-            if !cholesky_solve(&mut a[..nff * nff], &mut step[..nff], nff) {
-                ok = false;
-                break;
-            }
-            trial.copy_from_slice(&p);
-            for (j, c) in clamped.iter().enumerate() {
-                if let Some(dj) = c {
-                    trial[j] += dj;
-                }
-            }
-            let mut hit = false;
-            for ii in 0..nff {
-                let i = sub[ii];
-                let x = p[i] + step[ii];
-                if x < lower[i] {
-                    clamped[i] = Some(lower[i] - p[i]);
-                    hit = true;
-                } else if x > upper[i] {
-                    clamped[i] = Some(upper[i] - p[i]);
-                    hit = true;
-                }
-                trial[i] = x;
-            }
-            if !hit {
-                break;
-            }
-        }
-        if !ok {
-            lambda *= 10.0;
-            if lambda > 1e12 {
-                break;
-            }
-            continue;
-        }
-        for ((x, l), h) in trial.iter_mut().zip(lower).zip(upper) {
-            *x = x.clamp(*l, *h);
-        }
-        let f_new = eval(&trial, None);
-        if f_new.is_finite() && f_new < f {
-            // Gain ratio ρ = actual / predicted decrease, the predicted one of the quadratic
-            // model `-(2 δᵀJᵀr + δᵀJᵀJδ)` on the step actually taken (after clamping).
-            for i in 0..np {
-                step[i] = trial[i] - p[i];
-            }
-            let mut pred = 0.0;
-            for i in 0..np {
-                let hd: f64 = step.iter().enumerate().map(|(j, sj)| sym(i, j) * sj).sum();
-                pred -= step[i] * (2.0 * jtr[i] + hd);
-            }
-            let rho = if pred > 0.0 { (f - f_new) / pred } else { 0.0 };
-            let mut rel = (f - f_new) / f.max(1e-300);
-            p.copy_from_slice(&trial);
-            f = f_new;
-            // Pattern move: when two accepted steps point the same way, LM is crawling along a
-            // curved valley (the t0-μ-σ trade-off of a lognormal); try doubling the move along
-            // the step while it keeps lowering the cost (one cost evaluation per try).
-            let dot: f64 = step.iter().zip(&prev).map(|(a, b)| a * b).sum();
-            let n1: f64 = step.iter().map(|a| a * a).sum();
-            let n0: f64 = prev.iter().map(|a| a * a).sum();
-            prev.copy_from_slice(&step);
-            if dot > 0.9 * (n1 * n0).sqrt() && n1 > 0.0 {
-                let mut k = 1.0;
-                for _ in 0..6 {
-                    for i in 0..np {
-                        trial[i] = (p[i] + k * step[i]).clamp(lower[i], upper[i]);
-                    }
-                    let f2 = eval(&trial, None);
-                    if !(f2.is_finite() && f2 < f) {
-                        break;
-                    }
-                    rel = (rel * f + (f - f2)) / f.max(1e-300);
-                    p.copy_from_slice(&trial);
-                    f = f2;
-                    k *= 2.0;
-                }
-            }
-            // Converged only when a near-Gauss-Newton step no longer helps: a tiny decrease under
-            // heavy damping is a short step, not convergence.
-            let converged = rel < ftol && lambda < 1e-2;
-            // Nielsen's schedule: shrink λ by up to 3 when the quadratic model predicts well.
-            let r = 2.0 * rho - 1.0;
-            lambda = (lambda * (1.0 / 3.0f64).max(1.0 - r * r * r)).max(1e-12);
-            nu = 2.0;
-            need_jac = true;
-            if converged {
-                break;
-            }
-        } else {
-            lambda *= nu;
-            nu *= 2.0;
-            if lambda > 1e12 {
-                break;
-            }
+/// Index and smoothed value of the largest `|(r_{j-1} + 2 r_j + r_{j+1})/4|`.
+fn smoothed_peak(r: &[f64]) -> (usize, f64) {
+    let m = r.len();
+    let (mut ip, mut best) = (0usize, 0.0f64);
+    for i in 0..m {
+        let sm = (r[i.saturating_sub(1)] + 2.0 * r[i] + r[(i + 1).min(m - 1)]) / 4.0;
+        if sm.abs() > best.abs() {
+            best = sm;
+            ip = i;
         }
     }
-    (p, f, iters)
+    (ip, if best == 0.0 { 1e-6 } else { best })
+}
+
+/// Shape parameters `θ` of one component seeded at the peak of `resid`.
+fn seed_at_peak(t: &[f64], resid: &[f64], sig: f64, bounds: &FitBounds) -> [f64; 3] {
+    let m = t.len();
+    let (ip, vp) = smoothed_peak(resid);
+    let q = seed_component(t[ip], vp, sig, t[0], t[m - 1] - t[0], bounds);
+    [q[1], q[2], q[3]]
+}
+
+/// Greedy start (the peeling of sigma-lognormal extractors): one component at the peak of the
+/// smoothed residual, a few LM iterations on all components so far, repeated until there are
+/// `n - 1`; the last one is seeded the same way and left to the race. Returns `θ` (3n).
+fn greedy_start(
+    t: &[f64],
+    v: &[f64],
+    n: usize,
+    sig: f64,
+    bounds: &FitBounds,
+    iters: usize,
+) -> (Vec<f64>, usize) {
+    let m = t.len();
+    let d_max = bounds.upper[0];
+    let mut th: Vec<f64> = Vec::with_capacity(3 * n);
+    let mut resid = v.to_vec();
+    let mut total = 0;
+    for k in 0..n {
+        th.extend_from_slice(&seed_at_peak(
+            t,
+            &resid,
+            if k == 0 { sig } else { 0.2 },
+            bounds,
+        ));
+        if k + 1 == n {
+            break;
+        }
+        let (lo, hi) = (
+            shape_of(&bounds.lower[..4 * (k + 1)]),
+            shape_of(&bounds.upper[..4 * (k + 1)]),
+        );
+        let mut prob = VarPro::new(t, v, k + 1, d_max);
+        let mut w = LmWork::new(3 * (k + 1));
+        w.set_shape_steps(t[m - 1] - t[0]);
+        let mut st = lm_start(&mut prob, &th, &lo, &hi);
+        lm_run(&mut prob, &mut st, &lo, &hi, iters, 1e-4, &mut w);
+        total += st.iters;
+        th.copy_from_slice(&st.p);
+        resid.copy_from_slice(&prob.cur.r);
+        resid.iter_mut().for_each(|x| *x = -*x);
+    }
+    (th, total)
 }
 
 /// Offline fit of `N` lognormals to one axis' velocity samples `(t_j, v_j)` (§5.3.2).
 ///
+/// Multi-start with a race, all in variable projection ([`varpro_lm`]): the greedy peeling
+/// start ([`greedy_start`], three loose iterations per intermediate stage) and the
+/// `opts.n_starts` peak-based starts ([`initial_guesses`], σ = 0.3, 0.18, 0.5, …) each get
+/// `clamp(max_iter / 12, 1, 10)` iterations; only the lowest continues, with the rest of the
+/// `opts.max_iter` budget (LM iterations summed over everything), until it converges
+/// (`opts.ftol`, see [`lm_run`]). The starts mostly differ in which basin they reach within
+/// their first iterations, and a long budget spent on one run from a wrong basin is wasted.
+///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
-/// `N = 0`, `n_starts = 0`.
+/// `N = 0`, `n_starts = 0`, `max_iter = 0`.
 pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     let n = opts.n_components;
     validate_samples(t, v, n)?;
     if opts.n_starts == 0 {
         return Err(HrcError::invalid("n_starts", "must be at least 1"));
     }
+    if opts.max_iter == 0 {
+        return Err(HrcError::invalid("max_iter", "must be at least 1"));
+    }
     const SIGMAS: [f64; 6] = [0.3, 0.18, 0.5, 0.12, 0.8, 0.25];
     let sigmas: Vec<f64> = (0..opts.n_starts)
         .map(|k| SIGMAS[k % SIGMAS.len()])
         .collect();
     let bounds = FitBounds::for_samples(t, v, n);
-    // Race: every start (the greedy peeling and the peak-based guesses) gets a few iterations,
-    // and only the lowest continues to convergence; the starts mostly differ in which basin
-    // they reach within those first iterations.
-    let race = opts.max_iter.min(RACE_ITERS);
-    let (gq, gc, mut total, gfirst) = greedy_fit(t, v, n, sigmas[0], opts, race);
-    let mut lead = (gq, gc, gfirst);
-    for p0 in initial_guesses(t, v, n, &sigmas) {
-        let (p, c, it) = varpro_lm(t, v, &p0, &bounds, race, opts.ftol);
-        total += it;
-        if c < lead.1 {
-            lead = (p, c, p0);
+    let (lo, hi) = (shape_of(&bounds.lower), shape_of(&bounds.upper));
+    let mut prob = VarPro::new(t, v, n, bounds.upper[0]);
+    let mut w = LmWork::new(3 * n);
+    w.set_shape_steps(t[t.len() - 1] - t[0]);
+    let race = (opts.max_iter / 12).clamp(1, 10);
+    let (greedy, mut total) = greedy_start(t, v, n, sigmas[0], &bounds, 3);
+    let mut starts = vec![greedy];
+    starts.extend(
+        initial_guesses(t, v, n, &sigmas)
+            .iter()
+            .map(|q| shape_of(q)),
+    );
+    let mut lead: Option<(LmState, usize)> = None;
+    for (k, th0) in starts.iter().enumerate() {
+        let mut st = lm_start(&mut prob, th0, &lo, &hi);
+        lm_run(&mut prob, &mut st, &lo, &hi, race, opts.ftol, &mut w);
+        total += st.iters;
+        if lead.as_ref().is_none_or(|(b, _)| st.f < b.f) {
+            lead = Some((st, k));
         }
     }
-    let (p, c, it) = varpro_lm(
-        t,
-        v,
-        &lead.0,
-        &bounds,
-        opts.max_iter.saturating_sub(race),
-        opts.ftol,
-    );
-    total += it;
-    let best = Some(FitResult {
-        model: AxisModel {
-            components: p.chunks_exact(4).map(comp_q).collect(),
-        },
-        cost: c.min(lead.1),
-        iterations: 0,
-        initial: lead.2,
-    })
-    .filter(|_| c <= lead.1)
-    .or_else(|| {
-        Some(FitResult {
-            model: AxisModel {
-                components: lead.0.chunks_exact(4).map(comp_q).collect(),
-            },
-            cost: lead.1,
-            iterations: 0,
-            initial: Vec::new(),
-        })
-    });
-    let mut best = best.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
-    if !best.cost.is_finite() {
+    let (mut best, kbest) =
+        lead.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
+    // Re-sync the problem's current state with the lead (another start was evaluated last).
+    prob.trial(&best.p);
+    prob.accept();
+    let before = best.iters;
+    let left = opts.max_iter.saturating_sub(total).max(1);
+    lm_run(&mut prob, &mut best, &lo, &hi, left, opts.ftol, &mut w);
+    total += best.iters - before;
+    if !best.f.is_finite() {
         return Err(HrcError::Numerical(
             "the fit produced a non-finite cost".into(),
         ));
     }
-    // Polish with the full LM on all 4N parameters: the variable-projection solution is a
-    // stationary point only while no amplitude sits on its bound, and Kaufman's Jacobian can
-    // stall just short of the minimum; from there the full problem converges in a few steps.
-    let q = to_internal(&best.model.params());
-    let (q, c, it) = levenberg_marquardt(t, v, &q, &bounds, opts.max_iter, opts.ftol);
-    total += it;
-    if c < best.cost {
-        best.model = AxisModel {
-            components: q.chunks_exact(4).map(comp_q).collect(),
-        };
-        best.cost = c;
-    }
-    best.iterations = total;
-    Ok(best)
+    // The start as internal parameters, amplitudes from the projection at the start.
+    let mut init = VarPro::new(t, v, n, bounds.upper[0]);
+    init.trial(&starts[kbest]);
+    init.accept();
+    let q = prob.full_params(&best.p);
+    let model = AxisModel {
+        components: q.chunks_exact(4).map(comp_q).collect(),
+    };
+    // The cost of the model exactly as `AxisModel` evaluates it.
+    let cost = cost(&model.params(), t, v);
+    Ok(FitResult {
+        model,
+        cost,
+        iterations: total,
+        initial: init.full_params(&starts[kbest]),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
 }
