@@ -113,7 +113,8 @@ impl FitBounds {
 pub struct FitOptions {
     /// Components per axis (`N ≥ 1`; the dissertation uses 3).
     pub n_components: usize,
-    /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]). The
+    /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]; the
+    /// greedy stages and one iteration per start run even when it is smaller). The
     /// default [`DEFAULT_MAX_ITER`] meets the 100 µs budget of a 3-component fit to 46 samples;
     /// a larger one converges the lead further (300: the median cost on noisy profiles drops by
     /// about 2 %, at 3-4× the time).
@@ -624,13 +625,13 @@ impl Problem for VarPro<'_> {
         let nt = 3 * self.n;
         let e = &self.cur;
         let k = e.free.len();
-        for q in 0..nt {
+        for (q, gq) in jtr.iter_mut().enumerate().take(nt) {
             let di = e.d[q / 3];
             let jc = &mut self.jcols[q * m..(q + 1) * m];
             for (c, d) in jc.iter_mut().zip(&e.der[q * m..(q + 1) * m]) {
                 *c = di * d;
             }
-            jtr[q] = dot(jc, &e.r);
+            *gq = dot(jc, &e.r);
             // Kaufman: J_q = P⊥ G_q = G_q - A_F (A_Fᵀ A_F)⁻¹ A_Fᵀ G_q.
             for (ii, &a) in e.free.iter().enumerate() {
                 self.y[ii] = dot(&e.lam[a * m..(a + 1) * m], jc);
@@ -930,9 +931,9 @@ fn lm_run(
             }
             continue;
         }
-        for i in 0..np {
+        for (i, pi) in p.iter().enumerate() {
             w.du[i] = w.du[i].clamp(w.slo[i], w.shi[i]);
-            w.trial[i] = p[i] + w.du[i];
+            w.trial[i] = pi + w.du[i];
         }
         let f_new = prob.trial(&w.trial[..np]);
         if !(f_new.is_finite() && f_new < st.f) {
@@ -1197,4 +1198,147 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn profile() -> (Vec<f64>, Vec<f64>) {
+        let truth = AxisModel::from_params(&[
+            0.30, -0.05, -1.0, 0.28, 0.04, -0.03, -0.45, 0.18, 0.01, -0.04, -0.2, 0.14,
+        ])
+        .unwrap();
+        let t: Vec<f64> = (0..46).map(|i| i as f64 * 1.4 / 45.0).collect();
+        let v = t
+            .iter()
+            .enumerate()
+            .map(|(i, &s)| truth.velocity(s) + 0.02 * ((i * 7919 % 101) as f64 / 101.0 - 0.5))
+            .collect();
+        (t, v)
+    }
+
+    /// The bounded amplitude solve is the exact box-constrained minimum: no choice of which
+    /// amplitudes sit on which bound (3^N, the others solved freely) does better.
+    #[test]
+    fn bounded_amplitudes_are_the_exact_minimum() {
+        let (t, v) = profile();
+        let m = t.len();
+        let n = 3;
+        // Two nearly coinciding shapes: their free amplitudes are large and opposite.
+        let th = [-0.05, -1.3, -1.27, -0.06, -1.28, -1.25, -0.02, -0.9, -1.6];
+        let mut e = Eval::new(n, m);
+        for i in 0..n {
+            basis(
+                &th[3 * i..3 * i + 3],
+                &t,
+                &mut e.lam[i * m..(i + 1) * m],
+                &mut e.der[3 * i * m..3 * (i + 1) * m],
+            );
+        }
+        let (mut gram, mut sol) = (vec![0.0; n * n + n], vec![0.0; n]);
+        for d_max in [1e3, 0.5, 0.1, 0.02] {
+            solve_amplitudes(&mut e, &v, d_max, &mut gram, &mut sol);
+            assert!(e.d.iter().all(|d| d.abs() <= d_max));
+            let f = e.f;
+            let mut best = f64::INFINITY;
+            for code in 0..27usize {
+                // Each amplitude: 0 free, 1 at -d_max, 2 at +d_max.
+                let state: Vec<usize> = (0..n).map(|i| code / 3usize.pow(i as u32) % 3).collect();
+                let free: Vec<usize> = (0..n).filter(|&i| state[i] == 0).collect();
+                let mut d = [0.0; 3];
+                for i in 0..n {
+                    d[i] = [0.0, -d_max, d_max][state[i]];
+                }
+                // Free ones by least squares on the remaining residual (normal equations).
+                let k = free.len();
+                let mut a = vec![0.0; k * k];
+                let mut b = vec![0.0; k];
+                for (ii, &i) in free.iter().enumerate() {
+                    for j in 0..m {
+                        let rest: f64 = (0..n).map(|c| d[c] * e.lam[c * m + j]).sum();
+                        b[ii] += e.lam[i * m + j] * (v[j] - rest);
+                    }
+                    for (jj, &c) in free.iter().enumerate() {
+                        a[ii * k + jj] =
+                            dot(&e.lam[i * m..(i + 1) * m], &e.lam[c * m..(c + 1) * m]);
+                    }
+                }
+                if k > 0 && !cholesky_solve(&mut a, &mut b, k) {
+                    continue;
+                }
+                for (ii, &i) in free.iter().enumerate() {
+                    d[i] = b[ii];
+                }
+                if d.iter().any(|x| x.abs() > d_max * (1.0 + 1e-12)) {
+                    continue;
+                }
+                let c: f64 = (0..m)
+                    .map(|j| {
+                        let r: f64 = (0..n).map(|c| d[c] * e.lam[c * m + j]).sum::<f64>() - v[j];
+                        r * r
+                    })
+                    .sum();
+                best = best.min(c);
+            }
+            assert!(
+                f <= best * (1.0 + 1e-7) + 1e-15,
+                "d_max {d_max}: {f} vs {best}"
+            );
+        }
+    }
+
+    /// `Jᵀr` of the projection is the exact gradient (½ of it) of the projected cost, with and
+    /// without amplitudes on their bound.
+    #[test]
+    fn projected_gradient_matches_finite_differences() {
+        let (t, v) = profile();
+        let th = [-0.05, -1.3, -1.2, -0.03, -0.8, -1.7, -0.02, -0.5, -1.9];
+        for d_max in [10.0, 0.25] {
+            let mut prob = VarPro::new(&t, &v, 3, d_max);
+            prob.trial(&th);
+            prob.accept();
+            let (mut jtj, mut g, mut dg) = (vec![0.0; 81], vec![0.0; 9], vec![0.0; 9]);
+            prob.normal_equations(&mut jtj, &mut g, &mut dg);
+            for k in 0..9 {
+                let h = 1e-6;
+                let (mut a, mut b) = (th, th);
+                a[k] += h;
+                b[k] -= h;
+                let fd = (prob.trial(&a) - prob.trial(&b)) / (4.0 * h);
+                assert!(
+                    (fd - g[k]).abs() <= 1e-5 * (1.0 + g[k].abs()),
+                    "{d_max} {k}: {fd} {}",
+                    g[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fit_stays_in_bounds_within_budget_and_reports_its_cost() {
+        let (t, v) = profile();
+        let b = FitBounds::for_samples(&t, &v, 3);
+        for max_iter in [1, DEFAULT_MAX_ITER, 300] {
+            let opts = FitOptions {
+                max_iter,
+                ..FitOptions::default()
+            };
+            let f = fit_axis(&t, &v, &opts).unwrap();
+            assert!(
+                f.iterations <= max_iter + 16,
+                "{} > {max_iter}",
+                f.iterations
+            );
+            assert_eq!(f.cost, cost(&f.model.params(), &t, &v));
+            let q = to_internal(&f.model.params());
+            for ((x, l), h) in q.iter().zip(&b.lower).zip(&b.upper) {
+                assert!(*x >= l - 1e-9 * l.abs().max(1.0) && *x <= h + 1e-9 * h.abs().max(1.0));
+            }
+        }
+        assert!(fit_axis(
+            &t,
+            &v,
+            &FitOptions {
+                max_iter: 0,
+                ..FitOptions::default()
+            }
+        )
+        .is_err());
+    }
 }
