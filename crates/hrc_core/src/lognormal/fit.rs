@@ -1185,15 +1185,27 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
             "the fit produced a non-finite cost".into(),
         ));
     }
-    let q = prob.full_params(&best.p);
+    let mut q = prob.full_params(&best.p);
+    let mut cost = best.f;
+    // Polish with the full LM on all 4N parameters with what is left of the budget: Kaufman's
+    // Jacobian can stall just short of a minimum that the full problem reaches in a few steps.
+    let left = opts.max_iter.saturating_sub(total);
+    if left > 0 {
+        let (qq, c, it) = levenberg_marquardt(t, v, &q, &bounds, left, opts.ftol);
+        total += it;
+        if c < cost {
+            q = qq;
+            cost = c;
+        }
+    }
     let model = AxisModel {
         components: q.chunks_exact(4).map(comp_q).collect(),
     };
     Ok(FitResult {
         model,
-        // Σ r² of the projection's residual: the model's cost up to the basis values below
-        // EXP_CUT (< 10⁻³⁰ absolute).
-        cost: best.f,
+        // Σ r² of the last evaluation: the model's cost up to the basis values below EXP_CUT
+        // (< 10⁻³⁰ absolute).
+        cost,
         iterations: total,
         initial,
     })
