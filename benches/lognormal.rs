@@ -4,7 +4,9 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hrc_core::lognormal::{fit_axis, AdaptOptions, Adapter, AxisModel, FitOptions};
+use hrc_core::lognormal::{
+    fit_axis, AdaptOptions, Adapter, AxisModel, FitOptions, DEFAULT_MAX_ITER,
+};
 
 fn truth() -> AxisModel {
     AxisModel::from_params(&[
@@ -34,13 +36,15 @@ fn samples() -> (Vec<f64>, Vec<f64>) {
 fn bench_fit(c: &mut Criterion) {
     let (t, v) = samples();
     let mut g = c.benchmark_group("lognormal_fit");
-    for starts in [1usize, 3] {
+    // The default budget (the 100 us goal) and a converging one; 1 and 3 peak starts.
+    for (starts, max_iter) in [(3usize, DEFAULT_MAX_ITER), (1, DEFAULT_MAX_ITER), (3, 300)] {
         let opts = FitOptions {
             n_starts: starts,
+            max_iter,
             ..FitOptions::default()
         };
         g.bench_function(
-            format!("fit_3_components_46_samples_{starts}_starts"),
+            format!("fit_3_components_46_samples_{starts}_starts_max_iter_{max_iter}"),
             |b| b.iter(|| fit_axis(black_box(&t), black_box(&v), &opts).expect("fit")),
         );
     }
