@@ -10,7 +10,7 @@ use crate::error::{ensure_finite, ensure_len, HrcError, Result};
 ///
 /// For samples `t_1 < … < t_m` with span `T = t_m - t_1` and mean interval `Δ = T/(m-1)`:
 /// - `s ∈ [ln 0.1, ln 0.8]`: `σ > 0` always, and no component so broad that it only holds a
-///   flat tail (the strokes of human reaching have σ of about 0.1-0.5, [75]);
+///   flat tail (the strokes of human reaching have σ of about 0.1-0.5, ref. \[75\]);
 /// - `t0 ∈ [t_1 - 3T, t_1 - 10⁻³ T]`: every component starts before the first sample;
 /// - `w ∈ [ln 2Δ, ln(T/2)]`: every component is at least two sample intervals wide, so none can
 ///   collapse into a spike that fits one noisy sample (the failure of unbounded LM);
@@ -116,13 +116,13 @@ pub struct FitOptions {
     /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]; the
     /// greedy stages and one iteration per start run even when it is smaller). The
     /// default [`DEFAULT_MAX_ITER`] meets the 100 µs budget of a 3-component fit to 46 samples;
-    /// a larger one converges the lead further (300: the median cost on noisy profiles drops by
-    /// about 2 %, at 3-4× the time).
+    /// a larger one converges the lead further (300: on 200 noisy human-like profiles the
+    /// median cost drops by about 2.5 % and the median time grows 4-5×).
     pub max_iter: usize,
     /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
     pub n_starts: usize,
     /// Convergence tolerance (relative cost decrease of a near-Gauss-Newton step, and the scaled
-    /// gradient's predicted decrease; see [`lm_run`]).
+    /// gradient's predicted decrease of the bounded LM).
     pub ftol: f64,
 }
 
@@ -1036,7 +1036,7 @@ fn shape_of(q: &[f64]) -> Vec<f64> {
     q.chunks_exact(4).flat_map(|c| [c[1], c[2], c[3]]).collect()
 }
 
-/// Bounded LM with variable projection ([`VarPro`]) from `q0` (internal parameters, its
+/// Bounded LM with variable projection (amplitudes eliminated, Kaufman's Jacobian) from `q0` (internal parameters, its
 /// amplitudes ignored): returns the full internal parameters `q`, cost, iterations.
 pub fn varpro_lm(
     t: &[f64],
@@ -1124,12 +1124,14 @@ fn greedy_start(
 /// Offline fit of `N` lognormals to one axis' velocity samples `(t_j, v_j)` (§5.3.2).
 ///
 /// Multi-start with a race, all in variable projection ([`varpro_lm`]): the greedy peeling
-/// start ([`greedy_start`], three loose iterations per intermediate stage) and the
+/// start (a component at the residual's peak, three loose iterations per stage) and the
 /// `opts.n_starts` peak-based starts ([`initial_guesses`], σ = 0.3, 0.18, 0.5, …) each get
 /// `clamp(max_iter / 12, 1, 10)` iterations; only the lowest continues, with the rest of the
 /// `opts.max_iter` budget (LM iterations summed over everything), until it converges
-/// (`opts.ftol`, see [`lm_run`]). The starts mostly differ in which basin they reach within
-/// their first iterations, and a long budget spent on one run from a wrong basin is wasted.
+/// (`opts.ftol`), and the full LM on all 4N parameters polishes with what is left (Kaufman's
+/// Jacobian can stall just short of a minimum). The starts mostly differ in which basin they
+/// reach within their first iterations, and a long budget spent on one run from a wrong basin
+/// is wasted.
 ///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
 /// `N = 0`, `n_starts = 0`, `max_iter = 0`.
