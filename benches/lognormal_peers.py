@@ -53,6 +53,8 @@ def residual_and_jac(t, v):
 
 
 def best_time(fn, repeat: int, rounds: int = 7) -> float:
+    """The smallest mean over ``rounds`` of ``repeat`` calls (best of repeats: a shared
+    machine's load only ever adds time)."""
     best = np.inf
     for _ in range(rounds):
         t0 = time.perf_counter()
@@ -107,12 +109,12 @@ def bench_profile() -> None:
     rows = []
     for label, kw in [("default budget", {}), ("max_iter=300", {"max_iter": 300})]:
         fit = hrc.SigmaLognormal.fit(t, v, **kw)
-        rows.append((f"hrc fit ({label})", best_time(lambda kw=kw: hrc.SigmaLognormal.fit(t, v, **kw), 50), fit.cost))
+        rows.append((f"hrc fit ({label})", best_time(lambda kw=kw: hrc.SigmaLognormal.fit(t, v, **kw), 1, 3000), fit.cost))
     r_lm = optimize.least_squares(fun, q0, jac=jac, method="lm")
-    rows.append(("scipy least_squares lm (unbounded)", best_time(lambda: optimize.least_squares(fun, q0, jac=jac, method="lm"), 5), float(np.sum(r_lm.fun**2))))
+    rows.append(("scipy least_squares lm (unbounded)", best_time(lambda: optimize.least_squares(fun, q0, jac=jac, method="lm"), 1, 30), float(np.sum(r_lm.fun**2))))
     r_trf = optimize.least_squares(fun, q0, jac=jac, bounds=(lo, hi), method="trf")
     trf_cost = float(np.sum(r_trf.fun**2))
-    rows.append(("scipy least_squares trf (same bounds)", best_time(lambda: optimize.least_squares(fun, q0, jac=jac, bounds=(lo, hi), method="trf"), 3), trf_cost))
+    rows.append(("scipy least_squares trf (same bounds)", best_time(lambda: optimize.least_squares(fun, q0, jac=jac, bounds=(lo, hi), method="trf"), 1, 10), trf_cost))
     base = rows[0][1]
     for name, sec, cost in rows:
         print(f"  {name:40s} {sec * 1e6:10.1f} us   cost {cost:.8g}   cost/trf {cost / trf_cost:8.5f}   time/hrc {sec / base:7.2f}")
