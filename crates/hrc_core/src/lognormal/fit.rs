@@ -570,7 +570,6 @@ struct VarPro<'a> {
     sol: Vec<f64>,
     jcols: Vec<f64>,
     y: Vec<f64>,
-    evals: usize,
 }
 
 impl<'a> VarPro<'a> {
@@ -587,7 +586,6 @@ impl<'a> VarPro<'a> {
             sol: vec![0.0; n],
             jcols: vec![0.0; 3 * n * m],
             y: vec![0.0; n],
-            evals: 0,
         }
     }
 
@@ -617,7 +615,6 @@ impl Problem for VarPro<'_> {
             &mut self.gram,
             &mut self.sol,
         );
-        self.evals += 1;
         self.new.f
     }
 
