@@ -30,6 +30,9 @@ from hrc.sim.reaching import LAYOUT, RATE, Trial
 
 PROGRESS = (10, 30, 40, 50, 60, 70, 80, 85, 90)
 METHODS = ("ours", "vector_field", "min_jerk", "dtw", "ours_no_context")
+# LM budget of the offline fits: offline, time does not matter, so well past the real-time
+# default (SigmaLognormal.fit, ~0.1 ms) to end at the local minimum on noisy profiles.
+OFFLINE_FIT_ITER = 300
 
 PAPER_DURATION = {  # Table 5.2 (%), mean
     "ours": [13.6, 3.9, 2.0, 4.0, 1.9, 3.2, 1.7, 1.2, 0.1],
@@ -88,7 +91,7 @@ def train_model(trials: list[Trial], rate: float = RATE, pad: float = 1.0) -> Si
         vel = tr.velocity
         for a in range(3):
             v[i, :, a] = np.interp(u, tr.t, vel[:, a], right=0.0) * scale
-    return SigmaLognormal.fit(grid, v.mean(axis=0), n_components=3)
+    return SigmaLognormal.fit(grid, v.mean(axis=0), n_components=3, max_iter=OFFLINE_FIT_ITER)
 
 
 def end_fraction(model: SigmaLognormal, trials: list[Trial]) -> float:
@@ -358,7 +361,7 @@ def residuals(ctx: Context, test: list[Trial]) -> tuple[dict, Optional[str]]:
     for i, tr in enumerate(test):
         T = min_jerk.search_duration(tr.t, tr.x, tr.x[-1], t_max=3 * tr.t[-1], t_min=0.1)
         p_mj = tr.x[0] + min_jerk.shape(tr.t / T)[:, None] * (tr.x[-1] - tr.x[0])
-        fit = SigmaLognormal.fit(tr.t, tr.velocity)
+        fit = SigmaLognormal.fit(tr.t, tr.velocity, max_iter=OFFLINE_FIT_ITER)
         p_ln = tr.x[0] + np.array([fit.displacement(tr.t[0], s) for s in tr.t])
         r1 = (p_mj - tr.x).ravel() * 1000
         r2 = (p_ln - tr.x).ravel() * 1000
