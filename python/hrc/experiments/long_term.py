@@ -112,34 +112,62 @@ def end_fraction(model: SigmaLognormal, trials: list[Trial]) -> float:
     return float(np.clip(f, 0.2 * reaching.END_FRACTION, 2.0 * reaching.END_FRACTION))
 
 
-def with_end_threshold(settings: dict, model: SigmaLognormal, trials: Optional[list[Trial]] = None, relative: bool = True) -> dict:
+#: The a-priori distance-based end (:func:`with_end_threshold` with ``distance``): the real
+#: recordings are cut where the hand first comes within 3 % of its farthest distance
+#: (:func:`hrc.sim.reaching.read_reach_to_grasp`), i.e. at 97 % of it.
+DISTANCE_FRACTION = 0.97
+
+
+def distance_fraction(model: SigmaLognormal, trials: list[Trial]) -> float:
+    """The fraction ``q`` of its total displacement that ``model`` has covered at the training
+    trials' mean duration (their labels): ``‖D̂(0, T̄)‖ / ‖D̂(0, ∞)‖``, clipped to [0.8, 0.995]
+    (the distance analogue of :func:`end_fraction`)."""
+    t_bar = float(np.mean([tr.duration for tr in trials]))
+    part = np.asarray(model.displacement(0.0, t_bar), dtype=float)
+    total = np.asarray(model.displacement(0.0, 60.0), dtype=float)
+    q = float(np.linalg.norm(part) / max(float(np.linalg.norm(total)), 1e-12))
+    return float(np.clip(q, 0.8, 0.995))
+
+
+def with_end_threshold(settings: dict, model: SigmaLognormal, trials: Optional[list[Trial]] = None, relative: bool = True, distance: bool = False) -> dict:
     """``settings`` with the end rule of the simulated actions: the speed falls below
     ``END_FRACTION`` (5 %) of the peak speed of the action being predicted, i.e. of the adapted
     model (``threshold_fraction``; see ``END_FRACTION`` for why not the paper's 0.1 mm/s and
     :meth:`hrc.LognormalAdapter.end_threshold` for why the adapted model's peak, not the
     offline model's); with ``trials`` the fraction is calibrated on them (:func:`end_fraction`).
     ``relative`` False: the fixed threshold of that fraction of the offline model's peak (the
-    earlier rule; right when an action's end is not defined by its own peak speed, as for the
-    real recordings, cut at 97 % of the farthest distance)."""
+    earlier rule).
+
+    ``distance`` True: the end rule of an action segmented by distance (the real recordings):
+    ``t_f`` is where the adapted trajectory first covers ``q`` of its total displacement
+    (``distance_fraction`` of :class:`hrc.LognormalAdapter`), ``q`` = :data:`DISTANCE_FRACTION`
+    (the segmentation's 97 %) or, with ``trials``, calibrated on them
+    (:func:`distance_fraction`); ``relative`` is then ignored."""
     frac = reaching.END_FRACTION if trials is None else end_fraction(model, trials)
     thr = frac * reaching.peak_speed(model)
-    return {**settings, "threshold": thr, "threshold_fraction": frac if relative else 0.0}
+    out = {**settings, "threshold": thr, "threshold_fraction": frac if relative else 0.0}
+    if distance:
+        q = DISTANCE_FRACTION if trials is None else distance_fraction(model, trials)
+        out.update(threshold_fraction=0.0, distance_fraction=q)
+    return out
 
 
 #: Candidates of the goal update's scale ``goal_scale`` (a log grid), of the rest padding of
 #: the offline fit (s), of the end fraction (calibrated or ``END_FRACTION``) and of the end
-#: rule (relative to the adapted peak or fixed), see :func:`select_hyper`.
+#: rule (relative to the adapted peak, fixed, or distance-based), see :func:`select_hyper`.
 GOAL_SCALES = (1.0, 3.0, 10.0, 30.0, 100.0)
 PADS = (0.0, 1.0)
 CALIBRATE = (True, False)
 RELATIVE = (True, False)
+DISTANCE = (False, True)
 
 
-def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: int = 6, grid: tuple[float, ...] = GOAL_SCALES, pads: tuple[float, ...] = PADS, calibrate: tuple[bool, ...] = CALIBRATE, relative: tuple[bool, ...] = RELATIVE) -> tuple[dict, dict]:
+def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: int = 6, grid: tuple[float, ...] = GOAL_SCALES, pads: tuple[float, ...] = PADS, calibrate: tuple[bool, ...] = CALIBRATE, relative: tuple[bool, ...] = RELATIVE, distance: tuple[bool, ...] = DISTANCE) -> tuple[dict, dict]:
     """The scale ``s`` of ``K`` in the goal update, the rest padding of the offline fit, whether
-    to calibrate the end fraction and whether the end is relative to the adapted model's peak,
-    chosen by ``folds``-fold cross-validation on the training trials only (§5.4.3:
-    "hyperparameters are chosen by grid search cross-validation").
+    to calibrate the end fraction, whether the end is relative to the adapted model's peak and
+    whether it is distance-based instead, chosen by ``folds``-fold cross-validation on the
+    training trials only (§5.4.3: "hyperparameters are chosen by grid search
+    cross-validation").
 
     For every fold the offline model (:func:`train_model`), its end rule
     (:func:`with_end_threshold`) and the prior (:func:`hrc.prediction.long_term.learn_prior`)
@@ -148,13 +176,16 @@ def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: 
     distance error (mm) over all progress points and held-out trials (scale-free, so neither
     unit dominates). The calibrated fraction makes the offline model end at the mean training
     duration, but once adapted to one trial the model's tail is that trial's, whose end is at
-    ``END_FRACTION`` of its peak; the real recordings do not end by a speed rule at all: which
-    matters more is an empirical question, so CV decides. Returns the best choice
-    (``goal_scale``, ``pad``, ``calibrate``, ``relative``) and every score.
+    ``END_FRACTION`` of its peak; the real recordings do not end by a speed rule at all but at
+    97 % of the farthest distance (the distance-based candidates): which matters more is an
+    empirical question per data set, so CV decides. Returns the best choice (``goal_scale``,
+    ``pad``, ``calibrate``, ``relative``, ``distance``) and every score.
     """
     idx = np.arange(len(train))
     parts = np.array_split(idx, folds)
-    keys = [(g, p, c, r) for g in grid for p in pads for c in calibrate for r in relative]
+    # Under the distance rule ``relative`` has no meaning: one candidate (relative False).
+    ends = [(r, dd) for dd in distance for r in relative if not (dd and r)]
+    keys = [(g, p, c, r, dd) for g in grid for p in pads for c in calibrate for r, dd in ends]
     scores: dict[tuple, tuple[list, list]] = {k: ([], []) for k in keys}
     for part in parts:
         held_set = set(int(i) for i in part)
@@ -164,18 +195,18 @@ def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: 
             model = train_model(rest, rate=rate, pad=pad)
             info = learn_prior(model, [(t.t, t.x) for t in rest], settings)
             for cal in calibrate:
-                for rel in relative:
-                    s = with_end_threshold(settings, model, rest if cal else None, rel)
+                for rel, dd in ends:
+                    s = with_end_threshold(settings, model, rest if cal else None, rel, dd)
                     for g in grid:
                         sg = {**s, "goal_scale": g}
                         for tr in held:
                             r = run_ours(model, tr, True, sg, rate=rate, prior_info=info)
-                            scores[(g, pad, cal, rel)][0].extend(v[0] for v in r.values())
-                            scores[(g, pad, cal, rel)][1].extend(v[1] for v in r.values())
+                            scores[(g, pad, cal, rel, dd)][0].extend(v[0] for v in r.values())
+                            scores[(g, pad, cal, rel, dd)][1].extend(v[1] for v in r.values())
     score = {k: float(np.sqrt(np.mean(d) * np.mean(x))) for k, (d, x) in scores.items()}
-    g, pad, cal, rel = min(score, key=score.get)
-    best = {"goal_scale": g, "pad": pad, "calibrate": cal, "relative": rel}
-    return best, {f"goal_scale={g:g},pad={p:g},calibrate={c},relative={r}": v for (g, p, c, r), v in score.items()}
+    g, pad, cal, rel, dd = min(score, key=score.get)
+    best = {"goal_scale": g, "pad": pad, "calibrate": cal, "relative": rel, "distance": dd}
+    return best, {f"goal_scale={g:g},pad={p:g},calibrate={c},relative={r},distance={d}": v for (g, p, c, r, d), v in score.items()}
 
 
 def progress_indices(trial: Trial, rate: float = RATE) -> dict[int, int]:
@@ -235,7 +266,7 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
     train, test = trials[:n_train], trials[n_train:]
     best, cv = select_hyper(train, settings)
     model = train_model(train, pad=best["pad"])
-    settings = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"])
+    settings = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"], best["distance"])
     info = learn_prior(model, [(t.t, t.x) for t in train], settings)
     tuning = {"settings": settings, **best, "cv_scores": cv, "prior_info": info}
     dt = 1.0 / RATE
@@ -421,10 +452,11 @@ def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
     # calibrated on the training durations (:func:`end_fraction`); goal scale by CV.
     best, cv = select_hyper(train, settings, rate=rate)
     model = train_model(train, rate=rate, pad=best["pad"])
-    s = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"])
+    s = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"], best["distance"])
     info = learn_prior(model, [(t.t, t.x) for t in train], s)
     out: dict = {"trials": len(trials), "rate_hz": rate, "threshold_m_s": s["threshold"], "end_fraction": s["threshold_fraction"],
-                 "goal_scale": best["goal_scale"], "pad_s": best["pad"], "calibrated": best["calibrate"], "relative_end": best["relative"], "cv_scores": cv}
+                 "goal_scale": best["goal_scale"], "pad_s": best["pad"], "calibrated": best["calibrate"], "relative_end": best["relative"],
+                 "distance_end": best["distance"], "distance_fraction": s.get("distance_fraction", 0.0), "cv_scores": cv}
     for name, fn in (
         ("ours", lambda tr: _run_rate(model, tr, s, rate, info)),
         ("min_jerk", lambda tr: _baseline_rate(tr, rate)),
@@ -570,9 +602,13 @@ def run(ctx: Context) -> Outcome:
     else:
         lines += [
             f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz; the last 7 are the test set; "
-            + (f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak "
+            + (f"t_f: the adapted trajectory covers {real['distance_fraction'] * 100:.1f} % of its total displacement "
+               f"({'calibrated on the training durations' if real['calibrated'] else 'the segmentation rule, 97 %'}) "
+               if real.get("distance_end") else
+               f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak "
                if real["relative_end"] else f"t_f: the adapted speed below {real['threshold_m_s'] * 1000:.0f} mm/s ")
-            + f"({'fraction calibrated on the training durations' if real['calibrated'] else 'END_FRACTION'}); goal scale "
+            + ("" if real.get("distance_end") else f"({'fraction calibrated on the training durations' if real['calibrated'] else 'END_FRACTION'})")
+            + "; goal scale "
             f"{real['goal_scale']:g}, fit padding {real['pad_s']:g} s (all by CV on the training trials).",
             "",
             markdown_table(hdr, [
@@ -619,7 +655,8 @@ def run(ctx: Context) -> Outcome:
         "scale s, the fit's rest padding and whether the end fraction is calibrated so that the "
         "offline model ends at the mean training duration (chosen: "
         f"s = {tuning['settings']['goal_scale']:g}, pad = {tuning['pad']:g} s, calibrated = {tuning['calibrate']}, "
-        f"end relative to the adapted peak = {tuning['relative']}, threshold {tuning['settings']['threshold'] * 1000:.0f} mm/s "
+        f"end relative to the adapted peak = {tuning['relative']}, distance-based end = {tuning['distance']}"
+        f" (q = {tuning['settings'].get('distance_fraction', 0.0):.3f}), threshold {tuning['settings']['threshold'] * 1000:.0f} mm/s "
         f"of the offline model, fraction {tuning['settings']['threshold_fraction'] * 100:.2f} %).",
     ]
     measured = {
@@ -648,6 +685,7 @@ def run(ctx: Context) -> Outcome:
         "offline_fit_pad_s": tuning["pad"],
         "end_fraction_calibrated": tuning["calibrate"],
         "end_relative_to_adapted_peak": tuning["relative"],
+        "end_distance_based": tuning["distance"],
         "cv_scores": tuning["cv_scores"],
         "prior": "learned from the training trials (hrc.prediction.long_term.learn_prior); H3: diag(lam)",
         "progress": list(PROGRESS),

@@ -31,6 +31,11 @@ pub struct AdaptOptions {
     /// If > 0, the threshold is this fraction of the adapted model's own peak speed instead
     /// (an action that ends at a fraction of its peak speed; see [`Adapter::end_threshold`]).
     pub threshold_fraction: f64,
+    /// If > 0, a distance-based end instead of the speed crossing: `t_f` is the first time the
+    /// adapted trajectory has covered this fraction `q` of its total displacement `‖D̂(0, ∞)‖`
+    /// (an action segmented where the hand comes within `1 - q` of its farthest distance, as
+    /// the real reach-to-grasp recordings are; see [`Adapter::distance_end`]).
+    pub distance_fraction: f64,
     /// Longest predicted action (s, after the current time): caps `t_f`.
     pub horizon: f64,
     /// Weights `ρ` per factor `(C_s, t_s, D_s)` of an extra prior term `Σ ρ_j (β_j - β⁰_j)²`
@@ -54,6 +59,7 @@ impl Default for AdaptOptions {
             iters_goal: 10,
             threshold: 1e-4,
             threshold_fraction: 0.0,
+            distance_fraction: 0.0,
             horizon: 10.0,
             prior: [0.0; 3],
             c_range: (0.25, 4.0),
@@ -73,6 +79,7 @@ impl AdaptOptions {
             &[
                 self.threshold,
                 self.threshold_fraction,
+                self.distance_fraction,
                 self.goal_scale,
                 self.forget,
                 self.horizon,
@@ -106,6 +113,12 @@ impl AdaptOptions {
         if !(0.0..1.0).contains(&self.threshold_fraction) {
             return Err(HrcError::invalid(
                 "threshold_fraction",
+                "needs 0 <= fraction < 1",
+            ));
+        }
+        if !(0.0..1.0).contains(&self.distance_fraction) {
+            return Err(HrcError::invalid(
+                "distance_fraction",
                 "needs 0 <= fraction < 1",
             ));
         }
@@ -337,7 +350,7 @@ impl Adapter {
         // The adapted models once (each adaptation costs a logarithm per component).
         let ms = self.adapted_models();
         let thr = self.end_threshold(&ms);
-        self.crossing(&ms, thr, t_k)
+        self.end_time(&ms, thr, t_k)
     }
 
     fn adapted_models(&self) -> [AxisModel; 3] {
@@ -362,6 +375,67 @@ impl Adapter {
         } else {
             self.opts.threshold
         }
+    }
+
+    /// The end of the action modelled by `ms` after `t_k`: [`Adapter::distance_end`] with
+    /// `distance_fraction > 0`, else the stable speed crossing of `thr`.
+    fn end_time(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
+        if self.opts.distance_fraction > 0.0 {
+            self.distance_end(ms, t_k)
+        } else {
+            self.crossing(ms, thr, t_k)
+        }
+    }
+
+    /// The distance-based end: the first `t_f >= t_k` with `‖D̂(0, t_f)‖ >= q ‖D̂(0, ∞)‖`,
+    /// `q = distance_fraction`, `D̂` the adapted displacement from the action's start (closed
+    /// form, the lognormal CDF).
+    ///
+    /// Reading: an action segmented by distance (the real reach-to-grasp recordings end where
+    /// the hand first comes within 3 % of its farthest distance from the start, at 11-21 % of
+    /// the reach's peak speed) has no speed rule the predictor could mirror: the hand still
+    /// moves there, and the adapted model's speed tail decides a speed-based end that the
+    /// data never defined. The model's own total displacement plays the farthest distance, so
+    /// the rule is evaluated on the predicted trajectory alone. With the goal update, `J1`
+    /// places the goal at `t_f`, i.e. the model's asymptote lies `1/q - 1` beyond the goal, as
+    /// the recordings' farthest point lies beyond their cut. `‖D̂(0, t)‖` is taken as
+    /// increasing (exact for one stroke direction per axis): bisection on `[t_k, t_k + horizon]`
+    /// to 10 µs. `J3` (5.10) is dropped under this rule (the end is not a speed). `t_k` when the fraction is already covered.
+    pub fn distance_end(&self, ms: &[AxisModel; 3], t_k: f64) -> f64 {
+        let total: f64 = ms
+            .iter()
+            .map(|m| {
+                m.components
+                    .iter()
+                    .map(|c| c.d * (1.0 - c.cdf(0.0)))
+                    .sum::<f64>()
+                    .powi(2)
+            })
+            .sum::<f64>()
+            .sqrt();
+        let target = self.opts.distance_fraction * total;
+        let covered = |s: f64| {
+            ms.iter()
+                .map(|m| m.displacement(0.0, s).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        if !(target > 0.0) || covered(t_k) >= target {
+            return t_k;
+        }
+        let (mut lo, mut hi) = (t_k, t_k + self.opts.horizon);
+        if covered(hi) < target {
+            return hi;
+        }
+        while hi - lo > 1e-5 {
+            let mid = 0.5 * (lo + hi);
+            if covered(mid) >= target {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        hi
     }
 
     /// The stable crossing of `thr` by the speed of `ms` after `t_k` (see [`Adapter::final_time`]).
@@ -497,8 +571,13 @@ impl Adapter {
     /// which takes the time its velocity belongs to.
     pub fn update_goal_at(&mut self, t_k: f64, t_v: f64, v_k: [f64; 3], d_togo: [f64; 3]) -> f64 {
         let ms = self.adapted_models();
-        let thr = self.end_threshold(&ms);
-        let mut t_f = self.crossing(&ms, thr, t_k);
+        // Under the distance-based end the hand still moves at t_f: no terminal-speed term.
+        let thr = if self.opts.distance_fraction > 0.0 {
+            f64::INFINITY
+        } else {
+            self.end_threshold(&ms)
+        };
+        let mut t_f = self.end_time(&ms, thr, t_k);
         let anchor = self.beta.clone();
         for _ in 0..self.opts.iters_goal {
             let mut changed = false;
@@ -574,7 +653,7 @@ impl Adapter {
             // The end threshold stays the one of the model after lines 8-10 within this step
             // (the goal steps barely move the peak; recomputing it costs ~15 µs each).
             let ms = self.adapted_models();
-            t_f = self.crossing(&ms, thr, t_k);
+            t_f = self.end_time(&ms, thr, t_k);
             if !changed {
                 break;
             }
@@ -789,5 +868,31 @@ mod tests {
             ..AdaptOptions::default()
         };
         assert!(Adapter::new([m.clone(), m.clone(), m.clone()], bad).is_err());
+    }
+    #[test]
+    fn distance_end_covers_the_fraction() {
+        // Oracle: a fine forward scan of the closed-form displacement for the first time it
+        // covers q of the total.
+        let m = three();
+        let q = 0.97;
+        let opts = AdaptOptions {
+            distance_fraction: q,
+            ..AdaptOptions::default()
+        };
+        let ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+        let disp = |t: f64| ad.displacement(0.0, t).iter().map(|x| x * x).sum::<f64>().sqrt();
+        let total = disp(50.0);
+        let scan = (0..200_000)
+            .map(|i| i as f64 * 1e-5)
+            .find(|&t| disp(t) >= q * total)
+            .unwrap();
+        let tf = ad.final_time(0.0);
+        assert!((tf - scan).abs() < 2e-5, "{tf} vs {scan}");
+        assert_eq!(ad.final_time(tf + 0.1), tf + 0.1);
+        let bad = AdaptOptions {
+            distance_fraction: 1.0,
+            ..AdaptOptions::default()
+        };
+        assert!(Adapter::new([m.clone(), m.clone(), m], bad).is_err());
     }
 }
