@@ -327,3 +327,23 @@ def test_real_reach_to_grasp_reader(real_data):
 def test_reader_missing_file(tmp_path):
     with pytest.raises(hrc.HrcError):
         reaching.read_reach_to_grasp(tmp_path / "nope.txt")
+
+
+def test_distance_end_is_where_the_trajectory_covers_the_fraction(trials):
+    # Oracle: a fine scan of the adapter's own closed-form displacement from the action start.
+    model = trials[0].model
+    q = 0.97
+    ad = hrc.LognormalAdapter(model, distance_fraction=q)
+    grid = np.linspace(0.0, 5.0, 50001)
+    cover = np.linalg.norm(ad.displacement(0.0, grid), axis=1)
+    total = np.linalg.norm(ad.displacement(0.0, np.array([60.0]))[0])
+    expect = grid[np.nonzero(cover >= q * total)[0][0]]
+    assert ad.final_time(0.0) == pytest.approx(expect, abs=2e-4)
+    # Under the goal update the goal sits at t_f: the trajectory reaches it there.
+    pred = LongTermPredictor(model, trials[0].goal, adapter={"distance_fraction": q, "threshold": 0.01}, dt=1 / RATE)
+    for t, x in zip(trials[0].t[:10], trials[0].x[:10]):
+        pred.step(t, x)
+    assert np.linalg.norm(pred.last.positions[len(pred.last.times[pred.last.times <= pred.last.final_time]) - 1] - trials[0].goal) < 0.02
+    for bad in (1.0, -0.1, float("nan")):
+        with pytest.raises(ValueError):
+            hrc.LognormalAdapter(model, distance_fraction=bad)

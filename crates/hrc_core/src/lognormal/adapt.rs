@@ -420,7 +420,7 @@ impl Adapter {
                 .sum::<f64>()
                 .sqrt()
         };
-        if !(target > 0.0) || covered(t_k) >= target {
+        if target.is_nan() || target <= 0.0 || covered(t_k) >= target {
             return t_k;
         }
         let (mut lo, mut hi) = (t_k, t_k + self.opts.horizon);
