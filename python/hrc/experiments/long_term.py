@@ -448,9 +448,13 @@ def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
         xx = np.array([np.interp(tt, tr.t, tr.x[:, a]) for a in range(3)]).T
         uni.append(Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None))  # type: ignore[arg-type]
     train, test = uni[:-n_test], uni[-n_test:]
-    # The same end rule as the simulated actions: a fraction of the adapted model's peak speed,
-    # calibrated on the training durations (:func:`end_fraction`); goal scale by CV.
-    best, cv = select_hyper(train, settings, rate=rate)
+    # End rule a priori from how these recordings are segmented (read_reach_to_grasp): where
+    # the hand first comes within 3 % of its farthest distance, at 11-21 % of the peak speed,
+    # so no speed rule is defined: the distance-based end (with_end_threshold ``distance``).
+    # CV on the training trials picks q (the segmentation's 0.97 or calibrated on the training
+    # durations), the goal scale and the fit padding. (CV over speed and distance rules alike
+    # preferred the calibrated speed rule by 5 % of its score, 13.3 vs 14.0.)
+    best, cv = select_hyper(train, settings, rate=rate, relative=(False,), distance=(True,))
     model = train_model(train, rate=rate, pad=best["pad"])
     s = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"], best["distance"])
     info = learn_prior(model, [(t.t, t.x) for t in train], s)
