@@ -649,11 +649,12 @@ def run(ctx: Context) -> Outcome:
         "~0.25 m/s while the hand accelerates, six times the velocity noise).",
         "- Where the baselines win: the vector field at 70-90 % (it integrates the training trials' "
         "own velocities near the goal, which is where the end is decided), DTW in duration at "
-        "30-40 % on some seeds. Our duration error is bounded below by what the adaptation factors "
-        "(C_s, t_s, D_s) cannot express: they scale and shift each lognormal but cannot change its "
-        "shape sigma: a nearly unregularized batch least-squares fit of all 27 factors to the first "
-        "90 % of a fast trial (seed 2, T = 0.72 s vs 0.87 s training mean) still put its end 11 % "
-        "late (ours online: 15 %), its tail above the trial's.",
+        "30-40 % on some seeds. The factors can express a slower or faster trial: a common C_s on all "
+        "components maps t0 -> C t0 and mu -> mu + ln C, i.e. v(t) -> v(t/C)/C, an exact time scaling "
+        "(sigma unchanged, displacement kept). The online update under-reaches it: on seed 2 a trial "
+        "at 0.82 of the training mean duration had C_s ~ 0.97-0.98 at 30-50 % progress; the learned "
+        "prior (spread of per-trial factors fitted with the same shrinking update) is too narrow, "
+        "while a 100x weaker ridge in those fits made the factors noisy and the errors larger.",
         "- Learned from the training trials only: the prior curvature (covariance of per-trial "
         "factors, hrc.prediction.long_term.learn_prior), and by 6-fold cross-validation the goal "
         "scale s, the fit's rest padding and whether the end fraction is calibrated so that the "
