@@ -402,38 +402,56 @@ impl Adapter {
     /// increasing (exact for one stroke direction per axis): bisection on `[t_k, t_k + horizon]`
     /// to 10 µs. `J3` (5.10) is dropped under this rule (the end is not a speed). `t_k` when the fraction is already covered.
     pub fn distance_end(&self, ms: &[AxisModel; 3], t_k: f64) -> f64 {
-        let total: f64 = ms
-            .iter()
-            .map(|m| {
-                m.components
-                    .iter()
-                    .map(|c| c.d * (1.0 - c.cdf(0.0)))
-                    .sum::<f64>()
-                    .powi(2)
-            })
+        // D̂(0, s) = Σ D (Φ(s) - Φ(0)) per axis: the Φ(0) once.
+        let base: [f64; 3] =
+            std::array::from_fn(|k| ms[k].components.iter().map(|c| c.d * c.cdf(0.0)).sum());
+        let total: f64 = (0..3)
+            .map(|k| (ms[k].components.iter().map(|c| c.d).sum::<f64>() - base[k]).powi(2))
             .sum::<f64>()
             .sqrt();
         let target = self.opts.distance_fraction * total;
-        let covered = |s: f64| {
-            ms.iter()
-                .map(|m| m.displacement(0.0, s).powi(2))
-                .sum::<f64>()
-                .sqrt()
+        // f(s) = ‖D̂(0, s)‖ - target and f'(s) = D̂·v̂/‖D̂‖.
+        let eval = |s: f64| {
+            let mut d = [0.0; 3];
+            let mut dv = 0.0;
+            for k in 0..3 {
+                d[k] = ms[k].components.iter().map(|c| c.d * c.cdf(s)).sum::<f64>() - base[k];
+                dv += d[k] * ms[k].velocity(s);
+            }
+            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            (n - target, if n > 0.0 { dv / n } else { 0.0 })
         };
-        if target.is_nan() || target <= 0.0 || covered(t_k) >= target {
+        if target.is_nan() || target <= 0.0 || eval(t_k).0 >= 0.0 {
             return t_k;
         }
         let (mut lo, mut hi) = (t_k, t_k + self.opts.horizon);
-        if covered(hi) < target {
+        if eval(hi).0 < 0.0 {
             return hi;
         }
-        while hi - lo > 1e-5 {
-            let mid = 0.5 * (lo + hi);
-            if covered(mid) >= target {
-                hi = mid;
+        // Safeguarded Newton (a Newton step that leaves the bracket bisects instead): about
+        // 6 evaluations instead of bisection's 20 on a 10 s horizon.
+        let mut t = 0.5 * (lo + hi);
+        for _ in 0..60 {
+            let (f, df) = eval(t);
+            if f >= 0.0 {
+                hi = t;
             } else {
-                lo = mid;
+                lo = t;
             }
+            if hi - lo < 1e-5 {
+                break;
+            }
+            let newton = t - f / df;
+            let next = if df > 0.0 && newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if (next - t).abs() < 1e-6 {
+                // Converged: the root lies within 1e-6 of `next`.
+                return next.max(t_k);
+            }
+            t = next;
         }
         hi
     }
