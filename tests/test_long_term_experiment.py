@@ -21,3 +21,27 @@ def test_quick_run_writes_the_contract(tmp_path, monkeypatch):
             assert all(v is not None and v >= 0 for v in table[m].values())
     report = (tmp_path / "long-term" / "report.md").read_text()
     assert "Table 5.2" in report and ("**Met**" in report or "**Missed**" in report)
+
+
+def test_calibrated_distance_end_reproduces_the_mean_training_duration():
+    # The calibrated q (distance analogue of the end-fraction calibration) makes the offline
+    # model's distance-based end fall at the training trials' mean duration; the a-priori rule
+    # is the recordings' segmentation fraction.
+    import numpy as np
+
+    import hrc
+    from hrc.experiments import long_term as lt
+    from hrc.sim import reaching
+
+    rng = np.random.default_rng(3)
+    train = reaching.reaching_trials(rng, reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"], 12)
+    model = lt.train_model(train, pad=0.0)
+    s = lt.with_end_threshold(dict(lt.DEFAULT_ADAPT), model, train, relative=True, distance=True)
+    q = s["distance_fraction"]
+    assert s["threshold_fraction"] == 0.0 and 0.8 <= q <= 0.995
+    t_bar = float(np.mean([tr.duration for tr in train]))
+    if 0.8 < q < 0.995:  # not clipped
+        tf = hrc.LognormalAdapter(model, distance_fraction=q).final_time(0.0)
+        assert abs(tf - t_bar) < 2e-3
+    a_priori = lt.with_end_threshold(dict(lt.DEFAULT_ADAPT), model, None, relative=False, distance=True)
+    assert a_priori["distance_fraction"] == lt.DISTANCE_FRACTION
