@@ -38,10 +38,9 @@ def test_calibrated_distance_end_reproduces_the_mean_training_duration():
     model = lt.train_model(train, pad=0.0)
     s = lt.with_end_threshold(dict(lt.DEFAULT_ADAPT), model, train, relative=True, distance=True)
     q = s["distance_fraction"]
-    assert s["threshold_fraction"] == 0.0 and 0.8 <= q <= 0.995
+    assert s["threshold_fraction"] == 0.0 and 0.8 < q < 0.995  # not clipped here
     t_bar = float(np.mean([tr.duration for tr in train]))
-    if 0.8 < q < 0.995:  # not clipped
-        tf = hrc.LognormalAdapter(model, distance_fraction=q).final_time(0.0)
-        assert abs(tf - t_bar) < 2e-3
+    tf = hrc.LognormalAdapter(model, distance_fraction=q).final_time(0.0)
+    assert abs(tf - t_bar) < 2e-3
     a_priori = lt.with_end_threshold(dict(lt.DEFAULT_ADAPT), model, None, relative=False, distance=True)
     assert a_priori["distance_fraction"] == lt.DISTANCE_FRACTION
