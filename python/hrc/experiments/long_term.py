@@ -7,7 +7,9 @@
 - Table 5.4 (H2): the computer-assembly task, intent unknown (a goal-direction Bayes filter
   picks the second subtask); errors for the current action and the chained future actions.
 - Fig. 5.5 (D2): residuals of minimum-jerk and sigma-lognormal fits of the test trials.
-- Extra row: the real reach-to-grasp recordings (kinesis, 45 trials), ours vs minimum jerk.
+- Extra row: the real reach-to-grasp recordings (kinesis, 45 trials), ours vs minimum jerk;
+  their end rule is distance-based a priori (how the recordings are segmented, see
+  :func:`real_data`), the simulated studies choose theirs by CV.
 
 Metrics (§5.4.4): duration error = |t_f - T| / T; distance error = mean Euclidean distance
 between the predicted positions and the observed ones at every later sample of the action.
@@ -636,7 +638,12 @@ def run(ctx: Context) -> Outcome:
         "At 1 mm position noise the velocity noise is ~40 mm/s per sample, so a 0.1 mm/s crossing "
         "lies in a tail no data can observe: with it the duration error of ours was 11-12 % at "
         "every progress point (the offline model's tail ended 26 % after the training mean). "
-        "The goal of a simulated action is its position at that end.",
+        "The goal of a simulated action is its position at that end. The real recordings are cut "
+        "where the hand first comes within 3 % of its farthest distance (at 11-21 % of the peak "
+        "speed): their predicted end is distance-based, where the adapted trajectory covers a "
+        "fraction q of its total displacement (q = 0.97 or calibrated on the training durations, by "
+        "CV); with the speed rule (the CV pick when both rule families competed, by 5 % of the "
+        "score) ours ended 10-23 % early on 5 of the 7 test trials.",
         "- Our readings of loose equations are documented in crates/hrc_core/src/lognormal/adapt.rs: "
         "(5.5)-(5.7) as the recursive (information-form) LM step on all samples of the action, "
         "damping = the samples' accumulated curvature (the literal fixed damping either random-walks "
