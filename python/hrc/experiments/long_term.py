@@ -609,7 +609,7 @@ def run(ctx: Context) -> Outcome:
         lines += [
             f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz; the last 7 are the test set; "
             + (f"t_f: the adapted trajectory covers {real['distance_fraction'] * 100:.1f} % of its total displacement "
-               f"({'calibrated on the training durations' if real['calibrated'] else 'the segmentation rule, 97 %'}) "
+               f"({'calibrated on the training durations' if real['calibrated'] else 'the segmentation rule, 97 %'}; end rule a priori)"
                if real.get("distance_end") else
                f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak "
                if real["relative_end"] else f"t_f: the adapted speed below {real['threshold_m_s'] * 1000:.0f} mm/s ")
