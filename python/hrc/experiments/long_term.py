@@ -659,9 +659,12 @@ def run(ctx: Context) -> Outcome:
         "30-40 % on some seeds. The factors can express a slower or faster trial: a common C_s on all "
         "components maps t0 -> C t0 and mu -> mu + ln C, i.e. v(t) -> v(t/C)/C, an exact time scaling "
         "(sigma unchanged, displacement kept). The online update under-reaches it: on seed 2 a trial "
-        "at 0.82 of the training mean duration had C_s ~ 0.97-0.98 at 30-50 % progress; the learned "
-        "prior (spread of per-trial factors fitted with the same shrinking update) is too narrow, "
-        "while a 100x weaker ridge in those fits made the factors noisy and the errors larger.",
+        "at 0.82 of the training mean duration had C_s ~ 0.97-0.98 at 30-50 % progress. Not the prior's "
+        "doing (an EM correction of its shrunk spread changed C_s by < 0.01, a 100x weaker ridge made "
+        "the errors larger): the simulated trials vary a common speed (8 %) and, independently, each "
+        "stroke's timing, width sigma and share; the end at 5 % of the peak is set by the late small "
+        "strokes. A linear oracle of the duration on the generating strokes' true modes, fitted on the "
+        "42 training trials, errs 1.9 / 3.4 / 4.2 % on the test sets of seeds 0 / 1 / 2.",
         "- Learned from the training trials only: the prior curvature (covariance of per-trial "
         "factors, hrc.prediction.long_term.learn_prior), and by 6-fold cross-validation the goal "
         "scale s, the fit's rest padding and whether the end fraction is calibrated so that the "
