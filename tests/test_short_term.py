@@ -83,12 +83,14 @@ def test_no_adapt_is_the_offline_network(line_net):
 def test_msee_forms_share_the_mean_and_give_psd_covariances(line_net):
     # the MSEE form changes the covariance only (Var(w) plugged in vs kept per step), never θ
     traj = _lines(np.random.default_rng(6), 1, 0.8)[0]
-    kron = ShortTermPredictor(line_net, init_gain=0.01)
+    kron = ShortTermPredictor(line_net, init_gain=0.01, msee="kronecker")
+    rls = ShortTermPredictor(line_net, init_gain=0.01)
     blocks = ShortTermPredictor(line_net, init_gain=0.01, msee="blocks")
     for p in traj:
-        (mk, ck), (mb, cb) = kron.step(p, 0), blocks.step(p, 0)
+        (mk, ck), (mb, cb), (mr, cr) = kron.step(p, 0), blocks.step(p, 0), rls.step(p, 0)
         np.testing.assert_array_equal(mk, mb)
-        for c in (ck, cb):
+        np.testing.assert_array_equal(mk, mr)
+        for c in (ck, cb, cr):
             np.testing.assert_allclose(c, c.T, atol=1e-15)
             assert np.linalg.eigvalsh(c).min() > 0
     with pytest.raises(hrc.HrcError):
@@ -240,7 +242,7 @@ def test_noise_is_estimated_from_the_issued_errors(line_net):
     steps earlier (4.5) and the parameter part issued with them (4.8), replayed here with an
     independent estimator from what step() returned."""
     m = 3
-    pred = ShortTermPredictor(line_net, init_gain=0.1)
+    pred = ShortTermPredictor(line_net, init_gain=0.1, msee="kronecker")
     ref = hrc.NoiseEstimator(9, memory=0.98, init=float(line_net.residual_var), floor=1e-8)
     traj = _lines(np.random.default_rng(4), 1, 1.5, steps=30)[0]
     issued = []
@@ -268,3 +270,63 @@ def test_fit_records_the_training_residual_as_the_prior_of_var_w():
     np.testing.assert_allclose(float(net.residual_var), np.mean(sq), rtol=1e-9)
     pred = ShortTermPredictor(net)
     np.testing.assert_allclose(pred.noise.value, np.mean(sq) * np.eye(9), rtol=1e-9)
+
+
+def test_rls_msee_is_the_gain_quadratic_form_times_var_w(line_net):
+    """msee="rls" (default): X_x̃x̃ = (1 + φᵀPφ) Var(w), and Var(w) is the EWMA of the issued
+    errors normalized by their own (1 + φᵀPφ), replayed with an independent estimator."""
+    m = 3
+    pred = ShortTermPredictor(line_net, init_gain=0.1)
+    ref = hrc.NoiseEstimator(9, memory=0.98, init=float(line_net.residual_var), floor=1e-8)
+    traj = _lines(np.random.default_rng(4), 1, 1.5, steps=30)[0]
+    issued = []
+    for k, p in enumerate(traj):
+        past = np.array([traj[max(k - i, 0)] for i in range(3)])
+        phi = pred.features(past, 0.0)
+        mean, cov = pred.step(p, 0)
+        v = pred.noise.value.copy()
+        s = float(phi @ pred.rls.gain @ phi)
+        np.testing.assert_allclose(cov, (1.0 + s) * v, rtol=1e-12)
+        if k >= m:
+            mean_old, s_old = issued[k - m]
+            err = (traj[k - m + 1 : k + 1] - mean_old).ravel() / np.sqrt(1.0 + s_old)
+            np.testing.assert_allclose(v, ref.update(err, None), rtol=1e-9, atol=1e-15)
+        issued.append((mean, s))
+    assert not np.allclose(v, float(line_net.residual_var) * np.eye(9))
+
+
+def _coverage(model, trajs):
+    """Fraction of true future positions inside the 95 % ellipsoid of each horizon's 3 × 3
+    block, and the stacked (error, covariance) pairs."""
+    chi2 = 7.814727903251178  # scipy.stats.chi2.ppf(0.95, 3)
+    inside = []
+    for traj in trajs:
+        model.new_trial()
+        for k, p in enumerate(traj):
+            mean, cov = model.step(p, 0)
+            if k >= 2 and k + 3 < len(traj):
+                err = mean - traj[k + 1 : k + 4]
+                for j in range(3):
+                    blk = cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3]
+                    inside.append(err[j] @ np.linalg.solve(blk, err[j]) <= chi2)
+    return float(np.mean(inside))
+
+
+def test_chi2_quantile_of_the_coverage_check():
+    scipy_stats = pytest.importorskip("scipy.stats")
+    assert scipy_stats.chi2.ppf(0.95, 3) == pytest.approx(7.814727903251178, rel=1e-12)
+
+
+def test_coverage_is_calibrated_on_gaussian_noise_and_under_a_shift(line_net):
+    """Oracle: positions on lines with white Gaussian measurement noise, so the prediction
+    errors are stationary Gaussian and a calibrated X_x̃x̃ covers 95 % of them. Tested on the
+    training speed with a small F₀, and at 3× the training speed with Algorithm 2's
+    F₀ = 1000 I (large parameter changes: the case where the literal δθ reading of
+    (4.10)–(4.11) collapses, see the experiment's calibration section)."""
+    rng = np.random.default_rng(11)
+    same = [t + rng.normal(scale=0.002, size=t.shape) for t in _lines(rng, 30, 0.5, steps=40)]
+    shifted = [t + rng.normal(scale=0.002, size=t.shape) for t in _lines(rng, 30, 1.5, steps=40)]
+    c_same = _coverage(ShortTermPredictor(line_net, init_gain=0.01), same)
+    c_shift = _coverage(ShortTermPredictor(line_net, init_gain=1000.0), shifted)
+    assert 0.90 <= c_same <= 0.99, c_same
+    assert 0.90 <= c_shift <= 0.99, c_shift

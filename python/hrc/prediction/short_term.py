@@ -31,12 +31,32 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   a validation stream and reports δ = 1000 beside it.
 * **Identifier-based baseline [78].** Plain per-sample gradient descent (SGD, no momentum) on
   every weight, on the same delayed (input, measured future) pairs as RLS-PAA.
-* **MSEE form.** Var(w) in (4.8)/(4.11) is the variance of the model's white noise, constant
-  in the model; then ``X_θ̃θ̃ = Var(w) ⊗ Q + E[θ̃]E[θ̃]ᵀ`` exactly (:class:`hrc.KroneckerMsee`,
-  ``Q`` of ``n_f × n_f``), and the current estimate of Var(w) is plugged in where ``X`` is
-  read (``msee="kronecker"``, the default: O(n_f²) per step). ``msee="blocks"``
-  (:class:`hrc.MseePropagator`) instead feeds each step's estimate into (4.11) as if the noise
-  variance itself changed with time (exact for that reading, O((3M·n_f)²) per step).
+* **MSEE form (4.8)–(4.11): the default reading, ``msee="rls"``.** The literal propagation,
+  δθ (the mean of the last n_w parameter changes) standing in for the true drift Δθ inside
+  (4.10)–(4.11), fails on real data (``hrc reproduce short-term``, calibration section):
+  the changes dθ = K e of RLS are mostly estimation noise, whose expectation is zero, so
+  (4.10) integrates noise into a rank-one bias (ΦE[θ̃])(ΦE[θ̃])ᵀ pointing where the data do
+  not excite the features, and subtracting it inside the Var(w) estimate drives Var(w) to
+  its floor (coverage 0.08 on CMU_cross). The sound reading treats the drift of (4.9) as
+  the zero-mean random walk that forgetting already models: with Δθ zero mean, (4.10) gives
+  E[θ̃] = 0, and (4.11) becomes the Joseph form plus Cov(Δθ). Started from
+  ``X_θ̃θ̃(0) = Var(w) ⊗ F₀`` (F₀ read as the prior covariance of θ̃ in units of the noise
+  variance, the RLS interpretation of the gain), the Joseph form with λ1 = 1 is exactly
+  ``X_θ̃θ̃ = Var(w) ⊗ P`` at every step (``P'= A P Aᵀ + g gᵀ``, ``A = I − gφᵀ``); with
+  λ1 < 1, P's inflation by 1/λ1 is the Cov(Δθ) of the random walk forgetting assumes (P⁻¹
+  is the exponentially weighted information, ``P'⁻¹ = λ1 P⁻¹ + φφᵀ``). So (4.8) reads
+  ``X_x̃x̃(k+1|k) = (1 + φ_kᵀ P φ_k) Var(w)``, the classical RLS predictive MSEE, with P
+  the current gain (after the last delayed update). Var(w) is then the EWMA of the
+  normalized issued errors ``e eᵀ / (1 + φᵀPφ)`` (P as at issue time): unbiased under
+  (4.8), and a scalar normalization cannot push Var(w) to its floor the way the matrix
+  subtraction does. Cost O(n_f²) per step (one quadratic form). The trace guard of P
+  (:class:`hrc.RlsPaa`) bounds the parameter part too.
+  The literal reading is kept: ``msee="kronecker"`` keeps ``X_θ̃θ̃ = Var(w) ⊗ Q +
+  E[θ̃]E[θ̃]ᵀ`` with Q, E propagated by (4.10)–(4.11) from Algorithm 2's ``X_θ̃θ̃ = 0``
+  (:class:`hrc.KroneckerMsee`; exact when Var(w) is constant) and Var(w) from
+  ``e eᵀ − Φ X_θ̃θ̃ Φᵀ``; ``msee="blocks"`` (:class:`hrc.MseePropagator`) instead feeds each
+  step's estimate into (4.11) as if the noise variance itself changed with time
+  (O((3M·n_f)²) per step).
 * **Evaluation with the offline network alone** (``adapt=False``): no update, ``X_θ̃θ̃ = 0``;
   the covariance is the Var(w) estimate from the errors, so it is still calibrated.
 """
@@ -288,11 +308,13 @@ class ShortTermPredictor:
         The Var(w) estimator: EWMA factor, initial value (m², times I; default: the network's
         mean squared training residual ``net.residual_var``), eigenvalue floor (m²).
     noise_subtract
-        True (the reading of (4.8)): Var(w) from ``e eᵀ − Φ X_θ̃θ̃ Φᵀ``. False: from ``e eᵀ``
+        True: Var(w) from the issued errors with their parameter part removed (``msee="rls"``:
+        ``e eᵀ / (1 + φᵀPφ)``; the literal forms: ``e eᵀ − Φ X_θ̃θ̃ Φᵀ``). False: from ``e eᵀ``
         alone, i.e. the Var(w) estimate is the whole MSEE of the issued predictions and (4.8)
         adds the parameter part a second time (a conservative diagnostic, not the paper's).
     msee
-        "kronecker" (default) or "blocks": the form of the MSEE propagation (module notes).
+        "rls" (default: ``X_θ̃θ̃ = Var(w) ⊗ P``, E[θ̃] = 0), "kronecker" or "blocks" (the
+        literal propagation of (4.10)–(4.11) with δθ; module notes).
     """
 
     def __init__(
@@ -310,12 +332,12 @@ class ShortTermPredictor:
         noise_init: Optional[float] = None,
         noise_floor: float = 1e-8,
         noise_subtract: bool = True,
-        msee: str = "kronecker",
+        msee: str = "rls",
     ) -> None:
-        if msee not in ("kronecker", "blocks"):
+        if msee not in ("rls", "kronecker", "blocks"):
             from hrc import UnknownNameError
 
-            raise UnknownNameError(f"unknown msee form '{msee}'; expected one of: kronecker, blocks")
+            raise UnknownNameError(f"unknown msee form '{msee}'; expected one of: rls, kronecker, blocks")
         if (past, future) != (net.past, net.future):
             raise InvalidArgumentError(
                 f"past/future ({past}, {future}) do not match the network's ({net.past}, {net.future})"
@@ -328,8 +350,12 @@ class ShortTermPredictor:
             theta = np.broadcast_to(np.asarray(theta0, dtype=float), theta.shape).copy()
         n_out, n_f = theta.shape
         self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta)
-        form = KroneckerMsee if msee == "kronecker" else MseePropagator
-        self.msee = form(n_f, n_out, window=window)
+        self._rls_form = msee == "rls"
+        if self._rls_form:
+            self.msee: Any = None  # X_θ̃θ̃ = Var(w) ⊗ P: nothing beyond the gain to propagate
+        else:
+            form = KroneckerMsee if msee == "kronecker" else MseePropagator
+            self.msee = form(n_f, n_out, window=window)
         if noise_init is None:
             noise_init = float(net.residual_var)
         self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
@@ -373,6 +399,8 @@ class ShortTermPredictor:
         past = self._hist.push(p)
         phi = self.features(past, a)
         ready = self._hist.target()
+        if self._rls_form:
+            return self._step_rls(p, phi, ready)
         pxp_next = None
         if ready is not None:
             (phi_old, issued, issued_pxp), target = ready
@@ -390,6 +418,23 @@ class ShortTermPredictor:
             pxp_next = self.msee.prediction_msee(phi, self._noise) - self._noise
         self._hist.pending.append(((phi, disp, pxp_next), p))
         return mean, pxp_next + self._noise
+
+    def _step_rls(self, p: np.ndarray, phi: np.ndarray, ready: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``msee="rls"``: ``X_x̃x̃ = (1 + φᵀPφ) Var(w)`` (module notes), Var(w) the EWMA of
+        the normalized issued errors ``e eᵀ / (1 + φᵀPφ)``."""
+        if ready is not None:
+            (phi_old, issued, issued_s), target = ready
+            if self.adapt:
+                self.rls.update(phi_old, target)
+            e = target - issued
+            if self._noise_subtract:
+                e = e / np.sqrt(1.0 + issued_s)
+            self._noise = self.noise.update(e, None)
+        disp = self.rls.predict(phi)
+        mean = p + disp.reshape(self.future, 3)
+        s = float(phi @ self.rls.gain @ phi) if self.adapt else 0.0
+        self._hist.pending.append(((phi, disp, s), p))
+        return mean, (1.0 + s) * self._noise
 
 
 class IdentifierPredictor:
