@@ -838,6 +838,23 @@ impl NoiseEstimate {
         Ok(est)
     }
 
+    /// `n × n` estimate starting at the symmetric matrix `init` (row-major, `n²` finite
+    /// values, symmetrized), e.g. a prior second moment of held-out prediction errors.
+    pub fn with_matrix(n: usize, memory: f64, init: &[f64], floor: f64) -> Result<Self> {
+        if init.len() != n * n {
+            return Err(HrcError::shape("noise init", format!("{n} × {n} values"), init.len()));
+        }
+        ensure_finite("noise init", init)?;
+        let mut est = Self::new(n, memory, 0.0, floor)?;
+        for i in 0..n {
+            for j in 0..n {
+                est.raw[i * n + j] = 0.5 * (init[i * n + j] + init[j * n + i]);
+            }
+        }
+        est.project();
+        Ok(est)
+    }
+
     /// The current estimate, eigenvalues floored (n × n, row-major).
     pub fn value(&self) -> &[f64] {
         &self.psd
@@ -1178,6 +1195,25 @@ mod tests {
         assert!(NoiseEstimate::new(2, 0.5, 1.0, 0.0).is_err());
         assert!(est.update(&[f64::NAN, 0.0], &[0.0; 4]).is_err());
         assert!(est.update(&[0.0], &[0.0; 4]).is_err());
+    }
+
+    #[test]
+    fn noise_estimate_starts_at_a_given_matrix() {
+        // a PSD prior is kept as given (symmetrized); the EWMA then moves from it
+        let init = [2.0, 0.5, 0.5, 1.0];
+        let mut est = NoiseEstimate::with_matrix(2, 0.5, &init, 1e-6).unwrap();
+        for (a, b) in est.value().iter().zip(init) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        let v = est.update(&[2.0, 0.0], &[0.0; 4]).unwrap().to_vec();
+        for (a, b) in v.iter().zip([3.0, 0.25, 0.25, 0.5]) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        // an indefinite prior is floored, bad ones are errors
+        let e = NoiseEstimate::with_matrix(2, 0.5, &[1.0, 0.0, 0.0, -1.0], 1e-3).unwrap();
+        assert!((e.value()[3] - 1e-3).abs() < 1e-12);
+        assert!(NoiseEstimate::with_matrix(2, 0.5, &[1.0; 3], 1e-6).is_err());
+        assert!(NoiseEstimate::with_matrix(2, 0.5, &[1.0, f64::NAN, 0.0, 1.0], 1e-6).is_err());
     }
 
     #[test]

@@ -404,12 +404,18 @@ pub struct PyNoise {
 #[pymethods]
 impl PyNoise {
     #[new]
-    #[pyo3(signature = (n, *, memory=0.98, init=1e-4, floor=1e-8))]
-    fn new(n: i64, memory: f64, init: f64, floor: f64) -> PyResult<Self> {
+    #[pyo3(signature = (n, *, memory=0.98, init=None, floor=1e-8))]
+    fn new(n: i64, memory: f64, init: Option<&Bound<'_, PyAny>>, floor: f64) -> PyResult<Self> {
         let n = dim(n, "n")?;
-        Ok(Self {
-            inner: NoiseEstimate::new(n, memory, init, floor).py()?,
-        })
+        // init: a scalar (init · I) or an (n, n) matrix; default 1e-4 · I
+        let inner = match init {
+            None => NoiseEstimate::new(n, memory, 1e-4, floor),
+            Some(obj) => match obj.extract::<f64>() {
+                Ok(v) => NoiseEstimate::new(n, memory, v, floor),
+                Err(_) => NoiseEstimate::with_matrix(n, memory, &square(obj, "init", n)?, floor),
+            },
+        };
+        Ok(Self { inner: inner.py()? })
     }
 
     /// One a-priori error (n,) and the parameter part of its MSEE (n, n) or None (zeros);

@@ -210,6 +210,26 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
     }
 
 
+def _validation_noise(net: Any, val: list[tuple[int, np.ndarray]]) -> Optional[np.ndarray]:
+    """The prior of Var(w): the second moment (3M × 3M, m²) of the offline network's errors on
+    the validation stream, an out-of-sample estimate (the training residual is in-sample and
+    optimistic). None (the training residual) when the stream has no full future."""
+    from hrc.prediction.short_term import ShortTermPredictor
+
+    model = ShortTermPredictor(net, adapt=False)
+    errs = []
+    for label, traj in val:
+        model.new_trial()
+        for k in range(len(traj)):
+            mean, _ = model.step(traj[k], label)
+            if k >= PAST - 1 and k + FUTURE < len(traj):
+                errs.append((mean - traj[k + 1 : k + 1 + FUTURE]).ravel())
+    if not errs:
+        return None
+    e = np.array(errs)
+    return e.T @ e / len(e)
+
+
 def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...], cov: bool) -> float:
     """The grid value whose model has the smallest MSEE on the validation stream."""
     scores = {v: _run_stream(make(v), val, cov)["msee_cm2"] for v in grid}
@@ -231,7 +251,10 @@ def _config(quick: bool) -> dict[str, Any]:
         "forgetting": 0.998,
         "lambda2": 1.0,
         "paper_init_gain": 1000.0,
-        "msee_window": 10,
+        "msee_window": 10,  # n_w of δθ: used by the literal reading only
+        "msee_form": "rls",  # X_θ̃θ̃ = Var(w) ⊗ P, E[θ̃] = 0 (hrc.prediction.short_term notes)
+        "noise_prior": "second moment of the offline network's validation errors (3M × 3M)",
+        "noise_memory": 0.98,
         "identifier_lr_grid": [1e-5, 1e-4, 1e-3, 1e-2],
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
@@ -284,9 +307,12 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
     net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=seed, **fit)
     net_id = SemiAdaptableNet.fit(train, actions=labels, seed=seed + 1, **fit)
 
-    def rls(gain: float, subtract: bool = True) -> Any:
+    prior = _validation_noise(net_rls, val)
+
+    def rls(gain: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior) -> Any:
         return ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=gain,
-                                  window=cfg["msee_window"], noise_subtract=subtract)
+                                  window=cfg["msee_window"], noise_subtract=subtract, msee=form,
+                                  noise_init=noise_init)
 
     lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
     gain = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
@@ -294,7 +320,11 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
         "rls_paa": _run_stream(rls(gain), test, True),
         "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
         "rls_paa_noise_unsubtracted": _run_stream(rls(gain, subtract=False), test, True),
-        "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False), test, True),
+        # the literal reading of (4.10)-(4.11) with δθ and the training-residual prior (the
+        # previous default), and the reading used with that prior
+        "rls_paa_literal": _run_stream(rls(gain, form="kronecker", noise_init=None), test, True),
+        "rls_paa_training_prior": _run_stream(rls(gain, noise_init=None), test, True),
+        "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False, noise_init=prior), test, True),
         "identifier": _run_stream(IdentifierPredictor(net_id, lr=lr), test, False),
         "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
     }
@@ -323,7 +353,9 @@ def run(ctx: Context) -> Outcome:
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
             extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
-                           "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None}
+                           "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None,
+                           "coverage95_literal_dtheta": None, "coverage95_training_prior": None,
+                           "rls_paa_literal": None}
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
         seed = ctx.seed * 10 + 2 * d
@@ -335,7 +367,10 @@ def run(ctx: Context) -> Outcome:
                        "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
                        "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"],
                        "coverage95_constant_oracle": runs["rls_paa"]["coverage_constant_oracle"],
-                       "coverage95_noise_unsubtracted": runs["rls_paa_noise_unsubtracted"]["coverage"]}
+                       "coverage95_noise_unsubtracted": runs["rls_paa_noise_unsubtracted"]["coverage"],
+                       "coverage95_literal_dtheta": runs["rls_paa_literal"]["coverage"],
+                       "coverage95_training_prior": runs["rls_paa_training_prior"]["coverage"],
+                       "rls_paa_literal": runs["rls_paa_literal"]["msee_cm2"]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
             fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
@@ -461,8 +496,7 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
     if low:
         findings.append(
             f"- Coverage below 0.90: {', '.join(low)}; at or above: {', '.join(ok) or 'none'}. "
-            "See the calibration section: the parameter part of (4.8)–(4.11), and with it the "
-            "subtraction inside the Var(w) estimate, is what fails"
+            "See the calibration section"
             + (f" (a constant covariance fitted to the test errors covers at least {min(oracle):.3f} "
                "on every dataset)." if oracle else ".")
         )
@@ -481,9 +515,11 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
                    < min(full_batch[k]["rls_paa_no_adapt"], full_batch[k]["identifier_no_adapt"]) else "no")]
                  for k in ("TI", "TV", "CMU")]
     ti_floor = _ti_oracle_msee(data["TI"][3]) if data["TI"] is not None else None
-    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_no_adapt"],
+    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_training_prior"],
+                 extra[k]["coverage95_literal_dtheta"], extra[k]["coverage95_no_adapt"],
                  extra[k]["coverage95_noise_unsubtracted"], extra[k]["coverage95_constant_oracle"]]
                 for k in KINDS]
+    same_mean = all(extra[k]["rls_paa_literal"] == msee[k]["rls_paa"] for k in KINDS if msee[k]["rls_paa"] is not None)
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][3])) for k in data}
     report = f"""
 ## Table 4.2 — MSEE of the predictions
@@ -525,21 +561,29 @@ the pace drift (a second noise, not in §4.4.1):
 
 ## Calibration (not in the paper)
 
-Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA):
+Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA): for each
+horizon j, the 3 × 3 block of X_x̃x̃ and the χ²(3) 95 % quantile 7.815.
 
-{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "offline network",
-                 "RLS-PAA, Var(w) from e eᵀ alone", "oracle: constant covariance of the test errors"],
+{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "Var(w) prior: training residual",
+                 "literal (4.10)–(4.11) with δθ, training prior", "offline network",
+                 "Var(w) from e eᵀ alone", "oracle: constant covariance of the test errors"],
                 cov_rows)}
 
-"Var(w) from e eᵀ alone" does not subtract Φ X_θ̃θ̃ Φᵀ from the issued errors' second
-moment, so (4.8) counts the parameter part twice: a conservative diagnostic, not the reading
-used. Where it covers far more than the reading used, the propagated parameter part
-Φ X_θ̃θ̃ Φᵀ of (4.8)–(4.11) is mis-shaped: its bias term (Φ E[θ̃])(Φ E[θ̃])ᵀ of (4.10) is
-rank one and E[θ̃] integrates δθ in the feature directions the data do not excite, and
-subtracting it drives the Var(w) estimate to its floor in the other directions. The last
-column fits one covariance per horizon to the RLS-PAA test errors themselves: below 0.95 the
-errors are not a stationary Gaussian (heavy tails, a scale that changes with the speed of
-the motion), so no constant Var(w) can be calibrated on them.
+The reading used (`msee="rls"`, documented in `hrc.prediction.short_term`): the drift Δθ of
+(4.9) is the zero-mean random walk that the forgetting factor models, so E[θ̃] = 0 in (4.10)
+and, with X_θ̃θ̃(0) = Var(w) ⊗ F₀ (the gain read as a covariance), (4.11) gives
+X_θ̃θ̃ = Var(w) ⊗ P and (4.8) X_x̃x̃ = (1 + φᵀPφ) Var(w); Var(w) is the EWMA of the issued
+errors normalized by their own 1 + φᵀPφ, started from the second moment of the offline
+network's errors on the validation stream. The literal reading (δθ, the mean of the last
+n_w = {cfg["msee_window"]} parameter changes, standing in for Δθ) integrates estimation noise into a
+rank-one bias (Φ E[θ̃])(Φ E[θ̃])ᵀ and its subtraction drives Var(w) to its floor wherever the
+parameter changes are large (F₀ = 1000 I, CMU_cross). The training residual as the prior of
+Var(w) is in-sample and optimistic: it under-covers the first part of every short stream.
+The mean prediction does not depend on the covariance: the literal reading's MSEE equals the
+reading used's on every dataset ({"yes" if same_mean else "NO"}). "Var(w) from e eᵀ alone" does not
+remove the parameter part from the issued errors (it counts it twice): a conservative
+diagnostic. The last column fits one covariance per horizon to the RLS-PAA test errors
+themselves (an oracle no online method has).
 
 ## Notes
 

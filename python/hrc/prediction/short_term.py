@@ -23,7 +23,11 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   more updates and understates the issued error.) Before the first measurement the estimate
   is ``σ̂² I`` with ``σ̂²`` the mean squared residual of the offline fit on its training
   windows (§4.3.1), the one estimate of the noise of (4.1) there is at that point (Algorithm 2
-  gives no initial Var(w)); the EWMA then forgets it at the rate ``noise_memory``.
+  gives no initial Var(w)); the EWMA then forgets it at the rate ``noise_memory``. An
+  in-sample residual understates the out-of-sample error (on CMU by 2.5×, on a motion the
+  network never saw by 20×), so where a held-out stream exists ``noise_init`` should be the
+  (3M × 3M) second moment of the offline network's errors on it (``hrc reproduce
+  short-term`` does that with its validation stream).
 * **Initial gain.** ``init_gain`` defaults to Algorithm 2's 1000, but the meaning of
   ``F₀ = δ I`` depends on the scale of the features (the gain's dynamics depend on φ alone):
   with these O(1) ReLU features δ = 1000 is unregularized least squares on nearly collinear
@@ -305,8 +309,10 @@ class ShortTermPredictor:
         Initial last layer (3M, n_h + 1) in metres; the network's own by default (Fig. 4.3
         starts from 10).
     noise_memory, noise_init, noise_floor
-        The Var(w) estimator: EWMA factor, initial value (m², times I; default: the network's
-        mean squared training residual ``net.residual_var``), eigenvalue floor (m²).
+        The Var(w) estimator: EWMA factor, initial value (m²: a float, times I, or a
+        (3M, 3M) matrix such as the second moment of the offline network's errors on a
+        held-out stream; default: the network's mean squared training residual
+        ``net.residual_var`` times I), eigenvalue floor (m²).
     noise_subtract
         True: Var(w) from the issued errors with their parameter part removed (``msee="rls"``:
         ``e eᵀ / (1 + φᵀPφ)``; the literal forms: ``e eᵀ − Φ X_θ̃θ̃ Φᵀ``). False: from ``e eᵀ``
@@ -329,7 +335,7 @@ class ShortTermPredictor:
         window: int = 10,
         theta0: Optional[np.ndarray] = None,
         noise_memory: float = 0.98,
-        noise_init: Optional[float] = None,
+        noise_init: Optional[float | np.ndarray] = None,
         noise_floor: float = 1e-8,
         noise_subtract: bool = True,
         msee: str = "rls",
@@ -358,6 +364,8 @@ class ShortTermPredictor:
             self.msee = form(n_f, n_out, window=window)
         if noise_init is None:
             noise_init = float(net.residual_var)
+        elif not np.isscalar(noise_init):
+            noise_init = np.asarray(noise_init, dtype=float)
         self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
         self._noise_subtract = noise_subtract
         self._hist = _History(past, future)
