@@ -210,10 +210,13 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
     }
 
 
-def _validation_noise(net: Any, val: list[tuple[int, np.ndarray]]) -> Optional[np.ndarray]:
-    """The prior of Var(w): the second moment (3M × 3M, m²) of the offline network's errors on
-    the validation stream, an out-of-sample estimate (the training residual is in-sample and
-    optimistic). None (the training residual) when the stream has no full future."""
+def _validation_noise(net: Any, val: list[tuple[int, np.ndarray]]) -> np.ndarray:
+    """The prior of Var(w) (3M × 3M, m²): the second moment of the offline network's errors on
+    the validation stream (out of sample; the training residual is in-sample and optimistic),
+    pooled with the training residual σ̂² I counted as n = 3M pseudo-errors, i.e. the mean of
+    an inverse-Wishart posterior whose prior has the fewest degrees of freedom that make it
+    full rank: ``(Σ e eᵀ + n σ̂² I) / (K + n)``. A short validation stream (CMU_cross: K = 1)
+    then cannot give a rank-deficient prior."""
     from hrc.prediction.short_term import ShortTermPredictor
 
     model = ShortTermPredictor(net, adapt=False)
@@ -224,10 +227,9 @@ def _validation_noise(net: Any, val: list[tuple[int, np.ndarray]]) -> Optional[n
             mean, _ = model.step(traj[k], label)
             if k >= PAST - 1 and k + FUTURE < len(traj):
                 errs.append((mean - traj[k + 1 : k + 1 + FUTURE]).ravel())
-    if not errs:
-        return None
-    e = np.array(errs)
-    return e.T @ e / len(e)
+    n = 3 * FUTURE
+    e = np.array(errs).reshape(-1, n)
+    return (e.T @ e + n * float(net.residual_var) * np.eye(n)) / (len(e) + n)
 
 
 def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...], cov: bool) -> float:
@@ -253,7 +255,7 @@ def _config(quick: bool) -> dict[str, Any]:
         "paper_init_gain": 1000.0,
         "msee_window": 10,  # n_w of δθ: used by the literal reading only
         "msee_form": "rls",  # X_θ̃θ̃ = Var(w) ⊗ P, E[θ̃] = 0 (hrc.prediction.short_term notes)
-        "noise_prior": "second moment of the offline network's validation errors (3M × 3M)",
+        "noise_prior": "validation errors' second moment pooled with 3M pseudo-errors at the training residual",
         "noise_memory": 0.98,
         "identifier_lr_grid": [1e-5, 1e-4, 1e-3, 1e-2],
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
@@ -574,7 +576,8 @@ The reading used (`msee="rls"`, documented in `hrc.prediction.short_term`): the 
 and, with X_θ̃θ̃(0) = Var(w) ⊗ F₀ (the gain read as a covariance), (4.11) gives
 X_θ̃θ̃ = Var(w) ⊗ P and (4.8) X_x̃x̃ = (1 + φᵀPφ) Var(w); Var(w) is the EWMA of the issued
 errors normalized by their own 1 + φᵀPφ, started from the second moment of the offline
-network's errors on the validation stream. The literal reading (δθ, the mean of the last
+network's errors on the validation stream (pooled with 3M pseudo-errors at the training
+residual, so that a short stream cannot give a rank-deficient prior). The literal reading (δθ, the mean of the last
 n_w = {cfg["msee_window"]} parameter changes, standing in for Δθ) integrates estimation noise into a
 rank-one bias (Φ E[θ̃])(Φ E[θ̃])ᵀ and its subtraction drives Var(w) to its floor wherever the
 parameter changes are large (F₀ = 1000 I, CMU_cross). The training residual as the prior of
