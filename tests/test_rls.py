@@ -271,3 +271,57 @@ def test_import_hrc_does_not_import_torch():
         "assert hrc.RlsPaa and hrc.MseePropagator"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_joseph_form_from_the_gain_prior_is_the_gain():
+    """The reading msee="rls" of (4.11): with Δθ zero mean (E[θ̃] = 0) and X_θ̃θ̃(0) =
+    Var(w) ⊗ F₀, λ1 = 1, the Joseph form Q' = A Q Aᵀ + g gᵀ (A = I − gφᵀ) is P at every step."""
+    rng = np.random.default_rng(5)
+    n_f, delta = 5, 3.0
+    rls = hrc.RlsPaa(n_f, 2, forgetting=1.0, init_gain=delta)
+    q = delta * np.eye(n_f)
+    for _ in range(60):
+        phi = rng.normal(size=n_f)
+        rls.update(phi, rng.normal(size=2))
+        g = rls.last_gain_vector
+        a = np.eye(n_f) - np.outer(g, phi)
+        q = a @ q @ a.T + np.outer(g, g)
+        np.testing.assert_allclose(rls.gain, q, rtol=1e-9, atol=1e-12)
+
+
+def test_predictive_msee_matches_monte_carlo_on_a_linear_gaussian_model():
+    """Oracle: θ ~ N(θ₀, V ⊗ δI), x = Φθ + w, w ~ N(0, V). After RLS (λ1 = 1) on a fixed
+    regressor sequence, the error of a new prediction has second moment (1 + φᵀPφ) V
+    (X_θ̃θ̃ = V ⊗ P in (4.8)); checked against the empirical second moment of many runs."""
+    rng = np.random.default_rng(6)
+    n_f, n_out, steps, runs, delta = 4, 2, 12, 4000, 0.5
+    v = np.array([[1.0, 0.6], [0.6, 2.0]]) * 1e-2
+    lv = np.linalg.cholesky(v)
+    phis = rng.normal(size=(steps + 1, n_f))
+    errs = np.empty((runs, n_out))
+    for r in range(runs):
+        theta = (lv @ rng.normal(size=(n_out, n_f))) * np.sqrt(delta)  # rows: outputs
+        rls = hrc.RlsPaa(n_f, n_out, forgetting=1.0, init_gain=delta)
+        for phi in phis[:-1]:
+            rls.update(phi, theta @ phi + lv @ rng.normal(size=n_out))
+        errs[r] = theta @ phis[-1] + lv @ rng.normal(size=n_out) - rls.predict(phis[-1])
+    s = phis[-1] @ rls.gain @ phis[-1]
+    predicted = (1.0 + s) * v
+    empirical = errs.T @ errs / runs
+    # standard error of a second moment from 4000 Gaussian samples: ~2.3 % of the scale
+    np.testing.assert_allclose(empirical, predicted, rtol=0.08, atol=0.08 * predicted.max())
+    assert s > 0.2  # the parameter part is far above the tolerance: V alone would fail
+    # coverage of the 95 % ellipse (χ²(2)) of the predicted MSEE
+    m2 = np.einsum("ri,ij,rj->r", errs, np.linalg.inv(predicted), errs)
+    assert 0.93 <= np.mean(m2 <= 5.991464547107979) <= 0.97
+
+
+def test_noise_estimator_matrix_init():
+    init = np.array([[2.0, 0.5], [0.5, 1.0]])
+    est = hrc.NoiseEstimator(2, memory=0.5, init=init)
+    np.testing.assert_allclose(est.value, init, rtol=1e-12)
+    np.testing.assert_allclose(est.update([2.0, 0.0]), 0.5 * init + 0.5 * np.diag([4.0, 0.0]), rtol=1e-12)
+    np.testing.assert_allclose(hrc.NoiseEstimator(2, init=0.3).value, 0.3 * np.eye(2))
+    for bad in (np.eye(3), [[1.0, np.nan], [0.0, 1.0]], "x"):
+        with pytest.raises((hrc.HrcError, TypeError)):
+            hrc.NoiseEstimator(2, init=bad)
