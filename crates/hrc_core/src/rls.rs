@@ -47,7 +47,13 @@
 //!   `O(n³)`; the next prediction's `Φ Z Φᵀ` is accumulated in the same pass as the update
 //!   ([`Msee::propagate_and_predict`]).
 //! * **Var(w) (4.8)** is not defined by the dissertation; [`NoiseEstimate`] is the EWMA of
-//!   `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors, eigenvalues floored.
+//!   `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors, eigenvalues floored, started at `init · I`
+//!   or at a given matrix ([`NoiseEstimate::with_matrix`]).
+//! * **Which reading the predictor uses.** [`Msee`] and [`KroneckerMsee`] implement the
+//!   literal (4.10)–(4.11) with δθ. `hrc.prediction.ShortTermPredictor` defaults to the
+//!   reading `E[θ̃] = 0`, `X_θ̃θ̃ = Var(w) ⊗ P` (the Joseph form (4.11) started from
+//!   `Var(w) ⊗ F₀` is exactly that for λ1 = 1), which needs only the gain `P` of [`RlsPaa`];
+//!   its Python docstring gives the derivation and the measured reasons.
 
 use crate::error::{ensure_finite, HrcError, Result};
 

@@ -205,6 +205,9 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
         "msee_cm2": float(sq_arr.mean() * 1e4),
         "msee_cm2_second_half": float(sq_arr[half:].mean() * 1e4),
         "coverage": float(np.mean(inside)) if inside else None,
+        # coverage over each third of the stream: where an online Var(w) estimate lags
+        "coverage_thirds": ([float(np.mean(t)) for t in np.array_split(np.array(inside), 3)]
+                            if len(inside) >= 3 else None),
         "norms": np.array(norms),
         "steps": len(sq_arr),
     }
@@ -357,7 +360,7 @@ def run(ctx: Context) -> Outcome:
             extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
                            "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None,
                            "coverage95_literal_dtheta": None, "coverage95_training_prior": None,
-                           "rls_paa_literal": None}
+                           "rls_paa_literal": None, "coverage95_thirds": None}
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
         seed = ctx.seed * 10 + 2 * d
@@ -372,7 +375,8 @@ def run(ctx: Context) -> Outcome:
                        "coverage95_noise_unsubtracted": runs["rls_paa_noise_unsubtracted"]["coverage"],
                        "coverage95_literal_dtheta": runs["rls_paa_literal"]["coverage"],
                        "coverage95_training_prior": runs["rls_paa_training_prior"]["coverage"],
-                       "rls_paa_literal": runs["rls_paa_literal"]["msee_cm2"]}
+                       "rls_paa_literal": runs["rls_paa_literal"]["msee_cm2"],
+                       "coverage95_thirds": runs["rls_paa"]["coverage_thirds"]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
             fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
@@ -521,6 +525,7 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
                  extra[k]["coverage95_literal_dtheta"], extra[k]["coverage95_no_adapt"],
                  extra[k]["coverage95_noise_unsubtracted"], extra[k]["coverage95_constant_oracle"]]
                 for k in KINDS]
+    third_rows = [[k, *(extra[k]["coverage95_thirds"] or [None] * 3)] for k in KINDS]
     same_mean = all(extra[k]["rls_paa_literal"] == msee[k]["rls_paa"] for k in KINDS if msee[k]["rls_paa"] is not None)
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][3])) for k in data}
     report = f"""
@@ -587,6 +592,12 @@ reading used's on every dataset ({"yes" if same_mean else "NO"}). "Var(w) from e
 remove the parameter part from the issued errors (it counts it twice): a conservative
 diagnostic. The last column fits one covariance per horizon to the RLS-PAA test errors
 themselves (an oracle no online method has).
+
+Coverage of the reading used over each third of the test stream (the errors that update
+Var(w) arrive M steps late and the EWMA needs about 1/(1 − memory) of them, so a stream that
+starts harder than its validation data is under-covered at first):
+
+{markdown_table(["dataset", "first third", "second third", "last third"], third_rows)}
 
 ## Notes
 
