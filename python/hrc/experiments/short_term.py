@@ -33,6 +33,11 @@ Validation never overlaps test or training: TI/TV hold out the last 10 % of the 
 trials (50 trials per motion, 80 % for training as §4.4.1); CMU splits each recording in
 time.
 
+Covariance: the predictor's default reading of (4.8)–(4.11) (``msee="rls"``:
+X_x̃x̃ = (1 + φᵀPφ) Var(w), see :mod:`hrc.prediction.short_term`), with the prior of Var(w)
+from the validation stream (:func:`_validation_noise`); the literal δθ propagation with the
+training-residual prior (the earlier default) is reported beside it, with the same mean.
+
 MSEE (cm²) is the mean squared error per axis over every test step with a full future
 (all M horizons, all three axes; the first step evaluated, k = N − 1, already has N real
 past positions). Coverage is the fraction of true future positions (each of the M, in 3-D)
