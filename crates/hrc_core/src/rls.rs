@@ -848,7 +848,11 @@ impl NoiseEstimate {
     /// values, symmetrized), e.g. a prior second moment of held-out prediction errors.
     pub fn with_matrix(n: usize, memory: f64, init: &[f64], floor: f64) -> Result<Self> {
         if init.len() != n * n {
-            return Err(HrcError::shape("noise init", format!("{n} × {n} values"), init.len()));
+            return Err(HrcError::shape(
+                "noise init",
+                format!("{n} × {n} values"),
+                init.len(),
+            ));
         }
         ensure_finite("noise init", init)?;
         let mut est = Self::new(n, memory, 0.0, floor)?;
