@@ -607,8 +607,15 @@ impl Adapter {
                 let e1 = m.displacement(t_k, t_f) - d_togo[k];
                 let vk_hat = m.velocity(t_v);
                 let (vf_hat, active) = terminal_excess(m.velocity(t_f), thr);
-                let kx =
-                    self.goal_cost_at(k, &beta, &anchor[k], thr, [t_k, t_v, t_f], v_k[k], d_togo[k]);
+                let kx = self.goal_cost_at(
+                    k,
+                    &beta,
+                    &anchor[k],
+                    thr,
+                    [t_k, t_v, t_f],
+                    v_k[k],
+                    d_togo[k],
+                );
                 if kx <= 0.0 {
                     continue;
                 }
@@ -656,8 +663,15 @@ impl Adapter {
                     }
                     let mut trial: Vec<f64> = beta.iter().zip(&step).map(|(b, d)| b + d).collect();
                     self.clamp_beta(&mut trial);
-                    let k_new =
-                        self.goal_cost_at(k, &trial, &anchor[k], thr, [t_k, t_v, t_f], v_k[k], d_togo[k]);
+                    let k_new = self.goal_cost_at(
+                        k,
+                        &trial,
+                        &anchor[k],
+                        thr,
+                        [t_k, t_v, t_f],
+                        v_k[k],
+                        d_togo[k],
+                    );
                     if k_new.is_finite() && k_new < kx {
                         self.beta[k] = trial;
                         changed = true;
@@ -709,11 +723,14 @@ fn peak_speed(ms: &[AxisModel; 3]) -> f64 {
     for (i, v) in vals.iter_mut().enumerate() {
         *v = speed(i as f64 * h);
     }
-    let (best_i, best) = vals
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, f64::NEG_INFINITY), |a, (i, v)| if v > a.1 { (i, v) } else { a });
+    let (best_i, best) =
+        vals.iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |a, (i, v)| if v > a.1 { (i, v) } else { a },
+            );
     if best_i == 0 || best_i == N {
         return best;
     }
@@ -898,7 +915,13 @@ mod tests {
             ..AdaptOptions::default()
         };
         let ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
-        let disp = |t: f64| ad.displacement(0.0, t).iter().map(|x| x * x).sum::<f64>().sqrt();
+        let disp = |t: f64| {
+            ad.displacement(0.0, t)
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt()
+        };
         let total = disp(50.0);
         let scan = (0..200_000)
             .map(|i| i as f64 * 1e-5)

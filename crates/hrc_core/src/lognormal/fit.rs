@@ -1265,9 +1265,9 @@ mod tests {
                 let mut a = vec![0.0; k * k];
                 let mut b = vec![0.0; k];
                 for (ii, &i) in free.iter().enumerate() {
-                    for j in 0..m {
+                    for (j, &vj) in v.iter().enumerate().take(m) {
                         let rest: f64 = (0..n).map(|c| d[c] * e.lam[c * m + j]).sum();
-                        b[ii] += e.lam[i * m + j] * (v[j] - rest);
+                        b[ii] += e.lam[i * m + j] * (vj - rest);
                     }
                     for (jj, &c) in free.iter().enumerate() {
                         a[ii * k + jj] =
