@@ -237,6 +237,10 @@ def test_streaming_rejects_bad_samples_without_changing_state() -> None:
         (lambda: hrc.dtw(np.arange(10.0), np.arange(2.0), window=1), hrc.InfeasibleError, "window"),
         (lambda: hrc.OpenEndDtw([]), hrc.EmptyInputError, "reference"),
         (lambda: hrc.OpenEndDtw(np.zeros((2, 2)), metric="precomputed"), hrc.InvalidArgumentError, "precomputed"),
+        (lambda: hrc.dtw(np.array([[1.0, -0.5]]), metric="precomputed"), hrc.InvalidArgumentError, "non-negative"),
+        (lambda: hrc.dtw(np.full((2, 3), 1e308), metric="precomputed"), hrc.NumericalError, "overflow"),
+        (lambda: hrc.oedtw([1e308, -1e308], [-1e308]), hrc.NumericalError, "overflow"),
+        (lambda: hrc.OpenEndDtw([-1e308]).push(1e308), hrc.NumericalError, "overflow"),
     ],
 )
 def test_bad_input_raises_a_clear_value_error(call, error, words) -> None:

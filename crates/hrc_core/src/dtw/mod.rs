@@ -190,6 +190,27 @@ impl<'a> SeriesRef<'a> {
         }
     }
 
+    /// Largest absolute value of the samples (0 for labels).
+    fn magnitude(&self) -> f64 {
+        match *self {
+            SeriesRef::Scalar(v) => v.iter().fold(0.0, |a: f64, x| a.max(x.abs())),
+            SeriesRef::Vector { data, .. } => data.iter().fold(0.0, |a: f64, x| a.max(x.abs())),
+            SeriesRef::Labels(_) => 0.0,
+        }
+    }
+
+    /// An upper bound of every local cost between samples of `self` and `other` (same kind):
+    /// `|x - y|_2 <= sqrt(d) (max|x| + max|y|)`; 1 for labels.
+    fn local_cost_bound(&self, other: &SeriesRef<'_>) -> f64 {
+        match *self {
+            SeriesRef::Labels(_) => 1.0,
+            SeriesRef::Scalar(_) => self.magnitude() + other.magnitude(),
+            SeriesRef::Vector { dim, .. } => {
+                (dim as f64).sqrt() * (self.magnitude() + other.magnitude())
+            }
+        }
+    }
+
     /// Writes `d(sample, r_j)` for every reference sample `j` into `out` (`out.len() == len`).
     #[inline]
     fn costs_into(&self, sample: SampleRef<'_>, out: &mut [f64]) {
@@ -295,6 +316,19 @@ fn check_pair(query: &SeriesRef<'_>, reference: &SeriesRef<'_>) -> Result<()> {
     }
 }
 
+/// Fails with [`HrcError::Numerical`] when local costs up to `max_cost` could overflow the
+/// accumulated cost: a warping path has at most `n + m - 1` steps of weight at most 2.
+fn ensure_no_overflow(max_cost: f64, n: usize, m: usize) -> Result<()> {
+    let worst = max_cost * 2.0 * (n + m) as f64;
+    if worst.is_finite() {
+        Ok(())
+    } else {
+        Err(HrcError::Numerical(format!(
+            "local costs up to {max_cost:e} over a {n} x {m} alignment overflow the accumulated              cost (f64); scale the series or costs down"
+        )))
+    }
+}
+
 /// `g[n-1, j] / norm(j)` for every j, NaN where unreachable.
 fn normalized(step: StepPattern, n: usize, last: &[f64]) -> Vec<f64> {
     last.iter()
@@ -359,6 +393,7 @@ fn finish(
 pub fn dtw(query: SeriesRef<'_>, reference: SeriesRef<'_>, opts: DtwOptions) -> Result<DtwResult> {
     check_pair(&query, &reference)?;
     let (n, m) = (query.len(), reference.len());
+    ensure_no_overflow(query.local_cost_bound(&reference), n, m)?;
     let scalar = match (query, reference) {
         (SeriesRef::Scalar(q), SeriesRef::Scalar(r)) => Some((q, r)),
         _ => None,
@@ -381,6 +416,18 @@ pub fn dtw_cost_matrix(costs: &[f64], n: usize, m: usize, opts: DtwOptions) -> R
         ));
     }
     ensure_finite("cost matrix", costs)?;
+    if let Some(index) = costs.iter().position(|&c| c < 0.0) {
+        return Err(HrcError::invalid(
+            "cost matrix",
+            format!(
+                "local costs must be non-negative distances; entry {index} (row {}, column {})                  is {}",
+                index / m,
+                index % m,
+                costs[index]
+            ),
+        ));
+    }
+    ensure_no_overflow(costs.iter().fold(0.0, |a: f64, &c| a.max(c)), n, m)?;
     run(n, m, opts, None, |i, out| {
         out.copy_from_slice(&costs[i * m..(i + 1) * m])
     })
@@ -598,6 +645,11 @@ impl StreamingOeDtw {
         let reference = self.reference.as_ref();
         reference.check_sample(sample)?;
         reference.costs_into(sample, &mut self.costs);
+        if self.costs.iter().any(|c| !c.is_finite()) {
+            return Err(HrcError::Numerical(
+                "a local cost of this sample overflows f64; scale the series down".to_string(),
+            ));
+        }
         let n = self.pushed + 1;
         let (base, slope) = match self.step {
             StepPattern::Symmetric1 => (1.0, 0.0),
@@ -640,7 +692,7 @@ impl StreamingOeDtw {
                 }
                 Err(HrcError::Infeasible(format!(
                     "query sample {n} cannot be aligned: the window {:?} allows no reference \
-                     index (reference length {})",
+                     index, or the accumulated cost overflowed f64 (reference length {})",
                     self.window,
                     self.row.len()
                 )))
