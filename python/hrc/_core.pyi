@@ -94,7 +94,8 @@ def dtw(
     ----------
     query
         (n,) or (n, d) float series; (n,) integer labels with ``metric="mismatch"``; the
-        (n, m) local cost matrix with ``metric="precomputed"`` (then ``reference=None``).
+        (n, m) local cost matrix with ``metric="precomputed"`` (then ``reference=None``;
+        non-negative entries).
     reference
         (m,) or (m, d) series of the same kind as ``query``.
     step_pattern
@@ -117,6 +118,10 @@ def dtw(
     InfeasibleError
         No warping path reaches the end cell (window too narrow, or an asymmetric reference
         longer than 2n - 1).
+    InvalidArgumentError
+        A negative entry of a precomputed cost matrix.
+    NumericalError
+        Values so large that the accumulated cost would overflow float64.
     """
 
 def oedtw(
