@@ -20,6 +20,7 @@ from scipy import optimize
 
 import hrc
 from hrc.prediction import LongTermPredictor
+from hrc.sim.reaching import noisy_axis_profile
 
 PARAMS = np.array([[0.30, -0.05, -1.0, 0.28], [0.04, -0.03, -0.45, 0.18], [0.01, -0.04, -0.2, 0.14]])
 
@@ -64,27 +65,6 @@ def best_time(fn, repeat: int, rounds: int = 7) -> float:
     return best
 
 
-def human_profile(rng: np.random.Generator, m: int = 46) -> tuple[np.ndarray, np.ndarray]:
-    """One axis of a human-like reach (the shape of ``hrc.sim.reaching``): three strokes
-    carrying about 86 / 11 / 3 % of a random displacement (0.05-0.5 m, either sign), a
-    corrective stroke of opposite sign in 30 % of profiles, peaks near 0.32 / 0.60 / 0.85 s at a
-    random speed, sigma about 0.28 / 0.18 / 0.14, t0 just before the first sample; 46 samples
-    over 1.4 s with Gaussian noise of 1-5 % of the peak speed."""
-    s = np.exp(rng.normal(0, 0.15))
-    d = rng.choice([-1, 1]) * rng.uniform(0.05, 0.5)
-    frac = np.clip(np.array([0.86, 0.11, 0.03]) + rng.normal(0, [0.03, 0.02, 0.01]), 0.01, None)
-    frac /= frac.sum()
-    if rng.random() < 0.3:
-        frac[1 + rng.integers(2)] *= -1
-    mode = np.array([0.32, 0.60, 0.85]) / s * np.exp(rng.normal(0, 0.05, 3))
-    sig = np.array([0.28, 0.18, 0.14]) * np.exp(rng.normal(0, 0.1, 3))
-    t0 = -0.02 - np.abs(rng.normal(0, 0.02, 3))
-    P = np.column_stack([d * frac, t0, np.log(mode - t0) + sig**2, sig])
-    t = np.linspace(0, 1.4, m)
-    clean = hrc.SigmaLognormal(P).evaluate(t)
-    return t, clean + rng.normal(0, rng.uniform(0.01, 0.05) * np.abs(clean).max(), m)
-
-
 def peer_start(t, v):
     """hrc's bounds and first peak-based start (nudged inside the box, as trf requires)."""
     lo, hi = hrc.SigmaLognormal.fit_bounds(t, v, 3)
@@ -124,7 +104,7 @@ def batch(n: int, seed: int = 1) -> None:
     rng = np.random.default_rng(seed)
     rows = []
     for _ in range(n):
-        t, v = human_profile(rng)
+        t, v = noisy_axis_profile(rng)
         lo, hi, q0 = peer_start(t, v)
         fun, jac = residual_and_jac(t, v)
         a = time.perf_counter()

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import hrc
+from hrc.sim.reaching import noisy_axis_profile
 
 stats = pytest.importorskip("scipy.stats")
 optimize = pytest.importorskip("scipy.optimize")
@@ -145,25 +146,6 @@ def test_converged_fit_is_a_local_minimum_that_scipy_trf_cannot_improve():
     assert close >= 6, close
 
 
-def _human_profile(rng, m=46):
-    """One axis of a human-like reach, as in benches/lognormal_peers.py: three strokes with
-    about 86 / 11 / 3 % of a random displacement (a corrective stroke of opposite sign in 30 %
-    of profiles), noise 1-5 % of the peak speed."""
-    s = np.exp(rng.normal(0, 0.15))
-    d = rng.choice([-1, 1]) * rng.uniform(0.05, 0.5)
-    frac = np.clip(np.array([0.86, 0.11, 0.03]) + rng.normal(0, [0.03, 0.02, 0.01]), 0.01, None)
-    frac /= frac.sum()
-    if rng.random() < 0.3:
-        frac[1 + rng.integers(2)] *= -1
-    mode = np.array([0.32, 0.60, 0.85]) / s * np.exp(rng.normal(0, 0.05, 3))
-    sig = np.array([0.28, 0.18, 0.14]) * np.exp(rng.normal(0, 0.1, 3))
-    t0 = -0.02 - np.abs(rng.normal(0, 0.02, 3))
-    P = np.column_stack([d * frac, t0, np.log(mode - t0) + sig**2, sig])
-    t = np.linspace(0, 1.4, m)
-    clean = hrc.SigmaLognormal(P).evaluate(t)
-    return t, clean + rng.normal(0, rng.uniform(0.01, 0.05) * np.abs(clean).max(), m)
-
-
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # scipy's lm wanders into sigma -> 0
 def test_fit_against_scipy_trf_and_lm_on_a_batch_of_human_like_profiles():
     """40 seeded random profiles; scipy trf with the fit's own bounds and scipy's unbounded lm,
@@ -180,7 +162,7 @@ def test_fit_against_scipy_trf_and_lm_on_a_batch_of_human_like_profiles():
     rng = np.random.default_rng(2024)
     ratios, ratios_fast, lm_spikes = [], [], 0
     for _ in range(40):
-        t, v = _human_profile(rng)
+        t, v = noisy_axis_profile(rng)
         q0 = hrc.SigmaLognormal.initial_guesses(t, v, 3, [0.3])[0]
         trf = float(np.sum(_scipy_trf_result(t, v, q0).fun ** 2))
         lm = optimize.least_squares(_internal_residual(t, v), q0, method="lm")

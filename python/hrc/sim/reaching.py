@@ -103,6 +103,29 @@ def _stroke_params(rng: np.random.Generator, d: np.ndarray, speed: float) -> np.
     return p
 
 
+def noisy_axis_profile(rng: np.random.Generator, m: int = 46) -> tuple[np.ndarray, np.ndarray]:
+    """One axis of a human-like reach for fitting benchmarks and tests: (t (m,) s, v (m,) m/s).
+
+    Three strokes carrying about 86 / 11 / 3 % of a random displacement (0.05-0.5 m, either
+    sign), a corrective stroke of opposite sign in 30 % of profiles, peaks near 0.32 / 0.60 /
+    0.85 s at a random speed, sigma about 0.28 / 0.18 / 0.14, t0 just before the first sample;
+    ``m`` samples over 1.4 s with Gaussian noise of 1-5 % of the peak speed.
+    """
+    s = np.exp(rng.normal(0, 0.15))
+    d = rng.choice([-1, 1]) * rng.uniform(0.05, 0.5)
+    frac = np.clip(np.array([0.86, 0.11, 0.03]) + rng.normal(0, [0.03, 0.02, 0.01]), 0.01, None)
+    frac /= frac.sum()
+    if rng.random() < 0.3:
+        frac[1 + rng.integers(2)] *= -1
+    mode = np.array([0.32, 0.60, 0.85]) / s * np.exp(rng.normal(0, 0.05, 3))
+    sig = np.array([0.28, 0.18, 0.14]) * np.exp(rng.normal(0, 0.1, 3))
+    t0 = -0.02 - np.abs(rng.normal(0, 0.02, 3))
+    params = np.column_stack([d * frac, t0, np.log(mode - t0) + sig**2, sig])
+    t = np.linspace(0, 1.4, m)
+    clean = SigmaLognormal(params).evaluate(t)
+    return t, clean + rng.normal(0, rng.uniform(0.01, 0.05) * np.abs(clean).max(), m)
+
+
 def final_time(model: SigmaLognormal, t_max: float = 10.0, threshold: float = THRESHOLD) -> float:
     """The stable zero crossing of ``model``'s speed (the last time it is >= ``threshold``)."""
     grid = np.arange(0.0, t_max, 1e-3)
