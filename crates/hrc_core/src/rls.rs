@@ -383,6 +383,38 @@ fn check_msee_dims(n_f: usize, n_out: usize, window: usize) -> Result<()> {
     Ok(())
 }
 
+fn check_vec(what: &str, v: &[f64], len: usize) -> Result<()> {
+    if v.len() != len {
+        return Err(HrcError::shape(what, len, v.len()));
+    }
+    ensure_finite(what, v)
+}
+
+/// The arguments of one MSEE step (both forms): the estimator's dimensions, `phi` (n_f),
+/// `noise` (n_out × n_out) and `phi_next` (n_f).
+fn check_step(
+    n_f: usize,
+    n_out: usize,
+    rls: &RlsPaa,
+    phi: &[f64],
+    noise: &[f64],
+    phi_next: Option<&[f64]>,
+) -> Result<()> {
+    if rls.n_features() != n_f || rls.n_outputs() != n_out {
+        return Err(HrcError::shape(
+            "RLS-PAA estimator",
+            format!("{n_f} features and {n_out} outputs"),
+            format!("{} and {}", rls.n_features(), rls.n_outputs()),
+        ));
+    }
+    check_vec("phi", phi, n_f)?;
+    check_vec("noise variance", noise, n_out * n_out)?;
+    if let Some(pn) = phi_next {
+        check_vec("phi_next", pn, n_f)?;
+    }
+    Ok(())
+}
+
 impl Msee {
     /// `X_θ̃θ̃ = 0`, `E[θ̃] = 0` (Algorithm 2) and a window of `window` ≥ 1 changes for δθ.
     pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
@@ -443,13 +475,6 @@ impl Msee {
         self.sum.iter().map(|s| s / k).collect()
     }
 
-    fn check(&self, what: &str, v: &[f64], len: usize) -> Result<()> {
-        if v.len() != len {
-            return Err(HrcError::shape(what, len, v.len()));
-        }
-        ensure_finite(what, v)
-    }
-
     /// out += (ΦE)(ΦE)ᵀ, the mean part of Φ X Φᵀ = Φ Z Φᵀ + (ΦE)(ΦE)ᵀ; leaves ΦE in `pe`.
     fn add_mean_part(&mut self, phi: &[f64], out: &mut [f64]) {
         let n_out = self.n_out;
@@ -479,8 +504,8 @@ impl Msee {
     /// The a-priori MSEE of the prediction (4.8): `Φ X_θ̃θ̃ Φᵀ + Var(w)` (n_out × n_out,
     /// row-major), `noise` = Var(w) (n_out × n_out).
     pub fn prediction_msee(&mut self, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
-        self.check("phi", phi, self.n_f)?;
-        self.check("noise variance", noise, self.n_out * self.n_out)?;
+        check_vec("phi", phi, self.n_f)?;
+        check_vec("noise variance", noise, self.n_out * self.n_out)?;
         let mut out = vec![0.0; self.n_out * self.n_out];
         self.phi_x_phit(phi, &mut out);
         self.add_mean_part(phi, &mut out);
@@ -508,19 +533,8 @@ impl Msee {
         noise: &[f64],
         phi_next: Option<&[f64]>,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
-        if let Some(pn) = phi_next {
-            self.check("phi_next", pn, self.n_f)?;
-        }
         let (n_f, n_out) = (self.n_f, self.n_out);
-        if rls.n_features() != n_f || rls.n_outputs() != n_out {
-            return Err(HrcError::shape(
-                "RLS-PAA estimator",
-                format!("{n_f} features and {n_out} outputs"),
-                format!("{} and {}", rls.n_features(), rls.n_outputs()),
-            ));
-        }
-        self.check("phi", phi, n_f)?;
-        self.check("noise variance", noise, n_out * n_out)?;
+        check_step(n_f, n_out, rls, phi, noise, phi_next)?;
         let n = n_f * n_out;
         // δθ: push dθ into the window.
         let dth = rls.last_dtheta();
@@ -660,17 +674,10 @@ impl KroneckerMsee {
         &self.mean
     }
 
-    fn check(&self, what: &str, v: &[f64], len: usize) -> Result<()> {
-        if v.len() != len {
-            return Err(HrcError::shape(what, len, v.len()));
-        }
-        ensure_finite(what, v)
-    }
-
     /// `X_θ̃θ̃ = V ⊗ Q + E Eᵀ` (n × n, row-major) for `noise` = V (n_out × n_out).
     pub fn param_msee(&self, noise: &[f64]) -> Result<Vec<f64>> {
         let (n_f, n_out) = (self.n_f, self.n_out);
-        self.check("noise variance", noise, n_out * n_out)?;
+        check_vec("noise variance", noise, n_out * n_out)?;
         let n = n_f * n_out;
         let mut out = vec![0.0; n * n];
         for a in 0..n {
@@ -703,8 +710,8 @@ impl KroneckerMsee {
 
     /// The a-priori MSEE of the prediction (4.8): `Φ X_θ̃θ̃ Φᵀ + V` (n_out × n_out).
     pub fn prediction_msee(&mut self, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
-        self.check("phi", phi, self.n_f)?;
-        self.check("noise variance", noise, self.n_out * self.n_out)?;
+        check_vec("phi", phi, self.n_f)?;
+        check_vec("noise variance", noise, self.n_out * self.n_out)?;
         let mut out = vec![0.0; self.n_out * self.n_out];
         self.param_part(phi, noise, &mut out);
         for (o, w) in out.iter_mut().zip(noise) {
@@ -724,18 +731,7 @@ impl KroneckerMsee {
         phi_next: Option<&[f64]>,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
         let (n_f, n_out) = (self.n_f, self.n_out);
-        if rls.n_features() != n_f || rls.n_outputs() != n_out {
-            return Err(HrcError::shape(
-                "RLS-PAA estimator",
-                format!("{n_f} features and {n_out} outputs"),
-                format!("{} and {}", rls.n_features(), rls.n_outputs()),
-            ));
-        }
-        self.check("phi", phi, n_f)?;
-        self.check("noise variance", noise, n_out * n_out)?;
-        if let Some(pn) = phi_next {
-            self.check("phi_next", pn, n_f)?;
-        }
+        check_step(n_f, n_out, rls, phi, noise, phi_next)?;
         let n = n_f * n_out;
         // δθ: push dθ into the window.
         let slot = &mut self.ring[self.ring_pos * n..(self.ring_pos + 1) * n];
