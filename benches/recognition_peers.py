@@ -36,11 +36,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     names = list(plans())
     trials = [simulate_trial(p, Subject("bench"), rng) for p in names[:2]]
-    xs, ys = [], []
-    for tr in trials:
-        f, v = sequence_features(tr.keypoints, tr.hand, tr.t)
-        xs.append(f)
-        ys.append(tr.type_index[v])
+    xs, ys = zip(*(tr.training_pair() for tr in trials))
     clf = TrajectoryTypeClassifier(TRAJECTORY_TYPES, seed=0)
     clf.fit(xs, ys, epochs=1)  # timing does not depend on the weights' quality
     tr = trials[0]

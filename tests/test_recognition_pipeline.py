@@ -21,11 +21,7 @@ def setup():
     subject = Subject("t")
     names = list(plans())
     trials = [simulate_trial(p, subject, rng) for p in names[:3]]
-    xs, ys = [], []
-    for tr in trials:
-        f, v = sequence_features(tr.keypoints, tr.hand, tr.t)
-        xs.append(f)
-        ys.append(tr.type_index[v])
+    xs, ys = zip(*(tr.training_pair() for tr in trials))
     clf = TrajectoryTypeClassifier(TRAJECTORY_TYPES, seed=0)
     clf.fit(xs, ys, epochs=1)
     return clf, trials

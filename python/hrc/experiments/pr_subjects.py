@@ -47,13 +47,6 @@ FRAME_SHARES = ("pr_wrong_before_onset", "pr_wrong_lag", "pr_wrong_other",
                 "frames_all_plans_labels", "frames_multi_labels")
 
 
-def _features(trial):
-    from hrc.recognition import sequence_features
-
-    f, valid = sequence_features(trial.keypoints, trial.hand, trial.t)
-    return f, trial.type_index[valid]
-
-
 def _run_trial(pipe, trial) -> dict[str, float]:
     """Run the pipeline over one trial; per-frame accuracies and where the PR errors lie.
 
@@ -268,7 +261,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     for i in range(n_train_subjects):
         subject = sample_subject(rng_train, f"train{i}")
         for p in plan_names:
-            f, y = _features(simulate_trial(p, subject, rng_train, fps=fps))
+            f, y = simulate_trial(p, subject, rng_train, fps=fps).training_pair()
             xs.append(f)
             ys.append(y)
     clf = TrajectoryTypeClassifier(TRAJECTORY_TYPES, seed=ctx.seed)

@@ -212,6 +212,15 @@ class Trial:
         """(T,) frames where the sensor saw the hand."""
         return np.isfinite(self.hand).all(axis=1) & np.isfinite(self.keypoints).all(axis=(1, 2))
 
+    def training_pair(self) -> tuple[np.ndarray, np.ndarray]:
+        """The LSTM's inputs and targets of this trial: features (T', 45) of the frames where
+        the hand was seen (:func:`hrc.recognition.sequence_features`) and their true
+        trajectory-type indices (T',)."""
+        from hrc.recognition import sequence_features
+
+        features, valid = sequence_features(self.keypoints, self.hand, self.t)
+        return features, self.type_index[valid]
+
     def action_onsets(self, speed_threshold: float = 0.05) -> np.ndarray:
         """(n_actions,) frame at which each action's own movement visibly begins.
 
