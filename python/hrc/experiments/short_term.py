@@ -154,6 +154,14 @@ def _fmt(v: Optional[float]) -> str:
     return "—" if v is None else f"{v:.3f}"
 
 
+def _fmt_interval(ci: Optional[list[float]]) -> str:
+    return "—" if ci is None else f"[{ci[0]:.3f}, {ci[1]:.3f}]"
+
+
+def _fmt_difference(d: Optional[list[float]]) -> str:
+    return "—" if d is None else f"{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}]"
+
+
 def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
     """eᵀ cov⁻¹ e, with the eigenvalues of a (numerically) singular cov floored."""
     w, v = np.linalg.eigh(0.5 * (cov + cov.T))
@@ -174,6 +182,50 @@ def _constant_coverage(errs: np.ndarray) -> Optional[float]:
             return None  # a diverged run (e.g. an identifier step size too large)
         inside.append(np.einsum("ki,ij,kj->k", e, np.linalg.pinv(c), e) <= CHI2_3_95)
     return float(np.mean(inside))
+
+
+def block_interval(per_step: np.ndarray, rng: np.random.Generator, block: int = 20,
+                   draws: int = 2000) -> Optional[list[float]]:
+    """95 % interval of the mean of a per-step series by the moving-block bootstrap.
+
+    Consecutive steps share errors (overlapping horizons, bursts of motion), so steps are
+    resampled in blocks of ``block`` consecutive ones (1 s at 20 Hz); the interval is the 2.5
+    and 97.5 percentiles of the resampled mean. None for fewer than two blocks.
+    """
+    x = np.asarray(per_step, dtype=float)
+    k = len(x)
+    if k < 2 * block or not np.all(np.isfinite(x)):
+        return None
+    sums = np.concatenate([[0.0], np.cumsum(x)])
+    block_means = (sums[block:] - sums[:-block]) / block  # every block start
+    picks = rng.integers(0, len(block_means), size=(draws, k // block))
+    lo, hi = np.quantile(block_means[picks].mean(axis=1), [0.025, 0.975])
+    return [float(lo), float(hi)]
+
+
+def coverage_interval(inside: np.ndarray, rng: np.random.Generator) -> Optional[list[float]]:
+    """95 % interval of a coverage estimate; ``inside`` (K, M) holds, per evaluated step,
+    whether each horizon's true position fell in its ellipsoid (:func:`block_interval`)."""
+    return block_interval(np.asarray(inside, dtype=float).mean(axis=1), rng)
+
+
+#: Paired MSEE differences reported with intervals: (name, minuend, subtrahend); "offline" is
+#: the better of the two offline networks on the test stream (the goal's "no adaptation").
+DIFFERENCES = (("rls_paa - identifier", "rls_paa", "identifier"),
+               ("identifier - offline", "identifier", "offline"),
+               ("rls_paa - rls_paa_no_adapt", "rls_paa", "rls_paa_no_adapt"))
+
+
+def difference_intervals(runs: dict[str, dict[str, Any]], rng: np.random.Generator) -> dict[str, Optional[list[float]]]:
+    """Per pair of :data:`DIFFERENCES`: [difference of MSEE, 95 % interval] (cm²), paired step
+    by step on the same test stream (every method sees the same steps)."""
+    offline = min(("rls_paa_no_adapt", "identifier_no_adapt"), key=lambda m: runs[m]["msee_cm2"])
+    out: dict[str, Optional[list[float]]] = {}
+    for name, a, b in DIFFERENCES:
+        d = (runs[a]["sq_per_step"] - runs[offline if b == "offline" else b]["sq_per_step"]) * 1e4
+        ci = block_interval(d, rng)
+        out[name] = None if ci is None else [float(d.mean()), *ci]
+    return out
 
 
 def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
@@ -210,6 +262,8 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
         "msee_cm2": float(sq_arr.mean() * 1e4),
         "msee_cm2_second_half": float(sq_arr[half:].mean() * 1e4),
         "coverage": float(np.mean(inside)) if inside else None,
+        "inside": np.reshape(np.array(inside, dtype=float), (-1, FUTURE)),
+        "sq_per_step": sq_arr.mean(axis=1) if len(sq_arr) else sq_arr,
         # coverage over each third of the stream: where an online Var(w) estimate lags
         "coverage_thirds": ([float(np.mean(t)) for t in np.array_split(np.array(inside), 3)]
                             if len(inside) >= 3 else None),
@@ -351,6 +405,8 @@ def run(ctx: Context) -> Outcome:
     msee: dict[str, dict[str, Optional[float]]] = {}
     msee_half: dict[str, dict[str, Optional[float]]] = {}
     coverage: dict[str, Optional[float]] = {}
+    coverage_ci: dict[str, Optional[list[float]]] = {k: None for k in KINDS}
+    differences: dict[str, dict[str, Optional[list[float]]]] = {k: {n: None for n, *_ in DIFFERENCES} for k in KINDS}
     traces: dict[str, dict[str, np.ndarray]] = {}
     id_lr: dict[str, float] = {}
     gains: dict[str, float] = {}
@@ -373,6 +429,8 @@ def run(ctx: Context) -> Outcome:
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
         msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
+        coverage_ci[kind] = coverage_interval(runs["rls_paa"]["inside"], ctx.rng(50 + d))
+        differences[kind] = difference_intervals(runs, ctx.rng(60 + d))
         extra[kind] = {"rls_paa_paper_gain": runs["rls_paa_paper_gain"]["msee_cm2"],
                        "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
                        "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"],
@@ -401,7 +459,8 @@ def run(ctx: Context) -> Outcome:
     ctx.progress(0.9)
 
     figures = [fig43, _error_traces(ctx, traces)] if traces else []
-    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter)
+    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter, coverage_ci,
+                    differences)
 
 
 def _settling(ctx: Context, net: Any, test: list, cfg: dict, gain: float) -> str:
@@ -455,7 +514,8 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
     return ctx.save_figure(fig, "fig4_4_errors")
 
 
-def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter) -> Outcome:
+def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter,
+             coverage_ci, differences) -> Outcome:
     rows = []
     for kind in KINDS:
         paper = PAPER_MSEE.get(kind, {})
@@ -480,9 +540,10 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             goals.append(verdict(v["rls_paa"] <= PAPER_MSEE[kind]["rls_paa"],
                                  f"{kind}: RLS-PAA at or below the paper's {PAPER_MSEE[kind]['rls_paa']} cm² "
                                  f"(measured {v['rls_paa']:.3f})"))
-        c = coverage[kind]
+        c, ci = coverage[kind], coverage_ci[kind]
+        interval = "" if ci is None else f", block-bootstrap 95 % interval [{ci[0]:.3f}, {ci[1]:.3f}]"
         goals.append(verdict(c is not None and 0.90 <= c <= 0.99,
-                             f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f})"))
+                             f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f}{interval})"))
     findings = []
     for kind in KINDS:
         v, e = msee[kind], extra[kind]
@@ -526,12 +587,13 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
                    < min(full_batch[k]["rls_paa_no_adapt"], full_batch[k]["identifier_no_adapt"]) else "no")]
                  for k in ("TI", "TV", "CMU")]
     ti_floor = _ti_oracle_msee(data["TI"][3]) if data["TI"] is not None else None
-    cov_rows = [[k, coverage[k], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_training_prior"],
+    cov_rows = [[k, coverage[k], _fmt_interval(coverage_ci[k]), extra[k]["coverage95_paper_gain"], extra[k]["coverage95_training_prior"],
                  extra[k]["coverage95_literal_dtheta"], extra[k]["coverage95_no_adapt"],
                  extra[k]["coverage95_noise_unsubtracted"], extra[k]["coverage95_constant_oracle"]]
                 for k in KINDS]
     third_rows = [[k, *(extra[k]["coverage95_thirds"] or [None] * 3)] for k in KINDS]
     same_mean = all(extra[k]["rls_paa_literal"] == msee[k]["rls_paa"] for k in KINDS if msee[k]["rls_paa"] is not None)
+    diff_rows = [[k, *(_fmt_difference(differences[k][n]) for n, *_ in DIFFERENCES)] for k in KINDS]
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][3])) for k in data}
     report = f"""
 ## Table 4.2 — MSEE of the predictions
@@ -541,6 +603,13 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
 The paper's Kinect row (27.35 / 12.04 / 29.65 / 16.40 cm²) has no counterpart here: its data
 were never published. "2nd half" is the same MSEE over the second half of each test stream,
 after the adaptation transient.
+
+Paired differences of MSEE on the same test steps (cm²; negative: the first method is better),
+with a moving-block bootstrap 95 % interval (blocks of 20 steps); "offline" is the better
+of the two offline networks. An interval that holds 0 is a difference this test stream cannot
+tell from chance:
+
+{markdown_table(["dataset", *(n for n, *_ in DIFFERENCES)], diff_rows)}
 
 ## Goals
 
@@ -576,10 +645,14 @@ the pace drift (a second noise, not in §4.4.1):
 Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA): for each
 horizon j, the 3 × 3 block of X_x̃x̃ and the χ²(3) 95 % quantile 7.815.
 
-{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "RLS-PAA (F₀ = 1000 I)", "Var(w) prior: training residual",
+{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "its 95 % interval", "RLS-PAA (F₀ = 1000 I)", "Var(w) prior: training residual",
                  "literal (4.10)–(4.11) with δθ, training prior", "offline network",
                  "Var(w) from e eᵀ alone", "oracle: constant covariance of the test errors"],
                 cov_rows)}
+
+The interval is a moving-block bootstrap over the test steps (blocks of 20 steps, 1 s:
+neighbouring steps share errors), i.e. how far the coverage of a stream this long moves by
+chance ({", ".join(f"{k}: {steps[k]} samples" for k in steps if steps[k] is not None)}).
 
 The reading used (`msee="rls"`, documented in `hrc.prediction.short_term`): the drift Δθ of
 (4.9) is the zero-mean random walk that the forgetting factor models, so E[θ̃] = 0 in (4.10)
@@ -617,6 +690,8 @@ starts harder than its validation data is under-covered at first):
     measured = {
         "msee_cm2": msee,
         "coverage95": coverage,
+        "coverage95_interval": coverage_ci,
+        "msee_cm2_difference_interval": differences,
         "msee_cm2_second_half": msee_half,
         "identifier_lr": id_lr,
         "init_gain": gains,
