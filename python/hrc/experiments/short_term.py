@@ -46,6 +46,14 @@ the best *constant* covariance (the second moment of the test errors themselves,
 horizon: an oracle no online method has) measures how far the errors are from a stationary
 Gaussian.
 
+Chance: the test streams are short (CMU: 146 steps), so the report gives moving-block
+bootstrap 95 % intervals (blocks of 20 steps) for each coverage (``coverage95_interval``)
+and for the paired MSEE differences behind the ordering goal (``msee_cm2_difference_interval``:
+[difference, low, high] in cm²). Table 4.2 trains one network per method, so its columns
+differ by the network as well as by the update rule; ``msee_cm2_same_network`` runs the
+identifier-based update from the RLS-PAA network too (its step size chosen on validation
+the same way), which compares the rules alone.
+
 CMU data: trials 01_01 (forward jumps, label 0) and 02_01 (walk, label 1), 120 Hz resampled to
 20 Hz (M = 3 is then 0.15 s as in §4.4.1); training on the first 60 % of each recording
 (both wrists, all six 20 Hz phases of the 120 Hz frames), validation on the next 10 % (both
@@ -213,7 +221,8 @@ def coverage_interval(inside: np.ndarray, rng: np.random.Generator) -> Optional[
 #: the better of the two offline networks on the test stream (the goal's "no adaptation").
 DIFFERENCES = (("rls_paa - identifier", "rls_paa", "identifier"),
                ("identifier - offline", "identifier", "offline"),
-               ("rls_paa - rls_paa_no_adapt", "rls_paa", "rls_paa_no_adapt"))
+               ("rls_paa - rls_paa_no_adapt", "rls_paa", "rls_paa_no_adapt"),
+               ("rls_paa - identifier, same network", "rls_paa", "identifier_same_net"))
 
 
 def difference_intervals(runs: dict[str, dict[str, Any]], rng: np.random.Generator) -> dict[str, Optional[list[float]]]:
@@ -379,6 +388,7 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
                                   noise_init=noise_init)
 
     lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
+    lr_same = _choose(lambda v: IdentifierPredictor(net_rls, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
     gain = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
     runs = {
         "rls_paa": _run_stream(rls(gain), test, True),
@@ -390,6 +400,9 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
         "rls_paa_training_prior": _run_stream(rls(gain, noise_init=None), test, True),
         "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False, noise_init=prior), test, True),
         "identifier": _run_stream(IdentifierPredictor(net_id, lr=lr), test, False),
+        # both update rules from the same offline network: the comparison of the rules alone
+        # (Table 4.2 trains one network per method, so its columns also differ by the network)
+        "identifier_same_net": _run_stream(IdentifierPredictor(net_rls, lr=lr_same), test, False),
         "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
     }
     return runs, net_rls, lr, gain
@@ -407,6 +420,8 @@ def run(ctx: Context) -> Outcome:
     coverage: dict[str, Optional[float]] = {}
     coverage_ci: dict[str, Optional[list[float]]] = {k: None for k in KINDS}
     differences: dict[str, dict[str, Optional[list[float]]]] = {k: {n: None for n, *_ in DIFFERENCES} for k in KINDS}
+    same_net: dict[str, dict[str, Optional[float]]] = {k: {"rls_paa": None, "identifier": None, "no_adapt": None}
+                                                       for k in KINDS}
     traces: dict[str, dict[str, np.ndarray]] = {}
     id_lr: dict[str, float] = {}
     gains: dict[str, float] = {}
@@ -431,6 +446,8 @@ def run(ctx: Context) -> Outcome:
         coverage[kind] = runs["rls_paa"]["coverage"]
         coverage_ci[kind] = coverage_interval(runs["rls_paa"]["inside"], ctx.rng(50 + d))
         differences[kind] = difference_intervals(runs, ctx.rng(60 + d))
+        same_net[kind] = {"rls_paa": runs["rls_paa"]["msee_cm2"], "identifier": runs["identifier_same_net"]["msee_cm2"],
+                          "no_adapt": runs["rls_paa_no_adapt"]["msee_cm2"]}
         extra[kind] = {"rls_paa_paper_gain": runs["rls_paa_paper_gain"]["msee_cm2"],
                        "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
                        "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"],
@@ -460,7 +477,7 @@ def run(ctx: Context) -> Outcome:
 
     figures = [fig43, _error_traces(ctx, traces)] if traces else []
     return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter, coverage_ci,
-                    differences)
+                    differences, same_net)
 
 
 def _settling(ctx: Context, net: Any, test: list, cfg: dict, gain: float) -> str:
@@ -515,7 +532,7 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
 
 
 def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter,
-             coverage_ci, differences) -> Outcome:
+             coverage_ci, differences, same_net) -> Outcome:
     rows = []
     for kind in KINDS:
         paper = PAPER_MSEE.get(kind, {})
@@ -606,8 +623,10 @@ after the adaptation transient.
 
 Paired differences of MSEE on the same test steps (cm²; negative: the first method is better),
 with a moving-block bootstrap 95 % interval (blocks of 20 steps); "offline" is the better
-of the two offline networks. An interval that holds 0 is a difference this test stream cannot
-tell from chance:
+of the two offline networks; the last column runs the identifier-based update from the
+RLS-PAA network (its step size chosen on validation the same way), so that only the update
+rules differ. An interval that holds 0 is a difference this test stream cannot tell from
+chance:
 
 {markdown_table(["dataset", *(n for n, *_ in DIFFERENCES)], diff_rows)}
 
@@ -692,6 +711,7 @@ starts harder than its validation data is under-covered at first):
         "coverage95": coverage,
         "coverage95_interval": coverage_ci,
         "msee_cm2_difference_interval": differences,
+        "msee_cm2_same_network": same_net,
         "msee_cm2_second_half": msee_half,
         "identifier_lr": id_lr,
         "init_gain": gains,
