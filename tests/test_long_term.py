@@ -87,7 +87,9 @@ def test_future_action_settings_override_the_predictor(trials):
     tr = trials[2]
     nxt = reaching.simulate_action(np.random.default_rng(1), tr.goal, tr.goal + [0.0, 0.2, 0.1], noise=0.0, speed=0.7)
     thr = reaching.end_threshold(nxt.model)
-    pred = LongTermPredictor(tr.model, tr.goal, future=[FutureAction(nxt.model, nxt.goal, {"threshold": thr})], dt=1.0 / RATE)
+    # No goal for the future action: its goal update would bend the model towards wherever the
+    # current action's prediction ends (the test is about the end rule, not the goal).
+    pred = LongTermPredictor(tr.model, tr.goal, future=[FutureAction(nxt.model, None, {"threshold": thr})], dt=1.0 / RATE)
     pred.step(tr.t[0], tr.x[0])
     finals = pred.last.action_final_times
     assert finals[1] - finals[0] == pytest.approx(reaching.final_time(nxt.model, threshold=thr), abs=2e-3)

@@ -347,7 +347,7 @@ class LognormalAdapter:
         horizon: float = 10.0,
         prior: tuple[float, float, float] = ...,
         threshold_fraction: float = 0.0,
-        goal_scale: float = 1.0,
+        goal_scale: float = 1000.0,
         forget: float = 1.0,
         distance_fraction: float = 0.0,
     ) -> None:

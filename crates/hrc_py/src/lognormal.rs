@@ -414,7 +414,7 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1.0, forget=1.0, distance_fraction=0.0))]
+    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,

@@ -154,10 +154,12 @@ def with_end_threshold(settings: dict, model: SigmaLognormal, trials: Optional[l
     return out
 
 
-#: Candidates of the goal update's scale ``goal_scale`` (a log grid), of the rest padding of
+#: Candidates of the goal update's scale ``goal_scale`` (a log grid from 1 to 1e4, bracketing
+#: the noise-variance ratio r/σ_p² ≈ 2000 of a 1 mm, 30 Hz sensor, see
+#: :class:`hrc.LognormalAdapter`'s ``goal_scale``), of the rest padding of
 #: the offline fit (s), of the end fraction (calibrated or ``END_FRACTION``) and of the end
 #: rule (relative to the adapted peak, fixed, or distance-based), see :func:`select_hyper`.
-GOAL_SCALES = (1.0, 3.0, 10.0, 30.0, 100.0)
+GOAL_SCALES = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0, 10000.0)
 PADS = (0.0, 1.0)
 CALIBRATE = (True, False)
 RELATIVE = (True, False)

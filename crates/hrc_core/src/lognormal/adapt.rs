@@ -16,8 +16,13 @@ pub struct AdaptOptions {
     pub lambda_goal: [f64; 3],
     /// Weights `γ = (γ1, γ2, γ3)` of `K = γ1 J1 + γ2 J2 + γ3 J3` (the paper: 1, 1, 0.01).
     pub gamma: [f64; 3],
-    /// Scale `s` of `K` against the samples' term in the goal update, `s K + (β - β̂)ᵀ A_k (β - β̂)`
-    /// (see [`Adapter::update_goal`]); 1 weighs `J2` as one velocity sample.
+    /// Scale `s` of the goal's terms against the samples' in the goal update,
+    /// `s (γ1 J1 + γ3 J3) + γ2 J2 + (β - β̂)ᵀ A_k (β - β̂)` (see [`Adapter::update_goal`]).
+    /// The samples' term counts every velocity sample with unit weight, i.e. it is `r` times
+    /// their information for a velocity noise variance `r`; a goal position known to `σ_p`
+    /// (the sensor's position noise) then deserves `s ≈ r/σ_p²`: 2e-3/1e-6 = 2000 at the
+    /// simulated sensor's figures (1 mm at 30 Hz, see `lambda`). Default 1000, the order of
+    /// that figure; the experiments choose it by CV.
     pub goal_scale: f64,
     /// Forgetting factor `μ ∈ (0, 1]` of the samples' curvature: `A_k = A_0 + μ (A_{k-1} - A_0)
     /// + g gᵀ` (1: every sample of the action counts alike; the prior `A_0` is never forgotten).
@@ -53,7 +58,7 @@ impl Default for AdaptOptions {
             lambda: [1.0, 10.0, 0.1],
             lambda_goal: [100.0, 100.0, 1e-3],
             gamma: [1.0, 1.0, 0.01],
-            goal_scale: 1.0,
+            goal_scale: 1000.0,
             forget: 1.0,
             iters_sample: 1,
             iters_goal: 10,
@@ -137,7 +142,12 @@ impl AdaptOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Adapter {
     pub axes: [AxisModel; 3],
+    /// The factors the prediction uses: the samples' estimate `β̂` after lines 8-10, bent by
+    /// the goal after lines 12-15.
     pub beta: [Vec<f64>; 3],
+    /// The samples' estimate `β̂` of lines 8-10 alone (the recursive least-squares state, see
+    /// [`Adapter::update_sample`]); the goal update starts from it and never writes it.
+    beta_hat: [Vec<f64>; 3],
     pub opts: AdaptOptions,
     /// The curvature `A_k = diag(λ) + Σ_{i<=k} g_i g_iᵀ` of the samples seen so far, per axis
     /// (3N × 3N row-major; see [`Adapter::update_sample`]).
@@ -145,8 +155,8 @@ pub struct Adapter {
     /// The curvature `A_0` each action starts from, per axis: `diag(λ)` unless set by
     /// [`Adapter::set_prior_info`].
     info0: [Vec<f64>; 3],
-    /// LM-style damping multipliers of (5.11)-(5.13) per axis, kept between samples: ÷3 after a
-    /// kept step, ×10 after a rejected one.
+    /// LM-style damping multipliers of (5.11)-(5.13) per axis within one goal update (1 at its
+    /// start): ÷3 after a kept step, ×10 after a rejected one.
     damp_goal: [f64; 3],
     grad: Vec<f64>,
     grad2: Vec<f64>,
@@ -176,6 +186,7 @@ impl Adapter {
         ];
         Ok(Adapter {
             axes,
+            beta_hat: beta.clone(),
             beta,
             opts,
             info0: info.clone(),
@@ -192,12 +203,15 @@ impl Adapter {
         for (b, a) in self.beta.iter_mut().zip(&self.axes) {
             *b = identity_beta(a.len());
         }
+        self.beta_hat = self.beta.clone();
         self.restart();
     }
 
     /// A new action of the same kind (§5.4.6 H3): keep `β` as the starting point but forget the
     /// samples' curvature (the new action's factors are a new draw around it).
     pub fn restart(&mut self) {
+        // The factors the last action ended with (goal-bent) are the new action's start.
+        self.beta_hat = self.beta.clone();
         self.info = self.info0.clone();
         self.damp_goal = [1.0; 3];
     }
@@ -290,13 +304,13 @@ impl Adapter {
     pub fn update_sample(&mut self, t: f64, v: [f64; 3]) {
         #[allow(clippy::needless_range_loop)] // k indexes axes, betas, curvature and v alike
         for k in 0..3 {
-            let n3 = self.beta[k].len();
+            let n3 = self.beta_hat[k].len();
             for it in 0..self.opts.iters_sample.max(1) {
-                let e = velocity_beta(&self.axes[k], &self.beta[k], t) - v[k];
+                let e = velocity_beta(&self.axes[k], &self.beta_hat[k], t) - v[k];
                 if e == 0.0 {
                     break;
                 }
-                self.axes[k].beta_gradient_into(&self.beta[k], t, &mut self.grad[..n3]);
+                self.axes[k].beta_gradient_into(&self.beta_hat[k], t, &mut self.grad[..n3]);
                 // The curvature gains this sample's g gᵀ once (further iterations relinearize);
                 // older samples fade by μ, the prior A_0 stays.
                 let mu = if it == 0 { self.opts.forget } else { 1.0 };
@@ -320,13 +334,13 @@ impl Adapter {
                 let mut h = e;
                 for _ in 0..5 {
                     for j in 0..n3 {
-                        self.trial[j] = self.beta[k][j] - h * step[j];
+                        self.trial[j] = self.beta_hat[k][j] - h * step[j];
                     }
                     let mut trial = self.trial[..n3].to_vec();
                     self.clamp_beta(&mut trial);
                     let e_new = velocity_beta(&self.axes[k], &trial, t) - v[k];
                     if e_new.is_finite() && e_new.abs() < e.abs() {
-                        self.beta[k].copy_from_slice(&trial);
+                        self.beta_hat[k].copy_from_slice(&trial);
                         accepted = true;
                         break;
                     }
@@ -337,6 +351,7 @@ impl Adapter {
                 }
             }
         }
+        self.beta = self.beta_hat.clone();
     }
 
     /// The stable zero crossing of the adapted speed after `t_k` (lines 11 and 14).
@@ -557,7 +572,8 @@ impl Adapter {
                 quad += di * a[i * n3 + j] * (beta[j] - anchor[j]);
             }
         }
-        self.opts.goal_scale * (g[0] * e1 * e1 + g[1] * e2 * e2 + g[2] * e3 * e3) + prior + quad
+        let sc = self.opts.goal_scale;
+        sc * (g[0] * e1 * e1 + g[2] * e3 * e3) + g[1] * e2 * e2 + prior + quad
     }
 
     /// Lines 12-15: the goal-aware update (5.11)-(5.13), `t_f` recomputed after every iteration;
@@ -573,7 +589,20 @@ impl Adapter {
     /// the newest velocity sample as one sample (γ2 = 1, the samples' unit weight), and the
     /// goal bends β only along the directions the samples so far leave loose (without it the
     /// 3N factors of an axis fit K's three residuals exactly and drift along what K does not
-    /// see; the earlier fixed prior towards the identity ignored the samples' evidence).
+    /// see; the earlier fixed prior towards the identity ignored the samples' evidence);
+    /// (vii) the goal scale `s` multiplies the goal's terms `γ1 J1 + γ3 J3` only: `J2` is the
+    /// newest velocity sample, already in `A_k` at the samples' unit weight, and scaled by `s`
+    /// it counted that one noisy sample `s` times (the goal then could not be weighted as
+    /// the sensor's precision warrants, see [`AdaptOptions::goal_scale`]: at `s` ≤ 10 the goal
+    /// update left 4-30 mm of `J1`'s residual late in the simulated reaches, and ours ended
+    /// where ours without context did); (viii) the β carried from sample to sample is the
+    /// samples' estimate `β̂` (the recursive least-squares state of lines 8-10); every goal
+    /// update starts from it afresh (damping multiplier 1), and the goal-bent β serves the
+    /// prediction of this sample only. Carrying the bent β, as a literal reading of the loop
+    /// would, started the next least-squares step from a point the samples never supported
+    /// and counted the goal once more per sample, by an amount set by how many damped steps
+    /// happened to be accepted: the result depended on the path (a 1e-6 change of the end
+    /// fraction moved the error tables by up to 0.4 points).
     pub fn update_goal(&mut self, t_k: f64, v_k: [f64; 3], d_togo: [f64; 3]) -> f64 {
         self.update_goal_at(t_k, t_k, v_k, d_togo)
     }
@@ -588,6 +617,10 @@ impl Adapter {
     /// rising sample as "slower than the model". The same holds for [`Adapter::update_sample`],
     /// which takes the time its velocity belongs to.
     pub fn update_goal_at(&mut self, t_k: f64, t_v: f64, v_k: [f64; 3], d_togo: [f64; 3]) -> f64 {
+        // Every goal update starts afresh from the samples' estimate (no state of an earlier
+        // sample's goal update is carried: see the path-dependence note above).
+        self.beta = self.beta_hat.clone();
+        self.damp_goal = [1.0; 3];
         let ms = self.adapted_models();
         // Under the distance-based end the hand still moves at t_f: no terminal-speed term.
         let thr = if self.opts.distance_fraction > 0.0 {
@@ -596,7 +629,7 @@ impl Adapter {
             self.end_threshold(&ms)
         };
         let mut t_f = self.end_time(&ms, thr, t_k);
-        let anchor = self.beta.clone();
+        let anchor = self.beta_hat.clone();
         for _ in 0..self.opts.iters_goal {
             let mut changed = false;
             for k in 0..3 {
@@ -621,7 +654,7 @@ impl Adapter {
                 }
                 // Weighted residuals r = (√γ1 e1, √γ2 e2, √γ3 e3) and their Jacobian rows.
                 let sc = self.opts.goal_scale;
-                let w = [(sc * g[0]).sqrt(), (sc * g[1]).sqrt(), (sc * g[2]).sqrt()];
+                let w = [(sc * g[0]).sqrt(), g[1].sqrt(), (sc * g[2]).sqrt()];
                 let r = [w[0] * e1, w[1] * (v_k[k] - vk_hat), w[2] * vf_hat];
                 let mut rows = vec![0.0; 3 * n3];
                 self.axes[k].beta_displacement_gradient_into(&beta, t_k, t_f, &mut rows[..n3]);
@@ -826,6 +859,57 @@ mod tests {
             ad.beta[0][0]
         );
         assert_eq!(ad.beta[1], identity_beta(1));
+    }
+
+    #[test]
+    fn goal_update_is_not_carried_between_samples() {
+        // Path independence: an adapter that ran the goal update after every sample and one
+        // that never did hold the same samples' estimate, so their goal updates at the last
+        // sample agree; a repeated goal update changes nothing.
+        let m = three();
+        let opts = AdaptOptions::default();
+        let mut with = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+        let mut without = with.clone();
+        let truth = m.adapted(&[1.05, 0.02, 1.1, 0.97, 0.0, 0.9, 1.0, 0.01, 1.2]);
+        let d_end = truth.displacement(0.0, 3.0);
+        let mut tf = (0.0, 0.0);
+        for i in 1..12 {
+            let t = i as f64 / 30.0;
+            let v = truth.velocity(t) + if i % 2 == 0 { 0.03 } else { -0.03 };
+            let d = d_end - truth.displacement(0.0, t);
+            with.update_sample(t, [v, v, v]);
+            without.update_sample(t, [v, v, v]);
+            let g = with.update_goal(t, [v, v, v], [d, d, d]);
+            if i == 11 {
+                tf = (g, without.update_goal(t, [v, v, v], [d, d, d]));
+                assert_eq!(with.update_goal(t, [v, v, v], [d, d, d]), g);
+            }
+        }
+        assert_eq!(tf.0, tf.1);
+        assert_eq!(with.beta, without.beta);
+        assert_ne!(with.beta, with.beta_hat, "the goal update moved nothing");
+    }
+
+    #[test]
+    fn goal_scale_weighs_the_goal_terms_only() {
+        // K = s (γ1 e1² + γ3 e3²) + γ2 e2², each residual computed here from the model.
+        let m = three();
+        let s = 50.0;
+        let opts = AdaptOptions {
+            goal_scale: s,
+            ..AdaptOptions::default()
+        };
+        let ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+        let beta = vec![1.02, 0.01, 0.95, 1.0, 0.0, 1.1, 0.9, -0.02, 1.0];
+        let (t_k, t_f, v_k, d) = (0.2, 0.9, 0.4, 0.25);
+        let a = m.adapted(&beta);
+        let e1 = a.displacement(t_k, t_f) - d;
+        let e2 = v_k - a.velocity(t_k);
+        let (e3, _) = terminal_excess(a.velocity(t_f), ad.end_threshold(&ad.adapted_models()));
+        let g = opts.gamma;
+        let expect = s * (g[0] * e1 * e1 + g[2] * e3 * e3) + g[1] * e2 * e2;
+        let got = ad.goal_cost(0, &beta, t_k, t_f, v_k, d);
+        assert!((got - expect).abs() < 1e-12 * (1.0 + expect), "{got} vs {expect}");
     }
 
     #[test]
