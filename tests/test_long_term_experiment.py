@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from hrc.experiments.framework import run_experiment
 from hrc.experiments.long_term import METHODS, PROGRESS
 
@@ -44,3 +46,21 @@ def test_calibrated_distance_end_reproduces_the_mean_training_duration():
     assert abs(tf - t_bar) < 2e-3
     a_priori = lt.with_end_threshold(dict(lt.DEFAULT_ADAPT), model, None, relative=False, distance=True)
     assert a_priori["distance_fraction"] == lt.DISTANCE_FRACTION
+
+
+def test_goal_scale_from_trials_is_the_noise_variance_ratio():
+    # Oracle: trials whose last positions miss the goal by known offsets give
+    # s = (2 noise² rate²) / mean(offset²), clipped to the CV grid's range.
+    import numpy as np
+
+    from hrc.experiments.long_term import GOAL_SCALES, goal_scale_from_trials
+    from hrc.sim.reaching import Trial
+
+    goal = np.array([0.3, 0.1, 0.05])
+    offsets = np.array([[0.004, -0.002, 0.0], [-0.006, 0.001, 0.003]])
+    trials = [Trial(t=np.array([0.0, 1.0]), x=np.array([goal * 0.0, goal + o]), x_true=None, start=goal * 0.0, goal=goal, duration=1.0, model=None)  # type: ignore[arg-type]
+              for o in offsets]
+    expect = 2 * 1e-3**2 * 30.0**2 / np.mean(offsets**2)
+    assert goal_scale_from_trials(trials, goal, rate=30.0, noise=1e-3) == pytest.approx(expect)
+    exact = [Trial(t=tr.t, x=np.array([tr.x[0], goal]), x_true=None, start=tr.start, goal=goal, duration=1.0, model=None) for tr in trials]  # type: ignore[arg-type]
+    assert goal_scale_from_trials(exact, goal) == GOAL_SCALES[-1]

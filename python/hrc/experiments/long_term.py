@@ -213,6 +213,27 @@ def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: 
     return best, {f"goal_scale={g:g},pad={p:g},calibrate={c},relative={r},distance={d}": v for (g, p, c, r, d), v in score.items()}
 
 
+def goal_scale_from_trials(trials: list[Trial], goal: np.ndarray, rate: float = RATE, noise: float = reaching.NOISE) -> float:
+    """The goal scale ``s ≈ r/σ_g²`` (see :class:`hrc.LognormalAdapter`'s ``goal_scale``) of an
+    action whose given goal is a nominal target (a part's position), not the position where the
+    action ends: ``σ_g²`` is the mean squared per-axis miss ``goal - x_end`` of the training
+    trials' last observed positions (sensor noise included), ``r = 2 noise² rate²`` the
+    variance of a difference-quotient velocity sample. In the simple-reaching study the goal
+    is the end position itself (σ_g = the 1 mm sensor noise, s ≈ 2000, where CV chooses s);
+    the assembly's parts lie 1.5-8 mm past where their actions end (the speed falls to 5 % of
+    its peak short of the part), s ≈ 30-800: the simple-reaching s made the assembly's reach
+    end late by 12-14 % at 10-50 % progress. Clipped to [1, 1e4], the CV grid's range."""
+    miss = np.array([goal - tr.x[-1] for tr in trials])
+    r = 2.0 * noise**2 * rate**2
+    return float(np.clip(r / max(float(np.mean(miss**2)), 1e-12), GOAL_SCALES[0], GOAL_SCALES[-1]))
+
+
+def _destination(action: str) -> str:
+    """The layout point an assembly action named ``reach_/obtain_/install_<part>`` moves to."""
+    kind, part = action.split("_", 1)
+    return {"reach": part, "obtain": f"case_{part}", "install": f"case_{part}+"}[kind]
+
+
 def progress_indices(trial: Trial, rate: float = RATE) -> dict[int, int]:
     """Sample index at each progress point (the last sample at or before p·T)."""
     return {p: max(1, min(len(trial.t) - 1, int(np.floor(p / 100 * trial.duration * rate + 1e-9)))) for p in PROGRESS}
@@ -320,6 +341,8 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
     parts (likelihood ``exp(κ cos θ)`` of the angle between the observed velocity and the
     direction to each part, κ = 4, speeds below 5 cm/s ignored) chooses the current goal; the
     predictor chains the chosen subtask's obtain and install actions (Algorithm 3, lines 19-22).
+    Each action's goal is its part's nominal position, so its goal scale comes from its
+    training trials (:func:`goal_scale_from_trials`), not from the simple-reaching CV.
     """
     rng = ctx.rng(3)
     plans = list(reaching.ASSEMBLY_PLANS)
@@ -331,6 +354,7 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
             by_action.setdefault(name, []).append(tr)
     models = {name: train_model(trs) for name, trs in by_action.items()}
     priors = {name: learn_prior(models[name], [(t.t, t.x) for t in trs], settings) for name, trs in by_action.items()}
+    scales = {name: goal_scale_from_trials(trs, reaching.target(_destination(name))) for name, trs in by_action.items()}
     cand = ["memory", "system_fan"]
     cur_d, cur_x, fut_d, fut_x = [], [], [], []
     for run in test:
@@ -339,8 +363,10 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
         futures_true = [tr for _, tr in run[4:6]]
         logp = np.zeros(2)
         marks = {k: p for p, k in progress_indices(reach).items()}
-        # Every action ends by its own model's threshold (5 % of that model's peak speed).
-        end = {n: {"threshold": reaching.end_threshold(models[n]), "threshold_fraction": end_fraction(models[n], by_action[n])} for n in (f"{a}_{c}" for a in ("reach", "obtain", "install") for c in cand)}
+        # Every action ends by its own model's threshold (5 % of that model's peak speed) and
+        # weighs its goal by how well the part's position marks the action's end.
+        end = {n: {"threshold": reaching.end_threshold(models[n]), "threshold_fraction": end_fraction(models[n], by_action[n]),
+                   "goal_scale": scales[n]} for n in (f"{a}_{c}" for a in ("reach", "obtain", "install") for c in cand)}
         preds = {c: LongTermPredictor(
             models[f"reach_{c}"], reaching.target(c), adapter={**settings, **end[f"reach_{c}"]}, dt=1.0 / RATE,
             prior_info=priors[f"reach_{c}"],
@@ -656,17 +682,24 @@ def run(ctx: Context) -> Outcome:
         "- Line 3's backward difference (x_k - x_{k-1})/δT is the velocity of the interval's midpoint: "
         "the sample update and J2 compare the model there (read at t_k it lagged by half a sample, "
         "~0.25 m/s while the hand accelerates, six times the velocity noise).",
-        "- Where the baselines win: the vector field at 70-90 % (it integrates the training trials' "
-        "own velocities near the goal, which is where the end is decided), DTW in duration at "
-        "30-40 % on some seeds. The factors can express a slower or faster trial: a common C_s on all "
-        "components maps t0 -> C t0 and mu -> mu + ln C, i.e. v(t) -> v(t/C)/C, an exact time scaling "
-        "(sigma unchanged, displacement kept). The online update under-reaches it: on seed 2 a trial "
-        "at 0.82 of the training mean duration had C_s ~ 0.97-0.98 at 30-50 % progress. Not the prior's "
-        "doing (an EM correction of its shrunk spread changed C_s by < 0.01, a 100x weaker ridge made "
-        "the errors larger): the simulated trials vary a common speed (8 %) and, independently, each "
-        "stroke's timing, width sigma and share; the end at 5 % of the peak is set by the late small "
-        "strokes. A linear oracle of the duration on the generating strokes' true modes, fitted on the "
-        "42 training trials, errs 1.9 / 3.4 / 4.2 % on the test sets of seeds 0 / 1 / 2.",
+        "- Why ours lost to the vector field at 60-90 % (diagnosed from per-trial traces of the "
+        "predicted t_f): the goal update barely used the goal. Late in a reach the adapted model covered "
+        "4-30 mm less (or more) than the known distance to the goal before its own t_f, so it ended early "
+        "(or late) by 5-14 % on those trials, and ours ended where ours without context did; the field "
+        "integrates from the current offset to the goal and ends when it arrives. Two causes in the goal "
+        "update, both fixed in crates/hrc_core/src/lognormal/adapt.rs (readings vii-viii of update_goal): "
+        "(1) the goal scale s multiplied J2, the newest noisy velocity sample, as well, so CV could not "
+        "weigh the goal as the sensor's precision warrants (s = r/sigma_p^2, about 2000 at 1 mm and 30 Hz) "
+        "without counting that sample s times; s now weighs J1 and J3 only, on a grid 1..1e4 (CV picks "
+        "1e4 on all three seeds: the simulated goal is the end position itself). (2) The goal-bent beta was "
+        "carried into the next sample's least-squares step, which counted the goal once more per sample "
+        "by an amount set by how many damped steps happened to be accepted (path dependence: a 1e-6 change "
+        "of the end fraction moved the tables by up to 0.4 points); the goal update now starts afresh from "
+        "the samples' estimate every sample. The assembly's goals are the parts' nominal positions, which "
+        "its actions end 1.5-8 mm short of: its goal scales come from its training trials "
+        "(goal_scale_from_trials, about 30-800). What is left is partly irreducible here: a linear oracle "
+        "of the duration on the generating strokes' true modes, fitted on the 42 training trials, errs "
+        "1.9 / 3.4 / 4.2 % on the test sets of seeds 0 / 1 / 2, about what ours errs at 30-50 %.",
         "- Learned from the training trials only: the prior curvature (covariance of per-trial "
         "factors, hrc.prediction.long_term.learn_prior), and by 6-fold cross-validation the goal "
         "scale s, the fit's rest padding and whether the end fraction is calibrated so that the "
