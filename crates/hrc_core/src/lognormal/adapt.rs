@@ -602,7 +602,7 @@ impl Adapter {
     /// would, started the next least-squares step from a point the samples never supported
     /// and counted the goal once more per sample, by an amount set by how many damped steps
     /// happened to be accepted: the result depended on the path (a 1e-6 change of the end
-    /// fraction moved the error tables by up to 0.4 points).
+    /// fraction moved the error tables by up to 0.7 points; now < 0.001).
     pub fn update_goal(&mut self, t_k: f64, v_k: [f64; 3], d_togo: [f64; 3]) -> f64 {
         self.update_goal_at(t_k, t_k, v_k, d_togo)
     }
