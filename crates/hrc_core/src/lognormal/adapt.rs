@@ -909,7 +909,10 @@ mod tests {
         let g = opts.gamma;
         let expect = s * (g[0] * e1 * e1 + g[2] * e3 * e3) + g[1] * e2 * e2;
         let got = ad.goal_cost(0, &beta, t_k, t_f, v_k, d);
-        assert!((got - expect).abs() < 1e-12 * (1.0 + expect), "{got} vs {expect}");
+        assert!(
+            (got - expect).abs() < 1e-12 * (1.0 + expect),
+            "{got} vs {expect}"
+        );
     }
 
     #[test]
