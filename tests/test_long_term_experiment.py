@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from hrc.experiments import long_term as lt
 from hrc.experiments.framework import run_experiment
 from hrc.experiments.long_term import METHODS, PROGRESS
 
@@ -21,6 +22,11 @@ def test_quick_run_writes_the_contract(tmp_path, monkeypatch):
         for m in METHODS:
             assert set(table[m]) == {str(p) for p in PROGRESS}
             assert all(v is not None and v >= 0 for v in table[m].values())
+    noisy = res["measured"]["goal_noise"]
+    for key in ("duration_error_pct", "distance_error_mm"):
+        assert set(noisy[key]) == set(lt.GOAL_METHODS)
+        assert all(set(noisy[key][m]) == {str(p) for p in PROGRESS} for m in lt.GOAL_METHODS)
+    assert lt.GOAL_SCALES[0] <= noisy["goal_scale"] <= lt.GOAL_SCALES[-1]
     report = (tmp_path / "long-term" / "report.md").read_text()
     assert "Table 5.2" in report and ("**Met**" in report or "**Missed**" in report)
 
@@ -32,7 +38,6 @@ def test_calibrated_distance_end_reproduces_the_mean_training_duration():
     import numpy as np
 
     import hrc
-    from hrc.experiments import long_term as lt
     from hrc.sim import reaching
 
     rng = np.random.default_rng(3)

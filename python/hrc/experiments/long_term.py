@@ -213,7 +213,7 @@ def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: 
     return best, {f"goal_scale={g:g},pad={p:g},calibrate={c},relative={r},distance={d}": v for (g, p, c, r, d), v in score.items()}
 
 
-def goal_scale_from_trials(trials: list[Trial], goal: np.ndarray, rate: float = RATE, noise: float = reaching.NOISE) -> float:
+def goal_scale_from_trials(trials: list[Trial], goal: Optional[np.ndarray] = None, rate: float = RATE, noise: float = reaching.NOISE) -> float:
     """The goal scale ``s ≈ r/σ_g²`` (see :class:`hrc.LognormalAdapter`'s ``goal_scale``) of an
     action whose given goal is a nominal target (a part's position), not the position where the
     action ends: ``σ_g²`` is the mean squared per-axis miss ``goal - x_end`` of the training
@@ -222,8 +222,9 @@ def goal_scale_from_trials(trials: list[Trial], goal: np.ndarray, rate: float = 
     is the end position itself (σ_g = the 1 mm sensor noise, s ≈ 2000, where CV chooses s);
     the assembly's parts lie 1.5-8 mm past where their actions end (the speed falls to 5 % of
     its peak short of the part), s ≈ 30-800: the simple-reaching s made the assembly's reach
-    end late by 12-14 % at 10-50 % progress. Clipped to [1, 1e4], the CV grid's range."""
-    miss = np.array([goal - tr.x[-1] for tr in trials])
+    end late by 12-14 % at 10-50 % progress. Clipped to [1, 1e4], the CV grid's range.
+    ``goal`` None: each trial's own ``goal`` (a per-trial target, as in :func:`goal_noise`)."""
+    miss = np.array([(tr.goal if goal is None else goal) - tr.x[-1] for tr in trials])
     r = 2.0 * noise**2 * rate**2
     return float(np.clip(r / max(float(np.mean(miss**2)), 1e-12), GOAL_SCALES[0], GOAL_SCALES[-1]))
 
@@ -293,7 +294,7 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
     model = train_model(train, pad=best["pad"])
     settings = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"], best["distance"])
     info = learn_prior(model, [(t.t, t.x) for t in train], settings)
-    tuning = {"settings": settings, **best, "cv_scores": cv, "prior_info": info}
+    tuning = {"settings": settings, **best, "cv_scores": cv, "prior_info": info, "train": train}
     dt = 1.0 / RATE
     # The field's stop speed follows the same end rule as ours (5 % of the model's peak speed).
     vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train], threshold=settings["threshold"])
@@ -313,6 +314,44 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
         std[m] = {"duration": table_std(res, 0), "distance": table_std(res, 1)}
         ctx.progress(0.1 + 0.4 * (i + 1) / len(METHODS))
     return dur, dist, std, test, model, tuning
+
+
+#: Standard deviation (m, per axis) of the goal error in the goal-noise study: the target
+#: known to about half a centimetre (an object's position from perception), fixed a priori.
+GOAL_NOISE = 0.005
+#: The methods the goal-noise study reruns: those given the goal (the others do not use it).
+GOAL_METHODS = ("ours", "vector_field", "min_jerk")
+
+
+def goal_noise(ctx: Context, train: list[Trial], test: list[Trial], model: SigmaLognormal, settings: dict,
+               prior_info: np.ndarray, sigma: float = GOAL_NOISE) -> dict:
+    """Simple reaching with an imperfect goal (not in the paper). In H1 the goal given to the
+    predictors is where the trial ends; here every trial's goal, training and test, is that
+    point displaced by N(0, sigma² I), as an object located by perception would be. Ours takes
+    the goal scale ``r/σ_g²`` from the training trials' misses (:func:`goal_scale_from_trials`,
+    as the assembly does), everything else as chosen by the CV of H1; the vector field learns
+    its field relative to the displaced goals; minimum jerk ends at the displaced goal.
+    Returns {"duration_error_pct" | "distance_error_mm": {method: {progress: value}}, "goal_scale"}."""
+    import dataclasses
+
+    rng = ctx.rng(6)
+    shift = lambda trs: [dataclasses.replace(tr, goal=tr.goal + rng.normal(0.0, sigma, 3)) for tr in trs]
+    train_g, test_g = shift(train), shift(test)
+    scale = goal_scale_from_trials(train_g)
+    ours = {**settings, "goal_scale": scale}
+    dt = 1.0 / RATE
+    vf = vector_field.VectorField([(t.t, t.x, t.goal) for t in train_g], threshold=settings["threshold"])
+    preds: dict[str, Callable[[Trial], dict]] = {
+        "ours": lambda tr: run_ours(model, tr, True, ours, prior_info=prior_info),
+        "vector_field": lambda tr: run_baseline(lambda T, k: vf.predict(T.t[: k + 1], T.x[: k + 1], T.goal, dt), tr),
+        "min_jerk": lambda tr: run_baseline(lambda T, k: min_jerk.predict(T.t[: k + 1], T.x[: k + 1], T.goal, dt), tr),
+    }
+    out: dict = {"duration_error_pct": {}, "distance_error_mm": {}, "goal_scale": scale, "sigma_m": sigma}
+    for m in GOAL_METHODS:
+        res = [preds[m](tr) for tr in test_g]
+        out["duration_error_pct"][m] = table(res, 0)
+        out["distance_error_mm"][m] = table(res, 1)
+    return out
 
 
 def new_task(ctx: Context, model: SigmaLognormal, settings: dict, n_test: int, prior_info: Optional[np.ndarray] = None) -> tuple[dict, list[list[float]]]:
@@ -566,6 +605,7 @@ def run(ctx: Context) -> Outcome:
     # A new target lies outside the CPU-fan trials' variation that the learned prior encodes:
     # H3 starts from the generic diag(lam) curvature instead.
     new, per_trial = new_task(ctx, model, tuning["settings"], n_test, None)
+    noisy_goal = goal_noise(ctx, tuning["train"], test, model, tuning["settings"], tuning["prior_info"])
     ctx.progress(0.6)
     asm = assembly(ctx, settings, n_assembly_train, 3 if ctx.quick else n_test)
     ctx.progress(0.85)
@@ -597,6 +637,22 @@ def run(ctx: Context) -> Outcome:
                 f"(ours: {', '.join('%.1f' % dist['ours'][p] for p in after60)})"),
         verdict(best_d > len(PROGRESS) / 2, f"ours best in duration at most progress points ({best_d} of {len(PROGRESS)})"),
         verdict(best_x > len(PROGRESS) / 2, f"ours best in distance at most progress points ({best_x} of {len(PROGRESS)})"),
+        "",
+        f"## Simple reaching with an imperfect goal (not in the paper): goal error N(0, ({noisy_goal['sigma_m'] * 1000:g} mm)²) per axis",
+        "",
+        "H1 gives the predictors the point where each trial ends. Here every trial's goal (training and test) "
+        "is displaced at random, as an object located by perception would be; ours weighs the goal by "
+        f"s = r/σ_g² from the training trials' misses (s = {noisy_goal['goal_scale']:.3g}), the vector field "
+        "learns its field relative to the displaced goals, minimum jerk ends there. DTW and ours without "
+        "context do not use the goal (their rows are H1's).",
+        "",
+        markdown_table(hdr, [[f"{m}, duration %"] + [noisy_goal["duration_error_pct"][m][str(p)] for p in PROGRESS] for m in GOAL_METHODS]
+                       + [[f"{m}, distance mm"] + [noisy_goal["distance_error_mm"][m][str(p)] for p in PROGRESS] for m in GOAL_METHODS],
+                       digits=1),
+        "",
+        f"Ours best among all five methods (H1's rows for DTW and ours without context): duration at "
+        f"{_best_count({**dur, **noisy_goal['duration_error_pct']})} of {len(PROGRESS)} points, distance at "
+        f"{_best_count({**dist, **noisy_goal['distance_error_mm']})} of {len(PROGRESS)}.",
         "",
         "## New target (H3): Table 5.5 and Fig. 5.4",
         "",
@@ -718,6 +774,7 @@ def run(ctx: Context) -> Outcome:
         "assembly": asm,
         "residuals": resid,
         "real_reach_to_grasp": real,
+        "goal_noise": noisy_goal,
         "goals": {"duration_below_5pct_after_30": dur_goal, "distance_below_10mm_after_60": dist_goal,
                   "ours_best_duration_points": best_d, "ours_best_distance_points": best_x},
     }
