@@ -116,8 +116,9 @@ pub struct FitOptions {
     /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]; the
     /// greedy stages and one iteration per start run even when it is smaller). The
     /// default [`DEFAULT_MAX_ITER`] meets the 100 µs budget of a 3-component fit to 46 samples;
-    /// a larger one converges the lead further (300: on 200 noisy human-like profiles the
-    /// median cost drops by about 2.5 % and the median time grows 4-5×).
+    /// a larger one converges further and tries more starts to the end (300: on 200 noisy
+    /// human-like profiles the median cost / scipy trf's drops from 1.016 to 0.987 and the
+    /// median time grows about 11×; benches/lognormal_peers.py).
     pub max_iter: usize,
     /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
     pub n_starts: usize,
@@ -729,8 +730,6 @@ struct LmState {
     f: f64,
     lambda: f64,
     nu: f64,
-    /// The previous accepted step (pattern moves).
-    prev: Vec<f64>,
     iters: usize,
     /// Stopped: converged, or no step lowers the cost any more.
     done: bool,
@@ -752,6 +751,8 @@ struct LmWork {
     shi: Vec<f64>,
     /// Largest change of each parameter in one step (a box trust region; ∞ for none).
     smax: Vec<f64>,
+    /// The largest `(JᵀJ)_ii` met so far by the runs using these buffers: Marquardt's scale.
+    dscale: Vec<f64>,
 }
 
 impl LmWork {
@@ -765,6 +766,7 @@ impl LmWork {
             sub: vec![0; np],
             clamped: vec![None; np],
             smax: vec![f64::INFINITY; np],
+            dscale: vec![0.0; np],
             held: vec![false; np],
             scale: vec![0.0; np],
             du: vec![0.0; np],
@@ -802,7 +804,6 @@ fn lm_start(prob: &mut impl Problem, p0: &[f64], lo: &[f64], hi: &[f64]) -> LmSt
     let f = prob.trial(&p);
     prob.accept();
     LmState {
-        prev: vec![0.0; p.len()],
         p,
         f,
         lambda: LAMBDA0,
@@ -815,8 +816,10 @@ fn lm_start(prob: &mut impl Problem, p0: &[f64], lo: &[f64], hi: &[f64]) -> LmSt
 /// Up to `max_iter` more iterations of bounded Levenberg-Marquardt on `st`, whose point must be
 /// `prob`'s current state (after [`lm_start`], or re-synced by evaluating and accepting it).
 ///
-/// The damped Gauss-Newton system `(JᵀJ + λ diag JᵀJ) δ = -Jᵀr` (Marquardt's scaling) on the
-/// free variables: a
+/// The damped Gauss-Newton system `(JᵀJ + λ S) δ = -Jᵀr` on the free variables, `S` the
+/// largest `diag JᵀJ` met so far by the runs sharing `w` (Marquardt's scaling with MINPACK's
+/// running maximum; against the current diagonal alone, ours ≤ trf at the default budget in
+/// 34.5 % instead of 27.5 % of 200 noisy profiles): a
 /// variable on a bound whose gradient points outward is held fixed for the step (active set), a
 /// step that would carry a free variable past its bound or its step limit puts it there and
 /// solves the rest again, and a step is kept only if it lowers the cost. λ follows Nielsen's
@@ -841,6 +844,14 @@ fn lm_run(
         st.iters += 1;
         if need_jac {
             prob.normal_equations(&mut w.jtj[..np * np], &mut w.jtr[..np], &mut w.scale[..np]);
+            // Damp with the largest diagonal met so far (MINPACK's scaling, here over all the
+            // runs that share `w`: the starts of one fit): a component whose amplitude shrinks
+            // has tiny columns, and damping by its current diagonal alone lets its shape jump
+            // far, into a rejected step.
+            for (d, s) in w.dscale[..np].iter_mut().zip(&mut w.scale[..np]) {
+                *d = d.max(*s);
+                *s = *d;
+            }
             for i in 0..np {
                 for j in 0..i {
                     w.jtj[j * np + i] = w.jtj[i * np + j];
@@ -959,34 +970,9 @@ fn lm_run(
         } else {
             0.0
         };
-        let mut gain = st.f - f_new;
+        let gain = st.f - f_new;
         p.copy_from_slice(&w.trial[..np]);
         st.f = f_new;
-        // Pattern move: when two accepted steps point the same way, LM is crawling along a
-        // curved valley (the t0-μ-σ trade-off of a lognormal); try doubling the move along the
-        // step while it keeps lowering the cost (one evaluation per try).
-        let step = &w.du[..np];
-        let d: f64 = dot(step, &st.prev);
-        let n1 = dot(step, step);
-        let n0 = dot(&st.prev, &st.prev);
-        st.prev.copy_from_slice(step);
-        if d > 0.9 * (n1 * n0).sqrt() && n1 > 0.0 {
-            let mut k = 1.0;
-            for _ in 0..6 {
-                for i in 0..np {
-                    w.trial[i] = (p[i] + k * step[i]).clamp(lo[i], hi[i]);
-                }
-                let f2 = prob.trial(&w.trial[..np]);
-                if !(f2.is_finite() && f2 < st.f) {
-                    break;
-                }
-                prob.accept();
-                gain += st.f - f2;
-                p.copy_from_slice(&w.trial[..np]);
-                st.f = f2;
-                k *= 2.0;
-            }
-        }
         // Converged only when a near-undamped step no longer helps: a tiny decrease under
         // heavy damping is a short step, not convergence.
         let converged = gain < tol * st.f && st.lambda <= 1e-2;
@@ -1124,11 +1110,14 @@ fn greedy_start(
 /// start (a component at the residual's peak, three loose iterations per stage) and the
 /// `opts.n_starts` peak-based starts ([`initial_guesses`], σ = 0.3, 0.18, 0.5, …) each get
 /// `clamp(max_iter / 12, 1, 10)` iterations; only the lowest continues, with the rest of the
-/// `opts.max_iter` budget (LM iterations summed over everything), until it converges
-/// (`opts.ftol`), and the full LM on all 4N parameters polishes with what is left (Kaufman's
-/// Jacobian can stall just short of a minimum). The starts mostly differ in which basin they
-/// reach within their first iterations, and a long budget spent on one run from a wrong basin
-/// is wasted.
+/// `opts.max_iter` budget (LM iterations summed over everything), until it stops (converged to
+/// `opts.ftol`, or no step lowers its cost); what is left goes to the others in race order, and
+/// then to the full LM on all 4N parameters, which polishes the best (Kaufman's Jacobian can
+/// stall just short of a minimum). The lowest cost is kept. The starts mostly differ in which
+/// basin they reach within their first iterations, and a long budget spent on one run from a
+/// wrong basin is wasted; a converged lead leaves budget that a runner-up can still use (at
+/// `max_iter = 300`: ours ≤ scipy's bounded trf in 81 % of 200 noisy profiles, against 66 %
+/// when the budget ended with the lead).
 ///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
 /// `N = 0`, `n_starts = 0`, `max_iter = 0`.
@@ -1158,34 +1147,37 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
             .iter()
             .map(|q| shape_of(q)),
     );
-    let mut lead: Option<(LmState, usize)> = None;
-    let mut initial = Vec::new();
-    for (k, th0) in starts.iter().enumerate() {
+    // The race: every start gets `race` iterations.
+    let mut runs: Vec<(LmState, Vec<f64>)> = Vec::with_capacity(starts.len());
+    for th0 in &starts {
         let mut st = lm_start(&mut prob, th0, &lo, &hi);
         let at_start = prob.full_params(&st.p);
         lm_run(&mut prob, &mut st, &lo, &hi, race, opts.ftol, &mut w);
         total += st.iters;
-        if lead.as_ref().is_none_or(|(b, _)| st.f < b.f) {
-            lead = Some((st, k));
-            initial = at_start;
+        runs.push((st, at_start));
+    }
+    runs.sort_by(|a, b| a.0.f.total_cmp(&b.0.f));
+    // The lowest continues with the rest of the budget; when it stops early (converged, or no
+    // step lowers its cost) the next ones continue in race order with what is left.
+    let mut best: Option<(f64, Vec<f64>, Vec<f64>)> = None;
+    for (k, (mut st, at_start)) in runs.into_iter().enumerate() {
+        let left = opts.max_iter.saturating_sub(total);
+        if k > 0 && left == 0 {
+            break;
+        }
+        // Re-sync the problem's current state with this run (another start was evaluated last).
+        prob.trial(&st.p);
+        prob.accept();
+        let before = st.iters;
+        lm_run(&mut prob, &mut st, &lo, &hi, left.max(1), opts.ftol, &mut w);
+        total += st.iters - before;
+        if st.f.is_finite() && best.as_ref().is_none_or(|b| st.f < b.0) {
+            best = Some((st.f, prob.full_params(&st.p), at_start));
         }
     }
-    let (mut best, _) =
-        lead.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
-    // Re-sync the problem's current state with the lead (another start was evaluated last).
-    prob.trial(&best.p);
-    prob.accept();
-    let before = best.iters;
-    let left = opts.max_iter.saturating_sub(total).max(1);
-    lm_run(&mut prob, &mut best, &lo, &hi, left, opts.ftol, &mut w);
-    total += best.iters - before;
-    if !best.f.is_finite() {
-        return Err(HrcError::Numerical(
-            "the fit produced a non-finite cost".into(),
-        ));
-    }
-    let mut q = prob.full_params(&best.p);
-    let mut cost = best.f;
+    let (mut cost, mut q, initial) = best.ok_or_else(|| {
+        HrcError::Numerical("the fit produced a non-finite cost".into())
+    })?;
     // Polish with the full LM on all 4N parameters with what is left of the budget: Kaufman's
     // Jacobian can stall just short of a minimum that the full problem reaches in a few steps.
     let left = opts.max_iter.saturating_sub(total);
