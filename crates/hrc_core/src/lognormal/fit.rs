@@ -128,7 +128,7 @@ pub struct FitOptions {
 }
 
 /// Default LM budget of a fit ([`FitOptions::max_iter`]).
-pub const DEFAULT_MAX_ITER: usize = 22;
+pub const DEFAULT_MAX_ITER: usize = 30;
 
 impl Default for FitOptions {
     fn default() -> Self {
@@ -290,7 +290,7 @@ pub fn cost(params: &[f64], t: &[f64], v: &[f64]) -> f64 {
 }
 
 /// `Σ a_j b_j` with four partial sums (they vectorize; the fit's inner products have length m).
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -311,8 +311,33 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (s[0] + s[2]) + (s[1] + s[3]) + tail
 }
 
+/// `[a·b₀, a·b₁, a·b₂, a·b₃]`, each summed exactly as [`dot`] sums it (the same partial sums
+/// in the same order), in four independent chains: one dot product is bound by the latency of
+/// its additions, four at once by the loads.
+#[inline(always)]
+fn dots4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
+    let n = b.iter().fold(a.len(), |n, x| n.min(x.len()));
+    let a = &a[..n];
+    let b = b.map(|x| &x[..n]);
+    let full = n / 4 * 4;
+    let mut s = [[0.0f64; 4]; 4];
+    for j in (0..full).step_by(4) {
+        for (sc, bc) in s.iter_mut().zip(&b) {
+            for k in 0..4 {
+                sc[k] += a[j + k] * bc[j + k];
+            }
+        }
+    }
+    let mut out = [0.0; 4];
+    for ((o, sc), bc) in out.iter_mut().zip(&s).zip(&b) {
+        let tail: f64 = a[full..].iter().zip(&bc[full..]).map(|(x, y)| x * y).sum();
+        *o = (sc[0] + sc[2]) + (sc[1] + sc[3]) + tail;
+    }
+    out
+}
+
 /// `y ← y + a x`.
-#[inline]
+#[inline(always)]
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += a * xi;
@@ -324,6 +349,134 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
 /// far tails); the reported cost is recomputed with the full model ([`cost`]).
 const EXP_CUT: f64 = -46.0;
 
+/// `2^52 + 2^51`: adding it to a `|y| < 2^51` rounds `y` to an integer held in the low bits.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+const LN2_HI: f64 = 0.6931471803691238;
+const LN2_LO: f64 = 1.9082149292705877e-10;
+
+/// `exp(e)` for `e ∈ [EXP_CUT, 0]` without branches or int-to-float conversions (so that the
+/// basis loop vectorizes): `e = n ln 2 + r`, `|r| ≤ ln 2 / 2`, `exp(r)` by its degree-13 Taylor
+/// polynomial (truncation below `2 · 10⁻¹⁹`), `2ⁿ` from the exponent bits. Within a few ulp of
+/// `f64::exp` on that range (tested).
+#[inline(always)]
+fn exp_neg(e: f64) -> f64 {
+    let y = e.mul_add(std::f64::consts::LOG2_E, ROUND_MAGIC);
+    let n = y - ROUND_MAGIC;
+    let r = (-n).mul_add(LN2_LO, (-n).mul_add(LN2_HI, e));
+    // 1/k! for k = 13 … 2.
+    const C: [f64; 12] = [
+        1.6059043836821613e-10,
+        2.08767569878681e-09,
+        2.505210838544172e-08,
+        2.755731922398589e-07,
+        2.7557319223985893e-06,
+        2.48015873015873e-05,
+        0.0001984126984126984,
+        0.001388888888888889,
+        0.008333333333333333,
+        0.041666666666666664,
+        0.16666666666666666,
+        0.5,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p.mul_add(r, *c);
+    }
+    let p = (p * r).mul_add(r, r) + 1.0;
+    // n ∈ [-67, 0] sits in the low bits of y (two's complement; u64 arithmetic): the biased
+    // exponent n + 1023 is a normal number's.
+    let bits = y
+        .to_bits()
+        .wrapping_sub(ROUND_MAGIC.to_bits())
+        .wrapping_add(1023)
+        << 52;
+    p * f64::from_bits(bits)
+}
+
+/// `ln x` for normal positive `x` without branches: `x = 2ᵏ m`, `m ∈ [√½, √2)`,
+/// `ln m = 2 atanh(s)`, `s = (m-1)/(m+1)`, `|s| < 0.172`, by its series to `s²¹` (truncation
+/// below `10⁻¹⁷`). Within a few ulp of `f64::ln` (tested).
+#[inline(always)]
+fn ln_pos(x: f64) -> f64 {
+    const TWO52: f64 = 4_503_599_627_370_496.0;
+    let bits = x.to_bits();
+    // The exponent field as a float (the bits of 2^52 + field, minus 2^52).
+    let field = f64::from_bits(((bits >> 52) & 0x7ff) | TWO52.to_bits()) - TWO52;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let big = m > std::f64::consts::SQRT_2;
+    let m = if big { 0.5 * m } else { m };
+    let k = field - 1023.0 + if big { 1.0 } else { 0.0 };
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    // 1/(2j+1) for j = 10 … 1.
+    const C: [f64; 10] = [
+        1.0 / 21.0,
+        1.0 / 19.0,
+        1.0 / 17.0,
+        1.0 / 15.0,
+        1.0 / 13.0,
+        1.0 / 11.0,
+        1.0 / 9.0,
+        1.0 / 7.0,
+        1.0 / 5.0,
+        1.0 / 3.0,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p.mul_add(s2, *c);
+    }
+    k.mul_add(
+        LN2_HI,
+        (2.0 * s).mul_add(s2 * p, k.mul_add(LN2_LO, 2.0 * s)),
+    )
+}
+
+/// [`basis`] with the branch-free [`ln_pos`] and [`exp_neg`]: the loop vectorizes (4 lanes
+/// and FMA in [`basis_avx2`]).
+#[inline(always)]
+fn basis_branch_free(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
+    let m = t.len();
+    let (t0, sigma) = (th[0], th[2].exp());
+    let mu = th[1] - th[2];
+    let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
+    let (d0, rest) = der.split_at_mut(m);
+    let (d1, d2) = rest.split_at_mut(m);
+    let (lam, d0, d1, d2) = (&mut lam[..m], &mut d0[..m], &mut d1[..m], &mut d2[..m]);
+    for j in 0..m {
+        let x = t[j] - t0;
+        // Samples at or before t0 (or too close to it for a normal ln) give 0.
+        let pos = x > 1e-300;
+        let xs = if pos { x } else { 1.0 };
+        let z = (ln_pos(xs) - mu) * inv_s;
+        let ix = 1.0 / xs;
+        let e = -0.5 * z * z;
+        let keep = pos && e >= EXP_CUT;
+        let l = if keep {
+            exp_neg(e.max(EXP_CUT)) * norm * ix
+        } else {
+            0.0
+        };
+        let ix = if pos { ix } else { 0.0 };
+        let z = if pos { z } else { 0.0 };
+        let dmu = l * z * inv_s;
+        lam[j] = l;
+        d0[j] = (l + dmu) * ix;
+        d1[j] = dmu;
+        d2[j] = l * (z * z - 1.0) - dmu;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn basis_avx2(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
+    basis_branch_free(th, t, lam, der)
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx2() -> bool {
+    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+}
+
 /// The lognormal basis of one component with shape parameters `θ_i = (t0, w, s)` on the
 /// samples: `lam[j] = Λ(t_j)` and `der[q·m + j] = ∂Λ(t_j)/∂θ_q`, where `∂/∂w = ∂/∂μ` and
 /// `∂/∂s = σ ∂/∂σ - ∂/∂μ` (chain rule through `μ = w - s`, `σ = e^s`). One `ln`, one `exp` and
@@ -331,6 +484,17 @@ const EXP_CUT: f64 = -46.0;
 /// Jacobian of an evaluation alike.
 #[inline]
 fn basis(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the CPU supports the features the callee is compiled with.
+        return unsafe { basis_avx2(th, t, lam, der) };
+    }
+    basis_std(th, t, lam, der)
+}
+
+/// [`basis`] with the standard library's `ln` and `exp` (the faster choice without AVX2).
+#[inline]
+fn basis_std(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
     let m = t.len();
     let (t0, sigma) = (th[0], th[2].exp());
     let mu = th[1] - th[2];
@@ -571,6 +735,8 @@ struct VarPro<'a> {
     sol: Vec<f64>,
     jcols: Vec<f64>,
     y: Vec<f64>,
+    /// Orthonormal basis of the free amplitudes' columns (`n × m`).
+    qb: Vec<f64>,
 }
 
 impl<'a> VarPro<'a> {
@@ -587,6 +753,7 @@ impl<'a> VarPro<'a> {
             sol: vec![0.0; n],
             jcols: vec![0.0; 3 * n * m],
             y: vec![0.0; n],
+            qb: vec![0.0; n * m],
         }
     }
 
@@ -625,33 +792,107 @@ impl Problem for VarPro<'_> {
 
     fn normal_equations(&mut self, jtj: &mut [f64], jtr: &mut [f64], diag: &mut [f64]) {
         let m = self.t.len();
-        let nt = 3 * self.n;
-        let e = &self.cur;
-        let k = e.free.len();
-        for (q, gq) in jtr.iter_mut().enumerate().take(nt) {
-            let di = e.d[q / 3];
-            let jc = &mut self.jcols[q * m..(q + 1) * m];
-            for (c, d) in jc.iter_mut().zip(&e.der[q * m..(q + 1) * m]) {
-                *c = di * d;
-            }
-            *gq = dot(jc, &e.r);
-            // Kaufman: J_q = P⊥ G_q = G_q - A_F (A_Fᵀ A_F)⁻¹ A_Fᵀ G_q.
-            for (ii, &a) in e.free.iter().enumerate() {
-                self.y[ii] = dot(&e.lam[a * m..(a + 1) * m], jc);
-            }
-            cholesky_apply(&e.chol[..k * k], &mut self.y[..k], k);
-            for (ii, &a) in e.free.iter().enumerate() {
-                axpy(-self.y[ii], &e.lam[a * m..(a + 1) * m], jc);
-            }
+        let out = (jtj, jtr, diag);
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe {
+                varpro_normal_avx2(
+                    &self.cur,
+                    m,
+                    &mut self.jcols,
+                    &mut self.y,
+                    &mut self.qb,
+                    out,
+                )
+            };
         }
-        for a in 0..nt {
-            let ja = &self.jcols[a * m..(a + 1) * m];
-            for b in 0..=a {
-                jtj[a * nt + b] = dot(ja, &self.jcols[b * m..(b + 1) * m]);
+        varpro_normal(
+            &self.cur,
+            m,
+            &mut self.jcols,
+            &mut self.y,
+            &mut self.qb,
+            out,
+        )
+    }
+}
+
+/// `(JᵀJ, Jᵀr, diag JᵀJ)` of the variable projection at the evaluation `e` ([`VarPro`]), the
+/// Jacobian's columns written into `jcols`.
+#[inline(always)]
+fn varpro_normal(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    y: &mut [f64],
+    qb: &mut [f64],
+    (jtj, jtr, diag): (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    let nt = 3 * e.d.len();
+    let k = e.free.len();
+    // An orthonormal basis Q = A_F L⁻ᵀ of the free amplitudes' columns (L L ᵀ = A_Fᵀ A_F, the
+    // amplitude solve's factor), so that P⊥ x = x - Q Qᵀ x needs no solve.
+    for (ii, &a) in e.free.iter().enumerate() {
+        let (done, rest) = qb.split_at_mut(ii * m);
+        let qi = &mut rest[..m];
+        qi.copy_from_slice(&e.lam[a * m..(a + 1) * m]);
+        for jj in 0..ii {
+            axpy(-e.chol[ii * k + jj], &done[jj * m..(jj + 1) * m], qi);
+        }
+        let inv = 1.0 / e.chol[ii * k + ii];
+        qi.iter_mut().for_each(|x| *x *= inv);
+    }
+    for (q, gq) in jtr.iter_mut().enumerate().take(nt) {
+        let di = e.d[q / 3];
+        let jc = &mut jcols[q * m..(q + 1) * m];
+        for (c, d) in jc.iter_mut().zip(&e.der[q * m..(q + 1) * m]) {
+            *c = di * d;
+        }
+        // Kaufman: J_q = P⊥ G_q = G_q - Q Qᵀ G_q.
+        if k == 3 {
+            let [g, y0, y1, y2] = dots4(jc, [&e.r, &qb[..m], &qb[m..2 * m], &qb[2 * m..3 * m]]);
+            *gq = g;
+            for (ii, yi) in [y0, y1, y2].into_iter().enumerate() {
+                axpy(-yi, &qb[ii * m..(ii + 1) * m], jc);
             }
-            diag[a] = jtj[a * nt + a];
+        } else {
+            *gq = dot(jc, &e.r);
+            for ii in 0..k {
+                y[ii] = dot(&qb[ii * m..(ii + 1) * m], jc);
+            }
+            for ii in 0..k {
+                axpy(-y[ii], &qb[ii * m..(ii + 1) * m], jc);
+            }
         }
     }
+    let col = |b: usize| &jcols[b * m..(b + 1) * m];
+    for a in 0..nt {
+        let ja = col(a);
+        let mut b = 0;
+        while b + 4 <= a + 1 {
+            let d = dots4(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
+            jtj[a * nt + b..a * nt + b + 4].copy_from_slice(&d);
+            b += 4;
+        }
+        for b in b..=a {
+            jtj[a * nt + b] = dot(ja, col(b));
+        }
+        diag[a] = jtj[a * nt + a];
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn varpro_normal_avx2(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    y: &mut [f64],
+    qb: &mut [f64],
+    out: (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    varpro_normal(e, m, jcols, y, qb, out)
 }
 
 /// The full problem in all internal parameters `q = (D, t0, w, s) × N` ([`FitBounds`]).
@@ -1175,9 +1416,8 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
             best = Some((st.f, prob.full_params(&st.p), at_start));
         }
     }
-    let (mut cost, mut q, initial) = best.ok_or_else(|| {
-        HrcError::Numerical("the fit produced a non-finite cost".into())
-    })?;
+    let (mut cost, mut q, initial) =
+        best.ok_or_else(|| HrcError::Numerical("the fit produced a non-finite cost".into()))?;
     // Polish with the full LM on all 4N parameters with what is left of the budget: Kaufman's
     // Jacobian can stall just short of a minimum that the full problem reaches in a few steps.
     let left = opts.max_iter.saturating_sub(total);
@@ -1218,6 +1458,71 @@ mod tests {
             .map(|(i, &s)| truth.velocity(s) + 0.02 * ((i * 7919 % 101) as f64 / 101.0 - 0.5))
             .collect();
         (t, v)
+    }
+
+    /// The branch-free `exp` and `ln` agree with the standard library's to a few ulp over the
+    /// ranges the basis uses them on (`exp` on `[EXP_CUT, 0]`, `ln` over many binades).
+    #[test]
+    fn branch_free_exp_and_ln_match_std() {
+        let (mut we, mut wl) = (0.0f64, 0.0f64);
+        for k in 0..=100_000 {
+            let e = EXP_CUT * k as f64 / 100_000.0;
+            we = we.max(((exp_neg(e) - e.exp()) / e.exp()).abs());
+            let x = (-40.0 + 80.0 * k as f64 / 100_000.0).exp();
+            wl = wl.max((ln_pos(x) - x.ln()).abs() / x.ln().abs().max(1.0));
+        }
+        for x in [
+            1.0,
+            0.5,
+            2.0,
+            std::f64::consts::SQRT_2,
+            1.0 + 1e-12,
+            1e-300,
+            1e300,
+        ] {
+            assert!(
+                (ln_pos(x) - x.ln()).abs() <= 4e-16 * x.ln().abs().max(1.0),
+                "{x}"
+            );
+        }
+        assert!(we < 1e-15 && wl < 1e-15, "{we} {wl}");
+    }
+
+    /// The vectorized basis (AVX2 when the CPU has it) equals the standard library's one to
+    /// rounding, including samples before t0 and in the far tails.
+    #[test]
+    fn basis_variants_agree() {
+        let t: Vec<f64> = (0..46).map(|i| -0.2 + i as f64 * 0.04).collect();
+        let m = t.len();
+        for th in [
+            [-0.05, -1.3, -1.2],
+            [0.3, -2.5, -2.3],
+            [-0.9, 0.5, -0.2],
+            [0.1, -3.0, -2.3],
+        ] {
+            let (mut la, mut da) = (vec![0.0; m], vec![0.0; 3 * m]);
+            let (mut lb, mut db) = (vec![0.0; m], vec![0.0; 3 * m]);
+            basis(&th, &t, &mut la, &mut da);
+            basis_std(&th, &t, &mut lb, &mut db);
+            let scale = lb.iter().chain(&db).fold(0.0f64, |a, x| a.max(x.abs()));
+            for (a, b) in la.iter().chain(&da).zip(lb.iter().chain(&db)) {
+                assert!(
+                    (a - b).abs() <= 1e-13 * scale.max(1e-300),
+                    "{th:?}: {a} vs {b}"
+                );
+            }
+            #[cfg(target_arch = "x86_64")]
+            if has_avx2() {
+                // SAFETY: the CPU supports the features the callee is compiled with.
+                unsafe { basis_avx2(&th, &t, &mut la, &mut da) };
+                for (a, b) in la.iter().chain(&da).zip(lb.iter().chain(&db)) {
+                    assert!(
+                        (a - b).abs() <= 1e-13 * scale.max(1e-300),
+                        "{th:?}: {a} vs {b}"
+                    );
+                }
+            }
+        }
     }
 
     /// The bounded amplitude solve is the exact box-constrained minimum: no choice of which
