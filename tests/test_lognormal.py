@@ -129,10 +129,10 @@ def _assert_in_bounds_and_no_spike(fit, t):
 def test_converged_fit_is_a_local_minimum_that_scipy_trf_cannot_improve():
     """With a converging budget (max_iter=300) the fit ends at a local minimum: scipy's
     bounded trf started from it (same bounds) lowers the cost by < 1e-4 relative, on at least
-    6 of 8 profiles, and by < 2 % on every one. The exception (1.1 % on seed 4) is a pair of
-    opposite components, one amplitude on its bound, whose valley floor is so flat that our
-    stopping rule ends while trf crawls on for 246 evaluations. (The default budget, 22 LM
-    iterations for the 100 us goal, stops earlier still: see the batch test.)"""
+    6 of 8 profiles (7 measured), and by < 1 % on every one (measured: at most 0.02 %, a pair of
+    opposite components, one amplitude on its bound, on a valley floor so flat that our
+    stopping rule ends while trf crawls on). (The default budget, 30 LM iterations for the
+    100 us goal, stops earlier still: see the batch test.)"""
     close = 0
     for seed in range(8):
         t, v = _noisy_profile(seed)
@@ -140,7 +140,7 @@ def test_converged_fit_is_a_local_minimum_that_scipy_trf_cannot_improve():
         ours = float(np.sum((fit.evaluate(t) - v) ** 2))
         assert ours == pytest.approx(fit.cost, rel=1e-9)
         polished = _scipy_trf(t, v, _internal(fit.params))
-        assert ours <= polished * 1.02 + 1e-12, (seed, ours, polished)
+        assert ours <= polished * 1.01 + 1e-12, (seed, ours, polished)
         close += ours <= polished * (1 + 1e-4) + 1e-12
         _assert_in_bounds_and_no_spike(fit, t)
     assert close >= 6, close
@@ -153,11 +153,12 @@ def test_fit_against_scipy_trf_and_lm_on_a_batch_of_human_like_profiles():
 
     The fit is multi-modal (three components on noisy data) and a race of starts under a fixed
     budget cannot beat a single converged run everywhere. Measured on 200 such profiles
-    (benches/lognormal_peers.py): with max_iter=300 ours <= trf in 66 %, cost/trf median 0.998,
-    worst 1.22; with the default budget in 28 %, median 1.024, worst 1.74 (on these 40: 80 %,
-    0.987, 1.16 and 33 %, 1.022, 2.32). Asserted with margin: converged, ours <= trf(1 + 1e-6)
-    in >= 60 %, median <= 1.0, worst <= 1.3; default budget, median <= 1.06, worst <= 3. No fit
-    of ours has a spike; scipy's lm ends with one in about 40 % of these fits.
+    (benches/lognormal_peers.py): with max_iter=300 ours <= trf in 81 %, cost/trf median 0.987,
+    worst 1.08 (the runner-up starts continue when the lead converges early); with the default
+    budget in 36 %, median 1.006, worst 1.66 (on these 40: 87.5 %, 0.985, 1.05 and 47.5 %,
+    1.002, 1.89). Asserted with margin: converged, ours <= trf(1 + 1e-6) in >= 70 %, median
+    <= 0.995, worst <= 1.2; default budget, median <= 1.03, worst <= 3. No fit of ours has a
+    spike; scipy's lm ends with one in about 40 % of these fits.
     """
     rng = np.random.default_rng(2024)
     ratios, ratios_fast, lm_spikes = [], [], 0
@@ -174,9 +175,9 @@ def test_fit_against_scipy_trf_and_lm_on_a_batch_of_human_like_profiles():
         ratios.append(fit.cost / trf)
         ratios_fast.append(fast.cost / trf)
     ratios, ratios_fast = np.array(ratios), np.array(ratios_fast)
-    assert np.mean(ratios <= 1 + 1e-6) >= 0.6, ratios
-    assert np.median(ratios) <= 1.0 and ratios.max() <= 1.3, ratios
-    assert np.median(ratios_fast) <= 1.06 and ratios_fast.max() <= 3.0, ratios_fast
+    assert np.mean(ratios <= 1 + 1e-6) >= 0.7, ratios
+    assert np.median(ratios) <= 0.995 and ratios.max() <= 1.2, ratios
+    assert np.median(ratios_fast) <= 1.03 and ratios_fast.max() <= 3.0, ratios_fast
     assert lm_spikes >= 8, lm_spikes  # the failure the bounds exist for
 
 

@@ -294,14 +294,15 @@ class SigmaLognormal:
     def __init__(self, params: ArrayLike) -> None: ...
     @staticmethod
     def fit(
-        t: ArrayLike, v: ArrayLike, *, n_components: int = 3, n_starts: int = 3, max_iter: int = 22
+        t: ArrayLike, v: ArrayLike, *, n_components: int = 3, n_starts: int = 3, max_iter: int = 30
     ) -> SigmaLognormal:
         """Offline fit (§5.3.2): bounded Levenberg-Marquardt per axis of ``v`` (T,) or (T, d)
         on strictly increasing ``t`` (T,); sigma in [0.1, 0.8], every t0 before t[0], every
         component at least two sample intervals wide; greedy + peak-based starts raced for a
-        few iterations, the best continued. ``max_iter`` is the total LM budget over all starts
-        and stages: the default 22 fits 46 samples in about 0.1 ms; pass a few hundred where
-        time does not matter (it ends closer to the local minimum on noisy profiles)."""
+        few iterations, the best continued (then the others, if it converges early).
+        ``max_iter`` is the total LM budget over all starts and stages: the default 30 fits 46
+        samples in about 80 us; pass a few hundred where time does not matter (it ends closer
+        to the local minimum on noisy profiles)."""
     @property
     def params(self) -> npt.NDArray[np.float64]: ...
     @property

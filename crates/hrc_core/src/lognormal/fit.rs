@@ -1059,8 +1059,8 @@ fn lm_start(prob: &mut impl Problem, p0: &[f64], lo: &[f64], hi: &[f64]) -> LmSt
 ///
 /// The damped Gauss-Newton system `(JᵀJ + λ S) δ = -Jᵀr` on the free variables, `S` the
 /// largest `diag JᵀJ` met so far by the runs sharing `w` (Marquardt's scaling with MINPACK's
-/// running maximum; against the current diagonal alone, ours ≤ trf at the default budget in
-/// 34.5 % instead of 27.5 % of 200 noisy profiles): a
+/// running maximum; against the current diagonal alone, a fit of 22 iterations ends ≤ scipy's
+/// bounded trf in 34.5 % instead of 27.5 % of 200 noisy profiles): a
 /// variable on a bound whose gradient points outward is held fixed for the step (active set), a
 /// step that would carry a free variable past its bound or its step limit puts it there and
 /// solves the rest again, and a step is kept only if it lowers the cost. λ follows Nielsen's
