@@ -117,8 +117,8 @@ pub struct FitOptions {
     /// greedy stages and one iteration per start run even when it is smaller). The
     /// default [`DEFAULT_MAX_ITER`] meets the 100 µs budget of a 3-component fit to 46 samples;
     /// a larger one converges further and tries more starts to the end (300: on 200 noisy
-    /// human-like profiles the median cost / scipy trf's drops from 1.016 to 0.987 and the
-    /// median time grows about 11×; benches/lognormal_peers.py).
+    /// human-like profiles the median cost / scipy trf's drops from 1.006 to 0.987 and the
+    /// median time grows about 9×; benches/lognormal_peers.py).
     pub max_iter: usize,
     /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
     pub n_starts: usize,
