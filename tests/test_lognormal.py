@@ -129,7 +129,7 @@ def _assert_in_bounds_and_no_spike(fit, t):
 def test_converged_fit_is_a_local_minimum_that_scipy_trf_cannot_improve():
     """With a converging budget (max_iter=300) the fit ends at a local minimum: scipy's
     bounded trf started from it (same bounds) lowers the cost by < 1e-4 relative, on at least
-    6 of 8 profiles (7 measured), and by < 1 % on every one (measured: at most 0.02 %, a pair of
+    6 of 8 profiles (7 measured), and by < 1 % on every one (measured: at most 0.2 %, a pair of
     opposite components, one amplitude on its bound, on a valley floor so flat that our
     stopping rule ends while trf crawls on). (The default budget, 30 LM iterations for the
     100 us goal, stops earlier still: see the batch test.)"""
@@ -153,10 +153,10 @@ def test_fit_against_scipy_trf_and_lm_on_a_batch_of_human_like_profiles():
 
     The fit is multi-modal (three components on noisy data) and a race of starts under a fixed
     budget cannot beat a single converged run everywhere. Measured on 200 such profiles
-    (benches/lognormal_peers.py): with max_iter=300 ours <= trf in 81 %, cost/trf median 0.987,
-    worst 1.08 (the runner-up starts continue when the lead converges early); with the default
-    budget in 36 %, median 1.006, worst 1.66 (on these 40: 87.5 %, 0.985, 1.05 and 47.5 %,
-    1.002, 1.89). Asserted with margin: converged, ours <= trf(1 + 1e-6) in >= 70 %, median
+    (benches/lognormal_peers.py): with max_iter=300 ours <= trf in 82 %, cost/trf median 0.988,
+    worst 1.06 (the runner-up starts continue when the lead converges early); with the default
+    budget in 39 %, median 1.004, worst 1.64 (on these 40: 90 %, 0.985, 1.08 and 42.5 %,
+    1.002, 1.59). Asserted with margin: converged, ours <= trf(1 + 1e-6) in >= 70 %, median
     <= 0.995, worst <= 1.2; default budget, median <= 1.03, worst <= 3. No fit of ours has a
     spike; scipy's lm ends with one in about 40 % of these fits.
     """

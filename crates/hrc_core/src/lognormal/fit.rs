@@ -117,8 +117,8 @@ pub struct FitOptions {
     /// greedy stages and one iteration per start run even when it is smaller). The
     /// default [`DEFAULT_MAX_ITER`] meets the 100 µs budget of a 3-component fit to 46 samples;
     /// a larger one converges further and tries more starts to the end (300: on 200 noisy
-    /// human-like profiles the median cost / scipy trf's drops from 1.006 to 0.987 and the
-    /// median time grows about 9×; benches/lognormal_peers.py).
+    /// human-like profiles the median cost / scipy trf's drops from 1.004 to 0.988 and the
+    /// median time grows about 6×; benches/lognormal_peers.py).
     pub max_iter: usize,
     /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
     pub n_starts: usize,
@@ -1351,10 +1351,13 @@ fn greedy_start(
 /// start (a component at the residual's peak, three loose iterations per stage) and the
 /// `opts.n_starts` peak-based starts ([`initial_guesses`], σ = 0.3, 0.18, 0.5, …) each get
 /// `clamp(max_iter / 12, 1, 10)` iterations; only the lowest continues, with the rest of the
-/// `opts.max_iter` budget (LM iterations summed over everything), until it stops (converged to
-/// `opts.ftol`, or no step lowers its cost); what is left goes to the others in race order, and
-/// then to the full LM on all 4N parameters, which polishes the best (Kaufman's Jacobian can
-/// stall just short of a minimum). The lowest cost is kept. The starts mostly differ in which
+/// `opts.max_iter` budget (LM iterations summed over everything) but a quarter, until it stops
+/// (converged to `opts.ftol`, or no step lowers its cost); what is left of those goes to the
+/// others in race order, and the rest (at least the quarter) to the full LM on all 4N
+/// parameters, which polishes the best: Kaufman's Jacobian crawls near a minimum that the full
+/// problem approaches faster (with the quarter, ours ≤ trf in 39 % instead of 36 % of 200
+/// noisy profiles at the default budget, 66.5 % instead of 60.5 % at 100). The lowest cost
+/// is kept. The starts mostly differ in which
 /// basin they reach within their first iterations, and a long budget spent on one run from a
 /// wrong basin is wasted; a converged lead leaves budget that a runner-up can still use (at
 /// `max_iter = 300`: ours ≤ scipy's bounded trf in 81 % of 200 noisy profiles, against 66 %
@@ -1398,11 +1401,13 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
         runs.push((st, at_start));
     }
     runs.sort_by(|a, b| a.0.f.total_cmp(&b.0.f));
-    // The lowest continues with the rest of the budget; when it stops early (converged, or no
-    // step lowers its cost) the next ones continue in race order with what is left.
+    // The lowest continues with the rest of the budget but the polish's quarter; when it stops
+    // early (converged, or no step lowers its cost) the next ones continue in race order with
+    // what is left.
+    let polish = opts.max_iter / 4;
     let mut best: Option<(f64, Vec<f64>, Vec<f64>)> = None;
     for (k, (mut st, at_start)) in runs.into_iter().enumerate() {
-        let left = opts.max_iter.saturating_sub(total);
+        let left = opts.max_iter.saturating_sub(total + polish);
         if k > 0 && left == 0 {
             break;
         }
