@@ -941,27 +941,63 @@ impl Problem for Full<'_> {
 
     fn normal_equations(&mut self, jtj: &mut [f64], jtr: &mut [f64], diag: &mut [f64]) {
         let m = self.t.len();
-        let np = 4 * self.n;
-        let e = &self.cur;
-        for i in 0..self.n {
-            let base = 4 * i * m;
-            self.jcols[base..base + m].copy_from_slice(&e.lam[i * m..(i + 1) * m]);
-            for (c, d) in self.jcols[base + m..base + 4 * m]
-                .iter_mut()
-                .zip(&e.der[3 * i * m..3 * (i + 1) * m])
-            {
-                *c = e.d[i] * d;
-            }
+        let out = (jtj, jtr, diag);
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { full_normal_avx2(&self.cur, m, &mut self.jcols, out) };
         }
-        for a in 0..np {
-            let ja = &self.jcols[a * m..(a + 1) * m];
-            jtr[a] = dot(ja, &e.r);
-            for b in 0..=a {
-                jtj[a * np + b] = dot(ja, &self.jcols[b * m..(b + 1) * m]);
-            }
-            diag[a] = jtj[a * np + a];
+        full_normal(&self.cur, m, &mut self.jcols, out)
+    }
+}
+
+/// `(JᵀJ, Jᵀr, diag JᵀJ)` of the full problem at the evaluation `e` ([`Full`]), the Jacobian's
+/// columns written into `jcols`.
+#[inline(always)]
+fn full_normal(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    (jtj, jtr, diag): (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    let n = e.d.len();
+    let np = 4 * n;
+    for i in 0..n {
+        let base = 4 * i * m;
+        jcols[base..base + m].copy_from_slice(&e.lam[i * m..(i + 1) * m]);
+        for (c, d) in jcols[base + m..base + 4 * m]
+            .iter_mut()
+            .zip(&e.der[3 * i * m..3 * (i + 1) * m])
+        {
+            *c = e.d[i] * d;
         }
     }
+    let col = |b: usize| &jcols[b * m..(b + 1) * m];
+    for a in 0..np {
+        let ja = col(a);
+        jtr[a] = dot(ja, &e.r);
+        let mut b = 0;
+        while b + 4 <= a + 1 {
+            let d = dots4(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
+            jtj[a * np + b..a * np + b + 4].copy_from_slice(&d);
+            b += 4;
+        }
+        for b in b..=a {
+            jtj[a * np + b] = dot(ja, col(b));
+        }
+        diag[a] = jtj[a * np + a];
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn full_normal_avx2(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    out: (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    full_normal(e, m, jcols, out)
 }
 
 /// The state of one bounded LM run, resumable ([`lm_run`]).
