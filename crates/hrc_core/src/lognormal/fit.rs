@@ -116,8 +116,9 @@ pub struct FitOptions {
     /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]; the
     /// greedy stages and one iteration per start run even when it is smaller). The
     /// default [`DEFAULT_MAX_ITER`] meets the 100 µs budget of a 3-component fit to 46 samples;
-    /// a larger one converges the lead further (300: on 200 noisy human-like profiles the
-    /// median cost drops by about 2.5 % and the median time grows 4-5×).
+    /// a larger one converges further and tries more starts to the end (300: on 200 noisy
+    /// human-like profiles the median cost / scipy trf's drops from 1.004 to 0.988 and the
+    /// median time grows about 6×; benches/lognormal_peers.py).
     pub max_iter: usize,
     /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
     pub n_starts: usize,
@@ -127,7 +128,7 @@ pub struct FitOptions {
 }
 
 /// Default LM budget of a fit ([`FitOptions::max_iter`]).
-pub const DEFAULT_MAX_ITER: usize = 22;
+pub const DEFAULT_MAX_ITER: usize = 30;
 
 impl Default for FitOptions {
     fn default() -> Self {
@@ -289,7 +290,7 @@ pub fn cost(params: &[f64], t: &[f64], v: &[f64]) -> f64 {
 }
 
 /// `Σ a_j b_j` with four partial sums (they vectorize; the fit's inner products have length m).
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -310,8 +311,33 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (s[0] + s[2]) + (s[1] + s[3]) + tail
 }
 
+/// `[a·b₀, a·b₁, a·b₂, a·b₃]`, each summed exactly as [`dot`] sums it (the same partial sums
+/// in the same order), in four independent chains: one dot product is bound by the latency of
+/// its additions, four at once by the loads.
+#[inline(always)]
+fn dots4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
+    let n = b.iter().fold(a.len(), |n, x| n.min(x.len()));
+    let a = &a[..n];
+    let b = b.map(|x| &x[..n]);
+    let full = n / 4 * 4;
+    let mut s = [[0.0f64; 4]; 4];
+    for j in (0..full).step_by(4) {
+        for (sc, bc) in s.iter_mut().zip(&b) {
+            for k in 0..4 {
+                sc[k] += a[j + k] * bc[j + k];
+            }
+        }
+    }
+    let mut out = [0.0; 4];
+    for ((o, sc), bc) in out.iter_mut().zip(&s).zip(&b) {
+        let tail: f64 = a[full..].iter().zip(&bc[full..]).map(|(x, y)| x * y).sum();
+        *o = (sc[0] + sc[2]) + (sc[1] + sc[3]) + tail;
+    }
+    out
+}
+
 /// `y ← y + a x`.
-#[inline]
+#[inline(always)]
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += a * xi;
@@ -323,6 +349,134 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
 /// far tails); the reported cost is recomputed with the full model ([`cost`]).
 const EXP_CUT: f64 = -46.0;
 
+/// `2^52 + 2^51`: adding it to a `|y| < 2^51` rounds `y` to an integer held in the low bits.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+const LN2_HI: f64 = 0.6931471803691238;
+const LN2_LO: f64 = 1.9082149292705877e-10;
+
+/// `exp(e)` for `e ∈ [EXP_CUT, 0]` without branches or int-to-float conversions (so that the
+/// basis loop vectorizes): `e = n ln 2 + r`, `|r| ≤ ln 2 / 2`, `exp(r)` by its degree-13 Taylor
+/// polynomial (truncation below `2 · 10⁻¹⁹`), `2ⁿ` from the exponent bits. Within a few ulp of
+/// `f64::exp` on that range (tested).
+#[inline(always)]
+fn exp_neg(e: f64) -> f64 {
+    let y = e.mul_add(std::f64::consts::LOG2_E, ROUND_MAGIC);
+    let n = y - ROUND_MAGIC;
+    let r = (-n).mul_add(LN2_LO, (-n).mul_add(LN2_HI, e));
+    // 1/k! for k = 13 … 2.
+    const C: [f64; 12] = [
+        1.6059043836821613e-10,
+        2.08767569878681e-09,
+        2.505210838544172e-08,
+        2.755731922398589e-07,
+        2.7557319223985893e-06,
+        2.48015873015873e-05,
+        0.0001984126984126984,
+        0.001388888888888889,
+        0.008333333333333333,
+        0.041666666666666664,
+        0.16666666666666666,
+        0.5,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p.mul_add(r, *c);
+    }
+    let p = (p * r).mul_add(r, r) + 1.0;
+    // n ∈ [-67, 0] sits in the low bits of y (two's complement; u64 arithmetic): the biased
+    // exponent n + 1023 is a normal number's.
+    let bits = y
+        .to_bits()
+        .wrapping_sub(ROUND_MAGIC.to_bits())
+        .wrapping_add(1023)
+        << 52;
+    p * f64::from_bits(bits)
+}
+
+/// `ln x` for normal positive `x` without branches: `x = 2ᵏ m`, `m ∈ [√½, √2)`,
+/// `ln m = 2 atanh(s)`, `s = (m-1)/(m+1)`, `|s| < 0.172`, by its series to `s²¹` (truncation
+/// below `10⁻¹⁷`). Within a few ulp of `f64::ln` (tested).
+#[inline(always)]
+fn ln_pos(x: f64) -> f64 {
+    const TWO52: f64 = 4_503_599_627_370_496.0;
+    let bits = x.to_bits();
+    // The exponent field as a float (the bits of 2^52 + field, minus 2^52).
+    let field = f64::from_bits(((bits >> 52) & 0x7ff) | TWO52.to_bits()) - TWO52;
+    let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+    let big = m > std::f64::consts::SQRT_2;
+    let m = if big { 0.5 * m } else { m };
+    let k = field - 1023.0 + if big { 1.0 } else { 0.0 };
+    let s = (m - 1.0) / (m + 1.0);
+    let s2 = s * s;
+    // 1/(2j+1) for j = 10 … 1.
+    const C: [f64; 10] = [
+        1.0 / 21.0,
+        1.0 / 19.0,
+        1.0 / 17.0,
+        1.0 / 15.0,
+        1.0 / 13.0,
+        1.0 / 11.0,
+        1.0 / 9.0,
+        1.0 / 7.0,
+        1.0 / 5.0,
+        1.0 / 3.0,
+    ];
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p.mul_add(s2, *c);
+    }
+    k.mul_add(
+        LN2_HI,
+        (2.0 * s).mul_add(s2 * p, k.mul_add(LN2_LO, 2.0 * s)),
+    )
+}
+
+/// [`basis`] with the branch-free [`ln_pos`] and [`exp_neg`]: the loop vectorizes (4 lanes
+/// and FMA in [`basis_avx2`]).
+#[inline(always)]
+fn basis_branch_free(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
+    let m = t.len();
+    let (t0, sigma) = (th[0], th[2].exp());
+    let mu = th[1] - th[2];
+    let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
+    let (d0, rest) = der.split_at_mut(m);
+    let (d1, d2) = rest.split_at_mut(m);
+    let (lam, d0, d1, d2) = (&mut lam[..m], &mut d0[..m], &mut d1[..m], &mut d2[..m]);
+    for j in 0..m {
+        let x = t[j] - t0;
+        // Samples at or before t0 (or too close to it for a normal ln) give 0.
+        let pos = x > 1e-300;
+        let xs = if pos { x } else { 1.0 };
+        let z = (ln_pos(xs) - mu) * inv_s;
+        let ix = 1.0 / xs;
+        let e = -0.5 * z * z;
+        let keep = pos && e >= EXP_CUT;
+        let l = if keep {
+            exp_neg(e.max(EXP_CUT)) * norm * ix
+        } else {
+            0.0
+        };
+        let ix = if pos { ix } else { 0.0 };
+        let z = if pos { z } else { 0.0 };
+        let dmu = l * z * inv_s;
+        lam[j] = l;
+        d0[j] = (l + dmu) * ix;
+        d1[j] = dmu;
+        d2[j] = l * (z * z - 1.0) - dmu;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn basis_avx2(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
+    basis_branch_free(th, t, lam, der)
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx2() -> bool {
+    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+}
+
 /// The lognormal basis of one component with shape parameters `θ_i = (t0, w, s)` on the
 /// samples: `lam[j] = Λ(t_j)` and `der[q·m + j] = ∂Λ(t_j)/∂θ_q`, where `∂/∂w = ∂/∂μ` and
 /// `∂/∂s = σ ∂/∂σ - ∂/∂μ` (chain rule through `μ = w - s`, `σ = e^s`). One `ln`, one `exp` and
@@ -330,6 +484,17 @@ const EXP_CUT: f64 = -46.0;
 /// Jacobian of an evaluation alike.
 #[inline]
 fn basis(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2() {
+        // SAFETY: the CPU supports the features the callee is compiled with.
+        return unsafe { basis_avx2(th, t, lam, der) };
+    }
+    basis_std(th, t, lam, der)
+}
+
+/// [`basis`] with the standard library's `ln` and `exp` (the faster choice without AVX2).
+#[inline]
+fn basis_std(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
     let m = t.len();
     let (t0, sigma) = (th[0], th[2].exp());
     let mu = th[1] - th[2];
@@ -570,6 +735,8 @@ struct VarPro<'a> {
     sol: Vec<f64>,
     jcols: Vec<f64>,
     y: Vec<f64>,
+    /// Orthonormal basis of the free amplitudes' columns (`n × m`).
+    qb: Vec<f64>,
 }
 
 impl<'a> VarPro<'a> {
@@ -586,6 +753,7 @@ impl<'a> VarPro<'a> {
             sol: vec![0.0; n],
             jcols: vec![0.0; 3 * n * m],
             y: vec![0.0; n],
+            qb: vec![0.0; n * m],
         }
     }
 
@@ -624,33 +792,107 @@ impl Problem for VarPro<'_> {
 
     fn normal_equations(&mut self, jtj: &mut [f64], jtr: &mut [f64], diag: &mut [f64]) {
         let m = self.t.len();
-        let nt = 3 * self.n;
-        let e = &self.cur;
-        let k = e.free.len();
-        for (q, gq) in jtr.iter_mut().enumerate().take(nt) {
-            let di = e.d[q / 3];
-            let jc = &mut self.jcols[q * m..(q + 1) * m];
-            for (c, d) in jc.iter_mut().zip(&e.der[q * m..(q + 1) * m]) {
-                *c = di * d;
-            }
-            *gq = dot(jc, &e.r);
-            // Kaufman: J_q = P⊥ G_q = G_q - A_F (A_Fᵀ A_F)⁻¹ A_Fᵀ G_q.
-            for (ii, &a) in e.free.iter().enumerate() {
-                self.y[ii] = dot(&e.lam[a * m..(a + 1) * m], jc);
-            }
-            cholesky_apply(&e.chol[..k * k], &mut self.y[..k], k);
-            for (ii, &a) in e.free.iter().enumerate() {
-                axpy(-self.y[ii], &e.lam[a * m..(a + 1) * m], jc);
-            }
+        let out = (jtj, jtr, diag);
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe {
+                varpro_normal_avx2(
+                    &self.cur,
+                    m,
+                    &mut self.jcols,
+                    &mut self.y,
+                    &mut self.qb,
+                    out,
+                )
+            };
         }
-        for a in 0..nt {
-            let ja = &self.jcols[a * m..(a + 1) * m];
-            for b in 0..=a {
-                jtj[a * nt + b] = dot(ja, &self.jcols[b * m..(b + 1) * m]);
+        varpro_normal(
+            &self.cur,
+            m,
+            &mut self.jcols,
+            &mut self.y,
+            &mut self.qb,
+            out,
+        )
+    }
+}
+
+/// `(JᵀJ, Jᵀr, diag JᵀJ)` of the variable projection at the evaluation `e` ([`VarPro`]), the
+/// Jacobian's columns written into `jcols`.
+#[inline(always)]
+fn varpro_normal(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    y: &mut [f64],
+    qb: &mut [f64],
+    (jtj, jtr, diag): (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    let nt = 3 * e.d.len();
+    let k = e.free.len();
+    // An orthonormal basis Q = A_F L⁻ᵀ of the free amplitudes' columns (L L ᵀ = A_Fᵀ A_F, the
+    // amplitude solve's factor), so that P⊥ x = x - Q Qᵀ x needs no solve.
+    for (ii, &a) in e.free.iter().enumerate() {
+        let (done, rest) = qb.split_at_mut(ii * m);
+        let qi = &mut rest[..m];
+        qi.copy_from_slice(&e.lam[a * m..(a + 1) * m]);
+        for jj in 0..ii {
+            axpy(-e.chol[ii * k + jj], &done[jj * m..(jj + 1) * m], qi);
+        }
+        let inv = 1.0 / e.chol[ii * k + ii];
+        qi.iter_mut().for_each(|x| *x *= inv);
+    }
+    for (q, gq) in jtr.iter_mut().enumerate().take(nt) {
+        let di = e.d[q / 3];
+        let jc = &mut jcols[q * m..(q + 1) * m];
+        for (c, d) in jc.iter_mut().zip(&e.der[q * m..(q + 1) * m]) {
+            *c = di * d;
+        }
+        // Kaufman: J_q = P⊥ G_q = G_q - Q Qᵀ G_q.
+        if k == 3 {
+            let [g, y0, y1, y2] = dots4(jc, [&e.r, &qb[..m], &qb[m..2 * m], &qb[2 * m..3 * m]]);
+            *gq = g;
+            for (ii, yi) in [y0, y1, y2].into_iter().enumerate() {
+                axpy(-yi, &qb[ii * m..(ii + 1) * m], jc);
             }
-            diag[a] = jtj[a * nt + a];
+        } else {
+            *gq = dot(jc, &e.r);
+            for ii in 0..k {
+                y[ii] = dot(&qb[ii * m..(ii + 1) * m], jc);
+            }
+            for ii in 0..k {
+                axpy(-y[ii], &qb[ii * m..(ii + 1) * m], jc);
+            }
         }
     }
+    let col = |b: usize| &jcols[b * m..(b + 1) * m];
+    for a in 0..nt {
+        let ja = col(a);
+        let mut b = 0;
+        while b + 4 <= a + 1 {
+            let d = dots4(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
+            jtj[a * nt + b..a * nt + b + 4].copy_from_slice(&d);
+            b += 4;
+        }
+        for b in b..=a {
+            jtj[a * nt + b] = dot(ja, col(b));
+        }
+        diag[a] = jtj[a * nt + a];
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn varpro_normal_avx2(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    y: &mut [f64],
+    qb: &mut [f64],
+    out: (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    varpro_normal(e, m, jcols, y, qb, out)
 }
 
 /// The full problem in all internal parameters `q = (D, t0, w, s) × N` ([`FitBounds`]).
@@ -699,27 +941,63 @@ impl Problem for Full<'_> {
 
     fn normal_equations(&mut self, jtj: &mut [f64], jtr: &mut [f64], diag: &mut [f64]) {
         let m = self.t.len();
-        let np = 4 * self.n;
-        let e = &self.cur;
-        for i in 0..self.n {
-            let base = 4 * i * m;
-            self.jcols[base..base + m].copy_from_slice(&e.lam[i * m..(i + 1) * m]);
-            for (c, d) in self.jcols[base + m..base + 4 * m]
-                .iter_mut()
-                .zip(&e.der[3 * i * m..3 * (i + 1) * m])
-            {
-                *c = e.d[i] * d;
-            }
+        let out = (jtj, jtr, diag);
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { full_normal_avx2(&self.cur, m, &mut self.jcols, out) };
         }
-        for a in 0..np {
-            let ja = &self.jcols[a * m..(a + 1) * m];
-            jtr[a] = dot(ja, &e.r);
-            for b in 0..=a {
-                jtj[a * np + b] = dot(ja, &self.jcols[b * m..(b + 1) * m]);
-            }
-            diag[a] = jtj[a * np + a];
+        full_normal(&self.cur, m, &mut self.jcols, out)
+    }
+}
+
+/// `(JᵀJ, Jᵀr, diag JᵀJ)` of the full problem at the evaluation `e` ([`Full`]), the Jacobian's
+/// columns written into `jcols`.
+#[inline(always)]
+fn full_normal(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    (jtj, jtr, diag): (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    let n = e.d.len();
+    let np = 4 * n;
+    for i in 0..n {
+        let base = 4 * i * m;
+        jcols[base..base + m].copy_from_slice(&e.lam[i * m..(i + 1) * m]);
+        for (c, d) in jcols[base + m..base + 4 * m]
+            .iter_mut()
+            .zip(&e.der[3 * i * m..3 * (i + 1) * m])
+        {
+            *c = e.d[i] * d;
         }
     }
+    let col = |b: usize| &jcols[b * m..(b + 1) * m];
+    for a in 0..np {
+        let ja = col(a);
+        jtr[a] = dot(ja, &e.r);
+        let mut b = 0;
+        while b + 4 <= a + 1 {
+            let d = dots4(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
+            jtj[a * np + b..a * np + b + 4].copy_from_slice(&d);
+            b += 4;
+        }
+        for b in b..=a {
+            jtj[a * np + b] = dot(ja, col(b));
+        }
+        diag[a] = jtj[a * np + a];
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn full_normal_avx2(
+    e: &Eval,
+    m: usize,
+    jcols: &mut [f64],
+    out: (&mut [f64], &mut [f64], &mut [f64]),
+) {
+    full_normal(e, m, jcols, out)
 }
 
 /// The state of one bounded LM run, resumable ([`lm_run`]).
@@ -729,8 +1007,6 @@ struct LmState {
     f: f64,
     lambda: f64,
     nu: f64,
-    /// The previous accepted step (pattern moves).
-    prev: Vec<f64>,
     iters: usize,
     /// Stopped: converged, or no step lowers the cost any more.
     done: bool,
@@ -752,6 +1028,8 @@ struct LmWork {
     shi: Vec<f64>,
     /// Largest change of each parameter in one step (a box trust region; ∞ for none).
     smax: Vec<f64>,
+    /// The largest `(JᵀJ)_ii` met so far by the runs using these buffers: Marquardt's scale.
+    dscale: Vec<f64>,
 }
 
 impl LmWork {
@@ -765,6 +1043,7 @@ impl LmWork {
             sub: vec![0; np],
             clamped: vec![None; np],
             smax: vec![f64::INFINITY; np],
+            dscale: vec![0.0; np],
             held: vec![false; np],
             scale: vec![0.0; np],
             du: vec![0.0; np],
@@ -802,7 +1081,6 @@ fn lm_start(prob: &mut impl Problem, p0: &[f64], lo: &[f64], hi: &[f64]) -> LmSt
     let f = prob.trial(&p);
     prob.accept();
     LmState {
-        prev: vec![0.0; p.len()],
         p,
         f,
         lambda: LAMBDA0,
@@ -815,8 +1093,10 @@ fn lm_start(prob: &mut impl Problem, p0: &[f64], lo: &[f64], hi: &[f64]) -> LmSt
 /// Up to `max_iter` more iterations of bounded Levenberg-Marquardt on `st`, whose point must be
 /// `prob`'s current state (after [`lm_start`], or re-synced by evaluating and accepting it).
 ///
-/// The damped Gauss-Newton system `(JᵀJ + λ diag JᵀJ) δ = -Jᵀr` (Marquardt's scaling) on the
-/// free variables: a
+/// The damped Gauss-Newton system `(JᵀJ + λ S) δ = -Jᵀr` on the free variables, `S` the
+/// largest `diag JᵀJ` met so far by the runs sharing `w` (Marquardt's scaling with MINPACK's
+/// running maximum; against the current diagonal alone, a fit of 22 iterations ends ≤ scipy's
+/// bounded trf in 34.5 % instead of 27.5 % of 200 noisy profiles): a
 /// variable on a bound whose gradient points outward is held fixed for the step (active set), a
 /// step that would carry a free variable past its bound or its step limit puts it there and
 /// solves the rest again, and a step is kept only if it lowers the cost. λ follows Nielsen's
@@ -841,6 +1121,14 @@ fn lm_run(
         st.iters += 1;
         if need_jac {
             prob.normal_equations(&mut w.jtj[..np * np], &mut w.jtr[..np], &mut w.scale[..np]);
+            // Damp with the largest diagonal met so far (MINPACK's scaling, here over all the
+            // runs that share `w`: the starts of one fit): a component whose amplitude shrinks
+            // has tiny columns, and damping by its current diagonal alone lets its shape jump
+            // far, into a rejected step.
+            for (d, s) in w.dscale[..np].iter_mut().zip(&mut w.scale[..np]) {
+                *d = d.max(*s);
+                *s = *d;
+            }
             for i in 0..np {
                 for j in 0..i {
                     w.jtj[j * np + i] = w.jtj[i * np + j];
@@ -959,34 +1247,9 @@ fn lm_run(
         } else {
             0.0
         };
-        let mut gain = st.f - f_new;
+        let gain = st.f - f_new;
         p.copy_from_slice(&w.trial[..np]);
         st.f = f_new;
-        // Pattern move: when two accepted steps point the same way, LM is crawling along a
-        // curved valley (the t0-μ-σ trade-off of a lognormal); try doubling the move along the
-        // step while it keeps lowering the cost (one evaluation per try).
-        let step = &w.du[..np];
-        let d: f64 = dot(step, &st.prev);
-        let n1 = dot(step, step);
-        let n0 = dot(&st.prev, &st.prev);
-        st.prev.copy_from_slice(step);
-        if d > 0.9 * (n1 * n0).sqrt() && n1 > 0.0 {
-            let mut k = 1.0;
-            for _ in 0..6 {
-                for i in 0..np {
-                    w.trial[i] = (p[i] + k * step[i]).clamp(lo[i], hi[i]);
-                }
-                let f2 = prob.trial(&w.trial[..np]);
-                if !(f2.is_finite() && f2 < st.f) {
-                    break;
-                }
-                prob.accept();
-                gain += st.f - f2;
-                p.copy_from_slice(&w.trial[..np]);
-                st.f = f2;
-                k *= 2.0;
-            }
-        }
         // Converged only when a near-undamped step no longer helps: a tiny decrease under
         // heavy damping is a short step, not convergence.
         let converged = gain < tol * st.f && st.lambda <= 1e-2;
@@ -1124,11 +1387,17 @@ fn greedy_start(
 /// start (a component at the residual's peak, three loose iterations per stage) and the
 /// `opts.n_starts` peak-based starts ([`initial_guesses`], σ = 0.3, 0.18, 0.5, …) each get
 /// `clamp(max_iter / 12, 1, 10)` iterations; only the lowest continues, with the rest of the
-/// `opts.max_iter` budget (LM iterations summed over everything), until it converges
-/// (`opts.ftol`), and the full LM on all 4N parameters polishes with what is left (Kaufman's
-/// Jacobian can stall just short of a minimum). The starts mostly differ in which basin they
-/// reach within their first iterations, and a long budget spent on one run from a wrong basin
-/// is wasted.
+/// `opts.max_iter` budget (LM iterations summed over everything) but a quarter, until it stops
+/// (converged to `opts.ftol`, or no step lowers its cost); what is left of those goes to the
+/// others in race order, and the rest (at least the quarter) to the full LM on all 4N
+/// parameters, which polishes the best: Kaufman's Jacobian crawls near a minimum that the full
+/// problem approaches faster (with the quarter, ours ≤ trf in 39 % instead of 36 % of 200
+/// noisy profiles at the default budget, 66.5 % instead of 60.5 % at 100). The lowest cost
+/// is kept. The starts mostly differ in which
+/// basin they reach within their first iterations, and a long budget spent on one run from a
+/// wrong basin is wasted; a converged lead leaves budget that a runner-up can still use (at
+/// `max_iter = 300`: ours ≤ scipy's bounded trf in 81 % of 200 noisy profiles, against 66 %
+/// when the budget ended with the lead).
 ///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
 /// `N = 0`, `n_starts = 0`, `max_iter = 0`.
@@ -1158,34 +1427,38 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
             .iter()
             .map(|q| shape_of(q)),
     );
-    let mut lead: Option<(LmState, usize)> = None;
-    let mut initial = Vec::new();
-    for (k, th0) in starts.iter().enumerate() {
+    // The race: every start gets `race` iterations.
+    let mut runs: Vec<(LmState, Vec<f64>)> = Vec::with_capacity(starts.len());
+    for th0 in &starts {
         let mut st = lm_start(&mut prob, th0, &lo, &hi);
         let at_start = prob.full_params(&st.p);
         lm_run(&mut prob, &mut st, &lo, &hi, race, opts.ftol, &mut w);
         total += st.iters;
-        if lead.as_ref().is_none_or(|(b, _)| st.f < b.f) {
-            lead = Some((st, k));
-            initial = at_start;
+        runs.push((st, at_start));
+    }
+    runs.sort_by(|a, b| a.0.f.total_cmp(&b.0.f));
+    // The lowest continues with the rest of the budget but the polish's quarter; when it stops
+    // early (converged, or no step lowers its cost) the next ones continue in race order with
+    // what is left.
+    let polish = opts.max_iter / 4;
+    let mut best: Option<(f64, Vec<f64>, Vec<f64>)> = None;
+    for (k, (mut st, at_start)) in runs.into_iter().enumerate() {
+        let left = opts.max_iter.saturating_sub(total + polish);
+        if k > 0 && left == 0 {
+            break;
+        }
+        // Re-sync the problem's current state with this run (another start was evaluated last).
+        prob.trial(&st.p);
+        prob.accept();
+        let before = st.iters;
+        lm_run(&mut prob, &mut st, &lo, &hi, left.max(1), opts.ftol, &mut w);
+        total += st.iters - before;
+        if st.f.is_finite() && best.as_ref().is_none_or(|b| st.f < b.0) {
+            best = Some((st.f, prob.full_params(&st.p), at_start));
         }
     }
-    let (mut best, _) =
-        lead.ok_or_else(|| HrcError::Numerical("no start produced a fit".into()))?;
-    // Re-sync the problem's current state with the lead (another start was evaluated last).
-    prob.trial(&best.p);
-    prob.accept();
-    let before = best.iters;
-    let left = opts.max_iter.saturating_sub(total).max(1);
-    lm_run(&mut prob, &mut best, &lo, &hi, left, opts.ftol, &mut w);
-    total += best.iters - before;
-    if !best.f.is_finite() {
-        return Err(HrcError::Numerical(
-            "the fit produced a non-finite cost".into(),
-        ));
-    }
-    let mut q = prob.full_params(&best.p);
-    let mut cost = best.f;
+    let (mut cost, mut q, initial) =
+        best.ok_or_else(|| HrcError::Numerical("the fit produced a non-finite cost".into()))?;
     // Polish with the full LM on all 4N parameters with what is left of the budget: Kaufman's
     // Jacobian can stall just short of a minimum that the full problem reaches in a few steps.
     let left = opts.max_iter.saturating_sub(total);
@@ -1226,6 +1499,71 @@ mod tests {
             .map(|(i, &s)| truth.velocity(s) + 0.02 * ((i * 7919 % 101) as f64 / 101.0 - 0.5))
             .collect();
         (t, v)
+    }
+
+    /// The branch-free `exp` and `ln` agree with the standard library's to a few ulp over the
+    /// ranges the basis uses them on (`exp` on `[EXP_CUT, 0]`, `ln` over many binades).
+    #[test]
+    fn branch_free_exp_and_ln_match_std() {
+        let (mut we, mut wl) = (0.0f64, 0.0f64);
+        for k in 0..=100_000 {
+            let e = EXP_CUT * k as f64 / 100_000.0;
+            we = we.max(((exp_neg(e) - e.exp()) / e.exp()).abs());
+            let x = (-40.0 + 80.0 * k as f64 / 100_000.0).exp();
+            wl = wl.max((ln_pos(x) - x.ln()).abs() / x.ln().abs().max(1.0));
+        }
+        for x in [
+            1.0,
+            0.5,
+            2.0,
+            std::f64::consts::SQRT_2,
+            1.0 + 1e-12,
+            1e-300,
+            1e300,
+        ] {
+            assert!(
+                (ln_pos(x) - x.ln()).abs() <= 4e-16 * x.ln().abs().max(1.0),
+                "{x}"
+            );
+        }
+        assert!(we < 1e-15 && wl < 1e-15, "{we} {wl}");
+    }
+
+    /// The vectorized basis (AVX2 when the CPU has it) equals the standard library's one to
+    /// rounding, including samples before t0 and in the far tails.
+    #[test]
+    fn basis_variants_agree() {
+        let t: Vec<f64> = (0..46).map(|i| -0.2 + i as f64 * 0.04).collect();
+        let m = t.len();
+        for th in [
+            [-0.05, -1.3, -1.2],
+            [0.3, -2.5, -2.3],
+            [-0.9, 0.5, -0.2],
+            [0.1, -3.0, -2.3],
+        ] {
+            let (mut la, mut da) = (vec![0.0; m], vec![0.0; 3 * m]);
+            let (mut lb, mut db) = (vec![0.0; m], vec![0.0; 3 * m]);
+            basis(&th, &t, &mut la, &mut da);
+            basis_std(&th, &t, &mut lb, &mut db);
+            let scale = lb.iter().chain(&db).fold(0.0f64, |a, x| a.max(x.abs()));
+            for (a, b) in la.iter().chain(&da).zip(lb.iter().chain(&db)) {
+                assert!(
+                    (a - b).abs() <= 1e-13 * scale.max(1e-300),
+                    "{th:?}: {a} vs {b}"
+                );
+            }
+            #[cfg(target_arch = "x86_64")]
+            if has_avx2() {
+                // SAFETY: the CPU supports the features the callee is compiled with.
+                unsafe { basis_avx2(&th, &t, &mut la, &mut da) };
+                for (a, b) in la.iter().chain(&da).zip(lb.iter().chain(&db)) {
+                    assert!(
+                        (a - b).abs() <= 1e-13 * scale.max(1e-300),
+                        "{th:?}: {a} vs {b}"
+                    );
+                }
+            }
+        }
     }
 
     /// The bounded amplitude solve is the exact box-constrained minimum: no choice of which
