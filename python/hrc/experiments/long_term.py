@@ -7,7 +7,7 @@
 - Table 5.4 (H2): the computer-assembly task, intent unknown (a goal-direction Bayes filter
   picks the second subtask); errors for the current action and the chained future actions.
 - Fig. 5.5 (D2): residuals of minimum-jerk and sigma-lognormal fits of the test trials.
-- Extra row: the real reach-to-grasp recordings (kinesis, 45 trials), ours vs minimum jerk;
+- Extra row: the real reach-to-grasp recordings (kinesis, 45 trials, 5-fold cross-validated), ours vs minimum jerk;
   their end rule is distance-based a priori (how the recordings are segmented, see
   :func:`real_data`), the simulated studies choose theirs by CV.
 
@@ -500,8 +500,18 @@ def residuals(ctx: Context, test: list[Trial]) -> tuple[dict, Optional[str]]:
     return out, fig_name
 
 
-def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
-    """The real reach-to-grasp trials: train on all but the last ``n_test``, test on those."""
+#: Folds of the real recordings' evaluation: contiguous blocks of 9 trials, each held out once.
+REAL_FOLDS = 5
+
+
+def real_data(settings: dict, folds: int = REAL_FOLDS) -> Optional[dict]:
+    """The real reach-to-grasp trials, cross-validated: the 45 recordings in ``folds``
+    contiguous blocks (recording order), each block the test set of a model, its hyper-
+    parameters and prior learned from the other blocks alone (:func:`_real_fold`). One held-out
+    set of 7 trials moved the table by several points whenever anything upstream changed
+    (a different offline fit, a different CV pick); every trial tested once gives the row a
+    spread that can be read: ``ours``/``min_jerk`` pool all trials, ``per_fold`` keeps each
+    fold's table and choices."""
     root = os.environ.get("HRC_REAL_DATA")
     if not root:
         return None
@@ -516,27 +526,39 @@ def real_data(settings: dict, n_test: int = 7) -> Optional[dict]:
         tt = np.arange(0.0, tr.t[-1] + 1e-9, 1.0 / rate)
         xx = np.array([np.interp(tt, tr.t, tr.x[:, a]) for a in range(3)]).T
         uni.append(Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None))  # type: ignore[arg-type]
-    train, test = uni[:-n_test], uni[-n_test:]
+    pooled: dict[str, list] = {"ours": [], "min_jerk": []}
+    per_fold = []
+    for block in np.array_split(np.arange(len(uni)), folds):
+        held = set(block.tolist())
+        fold, res = _real_fold([tr for i, tr in enumerate(uni) if i not in held], [uni[i] for i in block], settings, rate)
+        per_fold.append({"test_trials": [int(block[0]), int(block[-1])], **fold})
+        for m in pooled:
+            pooled[m] += res[m]
+    out: dict = {"trials": len(trials), "rate_hz": rate, "folds": folds, "per_fold": per_fold}
+    for m, res in pooled.items():
+        out[m] = {"duration_pct": table(res, 0), "distance_mm": table(res, 1),
+                  "duration_pct_std": table_std(res, 0), "distance_mm_std": table_std(res, 1)}
+    return out
+
+
+def _real_fold(train: list[Trial], test: list[Trial], settings: dict, rate: float) -> tuple[dict, dict]:
+    """One fold of :func:`real_data`: (the choices and tables of the fold, the per-trial
+    results by method)."""
     # End rule a priori from how these recordings are segmented (read_reach_to_grasp): where
     # the hand first comes within 3 % of its farthest distance, at 11-21 % of the peak speed,
     # so no speed rule is defined: the distance-based end (with_end_threshold ``distance``).
     # CV on the training trials picks q (the segmentation's 0.97 or calibrated on the training
-    # durations), the goal scale and the fit padding. (CV over speed and distance rules alike
-    # preferred the calibrated speed rule by 5 % of its score, 13.3 vs 14.0.)
-    best, cv = select_hyper(train, settings, rate=rate, relative=(False,), distance=(True,))
+    # durations), the goal scale and the fit padding.
+    best, _ = select_hyper(train, settings, rate=rate, relative=(False,), distance=(True,))
     model = train_model(train, rate=rate, pad=best["pad"])
     s = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"], best["distance"])
     info = learn_prior(model, [(t.t, t.x) for t in train], s)
-    out: dict = {"trials": len(trials), "rate_hz": rate, "threshold_m_s": s["threshold"], "end_fraction": s["threshold_fraction"],
-                 "goal_scale": best["goal_scale"], "pad_s": best["pad"], "calibrated": best["calibrate"], "relative_end": best["relative"],
-                 "distance_end": best["distance"], "distance_fraction": s.get("distance_fraction", 0.0), "cv_scores": cv}
-    for name, fn in (
-        ("ours", lambda tr: _run_rate(model, tr, s, rate, info)),
-        ("min_jerk", lambda tr: _baseline_rate(tr, rate)),
-    ):
-        res = [fn(tr) for tr in test]
-        out[name] = {"duration_pct": table(res, 0), "distance_mm": table(res, 1)}
-    return out
+    res = {"ours": [_run_rate(model, tr, s, rate, info) for tr in test],
+           "min_jerk": [_baseline_rate(tr, rate) for tr in test]}
+    fold = {"goal_scale": best["goal_scale"], "pad_s": best["pad"], "calibrated": best["calibrate"],
+            "distance_fraction": s.get("distance_fraction", 0.0),
+            **{m: {"duration_pct": table(r, 0), "distance_mm": table(r, 1)} for m, r in res.items()}}
+    return fold, res
 
 
 def _marks(trial: Trial, rate: float) -> dict[int, int]:
@@ -691,20 +713,24 @@ def run(ctx: Context) -> Outcome:
         lines.append("HRC_REAL_DATA is not set: the real-data row was not run.")
     else:
         lines += [
-            f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz; the last 7 are the test set; "
-            + (f"t_f: the adapted trajectory covers {real['distance_fraction'] * 100:.1f} % of its total displacement "
-               f"({'calibrated on the training durations' if real['calibrated'] else 'the segmentation rule, 97 %'}; end rule a priori)"
-               if real.get("distance_end") else
-               f"t_f: the adapted speed below {real['end_fraction'] * 100:.1f} % of its peak "
-               if real["relative_end"] else f"t_f: the adapted speed below {real['threshold_m_s'] * 1000:.0f} mm/s ")
-            + ("" if real.get("distance_end") else f"({'fraction calibrated on the training durations' if real['calibrated'] else 'END_FRACTION'})")
-            + "; goal scale "
-            f"{real['goal_scale']:g}, fit padding {real['pad_s']:g} s (all by CV on the training trials).",
+            f"{real['trials']} trials resampled at {real['rate_hz']:.1f} Hz, cross-validated: {real['folds']} contiguous "
+            "blocks of the recordings, each the test set of a model whose offline fit, prior and hyperparameters "
+            "(goal scale, fit padding, the distance-based end's fraction q: the segmentation's 97 % or calibrated "
+            "on the training durations) are learned from the other blocks alone. Mean over all trials "
+            "(± the standard deviation over trials):",
             "",
             markdown_table(hdr, [
-                [f"{m} {q}"] + [real[m][key][str(p)] for p in PROGRESS]
+                [f"{m} {q}"] + [f"{real[m][key][str(p)]:.1f} ± {real[m][key + '_std'][str(p)]:.1f}" for p in PROGRESS]
                 for m in ("ours", "min_jerk")
                 for q, key in (("duration %", "duration_pct"), ("distance mm", "distance_mm"))
+            ]),
+            "",
+            "Per fold (ours, duration % at 30 / 60 / 90 %; the fold's choices):",
+            "",
+            markdown_table(["test trials", "30 %", "60 %", "90 %", "goal scale", "pad (s)", "q"], [
+                [f"{f['test_trials'][0]}-{f['test_trials'][1]}", *(f["ours"]["duration_pct"][p] for p in ("30", "60", "90")),
+                 f"{f['goal_scale']:g}", f"{f['pad_s']:g}", f"{f['distance_fraction']:.3f}"]
+                for f in real["per_fold"]
             ], digits=1),
         ]
     lines += [
@@ -727,7 +753,7 @@ def run(ctx: Context) -> Outcome:
         "speed): their predicted end is distance-based, where the adapted trajectory covers a "
         "fraction q of its total displacement (q = 0.97 or calibrated on the training durations, by "
         "CV); with the speed rule (the CV pick when both rule families competed, by 5 % of the "
-        "score) ours ended 10-23 % early on 5 of the 7 test trials.",
+        "score) ours ended 10-23 % early on 5 of the 7 trials of the single held-out split used then.",
         "- Our readings of loose equations are documented in crates/hrc_core/src/lognormal/adapt.rs: "
         "(5.5)-(5.7) as the recursive (information-form) LM step on all samples of the action, "
         "damping = the samples' accumulated curvature (the literal fixed damping either random-walks "
