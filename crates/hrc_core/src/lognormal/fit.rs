@@ -866,19 +866,26 @@ fn varpro_normal(
             }
         }
     }
+    gram_lower(jcols, m, nt, jtj, diag);
+}
+
+/// The lower triangle of the Gram matrix `JᵀJ` (`nc × nc`, row-major) of the `nc` Jacobian
+/// columns of length `m` in `jcols`, and its diagonal; four columns at a time ([`dots4`]).
+#[inline(always)]
+fn gram_lower(jcols: &[f64], m: usize, nc: usize, jtj: &mut [f64], diag: &mut [f64]) {
     let col = |b: usize| &jcols[b * m..(b + 1) * m];
-    for a in 0..nt {
+    for a in 0..nc {
         let ja = col(a);
         let mut b = 0;
         while b + 4 <= a + 1 {
             let d = dots4(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
-            jtj[a * nt + b..a * nt + b + 4].copy_from_slice(&d);
+            jtj[a * nc + b..a * nc + b + 4].copy_from_slice(&d);
             b += 4;
         }
         for b in b..=a {
-            jtj[a * nt + b] = dot(ja, col(b));
+            jtj[a * nc + b] = dot(ja, col(b));
         }
-        diag[a] = jtj[a * nt + a];
+        diag[a] = jtj[a * nc + a];
     }
 }
 
@@ -972,21 +979,10 @@ fn full_normal(
             *c = e.d[i] * d;
         }
     }
-    let col = |b: usize| &jcols[b * m..(b + 1) * m];
-    for a in 0..np {
-        let ja = col(a);
-        jtr[a] = dot(ja, &e.r);
-        let mut b = 0;
-        while b + 4 <= a + 1 {
-            let d = dots4(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
-            jtj[a * np + b..a * np + b + 4].copy_from_slice(&d);
-            b += 4;
-        }
-        for b in b..=a {
-            jtj[a * np + b] = dot(ja, col(b));
-        }
-        diag[a] = jtj[a * np + a];
+    for (a, g) in jtr.iter_mut().enumerate().take(np) {
+        *g = dot(&jcols[a * m..(a + 1) * m], &e.r);
     }
+    gram_lower(jcols, m, np, jtj, diag);
 }
 
 #[cfg(target_arch = "x86_64")]
