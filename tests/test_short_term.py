@@ -330,3 +330,18 @@ def test_coverage_is_calibrated_on_gaussian_noise_and_under_a_shift(line_net):
     c_shift = _coverage(ShortTermPredictor(line_net, init_gain=1000.0), shifted)
     assert 0.90 <= c_same <= 0.99, c_same
     assert 0.90 <= c_shift <= 0.99, c_shift
+
+
+@pytest.mark.parametrize("msee", ["rls", "kronecker"])
+def test_covariance_scale_multiplies_the_issued_covariance_only(line_net, msee):
+    rng = np.random.default_rng(5)
+    traj = _lines(rng, 1, 0.5, steps=30)[0] + rng.normal(scale=0.002, size=(30, 3))
+    plain = ShortTermPredictor(line_net, init_gain=1.0, msee=msee)
+    scaled = ShortTermPredictor(line_net, init_gain=1.0, msee=msee, covariance_scale=2.5)
+    for p in traj:
+        (m1, c1), (m2, c2) = plain.step(p, 0), scaled.step(p, 0)
+        np.testing.assert_array_equal(m1, m2)
+        np.testing.assert_allclose(c2, 2.5 * c1, rtol=1e-12)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="covariance_scale"):
+            ShortTermPredictor(line_net, covariance_scale=bad)

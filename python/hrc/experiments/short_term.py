@@ -46,6 +46,12 @@ the best *constant* covariance (the second moment of the test errors themselves,
 horizon: an oracle no online method has) measures how far the errors are from a stationary
 Gaussian.
 
+Covariance calibration (not in the paper): the predictor issues κ X_x̃x̃, κ chosen so that
+95 % of the validation stream's errors fall inside their ellipsoids
+(:func:`hrc.prediction.calibration.covariance_scale`; κ = 1 for a validation stream shorter
+than ``calibration_min_steps``); ``coverage95`` is the calibrated coverage on the test stream,
+``coverage95_uncalibrated`` that of X_x̃x̃ as (4.8) gives it, ``covariance_scale`` κ.
+
 Chance: the test streams are short (CMU: 146 steps), so the report gives moving-block
 bootstrap 95 % intervals (blocks of 20 steps) for each coverage (``coverage95_interval``)
 and for the paired MSEE differences behind the ordering goal (``msee_cm2_difference_interval``:
@@ -80,6 +86,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
+from hrc.prediction.calibration import covariance_scale, mahalanobis2
 
 PAPER_MSEE = {  # Table 4.2 (cm²)
     "CMU": {"identifier": 21.9248, "rls_paa": 5.5728, "identifier_no_adapt": 27.5121, "rls_paa_no_adapt": 30.2721},
@@ -170,14 +177,6 @@ def _fmt_difference(d: Optional[list[float]]) -> str:
     return "—" if d is None else f"{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}]"
 
 
-def _mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
-    """eᵀ cov⁻¹ e, with the eigenvalues of a (numerically) singular cov floored."""
-    w, v = np.linalg.eigh(0.5 * (cov + cov.T))
-    w = np.maximum(w, 1e-12 * max(float(w.max()), 1e-300))
-    z = v.T @ e
-    return float(np.sum(z * z / w))
-
-
 def _constant_coverage(errs: np.ndarray) -> Optional[float]:
     """Coverage of the 95 % ellipsoid of the best constant covariance: per horizon, the
     second moment of the errors ``errs`` (K, M, 3) themselves (an oracle)."""
@@ -260,7 +259,7 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
                 if cov is not None:
                     for j in range(FUTURE):
                         blk = cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3]
-                        inside.append(float(_mahalanobis2(blk, err[j]) <= CHI2_3_95))
+                        inside.append(float(mahalanobis2(blk, err[j]) <= CHI2_3_95))
             if hasattr(model, "rls"):
                 thetas.append(model.rls.theta.ravel())
     sq_arr = np.array(sq)
@@ -331,6 +330,7 @@ def _config(quick: bool) -> dict[str, Any]:
         "identifier_lr_grid": [1e-5, 1e-4, 1e-3, 1e-2],
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
+        "calibration_min_steps": 50,  # fewer validation steps: covariance_scale 1 (uncalibrated)
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
         "tv": {"shift_s": 1.0, "jitter_s": 0.0, "jitter_s_sensitivity": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
         "cmu": {"rate_hz": 20, "val_fraction": 0.1, "test_fraction": 0.3, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
@@ -372,7 +372,8 @@ def _datasets(ctx: Context, cfg: dict[str, Any],
 def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[int]) -> tuple:
     """Train the two offline networks of one dataset, choose the identifier's step size and
     RLS-PAA's F₀ on the validation stream, run every method on the test stream.
-    Returns (runs by method, the RLS-PAA network, identifier step size, F₀ scale)."""
+    Returns (runs by method, the RLS-PAA network, identifier step size, F₀ scale, the
+    covariance scale κ calibrated on validation)."""
     from hrc.prediction.short_term import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
 
     train, labels, val, test = data
@@ -382,16 +383,18 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
 
     prior = _validation_noise(net_rls, val)
 
-    def rls(gain: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior) -> Any:
+    def rls(gain: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior, scale: float = 1.0) -> Any:
         return ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=gain,
                                   window=cfg["msee_window"], noise_subtract=subtract, msee=form,
-                                  noise_init=noise_init)
+                                  noise_init=noise_init, covariance_scale=scale)
 
     lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
     lr_same = _choose(lambda v: IdentifierPredictor(net_rls, lr=v), val, tuple(cfg["identifier_lr_grid"]), False)
     gain = _choose(rls, val, tuple(cfg["init_gain_grid"]), True)
+    kappa = covariance_scale(lambda: rls(gain), val, min_steps=cfg["calibration_min_steps"])
     runs = {
-        "rls_paa": _run_stream(rls(gain), test, True),
+        "rls_paa": _run_stream(rls(gain, scale=kappa), test, True),
+        "rls_paa_uncalibrated": _run_stream(rls(gain), test, True),
         "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
         "rls_paa_noise_unsubtracted": _run_stream(rls(gain, subtract=False), test, True),
         # the literal reading of (4.10)-(4.11) with δθ and the training-residual prior (the
@@ -405,7 +408,7 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
         "identifier_same_net": _run_stream(IdentifierPredictor(net_rls, lr=lr_same), test, False),
         "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
     }
-    return runs, net_rls, lr, gain
+    return runs, net_rls, lr, gain, kappa
 
 
 def run(ctx: Context) -> Outcome:
@@ -425,6 +428,7 @@ def run(ctx: Context) -> Outcome:
     traces: dict[str, dict[str, np.ndarray]] = {}
     id_lr: dict[str, float] = {}
     gains: dict[str, float] = {}
+    kappas: dict[str, Optional[float]] = {k: None for k in KINDS}
     extra: dict[str, dict[str, Optional[float]]] = {}
     full_batch: dict[str, dict[str, Optional[float]]] = {}
     for d, kind in enumerate(KINDS):
@@ -436,11 +440,12 @@ def run(ctx: Context) -> Outcome:
             extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
                            "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None,
                            "coverage95_literal_dtheta": None, "coverage95_training_prior": None,
-                           "rls_paa_literal": None, "coverage95_thirds": None}
+                           "rls_paa_literal": None, "coverage95_thirds": None, "coverage95_uncalibrated": None,
+                           "covariance_scale": None}
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
         seed = ctx.seed * 10 + 2 * d
-        runs, net_rls, id_lr[kind], gains[kind] = _evaluate(data[kind], cfg, seed, cfg["batch_size"])
+        runs, net_rls, id_lr[kind], gains[kind], kappas[kind] = _evaluate(data[kind], cfg, seed, cfg["batch_size"])
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
         msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
@@ -456,7 +461,9 @@ def run(ctx: Context) -> Outcome:
                        "coverage95_literal_dtheta": runs["rls_paa_literal"]["coverage"],
                        "coverage95_training_prior": runs["rls_paa_training_prior"]["coverage"],
                        "rls_paa_literal": runs["rls_paa_literal"]["msee_cm2"],
-                       "coverage95_thirds": runs["rls_paa"]["coverage_thirds"]}
+                       "coverage95_thirds": runs["rls_paa"]["coverage_thirds"],
+                       "coverage95_uncalibrated": runs["rls_paa_uncalibrated"]["coverage"],
+                       "covariance_scale": kappas[kind]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
             fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
@@ -559,8 +566,10 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
                                  f"(measured {v['rls_paa']:.3f})"))
         c, ci = coverage[kind], coverage_ci[kind]
         interval = "" if ci is None else f", block-bootstrap 95 % interval [{ci[0]:.3f}, {ci[1]:.3f}]"
+        raw, kappa = extra[kind]["coverage95_uncalibrated"], extra[kind]["covariance_scale"]
         goals.append(verdict(c is not None and 0.90 <= c <= 0.99,
-                             f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f}{interval})"))
+                             f"{kind}: coverage of the 95 % ellipsoid within [0.90, 0.99] (measured {c:.3f}{interval}; "
+                             f"κ = {kappa:.3g} from validation, uncalibrated {raw:.3f})"))
     findings = []
     for kind in KINDS:
         v, e = msee[kind], extra[kind]
@@ -604,7 +613,8 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
                    < min(full_batch[k]["rls_paa_no_adapt"], full_batch[k]["identifier_no_adapt"]) else "no")]
                  for k in ("TI", "TV", "CMU")]
     ti_floor = _ti_oracle_msee(data["TI"][3]) if data["TI"] is not None else None
-    cov_rows = [[k, coverage[k], _fmt_interval(coverage_ci[k]), extra[k]["coverage95_paper_gain"], extra[k]["coverage95_training_prior"],
+    cov_rows = [[k, coverage[k], _fmt_interval(coverage_ci[k]), extra[k]["covariance_scale"],
+                 extra[k]["coverage95_uncalibrated"], extra[k]["coverage95_paper_gain"], extra[k]["coverage95_training_prior"],
                  extra[k]["coverage95_literal_dtheta"], extra[k]["coverage95_no_adapt"],
                  extra[k]["coverage95_noise_unsubtracted"], extra[k]["coverage95_constant_oracle"]]
                 for k in KINDS]
@@ -664,10 +674,20 @@ the pace drift (a second noise, not in §4.4.1):
 Fraction of true future positions inside the 95 % ellipsoid of X_x̃x̃ (RLS-PAA): for each
 horizon j, the 3 × 3 block of X_x̃x̃ and the χ²(3) 95 % quantile 7.815.
 
-{markdown_table(["dataset", "RLS-PAA (chosen F₀)", "its 95 % interval", "RLS-PAA (F₀ = 1000 I)", "Var(w) prior: training residual",
+{markdown_table(["dataset", "RLS-PAA (chosen F₀), calibrated", "its 95 % interval", "κ (validation)",
+                 "uncalibrated (κ = 1)", "RLS-PAA (F₀ = 1000 I)", "Var(w) prior: training residual",
                  "literal (4.10)–(4.11) with δθ, training prior", "offline network",
                  "Var(w) from e eᵀ alone", "oracle: constant covariance of the test errors"],
                 cov_rows)}
+
+Calibration of the ellipsoids (not in the paper, `hrc.prediction.calibration`): X_x̃x̃ is a
+second moment, and the 95 % ellipsoid drawn from it assumes Gaussian errors; real motion has
+bursts with heavier tails (CMU), the simulated noise is uniform and lighter-tailed (TV). κ is
+the factor that puts exactly 95 % of the *validation* errors inside their ellipsoids
+(κ = q₀.₉₅(d²)/χ²₃(0.95), split-conformal calibration); the predictor issues κ X_x̃x̃. A
+validation stream of fewer than {cfg["calibration_min_steps"]} steps leaves κ = 1 (CMU_cross: its
+validation, the walk's last 10 %, is one step long). The uncalibrated column is the MSEE of
+(4.8) as it comes. All the other columns are uncalibrated.
 
 The interval is a moving-block bootstrap over the test steps (blocks of 20 steps, 1 s:
 neighbouring steps share errors), i.e. how far the coverage of a stream this long moves by
@@ -710,6 +730,8 @@ starts harder than its validation data is under-covered at first):
         "msee_cm2": msee,
         "coverage95": coverage,
         "coverage95_interval": coverage_ci,
+        "coverage95_uncalibrated": {k: extra[k]["coverage95_uncalibrated"] for k in KINDS},
+        "covariance_scale": {k: extra[k]["covariance_scale"] for k in KINDS},
         "msee_cm2_difference_interval": differences,
         "msee_cm2_same_network": same_net,
         "msee_cm2_second_half": msee_half,

@@ -321,6 +321,10 @@ class ShortTermPredictor:
     msee
         "rls" (default: ``X_θ̃θ̃ = Var(w) ⊗ P``, E[θ̃] = 0), "kronecker" or "blocks" (the
         literal propagation of (4.10)–(4.11) with δθ; module notes).
+    covariance_scale
+        κ > 0: the covariance issued is ``κ X_x̃x̃`` (not in the paper: a calibration of the
+        ellipsoids' shape on held-out data, :func:`hrc.prediction.calibration.covariance_scale`);
+        the internal Var(w) estimate and the mean do not depend on it. Default 1.
     """
 
     def __init__(
@@ -339,7 +343,11 @@ class ShortTermPredictor:
         noise_floor: float = 1e-8,
         noise_subtract: bool = True,
         msee: str = "rls",
+        covariance_scale: float = 1.0,
     ) -> None:
+        if not (np.isfinite(covariance_scale) and covariance_scale > 0):
+            raise InvalidArgumentError(f"covariance_scale must be positive and finite, got {covariance_scale}")
+        self.covariance_scale = float(covariance_scale)
         if msee not in ("rls", "kronecker", "blocks"):
             from hrc import UnknownNameError
 
@@ -425,7 +433,7 @@ class ShortTermPredictor:
         elif pxp_next is None:
             pxp_next = self.msee.prediction_msee(phi, self._noise) - self._noise
         self._hist.pending.append(((phi, disp, pxp_next), p))
-        return mean, pxp_next + self._noise
+        return mean, self.covariance_scale * (pxp_next + self._noise)
 
     def _step_rls(self, p: np.ndarray, phi: np.ndarray, ready: Any) -> tuple[np.ndarray, np.ndarray]:
         """``msee="rls"``: ``X_x̃x̃ = (1 + φᵀPφ) Var(w)`` (module notes), Var(w) the EWMA of
@@ -442,7 +450,7 @@ class ShortTermPredictor:
         mean = p + disp.reshape(self.future, 3)
         s = float(phi @ self.rls.gain @ phi) if self.adapt else 0.0
         self._hist.pending.append(((phi, disp, s), p))
-        return mean, (1.0 + s) * self._noise
+        return mean, (self.covariance_scale * (1.0 + s)) * self._noise
 
 
 class IdentifierPredictor:

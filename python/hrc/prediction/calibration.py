@@ -1,0 +1,87 @@
+"""Calibration of a short-term predictor's covariance on a held-out stream (not in ch. 4).
+
+(4.8) gives X_x̃x̃ as a second moment; the 95 % ellipsoid drawn from it assumes Gaussian
+errors. Real hand motion has bursts (a jump's take-off, a turn) whose errors are heavier-tailed
+than a Gaussian of the same second moment, and simulated noise can be lighter-tailed (uniform).
+:func:`covariance_scale` measures that mismatch on a held-out stream, as split-conformal
+calibration does: the factor κ that puts exactly ``level`` of the held-out errors inside
+their ellipsoids, ``κ = quantile_level(d²) / χ²₃(level)`` with ``d² = eᵀ X⁻¹ e`` per horizon.
+``ShortTermPredictor(covariance_scale=κ)`` then issues ``κ X_x̃x̃``. A stream too short to
+estimate a quantile (fewer than ``min_steps`` steps) leaves κ = 1.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from hrc import InvalidArgumentError
+
+#: A labelled stream: (action label, (T, 3) positions) per trial.
+Stream = Sequence[tuple[float, np.ndarray]]
+
+
+def chi2_3_quantile(level: float) -> float:
+    """The ``level`` quantile of the chi-square distribution with 3 degrees of freedom, by
+    bisection on its closed-form CDF ``erf(√(x/2)) − √(2x/π) e^{−x/2}``."""
+    if not 0.0 < level < 1.0:
+        raise InvalidArgumentError(f"level must lie in (0, 1), got {level}")
+
+    def cdf(x: float) -> float:
+        return math.erf(math.sqrt(x / 2.0)) - math.sqrt(2.0 * x / math.pi) * math.exp(-x / 2.0)
+
+    lo, hi = 0.0, 1.0
+    while cdf(hi) < level:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if cdf(mid) < level else (lo, mid)
+        if hi - lo <= 1e-15 * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
+def mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
+    """``eᵀ cov⁻¹ e``, with the eigenvalues of a (numerically) singular ``cov`` floored."""
+    w, v = np.linalg.eigh(0.5 * (cov + cov.T))
+    w = np.maximum(w, 1e-12 * max(float(w.max()), 1e-300))
+    z = v.T @ e
+    return float(np.sum(z * z / w))
+
+
+def horizon_distances(predictor: Any, stream: Stream) -> np.ndarray:
+    """Run ``predictor`` (``.new_trial()``, ``.step(position, label) -> (mean (M, 3), cov
+    (3M, 3M))``) through ``stream``; ``d²`` of every horizon's error against its 3 × 3 block,
+    (K, M) for the K steps with N real past positions (N = ``predictor.past``) and a full future."""
+    m, n = predictor.future, predictor.past
+    out = []
+    for label, traj in stream:
+        predictor.new_trial()
+        for k in range(len(traj)):
+            mean, cov = predictor.step(traj[k], label)
+            if k >= n - 1 and k + m < len(traj):
+                err = mean - traj[k + 1 : k + 1 + m]
+                out.append([mahalanobis2(cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3], err[j]) for j in range(m)])
+    return np.array(out).reshape(-1, m)
+
+
+def covariance_scale(make_predictor: Callable[[], Any], stream: Stream, *, level: float = 0.95,
+                     min_steps: int = 50) -> float:
+    """κ such that ``level`` of the held-out errors fall inside the ellipsoids of ``κ X_x̃x̃``
+    (module notes); 1.0 when ``stream`` has fewer than ``min_steps`` evaluated steps.
+
+    Parameters
+    ----------
+    make_predictor
+        Builds a fresh predictor (its own ``covariance_scale`` 1) for the held-out stream.
+    stream
+        (label, (T, 3) positions) per trial, never the data to be evaluated.
+    """
+    if min_steps < 1:
+        raise InvalidArgumentError(f"min_steps must be at least 1, got {min_steps}")
+    d2 = horizon_distances(make_predictor(), stream)
+    if len(d2) < min_steps or not np.all(np.isfinite(d2)):
+        return 1.0
+    return float(np.quantile(d2, level) / chi2_3_quantile(level))
