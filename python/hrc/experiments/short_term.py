@@ -89,7 +89,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
-from hrc.prediction.calibration import covariance_scale, mahalanobis2
+from hrc.prediction.calibration import covariance_scale, mahalanobis2, scored_steps
 
 PAPER_MSEE = {  # Table 4.2 (cm²)
     "CMU": {"identifier": 21.9248, "rls_paa": 5.5728, "identifier_no_adapt": 27.5121, "rls_paa_no_adapt": 30.2721},
@@ -248,23 +248,17 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
 
 
 def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
-    sq, inside, norms, thetas, errors = [], [], [], [], []
-    for label, traj in trials:
-        model.new_trial()
-        for k in range(len(traj)):
-            out = model.step(traj[k], label)
-            mean, cov = out if with_cov else (out, None)
-            if k >= PAST - 1 and k + FUTURE < len(traj):
-                err = mean - traj[k + 1 : k + 1 + FUTURE]
-                errors.append(err)
-                sq.append(err.ravel() ** 2)
-                norms.append(np.linalg.norm(err, axis=1))
-                if cov is not None:
-                    for j in range(FUTURE):
-                        blk = cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3]
-                        inside.append(float(mahalanobis2(blk, err[j]) <= CHI2_3_95))
-            if hasattr(model, "rls"):
-                thetas.append(model.rls.theta.ravel())
+    sq, inside, norms, errors = [], [], [], []
+    for out, future in scored_steps(model, trials):
+        mean, cov = out if with_cov else (out, None)
+        err = mean - future
+        errors.append(err)
+        sq.append(err.ravel() ** 2)
+        norms.append(np.linalg.norm(err, axis=1))
+        if cov is not None:
+            for j in range(FUTURE):
+                blk = cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3]
+                inside.append(float(mahalanobis2(blk, err[j]) <= CHI2_3_95))
     sq_arr = np.array(sq)
     half = len(sq_arr) // 2
     errs = np.array(errors) if errors else np.zeros((0, FUTURE, 3))
@@ -292,14 +286,7 @@ def _validation_noise(net: Any, val: list[tuple[int, np.ndarray]]) -> np.ndarray
     then cannot give a rank-deficient prior."""
     from hrc.prediction.short_term import ShortTermPredictor
 
-    model = ShortTermPredictor(net, adapt=False)
-    errs = []
-    for label, traj in val:
-        model.new_trial()
-        for k in range(len(traj)):
-            mean, _ = model.step(traj[k], label)
-            if k >= PAST - 1 and k + FUTURE < len(traj):
-                errs.append((mean - traj[k + 1 : k + 1 + FUTURE]).ravel())
+    errs = [(mean - future).ravel() for (mean, _), future in scored_steps(ShortTermPredictor(net, adapt=False), val)]
     n = 3 * FUTURE
     e = np.array(errs).reshape(-1, n)
     return (e.T @ e + n * float(net.residual_var) * np.eye(n)) / (len(e) + n)

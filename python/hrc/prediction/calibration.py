@@ -13,7 +13,7 @@ estimate a quantile (fewer than ``min_steps`` steps) leaves κ = 1.
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -51,19 +51,26 @@ def mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
     return float(np.sum(z * z / w))
 
 
-def horizon_distances(predictor: Any, stream: Stream) -> np.ndarray:
-    """Run ``predictor`` (``.new_trial()``, ``.step(position, label) -> (mean (M, 3), cov
-    (3M, 3M))``) through ``stream``; ``d²`` of every horizon's error against its 3 × 3 block,
-    (K, M) for the K steps with N real past positions (N = ``predictor.past``) and a full future."""
+def scored_steps(predictor: Any, stream: Stream) -> Iterator[tuple[Any, np.ndarray]]:
+    """Run ``predictor`` (``.new_trial()``, ``.step(position, label)``) through ``stream``;
+    yield (its output, the true future positions (M, 3)) at every step that is scored: N real
+    past positions (N = ``predictor.past``) and a full future (M = ``predictor.future``)."""
     m, n = predictor.future, predictor.past
-    out = []
     for label, traj in stream:
         predictor.new_trial()
         for k in range(len(traj)):
-            mean, cov = predictor.step(traj[k], label)
+            out = predictor.step(traj[k], label)
             if k >= n - 1 and k + m < len(traj):
-                err = mean - traj[k + 1 : k + 1 + m]
-                out.append([mahalanobis2(cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3], err[j]) for j in range(m)])
+                yield out, traj[k + 1 : k + 1 + m]
+
+
+def horizon_distances(predictor: Any, stream: Stream) -> np.ndarray:
+    """``d²`` of every horizon's error against its 3 × 3 block of the predictor's covariance
+    (``.step`` returns (mean (M, 3), cov (3M, 3M))), (K, M) over the K scored steps
+    (:func:`scored_steps`)."""
+    m = predictor.future
+    out = [[mahalanobis2(cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3], mean[j] - future[j]) for j in range(m)]
+           for (mean, cov), future in scored_steps(predictor, stream)]
     return np.array(out).reshape(-1, m)
 
 
