@@ -431,17 +431,29 @@ fn ln_pos(x: f64) -> f64 {
     )
 }
 
+/// `(t0, μ, 1/σ, 1/(σ√(2π)))` of a component's shape parameters `θ = (t0, w, s)`
+/// (`μ = w - s`, `σ = e^s`), the constants of its basis loop.
+#[inline(always)]
+fn shape_constants(th: &[f64]) -> (f64, f64, f64, f64) {
+    let sigma = th[2].exp();
+    (th[0], th[1] - th[2], 1.0 / sigma, 1.0 / (sigma * SQRT_2PI))
+}
+
+/// The basis loop's outputs over `m` samples: `Λ` and its three derivative rows in `der`.
+#[inline(always)]
+fn basis_outputs<'a>(lam: &'a mut [f64], der: &'a mut [f64], m: usize) -> [&'a mut [f64]; 4] {
+    let (d0, rest) = der.split_at_mut(m);
+    let (d1, d2) = rest.split_at_mut(m);
+    [&mut lam[..m], d0, &mut d1[..m], &mut d2[..m]]
+}
+
 /// [`basis`] with the branch-free [`ln_pos`] and [`exp_neg`]: the loop vectorizes (4 lanes
 /// and FMA in [`basis_avx2`]).
 #[inline(always)]
 fn basis_branch_free(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
     let m = t.len();
-    let (t0, sigma) = (th[0], th[2].exp());
-    let mu = th[1] - th[2];
-    let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
-    let (d0, rest) = der.split_at_mut(m);
-    let (d1, d2) = rest.split_at_mut(m);
-    let (lam, d0, d1, d2) = (&mut lam[..m], &mut d0[..m], &mut d1[..m], &mut d2[..m]);
+    let (t0, mu, inv_s, norm) = shape_constants(th);
+    let [lam, d0, d1, d2] = basis_outputs(lam, der, m);
     for j in 0..m {
         let x = t[j] - t0;
         // Samples at or before t0 (or too close to it for a normal ln) give 0.
@@ -496,12 +508,8 @@ fn basis(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
 #[inline]
 fn basis_std(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
     let m = t.len();
-    let (t0, sigma) = (th[0], th[2].exp());
-    let mu = th[1] - th[2];
-    let (inv_s, norm) = (1.0 / sigma, 1.0 / (sigma * SQRT_2PI));
-    let (d0, rest) = der.split_at_mut(m);
-    let (d1, d2) = rest.split_at_mut(m);
-    let (lam, d0, d1, d2) = (&mut lam[..m], &mut d0[..m], &mut d1[..m], &mut d2[..m]);
+    let (t0, mu, inv_s, norm) = shape_constants(th);
+    let [lam, d0, d1, d2] = basis_outputs(lam, der, m);
     for j in 0..m {
         let x = t[j] - t0;
         let (mut l, mut z, mut ix) = (0.0, 0.0, 0.0);
