@@ -336,6 +336,83 @@ fn dots4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
     out
 }
 
+/// [`dot`] on AVX2 with FMA when `SIMD` (the caller runs with those features), else [`dot`].
+#[inline(always)]
+fn dot_k<const SIMD: bool>(a: &[f64], b: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if SIMD {
+        // SAFETY: SIMD is only set inside functions compiled for (and called on) AVX2 + FMA.
+        return unsafe { simd::dot(a, b) };
+    }
+    dot(a, b)
+}
+
+/// [`dots4`] on AVX2 with FMA when `SIMD`, else [`dots4`].
+#[inline(always)]
+fn dots4_k<const SIMD: bool>(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
+    #[cfg(target_arch = "x86_64")]
+    if SIMD {
+        // SAFETY: as in `dot_k`.
+        return unsafe { simd::dots4(a, b) };
+    }
+    dots4(a, b)
+}
+
+/// [`dot`] and [`dots4`] written with AVX2 intrinsics: one 4-lane FMA accumulator per product
+/// (the auto-vectorized forms interleave the four products lane by lane, with broadcasts and
+/// 128-bit loads); the same summation order in both, so the Gram matrices they fill stay
+/// consistent.
+#[cfg(target_arch = "x86_64")]
+mod simd {
+    use std::arch::x86_64::*;
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn finish(acc: __m256d, a: &[f64], b: &[f64]) -> f64 {
+        let mut lanes = [0.0f64; 4];
+        _mm256_storeu_pd(lanes.as_mut_ptr(), acc);
+        let tail: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+        (lanes[0] + lanes[2]) + (lanes[1] + lanes[3]) + tail
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn dot(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len().min(b.len());
+        let full = n / 4 * 4;
+        let mut acc = _mm256_setzero_pd();
+        for j in (0..full).step_by(4) {
+            // SAFETY: j + 4 <= full <= n, the length of both slices.
+            acc = _mm256_fmadd_pd(
+                _mm256_loadu_pd(a.as_ptr().add(j)),
+                _mm256_loadu_pd(b.as_ptr().add(j)),
+                acc,
+            );
+        }
+        finish(acc, &a[full..n], &b[full..n])
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn dots4(a: &[f64], b: [&[f64]; 4]) -> [f64; 4] {
+        let n = b.iter().fold(a.len(), |n, x| n.min(x.len()));
+        let full = n / 4 * 4;
+        let mut acc = [_mm256_setzero_pd(); 4];
+        for j in (0..full).step_by(4) {
+            // SAFETY: j + 4 <= full <= n, the length of every slice.
+            let x = _mm256_loadu_pd(a.as_ptr().add(j));
+            for (s, bc) in acc.iter_mut().zip(&b) {
+                *s = _mm256_fmadd_pd(x, _mm256_loadu_pd(bc.as_ptr().add(j)), *s);
+            }
+        }
+        let mut out = [0.0; 4];
+        for ((o, s), bc) in out.iter_mut().zip(acc).zip(&b) {
+            *o = finish(s, &a[full..n], &bc[full..n]);
+        }
+        out
+    }
+}
+
 /// `y ← y + a x`.
 #[inline(always)]
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
@@ -363,26 +440,31 @@ fn exp_neg(e: f64) -> f64 {
     let y = e.mul_add(std::f64::consts::LOG2_E, ROUND_MAGIC);
     let n = y - ROUND_MAGIC;
     let r = (-n).mul_add(LN2_LO, (-n).mul_add(LN2_HI, e));
-    // 1/k! for k = 13 … 2.
+    // 1/k! for k = 2 … 13, evaluated by Estrin's scheme: six levels of dependent FMAs instead
+    // of Horner's twelve (the basis loop is bound by this latency, not by throughput).
     const C: [f64; 12] = [
-        1.6059043836821613e-10,
-        2.08767569878681e-09,
-        2.505210838544172e-08,
-        2.755731922398589e-07,
-        2.7557319223985893e-06,
-        2.48015873015873e-05,
-        0.0001984126984126984,
-        0.001388888888888889,
-        0.008333333333333333,
-        0.041666666666666664,
-        0.16666666666666666,
         0.5,
+        0.16666666666666666,
+        0.041666666666666664,
+        0.008333333333333333,
+        0.001388888888888889,
+        0.0001984126984126984,
+        2.48015873015873e-05,
+        2.7557319223985893e-06,
+        2.755731922398589e-07,
+        2.505210838544172e-08,
+        2.08767569878681e-09,
+        1.6059043836821613e-10,
     ];
-    let mut p = C[0];
-    for c in &C[1..] {
-        p = p.mul_add(r, *c);
-    }
-    let p = (p * r).mul_add(r, r) + 1.0;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let a = |k: usize| C[k + 1].mul_add(r, C[k]);
+    let lo = a(2).mul_add(r2, a(0));
+    let mid = a(6).mul_add(r2, a(4));
+    let hi = a(10).mul_add(r2, a(8));
+    let q = hi.mul_add(r8, mid.mul_add(r4, lo));
+    let p = r2.mul_add(q, r) + 1.0;
     // n ∈ [-67, 0] sits in the low bits of y (two's complement; u64 arithmetic): the biased
     // exponent n + 1023 is a normal number's.
     let bits = y
@@ -408,23 +490,25 @@ fn ln_pos(x: f64) -> f64 {
     let k = field - 1023.0 + if big { 1.0 } else { 0.0 };
     let s = (m - 1.0) / (m + 1.0);
     let s2 = s * s;
-    // 1/(2j+1) for j = 10 … 1.
+    // 1/(2j+1) for j = 1 … 10, by Estrin's scheme in s² (as in [`exp_neg`]).
     const C: [f64; 10] = [
-        1.0 / 21.0,
-        1.0 / 19.0,
-        1.0 / 17.0,
-        1.0 / 15.0,
-        1.0 / 13.0,
-        1.0 / 11.0,
-        1.0 / 9.0,
-        1.0 / 7.0,
-        1.0 / 5.0,
         1.0 / 3.0,
+        1.0 / 5.0,
+        1.0 / 7.0,
+        1.0 / 9.0,
+        1.0 / 11.0,
+        1.0 / 13.0,
+        1.0 / 15.0,
+        1.0 / 17.0,
+        1.0 / 19.0,
+        1.0 / 21.0,
     ];
-    let mut p = C[0];
-    for c in &C[1..] {
-        p = p.mul_add(s2, *c);
-    }
+    let s4 = s2 * s2;
+    let s8 = s4 * s4;
+    let a = |k: usize| C[k + 1].mul_add(s2, C[k]);
+    let lo = a(2).mul_add(s4, a(0));
+    let hi = a(6).mul_add(s4, a(4));
+    let p = a(8).mul_add(s8, hi).mul_add(s8, lo);
     k.mul_add(
         LN2_HI,
         (2.0 * s).mul_add(s2 * p, k.mul_add(LN2_LO, 2.0 * s)),
@@ -447,8 +531,10 @@ fn basis_outputs<'a>(lam: &'a mut [f64], der: &'a mut [f64], m: usize) -> [&'a m
     [&mut lam[..m], d0, &mut d1[..m], &mut d2[..m]]
 }
 
-/// [`basis`] with the branch-free [`ln_pos`] and [`exp_neg`]: the loop vectorizes (4 lanes
-/// and FMA in [`basis_avx2`]).
+/// [`basis`] with the branch-free [`ln_pos`] and [`exp_neg`]: the loops vectorize (4 lanes
+/// and FMA in [`basis_avx2`]). Two passes, the `ln` chain then the `exp` chain, with `z` and
+/// `1/x` parked in the derivative rows: each pass's chain is short enough for the core to
+/// overlap many samples, where one pass with both chains in series is bound by their latency.
 #[inline(always)]
 fn basis_branch_free(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
     let m = t.len();
@@ -456,20 +542,22 @@ fn basis_branch_free(th: &[f64], t: &[f64], lam: &mut [f64], der: &mut [f64]) {
     let [lam, d0, d1, d2] = basis_outputs(lam, der, m);
     for j in 0..m {
         let x = t[j] - t0;
-        // Samples at or before t0 (or too close to it for a normal ln) give 0.
+        // Samples at or before t0 (or too close to it for a normal ln) give 0: z = 0 and
+        // 1/x = 0 there, which zero every output below.
         let pos = x > 1e-300;
         let xs = if pos { x } else { 1.0 };
         let z = (ln_pos(xs) - mu) * inv_s;
-        let ix = 1.0 / xs;
+        d0[j] = if pos { 1.0 / xs } else { 0.0 };
+        d1[j] = if pos { z } else { 0.0 };
+    }
+    for j in 0..m {
+        let (ix, z) = (d0[j], d1[j]);
         let e = -0.5 * z * z;
-        let keep = pos && e >= EXP_CUT;
-        let l = if keep {
+        let l = if e >= EXP_CUT {
             exp_neg(e.max(EXP_CUT)) * norm * ix
         } else {
             0.0
         };
-        let ix = if pos { ix } else { 0.0 };
-        let z = if pos { z } else { 0.0 };
         let dmu = l * z * inv_s;
         lam[j] = l;
         d0[j] = (l + dmu) * ix;
@@ -815,7 +903,7 @@ impl Problem for VarPro<'_> {
                 )
             };
         }
-        varpro_normal(
+        varpro_normal::<false>(
             &self.cur,
             m,
             &mut self.jcols,
@@ -829,7 +917,7 @@ impl Problem for VarPro<'_> {
 /// `(JᵀJ, Jᵀr, diag JᵀJ)` of the variable projection at the evaluation `e` ([`VarPro`]), the
 /// Jacobian's columns written into `jcols`.
 #[inline(always)]
-fn varpro_normal(
+fn varpro_normal<const SIMD: bool>(
     e: &Eval,
     m: usize,
     jcols: &mut [f64],
@@ -859,39 +947,46 @@ fn varpro_normal(
         }
         // Kaufman: J_q = P⊥ G_q = G_q - Q Qᵀ G_q.
         if k == 3 {
-            let [g, y0, y1, y2] = dots4(jc, [&e.r, &qb[..m], &qb[m..2 * m], &qb[2 * m..3 * m]]);
+            let [g, y0, y1, y2] =
+                dots4_k::<SIMD>(jc, [&e.r, &qb[..m], &qb[m..2 * m], &qb[2 * m..3 * m]]);
             *gq = g;
             for (ii, yi) in [y0, y1, y2].into_iter().enumerate() {
                 axpy(-yi, &qb[ii * m..(ii + 1) * m], jc);
             }
         } else {
-            *gq = dot(jc, &e.r);
+            *gq = dot_k::<SIMD>(jc, &e.r);
             for ii in 0..k {
-                y[ii] = dot(&qb[ii * m..(ii + 1) * m], jc);
+                y[ii] = dot_k::<SIMD>(&qb[ii * m..(ii + 1) * m], jc);
             }
             for ii in 0..k {
                 axpy(-y[ii], &qb[ii * m..(ii + 1) * m], jc);
             }
         }
     }
-    gram_lower(jcols, m, nt, jtj, diag);
+    gram_lower::<SIMD>(jcols, m, nt, jtj, diag);
 }
 
 /// The lower triangle of the Gram matrix `JᵀJ` (`nc × nc`, row-major) of the `nc` Jacobian
 /// columns of length `m` in `jcols`, and its diagonal; four columns at a time ([`dots4`]).
 #[inline(always)]
-fn gram_lower(jcols: &[f64], m: usize, nc: usize, jtj: &mut [f64], diag: &mut [f64]) {
+fn gram_lower<const SIMD: bool>(
+    jcols: &[f64],
+    m: usize,
+    nc: usize,
+    jtj: &mut [f64],
+    diag: &mut [f64],
+) {
     let col = |b: usize| &jcols[b * m..(b + 1) * m];
     for a in 0..nc {
         let ja = col(a);
         let mut b = 0;
         while b + 4 <= a + 1 {
-            let d = dots4(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
+            let d = dots4_k::<SIMD>(ja, [col(b), col(b + 1), col(b + 2), col(b + 3)]);
             jtj[a * nc + b..a * nc + b + 4].copy_from_slice(&d);
             b += 4;
         }
         for b in b..=a {
-            jtj[a * nc + b] = dot(ja, col(b));
+            jtj[a * nc + b] = dot_k::<SIMD>(ja, col(b));
         }
         diag[a] = jtj[a * nc + a];
     }
@@ -907,7 +1002,7 @@ unsafe fn varpro_normal_avx2(
     qb: &mut [f64],
     out: (&mut [f64], &mut [f64], &mut [f64]),
 ) {
-    varpro_normal(e, m, jcols, y, qb, out)
+    varpro_normal::<true>(e, m, jcols, y, qb, out)
 }
 
 /// The full problem in all internal parameters `q = (D, t0, w, s) × N` ([`FitBounds`]).
@@ -962,14 +1057,14 @@ impl Problem for Full<'_> {
             // SAFETY: the CPU supports the features the callee is compiled with.
             return unsafe { full_normal_avx2(&self.cur, m, &mut self.jcols, out) };
         }
-        full_normal(&self.cur, m, &mut self.jcols, out)
+        full_normal::<false>(&self.cur, m, &mut self.jcols, out)
     }
 }
 
 /// `(JᵀJ, Jᵀr, diag JᵀJ)` of the full problem at the evaluation `e` ([`Full`]), the Jacobian's
 /// columns written into `jcols`.
 #[inline(always)]
-fn full_normal(
+fn full_normal<const SIMD: bool>(
     e: &Eval,
     m: usize,
     jcols: &mut [f64],
@@ -988,9 +1083,9 @@ fn full_normal(
         }
     }
     for (a, g) in jtr.iter_mut().enumerate().take(np) {
-        *g = dot(&jcols[a * m..(a + 1) * m], &e.r);
+        *g = dot_k::<SIMD>(&jcols[a * m..(a + 1) * m], &e.r);
     }
-    gram_lower(jcols, m, np, jtj, diag);
+    gram_lower::<SIMD>(jcols, m, np, jtj, diag);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -1001,7 +1096,7 @@ unsafe fn full_normal_avx2(
     jcols: &mut [f64],
     out: (&mut [f64], &mut [f64], &mut [f64]),
 ) {
-    full_normal(e, m, jcols, out)
+    full_normal::<true>(e, m, jcols, out)
 }
 
 /// The state of one bounded LM run, resumable ([`lm_run`]).
@@ -1531,6 +1626,31 @@ mod tests {
             );
         }
         assert!(we < 1e-15 && wl < 1e-15, "{we} {wl}");
+    }
+
+    /// The AVX2 inner products equal the portable ones to rounding, for every length's tail.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn simd_dots_match_portable() {
+        if !has_avx2() {
+            return;
+        }
+        let x = |k: usize| ((k as f64) * 0.7).sin() + 0.1;
+        for n in [0usize, 1, 3, 4, 5, 8, 46, 47] {
+            let a: Vec<f64> = (0..n).map(x).collect();
+            let b: Vec<Vec<f64>> = (1..5)
+                .map(|c| (0..n).map(|k| x(k * c + 11)).collect())
+                .collect();
+            let bs = [&b[0][..], &b[1][..], &b[2][..], &b[3][..]];
+            let close = |p: f64, q: f64| (p - q).abs() <= 1e-14 * (1.0 + q.abs());
+            // SAFETY: the CPU has AVX2 and FMA (checked above).
+            let (d, d4) = unsafe { (simd::dot(&a, bs[1]), simd::dots4(&a, bs)) };
+            assert!(close(d, dot(&a, bs[1])), "{n}");
+            for (p, q) in d4.iter().zip(dots4(&a, bs)) {
+                assert!(close(*p, q), "{n}");
+            }
+            assert!(close(d4[1], d), "{n}");
+        }
     }
 
     /// The vectorized basis (AVX2 when the CPU has it) equals the standard library's one to

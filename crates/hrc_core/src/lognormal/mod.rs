@@ -327,12 +327,14 @@ fn cholesky_factor(a: &mut [f64], n: usize) -> bool {
         }
         let d = s.sqrt();
         a[j * n + j] = d;
+        // One division per column, off the rows' dependency chains.
+        let inv = 1.0 / d;
         for i in j + 1..n {
             let mut s = a[i * n + j];
             for k in 0..j {
                 s -= a[i * n + k] * a[j * n + k];
             }
-            a[i * n + j] = s / d;
+            a[i * n + j] = s * inv;
         }
     }
     true
@@ -340,19 +342,33 @@ fn cholesky_factor(a: &mut [f64], n: usize) -> bool {
 
 /// `b ← (L Lᵀ)⁻¹ b` with the factor of [`cholesky_factor`].
 fn cholesky_apply(l: &[f64], b: &mut [f64], n: usize) {
+    // The reciprocals of the diagonal first: independent divisions that pipeline, where a
+    // division inside each substitution step would sit on the chain from one row to the next.
+    const SMALL: usize = 16;
+    let mut small = [0.0f64; SMALL];
+    let mut large = Vec::new();
+    let inv: &mut [f64] = if n <= SMALL {
+        &mut small[..n]
+    } else {
+        large.resize(n, 0.0);
+        &mut large
+    };
+    for (i, x) in inv.iter_mut().enumerate() {
+        *x = 1.0 / l[i * n + i];
+    }
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
             s -= l[i * n + k] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s * inv[i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
             s -= l[k * n + i] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s * inv[i];
     }
 }
 
