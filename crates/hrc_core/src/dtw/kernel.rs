@@ -11,8 +11,9 @@
 //!   block the candidates not coming from the block's left edge form a chain that does not
 //!   depend on the previous block, and the edge value is carried through the block by adds
 //!   alone, halving the critical path;
-//! - several rows ([`strip_rows`], batch only): row `r` of a strip runs one column behind row
-//!   `r - 1`, so the strip's cells in one sweep are independent and their chains overlap.
+//! - several rows ([`strip_rows`], batch only): row `r` of a strip runs `LAG` columns behind
+//!   row `r - 1`, so the strip's cells in one sweep are independent: their chains overlap, and
+//!   on AVX2 one instruction does the four cells' arithmetic.
 
 use super::StepPattern;
 
@@ -37,23 +38,6 @@ fn fmin(a: f64, b: f64) -> f64 {
         a
     } else {
         b
-    }
-}
-
-/// [`fmin`] as MINSD on x86-64, written as the intrinsic so that the optimizer cannot turn it
-/// into a vector compare and data-dependent branches (it did, when vectorizing the strips).
-#[inline(always)]
-fn fmin_sd(a: f64, b: f64) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use core::arch::x86_64::{_mm_cvtsd_f64, _mm_min_sd, _mm_set_sd};
-        // SAFETY: SSE2 is part of the x86-64 baseline, so these register-only intrinsics are
-        // always available; they touch no memory.
-        unsafe { _mm_cvtsd_f64(_mm_min_sd(_mm_set_sd(a), _mm_set_sd(b))) }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        fmin(a, b)
     }
 }
 
@@ -203,16 +187,6 @@ fn vertical<const SYM2: bool>(diag: f64, up: f64, d: f64) -> f64 {
     }
 }
 
-/// [`vertical`] with [`fmin_sd`], for the strips.
-#[inline(always)]
-fn vertical_sd<const SYM2: bool>(diag: f64, up: f64, d: f64) -> f64 {
-    if SYM2 {
-        fmin_sd(diag + 2.0 * d, up + d)
-    } else {
-        fmin_sd(diag, up) + d
-    }
-}
-
 /// A symmetric row without window, by blocks with a carried left edge (module docs).
 /// Returns `min_j out[j] * recips[j]` when `recips` is not empty (m values, or one for all),
 /// `inf` otherwise.
@@ -283,196 +257,278 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64], recips:
     lanes.iter().copied().fold(UNREACHABLE, fmin)
 }
 
-/// `STRIP` symmetric rows at once (no window): `rows` holds row `i0 - 1` on entry and row
-/// `i0 + STRIP - 1` on exit; `d` holds the `STRIP` rows of local costs, row-major.
+/// Columns between consecutive rows of a strip: row `r` handles column `t - LAG r` in sweep
+/// `t`.
+const LAG: usize = 3;
+
+/// Padding on either side of a strip's row buffer ([`StripRows`]).
+const PAD: usize = LAG * (STRIP - 1);
+
+/// A row of the batch recurrence with `PAD` unreachable cells on either side, the buffer the
+/// strips read their upper row from and write their last row into.
 ///
-/// Row `r` handles column `t - 2r` in sweep `t`, so the `STRIP` cells of a sweep are
-/// independent. A cell's left neighbour (latency: one add, one min) comes from the previous
-/// sweep and its upper neighbour (one add, two mins) from two sweeps back, so each sweep waits
-/// about one add and one min. Each row keeps its last three values (`h1` newest) in registers:
-/// `h2` and `h3` of row `r - 1` are the `up` and `diag` of row `r`. Rows are visited bottom-up so
-/// that a row reads its upper neighbour's history before that row moves on. Row `STRIP - 1`
-/// writes column `j` at sweep `j + 2(STRIP - 1)`, after row 0 read it for the last time (sweep
-/// `j + 1`), so one buffer serves as input and output.
-pub(super) fn strip_rows<C: StripCosts>(step: StepPattern, rows: &mut [f64], d: &C) {
-    if step == StepPattern::Symmetric2 {
-        strip_rows_impl::<true, C>(rows, d)
-    } else {
-        strip_rows_impl::<false, C>(rows, d)
-    }
+/// The padding lets every sweep of a strip run the same code: lanes left of column 0 see only
+/// unreachable neighbours and stay unreachable (costs there are 0, and `inf + 0 = inf`), lanes
+/// right of column `m - 1` compute values nobody reads.
+pub(super) struct StripRows {
+    buf: Vec<f64>,
+    m: usize,
 }
 
-/// The local costs of a strip's `STRIP` rows: `cost(r, j)` of strip row `r`, column `j`.
-pub(super) trait StripCosts {
-    fn cost(&self, r: usize, j: usize) -> f64;
-}
-
-/// Costs tabulated row-major, `STRIP` rows of `m`.
-pub(super) struct CostTable<'a> {
-    pub d: &'a [f64],
-    pub m: usize,
-}
-
-impl StripCosts for CostTable<'_> {
-    #[inline(always)]
-    fn cost(&self, r: usize, j: usize) -> f64 {
-        self.d[r * self.m + j]
-    }
-}
-
-/// |q_r - y_j| computed where it is used: for 1-D series this saves a pass over memory.
-pub(super) struct AbsDiff<'a> {
-    pub q: [f64; STRIP],
-    pub reference: &'a [f64],
-}
-
-impl StripCosts for AbsDiff<'_> {
-    #[inline(always)]
-    fn cost(&self, r: usize, j: usize) -> f64 {
-        (self.q[r] - self.reference[j]).abs()
-    }
-}
-
-/// The rows' histories: `h1[r]` is row `r`'s newest value, `h2[r]`, `h3[r]` the two before.
-type History = [[f64; STRIP]; 3];
-
-fn strip_rows_impl<const SYM2: bool, C: StripCosts>(rows: &mut [f64], d: &C) {
-    const K: usize = STRIP;
-    const LAG: usize = 2;
-    let m = rows.len();
-    let mut h: History = [[UNREACHABLE; K]; 3];
-    let sweeps = m + LAG * (K - 1);
-    let first_full = LAG * (K - 1);
-    for t in 0..first_full.min(sweeps) {
-        ragged_sweep::<SYM2, C>(t, rows, d, &mut h);
-    }
-    if m > first_full {
-        full_sweeps::<SYM2, C>(rows, d, &mut h);
-    }
-    for t in m.max(first_full)..sweeps {
-        ragged_sweep::<SYM2, C>(t, rows, d, &mut h);
-    }
-}
-
-/// A sweep in which some rows have not started (nothing to do) or have finished (their history
-/// still shifts, so that the row below keeps reading the right columns).
-fn ragged_sweep<const SYM2: bool, C: StripCosts>(
-    t: usize,
-    rows: &mut [f64],
-    d: &C,
-    h: &mut History,
-) {
-    let m = rows.len();
-    for r in (0..STRIP).rev() {
-        if t < 2 * r {
-            continue;
+impl StripRows {
+    /// A buffer for rows of `m` cells (unreachable until written).
+    pub fn new(m: usize) -> Self {
+        StripRows {
+            buf: vec![UNREACHABLE; m + 2 * PAD],
+            m,
         }
-        let j = t - 2 * r;
-        let v = if j < m {
-            let (up, diag) = if r == 0 {
-                (rows[j], if j >= 1 { rows[j - 1] } else { UNREACHABLE })
-            } else {
-                (h[1][r - 1], h[2][r - 1])
-            };
-            let x = d.cost(r, j);
-            let v = fmin_sd(vertical_sd::<SYM2>(diag, up, x), h[0][r] + x);
-            if r == STRIP - 1 {
-                rows[j] = v;
+    }
+
+    /// The row's `m` cells.
+    pub fn row_mut(&mut self) -> &mut [f64] {
+        &mut self.buf[PAD..PAD + self.m]
+    }
+
+    /// The row's `m` cells, the padding dropped without a new allocation.
+    pub fn into_row(mut self) -> Vec<f64> {
+        self.buf.copy_within(PAD..PAD + self.m, 0);
+        self.buf.truncate(self.m);
+        self.buf
+    }
+}
+
+/// The local costs of a strip's `STRIP` rows, stored skewed as the sweeps visit them: lane `r`
+/// of sweep `t` (the cost of strip row `r`, column `t - LAG r`) at `STRIP t + r`, zero where
+/// that column does not exist, so that one sweep's values are adjacent.
+pub(super) trait StripCosts {
+    /// The skewed values, `STRIP (m + PAD)` of them: the costs, or the reference samples when
+    /// [`StripCosts::query`] gives the strip's query samples.
+    fn skewed(&self) -> &[f64];
+    /// The strip's query samples when the costs are `|q_r - y|`, computed where they are used
+    /// (for 1-D series this saves a pass over memory).
+    fn query(&self) -> Option<[f64; STRIP]>;
+}
+
+fn skewed_len(m: usize) -> usize {
+    STRIP * (m + PAD)
+}
+
+/// Skews `row` into lane `r` of `out`.
+fn skew_into(out: &mut [f64], r: usize, row: &[f64]) {
+    for (j, &c) in row.iter().enumerate() {
+        out[STRIP * (j + LAG * r) + r] = c;
+    }
+}
+
+/// Costs tabulated skewed; rows are written one at a time by [`SkewedTable::set_row`].
+pub(super) struct SkewedTable {
+    xs: Vec<f64>,
+}
+
+impl SkewedTable {
+    pub fn new(m: usize) -> Self {
+        SkewedTable {
+            xs: vec![0.0; skewed_len(m)],
+        }
+    }
+
+    /// Stores the costs of strip row `r`.
+    pub fn set_row(&mut self, r: usize, row: &[f64]) {
+        skew_into(&mut self.xs, r, row);
+    }
+}
+
+impl StripCosts for SkewedTable {
+    fn skewed(&self) -> &[f64] {
+        &self.xs
+    }
+    fn query(&self) -> Option<[f64; STRIP]> {
+        None
+    }
+}
+
+/// The reference of a 1-D pair skewed for [`SkewedAbsDiff`]: lane `r` of sweep `t` holds
+/// `y[t - LAG r]`. Built once, shared by all strips.
+pub(super) fn skew_reference(reference: &[f64]) -> Vec<f64> {
+    let mut ys = vec![0.0; skewed_len(reference.len())];
+    for r in 0..STRIP {
+        skew_into(&mut ys, r, reference);
+    }
+    ys
+}
+
+/// The costs `|q_r - y_j|` of a 1-D pair.
+pub(super) struct SkewedAbsDiff<'a> {
+    pub q: [f64; STRIP],
+    /// [`skew_reference`] of the reference.
+    pub ys: &'a [f64],
+}
+
+impl StripCosts for SkewedAbsDiff<'_> {
+    fn skewed(&self) -> &[f64] {
+        self.ys
+    }
+    fn query(&self) -> Option<[f64; STRIP]> {
+        Some(self.q)
+    }
+}
+
+/// `STRIP` symmetric rows at once (no window): `rows` holds row `i0 - 1` on entry and row
+/// `i0 + STRIP - 1` on exit.
+///
+/// Row `r` handles column `t - LAG r` in sweep `t`, so the `STRIP` cells of a sweep are
+/// independent and computed together (one AVX2 register where the CPU has it). A cell's left
+/// neighbour comes from the previous sweep (latency: one add and one min per sweep); its upper
+/// neighbour from `LAG` sweeps back, one lane up (a lane shift, an add and two mins, spread
+/// over `LAG` sweeps); its diagonal one is the previous sweep's upper one. Row `STRIP - 1`
+/// writes column `j` at sweep `j + PAD`, after row 0 read it for the last time (sweep `j + 1`),
+/// so one buffer serves as input and output.
+pub(super) fn strip_rows<C: StripCosts>(step: StepPattern, rows: &mut StripRows, d: &C) {
+    strip_rows_with(step, rows, d, lanes_available())
+}
+
+/// [`strip_rows`], on the AVX2 lanes or not.
+fn strip_rows_with<C: StripCosts>(step: StepPattern, rows: &mut StripRows, d: &C, lanes: bool) {
+    let costs = d.skewed();
+    assert_eq!(
+        costs.len(),
+        skewed_len(rows.m),
+        "skewed costs for the row's length"
+    );
+    let q = d.query();
+    let abs = q.is_some();
+    let q = q.unwrap_or([0.0; STRIP]);
+    let sym2 = step == StepPattern::Symmetric2;
+    let buf = &mut rows.buf[..];
+    #[cfg(target_arch = "x86_64")]
+    if lanes {
+        // SAFETY: the caller found AVX2; the lengths were checked above.
+        unsafe {
+            match (sym2, abs) {
+                (true, true) => lanes::sweeps::<true, true>(buf, costs, q),
+                (true, false) => lanes::sweeps::<true, false>(buf, costs, q),
+                (false, true) => lanes::sweeps::<false, true>(buf, costs, q),
+                (false, false) => lanes::sweeps::<false, false>(buf, costs, q),
             }
-            v
-        } else {
-            UNREACHABLE
+        }
+        return;
+    }
+    let _ = lanes;
+    match (sym2, abs) {
+        (true, true) => portable_sweeps::<true, true>(buf, costs, q),
+        (true, false) => portable_sweeps::<true, false>(buf, costs, q),
+        (false, true) => portable_sweeps::<false, true>(buf, costs, q),
+        (false, false) => portable_sweeps::<false, false>(buf, costs, q),
+    }
+}
+
+/// Whether [`lanes::sweeps`] can run on this CPU.
+fn lanes_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+type Lanes = [f64; STRIP];
+
+/// The strip's sweeps lane by lane; [`lanes::sweeps`] does the same operations four at a time.
+/// `buf` is the padded row buffer, `costs` the skewed costs (or, with `ABS`, the skewed
+/// reference, the costs being `|q_r - y|`).
+fn portable_sweeps<const SYM2: bool, const ABS: bool>(buf: &mut [f64], costs: &[f64], q: Lanes) {
+    let m = buf.len() - 2 * PAD;
+    // Row r's values from the last three sweeps, newest first (LAG = 3).
+    let (mut newest, mut middle, mut oldest) = (
+        [UNREACHABLE; STRIP],
+        [UNREACHABLE; STRIP],
+        [UNREACHABLE; STRIP],
+    );
+    let shifted_in = |v: &Lanes, top: f64| [top, v[0], v[1], v[2]];
+    let mut diag = shifted_in(&oldest, buf[PAD - 1]);
+    for t in 0..m + PAD {
+        let up = shifted_in(&oldest, buf[PAD + t]);
+        let mut v = [0.0; STRIP];
+        for r in 0..STRIP {
+            let stored = costs[STRIP * t + r];
+            let x = if ABS { (q[r] - stored).abs() } else { stored };
+            v[r] = fmin(vertical::<SYM2>(diag[r], up[r], x), newest[r] + x);
+        }
+        buf[t] = v[STRIP - 1];
+        oldest = middle;
+        middle = newest;
+        newest = v;
+        diag = up;
+    }
+}
+
+/// [`portable_sweeps`] with the strip's four rows in the four lanes of one AVX2 register. The
+/// scalar sweeps are bound by the number of instructions, not by the chains between sweeps,
+/// so doing the four cells' arithmetic at once pays. Each lane does exactly the scalar cell's
+/// operations (`vminpd` is `a < b ? a : b` lane by lane), so both paths agree bit for bit.
+#[cfg(target_arch = "x86_64")]
+mod lanes {
+    use super::{Lanes, PAD, STRIP};
+    use core::arch::x86_64::*;
+
+    /// Lanes `[top, v0, v1, v2]`.
+    macro_rules! shifted_in {
+        ($v:expr, $top:expr) => {
+            _mm256_blend_pd::<0b0001>(
+                _mm256_permute4x64_pd::<0b10_01_00_00>($v),
+                _mm256_set1_pd($top),
+            )
         };
-        h[2][r] = h[1][r];
-        h[1][r] = h[0][r];
-        h[0][r] = v;
     }
-}
 
-/// One sweep of [`full_sweeps`]: `(newest, middle, oldest)` name each upper row's history, and
-/// the new value goes into the oldest slot, so the names rotate instead of the values.
-macro_rules! full_sweep {
-    ($sym2:ident, $rows:ident, $d:ident, $t:expr, ($a0:ident, $b0:ident, $c0:ident),
-     ($a1:ident, $b1:ident, $c1:ident), ($a2:ident, $b2:ident, $c2:ident), $l3:ident) => {{
-        let t = $t;
-        let x3 = $d.cost(3, t - 6);
-        $l3 = fmin_sd(vertical_sd::<$sym2>($c2, $b2, x3), $l3 + x3);
-        $rows[t - 6] = $l3;
-        let x2 = $d.cost(2, t - 4);
-        $c2 = fmin_sd(vertical_sd::<$sym2>($c1, $b1, x2), $a2 + x2);
-        let x1 = $d.cost(1, t - 2);
-        $c1 = fmin_sd(vertical_sd::<$sym2>($c0, $b0, x1), $a1 + x1);
-        let x0 = $d.cost(0, t);
-        $c0 = fmin_sd(vertical_sd::<$sym2>($rows[t - 1], $rows[t], x0), $a0 + x0);
-    }};
-}
-
-/// The sweeps in which all four rows hold a cell, with the histories in named locals so that
-/// they stay in registers, unrolled by three so that shifting a history costs no moves.
-#[inline(always)]
-fn full_sweeps<const SYM2: bool, C: StripCosts>(rows: &mut [f64], d: &C, h: &mut History) {
-    const { assert!(STRIP == 4) };
-    let m = rows.len();
-    let [mut a0, mut a1, mut a2, mut l3] = h[0];
-    let [mut b0, mut b1, mut b2, _] = h[1];
-    let [mut c0, mut c1, mut c2, _] = h[2];
-    let mut t = 6;
-    while t + 3 <= m {
-        full_sweep!(
-            SYM2,
-            rows,
-            d,
-            t,
-            (a0, b0, c0),
-            (a1, b1, c1),
-            (a2, b2, c2),
-            l3
-        );
-        full_sweep!(
-            SYM2,
-            rows,
-            d,
-            t + 1,
-            (c0, a0, b0),
-            (c1, a1, b1),
-            (c2, a2, b2),
-            l3
-        );
-        full_sweep!(
-            SYM2,
-            rows,
-            d,
-            t + 2,
-            (b0, c0, a0),
-            (b1, c1, a1),
-            (b2, c2, a2),
-            l3
-        );
-        t += 3;
+    /// # Safety
+    /// The CPU must support AVX2; `buf.len() = m + 2 PAD` and `costs.len() = 4 (m + PAD)`.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn sweeps<const SYM2: bool, const ABS: bool>(
+        buf: &mut [f64],
+        costs: &[f64],
+        q: Lanes,
+    ) {
+        const { assert!(STRIP == 4 && super::LAG == 3) };
+        let m = buf.len() - 2 * PAD;
+        assert!(costs.len() >= STRIP * (m + PAD));
+        let bp = buf.as_mut_ptr();
+        let cp = costs.as_ptr();
+        let qv = _mm256_loadu_pd(q.as_ptr());
+        let sign = _mm256_set1_pd(-0.0);
+        let mut newest = _mm256_set1_pd(super::UNREACHABLE);
+        let mut middle = newest;
+        let mut oldest = newest;
+        // SAFETY (all pointer accesses below): t < m + PAD, so `buf[t]`, `buf[PAD + t]` and
+        // `costs[4t..4t + 4]` are in bounds.
+        let mut diag = shifted_in!(oldest, *bp.add(PAD - 1));
+        for t in 0..m + PAD {
+            let up = shifted_in!(oldest, *bp.add(PAD + t));
+            let stored = _mm256_loadu_pd(cp.add(STRIP * t));
+            let x = if ABS {
+                _mm256_andnot_pd(sign, _mm256_sub_pd(qv, stored))
+            } else {
+                stored
+            };
+            let vertical = if SYM2 {
+                _mm256_min_pd(
+                    _mm256_add_pd(diag, _mm256_add_pd(x, x)),
+                    _mm256_add_pd(up, x),
+                )
+            } else {
+                _mm256_add_pd(_mm256_min_pd(diag, up), x)
+            };
+            let v = _mm256_min_pd(vertical, _mm256_add_pd(newest, x));
+            _mm_storeh_pd(bp.add(t), _mm256_extractf128_pd::<1>(v));
+            oldest = middle;
+            middle = newest;
+            newest = v;
+            diag = up;
+        }
     }
-    // Here (a, b, c) are (newest, middle, oldest) again; finish one sweep at a time.
-    while t < m {
-        full_sweep!(
-            SYM2,
-            rows,
-            d,
-            t,
-            (a0, b0, c0),
-            (a1, b1, c1),
-            (a2, b2, c2),
-            l3
-        );
-        (a0, b0, c0) = (c0, a0, b0);
-        (a1, b1, c1) = (c1, a1, b1);
-        (a2, b2, c2) = (c2, a2, b2);
-        t += 1;
-    }
-    // Row 3's older history is never read (no row below it in the strip).
-    *h = [
-        [a0, a1, a2, l3],
-        [b0, b1, b2, UNREACHABLE],
-        [c0, c1, c2, UNREACHABLE],
-    ];
 }
 
 #[cfg(test)]
@@ -537,6 +593,11 @@ mod tests {
 
     #[test]
     fn strips_equal_the_plain_recurrence_bitwise() {
+        let lane_options: &[bool] = if lanes_available() {
+            &[false, true]
+        } else {
+            &[false]
+        };
         for (m, seed) in [
             (1, 1),
             (2, 2),
@@ -545,20 +606,66 @@ mod tests {
             (6, 8),
             (7, 5),
             (8, 9),
+            (9, 10),
             (40, 6),
+            (401, 7),
         ] {
             for step in [StepPattern::Symmetric1, StepPattern::Symmetric2] {
-                let c = costs(1 + STRIP, m, seed);
-                let want = plain(step, None, &c);
-                let mut rows = vec![0.0; m];
-                first_row(step, None, &c[0], &mut rows);
-                let d: Vec<f64> = c[1..].iter().flatten().copied().collect();
-                strip_rows(step, &mut rows, &CostTable { d: &d, m });
-                let same = want
-                    .iter()
-                    .zip(&rows)
-                    .all(|(a, b)| a.to_bits() == b.to_bits());
-                assert!(same, "{step:?} m={m}: {want:?} vs {rows:?}");
+                for &lanes in lane_options {
+                    let c = costs(1 + STRIP, m, seed);
+                    let want = plain(step, None, &c);
+                    let mut rows = StripRows::new(m);
+                    first_row(step, None, &c[0], rows.row_mut());
+                    let mut table = SkewedTable::new(m);
+                    for (r, row) in c[1..].iter().enumerate() {
+                        table.set_row(r, row);
+                    }
+                    strip_rows_with(step, &mut rows, &table, lanes);
+                    let got = rows.into_row();
+                    let same = want
+                        .iter()
+                        .zip(&got)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{step:?} m={m} lanes={lanes}: {want:?} vs {got:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn strips_of_absolute_differences_equal_the_plain_recurrence_bitwise() {
+        let lane_options: &[bool] = if lanes_available() {
+            &[false, true]
+        } else {
+            &[false]
+        };
+        for (m, seed) in [(1, 11), (5, 12), (7, 13), (8, 14), (33, 15), (400, 16)] {
+            // Samples on a coarse grid: many exact ties, and zero costs.
+            let series = |len: usize, s: u64| -> Vec<f64> {
+                costs(1, len, s)[0].iter().map(|v| v - 0.75).collect()
+            };
+            let q = series(1 + STRIP, seed);
+            let y = series(m, seed + 100);
+            let c: Vec<Vec<f64>> = q
+                .iter()
+                .map(|qi| y.iter().map(|yj| (qi - yj).abs()).collect())
+                .collect();
+            let ys = skew_reference(&y);
+            for step in [StepPattern::Symmetric1, StepPattern::Symmetric2] {
+                for &lanes in lane_options {
+                    let want = plain(step, None, &c);
+                    let mut rows = StripRows::new(m);
+                    first_row(step, None, &c[0], rows.row_mut());
+                    let mut qs = [0.0; STRIP];
+                    qs.copy_from_slice(&q[1..]);
+                    strip_rows_with(step, &mut rows, &SkewedAbsDiff { q: qs, ys: &ys }, lanes);
+                    let got = rows.into_row();
+                    let same = want
+                        .iter()
+                        .zip(&got)
+                        .all(|(a, b)| a.to_bits() == b.to_bits());
+                    assert!(same, "{step:?} m={m} lanes={lanes}: {want:?} vs {got:?}");
+                }
             }
         }
     }

@@ -20,8 +20,8 @@ mod kernel;
 
 use crate::error::{ensure_finite, ensure_len, HrcError, Result};
 use kernel::{
-    first_row, next_row, next_row_scaled_min, scaled_min, strip_rows, AbsDiff, CostTable, STRIP,
-    UNREACHABLE,
+    first_row, next_row, next_row_scaled_min, scaled_min, skew_reference, strip_rows,
+    SkewedAbsDiff, SkewedTable, StripRows, STRIP, UNREACHABLE,
 };
 
 /// The local slope constraint of the warping path.
@@ -445,30 +445,39 @@ fn run(
     if opts.path {
         return run_with_path(n, m, opts, fill);
     }
-    let mut prev = vec![0.0; m];
-    let mut d = vec![0.0; STRIP * m];
-    fill(0, &mut d[..m]);
-    first_row(opts.step, opts.window, &d[..m], &mut prev);
+    let mut rows = StripRows::new(m);
+    let mut d = vec![0.0; m];
+    fill(0, &mut d);
+    first_row(opts.step, opts.window, &d, rows.row_mut());
     let mut i = 1;
     // Strips of rows only pay off where a cell waits for its left neighbour.
     let strips = opts.window.is_none() && opts.step != StepPattern::Asymmetric;
-    while strips && i + STRIP <= n {
+    if strips && i + STRIP <= n {
         if let Some((q, reference)) = scalar {
-            let mut qs = [0.0; STRIP];
-            qs.copy_from_slice(&q[i..i + STRIP]);
-            strip_rows(opts.step, &mut prev, &AbsDiff { q: qs, reference });
-        } else {
-            for r in 0..STRIP {
-                fill(i + r, &mut d[r * m..(r + 1) * m]);
+            let ys = skew_reference(reference);
+            while i + STRIP <= n {
+                let mut qs = [0.0; STRIP];
+                qs.copy_from_slice(&q[i..i + STRIP]);
+                strip_rows(opts.step, &mut rows, &SkewedAbsDiff { q: qs, ys: &ys });
+                i += STRIP;
             }
-            strip_rows(opts.step, &mut prev, &CostTable { d: &d, m });
+        } else {
+            let mut table = SkewedTable::new(m);
+            while i + STRIP <= n {
+                for r in 0..STRIP {
+                    fill(i + r, &mut d);
+                    table.set_row(r, &d);
+                }
+                strip_rows(opts.step, &mut rows, &table);
+                i += STRIP;
+            }
         }
-        i += STRIP;
     }
-    let mut next = vec![0.0; m];
+    let mut prev = rows.into_row();
+    let mut next = if i < n { vec![0.0; m] } else { Vec::new() };
     while i < n {
-        fill(i, &mut d[..m]);
-        next_row(opts.step, opts.window, i, &prev, &d[..m], &mut next);
+        fill(i, &mut d);
+        next_row(opts.step, opts.window, i, &prev, &d, &mut next);
         std::mem::swap(&mut prev, &mut next);
         i += 1;
     }
