@@ -1,7 +1,9 @@
 //! Argument conversion shared by the bindings: numpy arrays (or anything numpy can turn into
 //! one) to owned or borrowed float data with checked shapes.
 
-use numpy::{AllowTypeChange, PyArrayLikeDyn, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use crate::errors::ShapeError;
@@ -14,6 +16,18 @@ pub struct FloatArray {
 
 /// Converts `obj` to float64 and checks its number of dimensions is in `ndims`.
 pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyResult<FloatArray> {
+    if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
+        let shape = arr.shape().to_vec();
+        check_ndims(what, ndims, &shape)?;
+        // As in `labels`: copied at once under the GIL, without numpy's borrow registration.
+        // SAFETY: no mutable view of the array exists in this thread, and no other thread
+        // runs Python code until the copy is done.
+        let data = match unsafe { arr.as_slice() } {
+            Ok(s) => s.to_vec(),
+            Err(_) => arr.to_owned_array().iter().copied().collect(),
+        };
+        return Ok(FloatArray { data, shape });
+    }
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
         ShapeError::new_err(format!(
             "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
@@ -22,12 +36,7 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
         ))
     })?;
     let shape = arr.shape().to_vec();
-    if !ndims.contains(&shape.len()) {
-        return Err(ShapeError::new_err(format!(
-            "{what}: expected an array with {} dimension(s), got shape {shape:?}",
-            join(ndims)
-        )));
-    }
+    check_ndims(what, ndims, &shape)?;
     let data = match arr.as_slice() {
         Ok(s) => s.to_vec(),
         Err(_) => arr.as_array().iter().copied().collect(),
@@ -35,12 +44,27 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
     Ok(FloatArray { data, shape })
 }
 
+fn check_ndims(what: &str, ndims: &[usize], shape: &[usize]) -> PyResult<()> {
+    if ndims.contains(&shape.len()) {
+        Ok(())
+    } else {
+        Err(ShapeError::new_err(format!(
+            "{what}: expected an array with {} dimension(s), got shape {shape:?}",
+            join(ndims)
+        )))
+    }
+}
+
 /// A 1-D sequence of integer labels: an int64 array, or any sequence of Python integers.
 pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
-    if let Ok(arr) = obj.extract::<PyReadonlyArray1<'_, i64>>() {
-        return Ok(match arr.as_slice() {
+    if let Ok(arr) = obj.cast::<PyArray1<i64>>() {
+        // Copied at once, without numpy's borrow registration (a third of a small alignment's
+        // cost): this thread holds the GIL throughout and runs no Python code meanwhile.
+        // SAFETY: no mutable view of the array exists in this thread, and no other thread
+        // runs Python code until the copy is done.
+        return Ok(match unsafe { arr.as_slice() } {
             Ok(s) => s.to_vec(),
-            Err(_) => arr.as_array().iter().copied().collect(),
+            Err(_) => arr.to_owned_array().iter().copied().collect(),
         });
     }
     obj.extract::<Vec<i64>>().map_err(|_| {
