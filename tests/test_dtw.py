@@ -241,6 +241,9 @@ def test_streaming_rejects_bad_samples_without_changing_state() -> None:
         (lambda: hrc.dtw(np.full((2, 3), 1e308), metric="precomputed"), hrc.NumericalError, "overflow"),
         (lambda: hrc.oedtw([1e308, -1e308], [-1e308]), hrc.NumericalError, "overflow"),
         (lambda: hrc.OpenEndDtw([-1e308]).push(1e308), hrc.NumericalError, "overflow"),
+        # The distance fits in f64 but the squares summed on the way do not.
+        (lambda: hrc.oedtw(np.full((2, 2), 1e200), np.zeros((3, 2))), hrc.NumericalError, "overflow"),
+        (lambda: hrc.OpenEndDtw(np.zeros((3, 2))).push([1e200, 0.0]), hrc.NumericalError, "overflow"),
     ],
 )
 def test_bad_input_raises_a_clear_value_error(call, error, words) -> None:

@@ -115,27 +115,36 @@ pub(super) fn next_row_scaled_min(
     }
 }
 
-/// `min_j g[j] * r[j]` with `r` of length m or 1; four running minima break the compare chain.
+/// `min_j g[j] * r[j]` with `r` of length m or 1; four running minima break the compare chain
+/// (and vectorize).
 pub(super) fn scaled_min(g: &[f64], recips: &[f64]) -> f64 {
-    let r = |j: usize| {
-        if recips.len() == 1 {
-            recips[0]
-        } else {
-            recips[j]
+    const LANES: usize = 4;
+    let mut lanes = [UNREACHABLE; LANES];
+    let chunks = g.chunks_exact(LANES);
+    let rest = chunks.remainder();
+    let mut low = UNREACHABLE;
+    if let [r] = *recips {
+        for c in chunks {
+            for (lane, &gj) in lanes.iter_mut().zip(c) {
+                *lane = fmin(*lane, gj * r);
+            }
         }
-    };
-    let mut lanes = [UNREACHABLE; 4];
-    let chunks = g.len() / 4;
-    for c in 0..chunks {
-        for (l, lane) in lanes.iter_mut().enumerate() {
-            *lane = fmin(*lane, g[4 * c + l] * r(4 * c + l));
+        for &gj in rest {
+            low = fmin(low, gj * r);
+        }
+    } else {
+        let rs = recips.chunks_exact(LANES);
+        let rs_rest = rs.remainder();
+        for (c, rc) in chunks.zip(rs) {
+            for ((lane, &gj), &r) in lanes.iter_mut().zip(c).zip(rc) {
+                *lane = fmin(*lane, gj * r);
+            }
+        }
+        for (&gj, &r) in rest.iter().zip(rs_rest) {
+            low = fmin(low, gj * r);
         }
     }
-    let mut low = lanes.iter().copied().fold(UNREACHABLE, fmin);
-    for (j, &gj) in g.iter().enumerate().skip(4 * chunks) {
-        low = fmin(low, gj * r(j));
-    }
-    low
+    lanes.iter().copied().fold(low, fmin)
 }
 
 /// The plain recurrence with a Sakoe-Chiba window.
@@ -192,18 +201,16 @@ fn vertical<const SYM2: bool>(diag: f64, up: f64, d: f64) -> f64 {
 /// `inf` otherwise.
 fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64], recips: &[f64]) -> f64 {
     let m = d.len();
-    let track = !recips.is_empty();
-    let r = |j: usize| {
-        if recips.len() == 1 {
-            recips[0]
-        } else {
-            recips[j]
-        }
-    };
     out[0] = prev[0] + d[0];
-    let mut lanes = [UNREACHABLE; BLOCK];
-    if track {
-        lanes[0] = out[0] * r(0);
+    // The candidates not through the left neighbour do not depend on each other: one pass
+    // that vectorizes, leaving the left-neighbour chain only to the blocks below.
+    for (((t, &diag), &up), &dj) in out[1..]
+        .iter_mut()
+        .zip(&prev[..m - 1])
+        .zip(&prev[1..])
+        .zip(&d[1..])
+    {
+        *t = vertical::<SYM2>(diag, up, dj);
     }
     let mut j = 1;
     // The value left of the current block. It is carried in a register, not re-read, so that
@@ -213,14 +220,11 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64], recips:
     while j + BLOCK <= m {
         let mut dd = [0.0; BLOCK];
         dd.copy_from_slice(&d[j..j + BLOCK]);
-        let mut up = [0.0; BLOCK + 1];
-        up.copy_from_slice(&prev[j - 1..j + BLOCK]);
         let mut local = [0.0; BLOCK];
-        local[0] = vertical::<SYM2>(up[0], up[1], dd[0]);
+        local.copy_from_slice(&out[j..j + BLOCK]);
         let mut total = dd[0];
         for b in 1..BLOCK {
-            let t = vertical::<SYM2>(up[b], up[b + 1], dd[b]);
-            local[b] = fmin(t, local[b - 1] + dd[b]);
+            local[b] = fmin(local[b], local[b - 1] + dd[b]);
             total += dd[b];
         }
         let last_local = local[BLOCK - 1];
@@ -230,11 +234,6 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64], recips:
             local[b] = fmin(local[b], carried);
         }
         out[j..j + BLOCK].copy_from_slice(&local);
-        if track {
-            for b in 0..BLOCK {
-                lanes[b] = fmin(lanes[b], local[b] * r(j + b));
-            }
-        }
         // (edge + total) shrunk by far more than any rounding of either summation order is a
         // lower bound of the carried value at the block's end; above the block's own value
         // there, the end value is exactly that own value.
@@ -246,15 +245,13 @@ fn carry_row<const SYM2: bool>(prev: &[f64], d: &[f64], out: &mut [f64], recips:
         j += BLOCK;
     }
     for j in j..m {
-        out[j] = fmin(
-            vertical::<SYM2>(prev[j - 1], prev[j], d[j]),
-            out[j - 1] + d[j],
-        );
-        if track {
-            lanes[0] = fmin(lanes[0], out[j] * r(j));
-        }
+        out[j] = fmin(out[j], out[j - 1] + d[j]);
     }
-    lanes.iter().copied().fold(UNREACHABLE, fmin)
+    if recips.is_empty() {
+        UNREACHABLE
+    } else {
+        scaled_min(out, recips)
+    }
 }
 
 /// Columns between consecutive rows of a strip: row `r` handles column `t - LAG r` in sweep

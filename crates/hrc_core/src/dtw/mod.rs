@@ -199,16 +199,14 @@ impl<'a> SeriesRef<'a> {
         }
     }
 
-    /// An upper bound of every local cost between samples of `self` and `other` (same kind):
-    /// `|x - y|_2 <= sqrt(d) (max|x| + max|y|)`; 1 for labels.
+    /// An upper bound of every local cost between samples of `self` and `other` (same kind).
     fn local_cost_bound(&self, other: &SeriesRef<'_>) -> f64 {
-        match *self {
-            SeriesRef::Labels(_) => 1.0,
-            SeriesRef::Scalar(_) => self.magnitude() + other.magnitude(),
-            SeriesRef::Vector { dim, .. } => {
-                (dim as f64).sqrt() * (self.magnitude() + other.magnitude())
-            }
-        }
+        let dim = match *self {
+            SeriesRef::Labels(_) => 0,
+            SeriesRef::Scalar(_) => 1,
+            SeriesRef::Vector { dim, .. } => dim,
+        };
+        cost_bound(self.magnitude() + other.magnitude(), dim)
     }
 
     /// Writes `d(sample, r_j)` for every reference sample `j` into `out` (`out.len() == len`).
@@ -326,6 +324,21 @@ fn ensure_no_overflow(max_cost: f64, n: usize, m: usize) -> Result<()> {
         Err(HrcError::Numerical(format!(
             "local costs up to {max_cost:e} over a {n} x {m} alignment overflow the accumulated              cost (f64); scale the series or costs down"
         )))
+    }
+}
+
+/// An upper bound of the computed local cost between samples whose components are at most
+/// `magnitude` apart in absolute value, `dim` components (0 for labels): `|x - y|_2 <=
+/// sqrt(d) (max|x| + max|y|)`, or infinity when the squares summed on the way could overflow
+/// (beyond about 1e154) although the distance itself would not.
+fn cost_bound(magnitude: f64, dim: usize) -> f64 {
+    match dim {
+        0 => 1.0,
+        1 => magnitude,
+        _ if (magnitude * magnitude * (2 * dim) as f64).is_finite() => {
+            (dim as f64).sqrt() * magnitude
+        }
+        _ => f64::INFINITY,
     }
 }
 
@@ -598,6 +611,8 @@ pub struct StreamingOeDtw {
     scratch: Vec<f64>,
     costs: Vec<f64>,
     reciprocals: Reciprocals,
+    /// The reference's largest absolute component, for the overflow bound of a sample's costs.
+    magnitude: f64,
 }
 
 impl StreamingOeDtw {
@@ -605,7 +620,9 @@ impl StreamingOeDtw {
     pub fn new(reference: Series, step: StepPattern, window: Option<usize>) -> Result<Self> {
         reference.as_ref().validate("reference")?;
         let m = reference.len();
+        let magnitude = reference.as_ref().magnitude();
         Ok(StreamingOeDtw {
+            magnitude,
             reference,
             step,
             window,
@@ -654,7 +671,14 @@ impl StreamingOeDtw {
         let reference = self.reference.as_ref();
         reference.check_sample(sample)?;
         reference.costs_into(sample, &mut self.costs);
-        if self.costs.iter().any(|c| !c.is_finite()) {
+        let (sample_magnitude, dim) = match sample {
+            SampleRef::Scalar(x) => (x.abs(), 1),
+            SampleRef::Vector(x) => (x.iter().fold(0.0, |a: f64, v| a.max(v.abs())), x.len()),
+            SampleRef::Label(_) => (0.0, 0),
+        };
+        // The bound spares a pass over the costs; only where it fails are they looked at.
+        let bounded = cost_bound(sample_magnitude + self.magnitude, dim).is_finite();
+        if !bounded && self.costs.iter().any(|c| !c.is_finite()) {
             return Err(HrcError::Numerical(
                 "a local cost of this sample overflows f64; scale the series down".to_string(),
             ));
@@ -782,26 +806,52 @@ impl Reciprocals {
 /// quotients, so `low` brackets the winner and only the indices inside the bracket are divided,
 /// which gives exactly the result of dividing everywhere.
 fn first_min_quotient(g: &[f64], base: f64, slope: f64, recips: &[f64], low: f64) -> (usize, f64) {
-    let approx = |j: usize| {
-        g[j] * if recips.len() == 1 {
+    let one = [recips.first().copied().unwrap_or(1.0); 4];
+    let recip = |j: usize| {
+        if recips.len() == 1 {
             recips[0]
         } else {
             recips[j]
         }
     };
+    let approx = |j: usize| g[j] * recip(j);
     if low == UNREACHABLE {
         return (usize::MAX, UNREACHABLE);
     }
     let bracket = low * (1.0 + 1e-12);
     let (mut best_j, mut best_v) = (usize::MAX, UNREACHABLE);
-    for (j, &gj) in g.iter().enumerate() {
+    let mut consider = |j: usize| {
         if approx(j) <= bracket {
-            let v = gj / (base + slope * j as f64);
+            let v = g[j] / (base + slope * j as f64);
             if v < best_v {
                 best_v = v;
                 best_j = j;
             }
         }
+    };
+    // Candidates are few: test four columns at once (branch-free, so it vectorizes) and look
+    // closer only where one of them is in the bracket.
+    const CHUNK: usize = 4;
+    let chunks = g.len() / CHUNK;
+    for c in 0..chunks {
+        let j0 = CHUNK * c;
+        let rs: &[f64] = if recips.len() == 1 {
+            &one
+        } else {
+            &recips[j0..j0 + CHUNK]
+        };
+        let hit = g[j0..j0 + CHUNK]
+            .iter()
+            .zip(rs)
+            .fold(false, |h, (&gj, &r)| h | (gj * r <= bracket));
+        if hit {
+            for j in j0..j0 + CHUNK {
+                consider(j);
+            }
+        }
+    }
+    for j in CHUNK * chunks..g.len() {
+        consider(j);
     }
     (best_j, best_v)
 }
