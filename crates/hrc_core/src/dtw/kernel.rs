@@ -562,6 +562,26 @@ mod tests {
             .collect()
     }
 
+    /// Both strip paths where the CPU has AVX2, the portable one only otherwise.
+    fn lane_options() -> &'static [bool] {
+        if lanes_available() {
+            &[false, true]
+        } else {
+            &[false]
+        }
+    }
+
+    fn assert_bitwise(want: &[f64], got: &[f64], what: &str) {
+        let same = want
+            .iter()
+            .zip(got)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(
+            same && want.len() == got.len(),
+            "{what}: {want:?} vs {got:?}"
+        );
+    }
+
     #[test]
     fn carried_rows_equal_the_plain_recurrence_bitwise() {
         for (n, m) in [(1, 1), (3, 5), (9, 8), (12, 9), (20, 33), (5, 64)] {
@@ -579,22 +599,13 @@ mod tests {
                     next_row(step, None, i, &prev, d, &mut out);
                     prev = out;
                 }
-                let same = want
-                    .iter()
-                    .zip(&prev)
-                    .all(|(a, b)| a.to_bits() == b.to_bits());
-                assert!(same, "{step:?} {n}x{m}: {want:?} vs {prev:?}");
+                assert_bitwise(&want, &prev, &format!("{step:?} {n}x{m}"));
             }
         }
     }
 
     #[test]
     fn strips_equal_the_plain_recurrence_bitwise() {
-        let lane_options: &[bool] = if lanes_available() {
-            &[false, true]
-        } else {
-            &[false]
-        };
         for (m, seed) in [
             (1, 1),
             (2, 2),
@@ -608,7 +619,7 @@ mod tests {
             (401, 7),
         ] {
             for step in [StepPattern::Symmetric1, StepPattern::Symmetric2] {
-                for &lanes in lane_options {
+                for &lanes in lane_options() {
                     let c = costs(1 + STRIP, m, seed);
                     let want = plain(step, None, &c);
                     let mut rows = StripRows::new(m);
@@ -618,12 +629,8 @@ mod tests {
                         table.set_row(r, row);
                     }
                     strip_rows_with(step, &mut rows, &table, lanes);
-                    let got = rows.into_row();
-                    let same = want
-                        .iter()
-                        .zip(&got)
-                        .all(|(a, b)| a.to_bits() == b.to_bits());
-                    assert!(same, "{step:?} m={m} lanes={lanes}: {want:?} vs {got:?}");
+                    let what = format!("{step:?} m={m} lanes={lanes}");
+                    assert_bitwise(&want, &rows.into_row(), &what);
                 }
             }
         }
@@ -631,11 +638,6 @@ mod tests {
 
     #[test]
     fn strips_of_absolute_differences_equal_the_plain_recurrence_bitwise() {
-        let lane_options: &[bool] = if lanes_available() {
-            &[false, true]
-        } else {
-            &[false]
-        };
         for (m, seed) in [(1, 11), (5, 12), (7, 13), (8, 14), (33, 15), (400, 16)] {
             // Samples on a coarse grid: many exact ties, and zero costs.
             let series = |len: usize, s: u64| -> Vec<f64> {
@@ -649,19 +651,15 @@ mod tests {
                 .collect();
             let ys = skew_reference(&y);
             for step in [StepPattern::Symmetric1, StepPattern::Symmetric2] {
-                for &lanes in lane_options {
+                for &lanes in lane_options() {
                     let want = plain(step, None, &c);
                     let mut rows = StripRows::new(m);
                     first_row(step, None, &c[0], rows.row_mut());
                     let mut qs = [0.0; STRIP];
                     qs.copy_from_slice(&q[1..]);
                     strip_rows_with(step, &mut rows, &SkewedAbsDiff { q: qs, ys: &ys }, lanes);
-                    let got = rows.into_row();
-                    let same = want
-                        .iter()
-                        .zip(&got)
-                        .all(|(a, b)| a.to_bits() == b.to_bits());
-                    assert!(same, "{step:?} m={m} lanes={lanes}: {want:?} vs {got:?}");
+                    let what = format!("{step:?} m={m} lanes={lanes}");
+                    assert_bitwise(&want, &rows.into_row(), &what);
                 }
             }
         }
