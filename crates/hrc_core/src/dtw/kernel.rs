@@ -297,13 +297,13 @@ impl StripRows {
 /// The local costs of a strip's `STRIP` rows, stored skewed as the sweeps visit them: lane `r`
 /// of sweep `t` (the cost of strip row `r`, column `t - LAG r`) at `STRIP t + r`, zero where
 /// that column does not exist, so that one sweep's values are adjacent.
-pub(super) trait StripCosts {
-    /// The skewed values, `STRIP (m + PAD)` of them: the costs, or the reference samples when
-    /// [`StripCosts::query`] gives the strip's query samples.
-    fn skewed(&self) -> &[f64];
-    /// The strip's query samples when the costs are `|q_r - y|`, computed where they are used
-    /// (for 1-D series this saves a pass over memory).
-    fn query(&self) -> Option<[f64; STRIP]>;
+pub(super) struct StripCosts<'a> {
+    /// The skewed values, `STRIP (m + PAD)` of them: the costs themselves
+    /// ([`SkewedTable::costs`]), or the reference samples ([`skew_reference`]) when `query`
+    /// holds the strip's query samples and the costs are `|q_r - y|`, computed where they are
+    /// used (for 1-D series this saves a pass over memory).
+    pub skewed: &'a [f64],
+    pub query: Option<[f64; STRIP]>,
 }
 
 fn skewed_len(m: usize) -> usize {
@@ -333,18 +333,16 @@ impl SkewedTable {
     pub fn set_row(&mut self, r: usize, row: &[f64]) {
         skew_into(&mut self.xs, r, row);
     }
-}
 
-impl StripCosts for SkewedTable {
-    fn skewed(&self) -> &[f64] {
-        &self.xs
-    }
-    fn query(&self) -> Option<[f64; STRIP]> {
-        None
+    pub fn costs(&self) -> StripCosts<'_> {
+        StripCosts {
+            skewed: &self.xs,
+            query: None,
+        }
     }
 }
 
-/// The reference of a 1-D pair skewed for [`SkewedAbsDiff`]: lane `r` of sweep `t` holds
+/// The reference of a 1-D pair skewed for [`StripCosts`]: lane `r` of sweep `t` holds
 /// `y[t - LAG r]`. Built once, shared by all strips.
 pub(super) fn skew_reference(reference: &[f64]) -> Vec<f64> {
     let mut ys = vec![0.0; skewed_len(reference.len())];
@@ -352,22 +350,6 @@ pub(super) fn skew_reference(reference: &[f64]) -> Vec<f64> {
         skew_into(&mut ys, r, reference);
     }
     ys
-}
-
-/// The costs `|q_r - y_j|` of a 1-D pair.
-pub(super) struct SkewedAbsDiff<'a> {
-    pub q: [f64; STRIP],
-    /// [`skew_reference`] of the reference.
-    pub ys: &'a [f64],
-}
-
-impl StripCosts for SkewedAbsDiff<'_> {
-    fn skewed(&self) -> &[f64] {
-        self.ys
-    }
-    fn query(&self) -> Option<[f64; STRIP]> {
-        Some(self.q)
-    }
 }
 
 /// `STRIP` symmetric rows at once (no window): `rows` holds row `i0 - 1` on entry and row
@@ -380,21 +362,20 @@ impl StripCosts for SkewedAbsDiff<'_> {
 /// over `LAG` sweeps); its diagonal one is the previous sweep's upper one. Row `STRIP - 1`
 /// writes column `j` at sweep `j + PAD`, after row 0 read it for the last time (sweep `j + 1`),
 /// so one buffer serves as input and output.
-pub(super) fn strip_rows<C: StripCosts>(step: StepPattern, rows: &mut StripRows, d: &C) {
+pub(super) fn strip_rows(step: StepPattern, rows: &mut StripRows, d: &StripCosts<'_>) {
     strip_rows_with(step, rows, d, lanes_available())
 }
 
 /// [`strip_rows`], on the AVX2 lanes or not.
-fn strip_rows_with<C: StripCosts>(step: StepPattern, rows: &mut StripRows, d: &C, lanes: bool) {
-    let costs = d.skewed();
+fn strip_rows_with(step: StepPattern, rows: &mut StripRows, d: &StripCosts<'_>, lanes: bool) {
+    let costs = d.skewed;
     assert_eq!(
         costs.len(),
         skewed_len(rows.m),
         "skewed costs for the row's length"
     );
-    let q = d.query();
-    let abs = q.is_some();
-    let q = q.unwrap_or([0.0; STRIP]);
+    let abs = d.query.is_some();
+    let q = d.query.unwrap_or([0.0; STRIP]);
     let sym2 = step == StepPattern::Symmetric2;
     let buf = &mut rows.buf[..];
     #[cfg(target_arch = "x86_64")]
@@ -628,7 +609,7 @@ mod tests {
                     for (r, row) in c[1..].iter().enumerate() {
                         table.set_row(r, row);
                     }
-                    strip_rows_with(step, &mut rows, &table, lanes);
+                    strip_rows_with(step, &mut rows, &table.costs(), lanes);
                     let what = format!("{step:?} m={m} lanes={lanes}");
                     assert_bitwise(&want, &rows.into_row(), &what);
                 }
@@ -657,7 +638,11 @@ mod tests {
                     first_row(step, None, &c[0], rows.row_mut());
                     let mut qs = [0.0; STRIP];
                     qs.copy_from_slice(&q[1..]);
-                    strip_rows_with(step, &mut rows, &SkewedAbsDiff { q: qs, ys: &ys }, lanes);
+                    let costs = StripCosts {
+                        skewed: &ys,
+                        query: Some(qs),
+                    };
+                    strip_rows_with(step, &mut rows, &costs, lanes);
                     let what = format!("{step:?} m={m} lanes={lanes}");
                     assert_bitwise(&want, &rows.into_row(), &what);
                 }

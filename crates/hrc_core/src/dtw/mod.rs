@@ -20,8 +20,8 @@ mod kernel;
 
 use crate::error::{ensure_finite, ensure_len, HrcError, Result};
 use kernel::{
-    first_row, next_row, next_row_scaled_min, scaled_min, skew_reference, strip_rows,
-    SkewedAbsDiff, SkewedTable, StripRows, STRIP, UNREACHABLE,
+    first_row, next_row, next_row_scaled_min, scaled_min, skew_reference, strip_rows, SkewedTable,
+    StripCosts, StripRows, STRIP, UNREACHABLE,
 };
 
 /// The local slope constraint of the warping path.
@@ -471,7 +471,11 @@ fn run(
             while i + STRIP <= n {
                 let mut qs = [0.0; STRIP];
                 qs.copy_from_slice(&q[i..i + STRIP]);
-                strip_rows(opts.step, &mut rows, &SkewedAbsDiff { q: qs, ys: &ys });
+                let costs = StripCosts {
+                    skewed: &ys,
+                    query: Some(qs),
+                };
+                strip_rows(opts.step, &mut rows, &costs);
                 i += STRIP;
             }
         } else {
@@ -481,7 +485,7 @@ fn run(
                     fill(i + r, &mut d);
                     table.set_row(r, &d);
                 }
-                strip_rows(opts.step, &mut rows, &table);
+                strip_rows(opts.step, &mut rows, &table.costs());
                 i += STRIP;
             }
         }
