@@ -1,8 +1,10 @@
 //! Argument conversion shared by the bindings: numpy arrays (or anything numpy can turn into
 //! one) to owned or borrowed float data with checked shapes.
 
+use numpy::ndarray::Dimension;
 use numpy::{
-    AllowTypeChange, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods,
+    AllowTypeChange, Element, PyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
+    PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 
@@ -19,14 +21,10 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
         let shape = arr.shape().to_vec();
         check_ndims(what, ndims, &shape)?;
-        // As in `labels`: copied at once under the GIL, without numpy's borrow registration.
-        // SAFETY: no mutable view of the array exists in this thread, and no other thread
-        // runs Python code until the copy is done.
-        let data = match unsafe { arr.as_slice() } {
-            Ok(s) => s.to_vec(),
-            Err(_) => arr.to_owned_array().iter().copied().collect(),
-        };
-        return Ok(FloatArray { data, shape });
+        return Ok(FloatArray {
+            data: copied(arr),
+            shape,
+        });
     }
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
         ShapeError::new_err(format!(
@@ -44,6 +42,17 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
     Ok(FloatArray { data, shape })
 }
 
+/// The array's elements in C order, copied at once under the GIL without numpy's borrow
+/// registration (a third of a small alignment's cost).
+fn copied<T: Element + Copy, D: Dimension>(arr: &Bound<'_, PyArray<T, D>>) -> Vec<T> {
+    // SAFETY: the caller holds the GIL and runs no Python code until the copy is done, and no
+    // mutable view of the array exists in this thread, so nothing writes it meanwhile.
+    match unsafe { arr.as_slice() } {
+        Ok(s) => s.to_vec(),
+        Err(_) => arr.to_owned_array().iter().copied().collect(),
+    }
+}
+
 fn check_ndims(what: &str, ndims: &[usize], shape: &[usize]) -> PyResult<()> {
     if ndims.contains(&shape.len()) {
         Ok(())
@@ -58,14 +67,7 @@ fn check_ndims(what: &str, ndims: &[usize], shape: &[usize]) -> PyResult<()> {
 /// A 1-D sequence of integer labels: an int64 array, or any sequence of Python integers.
 pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
     if let Ok(arr) = obj.cast::<PyArray1<i64>>() {
-        // Copied at once, without numpy's borrow registration (a third of a small alignment's
-        // cost): this thread holds the GIL throughout and runs no Python code meanwhile.
-        // SAFETY: no mutable view of the array exists in this thread, and no other thread
-        // runs Python code until the copy is done.
-        return Ok(match unsafe { arr.as_slice() } {
-            Ok(s) => s.to_vec(),
-            Err(_) => arr.to_owned_array().iter().copied().collect(),
-        });
+        return Ok(copied(arr));
     }
     obj.extract::<Vec<i64>>().map_err(|_| {
         ShapeError::new_err(format!(

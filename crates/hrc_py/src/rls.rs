@@ -19,14 +19,6 @@ fn dim(value: i64, what: &str) -> PyResult<usize> {
 
 /// A 1-D float vector from any array-like (a 0-d scalar is refused by the length check later).
 fn vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
-    // Fast path for a contiguous float64 numpy vector: one copy, no conversion.
-    if let Ok(arr) = obj.cast::<PyArray1<f64>>() {
-        if let Ok(ro) = arr.try_readonly() {
-            if let Ok(s) = ro.as_slice() {
-                return Ok(s.to_vec());
-            }
-        }
-    }
     Ok(float_array(obj, what, &[1])?.data)
 }
 
