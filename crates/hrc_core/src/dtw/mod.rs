@@ -810,22 +810,13 @@ impl Reciprocals {
 /// quotients, so `low` brackets the winner and only the indices inside the bracket are divided,
 /// which gives exactly the result of dividing everywhere.
 fn first_min_quotient(g: &[f64], base: f64, slope: f64, recips: &[f64], low: f64) -> (usize, f64) {
-    let one = [recips.first().copied().unwrap_or(1.0); 4];
-    let recip = |j: usize| {
-        if recips.len() == 1 {
-            recips[0]
-        } else {
-            recips[j]
-        }
-    };
-    let approx = |j: usize| g[j] * recip(j);
     if low == UNREACHABLE {
         return (usize::MAX, UNREACHABLE);
     }
     let bracket = low * (1.0 + 1e-12);
     let (mut best_j, mut best_v) = (usize::MAX, UNREACHABLE);
-    let mut consider = |j: usize| {
-        if approx(j) <= bracket {
+    let mut consider = |j: usize, r: f64| {
+        if g[j] * r <= bracket {
             let v = g[j] / (base + slope * j as f64);
             if v < best_v {
                 best_v = v;
@@ -836,26 +827,31 @@ fn first_min_quotient(g: &[f64], base: f64, slope: f64, recips: &[f64], low: f64
     // Candidates are few: test four columns at once (branch-free, so it vectorizes) and look
     // closer only where one of them is in the bracket.
     const CHUNK: usize = 4;
-    let chunks = g.len() / CHUNK;
-    for c in 0..chunks {
-        let j0 = CHUNK * c;
-        let rs: &[f64] = if recips.len() == 1 {
-            &one
+    let fixed = [recips.first().copied().unwrap_or(1.0); CHUNK];
+    let recips_at = |j0: usize, len: usize| -> &[f64] {
+        if recips.len() == 1 {
+            &fixed[..len]
         } else {
-            &recips[j0..j0 + CHUNK]
-        };
-        let hit = g[j0..j0 + CHUNK]
+            &recips[j0..j0 + len]
+        }
+    };
+    let chunks = g.len() / CHUNK;
+    for j0 in (0..chunks).map(|c| CHUNK * c) {
+        let rs = recips_at(j0, CHUNK);
+        let gs = &g[j0..j0 + CHUNK];
+        if gs
             .iter()
             .zip(rs)
-            .fold(false, |h, (&gj, &r)| h | (gj * r <= bracket));
-        if hit {
-            for j in j0..j0 + CHUNK {
-                consider(j);
+            .fold(false, |h, (&gj, &r)| h | (gj * r <= bracket))
+        {
+            for (k, &r) in rs.iter().enumerate() {
+                consider(j0 + k, r);
             }
         }
     }
-    for j in CHUNK * chunks..g.len() {
-        consider(j);
+    let tail = CHUNK * chunks;
+    for (k, &r) in recips_at(tail, g.len() - tail).iter().enumerate() {
+        consider(tail + k, r);
     }
     (best_j, best_v)
 }
