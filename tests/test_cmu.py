@@ -138,3 +138,22 @@ def test_unknown_joint(real_data):
     skel = cmu.read_asf(base / "01.asf")
     with pytest.raises(hrc.UnknownNameError):
         cmu.joint_trajectory(skel, cmu.read_amc(base / "01_01.amc")[:2], "tail")
+
+
+@pytest.mark.parametrize("asf, amc", [("01.asf", "01_01.amc"), ("02.asf", "02_01.amc")])
+def test_joint_trajectory_is_the_per_frame_kinematics(real_data, asf, amc):
+    """The batched chain against forward_kinematics frame by frame, for every bone."""
+    base = real_data / "human_motion" / "cmu"
+    skel = cmu.read_asf(base / asf)
+    frames = cmu.read_amc(base / amc)[::37]
+    per_frame = [cmu.forward_kinematics(skel, f) for f in frames]
+    for joint in ("root", *skel.bones):
+        want = np.array([fk[joint] for fk in per_frame])
+        np.testing.assert_allclose(cmu.joint_trajectory(skel, frames, joint), want, rtol=0, atol=1e-12)
+    # a frame without a bone's values (its dofs at zero) and one without the root
+    partial = [{k: v for k, v in frames[0].items() if k != "rhumerus"}]
+    np.testing.assert_allclose(cmu.joint_trajectory(skel, partial, "rradius"),
+                               cmu.forward_kinematics(skel, partial[0])["rradius"][None], atol=1e-12)
+    with pytest.raises(hrc.ShapeError, match="root"):
+        cmu.joint_trajectory(skel, [{"rhumerus": np.zeros(3)}], "rradius")
+    assert cmu.joint_trajectory(skel, [], "rradius").shape == (0, 3)

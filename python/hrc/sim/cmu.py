@@ -215,19 +215,82 @@ def forward_kinematics(skel: Skeleton, frame: dict[str, np.ndarray]) -> dict[str
     return pos
 
 
+def _rot_batch(axis: str, angle: np.ndarray) -> np.ndarray:
+    """(T, 3, 3) rotations about ``axis`` by the angles (T,) (rad); :func:`_rot` per row."""
+    c, s = np.cos(angle), np.sin(angle)
+    one, zero = np.ones_like(angle), np.zeros_like(angle)
+    rows = {"x": ((one, zero, zero), (zero, c, -s), (zero, s, c)),
+            "y": ((c, zero, s), (zero, one, zero), (-s, zero, c)),
+            "z": ((c, -s, zero), (s, c, zero), (zero, zero, one))}[axis]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
+def _euler_batch(angles: dict[str, np.ndarray], order: str, count: int) -> np.ndarray:
+    """(T, 3, 3) :func:`euler` for angle arrays (T,) per axis."""
+    r = np.broadcast_to(np.eye(3), (count, 3, 3))
+    for ax in order.lower():
+        if ax in angles:
+            r = _rot_batch(ax, angles[ax]) @ r
+    return r
+
+
+def _values(frames: list[dict[str, np.ndarray]], name: str, n: int) -> np.ndarray:
+    """(T, n) values of bone ``name`` per frame: zeros where a frame leaves it out, cut or padded
+    to ``n`` as :func:`forward_kinematics` pairs them with the bone's dofs."""
+    out = np.zeros((len(frames), n))
+    for i, f in enumerate(frames):
+        v = f.get(name)
+        if v is not None:
+            m = min(n, len(v))
+            out[i, :m] = v[:m]
+    return out
+
+
+def _chain(skel: Skeleton, joint: str) -> list[tuple[Optional[str], str]]:
+    """The (parent, bone) pairs from the root down to ``joint``."""
+    parent_of = dict((b, p) for p, b in skel.parent_first())
+    chain = []
+    while joint != "root" and joint is not None:
+        chain.append((parent_of[joint], joint))
+        joint = parent_of[joint]
+    return chain[::-1]
+
+
 def joint_trajectory(skel: Skeleton, frames: list[dict[str, np.ndarray]], joint: str) -> np.ndarray:
     """End-point trajectory (T, 3) in metres of bone ``joint`` (``"root"`` allowed).
+
+    The same kinematics as :func:`forward_kinematics`, for the bones from the root to ``joint``
+    only and for all frames at once.
 
     Raises
     ------
     hrc.UnknownNameError
         If ``joint`` is not a bone of the skeleton.
+    hrc.ShapeError
+        If a frame lacks the root's values.
     """
     if joint != "root" and joint not in skel.bones:
         raise UnknownNameError(
             f"unknown joint '{joint}'; expected one of: root, {', '.join(skel.bones)}"
         )
-    return np.array([forward_kinematics(skel, f)[joint] for f in frames])
+    if any(len(f.get("root", ())) != len(skel.root_order) for f in frames):
+        raise ShapeError(f"AMC frame: expected root values for {skel.root_order}")
+    if not frames:
+        return np.zeros((0, 3))
+    count = len(frames)
+    deg = np.deg2rad if skel.angle_deg else (lambda v: v)
+    root = dict(zip(skel.root_order, _values(frames, "root", len(skel.root_order)).T))
+    zero = np.zeros(count)
+    pos = np.stack([root.get(k, zero) for k in ("tx", "ty", "tz")], axis=-1) * skel.scale
+    rot_order = "".join(k[1] for k in skel.root_order if k.startswith("r"))
+    rot = _euler_batch({k[1]: deg(v) for k, v in root.items() if k.startswith("r")}, rot_order, count)
+    for _, name in _chain(skel, joint):
+        bone = skel.bones[name]
+        values = _values(frames, name, len(bone.dof))
+        angles = {d[1]: deg(values[:, i]) for i, d in enumerate(bone.dof) if d.startswith("r")}
+        rot = rot @ (bone.axis @ _euler_batch(angles, "xyz", count) @ bone.axis.T)
+        pos = pos + bone.length * skel.scale * (rot @ bone.direction)
+    return pos
 
 
 def wrist_trajectory(
