@@ -31,9 +31,6 @@ def test_coverage_interval_matches_the_binomial_on_independent_steps_and_widens_
 def test_quick_run_writes_the_contract(tmp_path, monkeypatch, real_data):
     pytest.importorskip("torch")
     pytest.importorskip("matplotlib")
-
-
-def test_quick_run_writes_the_contract(tmp_path, monkeypatch, real_data):
     from hrc.experiments import run_experiment
 
     monkeypatch.setenv("HRC_REAL_DATA", str(real_data))
@@ -41,7 +38,7 @@ def test_quick_run_writes_the_contract(tmp_path, monkeypatch, real_data):
     res = json.loads((tmp_path / "short-term" / "results.json").read_text())
     msee = res["measured"]["msee_cm2"]
     cov = res["measured"]["coverage95"]
-    for kind in ("TI", "TV", "CMU"):
+    for kind in ("TI", "TV", "CMU", "Kinect_sim"):
         assert set(msee[kind]) == {"rls_paa", "identifier", "rls_paa_no_adapt", "identifier_no_adapt"}
         for v in msee[kind].values():
             assert v is not None and math.isfinite(v) and v > 0

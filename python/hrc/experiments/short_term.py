@@ -78,6 +78,14 @@ offline network never saw, the case online adaptation exists for. Its validation
 walk's last 10 %, one scored step: the walk lasts 2.9 s) is too short to choose anything, so
 F₀ and the identifier's step size are each the best on the test stream in hindsight
 (``min_validation_steps``): best against best.
+
+"Kinect_sim" (not in the contract) stands in for the paper's Kinect row, whose recordings were
+never published: the work-cell simulator's people doing the desktop task
+(:mod:`hrc.sim.kinect_short_term`: two trajectory types, the CPU-fan and system-fan subtasks;
+Kinect-like sensor noise; the §4.4.1 smoothing filter), 10 people × 5 plans, i.e. 50
+trajectories per type. Split by person: 7 train, 1 validates, 2 are the test stream, so the
+test measures what §4.1 gives as the reason to adapt online, people the offline network never
+saw. Its full-batch reading is not run (the table of that reading covers TI, TV and CMU).
 """
 
 from __future__ import annotations
@@ -100,8 +108,9 @@ PAPER_MSEE = {  # Table 4.2 (cm²)
 METHODS = ("rls_paa", "identifier", "rls_paa_no_adapt", "identifier_no_adapt")
 CHI2_3_95 = 7.814727903251178  # 95 % quantile of chi-square with 3 degrees of freedom
 PAST = FUTURE = 3
-#: The datasets; "CMU_cross" (train on the walk, adapt on the jumps) is not in the paper.
-KINDS = ("TI", "TV", "CMU", "CMU_cross")
+#: The datasets; "CMU_cross" (train on the walk, adapt on the jumps) is not in the paper;
+#: "Kinect_sim" stands in for the paper's unpublished Kinect recordings.
+KINDS = ("TI", "TV", "CMU", "CMU_cross", "Kinect_sim")
 
 
 def _cmu_trials(base: Path, val_fraction: float, test_fraction: float) -> tuple[list, list, list, list]:
@@ -149,6 +158,22 @@ def _cmu_cross(base: Path, val_fraction: float) -> tuple[list, list, list, list]
             val = [(0, full[cut::6])]
     jumps = cmu.joint_trajectory(cmu.read_asf(base / "01.asf"), cmu.read_amc(base / "01_01.amc"), "rradius")
     return train, [0] * len(train), val, [(0, jumps[::6])]
+
+
+def _kinect_sim(rng: np.random.Generator, cfg: dict[str, Any]) -> tuple[list, list, list, list]:
+    """Kinect_sim split by person (:mod:`hrc.sim.kinect_short_term`): the first
+    ``train_subjects`` people train the offline networks, the next ``validation_subjects``
+    validate, the rest are the test stream: people the networks never saw, as the paper's
+    80 % / 20 % split of its recordings may have been (it does not say)."""
+    from hrc.sim.kinect_short_term import dataset
+
+    k = cfg["kinect_sim"]
+    people = dataset(rng, k["subjects"], k["trials_per_subject"], fps=k["fps_hz"])
+    n_train, n_val = k["train_subjects"], k["validation_subjects"]
+    train = [pair for person in people[:n_train] for pair in person]
+    val = [pair for person in people[n_train : n_train + n_val] for pair in person]
+    test = [pair for person in people[n_train + n_val :] for pair in person]
+    return [t for _, t in train], [a for a, _ in train], val, test
 
 
 def _ti_oracle_msee(test: list[tuple[int, np.ndarray]]) -> float:
@@ -331,6 +356,10 @@ def _config(quick: bool) -> dict[str, Any]:
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
         "tv": {"shift_s": 1.0, "jitter_s": 0.0, "jitter_s_sensitivity": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
         "cmu": {"rate_hz": 20, "val_fraction": 0.1, "test_fraction": 0.3, "trials": ["01_01 (jumps)", "02_01 (walk)"]},
+        # 10 people x 5 plans = 50 trajectories per type before lost frames cut some (§4.4.1)
+        "kinect_sim": ({"subjects": 3, "trials_per_subject": 1, "train_subjects": 1, "validation_subjects": 1, "fps_hz": 20.0}
+                       if quick else
+                       {"subjects": 10, "trials_per_subject": 5, "train_subjects": 7, "validation_subjects": 1, "fps_hz": 20.0}),
     }
 
 
@@ -354,6 +383,8 @@ def _datasets(ctx: Context, cfg: dict[str, Any],
         n_val = max(1, int(cfg["validation_fraction"] * n))
         data[kind] = ([t for _, t in trials[: n - n_val]], [a for a, _ in trials[: n - n_val]],
                       trials[n - n_val : n], trials[n:])
+    if "Kinect_sim" in kinds:
+        data["Kinect_sim"] = _kinect_sim(ctx.rng(3), cfg)
     real = os.environ.get("HRC_REAL_DATA")
     cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
     have_cmu = cmu_dir is not None and cmu_dir.is_dir()
@@ -434,7 +465,7 @@ def run(ctx: Context) -> Outcome:
     extra: dict[str, dict[str, Optional[float]]] = {}
     full_batch: dict[str, dict[str, Optional[float]]] = {}
     for d, kind in enumerate(KINDS):
-        ctx.progress(d / 4.5)
+        ctx.progress(d / (len(KINDS) + 0.5))
         if data[kind] is None:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
@@ -470,7 +501,7 @@ def run(ctx: Context) -> Outcome:
         if kind == "TI":
             fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
         # the other reading of §4.4.3: full batch, one Adam step per epoch
-        if ctx.quick or kind == "CMU_cross":
+        if ctx.quick or kind in ("CMU_cross", "Kinect_sim"):
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
         fb, *_ = _evaluate(data[kind], cfg, seed, cfg["batch_size_full"])
@@ -544,7 +575,7 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
              coverage_ci, differences, same_net) -> Outcome:
     rows = []
     for kind in KINDS:
-        paper = PAPER_MSEE.get(kind, {})
+        paper = PAPER_MSEE.get("Kinect" if kind == "Kinect_sim" else kind, {})
         for m in METHODS:
             rows.append([kind, m, paper.get(m), msee[kind][m], msee_half[kind].get(m)])
         rows.append([kind, "rls_paa, F₀ = 1000 I", paper.get("rls_paa"),
@@ -629,8 +660,10 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
 
 {table}
 
-The paper's Kinect row (27.35 / 12.04 / 29.65 / 16.40 cm²) has no counterpart here: its data
-were never published. "2nd half" is the same MSEE over the second half of each test stream,
+The paper's Kinect recordings were never published; the Kinect_sim row runs the same
+experiment on the work-cell simulator that stands in for them in chapter 3 (people doing the
+desktop task, seen by a Kinect-like sensor, tested on people the networks never saw), beside the
+paper's Kinect numbers. "2nd half" is the same MSEE over the second half of each test stream,
 after the adaptation transient.
 
 Paired differences of MSEE on the same test steps (cm²; negative: the first method is better),
