@@ -640,6 +640,17 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             "same processes as the training trials, so there is little left for online adaptation "
             "to correct."
         )
+    gain = {"better": [], "indistinguishable": [], "worse": []}
+    for k in KINDS:
+        d = differences[k]["rls_paa - rls_paa_no_adapt"]
+        if d is not None:
+            gain["better" if d[2] < 0 else "worse" if d[1] > 0 else "indistinguishable"].append(f"{k} ({d[0]:+.3f})")
+    findings.append(
+        "- RLS-PAA against its own offline network, by the paired interval (cm²): better on "
+        f"{', '.join(gain['better']) or 'none'}; indistinguishable on {', '.join(gain['indistinguishable']) or 'none'}; "
+        f"worse on {', '.join(gain['worse']) or 'none'}. CMU_cross (a motion the network never saw) "
+        "and Kinect_sim (people it never saw) are the rows whose test data differ from the training data."
+    )
     fb_rows = [[k, *(full_batch[k][m] for m in METHODS), full_batch[k]["coverage95"],
                   "not run (--quick)" if full_batch[k]["rls_paa"] is None else
                   ("yes" if full_batch[k]["rls_paa"] < full_batch[k]["identifier"]
