@@ -213,6 +213,13 @@ def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: 
     return best, {f"goal_scale={g:g},pad={p:g},calibrate={c},relative={r},distance={d}": v for (g, p, c, r, d), v in score.items()}
 
 
+def cv_grid(quick: bool) -> dict:
+    """:func:`select_hyper`'s candidates: the full grid, or for ``--quick`` (a smoke run, not
+    a result) 3 folds, two goal scales and neither the padding nor the calibration candidates,
+    about a twentieth of the work."""
+    return {"folds": 3, "grid": (30.0, 3000.0), "pads": (0.0,), "calibrate": (False,)} if quick else {}
+
+
 def goal_scale_from_trials(trials: list[Trial], goal: Optional[np.ndarray] = None, rate: float = RATE, noise: float = reaching.NOISE) -> float:
     """The goal scale ``s ≈ r/σ_g²`` (see :class:`hrc.LognormalAdapter`'s ``goal_scale``) of an
     action whose given goal is a nominal target (a part's position), not the position where the
@@ -290,7 +297,7 @@ def simple_reaching(ctx: Context, settings: dict, n_train: int, n_test: int) -> 
     rng = ctx.rng(1)
     trials = reaching.reaching_trials(rng, LAYOUT["home"], LAYOUT["cpu_fan"], n_train + n_test)
     train, test = trials[:n_train], trials[n_train:]
-    best, cv = select_hyper(train, settings)
+    best, cv = select_hyper(train, settings, **cv_grid(ctx.quick))
     model = train_model(train, pad=best["pad"])
     settings = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"], best["distance"])
     info = learn_prior(model, [(t.t, t.x) for t in train], settings)
@@ -504,7 +511,7 @@ def residuals(ctx: Context, test: list[Trial]) -> tuple[dict, Optional[str]]:
 REAL_FOLDS = 5
 
 
-def real_data(settings: dict, folds: int = REAL_FOLDS) -> Optional[dict]:
+def real_data(settings: dict, folds: int = REAL_FOLDS, quick: bool = False) -> Optional[dict]:
     """The real reach-to-grasp trials, cross-validated: the 45 recordings in ``folds``
     contiguous blocks (recording order), each block the test set of a model, its hyper-
     parameters and prior learned from the other blocks alone (:func:`_real_fold`). One held-out
@@ -530,7 +537,8 @@ def real_data(settings: dict, folds: int = REAL_FOLDS) -> Optional[dict]:
     per_fold = []
     for block in np.array_split(np.arange(len(uni)), folds):
         held = set(block.tolist())
-        fold, res = _real_fold([tr for i, tr in enumerate(uni) if i not in held], [uni[i] for i in block], settings, rate)
+        fold, res = _real_fold([tr for i, tr in enumerate(uni) if i not in held], [uni[i] for i in block], settings, rate,
+                               cv_grid(quick))
         per_fold.append({"test_trials": [int(block[0]), int(block[-1])], **fold})
         for m in pooled:
             pooled[m] += res[m]
@@ -541,15 +549,15 @@ def real_data(settings: dict, folds: int = REAL_FOLDS) -> Optional[dict]:
     return out
 
 
-def _real_fold(train: list[Trial], test: list[Trial], settings: dict, rate: float) -> tuple[dict, dict]:
+def _real_fold(train: list[Trial], test: list[Trial], settings: dict, rate: float, cv: dict) -> tuple[dict, dict]:
     """One fold of :func:`real_data`: (the choices and tables of the fold, the per-trial
-    results by method)."""
+    results by method); ``cv`` narrows :func:`select_hyper`'s candidates (:func:`cv_grid`)."""
     # End rule a priori from how these recordings are segmented (read_reach_to_grasp): where
     # the hand first comes within 3 % of its farthest distance, at 11-21 % of the peak speed,
     # so no speed rule is defined: the distance-based end (with_end_threshold ``distance``).
     # CV on the training trials picks q (the segmentation's 0.97 or calibrated on the training
     # durations), the goal scale and the fit padding.
-    best, _ = select_hyper(train, settings, rate=rate, relative=(False,), distance=(True,))
+    best, _ = select_hyper(train, settings, rate=rate, relative=(False,), distance=(True,), **cv)
     model = train_model(train, rate=rate, pad=best["pad"])
     s = with_end_threshold({**settings, "goal_scale": best["goal_scale"]}, model, train if best["calibrate"] else None, best["relative"], best["distance"])
     info = learn_prior(model, [(t.t, t.x) for t in train], s)
@@ -632,7 +640,7 @@ def run(ctx: Context) -> Outcome:
     asm = assembly(ctx, settings, n_assembly_train, 3 if ctx.quick else n_test)
     ctx.progress(0.85)
     resid, fig55 = residuals(ctx, test)
-    real = real_data(settings)
+    real = real_data(settings, quick=ctx.quick)
     fig54 = _fig54(ctx, per_trial)
     ctx.progress(1.0)
 
@@ -820,6 +828,7 @@ def run(ctx: Context) -> Outcome:
         "end_relative_to_adapted_peak": tuning["relative"],
         "end_distance_based": tuning["distance"],
         "cv_scores": tuning["cv_scores"],
+        "cv_grid": {k: list(v) if isinstance(v, tuple) else v for k, v in cv_grid(ctx.quick).items()} or "full",
         "prior": "learned from the training trials (hrc.prediction.long_term.learn_prior); H3: diag(lam)",
         "progress": list(PROGRESS),
     }
