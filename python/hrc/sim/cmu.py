@@ -246,13 +246,14 @@ def _values(frames: list[dict[str, np.ndarray]], name: str, n: int) -> np.ndarra
     return out
 
 
-def _chain(skel: Skeleton, joint: str) -> list[tuple[Optional[str], str]]:
-    """The (parent, bone) pairs from the root down to ``joint``."""
-    parent_of = dict((b, p) for p, b in skel.parent_first())
-    chain = []
-    while joint != "root" and joint is not None:
-        chain.append((parent_of[joint], joint))
-        joint = parent_of[joint]
+def _chain(skel: Skeleton, joint: str) -> list[str]:
+    """The bones from the root's child down to ``joint`` (empty for ``"root"``)."""
+    parent_of = {b: p for p, b in skel.parent_first()}
+    chain: list[str] = []
+    bone: Optional[str] = None if joint == "root" else joint
+    while bone is not None:
+        chain.append(bone)
+        bone = parent_of[bone]
     return chain[::-1]
 
 
@@ -284,7 +285,7 @@ def joint_trajectory(skel: Skeleton, frames: list[dict[str, np.ndarray]], joint:
     pos = np.stack([root.get(k, zero) for k in ("tx", "ty", "tz")], axis=-1) * skel.scale
     rot_order = "".join(k[1] for k in skel.root_order if k.startswith("r"))
     rot = _euler_batch({k[1]: deg(v) for k, v in root.items() if k.startswith("r")}, rot_order, count)
-    for _, name in _chain(skel, joint):
+    for name in _chain(skel, joint):
         bone = skel.bones[name]
         values = _values(frames, name, len(bone.dof))
         angles = {d[1]: deg(values[:, i]) for i, d in enumerate(bone.dof) if d.startswith("r")}

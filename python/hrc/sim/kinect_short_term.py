@@ -81,11 +81,9 @@ def subject_trajectories(rng: np.random.Generator, trials: int, *, fps: float = 
     out: list[tuple[int, np.ndarray]] = []
     for _ in range(trials):
         trial = simulate_trial(names[int(rng.integers(len(names)))], subject, rng, fps=fps)
-        subtask_of = np.array([next(s for s in SUBTASKS if a in SUBTASKS[s].human) for a in trial.actions])
-        frame_subtask = subtask_of[trial.step]
-        # subtasks in the order the plan does them
-        order = [s for i, s in enumerate(frame_subtask) if i == 0 or s != frame_subtask[i - 1]]
-        for s in order:
+        subtask_of = [next(s for s in SUBTASKS if a in SUBTASKS[s].human) for a in trial.actions]
+        frame_subtask = np.array(subtask_of)[trial.step]
+        for s in dict.fromkeys(subtask_of):  # the subtasks in the order the plan does them
             if s not in TYPES:
                 continue
             frames = trial.hand[frame_subtask == s]
