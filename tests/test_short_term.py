@@ -51,8 +51,9 @@ def test_step_shapes_and_covariance(line_net):
 
 
 def test_delayed_pairing_matches_a_hand_fed_rls(line_net):
-    """Each error is paired with the regressor that made the prediction M steps earlier."""
-    m = 3
+    """Each error is paired with the regressor that made the prediction M steps earlier;
+    predictions from the first N − 1 samples of a trial (padded windows) are not adapted on."""
+    m = n = 3
     pred = ShortTermPredictor(line_net, forgetting=0.99)
     _, theta0 = line_net.numpy_layers()
     ref = hrc.RlsPaa(41, 9, forgetting=0.99, theta0=theta0)
@@ -61,11 +62,40 @@ def test_delayed_pairing_matches_a_hand_fed_rls(line_net):
     for k, p in enumerate(traj):
         past = np.array([traj[max(k - i, 0)] for i in range(3)])
         phis.append(pred.features(past, 0.0))
-        if k >= m:
+        if k - m >= n - 1:
             ref.update(phis[k - m], (traj[k - m + 1 : k + 1] - traj[k - m]).ravel())
         pred.step(p, 0)
-    assert pred.rls.updates == len(traj) - m
+    assert pred.rls.updates == len(traj) - m - (n - 1)
     np.testing.assert_allclose(pred.rls.theta, ref.theta, atol=1e-12)
+
+
+@pytest.mark.parametrize("make", [lambda net: ShortTermPredictor(net, init_gain=1.0),
+                                  lambda net: IdentifierPredictor(net, lr=0.1)], ids=["rls_paa", "identifier"])
+def test_padded_windows_issue_predictions_but_are_not_adapted_on(line_net, make):
+    """The first N − 1 predictions of a trial come from a window padded with its first
+    sample, not a sample of (4.1): with N = M = 3, five samples complete the targets of two
+    padded predictions only (nothing is adapted), a sixth completes that of a real window."""
+    traj = _lines(np.random.default_rng(5), 1, 1.5, steps=6)[0]
+
+    def weights(pred):
+        if isinstance(pred, ShortTermPredictor):
+            return pred.rls.theta.copy()
+        return np.concatenate([w.detach().numpy().ravel() for w in pred.net.parameters()])
+
+    pred = make(line_net)
+    before = weights(pred)
+    for k, p in enumerate(traj):
+        out = pred.step(p, 0)
+        mean = out[0] if isinstance(out, tuple) else out
+        assert mean.shape == (3, 3) and np.all(np.isfinite(mean))  # issued from the first sample
+        if k == 4:
+            np.testing.assert_array_equal(weights(pred), before)
+    assert not np.allclose(weights(pred), before)
+    pred.new_trial()  # a new trial pads again: its first five samples adapt nothing
+    after = weights(pred)
+    for p in traj[:5]:
+        pred.step(p, 0)
+    np.testing.assert_array_equal(weights(pred), after)
 
 
 def test_no_adapt_is_the_offline_network(line_net):
@@ -241,7 +271,7 @@ def test_noise_is_estimated_from_the_issued_errors(line_net):
     """Var(w) is the EWMA of e eᵀ − Φ X_θ̃θ̃ Φᵀ over the errors of the predictions issued M
     steps earlier (4.5) and the parameter part issued with them (4.8), replayed here with an
     independent estimator from what step() returned."""
-    m = 3
+    m = n = 3
     pred = ShortTermPredictor(line_net, init_gain=0.1, msee="kronecker")
     ref = hrc.NoiseEstimator(9, memory=0.98, init=float(line_net.residual_var), floor=1e-8)
     traj = _lines(np.random.default_rng(4), 1, 1.5, steps=30)[0]
@@ -249,7 +279,7 @@ def test_noise_is_estimated_from_the_issued_errors(line_net):
     for k, p in enumerate(traj):
         mean, cov = pred.step(p, 0)
         v = pred.noise.value.copy()
-        if k >= m:
+        if k - m >= n - 1:  # not from a padded window
             (mean_old, pxp_old) = issued[k - m]
             err = (traj[k - m + 1 : k + 1] - mean_old).ravel()
             np.testing.assert_allclose(v, ref.update(err, pxp_old), rtol=1e-9, atol=1e-15)
@@ -275,7 +305,7 @@ def test_fit_records_the_training_residual_as_the_prior_of_var_w():
 def test_rls_msee_is_the_gain_quadratic_form_times_var_w(line_net):
     """msee="rls" (default): X_x̃x̃ = (1 + φᵀPφ) Var(w), and Var(w) is the EWMA of the issued
     errors normalized by their own (1 + φᵀPφ), replayed with an independent estimator."""
-    m = 3
+    m = n = 3
     pred = ShortTermPredictor(line_net, init_gain=0.1)
     ref = hrc.NoiseEstimator(9, memory=0.98, init=float(line_net.residual_var), floor=1e-8)
     traj = _lines(np.random.default_rng(4), 1, 1.5, steps=30)[0]
@@ -287,7 +317,7 @@ def test_rls_msee_is_the_gain_quadratic_form_times_var_w(line_net):
         v = pred.noise.value.copy()
         s = float(phi @ pred.rls.gain @ phi)
         np.testing.assert_allclose(cov, (1.0 + s) * v, rtol=1e-12)
-        if k >= m:
+        if k - m >= n - 1:  # not from a padded window
             mean_old, s_old = issued[k - m]
             err = (traj[k - m + 1 : k + 1] - mean_old).ravel() / np.sqrt(1.0 + s_old)
             np.testing.assert_allclose(v, ref.update(err, None), rtol=1e-9, atol=1e-15)
@@ -319,17 +349,30 @@ def test_chi2_quantile_of_the_coverage_check():
 
 def test_coverage_is_calibrated_on_gaussian_noise_and_under_a_shift(line_net):
     """Oracle: positions on lines with white Gaussian measurement noise, so the prediction
-    errors are stationary Gaussian and a calibrated X_x̃x̃ covers 95 % of them. Tested on the
-    training speed with a small F₀, and at 3× the training speed with Algorithm 2's
-    F₀ = 1000 I (large parameter changes: the case where the literal δθ reading of
-    (4.10)–(4.11) collapses, see the experiment's calibration section)."""
+    errors are Gaussian and a calibrated X_x̃x̃ covers 95 % of them. Tested on the training
+    speed with a small F₀, and at 3× the training speed with Algorithm 2's F₀ = 1000 I (large
+    parameter changes: the case where the literal δθ reading of (4.10)–(4.11) collapses to a
+    coverage near 0.08, see the experiment's calibration section). There the model refits
+    itself to each line and starts the next one fitted to the last, so the errors are not
+    stationary (larger at each trial's start): (4.8) alone must stay near 95 % (not
+    collapse), and with κ from held-out lines of the same kind (as ``hrc reproduce
+    short-term`` calibrates) within [0.90, 0.99]."""
+    from hrc.prediction.calibration import covariance_scale
+
     rng = np.random.default_rng(11)
     same = [t + rng.normal(scale=0.002, size=t.shape) for t in _lines(rng, 30, 0.5, steps=40)]
     shifted = [t + rng.normal(scale=0.002, size=t.shape) for t in _lines(rng, 30, 1.5, steps=40)]
+    held_out = [(0, t + rng.normal(scale=0.002, size=t.shape)) for t in _lines(rng, 30, 1.5, steps=40)]
     c_same = _coverage(ShortTermPredictor(line_net, init_gain=0.01), same)
-    c_shift = _coverage(ShortTermPredictor(line_net, init_gain=1000.0), shifted)
     assert 0.90 <= c_same <= 0.99, c_same
-    assert 0.90 <= c_shift <= 0.99, c_shift
+    c_shift = _coverage(ShortTermPredictor(line_net, init_gain=1000.0), shifted)
+    assert 0.85 <= c_shift <= 0.99, c_shift
+    kappa = covariance_scale(lambda: ShortTermPredictor(line_net, init_gain=1000.0), held_out)
+    c_calibrated = _coverage(ShortTermPredictor(line_net, init_gain=1000.0, covariance_scale=kappa), shifted)
+    assert 0.90 <= c_calibrated <= 0.99, (c_calibrated, kappa)
+    # a small correction (here about 1.9), against the hundreds the literal reading needs
+    literal = covariance_scale(lambda: ShortTermPredictor(line_net, init_gain=1000.0, msee="kronecker"), held_out)
+    assert kappa < 3.0 < 100.0 < literal, (kappa, literal)
 
 
 @pytest.mark.parametrize("msee", ["rls", "kronecker"])

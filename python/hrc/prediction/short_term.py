@@ -28,6 +28,12 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   network never saw by 20×), so where a held-out stream exists ``noise_init`` should be the
   (3M × 3M) second moment of the offline network's errors on it (``hrc reproduce
   short-term`` does that with its validation stream).
+* **Trial start.** Until a trial has N samples the past window is padded with its first
+  sample, so that a prediction is issued from the first sample on. A padded window is not a
+  sample of (4.1) (it shows a hand at rest, whatever the hand does), so the delayed update
+  skips it: neither (4.6)–(4.7) nor Var(w) sees its error, for RLS-PAA and the identifier
+  alike. (Adapting on them pulled the model towards a standing start at every trial: on the
+  TV data it made RLS-PAA worse than its offline network.)
 * **Initial gain.** ``init_gain`` defaults to Algorithm 2's 1000, but the meaning of
   ``F₀ = δ I`` depends on the scale of the features (the gain's dynamics depend on φ alone):
   with these O(1) ReLU features δ = 1000 is unregularized least squares on nearly collinear
@@ -266,11 +272,19 @@ class _History:
         self._count += 1
         return buf[: self.past].copy()
 
+    def issue(self, stored: Any, origin: np.ndarray) -> None:
+        """Keep what a prediction needs for its delayed update, and whether its input window
+        held N real positions (the first N − 1 of a trial are padded)."""
+        self.pending.append((stored, origin, self._count >= self.past))
+
     def target(self) -> Optional[tuple[Any, np.ndarray]]:
-        """(what was stored with the prediction of M steps ago, its measured displacement)."""
+        """(what was stored with the prediction of M steps ago, its measured displacement);
+        None until M steps have passed, and for a prediction made from a padded window."""
         if len(self.pending) < self.future:
             return None
-        stored, origin = self.pending.popleft()
+        stored, origin, full = self.pending.popleft()
+        if not full:
+            return None
         recent = self._buf[: self.future][::-1]  # p(k−M+1) … p(k)
         return stored, (recent - origin).ravel()
 
@@ -432,7 +446,7 @@ class ShortTermPredictor:
             pxp_next = np.zeros_like(self._noise)
         elif pxp_next is None:
             pxp_next = self.msee.prediction_msee(phi, self._noise) - self._noise
-        self._hist.pending.append(((phi, disp, pxp_next), p))
+        self._hist.issue((phi, disp, pxp_next), p)
         return mean, self.covariance_scale * (pxp_next + self._noise)
 
     def _step_rls(self, p: np.ndarray, phi: np.ndarray, ready: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -449,7 +463,7 @@ class ShortTermPredictor:
         disp = self.rls.predict(phi)
         mean = p + disp.reshape(self.future, 3)
         s = float(phi @ self.rls.gain @ phi) if self.adapt else 0.0
-        self._hist.pending.append(((phi, disp, s), p))
+        self._hist.issue((phi, disp, s), p)
         return mean, (self.covariance_scale * (1.0 + s)) * self._noise
 
 
@@ -485,7 +499,7 @@ class IdentifierPredictor:
             loss = torch.sum((self.net(s_old) - torch.from_numpy(target / self.scale)) ** 2)
             loss.backward()
             self.opt.step()
-        self._hist.pending.append((s, p))
+        self._hist.issue(s, p)
         with torch.no_grad():
             d = self.net(s).numpy() * self.scale
         return p + d.reshape(self.future, 3)
