@@ -51,5 +51,10 @@ def test_quick_run_writes_the_contract(tmp_path, monkeypatch, real_data):
         assert est == pytest.approx(msee[kind]["rls_paa"] - msee[kind]["rls_paa_no_adapt"], rel=1e-9, abs=1e-12)
     report = (tmp_path / "short-term" / "report.md").read_text()
     assert "Table 4.2" in report and ("Met" in report or "Missed" in report)
+    same = res["measured"]["msee_cm2_same_network"]
+    for kind in ("TI", "TV", "CMU", "Kinect_sim"):  # the network spread beside the rule difference
+        nets = abs(msee[kind]["rls_paa_no_adapt"] - msee[kind]["identifier_no_adapt"])
+        rules = abs(same[kind]["rls_paa"] - same[kind]["identifier"])
+        assert f"{kind} {nets:.3f} vs {rules:.3f}" in report
     assert (tmp_path / "short-term" / "fig4_3_parameters.png").exists()
     assert (tmp_path / "short-term" / "fig4_4_errors.png").exists()

@@ -640,6 +640,15 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             "same processes as the training trials, so there is little left for online adaptation "
             "to correct."
         )
+    spread = [f"{k} {abs(msee[k]['rls_paa_no_adapt'] - msee[k]['identifier_no_adapt']):.3f} vs "
+              f"{abs(same_net[k]['rls_paa'] - same_net[k]['identifier']):.3f}"
+              for k in KINDS if same_net[k]["rls_paa"] is not None]
+    if spread:
+        findings.append(
+            "- One network per method (Table 4.2's layout) compares networks as well as rules: "
+            "|RLS-PAA's offline network − the identifier's| against |RLS-PAA − identifier, both run "
+            f"from RLS-PAA's network| (cm²): {', '.join(spread)}."
+        )
     gain = {"better": [], "indistinguishable": [], "worse": []}
     for k in KINDS:
         d = differences[k]["rls_paa - rls_paa_no_adapt"]
