@@ -351,8 +351,8 @@ def test_coverage_is_calibrated_on_gaussian_noise_and_under_a_shift(line_net):
     """Oracle: positions on lines with white Gaussian measurement noise, so the prediction
     errors are Gaussian and a calibrated X_x̃x̃ covers 95 % of them. Tested on the training
     speed with a small F₀, and at 3× the training speed with Algorithm 2's F₀ = 1000 I (large
-    parameter changes: the case where the literal δθ reading of (4.10)–(4.11) collapses to a
-    coverage near 0.08, see the experiment's calibration section). There the model refits
+    parameter changes: the case where the literal δθ reading of (4.10)–(4.11) collapses, to a
+    coverage of 0.08 on the experiment's CMU_cross and about 0.18 here). There the model refits
     itself to each line and starts the next one fitted to the last, so the errors are not
     stationary (larger at each trial's start): (4.8) alone must stay near 95 % (not
     collapse), and with κ from held-out lines of the same kind (as ``hrc reproduce
