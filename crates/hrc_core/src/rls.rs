@@ -894,7 +894,16 @@ impl NoiseEstimate {
     fn project(&mut self) {
         let n = self.n;
         let a = nalgebra::DMatrix::from_row_slice(n, n, &self.raw);
-        let eig = nalgebra::SymmetricEigen::new(0.5 * (&a + a.transpose()));
+        let sym = 0.5 * (&a + a.transpose());
+        // Nearly always every eigenvalue is above the floor (an EWMA of outer products from
+        // a positive-definite start): then flooring changes nothing, and a Cholesky of
+        // A − floor·I proves it at a sixth of an eigendecomposition's cost.
+        let shifted = &sym - nalgebra::DMatrix::<f64>::identity(n, n) * self.floor;
+        if nalgebra::Cholesky::new(shifted).is_some() {
+            self.psd.copy_from_slice(sym.as_slice());
+            return;
+        }
+        let eig = nalgebra::SymmetricEigen::new(sym);
         let w = eig
             .eigenvalues
             .map(|l| if l > self.floor { l } else { self.floor });
@@ -1220,6 +1229,50 @@ mod tests {
         assert!((e.value()[3] - 1e-3).abs() < 1e-12);
         assert!(NoiseEstimate::with_matrix(2, 0.5, &[1.0; 3], 1e-6).is_err());
         assert!(NoiseEstimate::with_matrix(2, 0.5, &[1.0, f64::NAN, 0.0, 1.0], 1e-6).is_err());
+    }
+
+    #[test]
+    fn noise_projection_equals_the_floored_eigendecomposition() {
+        // Q diag(λ) Qᵀ with λ straddling the floor: the Cholesky shortcut (all λ above it)
+        // and the eigendecomposition (some below) must both give Q diag(max(λ, floor)) Qᵀ.
+        let n = 39;
+        let floor = 1e-4;
+        let mut seed = 7u64;
+        let mut unif = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for case in 0..4 {
+            let g = nalgebra::DMatrix::from_fn(n, n, |_, _| unif());
+            let q = g.qr().q();
+            let lam: Vec<f64> = (0..n)
+                .map(|i| match case {
+                    0 => floor * (1.5 + i as f64),        // all above: the shortcut
+                    1 => floor * (1.0 + 1e-3) + i as f64, // the smallest just above
+                    2 => floor * (0.5 + i as f64),        // all positive, the smallest below
+                    _ => floor * (i as f64 - 3.0),        // four at or below, three negative
+                })
+                .collect();
+            let a = &q
+                * nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(lam.clone()))
+                * q.transpose();
+            let init: Vec<f64> = a.transpose().as_slice().to_vec(); // row-major
+            let est = NoiseEstimate::with_matrix(n, 0.5, &init, floor).unwrap();
+            let w: Vec<f64> = lam.iter().map(|&l| l.max(floor)).collect();
+            let expect = &q
+                * nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_vec(w))
+                * q.transpose();
+            let scale = expect.amax();
+            for i in 0..n {
+                for j in 0..n {
+                    let d = (est.value()[i * n + j] - expect[(i, j)]).abs();
+                    assert!(d <= 1e-12 * scale.max(1.0), "case {case} ({i}, {j}): {d}");
+                    assert_eq!(est.value()[i * n + j], est.value()[j * n + i]);
+                }
+            }
+        }
     }
 
     #[test]
