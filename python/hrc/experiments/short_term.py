@@ -35,7 +35,7 @@ time.
 
 Covariance: the predictor's default reading of (4.8)–(4.11) (``msee="rls"``:
 X_x̃x̃ = (1 + φᵀPφ) Var(w), see :mod:`hrc.prediction.short_term`), with the prior of Var(w)
-from the validation stream (:func:`_validation_noise`); the literal δθ propagation with the
+from the validation stream (:func:`hrc.prediction.calibration.noise_prior`); the literal δθ propagation with the
 training-residual prior (the earlier default) is reported beside it, with the same mean.
 
 MSEE (cm²) is the mean squared error per axis over every test step with a full future
@@ -97,7 +97,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
-from hrc.prediction.calibration import covariance_scale, mahalanobis2, scored_steps
+from hrc.prediction.calibration import covariance_scale, mahalanobis2, noise_prior, scored_steps
 
 PAPER_MSEE = {  # Table 4.2 (cm²)
     "CMU": {"identifier": 21.9248, "rls_paa": 5.5728, "identifier_no_adapt": 27.5121, "rls_paa_no_adapt": 30.2721},
@@ -302,21 +302,6 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
     }
 
 
-def _validation_noise(net: Any, val: list[tuple[int, np.ndarray]]) -> np.ndarray:
-    """The prior of Var(w) (3M × 3M, m²): the second moment of the offline network's errors on
-    the validation stream (out of sample; the training residual is in-sample and optimistic),
-    pooled with the training residual σ̂² I counted as n = 3M pseudo-errors, i.e. the mean of
-    an inverse-Wishart posterior whose prior has the fewest degrees of freedom that make it
-    full rank: ``(Σ e eᵀ + n σ̂² I) / (K + n)``. A short validation stream (CMU_cross: K = 1)
-    then cannot give a rank-deficient prior."""
-    from hrc.prediction.short_term import ShortTermPredictor
-
-    errs = [(mean - future).ravel() for (mean, _), future in scored_steps(ShortTermPredictor(net, adapt=False), val)]
-    n = 3 * FUTURE
-    e = np.array(errs).reshape(-1, n)
-    return (e.T @ e + n * float(net.residual_var) * np.eye(n)) / (len(e) + n)
-
-
 def _evaluated_steps(stream: list[tuple[int, np.ndarray]]) -> int:
     """Steps of a stream with N real past positions and a full future (what is scored)."""
     return sum(max(0, len(traj) - PAST - FUTURE + 1) for _, traj in stream)
@@ -409,7 +394,7 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
     net_rls = SemiAdaptableNet.fit(train, actions=labels, seed=seed, **fit)
     net_id = SemiAdaptableNet.fit(train, actions=labels, seed=seed + 1, **fit)
 
-    prior = _validation_noise(net_rls, val)
+    prior = noise_prior(net_rls, val)
 
     def rls(gain: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior, scale: float = 1.0) -> Any:
         return ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=gain,

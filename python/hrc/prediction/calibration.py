@@ -92,3 +92,28 @@ def covariance_scale(make_predictor: Callable[[], Any], stream: Stream, *, level
     if len(d2) < min_steps or not np.all(np.isfinite(d2)):
         return 1.0
     return float(np.quantile(d2, level) / chi2_3_quantile(level))
+
+
+def noise_prior(net: Any, stream: Stream) -> np.ndarray:
+    """A prior of Var(w) (3M × 3M, m²) for :class:`~hrc.prediction.ShortTermPredictor`'s
+    ``noise_init``: the second moment of the offline network's errors on a held-out ``stream``
+    (out of sample; the training residual is in-sample and optimistic), pooled with the
+    training residual σ̂² I counted as n = 3M pseudo-errors, i.e. the mean of an
+    inverse-Wishart posterior whose prior has the fewest degrees of freedom that make it full
+    rank: ``(Σ e eᵀ + n σ̂² I) / (K + n)``. A short stream (K = 1) then cannot give a
+    rank-deficient prior.
+
+    Parameters
+    ----------
+    net
+        A trained :class:`~hrc.prediction.SemiAdaptableNet`.
+    stream
+        (label, (T, 3) positions) per trial, never the data to be evaluated.
+    """
+    from hrc.prediction.short_term import ShortTermPredictor
+
+    offline = ShortTermPredictor(net, past=net.past, future=net.future, adapt=False)
+    n = 3 * net.future
+    errs = [(mean - future).ravel() for (mean, _), future in scored_steps(offline, stream)]
+    e = np.array(errs, dtype=float).reshape(-1, n)
+    return (e.T @ e + n * float(net.residual_var) * np.eye(n)) / (len(e) + n)

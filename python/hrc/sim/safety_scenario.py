@@ -17,8 +17,11 @@ predictor with the short-term predictor's interface — mean (M, 3) and covarian
 and enter as extra capsules inflated by k·sqrt(λ_max) of each position's covariance block.
 
 :class:`ConstantVelocityPredictor` is a simple documented stand-in for the chapter-4
-predictor (RLS-PAA), written here so this scenario runs on its own; any object with the same
-``predict(history, dt) -> (mean, covariance)`` method can replace it.
+predictor, written here so this scenario runs on its own; any object with the same
+``predict(history, dt) -> (mean, covariance)`` method can replace it, such as the chapter-4
+RLS-PAA predictor of :mod:`hrc.sim.safety_prediction`. ``predict`` is called once per newly
+perceived sample (``history[-1]``), and ``new_trial()``, if the predictor has it, at the start
+of each trial with prediction.
 
 A trial counts a collision when the true (undelayed, noise-free) human capsules touch the
 robot's collision capsules (signed distance <= 0); as in the paper's setup, contact stops the
@@ -234,6 +237,7 @@ class Scenario:
             horizon=c.latency_steps + c.future_steps, noise=c.noise
         )
         self.ssa = SafetyController(robot, d_min=c.d_min, k_phi=c.k_phi, eta=c.eta, dt=c.dt)
+        self._prediction: Optional[tuple] = None  # (index of the sample it was made from, mean, cov)
         self.vmax = robot.limits["velocity"]
 
     # The efficiency controller: a P controller toward the current waypoint.
@@ -258,17 +262,28 @@ class Scenario:
         if not use_prediction:
             return caps, v0, v1
         k0 = max(0, len(obs) - 1 - c.latency_steps)
-        hist = np.array([o["hand_right"] for o in obs[max(0, k0 - 7): k0 + 1]])
-        mean, cov = self.predictor.predict(hist, c.dt)
+        if self._prediction is None or self._prediction[0] != k0:
+            # Once per newly perceived sample: a stateful predictor (the chapter-4 one, which
+            # adapts on each measurement) must see every sample exactly once.
+            hist = np.array([o["hand_right"] for o in obs[max(0, k0 - 7): k0 + 1]])
+            self._prediction = (k0, *self.predictor.predict(hist, c.dt))
+        _, mean, cov = self._prediction
         return predicted_hand_capsules(caps, "forearm_right", mean, cov, k=c.k_sigma, dt=c.dt, velocity0=v0, velocity1=v1)
 
-    def trial(self, rng: np.random.Generator, *, aggressive: bool, use_prediction: bool, use_safety: bool = True) -> TrialResult:
+    def trial(self, rng: np.random.Generator, *, aggressive: bool, use_prediction: bool, use_safety: bool = True,
+              record_hand: Optional[list] = None) -> TrialResult:
         """One trial. The same ``rng`` state gives the same human with and without prediction.
 
         ``use_safety=False`` applies the efficiency command (clamped to the velocity limits)
         unmodified: the baseline that shows what the scenario's geometry alone gives.
+        ``record_hand``, a list, receives the perceived (noisy, undelayed) right-hand position
+        of every step: the data a predictor is trained on. With prediction, a predictor that
+        has ``new_trial()`` is told the trial starts.
         """
         c = self.cfg
+        self._prediction = None
+        if use_prediction and hasattr(self.predictor, "new_trial"):
+            self.predictor.new_trial()
         human = SimulatedHuman(base=np.array([rng.uniform(1.0, 1.1), rng.uniform(-0.1, 0.1), -0.2]))
         q = WAYPOINTS[int(rng.integers(len(WAYPOINTS)))].copy() + rng.normal(scale=0.05, size=6)
         goal = int(rng.integers(len(WAYPOINTS)))
@@ -336,6 +351,8 @@ class Scenario:
             if d_true <= 0.0:
                 return TrialResult(True, min_d, k, min_skel)
             obs.append({j: p + noise_rng.normal(scale=c.noise, size=3) for j, p in truth.items()})
+            if record_hand is not None:
+                record_hand.append(obs[-1]["hand_right"])
             caps, v0, v1 = self._perceived(obs, use_prediction)
             u_ref, goal = self._u_ref(q, goal)
             if use_safety:

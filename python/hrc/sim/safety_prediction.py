@@ -1,0 +1,179 @@
+"""The chapter-4 predictor in the §4.4.6 safety scenario: trained offline on the work cell's
+own hand tracks, adapted online by RLS-PAA, its MSEE the uncertainty the controller inflates.
+
+§4.4.6 runs the system with "prediction via our proposed method". Here that is a
+:class:`~hrc.prediction.ShortTermPredictor` over a :class:`~hrc.prediction.SemiAdaptableNet`
+trained on perceived right-hand tracks of scenario trials (aggressive thrusts and normal
+reaches, drawn from seeds the evaluation never uses), wrapped as the scenario's
+:class:`~hrc.sim.safety_scenario.HandPredictor`.
+
+Readings, where the scenario differs from §4.4.1's setting:
+
+* **Rate and horizons.** §4.4.1 predicts M = 3 steps from N = 3 at 20 Hz (0.15 s each). The
+  scenario perceives at 50 Hz with 0.1 s latency and needs the hand from the last perceived
+  sample through the latency and 0.16 s beyond (``latency_steps + future_steps`` = 13 steps,
+  0.26 s). The past window keeps §4.4.1's span in time: N = 8 samples (0.16 s; also the
+  history the scenario hands a predictor).
+* **Action label.** The robot does not know whether a person is about to reach or to thrust,
+  so every track has the one label 0.
+* **Choices on held-out tracks** (as ``hrc reproduce short-term`` makes them): F₀ = δ I with δ
+  from ``init_gain_grid`` by MSEE, the prior of Var(w) from the offline network's errors
+  (:func:`hrc.prediction.calibration.noise_prior`) and the covariance scale κ that puts 95 %
+  of the held-out errors inside their ellipsoids
+  (:func:`hrc.prediction.calibration.covariance_scale`).
+* **Targets.** The network is trained on, and adapts to, perceived (noisy) positions, so its
+  covariance includes the tracker's noise: conservative for the true hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import numpy as np
+
+from hrc import InvalidArgumentError, ShapeError
+from hrc.sim.safety_scenario import Scenario
+
+#: Scored steps below which a validation stream chooses nothing (δ and κ stay at their defaults).
+MIN_VALIDATION_STEPS = 50
+
+
+@dataclass
+class LearnedPredictorConfig:
+    """How the chapter-4 predictor of the scenario is trained and chosen (SI units)."""
+
+    past: int = 8  # N: 0.16 s at 50 Hz, §4.4.1's span
+    hidden: int = 40  # n_h (§4.4.3)
+    epochs: int = 100  # §4.4.3
+    lr: float = 1e-3  # §4.4.3
+    forgetting: float = 0.998  # λ1 (Algorithm 2)
+    train_trials: tuple[int, int] = (60, 30)  # (aggressive, normal) trials whose tracks train the network
+    validation_trials: tuple[int, int] = (20, 10)  # held-out tracks that choose δ, Var(w)'s prior and κ
+    init_gain_grid: tuple[float, ...] = (1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001)
+    seed: int = 0
+
+
+class AdaptiveHandPredictor:
+    """A :class:`~hrc.prediction.ShortTermPredictor` behind the scenario's
+    ``predict(history, dt)`` interface.
+
+    Each call observes ``history[-1]`` (the newest perceived hand position; the scenario calls
+    once per new sample) and returns the predictor's mean (M, 3) and covariance (3M, 3M) of the
+    next M positions. ``new_trial()`` forgets the position history, not the adapted model.
+
+    Parameters
+    ----------
+    predictor
+        The chapter-4 predictor; its M must cover what the scenario asks for.
+    dt
+        The sample period it was trained at (s); a call at another period is an error.
+    """
+
+    def __init__(self, predictor: Any, dt: float) -> None:
+        if not (np.isfinite(dt) and dt > 0):
+            raise InvalidArgumentError(f"dt must be positive and finite, got {dt}")
+        self.predictor, self.dt = predictor, float(dt)
+
+    @property
+    def horizon(self) -> int:
+        """M, the number of predicted positions."""
+        return int(self.predictor.future)
+
+    def new_trial(self) -> None:
+        self.predictor.new_trial()
+
+    def predict(self, history: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        if abs(dt - self.dt) > 1e-9 * self.dt:
+            raise InvalidArgumentError(f"dt: this predictor was trained at {self.dt} s per sample, called with {dt} s")
+        h = np.asarray(history, dtype=float)
+        if h.ndim != 2 or h.shape[1] != 3 or len(h) == 0:
+            raise ShapeError(f"history: expected shape (T, 3) with T >= 1, got {h.shape}")
+        return self.predictor.step(h[-1], 0.0)
+
+
+@dataclass
+class TrainingSummary:
+    """What :func:`train_hand_predictor` chose and measured on the held-out tracks."""
+
+    init_gain: float
+    covariance_scale: float
+    validation_msee_cm2: dict[str, float]  # "rls_paa", "no_adapt", "hold" (last position held)
+    validation_coverage95: Optional[float]  # with κ: 95 % by construction when κ was fitted
+    train_windows: int
+    config: dict[str, Any] = field(default_factory=dict)
+
+
+def hand_tracks(scenario: Scenario, seed: int, n_aggressive: int, n_normal: int) -> list[np.ndarray]:
+    """Perceived right-hand tracks (T, 3) of scenario trials drawn from ``seed``'s own streams
+    (the scenario's current predictor in the loop, with prediction on)."""
+    tracks = []
+    for aggressive, n, stream in ((True, n_aggressive, 1), (False, n_normal, 2)):
+        for i in range(n):
+            rng = np.random.default_rng(np.random.SeedSequence([seed, 1000 + stream, i]))
+            rec: list = []
+            scenario.trial(rng, aggressive=aggressive, use_prediction=True, record_hand=rec)
+            tracks.append(np.array(rec))
+    return tracks
+
+
+def _msee_cm2(predictor: Any, stream: list) -> float:
+    from hrc.prediction.calibration import scored_steps
+
+    sq = [np.mean((mean - future) ** 2) for (mean, _), future in scored_steps(predictor, stream)]
+    return float(np.mean(sq) * 1e4) if sq else float("nan")
+
+
+def _hold_msee_cm2(stream: list, past: int, future: int) -> float:
+    """The last position held (the prediction of no motion): the floor any predictor must beat."""
+    sq = [np.mean((traj[k + 1 : k + 1 + future] - traj[k]) ** 2)
+          for _, traj in stream for k in range(past - 1, len(traj) - future)]
+    return float(np.mean(sq) * 1e4) if sq else float("nan")
+
+
+def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorConfig] = None
+                         ) -> tuple[AdaptiveHandPredictor, TrainingSummary]:
+    """Train the chapter-4 predictor for ``scenario`` (module notes).
+
+    The training and validation tracks come from trials run by ``scenario`` with the predictor
+    it has at call time, on seed streams (``1000 + kind``) that the safety experiment's
+    evaluation never draws. Returns the predictor (not yet installed in ``scenario``) and what
+    was chosen.
+    """
+    from hrc.prediction.calibration import chi2_3_quantile, covariance_scale, horizon_distances, noise_prior
+    from hrc.prediction.short_term import SemiAdaptableNet, ShortTermPredictor
+
+    cfg = config or LearnedPredictorConfig()
+    sc = scenario.cfg
+    future = sc.latency_steps + sc.future_steps
+    train = hand_tracks(scenario, cfg.seed, *cfg.train_trials)
+    val = [(0, t) for t in hand_tracks(scenario, cfg.seed + 1, *cfg.validation_trials)]
+    net = SemiAdaptableNet.fit(train, past=cfg.past, future=future, hidden=cfg.hidden,
+                               epochs=cfg.epochs, lr=cfg.lr, seed=cfg.seed)
+    prior = noise_prior(net, val)
+
+    def make(gain: float, scale: float = 1.0, adapt: bool = True) -> Any:
+        return ShortTermPredictor(net, past=cfg.past, future=future, forgetting=cfg.forgetting,
+                                  init_gain=gain, noise_init=prior, covariance_scale=scale, adapt=adapt)
+
+    steps = sum(max(0, len(t) - cfg.past - future + 1) for _, t in val)
+    scores = {g: _msee_cm2(make(g), val) for g in cfg.init_gain_grid}
+    gain = (min(scores, key=lambda g: scores[g] if np.isfinite(scores[g]) else np.inf)
+            if steps >= MIN_VALIDATION_STEPS else 1000.0)
+    kappa = covariance_scale(lambda: make(gain), val, min_steps=MIN_VALIDATION_STEPS)
+    d2 = horizon_distances(make(gain, kappa), val)
+    coverage = float(np.mean(d2 <= chi2_3_quantile(0.95))) if d2.size else None
+    summary = TrainingSummary(
+        init_gain=float(gain),
+        covariance_scale=float(kappa),
+        validation_msee_cm2={"rls_paa": scores.get(gain, _msee_cm2(make(gain), val)),
+                             "no_adapt": _msee_cm2(make(gain, adapt=False), val),
+                             "hold": _hold_msee_cm2(val, cfg.past, future)},
+        validation_coverage95=coverage,
+        train_windows=sum(max(0, len(t) - cfg.past - future + 1) for t in train),
+        config={"past": cfg.past, "future": future, "hidden": cfg.hidden, "epochs": cfg.epochs, "lr": cfg.lr,
+                "forgetting": cfg.forgetting, "train_trials": list(cfg.train_trials),
+                "validation_trials": list(cfg.validation_trials), "init_gain_grid": list(cfg.init_gain_grid),
+                "seed": cfg.seed},
+    )
+    return AdaptiveHandPredictor(make(gain, kappa), sc.dt), summary
