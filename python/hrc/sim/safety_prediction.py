@@ -27,7 +27,7 @@ Readings, where the scenario differs from §4.4.1's setting:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from typing import Any, Optional
 
 import numpy as np
@@ -156,7 +156,10 @@ def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorCo
         return ShortTermPredictor(net, past=cfg.past, future=future, forgetting=cfg.forgetting,
                                   init_gain=gain, noise_init=prior, covariance_scale=scale, adapt=adapt)
 
-    steps = sum(max(0, len(t) - cfg.past - future + 1) for _, t in val)
+    def scored(tracks: list) -> int:  # windows with N past positions and a full future
+        return sum(max(0, len(t) - cfg.past - future + 1) for t in tracks)
+
+    steps = scored([t for _, t in val])
     scores = {g: _msee_cm2(make(g), val) for g in cfg.init_gain_grid}
     gain = (min(scores, key=lambda g: scores[g] if np.isfinite(scores[g]) else np.inf)
             if steps >= MIN_VALIDATION_STEPS else 1000.0)
@@ -166,14 +169,11 @@ def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorCo
     summary = TrainingSummary(
         init_gain=float(gain),
         covariance_scale=float(kappa),
-        validation_msee_cm2={"rls_paa": scores.get(gain, _msee_cm2(make(gain), val)),
+        validation_msee_cm2={"rls_paa": scores[gain] if gain in scores else _msee_cm2(make(gain), val),
                              "no_adapt": _msee_cm2(make(gain, adapt=False), val),
                              "hold": _hold_msee_cm2(val, cfg.past, future)},
         validation_coverage95=coverage,
-        train_windows=sum(max(0, len(t) - cfg.past - future + 1) for t in train),
-        config={"past": cfg.past, "future": future, "hidden": cfg.hidden, "epochs": cfg.epochs, "lr": cfg.lr,
-                "forgetting": cfg.forgetting, "train_trials": list(cfg.train_trials),
-                "validation_trials": list(cfg.validation_trials), "init_gain_grid": list(cfg.init_gain_grid),
-                "seed": cfg.seed},
+        train_windows=scored(train),
+        config={**asdict(cfg), "future": future},
     )
     return AdaptiveHandPredictor(make(gain, kappa), sc.dt), summary
