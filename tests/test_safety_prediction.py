@@ -10,7 +10,7 @@ import pytest
 
 from hrc import HrcError, InvalidArgumentError, ShapeError
 from hrc.safety import lrmate200id7l
-from hrc.sim.safety_scenario import ConstantVelocityPredictor, Scenario
+from hrc.sim.safety_scenario import ConstantVelocityPredictor, Scenario, TrialRecord
 
 
 class _Recorder:
@@ -33,9 +33,10 @@ def test_the_scenario_feeds_every_perceived_sample_once_in_order():
     sc = Scenario(lrmate200id7l())
     rec = _Recorder(sc.cfg.latency_steps + sc.cfg.future_steps)
     sc.predictor = rec
-    seen: list = []
+    record = TrialRecord()
     rng = np.random.default_rng(np.random.SeedSequence([5, 2, 0]))
-    res = sc.trial(rng, aggressive=False, use_prediction=True, record_hand=seen)
+    res = sc.trial(rng, aggressive=False, use_prediction=True, record=record)
+    seen = record.perceived
     assert rec.trials == 1
     assert len(seen) == res.steps  # no contact: every step perceived
     # the controller sees the sample latency_steps old: samples 0 .. T-1-latency, each once
@@ -44,6 +45,25 @@ def test_the_scenario_feeds_every_perceived_sample_once_in_order():
     # without prediction the predictor is neither told nor asked
     sc.trial(np.random.default_rng(1), aggressive=False, use_prediction=False)
     assert rec.trials == 1 and len(rec.calls) == len(expected)
+
+
+def test_trial_record_scores_predictions_against_the_true_hand():
+    """Closed form: a prediction offset by δ along x with covariance σ² I has error δ and
+    squared Mahalanobis distance δ²/σ² at every step; one whose horizon outruns the trial is
+    not scored."""
+    truth = [np.array([0.1 * k, 0.0, 1.0]) for k in range(10)]
+    rec = TrialRecord(truth=truth, perceived=list(truth))
+    m, delta, sigma = 4, 0.02, 0.01
+    for k0 in (0, 5, 6):  # k0 + m = 4, 9 (< 10: scored), 10 (outruns the trial)
+        mean = np.array(truth[k0 + 1 : k0 + 1 + m] + [truth[-1]] * m)[:m] + [delta, 0.0, 0.0]
+        rec.predictions.append((k0, mean, sigma**2 * np.eye(3 * m)))
+    e, d2 = rec.prediction_errors()
+    assert e.shape == (2, m, 3) and d2.shape == (2, m)
+    np.testing.assert_allclose(e[..., 0], delta, atol=1e-15)
+    np.testing.assert_allclose(e[..., 1:], 0.0, atol=1e-15)
+    np.testing.assert_allclose(d2, (delta / sigma) ** 2, rtol=1e-12)
+    e0, d0 = TrialRecord(truth=truth).prediction_errors()
+    assert e0.shape[0] == 0 and d0.shape[0] == 0
 
 
 def test_a_stateless_predictor_gives_the_same_trial_as_before_the_cache():
@@ -135,6 +155,12 @@ def test_safety_experiment_contract(tmp_path):
         assert set(m[key]) == arms
         assert all(len(v) == 2 and v[1] >= 0 for v in m[key].values())
     assert set(m["normal_collisions"]) == arms
+    for kind in ("aggressive", "normal"):
+        q = m["in_loop_prediction"][kind]
+        assert set(q) == {"with_prediction", "with_constant_velocity"}
+        for v in q.values():
+            assert v["predictions"] > 0 and v["msee_cm2"] > 0 and 0.0 <= v["coverage95"] <= 1.0
+            assert len(v["coverage95_by_step"]) == 13
     t = m["predictor_training"]
     assert t["validation_msee_cm2"]["rls_paa"] < t["validation_msee_cm2"]["hold"]
     assert t["covariance_scale"] > 0 and t["init_gain"] > 0

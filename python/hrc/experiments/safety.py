@@ -14,18 +14,22 @@ controller inflates by), trained offline on the work cell's own hand tracks from
 evaluation never draws (:mod:`hrc.sim.safety_prediction`); its adapted model is kept from
 trial to trial, aggressive trials first, as a robot keeps it through a day. The scenario's
 constant-velocity predictor runs as a third arm on the same humans (``*_constant_velocity``
-keys): a model-based predictor with no training data.
+keys): a model-based predictor with no training data. Both predictors are also scored in
+the loop against the true hand (``in_loop_prediction``: MSEE and the coverage of their 95 %
+ellipsoids, the uncertainty the controller inflates the hand by).
 """
 
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
 from hrc.safety import lrmate200id7l
-from hrc.sim.safety_scenario import Scenario, ScenarioConfig
+from hrc.prediction.calibration import chi2_3_quantile
+from hrc.sim.safety_scenario import Scenario, ScenarioConfig, TrialRecord
 
 PAPER = {
     "collisions": {"trials": 100, "with_prediction": 0, "without_prediction": 64},
@@ -37,14 +41,35 @@ ARMS = ("with_prediction", "with_constant_velocity", "without_prediction")
 
 
 def _run_trials(arms: dict[str, tuple[Scenario, bool]], ctx: Context, n: int, *, aggressive: bool, stream: int,
-                progress: tuple[float, float]) -> dict[str, list]:
+                progress: tuple[float, float]) -> tuple[dict[str, list], dict[str, dict[str, Any]]]:
+    """The trials of every arm, and for the arms with prediction the quality of their
+    predictions against the true hand (:func:`_prediction_quality`)."""
     out: dict[str, list] = {a: [] for a in arms}
+    sq: dict[str, list] = {a: [] for a, (_, pred) in arms.items() if pred}
+    d2: dict[str, list] = {a: [] for a in sq}
     for i in range(n):
         for arm, (scenario, pred) in arms.items():
             rng = np.random.default_rng(np.random.SeedSequence([ctx.seed, stream, i]))
-            out[arm].append(scenario.trial(rng, aggressive=aggressive, use_prediction=pred))
+            record = TrialRecord() if pred else None
+            out[arm].append(scenario.trial(rng, aggressive=aggressive, use_prediction=pred, record=record))
+            if record is not None:
+                e, d = record.prediction_errors()  # kept as summaries: a record holds every covariance
+                if len(e):
+                    sq[arm].append(np.mean(e * e, axis=2))
+                    d2[arm].append(d)
         ctx.progress(progress[0] + (progress[1] - progress[0]) * (i + 1) / n)
-    return out
+    return out, {a: _prediction_quality(sq[a], d2[a]) for a in sq}
+
+
+def _prediction_quality(sq: list[np.ndarray], d2: list[np.ndarray]) -> dict[str, Any]:
+    """MSEE per axis (cm²) and the fraction of true hand positions inside the 95 % ellipsoid
+    of their covariance block, over all predicted positions and per horizon step."""
+    if not sq:
+        return {"msee_cm2": None, "coverage95": None, "coverage95_by_step": None, "predictions": 0}
+    s, d = np.concatenate(sq), np.concatenate(d2)
+    inside = d <= chi2_3_quantile(0.95)
+    return {"msee_cm2": float(s.mean() * 1e4), "coverage95": float(inside.mean()),
+            "coverage95_by_step": [float(v) for v in inside.mean(axis=0)], "predictions": int(len(s))}
 
 
 def _mean_std(x: np.ndarray) -> list[float]:
@@ -69,8 +94,8 @@ def run(ctx: Context) -> Outcome:
     arms = {"with_prediction": (learned_scenario, True), "with_constant_velocity": (scenario, True),
             "without_prediction": (scenario, False)}
 
-    aggr = _run_trials(arms, ctx, n_aggr, aggressive=True, stream=1, progress=(0.2, 0.6))
-    norm = _run_trials(arms, ctx, n_norm, aggressive=False, stream=2, progress=(0.6, 0.95))
+    aggr, aggr_quality = _run_trials(arms, ctx, n_aggr, aggressive=True, stream=1, progress=(0.2, 0.6))
+    norm, norm_quality = _run_trials(arms, ctx, n_norm, aggressive=False, stream=2, progress=(0.6, 0.95))
     # The same normal trials with the safety controller off: what the geometry alone gives.
     free = []
     for i in range(n_norm):
@@ -106,6 +131,8 @@ def run(ctx: Context) -> Outcome:
         "paired_t_test_p": p_value,
         "paired_t_test_p_constant_velocity": p_value_cv,
         "aggressive_min_distance_cm": aggr_min,
+        # the predictions made in the loop, against the true (noise-free) hand
+        "in_loop_prediction": {"aggressive": aggr_quality, "normal": norm_quality},
         "predictor_training": {
             "init_gain": training.init_gain,
             "covariance_scale": training.covariance_scale,
@@ -181,6 +208,13 @@ def run(ctx: Context) -> Outcome:
         goals.append(
             verdict(p_value > 0.05, f"the normal-trial difference is not significant, as in the paper (p > 0.05; measured p = {p_value:.3g})")
         )
+    names = {W: "chapter 4 (RLS-PAA)", CV: "constant velocity"}
+    quality_rows = []
+    for kind, quality in (("aggressive", aggr_quality), ("normal", norm_quality)):
+        for arm, q in quality.items():
+            steps = q["coverage95_by_step"]
+            by_step = "—" if steps is None else f"{steps[0]:.3f} / {steps[cfg.latency_steps - 1]:.3f} / {steps[-1]:.3f}"
+            quality_rows.append([kind, names[arm], q["msee_cm2"], q["coverage95"], by_step, q["predictions"]])
     vm = training.validation_msee_cm2
     tc = training.config
     report = f"""
@@ -214,6 +248,13 @@ held-out tracks). Held-out MSEE per axis over the {tc['future']} positions: RLS-
 {vm['rls_paa']:.2f} cm², the offline network {vm['no_adapt']:.2f} cm², the last position held
 {vm['hold']:.2f} cm². The constant-velocity arm is the scenario's model-based predictor (the
 least-squares slope of the last 4 samples, covariance growing with the horizon).
+
+The predictions in the loop, against the true hand (MSEE per axis over the
+{cfg.latency_steps + cfg.future_steps} predicted positions; the fraction of true positions
+inside the 95 % ellipsoid of their 3 × 3 covariance block, overall and at the first, the
+present (after the latency) and the last predicted step):
+
+{markdown_table(["trials", "predictor", "MSEE (cm²)", "coverage 95 %", f"step 1 / {cfg.latency_steps} / {cfg.latency_steps + cfg.future_steps}", "predictions"], quality_rows)}
 
 The SSA imposes φ's decrease where φ ≥ 0 and, where φ < 0, keeps the next φ ≤ 0 (the
 discrete-time counterpart of the invariance continuous-time SSA gets for free; without it a

@@ -33,7 +33,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc import InvalidArgumentError, ShapeError
-from hrc.sim.safety_scenario import Scenario
+from hrc.sim.safety_scenario import Scenario, TrialRecord
 
 #: Scored steps below which a validation stream chooses nothing (δ and κ stay at their defaults).
 MIN_VALIDATION_STEPS = 50
@@ -111,9 +111,9 @@ def hand_tracks(scenario: Scenario, seed: int, n_aggressive: int, n_normal: int)
     for aggressive, n, stream in ((True, n_aggressive, 1), (False, n_normal, 2)):
         for i in range(n):
             rng = np.random.default_rng(np.random.SeedSequence([seed, 1000 + stream, i]))
-            rec: list = []
-            scenario.trial(rng, aggressive=aggressive, use_prediction=True, record_hand=rec)
-            tracks.append(np.array(rec))
+            rec = TrialRecord()
+            scenario.trial(rng, aggressive=aggressive, use_prediction=True, record=rec)
+            tracks.append(np.array(rec.perceived))
     return tracks
 
 

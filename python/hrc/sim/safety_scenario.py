@@ -225,6 +225,38 @@ class TrialResult:
     min_skeleton_distance: float = float("inf")  # m, true skeleton segments vs robot
 
 
+@dataclass
+class TrialRecord:
+    """What a trial saw, step by step (filled by :meth:`Scenario.trial`).
+
+    ``truth`` and ``perceived`` hold the right hand's true and perceived (noisy, undelayed)
+    positions, one per step; ``predictions`` holds (k0, mean (M, 3), covariance (3M, 3M)) per
+    prediction, made from the perceived sample k0, its row m predicting step k0 + 1 + m.
+    """
+
+    truth: list = field(default_factory=list)
+    perceived: list = field(default_factory=list)
+    predictions: list = field(default_factory=list)
+
+    def prediction_errors(self) -> tuple[np.ndarray, np.ndarray]:
+        """Errors of the predictions against the *true* hand: (K, M, 3) errors and (K, M)
+        squared Mahalanobis distances in each position's 3 × 3 covariance block, over the K
+        predictions whose M steps all happened in the trial."""
+        from hrc.prediction.calibration import mahalanobis2
+
+        errs, d2 = [], []
+        for k0, mean, cov in self.predictions:
+            m = len(mean)
+            if k0 + m >= len(self.truth):
+                continue
+            e = mean - np.asarray(self.truth[k0 + 1 : k0 + 1 + m])
+            errs.append(e)
+            d2.append([mahalanobis2(cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3], e[j]) for j in range(m)])
+        if not errs:
+            return np.zeros((0, 0, 3)), np.zeros((0, 0))
+        return np.array(errs), np.array(d2)
+
+
 class Scenario:
     """Runs trials of the §4.4.6 scenario for one robot."""
 
@@ -238,6 +270,7 @@ class Scenario:
         )
         self.ssa = SafetyController(robot, d_min=c.d_min, k_phi=c.k_phi, eta=c.eta, dt=c.dt)
         self._prediction: Optional[tuple] = None  # (index of the sample it was made from, mean, cov)
+        self._record: Optional[TrialRecord] = None
         self.vmax = robot.limits["velocity"]
 
     # The efficiency controller: a P controller toward the current waypoint.
@@ -267,21 +300,24 @@ class Scenario:
             # adapts on each measurement) must see every sample exactly once.
             hist = np.array([o["hand_right"] for o in obs[max(0, k0 - 7): k0 + 1]])
             self._prediction = (k0, *self.predictor.predict(hist, c.dt))
+            if self._record is not None:
+                self._record.predictions.append(self._prediction)
         _, mean, cov = self._prediction
         return predicted_hand_capsules(caps, "forearm_right", mean, cov, k=c.k_sigma, dt=c.dt, velocity0=v0, velocity1=v1)
 
     def trial(self, rng: np.random.Generator, *, aggressive: bool, use_prediction: bool, use_safety: bool = True,
-              record_hand: Optional[list] = None) -> TrialResult:
+              record: Optional["TrialRecord"] = None) -> TrialResult:
         """One trial. The same ``rng`` state gives the same human with and without prediction.
 
         ``use_safety=False`` applies the efficiency command (clamped to the velocity limits)
         unmodified: the baseline that shows what the scenario's geometry alone gives.
-        ``record_hand``, a list, receives the perceived (noisy, undelayed) right-hand position
-        of every step: the data a predictor is trained on. With prediction, a predictor that
-        has ``new_trial()`` is told the trial starts.
+        ``record`` (a fresh :class:`TrialRecord`) receives the right hand's true and perceived
+        positions and every prediction made. With prediction, a predictor that has
+        ``new_trial()`` is told the trial starts.
         """
         c = self.cfg
         self._prediction = None
+        self._record = record
         if use_prediction and hasattr(self.predictor, "new_trial"):
             self.predictor.new_trial()
         human = SimulatedHuman(base=np.array([rng.uniform(1.0, 1.1), rng.uniform(-0.1, 0.1), -0.2]))
@@ -351,8 +387,9 @@ class Scenario:
             if d_true <= 0.0:
                 return TrialResult(True, min_d, k, min_skel)
             obs.append({j: p + noise_rng.normal(scale=c.noise, size=3) for j, p in truth.items()})
-            if record_hand is not None:
-                record_hand.append(obs[-1]["hand_right"])
+            if record is not None:
+                record.truth.append(truth["hand_right"])
+                record.perceived.append(obs[-1]["hand_right"])
             caps, v0, v1 = self._perceived(obs, use_prediction)
             u_ref, goal = self._u_ref(q, goal)
             if use_safety:
