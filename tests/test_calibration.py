@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hrc import InvalidArgumentError
-from hrc.prediction.calibration import chi2_3_quantile, covariance_scale, horizon_distances, mahalanobis2
+from hrc.prediction.calibration import chi2_3_quantile, covariance_scale, horizon_distances, mahalanobis2, mahalanobis2_batch
 
 
 class ZeroPredictor:
@@ -44,6 +44,12 @@ def test_mahalanobis_is_the_quadratic_form_of_the_inverse():
     for _ in range(5):
         e = rng.normal(size=3) * 1e-2
         assert mahalanobis2(b, e) == pytest.approx(e @ np.linalg.solve(b, e), rel=1e-10)
+    # a batch of different well-conditioned blocks, each pair against its own solve
+    a = rng.normal(size=(40, 3, 3))
+    covs = a @ np.swapaxes(a, 1, 2) + 0.1 * np.eye(3)
+    errs = rng.normal(size=(40, 3))
+    expect = [e @ np.linalg.solve(c, e) for c, e in zip(covs, errs)]
+    np.testing.assert_allclose(mahalanobis2_batch(covs, errs), expect, rtol=1e-10)
 
 
 def test_scale_recovers_a_misstated_gaussian_variance():

@@ -97,7 +97,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
-from hrc.prediction.calibration import covariance_scale, mahalanobis2, noise_prior, scored_steps
+from hrc.prediction.calibration import block_distances, covariance_scale, noise_prior, scored_steps
 
 PAPER_MSEE = {  # Table 4.2 (cm²)
     "CMU": {"identifier": 21.9248, "rls_paa": 5.5728, "identifier_no_adapt": 27.5121, "rls_paa_no_adapt": 30.2721},
@@ -281,9 +281,7 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
         sq.append(err.ravel() ** 2)
         norms.append(np.linalg.norm(err, axis=1))
         if cov is not None:
-            for j in range(FUTURE):
-                blk = cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3]
-                inside.append(float(mahalanobis2(blk, err[j]) <= CHI2_3_95))
+            inside.extend((block_distances(cov, err) <= CHI2_3_95).astype(float))
     sq_arr = np.array(sq)
     half = len(sq_arr) // 2
     errs = np.array(errors) if errors else np.zeros((0, FUTURE, 3))

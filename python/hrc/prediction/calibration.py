@@ -45,10 +45,23 @@ def chi2_3_quantile(level: float) -> float:
 
 def mahalanobis2(cov: np.ndarray, e: np.ndarray) -> float:
     """``eᵀ cov⁻¹ e``, with the eigenvalues of a (numerically) singular ``cov`` floored."""
-    w, v = np.linalg.eigh(0.5 * (cov + cov.T))
-    w = np.maximum(w, 1e-12 * max(float(w.max()), 1e-300))
-    z = v.T @ e
-    return float(np.sum(z * z / w))
+    return float(mahalanobis2_batch(cov[None], e[None])[0])
+
+
+def mahalanobis2_batch(covs: np.ndarray, errors: np.ndarray) -> np.ndarray:
+    """:func:`mahalanobis2` of each pair: ``covs`` (K, n, n), ``errors`` (K, n) -> (K,)."""
+    w, v = np.linalg.eigh(0.5 * (covs + np.swapaxes(covs, -1, -2)))
+    w = np.maximum(w, 1e-12 * np.maximum(w.max(axis=-1, keepdims=True), 1e-300))
+    z = np.einsum("kji,kj->ki", v, errors)
+    return np.sum(z * z / w, axis=-1)
+
+
+def block_distances(cov: np.ndarray, errors: np.ndarray) -> np.ndarray:
+    """``d²`` of each position's error against its 3 × 3 diagonal block of ``cov``:
+    ``cov`` (3M, 3M), ``errors`` (M, 3) -> (M,)."""
+    m = len(errors)
+    blocks = cov.reshape(m, 3, m, 3)[np.arange(m), :, np.arange(m), :]  # (M, 3, 3)
+    return mahalanobis2_batch(blocks, errors)
 
 
 def scored_steps(predictor: Any, stream: Stream) -> Iterator[tuple[Any, np.ndarray]]:
@@ -69,8 +82,7 @@ def horizon_distances(predictor: Any, stream: Stream) -> np.ndarray:
     (``.step`` returns (mean (M, 3), cov (3M, 3M))), (K, M) over the K scored steps
     (:func:`scored_steps`)."""
     m = predictor.future
-    out = [[mahalanobis2(cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3], mean[j] - future[j]) for j in range(m)]
-           for (mean, cov), future in scored_steps(predictor, stream)]
+    out = [block_distances(cov, mean - future) for (mean, cov), future in scored_steps(predictor, stream)]
     return np.array(out).reshape(-1, m)
 
 

@@ -242,16 +242,15 @@ class TrialRecord:
         """Errors of the predictions against the *true* hand: (K, M, 3) errors and (K, M)
         squared Mahalanobis distances in each position's 3 × 3 covariance block, over the K
         predictions whose M steps all happened in the trial."""
-        from hrc.prediction.calibration import mahalanobis2
+        from hrc.prediction.calibration import block_distances
 
         errs, d2 = [], []
         for k0, mean, cov in self.predictions:
             m = len(mean)
             if k0 + m >= len(self.truth):
                 continue
-            e = mean - np.asarray(self.truth[k0 + 1 : k0 + 1 + m])
-            errs.append(e)
-            d2.append([mahalanobis2(cov[3 * j : 3 * j + 3, 3 * j : 3 * j + 3], e[j]) for j in range(m)])
+            errs.append(mean - np.asarray(self.truth[k0 + 1 : k0 + 1 + m]))
+            d2.append(block_distances(cov, errs[-1]))
         if not errs:
             return np.zeros((0, 0, 3)), np.zeros((0, 0))
         return np.array(errs), np.array(d2)
