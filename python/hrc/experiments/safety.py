@@ -247,7 +247,7 @@ RLS-PAA with λ1 = {tc['forgetting']} and F₀ = {training.init_gain:g} I (chose
 held-out tracks). Held-out MSEE per axis over the {tc['future']} positions: RLS-PAA
 {vm['rls_paa']:.2f} cm², the offline network {vm['no_adapt']:.2f} cm², the last position held
 {vm['hold']:.2f} cm². The constant-velocity arm is the scenario's model-based predictor (the
-least-squares slope of the last 4 samples, covariance growing with the horizon).
+least-squares slope of the last {scenario.predictor.window} samples, covariance growing with the horizon).
 
 The predictions in the loop, against the true hand (MSEE per axis over the
 {cfg.latency_steps + cfg.future_steps} predicted positions; the fraction of true positions
