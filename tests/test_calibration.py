@@ -79,3 +79,19 @@ def test_heavy_tails_widen_and_short_streams_leave_it_alone():
     assert covariance_scale(lambda: ZeroPredictor(b), short) == 1.0
     with pytest.raises(InvalidArgumentError):
         covariance_scale(lambda: ZeroPredictor(b), short, min_steps=0)
+
+
+def test_scored_count_is_the_number_of_scored_steps():
+    class Hold:  # any predictor with past/future: the last position held
+        past, future = 3, 2
+
+        def new_trial(self) -> None:
+            pass
+
+        def step(self, position, label):
+            return np.repeat(np.asarray(position)[None], self.future, axis=0)
+
+    from hrc.prediction.calibration import scored_count, scored_steps
+
+    stream = [(0, np.zeros((n, 3))) for n in (0, 1, 4, 5, 9)]
+    assert scored_count(stream, 3, 2) == sum(1 for _ in scored_steps(Hold(), stream)) == 0 + 0 + 0 + 1 + 5

@@ -97,7 +97,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
-from hrc.prediction.calibration import block_distances, covariance_scale, noise_prior, scored_steps
+from hrc.prediction.calibration import block_distances, covariance_scale, noise_prior, scored_count, scored_steps
 
 PAPER_MSEE = {  # Table 4.2 (cm²)
     "CMU": {"identifier": 21.9248, "rls_paa": 5.5728, "identifier_no_adapt": 27.5121, "rls_paa_no_adapt": 30.2721},
@@ -300,11 +300,6 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
     }
 
 
-def _evaluated_steps(stream: list[tuple[int, np.ndarray]]) -> int:
-    """Steps of a stream with N real past positions and a full future (what is scored)."""
-    return sum(max(0, len(traj) - PAST - FUTURE + 1) for _, traj in stream)
-
-
 def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...], cov: bool) -> float:
     """The grid value whose model has the smallest MSEE on the validation stream."""
     scores = {v: _run_stream(make(v), val, cov)["msee_cm2"] for v in grid}
@@ -402,7 +397,7 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
     # A validation stream too short to choose anything (CMU_cross: the walk's last 10 % is one
     # step) gets no say: both methods then take the grid value that is best on the test stream
     # itself (each in hindsight, so the comparison is best against best).
-    short = _evaluated_steps(val) < cfg["min_validation_steps"]
+    short = scored_count(val, PAST, FUTURE) < cfg["min_validation_steps"]
     pick = test if short else val
     lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), pick, tuple(cfg["identifier_lr_grid"]), False)
     lr_same = _choose(lambda v: IdentifierPredictor(net_rls, lr=v), pick, tuple(cfg["identifier_lr_grid"]), False)

@@ -77,6 +77,12 @@ def scored_steps(predictor: Any, stream: Stream) -> Iterator[tuple[Any, np.ndarr
                 yield out, traj[k + 1 : k + 1 + m]
 
 
+def scored_count(stream: Stream, past: int, future: int) -> int:
+    """How many steps :func:`scored_steps` yields on ``stream`` for a predictor with N =
+    ``past`` and M = ``future``: those with N real past positions and a full future."""
+    return sum(max(0, len(traj) - past - future + 1) for _, traj in stream)
+
+
 def horizon_distances(predictor: Any, stream: Stream) -> np.ndarray:
     """``d²`` of every horizon's error against its 3 × 3 block of the predictor's covariance
     (``.step`` returns (mean (M, 3), cov (3M, 3M))), (K, M) over the K scored steps

@@ -140,7 +140,8 @@ def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorCo
     evaluation never draws. Returns the predictor (not yet installed in ``scenario``) and what
     was chosen.
     """
-    from hrc.prediction.calibration import chi2_3_quantile, covariance_scale, horizon_distances, noise_prior
+    from hrc.prediction.calibration import (chi2_3_quantile, covariance_scale, horizon_distances, noise_prior,
+                                            scored_count)
     from hrc.prediction.short_term import SemiAdaptableNet, ShortTermPredictor
 
     cfg = config or LearnedPredictorConfig()
@@ -156,10 +157,7 @@ def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorCo
         return ShortTermPredictor(net, past=cfg.past, future=future, forgetting=cfg.forgetting,
                                   init_gain=gain, noise_init=prior, covariance_scale=scale, adapt=adapt)
 
-    def scored(tracks: list) -> int:  # windows with N past positions and a full future
-        return sum(max(0, len(t) - cfg.past - future + 1) for t in tracks)
-
-    steps = scored([t for _, t in val])
+    steps = scored_count(val, cfg.past, future)
     scores = {g: _msee_cm2(make(g), val) for g in cfg.init_gain_grid}
     gain = (min(scores, key=lambda g: scores[g] if np.isfinite(scores[g]) else np.inf)
             if steps >= MIN_VALIDATION_STEPS else 1000.0)
@@ -173,7 +171,7 @@ def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorCo
                              "no_adapt": _msee_cm2(make(gain, adapt=False), val),
                              "hold": _hold_msee_cm2(val, cfg.past, future)},
         validation_coverage95=coverage,
-        train_windows=scored(train),
+        train_windows=scored_count([(0, t) for t in train], cfg.past, future),
         config={**asdict(cfg), "future": future},
     )
     return AdaptiveHandPredictor(make(gain, kappa), sc.dt), summary
