@@ -388,3 +388,79 @@ def test_covariance_scale_multiplies_the_issued_covariance_only(line_net, msee):
     for bad in (0.0, -1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="covariance_scale"):
             ShortTermPredictor(line_net, covariance_scale=bad)
+
+
+@pytest.fixture(scope="module")
+def position_net():
+    """(4.3) as written: the last layer outputs world-frame positions."""
+    return SemiAdaptableNet.fit(_lines(np.random.default_rng(0), 40, 0.5), epochs=40, seed=0, output="position")
+
+
+def test_position_output_net_predicts_world_positions(position_net):
+    assert position_net.output == "position" and float(position_net.relative) == 0.0
+    traj = _lines(np.random.default_rng(1), 1, 0.5)[0]
+    past = traj[[10, 9, 8]]
+    # no skip term: the features times the last layer (offset folded into its bias) are the positions
+    pred = ShortTermPredictor(position_net, adapt=False)
+    phi = pred.features(past, 0.0)
+    _, theta = position_net.numpy_layers()
+    np.testing.assert_allclose(position_net.predict(past, 0), (theta @ phi).reshape(3, 3), atol=1e-12)
+    assert np.abs(position_net.predict(past, 0) - traj[11:14]).max() < 0.05
+    for k, p in enumerate(traj):
+        mean, _ = pred.step(p, 0)
+        if k >= 2:
+            np.testing.assert_allclose(mean, position_net.predict(traj[[k, k - 1, k - 2]], 0), atol=1e-9)
+    ident = IdentifierPredictor(position_net, adapt=False)
+    for k, p in enumerate(traj[:6]):
+        out = ident.step(p, 0)
+    np.testing.assert_allclose(out, position_net.predict(traj[[5, 4, 3]], 0), atol=1e-9)
+
+
+def test_position_output_adapts_on_the_measured_positions(position_net):
+    """RLS-PAA on a position network is fed the future positions themselves (no origin
+    subtracted), each paired with the regressor of its prediction."""
+    m = n = 3
+    pred = ShortTermPredictor(position_net, forgetting=0.99)
+    _, theta0 = position_net.numpy_layers()
+    ref = hrc.RlsPaa(41, 9, forgetting=0.99, theta0=theta0)
+    traj = _lines(np.random.default_rng(3), 1, 1.2, steps=25)[0]
+    phis = []
+    for k, p in enumerate(traj):
+        phis.append(pred.features(np.array([traj[max(k - i, 0)] for i in range(3)]), 0.0))
+        if k - m >= n - 1:
+            ref.update(phis[k - m], traj[k - m + 1 : k + 1].ravel())
+        mean, _ = pred.step(p, 0)
+    np.testing.assert_allclose(pred.rls.theta, ref.theta, atol=1e-12)
+    np.testing.assert_allclose(mean.ravel(), ref.theta @ phis[-1], atol=1e-12)
+
+
+def test_identifier_on_a_position_net_descends_on_the_position_error(position_net):
+    """One identifier step is one SGD step on the squared error of the scaled, centred
+    positions, replayed here on an independent copy of the network."""
+    import copy
+
+    traj = _lines(np.random.default_rng(6), 1, 1.0, steps=6)[0]
+    ident = IdentifierPredictor(position_net, lr=0.05)
+    for p in traj:
+        ident.step(p, 0)
+    ref = copy.deepcopy(position_net)
+    s_old = torch.from_numpy(ref.inputs(traj[[2, 1, 0]], 0.0))  # the one real window completed
+    target = (traj[3:6].ravel() - ref.out_offset.numpy()) / float(ref.out_scale)
+    loss = torch.sum((ref(s_old) - torch.from_numpy(target)) ** 2)
+    loss.backward()
+    with torch.no_grad():
+        for w in ref.parameters():
+            w -= 0.05 * w.grad
+    for a, b in zip(ident.net.parameters(), ref.parameters()):
+        np.testing.assert_allclose(a.detach().numpy(), b.detach().numpy(), atol=1e-12)
+
+
+def test_position_fit_residual_and_unknown_output():
+    trajs = _lines(np.random.default_rng(8), 5, 0.7, steps=15)
+    net = SemiAdaptableNet.fit(trajs, epochs=3, seed=1, output="position")
+    sq = [(net.predict(pk, 0) - fk) ** 2 for t in trajs for pk, fk in zip(*windows(t, 3, 3))]
+    np.testing.assert_allclose(float(net.residual_var), np.mean(sq), rtol=1e-9)
+    with pytest.raises(hrc.HrcError, match="unknown output"):
+        SemiAdaptableNet.fit(trajs, epochs=1, output="velocity")
+    with pytest.raises(hrc.HrcError, match="unknown output"):
+        SemiAdaptableNet(3, 3, 40, output="")

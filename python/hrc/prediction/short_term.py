@@ -7,9 +7,14 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   positions in the world frame. The network is fed the same information after a fixed
   invertible linear map, ``[p(k), p(k−1) − p(k), …, p(k−N+1) − p(k)]``, standardized with the
   training statistics; the first layer is linear, so this changes the conditioning of
-  training, not the functions the network can represent. The output is the future positions
-  relative to ``p(k)``: ``x(k+1) = 1_M ⊗ p(k) + Φ_k θ`` (a fixed skip connection), so RLS-PAA
-  adapts ``θ`` on the displacement ``x(k+1) − 1_M ⊗ p(k)``.
+  training, not the functions the network can represent. By default the output is the
+  future positions relative to ``p(k)``: ``x(k+1) = 1_M ⊗ p(k) + Φ_k θ`` (a fixed skip
+  connection, not in (4.3)), so RLS-PAA adapts ``θ`` on the displacement
+  ``x(k+1) − 1_M ⊗ p(k)``; a network trained on a part of the workspace then carries over
+  to the rest of it. ``output="position"`` is (4.3) as written, ``x(k+1) = Φ_k θ``: the
+  last layer gives world-frame positions (its targets centred and scaled by an affine map
+  folded back into ``θ``), and the network has to learn the identity part of the motion
+  itself (``hrc reproduce short-term`` runs Table 4.2 with it, as the paper did).
 * **Features.** ``φ = [max(0, U s_k), 1]`` (``n_h + 1 = 41``): the constant 1 inside ``s_k``
   is the hidden layer's bias, the trailing 1 is the last layer's bias, as in §4.4.3 (369 = 9·41
   adapted parameters).
@@ -123,20 +128,35 @@ class SemiAdaptableNet(nn.Module):
         N and M (§4.4.3: both 3).
     hidden
         n_h (40).
+    output
+        ``"displacement"`` (default): the last layer gives the future positions relative to
+        ``p(k)``, ``x(k+1) = 1_M ⊗ p(k) + Φ_k θ`` (a fixed skip connection; module notes).
+        ``"position"``: the last layer gives the future positions themselves in the world
+        frame, ``x(k+1) = Φ_k θ``, as (4.3) and §4.4.3 write the model.
     """
 
-    def __init__(self, past: int = 3, future: int = 3, hidden: int = 40) -> None:
+    OUTPUTS = ("displacement", "position")
+
+    def __init__(self, past: int = 3, future: int = 3, hidden: int = 40, output: str = "displacement") -> None:
         super().__init__()
         if past < 1 or future < 1 or hidden < 1:
             raise InvalidArgumentError(
                 f"past, future and hidden must be positive, got {past}, {future}, {hidden}"
             )
+        if output not in self.OUTPUTS:
+            from hrc import UnknownNameError
+
+            raise UnknownNameError(f"unknown output '{output}'; expected one of: {', '.join(self.OUTPUTS)}")
         self.past, self.future, self.hidden = past, future, hidden
         self.hidden_layer = nn.Linear(3 * past + 2, hidden, bias=False)  # the 1 in s_k is the bias
         self.out = nn.Linear(hidden, 3 * future)
         self.register_buffer("in_mean", torch.zeros(3 * past, dtype=torch.float64))
         self.register_buffer("in_std", torch.ones(3 * past, dtype=torch.float64))
         self.register_buffer("out_scale", torch.ones((), dtype=torch.float64))
+        # 1: outputs relative to p(k) (the skip connection); 0: world-frame positions
+        self.register_buffer("relative", torch.full((), float(output == "displacement"), dtype=torch.float64))
+        # the training targets' mean (m), taken out before scaling: zero for displacements
+        self.register_buffer("out_offset", torch.zeros(3 * future, dtype=torch.float64))
         # mean squared training residual per output (m²), set by fit: the prior of Var(w)
         self.register_buffer("residual_var", torch.full((), 1e-4, dtype=torch.float64))
         self.double()
@@ -153,23 +173,34 @@ class SemiAdaptableNet(nn.Module):
         return torch.relu(self.hidden_layer(s))
 
     def forward(self, s: "torch.Tensor") -> "torch.Tensor":
-        """Scaled displacements ``(x − 1 ⊗ p(k)) / out_scale`` (…, 3M)."""
+        """Scaled outputs ``(x − r·1 ⊗ p(k) − out_offset) / out_scale`` (…, 3M), r = 1 for
+        ``output="displacement"``, 0 for ``"position"``."""
         return self.out(self.features(s))
+
+    @property
+    def output(self) -> str:
+        """``"displacement"`` or ``"position"`` (the class notes)."""
+        return "displacement" if float(self.relative) == 1.0 else "position"
+
+    def origin(self, p: np.ndarray) -> np.ndarray:
+        """The skip term's ``p(k)``: ``p`` itself for displacement outputs, zero for positions."""
+        return np.asarray(p, dtype=float) * float(self.relative)
 
     # -- frozen numpy view for the online loop ---------------------------------------------
     def numpy_layers(self) -> tuple[np.ndarray, np.ndarray]:
-        """``U`` (n_h, 3N + 2) and the last layer in metres ``θ`` (3M, n_h + 1) = [W | b]."""
+        """``U`` (n_h, 3N + 2) and the last layer in metres ``θ`` (3M, n_h + 1) = [W | b]
+        (the output offset folded into b)."""
         u = self.hidden_layer.weight.detach().numpy().copy()
         w = self.out.weight.detach().numpy() * float(self.out_scale)
-        b = self.out.bias.detach().numpy() * float(self.out_scale)
+        b = self.out.bias.detach().numpy() * float(self.out_scale) + self.out_offset.numpy()
         return u, np.concatenate([w, b[:, None]], axis=1)
 
     def predict(self, past: np.ndarray, action: float) -> np.ndarray:
         """Future positions (M, 3) from past positions (N, 3), newest first."""
         s = torch.from_numpy(self.inputs(past, action))
         with torch.no_grad():
-            d = self(s).numpy() * float(self.out_scale)
-        return np.asarray(past)[0] + d.reshape(self.future, 3)
+            d = self(s).numpy() * float(self.out_scale) + self.out_offset.numpy()
+        return self.origin(np.asarray(past)[0]) + d.reshape(self.future, 3)
 
     # -- training --------------------------------------------------------------------------
     @classmethod
@@ -185,6 +216,7 @@ class SemiAdaptableNet(nn.Module):
         lr: float = 1e-3,
         batch_size: Optional[int] = 32,
         seed: int = 0,
+        output: str = "displacement",
     ) -> "SemiAdaptableNet":
         """Train a network offline (§4.3.1, §4.4.3: L2 loss, Adam, lr 1e-3, 100 epochs).
 
@@ -201,6 +233,10 @@ class SemiAdaptableNet(nn.Module):
             The action label of each trajectory (default 0).
         seed
             Seeds the initialization and the batch order.
+        output
+            ``"displacement"`` (default) or ``"position"`` (the class notes). Position targets
+            are centred on their training mean before scaling (an affine map of the last
+            layer: the same functions, better conditioned).
         """
         if len(trajectories) == 0:
             from hrc import EmptyInputError
@@ -227,11 +263,14 @@ class SemiAdaptableNet(nn.Module):
                 f"no training window: every trajectory needs at least past + future = {past + future} samples"
             )
         torch.manual_seed(seed)
-        net = cls(past, future, hidden)
+        net = cls(past, future, hidden, output)
         enc = _encode(p)
         net.in_mean.copy_(torch.from_numpy(enc.mean(axis=0)))
         net.in_std.copy_(torch.from_numpy(np.maximum(enc.std(axis=0), 1e-6)))
-        disp = (f - p[:, :1, :]).reshape(len(p), -1)
+        disp = (f - net.origin(p[:, :1, :])).reshape(len(p), -1)
+        if output == "position":
+            net.out_offset.copy_(torch.from_numpy(disp.mean(axis=0)))
+            disp = disp - disp.mean(axis=0)
         net.out_scale.fill_(float(max(disp.std(), 1e-6)))
         x = torch.from_numpy(net.inputs(p, a))
         y = torch.from_numpy(disp / float(net.out_scale))
@@ -278,7 +317,8 @@ class _History:
         self.pending.append((stored, origin, self._count >= self.past))
 
     def target(self) -> Optional[tuple[Any, np.ndarray]]:
-        """(what was stored with the prediction of M steps ago, its measured displacement);
+        """(what was stored with the prediction of M steps ago, its measured target: the
+        future positions minus the origin issued with it, zero for a position network);
         None until M steps have passed, and for a prediction made from a padded window."""
         if len(self.pending) < self.future:
             return None
@@ -441,12 +481,13 @@ class ShortTermPredictor:
             # (made with θ̂_{k−M}), whose second moment is Φ X_θ̃θ̃(k−M) Φᵀ + Var(w) by (4.8)
             self._noise = self.noise.update(target - issued, issued_pxp if self._noise_subtract else None)
         disp = self.rls.predict(phi)
-        mean = p + disp.reshape(self.future, 3)
+        origin = self.net.origin(p)
+        mean = origin + disp.reshape(self.future, 3)
         if not self.adapt:
             pxp_next = np.zeros_like(self._noise)
         elif pxp_next is None:
             pxp_next = self.msee.prediction_msee(phi, self._noise) - self._noise
-        self._hist.issue((phi, disp, pxp_next), p)
+        self._hist.issue((phi, disp, pxp_next), origin)
         return mean, self.covariance_scale * (pxp_next + self._noise)
 
     def _step_rls(self, p: np.ndarray, phi: np.ndarray, ready: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -461,9 +502,10 @@ class ShortTermPredictor:
                 e = e / np.sqrt(1.0 + issued_s)
             self._noise = self.noise.update(e, None)
         disp = self.rls.predict(phi)
-        mean = p + disp.reshape(self.future, 3)
+        origin = self.net.origin(p)
+        mean = origin + disp.reshape(self.future, 3)
         s = float(phi @ self.rls.gain @ phi) if self.adapt else 0.0
-        self._hist.issue((phi, disp, s), p)
+        self._hist.issue((phi, disp, s), origin)
         return mean, (self.covariance_scale * (1.0 + s)) * self._noise
 
 
@@ -481,6 +523,7 @@ class IdentifierPredictor:
         self.past, self.future, self.adapt = net.past, net.future, adapt
         self.opt = torch.optim.SGD(self.net.parameters(), lr=lr)
         self.scale = float(net.out_scale)
+        self.offset = net.out_offset.numpy().copy()
         self._hist = _History(self.past, self.future)
 
     def new_trial(self) -> None:
@@ -496,10 +539,11 @@ class IdentifierPredictor:
         if ready is not None and self.adapt:
             s_old, target = ready
             self.opt.zero_grad()
-            loss = torch.sum((self.net(s_old) - torch.from_numpy(target / self.scale)) ** 2)
+            loss = torch.sum((self.net(s_old) - torch.from_numpy((target - self.offset) / self.scale)) ** 2)
             loss.backward()
             self.opt.step()
-        self._hist.issue(s, p)
+        origin = self.net.origin(p)
+        self._hist.issue(s, origin)
         with torch.no_grad():
-            d = self.net(s).numpy() * self.scale
-        return p + d.reshape(self.future, 3)
+            d = self.net(s).numpy() * self.scale + self.offset
+        return origin + d.reshape(self.future, 3)
