@@ -56,5 +56,26 @@ def test_quick_run_writes_the_contract(tmp_path, monkeypatch, real_data):
         nets = abs(msee[kind]["rls_paa_no_adapt"] - msee[kind]["identifier_no_adapt"])
         rules = abs(same[kind]["rls_paa"] - same[kind]["identifier"])
         assert f"{kind} {nets:.3f} vs {rules:.3f}" in report
+    # the contract columns run (4.3) as written; the skip-connection reading is reported beside them
+    assert res["config"]["output"] == "position"
+    assert set(res["measured"]["msee_cm2_displacement_output"]) == set(msee)
+    assert "The other reading of the output" in report
     assert (tmp_path / "short-term" / "fig4_3_parameters.png").exists()
     assert (tmp_path / "short-term" / "fig4_4_errors.png").exists()
+
+
+def test_the_ordering_goal_reads_table_4_2_as_the_paper_pairs_it():
+    """The goal's reading must hold on the paper's own numbers: Table 4.2 meets "each adapted
+    method below its own offline network, RLS-PAA below the identifier" on all four datasets,
+    and fails the stricter "identifier below the better offline network" on TI, TV and Kinect."""
+    from hrc.experiments.short_term import PAPER_MSEE, ordered, ordered_strict
+
+    assert all(ordered(PAPER_MSEE[k]) for k in PAPER_MSEE)
+    assert {k for k in PAPER_MSEE if not ordered_strict(PAPER_MSEE[k])} == {"TI", "TV", "Kinect"}
+    base = {"rls_paa": 1.0, "identifier": 2.0, "rls_paa_no_adapt": 3.0, "identifier_no_adapt": 4.0}
+    assert ordered(base) and ordered_strict(base)
+    assert not ordered({**base, "identifier": 4.5})  # identifier worse than its own offline network
+    assert not ordered({**base, "rls_paa": 2.5})  # RLS-PAA behind the identifier
+    assert not ordered({**base, "rls_paa_no_adapt": 0.5, "rls_paa": 0.9, "identifier": 2.0})  # RLS-PAA worse than its own
+    assert ordered({**base, "rls_paa_no_adapt": 1.5}) and not ordered_strict({**base, "rls_paa_no_adapt": 1.5})
+    assert ordered({**base, "rls_paa": None}) is None
