@@ -261,7 +261,8 @@ def coverage_interval(inside: np.ndarray, rng: np.random.Generator) -> Optional[
 
 
 #: Paired MSEE differences reported with intervals: (name, minuend, subtrahend); "offline" is
-#: the better of the two offline networks on the test stream (the goal's "no adaptation").
+#: the better of the two offline networks on the test stream (the stricter reading's "no
+#: adaptation", :func:`ordered_strict`).
 DIFFERENCES = (("rls_paa - identifier", "rls_paa", "identifier"),
                ("identifier - offline", "identifier", "offline"),
                ("identifier - identifier_no_adapt", "identifier", "identifier_no_adapt"),

@@ -441,6 +441,7 @@ class ShortTermPredictor:
         self._ua = self._u[:, d].copy()
         self._c = self._u[:, d + 1] - ux @ self._mean
         self._n_f = n_f
+        self._relative = float(net.relative)  # net.origin's factor, read once off the hot path
 
     def features(self, past: np.ndarray, action: float) -> np.ndarray:
         """φ_k = [max(0, U s_k), 1] (n_h + 1)."""
@@ -481,7 +482,7 @@ class ShortTermPredictor:
             # (made with θ̂_{k−M}), whose second moment is Φ X_θ̃θ̃(k−M) Φᵀ + Var(w) by (4.8)
             self._noise = self.noise.update(target - issued, issued_pxp if self._noise_subtract else None)
         disp = self.rls.predict(phi)
-        origin = self.net.origin(p)
+        origin = p * self._relative
         mean = origin + disp.reshape(self.future, 3)
         if not self.adapt:
             pxp_next = np.zeros_like(self._noise)
@@ -502,7 +503,7 @@ class ShortTermPredictor:
                 e = e / np.sqrt(1.0 + issued_s)
             self._noise = self.noise.update(e, None)
         disp = self.rls.predict(phi)
-        origin = self.net.origin(p)
+        origin = p * self._relative
         mean = origin + disp.reshape(self.future, 3)
         s = float(phi @ self.rls.gain @ phi) if self.adapt else 0.0
         self._hist.issue((phi, disp, s), origin)
@@ -524,6 +525,7 @@ class IdentifierPredictor:
         self.opt = torch.optim.SGD(self.net.parameters(), lr=lr)
         self.scale = float(net.out_scale)
         self.offset = net.out_offset.numpy().copy()
+        self._relative = float(net.relative)  # net.origin's factor
         self._hist = _History(self.past, self.future)
 
     def new_trial(self) -> None:
@@ -542,7 +544,7 @@ class IdentifierPredictor:
             loss = torch.sum((self.net(s_old) - torch.from_numpy((target - self.offset) / self.scale)) ** 2)
             loss.backward()
             self.opt.step()
-        origin = self.net.origin(p)
+        origin = p * self._relative
         self._hist.issue(s, origin)
         with torch.no_grad():
             d = self.net(s).numpy() * self.scale + self.offset
