@@ -50,12 +50,17 @@ def test_step_shapes_and_covariance(line_net):
     assert np.linalg.eigvalsh(0.5 * (cov + cov.T)).min() > 0
 
 
-def test_delayed_pairing_matches_a_hand_fed_rls(line_net):
+@pytest.mark.parametrize("net_name, skip", [("line_net", 1.0), ("position_net", 0.0)],
+                         ids=["displacement", "position"])
+def test_delayed_pairing_matches_a_hand_fed_rls(request, net_name, skip):
     """Each error is paired with the regressor that made the prediction M steps earlier;
-    predictions from the first N − 1 samples of a trial (padded windows) are not adapted on."""
+    predictions from the first N − 1 samples of a trial (padded windows) are not adapted on.
+    The target is the measured future minus p(k−M) for a displacement network, the future
+    positions themselves for a position network ((4.3) as written)."""
+    net = request.getfixturevalue(net_name)
     m = n = 3
-    pred = ShortTermPredictor(line_net, forgetting=0.99)
-    _, theta0 = line_net.numpy_layers()
+    pred = ShortTermPredictor(net, forgetting=0.99)
+    _, theta0 = net.numpy_layers()
     ref = hrc.RlsPaa(41, 9, forgetting=0.99, theta0=theta0)
     traj = _lines(np.random.default_rng(3), 1, 1.2, steps=25)[0]
     phis = []
@@ -63,10 +68,11 @@ def test_delayed_pairing_matches_a_hand_fed_rls(line_net):
         past = np.array([traj[max(k - i, 0)] for i in range(3)])
         phis.append(pred.features(past, 0.0))
         if k - m >= n - 1:
-            ref.update(phis[k - m], (traj[k - m + 1 : k + 1] - traj[k - m]).ravel())
-        pred.step(p, 0)
+            ref.update(phis[k - m], (traj[k - m + 1 : k + 1] - skip * traj[k - m]).ravel())
+        mean, _ = pred.step(p, 0)
     assert pred.rls.updates == len(traj) - m - (n - 1)
     np.testing.assert_allclose(pred.rls.theta, ref.theta, atol=1e-12)
+    np.testing.assert_allclose(mean.ravel(), ref.theta @ phis[-1] + skip * np.tile(traj[-1], m), atol=1e-12)
 
 
 @pytest.mark.parametrize("make", [lambda net: ShortTermPredictor(net, init_gain=1.0),
@@ -414,24 +420,6 @@ def test_position_output_net_predicts_world_positions(position_net):
     for k, p in enumerate(traj[:6]):
         out = ident.step(p, 0)
     np.testing.assert_allclose(out, position_net.predict(traj[[5, 4, 3]], 0), atol=1e-9)
-
-
-def test_position_output_adapts_on_the_measured_positions(position_net):
-    """RLS-PAA on a position network is fed the future positions themselves (no origin
-    subtracted), each paired with the regressor of its prediction."""
-    m = n = 3
-    pred = ShortTermPredictor(position_net, forgetting=0.99)
-    _, theta0 = position_net.numpy_layers()
-    ref = hrc.RlsPaa(41, 9, forgetting=0.99, theta0=theta0)
-    traj = _lines(np.random.default_rng(3), 1, 1.2, steps=25)[0]
-    phis = []
-    for k, p in enumerate(traj):
-        phis.append(pred.features(np.array([traj[max(k - i, 0)] for i in range(3)]), 0.0))
-        if k - m >= n - 1:
-            ref.update(phis[k - m], traj[k - m + 1 : k + 1].ravel())
-        mean, _ = pred.step(p, 0)
-    np.testing.assert_allclose(pred.rls.theta, ref.theta, atol=1e-12)
-    np.testing.assert_allclose(mean.ravel(), ref.theta @ phis[-1], atol=1e-12)
 
 
 def test_identifier_on_a_position_net_descends_on_the_position_error(position_net):
