@@ -293,11 +293,12 @@ def test_noise_is_estimated_from_the_issued_errors(line_net):
     assert not np.allclose(v, float(line_net.residual_var) * np.eye(9))
 
 
-def test_fit_records_the_training_residual_as_the_prior_of_var_w():
+@pytest.mark.parametrize("output", SemiAdaptableNet.OUTPUTS)
+def test_fit_records_the_training_residual_as_the_prior_of_var_w(output):
     """residual_var is the mean squared error of the fitted network on its own training
     windows (recomputed here through predict), and the predictor's Var(w) starts there."""
     trajs = _lines(np.random.default_rng(8), 5, 0.7, steps=15)
-    net = SemiAdaptableNet.fit(trajs, epochs=3, seed=1)
+    net = SemiAdaptableNet.fit(trajs, epochs=3, seed=1, output=output)
     sq = []
     for t in trajs:
         p, f = windows(t, 3, 3)
@@ -443,11 +444,8 @@ def test_identifier_on_a_position_net_descends_on_the_position_error(position_ne
         np.testing.assert_allclose(a.detach().numpy(), b.detach().numpy(), atol=1e-12)
 
 
-def test_position_fit_residual_and_unknown_output():
+def test_unknown_output_is_a_clear_error():
     trajs = _lines(np.random.default_rng(8), 5, 0.7, steps=15)
-    net = SemiAdaptableNet.fit(trajs, epochs=3, seed=1, output="position")
-    sq = [(net.predict(pk, 0) - fk) ** 2 for t in trajs for pk, fk in zip(*windows(t, 3, 3))]
-    np.testing.assert_allclose(float(net.residual_var), np.mean(sq), rtol=1e-9)
     with pytest.raises(hrc.HrcError, match="unknown output"):
         SemiAdaptableNet.fit(trajs, epochs=1, output="velocity")
     with pytest.raises(hrc.HrcError, match="unknown output"):

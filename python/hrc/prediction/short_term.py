@@ -269,8 +269,9 @@ class SemiAdaptableNet(nn.Module):
         net.in_std.copy_(torch.from_numpy(np.maximum(enc.std(axis=0), 1e-6)))
         disp = (f - net.origin(p[:, :1, :])).reshape(len(p), -1)
         if output == "position":
-            net.out_offset.copy_(torch.from_numpy(disp.mean(axis=0)))
-            disp = disp - disp.mean(axis=0)
+            offset = disp.mean(axis=0)
+            net.out_offset.copy_(torch.from_numpy(offset))
+            disp = disp - offset
         net.out_scale.fill_(float(max(disp.std(), 1e-6)))
         x = torch.from_numpy(net.inputs(p, a))
         y = torch.from_numpy(disp / float(net.out_scale))
