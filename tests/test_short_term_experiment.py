@@ -60,6 +60,17 @@ def test_quick_run_writes_the_contract(tmp_path, monkeypatch, real_data):
     assert res["config"]["output"] == "position"
     assert set(res["measured"]["msee_cm2_displacement_output"]) == set(msee)
     assert "The other reading of the output" in report
+    # F₀ and λ1 chosen together from their grids; at the library's λ1 the row that keeps λ1
+    # fixed is the same run (its δ is the best at that λ1, the mean ignores κ)
+    m, cfg = res["measured"], res["config"]
+    for kind in ("TI", "TV", "CMU", "Kinect_sim"):
+        assert m["forgetting"][kind] in cfg["forgetting_grid"]
+        assert m["init_gain"][kind] in cfg["init_gain_grid"]
+        assert m["identifier_lr"][kind] in cfg["identifier_lr_grid"]
+        fixed = m["paper_gain"][kind]["rls_paa_fixed_forgetting"]
+        assert math.isfinite(fixed) and fixed > 0
+        if m["forgetting"][kind] == cfg["forgetting"]:
+            assert fixed == msee[kind]["rls_paa"]
     assert (tmp_path / "short-term" / "fig4_3_parameters.png").exists()
     assert (tmp_path / "short-term" / "fig4_4_errors.png").exists()
 
@@ -79,3 +90,10 @@ def test_the_ordering_goal_reads_table_4_2_as_the_paper_pairs_it():
     assert not ordered({**base, "rls_paa_no_adapt": 0.5, "rls_paa": 0.9, "identifier": 2.0})  # RLS-PAA worse than its own
     assert ordered({**base, "rls_paa_no_adapt": 1.5}) and not ordered_strict({**base, "rls_paa_no_adapt": 1.5})
     assert ordered({**base, "rls_paa": None}) is None
+
+
+def test_a_diverged_grid_value_never_wins_the_validation_choice():
+    from hrc.experiments.short_term import _best
+
+    assert _best({(1.0, 0.99): float("nan"), (10.0, 0.99): 3.0, (0.1, 1.0): float("inf"), (1.0, 1.0): 2.5}) == (1.0, 1.0)
+    assert _best({1e-2: float("nan"), 1e-5: 7.0}) == 1e-5

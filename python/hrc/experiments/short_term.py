@@ -28,14 +28,21 @@ run too and reported beside it (``msee_cm2_displacement_output``). The choice of
 contract columns was made before either was run with this layout (earlier versions of this
 experiment used the skip connection for the table).
 
-* RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor` (λ1 = 0.998). F₀ = δ I
-  with δ chosen from {1000, 10, 0.1, 0.01, 0.001, 0.0001} on the validation stream, exactly
-  as the identifier's step size is: the scale of δ only means something relative to the
+* RLS-PAA: :class:`~hrc.prediction.short_term.ShortTermPredictor`, λ2 = 1. F₀ = δ I and the
+  forgetting factor λ1 are chosen together on the validation stream, δ from {1000, 10, 0.1,
+  0.01, 0.001, 0.0001} and λ1 from {0.99, 0.998, 0.9998, 1} (every pair), as the
+  identifier's step size is chosen: the scale of δ only means something relative to the
   scale of the features (P's dynamics depend on φ alone), and with our O(1) features
   Algorithm 2's δ = 1000 can be plain least squares on nearly collinear features, which
-  overfits. The δ = 1000 result is reported too (``rls_paa_paper_gain``);
+  overfits; λ1 is what §4.4.5 tunes per dataset ("on Kinect data, the optimal forgetting
+  factor is 0.9998"; smaller for more rapidly changing motion), and 1 is §4.3.2's first
+  choice, a gain that decreases. The δ = 1000 result (``rls_paa_paper_gain``, λ1 as chosen)
+  and the result at the library's λ1 = 0.998 (``rls_paa_fixed_forgetting``, δ chosen for it;
+  the table's reading of earlier versions) are reported too;
 * identifier-based [78]: every weight adapted by gradient descent; its step size is chosen
-  from {1e-5, 1e-4, 1e-3, 1e-2} on the same validation stream;
+  from {1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2} on the same validation stream (half
+  decades: the grid was one value per decade when λ1 was fixed; refined when λ1 joined
+  RLS-PAA's choice, so that the baseline's one parameter is searched more finely too);
 * both offline networks without adaptation.
 
 Validation never overlaps test or training: TI/TV hold out the last 10 % of the training
@@ -92,7 +99,7 @@ second noise the text does not have) is off, and reported as a sensitivity run
 on the walk alone (its last 10 % validates) and adapts online on the jumps: a behaviour the
 offline network never saw, the case online adaptation exists for. Its validation stream (the
 walk's last 10 %, one scored step: the walk lasts 2.9 s) is too short to choose anything, so
-F₀ and the identifier's step size are each the best on the test stream in hindsight
+F₀ with λ1, and the identifier's step size, are each the best on the test stream in hindsight
 (``min_validation_steps``): best against best.
 
 "Kinect_sim" (not in the contract) stands in for the paper's Kinect row, whose recordings were
@@ -318,10 +325,19 @@ def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov:
     }
 
 
-def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[float, ...], cov: bool) -> float:
-    """The grid value whose model has the smallest MSEE on the validation stream."""
-    scores = {v: _run_stream(make(v), val, cov)["msee_cm2"] for v in grid}
+def _scores(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[Any, ...], cov: bool) -> dict[Any, float]:
+    """The MSEE on the validation stream of the model ``make(v)`` for each grid value ``v``."""
+    return {v: _run_stream(make(v), val, cov)["msee_cm2"] for v in grid}
+
+
+def _best(scores: dict[Any, float]) -> Any:
+    """The grid value of smallest MSEE (a diverged run, infinite or NaN, never wins)."""
     return min(scores, key=lambda v: scores[v] if np.isfinite(scores[v]) else np.inf)
+
+
+def _choose(make: Any, val: list[tuple[int, np.ndarray]], grid: tuple[Any, ...], cov: bool) -> Any:
+    """The grid value whose model has the smallest MSEE on the validation stream."""
+    return _best(_scores(make, val, grid, cov))
 
 
 def _config(quick: bool) -> dict[str, Any]:
@@ -338,14 +354,16 @@ def _config(quick: bool) -> dict[str, Any]:
         "output_sensitivity": "displacement",  # the library default: outputs relative to p(k)
         "trials_per_motion": 8 if quick else 50,
         "train_fraction": 0.8,
-        "forgetting": 0.998,
+        "forgetting": 0.998,  # the library default: Fig. 4.3 and the row that does not choose λ1
+        # λ1 chosen on validation with F₀ (§4.4.5 tunes it per dataset: 0.9998 on Kinect)
+        "forgetting_grid": [0.99, 0.998, 0.9998, 1.0],
         "lambda2": 1.0,
         "paper_init_gain": 1000.0,
         "msee_window": 10,  # n_w of δθ: used by the literal reading only
         "msee_form": "rls",  # X_θ̃θ̃ = Var(w) ⊗ P, E[θ̃] = 0 (hrc.prediction.short_term notes)
         "noise_prior": "validation errors' second moment pooled with 3M pseudo-errors at the training residual",
         "noise_memory": 0.98,
-        "identifier_lr_grid": [1e-5, 1e-4, 1e-3, 1e-2],
+        "identifier_lr_grid": [1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2],
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
         # fewer validation steps: no choice on it (F₀ and the identifier's step size each
@@ -411,8 +429,9 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
 
     prior = noise_prior(net_rls, val)
 
-    def rls(gain: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior, scale: float = 1.0) -> Any:
-        return ShortTermPredictor(net_rls, forgetting=cfg["forgetting"], init_gain=gain,
+    def rls(gain: float, forgetting: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior,
+            scale: float = 1.0) -> Any:
+        return ShortTermPredictor(net_rls, forgetting=forgetting, init_gain=gain,
                                   window=cfg["msee_window"], noise_subtract=subtract, msee=form,
                                   noise_init=noise_init, covariance_scale=scale)
 
@@ -423,17 +442,23 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
     pick = test if short else val
     lr = _choose(lambda v: IdentifierPredictor(net_id, lr=v), pick, tuple(cfg["identifier_lr_grid"]), False)
     lr_same = _choose(lambda v: IdentifierPredictor(net_rls, lr=v), pick, tuple(cfg["identifier_lr_grid"]), False)
-    gain = _choose(rls, pick, tuple(cfg["init_gain_grid"]), True)
-    kappa = covariance_scale(lambda: rls(gain), val, min_steps=cfg["min_validation_steps"])
+    # F₀ and λ1 chosen together, the grid's every pair; the best F₀ at the fixed default λ1
+    # (the library's 0.998) is kept for the row that does not choose λ1
+    scores = _scores(lambda v: rls(*v), pick,
+                     tuple((g, lam) for lam in cfg["forgetting_grid"] for g in cfg["init_gain_grid"]), True)
+    gain, lam = _best(scores)
+    gain_fixed, _ = _best({v: s for v, s in scores.items() if v[1] == cfg["forgetting"]})
+    kappa = covariance_scale(lambda: rls(gain, lam), val, min_steps=cfg["min_validation_steps"])
     runs = {
-        "rls_paa": _run_stream(rls(gain, scale=kappa), test, True),
-        "rls_paa_uncalibrated": _run_stream(rls(gain), test, True),
-        "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"]), test, True),
-        "rls_paa_noise_unsubtracted": _run_stream(rls(gain, subtract=False), test, True),
+        "rls_paa": _run_stream(rls(gain, lam, scale=kappa), test, True),
+        "rls_paa_uncalibrated": _run_stream(rls(gain, lam), test, True),
+        "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"], lam), test, True),
+        "rls_paa_fixed_forgetting": _run_stream(rls(gain_fixed, cfg["forgetting"]), test, True),
+        "rls_paa_noise_unsubtracted": _run_stream(rls(gain, lam, subtract=False), test, True),
         # the literal reading of (4.10)-(4.11) with δθ and the training-residual prior (the
         # previous default), and the reading used with that prior
-        "rls_paa_literal": _run_stream(rls(gain, form="kronecker", noise_init=None), test, True),
-        "rls_paa_training_prior": _run_stream(rls(gain, noise_init=None), test, True),
+        "rls_paa_literal": _run_stream(rls(gain, lam, form="kronecker", noise_init=None), test, True),
+        "rls_paa_training_prior": _run_stream(rls(gain, lam, noise_init=None), test, True),
         "rls_paa_no_adapt": _run_stream(ShortTermPredictor(net_rls, adapt=False, noise_init=prior), test, True),
         "identifier": _run_stream(IdentifierPredictor(net_id, lr=lr), test, False),
         # both update rules from the same offline network: the comparison of the rules alone
@@ -441,7 +466,7 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
         "identifier_same_net": _run_stream(IdentifierPredictor(net_rls, lr=lr_same), test, False),
         "identifier_no_adapt": _run_stream(IdentifierPredictor(net_id, adapt=False), test, False),
     }
-    return runs, net_rls, lr, gain, kappa
+    return runs, net_rls, lr, (gain, lam), kappa
 
 
 def run(ctx: Context) -> Outcome:
@@ -461,6 +486,7 @@ def run(ctx: Context) -> Outcome:
     traces: dict[str, dict[str, np.ndarray]] = {}
     id_lr: dict[str, float] = {}
     gains: dict[str, float] = {}
+    forgettings: dict[str, float] = {}
     kappas: dict[str, Optional[float]] = {k: None for k in KINDS}
     extra: dict[str, dict[str, Optional[float]]] = {}
     full_batch: dict[str, dict[str, Optional[float]]] = {}
@@ -471,7 +497,7 @@ def run(ctx: Context) -> Outcome:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
-            extra[kind] = {"rls_paa_paper_gain": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
+            extra[kind] = {"rls_paa_paper_gain": None, "rls_paa_fixed_forgetting": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
                            "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None,
                            "coverage95_literal_dtheta": None, "coverage95_training_prior": None,
                            "rls_paa_literal": None, "coverage95_thirds": None, "coverage95_uncalibrated": None,
@@ -479,7 +505,7 @@ def run(ctx: Context) -> Outcome:
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
         seed = ctx.seed * 10 + 2 * d
-        runs, net_rls, id_lr[kind], gains[kind], kappas[kind] = _evaluate(data[kind], cfg, seed, cfg["batch_size"])
+        runs, net_rls, id_lr[kind], (gains[kind], forgettings[kind]), kappas[kind] = _evaluate(data[kind], cfg, seed, cfg["batch_size"])
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
         msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
@@ -488,6 +514,7 @@ def run(ctx: Context) -> Outcome:
         same_net[kind] = {"rls_paa": runs["rls_paa"]["msee_cm2"], "identifier": runs["identifier_same_net"]["msee_cm2"],
                           "no_adapt": runs["rls_paa_no_adapt"]["msee_cm2"]}
         extra[kind] = {"rls_paa_paper_gain": runs["rls_paa_paper_gain"]["msee_cm2"],
+                       "rls_paa_fixed_forgetting": runs["rls_paa_fixed_forgetting"]["msee_cm2"],
                        "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
                        "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"],
                        "coverage95_constant_oracle": runs["rls_paa"]["coverage_constant_oracle"],
@@ -521,7 +548,7 @@ def run(ctx: Context) -> Outcome:
     ctx.progress(0.9)
 
     figures = [fig43, _error_traces(ctx, traces)] if traces else []
-    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter, coverage_ci,
+    return _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, extra, data, figures, full_batch, tv_jitter, coverage_ci,
                     differences, same_net, other_output)
 
 
@@ -598,7 +625,7 @@ def ordered_strict(v: dict[str, Optional[float]]) -> Optional[bool]:
     return v["rls_paa"] < v["identifier"] < min(v["rls_paa_no_adapt"], v["identifier_no_adapt"])
 
 
-def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, figures, full_batch, tv_jitter,
+def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, extra, data, figures, full_batch, tv_jitter,
              coverage_ci, differences, same_net, other_output) -> Outcome:
     rows = []
     for kind in KINDS:
@@ -607,6 +634,8 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             rows.append([kind, m, paper.get(m), msee[kind][m], msee_half[kind].get(m)])
         rows.append([kind, "rls_paa, F₀ = 1000 I", paper.get("rls_paa"),
                      extra[kind]["rls_paa_paper_gain"], msee_half[kind].get("rls_paa_paper_gain")])
+        rows.append([kind, f"rls_paa, λ1 = {cfg['forgetting']} fixed", paper.get("rls_paa"),
+                     extra[kind]["rls_paa_fixed_forgetting"], msee_half[kind].get("rls_paa_fixed_forgetting")])
     table = markdown_table(["dataset", "method", "paper MSEE (cm²)", "measured MSEE (cm²)",
                             "measured, 2nd half of stream"], rows, digits=3)
     goals = []
@@ -642,7 +671,7 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, extra, data, fig
             f"- {kind}: with Algorithm 2's F₀ = 1000 I, RLS-PAA is "
             f"{'better' if paper_gain < off else 'worse'} than its offline network "
             f"({paper_gain:.3f} vs {off:.3f} cm²); with F₀ chosen on validation "
-            f"({gains[kind]:g} I) it is {'better' if v['rls_paa'] < off else 'not better'} "
+            f"({gains[kind]:g} I, λ1 = {forgettings[kind]:g}) it is {'better' if v['rls_paa'] < off else 'not better'} "
             f"({v['rls_paa']:.3f}). The identifier-based update is "
             f"{'better' if v['identifier'] < v['identifier_no_adapt'] else 'not better'} than its "
             f"offline network ({v['identifier']:.3f} vs {v['identifier_no_adapt']:.3f})."
@@ -821,9 +850,10 @@ starts harder than its validation data is under-covered at first):
 ## Notes
 
 - Identifier-based step size chosen on the validation stream: {id_lr}.
-- RLS-PAA initial gain δ (F₀ = δ I) chosen on the same stream: {gains}.
+- RLS-PAA initial gain δ (F₀ = δ I) and forgetting factor λ1, chosen together on the same
+  stream: δ {gains}, λ1 {forgettings}.
 - A validation stream of fewer than {cfg["min_validation_steps"]} scored steps (CMU_cross: one) chooses
-  nothing: F₀ and the identifier's step size are each the grid value best on the test stream
+  nothing: F₀ with λ1, and the identifier's step size, are each the grid value best on the test stream
   itself (both in hindsight: best against best), κ = 1. An earlier version chose them on
   that one step, which gave RLS-PAA F₀ = 1000 I and the identifier 1e-5 and made RLS-PAA look
   far better than it is there.
@@ -844,6 +874,7 @@ starts harder than its validation data is under-covered at first):
         "msee_cm2_second_half": msee_half,
         "identifier_lr": id_lr,
         "init_gain": gains,
+        "forgetting": forgettings,
         "paper_gain": extra,
         "msee_cm2_full_batch_nets": full_batch,
         "msee_cm2_displacement_output": other_output,
