@@ -366,8 +366,8 @@ def _config(quick: bool) -> dict[str, Any]:
         "identifier_lr_grid": [1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2],
         "init_gain_grid": [1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001],
         "validation_fraction": 0.1,
-        # fewer validation steps: no choice on it (F₀ and the identifier's step size each
-        # best on the test stream in hindsight, covariance scale 1)
+        # fewer validation steps: no choice on it (F₀ with λ1, and the identifier's step size,
+        # each best on the test stream in hindsight, covariance scale 1)
         "min_validation_steps": 50,
         "ti": {"noise_dm": 0.1, "init_dm": 0.5, "steps": 50},
         "tv": {"shift_s": 1.0, "jitter_s": 0.0, "jitter_s_sensitivity": 0.005, "duration_s": 5.0, "pace_drift": 0.02, "pace_range": 0.5},
@@ -497,7 +497,8 @@ def run(ctx: Context) -> Outcome:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
-            extra[kind] = {"rls_paa_paper_gain": None, "rls_paa_fixed_forgetting": None, "coverage95_paper_gain": None, "coverage95_no_adapt": None,
+            extra[kind] = {"rls_paa_paper_gain": None, "rls_paa_fixed_forgetting": None,
+                           "coverage95_paper_gain": None, "coverage95_no_adapt": None,
                            "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None,
                            "coverage95_literal_dtheta": None, "coverage95_training_prior": None,
                            "rls_paa_literal": None, "coverage95_thirds": None, "coverage95_uncalibrated": None,

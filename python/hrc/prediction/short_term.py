@@ -222,8 +222,9 @@ class SemiAdaptableNet(nn.Module):
 
         The paper gives no batch size. ``batch_size=None`` is full-batch training, one step
         per epoch, as MATLAB's ``train`` (the platform of §4.4.4) does for a static network:
-        ``hrc reproduce short-term`` reports it beside its minibatch networks. With minibatches of 32 (the default here),
-        100 epochs are thousands of steps and the network converges.
+        ``hrc reproduce short-term`` reports it beside its minibatch networks. With
+        minibatches of 32 (the default here), 100 epochs are thousands of steps and the
+        network converges.
 
         Parameters
         ----------
