@@ -528,7 +528,7 @@ def run(ctx: Context) -> Outcome:
                        "covariance_scale": kappas[kind]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
-            fig43 = _settling(ctx, net_rls, data[kind][3], cfg, gains[kind])
+            fig43 = _settling(ctx, net_rls, data[kind][3], cfg)
         if not ctx.quick:  # the other reading of (4.3): outputs relative to p(k)
             oo, *_ = _evaluate(data[kind], cfg, seed, cfg["batch_size"], cfg["output_sensitivity"])
             other_output[kind] = {m: oo[m]["msee_cm2"] for m in METHODS}
@@ -553,7 +553,7 @@ def run(ctx: Context) -> Outcome:
                     differences, same_net, other_output)
 
 
-def _settling(ctx: Context, net: Any, test: list, cfg: dict, gain: float) -> str:
+def _settling(ctx: Context, net: Any, test: list, cfg: dict) -> str:
     """Fig. 4.3: RLS-PAA started with every parameter at 10 (F₀ = 1000 I, as in the paper:
     from θ = 10 the offline weights are not a prior worth keeping); three random parameters."""
     import matplotlib
