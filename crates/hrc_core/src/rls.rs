@@ -283,17 +283,9 @@ impl RlsPaa {
             ));
         }
         ensure_finite("target", target)?;
-        let n_f = self.n_f;
         let (l1, l2) = (self.lambda1, self.lambda2);
-        // Pφ (as Σ_j φ_j P[j, :], P symmetric: contiguous axpys) and s = φᵀPφ (Φ F Φᵀ = s I).
-        self.pphi.iter_mut().for_each(|v| *v = 0.0);
-        for (row, &fj) in self.p.chunks_exact(n_f).zip(phi) {
-            if fj != 0.0 {
-                for (acc, pj) in self.pphi.iter_mut().zip(row) {
-                    *acc += fj * pj;
-                }
-            }
-        }
+        // Pφ and s = φᵀPφ (Φ F Φᵀ = s I).
+        kernels::p_phi(&self.p, phi, &mut self.pphi);
         let s = dot(&self.pphi, phi);
         let denom = l1 + l2 * s;
         if !(denom.is_finite() && denom > 0.0) {
@@ -303,22 +295,17 @@ impl RlsPaa {
             )));
         }
         // g = P_{k+1}φ = Pφ / (λ1 + λ2 s).
-        for i in 0..n_f {
-            self.gain_vec[i] = self.pphi[i] / denom;
+        for (g, pp) in self.gain_vec.iter_mut().zip(&self.pphi) {
+            *g = pp / denom;
         }
         // A-priori errors and dθ = (I ⊗ g) e.
-        let rows = self
-            .theta
-            .chunks_exact(n_f)
-            .zip(self.dtheta.chunks_exact_mut(n_f));
-        for ((th, d), (err, x)) in rows.zip(self.error.iter_mut().zip(target)) {
-            let e = x - dot(th, phi);
-            *err = e;
-            for (dj, gj) in d.iter_mut().zip(&self.gain_vec) {
-                *dj = gj * e;
-            }
-        }
-        if self.dtheta.iter().any(|v| !v.is_finite()) {
+        let step = kernels::Step {
+            theta: &self.theta,
+            phi,
+            g: &self.gain_vec,
+            target,
+        };
+        if !kernels::parameter_step(&step, &mut self.error, &mut self.dtheta) {
             return Err(HrcError::Numerical(
                 "RLS-PAA: the parameter change is not finite".into(),
             ));
@@ -326,17 +313,9 @@ impl RlsPaa {
         for (t, d) in self.theta.iter_mut().zip(&self.dtheta) {
             *t += d;
         }
-        // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1, row by row; (Pφ)_i (Pφ)_j is formed
-        // before scaling so that P stays exactly symmetric.
+        // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1.
         if l2 != 0.0 {
-            let c = l2 / denom;
-            let inv_l1 = 1.0 / l1;
-            for (row, &pi) in self.p.chunks_exact_mut(n_f).zip(&self.pphi) {
-                for (v, &pj) in row.iter_mut().zip(&self.pphi) {
-                    *v = (*v - (pi * pj) * c) * inv_l1;
-                }
-            }
-            let trace: f64 = (0..n_f).map(|i| self.p[i * n_f + i]).sum();
+            let trace = kernels::rank_one_update(&mut self.p, &self.pphi, l2 / denom, 1.0 / l1);
             if trace > self.max_trace {
                 let scale = self.max_trace / trace;
                 for v in self.p.iter_mut() {
@@ -1111,6 +1090,146 @@ mod kernels {
         for (a, c) in va.iter().zip(&vc) {
             assert!((a - c).abs() < 1e-12);
         }
+    }
+
+    /// out = Pφ for a symmetric n_f × n_f P, as Σ_j φ_j P[j, :] (contiguous axpys; the zero
+    /// features of a ReLU layer are skipped).
+    #[inline(always)]
+    fn p_phi_body(p: &[f64], phi: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for (row, &fj) in p.chunks_exact(out.len()).zip(phi) {
+            if fj != 0.0 {
+                for (acc, pj) in out.iter_mut().zip(row) {
+                    *acc += fj * pj;
+                }
+            }
+        }
+    }
+
+    /// P ← (P − c (Pφ)(Pφ)ᵀ) · inv_l1 in place, returning the new trace. (Pφ)_i (Pφ)_j is
+    /// formed before scaling, so P stays exactly symmetric.
+    #[inline(always)]
+    fn rank_one_body(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+        let n = pphi.len();
+        let mut trace = 0.0;
+        for (i, (row, &pi)) in p.chunks_exact_mut(n).zip(pphi).enumerate() {
+            for (v, &pj) in row.iter_mut().zip(pphi) {
+                *v = (*v - (pi * pj) * c) * inv_l1;
+            }
+            trace += row[i];
+        }
+        trace
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn p_phi_avx2(p: &[f64], phi: &[f64], out: &mut [f64]) {
+        p_phi_body(p, phi, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rank_one_avx2(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+        rank_one_body(p, pphi, c, inv_l1)
+    }
+
+    /// The inputs of the parameter step of (4.6).
+    pub struct Step<'a> {
+        /// θ̂ (n_out × n_f, row o the parameters of output o).
+        pub theta: &'a [f64],
+        pub phi: &'a [f64],
+        /// g = P_{k+1} φ.
+        pub g: &'a [f64],
+        pub target: &'a [f64],
+    }
+
+    /// The a-priori errors e_o = x_o − θ̂_oᵀφ into `err` and dθ = (I ⊗ g) e into `dtheta`;
+    /// whether every entry of dθ is finite (accumulated as Σ dθ·0, which is 0 exactly when
+    /// all are finite: no branch per entry).
+    #[inline(always)]
+    fn parameter_step_body(s: &Step<'_>, err: &mut [f64], dtheta: &mut [f64]) -> bool {
+        let n_f = s.phi.len();
+        let rows = s.theta.chunks_exact(n_f).zip(dtheta.chunks_exact_mut(n_f));
+        for ((th, d), (e_out, x)) in rows.zip(err.iter_mut().zip(s.target)) {
+            let e = x - dot(th, s.phi);
+            *e_out = e;
+            for (dj, gj) in d.iter_mut().zip(s.g) {
+                *dj = gj * e;
+            }
+        }
+        let mut zero = [0.0f64; 4];
+        let chunks = dtheta.chunks_exact(4);
+        let rest = chunks.remainder().iter().fold(0.0, |a, v| a + v * 0.0);
+        for c in chunks {
+            for k in 0..4 {
+                zero[k] += c[k] * 0.0;
+            }
+        }
+        (zero[0] + zero[1]) + (zero[2] + zero[3]) + rest == 0.0
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn parameter_step_avx2(s: &Step<'_>, err: &mut [f64], dtheta: &mut [f64]) -> bool {
+        parameter_step_body(s, err, dtheta)
+    }
+
+    /// See [`parameter_step_body`].
+    pub fn parameter_step(s: &Step<'_>, err: &mut [f64], dtheta: &mut [f64]) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { parameter_step_avx2(s, err, dtheta) };
+        }
+        parameter_step_body(s, err, dtheta)
+    }
+
+    /// See [`p_phi_body`]; `p` is `out.len()`² row-major.
+    pub fn p_phi(p: &[f64], phi: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { p_phi_avx2(p, phi, out) };
+        }
+        p_phi_body(p, phi, out)
+    }
+
+    /// See [`rank_one_body`]: the gain update (4.7) with c = λ2 / (λ1 + λ2 φᵀPφ).
+    pub fn rank_one_update(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            // SAFETY: the CPU supports the features the callee is compiled with.
+            return unsafe { rank_one_avx2(p, pphi, c, inv_l1) };
+        }
+        rank_one_body(p, pphi, c, inv_l1)
+    }
+
+    #[cfg(test)]
+    #[test]
+    fn gain_kernels_baseline_and_avx2_agree() {
+        let n = 7;
+        let r = |k: usize| ((k * 7919 % 101) as f64) / 50.0 - 1.0;
+        let mut p: Vec<f64> = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                p[i * n + j] = r(i + j) + if i == j { 3.0 } else { 0.0 };
+            }
+        }
+        let phi: Vec<f64> = (0..n).map(|k| r(k + 5).max(0.0)).collect();
+        let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+        p_phi_body(&p, &phi, &mut a);
+        p_phi(&p, &phi, &mut b);
+        assert_eq!(a, b);
+        for (i, ai) in a.iter().enumerate() {
+            let plain: f64 = (0..n).map(|j| p[i * n + j] * phi[j]).sum();
+            assert!((ai - plain).abs() < 1e-12);
+        }
+        let (mut pa, mut pb) = (p.clone(), p.clone());
+        let ta = rank_one_body(&mut pa, &a, 0.3, 1.0 / 0.998);
+        let tb = rank_one_update(&mut pb, &a, 0.3, 1.0 / 0.998);
+        assert_eq!((ta, &pa), (tb, &pb));
+        let trace: f64 = (0..n).map(|i| pa[i * n + i]).sum();
+        assert!((ta - trace).abs() < 1e-12);
     }
 
     /// See [`update_body`].
