@@ -1309,6 +1309,18 @@ mod tests {
     }
 
     #[test]
+    fn an_overflowing_parameter_change_is_an_error_and_changes_nothing() {
+        // φ = 0.01, P = 1000: g = 10 / 1.0998 ≈ 9.1, so a finite error of 1e308 gives dθ = inf
+        let mut rls = RlsPaa::new(1, 2, 0.998, 1.0, 1000.0, None, None).unwrap();
+        rls.update(&[0.01], &[0.5, 0.25]).unwrap();
+        let (theta, gain) = (rls.theta().to_vec(), rls.gain().to_vec());
+        let err = rls.update(&[0.01], &[1e308, 0.0]).unwrap_err();
+        assert!(matches!(err, HrcError::Numerical(_)), "{err:?}");
+        assert_eq!((rls.theta(), rls.gain()), (&theta[..], &gain[..]));
+        assert_eq!(rls.updates(), 1);
+    }
+
+    #[test]
     fn noise_estimate_is_an_ewma_projected_to_psd() {
         let mut est = NoiseEstimate::new(2, 0.5, 1.0, 1e-6).unwrap();
         assert_eq!(est.value(), &[1.0, 0.0, 0.0, 1.0]);
