@@ -75,6 +75,27 @@ def test_delayed_pairing_matches_a_hand_fed_rls(request, net_name, skip):
     np.testing.assert_allclose(mean.ravel(), ref.theta @ phis[-1] + skip * np.tile(traj[-1], m), atol=1e-12)
 
 
+def test_the_trace_guard_does_not_depend_on_the_initial_gain(line_net):
+    """The predictor bounds tr P at the trace of Algorithm 2's F₀ (41 · 1000) whatever
+    init_gain is: with forgetting and a small F₀, P grows past its initial trace as (4.7) has
+    it; RlsPaa's own default guard, the initial trace, passed explicitly caps it there."""
+    delta, n_f = 0.01, 41
+    free = ShortTermPredictor(line_net, forgetting=0.9, init_gain=delta)
+    capped = ShortTermPredictor(line_net, forgetting=0.9, init_gain=delta, max_trace=n_f * delta)
+    assert free.rls.max_trace == n_f * 1000.0
+    assert capped.rls.max_trace == pytest.approx(n_f * delta)
+    for traj in _lines(np.random.default_rng(4), 4, 0.5):
+        for model in (free, capped):
+            model.new_trial()
+            for p in traj:
+                model.step(p, 0)
+    assert free.rls.updates == capped.rls.updates > 0
+    assert np.trace(free.rls.gain) > 10 * n_f * delta
+    assert np.trace(capped.rls.gain) <= n_f * delta * (1 + 1e-12)
+    with pytest.raises(ValueError, match="trace"):
+        ShortTermPredictor(line_net, max_trace=-1.0)
+
+
 @pytest.mark.parametrize("make", [lambda net: ShortTermPredictor(net, init_gain=1.0),
                                   lambda net: IdentifierPredictor(net, lr=0.1)], ids=["rls_paa", "identifier"])
 def test_padded_windows_issue_predictions_but_are_not_adapted_on(line_net, make):

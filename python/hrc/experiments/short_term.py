@@ -38,7 +38,12 @@ experiment used the skip connection for the table).
   factor is 0.9998"; smaller for more rapidly changing motion), and 1 is §4.3.2's first
   choice, a gain that decreases. The δ = 1000 result (``rls_paa_paper_gain``, λ1 as chosen)
   and the result at the library's λ1 = 0.998 (``rls_paa_fixed_forgetting``, δ chosen for it;
-  the table's reading of earlier versions) are reported too;
+  the table's reading of earlier versions) are reported too. The trace guard of P stays at
+  the trace of Algorithm 2's F₀ for every δ (:class:`~hrc.prediction.short_term.ShortTermPredictor`
+  notes): earlier versions left it at RlsPaa's default, the initial trace ``n_f·δ``, which for
+  a small δ with forgetting binds at every step and makes (4.7) a constant-trace algorithm
+  whose level δ sets (λ1 then hardly mattered); the chosen (δ, λ1) run with that guard is
+  reported beside (``rls_paa_initial_trace_guard``);
 * identifier-based [78]: every weight adapted by gradient descent; its step size is chosen
   from {1e-5, 3e-5, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2} on the same validation stream (half
   decades: the grid was one value per decade when λ1 was fixed; refined when λ1 joined
@@ -359,6 +364,8 @@ def _config(quick: bool) -> dict[str, Any]:
         "forgetting_grid": [0.99, 0.998, 0.9998, 1.0],
         "lambda2": 1.0,
         "paper_init_gain": 1000.0,
+        # tr P bounded at n_f · 1000 (Algorithm 2's F₀ trace) whatever δ: only against wind-up
+        "max_trace": "n_f * paper_init_gain",
         "msee_window": 10,  # n_w of δθ: used by the literal reading only
         "msee_form": "rls",  # X_θ̃θ̃ = Var(w) ⊗ P, E[θ̃] = 0 (hrc.prediction.short_term notes)
         "noise_prior": "validation errors' second moment pooled with 3M pseudo-errors at the training residual",
@@ -429,9 +436,12 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
 
     prior = noise_prior(net_rls, val)
 
+    n_f = net_rls.out.in_features + 1
+
     def rls(gain: float, forgetting: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior,
-            scale: float = 1.0) -> Any:
+            scale: float = 1.0, guard: Optional[float] = None) -> Any:
         return ShortTermPredictor(net_rls, forgetting=forgetting, init_gain=gain,
+                                  max_trace=guard or n_f * cfg["paper_init_gain"],
                                   window=cfg["msee_window"], noise_subtract=subtract, msee=form,
                                   noise_init=noise_init, covariance_scale=scale)
 
@@ -454,6 +464,8 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
         "rls_paa_uncalibrated": _run_stream(rls(gain, lam), test, True),
         "rls_paa_paper_gain": _run_stream(rls(cfg["paper_init_gain"], lam), test, True),
         "rls_paa_fixed_forgetting": _run_stream(rls(gain_fixed, cfg["forgetting"]), test, True),
+        # the guard of earlier versions, RlsPaa's default tr P ≤ n_f·δ, at the chosen (δ, λ1)
+        "rls_paa_initial_trace_guard": _run_stream(rls(gain, lam, scale=kappa, guard=n_f * gain), test, True),
         "rls_paa_noise_unsubtracted": _run_stream(rls(gain, lam, subtract=False), test, True),
         # the literal reading of (4.10)-(4.11) with δθ and the training-residual prior (the
         # previous default), and the reading used with that prior
@@ -498,6 +510,7 @@ def run(ctx: Context) -> Outcome:
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
             extra[kind] = {"rls_paa_paper_gain": None, "rls_paa_fixed_forgetting": None,
+                           "rls_paa_initial_trace_guard": None,
                            "coverage95_paper_gain": None, "coverage95_no_adapt": None,
                            "coverage95_constant_oracle": None, "coverage95_noise_unsubtracted": None,
                            "coverage95_literal_dtheta": None, "coverage95_training_prior": None,
@@ -516,6 +529,7 @@ def run(ctx: Context) -> Outcome:
                           "no_adapt": runs["rls_paa_no_adapt"]["msee_cm2"]}
         extra[kind] = {"rls_paa_paper_gain": runs["rls_paa_paper_gain"]["msee_cm2"],
                        "rls_paa_fixed_forgetting": runs["rls_paa_fixed_forgetting"]["msee_cm2"],
+                       "rls_paa_initial_trace_guard": runs["rls_paa_initial_trace_guard"]["msee_cm2"],
                        "coverage95_paper_gain": runs["rls_paa_paper_gain"]["coverage"],
                        "coverage95_no_adapt": runs["rls_paa_no_adapt"]["coverage"],
                        "coverage95_constant_oracle": runs["rls_paa"]["coverage_constant_oracle"],
@@ -637,6 +651,8 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, ext
                      extra[kind]["rls_paa_paper_gain"], msee_half[kind].get("rls_paa_paper_gain")])
         rows.append([kind, f"rls_paa, λ1 = {cfg['forgetting']} fixed", paper.get("rls_paa"),
                      extra[kind]["rls_paa_fixed_forgetting"], msee_half[kind].get("rls_paa_fixed_forgetting")])
+        rows.append([kind, "rls_paa, tr P ≤ n_f·δ (earlier guard)", paper.get("rls_paa"),
+                     extra[kind]["rls_paa_initial_trace_guard"], msee_half[kind].get("rls_paa_initial_trace_guard")])
     table = markdown_table(["dataset", "method", "paper MSEE (cm²)", "measured MSEE (cm²)",
                             "measured, 2nd half of stream"], rows, digits=3)
     goals = []

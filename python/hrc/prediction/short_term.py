@@ -44,6 +44,14 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
   with these O(1) ReLU features δ = 1000 is unregularized least squares on nearly collinear
   features and overfits its first samples; ``hrc reproduce short-term`` therefore chooses δ on
   a validation stream and reports δ = 1000 beside it.
+* **Trace guard.** :class:`hrc.RlsPaa` bounds tr P against wind-up, by default at the
+  initial trace ``n_f·δ``. With forgetting, the steady state of (4.7), P ≈ (1 − λ1)
+  E[φφᵀ]⁻¹, does not depend on F₀, so for a small δ that bound binds at every step and turns
+  (4.7) into a constant-trace algorithm whose level δ sets, and λ1 stops mattering (an
+  independent review found exactly this in ``hrc reproduce short-term``, where δ is chosen
+  on validation). The predictor therefore puts the guard at the trace of Algorithm 2's
+  F₀ = 1000 I for every δ (``max_trace``): δ is then only the initial gain of (4.7), and the
+  guard acts only where it is meant to, on directions the data stop exciting.
 * **Identifier-based baseline [78].** Plain per-sample gradient descent (SGD, no momentum) on
   every weight, on the same delayed (input, measured future) pairs as RLS-PAA.
 * **MSEE form (4.8)–(4.11): the default reading, ``msee="rls"``.** The literal propagation,
@@ -85,6 +93,9 @@ import numpy as np
 
 from hrc import InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, RlsPaa, ShapeError
 from hrc._extras import require
+
+#: Algorithm 2's initial gain δ (F₀ = δ I); ``n_f`` times it is the default trace guard.
+PAPER_INIT_GAIN = 1000.0
 
 torch = require("torch")
 nn = torch.nn
@@ -359,6 +370,10 @@ class ShortTermPredictor:
         False: the offline network alone (no update; covariance = the Var(w) estimate).
     init_gain
         F₀ = init_gain · I (Algorithm 2: 1000).
+    max_trace
+        The wind-up guard of :class:`hrc.RlsPaa`: P is scaled down whenever tr P exceeds it.
+        Default ``n_f · 1000``, the trace of Algorithm 2's F₀, whatever ``init_gain`` is (module
+        notes, "Trace guard").
     window
         n_w, the number of parameter changes averaged into δθ.
     theta0
@@ -392,6 +407,7 @@ class ShortTermPredictor:
         forgetting: float = 0.998,
         adapt: bool = True,
         init_gain: float = 1000.0,
+        max_trace: Optional[float] = None,
         window: int = 10,
         theta0: Optional[np.ndarray] = None,
         noise_memory: float = 0.98,
@@ -419,7 +435,10 @@ class ShortTermPredictor:
         if theta0 is not None:
             theta = np.broadcast_to(np.asarray(theta0, dtype=float), theta.shape).copy()
         n_out, n_f = theta.shape
-        self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta)
+        if max_trace is None:
+            max_trace = n_f * PAPER_INIT_GAIN
+        self.rls = RlsPaa(n_f, n_out, forgetting=forgetting, init_gain=init_gain, theta0=theta,
+                          max_trace=max_trace)
         self._rls_form = msee == "rls"
         if self._rls_form:
             self.msee: Any = None  # X_θ̃θ̃ = Var(w) ⊗ P: nothing beyond the gain to propagate
