@@ -10,9 +10,11 @@ from trial to trial, the position history is not.
 
 Offline training (§4.4.3: L2 loss, lr 1e-3, 100 epochs, no batch size given): minibatches of
 32, the library's default (:meth:`SemiAdaptableNet.fit`), i.e. networks trained to
-convergence, as a user trains one. The other reading, full batch with one Adam step per epoch
-as MATLAB's ``train`` (the platform of §4.4.4) trains a static network in batch mode, is run
-too and reported beside it (``msee_cm2_full_batch_nets``). Neither reading matches every
+convergence, as a user trains one. The other reading, full batch with one step per epoch
+(MATLAB's ``train``, the platform of §4.4.4, trains a static network in batch mode; its
+``lr`` parameter belongs to the gradient-descent trainers, since its default ``trainlm`` has
+none; the optimizer here is Adam at that lr, as for the minibatches), is run too and reported
+beside it (``msee_cm2_full_batch_nets``). Neither reading matches every
 offline number of Table 4.2: full batch leaves the TV networks almost untrained (≈ 100 cm²
 against the paper's 2.51), minibatches with the skip connection (below) made the TI networks
 far better than the paper's (≈ 0.67 against 4.26; at the floor of the process noise,
@@ -799,7 +801,7 @@ equal (same data, seeds, grids and validation):
 
 §4.4.3 gives lr 1e-3 and 100 epochs but no batch size. The table above trains on minibatches
 of {cfg["batch_size"]} (thousands of steps, converged networks); here the same networks are
-trained full batch (one Adam step per epoch, as MATLAB's `train` does), everything else
+trained full batch (one Adam step per epoch: MATLAB's `train` trains in batch mode), everything else
 equal. 100 steps leave them far from convergence, so online adaptation has a lot to correct:
 
 {markdown_table(["dataset", *METHODS, "coverage95", "ordering goal"], fb_rows, digits=3)}

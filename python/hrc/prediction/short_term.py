@@ -231,9 +231,11 @@ class SemiAdaptableNet(nn.Module):
     ) -> "SemiAdaptableNet":
         """Train a network offline (§4.3.1, §4.4.3: L2 loss, Adam, lr 1e-3, 100 epochs).
 
-        The paper gives no batch size. ``batch_size=None`` is full-batch training, one step
-        per epoch, as MATLAB's ``train`` (the platform of §4.4.4) does for a static network:
-        ``hrc reproduce short-term`` reports it beside its minibatch networks. With
+        The paper gives no batch size (nor the optimizer: MATLAB's ``lr`` parameter, on the
+        platform of §4.4.4, belongs to its gradient-descent trainers; Adam is used here at that
+        lr). ``batch_size=None`` is full-batch training, one step per epoch, the batch mode in
+        which MATLAB's ``train`` trains a static network: ``hrc reproduce short-term`` reports
+        it beside its minibatch networks. With
         minibatches of 32 (the default here), 100 epochs are thousands of steps and the
         network converges.
 
