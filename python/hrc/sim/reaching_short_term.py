@@ -28,7 +28,10 @@ Readings of the dissertation (it leaves the noise terms loose):
   so 5 ms is up to 6.5 cm.)
 * **TI.** ``p(t + Δt) = a p(t)² + b p(t) + w`` per axis in decimetres, ``Δt = 0.05`` s, from a
   random initial position; ``w`` is process noise drawn per sample and axis from
-  ``U[−noise, noise]`` dm (default 0.1 dm = 1 cm: the paper gives no range) and the initial
+  ``U[−noise, noise]`` dm (default 0.1 dm = 1 cm: the paper gives no range; the three
+  equations share the symbol ``w``, read as a noise term of each state equation, independent
+  across axes as process noise on a state is, not one scalar moving all three axes together;
+  inside the recursion, since the text writes it inside the map) and the initial
   position from ``U[−init, init]`` dm per axis (default 0.5 dm). A trial has ``steps``
   samples (default 50, 2.5 s: with ``b = 1.05`` an axis grows by ``1.05^k``). The x map has an
   unstable fixed point at ``(1 − b)/a`` ≈ 1.1–1.3 dm beyond which it diverges; a trial that
