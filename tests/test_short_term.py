@@ -92,6 +92,15 @@ def test_the_trace_guard_does_not_depend_on_the_initial_gain(line_net):
     assert free.rls.updates == capped.rls.updates > 0
     assert np.trace(free.rls.gain) > 10 * n_f * delta
     assert np.trace(capped.rls.gain) <= n_f * delta * (1 + 1e-12)
+    # without forgetting P only shrinks from F₀, so the initial-trace guard never binds
+    same = [ShortTermPredictor(line_net, forgetting=1.0, init_gain=delta, max_trace=g) for g in (None, n_f * delta)]
+    for traj in _lines(np.random.default_rng(5), 3, 0.5):
+        for model in same:
+            model.new_trial()
+            for p in traj:
+                model.step(p, 0)
+        np.testing.assert_array_equal(same[0].rls.gain, same[1].rls.gain)
+    np.testing.assert_array_equal(same[0].rls.theta, same[1].rls.theta)
     with pytest.raises(ValueError, match="trace"):
         ShortTermPredictor(line_net, max_trace=-1.0)
 

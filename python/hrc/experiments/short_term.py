@@ -443,7 +443,7 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
     def rls(gain: float, forgetting: float, subtract: bool = True, form: str = "rls", noise_init: Any = prior,
             scale: float = 1.0, guard: Optional[float] = None) -> Any:
         return ShortTermPredictor(net_rls, forgetting=forgetting, init_gain=gain,
-                                  max_trace=guard or n_f * cfg["paper_init_gain"],
+                                  max_trace=guard,  # None: the predictor's, n_f · 1000
                                   window=cfg["msee_window"], noise_subtract=subtract, msee=form,
                                   noise_init=noise_init, covariance_scale=scale)
 
