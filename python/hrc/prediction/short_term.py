@@ -94,7 +94,8 @@ import numpy as np
 from hrc import InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, RlsPaa, ShapeError
 from hrc._extras import require
 
-#: Algorithm 2's initial gain δ (F₀ = δ I); ``n_f`` times it is the default trace guard.
+#: Algorithm 2's initial gain δ (F₀ = δ I): the predictor's default, and ``n_f`` times it its
+#: trace guard.
 PAPER_INIT_GAIN = 1000.0
 
 torch = require("torch")
@@ -235,9 +236,8 @@ class SemiAdaptableNet(nn.Module):
         platform of §4.4.4, belongs to its gradient-descent trainers; Adam is used here at that
         lr). ``batch_size=None`` is full-batch training, one step per epoch, the batch mode in
         which MATLAB's ``train`` trains a static network: ``hrc reproduce short-term`` reports
-        it beside its minibatch networks. With
-        minibatches of 32 (the default here), 100 epochs are thousands of steps and the
-        network converges.
+        it beside its minibatch networks. With minibatches of 32 (the default here), 100
+        epochs are thousands of steps and the network converges.
 
         Parameters
         ----------
@@ -408,7 +408,7 @@ class ShortTermPredictor:
         future: int = 3,
         forgetting: float = 0.998,
         adapt: bool = True,
-        init_gain: float = 1000.0,
+        init_gain: float = PAPER_INIT_GAIN,
         max_trace: Optional[float] = None,
         window: int = 10,
         theta0: Optional[np.ndarray] = None,
