@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import hrc
@@ -48,3 +49,28 @@ def test_reproduce_writes_the_documented_outputs(tmp_path) -> None:
     assert "paper" in report.lower() and ("Met" in report or "Missed" in report)
     for png in ("fig3_6_pr_vs_delta.png", "posterior_change_of_plan.png"):
         assert (folder / png).stat().st_size > 1000
+
+
+def _layouts(a: np.ndarray) -> list[np.ndarray]:
+    """The same values in C order, Fortran order, strided and reversed-stride views."""
+    wide = np.zeros((a.shape[0], 2 * a.shape[1]))
+    wide[:, ::2] = a
+    return [np.ascontiguousarray(a), np.asfortranarray(a), wide[:, ::2], a[::-1][::-1],
+            np.asfortranarray(a).astype(np.int64) if np.all(a == np.round(a)) else a]
+
+
+def test_every_memory_layout_means_the_same_values() -> None:
+    # A Fortran-ordered array is contiguous too; read as C order it would be silently transposed.
+    theta = np.arange(8.0).reshape(2, 4)
+    for t in _layouts(theta):
+        np.testing.assert_array_equal(hrc.RlsPaa(4, 2, theta0=t).theta, theta)
+    rng = np.random.default_rng(0)
+    q, r = rng.normal(size=(7, 3)), rng.normal(size=(9, 3))
+    want = hrc.dtw(q, r).distance
+    for a in _layouts(q):
+        for b in _layouts(r):
+            assert hrc.dtw(a, b).distance == want
+    cost = rng.random((6, 8))
+    want = hrc.oedtw(cost, metric="precomputed").distance
+    for c in _layouts(cost):
+        assert hrc.oedtw(c, metric="precomputed").distance == want

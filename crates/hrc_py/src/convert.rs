@@ -35,9 +35,10 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
     })?;
     let shape = arr.shape().to_vec();
     check_ndims(what, ndims, &shape)?;
+    // `as_slice` also succeeds on a Fortran-ordered array, whose memory order is not C order
     let data = match arr.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => arr.as_array().iter().copied().collect(),
+        Ok(s) if arr.is_c_contiguous() => s.to_vec(),
+        _ => arr.as_array().iter().copied().collect(),
     };
     Ok(FloatArray { data, shape })
 }
@@ -45,6 +46,11 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
 /// The array's elements in C order, copied at once under the GIL without numpy's borrow
 /// registration (a third of a small alignment's cost).
 fn copied<T: Element + Copy, D: Dimension>(arr: &Bound<'_, PyArray<T, D>>) -> Vec<T> {
+    // `as_slice` also succeeds on a Fortran-ordered array, whose memory order is not C order;
+    // every other layout goes through ndarray's logical-order iterator.
+    if !arr.is_c_contiguous() {
+        return arr.to_owned_array().iter().copied().collect();
+    }
     // SAFETY: the caller holds the GIL and runs no Python code until the copy is done, and no
     // mutable view of the array exists in this thread, so nothing writes it meanwhile.
     match unsafe { arr.as_slice() } {
