@@ -325,3 +325,78 @@ def test_noise_estimator_matrix_init():
     for bad in (np.eye(3), [[1.0, np.nan], [0.0, 1.0]], "x"):
         with pytest.raises((hrc.HrcError, TypeError)):
             hrc.NoiseEstimator(2, init=bad)
+
+
+def test_an_overflowing_update_is_an_error_and_changes_nothing():
+    rls = hrc.RlsPaa(1, 1)
+    rls.update([0.5], [1.0])
+
+    def state():
+        return (rls.theta.copy(), rls.gain.copy(), rls.last_gain_vector.copy(), rls.last_dtheta.copy(),
+                rls.updates)
+
+    before = state()
+    phi = np.sqrt(1e308 / rls.gain[0, 0])  # φᵀPφ = 1e308 is finite, (Pφ)² overflows in (4.7)
+    with pytest.raises(hrc.NumericalError):
+        rls.update([phi], [0.0])
+    after = state()
+    for a, b in zip(before, after):
+        np.testing.assert_array_equal(a, b)
+    rls.update([0.5], [1.0])
+    assert np.all(np.isfinite(rls.gain))
+
+
+def test_lost_definiteness_resets_the_gain_and_keeps_identifying():
+    # F₀ = 1e8 I with features of 1e3: λ2 φᵀPφ ≈ 1e16, where rounding breaks (4.7)
+    rng = np.random.default_rng(0)
+    n_f = 20
+    mix, truth = rng.normal(size=(n_f, n_f)), rng.normal(size=n_f)
+    rls = hrc.RlsPaa(n_f, 1, forgetting=1.0, init_gain=1e8)
+    for _ in range(500):
+        phi = 1e3 * rng.normal(size=n_f) @ mix
+        rls.update(phi, [phi @ truth])
+    assert rls.resets > 0
+    np.testing.assert_allclose(rls.theta[0], truth, atol=1e-4)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: hrc.RlsPaa(2**32, 2**32),
+    lambda: hrc.RlsPaa(10**6, 1),
+    lambda: hrc.MseePropagator(100_000, 9),
+    lambda: hrc.MseePropagator(2, 4, window=2**61 + 1),
+    lambda: hrc.KroneckerMsee(4, 3, window=10**12),
+    lambda: hrc.NoiseEstimator(2**32),
+    lambda: hrc.KroneckerMsee(2000, 100).param_msee(np.eye(100)),
+])
+def test_oversized_dimensions_are_errors_not_aborts(make):
+    with pytest.raises(hrc.InvalidArgumentError, match="limit"):
+        make()
+
+
+def test_overflowing_msee_and_noise_steps_are_errors():
+    one = hrc.RlsPaa(1, 1)
+    kron = hrc.KroneckerMsee(1, 1, window=2)
+    one.update([1.0], [1.0])
+    kron.propagate_predict(one, [1.0], np.eye(1), [1.0])
+    before = kron.prediction_msee([1.0], np.eye(1))
+    one.update([1.0], [1e308])  # E[θ̃] ≈ 1e308: (ΦE)² overflows
+    with pytest.raises(hrc.NumericalError, match="undone"):
+        kron.propagate_predict(one, [1.0], np.eye(1), [1.0])
+    np.testing.assert_array_equal(kron.prediction_msee([1.0], np.eye(1)), before)
+
+    rls = hrc.RlsPaa(3, 2, forgetting=0.98)
+    blocks = hrc.MseePropagator(3, 2, window=2)
+    phi = np.array([1.0, 0.5, 1.0])
+    with pytest.raises(hrc.NumericalError):
+        for _ in range(5):
+            rls.update(phi, [1.0, 2.0])
+            blocks.propagate_predict(rls, phi, 1.7e308 * np.eye(2), phi)
+    rls.update(phi, [1.0, 2.0])
+    with pytest.raises(hrc.NumericalError, match="earlier step"):
+        blocks.propagate_predict(rls, phi, np.eye(2), phi)
+
+    noise = hrc.NoiseEstimator(2)
+    value = noise.value.copy()
+    with pytest.raises(hrc.NumericalError):
+        noise.update([1e200, 1e200])
+    np.testing.assert_array_equal(noise.value, value)

@@ -530,7 +530,16 @@ class RlsPaa:
     theta0
         Initial θ, shape (n_outputs, n_features) (row o = column o of W) or flat; zero if None.
     max_trace
-        Bound on tr P against wind-up (default n_features · init_gain): P is scaled down to it.
+        Finite bound on tr P against wind-up (default n_features · init_gain): P is scaled
+        down to it.
+
+    Notes
+    -----
+    An update that would overflow (in θ, P, the gain or the error) raises
+    ``NumericalError`` and changes nothing, ``last_*`` included. Should rounding cost P its
+    positive definiteness (φᵀPφ < 0, possible only for gains around 1e16 relative to the
+    features), P is reset to F₀ = δ I before that update (covariance resetting; counted by
+    ``resets``).
     """
 
     def __init__(
@@ -576,10 +585,17 @@ class RlsPaa:
     def max_trace(self) -> float: ...
     @property
     def updates(self) -> int: ...
+    @property
+    def resets(self) -> int:
+        """Number of covariance resets (class notes)."""
 
 class MseePropagator:
     """MSEE propagation (4.8)–(4.11): X_θ̃θ̃ (n, n) and E[θ̃], n = n_outputs · n_features;
-    δθ is the mean of the last ``window`` parameter changes. O(n²) per step."""
+    δθ is the mean of the last ``window`` parameter changes. O(n²) per step.
+
+    A step that overflows part-way raises ``NumericalError`` and leaves the propagator
+    unusable (every later call raises): undoing it would need a copy of X_θ̃θ̃ at every step.
+    """
 
     def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
     def propagate(self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike) -> npt.NDArray[np.float64]:
@@ -601,7 +617,8 @@ class MseePropagator:
 
 class KroneckerMsee:
     """MSEE propagation (4.8)–(4.11) in Kronecker form X_θ̃θ̃ = V ⊗ Q + E[θ̃]E[θ̃]ᵀ, exact for
-    a constant Var(w) = V; Q is (n_features, n_features), O(n_features²) per step."""
+    a constant Var(w) = V; Q is (n_features, n_features), O(n_features²) per step. A step
+    that overflows raises ``NumericalError`` and is undone."""
 
     def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
     def propagate_predict(
@@ -624,6 +641,8 @@ class NoiseEstimator:
 
     def __init__(self, n: int, *, memory: float = 0.98, init: Union[float, ArrayLike, None] = None, floor: float = 1e-8) -> None: ...
     def update(self, error: ArrayLike, param_part: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]:
-        """One error (n,) and Φ X_θ̃θ̃ Φᵀ (n, n) (None: zeros); returns the new estimate (n, n)."""
+        """One error (n,) and Φ X_θ̃θ̃ Φᵀ (n, n) (None: zeros); returns the new estimate (n, n).
+        An error so large that e eᵀ overflows raises ``NumericalError``; the estimate is then
+        unchanged."""
     @property
     def value(self) -> npt.NDArray[np.float64]: ...

@@ -29,6 +29,13 @@
 //!   grow as `λ1^{-k}`. After each update, if `tr P > max_trace` (default: the initial trace
 //!   `n_f·δ`) `P` is scaled down to trace `max_trace` (a trace limit in the spirit of Landau's
 //!   constant-trace algorithm); `P` is also kept exactly symmetric.
+//! * **Rounding.** (4.7) is applied in its plain form, which keeps `P` positive definite in
+//!   exact arithmetic for any `λ2 ∈ (0, 2]`; in floats it can lose that when `λ2 φᵀPφ` nears
+//!   `1/ε` (a gain of 1e16 relative to the features). `φᵀPφ < 0`, or a trace ≤ 0 after the
+//!   update, is the symptom, and then the update is made from `P = F₀` (covariance resetting,
+//!   Landau), counted by [`RlsPaa::resets`]. An update that overflows anywhere is an error and
+//!   changes nothing.
+//! * **Sizes.** No matrix may exceed [`MAX_ELEMENTS`] entries: an error, not an abort.
 //! * **MSEE (4.8)–(4.11).** [`Msee`] keeps `X_θ̃θ̃` (`n × n`, `n = n_out·n_f`) and `E[θ̃]`.
 //!   (4.11) is the Joseph form of (4.9) with `K = F Φᵀ`; its `X_x̃x̃` is the MSEE of the error
 //!   that drove the update, `Φ X_θ̃θ̃(k) Φᵀ + Var(w)`, computed with the current `X_θ̃θ̃` and the
@@ -77,7 +84,39 @@ pub struct RlsPaa {
     error: Vec<f64>,
     /// Last parameter change dθ = θ̂_{k+1} − θ̂_k (n_out·n_f).
     dtheta: Vec<f64>,
+    /// The next values of θ, P, g, e and dθ: an update writes them here and swaps them in
+    /// only once all are finite, so a failed update changes nothing.
+    next: Next,
+    /// δ of F₀ = δ I, the value P is reset to (see [`RlsPaa::resets`]).
+    init_gain: f64,
     updates: u64,
+    resets: u64,
+}
+
+#[derive(Debug, Clone)]
+struct Next {
+    theta: Vec<f64>,
+    p: Vec<f64>,
+    gain_vec: Vec<f64>,
+    error: Vec<f64>,
+    dtheta: Vec<f64>,
+}
+
+/// The most elements one matrix of the estimator or of its MSEE may have (2²⁸ floats, 2 GiB):
+/// larger sizes are an error rather than an allocation that aborts the process.
+pub const MAX_ELEMENTS: usize = 1 << 28;
+
+/// `a · b` if it is at most [`MAX_ELEMENTS`], else an error naming `what`.
+fn checked_size(what: &str, a: usize, b: usize) -> Result<usize> {
+    match a.checked_mul(b) {
+        Some(n) if n <= MAX_ELEMENTS => Ok(n),
+        _ => Err(HrcError::invalid(
+            what,
+            format!(
+                "{a} × {b} elements is more than the limit of {MAX_ELEMENTS} (2 GiB of floats)"
+            ),
+        )),
+    }
 }
 
 fn check_dims(n_f: usize, n_out: usize) -> Result<()> {
@@ -87,6 +126,8 @@ fn check_dims(n_f: usize, n_out: usize) -> Result<()> {
             format!("n_features and n_outputs must be positive, got {n_f} and {n_out}"),
         ));
     }
+    checked_size("RLS-PAA parameters (n_outputs × n_features)", n_out, n_f)?;
+    checked_size("RLS-PAA gain P (n_features²)", n_f, n_f)?;
     Ok(())
 }
 
@@ -153,10 +194,10 @@ impl RlsPaa {
             ));
         }
         let max_trace = max_trace.unwrap_or(init_gain * n_f as f64);
-        if max_trace.is_nan() || max_trace <= 0.0 {
+        if !(max_trace.is_finite() && max_trace > 0.0) {
             return Err(HrcError::invalid(
                 "max_trace",
-                format!("the trace limit must be positive, got {max_trace}"),
+                format!("the trace limit must be finite and positive, got {max_trace}"),
             ));
         }
         let n = n_f * n_out;
@@ -178,6 +219,13 @@ impl RlsPaa {
         for i in 0..n_f {
             p[i * n_f + i] = init_gain;
         }
+        let next = Next {
+            theta: theta.clone(),
+            p: p.clone(),
+            gain_vec: vec![0.0; n_f],
+            error: vec![0.0; n_out],
+            dtheta: vec![0.0; n],
+        };
         Ok(Self {
             n_f,
             n_out,
@@ -190,7 +238,10 @@ impl RlsPaa {
             gain_vec: vec![0.0; n_f],
             error: vec![0.0; n_out],
             dtheta: vec![0.0; n],
+            next,
+            init_gain,
             updates: 0,
+            resets: 0,
         })
     }
 
@@ -269,10 +320,30 @@ impl RlsPaa {
         Ok(out)
     }
 
+    /// `next.p = F₀` and `pphi = F₀ φ`: the start of an update after a covariance reset.
+    fn load_initial_gain(&mut self, phi: &[f64]) {
+        let n_f = self.n_f;
+        self.next.p.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..n_f {
+            self.next.p[i * n_f + i] = self.init_gain;
+        }
+        for (o, f) in self.pphi.iter_mut().zip(phi) {
+            *o = self.init_gain * f;
+        }
+    }
+
+    /// Number of covariance resets: updates at which `φᵀPφ < 0`, or a trace ≤ 0 after (4.7),
+    /// showed that rounding had cost `P` its positive definiteness, so that the update was
+    /// made from `P = F₀` (module notes).
+    pub fn resets(&self) -> u64 {
+        self.resets
+    }
+
     /// One adaptation step on the pair (`phi`, `target`): `phi` is the regressor that made the
     /// prediction of `target` (for the delayed update of (4.6), `φ_{k−M}` and `x(k+1−M)`).
     /// Updates `P` by (4.7), then `θ̂` by (4.6) with the a-priori error; returns that error.
-    /// On a numerical failure the state is left unchanged.
+    /// On a numerical failure (an overflow anywhere in θ̂, `P`, the gain or the error) the
+    /// state, `last_*` included, is left unchanged.
     pub fn update(&mut self, phi: &[f64], target: &[f64]) -> Result<&[f64]> {
         self.check_phi(phi)?;
         if target.len() != self.n_out {
@@ -286,44 +357,81 @@ impl RlsPaa {
         let (l1, l2) = (self.lambda1, self.lambda2);
         // Pφ and s = φᵀPφ (Φ F Φᵀ = s I).
         kernels::p_phi(&self.p, phi, &mut self.pphi);
-        let s = dot(&self.pphi, phi);
-        let denom = l1 + l2 * s;
-        if !(denom.is_finite() && denom > 0.0) {
-            return Err(HrcError::Numerical(format!(
-                "RLS-PAA: lambda1 + lambda2·φᵀPφ = {denom} is not positive and finite \
-                 (features too large?)"
-            )));
+        let mut s = dot(&self.pphi, phi);
+        // Rounding can cost P its positive definiteness when λ2 s nears 1/ε (module notes):
+        // s < 0 before the update, or a trace ≤ 0 after it, is the symptom, and the update
+        // is then made from P = F₀ instead (covariance resetting), once.
+        let mut reset = s < 0.0;
+        if reset {
+            self.load_initial_gain(phi);
+            s = dot(&self.pphi, phi);
         }
-        // g = P_{k+1}φ = Pφ / (λ1 + λ2 s).
-        for (g, pp) in self.gain_vec.iter_mut().zip(&self.pphi) {
-            *g = pp / denom;
-        }
-        // A-priori errors and dθ = (I ⊗ g) e.
-        let step = kernels::Step {
-            theta: &self.theta,
-            phi,
-            g: &self.gain_vec,
-            target,
-        };
-        if !kernels::parameter_step(&step, &mut self.error, &mut self.dtheta) {
-            return Err(HrcError::Numerical(
-                "RLS-PAA: the parameter change is not finite".into(),
-            ));
-        }
-        for (t, d) in self.theta.iter_mut().zip(&self.dtheta) {
-            *t += d;
-        }
-        // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1.
-        if l2 != 0.0 {
-            let trace = kernels::rank_one_update(&mut self.p, &self.pphi, l2 / denom, 1.0 / l1);
+        loop {
+            let denom = l1 + l2 * s;
+            if !(denom.is_finite() && denom > 0.0) {
+                return Err(HrcError::Numerical(format!(
+                    "RLS-PAA: lambda1 + lambda2·φᵀPφ = {denom} is not positive and finite \
+                     (features too large?)"
+                )));
+            }
+            let next = &mut self.next;
+            // g = P_{k+1}φ = Pφ / (λ1 + λ2 s).
+            for (g, pp) in next.gain_vec.iter_mut().zip(&self.pphi) {
+                *g = pp / denom;
+            }
+            // A-priori errors, dθ = (I ⊗ g) e and θ̂ + dθ.
+            let step = kernels::Step {
+                theta: &self.theta,
+                phi,
+                g: &next.gain_vec,
+                target,
+            };
+            let theta_finite =
+                kernels::parameter_step(&step, &mut next.error, &mut next.dtheta, &mut next.theta);
+            // (an infinite g shows here too: g·e is then infinite, or NaN for e = 0)
+            if !theta_finite {
+                return Err(HrcError::Numerical(
+                    "RLS-PAA: the parameter change is not finite (error or gain too large)".into(),
+                ));
+            }
+            if l2 == 0.0 {
+                break; // constant gain: P = F₀ for ever
+            }
+            // (4.7): P ← (P − λ2 PφφᵀP / (λ1 + λ2 s)) / λ1, into next.p (in place after a reset).
+            let (c, inv_l1) = (l2 / denom, 1.0 / l1);
+            let trace = if reset {
+                kernels::rank_one_in_place(&mut next.p, &self.pphi, c, inv_l1)
+            } else {
+                kernels::rank_one_update(&self.p, &mut next.p, &self.pphi, c, inv_l1)
+            };
+            if trace.is_finite() && trace <= 0.0 && !reset {
+                reset = true;
+                self.load_initial_gain(phi);
+                s = dot(&self.pphi, phi);
+                continue;
+            }
+            if !(trace.is_finite() && trace > 0.0) {
+                return Err(HrcError::Numerical(format!(
+                    "RLS-PAA: the gain update (4.7) is not finite and positive (trace {trace}; \
+                     features too large?)"
+                )));
+            }
             if trace > self.max_trace {
                 let scale = self.max_trace / trace;
-                for v in self.p.iter_mut() {
+                for v in next.p.iter_mut() {
                     *v *= scale;
                 }
             }
+            std::mem::swap(&mut self.p, &mut next.p);
+            break;
         }
+        let next = &mut self.next;
+        std::mem::swap(&mut self.theta, &mut next.theta);
+        std::mem::swap(&mut self.gain_vec, &mut next.gain_vec);
+        std::mem::swap(&mut self.error, &mut next.error);
+        std::mem::swap(&mut self.dtheta, &mut next.dtheta);
         self.updates += 1;
+        self.resets += u64::from(reset);
         Ok(&self.error)
     }
 }
@@ -348,6 +456,31 @@ pub struct Msee {
     delta: Vec<f64>,
     v_next: Vec<f64>,
     pe: Vec<f64>,
+    /// Set when a propagation overflowed part-way: `X_θ̃θ̃` is then not finite, and rolling
+    /// it back would need a copy of it every step (twice the step's memory traffic), so every
+    /// later call is an error instead.
+    failed: bool,
+}
+
+/// An error if a computed `values` overflowed (the inputs were finite: the state or the
+/// inputs are too large for floats).
+fn ensure_finite_result(what: &str, values: &[f64]) -> Result<()> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(HrcError::Numerical(format!(
+            "{what} is not finite: it overflowed (inputs or state too large)"
+        )))
+    }
+}
+
+/// The error of every call to an [`Msee`] whose propagation once overflowed.
+fn failed_msee() -> HrcError {
+    HrcError::Numerical(
+        "this MSEE propagator overflowed at an earlier step and its X_θ̃θ̃ is not finite: \
+         create a new one"
+            .into(),
+    )
 }
 
 /// The dimensions of either MSEE form: those of the model and a δθ window n_w ≥ 1.
@@ -359,6 +492,11 @@ fn check_msee_dims(n_f: usize, n_out: usize, window: usize) -> Result<()> {
             "the window n_w must be at least 1",
         ));
     }
+    checked_size(
+        "MSEE window of parameter changes (window × n)",
+        window,
+        n_f * n_out,
+    )?;
     Ok(())
 }
 
@@ -399,11 +537,14 @@ impl Msee {
     pub fn new(n_f: usize, n_out: usize, window: usize) -> Result<Self> {
         check_msee_dims(n_f, n_out, window)?;
         let n = n_f * n_out;
+        let blocks = checked_size("MSEE blocks (n_out (n_out + 1) / 2)", n_out, n_out + 1)? / 2;
+        let stored = checked_size("MSEE X_θ̃θ̃ (its blocks × n_features²)", blocks, n_f * n_f)?;
+        checked_size("MSEE X_θ̃θ̃ (n²)", n, n)?;
         Ok(Self {
             n_f,
             n_out,
             window,
-            x: vec![0.0; n_out * (n_out + 1) / 2 * n_f * n_f],
+            x: vec![0.0; stored],
             mean: vec![0.0; n],
             ring: vec![0.0; window * n],
             ring_len: 0,
@@ -413,6 +554,7 @@ impl Msee {
             delta: vec![0.0; n],
             v_next: vec![0.0; n_out * n],
             pe: vec![0.0; n_out],
+            failed: false,
         })
     }
 
@@ -483,6 +625,9 @@ impl Msee {
     /// The a-priori MSEE of the prediction (4.8): `Φ X_θ̃θ̃ Φᵀ + Var(w)` (n_out × n_out,
     /// row-major), `noise` = Var(w) (n_out × n_out).
     pub fn prediction_msee(&mut self, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
+        if self.failed {
+            return Err(failed_msee());
+        }
         check_vec("phi", phi, self.n_f)?;
         check_vec("noise variance", noise, self.n_out * self.n_out)?;
         let mut out = vec![0.0; self.n_out * self.n_out];
@@ -491,6 +636,7 @@ impl Msee {
         for (o, w) in out.iter_mut().zip(noise) {
             *o += w;
         }
+        ensure_finite_result("prediction MSEE", &out)?;
         Ok(out)
     }
 
@@ -512,9 +658,19 @@ impl Msee {
         noise: &[f64],
         phi_next: Option<&[f64]>,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+        if self.failed {
+            return Err(failed_msee());
+        }
         let (n_f, n_out) = (self.n_f, self.n_out);
         check_step(n_f, n_out, rls, phi, noise, phi_next)?;
         let n = n_f * n_out;
+        // Everything before the pass over X is checked first, so that only an overflow in X
+        // itself can leave the propagator failed.
+        let mut pz = vec![0.0; n_out * n_out];
+        self.phi_x_phit(phi, &mut pz);
+        let mut param_part = pz.clone();
+        self.add_mean_part(phi, &mut param_part);
+        ensure_finite_result("parameter part of the MSEE", &param_part)?;
         // δθ: push dθ into the window.
         let dth = rls.last_dtheta();
         let slot = &mut self.ring[self.ring_pos * n..(self.ring_pos + 1) * n];
@@ -531,12 +687,6 @@ impl Msee {
         for (d, s) in self.delta.iter_mut().zip(&self.sum) {
             *d = s / k;
         }
-        // Φ Z Φᵀ with the regressor of the update (also fills v = Φ Z), and the parameter part
-        // of the MSEE of its error, Φ X Φᵀ = Φ Z Φᵀ + (ΦE)(ΦE)ᵀ.
-        let mut pz = vec![0.0; n_out * n_out];
-        self.phi_x_phit(phi, &mut pz);
-        let mut param_part = pz.clone();
-        self.add_mean_part(phi, &mut param_part);
         // K Var(w) Kᵀ and the ggᵀ part of A Z Aᵀ share one coefficient per block.
         for (c, w) in pz.iter_mut().zip(noise) {
             *c += w;
@@ -570,7 +720,10 @@ impl Msee {
             phi_next.map(|pn| (pn, &mut self.v_next[..])),
         );
         if !check.is_finite() || self.mean.iter().any(|m| !m.is_finite()) {
-            return Err(HrcError::Numerical("MSEE propagation is not finite".into()));
+            self.failed = true;
+            return Err(HrcError::Numerical(
+                "MSEE propagation is not finite; this propagator cannot be used again".into(),
+            ));
         }
         let predicted = match phi_next {
             None => None,
@@ -583,6 +736,7 @@ impl Msee {
                     }
                 }
                 self.add_mean_part(pn, &mut out);
+                ensure_finite_result("MSEE of the next prediction", &out)?;
                 Some(out)
             }
         };
@@ -614,6 +768,9 @@ pub struct KroneckerMsee {
     /// Scratch: Qφ (n_f), Φ E (n_out).
     qphi: Vec<f64>,
     pe: Vec<f64>,
+    /// Q, E, the δθ sum and the ring slot as they were before the step in progress, restored
+    /// when it fails (a step changes nothing unless it succeeds).
+    saved: Vec<f64>,
 }
 
 impl KroneckerMsee {
@@ -633,6 +790,7 @@ impl KroneckerMsee {
             sum: vec![0.0; n],
             qphi: vec![0.0; n_f],
             pe: vec![0.0; n_out],
+            saved: vec![0.0; n_f * n_f + 3 * n],
         })
     }
 
@@ -658,6 +816,7 @@ impl KroneckerMsee {
         let (n_f, n_out) = (self.n_f, self.n_out);
         check_vec("noise variance", noise, n_out * n_out)?;
         let n = n_f * n_out;
+        checked_size("X_θ̃θ̃ (n²)", n, n)?;
         let mut out = vec![0.0; n * n];
         for a in 0..n {
             let (i, p) = (a / n_f, a % n_f);
@@ -696,6 +855,7 @@ impl KroneckerMsee {
         for (o, w) in out.iter_mut().zip(noise) {
             *o += w;
         }
+        ensure_finite_result("prediction MSEE", &out)?;
         Ok(out)
     }
 
@@ -709,8 +869,41 @@ impl KroneckerMsee {
         noise: &[f64],
         phi_next: Option<&[f64]>,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
+        check_step(self.n_f, self.n_out, rls, phi, noise, phi_next)?;
+        let (q_len, n) = (self.q.len(), self.mean.len());
+        let slot = self.ring_pos * n;
+        let (ring_pos, ring_len) = (self.ring_pos, self.ring_len);
+        {
+            let (sq, rest) = self.saved.split_at_mut(q_len);
+            let (sm, rest) = rest.split_at_mut(n);
+            let (ss, sr) = rest.split_at_mut(n);
+            sq.copy_from_slice(&self.q);
+            sm.copy_from_slice(&self.mean);
+            ss.copy_from_slice(&self.sum);
+            sr.copy_from_slice(&self.ring[slot..slot + n]);
+        }
+        let out = self.step(rls, phi, noise, phi_next);
+        if out.is_err() {
+            let (sq, rest) = self.saved.split_at(q_len);
+            let (sm, rest) = rest.split_at(n);
+            let (ss, sr) = rest.split_at(n);
+            self.q.copy_from_slice(sq);
+            self.mean.copy_from_slice(sm);
+            self.sum.copy_from_slice(ss);
+            self.ring[slot..slot + n].copy_from_slice(sr);
+            (self.ring_pos, self.ring_len) = (ring_pos, ring_len);
+        }
+        out
+    }
+
+    fn step(
+        &mut self,
+        rls: &RlsPaa,
+        phi: &[f64],
+        noise: &[f64],
+        phi_next: Option<&[f64]>,
+    ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
         let (n_f, n_out) = (self.n_f, self.n_out);
-        check_step(n_f, n_out, rls, phi, noise, phi_next)?;
         let n = n_f * n_out;
         // δθ: push dθ into the window.
         let slot = &mut self.ring[self.ring_pos * n..(self.ring_pos + 1) * n];
@@ -757,14 +950,24 @@ impl KroneckerMsee {
             }
             trace += row[p];
         }
-        if !trace.is_finite() || self.mean.iter().any(|m| !m.is_finite()) {
-            return Err(HrcError::Numerical("MSEE propagation is not finite".into()));
+        if !trace.is_finite()
+            || self.mean.iter().any(|m| !m.is_finite())
+            || used.iter().any(|u| !u.is_finite())
+        {
+            return Err(HrcError::Numerical(
+                "MSEE propagation is not finite (the step is undone)".into(),
+            ));
         }
         let predicted = phi_next.map(|pn| {
             let mut out = vec![0.0; n_out * n_out];
             self.param_part(pn, noise, &mut out);
             out
         });
+        if predicted.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(HrcError::Numerical(
+                "MSEE of the next prediction is not finite (the step is undone)".into(),
+            ));
+        }
         Ok((used, predicted))
     }
 }
@@ -780,6 +983,8 @@ pub struct NoiseEstimate {
     floor: f64,
     raw: Vec<f64>,
     psd: Vec<f64>,
+    /// Scratch: the next raw mean, kept only if finite.
+    raw_next: Vec<f64>,
 }
 
 impl NoiseEstimate {
@@ -792,6 +997,7 @@ impl NoiseEstimate {
                 "the dimension must be positive",
             ));
         }
+        checked_size("noise estimate (n²)", n, n)?;
         if !(memory > 0.0 && memory < 1.0) {
             return Err(HrcError::invalid(
                 "memory",
@@ -814,6 +1020,7 @@ impl NoiseEstimate {
             floor,
             raw,
             psd: vec![0.0; n * n],
+            raw_next: vec![0.0; n * n],
         };
         est.project();
         Ok(est)
@@ -863,10 +1070,24 @@ impl NoiseEstimate {
                 let k = i * n + j;
                 let sample =
                     0.5 * (error[i] * error[j] * 2.0 - param_part[k] - param_part[j * n + i]);
-                self.raw[k] = m * self.raw[k] + (1.0 - m) * sample;
+                self.raw_next[k] = m * self.raw[k] + (1.0 - m) * sample;
             }
         }
+        if !self.raw_next.iter().all(|v| v.is_finite()) {
+            return Err(HrcError::Numerical(
+                "noise estimate: e eᵀ overflowed (an error of 1e154 or more?); estimate unchanged"
+                    .into(),
+            ));
+        }
+        std::mem::swap(&mut self.raw, &mut self.raw_next);
         self.project();
+        if !self.psd.iter().all(|v| v.is_finite()) {
+            std::mem::swap(&mut self.raw, &mut self.raw_next);
+            self.project();
+            return Err(HrcError::Numerical(
+                "noise estimate: its projection overflowed; estimate unchanged".into(),
+            ));
+        }
         Ok(&self.psd)
     }
 
@@ -1106,10 +1327,28 @@ mod kernels {
         }
     }
 
-    /// P ← (P − c (Pφ)(Pφ)ᵀ) · inv_l1 in place, returning the new trace. (Pφ)_i (Pφ)_j is
-    /// formed before scaling, so P stays exactly symmetric.
+    /// out ← (P − c (Pφ)(Pφ)ᵀ) · inv_l1, returning the new trace. (Pφ)_i (Pφ)_j is formed
+    /// before scaling, so P stays exactly symmetric. A finite trace means every entry is
+    /// finite: an overflow of (Pφ)_i (Pφ)_j implies one of (Pφ)_i², (Pφ)_j², which lands on the
+    /// diagonal, and the entries of a positive semidefinite matrix are bounded by its diagonal
+    /// (|P_ij| ≤ √(P_ii P_jj); P' is kept so by the resets of [`super::RlsPaa::update`]).
     #[inline(always)]
-    fn rank_one_body(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+    fn rank_one_body(p: &[f64], out: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+        let n = pphi.len();
+        let mut trace = 0.0;
+        let rows = p.chunks_exact(n).zip(out.chunks_exact_mut(n));
+        for (i, ((row, new), &pi)) in rows.zip(pphi).enumerate() {
+            for ((v, r), &pj) in new.iter_mut().zip(row).zip(pphi) {
+                *v = (*r - (pi * pj) * c) * inv_l1;
+            }
+            trace += new[i];
+        }
+        trace
+    }
+
+    /// The in-place form of [`rank_one_body`].
+    #[inline(always)]
+    fn rank_one_in_place_body(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
         let n = pphi.len();
         let mut trace = 0.0;
         for (i, (row, &pi)) in p.chunks_exact_mut(n).zip(pphi).enumerate() {
@@ -1121,6 +1360,20 @@ mod kernels {
         trace
     }
 
+    /// Σ v·0 over `v` with four accumulators: 0 exactly when every entry is finite.
+    #[inline(always)]
+    fn finite_probe(v: &[f64]) -> f64 {
+        let mut zero = [0.0f64; 4];
+        let chunks = v.chunks_exact(4);
+        let rest = chunks.remainder().iter().fold(0.0, |a, x| a + x * 0.0);
+        for c in chunks {
+            for k in 0..4 {
+                zero[k] += c[k] * 0.0;
+            }
+        }
+        (zero[0] + zero[1]) + (zero[2] + zero[3]) + rest
+    }
+
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn p_phi_avx2(p: &[f64], phi: &[f64], out: &mut [f64]) {
@@ -1129,8 +1382,8 @@ mod kernels {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn rank_one_avx2(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
-        rank_one_body(p, pphi, c, inv_l1)
+    unsafe fn rank_one_avx2(p: &[f64], out: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+        rank_one_body(p, out, pphi, c, inv_l1)
     }
 
     /// The inputs of the parameter step of (4.6).
@@ -1143,11 +1396,16 @@ mod kernels {
         pub target: &'a [f64],
     }
 
-    /// The a-priori errors e_o = x_o − θ̂_oᵀφ into `err` and dθ = (I ⊗ g) e into `dtheta`;
-    /// whether every entry of dθ is finite (accumulated as Σ dθ·0, which is 0 exactly when
-    /// all are finite: no branch per entry).
+    /// The a-priori errors e_o = x_o − θ̂_oᵀφ into `err`, dθ = (I ⊗ g) e into `dtheta` and
+    /// θ̂ + dθ into `theta_next`; whether every entry of θ̂ + dθ is finite (then so is dθ,
+    /// θ̂ being finite).
     #[inline(always)]
-    fn parameter_step_body(s: &Step<'_>, err: &mut [f64], dtheta: &mut [f64]) -> bool {
+    fn parameter_step_body(
+        s: &Step<'_>,
+        err: &mut [f64],
+        dtheta: &mut [f64],
+        theta_next: &mut [f64],
+    ) -> bool {
         let n_f = s.phi.len();
         let rows = s.theta.chunks_exact(n_f).zip(dtheta.chunks_exact_mut(n_f));
         for ((th, d), (e_out, x)) in rows.zip(err.iter_mut().zip(s.target)) {
@@ -1157,31 +1415,36 @@ mod kernels {
                 *dj = gj * e;
             }
         }
-        let mut zero = [0.0f64; 4];
-        let chunks = dtheta.chunks_exact(4);
-        let rest = chunks.remainder().iter().fold(0.0, |a, v| a + v * 0.0);
-        for c in chunks {
-            for k in 0..4 {
-                zero[k] += c[k] * 0.0;
-            }
+        for ((t, th), d) in theta_next.iter_mut().zip(s.theta).zip(dtheta.iter()) {
+            *t = th + d;
         }
-        (zero[0] + zero[1]) + (zero[2] + zero[3]) + rest == 0.0
+        finite_probe(theta_next) == 0.0
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn parameter_step_avx2(s: &Step<'_>, err: &mut [f64], dtheta: &mut [f64]) -> bool {
-        parameter_step_body(s, err, dtheta)
+    unsafe fn parameter_step_avx2(
+        s: &Step<'_>,
+        err: &mut [f64],
+        dtheta: &mut [f64],
+        theta_next: &mut [f64],
+    ) -> bool {
+        parameter_step_body(s, err, dtheta, theta_next)
     }
 
     /// See [`parameter_step_body`].
-    pub fn parameter_step(s: &Step<'_>, err: &mut [f64], dtheta: &mut [f64]) -> bool {
+    pub fn parameter_step(
+        s: &Step<'_>,
+        err: &mut [f64],
+        dtheta: &mut [f64],
+        theta_next: &mut [f64],
+    ) -> bool {
         #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU supports the features the callee is compiled with.
-            return unsafe { parameter_step_avx2(s, err, dtheta) };
+            return unsafe { parameter_step_avx2(s, err, dtheta, theta_next) };
         }
-        parameter_step_body(s, err, dtheta)
+        parameter_step_body(s, err, dtheta, theta_next)
     }
 
     /// See [`p_phi_body`]; `p` is `out.len()`² row-major.
@@ -1194,14 +1457,20 @@ mod kernels {
         p_phi_body(p, phi, out)
     }
 
-    /// See [`rank_one_body`]: the gain update (4.7) with c = λ2 / (λ1 + λ2 φᵀPφ).
-    pub fn rank_one_update(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+    /// See [`rank_one_body`]: the gain update (4.7) with c = λ2 / (λ1 + λ2 φᵀPφ), from `p`
+    /// into `out`.
+    pub fn rank_one_update(p: &[f64], out: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
         #[cfg(target_arch = "x86_64")]
         if has_avx2() {
             // SAFETY: the CPU supports the features the callee is compiled with.
-            return unsafe { rank_one_avx2(p, pphi, c, inv_l1) };
+            return unsafe { rank_one_avx2(p, out, pphi, c, inv_l1) };
         }
-        rank_one_body(p, pphi, c, inv_l1)
+        rank_one_body(p, out, pphi, c, inv_l1)
+    }
+
+    /// [`rank_one_update`] in place (the rare update after a covariance reset).
+    pub fn rank_one_in_place(p: &mut [f64], pphi: &[f64], c: f64, inv_l1: f64) -> f64 {
+        rank_one_in_place_body(p, pphi, c, inv_l1)
     }
 
     #[cfg(test)]
@@ -1224,12 +1493,17 @@ mod kernels {
             let plain: f64 = (0..n).map(|j| p[i * n + j] * phi[j]).sum();
             assert!((ai - plain).abs() < 1e-12);
         }
-        let (mut pa, mut pb) = (p.clone(), p.clone());
-        let ta = rank_one_body(&mut pa, &a, 0.3, 1.0 / 0.998);
-        let tb = rank_one_update(&mut pb, &a, 0.3, 1.0 / 0.998);
+        let (mut pa, mut pb, mut pc) = (p.clone(), p.clone(), p.clone());
+        let ta = rank_one_body(&p, &mut pa, &a, 0.3, 1.0 / 0.998);
+        let tb = rank_one_update(&p, &mut pb, &a, 0.3, 1.0 / 0.998);
+        let tc = rank_one_in_place(&mut pc, &a, 0.3, 1.0 / 0.998);
         assert_eq!((ta, &pa), (tb, &pb));
+        assert_eq!((ta, &pa), (tc, &pc));
         let trace: f64 = (0..n).map(|i| pa[i * n + i]).sum();
         assert!((ta - trace).abs() < 1e-12);
+        // an overflowing entry shows in the trace
+        let big = vec![1e200; n];
+        assert!(!rank_one_update(&p, &mut pb, &big, 0.3, 1.0).is_finite());
     }
 
     /// See [`update_body`].
@@ -1431,6 +1705,148 @@ mod tests {
         assert!(rls.update(&[1e200, 1e200, 0.0], &[0.0, 0.0]).is_err());
         assert_eq!(rls.updates(), 0);
         assert!(Msee::new(3, 2, 0).is_err());
+        assert!(RlsPaa::new(3, 2, 1.0, 1.0, 1.0, None, Some(f64::INFINITY)).is_err());
+    }
+
+    /// Sizes whose matrices would exceed MAX_ELEMENTS (or overflow usize) are errors, never an
+    /// allocation that aborts or an index that panics.
+    #[test]
+    fn oversized_dimensions_are_errors() {
+        let big = 1usize << 32;
+        assert!(RlsPaa::new(big, big, 1.0, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::new(1 << 20, 1, 1.0, 1.0, 1.0, None, None).is_err());
+        assert!(RlsPaa::constant_gain(usize::MAX, 2, 1.0, None).is_err());
+        assert!(NoiseEstimate::new(big, 0.9, 1.0, 1e-8).is_err());
+        assert!(Msee::new(100_000, 9, 10).is_err());
+        assert!(Msee::new(4, 3, (1 << 61) + 1).is_err());
+        assert!(KroneckerMsee::new(4, 3, usize::MAX).is_err());
+        let k = KroneckerMsee::new(1 << 14, 1 << 4, 1).unwrap();
+        assert!(k.param_msee(&vec![0.0; 1 << 8]).is_err());
+        // the limit itself is allowed
+        assert_eq!(checked_size("P", 1 << 14, 1 << 14).unwrap(), MAX_ELEMENTS);
+        assert!(checked_size("P", (1 << 14) + 1, 1 << 14).is_err());
+    }
+
+    /// An update that overflows in P, or in θ̂ + dθ, is an error and leaves every piece of
+    /// state as it was, the last gain vector, error and dθ included.
+    #[test]
+    fn an_overflowing_update_changes_nothing() {
+        let mut rls = RlsPaa::new(1, 1, 0.998, 1.0, 1000.0, None, None).unwrap();
+        rls.update(&[0.5], &[1.0]).unwrap();
+        let snapshot = |r: &RlsPaa| {
+            (
+                r.theta().to_vec(),
+                r.gain().to_vec(),
+                r.last_gain_vector().to_vec(),
+                r.last_error().to_vec(),
+                r.last_dtheta().to_vec(),
+                r.updates(),
+            )
+        };
+        let before = snapshot(&rls);
+        // s = Pφ² = 1e308 is finite, but (Pφ)² = P·s overflows in (4.7) (P ≈ 4 > 1.8)
+        let p = rls.gain()[0];
+        assert!(p > 2.0);
+        let phi = (1e308 / p).sqrt();
+        assert!(matches!(
+            rls.update(&[phi], &[0.0]),
+            Err(HrcError::Numerical(_))
+        ));
+        assert_eq!(snapshot(&rls), before);
+        // θ̂ = 1e308 plus a finite dθ ≈ 1.7e308 overflows
+        let mut rls = RlsPaa::new(1, 1, 0.998, 1.0, 1000.0, Some(&[1e308]), None).unwrap();
+        let before = snapshot(&rls);
+        assert!(matches!(
+            rls.update(&[1e-3], &[1.7e308]),
+            Err(HrcError::Numerical(_))
+        ));
+        assert_eq!(snapshot(&rls), before);
+        // and the estimator is still usable
+        rls.update(&[1e-3], &[1.0]).unwrap();
+        assert!(rls.theta()[0].is_finite());
+    }
+
+    /// With an initial gain of 1e8 and features of 1e3, λ2 φᵀPφ reaches 1e16 and rounding
+    /// costs (4.7) its positive definiteness within n_f updates. Covariance resetting keeps
+    /// every update working, and noiseless data of a linear model are still identified.
+    #[test]
+    fn lost_definiteness_resets_the_gain() {
+        let n_f = 20;
+        let mut rng = Lcg(3);
+        let mix: Vec<f64> = (0..n_f * n_f).map(|_| rng.next()).collect();
+        let truth: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+        let mut rls = RlsPaa::new(n_f, 1, 1.0, 1.0, 1e8, None, None).unwrap();
+        for _ in 0..2000 {
+            let z: Vec<f64> = (0..n_f).map(|_| rng.next()).collect();
+            let phi: Vec<f64> = (0..n_f)
+                .map(|j| 1e3 * (0..n_f).map(|i| z[i] * mix[i * n_f + j]).sum::<f64>())
+                .collect();
+            rls.update(&phi, &[dot(&phi, &truth)]).unwrap();
+        }
+        assert!(
+            rls.resets() > 0,
+            "the regime was meant to lose definiteness"
+        );
+        assert!(rls.gain().iter().all(|v| v.is_finite()));
+        for (t, w) in rls.theta().iter().zip(&truth) {
+            assert!((t - w).abs() < 1e-3, "{t} vs {w}");
+        }
+    }
+
+    /// A failed Kronecker step is undone; a failed block step makes the propagator refuse
+    /// every later call; an overflowing noise sample leaves the estimate unchanged.
+    #[test]
+    fn msee_failures_are_errors_and_never_silent() {
+        // E[θ̃] of 1e308 makes (ΦE)² overflow in the next prediction's MSEE
+        let mut one = RlsPaa::new(1, 1, 0.998, 1.0, 1000.0, None, None).unwrap();
+        let mut kron = KroneckerMsee::new(1, 1, 2).unwrap();
+        one.update(&[1.0], &[1.0]).unwrap();
+        kron.propagate_and_predict(&one, &[1.0], &[1.0], Some(&[1.0]))
+            .unwrap();
+        let before = (
+            kron.q().to_vec(),
+            kron.param_bias().to_vec(),
+            kron.prediction_msee(&[1.0], &[1.0]).unwrap(),
+        );
+        one.update(&[1.0], &[1e308]).unwrap();
+        assert!(kron
+            .propagate_and_predict(&one, &[1.0], &[1.0], Some(&[1.0]))
+            .is_err());
+        let after = (
+            kron.q().to_vec(),
+            kron.param_bias().to_vec(),
+            kron.prediction_msee(&[1.0], &[1.0]).unwrap(),
+        );
+        assert_eq!(after, before);
+
+        let phi = [1.0, 0.5, 1.0];
+        let mut rls = RlsPaa::new(3, 2, 0.98, 1.0, 1000.0, None, None).unwrap();
+        let huge = [1.7e308, 0.0, 0.0, 1.7e308];
+        let sane = [1.0, 0.0, 0.0, 1.0];
+        let mut blocks = Msee::new(3, 2, 2).unwrap();
+        let mut failed = false;
+        for _ in 0..5 {
+            rls.update(&phi, &[1.0, 2.0]).unwrap();
+            if blocks
+                .propagate_and_predict(&rls, &phi, &huge, Some(&phi))
+                .is_err()
+            {
+                failed = true;
+                break;
+            }
+        }
+        assert!(failed);
+        rls.update(&phi, &[1.0, 2.0]).unwrap();
+        assert!(blocks
+            .propagate_and_predict(&rls, &phi, &sane, Some(&phi))
+            .is_err());
+        assert!(blocks.prediction_msee(&phi, &sane).is_err());
+
+        let mut noise = NoiseEstimate::new(2, 0.9, 1e-4, 1e-8).unwrap();
+        let value = noise.value().to_vec();
+        assert!(noise.update(&[1e200, 1e200], &[0.0; 4]).is_err());
+        assert_eq!(noise.value(), &value[..]);
+        assert!(noise.update(&[1e-2, 1e-2], &[0.0; 4]).is_ok());
     }
 
     /// With a constant Var(w) the Kronecker form equals the block form (itself checked

@@ -203,6 +203,10 @@ impl PyRlsPaa {
     fn updates(&self) -> u64 {
         self.inner.updates()
     }
+    #[getter]
+    fn resets(&self) -> u64 {
+        self.inner.resets()
+    }
 
     fn __repr__(&self) -> String {
         format!(
