@@ -400,3 +400,28 @@ def test_overflowing_msee_and_noise_steps_are_errors():
     with pytest.raises(hrc.NumericalError):
         noise.update([1e200, 1e200])
     np.testing.assert_array_equal(noise.value, value)
+
+
+@pytest.mark.parametrize("phi", [b"abcd", "abcd", bytearray(b"abcd"), np.ones(4) + 1j, np.array(list("1234"))])
+def test_non_real_inputs_are_rejected_not_reinterpreted(phi):
+    rls = hrc.RlsPaa(4, 1, theta0=np.ones(4))
+    with pytest.raises(hrc.ShapeError, match="real numbers"):
+        rls.predict(phi)
+    with pytest.raises(hrc.ShapeError, match="real numbers"):
+        rls.update(phi, [0.0])
+    assert rls.updates == 0
+
+
+def test_overflowing_predictions_and_negative_variances_are_errors():
+    with pytest.raises(hrc.NumericalError, match="not finite"):
+        hrc.RlsPaa(4, 3, theta0=np.full(12, 1e10)).predict(np.full(4, 1e300))
+    for msee in (hrc.KroneckerMsee(4, 3), hrc.MseePropagator(4, 3)):
+        with pytest.raises(hrc.InvalidArgumentError, match="non-negative"):
+            msee.prediction_msee(np.ones(4), -np.eye(3))
+    rls = hrc.RlsPaa(4, 3)
+    rls.update(np.ones(4), np.ones(3))
+    with pytest.raises(hrc.InvalidArgumentError, match="non-negative"):
+        hrc.KroneckerMsee(4, 3).propagate_predict(rls, np.ones(4), -np.eye(3), np.ones(4))
+    # a large but finite prior stays finite (its symmetrization must not overflow)
+    big = hrc.NoiseEstimator(3, init=1e308)
+    assert np.all(np.isfinite(big.value)) and big.value[0, 0] == 1e308

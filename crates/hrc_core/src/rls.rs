@@ -310,7 +310,7 @@ impl RlsPaa {
         for (o, y) in out.iter_mut().enumerate() {
             *y = dot(&self.theta[o * self.n_f..(o + 1) * self.n_f], phi);
         }
-        Ok(())
+        ensure_finite_result("RLS-PAA prediction Φθ̂", out)
     }
 
     /// The prediction `Φθ̂` (4.4).
@@ -507,6 +507,19 @@ fn check_vec(what: &str, v: &[f64], len: usize) -> Result<()> {
     ensure_finite(what, v)
 }
 
+/// Var(w) (n_out × n_out): finite, with a non-negative diagonal (a variance; the cheap part
+/// of positive semidefiniteness, which catches a flipped sign).
+fn check_noise(noise: &[f64], n_out: usize) -> Result<()> {
+    check_vec("noise variance", noise, n_out * n_out)?;
+    match (0..n_out).map(|i| noise[i * n_out + i]).find(|v| *v < 0.0) {
+        Some(v) => Err(HrcError::invalid(
+            "noise variance",
+            format!("its diagonal holds variances and must be non-negative, got {v}"),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// The arguments of one MSEE step (both forms): the estimator's dimensions, `phi` (n_f),
 /// `noise` (n_out × n_out) and `phi_next` (n_f).
 fn check_step(
@@ -525,7 +538,7 @@ fn check_step(
         ));
     }
     check_vec("phi", phi, n_f)?;
-    check_vec("noise variance", noise, n_out * n_out)?;
+    check_noise(noise, n_out)?;
     if let Some(pn) = phi_next {
         check_vec("phi_next", pn, n_f)?;
     }
@@ -629,7 +642,7 @@ impl Msee {
             return Err(failed_msee());
         }
         check_vec("phi", phi, self.n_f)?;
-        check_vec("noise variance", noise, self.n_out * self.n_out)?;
+        check_noise(noise, self.n_out)?;
         let mut out = vec![0.0; self.n_out * self.n_out];
         self.phi_x_phit(phi, &mut out);
         self.add_mean_part(phi, &mut out);
@@ -814,7 +827,7 @@ impl KroneckerMsee {
     /// `X_θ̃θ̃ = V ⊗ Q + E Eᵀ` (n × n, row-major) for `noise` = V (n_out × n_out).
     pub fn param_msee(&self, noise: &[f64]) -> Result<Vec<f64>> {
         let (n_f, n_out) = (self.n_f, self.n_out);
-        check_vec("noise variance", noise, n_out * n_out)?;
+        check_noise(noise, n_out)?;
         let n = n_f * n_out;
         checked_size("X_θ̃θ̃ (n²)", n, n)?;
         let mut out = vec![0.0; n * n];
@@ -849,7 +862,7 @@ impl KroneckerMsee {
     /// The a-priori MSEE of the prediction (4.8): `Φ X_θ̃θ̃ Φᵀ + V` (n_out × n_out).
     pub fn prediction_msee(&mut self, phi: &[f64], noise: &[f64]) -> Result<Vec<f64>> {
         check_vec("phi", phi, self.n_f)?;
-        check_vec("noise variance", noise, self.n_out * self.n_out)?;
+        check_noise(noise, self.n_out)?;
         let mut out = vec![0.0; self.n_out * self.n_out];
         self.param_part(phi, noise, &mut out);
         for (o, w) in out.iter_mut().zip(noise) {
@@ -1023,6 +1036,7 @@ impl NoiseEstimate {
             raw_next: vec![0.0; n * n],
         };
         est.project();
+        est.ensure_finite_value()?;
         Ok(est)
     }
 
@@ -1040,11 +1054,23 @@ impl NoiseEstimate {
         let mut est = Self::new(n, memory, 0.0, floor)?;
         for i in 0..n {
             for j in 0..n {
-                est.raw[i * n + j] = 0.5 * (init[i * n + j] + init[j * n + i]);
+                est.raw[i * n + j] = 0.5 * init[i * n + j] + 0.5 * init[j * n + i];
             }
         }
         est.project();
+        est.ensure_finite_value()?;
         Ok(est)
+    }
+
+    fn ensure_finite_value(&self) -> Result<()> {
+        if self.psd.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(HrcError::invalid(
+                "noise init/floor",
+                "too large: the estimate overflows (a variance in m², expected far below 1e300)",
+            ))
+        }
     }
 
     /// The current estimate, eigenvalues floored (n × n, row-major).
@@ -1075,7 +1101,8 @@ impl NoiseEstimate {
         }
         if !self.raw_next.iter().all(|v| v.is_finite()) {
             return Err(HrcError::Numerical(
-                "noise estimate: e eᵀ overflowed (an error of 1e154 or more?); estimate unchanged"
+                "noise estimate: e eᵀ − Φ X_θ̃θ̃ Φᵀ overflowed (an error of 1e154 or more, or a \
+                 huge parameter part); estimate unchanged"
                     .into(),
             ));
         }
@@ -1094,7 +1121,7 @@ impl NoiseEstimate {
     fn project(&mut self) {
         let n = self.n;
         let a = nalgebra::DMatrix::from_row_slice(n, n, &self.raw);
-        let sym = 0.5 * (&a + a.transpose());
+        let sym = 0.5 * &a + 0.5 * a.transpose();
         // Nearly always every eigenvalue is above the floor (an EWMA of outer products from
         // a positive-definite start): then flooring changes nothing, and a Cholesky of
         // A − floor·I proves it at a sixth of an eigendecomposition's cost.

@@ -26,6 +26,7 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
             shape,
         });
     }
+    reject_non_real(obj, what)?;
     let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
         ShapeError::new_err(format!(
             "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
@@ -75,6 +76,7 @@ pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
     if let Ok(arr) = obj.cast::<PyArray1<i64>>() {
         return Ok(copied(arr));
     }
+    reject_non_real(obj, what)?;
     obj.extract::<Vec<i64>>().map_err(|_| {
         ShapeError::new_err(format!(
             "{what}: expected a 1-D sequence of integer labels, got {}",
@@ -89,6 +91,34 @@ pub fn float_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         return Ok(vec![v]);
     }
     Ok(float_array(obj, what, &[1])?.data)
+}
+
+/// Inputs numpy would turn into floats by losing information: complex arrays (the imaginary
+/// part dropped with only a warning) and text or bytes (read as character codes).
+fn reject_non_real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    use pyo3::types::{PyByteArray, PyBytes, PyString};
+    if obj.is_instance_of::<PyString>()
+        || obj.is_instance_of::<PyBytes>()
+        || obj.is_instance_of::<PyByteArray>()
+    {
+        return Err(ShapeError::new_err(format!(
+            "{what}: expected an array of real numbers, got {}",
+            type_name(obj)
+        )));
+    }
+    if let Ok(kind) = obj
+        .getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+    {
+        if !matches!(kind.as_str(), "f" | "i" | "u" | "b" | "O") {
+            return Err(ShapeError::new_err(format!(
+                "{what}: expected an array of real numbers, got dtype kind '{kind}' \
+                 (complex, text, bytes or dates are not accepted)"
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn join(ndims: &[usize]) -> String {
