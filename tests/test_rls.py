@@ -224,8 +224,11 @@ def test_kronecker_msee_equals_dense_formula():
     r2 = np.random.default_rng(7)
     for k, phi in enumerate(phis):
         rls.update(phi, r2.normal(size=n_out))
-        _, nxt = m.propagate_predict(rls, phi, noise, phis[(k + 1) % len(phis)])
+        phi_next = phis[(k + 1) % len(phis)]
+        _, nxt = m.propagate_predict(rls, phi, noise, phi_next)
         np.testing.assert_allclose(m.prediction_msee(phi, noise), preds_d[k], rtol=1e-9, atol=1e-12)
+        # the fused next-regressor part is (4.8) for phi_next without Var(w)
+        np.testing.assert_allclose(nxt, m.prediction_msee(phi_next, noise) - noise, rtol=1e-9, atol=1e-12)
     scale = np.abs(X_d).max()
     np.testing.assert_allclose(m.param_msee(noise), X_d, rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(m.param_bias, E_d, rtol=0, atol=1e-9 * max(1.0, np.abs(E_d).max()))

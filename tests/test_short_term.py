@@ -213,6 +213,76 @@ def test_bad_inputs(line_net):
         SemiAdaptableNet.fit([np.zeros((10, 3))], actions=[0, 1])
 
 
+def _predictor_state(pred):
+    hist = pred._hist
+    return (pred.rls.theta.copy(), pred.rls.gain.copy(), pred.rls.updates, pred.noise.value.copy(),
+            hist._buf.copy(), hist._count, len(hist.pending))
+
+
+@pytest.mark.parametrize("msee", ["rls", "kronecker", "blocks"])
+def test_a_refused_step_changes_nothing(line_net, msee):
+    traj = _lines(np.random.default_rng(5), 1, 0.5)[0]
+    pred = ShortTermPredictor(line_net, msee=msee)
+    for x in traj[:10]:
+        pred.step(x, 0)
+    before = _predictor_state(pred)
+    for pos, act in [([1e300, 0, 0], 0), ([1e5, 0, 0], 0), ([0, 0, 0], 1e300), ([1 + 1j, 0, 0], 0),
+                     (b"abc", 0), ([0, 0, 0], "a"), ([0, 0, 0], [0, 1])]:
+        with pytest.raises(hrc.HrcError):
+            pred.step(pos, act)
+        for a, b in zip(before, _predictor_state(pred)):
+            np.testing.assert_array_equal(a, b)
+    # and the stream carries on exactly as if the bad samples never came
+    twin = ShortTermPredictor(line_net, msee=msee)
+    for x in traj[:10]:
+        twin.step(x, 0)
+    for x in traj[10:20]:
+        m1, c1 = pred.step(x, 0)
+        m2, c2 = twin.step(x, 0)
+        np.testing.assert_array_equal(m1, m2)
+        np.testing.assert_array_equal(c1, c2)
+
+
+def test_an_overflowing_setting_is_a_numerical_error_not_an_infinite_covariance(line_net):
+    pred = ShortTermPredictor(line_net, init_gain=1e308)
+    with pytest.raises(hrc.NumericalError):
+        for x in _lines(np.random.default_rng(1), 1, 0.5)[0]:
+            pred.step(x, 0)
+
+
+def test_a_diverging_identifier_raises_and_stays_failed(line_net):
+    pred = IdentifierPredictor(line_net, lr=1e4)
+    traj = _lines(np.random.default_rng(2), 1, 0.5, steps=200)[0]
+    with pytest.raises(hrc.NumericalError):
+        for x in traj:
+            pred.step(x, 0)
+    with pytest.raises(hrc.NumericalError, match="earlier step"):
+        pred.step(traj[0], 0)
+
+
+def test_bad_fit_and_predict_arguments_are_clear_errors(line_net):
+    traj = [np.zeros((10, 3))]
+    for kwargs in ({"past": 0}, {"future": 0}, {"past": -1}, {"hidden": 2**40}, {"seed": 2**70},
+                   {"lr": float("inf")}, {"actions": [np.nan]}, {"actions": [1e300]}):
+        with pytest.raises(hrc.HrcError):
+            SemiAdaptableNet.fit(traj, epochs=1, **kwargs)
+    with pytest.raises(hrc.HrcError):
+        SemiAdaptableNet.fit([np.ones((10, 3)) * 1e155], epochs=1)
+    for past, action in [(np.full((3, 3), np.nan), 0), (np.zeros((2, 3)), 0), (np.zeros(9), 0),
+                         (np.zeros((3, 3)), None), (np.zeros((3, 3)), np.nan)]:
+        with pytest.raises(hrc.HrcError):
+            line_net.predict(past, action)
+    n_out, n_f = line_net.numpy_layers()[1].shape
+    for theta0 in (np.zeros(n_f), np.zeros((n_f, n_out)), np.zeros((1, n_out, n_f))):
+        with pytest.raises(hrc.ShapeError):
+            ShortTermPredictor(line_net, theta0=theta0)
+    np.testing.assert_array_equal(ShortTermPredictor(line_net, theta0=10.0).rls.theta, np.full((n_out, n_f), 10.0))
+    flat = ShortTermPredictor(line_net, theta0=np.arange(n_out * n_f, dtype=float))
+    np.testing.assert_array_equal(flat.rls.theta.ravel(), np.arange(n_out * n_f))
+    with pytest.raises(hrc.HrcError):
+        ShortTermPredictor(line_net, window=-1)
+
+
 def test_windows_order():
     traj = np.arange(30.0).reshape(10, 3)
     past, fut = windows(traj, 3, 2)

@@ -298,10 +298,17 @@ def difference_intervals(runs: dict[str, dict[str, Any]], rng: np.random.Generat
 
 def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
     """Run one stream of trials through ``model``; MSEE (cm²), coverage and error norms.
-    A diverging run (an identifier step size too large, tried on validation) gives an
-    infinite MSEE, not a warning."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        return _run_stream_body(model, trials, with_cov)
+    A diverging run (an identifier step size too large, tried on validation: the predictor
+    raises ``NumericalError``) gives an infinite MSEE, not a warning."""
+    from hrc import NumericalError
+
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _run_stream_body(model, trials, with_cov)
+    except NumericalError:
+        return {"coverage_constant_oracle": None, "msee_cm2": float("inf"), "msee_cm2_second_half": float("inf"),
+                "coverage": None, "inside": np.zeros((0, FUTURE)), "sq_per_step": np.zeros(0),
+                "coverage_thirds": None, "norms": np.zeros((0, FUTURE)), "steps": 0}
 
 
 def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:

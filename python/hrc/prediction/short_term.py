@@ -86,28 +86,68 @@ Readings of the dissertation, beyond those documented in :mod:`hrc._core` (``Rls
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from hrc import InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, RlsPaa, ShapeError
+from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
+                 RlsPaa, ShapeError)
 from hrc._extras import require
 
 #: Algorithm 2's initial gain δ (F₀ = δ I): the predictor's default, and ``n_f`` times it its
 #: trace guard.
 PAPER_INIT_GAIN = 1000.0
 
+#: The largest coordinate accepted (m). A hand 10 km from the origin is a unit or sensor error,
+#: and bounding the input keeps every later square of it far from overflow.
+MAX_COORDINATE = 1e4
+#: The largest action label accepted in magnitude (labels are small integers).
+MAX_ACTION = 1e6
+
 torch = require("torch")
 nn = torch.nn
 
 
-def _check_positions(p: np.ndarray, what: str) -> np.ndarray:
-    p = np.asarray(p, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ShapeError(f"{what}: expected a (T, 3) array of positions, got shape {p.shape}")
+def _real_array(x: Any, what: str) -> np.ndarray:
+    """``x`` as float64, refusing what numpy would convert by losing information."""
+    if isinstance(x, (str, bytes, bytearray)) or np.iscomplexobj(x):
+        raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ShapeError(f"{what}: expected real numbers ({e})") from None
+
+
+def _check_coordinates(p: np.ndarray, what: str) -> None:
     if not np.all(np.isfinite(p)):
         raise InvalidArgumentError(f"{what}: positions must be finite")
+    if p.size and np.max(np.abs(p)) > MAX_COORDINATE:
+        raise InvalidArgumentError(
+            f"{what}: a coordinate of {np.max(np.abs(p)):.3g} m is beyond {MAX_COORDINATE:g} m "
+            "(positions are in metres)"
+        )
+
+
+def _check_action(action: Any, what: str = "action") -> float:
+    if isinstance(action, (int, float, np.integer, np.floating)):  # the per-step fast path
+        a = float(action)
+        if abs(a) <= MAX_ACTION:  # False for NaN too
+            return a
+    a = _real_array(action, what)
+    if a.shape != ():
+        raise ShapeError(f"{what}: expected one number, got shape {a.shape}")
+    if not (np.isfinite(a) and abs(a) <= MAX_ACTION):
+        raise InvalidArgumentError(f"{what} must be finite and at most {MAX_ACTION:g} in magnitude, got {action}")
+    return float(a)
+
+
+def _check_positions(p: np.ndarray, what: str) -> np.ndarray:
+    p = _real_array(p, what)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ShapeError(f"{what}: expected a (T, 3) array of positions, got shape {p.shape}")
+    _check_coordinates(p, what)
     return p
 
 
@@ -209,6 +249,10 @@ class SemiAdaptableNet(nn.Module):
 
     def predict(self, past: np.ndarray, action: float) -> np.ndarray:
         """Future positions (M, 3) from past positions (N, 3), newest first."""
+        past = _check_positions(past, "past")
+        if past.shape[0] != self.past:
+            raise ShapeError(f"past: expected {self.past} positions (N, 3), got shape {past.shape}")
+        action = _check_action(action)
         s = torch.from_numpy(self.inputs(past, action))
         with torch.no_grad():
             d = self(s).numpy() * float(self.out_scale) + self.out_offset.numpy()
@@ -258,11 +302,19 @@ class SemiAdaptableNet(nn.Module):
             raise EmptyInputError("trajectories is empty: expected at least one (T, 3) array")
         if actions is not None and len(actions) != len(trajectories):
             raise ShapeError(f"actions: expected {len(trajectories)} labels, got {len(actions)}")
+        if past < 1 or future < 1 or hidden < 1:
+            raise InvalidArgumentError(f"past, future and hidden must be positive, got {past}, {future}, {hidden}")
+        if hidden > 1 << 16:
+            raise InvalidArgumentError(f"hidden = {hidden} neurons is beyond the limit of {1 << 16}")
+        if not (np.isfinite(lr) and lr > 0):
+            raise InvalidArgumentError(f"lr must be positive and finite, got {lr}")
+        if not 0 <= seed < 2**63:
+            raise InvalidArgumentError(f"seed must lie in [0, 2^63), got {seed}")
         if epochs < 1:
             raise InvalidArgumentError(f"epochs must be at least 1, got {epochs}")
         if batch_size is not None and batch_size < 1:
             raise InvalidArgumentError(f"batch_size must be at least 1 or None (full batch), got {batch_size}")
-        labels = list(actions) if actions is not None else [0] * len(trajectories)
+        labels = [_check_action(a, "actions") for a in actions] if actions is not None else [0] * len(trajectories)
         ps, fs, acts = [], [], []
         for traj, a in zip(trajectories, labels):
             p, f = windows(traj, past, future)
@@ -303,6 +355,8 @@ class SemiAdaptableNet(nn.Module):
                 opt.step()
         with torch.no_grad():
             res = (net(x) - y).numpy() * float(net.out_scale)
+        if not (np.all(np.isfinite(res)) and all(bool(torch.isfinite(w).all()) for w in net.parameters())):
+            raise NumericalError("training diverged: the network's weights or residuals are not finite (lr too large?)")
         net.residual_var.fill_(float(max(np.mean(res * res), 1e-12)))
         return net
 
@@ -326,6 +380,12 @@ class _History:
         self._count += 1
         return buf[: self.past].copy()
 
+    def save(self) -> tuple[np.ndarray, int, deque[Any]]:
+        return self._buf.copy(), self._count, self.pending.copy()
+
+    def restore(self, saved: tuple[np.ndarray, int, deque[Any]]) -> None:
+        self._buf, self._count, self.pending = saved
+
     def issue(self, stored: Any, origin: np.ndarray) -> None:
         """Keep what a prediction needs for its delayed update, and whether its input window
         held N real positions (the first N − 1 of a trial are padded)."""
@@ -345,18 +405,42 @@ class _History:
 
 
 def _check_step(position: Any, action: Any) -> tuple[np.ndarray, float]:
-    p = np.asarray(position, dtype=float)
+    p = _real_array(position, "position")
     if p.shape != (3,):
         raise ShapeError(f"position: expected 3 values (m), got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise InvalidArgumentError(f"position must be finite, got {p}")
-    a = float(action)
-    if not np.isfinite(a):
-        raise InvalidArgumentError(f"action must be finite, got {action}")
-    return p, a
+    x, y, z = p.tolist()  # scalar checks: a numpy reduction costs µs per call here
+    if not (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE and abs(z) <= MAX_COORDINATE):
+        _check_coordinates(p, "position")  # False for NaN too: this raises the precise message
+    return p, _check_action(action)
 
 
-class ShortTermPredictor:
+class _Transactional:
+    """The failure policy of the online predictors' ``step``. Bad input is refused before
+    anything changes. A numerical failure inside a step (possible only for extreme settings,
+    such as an initial gain near the float limit or a diverging step size) restores the
+    position history if the adapted model was not touched yet, so the step never happened;
+    once the model was updated, the predictor refuses every later step (its model and its
+    history would disagree) and says so."""
+
+    _failed: Optional[str] = None
+    _touched = False
+
+    def _guarded(self, body: Any, *args: Any) -> Any:
+        if self._failed is not None:
+            raise NumericalError(f"this predictor failed at an earlier step ({self._failed}): create a new one")
+        saved = self._hist.save()
+        self._touched = False
+        try:
+            return body(*args)
+        except HrcError as e:
+            if self._touched:
+                self._failed = str(e)
+            else:
+                self._hist.restore(saved)
+            raise
+
+
+class ShortTermPredictor(_Transactional):
     """Algorithm 2: the semi-adaptable network with RLS-PAA on its last layer and MSEE.
 
     Parameters
@@ -379,8 +463,8 @@ class ShortTermPredictor:
     window
         n_w, the number of parameter changes averaged into δθ.
     theta0
-        Initial last layer (3M, n_h + 1) in metres; the network's own by default (Fig. 4.3
-        starts from 10).
+        Initial last layer (3M, n_h + 1) in metres, flat (3M·(n_h + 1),), or one number for
+        every parameter (Fig. 4.3 starts from 10); the network's own by default.
     noise_memory, noise_init, noise_floor
         The Var(w) estimator: EWMA factor, initial value (m²: a float, times I, or a
         (3M, 3M) matrix such as the second moment of the offline network's errors on a
@@ -432,10 +516,18 @@ class ShortTermPredictor:
             )
         self.net = net
         self.past, self.future, self.adapt = past, future, adapt
+        if window < 1:
+            raise InvalidArgumentError(f"window must be at least 1, got {window}")
         self._u, theta = net.numpy_layers()
         self._mean, self._std = net.in_mean.numpy().copy(), net.in_std.numpy().copy()
         if theta0 is not None:
-            theta = np.broadcast_to(np.asarray(theta0, dtype=float), theta.shape).copy()
+            given = _real_array(theta0, "theta0")
+            if given.ndim == 0:  # one value for every parameter (Fig. 4.3 starts from 10)
+                given = np.full(theta.shape, float(given))
+            if given.size != theta.size or given.ndim > 2 or (given.ndim == 2 and given.shape != theta.shape):
+                raise ShapeError(f"theta0: expected one number, shape {theta.shape} (3M, n_h + 1) or "
+                                 f"{theta.size} values, got shape {given.shape}")
+            theta = given.reshape(theta.shape).copy()
         n_out, n_f = theta.shape
         if max_trace is None:
             max_trace = n_f * PAPER_INIT_GAIN
@@ -487,9 +579,14 @@ class ShortTermPredictor:
         Raises
         ------
         hrc.HrcError
-            On a position that is not 3 finite values or a non-finite action.
+            On a position that is not 3 finite values within ``MAX_COORDINATE`` of the origin,
+            or an action that is not a finite number (nothing changes); ``NumericalError`` on
+            an overflow inside the step (see the failure policy of ``_Transactional``).
         """
         p, a = _check_step(position, action)
+        return self._guarded(self._step, p, a)
+
+    def _step(self, p: np.ndarray, a: float) -> tuple[np.ndarray, np.ndarray]:
         past = self._hist.push(p)
         phi = self.features(past, a)
         ready = self._hist.target()
@@ -500,10 +597,12 @@ class ShortTermPredictor:
             (phi_old, issued, issued_pxp), target = ready
             if self.adapt:
                 self.rls.update(phi_old, target)
+                self._touched = True
                 _, pxp_next = self.msee.propagate_predict(self.rls, phi_old, self._noise, phi)
             # Var(w) from the error of the prediction actually issued, x̃(k+1−M|k−M) of (4.5)
             # (made with θ̂_{k−M}), whose second moment is Φ X_θ̃θ̃(k−M) Φᵀ + Var(w) by (4.8)
             self._noise = self.noise.update(target - issued, issued_pxp if self._noise_subtract else None)
+            self._touched = True
         disp = self.rls.predict(phi)
         origin = p * self._relative
         mean = origin + disp.reshape(self.future, 3)
@@ -511,29 +610,45 @@ class ShortTermPredictor:
             pxp_next = np.zeros_like(self._noise)
         elif pxp_next is None:
             pxp_next = self.msee.prediction_msee(phi, self._noise) - self._noise
+        cov = self.covariance_scale * (pxp_next + self._noise)
+        _ensure_finite_output(cov)  # the mean is finite: RlsPaa.predict checks Φθ̂
         self._hist.issue((phi, disp, pxp_next), origin)
-        return mean, self.covariance_scale * (pxp_next + self._noise)
+        return mean, cov
 
     def _step_rls(self, p: np.ndarray, phi: np.ndarray, ready: Any) -> tuple[np.ndarray, np.ndarray]:
         """``msee="rls"``: ``X_x̃x̃ = (1 + φᵀPφ) Var(w)`` (module notes), Var(w) the EWMA of
         the normalized issued errors ``e eᵀ / (1 + φᵀPφ)``."""
         if ready is not None:
             (phi_old, issued, issued_s), target = ready
-            if self.adapt:
-                self.rls.update(phi_old, target)
+            # Var(w) first: it does not depend on this update, and the error is where an
+            # overflow would show (then nothing has changed yet)
             e = target - issued
             if self._noise_subtract:
                 e = e / np.sqrt(1.0 + issued_s)
             self._noise = self.noise.update(e, None)
+            self._touched = True
+            if self.adapt:
+                self.rls.update(phi_old, target)
         disp = self.rls.predict(phi)
         origin = p * self._relative
         mean = origin + disp.reshape(self.future, 3)
         s = float(phi @ self.rls.gain @ phi) if self.adapt else 0.0
+        cov = (self.covariance_scale * (1.0 + s)) * self._noise
+        _ensure_finite_output(cov)  # the mean is finite: RlsPaa.predict checks Φθ̂
         self._hist.issue((phi, disp, s), origin)
-        return mean, (self.covariance_scale * (1.0 + s)) * self._noise
+        return mean, cov
 
 
-class IdentifierPredictor:
+def _ensure_finite_output(values: np.ndarray) -> None:
+    """Raise if ``values`` holds an infinity or NaN (one sum: a reduction per check costs µs)."""
+    if not math.isfinite(values.sum()):
+        raise NumericalError(
+            "the prediction or its covariance overflowed (an initial gain or noise prior near the float "
+            "limit, or a diverging adaptation)"
+        )
+
+
+class IdentifierPredictor(_Transactional):
     """The identifier-based baseline of ref. [78] (§4.4.2): every weight of a copy of the
     network is adapted online by gradient descent on the squared error of the delayed
     prediction (one step of size ``lr`` per measurement, same pairing as RLS-PAA)."""
@@ -556,8 +671,19 @@ class IdentifierPredictor:
         self._hist = _History(self.past, self.future)
 
     def step(self, position: Any, action: Any) -> np.ndarray:
-        """Observe p(k); return the predicted future positions (M, 3)."""
+        """Observe p(k); return the predicted future positions (M, 3).
+
+        Raises
+        ------
+        hrc.HrcError
+            On bad input, as :meth:`ShortTermPredictor.step`; ``NumericalError`` when the
+            gradient descent diverges (weights no longer finite: ``lr`` too large), after
+            which the predictor refuses every later step.
+        """
         p, a = _check_step(position, action)
+        return self._guarded(self._step, p, a)
+
+    def _step(self, p: np.ndarray, a: float) -> np.ndarray:
         past = self._hist.push(p)
         s = torch.from_numpy(self.net.inputs(past, a))
         ready = self._hist.target()
@@ -565,10 +691,17 @@ class IdentifierPredictor:
             s_old, target = ready
             self.opt.zero_grad()
             loss = torch.sum((self.net(s_old) - torch.from_numpy((target - self.offset) / self.scale)) ** 2)
+            if not torch.isfinite(loss):
+                # the input is bounded, so it is the weights that diverged, in earlier steps
+                self._touched = True
+                raise NumericalError(f"identifier-based adaptation: the loss is {loss.item()} (diverged: lr too large?)")
             loss.backward()
             self.opt.step()
+            self._touched = True
         origin = p * self._relative
-        self._hist.issue(s, origin)
         with torch.no_grad():
             d = self.net(s).numpy() * self.scale + self.offset
-        return origin + d.reshape(self.future, 3)
+        mean = origin + d.reshape(self.future, 3)
+        _ensure_finite_output(mean)
+        self._hist.issue(s, origin)
+        return mean
