@@ -428,3 +428,20 @@ def test_overflowing_predictions_and_negative_variances_are_errors():
     # a large but finite prior stays finite (its symmetrization must not overflow)
     big = hrc.NoiseEstimator(3, init=1e308)
     assert np.all(np.isfinite(big.value)) and big.value[0, 0] == 1e308
+
+
+def test_msee_steps_must_follow_one_update_each():
+    phi = np.array([1.0, 0.5, 1.0])
+    rls = hrc.RlsPaa(3, 2)
+    for m in (hrc.MseePropagator(3, 2), hrc.KroneckerMsee(3, 2)):
+        rls.update(phi, [1.0, 2.0])
+        with pytest.raises(hrc.InvalidArgumentError, match="regressor"):
+            m.propagate_predict(rls, phi * 2, np.eye(2), phi)
+        m.propagate_predict(rls, phi, np.eye(2), phi)
+        with pytest.raises(hrc.InvalidArgumentError, match="one step after every update"):
+            m.propagate_predict(rls, phi, np.eye(2), phi)
+        other = hrc.RlsPaa(3, 2)
+        other.update(phi, [1.0, 2.0])
+        other.update(phi, [1.0, 2.0])
+        with pytest.raises(hrc.InvalidArgumentError, match="not the one"):
+            m.propagate_predict(other, phi, np.eye(2), phi)

@@ -595,6 +595,8 @@ class MseePropagator:
 
     A step that overflows part-way raises ``NumericalError`` and leaves the propagator
     unusable (every later call raises): undoing it would need a copy of X_θ̃θ̃ at every step.
+    Each step must follow exactly one ``update`` of the same estimator and pass that update's
+    ``phi`` (the step reads its gain and dθ); anything else is an ``InvalidArgumentError``.
     """
 
     def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
@@ -618,7 +620,8 @@ class MseePropagator:
 class KroneckerMsee:
     """MSEE propagation (4.8)–(4.11) in Kronecker form X_θ̃θ̃ = V ⊗ Q + E[θ̃]E[θ̃]ᵀ, exact for
     a constant Var(w) = V; Q is (n_features, n_features), O(n_features²) per step. A step
-    that overflows raises ``NumericalError`` and is undone."""
+    that overflows raises ``NumericalError`` and is undone; steps follow updates as for
+    ``MseePropagator``."""
 
     def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
     def propagate_predict(

@@ -89,9 +89,16 @@ pub struct RlsPaa {
     next: Next,
     /// δ of F₀ = δ I, the value P is reset to (see [`RlsPaa::resets`]).
     init_gain: f64,
+    /// The regressor of the last update, and this estimator's identity: an MSEE step checks
+    /// it follows exactly one update of the estimator it propagated before, with that φ.
+    last_phi: Vec<f64>,
+    id: u64,
     updates: u64,
     resets: u64,
 }
+
+/// Identities of estimators (see `RlsPaa::id`).
+static NEXT_ESTIMATOR_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 #[derive(Debug, Clone)]
 struct Next {
@@ -240,6 +247,8 @@ impl RlsPaa {
             dtheta: vec![0.0; n],
             next,
             init_gain,
+            last_phi: vec![0.0; n_f],
+            id: NEXT_ESTIMATOR_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             updates: 0,
             resets: 0,
         })
@@ -430,6 +439,7 @@ impl RlsPaa {
         std::mem::swap(&mut self.gain_vec, &mut next.gain_vec);
         std::mem::swap(&mut self.error, &mut next.error);
         std::mem::swap(&mut self.dtheta, &mut next.dtheta);
+        self.last_phi.copy_from_slice(phi);
         self.updates += 1;
         self.resets += u64::from(reset);
         Ok(&self.error)
@@ -460,6 +470,8 @@ pub struct Msee {
     /// it back would need a copy of it every step (twice the step's memory traffic), so every
     /// later call is an error instead.
     failed: bool,
+    /// (estimator id, its update count) at the last step (see [`check_follows_update`]).
+    followed: Option<(u64, u64)>,
 }
 
 /// An error if a computed `values` overflowed (the inputs were finite: the state or the
@@ -521,7 +533,7 @@ fn check_noise(noise: &[f64], n_out: usize) -> Result<()> {
 }
 
 /// The arguments of one MSEE step (both forms): the estimator's dimensions, `phi` (n_f),
-/// `noise` (n_out × n_out) and `phi_next` (n_f).
+/// `noise` (n_out × n_out), `phi_next` (n_f), and that the step follows one update.
 fn check_step(
     n_f: usize,
     n_out: usize,
@@ -529,6 +541,7 @@ fn check_step(
     phi: &[f64],
     noise: &[f64],
     phi_next: Option<&[f64]>,
+    last: Option<(u64, u64)>,
 ) -> Result<()> {
     if rls.n_features() != n_f || rls.n_outputs() != n_out {
         return Err(HrcError::shape(
@@ -541,6 +554,31 @@ fn check_step(
     check_noise(noise, n_out)?;
     if let Some(pn) = phi_next {
         check_vec("phi_next", pn, n_f)?;
+    }
+    check_follows_update(rls, phi, last)
+}
+
+/// (4.10)–(4.11) read the gain and dθ of one update: an MSEE step must follow exactly one
+/// update, of the estimator it followed before, made with the same `phi`. `last` is
+/// (estimator id, its update count) at the previous step, `None` before the first.
+fn check_follows_update(rls: &RlsPaa, phi: &[f64], last: Option<(u64, u64)>) -> Result<()> {
+    let misuse = |why: String| Err(HrcError::invalid("MSEE step", why));
+    if rls.updates == 0 {
+        return misuse("it follows an update, and this estimator has made none".into());
+    }
+    if let Some((id, count)) = last {
+        if id != rls.id {
+            return misuse("the estimator is not the one the previous steps followed".into());
+        }
+        if rls.updates != count + 1 {
+            return misuse(format!(
+                "expected one step after every update, got {} updates since the last step",
+                rls.updates - count.min(rls.updates)
+            ));
+        }
+    }
+    if phi != rls.last_phi.as_slice() {
+        return misuse("phi is not the regressor of the estimator's last update".into());
     }
     Ok(())
 }
@@ -568,6 +606,7 @@ impl Msee {
             v_next: vec![0.0; n_out * n],
             pe: vec![0.0; n_out],
             failed: false,
+            followed: None,
         })
     }
 
@@ -675,7 +714,7 @@ impl Msee {
             return Err(failed_msee());
         }
         let (n_f, n_out) = (self.n_f, self.n_out);
-        check_step(n_f, n_out, rls, phi, noise, phi_next)?;
+        check_step(n_f, n_out, rls, phi, noise, phi_next, self.followed)?;
         let n = n_f * n_out;
         // Everything before the pass over X is checked first, so that only an overflow in X
         // itself can leave the propagator failed.
@@ -738,6 +777,7 @@ impl Msee {
                 "MSEE propagation is not finite; this propagator cannot be used again".into(),
             ));
         }
+        self.followed = Some((rls.id, rls.updates));
         let predicted = match phi_next {
             None => None,
             Some(pn) => {
@@ -784,6 +824,8 @@ pub struct KroneckerMsee {
     /// Q, E, the δθ sum and the ring slot as they were before the step in progress, restored
     /// when it fails (a step changes nothing unless it succeeds).
     saved: Vec<f64>,
+    /// (estimator id, its update count) at the last step (see [`check_follows_update`]).
+    followed: Option<(u64, u64)>,
 }
 
 impl KroneckerMsee {
@@ -804,6 +846,7 @@ impl KroneckerMsee {
             qphi: vec![0.0; n_f],
             pe: vec![0.0; n_out],
             saved: vec![0.0; n_f * n_f + 3 * n],
+            followed: None,
         })
     }
 
@@ -882,7 +925,15 @@ impl KroneckerMsee {
         noise: &[f64],
         phi_next: Option<&[f64]>,
     ) -> Result<(Vec<f64>, Option<Vec<f64>>)> {
-        check_step(self.n_f, self.n_out, rls, phi, noise, phi_next)?;
+        check_step(
+            self.n_f,
+            self.n_out,
+            rls,
+            phi,
+            noise,
+            phi_next,
+            self.followed,
+        )?;
         let (q_len, n) = (self.q.len(), self.mean.len());
         let slot = self.ring_pos * n;
         let (ring_pos, ring_len) = (self.ring_pos, self.ring_len);
@@ -896,7 +947,9 @@ impl KroneckerMsee {
             sr.copy_from_slice(&self.ring[slot..slot + n]);
         }
         let out = self.step(rls, phi, noise, phi_next);
-        if out.is_err() {
+        if out.is_ok() {
+            self.followed = Some((rls.id, rls.updates));
+        } else {
             let (sq, rest) = self.saved.split_at(q_len);
             let (sm, rest) = rest.split_at(n);
             let (ss, sr) = rest.split_at(n);
@@ -1818,6 +1871,36 @@ mod tests {
         for (t, w) in rls.theta().iter().zip(&truth) {
             assert!((t - w).abs() < 1e-3, "{t} vs {w}");
         }
+    }
+
+    /// An MSEE step must follow exactly one update of the same estimator, with its regressor.
+    #[test]
+    fn msee_steps_must_follow_one_update_each() {
+        let (phi, other) = ([1.0, 0.5, 1.0], [0.5, 0.5, 1.0]);
+        let noise = [1.0, 0.0, 0.0, 1.0];
+        let mut rls = RlsPaa::new(3, 2, 0.98, 1.0, 1000.0, None, None).unwrap();
+        let mut twin = rls.clone();
+        twin.id = NEXT_ESTIMATOR_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let mut blocks = Msee::new(3, 2, 2).unwrap();
+        let mut kron = KroneckerMsee::new(3, 2, 2).unwrap();
+        let misuse = |r: Result<(Vec<f64>, Option<Vec<f64>>)>| {
+            assert!(matches!(r, Err(HrcError::InvalidArgument { .. })), "{r:?}")
+        };
+        misuse(blocks.propagate_and_predict(&rls, &phi, &noise, None)); // no update yet
+        rls.update(&phi, &[1.0, 2.0]).unwrap();
+        misuse(kron.propagate_and_predict(&rls, &other, &noise, None)); // not its regressor
+        blocks
+            .propagate_and_predict(&rls, &phi, &noise, None)
+            .unwrap();
+        kron.propagate_and_predict(&rls, &phi, &noise, None)
+            .unwrap();
+        misuse(kron.propagate_and_predict(&rls, &phi, &noise, None)); // twice for one update
+        rls.update(&phi, &[1.0, 2.0]).unwrap();
+        rls.update(&phi, &[1.0, 2.0]).unwrap();
+        misuse(blocks.propagate_and_predict(&rls, &phi, &noise, None)); // an update skipped
+        twin.update(&phi, &[1.0, 2.0]).unwrap();
+        twin.update(&phi, &[1.0, 2.0]).unwrap();
+        misuse(kron.propagate_and_predict(&twin, &phi, &noise, None)); // another estimator
     }
 
     /// A failed Kronecker step is undone; a failed block step makes the propagator refuse
