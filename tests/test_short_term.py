@@ -243,6 +243,7 @@ def test_a_refused_step_changes_nothing(line_net, msee):
         np.testing.assert_array_equal(c1, c2)
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning", "ignore:invalid value encountered:RuntimeWarning")
 def test_an_overflowing_setting_is_a_numerical_error_not_an_infinite_covariance(line_net):
     pred = ShortTermPredictor(line_net, init_gain=1e308)
     with pytest.raises(hrc.NumericalError):
