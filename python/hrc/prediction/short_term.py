@@ -188,6 +188,8 @@ class SemiAdaptableNet(nn.Module):
     """
 
     OUTPUTS = ("displacement", "position")
+    #: The widest hidden layer accepted (a larger one is a typo, not a network to allocate).
+    MAX_HIDDEN = 1 << 16
 
     def __init__(self, past: int = 3, future: int = 3, hidden: int = 40, output: str = "displacement") -> None:
         super().__init__()
@@ -195,6 +197,8 @@ class SemiAdaptableNet(nn.Module):
             raise InvalidArgumentError(
                 f"past, future and hidden must be positive, got {past}, {future}, {hidden}"
             )
+        if hidden > self.MAX_HIDDEN:
+            raise InvalidArgumentError(f"hidden = {hidden} neurons is beyond the limit of {self.MAX_HIDDEN}")
         if output not in self.OUTPUTS:
             from hrc import UnknownNameError
 
@@ -302,14 +306,13 @@ class SemiAdaptableNet(nn.Module):
             raise EmptyInputError("trajectories is empty: expected at least one (T, 3) array")
         if actions is not None and len(actions) != len(trajectories):
             raise ShapeError(f"actions: expected {len(trajectories)} labels, got {len(actions)}")
-        if past < 1 or future < 1 or hidden < 1:
-            raise InvalidArgumentError(f"past, future and hidden must be positive, got {past}, {future}, {hidden}")
-        if hidden > 1 << 16:
-            raise InvalidArgumentError(f"hidden = {hidden} neurons is beyond the limit of {1 << 16}")
         if not (np.isfinite(lr) and lr > 0):
             raise InvalidArgumentError(f"lr must be positive and finite, got {lr}")
         if not 0 <= seed < 2**63:
             raise InvalidArgumentError(f"seed must lie in [0, 2^63), got {seed}")
+        # the network first: its constructor checks past, future, hidden and output
+        torch.manual_seed(seed)
+        net = cls(past, future, hidden, output)
         if epochs < 1:
             raise InvalidArgumentError(f"epochs must be at least 1, got {epochs}")
         if batch_size is not None and batch_size < 1:
@@ -328,8 +331,6 @@ class SemiAdaptableNet(nn.Module):
             raise EmptyInputError(
                 f"no training window: every trajectory needs at least past + future = {past + future} samples"
             )
-        torch.manual_seed(seed)
-        net = cls(past, future, hidden, output)
         enc = _encode(p)
         net.in_mean.copy_(torch.from_numpy(enc.mean(axis=0)))
         net.in_std.copy_(torch.from_numpy(np.maximum(enc.std(axis=0), 1e-6)))
