@@ -244,6 +244,10 @@ def test_streaming_rejects_bad_samples_without_changing_state() -> None:
         # The distance fits in f64 but the squares summed on the way do not.
         (lambda: hrc.oedtw(np.full((2, 2), 1e200), np.zeros((3, 2))), hrc.NumericalError, "overflow"),
         (lambda: hrc.OpenEndDtw(np.zeros((3, 2))).push([1e200, 0.0]), hrc.NumericalError, "overflow"),
+        # Windows that are not integers were a TypeError, huge negative ones an OverflowError.
+        (lambda: hrc.dtw([1.0], [1.0], window=1.5), hrc.InvalidArgumentError, "half-width"),
+        (lambda: hrc.dtw([1.0], [1.0], window="2"), hrc.InvalidArgumentError, "half-width"),
+        (lambda: hrc.OpenEndDtw([1.0], window=-(2**70)), hrc.InvalidArgumentError, "half-width"),
     ],
 )
 def test_bad_input_raises_a_clear_value_error(call, error, words) -> None:
@@ -282,3 +286,30 @@ def test_fuzzed_inputs_never_escape_as_anything_but_hrc_errors() -> None:
 
     check()
     assert hypothesis.__version__
+
+
+def test_windows_beyond_int64_are_no_window() -> None:
+    """A half-width wider than any series (2**63 and up raised OverflowError) is no window."""
+    rng = np.random.default_rng(5)
+    q, r = rng.normal(size=9), rng.normal(size=14)
+    for step in PATTERNS:
+        want = hrc.oedtw(q, r, step_pattern=step)
+        for w in (2**63, 2**200, np.uint64(2**64 - 1)):
+            got = hrc.oedtw(q, r, step_pattern=step, window=w)
+            assert (got.distance, got.end) == (want.distance, want.end)
+            np.testing.assert_array_equal(got.row, want.row)
+        stream = hrc.OpenEndDtw(r, step_pattern=step, window=2**100)
+        for x in q:
+            last = stream.push(float(x))
+        assert (last.distance, last.end) == (want.distance, want.end)
+
+
+def test_a_path_too_large_to_keep_is_an_error_not_an_abort() -> None:
+    """path=True stores two n x m tables: 2**15 x (2**13 + 1) cells raised no error and the
+    allocation of 2**15 x 2**15 aborted the process; now both are refused up front."""
+    q, r = np.zeros(2**15), np.zeros(2**13 + 1)
+    with pytest.raises(hrc.InvalidArgumentError, match="path=True"):
+        hrc.dtw(q, r, path=True)
+    with pytest.raises(hrc.InvalidArgumentError, match="path=True"):
+        hrc.oedtw(q, q, path=True)
+    assert hrc.oedtw(q, r).distance == 0.0  # without the path: O(m) memory

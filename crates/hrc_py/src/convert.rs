@@ -8,7 +8,7 @@ use numpy::{
 };
 use pyo3::prelude::*;
 
-use crate::errors::ShapeError;
+use crate::errors::{InvalidArgumentError, ShapeError};
 
 /// A float array converted from any array-like, C-contiguous, with its shape.
 pub struct FloatArray {
@@ -83,6 +83,29 @@ pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
             type_name(obj)
         ))
     })
+}
+
+/// A count or size given as a Python integer (or an object with `__index__`, e.g. a numpy
+/// integer). Negative values and non-integers are an [`InvalidArgumentError`] naming
+/// `expected`; integers beyond `usize` saturate to `usize::MAX` (more than any series holds,
+/// so the same as no limit) instead of escaping as OverflowError.
+pub fn saturating_count(obj: &Bound<'_, PyAny>, what: &str, expected: &str) -> PyResult<usize> {
+    let invalid = |got: String| {
+        InvalidArgumentError::new_err(format!("invalid {what}: expected {expected}, got {got}"))
+    };
+    if let Ok(v) = obj.extract::<i64>() {
+        return usize::try_from(v).map_err(|_| invalid(v.to_string()));
+    }
+    let index = obj
+        .py()
+        .import("operator")?
+        .call_method1("index", (obj,))
+        .map_err(|_| invalid(type_name(obj)))?;
+    if index.lt(0)? {
+        Err(invalid(index.to_string()))
+    } else {
+        Ok(usize::MAX)
+    }
 }
 
 /// A fixed-length float vector, e.g. one sample or one configuration.

@@ -4,7 +4,7 @@ use hrc_core::dtw::{self as core, DtwOptions, SampleRef, Series, StepPattern};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, float_vector, labels, FloatArray};
+use crate::convert::{float_array, float_vector, labels, saturating_count, FloatArray};
 use crate::errors::{IntoPy, InvalidArgumentError, ShapeError, UnknownNameError};
 
 /// Above this many cells a batch alignment runs with the GIL released.
@@ -31,14 +31,10 @@ fn parse_metric(metric: Option<&str>) -> PyResult<Metric> {
     }
 }
 
-fn parse_window(window: Option<i64>) -> PyResult<Option<usize>> {
-    match window {
-        None => Ok(None),
-        Some(w) if w >= 0 => Ok(Some(w as usize)),
-        Some(w) => Err(InvalidArgumentError::new_err(format!(
-            "invalid window: expected a half-width >= 0 or None, got {w}"
-        ))),
-    }
+fn parse_window(window: Option<&Bound<'_, PyAny>>) -> PyResult<Option<usize>> {
+    window
+        .map(|w| saturating_count(w, "window", "a half-width >= 0 or None"))
+        .transpose()
 }
 
 fn parse_step(name: &str) -> PyResult<StepPattern> {
@@ -129,7 +125,7 @@ fn align(
     reference: Option<&Bound<'_, PyAny>>,
     step_pattern: &str,
     metric: Option<&str>,
-    window: Option<i64>,
+    window: Option<&Bound<'_, PyAny>>,
     path: bool,
     open_end: bool,
 ) -> PyResult<PyDtwResult> {
@@ -183,7 +179,7 @@ pub fn dtw(
     reference: Option<&Bound<'_, PyAny>>,
     step_pattern: &str,
     metric: Option<&str>,
-    window: Option<i64>,
+    window: Option<&Bound<'_, PyAny>>,
     path: bool,
 ) -> PyResult<PyDtwResult> {
     align(
@@ -207,7 +203,7 @@ pub fn oedtw(
     reference: Option<&Bound<'_, PyAny>>,
     step_pattern: &str,
     metric: Option<&str>,
-    window: Option<i64>,
+    window: Option<&Bound<'_, PyAny>>,
     path: bool,
 ) -> PyResult<PyDtwResult> {
     align(
@@ -237,7 +233,7 @@ impl PyOpenEndDtw {
         reference: &Bound<'_, PyAny>,
         step_pattern: &str,
         metric: Option<&str>,
-        window: Option<i64>,
+        window: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let metric = parse_metric(metric)?;
         if metric == Metric::Precomputed {

@@ -285,6 +285,25 @@ impl Series {
     }
 }
 
+/// The most cells an alignment that keeps its path may have: it stores two `n x m` tables
+/// (2^28 cells, 4 GiB), and a larger request is an error rather than an allocation that
+/// aborts the process.
+pub const MAX_PATH_CELLS: usize = 1 << 28;
+
+/// `n · m` if the tables of a path-keeping alignment fit [`MAX_PATH_CELLS`].
+fn path_cells(n: usize, m: usize) -> Result<usize> {
+    match n.checked_mul(m) {
+        Some(cells) if cells <= MAX_PATH_CELLS => Ok(cells),
+        _ => Err(HrcError::invalid(
+            "path",
+            format!(
+                "keeping the warping path of a {n} x {m} alignment exceeds the limit of \
+                 {MAX_PATH_CELLS} cells; align without path=True, or shorter series"
+            ),
+        )),
+    }
+}
+
 /// Validates the shapes and values of a query/reference pair.
 fn check_pair(query: &SeriesRef<'_>, reference: &SeriesRef<'_>) -> Result<()> {
     query.validate("query")?;
@@ -322,7 +341,8 @@ fn ensure_no_overflow(max_cost: f64, n: usize, m: usize) -> Result<()> {
         Ok(())
     } else {
         Err(HrcError::Numerical(format!(
-            "local costs up to {max_cost:e} over a {n} x {m} alignment overflow the accumulated              cost (f64); scale the series or costs down"
+            "local costs up to {max_cost:e} over a {n} x {m} alignment overflow the accumulated \
+             cost (f64); scale the series or costs down"
         )))
     }
 }
@@ -421,10 +441,10 @@ pub fn dtw(query: SeriesRef<'_>, reference: SeriesRef<'_>, opts: DtwOptions) -> 
 pub fn dtw_cost_matrix(costs: &[f64], n: usize, m: usize, opts: DtwOptions) -> Result<DtwResult> {
     ensure_len("cost matrix rows (query length)", n, 1)?;
     ensure_len("cost matrix columns (reference length)", m, 1)?;
-    if costs.len() != n * m {
+    if n.checked_mul(m) != Some(costs.len()) {
         return Err(HrcError::shape(
             "cost matrix",
-            format!("{n} x {m} = {} values", n * m),
+            format!("{n} x {m} values"),
             costs.len(),
         ));
     }
@@ -433,7 +453,8 @@ pub fn dtw_cost_matrix(costs: &[f64], n: usize, m: usize, opts: DtwOptions) -> R
         return Err(HrcError::invalid(
             "cost matrix",
             format!(
-                "local costs must be non-negative distances; entry {index} (row {}, column {})                  is {}",
+                "local costs must be non-negative distances; entry {index} (row {}, column {}) \
+                 is {}",
                 index / m,
                 index % m,
                 costs[index]
@@ -517,8 +538,9 @@ fn run_with_path(
     opts: DtwOptions,
     mut fill: impl FnMut(usize, &mut [f64]),
 ) -> Result<DtwResult> {
-    let mut g = vec![0.0; n * m];
-    let mut d = vec![0.0; n * m];
+    let cells = path_cells(n, m)?;
+    let mut g = vec![0.0; cells];
+    let mut d = vec![0.0; cells];
     fill(0, &mut d[..m]);
     first_row(opts.step, opts.window, &d[..m], &mut g[..m]);
     for i in 1..n {
@@ -1079,6 +1101,42 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A path over more than MAX_PATH_CELLS cells is an error (it aborted the process on the
+    /// allocation before); without the path the same alignment runs in O(m) memory.
+    #[test]
+    fn oversized_path_is_an_error_not_an_abort() {
+        let q = vec![0.0; 1 << 15];
+        let r = vec![0.0; (MAX_PATH_CELLS >> 15) + 1];
+        let opts = DtwOptions {
+            path: true,
+            ..Default::default()
+        };
+        let err = dtw(SeriesRef::Scalar(&q), SeriesRef::Scalar(&r), opts).unwrap_err();
+        assert!(matches!(err, HrcError::InvalidArgument { .. }), "{err}");
+        let short = &r[..MAX_PATH_CELLS >> 15];
+        assert!(dtw(SeriesRef::Scalar(&q[..4]), SeriesRef::Scalar(short), opts).is_ok());
+        let open = DtwOptions {
+            path: false,
+            ..opts
+        };
+        assert_eq!(
+            dtw(SeriesRef::Scalar(&q), SeriesRef::Scalar(&r), open)
+                .unwrap()
+                .distance,
+            0.0
+        );
+    }
+
+    /// Sizes whose product overflows usize are a shape error, not a wrapped size (which
+    /// matched an empty slice and indexed out of bounds).
+    #[test]
+    fn cost_matrix_sizes_that_overflow_are_an_error() {
+        let err = dtw_cost_matrix(&[], 1 << 62, 4, Default::default()).unwrap_err();
+        assert!(matches!(err, HrcError::Shape { .. }), "{err}");
+        let err = dtw_cost_matrix(&[0.0; 4], usize::MAX, 2, Default::default()).unwrap_err();
+        assert!(matches!(err, HrcError::Shape { .. }), "{err}");
     }
 
     #[test]
