@@ -109,11 +109,51 @@ def test_zero_prior_plan_stays_at_zero() -> None:
         (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]})).update("x"), hrc.ShapeError, "integer label"),
         (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]})).next_actions("b"), hrc.UnknownNameError, "plan 'b'"),
         (lambda: hrc.PlanLibrary({"a": [1]})["b"], hrc.UnknownNameError, "expected one of: a"),
+        # A negative k was an OverflowError, a float one a TypeError.
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]})).best(-1), hrc.InvalidArgumentError, "k"),
+        (lambda: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]})).best(1.5), hrc.InvalidArgumentError, "k"),
     ],
 )
 def test_bad_input_raises_a_clear_value_error(call, error, words) -> None:
     with pytest.raises(error, match=words):
         call()
+
+
+def test_overflowing_logits_give_the_limit_posterior_not_nan() -> None:
+    """β·D_OE beyond f64 for every plan (a huge β with symmetric1's raw distances) made the
+    softmax NaN; the posterior is the limit of the oracle as β grows: all mass on the least
+    distance, split evenly among ties."""
+    lib = hrc.PlanLibrary({"a": [1, 2, 3], "b": [1, 3, 2], "c": [2, 1, 3]})
+    rec = hrc.PlanRecognizer(lib, beta=1e308, step_pattern="symmetric1")
+    for a in (9, 9, 9):
+        post = rec.update(a)
+    assert post == pytest.approx({"a": 1 / 3, "b": 1 / 3, "c": 1 / 3}, abs=1e-15)
+    post = rec.update(1)
+    post = rec.update(2)  # raw distances: a 3 (the three 9s), b and c 4
+    assert rec.distances == {"a": 3.0, "b": 4.0, "c": 4.0}
+    assert post == {"a": 1.0, "b": 0.0, "c": 0.0}
+    assert rec.best(1)[0][0] == "a"
+
+
+def test_prior_weights_whose_sum_overflows_keep_their_proportions() -> None:
+    lib = hrc.PlanLibrary({"a": [1], "b": [2], "c": [3]})
+    rec = hrc.PlanRecognizer(lib, prior=[1e308, 1e308, 5e307])  # the sum is inf
+    assert rec.posterior == pytest.approx({"a": 0.4, "b": 0.4, "c": 0.2}, rel=1e-15)
+    small = hrc.PlanRecognizer(lib, prior=[2.0, 2.0, 1.0])
+    for x in (1, 3):
+        post = rec.update(x)
+        assert post == pytest.approx(small.update(x), rel=1e-12)
+
+
+def test_reset_returns_exactly_to_the_prior() -> None:
+    """The posterior after reset was exp(ln p), which is not p (1/6 became 1/6 + 2 ulp)."""
+    library = desktop_task.plan_library_dict()
+    for prior in (None, [0.1, 0.2, 0.3, 0.15, 0.05, 0.2]):
+        rec = hrc.PlanRecognizer(hrc.PlanLibrary(library), beta=5.0, prior=prior)
+        before = rec.posterior
+        rec.update(next(iter(library.values()))[0])
+        rec.reset()
+        assert rec.posterior == before
 
 
 def test_desktop_task_definition() -> None:

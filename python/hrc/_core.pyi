@@ -105,9 +105,10 @@ def dtw(
         None or ``"euclidean"``: |x - y| for 1-D, Euclidean for (n, d); ``"mismatch"``: 0/1
         for integer labels; ``"precomputed"``: ``query`` is the cost matrix.
     window
-        Sakoe-Chiba half-width: only cells with |i - j| <= window exist; None for no window.
+        Sakoe-Chiba half-width: only cells with |i - j| <= window exist; None for no window
+        (an integer >= 0; one wider than any series, e.g. 2**63, is the same as None).
     path
-        Also return the warping path (O(n m) memory).
+        Also return the warping path (O(n m) memory; n m at most 2**28 cells).
 
     Raises
     ------
@@ -119,7 +120,8 @@ def dtw(
         No warping path reaches the end cell (window too narrow, or an asymmetric reference
         longer than 2n - 1).
     InvalidArgumentError
-        A negative entry of a precomputed cost matrix.
+        A negative entry of a precomputed cost matrix; a window that is not an integer >= 0;
+        ``path=True`` for more than 2**28 cells.
     NumericalError
         Values so large that the accumulated cost would overflow float64.
     """
@@ -226,7 +228,7 @@ class PlanRecognizer:
     @property
     def posterior(self) -> dict[str, float]: ...
     def best(self, k: int = 2) -> list[tuple[str, float]]:
-        """The k most probable plans, most probable first (ties in library order)."""
+        """The k most probable plans, most probable first (ties in library order); k >= 0."""
     def corrected_action(self) -> Optional[int]:
         """Posterior action correction a_post = R*(j*) (§3.2.4); None before any update."""
     def next_actions(self, plan: str) -> list[int]:

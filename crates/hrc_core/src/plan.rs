@@ -82,6 +82,7 @@ impl PlanLibrary {
 pub struct PlanRecognizer {
     library: PlanLibrary,
     beta: f64,
+    prior: Vec<f64>,
     log_prior: Vec<f64>,
     streams: Vec<StreamingOeDtw>,
     matches: Vec<Option<StreamStep>>,
@@ -120,11 +121,7 @@ impl PlanRecognizer {
                         format!("weights must be finite and >= 0, got {bad}"),
                     ));
                 }
-                let total: f64 = p.iter().sum();
-                if total <= 0.0 {
-                    return Err(HrcError::invalid("prior", "weights sum to zero"));
-                }
-                p.iter().map(|v| v / total).collect()
+                normalized_prior(&p)?
             }
         };
         let streams = (0..n)
@@ -133,7 +130,8 @@ impl PlanRecognizer {
         Ok(PlanRecognizer {
             beta,
             log_prior: prior.iter().map(|p| p.ln()).collect(),
-            posterior: prior,
+            posterior: prior.clone(),
+            prior,
             matches: vec![None; n],
             streams,
             library,
@@ -155,12 +153,16 @@ impl PlanRecognizer {
         for (g, stream) in self.streams.iter_mut().enumerate() {
             self.matches[g] = Some(stream.push(SampleRef::Label(action))?);
         }
-        let mut max_logit = f64::NEG_INFINITY;
-        for g in 0..self.posterior.len() {
-            let d = self.matches[g].map_or(0.0, |s| s.distance);
-            let logit = self.log_prior[g] - self.beta * d;
-            self.posterior[g] = logit;
-            max_logit = max_logit.max(logit);
+        let mut max_logit = self.logits(0.0);
+        if max_logit == f64::NEG_INFINITY {
+            // β·D overflowed for every plan of positive prior (a huge β, or symmetric1's
+            // unnormalized distances): the logits shifted by the least such distance are
+            // exactly as likely and one of them is finite.
+            let least = (0..self.posterior.len())
+                .filter(|&g| self.log_prior[g] > f64::NEG_INFINITY)
+                .map(|g| self.distance_of(g))
+                .fold(f64::INFINITY, f64::min);
+            max_logit = self.logits(least);
         }
         // Softmax shifted by the largest logit; plans with zero prior stay at zero.
         let mut total = 0.0;
@@ -172,6 +174,22 @@ impl PlanRecognizer {
             *p /= total;
         }
         Ok(&self.posterior)
+    }
+
+    /// The open-end distance of plan `g` after the last update (0 before any).
+    fn distance_of(&self, g: usize) -> f64 {
+        self.matches[g].map_or(0.0, |s| s.distance)
+    }
+
+    /// Writes the logits `ln P(g) − β (D_g − shift)` into the posterior; returns their maximum.
+    fn logits(&mut self, shift: f64) -> f64 {
+        let mut max_logit = f64::NEG_INFINITY;
+        for g in 0..self.posterior.len() {
+            let logit = self.log_prior[g] - self.beta * (self.distance_of(g) - shift);
+            self.posterior[g] = logit;
+            max_logit = max_logit.max(logit);
+        }
+        max_logit
     }
 
     /// The current posterior (the prior before the first update).
@@ -233,10 +251,25 @@ impl PlanRecognizer {
             s.reset();
         }
         self.matches.fill(None);
-        for (p, lp) in self.posterior.iter_mut().zip(&self.log_prior) {
-            *p = lp.exp();
-        }
+        // The prior itself: exp(ln p) may differ from p in the last bit.
+        self.posterior.copy_from_slice(&self.prior);
     }
+}
+
+/// The prior weights `p` (checked finite and non-negative) divided by their sum; weights whose
+/// sum overflows are divided by their largest first, so that they keep their proportions.
+fn normalized_prior(p: &[f64]) -> Result<Vec<f64>> {
+    let total: f64 = p.iter().sum();
+    if total <= 0.0 {
+        return Err(HrcError::invalid("prior", "weights sum to zero"));
+    }
+    if total.is_finite() {
+        return Ok(p.iter().map(|v| v / total).collect());
+    }
+    let largest = p.iter().copied().fold(0.0, f64::max);
+    let scaled: Vec<f64> = p.iter().map(|v| v / largest).collect();
+    let total: f64 = scaled.iter().sum();
+    Ok(scaled.iter().map(|v| v / total).collect())
 }
 
 #[cfg(test)]
@@ -293,6 +326,62 @@ mod tests {
         r.update(1).unwrap();
         r.update(2).unwrap();
         assert_eq!(r.posterior()[0], 0.0);
+    }
+
+    /// β·D overflows f64 for every plan: the posterior is still the softmax of the shifted
+    /// logits (the limit), never NaN.
+    #[test]
+    fn overflowing_logits_give_the_limit_posterior() {
+        let mut r = PlanRecognizer::new(library(), 1e308, None, StepPattern::Symmetric1).unwrap();
+        for a in [9, 9, 9] {
+            let p = r.update(a).unwrap().to_vec();
+            assert!(p.iter().all(|v| v.is_finite()), "{p:?}");
+            assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{p:?}");
+        }
+        // Every plan mismatches every action alike: equal distances, the uniform posterior.
+        assert_eq!(r.posterior(), &[1.0 / 3.0; 3]);
+        let mut r = PlanRecognizer::new(library(), 1e308, None, StepPattern::Symmetric1).unwrap();
+        for a in [9, 9, 1, 2] {
+            r.update(a).unwrap();
+        }
+        // Raw distances 2 ("abc": the two 9s mismatch) and 3 (the others): β·D = -inf for
+        // all, and the limit of an infinite β puts all mass on the least distance.
+        let d: Vec<f64> = (0..3).map(|g| r.distance(g).unwrap()).collect();
+        assert_eq!(d, [2.0, 3.0, 3.0]);
+        assert_eq!(r.posterior(), &[1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn prior_weights_whose_sum_overflows_keep_their_proportions() {
+        let r = PlanRecognizer::new(
+            library(),
+            1.0,
+            Some(vec![1e308, 1e308, 5e307]),
+            StepPattern::Symmetric2,
+        )
+        .unwrap();
+        let want = [0.4, 0.4, 0.2];
+        for (p, w) in r.posterior().iter().zip(want) {
+            assert!((p - w).abs() < 1e-15, "{:?}", r.posterior());
+        }
+    }
+
+    #[test]
+    fn reset_restores_the_prior_exactly() {
+        let prior = vec![0.1, 0.2, 0.7];
+        let mut r =
+            PlanRecognizer::new(library(), 2.0, Some(prior.clone()), StepPattern::Symmetric2)
+                .unwrap();
+        let before = r.posterior().to_vec();
+        r.update(1).unwrap();
+        r.reset();
+        assert_eq!(r.posterior(), before.as_slice());
+        // Six uniform plans: exp(ln(1/6)) is not 1/6 in f64.
+        let six = PlanLibrary::new((0..6).map(|g| (format!("p{g}"), vec![g])).collect()).unwrap();
+        let mut r = PlanRecognizer::new(six, 1.0, None, StepPattern::Symmetric2).unwrap();
+        r.update(0).unwrap();
+        r.reset();
+        assert_eq!(r.posterior(), &[1.0 / 6.0; 6]);
     }
 
     #[test]
