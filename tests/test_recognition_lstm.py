@@ -98,3 +98,52 @@ def test_import_hrc_does_not_import_torch():
     code = ("import sys, hrc, hrc.recognition; "
             "assert 'torch' not in sys.modules, 'torch imported'")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_a_failed_fit_changes_nothing(trained):
+    """lr = inf trained to NaN weights silently, a diverging fit kept them (or, failing half
+    way, left the classifier untrained with the new normalization); now each is an error and
+    the classifier keeps its weights, normalization and history."""
+    clf, xs = trained
+    _, ys = _toy()
+    before = (clf.predict_proba(xs[0]), clf.mean.copy(), clf.std.copy(), list(clf.history))
+    for lr, error in ((float("inf"), hrc.InvalidArgumentError), (1e37, hrc.NumericalError),
+                      (1e38, hrc.NumericalError)):
+        with pytest.raises(error, match="lr|diverged|failed"):
+            clf.fit(xs, ys, epochs=3, lr=lr)
+        np.testing.assert_array_equal(clf.predict_proba(xs[0]), before[0])
+        np.testing.assert_array_equal(clf.mean, before[1])
+        np.testing.assert_array_equal(clf.std, before[2])
+        assert clf.history == before[3]
+    # Features whose spread overflows float64 standardized every feature to 0 silently.
+    with pytest.raises(hrc.NumericalError, match="overflows"):
+        clf.fit([x * 1e200 for x in xs], ys, epochs=1)
+    np.testing.assert_array_equal(clf.predict_proba(xs[0]), before[0])
+
+
+def test_load_rejects_malformed_files(trained, tmp_path):
+    """Malformed metadata escaped as AttributeError/TypeError; NaN weights or a zero std
+    loaded and gave NaN probabilities."""
+    import json
+
+    clf, xs = trained
+    good = dict(np.load(clf.save(tmp_path / "good.npz")))
+    meta = json.loads(str(good["meta"]))
+
+    def write(name, **changes):
+        path = tmp_path / name
+        np.savez(path, **{**good, **changes})
+        return path
+
+    cases = {
+        "list.npz": {"meta": np.array(json.dumps([1, 2]))},
+        "hidden.npz": {"meta": np.array(json.dumps({**meta, "hidden": "50"}))},
+        "types.npz": {"meta": np.array(json.dumps({**meta, "types": "ab"}))},
+        "nan.npz": {"w_hh": np.full_like(good["w_hh"], np.nan)},
+        "std.npz": {"std": np.zeros_like(good["std"])},
+    }
+    for name, changes in cases.items():
+        with pytest.raises(hrc.FileReadError):
+            TrajectoryTypeClassifier.load(write(name, **changes))
+    back = TrajectoryTypeClassifier.load(write("same.npz"))
+    np.testing.assert_array_equal(back.predict_proba(xs[0]), clf.predict_proba(xs[0]))

@@ -29,9 +29,13 @@ from hrc._core import (
     FileReadError,
     InvalidArgumentError,
     NonFiniteError,
+    NumericalError,
     ShapeError,
 )
 from hrc.recognition.features import FEATURE_SIZE
+
+
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 def _check_sequence(x: np.ndarray, name: str, width: int) -> np.ndarray:
@@ -168,7 +172,10 @@ class TrajectoryTypeClassifier:
         ------
         hrc.ShapeError, hrc.EmptyInputError, hrc.NonFiniteError, hrc.InvalidArgumentError
             Mismatched lengths, no sequences, non-finite features, labels out of range, or a
-            non-positive epochs/batch_size/lr.
+            non-positive epochs/batch_size/lr (or an infinite lr).
+        hrc.NumericalError
+            Features whose spread overflows float64, or training that diverged to non-finite
+            weights. A failed fit leaves the classifier as it was.
         """
 
         if len(sequences) == 0:
@@ -177,8 +184,12 @@ class TrajectoryTypeClassifier:
             raise ShapeError(
                 f"fit: {len(sequences)} sequences but {len(labels)} label sequences"
             )
-        if epochs < 1 or batch_size < 1 or not lr > 0:
-            raise InvalidArgumentError("fit: epochs, batch_size and lr must be positive")
+        # The network trains in float32: a larger lr cannot even be applied.
+        if epochs < 1 or batch_size < 1 or not 0 < lr <= _FLOAT32_MAX:
+            raise InvalidArgumentError(
+                f"fit: epochs, batch_size and lr must be positive (lr at most {_FLOAT32_MAX:.3g}"
+                f"), got {epochs}, {batch_size} and {lr}"
+            )
         xs = [_check_sequence(x, f"sequences[{i}]", self.input_size) for i, x in
               enumerate(sequences)]
         ys = []
@@ -195,12 +206,31 @@ class TrajectoryTypeClassifier:
                 )
             ys.append(y.astype(np.int64))
         allx = np.concatenate(xs)
-        self.mean = allx.mean(axis=0)
-        std = allx.std(axis=0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            mean, std = allx.mean(axis=0), allx.std(axis=0)
+        if not (np.isfinite(mean).all() and np.isfinite(std).all()):
+            raise NumericalError(
+                "fit: the features' mean or spread overflows float64; scale the features down"
+            )
+        # Restored if training fails, so that a failed fit changes nothing.
+        saved = (self.mean, self.std, self._weights, self._folded, self.history)
+        self.mean = mean
         self.std = np.where(std > 1e-9, std, 1.0)
-
         self._weights = None
         self._folded = None
+        try:
+            self._train(xs, ys, epochs, batch_size, lr)
+        except BaseException as err:
+            self.mean, self.std, self._weights, self._folded, self.history = saved
+            if isinstance(err, RuntimeError):  # torch's overflow of float32 in a step
+                raise NumericalError(f"fit: training failed: {err}") from err
+            raise
+        self.reset()
+        return list(self.history)
+
+    def _train(self, xs: list[np.ndarray], ys: list[np.ndarray], epochs: int,
+               batch_size: int, lr: float) -> None:
+        """The training loop of :meth:`fit` on validated input; sets the weights and history."""
         torch, net = self._module()
         opt = torch.optim.Adam(net.parameters(), lr=lr)
         loss_fn = torch.nn.CrossEntropyLoss(reduction="sum")
@@ -229,15 +259,20 @@ class TrajectoryTypeClassifier:
                 total += float(loss.detach())
                 frames += count
             self.history.append(total / frames)
-        self._weights = {
+        weights = {
             "w_ih": net.lstm.weight_ih_l0.detach().double().numpy().copy(),
             "w_hh": net.lstm.weight_hh_l0.detach().double().numpy().copy(),
             "b": (net.lstm.bias_ih_l0 + net.lstm.bias_hh_l0).detach().double().numpy().copy(),
             "w_fc": net.fc.weight.detach().double().numpy().copy(),
             "b_fc": net.fc.bias.detach().double().numpy().copy(),
         }
-        self.reset()
-        return list(self.history)
+        if not (np.isfinite(self.history).all() and
+                all(np.isfinite(w).all() for w in weights.values())):
+            raise NumericalError(
+                "fit: training diverged (non-finite loss or weights); lower lr or scale the "
+                "features"
+            )
+        self._weights = weights
 
     # ---------------------------------------------------------------- inference
     def predict_proba(self, x: np.ndarray) -> np.ndarray:
@@ -313,27 +348,37 @@ class TrajectoryTypeClassifier:
         Raises
         ------
         hrc.FileReadError
-            Missing, unreadable or not a classifier file.
+            Missing, unreadable or not a classifier file: malformed metadata, arrays of the
+            wrong shape, non-finite weights or a non-positive standard deviation.
         """
 
         try:
             with np.load(Path(path), allow_pickle=False) as data:
                 meta = json.loads(str(data["meta"]))
-                if meta.get("format") != "hrc.TrajectoryTypeClassifier/1":
+                if not isinstance(meta, dict) or \
+                        meta.get("format") != "hrc.TrajectoryTypeClassifier/1":
                     raise KeyError("format")
                 arrays = {k: data[k].astype(float) for k in
                           ("mean", "std", "w_ih", "w_hh", "b", "w_fc", "b_fc")}
-        except (OSError, KeyError, ValueError) as err:
+            sizes = [meta[k] for k in ("hidden", "input_size", "seed")]
+            if not (isinstance(meta["types"], list) and
+                    all(type(v) is int for v in sizes)):
+                raise ValueError("metadata: types must be a list, hidden/input_size/seed ints")
+            out = cls(meta["types"], hidden=meta["hidden"], input_size=meta["input_size"],
+                      seed=meta["seed"])
+        except (OSError, KeyError, ValueError, TypeError) as err:
             raise FileReadError(f"cannot read a trajectory-type classifier from {path}: {err}") \
                 from err
-        out = cls(meta["types"], hidden=meta["hidden"], input_size=meta["input_size"],
-                  seed=meta["seed"])
         n, h, d = out.n_types, out.hidden, out.input_size
         shapes = {"mean": (d,), "std": (d,), "w_ih": (4 * h, d), "w_hh": (4 * h, h),
                   "b": (4 * h,), "w_fc": (n, h), "b_fc": (n,)}
         for k, s in shapes.items():
             if arrays[k].shape != s:
                 raise FileReadError(f"{path}: array '{k}' has shape {arrays[k].shape}, expected {s}")
+            if not np.isfinite(arrays[k]).all():
+                raise FileReadError(f"{path}: array '{k}' holds NaN or infinite values")
+        if not (arrays["std"] > 0).all():
+            raise FileReadError(f"{path}: array 'std' must be positive (it divides the features)")
         out.mean, out.std = arrays.pop("mean"), arrays.pop("std")
         out._weights = arrays
         out._folded = None
