@@ -136,3 +136,32 @@ def test_bad_input():
     with pytest.raises(hrc.ShapeError):
         TargetEstimator(["a"], ["x", "y"], values={"a": "cosine"},
                         type_given_object=np.ones((1, 1, 1)), object_transition=np.ones((1, 1)))
+
+
+def test_non_finite_parameters_repeated_names_and_infinite_dt_are_refused():
+    """beta = inf made every likelihood NaN (the motion term silently dropped); v_ref, d_ref,
+    d_cap or tau = inf silently removed a term; repeated type or object names made names
+    ambiguous; dt = inf was accepted."""
+    values = {"a": "cosine"}
+    for key in ("beta", "v_ref", "d_ref", "d_cap", "tau"):
+        with pytest.raises(hrc.InvalidArgumentError, match="finite"):
+            TargetEstimator(["a"], ["x", "y"], values=values, **{key: float("inf")})
+    with pytest.raises(hrc.InvalidArgumentError, match="distinct"):
+        TargetEstimator(["a"], ["x", "x"], values=values)
+    with pytest.raises(hrc.InvalidArgumentError, match="distinct"):
+        TargetEstimator(["a", "a"], ["x"], values=values)
+    est = _two_objects()
+    pos = np.eye(3)[:2]
+    with pytest.raises(hrc.InvalidArgumentError, match="dt"):
+        est.update(0, np.zeros(3), pos, dt=float("inf"))
+    np.testing.assert_array_equal(est.belief, est.prior)
+
+
+def test_prior_weights_whose_sum_overflows_keep_their_proportions():
+    """The prior [1.5e308, 1e308] summed to inf and became [0, 0]: the belief stayed zero."""
+    big = TargetEstimator(["a"], ["x", "y"], values={"a": "distance"}, prior=[1.5e308, 1e308])
+    small = TargetEstimator(["a"], ["x", "y"], values={"a": "distance"}, prior=[3.0, 2.0])
+    np.testing.assert_allclose(big.prior, [0.6, 0.4], rtol=1e-15)
+    pos = np.eye(3)[:2]
+    for h in (np.zeros(3), np.array([0.5, 0.0, 0.0])):
+        np.testing.assert_allclose(big.update(0, h, pos), small.update(0, h, pos), rtol=1e-12)

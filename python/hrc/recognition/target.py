@@ -170,7 +170,8 @@ class TargetEstimator:
     Raises
     ------
     hrc.InvalidArgumentError, hrc.UnknownNameError, hrc.ShapeError
-        Bad parameters, unknown names, tables of the wrong shape or not normalized.
+        Bad (or non-finite) parameters, repeated or unknown names, tables of the wrong shape
+        or not normalized.
     """
 
     def __init__(
@@ -196,6 +197,16 @@ class TargetEstimator:
         nm, no = len(self.types), len(self.objects)
         if nm == 0 or no == 0:
             raise InvalidArgumentError("types and objects must not be empty")
+        if len(set(self.types)) != nm or len(set(self.objects)) != no:
+            raise InvalidArgumentError(
+                f"types and objects must be distinct names, got {self.types} and {self.objects}"
+            )
+        # Infinite values gave NaN likelihoods (beta) or silently dropped a term.
+        if not all(math.isfinite(v) for v in (beta, v_ref, d_ref, d_cap, tau)):
+            raise InvalidArgumentError(
+                f"beta, v_ref, d_ref, d_cap and tau must be finite, got {beta}, {v_ref}, "
+                f"{d_ref}, {d_cap} and {tau}"
+            )
         if not (beta > 0 and v_ref > 0 and d_ref > 0 and tau >= 0):
             raise InvalidArgumentError("beta, v_ref and d_ref must be positive, tau >= 0")
         self.tau = float(tau)
@@ -246,7 +257,12 @@ class TargetEstimator:
                 raise InvalidArgumentError(
                     f"prior: expected {no} non-negative finite weights, not all zero"
                 )
-            self.prior = p / p.sum()
+            with np.errstate(over="ignore"):
+                total = p.sum()
+            if not math.isfinite(total):  # weights whose sum overflows: keep the proportions
+                p = p / p.max()
+                total = p.sum()
+            self.prior = p / total
         self.reset()
 
     def reset(self) -> None:
@@ -319,7 +335,8 @@ class TargetEstimator:
         Raises
         ------
         hrc.UnknownNameError, hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
-            Unknown type; positions of the wrong shape or not finite; dt not positive.
+            Unknown type; positions of the wrong shape or not finite; dt not positive and
+            finite.
         """
 
         mi = self._type_index(m)
@@ -330,8 +347,8 @@ class TargetEstimator:
             )
         if not np.isfinite(pos).all():
             raise NonFiniteError("positions: object positions must be finite")
-        if not dt > 0:
-            raise InvalidArgumentError(f"dt must be positive, got {dt}")
+        if not 0 < dt < math.inf:
+            raise InvalidArgumentError(f"dt must be positive and finite, got {dt}")
         h = np.asarray(hand, dtype=float)
         if h.shape != (3,):
             raise ShapeError(f"hand: expected a (3,) position, got shape {h.shape}")
