@@ -253,7 +253,7 @@ class TargetEstimator:
             self.prior = np.full(no, 1.0 / no)
         else:
             p = np.asarray(prior, float)
-            if p.shape != (no,) or not np.isfinite(p).all() or (p < 0).any() or p.sum() <= 0:
+            if p.shape != (no,) or not np.isfinite(p).all() or (p < 0).any() or p.max() <= 0:
                 raise InvalidArgumentError(
                     f"prior: expected {no} non-negative finite weights, not all zero"
                 )
