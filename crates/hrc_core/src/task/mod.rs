@@ -135,6 +135,18 @@ pub fn solve_separation(
             format!("must be >= 0 s, got {t_o}"),
         ));
     }
+    // Every load and merge key below is a signed sum of some of these non-negative times:
+    // a finite grand total keeps them all finite (an inf key would give inf - inf = NaN, and
+    // an inf load an inf makespan).
+    let (human_total, robot_total) = (t_o + t1.iter().sum::<f64>(), t2.iter().sum::<f64>());
+    if !(human_total + robot_total).is_finite() {
+        return Err(HrcError::invalid(
+            "completion times",
+            format!(
+                "they add up beyond f64's range (t_o + sum(t1) = {human_total:e} s, sum(t2) = {robot_total:e} s); expected a finite total"
+            ),
+        ));
+    }
     // 0 = free, 1 = human only, 2 = robot only.
     let mut fixed = vec![0u8; k];
     for (list, what, tag) in [
@@ -316,5 +328,20 @@ mod tests {
         ));
         let big = vec![1.0; MAX_FREE_SUBTASKS + 1];
         assert!(solve_separation(&big, &big, 0.0, &[], &[]).is_err());
+    }
+
+    #[test]
+    fn overflowing_times_are_refused() {
+        // Before: a makespan of inf (loads overflow) with an arbitrary assignment.
+        let huge = [1e308, 1e308];
+        assert!(matches!(
+            solve_separation(&huge, &[1.0, 1.0], 0.0, &[], &[0, 1]),
+            Err(HrcError::InvalidArgument { .. })
+        ));
+        assert!(solve_separation(&huge, &huge, 0.0, &[], &[]).is_err());
+        assert!(solve_separation(&[1e308], &[1.0], 1e308, &[], &[]).is_err());
+        // Large but summable times still solve exactly.
+        let s = solve_separation(&[1e300, 1e300], &[1e300, 1e300], 0.0, &[], &[]).unwrap();
+        assert_eq!(s.makespan, 1e300);
     }
 }
