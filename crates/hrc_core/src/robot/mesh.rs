@@ -1,6 +1,7 @@
 //! Triangle meshes for collision: binary and ASCII STL, made into convex hulls.
 
 use super::geometry::HullShape;
+use super::MAX_COORDINATE;
 use nalgebra::Point3;
 
 /// Reads the vertices of an STL file (binary or ASCII). `Err` carries a message for the caller
@@ -70,10 +71,21 @@ pub fn convex_hull(
     {
         return Err(format!("mesh vertex is not finite: {p}"));
     }
+    if !scale.iter().all(|s| s.is_finite() && *s != 0.0) {
+        return Err(format!("the scale {scale:?} must be finite and non-zero"));
+    }
     let scaled: Vec<Point3<f64>> = points
         .iter()
         .map(|p| Point3::new(p.x * scale[0], p.y * scale[1], p.z * scale[2]))
         .collect();
+    if let Some(p) = scaled
+        .iter()
+        .find(|p| !p.coords.iter().all(|v| v.abs() <= MAX_COORDINATE))
+    {
+        return Err(format!(
+            "scaled mesh vertex {p} is beyond {MAX_COORDINATE:e} m (expected metres, or a scale)"
+        ));
+    }
     if scaled.len() < 4 {
         return Err(format!(
             "a convex hull needs at least 4 vertices, the mesh has {}",
@@ -195,5 +207,21 @@ mod tests {
             Point3::new(1.0, 1.0, 0.0),
         ];
         assert!(convex_hull(&flat, [1.0; 3]).is_err());
+    }
+
+    #[test]
+    fn bad_scales_are_named() {
+        // Before: a NaN, infinite or zero scale was reported as a "degenerate" mesh.
+        let pts = read_stl(&tetra_binary()).unwrap();
+        for s in [f64::NAN, f64::INFINITY, 0.0] {
+            let m = convex_hull(&pts, [s, 1.0, 1.0]).unwrap_err();
+            assert!(m.contains("scale"), "{s}: {m}");
+        }
+        let m = convex_hull(&pts, [1e300; 3]).unwrap_err();
+        assert!(m.contains("1e6"), "{m}");
+        assert_eq!(
+            convex_hull(&pts, [-1.0, 1.0, 1.0]).unwrap().points().len(),
+            4
+        );
     }
 }

@@ -17,6 +17,25 @@ use nalgebra::{Matrix3xX, Translation3, Unit, UnitQuaternion};
 use crate::error::{ensure_finite, HrcError, Result};
 pub use geometry::{CollisionShape, Geom};
 
+/// Largest coordinate or size (m) accepted for geometry: URDF origins and shapes, human
+/// capsules, posed robot shapes. Far beyond any workspace and far below 1e154 m, where
+/// squared lengths overflow and distances turn into inf or NaN without a word.
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// Fails unless every value of `values` is within [`MAX_COORDINATE`] of zero (NaN fails).
+pub fn ensure_within(what: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !(v.abs() <= MAX_COORDINATE)) {
+        None => Ok(()),
+        Some(i) => Err(HrcError::invalid(
+            what,
+            format!(
+                "value {:e} at index {i} is beyond {MAX_COORDINATE:e} m (expected coordinates and sizes in metres)",
+                values[i]
+            ),
+        )),
+    }
+}
+
 /// What a joint does with its coordinate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum JointKind {

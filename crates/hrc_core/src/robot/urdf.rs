@@ -21,7 +21,7 @@ use super::geometry::CollisionShape;
 #[cfg(test)]
 use super::geometry::Geom;
 use super::mesh;
-use super::{Joint, JointKind, Limits, Robot};
+use super::{Joint, JointKind, Limits, Robot, MAX_COORDINATE};
 use crate::error::{HrcError, Result};
 
 /// Loads the URDF at `path`; `package_dirs` resolve `package://` mesh names.
@@ -226,20 +226,20 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
                 .unwrap_or_else(|| format!("{}/{ci}", link.name));
             let origin = pose(&c.origin).map_err(|m| err(format!("{what} <origin>: {m}")))?;
             let positive = |v: f64, n: &str| {
-                if v > 0.0 && v.is_finite() {
+                if v > 0.0 && v <= MAX_COORDINATE {
                     Ok(v)
                 } else {
                     Err(err(format!(
-                        "{what}: {n} must be positive and finite, got {v}"
+                        "{what}: {n} must be positive and at most {MAX_COORDINATE:e} m, got {v}"
                     )))
                 }
             };
             let shape = match &c.geometry {
                 Geometry::Capsule { radius, length } => {
                     let r = positive(*radius, "radius")?;
-                    if !(*length >= 0.0 && length.is_finite()) {
+                    if !(*length >= 0.0 && *length <= MAX_COORDINATE) {
                         return Err(err(format!(
-                            "{what}: length must be >= 0 and finite, got {length}"
+                            "{what}: length must be >= 0 and at most {MAX_COORDINATE:e} m, got {length}"
                         )));
                     }
                     CollisionShape::capsule(new_l, name, origin, r, *length)
@@ -314,6 +314,12 @@ fn pose(p: &Pose) -> std::result::Result<Isometry3<f64>, String> {
         return Err(format!(
             "xyz {:?} rpy {:?} must be finite",
             p.xyz.0, p.rpy.0
+        ));
+    }
+    if !p.xyz.iter().all(|v| v.abs() <= MAX_COORDINATE) {
+        return Err(format!(
+            "xyz {:?} must be within {MAX_COORDINATE:e} m",
+            p.xyz.0
         ));
     }
     // URDF rpy: fixed-axis roll about x, then pitch about y, then yaw about z = Rz Ry Rx.
@@ -400,6 +406,24 @@ mod tests {
         assert!(m.contains("link 'a'") && m.contains("x.dae"), "{m}");
         let pkg = r#"<robot name="p"><link name="a"><collision><geometry><mesh filename="package://foo/m.stl"/></geometry></collision></link></robot>"#;
         assert!(msg(load(pkg)).contains("package_dirs"));
+    }
+
+    #[test]
+    fn sizes_and_origins_beyond_the_bound_are_refused() {
+        // Before: they loaded, and distances to them overflowed into inf/NaN.
+        let sphere = |r: &str, xyz: &str| {
+            format!(
+                r#"<robot name="s"><link name="a"><collision><origin xyz="{xyz}"/><geometry><sphere radius="{r}"/></geometry></collision></link></robot>"#
+            )
+        };
+        assert!(msg(load(&sphere("1e300", "0 0 0"))).contains("radius"));
+        assert!(msg(load(&sphere("0.1", "1e200 0 0"))).contains("1e6"));
+        assert!(load(&sphere("0.1", "1e5 0 0")).is_ok());
+        let joint = r#"<robot name="j"><link name="a"/><link name="b"/>
+            <joint name="j" type="fixed"><origin xyz="0 -1e300 0"/><parent link="a"/><child link="b"/></joint></robot>"#;
+        assert!(msg(load(joint)).contains("'j'"));
+        let cap = r#"<robot name="c"><link name="a"><collision><geometry><capsule radius="0.1" length="1e100"/></geometry></collision></link></robot>"#;
+        assert!(msg(load(cap)).contains("length"));
     }
 
     #[test]

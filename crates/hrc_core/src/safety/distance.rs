@@ -10,7 +10,7 @@ use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{Segment, SegmentPointLocation, SupportMap};
 
 use crate::error::{ensure_finite, ensure_len, HrcError, Result};
-use crate::robot::{CollisionShape, Geom, Robot};
+use crate::robot::{ensure_within, CollisionShape, Geom, Robot, MAX_COORDINATE};
 
 /// Human body parts as capsules: segment `p0[i]`-`p1[i]` swept by a ball of `radius[i]` (m).
 #[derive(Debug, Clone, PartialEq)]
@@ -23,6 +23,7 @@ pub struct Capsules {
 
 impl Capsules {
     /// From flat (n, 3) end points, (n,) radii and optional names (default `part<i>`).
+    /// Coordinates and radii are in metres, within [`MAX_COORDINATE`].
     pub fn new(p0: &[f64], p1: &[f64], radius: &[f64], names: Option<Vec<String>>) -> Result<Self> {
         let n = radius.len();
         ensure_len("capsules", n, 1)?;
@@ -36,6 +37,9 @@ impl Capsules {
         ensure_finite("capsule p0", p0)?;
         ensure_finite("capsule p1", p1)?;
         ensure_finite("capsule radius", radius)?;
+        ensure_within("capsule p0", p0)?;
+        ensure_within("capsule p1", p1)?;
+        ensure_within("capsule radius", radius)?;
         if let Some(i) = radius.iter().position(|r| *r < 0.0) {
             return Err(HrcError::invalid(
                 "capsule radius",
@@ -96,6 +100,7 @@ impl Capsules {
         for (r, e) in c.radius.iter_mut().zip(extra) {
             *r += e;
         }
+        ensure_within("inflated capsule radius", &c.radius)?;
         Ok(c)
     }
 }
@@ -332,6 +337,29 @@ pub fn shape_poses(robot: &Robot, link_poses: &[Isometry3<f64>], out: &mut Vec<I
     out.extend(robot.shapes().iter().map(|s| link_poses[s.link] * s.origin));
 }
 
+/// Fails when a posed shape lies beyond [`MAX_COORDINATE`] (a prismatic joint driven far out):
+/// its distances would overflow into inf or NaN, and a NaN pair compares false everywhere.
+pub fn check_shape_poses(robot: &Robot, shape_poses: &[Isometry3<f64>]) -> Result<()> {
+    for (s, p) in robot.shapes().iter().zip(shape_poses) {
+        if !p
+            .translation
+            .vector
+            .iter()
+            .all(|v| v.abs() <= MAX_COORDINATE)
+        {
+            return Err(HrcError::invalid(
+                "configuration",
+                format!(
+                    "it puts robot shape '{}' at {:?}, beyond {MAX_COORDINATE:e} m from the root",
+                    s.name,
+                    p.translation.vector.as_slice()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_robot(robot: &Robot) -> Result<()> {
     if robot.shapes().is_empty() {
         return Err(HrcError::invalid(
@@ -348,6 +376,7 @@ pub fn distance(robot: &Robot, q: &[f64], caps: &Capsules) -> Result<DistanceRes
     let poses = robot.fk(q)?;
     let mut sp = Vec::new();
     shape_poses(robot, &poses, &mut sp);
+    check_shape_poses(robot, &sp)?;
     Ok(distance_posed(robot, &sp, caps))
 }
 
@@ -438,40 +467,44 @@ pub fn distances(robot: &Robot, qs: &[f64], batch: usize, caps: &Capsules) -> Re
     robot.check_batch(qs, batch)?;
     let dof = robot.dof();
     let (mut lp, mut sp) = (Vec::new(), Vec::new());
-    Ok((0..batch)
+    (0..batch)
         .map(|b| {
             robot.fk_into(&qs[b * dof..(b + 1) * dof], &mut lp);
             shape_poses(robot, &lp, &mut sp);
-            min_posed(robot, &sp, caps)
+            check_shape_poses(robot, &sp)?;
+            Ok(min_posed(robot, &sp, caps))
         })
-        .collect())
+        .collect()
 }
 
 /// Minimum distance over a predicted horizon: configuration `qs[k]` against human capsules
 /// `horizon[k]` (already inflated by the prediction uncertainty, see [`uncertainty_radii`]).
 pub fn horizon_distances(robot: &Robot, qs: &[f64], horizon: &[Capsules]) -> Result<Vec<f64>> {
     ensure_len("horizon", horizon.len(), 1)?;
-    let dof = robot.dof();
-    if qs.len() == dof {
-        // One configuration against every predicted step.
-        let mut q_all = Vec::with_capacity(dof * horizon.len());
-        for _ in horizon {
-            q_all.extend_from_slice(qs);
-        }
-        return horizon_distances(robot, &q_all, horizon);
+    if qs.len() == robot.dof() {
+        // One configuration against every predicted step (no recursion: with dof = 0 the
+        // repeated configuration would again have dof values).
+        return horizon_each(robot, &qs.repeat(horizon.len()), horizon);
     }
+    horizon_each(robot, qs, horizon)
+}
+
+/// [`horizon_distances`] with one configuration per predicted step.
+fn horizon_each(robot: &Robot, qs: &[f64], horizon: &[Capsules]) -> Result<Vec<f64>> {
+    let dof = robot.dof();
     check_robot(robot)?;
     robot.check_batch(qs, horizon.len())?;
     let (mut lp, mut sp) = (Vec::new(), Vec::new());
-    Ok(horizon
+    horizon
         .iter()
         .enumerate()
         .map(|(k, caps)| {
             robot.fk_into(&qs[k * dof..(k + 1) * dof], &mut lp);
             shape_poses(robot, &lp, &mut sp);
-            min_posed(robot, &sp, caps)
+            check_shape_poses(robot, &sp)?;
+            Ok(min_posed(robot, &sp, caps))
         })
-        .collect())
+        .collect()
 }
 
 /// Inflation radii from the short-term predictor's covariance `X` (3M x 3M, row-major) of M
@@ -505,13 +538,28 @@ pub fn uncertainty_radii(cov: &[f64], m: usize, k: f64) -> Result<Vec<f64>> {
             ));
         }
         let lmax = sym.symmetric_eigenvalues().max();
+        // Entries near f64's range overflow inside the eigen-solver into NaN, which
+        // `max(0.0)` below would turn into a zero radius: no inflation for the largest doubt.
+        if !lmax.is_finite() || !sym.symmetric_eigenvalues().min().is_finite() {
+            return Err(HrcError::Numerical(format!(
+                "covariance X: the eigenvalues of block {b} overflow (entries up to {:e} m²)",
+                blk.abs().max()
+            )));
+        }
         if sym.symmetric_eigenvalues().min() < -1e-9 * (1.0 + lmax.abs()) {
             return Err(HrcError::invalid(
                 "covariance X",
                 format!("block {b} is not positive semi-definite"),
             ));
         }
-        out.push(k * lmax.max(0.0).sqrt());
+        let r = k * lmax.max(0.0).sqrt();
+        if !r.is_finite() {
+            return Err(HrcError::invalid(
+                "k",
+                format!("k = {k} times the standard deviation of block {b} overflows"),
+            ));
+        }
+        out.push(r);
     }
     Ok(out)
 }
@@ -591,6 +639,52 @@ mod tests {
         let h =
             horizon_distances(&robot, &[0.0], &[c.clone(), c.inflated(&[0.1]).unwrap()]).unwrap();
         assert!((h[0] - h[1] - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn horizon_of_a_robot_without_joints_does_not_recurse() {
+        // dof = 0: the empty configuration has dof values, as did its repetition (a stack
+        // overflow before).
+        let xml = r#"<robot name="f"><link name="a"><collision><geometry><sphere radius="0.1"/></geometry></collision></link></robot>"#;
+        let robot = urdf::from_str(xml, "f.urdf", &[]).unwrap();
+        let c = caps([1.0, 0.0, 0.0], [1.0, 0.0, 1.0], 0.1);
+        let h = horizon_distances(&robot, &[], &[c.clone(), c.inflated(&[0.1]).unwrap()]).unwrap();
+        assert!(
+            (h[0] - 0.8).abs() < 1e-12 && (h[1] - 0.7).abs() < 1e-12,
+            "{h:?}"
+        );
+    }
+
+    #[test]
+    fn coordinates_beyond_the_bound_are_refused() {
+        // Before: a capsule at 1e200 m gave NaN distances (squared lengths overflow).
+        assert!(Capsules::new(&[1e200, 0.0, 0.0], &[1e200, 0.0, 1.0], &[0.1], None).is_err());
+        assert!(Capsules::new(&[0.0; 3], &[0.0; 3], &[1e300], None).is_err());
+        let c = caps([0.5, 0.0, 0.0], [0.5, 0.0, 1.0], 0.1);
+        assert!(c.inflated(&[1e308]).is_err());
+        assert!(c.inflated(&[MAX_COORDINATE - 0.1]).is_ok());
+        // A prismatic joint driven 1e160 m out: an error instead of inf/NaN distances.
+        let robot = urdf::from_str(TWO, "t.urdf", &[]).unwrap();
+        assert!(distance(&robot, &[1e160], &c).is_err());
+        assert!(distances(&robot, &[0.0, 1e160], 2, &c).is_err());
+        assert!(horizon_distances(&robot, &[1e160], &[c.clone()]).is_err());
+        assert!(distance(&robot, &[1e5], &c).unwrap().min().is_finite());
+    }
+
+    #[test]
+    fn radii_of_overflowing_covariances_are_refused() {
+        // Before: the eigen-solver's NaN became a radius of 0 (no inflation at all).
+        let mut cov = vec![0.0; 9];
+        for i in 0..3 {
+            cov[i * 4] = 1e308;
+        }
+        assert!(matches!(
+            uncertainty_radii(&cov, 1, 2.0),
+            Err(HrcError::Numerical(_))
+        ));
+        let eye: Vec<f64> = (0..9).map(|i| if i % 4 == 0 { 4.0 } else { 0.0 }).collect();
+        assert!(uncertainty_radii(&eye, 1, 1e308).is_err());
+        assert_eq!(uncertainty_radii(&eye, 1, 3.0).unwrap(), vec![6.0]);
     }
 
     #[test]

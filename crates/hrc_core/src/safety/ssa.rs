@@ -49,7 +49,7 @@ use clarabel::solver::{
 };
 use nalgebra::Vector3;
 
-use super::distance::{distance_posed, shape_capsule, shape_poses, Capsules};
+use super::distance::{check_shape_poses, distance_posed, shape_capsule, shape_poses, Capsules};
 use crate::error::{ensure_finite, ensure_len, HrcError, Result};
 use crate::robot::Robot;
 
@@ -210,6 +210,7 @@ impl SafetyController {
         let poses = r.fk(q)?;
         let mut sp = Vec::new();
         shape_poses(r, &poses, &mut sp);
+        check_shape_poses(r, &sp)?;
         let (k, dt) = (self.cfg.k_phi, self.cfg.dt);
         let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
         let mut lazy: Vec<(Vec<f64>, f64)> = Vec::new();
@@ -226,6 +227,16 @@ impl SafetyController {
                 let nvh = pd.normal.dot(&vh);
                 let rate_now = nvh - a.iter().zip(dq).map(|(x, y)| x * y).sum::<f64>();
                 let phi = self.cfg.d_min.powi(2) - pd.distance.max(0.0).powi(2) - k * rate_now;
+                // An overflowed rate or a NaN phi would compare false below and drop the pair's
+                // constraint silently: refuse instead.
+                if !rate_now.is_finite() || phi.is_nan() {
+                    return Err(HrcError::Numerical(format!(
+                        "the safety index of robot shape '{}' and human part '{}' overflows \
+                         (distance rate {rate_now}, phi {phi}): velocities dq, v0, v1 or d_min, \
+                         k_phi too large",
+                        shape.name, human.names[h]
+                    )));
+                }
                 if pd.distance < d_best {
                     d_best = pd.distance;
                     rate_best = rate_now;
@@ -297,6 +308,7 @@ impl SafetyController {
         let poses = self.robot.fk(q)?;
         let mut sp = Vec::new();
         shape_poses(&self.robot, &poses, &mut sp);
+        check_shape_poses(&self.robot, &sp)?;
         Ok(distance_posed(&self.robot, &sp, human))
     }
 }
@@ -322,6 +334,14 @@ pub fn solve_qp(
     for (a, b) in rows {
         ensure_finite("constraint row", a)?;
         ensure_finite("constraint bound", &[*b])?;
+    }
+    // A zero, negative or non-finite weight makes the QP non-strictly convex or ill-posed:
+    // clarabel then stops with a numerical status or returns an arbitrary minimiser.
+    if let Some(i) = w.iter().position(|v| !(*v > 0.0 && v.is_finite())) {
+        return Err(HrcError::invalid(
+            "weights",
+            format!("weights[{i}] = {} must be positive and finite", w[i]),
+        ));
     }
     if let Some(i) = vmax.iter().position(|v| v.is_nan() || *v < 0.0) {
         return Err(HrcError::invalid(
@@ -495,6 +515,37 @@ mod tests {
         let st = ctl.step(&[0.0], &[0.0], &[-0.2], &human, &z, &z).unwrap();
         assert_eq!(st.u, vec![-0.2]);
         assert_eq!(st.constraints, 0);
+    }
+
+    #[test]
+    fn bad_weights_are_refused() {
+        // Before: NaN/inf/negative weights ended in clarabel's numerical statuses, zero weights
+        // in an arbitrary minimiser.
+        for w in [f64::NAN, f64::INFINITY, -1.0, 0.0] {
+            let r = solve_qp(
+                &[1.0, 1.0],
+                &[w, 1.0],
+                &[(vec![1.0, 1.0], 0.0)],
+                &[1.0, 1.0],
+            );
+            assert!(
+                matches!(r, Err(HrcError::InvalidArgument { .. })),
+                "{w}: {r:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_overflowing_distance_rate_is_refused() {
+        // The human's closest point moves at f64::MAX m/s along each axis: n·v_h overflows.
+        // Before: phi = -inf, and the pair's row was dropped without a word.
+        let ctl = slider();
+        let human = Capsules::new(&[1.0, -1.0, -1.0], &[1.0, -1.0, -1.0], &[0.05], None).unwrap();
+        let v = [-f64::MAX; 3];
+        let r = ctl.step(&[0.0], &[0.0], &[-1.0], &human, &v, &v);
+        assert!(matches!(r, Err(HrcError::Numerical(_))), "{r:?}");
+        let ok = ctl.step(&[0.0], &[0.0], &[-1.0], &human, &[-1.0; 3], &[-1.0; 3]);
+        assert!(ok.is_ok());
     }
 
     #[test]
