@@ -139,3 +139,29 @@ def test_missing_file_and_package_paths(tmp_path):
         caps = hrc.Capsules([[2.0, 0, 0]], [[2.0, 0, 1.0]], [0.1])
         # The scaled tetrahedron's vertex (0.5, 0, 0) is the closest point: 1.5 - 0.1.
         assert r.distance(np.zeros(0), caps).min == pytest.approx(1.4, abs=1e-9)
+
+
+def test_horizon_of_a_robot_without_joints():
+    """dof = 0: horizon_distances recursed forever on the empty configuration (a segfault)."""
+    xml = "<robot name='f'><link name='a'><collision><geometry><sphere radius='0.1'/></geometry></collision></link></robot>"
+    robot = hrc.Robot.from_urdf_string(xml)
+    caps = hrc.Capsules([[1.0, 0, 0]], [[1.0, 0, 1]], [0.1])
+    np.testing.assert_allclose(robot.horizon_distances(np.zeros(0), [caps, caps.inflated(0.1)]), [0.8, 0.7], atol=1e-12)
+    np.testing.assert_allclose(robot.horizon_distances(np.zeros((2, 0)), [caps, caps]), [0.8, 0.8], atol=1e-12)
+
+
+def test_far_capsules_and_configurations_raise(robot):
+    """Coordinates past 1e6 m used to give NaN/inf distances without an error."""
+    with pytest.raises(hrc.InvalidArgumentError, match="1e6"):
+        hrc.Capsules([[1e200, 0, 0]], [[1e200, 0, 1]], [0.1])
+    caps = hrc.Capsules([[0.5, 0, 0]], [[0.5, 0, 1]], [0.1])
+    with pytest.raises(hrc.InvalidArgumentError):
+        caps.inflated(1e308)
+    slider = hrc.Robot.from_urdf_string(
+        "<robot name='s'><link name='base'/><link name='box'><collision><geometry><box size='0.2 0.2 0.2'/></geometry></collision></link>"
+        "<joint name='j' type='prismatic'><parent link='base'/><child link='box'/><axis xyz='1 0 0'/><limit lower='-5' upper='5' velocity='1'/></joint></robot>"
+    )
+    assert slider.distance([3.0], caps).min == pytest.approx(2.3)
+    for call in (lambda: slider.distance([1e160], caps), lambda: slider.distances([[0.0], [1e160]], caps), lambda: slider.horizon_distances([1e160], [caps])):
+        with pytest.raises(hrc.InvalidArgumentError, match="box"):
+            call()
