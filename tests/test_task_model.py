@@ -208,8 +208,36 @@ def test_errors_are_value_errors() -> None:
         TaskModel.from_demonstrations([[1, 2, 3], [1, 2]])
 
 
-@pytest.mark.parametrize("bad", ["s(1,p(2,3)", "s(1,2)", "s(1,2,3))", "q(1,2,3)", "s(1,2,4)"])
+@pytest.mark.parametrize("bad", ["s(1,p(2,3)", "s(1,2)", "s(1,2,3))", "q(1,2,3)", "s(1,2,4)", "s(1,2,3]", "s(1,2,3x", "s(1,1,2,3)", "p(1,s(2,3),2)"])
 def test_from_nested_rejects_malformed(bad: str) -> None:
     acts = {a: Action(a, "x", str(a)) for a in (1, 2, 3)}
     with pytest.raises(hrc.HrcError):
         TaskModel.from_nested(bad, acts)
+
+
+def test_from_nested_needs_actions_and_survives_deep_nesting() -> None:
+    with pytest.raises(hrc.EmptyInputError):
+        TaskModel.from_nested("s(1,2)", {})
+    acts = {a: Action(a, "x", str(a)) for a in (1, 2)}
+    with pytest.raises(hrc.InvalidArgumentError, match="deeply"):
+        TaskModel.from_nested("s(" * 5000 + "1,2" + ")" * 5000, acts)
+
+
+def test_a_table_that_is_not_a_tree_is_refused() -> None:
+    """A cycle in the table used to end in RecursionError (not a ValueError) on first use;
+    an action used twice gave a model whose plans repeat it."""
+    from hrc.planning.task_model import Entry
+
+    acts = {a: Action(a, "x", str(a)) for a in (1, 2)}
+    cases = {
+        "cycle at the root": ([Entry(10, "s", (10, 1))], 10),
+        "cycle below": ([Entry(10, "s", (1, 11)), Entry(11, "s", (12, 2)), Entry(12, "s", (11,))], 10),
+        "action twice": ([Entry(10, "s", (1, 1, 2))], 10),
+        "unknown child": ([Entry(10, "p", (1, 2, 7))], 10),
+        "action missing": ([Entry(10, "s", (1,))], 10),
+        "bad relation": ([Entry(10, "x", (1, 2))], 10),
+    }
+    for name, (table, root) in cases.items():
+        with pytest.raises(hrc.HrcError):
+            TaskModel(acts, table, root)
+    assert TaskModel(acts, [Entry(10, "s", (1, 2))], 10).plans() == [(1, 2)]

@@ -387,6 +387,45 @@ def learn_table(
 
 
 # ---------------------------------------------------------------- the model
+def _check_tree(actions: Mapping[int, Action], table: Sequence[Entry], root: int) -> None:
+    """Raises unless ``table`` is a tree over ``actions`` rooted at ``root``: known relations
+    and children, no node under two parents (an action used twice), every action reached once
+    from the root. Iterative, so a table with a cycle is an error, not a RecursionError."""
+    rows = {}
+    for e in table:
+        if e.relation not in RELATIONS:
+            raise InvalidArgumentError(f"table entry {e.id}: relation {e.relation!r}; expected one of {RELATIONS}")
+        if e.id in rows or e.id in actions:
+            raise InvalidArgumentError(f"table entry {e.id}: the id is used twice (by another entry or an action)")
+        if not e.children:
+            raise InvalidArgumentError(f"table entry {e.id} has no children")
+        rows[e.id] = e.children
+    parent: dict[int, int] = {}
+    for node, kids in rows.items():
+        for c in kids:
+            if c not in rows and c not in actions:
+                raise UnknownNameError(f"table entry {node}: child {c} is neither an action nor an entry")
+            if c in parent:
+                where = f"twice in entry {node}" if parent[c] == node else f"in entries {parent[c]} and {node}"
+                raise InvalidArgumentError(f"node {c} occurs {where}: each action occurs once in a task model")
+            parent[c] = node
+    if root not in rows and root not in actions:
+        raise UnknownNameError(f"root {root} is neither an action nor a table entry")
+    if root in parent:
+        raise InvalidArgumentError(f"root {root} is a child of {parent[root]}: the table has a cycle")
+    seen, stack = set(), [root]
+    while stack:
+        node = stack.pop()
+        seen.add(node)
+        stack.extend(rows.get(node, ()))
+    missing = sorted(set(actions) - seen)
+    if missing or len(seen) != len(rows) + len(actions):
+        raise InvalidArgumentError(
+            f"the table does not reach every action from root {root} exactly once (unreached "
+            f"actions {missing}; a cycle or a detached entry)"
+        )
+
+
 @dataclass
 class TaskModel:
     """A sequential/parallel task model (§6.2): the table ``T`` and the actions.
@@ -416,6 +455,7 @@ class TaskModel:
     _order: list[int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        _check_tree(self.actions, self.table, self.root)
         self._children = {e.id: e.children for e in self.table}
         self._relation = {e.id: e.relation for e in self.table}
         self._parent = {c: e.id for e in self.table for c in e.children}
@@ -462,6 +502,8 @@ class TaskModel:
     @classmethod
     def from_nested(cls, nested: str, actions: Mapping[int, Action]) -> "TaskModel":
         """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth)."""
+        if not actions:
+            raise EmptyInputError("actions is empty: expected the actions the nested model uses")
         pos = 0
         table: list[Entry] = []
         next_id = max(actions) + 1
@@ -484,7 +526,9 @@ class TaskModel:
             while nested[pos] == ",":
                 pos += 1
                 kids.append(parse())
-            pos += 1  # ')'
+            if nested[pos] != ")":
+                raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}: expected ',' or ')'")
+            pos += 1
             table.append(Entry(next_id, rel, tuple(kids)))
             next_id += 1
             return next_id - 1
@@ -494,6 +538,8 @@ class TaskModel:
             root = parse()
         except IndexError:
             raise InvalidArgumentError(f"bad nested model {nested!r}: unbalanced parentheses") from None
+        except RecursionError:
+            raise InvalidArgumentError(f"nested model of {len(nested)} characters is nested too deeply") from None
         if pos != len(nested):
             raise InvalidArgumentError(f"bad nested model {nested!r}: trailing text at {pos}")
         if sorted(set(a for e in table for a in e.children if a in actions) | ({root} & set(actions))) != sorted(actions):
