@@ -95,6 +95,20 @@ def test_plan_rejects_bad_state() -> None:
         p.plan(42)
     with pytest.raises(hrc.HrcError):
         hrc.SeparationPlanner(p.model, robot_capability=[99])
+    with pytest.raises(hrc.InvalidArgumentError, match="robot_capability"):
+        hrc.SeparationPlanner(p.model, robot_capability=["close hood"])
+
+
+def test_overflowing_times_raise() -> None:
+    """Times that add up past f64's range used to give a makespan of inf."""
+    from hrc.planning.task_model import Action, TaskModel
+
+    acts = {a: Action(a, "m", f"o{a}", 1e308, 1e308) for a in (1, 2, 3)}
+    p = hrc.SeparationPlanner(TaskModel.from_nested("p(1,2,3)", acts))
+    with pytest.raises(hrc.InvalidArgumentError, match="range"):
+        p.plan({})
+    t, x = hrc.solve_separation([1e300, 1e300], [1e300, 1e300], 0.0)
+    assert t == 1e300 and x[0] != x[1]
 
 
 def test_learned_precedence_from_complete_demos_matches_model() -> None:

@@ -130,6 +130,13 @@ def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] 
     return walk(model.root)
 
 
+def _action_set(ids: Iterable[int], what: str) -> set[int]:
+    try:
+        return {int(a) for a in ids}
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f"{what}: expected an iterable of integer action ids, got {ids!r}") from None
+
+
 class SeparationPlanner:
     """The human-aware separation planner of §6.5.
 
@@ -150,8 +157,8 @@ class SeparationPlanner:
     ) -> None:
         self.model = model
         every = set(model.actions)
-        self.human_capability = every if human_capability is None else {int(a) for a in human_capability}
-        self.robot_capability = every if robot_capability is None else {int(a) for a in robot_capability}
+        self.human_capability = every if human_capability is None else _action_set(human_capability, "human_capability")
+        self.robot_capability = every if robot_capability is None else _action_set(robot_capability, "robot_capability")
         for name, cap in (("human_capability", self.human_capability), ("robot_capability", self.robot_capability)):
             bad = sorted(cap - every)
             if bad:
