@@ -277,8 +277,8 @@ def solve_separation(
     Raises
     ------
     ShapeError, NonFiniteError, InvalidArgumentError, InfeasibleError
-        Unequal lengths, NaN/inf, negative times or indices out of range, a subtask neither
-        agent can do.
+        Unequal lengths, NaN/inf, negative times or indices out of range, times whose total
+        overflows f64, a subtask neither agent can do.
     """
 
 # ---------------------------------------------------------------- long-term prediction (ch. 5)
@@ -424,7 +424,12 @@ class Robot:
         """q (dof,) or Q (H, dof) against H capsule sets (one per predicted step) -> (H,)."""
 
 class Capsules:
-    """Human body parts: segments ``p0[i]``-``p1[i]`` (n, 3) swept by ``radius[i]`` (n,), m."""
+    """Human body parts: segments ``p0[i]``-``p1[i]`` (n, 3) swept by ``radius[i]`` (n,), m.
+
+    Coordinates and radii (also inflated ones) must be finite and within 1e6 m
+    (InvalidArgumentError otherwise); so must every robot shape a configuration puts in place
+    for the distance queries.
+    """
 
     def __init__(self, p0: ArrayLike, p1: ArrayLike, radius: ArrayLike, names: Optional[Sequence[str]] = None) -> None: ...
     def __len__(self) -> int: ...
@@ -511,10 +516,16 @@ class SeparationMonitor:
     human_speed: float
 
 def uncertainty_radii(covariance: ArrayLike, k: float = 2.0) -> np.ndarray:
-    """k * sqrt(lambda_max) of each 3x3 diagonal block of X (3M, 3M) -> (M,) (eq. 4.8's X)."""
+    """k * sqrt(lambda_max) of each 3x3 diagonal block of X (3M, 3M) -> (M,) (eq. 4.8's X).
+
+    NumericalError when a block's eigenvalues overflow, InvalidArgumentError when k * sigma does.
+    """
 
 def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
-    """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack)."""
+    """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack).
+
+    ``weights`` (the diagonal of W, default ones) must be positive and finite.
+    """
 # --- short-term prediction (ch. 4) -------------------------------------------------------
 
 class RlsPaa:
