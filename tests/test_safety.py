@@ -262,3 +262,22 @@ def test_separation_check_uses_the_speed_toward_the_human(robot):
         ref = m.evaluate(res.min, max(0.0, sign * v))
         assert out["state"] == ref["state"] and out["scale"] == pytest.approx(ref["scale"])
     assert abs(v) > 0.05  # the arm does move along the normal: the test is not vacuous
+
+
+def test_prediction_capsules_and_human_model_check_their_arguments(robot):
+    """A zero or negative dt gave inf or backward velocities, a wrong velocity shape a bare
+    numpy error, a negative hand length a hand tip behind the wrist."""
+    rng = np.random.default_rng(3)
+    caps = random_capsules(rng, 4)
+    mean = np.array([[0.6, 0.0, 0.5]])
+    cov = np.eye(3) * 1e-4
+    for dt in (0.0, -0.05, np.nan):
+        with pytest.raises(hrc.InvalidArgumentError, match="dt"):
+            predicted_hand_capsules(caps, "part3", mean, cov, dt=dt)
+    with pytest.raises(hrc.ShapeError, match="velocity0"):
+        predicted_hand_capsules(caps, "part3", mean, cov, velocity0=np.zeros((3, 3)))
+    aug, v0, v1 = predicted_hand_capsules(caps, "part3", mean, cov, dt=0.1, velocity0=np.ones((4, 3)))
+    assert v0.shape == (5, 3) and np.all(v0[:4] == 1) and np.all(v0[4] == 0)
+    for bad in (dict(hand_length=-0.09), dict(torso_radius=np.nan), dict(head_radius=-1.0)):
+        with pytest.raises(hrc.InvalidArgumentError):
+            HumanModel(**bad)

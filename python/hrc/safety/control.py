@@ -12,7 +12,7 @@ from typing import Optional
 
 import numpy as np
 
-from hrc._core import Capsules, HrcError, Robot, SeparationMonitor, uncertainty_radii
+from hrc._core import Capsules, HrcError, InvalidArgumentError, Robot, SeparationMonitor, ShapeError, uncertainty_radii
 
 
 def predicted_hand_capsules(
@@ -52,7 +52,19 @@ def predicted_hand_capsules(
     -------
     capsules, v0, v1
         The augmented capsules and their end-point velocities (n + M, 3).
+
+    Raises
+    ------
+    hrc.HrcError
+        A mean not of shape (M, 3), an unknown part, a covariance not for M positions, a ``dt``
+        that is not a positive finite time, velocities not of shape (n, 3).
     """
+    if dt is not None and not (np.isfinite(dt) and dt > 0):
+        raise InvalidArgumentError(f"dt: expected a positive finite prediction step (s), got {dt}")
+    n = len(base)
+    for what, v in (("velocity0", velocity0), ("velocity1", velocity1)):
+        if v is not None and np.shape(v) != (n, 3):
+            raise ShapeError(f"{what}: expected shape ({n}, 3) like the base capsules, got {np.shape(v)}")
     mean = np.asarray(mean, dtype=float)
     if mean.ndim != 2 or mean.shape[1] != 3 or len(mean) == 0:
         raise HrcError(f"mean: expected shape (M, 3) with M >= 1, got {mean.shape}")
@@ -68,7 +80,6 @@ def predicted_hand_capsules(
     p1 = np.vstack([base.p1, mean])
     r = np.concatenate([base.radius, base.radius[i] + radii])
     caps = Capsules(p0, p1, r, names=list(names) + [f"{part}@{s + 1}" for s in range(m)])
-    n = len(base)
     v0 = np.zeros((n + m, 3)) if velocity0 is None else np.vstack([velocity0, np.zeros((m, 3))])
     v1 = np.zeros((n + m, 3)) if velocity1 is None else np.vstack([velocity1, np.zeros((m, 3))])
     if dt is not None and m >= 1:

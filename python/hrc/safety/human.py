@@ -13,7 +13,7 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
-from hrc._core import Capsules, HrcError
+from hrc._core import Capsules, HrcError, InvalidArgumentError
 
 #: Capsule names in order.
 PARTS: tuple[str, ...] = (
@@ -48,6 +48,13 @@ class HumanModel:
     upper_arm_radius: float = 0.06
     forearm_radius: float = 0.05
     hand_length: float = 0.09
+
+    def __post_init__(self) -> None:
+        # A negative hand length would put the hand tip behind the wrist without a word.
+        for name in ("torso_radius", "head_radius", "upper_arm_radius", "forearm_radius", "hand_length"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v >= 0):
+                raise InvalidArgumentError(f"HumanModel.{name}: expected a finite length >= 0 (m), got {v!r}")
 
     def segments(self, joints: Mapping[str, Sequence[float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """End points p0, p1 (6, 3) and radii (6,) of the capsules, in :data:`PARTS` order.
