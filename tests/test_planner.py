@@ -162,3 +162,12 @@ def test_a_robot_that_helps_beats_working_alone() -> None:
     t_idle = np.mean([run_trial(truth, s, Idle(), np.random.default_rng(k),
                                 robot_capability=CAP).completion_time for k, s in enumerate(subjects)])
     assert t_ours < 0.85 * t_idle
+
+
+def test_state_ids_are_not_truncated() -> None:
+    """done=[1.5] used to be read as action 1, a silently different state."""
+    p = planner()
+    for bad in ({"done": [1.5]}, {"human_action": 2.5}, {"done": ["1"]}):
+        with pytest.raises(hrc.InvalidArgumentError):
+            p.plan(bad)
+    assert p.plan({"done": [1.0, np.int64(2)]}) == p.plan({"done": [1, 2]})

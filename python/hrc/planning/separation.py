@@ -33,6 +33,15 @@ from hrc._core import InvalidArgumentError, UnknownNameError, solve_separation
 from hrc.planning.task_model import TaskModel
 
 
+def _action_id(a: object) -> int:
+    """An integer action id; a non-integral number (1.5) or a string raises ValueError instead
+    of being truncated or parsed by ``int``."""
+    i = int(a)  # type: ignore[call-overload]
+    if isinstance(a, (str, bytes)) or i != a:
+        raise ValueError(a)
+    return i
+
+
 @dataclass(frozen=True)
 class TaskState:
     """The execution state the planner sees.
@@ -67,10 +76,10 @@ class TaskState:
                 )
             try:
                 st = cls(
-                    frozenset(int(a) for a in state.get("done", ())),  # type: ignore[union-attr]
-                    None if state.get("human_action") is None else int(state["human_action"]),  # type: ignore[arg-type]
+                    frozenset(_action_id(a) for a in state.get("done", ())),  # type: ignore[union-attr]
+                    None if state.get("human_action") is None else _action_id(state["human_action"]),
                     float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
-                    None if state.get("robot_action") is None else int(state["robot_action"]),  # type: ignore[arg-type]
+                    None if state.get("robot_action") is None else _action_id(state["robot_action"]),
                 )
             except (TypeError, ValueError):
                 raise InvalidArgumentError(
@@ -132,7 +141,7 @@ def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] 
 
 def _action_set(ids: Iterable[int], what: str) -> set[int]:
     try:
-        return {int(a) for a in ids}
+        return {_action_id(a) for a in ids}
     except (TypeError, ValueError):
         raise InvalidArgumentError(f"{what}: expected an iterable of integer action ids, got {ids!r}") from None
 
