@@ -120,7 +120,13 @@ impl SeparationMonitor {
         if c0 >= 0.0 {
             return 0.0;
         }
-        (-b + (b * b - 4.0 * a2 * c0).sqrt()) / (2.0 * a2)
+        let v = (-b + (b * b - 4.0 * a2 * c0).sqrt()) / (2.0 * a2);
+        if v.is_finite() {
+            return v;
+        }
+        // A deceleration near 0 overflows b² and a2 (an infinite limit, full speed while too
+        // close): the same root without cancellation, the discriminant's root as a hypot.
+        -2.0 * c0 / (b + b.hypot(2.0 * (-a2 * c0).sqrt()))
     }
 
     /// The decision for the measured `separation` (m) and robot speed toward the human `v_r`.
@@ -176,5 +182,21 @@ mod tests {
             ..Default::default()
         })
         .is_err());
+    }
+
+    #[test]
+    fn a_tiny_deceleration_gives_a_tiny_speed_limit() {
+        // Before: b² overflowed, the limit was inf and a robot too close ran at full scale.
+        let m = SeparationMonitor::new(SsmConfig {
+            deceleration: 1e-300,
+            ..Default::default()
+        })
+        .unwrap();
+        let v = m.evaluate(0.5, 1.0).unwrap();
+        assert_eq!(v.state, SsmState::Stop);
+        let limit = m.speed_limit(0.5);
+        // S_p(v) ≈ (v_h / a + v²/(2a)) v-terms: the root is ≈ (S - S_p(0)) a / v_h.
+        let expect = (0.5 - m.protective_distance(0.0)) * 1e-300 / 1.6;
+        assert!((limit / expect - 1.0).abs() < 1e-9, "{limit} vs {expect}");
     }
 }
