@@ -51,10 +51,15 @@ pub fn from_str(xml: &str, file: &str, package_dirs: &[PathBuf]) -> Result<Robot
         }
     }
 
-    // Joints: check types and links, find each link's parent joint.
+    // Joints: check names, types and links, find each link's parent joint.
     let mut parent_joint: Vec<Option<usize>> = vec![None; doc.links.len()];
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); doc.links.len()];
+    let mut joint_names = std::collections::HashSet::new();
     for (ji, j) in doc.joints.iter().enumerate() {
+        // Two movable joints of one name would be two configuration entries nobody can tell apart.
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(err(format!("joint '{}' is defined twice", j.name)));
+        }
         match j.joint_type {
             JointType::Revolute | JointType::Continuous | JointType::Prismatic | JointType::Fixed => {}
             ref other => {
@@ -398,6 +403,10 @@ mod tests {
             <joint name="j1" type="fixed"><parent link="zz"/><child link="a"/></joint></robot>"#;
         let m = msg(load(missing));
         assert!(m.contains("'j1'") && m.contains("'zz'"), "{m}");
+        let twice = r#"<robot name="t"><link name="a"/><link name="b"/><link name="c"/>
+            <joint name="j" type="continuous"><parent link="a"/><child link="b"/></joint>
+            <joint name="j" type="continuous"><parent link="b"/><child link="c"/></joint></robot>"#;
+        assert!(msg(load(twice)).contains("joint 'j' is defined twice"));
         let floating = r#"<robot name="f"><link name="a"/><link name="b"/>
             <joint name="free" type="floating"><parent link="a"/><child link="b"/></joint></robot>"#;
         assert!(msg(load(floating)).contains("'free'"));
