@@ -95,6 +95,20 @@ def test_plan_rejects_bad_state() -> None:
         p.plan(42)
     with pytest.raises(hrc.HrcError):
         hrc.SeparationPlanner(p.model, robot_capability=[99])
+    with pytest.raises(hrc.InvalidArgumentError, match="robot_capability"):
+        hrc.SeparationPlanner(p.model, robot_capability=["close hood"])
+
+
+def test_overflowing_times_raise() -> None:
+    """Times that add up past f64's range used to give a makespan of inf."""
+    from hrc.planning.task_model import Action, TaskModel
+
+    acts = {a: Action(a, "m", f"o{a}", 1e308, 1e308) for a in (1, 2, 3)}
+    p = hrc.SeparationPlanner(TaskModel.from_nested("p(1,2,3)", acts))
+    with pytest.raises(hrc.InvalidArgumentError, match="range"):
+        p.plan({})
+    t, x = hrc.solve_separation([1e300, 1e300], [1e300, 1e300], 0.0)
+    assert t == 1e300 and x[0] != x[1]
 
 
 def test_learned_precedence_from_complete_demos_matches_model() -> None:
@@ -148,3 +162,12 @@ def test_a_robot_that_helps_beats_working_alone() -> None:
     t_idle = np.mean([run_trial(truth, s, Idle(), np.random.default_rng(k),
                                 robot_capability=CAP).completion_time for k, s in enumerate(subjects)])
     assert t_ours < 0.85 * t_idle
+
+
+def test_state_ids_are_not_truncated() -> None:
+    """done=[1.5] used to be read as action 1, a silently different state."""
+    p = planner()
+    for bad in ({"done": [1.5]}, {"human_action": 2.5}, {"done": ["1"]}):
+        with pytest.raises(hrc.InvalidArgumentError):
+            p.plan(bad)
+    assert p.plan({"done": [1.0, np.int64(2)]}) == p.plan({"done": [1, 2]})

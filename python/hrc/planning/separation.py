@@ -33,6 +33,15 @@ from hrc._core import InvalidArgumentError, UnknownNameError, solve_separation
 from hrc.planning.task_model import TaskModel
 
 
+def _action_id(a: object) -> int:
+    """An integer action id; a non-integral number (1.5) or a string raises ValueError instead
+    of being truncated or parsed by ``int``."""
+    i = int(a)  # type: ignore[call-overload]
+    if isinstance(a, (str, bytes)) or i != a:
+        raise ValueError(a)
+    return i
+
+
 @dataclass(frozen=True)
 class TaskState:
     """The execution state the planner sees.
@@ -67,10 +76,10 @@ class TaskState:
                 )
             try:
                 st = cls(
-                    frozenset(int(a) for a in state.get("done", ())),  # type: ignore[union-attr]
-                    None if state.get("human_action") is None else int(state["human_action"]),  # type: ignore[arg-type]
+                    frozenset(_action_id(a) for a in state.get("done", ())),  # type: ignore[union-attr]
+                    None if state.get("human_action") is None else _action_id(state["human_action"]),
                     float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
-                    None if state.get("robot_action") is None else int(state["robot_action"]),  # type: ignore[arg-type]
+                    None if state.get("robot_action") is None else _action_id(state["robot_action"]),
                 )
             except (TypeError, ValueError):
                 raise InvalidArgumentError(
@@ -130,6 +139,13 @@ def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] 
     return walk(model.root)
 
 
+def _action_set(ids: Iterable[int], what: str) -> set[int]:
+    try:
+        return {_action_id(a) for a in ids}
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(f"{what}: expected an iterable of integer action ids, got {ids!r}") from None
+
+
 class SeparationPlanner:
     """The human-aware separation planner of §6.5.
 
@@ -150,8 +166,8 @@ class SeparationPlanner:
     ) -> None:
         self.model = model
         every = set(model.actions)
-        self.human_capability = every if human_capability is None else {int(a) for a in human_capability}
-        self.robot_capability = every if robot_capability is None else {int(a) for a in robot_capability}
+        self.human_capability = every if human_capability is None else _action_set(human_capability, "human_capability")
+        self.robot_capability = every if robot_capability is None else _action_set(robot_capability, "robot_capability")
         for name, cap in (("human_capability", self.human_capability), ("robot_capability", self.robot_capability)):
             bad = sorted(cap - every)
             if bad:
