@@ -240,3 +240,23 @@ def test_no_nan_from_fits_of_finite_data(v, dt):
     fit = hrc.SigmaLognormal.fit(t, np.array(v))
     assert np.isfinite(fit.cost)
     assert np.all(np.isfinite(fit.params))
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda t, v: hrc.SigmaLognormal.fit(t, v, n_components=2**62),
+        lambda t, v: hrc.SigmaLognormal.fit_bounds(t, v, 2**62),
+        lambda t, v: hrc.SigmaLognormal.initial_guesses(t, v, 2**62),
+        lambda t, v: hrc.SigmaLognormal.fit(t, v, n_starts=2**62),
+        lambda t, v: hrc.SigmaLognormal.fit(t, v, n_starts=1001),
+    ],
+)
+def test_impossible_fit_sizes_raise(call):
+    """4N overflowing (it wrapped past the length check) and absurd start counts: an error
+    naming the argument, not a PanicException from the allocator (nor, at 2**40 starts, an
+    aborted process)."""
+    t, v = _noisy_profile(0)
+    with pytest.raises(hrc.InvalidArgumentError, match="n_components|n_starts"):
+        call(t, v)
+

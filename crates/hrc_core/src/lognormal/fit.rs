@@ -120,7 +120,7 @@ pub struct FitOptions {
     /// human-like profiles the median cost / scipy trf's drops from 1.004 to 0.988 and the
     /// median time grows about 6×; benches/lognormal_peers.py).
     pub max_iter: usize,
-    /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
+    /// Number of peak-based starts (different σ; `1..=`[`MAX_STARTS`]), raced with the greedy one.
     pub n_starts: usize,
     /// Convergence tolerance (relative cost decrease of a near-Gauss-Newton step, and the scaled
     /// gradient's predicted decrease of the bounded LM).
@@ -165,11 +165,18 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
             v.len(),
         ));
     }
-    ensure_len(
-        "time samples",
-        t.len(),
-        PARAMS_PER_COMPONENT * n_components + 1,
-    )?;
+    // 4N + 1 samples; an N so large that 4N overflows can never be met (a wrapped product
+    // would pass the check and then fail to allocate the N components).
+    let min = PARAMS_PER_COMPONENT
+        .checked_mul(n_components)
+        .and_then(|x| x.checked_add(1))
+        .ok_or_else(|| {
+            HrcError::invalid(
+                "n_components",
+                format!("{n_components} components need more samples than can exist"),
+            )
+        })?;
+    ensure_len("time samples", t.len(), min)?;
     ensure_finite("time", t)?;
     ensure_finite("velocity", v)?;
     if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
@@ -1480,6 +1487,11 @@ fn greedy_start(
     (th, total)
 }
 
+/// Most peak-based starts of a fit ([`FitOptions::n_starts`]). The starts cycle through six
+/// start σ, so more than six repeat earlier ones; the cap bounds the memory and time a fit
+/// can take (every start is evaluated at least once, whatever the budget) to milliseconds.
+pub const MAX_STARTS: usize = 1000;
+
 /// Offline fit of `N` lognormals to one axis' velocity samples `(t_j, v_j)` (§5.3.2).
 ///
 /// Multi-start with a race, all in variable projection ([`varpro_lm`]): the greedy peeling
@@ -1499,12 +1511,16 @@ fn greedy_start(
 /// when the budget ended with the lead).
 ///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
-/// `N = 0`, `n_starts = 0`, `max_iter = 0`.
+/// `N = 0` or so large that `4N + 1` overflows, `n_starts` outside `1..=`[`MAX_STARTS`],
+/// `max_iter = 0`.
 pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     let n = opts.n_components;
     validate_samples(t, v, n)?;
-    if opts.n_starts == 0 {
-        return Err(HrcError::invalid("n_starts", "must be at least 1"));
+    if opts.n_starts == 0 || opts.n_starts > MAX_STARTS {
+        return Err(HrcError::invalid(
+            "n_starts",
+            format!("must be in 1..={MAX_STARTS}, got {}", opts.n_starts),
+        ));
     }
     if opts.max_iter == 0 {
         return Err(HrcError::invalid("max_iter", "must be at least 1"));
@@ -1785,6 +1801,43 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Sizes whose memory could not exist are refused, not allocated: `4N` overflowing
+    /// (a wrapped product once passed the length check and panicked in the allocator) and
+    /// more starts than [`MAX_STARTS`] (`usize::MAX` panicked, 2⁴⁰ aborted the process).
+    #[test]
+    fn impossible_sizes_are_refused() {
+        let (t, v) = profile();
+        for n_components in [usize::MAX / 4 + 1, usize::MAX / 4, usize::MAX] {
+            let opts = FitOptions {
+                n_components,
+                ..FitOptions::default()
+            };
+            // 4N + 1 = usize::MAX - 2 still counts: too few samples, as for any large N.
+            let err = fit_axis(&t, &v, &opts).unwrap_err();
+            let what = if n_components == usize::MAX / 4 {
+                "time samples"
+            } else {
+                "n_components"
+            };
+            assert!(err.to_string().contains(what), "{err}");
+            assert!(validate_samples(&t, &v, n_components).is_err());
+        }
+        for n_starts in [0, MAX_STARTS + 1, 1 << 40, usize::MAX] {
+            let opts = FitOptions {
+                n_starts,
+                ..FitOptions::default()
+            };
+            let err = fit_axis(&t, &v, &opts).unwrap_err();
+            assert!(err.to_string().contains("n_starts"), "{err}");
+        }
+        // The cap itself still fits.
+        let opts = FitOptions {
+            n_starts: MAX_STARTS,
+            ..FitOptions::default()
+        };
+        assert!(fit_axis(&t, &v, &opts).unwrap().cost.is_finite());
     }
 
     #[test]
