@@ -260,3 +260,24 @@ def test_impossible_fit_sizes_raise(call):
     with pytest.raises(hrc.InvalidArgumentError, match="n_components|n_starts"):
         call(t, v)
 
+
+def test_overflowing_models_raise_instead_of_returning_inf_or_nan():
+    """Finite parameters whose velocity overflows: two opposite 1e308 components gave NaN,
+    a beta with huge factors an adapted model with infinite parameters, s > 709 an infinite
+    sigma (s < -745 a zero one, w - s an infinite mu); each now raises. The same calls on a moderate model still return (oracle: the
+    scipy test above)."""
+    big = hrc.SigmaLognormal(np.array([[1e308, 0.0, -5.0, 0.1], [-1e308, 0.0, -5.0, 0.1]]))
+    with pytest.raises(hrc.NumericalError, match="velocity"):
+        big.evaluate([0.006, 0.0067])
+    with pytest.raises(hrc.NumericalError):
+        big.jacobian([0.006])
+    same = hrc.SigmaLognormal(np.array([[1e308, 0.0, -5.0, 0.1], [1e308, 0.0, -5.0, 0.1]]))
+    with pytest.raises(hrc.NumericalError, match="displacement"):
+        same.displacement(0.0, 1.0)
+    m = hrc.SigmaLognormal(np.array([[10.0, -0.05, -1.0, 0.28]]))
+    with pytest.raises(hrc.HrcError, match="adapted parameters"):
+        m.adapted([1e308, 0.0, 1e308])
+    for q in ([1.0, 0.0, 800.0, 800.0], [1.0, 0.0, -800.0, -800.0], [1.0, 0.0, 1e308, -1e308]):
+        with pytest.raises(hrc.HrcError, match="lognormal parameters"):
+            hrc.SigmaLognormal.from_internal(q)
+    assert np.all(np.isfinite(m.adapted([2.0, 0.1, 3.0]).evaluate(np.linspace(0, 2, 9))))

@@ -315,7 +315,8 @@ class SigmaLognormal:
     @property
     def n_axes(self) -> int: ...
     def evaluate(self, t: Union[float, ArrayLike]) -> npt.NDArray[np.float64]:
-        """Velocity (T,) or (T, d)."""
+        """Velocity (T,) or (T, d). Raises NumericalError where it overflows (extreme D or
+        sigma); so do displacement and the Jacobians."""
     def displacement(self, t0: float, t1: float) -> Union[float, npt.NDArray[np.float64]]:
         """Closed-form integral of the velocity over [t0, t1] (lognormal CDF)."""
     def jacobian(self, t: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
@@ -323,7 +324,7 @@ class SigmaLognormal:
     def beta_jacobian(self, t: ArrayLike, beta: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
         """(T, 3N) derivative of the adapted velocity w.r.t. beta = (C_s, t_s, D_s) (5.2-5.4)."""
     def adapted(self, beta: ArrayLike) -> SigmaLognormal:
-        """The model after (5.2)-(5.4)."""
+        """The model after (5.2)-(5.4); NonFiniteError if a parameter overflows."""
     @staticmethod
     def fit_bounds(t: ArrayLike, v: ArrayLike, n_components: int = 3) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Box bounds of the fit in internal parameters (D, t0, mu + ln sigma, ln sigma)."""

@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
 use crate::convert::float_array;
-use crate::errors::{IntoPy, InvalidArgumentError, ShapeError};
+use crate::errors::{IntoPy, InvalidArgumentError, NumericalError, ShapeError};
 
 /// (lower, upper) bound arrays.
 type BoundsPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
@@ -40,6 +40,20 @@ fn time_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
 
 fn check_finite(what: &str, v: &[f64]) -> PyResult<()> {
     hrc_core::error::ensure_finite(what, v).py()
+}
+
+/// Fails with `NumericalError` when a result computed from finite input is not finite: a
+/// model whose amplitudes or shapes are extreme overflows (`D Λ` past 1e308, or two such
+/// components of opposite sign giving `inf - inf = NaN`), which must not pass as a number.
+fn check_output(what: &str, v: &[f64]) -> PyResult<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(NumericalError::new_err(format!(
+            "numerical failure: {what} overflows double precision ({} at index {i}); the \
+             model's amplitudes or shapes are too extreme to evaluate",
+            v[i]
+        ))),
+    }
 }
 
 impl PySigmaLognormal {
@@ -211,6 +225,7 @@ impl PySigmaLognormal {
                 out.push(a.velocity(s));
             }
         }
+        check_output("velocity", &out)?;
         let shape: Vec<usize> = if self.scalar {
             vec![t.len()]
         } else {
@@ -223,6 +238,7 @@ impl PySigmaLognormal {
     fn displacement<'py>(&self, py: Python<'py>, t0: f64, t1: f64) -> PyResult<Py<PyAny>> {
         check_finite("t0, t1", &[t0, t1])?;
         let v: Vec<f64> = self.axes.iter().map(|a| a.displacement(t0, t1)).collect();
+        check_output("displacement", &v)?;
         if self.scalar {
             Ok(v[0].into_pyobject(py)?.into_any().unbind())
         } else {
@@ -247,6 +263,7 @@ impl PySigmaLognormal {
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.gradient_into(*s, row);
         }
+        check_output("jacobian", &out)?;
         out.into_pyarray(py).reshape([t.len(), w])
     }
 
@@ -269,6 +286,7 @@ impl PySigmaLognormal {
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.beta_gradient_into(&beta, *s, row);
         }
+        check_output("beta jacobian", &out)?;
         out.into_pyarray(py).reshape([t.len(), w])
     }
 
@@ -287,7 +305,14 @@ impl PySigmaLognormal {
         let mut axes = Vec::new();
         for (a, bb) in self.axes.iter().zip(b.data.chunks_exact(n3)) {
             let bb = self.check_beta(a, &PyArray1::from_slice(beta.py(), bb).into_any())?;
-            axes.push(a.adapted(&bb));
+            let ad = a.adapted(&bb);
+            // C_s t0 + t_s, μ + ln C_s and D_s D can overflow for finite beta: a model with
+            // infinite parameters evaluates to NaN.
+            check_finite(
+                "adapted parameters (D_s D, C_s t0 + t_s, mu + ln C_s)",
+                &ad.params(),
+            )?;
+            axes.push(ad);
         }
         Ok(PySigmaLognormal {
             axes,
@@ -351,7 +376,11 @@ impl PySigmaLognormal {
             )));
         }
         check_finite("q", &q)?;
-        Ok(PyArray1::from_vec(py, core::from_internal(&q)))
+        let p = core::from_internal(&q);
+        // sigma = exp(s) overflows for s > 709 and underflows to 0 below -745; mu = w - s can
+        // overflow: the result must be a valid model.
+        AxisModel::from_params(&p).py()?;
+        Ok(PyArray1::from_vec(py, p))
     }
 
     fn __repr__(&self) -> String {
@@ -524,6 +553,7 @@ impl PyLognormalAdapter {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.velocity(s)).collect();
+        check_output("velocity", &flat)?;
         flat.into_pyarray(py).reshape([t.len(), 3])
     }
 
@@ -541,6 +571,7 @@ impl PyLognormalAdapter {
             .iter()
             .flat_map(|&s| self.inner.displacement(a, s))
             .collect();
+        check_output("displacement", &flat)?;
         flat.into_pyarray(py).reshape([t.len(), 3])
     }
 
