@@ -349,3 +349,22 @@ def test_distance_end_is_where_the_trajectory_covers_the_fraction(trials):
     for bad in (1.0, -0.1, float("nan")):
         with pytest.raises(ValueError):
             hrc.LognormalAdapter(model, distance_fraction=bad)
+
+
+def _three_axis():
+    return hrc.SigmaLognormal(np.array([[[0.2, -0.05, -1.0, 0.3], [0.02, -0.03, -0.5, 0.2], [0.01, -0.04, -0.2, 0.15]]] * 3))
+
+
+def test_refused_prior_info_changes_no_axis():
+    """A bad third axis used to leave the first two replaced: the adapter then differed from
+    one that never saw the call (the oracle here)."""
+    m = _three_axis()
+    ad, fresh = hrc.LognormalAdapter(m), hrc.LognormalAdapter(m)
+    info = np.tile(50.0 * np.eye(9), (3, 1, 1))
+    info[2] = -np.eye(9)
+    with pytest.raises(hrc.HrcError, match="positive definite"):
+        ad.set_prior_info(info)
+    for a in (ad, fresh):
+        a.update_sample(0.3, [1.0, 1.0, 1.0])
+    assert np.array_equal(ad.beta, fresh.beta)
+

@@ -370,7 +370,8 @@ class LognormalAdapter:
     def restart(self) -> None:
         """A new action of the same kind: keep beta, forget the samples' curvature."""
     def set_prior_info(self, info: ArrayLike) -> None:
-        """Starting curvature (3, 3N, 3N) of every axis (symmetric positive definite)."""
+        """Starting curvature (3, 3N, 3N) of every axis (symmetric positive definite); on an
+        error no axis is changed."""
 # ---------------------------------------------------------------- safety (issue 7): robot, distance, SSA, SSM
 
 class Robot:

@@ -617,11 +617,13 @@ impl PyLognormalAdapter {
                 a.shape
             )));
         }
+        // All three axes or none: a bad third axis must not leave the first two replaced.
+        let mut next = self.inner.clone();
         for k in 0..3 {
-            self.inner
-                .set_prior_info(k, &a.data[k * n3 * n3..(k + 1) * n3 * n3])
+            next.set_prior_info(k, &a.data[k * n3 * n3..(k + 1) * n3 * n3])
                 .py()?;
         }
+        self.inner = next;
         Ok(())
     }
 }
