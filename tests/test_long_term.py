@@ -368,3 +368,25 @@ def test_refused_prior_info_changes_no_axis():
         a.update_sample(0.3, [1.0, 1.0, 1.0])
     assert np.array_equal(ad.beta, fresh.beta)
 
+
+def test_refused_sample_leaves_the_predictor_unchanged():
+    """A sample refused by step (goal at the start, a velocity that overflows) used to store
+    its start time or time stamp first; the next samples then gave another prediction than a
+    predictor that never saw it (the oracle here)."""
+    m = _three_axis()
+    goal = np.array([0.3, 0.2, 0.1])
+    pred = LongTermPredictor(m, goal, dt=1.0 / RATE)
+    with pytest.raises(hrc.HrcError, match="goal"):
+        pred.step(5.0, goal)
+    assert pred.start_time is None
+    fresh = LongTermPredictor(m, goal, dt=1.0 / RATE)
+    x0, x1 = np.zeros(3), np.array([0.001, 0.002, 0.0])
+    pred.step(0.0, x0)
+    fresh.step(0.0, x0)
+    with pytest.raises(hrc.NumericalError, match="overflows"):
+        pred.step(1e-310, x0 + 1.0)
+    a, tf_a = pred.step(1.0 / RATE, x1)
+    b, tf_b = fresh.step(1.0 / RATE, x1)
+    assert tf_a == tf_b and np.array_equal(a, b)
+    assert np.array_equal(pred.adapter.beta, fresh.adapter.beta)
+

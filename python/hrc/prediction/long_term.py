@@ -18,7 +18,13 @@ from typing import Optional, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc._core import HrcError, InvalidArgumentError, LognormalAdapter, SigmaLognormal
+from hrc._core import (
+    HrcError,
+    InvalidArgumentError,
+    LognormalAdapter,
+    NumericalError,
+    SigmaLognormal,
+)
 
 #: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
 #: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
@@ -158,6 +164,11 @@ class LongTermPredictor:
             ``t_f`` and then through each future action (see :attr:`last` for the times).
         t_f
             Predicted absolute final time of the current action.
+
+        Raises
+        ------
+        HrcError
+            On bad input; the predictor is then unchanged (the sample may be given again).
         """
         t = float(t)
         if not np.isfinite(t):
@@ -167,26 +178,35 @@ class LongTermPredictor:
             raise InvalidArgumentError(
                 f"invalid t: time must be strictly increasing, got {t} after {self._last_t}"
             )
-        if self.start_time is None:
-            self.start_time = t
         if self.goal is not None and self._last_t is None and np.linalg.norm(self.goal - x) < 1e-9:
             raise InvalidArgumentError("invalid goal: equal to the start position")
-        tk = t - self.start_time
+        # Nothing is stored before the adapter has taken the sample: a refused sample leaves
+        # the start time and the last sample as they were.
+        start_time = t if self.start_time is None else self.start_time
+        tk = t - start_time
         if self._last_t is None:
             v = self.adapter.velocity(tk)[0]  # no velocity yet: the model's own
             dt_obs = self.dt or 1.0 / 30.0
             tv = tk
         else:
             dt_obs = t - self._last_t
-            v = (x - self._last_x) / dt_obs  # line 3
+            with np.errstate(over="ignore"):  # an overflow raises below
+                v = (x - self._last_x) / dt_obs  # line 3
             # The mean velocity of the last interval belongs to its midpoint (see
             # LognormalAdapter.update_goal_at): compared at t_k it lags by half a sample.
             tv = tk - 0.5 * dt_obs
-        self._last_t, self._last_x = t, x
+            if not np.all(np.isfinite(v)):
+                raise NumericalError(
+                    f"numerical failure: the velocity (x - x_prev)/(t - t_prev) overflows: a step "
+                    f"of {x - self._last_x} m in {dt_obs} s"
+                )
+        # The adapter checks all its input before it changes anything.
         if self.goal is not None:
             tf = self.adapter.step(tk, v, self.goal - x, t_v=tv)  # lines 8-15
         else:
             tf = self.adapter.step(tk, v, t_v=tv)  # lines 8-11 only
+        self.start_time = start_time
+        self._last_t, self._last_x = t, x
         dt_out = self.dt or dt_obs
         times, pos = _trajectory(self.adapter, tk, tf, x, dt_out)
         all_t = [times + self.start_time]
