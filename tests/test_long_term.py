@@ -390,3 +390,16 @@ def test_refused_sample_leaves_the_predictor_unchanged():
     assert tf_a == tf_b and np.array_equal(a, b)
     assert np.array_equal(pred.adapter.beta, fresh.adapter.beta)
 
+
+def test_learn_prior_refuses_actions_without_a_velocity():
+    """Trials of one sample have no velocity residual: learn_prior returned NaN silently."""
+    from hrc.prediction.long_term import fit_beta, learn_prior
+
+    m = _three_axis()
+    with pytest.raises(hrc.HrcError, match="T >= 2"):
+        learn_prior(m, [(np.array([0.0]), np.zeros((1, 3)))] * 3)
+    with pytest.raises(hrc.HrcError, match="strictly increasing"):
+        fit_beta(m, np.array([0.0, 0.1, 0.1]), np.zeros((3, 3)))
+    with pytest.raises(hrc.HrcError, match="shape"):
+        fit_beta(m, np.array([0.0, 0.1, 0.2]), np.zeros((3, 2)))
+

@@ -22,7 +22,9 @@ from hrc._core import (
     HrcError,
     InvalidArgumentError,
     LognormalAdapter,
+    NonFiniteError,
     NumericalError,
+    ShapeError,
     SigmaLognormal,
 )
 
@@ -247,14 +249,37 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
         (3, 3N) factors at the end of the action.
     residuals
         (T - 1, 3) velocity residuals (m/s) of the final factors at the interval midpoints.
+
+    Raises
+    ------
+    HrcError
+        Unless ``t`` (T,) is finite and strictly increasing with T >= 2 and ``x`` is finite
+        (T, 3) (an action of one sample has no velocity: its residuals would be empty and
+        :func:`learn_prior` would return NaN).
     """
+    t, x = _action(t, x)
     ad = LognormalAdapter(model, **{**DEFAULT_ADAPT, **(settings or {})})
-    tt = np.asarray(t, dtype=float) - float(t[0])
-    v = np.diff(np.asarray(x, dtype=float), axis=0) / np.diff(tt)[:, None]
+    tt = t - float(t[0])
+    v = np.diff(x, axis=0) / np.diff(tt)[:, None]
     mid = 0.5 * (tt[1:] + tt[:-1])  # where each difference quotient's velocity belongs
     for tk, vk in zip(mid, v):
         ad.update_sample(float(tk), vk)
     return ad.beta, v - ad.velocity(mid)
+
+
+def _action(t: npt.ArrayLike, x: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """A recorded action's times (T,) and positions (T, 3), checked (see :func:`fit_beta`)."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise ShapeError(f"t: expected shape (T,) with T >= 2, got {t.shape}")
+    if x.shape != (t.size, 3):
+        raise ShapeError(f"x: expected shape ({t.size}, 3), got {x.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+        raise NonFiniteError("t and x must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise InvalidArgumentError("invalid t: time must be strictly increasing")
+    return t, x
 
 
 def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.ndarray]], settings: Optional[dict] = None) -> np.ndarray:
@@ -288,6 +313,8 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
         r = float(np.mean(res[:, k] ** 2))
         info = r * np.linalg.inv(cov)
         out[k] = 0.5 * (info + info.T)
+    if not np.all(np.isfinite(out)):
+        raise NumericalError("numerical failure: the learned prior information is not finite")
     return out
 
 
