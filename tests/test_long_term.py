@@ -403,3 +403,15 @@ def test_learn_prior_refuses_actions_without_a_velocity():
     with pytest.raises(hrc.HrcError, match="shape"):
         fit_beta(m, np.array([0.0, 0.1, 0.2]), np.zeros((3, 2)))
 
+
+@pytest.mark.parametrize("dt, t_end", [(0.0, 0.2), (-0.01, 0.2), (float("nan"), 0.2), (1e-12, 0.2), (0.03, 1e15)])
+def test_vector_field_refuses_a_step_that_cannot_advance(dt, t_end):
+    """dt <= 0, NaN, too many steps for the horizon, or below the resolution of the time
+    stamps (1e15 s + 0.03 s == 1e15 s): the Euler loop never ended."""
+    t = np.linspace(0.0, 1.0, 31)
+    x = np.c_[t, t, t] * 0.3
+    vf = vector_field.VectorField([(t, x, x[-1])])
+    tq = t[:5] - t[4] + t_end
+    with pytest.raises(hrc.InvalidArgumentError, match="dt"):
+        vf.predict(tq, x[:5], x[-1], dt)
+

@@ -12,6 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from hrc._core import InvalidArgumentError
+
+#: Most forward-Euler steps of one prediction (``horizon / dt``): a 4 s horizon at 1 kHz is
+#: 4000; a vanishing ``dt`` would otherwise loop for ever.
+MAX_STEPS = 1_000_000
+
 
 class VectorField:
     """Field from training trials ``[(t, x, goal), …]`` with kernel width ``bandwidth`` m."""
@@ -28,10 +34,18 @@ class VectorField:
         return (w @ self.v) / s if s > 1e-12 else np.zeros(3)
 
     def predict(self, t: np.ndarray, x: np.ndarray, goal: np.ndarray, dt: float, horizon: float = 4.0) -> tuple[np.ndarray, np.ndarray, float]:
+        """Integrate the field from ``x[-1]`` in steps ``dt`` > 0 for at most ``horizon`` s
+        (at most :data:`MAX_STEPS` steps): ``(times, positions, final time)``."""
+        if not (np.isfinite(dt) and dt > 0 and np.isfinite(horizon) and horizon >= 0):
+            raise InvalidArgumentError(f"invalid dt/horizon: need dt > 0 and horizon >= 0, finite; got {dt}, {horizon}")
+        if horizon / dt > MAX_STEPS:
+            raise InvalidArgumentError(f"invalid dt: horizon / dt = {horizon / dt:.3g} steps, at most {MAX_STEPS}")
         p = x[-1] - goal
         times, pos = [], []
         tt = t[-1]
         while tt < t[-1] + horizon:
+            if tt + dt <= tt:  # dt below the resolution of the time stamps: no progress
+                raise InvalidArgumentError(f"invalid dt: {dt} s does not advance time {tt}")
             v = self.velocity(p)
             # Stop when the field is slow or would carry the hand past the goal (no longer closing
             # in on it): training trials that end still moving never make the field slow there.
