@@ -415,3 +415,19 @@ def test_vector_field_refuses_a_step_that_cannot_advance(dt, t_end):
     with pytest.raises(hrc.InvalidArgumentError, match="dt"):
         vf.predict(tq, x[:5], x[-1], dt)
 
+
+def test_min_jerk_refuses_bad_samples():
+    """No samples raised IndexError and a NaN position returned a duration silently."""
+    g = np.array([0.3, -0.1, 0.05])
+    with pytest.raises(hrc.HrcError):
+        min_jerk.search_duration(np.array([]), np.zeros((0, 3)), g)
+    t = np.linspace(0, 0.5, 16)
+    x = min_jerk.shape(t / 0.9)[:, None] * g
+    bad = x.copy()
+    bad[3, 0] = np.nan
+    with pytest.raises(hrc.NonFiniteError):
+        min_jerk.search_duration(t, bad, g)
+    with pytest.raises(hrc.HrcError):
+        min_jerk.search_duration(t, x[:, :2], g)
+    with pytest.raises(hrc.InvalidArgumentError):
+        min_jerk.predict(t, x, g, 0.0)

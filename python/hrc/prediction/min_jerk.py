@@ -12,6 +12,8 @@ from typing import Optional
 
 import numpy as np
 
+from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
+
 
 def shape(tau: np.ndarray) -> np.ndarray:
     """The minimum-jerk position profile s(τ) on [0, 1] (clamped outside)."""
@@ -19,9 +21,36 @@ def shape(tau: np.ndarray) -> np.ndarray:
     return tau**3 * (10 - 15 * tau + 6 * tau**2)
 
 
+#: Latest sample time (s from the action start) the 10 ms grid search accepts: its grid
+#: reaches 3 t[-1], and a day of samples would be a grid of 10^7 durations times K samples.
+MAX_TIME = 600.0
+
+
+def _check_samples(t: np.ndarray, x: np.ndarray, goal: np.ndarray) -> None:
+    t, x, goal = np.asarray(t), np.asarray(x), np.asarray(goal)
+    if t.ndim != 1 or t.size == 0:
+        raise EmptyInputError(f"t: expected a non-empty (K,) array, got shape {t.shape}")
+    if x.shape != (t.size, 3) or goal.shape != (3,):
+        raise ShapeError(f"x, goal: expected shapes ({t.size}, 3) and (3,), got {x.shape} and {goal.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.isfinite(goal))):
+        raise NonFiniteError("t, x and goal must be finite")
+    if t[0] < 0 or np.any(np.diff(t) < 0) or t[-1] > MAX_TIME:
+        raise InvalidArgumentError(f"invalid t: expected increasing times in [0, {MAX_TIME}] s from the action start")
+
+
 def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float = 6.0, t_min: Optional[float] = None) -> float:
     """Grid search (10 ms steps, then a 0.1 ms refinement) of the duration T in [t_min, t_max]
-    (t_min defaults to the last sample time: the movement is still going on)."""
+    (t_min defaults to the last sample time: the movement is still going on).
+
+    Raises
+    ------
+    HrcError
+        Unless ``t`` (K,), K >= 1, is finite, non-negative and increasing, ``x`` finite (K, 3),
+        ``goal`` finite (3,) and the bounds finite.
+    """
+    _check_samples(t, x, goal)
+    if not (np.isfinite(t_max) and (t_min is None or np.isfinite(t_min))):
+        raise NonFiniteError(f"t_max and t_min must be finite, got {t_max}, {t_min}")
     if t_min is None:
         t_min = float(t[-1])
     x0 = x[0]
@@ -38,7 +67,9 @@ def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float
 
 
 def predict(t: np.ndarray, x: np.ndarray, goal: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """(times, positions, T) of the minimum-jerk prediction after ``t[-1]``."""
+    """(times, positions, T) of the minimum-jerk prediction after ``t[-1]`` (``dt`` > 0)."""
+    if not (np.isfinite(dt) and dt > 0):
+        raise InvalidArgumentError(f"invalid dt: must be finite and > 0, got {dt}")
     T = search_duration(t, x, goal)
     times = np.arange(t[-1] + dt, max(T, t[-1] + dt) + 1e-12, dt)
     pos = x[0] + shape(times / T)[:, None] * (goal - x[0])
