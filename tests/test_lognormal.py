@@ -200,6 +200,8 @@ def test_fit_of_three_axes_at_once():
         (np.linspace(0, 1, 30), np.r_[np.inf, np.zeros(29)], "finite"),
         (np.r_[np.linspace(0, 1, 29), np.nan], np.zeros(30), "finite"),
         (np.linspace(0, 1, 30), np.zeros(29), "rows"),
+        # Finite times more than 1.8e308 apart: the bounds overflowed and a clamp panicked.
+        (np.r_[-1e308, np.linspace(-1e307, 1e307, 44), 1e308], np.zeros(46), "span"),
     ],
 )
 def test_bad_fit_input_raises(t, v, what):

@@ -153,7 +153,8 @@ pub struct FitResult {
     pub initial: Vec<f64>,
 }
 
-/// Validates fit input: equal lengths, finite, strictly increasing time, enough samples.
+/// Validates fit input: equal lengths, finite, strictly increasing time whose span the
+/// bounds can hold (`t[0] - 3 span` finite), enough samples.
 pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()> {
     if n_components == 0 {
         return Err(HrcError::invalid("n_components", "must be at least 1"));
@@ -188,6 +189,20 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
                 t[i + 1],
                 i,
                 t[i]
+            ),
+        ));
+    }
+    // The bounds reach 3 spans before t[0] ([`FitBounds`]): an infinite one (finite times
+    // more than 1.8e308 apart) made them NaN, and clamping onto them panicked.
+    let span = t[t.len() - 1] - t[0];
+    if !(t[0] - 3.0 * span).is_finite() {
+        return Err(HrcError::invalid(
+            "time",
+            format!(
+                "its span {span} (t[0] = {}, t[-1] = {}) overflows the fit's bounds, which \
+                 reach t[0] - 3 span",
+                t[0],
+                t[t.len() - 1]
             ),
         ));
     }
@@ -1862,6 +1877,12 @@ mod tests {
                 assert!(*x >= l - 1e-9 * l.abs().max(1.0) && *x <= h + 1e-9 * h.abs().max(1.0));
             }
         }
+        // Times more than f64::MAX apart (an infinite span) panicked in a clamp onto NaN bounds.
+        let mut wide: Vec<f64> = (0..46).map(|i| (i as f64 - 22.5) * 1e306).collect();
+        wide[0] = -1e308;
+        wide[45] = 1e308;
+        let err = fit_axis(&wide, &v, &FitOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("span"), "{err}");
         assert!(fit_axis(
             &t,
             &v,
