@@ -444,9 +444,11 @@ impl Adapter {
             return hi;
         }
         // Safeguarded Newton (a Newton step that leaves the bracket bisects instead): about
-        // 6 evaluations instead of bisection's 20 on a 10 s horizon.
+        // 6 evaluations instead of bisection's 20 on a 10 s horizon. The cap lets bisection
+        // alone reach 1e-5 from any finite horizon (2^1100 > 1e308/1e-5): 60 left a bracket of
+        // 1e308/2^60 ≈ 1e290 s and returned its end.
         let mut t = 0.5 * (lo + hi);
-        for _ in 0..60 {
+        for _ in 0..1100 {
             let (f, df) = eval(t);
             if f >= 0.0 {
                 hi = t;
@@ -1017,6 +1019,20 @@ mod tests {
         let tf = ad.final_time(0.0);
         assert!((tf - scan).abs() < 2e-5, "{tf} vs {scan}");
         assert_eq!(ad.final_time(tf + 0.1), tf + 0.1);
+        // A huge horizon leaves the same end (bisection used to stop 60 halvings short).
+        let wide = Adapter::new(
+            [m.clone(), m.clone(), m.clone()],
+            AdaptOptions {
+                horizon: 1e300,
+                ..opts
+            },
+        )
+        .unwrap();
+        assert!(
+            (wide.final_time(0.0) - scan).abs() < 2e-5,
+            "{}",
+            wide.final_time(0.0)
+        );
         let bad = AdaptOptions {
             distance_fraction: 1.0,
             ..AdaptOptions::default()
