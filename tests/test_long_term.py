@@ -391,6 +391,21 @@ def test_refused_sample_leaves_the_predictor_unchanged():
     assert np.array_equal(pred.adapter.beta, fresh.adapter.beta)
 
 
+def test_bad_future_goal_and_reset_time_are_refused_up_front():
+    """A FutureAction with a NaN goal was accepted and raised only inside step, after the
+    current action had taken the sample; reset(start_time=nan) was accepted and every later
+    step raised 't must be finite'. Both are refused where they are given, changing nothing."""
+    m = _three_axis()
+    with pytest.raises(hrc.HrcError, match="future goal"):
+        LongTermPredictor(m, [0.3, 0.2, 0.1], future=[FutureAction(m, np.array([np.nan, 0.0, 0.0]))])
+    pred = LongTermPredictor(m, [0.3, 0.2, 0.1], start_time=1.0)
+    with pytest.raises(hrc.HrcError, match="start_time"):
+        pred.reset(start_time=float("nan"))
+    assert pred.start_time == 1.0
+    _, tf = pred.step(1.0, np.zeros(3))
+    assert np.isfinite(tf)
+
+
 def test_learn_prior_refuses_actions_without_a_velocity():
     """Trials of one sample have no velocity residual: learn_prior returned NaN silently."""
     from hrc.prediction.long_term import fit_beta, learn_prior

@@ -123,6 +123,8 @@ class LongTermPredictor:
             fa = f if isinstance(f, FutureAction) else FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
             if not isinstance(fa.model, SigmaLognormal) or fa.model.n_axes != 3:
                 raise HrcError("future: every model must be a three-axis hrc.SigmaLognormal")
+            if fa.goal is not None:  # checked here, not first in the middle of a step
+                _vec3(fa.goal, "future goal")
             self.future.append(fa)
         self._future_adapters = [LognormalAdapter(f.model, **{**self.settings, **(f.adapter or {})}) for f in self.future]
         for f, ad in zip(self.future, self._future_adapters):
@@ -140,6 +142,8 @@ class LongTermPredictor:
 
     def reset(self, start_time: Optional[float] = None, *, keep_adaptation: bool = False) -> None:
         """Start a new action: forget the samples; keep beta if ``keep_adaptation`` (§5.4.6 H3)."""
+        if start_time is not None and not np.isfinite(start_time):
+            raise HrcError(f"start_time must be finite, got {start_time}")
         if keep_adaptation:
             self.adapter.restart()
         else:
