@@ -446,3 +446,16 @@ def test_min_jerk_refuses_bad_samples():
         min_jerk.search_duration(t, x[:, :2], g)
     with pytest.raises(hrc.InvalidArgumentError):
         min_jerk.predict(t, x, g, 0.0)
+
+
+def test_final_time_at_huge_time_stamps_ends():
+    """A model in absolute time (t0 = 1e16 s, where one ulp is 2 s and the 1 ms backward scan
+    stood still): final_time and step hung with the GIL held. They now end inside
+    [t, t + horizon] at a time whose speed is below the threshold."""
+    m = hrc.SigmaLognormal(np.array([[[0.3, 1e16, -1.0, 0.3]]] * 3))
+    for kw in ({}, {"distance_fraction": 0.9}):
+        ad = hrc.LognormalAdapter(m, **kw)
+        for t in (1e16, 1e16 + 2.0, 1e16 + 4.0):
+            for tf in (ad.final_time(t), ad.step(t, [0.1, 0.1, 0.1], [0.1, 0.1, 0.1])):
+                assert t <= tf <= t + 10.0
+                assert np.linalg.norm(ad.velocity(tf)[0]) < 1e-4 or kw

@@ -507,7 +507,10 @@ impl Adapter {
                 break;
             }
             hi = lo;
-            lo -= h;
+            // Beyond ~1e13 s a step of 1 ms can be below the resolution of `lo`: go to t_k
+            // (and bisect from there) instead of stepping on the spot for ever.
+            let next = lo - h;
+            lo = if next < lo { next } else { t_k };
         }
         for _ in 0..30 {
             let mid = 0.5 * (lo + hi);
@@ -993,6 +996,26 @@ mod tests {
         };
         assert!(Adapter::new([m.clone(), m.clone(), m.clone()], bad).is_err());
     }
+    /// Time stamps beyond the resolution of the backward scan's step (t = 1e16 s, one ulp
+    /// = 2 s > the 1 ms step) hung `final_time` for ever; the end must still be a crossing of
+    /// the threshold within the representable times (oracle: the speed on both sides).
+    #[test]
+    fn final_time_at_huge_times_ends() {
+        let m = AxisModel::from_params(&[0.3, 1e16, -1.0, 0.3]).unwrap();
+        let ad = Adapter::new([m.clone(), m.clone(), m], AdaptOptions::default()).unwrap();
+        let thr = ad.opts.threshold;
+        let speed = |t: f64| ad.velocity(t).iter().map(|x| x * x).sum::<f64>().sqrt();
+        for k in 0..3 {
+            let t_k = 1e16 + 2.0 * k as f64;
+            let tf = ad.final_time(t_k);
+            assert!(tf >= t_k && tf <= t_k + ad.opts.horizon, "{t_k} -> {tf}");
+            assert!(
+                speed(tf) < thr && (tf == t_k || speed(tf - 2.0) >= thr),
+                "{t_k} -> {tf}"
+            );
+        }
+    }
+
     #[test]
     fn distance_end_covers_the_fraction() {
         // Oracle: a fine forward scan of the closed-form displacement for the first time it
