@@ -439,7 +439,7 @@ impl Adapter {
         if target.is_nan() || target <= 0.0 || eval(t_k).0 >= 0.0 {
             return t_k;
         }
-        let (mut lo, mut hi) = (t_k, t_k + self.opts.horizon);
+        let (mut lo, mut hi) = (t_k, self.cap(t_k));
         if eval(hi).0 < 0.0 {
             return hi;
         }
@@ -447,7 +447,7 @@ impl Adapter {
         // 6 evaluations instead of bisection's 20 on a 10 s horizon. The cap lets bisection
         // alone reach 1e-5 from any finite horizon (2^1100 > 1e308/1e-5): 60 left a bracket of
         // 1e308/2^60 ≈ 1e290 s and returned its end.
-        let mut t = 0.5 * (lo + hi);
+        let mut t = midpoint(lo, hi);
         for _ in 0..1100 {
             let (f, df) = eval(t);
             if f >= 0.0 {
@@ -462,7 +462,7 @@ impl Adapter {
             let next = if df > 0.0 && newton > lo && newton < hi {
                 newton
             } else {
-                0.5 * (lo + hi)
+                midpoint(lo, hi)
             };
             if (next - t).abs() < 1e-6 {
                 // Converged: the root lies within 1e-6 of `next`.
@@ -473,6 +473,12 @@ impl Adapter {
         hi
     }
 
+    /// The latest end `t_k + horizon`, kept finite (near f64::MAX the sum overflowed and the
+    /// distance end came out infinite).
+    fn cap(&self, t_k: f64) -> f64 {
+        (t_k + self.opts.horizon).min(f64::MAX)
+    }
+
     /// The stable crossing of `thr` by the speed of `ms` after `t_k` (see [`Adapter::final_time`]).
     fn crossing(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
         let mut t_up = t_k;
@@ -480,7 +486,7 @@ impl Adapter {
             let level = thr / (3.0 * m.len() as f64);
             t_up = t_up.max(m.fall_time(level));
         }
-        let t_cap = t_k + self.opts.horizon;
+        let t_cap = self.cap(t_k);
         let t_up = t_up.min(t_cap);
         if t_up <= t_k {
             return t_k;
@@ -513,7 +519,7 @@ impl Adapter {
             lo = if next < lo { next } else { t_k };
         }
         for _ in 0..30 {
-            let mid = 0.5 * (lo + hi);
+            let mid = midpoint(lo, hi);
             if speed(mid) >= thr {
                 lo = mid;
             } else {
@@ -781,6 +787,18 @@ fn peak_speed(ms: &[AxisModel; 3]) -> f64 {
     speed((best_i as f64 + off) * h).max(best)
 }
 
+/// `(lo + hi)/2`, without overflowing when both are near f64::MAX (halving each first is
+/// the same number otherwise, but the plain form is kept where it is finite).
+#[inline]
+fn midpoint(lo: f64, hi: f64) -> f64 {
+    let m = 0.5 * (lo + hi);
+    if m.is_finite() {
+        m
+    } else {
+        0.5 * lo + 0.5 * hi
+    }
+}
+
 /// `(mode, |D| Λ(mode))` of one component: `mode = t0 + exp(μ - σ²)`.
 fn component_peak(c: &Component) -> (f64, f64) {
     let x = (c.mu - c.sigma * c.sigma).min(700.0).exp();
@@ -1013,6 +1031,22 @@ mod tests {
                 speed(tf) < thr && (tf == t_k || speed(tf - 2.0) >= thr),
                 "{t_k} -> {tf}"
             );
+        }
+    }
+
+    /// Where `t_k + horizon` overflows the end stays finite (the distance end was inf).
+    #[test]
+    fn final_time_near_the_largest_time_is_finite() {
+        let m = AxisModel::from_params(&[0.3, 1.7e308, -1.0, 0.3]).unwrap();
+        for distance_fraction in [0.0, 0.9] {
+            let opts = AdaptOptions {
+                horizon: 1e308,
+                distance_fraction,
+                ..AdaptOptions::default()
+            };
+            let ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+            let tf = ad.final_time(1.7e308);
+            assert!(tf.is_finite() && tf >= 1.7e308, "{tf}");
         }
     }
 
