@@ -252,6 +252,8 @@ def test_no_nan_from_fits_of_finite_data(v, dt):
         lambda t, v: hrc.SigmaLognormal.initial_guesses(t, v, 2**62),
         lambda t, v: hrc.SigmaLognormal.fit(t, v, n_starts=2**62),
         lambda t, v: hrc.SigmaLognormal.fit(t, v, n_starts=1001),
+        # 32 MB of samples and 10**6 components asked for 32 TB: the process aborted.
+        lambda t, v: hrc.SigmaLognormal.fit(np.arange(4 * 10**6 + 1) * 1e-3, np.zeros(4 * 10**6 + 1), n_components=10**6),
     ],
 )
 def test_impossible_fit_sizes_raise(call):

@@ -302,8 +302,8 @@ class SigmaLognormal:
         few iterations, the best continued (then the others, if it converges early).
         ``max_iter`` is the total LM budget over all starts and stages: the default 30 fits 46
         samples in about 80 us; pass a few hundred where time does not matter (it ends closer
-        to the local minimum on noisy profiles). ``n_starts`` in 1..1000 (the starts cycle
-        through six start sigmas)."""
+        to the local minimum on noisy profiles). ``n_components`` in 1..100, ``n_starts``
+        in 1..1000 (the starts cycle through six start sigmas)."""
     @property
     def params(self) -> npt.NDArray[np.float64]: ...
     @property

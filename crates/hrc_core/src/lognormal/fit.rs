@@ -111,7 +111,7 @@ impl FitBounds {
 /// Options of the offline fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
-    /// Components per axis (`N ≥ 1`; the dissertation uses 3).
+    /// Components per axis (`1 ≤ N ≤` [`MAX_COMPONENTS`]; the dissertation uses 3).
     pub n_components: usize,
     /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]; the
     /// greedy stages and one iteration per start run even when it is smaller). The
@@ -153,11 +153,20 @@ pub struct FitResult {
     pub initial: Vec<f64>,
 }
 
+/// Most components of one axis' fit ([`FitOptions::n_components`]). The fit holds `3N × m`
+/// basis values per evaluation and solves dense `3N`/`4N` normal equations: 10⁶ components on
+/// 4·10⁶ samples (32 MB of input) asked for 32 TB and aborted the process; a reach takes a
+/// handful of strokes (the dissertation: 3).
+pub const MAX_COMPONENTS: usize = 100;
+
 /// Validates fit input: equal lengths, finite, strictly increasing time whose span the
 /// bounds can hold (`t[0] - 3 span` finite), enough samples.
 pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()> {
-    if n_components == 0 {
-        return Err(HrcError::invalid("n_components", "must be at least 1"));
+    if n_components == 0 || n_components > MAX_COMPONENTS {
+        return Err(HrcError::invalid(
+            "n_components",
+            format!("must be in 1..={MAX_COMPONENTS}, got {n_components}"),
+        ));
     }
     if t.len() != v.len() {
         return Err(HrcError::shape(
@@ -166,18 +175,11 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
             v.len(),
         ));
     }
-    // 4N + 1 samples; an N so large that 4N overflows can never be met (a wrapped product
-    // would pass the check and then fail to allocate the N components).
-    let min = PARAMS_PER_COMPONENT
-        .checked_mul(n_components)
-        .and_then(|x| x.checked_add(1))
-        .ok_or_else(|| {
-            HrcError::invalid(
-                "n_components",
-                format!("{n_components} components need more samples than can exist"),
-            )
-        })?;
-    ensure_len("time samples", t.len(), min)?;
+    ensure_len(
+        "time samples",
+        t.len(),
+        PARAMS_PER_COMPONENT * n_components + 1,
+    )?;
     ensure_finite("time", t)?;
     ensure_finite("velocity", v)?;
     if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
@@ -1526,7 +1528,7 @@ pub const MAX_STARTS: usize = 1000;
 /// when the budget ended with the lead).
 ///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
-/// `N = 0` or so large that `4N + 1` overflows, `n_starts` outside `1..=`[`MAX_STARTS`],
+/// `N` outside `1..=`[`MAX_COMPONENTS`], `n_starts` outside `1..=`[`MAX_STARTS`],
 /// `max_iter = 0`.
 pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     let n = opts.n_components;
@@ -1818,27 +1820,34 @@ mod tests {
         }
     }
 
-    /// Sizes whose memory could not exist are refused, not allocated: `4N` overflowing
-    /// (a wrapped product once passed the length check and panicked in the allocator) and
-    /// more starts than [`MAX_STARTS`] (`usize::MAX` panicked, 2⁴⁰ aborted the process).
+    /// Sizes whose memory could not exist are refused, not allocated: more components than
+    /// [`MAX_COMPONENTS`] (`4N` overflowing once wrapped past the length check and panicked in
+    /// the allocator; 10⁶ on enough samples aborted) and more starts than [`MAX_STARTS`]
+    /// (`usize::MAX` panicked, 2⁴⁰ aborted the process).
     #[test]
     fn impossible_sizes_are_refused() {
         let (t, v) = profile();
-        for n_components in [usize::MAX / 4 + 1, usize::MAX / 4, usize::MAX] {
+        for n_components in [
+            usize::MAX / 4 + 1,
+            usize::MAX / 4,
+            usize::MAX,
+            MAX_COMPONENTS + 1,
+        ] {
             let opts = FitOptions {
                 n_components,
                 ..FitOptions::default()
             };
-            // 4N + 1 = usize::MAX - 2 still counts: too few samples, as for any large N.
             let err = fit_axis(&t, &v, &opts).unwrap_err();
-            let what = if n_components == usize::MAX / 4 {
-                "time samples"
-            } else {
-                "n_components"
-            };
-            assert!(err.to_string().contains(what), "{err}");
+            assert!(err.to_string().contains("n_components"), "{err}");
             assert!(validate_samples(&t, &v, n_components).is_err());
         }
+        // Enough samples for the largest N: it is the count that is refused, not the data.
+        let tl: Vec<f64> = (0..4 * MAX_COMPONENTS + 5)
+            .map(|i| i as f64 * 0.01)
+            .collect();
+        let vl = vec![0.0; tl.len()];
+        assert!(validate_samples(&tl, &vl, MAX_COMPONENTS).is_ok());
+        assert!(validate_samples(&tl, &vl, MAX_COMPONENTS + 1).is_err());
         for n_starts in [0, MAX_STARTS + 1, 1 << 40, usize::MAX] {
             let opts = FitOptions {
                 n_starts,
