@@ -459,3 +459,13 @@ def test_final_time_at_huge_time_stamps_ends():
             for tf in (ad.final_time(t), ad.step(t, [0.1, 0.1, 0.1], [0.1, 0.1, 0.1])):
                 assert t <= tf <= t + 10.0
                 assert np.linalg.norm(ad.velocity(tf)[0]) < 1e-4 or kw
+
+
+def test_adapter_of_too_many_components_is_refused():
+    """10**5 components per axis (a 10 MB model) asked for a dense 720 GB curvature and
+    aborted the process; more than 100 are refused."""
+    big = hrc.SigmaLognormal(np.tile([0.01, -0.05, -1.0, 0.3], (3, 10**5, 1)))
+    with pytest.raises(hrc.InvalidArgumentError, match="components"):
+        hrc.LognormalAdapter(big)
+    with pytest.raises(hrc.InvalidArgumentError, match="components"):
+        LongTermPredictor(big)

@@ -174,6 +174,14 @@ impl Adapter {
                 "every axis needs at least one component",
             ));
         }
+        // The curvature is dense 3N × 3N per axis: 10⁵ components (a 10 MB model) asked for
+        // 720 GB and aborted the process.
+        if n > MAX_COMPONENTS {
+            return Err(HrcError::invalid(
+                "axis models",
+                format!("at most {MAX_COMPONENTS} components per axis can be adapted, got {n}"),
+            ));
+        }
         let beta = [
             identity_beta(axes[0].len()),
             identity_beta(axes[1].len()),
@@ -986,6 +994,17 @@ mod tests {
         );
         let tf = ad.final_time(0.0);
         assert!(speed(tf - 1e-3) >= thr * 0.99 && speed(tf + 1e-3) < thr);
+    }
+
+    #[test]
+    fn too_many_components_are_refused() {
+        let c = [0.01, -0.05, -1.0, 0.3];
+        let big = AxisModel::from_params(&c.repeat(MAX_COMPONENTS + 1)).unwrap();
+        let ok = AxisModel::from_params(&c.repeat(MAX_COMPONENTS)).unwrap();
+        let opts = AdaptOptions::default();
+        let err = Adapter::new([ok.clone(), big, ok.clone()], opts).unwrap_err();
+        assert!(err.to_string().contains("components"), "{err}");
+        assert!(Adapter::new([ok.clone(), ok.clone(), ok], opts).is_ok());
     }
 
     #[test]
