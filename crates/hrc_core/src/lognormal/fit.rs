@@ -159,6 +159,12 @@ pub struct FitResult {
 /// handful of strokes (the dissertation: 3).
 pub const MAX_COMPONENTS: usize = 100;
 
+/// Most basis values `4 N m` of one fit (`Λ` and its three derivatives per component and
+/// sample): the fit's buffers hold about four times that many floats, so the limit keeps
+/// them near 2 GB (5.6·10⁶ samples at N = 3) where a larger input aborted the process on
+/// allocation.
+pub const MAX_BASIS: usize = 1 << 26;
+
 /// Validates fit input: equal lengths, finite, strictly increasing time whose span the
 /// bounds can hold (`t[0] - 3 span` finite), enough samples.
 pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()> {
@@ -180,6 +186,20 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
         t.len(),
         PARAMS_PER_COMPONENT * n_components + 1,
     )?;
+    if PARAMS_PER_COMPONENT
+        .checked_mul(n_components)
+        .and_then(|x| x.checked_mul(t.len()))
+        .is_none_or(|x| x > MAX_BASIS)
+    {
+        return Err(HrcError::invalid(
+            "time samples",
+            format!(
+                "{} samples × {n_components} components exceed the fit's limit of \
+                 {MAX_BASIS} basis values (4 N m)",
+                t.len()
+            ),
+        ));
+    }
     ensure_finite("time", t)?;
     ensure_finite("velocity", v)?;
     if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
@@ -1528,8 +1548,8 @@ pub const MAX_STARTS: usize = 1000;
 /// when the budget ended with the lead).
 ///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
-/// `N` outside `1..=`[`MAX_COMPONENTS`], `n_starts` outside `1..=`[`MAX_STARTS`],
-/// `max_iter = 0`.
+/// `N` outside `1..=`[`MAX_COMPONENTS`], `4 N m` above [`MAX_BASIS`], `n_starts` outside
+/// `1..=`[`MAX_STARTS`], `max_iter = 0`.
 pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     let n = opts.n_components;
     validate_samples(t, v, n)?;
@@ -1848,6 +1868,12 @@ mod tests {
         let vl = vec![0.0; tl.len()];
         assert!(validate_samples(&tl, &vl, MAX_COMPONENTS).is_ok());
         assert!(validate_samples(&tl, &vl, MAX_COMPONENTS + 1).is_err());
+        // Samples × components beyond the basis limit (the buffers would not fit).
+        let m = MAX_BASIS / 12 + 1;
+        let (tm, vm): (Vec<f64>, Vec<f64>) = (0..m).map(|i| (i as f64, 0.0)).unzip();
+        let err = validate_samples(&tm, &vm, 3).unwrap_err();
+        assert!(err.to_string().contains("basis values"), "{err}");
+        assert!(validate_samples(&tm[..m - 1], &vm[..m - 1], 3).is_ok());
         for n_starts in [0, MAX_STARTS + 1, 1 << 40, usize::MAX] {
             let opts = FitOptions {
                 n_starts,
