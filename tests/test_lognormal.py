@@ -285,3 +285,18 @@ def test_overflowing_models_raise_instead_of_returning_inf_or_nan():
         with pytest.raises(hrc.HrcError, match="lognormal parameters"):
             hrc.SigmaLognormal.from_internal(q)
     assert np.all(np.isfinite(m.adapted([2.0, 0.1, 3.0]).evaluate(np.linspace(0, 2, 9))))
+
+
+def test_outputs_beyond_the_size_limit_raise():
+    """10**5 components' Jacobian at 10**5 times (3 MB and 0.8 MB of input) is 4*10**10
+    values: the allocation aborted the process. It is refused, as is evaluate's."""
+    m = hrc.SigmaLognormal(np.tile([0.01, -0.05, -1.0, 0.3], (10**5, 1)))
+    t = np.linspace(0.0, 1.0, 10**5)
+    with pytest.raises(hrc.InvalidArgumentError, match="limit"):
+        m.jacobian(t)
+    with pytest.raises(hrc.InvalidArgumentError, match="limit"):
+        m.beta_jacobian(t, np.tile([1.0, 0.0, 1.0], 10**5))
+    wide = hrc.SigmaLognormal(np.tile([0.01, -0.05, -1.0, 0.3], (10**5, 1, 1)))
+    with pytest.raises(hrc.InvalidArgumentError, match="limit"):
+        wide.evaluate(np.linspace(0.0, 1.0, 3000))
+    assert m.jacobian(t[:5]).shape == (5, 4 * 10**5)

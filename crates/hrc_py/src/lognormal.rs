@@ -42,6 +42,20 @@ fn check_finite(what: &str, v: &[f64]) -> PyResult<()> {
     hrc_core::error::ensure_finite(what, v).py()
 }
 
+/// Most values one call returns (2²⁸ floats, 2 GiB, the limit of RLS-PAA's matrices).
+const MAX_OUTPUT: usize = 1 << 28;
+
+/// `rows × cols` if at most [`MAX_OUTPUT`]: a larger output (10⁵ times × 4·10⁵ Jacobian
+/// columns) is an error rather than an allocation that aborts the process.
+fn output_len(what: &str, rows: usize, cols: usize) -> PyResult<usize> {
+    match rows.checked_mul(cols) {
+        Some(n) if n <= MAX_OUTPUT => Ok(n),
+        _ => Err(InvalidArgumentError::new_err(format!(
+            "invalid {what}: {rows} x {cols} values is more than the limit of {MAX_OUTPUT}"
+        ))),
+    }
+}
+
 /// Fails with `NumericalError` when a result computed from finite input is not finite: a
 /// model whose amplitudes or shapes are extreme overflows (`D Λ` past 1e308, or two such
 /// components of opposite sign giving `inf - inf = NaN`), which must not pass as a number.
@@ -219,7 +233,7 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let d = self.axes.len();
-        let mut out = Vec::with_capacity(t.len() * d);
+        let mut out = Vec::with_capacity(output_len("t", t.len(), d)?);
         for &s in &t {
             for a in &self.axes {
                 out.push(a.velocity(s));
@@ -259,7 +273,7 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let w = 4 * a.len();
-        let mut out = vec![0.0; t.len() * w];
+        let mut out = vec![0.0; output_len("t", t.len(), w)?];
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.gradient_into(*s, row);
         }
@@ -282,7 +296,7 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let w = 3 * a.len();
-        let mut out = vec![0.0; t.len() * w];
+        let mut out = vec![0.0; output_len("t", t.len(), w)?];
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.beta_gradient_into(&beta, *s, row);
         }
