@@ -446,6 +446,11 @@ def test_min_jerk_refuses_bad_samples():
         min_jerk.search_duration(t, x[:, :2], g)
     with pytest.raises(hrc.InvalidArgumentError):
         min_jerk.predict(t, x, g, 0.0)
+    # An empty search range (argmin of nothing: numpy's ValueError) and a huge one.
+    with pytest.raises(hrc.InvalidArgumentError, match="range"):
+        min_jerk.search_duration(t, x, g, t_max=1.0, t_min=5.0)
+    with pytest.raises(hrc.InvalidArgumentError, match="range"):
+        min_jerk.search_duration(t, x, g, t_max=1e12)
 
 
 def test_final_time_at_huge_time_stamps_ends():

@@ -26,6 +26,10 @@ def shape(tau: np.ndarray) -> np.ndarray:
 MAX_TIME = 600.0
 
 
+#: Most durations of the 10 ms grid (a range of 10^4 s).
+MAX_GRID = 10**6
+
+
 def _check_samples(t: np.ndarray, x: np.ndarray, goal: np.ndarray) -> None:
     t, x, goal = np.asarray(t), np.asarray(x), np.asarray(goal)
     if t.ndim != 1 or t.size == 0:
@@ -46,7 +50,8 @@ def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float
     ------
     HrcError
         Unless ``t`` (K,), K >= 1, is finite, non-negative and increasing, ``x`` finite (K, 3),
-        ``goal`` finite (3,) and the bounds finite.
+        ``goal`` finite (3,) and the bounds finite, spanning a non-empty range of at most
+        10^4 s.
     """
     _check_samples(t, x, goal)
     if not (np.isfinite(t_max) and (t_min is None or np.isfinite(t_min))):
@@ -60,7 +65,10 @@ def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float
         pred = x0 + shape(t[None, :] / T[:, None])[..., None] * d
         return ((pred - x[None]) ** 2).sum(axis=(1, 2))
 
-    grid = np.arange(max(t_min, 0.05), max(t_max, 3.0 * t[-1] + 0.1), 1e-2)
+    lo, hi = max(t_min, 0.05), max(t_max, 3.0 * t[-1] + 0.1)
+    if not 0 < hi - lo <= 1e-2 * MAX_GRID:  # argmin of an empty grid, or one of 10^14 points
+        raise InvalidArgumentError(f"invalid t_min/t_max: the search range [{lo}, {hi}) s must be non-empty and at most {1e-2 * MAX_GRID} s long")
+    grid = np.arange(lo, hi, 1e-2)
     T0 = grid[int(np.argmin(sse(grid)))]
     fine = np.arange(max(T0 - 0.01, t_min, 0.05), T0 + 0.01, 1e-4)
     return float(fine[int(np.argmin(sse(fine)))])
