@@ -302,8 +302,9 @@ class SigmaLognormal:
         few iterations, the best continued (then the others, if it converges early).
         ``max_iter`` is the total LM budget over all starts and stages: the default 30 fits 46
         samples in about 80 us; pass a few hundred where time does not matter (it ends closer
-        to the local minimum on noisy profiles). ``n_components`` in 1..100, ``n_starts``
-        in 1..1000 (the starts cycle through six start sigmas)."""
+        to the local minimum on noisy profiles). ``n_components`` in 1..100 with
+        4 n_components T <= 2**26, ``n_starts`` in 1..1000 (the starts cycle through six
+        start sigmas)."""
     @property
     def params(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -316,7 +317,8 @@ class SigmaLognormal:
     def n_axes(self) -> int: ...
     def evaluate(self, t: Union[float, ArrayLike]) -> npt.NDArray[np.float64]:
         """Velocity (T,) or (T, d). Raises NumericalError where it overflows (extreme D or
-        sigma); so do displacement and the Jacobians."""
+        sigma), so do displacement and the Jacobians; outputs beyond 2**28 values raise
+        InvalidArgumentError."""
     def displacement(self, t0: float, t1: float) -> Union[float, npt.NDArray[np.float64]]:
         """Closed-form integral of the velocity over [t0, t1] (lognormal CDF)."""
     def jacobian(self, t: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
