@@ -51,7 +51,8 @@ fn output_len(what: &str, rows: usize, cols: usize) -> PyResult<usize> {
     match rows.checked_mul(cols) {
         Some(n) if n <= MAX_OUTPUT => Ok(n),
         _ => Err(InvalidArgumentError::new_err(format!(
-            "invalid {what}: {rows} x {cols} values is more than the limit of {MAX_OUTPUT}"
+            "invalid {what}: {rows} times x {cols} columns exceed the limit of {MAX_OUTPUT} \
+             output values"
         ))),
     }
 }
