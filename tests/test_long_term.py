@@ -431,6 +431,23 @@ def test_vector_field_refuses_a_step_that_cannot_advance(dt, t_end):
         vf.predict(tq, x[:5], x[-1], dt)
 
 
+def test_vector_field_refuses_bad_training_data():
+    """bandwidth = 0 made every kernel weight NaN and the field silently zero (a prediction
+    that never moves); no trials, a trial of one sample or repeated times raised numpy's
+    errors or divided by zero."""
+    t = np.linspace(0.0, 1.0, 31)
+    x = np.c_[t, t, t] * 0.3
+    for kw in ({"bandwidth": 0.0}, {"bandwidth": float("nan")}, {"threshold": -1.0}):
+        with pytest.raises(hrc.InvalidArgumentError):
+            vector_field.VectorField([(t, x, x[-1])], **kw)
+    with pytest.raises(hrc.HrcError):
+        vector_field.VectorField([])
+    with pytest.raises(hrc.HrcError):
+        vector_field.VectorField([(t[:1], x[:1], x[-1])])
+    with pytest.raises(hrc.HrcError, match="strictly increasing"):
+        vector_field.VectorField([(np.r_[t[:3], t[2:]], np.r_[x[:3], x[2:]], x[-1])])
+
+
 def test_min_jerk_refuses_bad_samples():
     """No samples raised IndexError and a NaN position returned a duration silently."""
     g = np.array([0.3, -0.1, 0.05])

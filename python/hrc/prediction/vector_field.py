@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hrc._core import InvalidArgumentError
+from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
 #: Most forward-Euler steps of one prediction (``horizon / dt``): a 4 s horizon at 1 kHz is
 #: 4000; a vanishing ``dt`` would otherwise loop for ever.
@@ -23,6 +23,19 @@ class VectorField:
     """Field from training trials ``[(t, x, goal), …]`` with kernel width ``bandwidth`` m."""
 
     def __init__(self, trials: list[tuple[np.ndarray, np.ndarray, np.ndarray]], bandwidth: float = 0.02, threshold: float = 0.02) -> None:
+        # A zero bandwidth made every weight NaN, so the field was silently zero everywhere.
+        if not (np.isfinite(bandwidth) and bandwidth > 0 and np.isfinite(threshold) and threshold >= 0):
+            raise InvalidArgumentError(f"invalid bandwidth/threshold: need bandwidth > 0 and threshold >= 0, finite; got {bandwidth}, {threshold}")
+        if len(trials) == 0:
+            raise EmptyInputError("trials: expected at least one training trial (t, x, goal)")
+        for t, x, g in trials:
+            t, x, g = np.asarray(t), np.asarray(x), np.asarray(g)
+            if t.ndim != 1 or t.size < 2 or x.shape != (t.size, 3) or g.shape != (3,):
+                raise ShapeError(f"trials: expected t (T,), T >= 2, x (T, 3) and goal (3,), got {t.shape}, {x.shape}, {g.shape}")
+            if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.isfinite(g))):
+                raise NonFiniteError("trials: t, x and goal must be finite")
+            if np.any(np.diff(t) <= 0):
+                raise InvalidArgumentError("invalid trials: time must be strictly increasing")
         self.p = np.concatenate([x - g for _, x, g in trials])
         self.v = np.concatenate([np.gradient(x, t, axis=0) for t, x, _ in trials])
         self.h = bandwidth
