@@ -446,6 +446,12 @@ def test_vector_field_refuses_bad_training_data():
         vector_field.VectorField([(t[:1], x[:1], x[-1])])
     with pytest.raises(hrc.HrcError, match="strictly increasing"):
         vector_field.VectorField([(np.r_[t[:3], t[2:]], np.r_[x[:3], x[2:]], x[-1])])
+    # A NaN current position was integrated into a NaN trajectory.
+    vf = vector_field.VectorField([(t, x, x[-1])])
+    bad = x[:5].copy()
+    bad[-1, 0] = np.nan
+    with pytest.raises(hrc.NonFiniteError):
+        vf.predict(t[:5], bad, x[-1], 1.0 / 30)
 
 
 def test_min_jerk_refuses_bad_samples():

@@ -53,6 +53,9 @@ class VectorField:
             raise InvalidArgumentError(f"invalid dt/horizon: need dt > 0 and horizon >= 0, finite; got {dt}, {horizon}")
         if horizon / dt > MAX_STEPS:
             raise InvalidArgumentError(f"invalid dt: horizon / dt = {horizon / dt:.3g} steps, at most {MAX_STEPS}")
+        # A NaN position passed every stopping test and was integrated to a NaN trajectory.
+        if len(t) == 0 or not (np.isfinite(t[-1]) and np.all(np.isfinite(x[-1])) and np.all(np.isfinite(goal))):
+            raise NonFiniteError("t[-1], x[-1] and goal must be given and finite")
         p = x[-1] - goal
         times, pos = [], []
         tt = t[-1]
