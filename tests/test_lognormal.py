@@ -200,6 +200,8 @@ def test_fit_of_three_axes_at_once():
         (np.linspace(0, 1, 30), np.r_[np.inf, np.zeros(29)], "finite"),
         (np.r_[np.linspace(0, 1, 29), np.nan], np.zeros(30), "finite"),
         (np.linspace(0, 1, 30), np.zeros(29), "rows"),
+        # Finite times more than 1.8e308 apart: the bounds overflowed and a clamp panicked.
+        (np.r_[-1e308, np.linspace(-1e307, 1e307, 44), 1e308], np.zeros(46), "span"),
     ],
 )
 def test_bad_fit_input_raises(t, v, what):
@@ -240,3 +242,61 @@ def test_no_nan_from_fits_of_finite_data(v, dt):
     fit = hrc.SigmaLognormal.fit(t, np.array(v))
     assert np.isfinite(fit.cost)
     assert np.all(np.isfinite(fit.params))
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda t, v: hrc.SigmaLognormal.fit(t, v, n_components=2**62),
+        lambda t, v: hrc.SigmaLognormal.fit_bounds(t, v, 2**62),
+        lambda t, v: hrc.SigmaLognormal.initial_guesses(t, v, 2**62),
+        lambda t, v: hrc.SigmaLognormal.fit(t, v, n_starts=2**62),
+        lambda t, v: hrc.SigmaLognormal.fit(t, v, n_starts=1001),
+        # 32 MB of samples and 10**6 components asked for 32 TB: the process aborted.
+        lambda t, v: hrc.SigmaLognormal.fit(np.arange(4 * 10**6 + 1) * 1e-3, np.zeros(4 * 10**6 + 1), n_components=10**6),
+    ],
+)
+def test_impossible_fit_sizes_raise(call):
+    """4N overflowing (it wrapped past the length check) and absurd start counts: an error
+    naming the argument, not a PanicException from the allocator (nor, at 2**40 starts, an
+    aborted process)."""
+    t, v = _noisy_profile(0)
+    with pytest.raises(hrc.InvalidArgumentError, match="n_components|n_starts"):
+        call(t, v)
+
+
+def test_overflowing_models_raise_instead_of_returning_inf_or_nan():
+    """Finite parameters whose velocity overflows: two opposite 1e308 components gave NaN,
+    a beta with huge factors an adapted model with infinite parameters, s > 709 an infinite
+    sigma (s < -745 a zero one, w - s an infinite mu); each now raises. The same calls on a moderate model still return (oracle: the
+    scipy test above)."""
+    big = hrc.SigmaLognormal(np.array([[1e308, 0.0, -5.0, 0.1], [-1e308, 0.0, -5.0, 0.1]]))
+    with pytest.raises(hrc.NumericalError, match="velocity"):
+        big.evaluate([0.006, 0.0067])
+    with pytest.raises(hrc.NumericalError):
+        big.jacobian([0.006])
+    same = hrc.SigmaLognormal(np.array([[1e308, 0.0, -5.0, 0.1], [1e308, 0.0, -5.0, 0.1]]))
+    with pytest.raises(hrc.NumericalError, match="displacement"):
+        same.displacement(0.0, 1.0)
+    m = hrc.SigmaLognormal(np.array([[10.0, -0.05, -1.0, 0.28]]))
+    with pytest.raises(hrc.HrcError, match="adapted parameters"):
+        m.adapted([1e308, 0.0, 1e308])
+    for q in ([1.0, 0.0, 800.0, 800.0], [1.0, 0.0, -800.0, -800.0], [1.0, 0.0, 1e308, -1e308]):
+        with pytest.raises(hrc.HrcError, match="lognormal parameters"):
+            hrc.SigmaLognormal.from_internal(q)
+    assert np.all(np.isfinite(m.adapted([2.0, 0.1, 3.0]).evaluate(np.linspace(0, 2, 9))))
+
+
+def test_outputs_beyond_the_size_limit_raise():
+    """10**5 components' Jacobian at 10**5 times (3 MB and 0.8 MB of input) is 4*10**10
+    values: the allocation aborted the process. It is refused, as is evaluate's."""
+    m = hrc.SigmaLognormal(np.tile([0.01, -0.05, -1.0, 0.3], (10**5, 1)))
+    t = np.linspace(0.0, 1.0, 10**5)
+    with pytest.raises(hrc.InvalidArgumentError, match="limit"):
+        m.jacobian(t)
+    with pytest.raises(hrc.InvalidArgumentError, match="limit"):
+        m.beta_jacobian(t, np.tile([1.0, 0.0, 1.0], 10**5))
+    wide = hrc.SigmaLognormal(np.tile([0.01, -0.05, -1.0, 0.3], (10**5, 1, 1)))
+    with pytest.raises(hrc.InvalidArgumentError, match="limit"):
+        wide.evaluate(np.linspace(0.0, 1.0, 3000))
+    assert m.jacobian(t[:5]).shape == (5, 4 * 10**5)

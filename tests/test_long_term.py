@@ -349,3 +349,151 @@ def test_distance_end_is_where_the_trajectory_covers_the_fraction(trials):
     for bad in (1.0, -0.1, float("nan")):
         with pytest.raises(ValueError):
             hrc.LognormalAdapter(model, distance_fraction=bad)
+
+
+def _three_axis():
+    return hrc.SigmaLognormal(np.array([[[0.2, -0.05, -1.0, 0.3], [0.02, -0.03, -0.5, 0.2], [0.01, -0.04, -0.2, 0.15]]] * 3))
+
+
+def test_refused_prior_info_changes_no_axis():
+    """A bad third axis used to leave the first two replaced: the adapter then differed from
+    one that never saw the call (the oracle here)."""
+    m = _three_axis()
+    ad, fresh = hrc.LognormalAdapter(m), hrc.LognormalAdapter(m)
+    info = np.tile(50.0 * np.eye(9), (3, 1, 1))
+    info[2] = -np.eye(9)
+    with pytest.raises(hrc.HrcError, match="positive definite"):
+        ad.set_prior_info(info)
+    for a in (ad, fresh):
+        a.update_sample(0.3, [1.0, 1.0, 1.0])
+    assert np.array_equal(ad.beta, fresh.beta)
+
+
+def test_refused_sample_leaves_the_predictor_unchanged():
+    """A sample refused by step (goal at the start, a velocity that overflows) used to store
+    its start time or time stamp first; the next samples then gave another prediction than a
+    predictor that never saw it (the oracle here)."""
+    m = _three_axis()
+    goal = np.array([0.3, 0.2, 0.1])
+    pred = LongTermPredictor(m, goal, dt=1.0 / RATE)
+    with pytest.raises(hrc.HrcError, match="goal"):
+        pred.step(5.0, goal)
+    assert pred.start_time is None
+    fresh = LongTermPredictor(m, goal, dt=1.0 / RATE)
+    x0, x1 = np.zeros(3), np.array([0.001, 0.002, 0.0])
+    pred.step(0.0, x0)
+    fresh.step(0.0, x0)
+    with pytest.raises(hrc.NumericalError, match="overflows"):
+        pred.step(1e-310, x0 + 1.0)
+    a, tf_a = pred.step(1.0 / RATE, x1)
+    b, tf_b = fresh.step(1.0 / RATE, x1)
+    assert tf_a == tf_b and np.array_equal(a, b)
+    assert np.array_equal(pred.adapter.beta, fresh.adapter.beta)
+
+
+def test_bad_future_goal_and_reset_time_are_refused_up_front():
+    """A FutureAction with a NaN goal was accepted and raised only inside step, after the
+    current action had taken the sample; reset(start_time=nan) was accepted and every later
+    step raised 't must be finite'. Both are refused where they are given, changing nothing."""
+    m = _three_axis()
+    with pytest.raises(hrc.HrcError, match="future goal"):
+        LongTermPredictor(m, [0.3, 0.2, 0.1], future=[FutureAction(m, np.array([np.nan, 0.0, 0.0]))])
+    pred = LongTermPredictor(m, [0.3, 0.2, 0.1], start_time=1.0)
+    with pytest.raises(hrc.HrcError, match="start_time"):
+        pred.reset(start_time=float("nan"))
+    assert pred.start_time == 1.0
+    _, tf = pred.step(1.0, np.zeros(3))
+    assert np.isfinite(tf)
+
+
+def test_learn_prior_refuses_actions_without_a_velocity():
+    """Trials of one sample have no velocity residual: learn_prior returned NaN silently."""
+    from hrc.prediction.long_term import fit_beta, learn_prior
+
+    m = _three_axis()
+    with pytest.raises(hrc.HrcError, match="T >= 2"):
+        learn_prior(m, [(np.array([0.0]), np.zeros((1, 3)))] * 3)
+    with pytest.raises(hrc.HrcError, match="strictly increasing"):
+        fit_beta(m, np.array([0.0, 0.1, 0.1]), np.zeros((3, 3)))
+    with pytest.raises(hrc.HrcError, match="shape"):
+        fit_beta(m, np.array([0.0, 0.1, 0.2]), np.zeros((3, 2)))
+
+
+@pytest.mark.parametrize("dt, t_end", [(0.0, 0.2), (-0.01, 0.2), (float("nan"), 0.2), (1e-12, 0.2), (0.03, 1e15)])
+def test_vector_field_refuses_a_step_that_cannot_advance(dt, t_end):
+    """dt <= 0, NaN, too many steps for the horizon, or below the resolution of the time
+    stamps (1e15 s + 0.03 s == 1e15 s): the Euler loop never ended."""
+    t = np.linspace(0.0, 1.0, 31)
+    x = np.c_[t, t, t] * 0.3
+    vf = vector_field.VectorField([(t, x, x[-1])])
+    tq = t[:5] - t[4] + t_end
+    with pytest.raises(hrc.InvalidArgumentError, match="dt"):
+        vf.predict(tq, x[:5], x[-1], dt)
+
+
+def test_vector_field_refuses_bad_training_data():
+    """bandwidth = 0 made every kernel weight NaN and the field silently zero (a prediction
+    that never moves); no trials, a trial of one sample or repeated times raised numpy's
+    errors or divided by zero."""
+    t = np.linspace(0.0, 1.0, 31)
+    x = np.c_[t, t, t] * 0.3
+    for kw in ({"bandwidth": 0.0}, {"bandwidth": float("nan")}, {"threshold": -1.0}):
+        with pytest.raises(hrc.InvalidArgumentError):
+            vector_field.VectorField([(t, x, x[-1])], **kw)
+    with pytest.raises(hrc.HrcError):
+        vector_field.VectorField([])
+    with pytest.raises(hrc.HrcError):
+        vector_field.VectorField([(t[:1], x[:1], x[-1])])
+    with pytest.raises(hrc.HrcError, match="strictly increasing"):
+        vector_field.VectorField([(np.r_[t[:3], t[2:]], np.r_[x[:3], x[2:]], x[-1])])
+    # A NaN current position was integrated into a NaN trajectory.
+    vf = vector_field.VectorField([(t, x, x[-1])])
+    bad = x[:5].copy()
+    bad[-1, 0] = np.nan
+    with pytest.raises(hrc.NonFiniteError):
+        vf.predict(t[:5], bad, x[-1], 1.0 / 30)
+
+
+def test_min_jerk_refuses_bad_samples():
+    """No samples raised IndexError and a NaN position returned a duration silently."""
+    g = np.array([0.3, -0.1, 0.05])
+    with pytest.raises(hrc.HrcError):
+        min_jerk.search_duration(np.array([]), np.zeros((0, 3)), g)
+    t = np.linspace(0, 0.5, 16)
+    x = min_jerk.shape(t / 0.9)[:, None] * g
+    bad = x.copy()
+    bad[3, 0] = np.nan
+    with pytest.raises(hrc.NonFiniteError):
+        min_jerk.search_duration(t, bad, g)
+    with pytest.raises(hrc.HrcError):
+        min_jerk.search_duration(t, x[:, :2], g)
+    with pytest.raises(hrc.InvalidArgumentError):
+        min_jerk.predict(t, x, g, 0.0)
+    # An empty search range (argmin of nothing: numpy's ValueError) and a huge one.
+    with pytest.raises(hrc.InvalidArgumentError, match="range"):
+        min_jerk.search_duration(t, x, g, t_max=1.0, t_min=5.0)
+    with pytest.raises(hrc.InvalidArgumentError, match="range"):
+        min_jerk.search_duration(t, x, g, t_max=1e12)
+
+
+def test_final_time_at_huge_time_stamps_ends():
+    """A model in absolute time (t0 = 1e16 s, where one ulp is 2 s and the 1 ms backward scan
+    stood still): final_time and step hung with the GIL held. They now end inside
+    [t, t + horizon] at a time whose speed is below the threshold."""
+    m = hrc.SigmaLognormal(np.array([[[0.3, 1e16, -1.0, 0.3]]] * 3))
+    for kw in ({}, {"distance_fraction": 0.9}):
+        ad = hrc.LognormalAdapter(m, **kw)
+        for t in (1e16, 1e16 + 2.0, 1e16 + 4.0):
+            for tf in (ad.final_time(t), ad.step(t, [0.1, 0.1, 0.1], [0.1, 0.1, 0.1])):
+                assert t <= tf <= t + 10.0
+                assert np.linalg.norm(ad.velocity(tf)[0]) < 1e-4 or kw
+
+
+def test_adapter_of_too_many_components_is_refused():
+    """10**5 components per axis (a 10 MB model) asked for a dense 720 GB curvature and
+    aborted the process; more than 100 are refused."""
+    big = hrc.SigmaLognormal(np.tile([0.01, -0.05, -1.0, 0.3], (3, 10**5, 1)))
+    with pytest.raises(hrc.InvalidArgumentError, match="components"):
+        hrc.LognormalAdapter(big)
+    with pytest.raises(hrc.InvalidArgumentError, match="components"):
+        LongTermPredictor(big)

@@ -304,7 +304,9 @@ class SigmaLognormal:
         few iterations, the best continued (then the others, if it converges early).
         ``max_iter`` is the total LM budget over all starts and stages: the default 30 fits 46
         samples in about 80 us; pass a few hundred where time does not matter (it ends closer
-        to the local minimum on noisy profiles)."""
+        to the local minimum on noisy profiles). ``n_components`` in 1..100 with
+        4 n_components T <= 2**26, ``n_starts`` in 1..1000 (the starts cycle through six
+        start sigmas)."""
     @property
     def params(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -316,7 +318,9 @@ class SigmaLognormal:
     @property
     def n_axes(self) -> int: ...
     def evaluate(self, t: Union[float, ArrayLike]) -> npt.NDArray[np.float64]:
-        """Velocity (T,) or (T, d)."""
+        """Velocity (T,) or (T, d). Raises NumericalError where it overflows (extreme D or
+        sigma), so do displacement and the Jacobians; outputs beyond 2**28 values raise
+        InvalidArgumentError."""
     def displacement(self, t0: float, t1: float) -> Union[float, npt.NDArray[np.float64]]:
         """Closed-form integral of the velocity over [t0, t1] (lognormal CDF)."""
     def jacobian(self, t: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
@@ -324,7 +328,7 @@ class SigmaLognormal:
     def beta_jacobian(self, t: ArrayLike, beta: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
         """(T, 3N) derivative of the adapted velocity w.r.t. beta = (C_s, t_s, D_s) (5.2-5.4)."""
     def adapted(self, beta: ArrayLike) -> SigmaLognormal:
-        """The model after (5.2)-(5.4)."""
+        """The model after (5.2)-(5.4); NonFiniteError if a parameter overflows."""
     @staticmethod
     def fit_bounds(t: ArrayLike, v: ArrayLike, n_components: int = 3) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Box bounds of the fit in internal parameters (D, t0, mu + ln sigma, ln sigma)."""
@@ -356,7 +360,8 @@ class LognormalAdapter:
     ) -> None:
         """``distance_fraction`` q > 0: t_f is the first time the adapted trajectory covers q
         of its total displacement (an action segmented by distance, e.g. within 3 % of its
-        farthest point) instead of the speed crossing of ``threshold``; J3 (5.10) is dropped."""
+        farthest point) instead of the speed crossing of ``threshold``; J3 (5.10) is dropped.
+        At most 100 components per axis (the curvature is dense 3N x 3N)."""
     def update_sample(self, t: float, v: ArrayLike) -> None: ...
     def update_goal(self, t: float, v: ArrayLike, d_togo: ArrayLike, t_v: Optional[float] = None) -> float: ...
     def step(self, t: float, v: ArrayLike, d_togo: Optional[ArrayLike] = None, t_v: Optional[float] = None) -> float: ...
@@ -370,7 +375,8 @@ class LognormalAdapter:
     def restart(self) -> None:
         """A new action of the same kind: keep beta, forget the samples' curvature."""
     def set_prior_info(self, info: ArrayLike) -> None:
-        """Starting curvature (3, 3N, 3N) of every axis (symmetric positive definite)."""
+        """Starting curvature (3, 3N, 3N) of every axis (symmetric positive definite); on an
+        error no axis is changed."""
 # ---------------------------------------------------------------- safety (issue 7): robot, distance, SSA, SSM
 
 class Robot:

@@ -6,7 +6,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
 use crate::convert::float_array;
-use crate::errors::{IntoPy, InvalidArgumentError, ShapeError};
+use crate::errors::{IntoPy, InvalidArgumentError, NumericalError, ShapeError};
 
 /// (lower, upper) bound arrays.
 type BoundsPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
@@ -40,6 +40,35 @@ fn time_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
 
 fn check_finite(what: &str, v: &[f64]) -> PyResult<()> {
     hrc_core::error::ensure_finite(what, v).py()
+}
+
+/// Most values one call returns (2²⁸ floats, 2 GiB, the limit of RLS-PAA's matrices).
+const MAX_OUTPUT: usize = 1 << 28;
+
+/// `rows × cols` if at most [`MAX_OUTPUT`]: a larger output (10⁵ times × 4·10⁵ Jacobian
+/// columns) is an error rather than an allocation that aborts the process.
+fn output_len(what: &str, rows: usize, cols: usize) -> PyResult<usize> {
+    match rows.checked_mul(cols) {
+        Some(n) if n <= MAX_OUTPUT => Ok(n),
+        _ => Err(InvalidArgumentError::new_err(format!(
+            "invalid {what}: {rows} times x {cols} columns exceed the limit of {MAX_OUTPUT} \
+             output values"
+        ))),
+    }
+}
+
+/// Fails with `NumericalError` when a result computed from finite input is not finite: a
+/// model whose amplitudes or shapes are extreme overflows (`D Λ` past 1e308, or two such
+/// components of opposite sign giving `inf - inf = NaN`), which must not pass as a number.
+fn check_output(what: &str, v: &[f64]) -> PyResult<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(NumericalError::new_err(format!(
+            "numerical failure: {what} overflows double precision ({} at index {i}); the \
+             model's amplitudes or shapes are too extreme to evaluate",
+            v[i]
+        ))),
+    }
 }
 
 impl PySigmaLognormal {
@@ -205,12 +234,13 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let d = self.axes.len();
-        let mut out = Vec::with_capacity(t.len() * d);
+        let mut out = Vec::with_capacity(output_len("t", t.len(), d)?);
         for &s in &t {
             for a in &self.axes {
                 out.push(a.velocity(s));
             }
         }
+        check_output("velocity", &out)?;
         let shape: Vec<usize> = if self.scalar {
             vec![t.len()]
         } else {
@@ -223,6 +253,7 @@ impl PySigmaLognormal {
     fn displacement<'py>(&self, py: Python<'py>, t0: f64, t1: f64) -> PyResult<Py<PyAny>> {
         check_finite("t0, t1", &[t0, t1])?;
         let v: Vec<f64> = self.axes.iter().map(|a| a.displacement(t0, t1)).collect();
+        check_output("displacement", &v)?;
         if self.scalar {
             Ok(v[0].into_pyobject(py)?.into_any().unbind())
         } else {
@@ -243,10 +274,11 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let w = 4 * a.len();
-        let mut out = vec![0.0; t.len() * w];
+        let mut out = vec![0.0; output_len("t", t.len(), w)?];
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.gradient_into(*s, row);
         }
+        check_output("jacobian", &out)?;
         out.into_pyarray(py).reshape([t.len(), w])
     }
 
@@ -265,10 +297,11 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let w = 3 * a.len();
-        let mut out = vec![0.0; t.len() * w];
+        let mut out = vec![0.0; output_len("t", t.len(), w)?];
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.beta_gradient_into(&beta, *s, row);
         }
+        check_output("beta jacobian", &out)?;
         out.into_pyarray(py).reshape([t.len(), w])
     }
 
@@ -287,7 +320,14 @@ impl PySigmaLognormal {
         let mut axes = Vec::new();
         for (a, bb) in self.axes.iter().zip(b.data.chunks_exact(n3)) {
             let bb = self.check_beta(a, &PyArray1::from_slice(beta.py(), bb).into_any())?;
-            axes.push(a.adapted(&bb));
+            let ad = a.adapted(&bb);
+            // C_s t0 + t_s, μ + ln C_s and D_s D can overflow for finite beta: a model with
+            // infinite parameters evaluates to NaN.
+            check_finite(
+                "adapted parameters (D_s D, C_s t0 + t_s, mu + ln C_s)",
+                &ad.params(),
+            )?;
+            axes.push(ad);
         }
         Ok(PySigmaLognormal {
             axes,
@@ -351,7 +391,11 @@ impl PySigmaLognormal {
             )));
         }
         check_finite("q", &q)?;
-        Ok(PyArray1::from_vec(py, core::from_internal(&q)))
+        let p = core::from_internal(&q);
+        // sigma = exp(s) overflows for s > 709 and underflows to 0 below -745; mu = w - s can
+        // overflow: the result must be a valid model.
+        AxisModel::from_params(&p).py()?;
+        Ok(PyArray1::from_vec(py, p))
     }
 
     fn __repr__(&self) -> String {
@@ -524,6 +568,7 @@ impl PyLognormalAdapter {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let flat: Vec<f64> = t.iter().flat_map(|&s| self.inner.velocity(s)).collect();
+        check_output("velocity", &flat)?;
         flat.into_pyarray(py).reshape([t.len(), 3])
     }
 
@@ -541,6 +586,7 @@ impl PyLognormalAdapter {
             .iter()
             .flat_map(|&s| self.inner.displacement(a, s))
             .collect();
+        check_output("displacement", &flat)?;
         flat.into_pyarray(py).reshape([t.len(), 3])
     }
 
@@ -586,11 +632,13 @@ impl PyLognormalAdapter {
                 a.shape
             )));
         }
+        // All three axes or none: a bad third axis must not leave the first two replaced.
+        let mut next = self.inner.clone();
         for k in 0..3 {
-            self.inner
-                .set_prior_info(k, &a.data[k * n3 * n3..(k + 1) * n3 * n3])
+            next.set_prior_info(k, &a.data[k * n3 * n3..(k + 1) * n3 * n3])
                 .py()?;
         }
+        self.inner = next;
         Ok(())
     }
 }

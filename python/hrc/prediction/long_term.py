@@ -18,7 +18,15 @@ from typing import Optional, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc._core import HrcError, InvalidArgumentError, LognormalAdapter, SigmaLognormal
+from hrc._core import (
+    HrcError,
+    InvalidArgumentError,
+    LognormalAdapter,
+    NonFiniteError,
+    NumericalError,
+    ShapeError,
+    SigmaLognormal,
+)
 
 #: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
 #: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
@@ -115,6 +123,8 @@ class LongTermPredictor:
             fa = f if isinstance(f, FutureAction) else FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
             if not isinstance(fa.model, SigmaLognormal) or fa.model.n_axes != 3:
                 raise HrcError("future: every model must be a three-axis hrc.SigmaLognormal")
+            if fa.goal is not None:  # checked here, not first in the middle of a step
+                _vec3(fa.goal, "future goal")
             self.future.append(fa)
         self._future_adapters = [LognormalAdapter(f.model, **{**self.settings, **(f.adapter or {})}) for f in self.future]
         for f, ad in zip(self.future, self._future_adapters):
@@ -132,6 +142,8 @@ class LongTermPredictor:
 
     def reset(self, start_time: Optional[float] = None, *, keep_adaptation: bool = False) -> None:
         """Start a new action: forget the samples; keep beta if ``keep_adaptation`` (§5.4.6 H3)."""
+        if start_time is not None and not np.isfinite(start_time):
+            raise HrcError(f"start_time must be finite, got {start_time}")
         if keep_adaptation:
             self.adapter.restart()
         else:
@@ -158,6 +170,11 @@ class LongTermPredictor:
             ``t_f`` and then through each future action (see :attr:`last` for the times).
         t_f
             Predicted absolute final time of the current action.
+
+        Raises
+        ------
+        HrcError
+            On bad input; the predictor is then unchanged (the sample may be given again).
         """
         t = float(t)
         if not np.isfinite(t):
@@ -167,26 +184,35 @@ class LongTermPredictor:
             raise InvalidArgumentError(
                 f"invalid t: time must be strictly increasing, got {t} after {self._last_t}"
             )
-        if self.start_time is None:
-            self.start_time = t
         if self.goal is not None and self._last_t is None and np.linalg.norm(self.goal - x) < 1e-9:
             raise InvalidArgumentError("invalid goal: equal to the start position")
-        tk = t - self.start_time
+        # Nothing is stored before the adapter has taken the sample: a refused sample leaves
+        # the start time and the last sample as they were.
+        start_time = t if self.start_time is None else self.start_time
+        tk = t - start_time
         if self._last_t is None:
             v = self.adapter.velocity(tk)[0]  # no velocity yet: the model's own
             dt_obs = self.dt or 1.0 / 30.0
             tv = tk
         else:
             dt_obs = t - self._last_t
-            v = (x - self._last_x) / dt_obs  # line 3
+            with np.errstate(over="ignore"):  # an overflow raises below
+                v = (x - self._last_x) / dt_obs  # line 3
             # The mean velocity of the last interval belongs to its midpoint (see
             # LognormalAdapter.update_goal_at): compared at t_k it lags by half a sample.
             tv = tk - 0.5 * dt_obs
-        self._last_t, self._last_x = t, x
+            if not np.all(np.isfinite(v)):
+                raise NumericalError(
+                    f"numerical failure: the velocity (x - x_prev)/(t - t_prev) overflows: a step "
+                    f"of {x - self._last_x} m in {dt_obs} s"
+                )
+        # The adapter checks all its input before it changes anything.
         if self.goal is not None:
             tf = self.adapter.step(tk, v, self.goal - x, t_v=tv)  # lines 8-15
         else:
             tf = self.adapter.step(tk, v, t_v=tv)  # lines 8-11 only
+        self.start_time = start_time
+        self._last_t, self._last_x = t, x
         dt_out = self.dt or dt_obs
         times, pos = _trajectory(self.adapter, tk, tf, x, dt_out)
         all_t = [times + self.start_time]
@@ -227,14 +253,37 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
         (3, 3N) factors at the end of the action.
     residuals
         (T - 1, 3) velocity residuals (m/s) of the final factors at the interval midpoints.
+
+    Raises
+    ------
+    HrcError
+        Unless ``t`` (T,) is finite and strictly increasing with T >= 2 and ``x`` is finite
+        (T, 3) (an action of one sample has no velocity: its residuals would be empty and
+        :func:`learn_prior` would return NaN).
     """
+    t, x = _action(t, x)
     ad = LognormalAdapter(model, **{**DEFAULT_ADAPT, **(settings or {})})
-    tt = np.asarray(t, dtype=float) - float(t[0])
-    v = np.diff(np.asarray(x, dtype=float), axis=0) / np.diff(tt)[:, None]
+    tt = t - float(t[0])
+    v = np.diff(x, axis=0) / np.diff(tt)[:, None]
     mid = 0.5 * (tt[1:] + tt[:-1])  # where each difference quotient's velocity belongs
     for tk, vk in zip(mid, v):
         ad.update_sample(float(tk), vk)
     return ad.beta, v - ad.velocity(mid)
+
+
+def _action(t: npt.ArrayLike, x: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """A recorded action's times (T,) and positions (T, 3), checked (see :func:`fit_beta`)."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise ShapeError(f"t: expected shape (T,) with T >= 2, got {t.shape}")
+    if x.shape != (t.size, 3):
+        raise ShapeError(f"x: expected shape ({t.size}, 3), got {x.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+        raise NonFiniteError("t and x must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise InvalidArgumentError("invalid t: time must be strictly increasing")
+    return t, x
 
 
 def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.ndarray]], settings: Optional[dict] = None) -> np.ndarray:
@@ -268,6 +317,8 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
         r = float(np.mean(res[:, k] ** 2))
         info = r * np.linalg.inv(cov)
         out[k] = 0.5 * (info + info.T)
+    if not np.all(np.isfinite(out)):
+        raise NumericalError("numerical failure: the learned prior information is not finite")
     return out
 
 

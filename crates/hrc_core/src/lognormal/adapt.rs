@@ -174,6 +174,14 @@ impl Adapter {
                 "every axis needs at least one component",
             ));
         }
+        // The curvature is dense 3N × 3N per axis: 10⁵ components (a 10 MB model) asked for
+        // 720 GB and aborted the process.
+        if n > MAX_COMPONENTS {
+            return Err(HrcError::invalid(
+                "axis models",
+                format!("at most {MAX_COMPONENTS} components per axis can be adapted, got {n}"),
+            ));
+        }
         let beta = [
             identity_beta(axes[0].len()),
             identity_beta(axes[1].len()),
@@ -439,14 +447,16 @@ impl Adapter {
         if target.is_nan() || target <= 0.0 || eval(t_k).0 >= 0.0 {
             return t_k;
         }
-        let (mut lo, mut hi) = (t_k, t_k + self.opts.horizon);
+        let (mut lo, mut hi) = (t_k, self.cap(t_k));
         if eval(hi).0 < 0.0 {
             return hi;
         }
         // Safeguarded Newton (a Newton step that leaves the bracket bisects instead): about
-        // 6 evaluations instead of bisection's 20 on a 10 s horizon.
-        let mut t = 0.5 * (lo + hi);
-        for _ in 0..60 {
+        // 6 evaluations instead of bisection's 20 on a 10 s horizon. The cap lets bisection
+        // alone reach 1e-5 from any finite horizon (2^1100 > 1e308/1e-5): 60 left a bracket of
+        // 1e308/2^60 ≈ 1e290 s and returned its end.
+        let mut t = midpoint(lo, hi);
+        for _ in 0..1100 {
             let (f, df) = eval(t);
             if f >= 0.0 {
                 hi = t;
@@ -460,7 +470,7 @@ impl Adapter {
             let next = if df > 0.0 && newton > lo && newton < hi {
                 newton
             } else {
-                0.5 * (lo + hi)
+                midpoint(lo, hi)
             };
             if (next - t).abs() < 1e-6 {
                 // Converged: the root lies within 1e-6 of `next`.
@@ -471,6 +481,12 @@ impl Adapter {
         hi
     }
 
+    /// The latest end `t_k + horizon`, kept finite (near f64::MAX the sum overflowed and the
+    /// distance end came out infinite).
+    fn cap(&self, t_k: f64) -> f64 {
+        (t_k + self.opts.horizon).min(f64::MAX)
+    }
+
     /// The stable crossing of `thr` by the speed of `ms` after `t_k` (see [`Adapter::final_time`]).
     fn crossing(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
         let mut t_up = t_k;
@@ -478,7 +494,7 @@ impl Adapter {
             let level = thr / (3.0 * m.len() as f64);
             t_up = t_up.max(m.fall_time(level));
         }
-        let t_cap = t_k + self.opts.horizon;
+        let t_cap = self.cap(t_k);
         let t_up = t_up.min(t_cap);
         if t_up <= t_k {
             return t_k;
@@ -505,10 +521,13 @@ impl Adapter {
                 break;
             }
             hi = lo;
-            lo -= h;
+            // Beyond ~1e13 s a step of 1 ms can be below the resolution of `lo`: go to t_k
+            // (and bisect from there) instead of stepping on the spot for ever.
+            let next = lo - h;
+            lo = if next < lo { next } else { t_k };
         }
         for _ in 0..30 {
-            let mid = 0.5 * (lo + hi);
+            let mid = midpoint(lo, hi);
             if speed(mid) >= thr {
                 lo = mid;
             } else {
@@ -776,6 +795,18 @@ fn peak_speed(ms: &[AxisModel; 3]) -> f64 {
     speed((best_i as f64 + off) * h).max(best)
 }
 
+/// `(lo + hi)/2`, without overflowing when both are near f64::MAX (halving each first is
+/// the same number otherwise, but the plain form is kept where it is finite).
+#[inline]
+fn midpoint(lo: f64, hi: f64) -> f64 {
+    let m = 0.5 * (lo + hi);
+    if m.is_finite() {
+        m
+    } else {
+        0.5 * lo + 0.5 * hi
+    }
+}
+
 /// `(mode, |D| Λ(mode))` of one component: `mode = t0 + exp(μ - σ²)`.
 fn component_peak(c: &Component) -> (f64, f64) {
     let x = (c.mu - c.sigma * c.sigma).min(700.0).exp();
@@ -966,6 +997,17 @@ mod tests {
     }
 
     #[test]
+    fn too_many_components_are_refused() {
+        let c = [0.01, -0.05, -1.0, 0.3];
+        let big = AxisModel::from_params(&c.repeat(MAX_COMPONENTS + 1)).unwrap();
+        let ok = AxisModel::from_params(&c.repeat(MAX_COMPONENTS)).unwrap();
+        let opts = AdaptOptions::default();
+        let err = Adapter::new([ok.clone(), big, ok.clone()], opts).unwrap_err();
+        assert!(err.to_string().contains("components"), "{err}");
+        assert!(Adapter::new([ok.clone(), ok.clone(), ok], opts).is_ok());
+    }
+
+    #[test]
     fn prior_info_is_checked() {
         let m = three();
         let mut ad =
@@ -991,6 +1033,42 @@ mod tests {
         };
         assert!(Adapter::new([m.clone(), m.clone(), m.clone()], bad).is_err());
     }
+    /// Time stamps beyond the resolution of the backward scan's step (t = 1e16 s, one ulp
+    /// = 2 s > the 1 ms step) hung `final_time` for ever; the end must still be a crossing of
+    /// the threshold within the representable times (oracle: the speed on both sides).
+    #[test]
+    fn final_time_at_huge_times_ends() {
+        let m = AxisModel::from_params(&[0.3, 1e16, -1.0, 0.3]).unwrap();
+        let ad = Adapter::new([m.clone(), m.clone(), m], AdaptOptions::default()).unwrap();
+        let thr = ad.opts.threshold;
+        let speed = |t: f64| ad.velocity(t).iter().map(|x| x * x).sum::<f64>().sqrt();
+        for k in 0..3 {
+            let t_k = 1e16 + 2.0 * k as f64;
+            let tf = ad.final_time(t_k);
+            assert!(tf >= t_k && tf <= t_k + ad.opts.horizon, "{t_k} -> {tf}");
+            assert!(
+                speed(tf) < thr && (tf == t_k || speed(tf - 2.0) >= thr),
+                "{t_k} -> {tf}"
+            );
+        }
+    }
+
+    /// Where `t_k + horizon` overflows the end stays finite (the distance end was inf).
+    #[test]
+    fn final_time_near_the_largest_time_is_finite() {
+        let m = AxisModel::from_params(&[0.3, 1.7e308, -1.0, 0.3]).unwrap();
+        for distance_fraction in [0.0, 0.9] {
+            let opts = AdaptOptions {
+                horizon: 1e308,
+                distance_fraction,
+                ..AdaptOptions::default()
+            };
+            let ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+            let tf = ad.final_time(1.7e308);
+            assert!(tf.is_finite() && tf >= 1.7e308, "{tf}");
+        }
+    }
+
     #[test]
     fn distance_end_covers_the_fraction() {
         // Oracle: a fine forward scan of the closed-form displacement for the first time it
@@ -1017,6 +1095,20 @@ mod tests {
         let tf = ad.final_time(0.0);
         assert!((tf - scan).abs() < 2e-5, "{tf} vs {scan}");
         assert_eq!(ad.final_time(tf + 0.1), tf + 0.1);
+        // A huge horizon leaves the same end (bisection used to stop 60 halvings short).
+        let wide = Adapter::new(
+            [m.clone(), m.clone(), m.clone()],
+            AdaptOptions {
+                horizon: 1e300,
+                ..opts
+            },
+        )
+        .unwrap();
+        assert!(
+            (wide.final_time(0.0) - scan).abs() < 2e-5,
+            "{}",
+            wide.final_time(0.0)
+        );
         let bad = AdaptOptions {
             distance_fraction: 1.0,
             ..AdaptOptions::default()

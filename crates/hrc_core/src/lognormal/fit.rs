@@ -111,7 +111,7 @@ impl FitBounds {
 /// Options of the offline fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
-    /// Components per axis (`N ≥ 1`; the dissertation uses 3).
+    /// Components per axis (`1 ≤ N ≤` [`MAX_COMPONENTS`]; the dissertation uses 3).
     pub n_components: usize,
     /// The fit's budget: LM iterations summed over all starts and stages ([`fit_axis`]; the
     /// greedy stages and one iteration per start run even when it is smaller). The
@@ -120,7 +120,7 @@ pub struct FitOptions {
     /// human-like profiles the median cost / scipy trf's drops from 1.004 to 0.988 and the
     /// median time grows about 6×; benches/lognormal_peers.py).
     pub max_iter: usize,
-    /// Number of peak-based starts (different σ; ≥ 1), raced with the greedy one.
+    /// Number of peak-based starts (different σ; `1..=`[`MAX_STARTS`]), raced with the greedy one.
     pub n_starts: usize,
     /// Convergence tolerance (relative cost decrease of a near-Gauss-Newton step, and the scaled
     /// gradient's predicted decrease of the bounded LM).
@@ -153,10 +153,26 @@ pub struct FitResult {
     pub initial: Vec<f64>,
 }
 
-/// Validates fit input: equal lengths, finite, strictly increasing time, enough samples.
+/// Most components of one axis' fit ([`FitOptions::n_components`]). The fit holds `3N × m`
+/// basis values per evaluation and solves dense `3N`/`4N` normal equations: 10⁶ components on
+/// 4·10⁶ samples (32 MB of input) asked for 32 TB and aborted the process; a reach takes a
+/// handful of strokes (the dissertation: 3).
+pub const MAX_COMPONENTS: usize = 100;
+
+/// Most basis values `4 N m` of one fit (`Λ` and its three derivatives per component and
+/// sample): the fit's buffers hold about four times that many floats, so the limit keeps
+/// them near 2 GB (5.6·10⁶ samples at N = 3) where a larger input aborted the process on
+/// allocation.
+pub const MAX_BASIS: usize = 1 << 26;
+
+/// Validates fit input: equal lengths, finite, strictly increasing time whose span the
+/// bounds can hold (`t[0] - 3 span` finite), enough samples.
 pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()> {
-    if n_components == 0 {
-        return Err(HrcError::invalid("n_components", "must be at least 1"));
+    if n_components == 0 || n_components > MAX_COMPONENTS {
+        return Err(HrcError::invalid(
+            "n_components",
+            format!("must be in 1..={MAX_COMPONENTS}, got {n_components}"),
+        ));
     }
     if t.len() != v.len() {
         return Err(HrcError::shape(
@@ -170,6 +186,20 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
         t.len(),
         PARAMS_PER_COMPONENT * n_components + 1,
     )?;
+    if PARAMS_PER_COMPONENT
+        .checked_mul(n_components)
+        .and_then(|x| x.checked_mul(t.len()))
+        .is_none_or(|x| x > MAX_BASIS)
+    {
+        return Err(HrcError::invalid(
+            "time samples",
+            format!(
+                "{} samples × {n_components} components exceed the fit's limit of \
+                 {MAX_BASIS} basis values (4 N m)",
+                t.len()
+            ),
+        ));
+    }
     ensure_finite("time", t)?;
     ensure_finite("velocity", v)?;
     if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
@@ -181,6 +211,20 @@ pub fn validate_samples(t: &[f64], v: &[f64], n_components: usize) -> Result<()>
                 t[i + 1],
                 i,
                 t[i]
+            ),
+        ));
+    }
+    // The bounds reach 3 spans before t[0] ([`FitBounds`]): an infinite one (finite times
+    // more than 1.8e308 apart) made them NaN, and clamping onto them panicked.
+    let span = t[t.len() - 1] - t[0];
+    if !(t[0] - 3.0 * span).is_finite() {
+        return Err(HrcError::invalid(
+            "time",
+            format!(
+                "its span {span} (t[0] = {}, t[-1] = {}) overflows the fit's bounds, which \
+                 reach t[0] - 3 span",
+                t[0],
+                t[t.len() - 1]
             ),
         ));
     }
@@ -1480,6 +1524,11 @@ fn greedy_start(
     (th, total)
 }
 
+/// Most peak-based starts of a fit ([`FitOptions::n_starts`]). The starts cycle through six
+/// start σ, so more than six repeat earlier ones; the cap bounds the memory and time a fit
+/// can take (every start is evaluated at least once, whatever the budget) to milliseconds.
+pub const MAX_STARTS: usize = 1000;
+
 /// Offline fit of `N` lognormals to one axis' velocity samples `(t_j, v_j)` (§5.3.2).
 ///
 /// Multi-start with a race, all in variable projection ([`varpro_lm`]): the greedy peeling
@@ -1499,12 +1548,16 @@ fn greedy_start(
 /// when the budget ended with the lead).
 ///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
-/// `N = 0`, `n_starts = 0`, `max_iter = 0`.
+/// `N` outside `1..=`[`MAX_COMPONENTS`], `4 N m` above [`MAX_BASIS`], `n_starts` outside
+/// `1..=`[`MAX_STARTS`], `max_iter = 0`.
 pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     let n = opts.n_components;
     validate_samples(t, v, n)?;
-    if opts.n_starts == 0 {
-        return Err(HrcError::invalid("n_starts", "must be at least 1"));
+    if opts.n_starts == 0 || opts.n_starts > MAX_STARTS {
+        return Err(HrcError::invalid(
+            "n_starts",
+            format!("must be in 1..={MAX_STARTS}, got {}", opts.n_starts),
+        ));
     }
     if opts.max_iter == 0 {
         return Err(HrcError::invalid("max_iter", "must be at least 1"));
@@ -1787,6 +1840,56 @@ mod tests {
         }
     }
 
+    /// Sizes whose memory could not exist are refused, not allocated: more components than
+    /// [`MAX_COMPONENTS`] (`4N` overflowing once wrapped past the length check and panicked in
+    /// the allocator; 10⁶ on enough samples aborted) and more starts than [`MAX_STARTS`]
+    /// (`usize::MAX` panicked, 2⁴⁰ aborted the process).
+    #[test]
+    fn impossible_sizes_are_refused() {
+        let (t, v) = profile();
+        for n_components in [
+            usize::MAX / 4 + 1,
+            usize::MAX / 4,
+            usize::MAX,
+            MAX_COMPONENTS + 1,
+        ] {
+            let opts = FitOptions {
+                n_components,
+                ..FitOptions::default()
+            };
+            let err = fit_axis(&t, &v, &opts).unwrap_err();
+            assert!(err.to_string().contains("n_components"), "{err}");
+            assert!(validate_samples(&t, &v, n_components).is_err());
+        }
+        // Enough samples for the largest N: it is the count that is refused, not the data.
+        let tl: Vec<f64> = (0..4 * MAX_COMPONENTS + 5)
+            .map(|i| i as f64 * 0.01)
+            .collect();
+        let vl = vec![0.0; tl.len()];
+        assert!(validate_samples(&tl, &vl, MAX_COMPONENTS).is_ok());
+        assert!(validate_samples(&tl, &vl, MAX_COMPONENTS + 1).is_err());
+        // Samples × components beyond the basis limit (the buffers would not fit).
+        let m = MAX_BASIS / 12 + 1;
+        let (tm, vm): (Vec<f64>, Vec<f64>) = (0..m).map(|i| (i as f64, 0.0)).unzip();
+        let err = validate_samples(&tm, &vm, 3).unwrap_err();
+        assert!(err.to_string().contains("basis values"), "{err}");
+        assert!(validate_samples(&tm[..m - 1], &vm[..m - 1], 3).is_ok());
+        for n_starts in [0, MAX_STARTS + 1, 1 << 40, usize::MAX] {
+            let opts = FitOptions {
+                n_starts,
+                ..FitOptions::default()
+            };
+            let err = fit_axis(&t, &v, &opts).unwrap_err();
+            assert!(err.to_string().contains("n_starts"), "{err}");
+        }
+        // The cap itself still fits.
+        let opts = FitOptions {
+            n_starts: MAX_STARTS,
+            ..FitOptions::default()
+        };
+        assert!(fit_axis(&t, &v, &opts).unwrap().cost.is_finite());
+    }
+
     #[test]
     fn fit_stays_in_bounds_within_budget_and_reports_its_cost() {
         let (t, v) = profile();
@@ -1809,6 +1912,12 @@ mod tests {
                 assert!(*x >= l - 1e-9 * l.abs().max(1.0) && *x <= h + 1e-9 * h.abs().max(1.0));
             }
         }
+        // Times more than f64::MAX apart (an infinite span) panicked in a clamp onto NaN bounds.
+        let mut wide: Vec<f64> = (0..46).map(|i| (i as f64 - 22.5) * 1e306).collect();
+        wide[0] = -1e308;
+        wide[45] = 1e308;
+        let err = fit_axis(&wide, &v, &FitOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("span"), "{err}");
         assert!(fit_axis(
             &t,
             &v,
