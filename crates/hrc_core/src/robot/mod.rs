@@ -24,7 +24,7 @@ pub const MAX_COORDINATE: f64 = 1e6;
 
 /// Fails unless every value of `values` is within [`MAX_COORDINATE`] of zero (NaN fails).
 pub fn ensure_within(what: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !(v.abs() <= MAX_COORDINATE)) {
+    match values.iter().position(|v| v.is_nan() || v.abs() > MAX_COORDINATE) {
         None => Ok(()),
         Some(i) => Err(HrcError::invalid(
             what,
