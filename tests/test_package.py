@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from typing import Callable
 
 import numpy as np
 import pytest
@@ -74,3 +75,48 @@ def test_every_memory_layout_means_the_same_values() -> None:
     want = hrc.oedtw(cost, metric="precomputed").distance
     for c in _layouts(cost):
         assert hrc.oedtw(c, metric="precomputed").distance == want
+
+
+def _integer_arguments() -> dict[str, Callable[[object], object]]:
+    """Every integer argument of the extension, as a call taking the value under test."""
+    t = np.linspace(0.0, 1.0, 60)
+    v = np.sin(np.pi * t) ** 2
+    model = hrc.SigmaLognormal.fit(t, np.stack([v, v, v], axis=1))
+    return {
+        "RlsPaa n_features": lambda n: hrc.RlsPaa(n, 2),
+        "RlsPaa n_outputs": lambda n: hrc.RlsPaa(4, n),
+        "RlsPaa.constant_gain n_features": lambda n: hrc.RlsPaa.constant_gain(n, 2, gain=1.0),
+        "MseePropagator window": lambda n: hrc.MseePropagator(4, 3, window=n),
+        "KroneckerMsee n_features": lambda n: hrc.KroneckerMsee(n, 3),
+        "NoiseEstimator n": lambda n: hrc.NoiseEstimator(n),
+        "SigmaLognormal.fit n_components": lambda n: hrc.SigmaLognormal.fit(t, v, n_components=n),
+        "SigmaLognormal.fit n_starts": lambda n: hrc.SigmaLognormal.fit(t, v, n_starts=n),
+        "SigmaLognormal.fit_bounds n_components": lambda n: hrc.SigmaLognormal.fit_bounds(t, v, n),
+        "SigmaLognormal.initial_guesses n_components": lambda n: hrc.SigmaLognormal.initial_guesses(t, v, n),
+        "SigmaLognormal.jacobian axis": lambda n: model.jacobian(t, axis=n),
+        "SigmaLognormal.beta_jacobian axis": lambda n: model.beta_jacobian(t, np.tile([1.0, 0.0, 1.0], 3), axis=n),
+        "dtw window": lambda n: hrc.dtw([1.0, 2.0], [1.0], window=n),
+        "PlanRecognizer.best k": lambda n: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]})).best(n),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_integer_arguments()))
+@pytest.mark.parametrize("value", [-1, -(2**70), 2.5, "3"])
+def test_integer_arguments_refuse_negatives_and_non_integers_with_hrc_errors(name: str, value: object) -> None:
+    # pyo3's own integer conversion raised OverflowError (negative counts) or TypeError, which
+    # `except ValueError` does not catch.
+    with pytest.raises(hrc.InvalidArgumentError) as err:
+        _integer_arguments()[name](value)
+    assert "integer" in str(err.value) or "half-width" in str(err.value) or "plans" in str(err.value)
+
+
+@pytest.mark.parametrize("name", sorted(_integer_arguments()))
+def test_integer_arguments_beyond_int64_meet_the_callee_s_own_limit(name: str) -> None:
+    # 2**70 saturates: a size is then too large for its limit, an axis out of range, a window
+    # or k no limit at all; never an OverflowError.
+    try:
+        _integer_arguments()[name](2**70)
+    except hrc.HrcError:
+        pass
+    for ok in (1, np.int64(1)):
+        _integer_arguments()[name](ok)

@@ -108,6 +108,21 @@ pub fn saturating_count(obj: &Bound<'_, PyAny>, what: &str, expected: &str) -> P
     }
 }
 
+/// A count or size argument (components, iterations, dimensions, an axis index), extracted
+/// like [`saturating_count`]: a negative or non-integer value is an [`InvalidArgumentError`]
+/// (pyo3's note names the argument) instead of an OverflowError or TypeError, and an integer
+/// beyond `usize` saturates, so that the callee's own limit refuses it as too large.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Count(pub usize);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Count {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        saturating_count(&obj, "integer argument", "an integer >= 0").map(Count)
+    }
+}
+
 /// A fixed-length float vector, e.g. one sample or one configuration.
 pub fn float_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     if let Ok(v) = obj.extract::<f64>() {

@@ -5,7 +5,7 @@ use hrc_core::lognormal::{self as core, AdaptOptions, Adapter, AxisModel, FitOpt
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::float_array;
+use crate::convert::{float_array, Count};
 use crate::errors::{IntoPy, InvalidArgumentError, NumericalError, ShapeError};
 
 /// (lower, upper) bound arrays.
@@ -117,15 +117,16 @@ impl PySigmaLognormal {
     /// `t` (T,) strictly increasing seconds; `v` (T,) or (T, d) m/s; `max_iter` the LM budget
     /// per axis (all starts; the default meets the 100 µs budget, 300 converges further).
     #[staticmethod]
-    #[pyo3(signature = (t, v, *, n_components=3, n_starts=3, max_iter=core::DEFAULT_MAX_ITER))]
+    #[pyo3(signature = (t, v, *, n_components=Count(3), n_starts=Count(3), max_iter=Count(core::DEFAULT_MAX_ITER)))]
     fn fit(
         py: Python<'_>,
         t: &Bound<'_, PyAny>,
         v: &Bound<'_, PyAny>,
-        n_components: usize,
-        n_starts: usize,
-        max_iter: usize,
+        n_components: Count,
+        n_starts: Count,
+        max_iter: Count,
     ) -> PyResult<Self> {
+        let (n_components, n_starts, max_iter) = (n_components.0, n_starts.0, max_iter.0);
         let t = float_array(t, "t", &[1])?.data;
         let v = float_array(v, "v", &[1, 2])?;
         let (rows, d) = match v.shape.as_slice() {
@@ -263,14 +264,14 @@ impl PySigmaLognormal {
 
     /// Jacobian of the velocity of axis `axis` w.r.t. (D, t0, mu, sigma) of each component:
     /// (T, 4N).
-    #[pyo3(signature = (t, axis=0))]
+    #[pyo3(signature = (t, axis=Count(0)))]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
         t: &Bound<'_, PyAny>,
-        axis: usize,
+        axis: Count,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let a = self.axis(axis)?;
+        let a = self.axis(axis.0)?;
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let w = 4 * a.len();
@@ -284,15 +285,15 @@ impl PySigmaLognormal {
 
     /// Jacobian of the adapted velocity of axis `axis` w.r.t. beta = (C_s, t_s, D_s) per
     /// component (eqs. 5.2-5.4), at `beta` (3N,): (T, 3N).
-    #[pyo3(signature = (t, beta, axis=0))]
+    #[pyo3(signature = (t, beta, axis=Count(0)))]
     fn beta_jacobian<'py>(
         &self,
         py: Python<'py>,
         t: &Bound<'_, PyAny>,
         beta: &Bound<'_, PyAny>,
-        axis: usize,
+        axis: Count,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let a = self.axis(axis)?;
+        let a = self.axis(axis.0)?;
         let beta = self.check_beta(a, beta)?;
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
@@ -341,13 +342,14 @@ impl PySigmaLognormal {
     /// Box bounds (lower, upper), each (4N,), of the offline fit in its internal parameters
     /// (D, t0, w = mu + ln sigma, s = ln sigma) per component, for samples `(t, v)` of one axis.
     #[staticmethod]
-    #[pyo3(signature = (t, v, n_components=3))]
+    #[pyo3(signature = (t, v, n_components=Count(3)))]
     fn fit_bounds<'py>(
         py: Python<'py>,
         t: &Bound<'_, PyAny>,
         v: &Bound<'_, PyAny>,
-        n_components: usize,
+        n_components: Count,
     ) -> PyResult<BoundsPair<'py>> {
+        let n_components = n_components.0;
         let t = float_array(t, "t", &[1])?.data;
         let v = float_array(v, "v", &[1])?.data;
         core::validate_samples(&t, &v, n_components).py()?;
@@ -360,14 +362,15 @@ impl PySigmaLognormal {
 
     /// Peak-based starting points of the fit (internal parameters), one row per sigma: (k, 4N).
     #[staticmethod]
-    #[pyo3(signature = (t, v, n_components=3, sigmas=vec![0.3, 0.18, 0.5]))]
+    #[pyo3(signature = (t, v, n_components=Count(3), sigmas=vec![0.3, 0.18, 0.5]))]
     fn initial_guesses<'py>(
         py: Python<'py>,
         t: &Bound<'_, PyAny>,
         v: &Bound<'_, PyAny>,
-        n_components: usize,
+        n_components: Count,
         sigmas: Vec<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n_components = n_components.0;
         let t = float_array(t, "t", &[1])?.data;
         let v = float_array(v, "v", &[1])?.data;
         core::validate_samples(&t, &v, n_components).py()?;
@@ -458,15 +461,15 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0))]
+    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=Count(1), iters_goal=Count(10), threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,
         lam: (f64, f64, f64),
         lam_goal: (f64, f64, f64),
         gamma: (f64, f64, f64),
-        iters_sample: usize,
-        iters_goal: usize,
+        iters_sample: Count,
+        iters_goal: Count,
         threshold: f64,
         horizon: f64,
         prior: (f64, f64, f64),
@@ -485,8 +488,8 @@ impl PyLognormalAdapter {
             lambda: [lam.0, lam.1, lam.2],
             lambda_goal: [lam_goal.0, lam_goal.1, lam_goal.2],
             gamma: [gamma.0, gamma.1, gamma.2],
-            iters_sample,
-            iters_goal,
+            iters_sample: iters_sample.0,
+            iters_goal: iters_goal.0,
             threshold,
             horizon,
             prior: [prior.0, prior.1, prior.2],

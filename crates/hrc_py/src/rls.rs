@@ -4,18 +4,8 @@ use hrc_core::rls::{KroneckerMsee, Msee, NoiseEstimate, RlsPaa};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::float_array;
+use crate::convert::{float_array, Count};
 use crate::errors::IntoPy;
-
-/// A dimension given from Python: a non-negative integer (checked here so that a negative
-/// one is an `hrc.InvalidArgumentError`, not an OverflowError).
-fn dim(value: i64, what: &str) -> PyResult<usize> {
-    usize::try_from(value).map_err(|_| {
-        crate::errors::InvalidArgumentError::new_err(format!(
-            "invalid {what}: must be a positive integer, got {value}"
-        ))
-    })
-}
 
 /// A 1-D float vector from any array-like (a 0-d scalar is refused by the length check later).
 fn vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
@@ -76,16 +66,15 @@ impl PyRlsPaa {
     #[new]
     #[pyo3(signature = (n_features, n_outputs, *, forgetting=0.998, lambda2=1.0, init_gain=1000.0, theta0=None, max_trace=None))]
     fn new(
-        n_features: i64,
-        n_outputs: i64,
+        n_features: Count,
+        n_outputs: Count,
         forgetting: f64,
         lambda2: f64,
         init_gain: f64,
         theta0: Option<&Bound<'_, PyAny>>,
         max_trace: Option<f64>,
     ) -> PyResult<Self> {
-        let (n_features, n_outputs) =
-            (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
+        let (n_features, n_outputs) = (n_features.0, n_outputs.0);
         let theta = theta0
             .map(|t| theta_arg(t, n_features, n_outputs))
             .transpose()?;
@@ -106,13 +95,12 @@ impl PyRlsPaa {
     #[staticmethod]
     #[pyo3(signature = (n_features, n_outputs, *, gain, theta0=None))]
     fn constant_gain(
-        n_features: i64,
-        n_outputs: i64,
+        n_features: Count,
+        n_outputs: Count,
         gain: f64,
         theta0: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let (n_features, n_outputs) =
-            (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
+        let (n_features, n_outputs) = (n_features.0, n_outputs.0);
         let theta = theta0
             .map(|t| theta_arg(t, n_features, n_outputs))
             .transpose()?;
@@ -243,11 +231,11 @@ pub struct PyMsee {
 #[pymethods]
 impl PyMsee {
     #[new]
-    #[pyo3(signature = (n_features, n_outputs, *, window=10))]
-    fn new(n_features: i64, n_outputs: i64, window: i64) -> PyResult<Self> {
-        let (n_f, n_out) = (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
+    #[pyo3(signature = (n_features, n_outputs, *, window=Count(10)))]
+    fn new(n_features: Count, n_outputs: Count, window: Count) -> PyResult<Self> {
+        let (n_f, n_out) = (n_features.0, n_outputs.0);
         Ok(Self {
-            inner: Msee::new(n_f, n_out, dim(window, "window")?).py()?,
+            inner: Msee::new(n_f, n_out, window.0).py()?,
         })
     }
 
@@ -327,11 +315,11 @@ pub struct PyKroneckerMsee {
 #[pymethods]
 impl PyKroneckerMsee {
     #[new]
-    #[pyo3(signature = (n_features, n_outputs, *, window=10))]
-    fn new(n_features: i64, n_outputs: i64, window: i64) -> PyResult<Self> {
-        let (n_f, n_out) = (dim(n_features, "n_features")?, dim(n_outputs, "n_outputs")?);
+    #[pyo3(signature = (n_features, n_outputs, *, window=Count(10)))]
+    fn new(n_features: Count, n_outputs: Count, window: Count) -> PyResult<Self> {
+        let (n_f, n_out) = (n_features.0, n_outputs.0);
         Ok(Self {
-            inner: KroneckerMsee::new(n_f, n_out, dim(window, "window")?).py()?,
+            inner: KroneckerMsee::new(n_f, n_out, window.0).py()?,
         })
     }
 
@@ -401,8 +389,8 @@ pub struct PyNoise {
 impl PyNoise {
     #[new]
     #[pyo3(signature = (n, *, memory=0.98, init=None, floor=1e-8))]
-    fn new(n: i64, memory: f64, init: Option<&Bound<'_, PyAny>>, floor: f64) -> PyResult<Self> {
-        let n = dim(n, "n")?;
+    fn new(n: Count, memory: f64, init: Option<&Bound<'_, PyAny>>, floor: f64) -> PyResult<Self> {
+        let n = n.0;
         // init: a scalar (init · I) or an (n, n) matrix; default 1e-4 · I
         let inner = match init {
             None => NoiseEstimate::new(n, memory, 1e-4, floor),
