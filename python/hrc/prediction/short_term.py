@@ -94,6 +94,7 @@ import numpy as np
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
+from hrc._arrays import real_array as _real_array
 from hrc._extras import require
 
 #: Algorithm 2's initial gain δ (F₀ = δ I): the predictor's default, and ``n_f`` times it its
@@ -108,16 +109,6 @@ MAX_ACTION = 1e6
 
 torch = require("torch")
 nn = torch.nn
-
-
-def _real_array(x: Any, what: str) -> np.ndarray:
-    """``x`` as float64, refusing what numpy would convert by losing information."""
-    if isinstance(x, (str, bytes, bytearray)) or np.iscomplexobj(x):
-        raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
-    try:
-        return np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise ShapeError(f"{what}: expected real numbers ({e})") from None
 
 
 def _check_coordinates(p: np.ndarray, what: str) -> None:
