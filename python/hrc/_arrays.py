@@ -1,19 +1,79 @@
-"""Conversions of the Python classes' arguments that refuse what numpy would lose silently."""
+"""Conversions of the Python classes' arguments that refuse what numpy would lose silently.
+
+``np.asarray(x, dtype=float)`` drops the imaginary part of complex input (with only a
+warning), parses strings, and raises numpy's own TypeError/ValueError on ragged or
+non-numeric input; ``int(x)`` truncates 2.5 to 2. These helpers turn all of that into hrc's
+errors, which say what was expected.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import operator
+from typing import Any, Optional
 
 import numpy as np
 
-from hrc._core import ShapeError
+from hrc._core import InvalidArgumentError, ShapeError
+
+# numpy kinds that are numbers without loss as float64: bool, signed, unsigned, float, and
+# object (Python numbers too large for int64; float() still refuses what is not a number).
+_REAL_KINDS = frozenset("biufO")
 
 
 def real_array(x: Any, what: str) -> np.ndarray:
-    """``x`` as float64, refusing what numpy would convert by losing information."""
-    if isinstance(x, (str, bytes, bytearray)) or np.iscomplexobj(x):
+    """``x`` as float64, refusing what numpy would convert by losing information.
+
+    Raises
+    ------
+    hrc.ShapeError
+        A str or bytes, complex or string-typed values, ragged nesting or non-numbers.
+    """
+    if isinstance(x, (str, bytes, bytearray)):
         raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
     try:
-        return np.asarray(x, dtype=float)
+        a = np.asarray(x)
+        if a.dtype.kind not in _REAL_KINDS:
+            raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of "
+                             f"{a.dtype} values")
+        return np.asarray(a, dtype=float)
     except (TypeError, ValueError) as e:
+        if isinstance(e, ShapeError):
+            raise
         raise ShapeError(f"{what}: expected real numbers ({e})") from None
+
+
+def real_number(x: Any, what: str) -> float:
+    """One real number as a float (see :func:`real_array`).
+
+    Raises
+    ------
+    hrc.ShapeError
+        Not one real number.
+    """
+    if isinstance(x, (int, float, np.integer, np.floating)):  # the per-frame fast path
+        return float(x)
+    a = real_array(x, what)
+    if a.shape != ():
+        raise ShapeError(f"{what}: expected one number, got shape {a.shape}")
+    return float(a)
+
+
+def integer(x: Any, what: str, minimum: Optional[int] = 0) -> int:
+    """An integer argument (a Python or numpy integer; a Python bool counts as 0 or 1, as for
+    the Rust bindings' counts) that is at least ``minimum`` (None: any integer).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        Not an integer (2.5 is not truncated), or below ``minimum``.
+    """
+    expected = "an integer" if minimum is None else f"an integer >= {minimum}"
+    try:
+        v = operator.index(x)
+    except TypeError:
+        raise InvalidArgumentError(
+            f"{what}: expected {expected}, got {x!r} ({type(x).__name__})"
+        ) from None
+    if minimum is not None and v < minimum:
+        raise InvalidArgumentError(f"{what}: expected an integer >= {minimum}, got {v}")
+    return v
