@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import subprocess
 import sys
 
@@ -147,3 +148,44 @@ def test_load_rejects_malformed_files(trained, tmp_path):
             TrajectoryTypeClassifier.load(write(name, **changes))
     back = TrajectoryTypeClassifier.load(write("same.npz"))
     np.testing.assert_array_equal(back.predict_proba(xs[0]), clf.predict_proba(xs[0]))
+
+
+def test_bad_arrays_and_non_integer_sizes_are_refused(trained):
+    """str, ragged and complex input gave numpy's errors or lost the imaginary part; 2.5
+    hidden units were truncated to 2, a negative seed failed only inside fit."""
+    clf, xs = trained
+    for bad in ("abc", [[0.0] * 45, [0.0] * 44], np.zeros((3, 45)) + 1j):
+        with pytest.raises(hrc.ShapeError):
+            clf.predict(bad)
+    for bad in (np.zeros(45) + 1j, "a" * 45, np.array(["0"] * 45)):
+        with pytest.raises(hrc.ShapeError):
+            clf.step(bad)
+    for kwargs in ({"hidden": 2.5}, {"hidden": 0}, {"input_size": 45.0}, {"seed": 0.5},
+                   {"seed": -1}, {"seed": 2**64}):
+        with pytest.raises(hrc.InvalidArgumentError):
+            TrajectoryTypeClassifier(["a", "b"], **kwargs)
+    assert TrajectoryTypeClassifier(["a", "b"], hidden=np.int64(3)).hidden == 3
+    for kwargs in ({"epochs": 1.5}, {"batch_size": 2.5}, {"lr": 0.01 + 0j}):
+        with pytest.raises((hrc.InvalidArgumentError, hrc.ShapeError)):
+            TrajectoryTypeClassifier(["a", "b"]).fit(xs[:1], [np.zeros(60, int)], **kwargs)
+
+
+def test_a_feature_that_overflows_the_cell_is_refused_and_changes_nothing(trained):
+    """Input weights +-2 on two features of 1e308: inf - inf in the input product, NaN
+    probabilities returned (and the NaN state kept) before."""
+    clf, xs = trained
+    clf = copy.deepcopy(clf)
+    clf._weights["w_ih"][:, 0], clf._weights["w_ih"][:, 1] = 2.0, -2.0
+    clf.mean[:2], clf.std[:2] = 0.0, 1.0
+    clf._folded = None
+    huge = np.zeros(45)
+    huge[:2] = 1e308
+    clf.reset()
+    clf.step(xs[0][0])
+    h, c = clf._h.copy(), clf._c.copy()
+    with pytest.raises(hrc.NumericalError, match="overflow"):
+        clf.step(huge)
+    np.testing.assert_array_equal(clf._h, h)
+    np.testing.assert_array_equal(clf._c, c)
+    with pytest.raises(hrc.NumericalError, match="overflow"):
+        clf.predict_proba(huge[None])

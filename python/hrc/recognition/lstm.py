@@ -19,11 +19,13 @@ step costs a few microseconds.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Optional, Sequence, Union
 
 import numpy as np
 
+from hrc._arrays import integer, real_array, real_number
 from hrc._core import (
     EmptyInputError,
     FileReadError,
@@ -36,10 +38,11 @@ from hrc.recognition.features import FEATURE_SIZE
 
 
 _FLOAT32_MAX = float(np.finfo(np.float32).max)
+_SEED_LIMIT = 2**64  # torch.manual_seed takes 64 bits
 
 
 def _check_sequence(x: np.ndarray, name: str, width: int) -> np.ndarray:
-    a = np.asarray(x, dtype=float)
+    a = real_array(x, name)
     if a.ndim != 2 or a.shape[1] != width:
         raise ShapeError(f"{name}: expected a (T, {width}) feature sequence, got shape {a.shape}")
     if a.shape[0] == 0:
@@ -47,6 +50,10 @@ def _check_sequence(x: np.ndarray, name: str, width: int) -> np.ndarray:
     if not np.isfinite(a).all():
         raise NonFiniteError(f"{name}: features must be finite (drop lost-hand frames first)")
     return a
+
+
+_OVERFLOW = ("{what}: the LSTM's activations overflow float64 on these features; they must be "
+             "of a sane magnitude (keypoint velocities in px/s, hand positions in m)")
 
 
 def _sigmoid(x: np.ndarray) -> np.ndarray:
@@ -65,7 +72,13 @@ class TrajectoryTypeClassifier:
     input_size
         Feature size (45 = 42 keypoint velocities + 3 hand coordinates).
     seed
-        Seed of the weight initialization and the mini-batch shuffling.
+        Seed of the weight initialization and the mini-batch shuffling, in [0, 2**64).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        Fewer than two distinct types; ``hidden``, ``input_size`` not positive integers or
+        ``seed`` not an integer in range (2.5 is not truncated; a bool counts as 0 or 1).
     """
 
     def __init__(
@@ -81,12 +94,12 @@ class TrajectoryTypeClassifier:
             raise InvalidArgumentError(
                 f"types: expected at least two distinct trajectory type names, got {types}"
             )
-        if hidden < 1 or input_size < 1:
-            raise InvalidArgumentError("hidden and input_size must be positive")
         self.types = types
-        self.hidden = int(hidden)
-        self.input_size = int(input_size)
-        self.seed = int(seed)
+        self.hidden = integer(hidden, "hidden", 1)
+        self.input_size = integer(input_size, "input_size", 1)
+        self.seed = integer(seed, "seed", 0)
+        if self.seed >= _SEED_LIMIT:
+            raise InvalidArgumentError(f"seed: expected an integer below 2**64, got {seed}")
         self.mean = np.zeros(self.input_size)
         self.std = np.ones(self.input_size)
         self._weights: Optional[dict[str, np.ndarray]] = None
@@ -171,8 +184,8 @@ class TrajectoryTypeClassifier:
         Raises
         ------
         hrc.ShapeError, hrc.EmptyInputError, hrc.NonFiniteError, hrc.InvalidArgumentError
-            Mismatched lengths, no sequences, non-finite features, labels out of range, or a
-            non-positive epochs/batch_size/lr (or an infinite lr).
+            Mismatched lengths, no sequences, non-finite features, labels out of range, or
+            epochs/batch_size not positive integers, lr not positive (or infinite).
         hrc.NumericalError
             Features whose spread overflows float64, or training that diverged to non-finite
             weights. A failed fit leaves the classifier as it was.
@@ -184,11 +197,13 @@ class TrajectoryTypeClassifier:
             raise ShapeError(
                 f"fit: {len(sequences)} sequences but {len(labels)} label sequences"
             )
+        epochs = integer(epochs, "fit: epochs", 1)
+        batch_size = integer(batch_size, "fit: batch_size", 1)
+        lr = real_number(lr, "fit: lr")
         # The network trains in float32: a larger lr cannot even be applied.
-        if epochs < 1 or batch_size < 1 or not 0 < lr <= _FLOAT32_MAX:
+        if not 0 < lr <= _FLOAT32_MAX:
             raise InvalidArgumentError(
-                f"fit: epochs, batch_size and lr must be positive (lr at most {_FLOAT32_MAX:.3g}"
-                f"), got {epochs}, {batch_size} and {lr}"
+                f"fit: lr must be positive and at most {_FLOAT32_MAX:.3g}, got {lr}"
             )
         xs = [_check_sequence(x, f"sequences[{i}]", self.input_size) for i, x in
               enumerate(sequences)]
@@ -285,6 +300,8 @@ class TrajectoryTypeClassifier:
         ------
         hrc.ShapeError, hrc.EmptyInputError, hrc.NonFiniteError, hrc.InvalidArgumentError
             Bad sequence, or an untrained classifier.
+        hrc.NumericalError
+            Features so large that the network's activations overflow.
         """
         self._require_trained()
         a = _check_sequence(x, "x", self.input_size)
@@ -293,7 +310,10 @@ class TrajectoryTypeClassifier:
         with torch.no_grad():
             z = torch.from_numpy(((a - self.mean) / self.std)[None])
             p = torch.softmax(net(z)[0], dim=-1)
-        return p.numpy()
+        p = p.numpy()
+        if not np.isfinite(p).all():
+            raise NumericalError(_OVERFLOW.format(what="x"))
+        return p
 
     def predict(self, x: np.ndarray) -> np.ndarray:
         """(T,) most probable type index per frame (see :meth:`predict_proba`)."""
@@ -305,16 +325,27 @@ class TrajectoryTypeClassifier:
         Raises
         ------
         hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
-            A feature not of size 45, non-finite, or an untrained classifier. A rejected
-            frame leaves the state unchanged.
+            A feature not of size 45, not real, non-finite, or an untrained classifier.
+        hrc.NumericalError
+            A feature so large that the cell's activations overflow.
+
+        A rejected frame leaves the state unchanged.
         """
 
-        w = self._require_trained()
-        v = np.asarray(x, dtype=float)
+        self._require_trained()
+        v = real_array(x, "x")
         if v.shape != (self.input_size,):
             raise ShapeError(f"x: expected a ({self.input_size},) feature, got shape {v.shape}")
         if not np.isfinite(v).all():
             raise NonFiniteError("x: the feature must be finite (a lost hand gives no feature)")
+        p, state = self._cell(v)
+        self._h, self._c = state
+        return p
+
+    def _cell(self, v: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """One step of the cell on a checked (input_size,) finite feature, not committed:
+        the probabilities and the new (h, c) (the pipeline commits every stage at once)."""
+        w = self._require_trained()
         fw = self._folded
         if fw is None:  # fold the input standardization into the input weights once
             w_in = w["w_ih"] / self.std
@@ -323,11 +354,14 @@ class TrajectoryTypeClassifier:
         n = self.hidden
         sg = _sigmoid(z)
         g = np.tanh(z[2 * n : 3 * n])
-        self._c = sg[n : 2 * n] * self._c + sg[:n] * g
-        self._h = sg[3 * n :] * np.tanh(self._c)
-        logits = w["w_fc"] @ self._h + w["b_fc"]
+        c = sg[n : 2 * n] * self._c + sg[:n] * g
+        h = sg[3 * n :] * np.tanh(c)
+        logits = w["w_fc"] @ h + w["b_fc"]
         e = np.exp(logits - logits.max())
-        return e / e.sum()
+        s = e.sum()
+        if not math.isfinite(s):  # inf - inf in the input product: NaN everywhere
+            raise NumericalError(_OVERFLOW.format(what="x"))
+        return e / s, (h, c)
 
     # ---------------------------------------------------------------- persistence
     def save(self, path: Union[str, Path]) -> Path:
