@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -292,3 +294,86 @@ def test_calibration_table_equals_full_runs(setup):
         assert row["pr_accuracy_worst"] == pytest.approx(min(full))
     top = max(table, key=lambda r: (r["pr_accuracy_worst"], r["pr_accuracy"]))
     assert best == {k: top[k] for k in best}
+
+
+def test_a_refused_frame_changes_nothing(setup):
+    """Oracle: a pipeline fed refused frames between valid ones gives exactly the estimates of
+    one that never saw them. Before, a frame with moved objects and a time going back
+    committed the positions; time stamps 1e-320 s apart advanced the feature stream and then
+    failed in the classifier ("drop lost-hand frames first")."""
+    clf, trials = setup
+    tr = trials[1]
+    clean, probed = Pipeline.desktop_task(clf), Pipeline.desktop_task(copy.deepcopy(clf))
+    far = np.full((21, 2), 1e308)
+    for k in range(40):
+        a = clean.step(tr.keypoints[k], tr.hand[k], tr.t[k], tr.objects[k])
+        if k > 0 and k % 5 == 0:
+            t_prev = probed._t_prev if probed._t_prev is not None else tr.t[k]
+            refused = [
+                ((tr.keypoints[k], tr.hand[k], t_prev - 1.0, tr.objects[k] + 0.5),
+                 hrc.InvalidArgumentError),
+                ((tr.keypoints[k] + 50.0, tr.hand[k], t_prev + 1e-320, tr.objects[k]),
+                 hrc.InvalidArgumentError),
+                ((far, tr.hand[k], tr.t[k], tr.objects[k]), hrc.InvalidArgumentError),
+                ((tr.keypoints[k], tr.hand[k] + 1e5, tr.t[k], tr.objects[k]),
+                 hrc.InvalidArgumentError),
+                ((tr.keypoints[k], tr.hand[k], tr.t[k], tr.objects[k] * 1e300),
+                 hrc.InvalidArgumentError),
+                ((tr.keypoints[k], tr.hand[k], tr.t[k] + 0j, tr.objects[k]), hrc.ShapeError),
+                ((tr.keypoints[k] + 0j, tr.hand[k], tr.t[k], tr.objects[k]), hrc.ShapeError),
+                ((tr.keypoints[k].tolist()[:-1] + [[1.0]], tr.hand[k], tr.t[k], tr.objects[k]),
+                 hrc.ShapeError),
+                ((tr.keypoints[k], "abc", tr.t[k], tr.objects[k]), hrc.ShapeError),
+            ]
+            for args, err in refused:
+                with pytest.raises(err):
+                    probed.step(*args)
+        b = probed.step(tr.keypoints[k], tr.hand[k], tr.t[k], tr.objects[k])
+        assert (a.valid, a.action, a.plan, a.corrected_action) == \
+            (b.valid, b.action, b.plan, b.corrected_action)
+        np.testing.assert_array_equal(a.type_probabilities, b.type_probabilities)
+        np.testing.assert_array_equal(a.object_probabilities, b.object_probabilities)
+        assert a.plan_probabilities == b.plan_probabilities
+
+
+def test_overflowing_velocities_and_coordinates_are_refused_where_they_enter(setup):
+    """Time stamps 1e-320 s apart gave -inf velocities, silently in both feature paths."""
+    _, trials = setup
+    tr = trials[0]
+    fs = FeatureStream()
+    fs.step(tr.keypoints[0], tr.hand[0], 0.0)
+    with pytest.raises(hrc.InvalidArgumentError, match="velocity overflows"):
+        fs.step(tr.keypoints[0] + 1.0, tr.hand[1], 1e-320)
+    x = fs.step(tr.keypoints[0] + 1.0, tr.hand[1], 0.5)  # the state was kept
+    np.testing.assert_array_equal(x[:42], np.full(42, 2.0))
+    kp = np.stack([tr.keypoints[0], tr.keypoints[0] + 1.0])
+    with pytest.raises(hrc.InvalidArgumentError, match="velocity overflows"):
+        sequence_features(kp, tr.hand[:2], np.array([0.0, 1e-320]))
+    with pytest.raises(hrc.InvalidArgumentError, match="px"):
+        sequence_features(kp * 1e303, tr.hand[:2], np.array([0.0, 1.0]))
+    with pytest.raises(hrc.InvalidArgumentError, match="m is beyond"):
+        FeatureStream().step(tr.keypoints[0], np.full(3, 1e308), 0.0)
+    with pytest.raises(hrc.ShapeError):
+        sequence_features(kp, tr.hand[:2], ["0", "1"])
+
+
+def test_non_integer_windows_and_indices_are_refused(setup):
+    """window=2.5 was truncated to 2 (with 60 % of 2.5 frames needed); plan_step(1.7, ...)
+    was read as type 1."""
+    clf, _ = setup
+    for kwargs in ({"window": 2.5}, {"lookahead_window": 3.0}, {"window": 0}):
+        with pytest.raises(hrc.InvalidArgumentError):
+            Pipeline.desktop_task(clf, **kwargs)
+    pipe = Pipeline.desktop_task(clf, window=np.int64(4))
+    assert pipe.window == 4
+    with pytest.raises(hrc.InvalidArgumentError):
+        pipe.plan_step(1.7, 0, 0.9, 0.9)
+    with pytest.raises(hrc.InvalidArgumentError):
+        pipe.plan_step(1, 0.0, 0.9, 0.9)
+    with pytest.raises(hrc.UnknownNameError):
+        pipe.plan_step(-1, 0, 0.9, 0.9)
+    with pytest.raises(hrc.ShapeError):
+        pipe.plan_step(1, 0, "0.9", 0.9)
+    assert pipe.recognizer.steps == 0
+    assert pipe.plan_step(np.int64(1), 0, 0.9, 0.9) == Pipeline.desktop_task(
+        clf, window=4).plan_step(1, 0, 0.9, 0.9)

@@ -165,3 +165,33 @@ def test_prior_weights_whose_sum_overflows_keep_their_proportions():
     pos = np.eye(3)[:2]
     for h in (np.zeros(3), np.array([0.5, 0.0, 0.0])):
         np.testing.assert_allclose(big.update(0, h, pos), small.update(0, h, pos), rtol=1e-12)
+
+
+def test_non_integer_type_indices_bad_arrays_and_huge_coordinates_are_refused():
+    """1.7 was read as type 1; complex/str input was cast; a 1e308 m coordinate overflowed
+    the distances (the motion term was then silently dropped). Refused, belief unchanged."""
+    est = _two_objects()
+    pos = np.eye(3)[:2]
+    est.update(0, np.zeros(3), pos)
+    belief = est.belief.copy()
+    for m in (1.7, 1.0, None):
+        with pytest.raises((hrc.InvalidArgumentError, hrc.UnknownNameError)):
+            est.update(m, np.full(3, 0.1), pos)
+    with pytest.raises(hrc.InvalidArgumentError, match="1e\\+308 m is beyond"):
+        est.update(0, np.full(3, 0.1), np.array([[1e308, 0, 0], [0, 1, 0]]))
+    with pytest.raises(hrc.InvalidArgumentError, match="hand"):
+        est.update(0, np.array([1e308, 0, 0]), pos)
+    with pytest.raises(hrc.ShapeError):
+        est.update(0, np.full(3, 0.1) + 1j, pos)
+    with pytest.raises(hrc.ShapeError):
+        est.update(0, np.full(3, 0.1), [[1, 0, 0], [0, 1]])
+    with pytest.raises(hrc.ShapeError):
+        est.update(0, np.full(3, 0.1), "abc")
+    with pytest.raises(hrc.ShapeError):
+        est.update(0, np.full(3, 0.1), pos, dt=0.1 + 0j)
+    np.testing.assert_array_equal(est.belief, belief)
+    # Integers of any kind are types; the refused calls left the filter where it was.
+    fresh = _two_objects()
+    fresh.update(0, np.zeros(3), pos)
+    np.testing.assert_array_equal(est.update(np.int64(1), np.full(3, 0.1), pos),
+                                  fresh.update(1, np.full(3, 0.1), pos))

@@ -7,6 +7,10 @@ the 3D hand position in the world frame (m). The first valid frame has w = 0.
 A frame with any non-finite keypoint or hand coordinate is a lost hand (the Kinect or the
 keypoint detector dropped it): it gives no feature, and the next valid frame's velocity spans
 the gap. :func:`sequence_features` and :class:`FeatureStream` agree exactly on this.
+
+A valid frame is refused (not read as lost) when a coordinate is beyond a sane bound
+(``MAX_PIXEL`` px, ``MAX_COORDINATE`` m) or its velocity overflows float64 (time stamps a few
+1e-300 s apart): such a feature would only overflow the classifier downstream.
 """
 
 from __future__ import annotations
@@ -16,10 +20,39 @@ from typing import Optional
 
 import numpy as np
 
+from hrc._arrays import real_array, real_number
 from hrc._core import InvalidArgumentError, ShapeError
 
 N_KEYPOINTS = 21
 FEATURE_SIZE = 2 * N_KEYPOINTS + 3
+#: Largest keypoint coordinate (px) and hand or object coordinate (m, the bound of
+#: :data:`hrc.prediction.short_term.MAX_COORDINATE`) taken for a measurement.
+MAX_PIXEL = 1e6
+MAX_COORDINATE = 1e4
+# Below this time step a velocity of keypoints within MAX_PIXEL may overflow float64.
+_MIN_SAFE_STEP = 2 * MAX_PIXEL / np.finfo(float).max
+
+
+def check_magnitude(a: np.ndarray, bound: float, what: str, unit: str) -> None:
+    """Refuse finite coordinates beyond ``bound`` (a measurement in ``unit`` never is)."""
+    if np.abs(a).max(initial=0.0) > bound:
+        raise InvalidArgumentError(
+            f"{what}: a coordinate of {np.abs(a).max():.3g} {unit} is beyond {bound:g} {unit} "
+            f"({'keypoints are image pixels' if unit == 'px' else 'positions are in metres'})"
+        )
+
+
+def check_bounds(kp: np.ndarray, h: np.ndarray) -> None:
+    """Refuse keypoints beyond ``MAX_PIXEL`` px or a hand beyond ``MAX_COORDINATE`` m."""
+    check_magnitude(kp, MAX_PIXEL, "keypoints", "px")
+    check_magnitude(h, MAX_COORDINATE, "hand", "m")
+
+
+def _overflow(dt: float) -> InvalidArgumentError:
+    return InvalidArgumentError(
+        f"t: over a time step of {dt:.3g} s the keypoint velocity overflows float64 (time "
+        "stamps too close together for the keypoints' movement)"
+    )
 
 
 def check_frame(keypoints: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -28,10 +61,10 @@ def check_frame(keypoints: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np
     Raises
     ------
     hrc.ShapeError
-        Keypoints not 21 x 2 (or 42 values), hand not 3 values.
+        Keypoints not 21 x 2 (or 42 values), hand not 3 values, or not real numbers.
     """
 
-    kp = np.asarray(keypoints, dtype=float)
+    kp = real_array(keypoints, "keypoints")
     if kp.shape == (2 * N_KEYPOINTS,):
         kp = kp.reshape(N_KEYPOINTS, 2)
     if kp.shape != (N_KEYPOINTS, 2):
@@ -39,7 +72,7 @@ def check_frame(keypoints: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np
             f"keypoints: expected the 21 finger keypoints as a (21, 2) array of pixel "
             f"coordinates, got shape {kp.shape}"
         )
-    h = np.asarray(hand, dtype=float)
+    h = real_array(hand, "hand")
     if h.shape != (3,):
         raise ShapeError(f"hand: expected a (3,) world position in metres, got shape {h.shape}")
     return kp, h
@@ -69,12 +102,13 @@ def sequence_features(
     Raises
     ------
     hrc.ShapeError, hrc.InvalidArgumentError
-        Mismatched shapes; time stamps not increasing.
+        Mismatched shapes or not real numbers; time stamps not increasing; a valid frame's
+        coordinate beyond ``MAX_PIXEL`` / ``MAX_COORDINATE``, or a velocity that overflows.
     """
 
-    kp = np.asarray(keypoints, dtype=float)
-    h = np.asarray(hand, dtype=float)
-    t = np.asarray(t, dtype=float)
+    kp = real_array(keypoints, "keypoints")
+    h = real_array(hand, "hand")
+    t = real_array(t, "t")
     if kp.ndim != 3 or kp.shape[1:] != (N_KEYPOINTS, 2):
         raise ShapeError(f"keypoints: expected (T, 21, 2), got shape {kp.shape}")
     n = kp.shape[0]
@@ -87,9 +121,14 @@ def sequence_features(
         raise InvalidArgumentError("t: time stamps must be strictly increasing")
     valid = np.isfinite(kp).all(axis=(1, 2)) & np.isfinite(h).all(axis=1) & np.isfinite(t)
     kv, hv, tv = kp[valid].reshape(-1, 2 * N_KEYPOINTS), h[valid], t[valid]
+    check_bounds(kv, hv)
     out = np.zeros((kv.shape[0], FEATURE_SIZE))
     if kv.shape[0] > 1:
-        out[1:, : 2 * N_KEYPOINTS] = np.diff(kv, axis=0) / np.diff(tv)[:, None]
+        with np.errstate(over="ignore"):
+            w = np.diff(kv, axis=0) / np.diff(tv)[:, None]
+        if not np.isfinite(w).all():
+            raise _overflow(float(np.diff(tv)[~np.isfinite(w).all(axis=1)].min()))
+        out[1:, : 2 * N_KEYPOINTS] = w
     out[:, 2 * N_KEYPOINTS :] = hv
     return out, valid
 
@@ -110,17 +149,30 @@ class FeatureStream:
         Raises
         ------
         hrc.ShapeError
-            Wrong frame sizes.
+            Wrong frame sizes, or not real numbers.
         hrc.InvalidArgumentError
-            A time stamp not after the previous valid frame's.
+            A time stamp not after the previous valid frame's; a coordinate beyond
+            ``MAX_PIXEL`` / ``MAX_COORDINATE``; a velocity that overflows. A refused frame
+            leaves the state unchanged.
         """
 
         kp, h = check_frame(keypoints, hand)
-        t = float(t)
+        t = real_number(t, "t")
+        x = self._feature(kp, h, t)
+        if x is not None:
+            self._advance(kp, t)
+        return x
+
+    def _feature(self, kp: np.ndarray, h: np.ndarray, t: float) -> Optional[np.ndarray]:
+        """:meth:`step` on a frame from :func:`check_frame`, without advancing the stream.
+
+        The pipeline computes every stage of a frame before it commits any (a refused frame
+        changes nothing); :meth:`_advance` then commits this one.
+        """
         if not (np.isfinite(kp).all() and np.isfinite(h).all() and math.isfinite(t)):
             return None
+        check_bounds(kp, h)
         x = np.empty(FEATURE_SIZE)
-        flat = kp.reshape(-1)
         if self._kp is None:
             x[: 2 * N_KEYPOINTS] = 0.0
         else:
@@ -128,8 +180,17 @@ class FeatureStream:
                 raise InvalidArgumentError(
                     f"t: frame time {t} s is not after the previous frame's {self._t} s"
                 )
-            x[: 2 * N_KEYPOINTS] = (flat - self._kp) / (t - self._t)
+            dt = t - self._t
+            if dt < _MIN_SAFE_STEP:  # only then can the velocity overflow
+                with np.errstate(over="ignore"):
+                    w = (kp.reshape(-1) - self._kp) / dt
+                if not np.isfinite(w).all():
+                    raise _overflow(dt)
+            x[: 2 * N_KEYPOINTS] = (kp.reshape(-1) - self._kp) / dt
         x[2 * N_KEYPOINTS :] = h
-        self._kp = flat.copy()
-        self._t = t
         return x
+
+    def _advance(self, kp: np.ndarray, t: float) -> None:
+        """Commit a valid frame :meth:`_feature` accepted: it becomes the previous one."""
+        self._kp = kp.reshape(-1).copy()
+        self._t = t

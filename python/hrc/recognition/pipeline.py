@@ -39,15 +39,22 @@ from typing import Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+from hrc._arrays import integer, real_array, real_number
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
     ShapeError,
     UnknownNameError,
 )
-from hrc.recognition.features import FeatureStream, check_frame
+from hrc.recognition.features import (
+    FEATURE_SIZE,
+    MAX_COORDINATE,
+    FeatureStream,
+    check_frame,
+    check_magnitude,
+)
 from hrc.recognition.lstm import TrajectoryTypeClassifier
-from hrc.recognition.target import TargetEstimator
+from hrc.recognition.target import TargetEstimator, check_positions
 
 
 @dataclass(frozen=True)
@@ -129,7 +136,9 @@ class Pipeline:
     Raises
     ------
     hrc.InvalidArgumentError
-        The classifier and the estimator disagree on the types, or the classifier is untrained.
+        The classifier and the estimator disagree on the types, the classifier is
+        untrained or does not read the pipeline's 45 features; ``window`` or ``lookahead_window`` not an integer >= 1 (2.5 is not
+        truncated), a share or probability out of range.
     """
 
     def __init__(
@@ -154,12 +163,14 @@ class Pipeline:
             raise UnknownNameError(
                 f"unknown plan_input '{plan_input}'; expected 'segments' or 'frames'"
             )
-        if window < 1 or not (0.0 < majority <= 1.0):
+        window = integer(window, "window", 1)
+        lookahead_window = integer(lookahead_window, "lookahead_window", 1)
+        if not (0.0 < majority <= 1.0):
             raise InvalidArgumentError("window must be >= 1 and majority in (0, 1]")
         self.plan_input = plan_input
-        self.window = int(window)
+        self.window = window
         self._needed = max(1, int(np.ceil(majority * window)))
-        if lookahead_window < 1 or not (0.0 < lookahead_majority <= 1.0):
+        if not (0.0 < lookahead_majority <= 1.0):
             raise InvalidArgumentError(
                 "lookahead_window must be >= 1 and lookahead_majority in (0, 1]"
             )
@@ -175,7 +186,7 @@ class Pipeline:
         self.off_library = off_library
         self._plans = recognizer.library.to_dict()
         self.lookahead = lookahead
-        self.lookahead_window = int(lookahead_window)
+        self.lookahead_window = lookahead_window
         self._look_needed = max(1, int(np.ceil(lookahead_majority * lookahead_window)))
 
         if tuple(classifier.types) != tuple(estimator.types):
@@ -185,6 +196,11 @@ class Pipeline:
             )
         if not classifier.trained:
             raise InvalidArgumentError("the classifier is not trained: fit() or load() it")
+        if classifier.input_size != FEATURE_SIZE:
+            raise InvalidArgumentError(
+                f"the classifier reads {classifier.input_size} features, the pipeline gives "
+                f"{FEATURE_SIZE} (keypoint velocities and the hand position)"
+            )
         self.classifier = classifier
         self.estimator = estimator
         self.recognizer = recognizer
@@ -309,24 +325,19 @@ class Pipeline:
         self._look_pick = self._plan
 
     def _check_positions(self, positions: np.ndarray) -> np.ndarray:
-        p = np.asarray(positions, dtype=float)
-        n = len(self.estimator.objects)
-        if p.shape != (n, 3):
-            raise ShapeError(f"objects: expected ({n}, 3) positions, got shape {p.shape}")
-        if not np.isfinite(p).all():
-            raise NonFiniteError("objects: object positions must be finite")
-        return p.copy()
+        return check_positions(positions, len(self.estimator.objects), "objects").copy()
 
-    def _update_positions(
+    def _new_positions(
         self, objects: Union[None, np.ndarray, Mapping[str, Sequence[float]]]
-    ) -> None:
+    ) -> np.ndarray:
+        """The object positions after this frame's ``objects``, checked but not committed."""
         if objects is None:
             if self._positions is None:
                 raise InvalidArgumentError(
                     "no object positions: pass objects= to step() or object_positions= to "
                     "the constructor"
                 )
-            return
+            return self._positions
         if isinstance(objects, Mapping):
             if self._positions is None:
                 raise InvalidArgumentError(
@@ -339,15 +350,15 @@ class Pipeline:
                         f"unknown object '{name}'; expected one of: "
                         + ", ".join(self.estimator.objects)
                     )
-                q = np.asarray(p, dtype=float)
+                q = real_array(p, f"objects['{name}']")
                 if q.shape != (3,):
                     raise ShapeError(f"objects['{name}']: expected a (3,) position, got {q.shape}")
                 if not np.isfinite(q).all():
                     raise NonFiniteError(f"objects['{name}']: position must be finite")
+                check_magnitude(q, MAX_COORDINATE, f"objects['{name}']", "m")
                 new[self.estimator.objects.index(name)] = q
-            self._positions = new
-        else:
-            self._positions = self._check_positions(objects)
+            return new
+        return self._check_positions(objects)
 
     def _held(self, t: float) -> Estimate:
         if self._last is not None:
@@ -452,18 +463,25 @@ class Pipeline:
         hrc.UnknownNameError
             ``m`` or ``o`` outside the estimator's types or objects.
         hrc.InvalidArgumentError
-            A probability outside [0, 1] or not finite.
+            ``m`` or ``o`` not an integer (1.7 is not truncated); a probability outside
+            [0, 1] or not finite.
+        hrc.ShapeError
+            A probability that is not one real number.
         """
         nm, no = self._labels.shape
-        if not (0 <= int(m) < nm and 0 <= int(o) < no):
+        m = integer(m, "plan_step: type index m", None)
+        o = integer(o, "plan_step: object index o", None)
+        if not (0 <= m < nm and 0 <= o < no):
             raise UnknownNameError(
                 f"plan_step: type index {m} / object index {o} outside [0, {nm}) / [0, {no})")
+        probabilities = []
         for name, v in (("type_probability", type_probability),
                         ("object_probability", object_probability)):
-            if not (0.0 <= float(v) <= 1.0):
+            v = real_number(v, f"plan_step: {name}")
+            if not (0.0 <= v <= 1.0):
                 raise InvalidArgumentError(f"plan_step: {name} must lie in [0, 1], got {v}")
-        return self._plan_stage(int(m), int(o), float(type_probability),
-                                float(object_probability))
+            probabilities.append(v)
+        return self._plan_stage(m, o, *probabilities)
 
     def _plan_stage(self, m: int, o: int, type_probability: float,
                     object_probability: float) -> dict[str, float]:
@@ -502,21 +520,33 @@ class Pipeline:
         Raises
         ------
         hrc.ShapeError
-            Keypoints not (21, 2), hand not (3,), object positions of the wrong shape.
+            Keypoints not (21, 2), hand not (3,), object positions of the wrong shape, or
+            input that is not real numbers.
         hrc.UnknownNameError
             An object name the estimator does not know.
         hrc.NonFiniteError, hrc.InvalidArgumentError
-            Non-finite object positions; time not increasing; no object positions known.
+            Non-finite object positions; time not increasing; no object positions known; a
+            coordinate beyond a sane bound (``MAX_PIXEL`` px, ``MAX_COORDINATE`` m) or a
+            keypoint velocity that overflows (see :mod:`hrc.recognition.features`).
+        hrc.NumericalError
+            A feature so large that the classifier's activations overflow.
+
+        A refused frame changes nothing: every stage is computed before any is committed.
         """
         kp, h = check_frame(keypoints, hand)
-        self._update_positions(objects)
-        t = float(t)
-        x = self.features.step(kp, h, t)
+        positions = self._new_positions(objects)
+        t = real_number(t, "t")
+        x = self.features._feature(kp, h, t)
         if x is None:
+            self._positions = positions
             return self._held(t)
+        p_type, cell = self.classifier._cell(x)
+        # Nothing below can refuse the frame: commit it.
+        self._positions = positions
+        self.features._advance(kp, t)
+        self.classifier._h, self.classifier._c = cell
         dt = 1.0 / 30.0 if self._t_prev is None else t - self._t_prev
         self._t_prev = t
-        p_type = self.classifier.step(x)
         m = int(np.argmax(p_type))
         # The frame and the positions are validated above: the filter's checked entry is
         # skipped on this per-frame path.

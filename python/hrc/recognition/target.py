@@ -58,14 +58,34 @@ from typing import Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+from hrc._arrays import integer, real_array, real_number
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
     ShapeError,
     UnknownNameError,
 )
+from hrc.recognition.features import MAX_COORDINATE, check_magnitude
 
 VALUE_FUNCTIONS = ("cosine", "sine", "distance", "constant")
+
+
+def check_positions(positions, n: int, what: str) -> np.ndarray:
+    """(n, 3) finite object positions (m) within ``MAX_COORDINATE``, as float64.
+
+    Raises
+    ------
+    hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
+        Not real, not (n, 3); not finite; a coordinate beyond ``MAX_COORDINATE`` m (the
+        distances and the value function would overflow).
+    """
+    p = real_array(positions, what)
+    if p.shape != (n, 3):
+        raise ShapeError(f"{what}: expected ({n}, 3) object positions, got shape {p.shape}")
+    if not np.isfinite(p).all():
+        raise NonFiniteError(f"{what}: object positions must be finite")
+    check_magnitude(p, MAX_COORDINATE, what, "m")
+    return p
 
 
 def transition_models(
@@ -235,8 +255,10 @@ class TargetEstimator:
             if compatible is None:
                 compatible = {m: self.objects for m in self.types}
             t_default, q_default = transition_models(self.types, self.objects, compatible, sigma, rule)
-        tm = t_default if type_given_object is None else np.asarray(type_given_object, float)
-        q = q_default if object_transition is None else np.asarray(object_transition, float)
+        tm = t_default if type_given_object is None else \
+            real_array(type_given_object, "type_given_object")
+        q = q_default if object_transition is None else \
+            real_array(object_transition, "object_transition")
         if tm.shape != (nm, no, nm) or q.shape != (nm, no, no):
             raise ShapeError(
                 f"type_given_object and object_transition: expected ({nm}, {no}, {nm}) and "
@@ -252,7 +274,7 @@ class TargetEstimator:
         if prior is None:
             self.prior = np.full(no, 1.0 / no)
         else:
-            p = np.asarray(prior, float)
+            p = real_array(prior, "prior")
             if p.shape != (no,) or not np.isfinite(p).all() or (p < 0).any() or p.max() <= 0:
                 raise InvalidArgumentError(
                     f"prior: expected {no} non-negative finite weights, not all zero"
@@ -305,7 +327,7 @@ class TargetEstimator:
                     f"unknown trajectory type '{m}'; expected one of: " + ", ".join(self.types)
                 )
             return self.types.index(m)
-        mi = int(m)
+        mi = integer(m, "trajectory type index", None)  # 1.7 is no type (int() read 1)
         if not (0 <= mi < len(self.types)):
             raise UnknownNameError(f"trajectory type index {mi} outside [0, {len(self.types)})")
         return mi
@@ -335,26 +357,23 @@ class TargetEstimator:
         Raises
         ------
         hrc.UnknownNameError, hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
-            Unknown type; positions of the wrong shape or not finite; dt not positive and
-            finite.
+            Unknown type (or an index that is not an integer); positions or hand of the
+            wrong shape or not real; positions not finite; a coordinate beyond
+            ``MAX_COORDINATE`` m; dt not positive and finite. A refused call changes nothing.
         """
 
         mi = self._type_index(m)
-        pos = np.asarray(positions, dtype=float)
-        if pos.shape != (len(self.objects), 3):
-            raise ShapeError(
-                f"positions: expected ({len(self.objects)}, 3) object positions, got {pos.shape}"
-            )
-        if not np.isfinite(pos).all():
-            raise NonFiniteError("positions: object positions must be finite")
+        pos = check_positions(positions, len(self.objects), "positions")
+        dt = real_number(dt, "dt")
         if not 0 < dt < math.inf:
             raise InvalidArgumentError(f"dt must be positive and finite, got {dt}")
-        h = np.asarray(hand, dtype=float)
+        h = real_array(hand, "hand")
         if h.shape != (3,):
             raise ShapeError(f"hand: expected a (3,) position, got shape {h.shape}")
         if not np.isfinite(h).all():
             return self.belief.copy()
-        return self._update(mi, h, pos, float(dt))
+        check_magnitude(h, MAX_COORDINATE, "hand", "m")
+        return self._update(mi, h, pos, dt)
 
     def _update(self, mi: int, h: np.ndarray, pos: np.ndarray, dt: float) -> np.ndarray:
         """Eq. 3.2 on validated input (finite h, (n_o, 3) finite pos, dt > 0)."""
