@@ -170,6 +170,7 @@ def test_bad_arrays_and_non_integer_sizes_are_refused(trained):
             TrajectoryTypeClassifier(["a", "b"]).fit(xs[:1], [np.zeros(60, int)], **kwargs)
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning", "ignore:invalid value encountered:RuntimeWarning")
 def test_a_feature_that_overflows_the_cell_is_refused_and_changes_nothing(trained):
     """Input weights +-2 on two features of 1e308: inf - inf in the input product, NaN
     probabilities returned (and the NaN state kept) before."""
