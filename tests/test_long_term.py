@@ -497,3 +497,43 @@ def test_adapter_of_too_many_components_is_refused():
         hrc.LognormalAdapter(big)
     with pytest.raises(hrc.InvalidArgumentError, match="components"):
         LongTermPredictor(big)
+
+
+def test_step_whose_future_prediction_overflows_changes_nothing():
+    """A future model whose trajectory overflows raised NumericalError after the current
+    adapter had taken the sample (and the start time and last sample were stored): the next
+    samples then differed from a predictor that never saw the call (the oracle here)."""
+    m = _three_axis()
+    huge = hrc.SigmaLognormal(np.array([[[1e308, -0.05, -1.0, 0.3], [1e308, -0.03, -0.5, 0.2], [1e308, -0.04, -0.2, 0.15]]] * 3))
+    goal = np.array([0.3, 0.2, 0.1])
+    x0, x1 = np.zeros(3), np.array([0.001, 0.002, 0.0])
+    for future_goal in (None, goal + 1.0):
+        pred = LongTermPredictor(m, goal, future=[(huge, future_goal)], dt=1.0 / RATE)
+        fresh = LongTermPredictor(m, goal, dt=1.0 / RATE)
+        with pytest.raises(hrc.NumericalError, match="overflows"):
+            pred.step(0.0, x0)
+        assert pred.start_time is None and pred.last is None
+        assert np.array_equal(pred.adapter.beta, fresh.adapter.beta)
+        pred.future, pred._future_adapters = [], []  # drop the bad future: now it must agree
+        for t, x in ((0.0, x0), (1.0 / RATE, x1)):
+            a, tf_a = pred.step(t, x)
+            b, tf_b = fresh.step(t, x)
+            assert tf_a == tf_b and np.array_equal(a, b)
+        assert np.array_equal(pred.adapter.beta, fresh.adapter.beta)
+
+
+def test_adapter_copy_is_independent():
+    import copy
+
+    m = _three_axis()
+    ad = hrc.LognormalAdapter(m)
+    ad.update_sample(0.3, [1.0, 1.0, 1.0])
+    for c in (ad.copy(), copy.copy(ad), copy.deepcopy(ad)):
+        assert np.array_equal(c.beta, ad.beta)
+        c.update_sample(0.4, [2.0, 2.0, 2.0])
+        assert not np.array_equal(c.beta, ad.beta)
+    # The copy carries the whole state (curvature too): the same next sample gives the same beta.
+    c = ad.copy()
+    for a in (ad, c):
+        a.update_sample(0.5, [0.5, 0.5, 0.5])
+    assert np.array_equal(c.beta, ad.beta)

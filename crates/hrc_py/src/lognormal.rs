@@ -441,7 +441,8 @@ impl PySigmaLognormal {
 }
 
 /// Online adaptation of a three-axis sigma-lognormal model (Algorithm 3, lines 8-15).
-#[pyclass(module = "hrc._core", name = "LognormalAdapter")]
+#[pyclass(module = "hrc._core", name = "LognormalAdapter", skip_from_py_object)]
+#[derive(Clone)]
 pub struct PyLognormalAdapter {
     inner: Adapter,
 }
@@ -612,6 +613,20 @@ impl PyLognormalAdapter {
             iterations: 0,
             initial: None,
         }
+    }
+
+    /// An independent copy of the whole adaptation state (a caller can try a step on it and
+    /// keep the original if the step fails).
+    fn copy(&self) -> Self {
+        self.clone()
+    }
+
+    fn __copy__(&self) -> Self {
+        self.clone()
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone()
     }
 
     /// Back to the offline model (beta = identity).

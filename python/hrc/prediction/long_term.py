@@ -174,7 +174,8 @@ class LongTermPredictor:
         Raises
         ------
         HrcError
-            On bad input; the predictor is then unchanged (the sample may be given again).
+            On bad input, or when a predicted trajectory overflows (``NumericalError``); the
+            predictor is then unchanged (the sample may be given again).
         """
         t = float(t)
         if not np.isfinite(t):
@@ -186,8 +187,8 @@ class LongTermPredictor:
             )
         if self.goal is not None and self._last_t is None and np.linalg.norm(self.goal - x) < 1e-9:
             raise InvalidArgumentError("invalid goal: equal to the start position")
-        # Nothing is stored before the adapter has taken the sample: a refused sample leaves
-        # the start time and the last sample as they were.
+        # Nothing is stored before the whole prediction has succeeded: a refused sample leaves
+        # the start time, the last sample and the adaptation as they were.
         start_time = t if self.start_time is None else self.start_time
         tk = t - start_time
         if self._last_t is None:
@@ -206,19 +207,29 @@ class LongTermPredictor:
                     f"numerical failure: the velocity (x - x_prev)/(t - t_prev) overflows: a step "
                     f"of {x - self._last_x} m in {dt_obs} s"
                 )
-        # The adapter checks all its input before it changes anything.
+        # The prediction below can still fail after the adapter has taken the sample (a
+        # future model whose trajectory overflows): keep a copy to put back.
+        saved = self.adapter.copy()
+        try:
+            self.last = self._predict(tk, v, tv, x, start_time, self.dt or dt_obs)
+        except BaseException:
+            self.adapter = saved
+            raise
+        self.start_time = start_time
+        self._last_t, self._last_x = t, x
+        return self.last.positions, self.last.final_time
+
+    def _predict(self, tk: float, v: np.ndarray, tv: float, x: np.ndarray, start_time: float, dt_out: float) -> Prediction:
+        """Lines 8-22 for a checked sample; changes only the adapters."""
         if self.goal is not None:
             tf = self.adapter.step(tk, v, self.goal - x, t_v=tv)  # lines 8-15
         else:
             tf = self.adapter.step(tk, v, t_v=tv)  # lines 8-11 only
-        self.start_time = start_time
-        self._last_t, self._last_x = t, x
-        dt_out = self.dt or dt_obs
         times, pos = _trajectory(self.adapter, tk, tf, x, dt_out)
-        all_t = [times + self.start_time]
+        all_t = [times + start_time]
         all_x = [pos]
-        finals = [tf + self.start_time]
-        t_prev, x_prev = tf + self.start_time, pos[-1] if len(pos) else x
+        finals = [tf + start_time]
+        t_prev, x_prev = tf + start_time, pos[-1] if len(pos) else x
         for fa, ad in zip(self.future, self._future_adapters):  # lines 19-22
             ad.reset()
             if fa.goal is not None:
@@ -232,13 +243,12 @@ class LongTermPredictor:
             finals.append(t_prev)
             if len(xi):
                 x_prev = xi[-1]
-        self.last = Prediction(
+        return Prediction(
             times=np.concatenate(all_t),
             positions=np.concatenate(all_x, axis=0),
             final_time=finals[0],
             action_final_times=finals,
         )
-        return self.last.positions, self.last.final_time
 
 
 def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Optional[dict] = None) -> tuple[np.ndarray, np.ndarray]:
