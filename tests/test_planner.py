@@ -171,3 +171,45 @@ def test_state_ids_are_not_truncated() -> None:
         with pytest.raises(hrc.InvalidArgumentError):
             p.plan(bad)
     assert p.plan({"done": [1.0, np.int64(2)]}) == p.plan({"done": [1, 2]})
+
+
+def test_baselines_refuse_bad_demonstrations_and_arguments() -> None:
+    """Empty demonstrations, demonstrations of other actions and bad hyperparameters used to
+    fail with a bare IndexError/KeyError/ValueError (RandomPolicy([]) only at its first
+    choose); each is now an hrc error naming what is wrong, raised by the constructor."""
+    truth = desktop_model()
+    demos = demonstrations(truth)
+    dur = durations_of(truth)
+    with pytest.raises(hrc.EmptyInputError, match="demos is empty"):
+        learned_precedence([])
+    with pytest.raises(hrc.EmptyInputError, match="demos"):
+        RandomPolicy([], CAP)
+    with pytest.raises(hrc.EmptyInputError, match="demos"):
+        AnticipatoryPolicy([], dur, CAP)
+    with pytest.raises(hrc.UnknownNameError, match=r"demos\[1\].*\[4\]"):
+        learned_precedence([[1, 2, 3], [1, 2, 4]])
+    with pytest.raises(hrc.InvalidArgumentError, match="repeated"):
+        learned_precedence([[1, 2, 2]])
+    # An action the durations do not cover, a capability outside the task.
+    with pytest.raises(hrc.UnknownNameError, match=r"durations.*\[99\]"):
+        AnticipatoryPolicy([list(d) + [99] for d in demos], dur, CAP, episodes=1)
+    for pol in (lambda c: RandomPolicy(demos, c), lambda c: ShortestTimePolicy(truth, c),
+                lambda c: AnticipatoryPolicy(demos, dur, c, episodes=1)):
+        with pytest.raises(hrc.UnknownNameError, match="robot_capability"):
+            pol(CAP | {42})
+        with pytest.raises(hrc.InvalidArgumentError, match="robot_capability"):
+            pol({1.5})
+    bad = [
+        dict(episodes=-1), dict(episodes=2.5), dict(alpha=0.0), dict(alpha=float("nan")),
+        dict(gamma=1.5), dict(explore=-0.1), dict(explore="a"), dict(seed=-1),
+    ]
+    for kw in bad:
+        with pytest.raises(hrc.InvalidArgumentError, match=next(iter(kw))):
+            AnticipatoryPolicy(demos, dur, CAP, **{"episodes": 1, **kw})
+    for d in ({**dur, 1: (float("nan"), 1.0)}, {**dur, 1: 3.0}, {**dur, 2: (1.0, -1.0)}):
+        with pytest.raises(hrc.InvalidArgumentError, match="durations"):
+            AnticipatoryPolicy(demos, d, CAP, episodes=1)
+    # Valid input as before: numpy ids and a list capability give the same policy.
+    a = AnticipatoryPolicy(demos, dur, CAP, episodes=20, seed=3)
+    b = AnticipatoryPolicy([np.array(d) for d in demos], dur, sorted(CAP), episodes=20, seed=3)
+    assert a.q == b.q and learned_precedence(demos) == learned_precedence(np.array(demos))

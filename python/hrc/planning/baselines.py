@@ -21,14 +21,56 @@
 
 from __future__ import annotations
 
+import operator
 from collections import defaultdict
-from typing import Optional, Sequence
+from typing import Iterable, Optional, Sequence
 
 import numpy as np
 
-from hrc.planning.separation import SeparationPlanner, TaskState
-from hrc.planning.task_model import TaskModel
+from hrc._core import HrcError, InvalidArgumentError, UnknownNameError
+from hrc.planning.separation import SeparationPlanner, TaskState, _action_set
+from hrc.planning.task_model import TaskModel, _validate
 from hrc.sim.task_subjects import SimView
+
+
+def _demos(demos: Sequence[Sequence[int]]) -> list[tuple[int, ...]]:
+    """The demonstrations checked as Algorithm 4 checks them: at least one, each a complete
+    plan (every action once, the same actions in all) of integer action ids.
+
+    Raises
+    ------
+    EmptyInputError, ShapeError, InvalidArgumentError, UnknownNameError
+        As :meth:`TaskModel.from_demonstrations`, the message naming ``demos``.
+    """
+    try:
+        return _validate(demos)
+    except HrcError as err:
+        msg = str(err).replace("sequences[", "demos[")  # the argument's name here
+        if msg.startswith("sequences"):
+            msg = "demos" + msg[len("sequences") :]
+        raise type(err)(msg) from None
+
+
+def _capability(cap: Iterable[int], known: Iterable[int]) -> set[int]:
+    """``robot_capability`` as a set of known integer action ids (as the separation planner
+    checks it): an unknown id is an UnknownNameError rather than an action never chosen."""
+    out = _action_set(cap, "robot_capability")
+    bad = sorted(out - set(known))
+    if bad:
+        raise UnknownNameError(f"robot_capability: unknown action(s) {bad}; expected ids in {sorted(known)}")
+    return out
+
+
+def _unit(x: float, what: str, *, low_open: bool = False) -> float:
+    """A probability-like hyperparameter in [0, 1] ((0, 1] if ``low_open``)."""
+    try:
+        v = float(x)
+    except (TypeError, ValueError):
+        v = float("nan")
+    ok = 0.0 < v <= 1.0 if low_open else 0.0 <= v <= 1.0
+    if not ok:  # NaN fails both comparisons
+        raise InvalidArgumentError(f"invalid {what}: expected a number in {'(0, 1]' if low_open else '[0, 1]'}, got {x}")
+    return x
 
 
 class OursPolicy:
@@ -52,8 +94,8 @@ class RandomPolicy:
     name = "random"
 
     def __init__(self, demos: Sequence[Sequence[int]], robot_capability: set[int]) -> None:
-        self.demos = [tuple(d) for d in demos]
-        self.cap = robot_capability
+        self.demos = _demos(demos)
+        self.cap = _capability(robot_capability, self.demos[0])
         self.rng = np.random.default_rng(0)
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -77,14 +119,45 @@ class RandomPolicy:
 
 
 def learned_precedence(demos: Sequence[Sequence[int]]) -> dict[int, set[int]]:
-    """b precedes a in every demonstration -> b is a requisite of a (what demos show)."""
+    """b precedes a in every demonstration -> b is a requisite of a (what demos show).
+
+    Raises
+    ------
+    HrcError
+        Unless ``demos`` are at least one complete plan, every action once and the same
+        actions in all (see :meth:`TaskModel.from_demonstrations`).
+    """
+    demos = _demos(demos)
     acts = set(demos[0])
     pos = [{a: k for k, a in enumerate(d)} for d in demos]
     return {a: {b for b in acts if b != a and all(p[b] < p[a] for p in pos)} for a in acts}
 
 
 class AnticipatoryPolicy:
-    """M2: Q-learning on an MDP learned from demonstrations, with the human-habit ratio."""
+    """M2: Q-learning on an MDP learned from demonstrations, with the human-habit ratio.
+
+    Parameters
+    ----------
+    demos
+        Complete plans (see :func:`learned_precedence`).
+    durations
+        Action id -> (human time, robot time) (s), finite and >= 0, for every demonstrated
+        action (:func:`durations_of`).
+    robot_capability
+        The actions the robot may take, among the demonstrated ones.
+    episodes
+        Q-learning episodes (>= 0).
+    alpha, gamma, explore
+        Learning rate in (0, 1], discount and exploration probability in [0, 1].
+    seed
+        Seed of the training's generator (anything ``numpy.random.default_rng`` takes, e.g. an
+        integer >= 0).
+
+    Raises
+    ------
+    HrcError
+        On any argument outside the above.
+    """
 
     name = "anticipatory"
     #: Cost (s) of taking the action the human is predicted to take.
@@ -102,13 +175,25 @@ class AnticipatoryPolicy:
         explore: float = 0.2,
         seed: int = 0,
     ) -> None:
-        self.demos = [tuple(d) for d in demos]
+        self.demos = _demos(demos)
         self.pre = learned_precedence(self.demos)
-        self.dur = durations
-        self.cap = robot_capability
+        self.dur = _durations(durations, self.demos[0])
+        self.cap = _capability(robot_capability, self.demos[0])
         self.acts = sorted(self.pre)
         self.q: dict[tuple[frozenset[int], Optional[int]], dict[int, float]] = defaultdict(dict)
-        self.rng = np.random.default_rng(seed)
+        try:
+            episodes = operator.index(episodes)
+        except TypeError:
+            raise InvalidArgumentError(f"invalid episodes: expected an integer >= 0, got {episodes!r}") from None
+        if episodes < 0:
+            raise InvalidArgumentError(f"invalid episodes: expected an integer >= 0, got {episodes}")
+        alpha = _unit(alpha, "alpha (learning rate)", low_open=True)
+        gamma = _unit(gamma, "gamma (discount)")
+        explore = _unit(explore, "explore (exploration probability)")
+        try:
+            self.rng = np.random.default_rng(seed)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(f"invalid seed: expected an integer >= 0, got {seed!r}") from None
         self._train(episodes, alpha, gamma, explore)
         self.hits = 0
         self.seen = 0
@@ -225,7 +310,7 @@ class ShortestTimePolicy:
 
     def __init__(self, model: TaskModel, robot_capability: set[int]) -> None:
         self.model = model
-        self.cap = robot_capability
+        self.cap = _capability(robot_capability, model.actions)
         acts = sorted(model.actions)
         req = {a: {b for b in acts if model.req(a)[sorted(acts).index(b)]} for a in acts}
         self.req = req
@@ -290,6 +375,27 @@ class ShortestTimePolicy:
             if t < best_t - 1e-12:
                 best, best_t = a, t
         return best
+
+
+def _durations(durations: dict[int, tuple[float, float]], acts: Iterable[int]) -> dict[int, tuple[float, float]]:
+    """``durations`` checked: a finite (human, robot) pair >= 0 s for every action of ``acts``."""
+    if not hasattr(durations, "keys"):
+        raise InvalidArgumentError(f"durations: expected a dict action id -> (human time, robot time), got {type(durations).__name__}")
+    missing = sorted(a for a in acts if a not in durations)
+    if missing:
+        raise UnknownNameError(
+            f"durations: no entry for action(s) {missing}; expected (human time, robot time) for "
+            f"every demonstrated action"
+        )
+    for a in acts:
+        d = durations[a]
+        try:
+            ok = len(d) == 2 and all(np.isfinite(x) and x >= 0 for x in d)
+        except TypeError:
+            ok = False
+        if not ok:
+            raise InvalidArgumentError(f"durations[{a}]: expected (human time, robot time), finite and >= 0 s, got {d!r}")
+    return durations
 
 
 def durations_of(model: TaskModel) -> dict[int, tuple[float, float]]:
