@@ -213,3 +213,24 @@ def test_baselines_refuse_bad_demonstrations_and_arguments() -> None:
     a = AnticipatoryPolicy(demos, dur, CAP, episodes=20, seed=3)
     b = AnticipatoryPolicy([np.array(d) for d in demos], dur, sorted(CAP), episodes=20, seed=3)
     assert a.q == b.q and learned_precedence(demos) == learned_precedence(np.array(demos))
+
+
+def test_task_state_checks_human_remaining_like_the_dict_route() -> None:
+    """TaskState(…, human_remaining=-1) was silently planned as 0 and NaN/inf gave t_o = NaN/inf
+    (only the dict route was checked). One rule now holds for both routes: rounding just below
+    0 (within the simulation's 1e-9 s event tolerance) reads as 0, anything else is refused."""
+    from hrc.planning.separation import REMAINING_TOLERANCE
+
+    p = planner()
+    for bad in (-1.0, -2 * REMAINING_TOLERANCE, float("nan"), float("inf"), "x"):
+        with pytest.raises(hrc.InvalidArgumentError, match="human_remaining"):
+            TaskState(frozenset(), 1, bad)
+        with pytest.raises(hrc.InvalidArgumentError, match="human_remaining"):
+            p.plan({"human_action": 1, "human_remaining": bad})
+    # Oracle: the same state ending now (0 s left).
+    at_end = p.horizon(TaskState(frozenset(), 1, 0.0))
+    for tiny in (-1e-12, -REMAINING_TOLERANCE):
+        st = TaskState(frozenset(), 1, tiny)
+        assert st.human_remaining == 0.0
+        assert p.horizon(st) == at_end == p.horizon({"human_action": 1, "human_remaining": tiny})
+    assert TaskState(frozenset(), 1, np.float64(0.25)) == TaskState(frozenset(), 1, 0.25)

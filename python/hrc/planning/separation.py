@@ -42,6 +42,13 @@ def _action_id(a: object) -> int:
     return i
 
 
+#: How far (s) below 0 a remaining time may be and still read as 0: the simulation's event
+#: tolerance (``hrc.sim.task_subjects.run_trial`` ends an action within 1e-9 s of its end), so
+#: an end time minus the current time that rounds just below 0 means "ending now", while a
+#: larger negative value is a caller's error, not rounding.
+REMAINING_TOLERANCE = 1e-9
+
+
 @dataclass(frozen=True)
 class TaskState:
     """The execution state the planner sees.
@@ -53,7 +60,9 @@ class TaskState:
     human_action
         The action the human is doing, or None.
     human_remaining
-        What is left of it (s).
+        What is left of it (s): a finite time >= 0. A value within :data:`REMAINING_TOLERANCE`
+        below 0 (an end time minus the current time, rounded) is stored as 0; a smaller or a
+        non-finite one raises InvalidArgumentError.
     robot_action
         The action the robot is doing, or None (the planner is called when it is free).
     """
@@ -62,6 +71,17 @@ class TaskState:
     human_action: Optional[int] = None
     human_remaining: float = 0.0
     robot_action: Optional[int] = None
+
+    def __post_init__(self) -> None:
+        try:
+            r = float(self.human_remaining)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(
+                f"state.human_remaining: expected a time (s), got {self.human_remaining!r}"
+            ) from None
+        if not (np.isfinite(r) and r >= -REMAINING_TOLERANCE):
+            raise InvalidArgumentError(f"state.human_remaining must be a finite time >= 0 s, got {r}")
+        object.__setattr__(self, "human_remaining", max(r, 0.0))
 
     @classmethod
     def coerce(cls, state: Union["TaskState", Mapping[str, object]]) -> "TaskState":
@@ -75,7 +95,7 @@ class TaskState:
                     "human_remaining, robot_action"
                 )
             try:
-                st = cls(
+                fields = (
                     frozenset(_action_id(a) for a in state.get("done", ())),  # type: ignore[union-attr]
                     None if state.get("human_action") is None else _action_id(state["human_action"]),
                     float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
@@ -86,11 +106,7 @@ class TaskState:
                     "state: expected done = iterable of int action ids, human_action and "
                     "robot_action = int or None, human_remaining = float (s)"
                 ) from None
-            if not np.isfinite(st.human_remaining) or st.human_remaining < 0:
-                raise InvalidArgumentError(
-                    f"state.human_remaining must be a finite time >= 0 s, got {st.human_remaining}"
-                )
-            return st
+            return cls(*fields)  # checks human_remaining
         raise InvalidArgumentError(f"state: expected a TaskState or a dict, got {type(state).__name__}")
 
 
