@@ -281,3 +281,26 @@ def test_prediction_capsules_and_human_model_check_their_arguments(robot):
     for bad in (dict(hand_length=-0.09), dict(torso_radius=np.nan), dict(head_radius=-1.0)):
         with pytest.raises(hrc.InvalidArgumentError):
             HumanModel(**bad)
+
+
+def test_a_reference_far_outside_the_limits_is_refused(robot):
+    """u_ref = 1e6 .. 1e300 ended in clarabel's DualInfeasible/NumericalError statuses, raised
+    as NumericalError (the class of failures on valid input), and only when a constraint was
+    active. It is now an InvalidArgumentError naming u_ref, wherever the human is."""
+    ctl = hrc.SafetyController(robot, d_min=0.2, k_phi=0.2, eta=0.05, dt=0.02)
+    q = np.array([0.0, 0.3, -0.2, 0.0, -0.5, 0.0])
+    hand = robot.fk(q)["flange"][:3, 3] + np.array([0.25, 0.0, 0.0])
+    near = hrc.Capsules([hand + [0.1, 0, 0]], [hand], [0.05])
+    far = hrc.Capsules([[3.0, 0, 0]], [[3.0, 0, 1]], [0.1])
+    vh = np.array([[-0.5, 0.0, 0.0]])
+    vmax = robot.limits["velocity"]
+    direction = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0])
+    for s in (1e6, 1e300):
+        for caps in (near, far):
+            with pytest.raises(hrc.InvalidArgumentError, match=r"u_ref\[1\].*too large"):
+                ctl.step(q, np.zeros(6), direction * s, caps, vh, vh)
+        with pytest.raises(hrc.InvalidArgumentError, match="u_ref"):
+            safety_qp(np.array([1.0, 0.5, -0.2]) * s, [[1.0, 0.5, -0.2]], [0.1], [2.0, 1.0, 2.0])
+    # At the bound the controller still answers within the limits, the constraint active.
+    u, info = ctl.step(q, np.zeros(6), direction * 100 * vmax.max(), near, vh, vh)
+    assert info["constraints"] >= 1 and np.all(np.abs(u) <= vmax + 1e-9)

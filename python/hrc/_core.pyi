@@ -505,7 +505,9 @@ class SafetyController:
         """Safe joint velocity (dof,) and ``{"phi", "distance", "distance_rate", "constraints", "slack", "modified"}``.
 
         ``dq`` is the velocity being applied; ``v0``, ``v1`` (n, 3) the capsules' end-point
-        velocities (None: a static human).
+        velocities (None: a static human). A ``u_ref`` entry above 100 x the largest velocity
+        limit is an InvalidArgumentError (the command is bounded by the limits; the QP cannot
+        be solved reliably that far outside them).
         """
     def distance(self, q: ArrayLike, capsules: Capsules) -> DistanceResult: ...
     d_min: float
@@ -536,7 +538,8 @@ def uncertainty_radii(covariance: ArrayLike, k: float = 2.0) -> np.ndarray:
 def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
     """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack).
 
-    ``weights`` (the diagonal of W, default ones) must be positive and finite.
+    ``weights`` (the diagonal of W, default ones) must be positive and finite; ``u_ref`` at
+    most 100 x the largest finite ``vmax`` on the joints with a finite limit.
     """
 # --- short-term prediction (ch. 4) -------------------------------------------------------
 

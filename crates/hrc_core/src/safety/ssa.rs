@@ -196,6 +196,9 @@ impl SafetyController {
             }
             ensure_finite(what, v)?;
         }
+        // Refused here too, not only when a constraint makes the QP run: whether a reference
+        // is accepted must not depend on where the human is.
+        check_reference(u_ref, &r.limits().velocity)?;
         let n = human.len();
         for (what, v) in [("human velocity v0", v0), ("human velocity v1", v1)] {
             if v.len() != 3 * n {
@@ -313,8 +316,46 @@ impl SafetyController {
     }
 }
 
+/// Largest accepted `|u_ref_i|` of a joint with a finite velocity limit, in multiples of the
+/// largest finite limit. The command is bounded by the limits anyway; far beyond them the
+/// (unequilibrated) QP is too badly scaled for clarabel, which failed from ~10⁴ × vmax on.
+pub const MAX_REFERENCE_RATIO: f64 = 100.0;
+
+/// Refuses a reference far outside the velocity limits (see [`MAX_REFERENCE_RATIO`]); joints
+/// without a finite limit, or limits all zero, give no scale and are not checked.
+fn check_reference(u_ref: &[f64], vmax: &[f64]) -> Result<()> {
+    let scale = vmax
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    if scale <= 0.0 {
+        return Ok(());
+    }
+    let bound = MAX_REFERENCE_RATIO * scale;
+    match u_ref
+        .iter()
+        .zip(vmax)
+        .position(|(u, v)| v.is_finite() && u.abs() > bound)
+    {
+        None => Ok(()),
+        Some(i) => Err(HrcError::invalid(
+            "u_ref",
+            format!(
+                "|u_ref[{i}]| = {:e} is too large: expected at most {MAX_REFERENCE_RATIO} x the \
+                 largest velocity limit ({scale}), i.e. {bound}; the command is bounded by the \
+                 limits, and a reference this far outside them cannot be solved reliably",
+                u_ref[i].abs()
+            ),
+        )),
+    }
+}
+
 /// `min ½ (u − u_ref)ᵀ W (u − u_ref)` s.t. `a_kᵀ u ≤ b_k` and `|u_i| ≤ vmax_i` (infinite limits
 /// are dropped). Returns the command and the slack on the safety rows (0 when feasible).
+///
+/// Fails with InvalidArgument for a reference beyond [`MAX_REFERENCE_RATIO`] x the largest
+/// finite limit.
 pub fn solve_qp(
     u_ref: &[f64],
     w: &[f64],
@@ -349,6 +390,7 @@ pub fn solve_qp(
             format!("joint {i} has {}", vmax[i]),
         ));
     }
+    check_reference(u_ref, vmax)?;
     // The velocity bounds are rarely active: solve with the safety rows alone first; if that
     // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
     // constraints that the optimum meets cannot change a convex problem's optimum).
@@ -443,7 +485,8 @@ fn qp(
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(solver.solution.x.clone())),
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
         other => Err(HrcError::Numerical(format!(
-            "the safety QP ended with status {other:?}"
+            "the safety QP ended with status {other:?}; its data may be too badly scaled \
+             (u_ref, constraint rows and bounds, weights of very different magnitudes)"
         ))),
     }
 }
@@ -546,6 +589,34 @@ mod tests {
         assert!(matches!(r, Err(HrcError::Numerical(_))), "{r:?}");
         let ok = ctl.step(&[0.0], &[0.0], &[-1.0], &human, &[-1.0; 3], &[-1.0; 3]);
         assert!(ok.is_ok());
+    }
+
+    #[test]
+    fn a_reference_far_outside_the_limits_is_refused() {
+        // Before: clarabel ended with DualInfeasible/NumericalError (from ~1e4 x vmax on),
+        // reported as a numerical failure of valid input.
+        let a = vec![1.0, 0.5, -0.2];
+        let rows = [(a.clone(), 0.1)];
+        let vmax = [2.0, 1.0, 2.0];
+        for s in [1e15, 1e300] {
+            let u_ref: Vec<f64> = a.iter().map(|x| x * s).collect();
+            match solve_qp(&u_ref, &[1.0; 3], &rows, &vmax) {
+                Err(HrcError::InvalidArgument { what, reason }) => {
+                    assert_eq!(what, "u_ref");
+                    assert!(reason.contains("too large"), "{reason}");
+                }
+                other => panic!("expected InvalidArgument, got {other:?}"),
+            }
+        }
+        // At the bound it still solves, and the answer is inside the limits.
+        let u_ref = [MAX_REFERENCE_RATIO * 2.0, 0.0, 0.0];
+        let (u, _) = solve_qp(&u_ref, &[1.0; 3], &rows, &vmax).unwrap();
+        assert!(u.iter().zip(&vmax).all(|(x, v)| x.abs() <= v + 1e-6));
+        let dot: f64 = a.iter().zip(&u).map(|(x, y)| x * y).sum();
+        assert!(dot <= 0.1 + 1e-6);
+        // Without finite limits there is no scale: nothing is refused.
+        assert!(check_reference(&[1e300], &[f64::INFINITY]).is_ok());
+        assert!(check_reference(&[1e300], &[0.0]).is_ok());
     }
 
     #[test]
