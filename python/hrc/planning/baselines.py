@@ -27,7 +27,7 @@ from typing import Iterable, Optional, Sequence
 
 import numpy as np
 
-from hrc._core import HrcError, InvalidArgumentError, UnknownNameError
+from hrc._core import InvalidArgumentError, UnknownNameError
 from hrc.planning.separation import SeparationPlanner, TaskState, _action_set
 from hrc.planning.task_model import TaskModel, _validate
 from hrc.sim.task_subjects import SimView
@@ -42,13 +42,7 @@ def _demos(demos: Sequence[Sequence[int]]) -> list[tuple[int, ...]]:
     EmptyInputError, ShapeError, InvalidArgumentError, UnknownNameError
         As :meth:`TaskModel.from_demonstrations`, the message naming ``demos``.
     """
-    try:
-        return _validate(demos)
-    except HrcError as err:
-        msg = str(err).replace("sequences[", "demos[")  # the argument's name here
-        if msg.startswith("sequences"):
-            msg = "demos" + msg[len("sequences") :]
-        raise type(err)(msg) from None
+    return _validate(demos, "demos")
 
 
 def _capability(cap: Iterable[int], known: Iterable[int]) -> set[int]:

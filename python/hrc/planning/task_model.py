@@ -167,43 +167,45 @@ def find_lcs(seqs: Sequence[Sequence[int]]) -> tuple[int, ...]:
 
 
 # ---------------------------------------------------------------- Algorithm 4
-def _validate(sequences: object) -> list[tuple[int, ...]]:
+def _validate(sequences: object, what: str = "sequences") -> list[tuple[int, ...]]:
+    """``sequences`` as integer tuples: at least one, each a complete plan (every action once,
+    the same actions in all); errors name the argument ``what``."""
     if isinstance(sequences, (str, bytes)) or not isinstance(sequences, Iterable):
-        raise ShapeError("sequences: expected a list of action sequences (lists of int)")
+        raise ShapeError(f"{what}: expected a list of action sequences (lists of int)")
     seqs: list[tuple[int, ...]] = []
     for n, s in enumerate(sequences):  # type: ignore[arg-type]
         if isinstance(s, (str, bytes)) or not isinstance(s, Iterable):
-            raise ShapeError(f"sequences[{n}]: expected a sequence of integer action ids")
+            raise ShapeError(f"{what}[{n}]: expected a sequence of integer action ids")
         raw = tuple(s)
         try:
             t = tuple(map(int, raw))
         except (TypeError, ValueError):
-            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(raw)!r}") from None
+            raise ShapeError(f"{what}[{n}]: action ids must be integers, got {list(raw)!r}") from None
         if t != raw and any(isinstance(a, str) or a != b for a, b in zip(raw, t)):
-            raise ShapeError(f"sequences[{n}]: action ids must be integers, got {list(raw)!r}")
+            raise ShapeError(f"{what}[{n}]: action ids must be integers, got {list(raw)!r}")
         seqs.append(t)
     if not seqs:
-        raise EmptyInputError("sequences is empty: expected at least 1 demonstration")
+        raise EmptyInputError(f"{what} is empty: expected at least 1 demonstration")
     m = len(seqs[0])
     if m == 0:
-        raise EmptyInputError("sequences[0] is empty: expected at least 1 action")
+        raise EmptyInputError(f"{what}[0] is empty: expected at least 1 action")
     for n, s in enumerate(seqs):
         if len(s) != m:
             raise ShapeError(
-                f"sequences[{n}]: expected {m} actions like sequences[0] (every plan of an "
+                f"{what}[{n}]: expected {m} actions like {what}[0] (every plan of an "
                 f"assembly has the same number of steps, §6.4), got {len(s)}"
             )
         if len(set(s)) != m:
             dup = sorted({a for a in s if s.count(a) > 1})
             raise InvalidArgumentError(
-                f"sequences[{n}]: action(s) {dup} repeated; each action occurs once per plan"
+                f"{what}[{n}]: action(s) {dup} repeated; each action occurs once per plan"
             )
     ref = set(seqs[0])
     for n, s in enumerate(seqs):
         if set(s) != ref:
             extra = sorted(set(s) - ref)
             raise UnknownNameError(
-                f"sequences[{n}]: action(s) {extra} not in sequences[0]; expected the same "
+                f"{what}[{n}]: action(s) {extra} not in {what}[0]; expected the same "
                 f"actions in every plan: {sorted(ref)}"
             )
     return seqs
