@@ -82,6 +82,23 @@ impl HrcError {
     }
 }
 
+/// Most values one array of the core or the bindings may hold (2²⁸ floats, 2 GiB): a larger
+/// request is an error rather than an allocation that aborts the process.
+pub const MAX_ELEMENTS: usize = 1 << 28;
+
+/// `a · b` if it is at most [`MAX_ELEMENTS`], else an error naming `what`.
+pub fn checked_size(what: &str, a: usize, b: usize) -> Result<usize> {
+    match a.checked_mul(b) {
+        Some(n) if n <= MAX_ELEMENTS => Ok(n),
+        _ => Err(HrcError::invalid(
+            what,
+            format!(
+                "{a} × {b} elements is more than the limit of {MAX_ELEMENTS} (2 GiB of floats)"
+            ),
+        )),
+    }
+}
+
 /// Fails with [`HrcError::NonFinite`] on the first NaN or infinity in `values`.
 pub fn ensure_finite(what: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {

@@ -62,7 +62,8 @@
 //!   `Var(w) ⊗ F₀` is exactly that for λ1 = 1), which needs only the gain `P` of [`RlsPaa`];
 //!   its Python docstring gives the derivation and the measured reasons.
 
-use crate::error::{ensure_finite, HrcError, Result};
+pub use crate::error::MAX_ELEMENTS;
+use crate::error::{checked_size, ensure_finite, HrcError, Result};
 
 /// RLS-PAA with forgetting for `x = (I_{n_out} ⊗ φᵀ) θ` (eqs. 4.3–4.7).
 #[derive(Debug, Clone)]
@@ -107,23 +108,6 @@ struct Next {
     gain_vec: Vec<f64>,
     error: Vec<f64>,
     dtheta: Vec<f64>,
-}
-
-/// The most elements one matrix of the estimator or of its MSEE may have (2²⁸ floats, 2 GiB):
-/// larger sizes are an error rather than an allocation that aborts the process.
-pub const MAX_ELEMENTS: usize = 1 << 28;
-
-/// `a · b` if it is at most [`MAX_ELEMENTS`], else an error naming `what`.
-fn checked_size(what: &str, a: usize, b: usize) -> Result<usize> {
-    match a.checked_mul(b) {
-        Some(n) if n <= MAX_ELEMENTS => Ok(n),
-        _ => Err(HrcError::invalid(
-            what,
-            format!(
-                "{a} × {b} elements is more than the limit of {MAX_ELEMENTS} (2 GiB of floats)"
-            ),
-        )),
-    }
 }
 
 fn check_dims(n_f: usize, n_out: usize) -> Result<()> {

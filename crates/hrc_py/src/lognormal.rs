@@ -1,6 +1,7 @@
 //! Bindings of `hrc_core::lognormal`: `SigmaLognormal` (model and offline fit) and
 //! `LognormalAdapter` (online adaptation, Algorithm 3 lines 8-15).
 
+use hrc_core::error::checked_size;
 use hrc_core::lognormal::{self as core, AdaptOptions, Adapter, AxisModel, FitOptions};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
@@ -40,21 +41,6 @@ fn time_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
 
 fn check_finite(what: &str, v: &[f64]) -> PyResult<()> {
     hrc_core::error::ensure_finite(what, v).py()
-}
-
-/// Most values one call returns (2²⁸ floats, 2 GiB, the limit of RLS-PAA's matrices).
-const MAX_OUTPUT: usize = 1 << 28;
-
-/// `rows × cols` if at most [`MAX_OUTPUT`]: a larger output (10⁵ times × 4·10⁵ Jacobian
-/// columns) is an error rather than an allocation that aborts the process.
-fn output_len(what: &str, rows: usize, cols: usize) -> PyResult<usize> {
-    match rows.checked_mul(cols) {
-        Some(n) if n <= MAX_OUTPUT => Ok(n),
-        _ => Err(InvalidArgumentError::new_err(format!(
-            "invalid {what}: {rows} times x {cols} columns exceed the limit of {MAX_OUTPUT} \
-             output values"
-        ))),
-    }
 }
 
 /// Fails with `NumericalError` when a result computed from finite input is not finite: a
@@ -235,7 +221,8 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let d = self.axes.len();
-        let mut out = Vec::with_capacity(output_len("t", t.len(), d)?);
+        let mut out =
+            Vec::with_capacity(checked_size("t (times × axes of the output)", t.len(), d).py()?);
         for &s in &t {
             for a in &self.axes {
                 out.push(a.velocity(s));
@@ -275,7 +262,8 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let w = 4 * a.len();
-        let mut out = vec![0.0; output_len("t", t.len(), w)?];
+        let mut out =
+            vec![0.0; checked_size("t (times × columns of the Jacobian)", t.len(), w).py()?];
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.gradient_into(*s, row);
         }
@@ -298,7 +286,8 @@ impl PySigmaLognormal {
         let t = time_vector(t, "t")?;
         check_finite("t", &t)?;
         let w = 3 * a.len();
-        let mut out = vec![0.0; output_len("t", t.len(), w)?];
+        let mut out =
+            vec![0.0; checked_size("t (times × columns of the Jacobian)", t.len(), w).py()?];
         for (s, row) in t.iter().zip(out.chunks_exact_mut(w)) {
             a.beta_gradient_into(&beta, *s, row);
         }

@@ -18,7 +18,7 @@
 
 mod kernel;
 
-use crate::error::{ensure_finite, ensure_len, HrcError, Result};
+use crate::error::{checked_size, ensure_finite, ensure_len, HrcError, Result};
 use kernel::{
     first_row, next_row, next_row_scaled_min, scaled_min, skew_reference, strip_rows, SkewedTable,
     StripCosts, StripRows, STRIP, UNREACHABLE,
@@ -285,23 +285,13 @@ impl Series {
     }
 }
 
-/// The most cells an alignment that keeps its path may have: it stores two `n x m` tables
-/// (2^28 cells, 4 GiB), and a larger request is an error rather than an allocation that
-/// aborts the process.
-pub const MAX_PATH_CELLS: usize = 1 << 28;
-
-/// `n · m` if the tables of a path-keeping alignment fit [`MAX_PATH_CELLS`].
+/// `n · m` if the two `n × m` tables of a path-keeping alignment fit [`MAX_ELEMENTS`].
 fn path_cells(n: usize, m: usize) -> Result<usize> {
-    match n.checked_mul(m) {
-        Some(cells) if cells <= MAX_PATH_CELLS => Ok(cells),
-        _ => Err(HrcError::invalid(
-            "path",
-            format!(
-                "keeping the warping path of a {n} x {m} alignment exceeds the limit of \
-                 {MAX_PATH_CELLS} cells; align without path=True, or shorter series"
-            ),
-        )),
-    }
+    checked_size(
+        "path=True (it keeps two n × m tables; align without it, or shorter series)",
+        n,
+        m,
+    )
 }
 
 /// Validates the shapes and values of a query/reference pair.
@@ -1103,19 +1093,19 @@ mod tests {
         }
     }
 
-    /// A path over more than MAX_PATH_CELLS cells is an error (it aborted the process on the
+    /// A path over more than MAX_ELEMENTS cells is an error (it aborted the process on the
     /// allocation before); without the path the same alignment runs in O(m) memory.
     #[test]
     fn oversized_path_is_an_error_not_an_abort() {
         let q = vec![0.0; 1 << 15];
-        let r = vec![0.0; (MAX_PATH_CELLS >> 15) + 1];
+        let r = vec![0.0; (crate::error::MAX_ELEMENTS >> 15) + 1];
         let opts = DtwOptions {
             path: true,
             ..Default::default()
         };
         let err = dtw(SeriesRef::Scalar(&q), SeriesRef::Scalar(&r), opts).unwrap_err();
         assert!(matches!(err, HrcError::InvalidArgument { .. }), "{err}");
-        let short = &r[..MAX_PATH_CELLS >> 15];
+        let short = &r[..crate::error::MAX_ELEMENTS >> 15];
         assert!(dtw(SeriesRef::Scalar(&q[..4]), SeriesRef::Scalar(short), opts).is_ok());
         let open = DtwOptions {
             path: false,

@@ -667,7 +667,7 @@ mod tests {
         let robot = urdf::from_str(TWO, "t.urdf", &[]).unwrap();
         assert!(distance(&robot, &[1e160], &c).is_err());
         assert!(distances(&robot, &[0.0, 1e160], 2, &c).is_err());
-        assert!(horizon_distances(&robot, &[1e160], &[c.clone()]).is_err());
+        assert!(horizon_distances(&robot, &[1e160], std::slice::from_ref(&c)).is_err());
         assert!(distance(&robot, &[1e5], &c).unwrap().min().is_finite());
     }
 
