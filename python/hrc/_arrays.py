@@ -20,6 +20,27 @@ from hrc._core import InvalidArgumentError, ShapeError
 _REAL_KINDS = frozenset("biufO")
 
 
+#: The largest position coordinate accepted from a measurement (m). A hand 10 km from the
+#: origin is a unit or sensor error, and bounding the input keeps every later square of it far
+#: from overflow.
+MAX_COORDINATE = 1e4
+
+
+def check_magnitude(a: np.ndarray, bound: float, what: str, unit: str) -> None:
+    """Refuse finite coordinates beyond ``bound`` (a measurement in ``unit`` never is).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        A coordinate of ``a`` beyond ``bound`` in magnitude.
+    """
+    if np.abs(a).max(initial=0.0) > bound:
+        raise InvalidArgumentError(
+            f"{what}: a coordinate of {np.abs(a).max():.3g} {unit} is beyond {bound:g} {unit} "
+            f"({'keypoints are image pixels' if unit == 'px' else 'positions are in metres'})"
+        )
+
+
 def real_array(x: Any, what: str) -> np.ndarray:
     """``x`` as float64, refusing what numpy would convert by losing information.
 

@@ -94,6 +94,7 @@ import numpy as np
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
+from hrc._arrays import MAX_COORDINATE, check_magnitude
 from hrc._arrays import real_array as _real_array
 from hrc._extras import require
 
@@ -101,9 +102,6 @@ from hrc._extras import require
 #: trace guard.
 PAPER_INIT_GAIN = 1000.0
 
-#: The largest coordinate accepted (m). A hand 10 km from the origin is a unit or sensor error,
-#: and bounding the input keeps every later square of it far from overflow.
-MAX_COORDINATE = 1e4
 #: The largest action label accepted in magnitude (labels are small integers).
 MAX_ACTION = 1e6
 
@@ -114,11 +112,7 @@ nn = torch.nn
 def _check_coordinates(p: np.ndarray, what: str) -> None:
     if not np.all(np.isfinite(p)):
         raise InvalidArgumentError(f"{what}: positions must be finite")
-    if p.size and np.max(np.abs(p)) > MAX_COORDINATE:
-        raise InvalidArgumentError(
-            f"{what}: a coordinate of {np.max(np.abs(p)):.3g} m is beyond {MAX_COORDINATE:g} m "
-            "(positions are in metres)"
-        )
+    check_magnitude(p, MAX_COORDINATE, what, "m")
 
 
 def _check_action(action: Any, what: str = "action") -> float:

@@ -20,26 +20,16 @@ from typing import Optional
 
 import numpy as np
 
-from hrc._arrays import real_array, real_number
+from hrc._arrays import MAX_COORDINATE, check_magnitude, real_array, real_number
 from hrc._core import InvalidArgumentError, ShapeError
 
 N_KEYPOINTS = 21
 FEATURE_SIZE = 2 * N_KEYPOINTS + 3
-#: Largest keypoint coordinate (px) and hand or object coordinate (m, the bound of
-#: :data:`hrc.prediction.short_term.MAX_COORDINATE`) taken for a measurement.
+#: Largest keypoint coordinate (px) taken for a measurement (hand and object coordinates are
+#: bounded by :data:`hrc._arrays.MAX_COORDINATE`, m).
 MAX_PIXEL = 1e6
-MAX_COORDINATE = 1e4
 # Below this time step a velocity of keypoints within MAX_PIXEL may overflow float64.
 _MIN_SAFE_STEP = 2 * MAX_PIXEL / np.finfo(float).max
-
-
-def check_magnitude(a: np.ndarray, bound: float, what: str, unit: str) -> None:
-    """Refuse finite coordinates beyond ``bound`` (a measurement in ``unit`` never is)."""
-    if np.abs(a).max(initial=0.0) > bound:
-        raise InvalidArgumentError(
-            f"{what}: a coordinate of {np.abs(a).max():.3g} {unit} is beyond {bound:g} {unit} "
-            f"({'keypoints are image pixels' if unit == 'px' else 'positions are in metres'})"
-        )
 
 
 def check_bounds(kp: np.ndarray, h: np.ndarray) -> None:

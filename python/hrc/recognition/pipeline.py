@@ -39,20 +39,14 @@ from typing import Callable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from hrc._arrays import integer, real_array, real_number
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
     ShapeError,
     UnknownNameError,
 )
-from hrc.recognition.features import (
-    FEATURE_SIZE,
-    MAX_COORDINATE,
-    FeatureStream,
-    check_frame,
-    check_magnitude,
-)
+from hrc.recognition.features import FEATURE_SIZE, FeatureStream, check_frame
 from hrc.recognition.lstm import TrajectoryTypeClassifier
 from hrc.recognition.target import TargetEstimator, check_positions
 

@@ -58,14 +58,13 @@ from typing import Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from hrc._arrays import integer, real_array, real_number
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
     ShapeError,
     UnknownNameError,
 )
-from hrc.recognition.features import MAX_COORDINATE, check_magnitude
 
 VALUE_FUNCTIONS = ("cosine", "sine", "distance", "constant")
 
