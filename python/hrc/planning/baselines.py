@@ -21,12 +21,12 @@
 
 from __future__ import annotations
 
-import operator
 from collections import defaultdict
 from typing import Iterable, Optional, Sequence
 
 import numpy as np
 
+from hrc._arrays import integer
 from hrc._core import InvalidArgumentError, UnknownNameError
 from hrc.planning.separation import SeparationPlanner, TaskState, _action_set
 from hrc.planning.task_model import TaskModel, _validate
@@ -175,12 +175,7 @@ class AnticipatoryPolicy:
         self.cap = _capability(robot_capability, self.demos[0])
         self.acts = sorted(self.pre)
         self.q: dict[tuple[frozenset[int], Optional[int]], dict[int, float]] = defaultdict(dict)
-        try:
-            episodes = operator.index(episodes)
-        except TypeError:
-            raise InvalidArgumentError(f"invalid episodes: expected an integer >= 0, got {episodes!r}") from None
-        if episodes < 0:
-            raise InvalidArgumentError(f"invalid episodes: expected an integer >= 0, got {episodes}")
+        episodes = integer(episodes, "episodes", 0)
         alpha = _unit(alpha, "alpha (learning rate)", low_open=True)
         gamma = _unit(gamma, "gamma (discount)")
         explore = _unit(explore, "explore (exploration probability)")
