@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from typing import Callable
+import inspect
+from typing import Callable, Optional
 
 import numpy as np
 import pytest
@@ -120,3 +121,75 @@ def test_integer_arguments_beyond_int64_meet_the_callee_s_own_limit(name: str) -
         pass
     for ok in (1, np.int64(1)):
         _integer_arguments()[name](ok)
+
+
+def _stub_parameters(fn: "ast.FunctionDef", method: bool) -> list[tuple[str, str, object]]:
+    """(name, "pos" | "kw", default) of a stub's parameters; defaults as Python values,
+    sequences as lists (a stub may spell a list default as a tuple)."""
+    import ast
+
+    def value(node: Optional[ast.expr]) -> object:
+        if node is None:
+            return inspect.Parameter.empty
+        v = ast.literal_eval(node)
+        return list(v) if isinstance(v, tuple) else v
+
+    a = fn.args
+    pos = a.posonlyargs + a.args
+    defaults = [None] * (len(pos) - len(a.defaults)) + list(a.defaults)
+    out = [(p.arg, "pos", value(d)) for p, d in zip(pos, defaults)]
+    out += [(p.arg, "kw", value(d)) for p, d in zip(a.kwonlyargs, a.kw_defaults)]
+    return out[1:] if method else out
+
+
+def _runtime_parameters(obj: object) -> Optional[list[tuple[str, str, object]]]:
+    try:
+        sig = inspect.signature(obj)
+    except (TypeError, ValueError):
+        return None  # no text signature (properties, slot wrappers)
+    return [(p.name, "kw" if p.kind is p.KEYWORD_ONLY else "pos",
+             list(p.default) if isinstance(p.default, tuple) else p.default)
+            for p in sig.parameters.values() if p.name not in ("self", "$self")]
+
+
+def _stub_functions() -> list[tuple[str, object, "ast.FunctionDef", bool]]:
+    """(qualified name, the extension's object, its stub, whether it takes self) for every
+    function and non-dunder method the stub declares (dunders get CPython's slot signatures)."""
+    import ast
+    from pathlib import Path
+
+    import hrc._core as core
+
+    tree = ast.parse((Path(hrc.__file__).parent / "_core.pyi").read_text(encoding="utf-8"))
+    out = []
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef):
+            out.append((node.name, getattr(core, node.name), node, False))
+        elif isinstance(node, ast.ClassDef) and hasattr(core, node.name):
+            cls = getattr(core, node.name)
+            for fn in node.body:
+                if not isinstance(fn, ast.FunctionDef) or (fn.name.startswith("__") and fn.name != "__init__"):
+                    continue
+                decorators = {getattr(d, "id", None) for d in fn.decorator_list}
+                if "property" in decorators:
+                    continue
+                target = cls if fn.name == "__init__" else getattr(cls, fn.name)
+                out.append((f"{node.name}.{fn.name}", target, fn, "staticmethod" not in decorators))
+    return out
+
+
+def test_extension_signatures_match_their_stubs() -> None:
+    # help() and IDEs read __text_signature__, type checkers read _core.pyi: both must give
+    # the same names, kinds and defaults. pyo3 shows a non-literal default (Count(3)) as `...`,
+    # so such bindings spell their text signature out, and this keeps it true.
+    checked, wrong = 0, []
+    for name, obj, fn, method in _stub_functions():
+        runtime = _runtime_parameters(obj)
+        if runtime is None:
+            continue
+        checked += 1
+        stub = _stub_parameters(fn, method)
+        if stub != runtime:
+            wrong.append(f"{name}: stub {stub} != runtime {runtime}")
+    assert checked > 50, checked  # the walk found the extension's functions
+    assert not wrong, "\n".join(wrong)

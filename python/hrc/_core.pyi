@@ -252,8 +252,8 @@ def solve_separation(
     t2: ArrayLike,
     t_o: float,
     *,
-    forbid_human: Sequence[int] = (),
-    forbid_robot: Sequence[int] = (),
+    forbid_human: Optional[Sequence[int]] = None,
+    forbid_robot: Optional[Sequence[int]] = None,
 ) -> tuple[float, list[bool]]:
     """Exact optimum of the separation MILP (6.1).
 
@@ -268,7 +268,7 @@ def solve_separation(
     t_o
         Remaining time of the human's current subtask (s), >= 0.
     forbid_human, forbid_robot
-        Indices of subtasks the human (robot) cannot do.
+        Indices of subtasks the human (robot) cannot do; None: none.
 
     Returns
     -------
@@ -333,7 +333,7 @@ class SigmaLognormal:
     def fit_bounds(t: ArrayLike, v: ArrayLike, n_components: int = 3) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Box bounds of the fit in internal parameters (D, t0, mu + ln sigma, ln sigma)."""
     @staticmethod
-    def initial_guesses(t: ArrayLike, v: ArrayLike, n_components: int = 3, sigmas: Sequence[float] = ...) -> npt.NDArray[np.float64]:
+    def initial_guesses(t: ArrayLike, v: ArrayLike, n_components: int = 3, sigmas: Sequence[float] = (0.3, 0.18, 0.5)) -> npt.NDArray[np.float64]:
         """Peak-based starts (k, 4N) in internal parameters."""
     @staticmethod
     def from_internal(q: ArrayLike) -> npt.NDArray[np.float64]: ...
@@ -345,14 +345,14 @@ class LognormalAdapter:
         self,
         model: SigmaLognormal,
         *,
-        lam: tuple[float, float, float] = ...,
-        lam_goal: tuple[float, float, float] = ...,
+        lam: tuple[float, float, float] = (1.0, 10.0, 0.1),
+        lam_goal: tuple[float, float, float] = (100.0, 100.0, 0.001),
         gamma: tuple[float, float, float] = (1.0, 1.0, 0.01),
         iters_sample: int = 1,
         iters_goal: int = 10,
         threshold: float = 1e-4,
         horizon: float = 10.0,
-        prior: tuple[float, float, float] = ...,
+        prior: tuple[float, float, float] = (0.0, 0.0, 0.0),
         threshold_fraction: float = 0.0,
         goal_scale: float = 1000.0,
         forget: float = 1.0,

@@ -9,6 +9,12 @@ use pyo3::prelude::*;
 use crate::convert::{float_array, Count};
 use crate::errors::{IntoPy, InvalidArgumentError, NumericalError, ShapeError};
 
+// `fit`'s text signature spells this default out
+const _: () = assert!(
+    core::DEFAULT_MAX_ITER == 30,
+    "update the text_signature of fit"
+);
+
 /// (lower, upper) bound arrays.
 type BoundsPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
@@ -102,8 +108,10 @@ impl PySigmaLognormal {
     ///
     /// `t` (T,) strictly increasing seconds; `v` (T,) or (T, d) m/s; `max_iter` the LM budget
     /// per axis (all starts; the default meets the 100 µs budget, 300 converges further).
+    // text signatures spell defaults out: pyo3 shows `...` for a non-literal one
     #[staticmethod]
-    #[pyo3(signature = (t, v, *, n_components=Count(3), n_starts=Count(3), max_iter=Count(core::DEFAULT_MAX_ITER)))]
+    #[pyo3(signature = (t, v, *, n_components=Count(3), n_starts=Count(3), max_iter=Count(core::DEFAULT_MAX_ITER)),
+            text_signature = "(t, v, *, n_components=3, n_starts=3, max_iter=30)")]
     fn fit(
         py: Python<'_>,
         t: &Bound<'_, PyAny>,
@@ -251,7 +259,7 @@ impl PySigmaLognormal {
 
     /// Jacobian of the velocity of axis `axis` w.r.t. (D, t0, mu, sigma) of each component:
     /// (T, 4N).
-    #[pyo3(signature = (t, axis=Count(0)))]
+    #[pyo3(signature = (t, axis=Count(0)), text_signature = "($self, t, axis=0)")]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
@@ -273,7 +281,7 @@ impl PySigmaLognormal {
 
     /// Jacobian of the adapted velocity of axis `axis` w.r.t. beta = (C_s, t_s, D_s) per
     /// component (eqs. 5.2-5.4), at `beta` (3N,): (T, 3N).
-    #[pyo3(signature = (t, beta, axis=Count(0)))]
+    #[pyo3(signature = (t, beta, axis=Count(0)), text_signature = "($self, t, beta, axis=0)")]
     fn beta_jacobian<'py>(
         &self,
         py: Python<'py>,
@@ -331,7 +339,7 @@ impl PySigmaLognormal {
     /// Box bounds (lower, upper), each (4N,), of the offline fit in its internal parameters
     /// (D, t0, w = mu + ln sigma, s = ln sigma) per component, for samples `(t, v)` of one axis.
     #[staticmethod]
-    #[pyo3(signature = (t, v, n_components=Count(3)))]
+    #[pyo3(signature = (t, v, n_components=Count(3)), text_signature = "(t, v, n_components=3)")]
     fn fit_bounds<'py>(
         py: Python<'py>,
         t: &Bound<'_, PyAny>,
@@ -351,7 +359,8 @@ impl PySigmaLognormal {
 
     /// Peak-based starting points of the fit (internal parameters), one row per sigma: (k, 4N).
     #[staticmethod]
-    #[pyo3(signature = (t, v, n_components=Count(3), sigmas=vec![0.3, 0.18, 0.5]))]
+    #[pyo3(signature = (t, v, n_components=Count(3), sigmas=vec![0.3, 0.18, 0.5]),
+            text_signature = "(t, v, n_components=3, sigmas=[0.3, 0.18, 0.5])")]
     fn initial_guesses<'py>(
         py: Python<'py>,
         t: &Bound<'_, PyAny>,
@@ -451,7 +460,8 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=Count(1), iters_goal=Count(10), threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0))]
+    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=Count(1), iters_goal=Count(10), threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0),
+            text_signature = "(model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 0.001), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=0.0001, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,
@@ -614,7 +624,8 @@ impl PyLognormalAdapter {
         self.clone()
     }
 
-    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+    fn __deepcopy__(&self, memo: &Bound<'_, PyAny>) -> Self {
+        let _ = memo; // nothing shared to memoize: the copy owns all its state
         self.clone()
     }
 

@@ -5,7 +5,7 @@ use hrc_core::plan::{PlanLibrary, PlanRecognizer};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{labels, saturating_count, type_name};
+use crate::convert::{labels, type_name, Count};
 use crate::errors::{IntoPy, ShapeError};
 
 /// Named reference action sequences (plan name → integer action labels).
@@ -162,16 +162,9 @@ impl PyPlanRecognizer {
     }
 
     /// The k most probable plans as (name, probability), most probable first.
-    #[pyo3(signature = (k=None))]
-    fn best<'py>(
-        &self,
-        py: Python<'py>,
-        k: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Bound<'py, PyList>> {
-        let k = match k {
-            None => 2,
-            Some(k) => saturating_count(k, "k", "a number of plans >= 0")?,
-        };
+    #[pyo3(signature = (k=Count(2)), text_signature = "($self, k=2)")]
+    fn best<'py>(&self, py: Python<'py>, k: Count) -> PyResult<Bound<'py, PyList>> {
+        let Count(k) = k;
         let names = self.inner.library().names();
         let items: Vec<(String, f64)> = self
             .inner

@@ -231,7 +231,8 @@ pub struct PyMsee {
 #[pymethods]
 impl PyMsee {
     #[new]
-    #[pyo3(signature = (n_features, n_outputs, *, window=Count(10)))]
+    #[pyo3(signature = (n_features, n_outputs, *, window=Count(10)),
+            text_signature = "(n_features, n_outputs, *, window=10)")]
     fn new(n_features: Count, n_outputs: Count, window: Count) -> PyResult<Self> {
         let (n_f, n_out) = (n_features.0, n_outputs.0);
         Ok(Self {
@@ -315,7 +316,8 @@ pub struct PyKroneckerMsee {
 #[pymethods]
 impl PyKroneckerMsee {
     #[new]
-    #[pyo3(signature = (n_features, n_outputs, *, window=Count(10)))]
+    #[pyo3(signature = (n_features, n_outputs, *, window=Count(10)),
+            text_signature = "(n_features, n_outputs, *, window=10)")]
     fn new(n_features: Count, n_outputs: Count, window: Count) -> PyResult<Self> {
         let (n_f, n_out) = (n_features.0, n_outputs.0);
         Ok(Self {
