@@ -193,3 +193,28 @@ def test_extension_signatures_match_their_stubs() -> None:
             wrong.append(f"{name}: stub {stub} != runtime {runtime}")
     assert checked > 50, checked  # the walk found the extension's functions
     assert not wrong, "\n".join(wrong)
+
+
+def test_stub_declares_every_public_name_of_the_extension() -> None:
+    import ast
+    from pathlib import Path
+
+    import hrc._core as core
+
+    tree = ast.parse((Path(hrc.__file__).parent / "_core.pyi").read_text(encoding="utf-8"))
+    top, members = set(), {}
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            top.add(node.name)
+        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            top.add(node.target.id)
+        elif isinstance(node, ast.Assign):
+            top |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+        if isinstance(node, ast.ClassDef):
+            members[node.name] = {f.name for f in node.body if isinstance(f, ast.FunctionDef)} | {
+                f.target.id for f in node.body if isinstance(f, ast.AnnAssign) and isinstance(f.target, ast.Name)}
+    public = {n for n in dir(core) if not n.startswith("_")}
+    assert public <= top, sorted(public - top)
+    undeclared = {c: sorted(m for m in vars(getattr(core, c)) if not m.startswith("_") and m not in members[c])
+                  for c in members if hasattr(core, c)}
+    assert not any(undeclared.values()), {c: m for c, m in undeclared.items() if m}

@@ -316,6 +316,9 @@ class SigmaLognormal:
     @property
     def initial(self) -> Optional[npt.NDArray[np.float64]]: ...
     @property
+    def n_components(self) -> int:
+        """Number of lognormal components per axis."""
+    @property
     def n_axes(self) -> int: ...
     def evaluate(self, t: Union[float, ArrayLike]) -> npt.NDArray[np.float64]:
         """Velocity (T,) or (T, d). Raises NumericalError where it overflows (extreme D or

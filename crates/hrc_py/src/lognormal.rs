@@ -209,8 +209,8 @@ impl PySigmaLognormal {
     }
 
     /// Number of components per axis.
-    #[getter]
-    fn n_components_(&self) -> usize {
+    #[getter(n_components)]
+    fn n_components_getter(&self) -> usize {
         self.n_components()
     }
 
