@@ -156,6 +156,21 @@ def test_reset_returns_exactly_to_the_prior() -> None:
         assert rec.posterior == before
 
 
+def test_any_mapping_serves_as_the_plan_table_and_the_prior() -> None:
+    # the stub promises Mapping; a read-only view (or any collections.abc.Mapping) is read as
+    # the dict it views, in its iteration order
+    from types import MappingProxyType
+
+    plans = {"b": [3, 1, 2], "a": [1, 2, 3], "c": [2, 2]}
+    prior = {"a": 0.5, "b": 0.2, "c": 0.3}
+    by_dict = hrc.PlanRecognizer(hrc.PlanLibrary(plans), beta=2.0, prior=prior)
+    by_view = hrc.PlanRecognizer(hrc.PlanLibrary(MappingProxyType(plans)), beta=2.0, prior=MappingProxyType(prior))
+    assert by_view.library.names == ["b", "a", "c"]
+    assert by_view.posterior == by_dict.posterior
+    for action in (1, 2, 3):
+        assert by_view.update(action) == by_dict.update(action)
+
+
 def test_desktop_task_definition() -> None:
     plans = desktop_task.plans()
     assert len(plans) == 6 and all(len(seq) == 9 for seq in plans.values())

@@ -6,7 +6,7 @@ accepted where an array is expected. Every error on bad input is an :class:`HrcE
 """
 
 from os import PathLike
-from typing import Literal, Optional, Sequence, Union
+from typing import Literal, Mapping, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -187,7 +187,7 @@ class PlanLibrary:
         A duplicate plan name.
     """
 
-    def __init__(self, plans: dict[str, Sequence[int]]) -> None: ...
+    def __init__(self, plans: Mapping[str, Sequence[int]]) -> None: ...
     @property
     def names(self) -> list[str]: ...
     def __getitem__(self, name: str) -> list[int]: ...
@@ -220,7 +220,7 @@ class PlanRecognizer:
         library: PlanLibrary,
         *,
         beta: float = 1.0,
-        prior: Optional[Union[dict[str, float], Sequence[float]]] = None,
+        prior: Optional[Union[Mapping[str, float], Sequence[float]]] = None,
         step_pattern: StepPatternName = "symmetric2",
     ) -> None: ...
     def update(self, action: int) -> dict[str, float]:

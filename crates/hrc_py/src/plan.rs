@@ -3,12 +3,31 @@
 use hrc_core::dtw::StepPattern;
 use hrc_core::plan::{PlanLibrary, PlanRecognizer};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyMapping};
 
 use crate::convert::{labels, type_name, Count};
 use crate::errors::{IntoPy, ShapeError};
 
 /// Named reference action sequences (plan name → integer action labels).
+/// The (key, value) pairs of a dict or any other `collections.abc.Mapping`, in its iteration
+/// order; None when `obj` is not a mapping.
+#[allow(clippy::type_complexity)]
+fn mapping_items<'py>(
+    obj: &Bound<'py, PyAny>,
+) -> Option<PyResult<Vec<(Bound<'py, PyAny>, Bound<'py, PyAny>)>>> {
+    if let Ok(d) = obj.cast::<PyDict>() {
+        return Some(Ok(d.iter().collect()));
+    }
+    let m = obj.cast::<PyMapping>().ok()?;
+    Some((|| {
+        let mut out = Vec::new();
+        for item in m.items()?.iter() {
+            out.push(item.extract::<(Bound<'py, PyAny>, Bound<'py, PyAny>)>()?);
+        }
+        Ok(out)
+    })())
+}
+
 #[pyclass(module = "hrc._core", frozen, name = "PlanLibrary")]
 pub struct PyPlanLibrary {
     inner: PlanLibrary,
@@ -18,14 +37,14 @@ pub struct PyPlanLibrary {
 impl PyPlanLibrary {
     #[new]
     fn new(plans: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let dict = plans.cast::<PyDict>().map_err(|_| {
+        let items = mapping_items(plans).ok_or_else(|| {
             ShapeError::new_err(format!(
-                "plans: expected a dict of plan name -> list of integer actions, got {}",
+                "plans: expected a mapping (dict) of plan name -> list of integer actions, got {}",
                 type_name(plans)
             ))
-        })?;
-        let mut entries = Vec::with_capacity(dict.len());
-        for (k, v) in dict.iter() {
+        })??;
+        let mut entries = Vec::with_capacity(items.len());
+        for (k, v) in items {
             let name: String = k.extract().map_err(|_| {
                 ShapeError::new_err(format!(
                     "plans: plan names must be str, got {}",
@@ -113,9 +132,9 @@ impl PyPlanRecognizer {
         let lib = library.inner.clone();
         let prior = match prior {
             None => None,
-            Some(p) => Some(if let Ok(d) = p.cast::<PyDict>() {
+            Some(p) => Some(if let Some(items) = mapping_items(p) {
                 let mut w = vec![0.0; lib.len()];
-                for (k, v) in d.iter() {
+                for (k, v) in items? {
                     let name: String = k.extract().map_err(|_| {
                         ShapeError::new_err("prior: dict keys must be plan names (str)")
                     })?;
@@ -128,7 +147,7 @@ impl PyPlanRecognizer {
             } else {
                 p.extract::<Vec<f64>>().map_err(|_| {
                     ShapeError::new_err(
-                        "prior: expected a dict plan -> weight or a sequence of weights in library order",
+                        "prior: expected a mapping (dict) plan -> weight or a sequence of weights in library order",
                     )
                 })?
             }),
