@@ -427,7 +427,8 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
                         dvec = reaching.target(c) - x
                         cos = v @ dvec / (np.linalg.norm(v) * np.linalg.norm(dvec) + 1e-12)
                         logp[i] += 4.0 * cos
-            outs = {c: preds[c].step(t, x) for c in cand}
+            for c in cand:  # every candidate's predictor follows the hand; `last` is read below
+                preds[c].step(t, x)
             if k in marks:
                 c = cand[int(np.argmax(logp))]
                 last = preds[c].last
@@ -463,7 +464,7 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
 
 def residuals(ctx: Context, test: list[Trial]) -> tuple[dict, Optional[str]]:
     """Fig. 5.5 / D2: position residuals of a minimum-jerk and a 3-lognormal fit per test trial."""
-    mj, ln, pvals = [], [], []
+    mj, ln = [], []
     res_mj = res_ln = None
     for i, tr in enumerate(test):
         T = min_jerk.search_duration(tr.t, tr.x, tr.x[-1], t_max=3 * tr.t[-1], t_min=0.1)

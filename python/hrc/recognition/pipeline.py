@@ -35,9 +35,10 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable, Mapping, Optional, Sequence, Union
+from typing import Callable, Mapping, Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
 from hrc._core import (
@@ -322,7 +323,7 @@ class Pipeline:
         return check_positions(positions, len(self.estimator.objects), "objects").copy()
 
     def _new_positions(
-        self, objects: Union[None, np.ndarray, Mapping[str, Sequence[float]]]
+        self, objects: Union[None, np.ndarray, Mapping[str, ArrayLike]]
     ) -> np.ndarray:
         """The object positions after this frame's ``objects``, checked but not committed."""
         if objects is None:
@@ -495,7 +496,7 @@ class Pipeline:
         keypoints: np.ndarray,
         hand: np.ndarray,
         t: float,
-        objects: Union[None, np.ndarray, Mapping[str, Sequence[float]]] = None,
+        objects: Union[None, np.ndarray, Mapping[str, ArrayLike]] = None,
     ) -> Estimate:
         """Process one frame.
 

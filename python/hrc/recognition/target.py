@@ -57,6 +57,7 @@ import math
 from typing import Mapping, Optional, Sequence, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
 from hrc._core import (
@@ -209,7 +210,7 @@ class TargetEstimator:
         tau: float = 0.1,
         type_given_object: Optional[np.ndarray] = None,
         object_transition: Optional[np.ndarray] = None,
-        prior: Optional[Sequence[float]] = None,
+        prior: Optional[ArrayLike] = None,
     ) -> None:
         self.types = tuple(types)
         self.objects = tuple(objects)

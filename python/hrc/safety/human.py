@@ -9,9 +9,10 @@ are adult envelopes (m), conservative rather than anthropometric means.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping, Optional, Sequence
+from typing import Mapping, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hrc._core import Capsules, HrcError, InvalidArgumentError
 
@@ -56,7 +57,7 @@ class HumanModel:
             if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v >= 0):
                 raise InvalidArgumentError(f"HumanModel.{name}: expected a finite length >= 0 (m), got {v!r}")
 
-    def segments(self, joints: Mapping[str, Sequence[float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def segments(self, joints: Mapping[str, ArrayLike]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """End points p0, p1 (6, 3) and radii (6,) of the capsules, in :data:`PARTS` order.
 
         Raises
@@ -87,7 +88,7 @@ class HumanModel:
         r = np.array([self.torso_radius, self.head_radius, self.upper_arm_radius, self.upper_arm_radius, self.forearm_radius, self.forearm_radius])
         return p0, p1, r
 
-    def capsules(self, joints: Mapping[str, Sequence[float]], extra: Optional[np.ndarray] = None) -> Capsules:
+    def capsules(self, joints: Mapping[str, ArrayLike], extra: Optional[np.ndarray] = None) -> Capsules:
         """The six body capsules; ``extra`` (6,) grows the radii (e.g. uncertainty)."""
         p0, p1, r = self.segments(joints)
         if extra is not None:
