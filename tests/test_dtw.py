@@ -200,6 +200,42 @@ def test_streaming_equals_batch_at_every_prefix(kind: str, step: str) -> None:
         assert len(stream) == 0
 
 
+@pytest.mark.parametrize("step", PATTERNS)
+def test_streaming_refuses_an_overflowing_prefix_where_batch_does(step: str) -> None:
+    # Before, pushes of ~1e307 went on past the batch's overflow bound until cells of the row
+    # overflowed to inf and read as unreachable (NaN in the row), then InfeasibleError.
+    r = np.array([0.0, 1.0, 2.0])
+    stream = hrc.OpenEndDtw(r, step_pattern=step)
+    q = np.full(40, 1e307)
+    for k in range(1, len(q) + 1):
+        try:
+            want = hrc.oedtw(q[:k], r, step_pattern=step)
+        except hrc.NumericalError as batch_error:
+            with pytest.raises(hrc.NumericalError, match="overflow") as info:
+                stream.push(q[k - 1])
+            assert str(info.value) == str(batch_error)
+            break
+        got = stream.push(q[k - 1])
+        np.testing.assert_array_equal(got.row, want.row)
+    else:
+        pytest.fail("the batch bound was never reached")
+    assert len(stream) == k - 1
+
+
+def test_a_refused_overflowing_push_changes_nothing() -> None:
+    r = np.array([0.0, 1.0, 2.0, 1.5])
+    hit, clean = hrc.OpenEndDtw(r), hrc.OpenEndDtw(r)
+    hit.push(0.5), clean.push(0.5)
+    with pytest.raises(hrc.NumericalError, match="overflow"):
+        hit.push(np.finfo(float).max)
+    for x in (1.5, 2.0):
+        a, b = hit.push(x), clean.push(x)
+        assert (a.distance, a.raw, a.end) == (b.distance, b.raw, b.end)
+        np.testing.assert_array_equal(a.row, b.row)
+    want = hrc.oedtw([0.5, 1.5, 2.0], r)
+    assert (a.distance, a.end) == (want.distance, want.end)
+
+
 def test_streaming_rejects_bad_samples_without_changing_state() -> None:
     stream = hrc.OpenEndDtw(np.zeros((5, 2)))
     stream.push([0.0, 0.0])

@@ -166,7 +166,12 @@ class OpenEndDtw:
     ) -> None: ...
     def push(self, x: Union[float, int, ArrayLike]) -> DtwResult:
         """Append one query sample (float, (d,) vector, or int label); return the result on the
-        prefix. A rejected sample (wrong kind, NaN) leaves the state unchanged."""
+        prefix.
+
+        A sample is rejected exactly when :func:`oedtw` rejects the prefix it completes:
+        ShapeError/NonFiniteError (wrong kind, NaN), NumericalError (values so large that the
+        prefix's accumulated cost could overflow float64), InfeasibleError (the window allows
+        no reference index). A rejected sample leaves the state unchanged."""
     def reset(self) -> None:
         """Forget every pushed sample."""
     def __len__(self) -> int: ...

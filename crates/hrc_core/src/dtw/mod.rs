@@ -627,8 +627,11 @@ pub struct StreamingOeDtw {
     scratch: Vec<f64>,
     costs: Vec<f64>,
     reciprocals: Reciprocals,
-    /// The reference's largest absolute component, for the overflow bound of a sample's costs.
+    /// The reference's largest absolute component, for the overflow bound of the costs.
     magnitude: f64,
+    /// The largest absolute component of the samples pushed since the last reset: with
+    /// `magnitude` it bounds every local cost, as the batch bound of [`dtw`] on the prefix.
+    query_magnitude: f64,
 }
 
 impl StreamingOeDtw {
@@ -647,12 +650,14 @@ impl StreamingOeDtw {
             scratch: vec![UNREACHABLE; m],
             costs: vec![0.0; m],
             reciprocals: Reciprocals::new(m),
+            query_magnitude: 0.0,
         })
     }
 
     /// Forgets every pushed sample.
     pub fn reset(&mut self) {
         self.pushed = 0;
+        self.query_magnitude = 0.0;
         self.reciprocals.invalidate();
         self.row.fill(UNREACHABLE);
     }
@@ -683,23 +688,29 @@ impl StreamingOeDtw {
     }
 
     /// Appends one query sample; returns the open-end result on the prefix.
+    ///
+    /// Refuses the sample, leaving the aligner unchanged, exactly when [`dtw`] refuses the
+    /// prefix it completes: of the wrong kind or non-finite, a prefix whose accumulated cost
+    /// could overflow f64 ([`HrcError::Numerical`], the batch bound; an overflowed cell would
+    /// read as unreachable), or one no warping path can reach.
     pub fn push(&mut self, sample: SampleRef<'_>) -> Result<StreamStep> {
         let reference = self.reference.as_ref();
         reference.check_sample(sample)?;
-        reference.costs_into(sample, &mut self.costs);
         let (sample_magnitude, dim) = match sample {
             SampleRef::Scalar(x) => (x.abs(), 1),
             SampleRef::Vector(x) => (x.iter().fold(0.0, |a: f64, v| a.max(v.abs())), x.len()),
             SampleRef::Label(_) => (0.0, 0),
         };
-        // The bound spares a pass over the costs; only where it fails are they looked at.
-        let bounded = cost_bound(sample_magnitude + self.magnitude, dim).is_finite();
-        if !bounded && self.costs.iter().any(|c| !c.is_finite()) {
-            return Err(HrcError::Numerical(
-                "a local cost of this sample overflows f64; scale the series down".to_string(),
-            ));
-        }
         let n = self.pushed + 1;
+        // The batch bound on the n-sample prefix: the maximum of the magnitudes is exact and
+        // order-free, so this refuses exactly the prefixes `dtw` refuses.
+        let query_magnitude = self.query_magnitude.max(sample_magnitude);
+        ensure_no_overflow(
+            cost_bound(query_magnitude + self.magnitude, dim),
+            n,
+            self.row.len(),
+        )?;
+        reference.costs_into(sample, &mut self.costs);
         let (base, slope) = match self.step {
             StepPattern::Symmetric1 => (1.0, 0.0),
             StepPattern::Symmetric2 => ((n + 1) as f64, 1.0),
@@ -726,11 +737,14 @@ impl StreamingOeDtw {
         let (best_j, best_v) = first_min_quotient(&self.row, base, slope, recips, low);
         let best = (best_j != usize::MAX).then_some((best_j, best_v));
         match best {
-            Some((end, distance)) => Ok(StreamStep {
-                distance,
-                raw: self.row[end],
-                end,
-            }),
+            Some((end, distance)) => {
+                self.query_magnitude = query_magnitude;
+                Ok(StreamStep {
+                    distance,
+                    raw: self.row[end],
+                    end,
+                })
+            }
             None => {
                 // Leave the aligner as it was before this push: the sample is rejected.
                 self.pushed -= 1;
@@ -741,7 +755,7 @@ impl StreamingOeDtw {
                 }
                 Err(HrcError::Infeasible(format!(
                     "query sample {n} cannot be aligned: the window {:?} allows no reference \
-                     index, or the accumulated cost overflowed f64 (reference length {})",
+                     index (reference length {})",
                     self.window,
                     self.row.len()
                 )))
@@ -1012,6 +1026,79 @@ mod tests {
                 assert_eq!(got.distance.to_bits(), want.distance.to_bits());
                 assert_eq!(got.end, want.end);
             }
+        }
+    }
+
+    /// A push whose prefix the batch refuses for overflow is refused too, at the same prefix
+    /// length and with the same error. Before, the stream went on past the batch bound until
+    /// its cells overflowed to inf and read as unreachable (NaN in the row, then an
+    /// InfeasibleError).
+    #[test]
+    fn streaming_refuses_an_overflowing_prefix_as_batch_does() {
+        let r = [0.0, 1.0, 2.0];
+        for step in [
+            StepPattern::Symmetric1,
+            StepPattern::Symmetric2,
+            StepPattern::Asymmetric,
+        ] {
+            let mut s = StreamingOeDtw::new(Series::Scalar(r.to_vec()), step, None).unwrap();
+            let q = [1e307; 40];
+            let mut refused = false;
+            for k in 1..=q.len() {
+                let batch = dtw(SeriesRef::Scalar(&q[..k]), SeriesRef::Scalar(&r), oe(step));
+                match (s.push(SampleRef::Scalar(q[k - 1])), batch) {
+                    (Ok(got), Ok(want)) => {
+                        assert_eq!(got.distance.to_bits(), want.distance.to_bits());
+                        let bits =
+                            |row: &[f64]| row.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                        assert_eq!(bits(&s.normalized_row()), bits(&want.row));
+                    }
+                    (Err(a), Err(b)) => {
+                        assert!(matches!(a, HrcError::Numerical(_)), "{a}");
+                        assert_eq!(a, b);
+                        assert_eq!(s.len(), k - 1);
+                        refused = true;
+                        break;
+                    }
+                    (a, b) => panic!("{step:?}, prefix {k}: stream {a:?}, batch {b:?}"),
+                }
+            }
+            assert!(refused, "{step:?}: the batch bound was never reached");
+        }
+    }
+
+    /// A refused push changes nothing: the next valid push answers as if it never happened.
+    #[test]
+    fn a_refused_overflowing_push_leaves_the_stream_unchanged() {
+        let r = vec![0.0, 1.0, 2.0, 1.5];
+        let good = [0.5, 1.5, 2.0];
+        for step in [
+            StepPattern::Symmetric1,
+            StepPattern::Symmetric2,
+            StepPattern::Asymmetric,
+        ] {
+            let mut hit = StreamingOeDtw::new(Series::Scalar(r.clone()), step, None).unwrap();
+            let mut clean = hit.clone();
+            hit.push(SampleRef::Scalar(good[0])).unwrap();
+            clean.push(SampleRef::Scalar(good[0])).unwrap();
+            let err = hit.push(SampleRef::Scalar(f64::MAX)).unwrap_err();
+            assert!(matches!(err, HrcError::Numerical(_)), "{err}");
+            for &x in &good[1..] {
+                let a = hit.push(SampleRef::Scalar(x)).unwrap();
+                let b = clean.push(SampleRef::Scalar(x)).unwrap();
+                assert_eq!(a.distance.to_bits(), b.distance.to_bits());
+                assert_eq!((a.raw.to_bits(), a.end), (b.raw.to_bits(), b.end));
+                let rows = (hit.normalized_row(), clean.normalized_row());
+                assert_eq!(format!("{:?}", rows.0), format!("{:?}", rows.1));
+            }
+            // The magnitude of the refused sample is forgotten as well: the batch bound of the
+            // prefix is met, and so is the stream's.
+            let want = dtw(SeriesRef::Scalar(&good), SeriesRef::Scalar(&r), oe(step)).unwrap();
+            assert_eq!(hit.len(), good.len());
+            assert_eq!(
+                hit.normalized_row()[want.end].to_bits(),
+                want.distance.to_bits()
+            );
         }
     }
 
