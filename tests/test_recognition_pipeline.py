@@ -41,6 +41,48 @@ def test_stream_features_equal_batch(setup):
     np.testing.assert_allclose(np.array([x for x in online if x is not None]), batch)
 
 
+def _stream_or_error(kp, hand, t):
+    """FeatureStream over a recording: the features of the frames that give one, and the
+    valid mask, or the exception class of the first refused frame."""
+    fs = FeatureStream()
+    try:
+        online = [fs.step(kp[k], hand[k], t[k]) for k in range(len(t))]
+    except hrc.HrcError as e:
+        return type(e)
+    return [x for x in online if x is not None], [x is not None for x in online]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_batch_and_stream_features_agree_on_non_finite_times(setup, seed):
+    """A NaN time stamp was a lost frame for FeatureStream but "not increasing" for
+    sequence_features, which refused the whole recording. Oracle: the stream, frame by frame;
+    the two must agree bit for bit, or both refuse."""
+    _, trials = setup
+    tr = trials[0]
+    rng = np.random.default_rng(seed)
+    n = 60
+    kp, hand, t = tr.keypoints[:n].copy(), tr.hand[:n].copy(), tr.t[:n].copy()
+    t[rng.choice(n, 5, replace=False)] = rng.choice([np.nan, np.inf, -np.inf], 5)
+    kp[rng.choice(n, 3, replace=False)] = np.nan
+    if seed % 2:  # a lost frame with an out-of-order stamp: no feature reads it
+        k = int(np.flatnonzero(np.isfinite(t))[10])
+        kp[k], t[k] = np.nan, -5.0
+    if seed == 4:  # a valid frame out of order: both refuse
+        k = int(np.flatnonzero(np.isfinite(t) & np.isfinite(kp).all(axis=(1, 2)))[20])
+        t[k] = 0.0
+    want = _stream_or_error(kp, hand, t)
+    assert isinstance(want, type) == (seed == 4)
+    if seed == 4:
+        assert want is hrc.InvalidArgumentError
+        with pytest.raises(want, match="strictly increasing"):
+            sequence_features(kp, hand, t)
+        return
+    batch, valid = sequence_features(kp, hand, t)
+    assert list(valid) == want[1]
+    assert not valid[~np.isfinite(t)].any()
+    np.testing.assert_array_equal(batch, np.array(want[0]))
+
+
 def test_pipeline_estimates_are_distributions(setup):
     clf, trials = setup
     pipe = Pipeline.desktop_task(clf)

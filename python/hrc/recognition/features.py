@@ -6,7 +6,12 @@ the 3D hand position in the world frame (m). The first valid frame has w = 0.
 
 A frame with any non-finite keypoint or hand coordinate is a lost hand (the Kinect or the
 keypoint detector dropped it): it gives no feature, and the next valid frame's velocity spans
-the gap. :func:`sequence_features` and :class:`FeatureStream` agree exactly on this.
+the gap. A frame with a non-finite time stamp is read the same way: no velocity can be
+measured over an unknown time, so it gives no feature either. Only the frames that give a
+feature must have strictly increasing time stamps (a lost frame's stamp enters no feature).
+:func:`sequence_features` and :class:`FeatureStream` agree exactly on all of this: the batch
+features are the stream's, bit for bit, and the batch refuses a recording exactly when the
+stream refuses one of its frames.
 
 A valid frame is refused (not read as lost) when a coordinate is beyond a sane bound
 (``MAX_PIXEL`` px, ``MAX_COORDINATE`` m) or its velocity overflows float64 (time stamps a few
@@ -80,20 +85,22 @@ def sequence_features(
     hand
         (T, 3) hand positions (m).
     t
-        (T,) strictly increasing time stamps (s).
+        (T,) time stamps (s), strictly increasing over the valid frames; a non-finite one
+        makes its frame lost (module notes).
 
     Returns
     -------
     features
         (V, 45) float64 features of the V valid frames, in order.
     valid
-        (T,) bool, the frames that gave a feature.
+        (T,) bool, the frames that gave a feature: finite keypoints, hand and time stamp.
 
     Raises
     ------
     hrc.ShapeError, hrc.InvalidArgumentError
-        Mismatched shapes or not real numbers; time stamps not increasing; a valid frame's
-        coordinate beyond ``MAX_PIXEL`` / ``MAX_COORDINATE``, or a velocity that overflows.
+        Mismatched shapes or not real numbers; the time stamps of the valid frames not
+        strictly increasing; a valid frame's coordinate beyond ``MAX_PIXEL`` /
+        ``MAX_COORDINATE``, or a velocity that overflows.
     """
 
     kp = real_array(keypoints, "keypoints")
@@ -107,10 +114,18 @@ def sequence_features(
             f"hand and t: expected ({n}, 3) and ({n},) to match {n} keypoint frames, got "
             f"{h.shape} and {t.shape}"
         )
-    if n > 1 and not np.all(np.diff(t) > 0):
-        raise InvalidArgumentError("t: time stamps must be strictly increasing")
     valid = np.isfinite(kp).all(axis=(1, 2)) & np.isfinite(h).all(axis=1) & np.isfinite(t)
     kv, hv, tv = kp[valid].reshape(-1, 2 * N_KEYPOINTS), h[valid], t[valid]
+    # The order is checked where FeatureStream checks it: between consecutive valid frames
+    # (a NaN time stamp, a lost frame, compared as "not increasing" before).
+    late = np.flatnonzero(~(np.diff(tv) > 0))
+    if late.size:
+        frame = np.flatnonzero(valid)[late[0] + 1]
+        raise InvalidArgumentError(
+            f"t: time stamps must be strictly increasing over the frames that give a feature; "
+            f"frame {frame} at {tv[late[0] + 1]} s is not after the previous valid frame's "
+            f"{tv[late[0]]} s"
+        )
     check_bounds(kv, hv)
     out = np.zeros((kv.shape[0], FEATURE_SIZE))
     if kv.shape[0] > 1:
@@ -134,7 +149,8 @@ class FeatureStream:
         self._kp = None
 
     def step(self, keypoints: np.ndarray, hand: np.ndarray, t: float) -> Optional[np.ndarray]:
-        """The (45,) feature of this frame, or None for a lost hand (the state is kept).
+        """The (45,) feature of this frame, or None for a lost hand or a non-finite time
+        stamp (the state is kept; module notes).
 
         Raises
         ------

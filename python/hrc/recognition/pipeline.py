@@ -27,8 +27,9 @@ is in no plan. Equal plan posteriors (common after one misread action) go to a p
 corrected action R(j*) (§3.2.4) is the action just observed, then to the library's order.
 :meth:`Pipeline.plan_step` runs the plan stage alone on recorded estimates (for calibration).
 
-A lost hand (non-finite keypoints or hand position) holds the last estimate: nothing is
-updated, and the returned :class:`Estimate` has ``valid=False``.
+A lost hand (non-finite keypoints or hand position, or a non-finite time stamp: see
+:mod:`hrc.recognition.features`) holds the last estimate: nothing is updated, and the
+returned :class:`Estimate` has ``valid=False``.
 """
 
 from __future__ import annotations
@@ -506,7 +507,7 @@ class Pipeline:
         hand
             (3,) right-hand position in the world frame (m); NaN for a lost hand.
         t
-            Time stamp (s), increasing.
+            Time stamp (s), after the last valid frame's; a non-finite one is a lost frame.
         objects
             Object positions now: (n_o, 3) in the estimator's order, or a dict of the objects
             that moved (name -> (3,)); None keeps the last ones.
