@@ -170,6 +170,27 @@ def test_bad_arrays_and_non_integer_sizes_are_refused(trained):
             TrajectoryTypeClassifier(["a", "b"]).fit(xs[:1], [np.zeros(60, int)], **kwargs)
 
 
+def test_sizes_beyond_the_limit_are_refused(trained, tmp_path):
+    """hidden=2**62 raised numpy's ValueError ("array is too big"), 2**40 its MemoryError."""
+    import json
+
+    limit = TrajectoryTypeClassifier.MAX_SIZE
+    assert limit >= 50 * 20  # far beyond the book's 50 units and 45 features
+    for kwargs in ({"hidden": 2**62}, {"hidden": 2**40}, {"hidden": limit + 1},
+                   {"input_size": 2**62}, {"input_size": limit + 1}):
+        with pytest.raises(hrc.InvalidArgumentError, match=rf"in \[1, {limit}\]"):
+            TrajectoryTypeClassifier(["a", "b"], **kwargs)
+    c = TrajectoryTypeClassifier(["a", "b"], hidden=limit, input_size=limit)
+    assert (c.hidden, c.input_size) == (limit, limit)
+    # A file that claims such a size is not a classifier file.
+    clf, _ = trained
+    good = dict(np.load(clf.save(tmp_path / "good.npz")))
+    meta = json.loads(str(good["meta"]))
+    np.savez(tmp_path / "huge.npz", **{**good, "meta": np.array(json.dumps({**meta, "hidden": 2**62}))})
+    with pytest.raises(hrc.FileReadError, match="hidden"):
+        TrajectoryTypeClassifier.load(tmp_path / "huge.npz")
+
+
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning", "ignore:invalid value encountered:RuntimeWarning")
 def test_a_feature_that_overflows_the_cell_is_refused_and_changes_nothing(trained):
     """Input weights +-2 on two features of 1e308: inf - inf in the input product, NaN

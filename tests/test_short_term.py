@@ -284,6 +284,25 @@ def test_bad_fit_and_predict_arguments_are_clear_errors(line_net):
         ShortTermPredictor(line_net, window=-1)
 
 
+def test_network_sizes_are_integers_within_a_limit():
+    """past=2**62 or 2.5 escaped as torch's TypeError, past=10**5 as its allocator's
+    RuntimeError, past="3" as a comparison TypeError; fit's epochs=1.5, batch_size=2.5 and
+    seed=2.5 as TypeError/RuntimeError."""
+    n, h = SemiAdaptableNet.MAX_WINDOW, SemiAdaptableNet.MAX_HIDDEN
+    assert n >= 3 * 80 and h >= 40 * 1000  # far beyond the book's N = M = 3 and n_h = 40
+    for args in ((2**62, 3, 40), (3, 2**62, 40), (10**5, 3, 40), (n + 1, 3, 40), (3, n + 1, 40),
+                 (3, 3, h + 1), (2.5, 3, 40), ("3", 3, 40), (3, 3.0, 40), (3, 3, 40.0), (0, 3, 40)):
+        with pytest.raises(hrc.InvalidArgumentError, match="expected an integer in"):
+            SemiAdaptableNet(*args)
+    net = SemiAdaptableNet(n, np.int64(n), 2)
+    assert (net.past, net.future, net.hidden) == (n, n, 2)
+    traj = [np.cumsum(np.full((12, 3), 0.01), axis=0)]
+    for kwargs in ({"epochs": 1.5}, {"batch_size": 2.5}, {"seed": 2.5}, {"seed": "1"},
+                   {"epochs": 0}, {"batch_size": 0}):
+        with pytest.raises(hrc.InvalidArgumentError, match="expected an integer"):
+            SemiAdaptableNet.fit(traj, hidden=4, **{"epochs": 1, **kwargs})
+
+
 def test_windows_order():
     traj = np.arange(30.0).reshape(10, 3)
     past, fut = windows(traj, 3, 2)

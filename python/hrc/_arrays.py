@@ -79,22 +79,26 @@ def real_number(x: Any, what: str) -> float:
     return float(a)
 
 
-def integer(x: Any, what: str, minimum: Optional[int] = 0) -> int:
+def integer(x: Any, what: str, minimum: Optional[int] = 0, maximum: Optional[int] = None) -> int:
     """An integer argument (a Python or numpy integer; a Python bool counts as 0 or 1, as for
-    the Rust bindings' counts) that is at least ``minimum`` (None: any integer).
+    the Rust bindings' counts) that is at least ``minimum`` and at most ``maximum`` (None: no
+    bound on that side).
 
     Raises
     ------
     hrc.InvalidArgumentError
-        Not an integer (2.5 is not truncated), or below ``minimum``.
+        Not an integer (2.5 is not truncated), below ``minimum`` or above ``maximum``.
     """
     expected = "an integer" if minimum is None else f"an integer >= {minimum}"
+    if maximum is not None:
+        expected = f"an integer <= {maximum}" if minimum is None else \
+            f"an integer in [{minimum}, {maximum}]"
     try:
         v = operator.index(x)
     except TypeError:
         raise InvalidArgumentError(
             f"{what}: expected {expected}, got {x!r} ({type(x).__name__})"
         ) from None
-    if minimum is not None and v < minimum:
-        raise InvalidArgumentError(f"{what}: expected an integer >= {minimum}, got {v}")
+    if (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
+        raise InvalidArgumentError(f"{what}: expected {expected}, got {v}")
     return v

@@ -94,7 +94,7 @@ import numpy as np
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
-from hrc._arrays import MAX_COORDINATE, check_magnitude
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer
 from hrc._arrays import real_array as _real_array
 from hrc._extras import require
 
@@ -170,20 +170,29 @@ class SemiAdaptableNet(nn.Module):
         ``p(k)``, ``x(k+1) = 1_M ⊗ p(k) + Φ_k θ`` (a fixed skip connection; module notes).
         ``"position"``: the last layer gives the future positions themselves in the world
         frame, ``x(k+1) = Φ_k θ``, as (4.3) and §4.4.3 write the model.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``past``, ``future`` not integers in [1, ``MAX_WINDOW``] or ``hidden`` not one in
+        [1, ``MAX_HIDDEN``] (2.5 is not truncated; a bool counts as 0 or 1).
+    hrc.UnknownNameError
+        An unknown ``output``.
     """
 
     OUTPUTS = ("displacement", "position")
     #: The widest hidden layer accepted (a larger one is a typo, not a network to allocate).
     MAX_HIDDEN = 1 << 16
+    #: The most past (N) and future (M) samples accepted: 85 times the book's 3, and with
+    #: MAX_HIDDEN neurons both layers stay within 2**27 float64 (1 GiB). Beyond, the
+    #: network failed inside torch (TypeError, RuntimeError of its allocator).
+    MAX_WINDOW = 256
 
     def __init__(self, past: int = 3, future: int = 3, hidden: int = 40, output: str = "displacement") -> None:
         super().__init__()
-        if past < 1 or future < 1 or hidden < 1:
-            raise InvalidArgumentError(
-                f"past, future and hidden must be positive, got {past}, {future}, {hidden}"
-            )
-        if hidden > self.MAX_HIDDEN:
-            raise InvalidArgumentError(f"hidden = {hidden} neurons is beyond the limit of {self.MAX_HIDDEN}")
+        past = integer(past, "past", 1, self.MAX_WINDOW)
+        future = integer(future, "future", 1, self.MAX_WINDOW)
+        hidden = integer(hidden, "hidden", 1, self.MAX_HIDDEN)
         if output not in self.OUTPUTS:
             from hrc import UnknownNameError
 
@@ -279,11 +288,20 @@ class SemiAdaptableNet(nn.Module):
         actions
             The action label of each trajectory (default 0).
         seed
-            Seeds the initialization and the batch order.
+            Seeds the initialization and the batch order, in [0, 2**63).
         output
             ``"displacement"`` (default) or ``"position"`` (the class notes). Position targets
             are centred on their training mean before scaling (an affine map of the last
             layer: the same functions, better conditioned).
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``past``, ``future``, ``hidden`` as in the class; ``epochs``, ``batch_size`` not
+            integers >= 1 (``batch_size`` may be None), ``seed`` not one in range, ``lr`` not
+            positive and finite.
+        hrc.EmptyInputError, hrc.ShapeError, hrc.NumericalError
+            No trajectory or training window, mismatched ``actions``, or training diverged.
         """
         if len(trajectories) == 0:
             from hrc import EmptyInputError
@@ -293,15 +311,13 @@ class SemiAdaptableNet(nn.Module):
             raise ShapeError(f"actions: expected {len(trajectories)} labels, got {len(actions)}")
         if not (np.isfinite(lr) and lr > 0):
             raise InvalidArgumentError(f"lr must be positive and finite, got {lr}")
-        if not 0 <= seed < 2**63:
-            raise InvalidArgumentError(f"seed must lie in [0, 2^63), got {seed}")
+        seed = integer(seed, "seed", 0, 2**63 - 1)  # torch seeds are int64
         # the network first: its constructor checks past, future, hidden and output
         torch.manual_seed(seed)
         net = cls(past, future, hidden, output)
-        if epochs < 1:
-            raise InvalidArgumentError(f"epochs must be at least 1, got {epochs}")
-        if batch_size is not None and batch_size < 1:
-            raise InvalidArgumentError(f"batch_size must be at least 1 or None (full batch), got {batch_size}")
+        epochs = integer(epochs, "epochs", 1)
+        if batch_size is not None:
+            batch_size = integer(batch_size, "batch_size (or None for the full batch)", 1)
         labels = [_check_action(a, "actions") for a in actions] if actions is not None else [0] * len(trajectories)
         ps, fs, acts = [], [], []
         for traj, a in zip(trajectories, labels):

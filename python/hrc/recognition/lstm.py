@@ -77,9 +77,16 @@ class TrajectoryTypeClassifier:
     Raises
     ------
     hrc.InvalidArgumentError
-        Fewer than two distinct types; ``hidden``, ``input_size`` not positive integers or
-        ``seed`` not an integer in range (2.5 is not truncated; a bool counts as 0 or 1).
+        Fewer than two distinct types; ``hidden`` or ``input_size`` not an integer in
+        [1, ``MAX_SIZE``], or ``seed`` not an integer in range (2.5 is not truncated; a bool
+        counts as 0 or 1).
     """
+
+    #: The largest ``hidden`` and ``input_size`` accepted: 80 times the book's 50 units and 45
+    #: features, yet each weight matrix (4 hidden x input_size, 4 hidden x hidden) stays within
+    #: 2**26 float64 (512 MiB). A larger size is a typo, and it failed inside numpy or torch
+    #: (MemoryError, "array is too big") instead of with a message.
+    MAX_SIZE = 4096
 
     def __init__(
         self,
@@ -95,8 +102,8 @@ class TrajectoryTypeClassifier:
                 f"types: expected at least two distinct trajectory type names, got {types}"
             )
         self.types = types
-        self.hidden = integer(hidden, "hidden", 1)
-        self.input_size = integer(input_size, "input_size", 1)
+        self.hidden = integer(hidden, "hidden", 1, self.MAX_SIZE)
+        self.input_size = integer(input_size, "input_size", 1, self.MAX_SIZE)
         self.seed = integer(seed, "seed", 0)
         if self.seed >= _SEED_LIMIT:
             raise InvalidArgumentError(f"seed: expected an integer below 2**64, got {seed}")
