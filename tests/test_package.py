@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import hrc
+import hrc._core
 from hrc.cli import main
 
 
@@ -120,3 +121,38 @@ def test_integer_arguments_beyond_int64_meet_the_callee_s_own_limit(name: str) -
         pass
     for ok in (1, np.int64(1)):
         _integer_arguments()[name](ok)
+
+
+def _masked_entry_points() -> dict[str, Callable[[np.ndarray], object]]:
+    """Array arguments of the extension and of the Python classes, as calls taking the array
+    under test (float values 0, 1, 2, 3 or labels 1, 2, 3, 4)."""
+    from hrc._arrays import real_array
+
+    def qp(u: np.ndarray) -> object:
+        x, s = hrc._core.safety_qp(u, np.eye(4)[:1], [0.5], np.full(4, 10.0))
+        return x.tolist(), s
+
+    return {
+        "dtw query": lambda x: hrc.dtw(x, [0.0, 2.0]).distance,
+        "dtw reference": lambda x: hrc.dtw([0.0, 2.0], x).distance,
+        "oedtw labels": lambda x: hrc.oedtw(x.astype(np.int64), [1, 2], metric="mismatch").distance,
+        "OpenEndDtw reference": lambda x: hrc.OpenEndDtw(x).push(1.0).distance,
+        "OpenEndDtw vector sample": lambda x: hrc.OpenEndDtw(np.zeros((2, 4))).push(x).distance,
+        "safety_qp u_ref": qp,
+        "solve_separation t1": lambda x: hrc.solve_separation(x, np.ones(4), 0.5),
+        "real_array": lambda x: real_array(x, "x").tolist(),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_masked_entry_points()))
+def test_masked_values_are_refused_not_read(name: str) -> None:
+    # Masked arrays are ndarray subclasses: numpy's conversions and the bindings' read the
+    # values under the mask (999 here) and dropped the mask, silently.
+    call = _masked_entry_points()[name]
+    values = np.array([1.0, 2.0, 3.0, 4.0])
+    hidden = np.ma.array(np.where([False, True, False, False], 999.0, values), mask=[0, 1, 0, 0])
+    with pytest.raises(hrc.ShapeError, match=r"masked values are not supported \(1 of 4"):
+        call(hidden)
+    # Nothing masked: the same answer as the plain array.
+    assert call(np.ma.array(values)) == call(values)
+    assert call(np.ma.array(values, mask=np.zeros(4, bool))) == call(values)

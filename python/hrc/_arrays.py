@@ -47,10 +47,17 @@ def real_array(x: Any, what: str) -> np.ndarray:
     Raises
     ------
     hrc.ShapeError
-        A str or bytes, complex or string-typed values, ragged nesting or non-numbers.
+        A str or bytes, complex or string-typed values, ragged nesting or non-numbers; a
+        masked array with a masked element (one with none is read as its data).
     """
     if isinstance(x, (str, bytes, bytearray)):
         raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
+    # numpy's conversions read the values under a mask and drop the mask.
+    if isinstance(x, np.ma.MaskedArray) and np.ma.is_masked(x):
+        raise ShapeError(
+            f"{what}: masked values are not supported ({np.ma.count_masked(x)} of {x.size} "
+            "masked); pass x.filled(np.nan) to mark them as missing, or drop them"
+        )
     try:
         a = np.asarray(x)
         if a.dtype.kind not in _REAL_KINDS:

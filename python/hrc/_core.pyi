@@ -1,8 +1,10 @@
 """Type stubs of the compiled core ``hrc._core`` (Rust, pyo3).
 
 Arrays are float64 and C-contiguous unless said otherwise; anything numpy can convert is
-accepted where an array is expected. Every error on bad input is an :class:`HrcError`
-(a :class:`ValueError`) subclass naming what was wrong and what was expected.
+accepted where an array is expected, except a ``numpy.ma`` masked array with a masked
+element (ShapeError: the values under the mask would be read; pass ``x.filled(np.nan)``
+or drop them). Every error on bad input is an :class:`HrcError` (a :class:`ValueError`)
+subclass naming what was wrong and what was expected.
 """
 
 from os import PathLike

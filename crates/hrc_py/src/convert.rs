@@ -4,7 +4,7 @@
 use numpy::ndarray::Dimension;
 use numpy::{
     AllowTypeChange, Element, PyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-    PyUntypedArrayMethods,
+    PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 
@@ -18,6 +18,7 @@ pub struct FloatArray {
 
 /// Converts `obj` to float64 and checks its number of dimensions is in `ndims`.
 pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyResult<FloatArray> {
+    reject_masked(obj, what)?;
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
         let shape = arr.shape().to_vec();
         check_ndims(what, ndims, &shape)?;
@@ -73,6 +74,7 @@ fn check_ndims(what: &str, ndims: &[usize], shape: &[usize]) -> PyResult<()> {
 
 /// A 1-D sequence of integer labels: an int64 array, or any sequence of Python integers.
 pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
+    reject_masked(obj, what)?;
     if let Ok(arr) = obj.cast::<PyArray1<i64>>() {
         return Ok(copied(arr));
     }
@@ -125,10 +127,36 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Count {
 
 /// A fixed-length float vector, e.g. one sample or one configuration.
 pub fn float_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    reject_masked(obj, what)?;
     if let Ok(v) = obj.extract::<f64>() {
         return Ok(vec![v]);
     }
     Ok(float_array(obj, what, &[1])?.data)
+}
+
+/// A numpy masked array with a masked element: an array subclass, so the conversions above
+/// would read the values under the mask and drop it. An exact ndarray or a non-array (the
+/// common cases) costs one type check.
+fn reject_masked(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    let Ok(arr) = obj.cast::<PyUntypedArray>() else {
+        return Ok(());
+    };
+    if obj.is_exact_instance_of::<PyUntypedArray>() {
+        return Ok(());
+    }
+    let ma = obj.py().import("numpy.ma")?;
+    if !obj.is_instance(&ma.getattr("MaskedArray")?)? {
+        return Ok(());
+    }
+    let masked: usize = ma.call_method1("count_masked", (obj,))?.extract()?;
+    if masked == 0 {
+        return Ok(());
+    }
+    Err(ShapeError::new_err(format!(
+        "{what}: masked values are not supported ({masked} of {} masked); pass \
+         x.filled(np.nan) to mark them as missing, or drop them",
+        arr.len()
+    )))
 }
 
 /// Inputs numpy would turn into floats by losing information: complex arrays (the imaginary
