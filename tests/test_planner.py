@@ -234,3 +234,24 @@ def test_task_state_checks_human_remaining_like_the_dict_route() -> None:
         assert st.human_remaining == 0.0
         assert p.horizon(st) == at_end == p.horizon({"human_action": 1, "human_remaining": tiny})
     assert TaskState(frozenset(), 1, np.float64(0.25)) == TaskState(frozenset(), 1, 0.25)
+
+
+@pytest.mark.parametrize("relation", ["s", "p"])
+def test_shortest_time_policy_on_a_long_flat_task(relation: str) -> None:
+    """The critical paths were a recursion as deep as the longest chain (RecursionError from a
+    sequential node of ~350 actions, after a minute: every action's requisites were also
+    rebuilt once per other action). Oracle: a chain's critical path from action k is the
+    sum of the shorter agent's times from k on; with no precedence, the action's own."""
+    from hrc.planning.task_model import Action, Entry
+    from hrc.sim.task_subjects import SimView
+
+    n = 2000
+    acts = {a: Action(a, "m", f"o{a}", human_time=1.0 + a % 3, robot_time=2.0) for a in range(1, n + 1)}
+    model = hrc.TaskModel(acts, [Entry(n + 1, relation, tuple(range(1, n + 1)))], n + 1)
+    policy = ShortestTimePolicy(model, set(acts))
+    own = np.array([min(acts[a].human_time, acts[a].robot_time) for a in range(1, n + 1)])
+    want = np.cumsum(own[::-1])[::-1] if relation == "s" else own  # integers: exact sums
+    np.testing.assert_array_equal([policy.crit[a] for a in range(1, n + 1)], want)
+    if relation == "s":  # only the first action is enabled
+        view = SimView(model, frozenset(), (), None, 0.0, (), 0.0)
+        assert policy.choose(view) == 1

@@ -300,19 +300,33 @@ class ShortestTimePolicy:
     def __init__(self, model: TaskModel, robot_capability: set[int]) -> None:
         self.model = model
         self.cap = _capability(robot_capability, model.actions)
-        acts = sorted(model.actions)
-        req = {a: {b for b in acts if model.req(a)[sorted(acts).index(b)]} for a in acts}
+        acts = sorted(model.actions)  # the order of model.req's indicator
+        req = {a: {b for b, r in zip(acts, model.req(a)) if r} for a in acts}
         self.req = req
         self.succ = {a: [b for b in acts if a in req[b]] for a in acts}
-        tail: dict[int, float] = {}
+        self.crit = self._critical_paths(acts)
 
-        def crit(a: int) -> float:
-            if a not in tail:
-                x = model.actions[a]
-                tail[a] = min(x.human_time, x.robot_time) + max((crit(b) for b in self.succ[a]), default=0.0)
-            return tail[a]
-
-        self.crit = {a: crit(a) for a in acts}
+    def _critical_paths(self, acts: list[int]) -> dict[int, float]:
+        """The longest chain of (shorter-agent) times from each action through the actions
+        depending on it: ``crit(a) = t(a) + max over successors b of crit(b)``. Depth-first
+        with an explicit stack: a recursion was as deep as the longest chain (RecursionError
+        for a sequential node of ~400 actions)."""
+        crit: dict[int, float] = {}
+        for start in acts:
+            stack = [start]
+            while stack:
+                a = stack[-1]
+                if a in crit:
+                    stack.pop()
+                    continue
+                todo = [b for b in self.succ[a] if b not in crit]
+                if todo:
+                    stack.extend(todo)
+                    continue
+                x = self.model.actions[a]
+                crit[a] = min(x.human_time, x.robot_time) + max((crit[b] for b in self.succ[a]), default=0.0)
+                stack.pop()
+        return {a: crit[a] for a in acts}
 
     def reset(self, rng: np.random.Generator) -> None:
         pass

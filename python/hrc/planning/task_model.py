@@ -455,6 +455,7 @@ class TaskModel:
     _relation: dict[int, str] = field(init=False, repr=False)
     _parent: dict[int, int] = field(init=False, repr=False)
     _order: list[int] = field(init=False, repr=False)
+    _position: dict[int, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         _check_tree(self.actions, self.table, self.root)
@@ -462,6 +463,9 @@ class TaskModel:
         self._relation = {e.id: e.relation for e in self.table}
         self._parent = {c: e.id for e in self.table for c in e.children}
         self._order = sorted(self.actions)
+        # An action's index in the indicators, in O(1): req() looks up every earlier sibling,
+        # which with a list search was O(m^2) per call on a long sequential node.
+        self._position = {a: i for i, a in enumerate(self._order)}
 
     # ---- construction
     @classmethod
@@ -622,8 +626,8 @@ class TaskModel:
     # ---- execution indicators (§6.2)
     def _index(self, a: int) -> int:
         try:
-            return self._order.index(a)
-        except ValueError:
+            return self._position[a]
+        except (KeyError, TypeError):  # TypeError: an unhashable a, which list.index compared
             raise UnknownNameError(
                 f"unknown action {a}; expected one of: {self._order}"
             ) from None
