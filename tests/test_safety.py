@@ -131,6 +131,33 @@ def test_qp_single_constraint_is_the_projection():
     np.testing.assert_allclose(u, u_ref, atol=1e-6)
 
 
+@pytest.mark.parametrize("vmax", [np.inf, 0.0], ids=["unlimited", "zero"])
+def test_qp_without_finite_limits_bounds_the_reference(vmax: float) -> None:
+    """With no finite positive limit there was no scale to refuse a reference by: u_ref of
+    ~3e4 on ended in clarabel's DualInfeasible/NumericalError statuses, a NumericalError on
+    valid input. The nominal scale (10 rad/s or m/s) now bounds |u_ref| at 1000."""
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=4)
+    limits = np.full(4, vmax)
+    for huge in (3e4, 1e6, 1e15, 1e300):
+        with pytest.raises(hrc.InvalidArgumentError, match="nominal velocity"):
+            safety_qp(a * huge / np.abs(a).max(), a[None], [0.1], limits)
+    # A joint without a limit is bounded by the others' scale: 100 x 2 here.
+    mixed = np.array([np.inf, 2.0, 1.0, np.inf])
+    with pytest.raises(hrc.InvalidArgumentError, match="largest finite velocity limit"):
+        safety_qp(np.array([201.0, 0.0, 0.0, 0.0]), a[None], [0.1], mixed)
+    if vmax == 0.0:
+        return
+    # Up to the bound the unlimited QP solves: the projection onto a u <= b (oracle).
+    for _ in range(100):
+        a = rng.normal(size=int(rng.integers(1, 7)))
+        u_ref = rng.uniform(-1, 1, a.size) * 1000.0
+        b = float(a @ u_ref) - abs(rng.normal()) * 100.0  # violated
+        u, slack = safety_qp(u_ref, a[None], [b], np.full(a.size, np.inf))
+        np.testing.assert_allclose(u, u_ref - (a @ u_ref - b) / (a @ a) * a, atol=1e-6 * 1000.0)
+        assert slack == 0.0
+
+
 def test_ssa_decreases_phi_for_an_approaching_hand(robot):
     """Stepping the arm with the SSA command lowers phi (the decrease condition of [51])."""
     ctl = hrc.SafetyController(robot, d_min=0.2, k_phi=0.2, eta=0.05, dt=0.02)

@@ -512,9 +512,10 @@ class SafetyController:
         """Safe joint velocity (dof,) and ``{"phi", "distance", "distance_rate", "constraints", "slack", "modified"}``.
 
         ``dq`` is the velocity being applied; ``v0``, ``v1`` (n, 3) the capsules' end-point
-        velocities (None: a static human). A ``u_ref`` entry above 100 x the largest velocity
-        limit is an InvalidArgumentError (the command is bounded by the limits; the QP cannot
-        be solved reliably that far outside them).
+        velocities (None: a static human). A ``u_ref`` entry above 100 x the largest finite
+        velocity limit (100 x 10 = 1000 when no limit is finite and positive), on any joint,
+        is an InvalidArgumentError (the command is bounded by the limits; the QP cannot be
+        solved reliably that far outside them).
         """
     def distance(self, q: ArrayLike, capsules: Capsules) -> DistanceResult: ...
     d_min: float
@@ -545,8 +546,23 @@ def uncertainty_radii(covariance: ArrayLike, k: float = 2.0) -> np.ndarray:
 def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
     """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack).
 
-    ``weights`` (the diagonal of W, default ones) must be positive and finite; ``u_ref`` at
-    most 100 x the largest finite ``vmax`` on the joints with a finite limit.
+    ``weights`` (the diagonal of W, default ones) must be positive and finite. Every entry
+    of ``u_ref``, on joints with or without a finite limit, must be at most 100 x the problem's
+    velocity scale: the largest finite positive ``vmax``, or 10 (rad/s or m/s, about the
+    fastest joint of an industrial arm) when there is none, i.e. |u_ref| <= 1000 with every
+    limit infinite or zero. Beyond, the unequilibrated QP failed in the solver
+    (NumericalError on valid input); it is an InvalidArgumentError.
+
+    Raises
+    ------
+    ShapeError
+        Mismatched lengths, or input that is not real numbers.
+    NonFiniteError, InvalidArgumentError
+        Non-finite u_ref, A or b; weights not positive and finite; a NaN or negative limit;
+        a reference beyond the bound above.
+    NumericalError
+        The solver failed (extreme constraint rows, e.g. entries of 1e8 or offsets
+        |b| / |a| far beyond the velocity scale, can still do so).
     """
 # --- short-term prediction (ch. 4) -------------------------------------------------------
 

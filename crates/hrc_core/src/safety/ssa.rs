@@ -316,35 +316,44 @@ impl SafetyController {
     }
 }
 
-/// Largest accepted `|u_ref_i|` of a joint with a finite velocity limit, in multiples of the
-/// largest finite limit. The command is bounded by the limits anyway; far beyond them the
-/// (unequilibrated) QP is too badly scaled for clarabel, which failed from ~10⁴ × vmax on.
+/// Largest accepted `|u_ref_i|`, in multiples of the problem's velocity scale (the largest
+/// finite positive limit, or [`NOMINAL_VELOCITY`]). The command is bounded by the limits
+/// anyway; far beyond them the (unequilibrated) QP is too badly scaled for clarabel, which
+/// failed from ~10⁴ × vmax on.
 pub const MAX_REFERENCE_RATIO: f64 = 100.0;
 
-/// Refuses a reference far outside the velocity limits (see [`MAX_REFERENCE_RATIO`]); joints
-/// without a finite limit, or limits all zero, give no scale and are not checked.
+/// The velocity scale (rad/s or m/s) of a problem without a finite positive limit, about the
+/// fastest joint of an industrial arm: |u_ref| is then bounded by 100 × 10 = 1000. Such
+/// problems (every limit infinite, or zero) failed in clarabel from |u_ref| ≈ 3·10⁴ on (3 %
+/// of random cases; half of them at 10⁵), where no limit gave a scale to refuse them by.
+pub const NOMINAL_VELOCITY: f64 = 10.0;
+
+/// Refuses a reference far outside the problem's velocity scale, on every joint (see
+/// [`MAX_REFERENCE_RATIO`]): a joint without a finite limit is measured by the same scale
+/// as the others, so a reference of 10⁵ × their limits cannot ill-condition the QP either.
 fn check_reference(u_ref: &[f64], vmax: &[f64]) -> Result<()> {
-    let scale = vmax
+    let largest = vmax
         .iter()
         .copied()
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
-    if scale <= 0.0 {
-        return Ok(());
-    }
+    let (scale, source) = if largest > 0.0 {
+        (largest, "the largest finite velocity limit")
+    } else {
+        (
+            NOMINAL_VELOCITY,
+            "the nominal velocity taken when no limit is finite and positive",
+        )
+    };
     let bound = MAX_REFERENCE_RATIO * scale;
-    match u_ref
-        .iter()
-        .zip(vmax)
-        .position(|(u, v)| v.is_finite() && u.abs() > bound)
-    {
+    match u_ref.iter().position(|u| u.abs() > bound) {
         None => Ok(()),
         Some(i) => Err(HrcError::invalid(
             "u_ref",
             format!(
-                "|u_ref[{i}]| = {:e} is too large: expected at most {MAX_REFERENCE_RATIO} x the \
-                 largest velocity limit ({scale}), i.e. {bound}; the command is bounded by the \
-                 limits, and a reference this far outside them cannot be solved reliably",
+                "|u_ref[{i}]| = {:e} is too large: expected at most {MAX_REFERENCE_RATIO} x \
+                 {source} ({scale}), i.e. {bound}; the command is bounded by the limits, and \
+                 a reference this far outside them cannot be solved reliably",
                 u_ref[i].abs()
             ),
         )),
@@ -355,7 +364,7 @@ fn check_reference(u_ref: &[f64], vmax: &[f64]) -> Result<()> {
 /// are dropped). Returns the command and the slack on the safety rows (0 when feasible).
 ///
 /// Fails with InvalidArgument for a reference beyond [`MAX_REFERENCE_RATIO`] x the largest
-/// finite limit.
+/// finite positive limit (x [`NOMINAL_VELOCITY`] without one), on any joint.
 pub fn solve_qp(
     u_ref: &[f64],
     w: &[f64],
@@ -614,9 +623,54 @@ mod tests {
         assert!(u.iter().zip(&vmax).all(|(x, v)| x.abs() <= v + 1e-6));
         let dot: f64 = a.iter().zip(&u).map(|(x, y)| x * y).sum();
         assert!(dot <= 0.1 + 1e-6);
-        // Without finite limits there is no scale: nothing is refused.
-        assert!(check_reference(&[1e300], &[f64::INFINITY]).is_ok());
-        assert!(check_reference(&[1e300], &[0.0]).is_ok());
+    }
+
+    /// Without a finite positive limit the scale is NOMINAL_VELOCITY; a joint without a limit
+    /// is measured by the others' scale. Before, neither case was checked, and clarabel ended
+    /// with DualInfeasible/NumericalError statuses (a NumericalError on valid input).
+    #[test]
+    fn a_reference_far_outside_the_scale_is_refused_without_finite_limits() {
+        let rows = [(vec![1.0, 0.5, -0.2], 0.1)];
+        let bound = MAX_REFERENCE_RATIO * NOMINAL_VELOCITY;
+        for vmax in [[f64::INFINITY; 3], [0.0; 3], [0.0, f64::INFINITY, 0.0]] {
+            for s in [1e15, 1e300, bound * (1.0 + 1e-12)] {
+                match solve_qp(&[s, s / 2.0, -s / 5.0], &[1.0; 3], &rows, &vmax) {
+                    Err(HrcError::InvalidArgument { what, reason }) => {
+                        assert_eq!(what, "u_ref");
+                        assert!(reason.contains("nominal velocity"), "{reason}");
+                    }
+                    other => panic!("{vmax:?}, {s:e}: expected InvalidArgument, got {other:?}"),
+                }
+            }
+        }
+        // Mixed: the unlimited joint is bounded by 100 x the finite limit.
+        let mixed = [1.0, f64::INFINITY, 1.0];
+        let r = solve_qp(&[0.0, 1e5, 0.0], &[1.0; 3], &rows, &mixed);
+        assert!(matches!(r, Err(HrcError::InvalidArgument { .. })), "{r:?}");
+        // At the bound the problems solve. Without limits the answer is the projection of u_ref
+        // onto the half-space a u <= b: u = u_ref - (a u_ref - b) / |a|^2 a.
+        let a = &rows[0].0;
+        let na2: f64 = a.iter().map(|x| x * x).sum();
+        let u_ref: Vec<f64> = a.iter().map(|x| x * bound).collect();
+        let (u, slack) = solve_qp(&u_ref, &[1.0; 3], &rows, &[f64::INFINITY; 3]).unwrap();
+        let viol: f64 = a.iter().zip(&u_ref).map(|(x, y)| x * y).sum::<f64>() - rows[0].1;
+        for i in 0..3 {
+            let want = u_ref[i] - viol / na2 * a[i];
+            assert!(
+                (u[i] - want).abs() <= 1e-6 * bound,
+                "{i}: {} vs {want}",
+                u[i]
+            );
+        }
+        assert_eq!(slack, 0.0);
+        // Mixed, u_ref = (0, 100, 0): the projection would take u0 below -1 and then u2 above
+        // 1, so both limits bind (multipliers 193.8, 38.0 >= 0), and 0.5 u1 <= 0.1 + 1 + 0.2.
+        let (u, slack) =
+            solve_qp(&[0.0, MAX_REFERENCE_RATIO, 0.0], &[1.0; 3], &rows, &mixed).unwrap();
+        for (x, want) in u.iter().zip([-1.0, 2.6, 1.0]) {
+            assert!((x - want).abs() < 1e-5, "{u:?}");
+        }
+        assert_eq!(slack, 0.0);
     }
 
     #[test]
