@@ -173,6 +173,22 @@ def test_state_ids_are_not_truncated() -> None:
     assert p.plan({"done": [1.0, np.int64(2)]}) == p.plan({"done": [1, 2]})
 
 
+@pytest.mark.parametrize("bad", [1.5, float("nan"), float("inf"), -float("inf"), True, np.bool_(False), "1"])
+@pytest.mark.parametrize("field", ["done", "human_action", "robot_action", "robot_capability"])
+def test_non_integral_ids_are_refused_with_their_field_and_value(field: str, bad: object) -> None:
+    """inf escaped as int()'s OverflowError, True was read as action 1, and the message did
+    not say which value was wrong. Integral floats (a state from a float array) stay ids."""
+    p = planner()
+    with pytest.raises(hrc.InvalidArgumentError, match=rf"{field}: expected an integer action id.*got {bad!r}"):
+        if field == "robot_capability":
+            hrc.SeparationPlanner(p.model, robot_capability=[2, bad])
+        else:
+            p.plan({field: [bad]} if field == "done" else {field: bad})
+    floats = {"done": np.array([1.0, 2.0]), "human_action": np.float64(3.0), "human_remaining": 0.5}
+    ints = {"done": [1, 2], "human_action": 3, "human_remaining": 0.5}
+    assert p.plan(floats) == p.plan(ints)
+
+
 def test_baselines_refuse_bad_demonstrations_and_arguments() -> None:
     """Empty demonstrations, demonstrations of other actions and bad hyperparameters used to
     fail with a bare IndexError/KeyError/ValueError (RandomPolicy([]) only at its first

@@ -33,12 +33,27 @@ from hrc._core import InvalidArgumentError, UnknownNameError, solve_separation
 from hrc.planning.task_model import TaskModel
 
 
-def _action_id(a: object) -> int:
-    """An integer action id; a non-integral number (1.5) or a string raises ValueError instead
-    of being truncated or parsed by ``int``."""
-    i = int(a)  # type: ignore[call-overload]
-    if isinstance(a, (str, bytes)) or i != a:
-        raise ValueError(a)
+def _action_id(a: object, what: str = "action id") -> int:
+    """An integer action id. An integral float (2.0) is read as that integer: a state may come
+    from a float array. A non-integral (1.5) or non-finite number, a bool (True == 1, but not
+    an id) or a string is an InvalidArgumentError naming ``what`` and the value, instead of
+    being truncated or parsed by ``int`` (or escaping as its OverflowError).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``a`` is not an integer or an integral float.
+    """
+    try:
+        i = int(a)  # type: ignore[call-overload]
+        ok = not isinstance(a, (str, bytes, bytearray, bool, np.bool_)) and bool(i == a)
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise InvalidArgumentError(
+            f"{what}: expected an integer action id (an integral float such as 2.0 is read as "
+            f"2), got {a!r} ({type(a).__name__})"
+        )
     return i
 
 
@@ -96,11 +111,13 @@ class TaskState:
                 )
             try:
                 fields = (
-                    frozenset(_action_id(a) for a in state.get("done", ())),  # type: ignore[union-attr]
-                    None if state.get("human_action") is None else _action_id(state["human_action"]),
+                    frozenset(_action_id(a, "state.done") for a in state.get("done", ())),  # type: ignore[union-attr]
+                    None if state.get("human_action") is None else _action_id(state["human_action"], "state.human_action"),
                     float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
-                    None if state.get("robot_action") is None else _action_id(state["robot_action"]),
+                    None if state.get("robot_action") is None else _action_id(state["robot_action"], "state.robot_action"),
                 )
+            except InvalidArgumentError:  # an id: its own message names the field and the value
+                raise
             except (TypeError, ValueError):
                 raise InvalidArgumentError(
                     "state: expected done = iterable of int action ids, human_action and "
@@ -157,8 +174,8 @@ def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] 
 
 def _action_set(ids: Iterable[int], what: str) -> set[int]:
     try:
-        return {_action_id(a) for a in ids}
-    except (TypeError, ValueError):
+        return {_action_id(a, what) for a in ids}
+    except TypeError:  # not iterable (a bad id is an InvalidArgumentError naming it)
         raise InvalidArgumentError(f"{what}: expected an iterable of integer action ids, got {ids!r}") from None
 
 
