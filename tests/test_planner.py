@@ -173,6 +173,22 @@ def test_state_ids_are_not_truncated() -> None:
     assert p.plan({"done": [1.0, np.int64(2)]}) == p.plan({"done": [1, 2]})
 
 
+@pytest.mark.parametrize("bad", [1.5, float("nan"), float("inf"), -float("inf"), True, np.bool_(False), "1"])
+@pytest.mark.parametrize("field", ["done", "human_action", "robot_action", "robot_capability"])
+def test_non_integral_ids_are_refused_with_their_field_and_value(field: str, bad: object) -> None:
+    """inf escaped as int()'s OverflowError, True was read as action 1, and the message did
+    not say which value was wrong. Integral floats (a state from a float array) stay ids."""
+    p = planner()
+    with pytest.raises(hrc.InvalidArgumentError, match=rf"{field}: expected an integer action id.*got {bad!r}"):
+        if field == "robot_capability":
+            hrc.SeparationPlanner(p.model, robot_capability=[2, bad])
+        else:
+            p.plan({field: [bad]} if field == "done" else {field: bad})
+    floats = {"done": np.array([1.0, 2.0]), "human_action": np.float64(3.0), "human_remaining": 0.5}
+    ints = {"done": [1, 2], "human_action": 3, "human_remaining": 0.5}
+    assert p.plan(floats) == p.plan(ints)
+
+
 def test_baselines_refuse_bad_demonstrations_and_arguments() -> None:
     """Empty demonstrations, demonstrations of other actions and bad hyperparameters used to
     fail with a bare IndexError/KeyError/ValueError (RandomPolicy([]) only at its first
@@ -234,3 +250,24 @@ def test_task_state_checks_human_remaining_like_the_dict_route() -> None:
         assert st.human_remaining == 0.0
         assert p.horizon(st) == at_end == p.horizon({"human_action": 1, "human_remaining": tiny})
     assert TaskState(frozenset(), 1, np.float64(0.25)) == TaskState(frozenset(), 1, 0.25)
+
+
+@pytest.mark.parametrize("relation", ["s", "p"])
+def test_shortest_time_policy_on_a_long_flat_task(relation: str) -> None:
+    """The critical paths were a recursion as deep as the longest chain (RecursionError from a
+    sequential node of ~350 actions, after a minute: every action's requisites were also
+    rebuilt once per other action). Oracle: a chain's critical path from action k is the
+    sum of the shorter agent's times from k on; with no precedence, the action's own."""
+    from hrc.planning.task_model import Action, Entry
+    from hrc.sim.task_subjects import SimView
+
+    n = 2000
+    acts = {a: Action(a, "m", f"o{a}", human_time=1.0 + a % 3, robot_time=2.0) for a in range(1, n + 1)}
+    model = hrc.TaskModel(acts, [Entry(n + 1, relation, tuple(range(1, n + 1)))], n + 1)
+    policy = ShortestTimePolicy(model, set(acts))
+    own = np.array([min(acts[a].human_time, acts[a].robot_time) for a in range(1, n + 1)])
+    want = np.cumsum(own[::-1])[::-1] if relation == "s" else own  # integers: exact sums
+    np.testing.assert_array_equal([policy.crit[a] for a in range(1, n + 1)], want)
+    if relation == "s":  # only the first action is enabled
+        view = SimView(model, frozenset(), (), None, 0.0, (), 0.0)
+        assert policy.choose(view) == 1

@@ -47,10 +47,17 @@ def real_array(x: Any, what: str) -> np.ndarray:
     Raises
     ------
     hrc.ShapeError
-        A str or bytes, complex or string-typed values, ragged nesting or non-numbers.
+        A str or bytes, complex or string-typed values, ragged nesting or non-numbers; a
+        masked array with a masked element (one with none is read as its data).
     """
     if isinstance(x, (str, bytes, bytearray)):
         raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
+    # numpy's conversions read the values under a mask and drop the mask.
+    if isinstance(x, np.ma.MaskedArray) and np.ma.is_masked(x):
+        raise ShapeError(
+            f"{what}: masked values are not supported ({np.ma.count_masked(x)} of {x.size} "
+            "masked); pass x.filled(np.nan) to mark them as missing, or drop them"
+        )
     try:
         a = np.asarray(x)
         if a.dtype.kind not in _REAL_KINDS:
@@ -79,22 +86,26 @@ def real_number(x: Any, what: str) -> float:
     return float(a)
 
 
-def integer(x: Any, what: str, minimum: Optional[int] = 0) -> int:
+def integer(x: Any, what: str, minimum: Optional[int] = 0, maximum: Optional[int] = None) -> int:
     """An integer argument (a Python or numpy integer; a Python bool counts as 0 or 1, as for
-    the Rust bindings' counts) that is at least ``minimum`` (None: any integer).
+    the Rust bindings' counts) that is at least ``minimum`` and at most ``maximum`` (None: no
+    bound on that side).
 
     Raises
     ------
     hrc.InvalidArgumentError
-        Not an integer (2.5 is not truncated), or below ``minimum``.
+        Not an integer (2.5 is not truncated), below ``minimum`` or above ``maximum``.
     """
     expected = "an integer" if minimum is None else f"an integer >= {minimum}"
+    if maximum is not None:
+        expected = f"an integer <= {maximum}" if minimum is None else \
+            f"an integer in [{minimum}, {maximum}]"
     try:
         v = operator.index(x)
     except TypeError:
         raise InvalidArgumentError(
             f"{what}: expected {expected}, got {x!r} ({type(x).__name__})"
         ) from None
-    if minimum is not None and v < minimum:
-        raise InvalidArgumentError(f"{what}: expected an integer >= {minimum}, got {v}")
+    if (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
+        raise InvalidArgumentError(f"{what}: expected {expected}, got {v}")
     return v

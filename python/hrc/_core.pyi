@@ -1,8 +1,10 @@
 """Type stubs of the compiled core ``hrc._core`` (Rust, pyo3).
 
 Arrays are float64 and C-contiguous unless said otherwise; anything numpy can convert is
-accepted where an array is expected. Every error on bad input is an :class:`HrcError`
-(a :class:`ValueError`) subclass naming what was wrong and what was expected.
+accepted where an array is expected, except a ``numpy.ma`` masked array with a masked
+element (ShapeError: the values under the mask would be read; pass ``x.filled(np.nan)``
+or drop them). Every error on bad input is an :class:`HrcError` (a :class:`ValueError`)
+subclass naming what was wrong and what was expected.
 """
 
 from os import PathLike
@@ -166,7 +168,12 @@ class OpenEndDtw:
     ) -> None: ...
     def push(self, x: Union[float, int, ArrayLike]) -> DtwResult:
         """Append one query sample (float, (d,) vector, or int label); return the result on the
-        prefix. A rejected sample (wrong kind, NaN) leaves the state unchanged."""
+        prefix.
+
+        A sample is rejected exactly when :func:`oedtw` rejects the prefix it completes:
+        ShapeError/NonFiniteError (wrong kind, NaN), NumericalError (values so large that the
+        prefix's accumulated cost could overflow float64), InfeasibleError (the window allows
+        no reference index). A rejected sample leaves the state unchanged."""
     def reset(self) -> None:
         """Forget every pushed sample."""
     def __len__(self) -> int: ...
@@ -508,9 +515,10 @@ class SafetyController:
         """Safe joint velocity (dof,) and ``{"phi", "distance", "distance_rate", "constraints", "slack", "modified"}``.
 
         ``dq`` is the velocity being applied; ``v0``, ``v1`` (n, 3) the capsules' end-point
-        velocities (None: a static human). A ``u_ref`` entry above 100 x the largest velocity
-        limit is an InvalidArgumentError (the command is bounded by the limits; the QP cannot
-        be solved reliably that far outside them).
+        velocities (None: a static human). A ``u_ref`` entry above 100 x the largest finite
+        velocity limit (100 x 10 = 1000 when no limit is finite and positive), on any joint,
+        is an InvalidArgumentError (the command is bounded by the limits; the QP cannot be
+        solved reliably that far outside them).
         """
     def distance(self, q: ArrayLike, capsules: Capsules) -> DistanceResult: ...
     d_min: float
@@ -541,8 +549,23 @@ def uncertainty_radii(covariance: ArrayLike, k: float = 2.0) -> np.ndarray:
 def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
     """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack).
 
-    ``weights`` (the diagonal of W, default ones) must be positive and finite; ``u_ref`` at
-    most 100 x the largest finite ``vmax`` on the joints with a finite limit.
+    ``weights`` (the diagonal of W, default ones) must be positive and finite. Every entry
+    of ``u_ref``, on joints with or without a finite limit, must be at most 100 x the problem's
+    velocity scale: the largest finite positive ``vmax``, or 10 (rad/s or m/s, about the
+    fastest joint of an industrial arm) when there is none, i.e. |u_ref| <= 1000 with every
+    limit infinite or zero. Beyond, the unequilibrated QP failed in the solver
+    (NumericalError on valid input); it is an InvalidArgumentError.
+
+    Raises
+    ------
+    ShapeError
+        Mismatched lengths, or input that is not real numbers.
+    NonFiniteError, InvalidArgumentError
+        Non-finite u_ref, A or b; weights not positive and finite; a NaN or negative limit;
+        a reference beyond the bound above.
+    NumericalError
+        The solver failed (extreme constraint rows, e.g. entries of 1e8 or offsets
+        |b| / |a| far beyond the velocity scale, can still do so).
     """
 # --- short-term prediction (ch. 4) -------------------------------------------------------
 
