@@ -131,6 +131,33 @@ def test_qp_single_constraint_is_the_projection():
     np.testing.assert_allclose(u, u_ref, atol=1e-6)
 
 
+def test_qp_holds_locked_joints_at_zero() -> None:
+    """A joint of limit 0 is locked: its command is exactly 0. With every joint locked the
+    slack is the largest violation of a_k . 0 <= b_k (closed form); clarabel, given the pinched
+    bounds, ended with a numerical status on ~0.2 % of such problems."""
+    rng = np.random.default_rng(11)
+    for _ in range(2000):
+        n, m = int(rng.integers(1, 8)), int(rng.integers(1, 5))
+        b = rng.normal(size=m)
+        u, slack = safety_qp(rng.normal(size=n), rng.normal(size=(m, n)), b, np.zeros(n))
+        assert np.all(u == 0.0)
+        assert slack == max(0.0, float(np.max(-b)))
+    # Some joints locked, the others free: the projection onto a u <= b over the free ones.
+    for _ in range(200):
+        n = int(rng.integers(2, 8))
+        locked = rng.random(n) < 0.5
+        locked[rng.integers(n)] = False  # at least one free joint
+        u_ref, a = rng.normal(size=n), rng.normal(size=n)
+        free = ~locked
+        b = float(a[free] @ u_ref[free]) - abs(rng.normal())  # violated by the free part
+        u, slack = safety_qp(u_ref, a[None], [b], np.where(locked, 0.0, np.inf))
+        assert np.all(u[locked] == 0.0)
+        af = a[free]
+        expect = u_ref[free] - (af @ u_ref[free] - b) / (af @ af) * af
+        np.testing.assert_allclose(u[free], expect, atol=1e-5)  # clarabel's tolerance
+        assert slack == 0.0
+
+
 @pytest.mark.parametrize("vmax", [np.inf, 0.0], ids=["unlimited", "zero"])
 def test_qp_without_finite_limits_bounds_the_reference(vmax: float) -> None:
     """With no finite positive limit there was no scale to refuse a reference by: u_ref of

@@ -549,7 +549,9 @@ def uncertainty_radii(covariance: ArrayLike, k: float = 2.0) -> np.ndarray:
 def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
     """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack).
 
-    ``weights`` (the diagonal of W, default ones) must be positive and finite. Every entry
+    ``weights`` (the diagonal of W, default ones) must be positive and finite. A joint of
+    limit 0 is locked: its command is exactly 0 and the QP runs on the others (slack: the
+    largest violation of ``b`` when every joint is locked). Every entry
     of ``u_ref``, on joints with or without a finite limit, must be at most 100 x the problem's
     velocity scale: the largest finite positive ``vmax``, or 10 (rad/s or m/s, about the
     fastest joint of an industrial arm) when there is none, i.e. |u_ref| <= 1000 with every

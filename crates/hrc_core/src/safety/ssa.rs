@@ -400,6 +400,9 @@ pub fn solve_qp(
         ));
     }
     check_reference(u_ref, vmax)?;
+    if vmax.contains(&0.0) {
+        return solve_with_locked_joints(u_ref, w, rows, vmax);
+    }
     // The velocity bounds are rarely active: solve with the safety rows alone first; if that
     // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
     // constraints that the optimum meets cannot change a convex problem's optimum).
@@ -419,6 +422,32 @@ pub fn solve_qp(
             Ok((x, s))
         }
     }
+}
+
+/// [`solve_qp`] with the joints of limit 0 held at exactly 0: the QP on the others, whose
+/// rows keep only their columns. A locked joint's two bounds pinch its variable to a point,
+/// which left clarabel without an interior (NumericalError in ~0.2 % of random problems with
+/// every joint locked). With every joint locked the command is 0 and the slack the largest
+/// violation of `a_kᵀ 0 ≤ b_k`, the relaxed problem's exact optimum.
+fn solve_with_locked_joints(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    vmax: &[f64],
+) -> Result<(Vec<f64>, f64)> {
+    let free: Vec<usize> = (0..vmax.len()).filter(|&i| vmax[i] > 0.0).collect();
+    let mut u = vec![0.0; vmax.len()];
+    if free.is_empty() {
+        let slack = rows.iter().fold(0.0, |s: f64, (_, b)| s.max(-b));
+        return Ok((u, slack));
+    }
+    let pick = |x: &[f64]| free.iter().map(|&i| x[i]).collect::<Vec<f64>>();
+    let reduced: Vec<(Vec<f64>, f64)> = rows.iter().map(|(a, b)| (pick(a), *b)).collect();
+    let (v, slack) = solve_qp(&pick(u_ref), &pick(w), &reduced, &pick(vmax))?;
+    for (&i, x) in free.iter().zip(v) {
+        u[i] = x;
+    }
+    Ok((u, slack))
 }
 
 /// One clarabel solve. With `slack = Some((linear, quadratic))` a variable s >= 0 relaxes the
