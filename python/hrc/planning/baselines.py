@@ -22,7 +22,7 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Iterable, Optional, Sequence
+from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -72,7 +72,7 @@ class OursPolicy:
 
     name = "ours"
 
-    def __init__(self, model: TaskModel, robot_capability: set[int]) -> None:
+    def __init__(self, model: TaskModel, robot_capability: Iterable[int]) -> None:
         self.planner = SeparationPlanner(model, robot_capability=robot_capability)
 
     def reset(self, rng: np.random.Generator) -> None:
@@ -87,7 +87,7 @@ class RandomPolicy:
 
     name = "random"
 
-    def __init__(self, demos: Sequence[Sequence[int]], robot_capability: set[int]) -> None:
+    def __init__(self, demos: Sequence[Sequence[int]], robot_capability: Iterable[int]) -> None:
         self.demos = _demos(demos)
         self.cap = _capability(robot_capability, self.demos[0])
         self.rng = np.random.default_rng(0)
@@ -160,8 +160,8 @@ class AnticipatoryPolicy:
     def __init__(
         self,
         demos: Sequence[Sequence[int]],
-        durations: dict[int, tuple[float, float]],
-        robot_capability: set[int],
+        durations: Mapping[int, tuple[float, float]],
+        robot_capability: Iterable[int],
         *,
         episodes: int = 400,
         alpha: float = 0.2,
@@ -297,7 +297,7 @@ class ShortestTimePolicy:
 
     name = "shortest_time"
 
-    def __init__(self, model: TaskModel, robot_capability: set[int]) -> None:
+    def __init__(self, model: TaskModel, robot_capability: Iterable[int]) -> None:
         self.model = model
         self.cap = _capability(robot_capability, model.actions)
         acts = sorted(model.actions)  # the order of model.req's indicator
@@ -380,8 +380,9 @@ class ShortestTimePolicy:
         return best
 
 
-def _durations(durations: dict[int, tuple[float, float]], acts: Iterable[int]) -> dict[int, tuple[float, float]]:
-    """``durations`` checked: a finite (human, robot) pair >= 0 s for every action of ``acts``."""
+def _durations(durations: Mapping[int, tuple[float, float]], acts: Iterable[int]) -> dict[int, tuple[float, float]]:
+    """``durations`` checked: a finite (human, robot) pair >= 0 s for every action of ``acts``,
+    copied into a dict (the caller's mapping may change later)."""
     if not hasattr(durations, "keys"):
         raise InvalidArgumentError(f"durations: expected a dict action id -> (human time, robot time), got {type(durations).__name__}")
     missing = sorted(a for a in acts if a not in durations)
@@ -398,7 +399,7 @@ def _durations(durations: dict[int, tuple[float, float]], acts: Iterable[int]) -
             ok = False
         if not ok:
             raise InvalidArgumentError(f"durations[{a}]: expected (human time, robot time), finite and >= 0 s, got {d!r}")
-    return durations
+    return {a: (float(durations[a][0]), float(durations[a][1])) for a in acts}
 
 
 def durations_of(model: TaskModel) -> dict[int, tuple[float, float]]:
