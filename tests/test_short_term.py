@@ -203,6 +203,10 @@ def test_bad_inputs(line_net):
         ShortTermPredictor(line_net, past=4)
     with pytest.raises(hrc.HrcError):
         ShortTermPredictor(line_net, forgetting=1.2)
+    for msee in ("rls", "kronecker", "blocks"):  # n_w of δθ: a count, whichever form reads it
+        for window in (0, 2.5, "3", *((2**70,) if msee != "rls" else ())):  # "rls" keeps no window
+            with pytest.raises(hrc.InvalidArgumentError, match="window"):
+                ShortTermPredictor(line_net, msee=msee, window=window)
     with pytest.raises(hrc.HrcError):
         SemiAdaptableNet.fit([])
     with pytest.raises(hrc.HrcError):

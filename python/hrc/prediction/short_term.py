@@ -463,7 +463,8 @@ class ShortTermPredictor(_Transactional):
         Default ``n_f · 1000``, the trace of Algorithm 2's F₀, whatever ``init_gain`` is (module
         notes, "Trace guard").
     window
-        n_w, the number of parameter changes averaged into δθ.
+        n_w, the number of parameter changes averaged into δθ: an integer >= 1 (read by the
+        "kronecker" and "blocks" forms; the "rls" form has no δθ).
     theta0
         Initial last layer (3M, n_h + 1) in metres, flat (3M·(n_h + 1),), or one number for
         every parameter (Fig. 4.3 starts from 10); the network's own by default.
@@ -518,8 +519,7 @@ class ShortTermPredictor(_Transactional):
             )
         self.net = net
         self.past, self.future, self.adapt = past, future, adapt
-        if window < 1:
-            raise InvalidArgumentError(f"window must be at least 1, got {window}")
+        window = integer(window, "window", 1)  # checked even where the "rls" form ignores it
         self._u, theta = net.numpy_layers()
         self._mean, self._std = net.in_mean.numpy().copy(), net.in_std.numpy().copy()
         if theta0 is not None:
