@@ -189,6 +189,18 @@ def test_non_integral_ids_are_refused_with_their_field_and_value(field: str, bad
     assert p.plan(floats) == p.plan(ints)
 
 
+@pytest.mark.parametrize("field", ["done", "human_action", "robot_action"])
+@pytest.mark.parametrize("bad", [1.5, float("inf"), True, "2"])
+def test_a_task_state_built_directly_checks_its_ids(field: str, bad: object) -> None:
+    """Only TaskState.coerce (the dict path) checked ids; a TaskState built directly carried
+    1.5 or True into the planner."""
+    with pytest.raises(hrc.InvalidArgumentError, match=rf"state.{field}: expected an integer action id"):
+        TaskState(**{field: [bad] if field == "done" else bad})
+    direct = TaskState(done={1.0, 2}, human_action=np.int64(3), human_remaining=0.5)
+    assert direct == TaskState.coerce({"done": [1, 2], "human_action": 3, "human_remaining": 0.5})
+    assert planner().plan(direct) == planner().plan({"done": [1, 2], "human_action": 3, "human_remaining": 0.5})
+
+
 def test_baselines_refuse_bad_demonstrations_and_arguments() -> None:
     """Empty demonstrations, demonstrations of other actions and bad hyperparameters used to
     fail with a bare IndexError/KeyError/ValueError (RandomPolicy([]) only at its first

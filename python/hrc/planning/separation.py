@@ -88,6 +88,18 @@ class TaskState:
     robot_action: Optional[int] = None
 
     def __post_init__(self) -> None:
+        # Checked here, not only in coerce: a TaskState built directly reaches the planner too.
+        try:
+            done = frozenset(_action_id(a, "state.done") for a in self.done)
+        except TypeError:  # not iterable
+            raise InvalidArgumentError(
+                f"state.done: expected an iterable of integer action ids, got {self.done!r}"
+            ) from None
+        object.__setattr__(self, "done", done)
+        for name in ("human_action", "robot_action"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, _action_id(value, f"state.{name}"))
         try:
             r = float(self.human_remaining)
         except (TypeError, ValueError):
@@ -109,21 +121,7 @@ class TaskState:
                     f"unknown state key(s) {sorted(unknown)}; expected: done, human_action, "
                     "human_remaining, robot_action"
                 )
-            try:
-                fields = (
-                    frozenset(_action_id(a, "state.done") for a in state.get("done", ())),  # type: ignore[union-attr]
-                    None if state.get("human_action") is None else _action_id(state["human_action"], "state.human_action"),
-                    float(state.get("human_remaining", 0.0)),  # type: ignore[arg-type]
-                    None if state.get("robot_action") is None else _action_id(state["robot_action"], "state.robot_action"),
-                )
-            except InvalidArgumentError:  # an id: its own message names the field and the value
-                raise
-            except (TypeError, ValueError):
-                raise InvalidArgumentError(
-                    "state: expected done = iterable of int action ids, human_action and "
-                    "robot_action = int or None, human_remaining = float (s)"
-                ) from None
-            return cls(*fields)  # checks human_remaining
+            return cls(**state)  # type: ignore[arg-type]  # __post_init__ checks every field
         raise InvalidArgumentError(f"state: expected a TaskState or a dict, got {type(state).__name__}")
 
 
