@@ -212,6 +212,23 @@ def test_separation_monitor():
         m.evaluate(1.0, -0.1)
 
 
+def test_an_overflowing_protective_distance_is_an_error_not_inf():
+    # v_r^2 / (2a) overflows for v_r near 1e154 m/s: S_p was inf, returned as a distance
+    # (and as evaluate()'s "protective_distance"); v_r / a overflows the same way for a tiny a.
+    m = hrc.SeparationMonitor()
+    for v_r in (1e200, np.finfo(float).max):
+        with pytest.raises(hrc.NumericalError, match="overflows"):
+            m.protective_distance(v_r)
+        with pytest.raises(hrc.NumericalError, match="overflows"):
+            m.evaluate(0.5, v_r)
+    with pytest.raises(hrc.NumericalError):
+        hrc.SeparationMonitor(deceleration=5e-324).protective_distance(1.0)
+    # Large but representable answers are unchanged.
+    assert m.protective_distance(1e150) == pytest.approx(1e299, rel=1e-12)  # v_r² / (2a)
+    v = m.evaluate(0.5, 1e150)
+    assert v["state"] == "slow" and v["protective_distance"] == pytest.approx(1e299, rel=1e-12)
+
+
 def test_human_model_and_bad_shapes(robot):
     j = dict(pelvis=[1, 0, 0.2], neck=[1, 0, 0.65], head=[1, 0, 0.9], shoulder_left=[1, 0.2, 0.6],
              elbow_left=[0.9, 0.25, 0.35], wrist_left=[0.75, 0.25, 0.3], shoulder_right=[1, -0.2, 0.6],

@@ -522,7 +522,9 @@ class SeparationMonitor:
     """
 
     def __init__(self, *, human_speed: float = 1.6, reaction_time: float = 0.1, deceleration: float = 5.0, intrusion: float = 0.0, human_uncertainty: float = 0.05, robot_uncertainty: float = 0.01, stop_speed: float = 0.01) -> None: ...
-    def protective_distance(self, v_r: float) -> float: ...
+    def protective_distance(self, v_r: float) -> float:
+        """S_p (m) at robot speed ``v_r`` >= 0 (m/s); NumericalError where it overflows
+        (so does :meth:`evaluate`)."""
     def speed_limit(self, separation: float) -> float:
         """Largest robot speed toward the human (m/s) with S_p <= separation."""
     def evaluate(self, separation: float, robot_speed: float) -> dict:

@@ -225,12 +225,7 @@ impl PySeparationMonitor {
 
     /// S_p (m) for robot speed v_r (m/s).
     fn protective_distance(&self, v_r: f64) -> PyResult<f64> {
-        if !(v_r >= 0.0 && v_r.is_finite()) {
-            return Err(crate::errors::InvalidArgumentError::new_err(format!(
-                "invalid robot speed: must be >= 0 and finite, got {v_r}"
-            )));
-        }
-        Ok(self.inner.protective_distance(v_r))
+        self.inner.checked_protective_distance(v_r).py()
     }
 
     /// Largest allowed robot speed (m/s) at `separation` (m).

@@ -111,6 +111,28 @@ impl SeparationMonitor {
             + c.robot_uncertainty
     }
 
+    /// S_p for robot speed `v_r`, checked: `v_r` must be >= 0 and finite, and S_p must not
+    /// overflow (a speed around 1e154 m/s, or a deceleration so small that `v_r / a` does);
+    /// a separation beyond f64 cannot be compared with any measurement.
+    pub fn checked_protective_distance(&self, v_r: f64) -> Result<f64> {
+        if !(v_r >= 0.0 && v_r.is_finite()) {
+            return Err(HrcError::invalid(
+                "robot speed",
+                format!("must be >= 0 and finite, got {v_r}"),
+            ));
+        }
+        let sp = self.protective_distance(v_r);
+        if sp.is_finite() {
+            Ok(sp)
+        } else {
+            Err(HrcError::Numerical(format!(
+                "the protective distance overflows double precision at robot speed {v_r} m/s \
+                 (deceleration {} m/s², human speed {} m/s, reaction time {} s)",
+                self.cfg.deceleration, self.cfg.human_speed, self.cfg.reaction_time
+            )))
+        }
+    }
+
     /// The largest v with S_p(v) <= separation (0 when even a standing robot is too close).
     pub fn speed_limit(&self, separation: f64) -> f64 {
         let c = &self.cfg;
@@ -137,13 +159,7 @@ impl SeparationMonitor {
                 format!("must be finite, got {separation}"),
             ));
         }
-        if !(v_r >= 0.0 && v_r.is_finite()) {
-            return Err(HrcError::invalid(
-                "robot speed",
-                format!("must be >= 0 and finite, got {v_r}"),
-            ));
-        }
-        let sp = self.protective_distance(v_r);
+        let sp = self.checked_protective_distance(v_r)?;
         let limit = self.speed_limit(separation);
         let (state, scale) = if separation >= sp {
             (SsmState::Run, 1.0)
