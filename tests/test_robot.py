@@ -72,6 +72,30 @@ def test_bad_configurations(robot):
         robot.jacobian(np.zeros(6), "hand", np.zeros(3))
 
 
+TWO_SLIDERS = """<robot name='s'><link name='a'/><link name='b'/><link name='c'/>
+<joint name='j1' type='prismatic'><parent link='a'/><child link='b'/><axis xyz='1 0 0'/>
+  <limit lower='0' upper='1' velocity='1'/></joint>
+<joint name='j2' type='prismatic'><parent link='b'/><child link='c'/><axis xyz='1 0 0'/>
+  <limit lower='0' upper='1' velocity='1'/></joint></robot>"""
+
+
+def test_overflowing_kinematics_are_errors_not_inf(robot):
+    # Finite but huge prismatic coordinates: link c's x was 1e308 + 1e308 = inf.
+    sliders = hrc.Robot.from_urdf_string(TWO_SLIDERS)
+    for q in ([1e308, 1e308], [[0.0, 0.0], [1e308, 1e308]]):
+        with pytest.raises(hrc.NumericalError, match="link 'c'"):
+            sliders.fk(q)
+    with pytest.raises(hrc.NumericalError, match="link 'c'"):
+        sliders.jacobian([1e308, 1e308], "c", np.zeros(3))
+    np.testing.assert_array_equal(sliders.fk([1e300, 1e300])["c"][:3, 3], [2e300, 0, 0])
+    # A finite point far out: a x (p - o) overflowed to -inf in a column.
+    # (J1 at 45°: joint 2's axis is (-s, s, 0), s = 0.707; column 2 of z is -2 s p = -1.84e308.)
+    q = np.array([np.pi / 4, 0, 0, 0, 0, 0])
+    with pytest.raises(hrc.NumericalError, match="link_2"):
+        robot.jacobian(q, "link_2", np.full(3, 1.3e308))
+    assert np.isfinite(robot.jacobian(q, "link_2", np.full(3, 1e300))).all()
+
+
 BAD = {
     "bad XML": ("<robot name='x'><link name='a'>", "parse"),
     "cycle": (

@@ -172,9 +172,27 @@ impl Robot {
         for b in 0..batch {
             let mut out = Vec::new();
             self.fk_into(&qs[b * dof..(b + 1) * dof], &mut out);
+            self.ensure_finite_poses(&out)?;
             all.push(out);
         }
         Ok(all)
+    }
+
+    /// Fails when a pose of finite coordinates is not finite: prismatic coordinates near
+    /// 1e308 m overflow the link translations (inf, then NaN in the rotations' products).
+    fn ensure_finite_poses(&self, poses: &[Isometry3<f64>]) -> Result<()> {
+        let bad = poses.iter().position(|p| {
+            !(p.translation.vector.iter().all(|v| v.is_finite())
+                && p.rotation.coords.iter().all(|v| v.is_finite()))
+        });
+        match bad {
+            None => Ok(()),
+            Some(l) => Err(HrcError::Numerical(format!(
+                "forward kinematics overflows double precision at link '{}' (prismatic \
+                 coordinates too large to represent its pose)",
+                self.links[l]
+            ))),
+        }
     }
 
     /// Checks a batch of configurations (B x dof, row-major).
@@ -233,7 +251,19 @@ impl Robot {
         }
         ensure_finite("point", point.coords.as_slice())?;
         let poses = self.fk(q)?;
-        Ok(self.point_jacobian_with(&poses, link, point))
+        self.ensure_finite_poses(&poses)?;
+        let jac = self.point_jacobian_with(&poses, link, point);
+        if jac.iter().all(|v| v.is_finite()) {
+            Ok(jac)
+        } else {
+            // a x (p - o) overflows for a point (or joint origin) near 1e308 m
+            Err(HrcError::Numerical(format!(
+                "the point Jacobian overflows double precision: the point {:?} is too far \
+                 from the joint axes of link '{}'",
+                point.coords.as_slice(),
+                self.links[link]
+            )))
+        }
     }
 }
 
