@@ -258,6 +258,18 @@ def test_adapter_bad_input():
         hrc.LognormalAdapter(hrc.SigmaLognormal(np.array([[0.1, -0.05, -1.0, 0.3]])))
 
 
+@pytest.mark.parametrize("name", ["iters_goal", "iters_sample"])
+def test_adapter_iteration_counts_are_bounded(name):
+    # 2**64 saturated to usize::MAX and was accepted: the goal update then iterated for as
+    # long as its cost kept falling, on some inputs for ever (a hang of update_goal/step).
+    m = hrc.SigmaLognormal(np.tile(np.array([[0.1, -0.05, -1.0, 0.3]] * 3), (3, 1, 1)))
+    for n in (1001, 10**6, 2**63, 2**64):
+        with pytest.raises(hrc.InvalidArgumentError, match=name):
+            hrc.LognormalAdapter(m, **{name: n})
+    ad = hrc.LognormalAdapter(m, **{name: 1000})
+    assert np.isfinite(ad.step(0.1, [0.01, 0.0, 0.0], [0.1, 0.0, 0.0]))
+
+
 def test_predictor_bad_input(trials):
     tr = trials[3]
     pred = LongTermPredictor(tr.model, tr.goal)

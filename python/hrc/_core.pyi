@@ -361,7 +361,8 @@ class LognormalAdapter:
         """``distance_fraction`` q > 0: t_f is the first time the adapted trajectory covers q
         of its total displacement (an action segmented by distance, e.g. within 3 % of its
         farthest point) instead of the speed crossing of ``threshold``; J3 (5.10) is dropped.
-        At most 100 components per axis (the curvature is dense 3N x 3N)."""
+        At most 100 components per axis (the curvature is dense 3N x 3N); ``iters_sample`` and
+        ``iters_goal`` at most 1000."""
     def update_sample(self, t: float, v: ArrayLike) -> None: ...
     def update_goal(self, t: float, v: ArrayLike, d_togo: ArrayLike, t_v: Optional[float] = None) -> float: ...
     def step(self, t: float, v: ArrayLike, d_togo: Optional[ArrayLike] = None, t_v: Optional[float] = None) -> float: ...

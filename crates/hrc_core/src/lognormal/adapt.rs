@@ -27,9 +27,9 @@ pub struct AdaptOptions {
     /// Forgetting factor `μ ∈ (0, 1]` of the samples' curvature: `A_k = A_0 + μ (A_{k-1} - A_0)
     /// + g gᵀ` (1: every sample of the action counts alike; the prior `A_0` is never forgotten).
     pub forget: f64,
-    /// Iterations of lines 8-10.
+    /// Iterations of lines 8-10 (at most [`MAX_ADAPT_ITERS`]).
     pub iters_sample: usize,
-    /// Iterations of lines 12-15.
+    /// Iterations of lines 12-15 (at most [`MAX_ADAPT_ITERS`]).
     pub iters_goal: usize,
     /// Speed threshold of the stable zero crossing (m/s; the paper: 0.1 mm/s).
     pub threshold: f64,
@@ -73,9 +73,26 @@ impl Default for AdaptOptions {
     }
 }
 
+/// Most iterations of either update ([`AdaptOptions::iters_sample`], `iters_goal`; the
+/// dissertation uses 1 and 10). The goal update keeps iterating while a step lowers its cost,
+/// which on some inputs is every step (by ever smaller amounts), so a count beyond this is a
+/// hang rather than a setting (the bindings saturate integers beyond 2**64 to usize::MAX).
+pub const MAX_ADAPT_ITERS: usize = 1000;
+
 impl AdaptOptions {
     /// Checks every setting is finite and in its domain.
     pub fn validate(&self) -> Result<()> {
+        for (what, n) in [
+            ("iters_sample", self.iters_sample),
+            ("iters_goal", self.iters_goal),
+        ] {
+            if n > MAX_ADAPT_ITERS {
+                return Err(HrcError::invalid(
+                    what,
+                    format!("must be at most {MAX_ADAPT_ITERS}, got {n}"),
+                ));
+            }
+        }
         let all = [
             self.lambda.as_slice(),
             self.lambda_goal.as_slice(),
