@@ -376,6 +376,17 @@ def test_oversized_dimensions_are_errors_not_aborts(make):
         make()
 
 
+def test_noise_estimator_dimension_is_bounded_by_its_cubic_update():
+    # 16384² values passed the element limit: the constructor's O(n³) projection of 2 GB
+    # matrices ran for many minutes in 6+ GB (every update would again).
+    for n in (2049, 4097, 2**14):
+        with pytest.raises(hrc.InvalidArgumentError, match="limit of 2048"):
+            hrc.NoiseEstimator(n)
+        with pytest.raises(hrc.InvalidArgumentError, match="limit of 2048"):
+            hrc.NoiseEstimator(n, init=0.5)
+    assert hrc.NoiseEstimator(64).value.shape == (64, 64)
+
+
 def test_overflowing_msee_and_noise_steps_are_errors():
     one = hrc.RlsPaa(1, 1)
     kron = hrc.KroneckerMsee(1, 1, window=2)

@@ -669,7 +669,8 @@ class KroneckerMsee:
 class NoiseEstimator:
     """Var(w) of (4.8): exponentially weighted mean (``memory``) of e eᵀ − Φ X_θ̃θ̃ Φᵀ over
     the a-priori errors, read with its eigenvalues floored at ``floor``; starts at ``init · I``
-    (a float) or at the symmetric ``init`` itself (an (n, n) array), default 1e-4 · I."""
+    (a float) or at the symmetric ``init`` itself (an (n, n) array), default 1e-4 · I.
+    ``n`` is at most 2048: every update projects the (n, n) estimate at O(n³) cost."""
 
     def __init__(self, n: int, *, memory: float = 0.98, init: Union[float, ArrayLike, None] = None, floor: float = 1e-8) -> None: ...
     def update(self, error: ArrayLike, param_part: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]:

@@ -1022,6 +1022,12 @@ impl KroneckerMsee {
     }
 }
 
+/// Largest dimension `n` of a [`NoiseEstimate`]. Every update projects the `n × n` estimate
+/// (a Cholesky, else an eigendecomposition: O(n³), about a second at 2048 on one core, ten at
+/// 4096); the element limit alone let n reach 16384, minutes per call and gigabytes of copies.
+/// `n` is the prediction's length 3M: 2048 is 682 keypoints.
+pub const MAX_NOISE_DIM: usize = 2048;
+
 /// The estimate of Var(w) in (4.8), which Algorithm 2 lists but does not define: an
 /// exponentially weighted mean of `e eᵀ − Φ X_θ̃θ̃ Φᵀ` over the a-priori errors `e` of the
 /// updates (their expected second moment is `Φ X_θ̃θ̃ Φᵀ + Var(w)`), read through a projection
@@ -1048,6 +1054,15 @@ impl NoiseEstimate {
             ));
         }
         checked_size("noise estimate (n²)", n, n)?;
+        if n > MAX_NOISE_DIM {
+            return Err(HrcError::invalid(
+                "noise estimate",
+                format!(
+                    "the dimension {n} is beyond the limit of {MAX_NOISE_DIM} (each update \
+                     projects the n × n estimate at O(n³))"
+                ),
+            ));
+        }
         if !(memory > 0.0 && memory < 1.0) {
             return Err(HrcError::invalid(
                 "memory",
