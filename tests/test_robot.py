@@ -79,6 +79,18 @@ TWO_SLIDERS = """<robot name='s'><link name='a'/><link name='b'/><link name='c'/
   <limit lower='0' upper='1' velocity='1'/></joint></robot>"""
 
 
+@pytest.mark.parametrize("dtype", ["float32", "int32", ">f8", "float64"])
+def test_an_empty_batch_is_a_batch_whatever_its_dtype(robot, dtype):
+    # (0, 6) float32/int/big-endian configurations were read as shape (0,): a ShapeError,
+    # where the float64 batch gives empty results.
+    q = np.zeros((0, 6), dtype=dtype)
+    assert robot.fk(q)["tool0"].shape == (0, 4, 4)
+    caps = hrc.Capsules([[1.0, 0, 0]], [[1.0, 0, 1]], [0.1])
+    assert robot.distances(q, caps).shape == (0,)
+    fixed = hrc.Robot.from_urdf_string("<robot name='f'><link name='a'/></robot>")
+    assert fixed.fk(np.zeros((0, 0), dtype=dtype))["a"].shape == (0, 4, 4)
+
+
 def test_overflowing_kinematics_are_errors_not_inf(robot):
     # Finite but huge prismatic coordinates: link c's x was 1e308 + 1e308 = inf.
     sliders = hrc.Robot.from_urdf_string(TWO_SLIDERS)

@@ -96,3 +96,12 @@ def test_empty_horizon_and_capabilities() -> None:
 def test_bad_input_raises_hrc_error(args, kwargs) -> None:
     with pytest.raises(hrc.HrcError):
         hrc.solve_separation(*args, **kwargs)
+
+
+@pytest.mark.parametrize("dtype", ["float32", "int64", ">f8", "float64"])
+def test_empty_two_dimensional_times_are_refused_whatever_their_dtype(dtype) -> None:
+    # A (0, 1) array of a dtype other than float64 was read as shape (0,) (rust-numpy's
+    # array-like conversion tries a flat list first) and accepted as an empty horizon.
+    with pytest.raises(hrc.ShapeError, match=r"shape \[0, 1\]"):
+        hrc.solve_separation(np.zeros((0, 1), dtype=dtype), np.zeros(0), 0.0)
+    assert hrc.solve_separation(np.zeros(0, dtype=dtype), np.zeros(0), 0.5) == (0.5, [])

@@ -4,7 +4,7 @@
 use numpy::ndarray::Dimension;
 use numpy::{
     AllowTypeChange, Element, PyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-    PyUntypedArrayMethods,
+    PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 
@@ -27,13 +27,31 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
         });
     }
     reject_non_real(obj, what)?;
-    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
+    let not_floats = |e: PyErr| {
         ShapeError::new_err(format!(
             "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
             join(ndims),
             type_name(obj)
         ))
-    })?;
+    };
+    // An ndarray of another dtype or byte order is cast by numpy as a whole, keeping its
+    // shape. (The array-like conversion below tries a flat Vec<f64> first, which read an empty
+    // (0, k) float32 or int array as shape (0,): refused or accepted unlike its float64 copy.)
+    if obj.cast::<PyUntypedArray>().is_ok() {
+        let cast = obj
+            .call_method1("astype", (numpy::dtype::<f64>(obj.py()),))
+            .map_err(not_floats)?;
+        let arr = cast
+            .cast::<PyArrayDyn<f64>>()
+            .map_err(|e| not_floats(e.into()))?;
+        let shape = arr.shape().to_vec();
+        check_ndims(what, ndims, &shape)?;
+        return Ok(FloatArray {
+            data: copied(arr),
+            shape,
+        });
+    }
+    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(not_floats)?;
     let shape = arr.shape().to_vec();
     check_ndims(what, ndims, &shape)?;
     // `as_slice` also succeeds on a Fortran-ordered array, whose memory order is not C order
