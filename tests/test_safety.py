@@ -229,6 +229,16 @@ def test_an_overflowing_protective_distance_is_an_error_not_inf():
     assert v["state"] == "slow" and v["protective_distance"] == pytest.approx(1e299, rel=1e-12)
 
 
+def test_an_infinite_safety_index_is_an_error(robot):
+    # d_min = 1.35e154: d_min² overflows and step() reported phi = inf as its safety index.
+    caps = hrc.Capsules([[0.5, 0, 0.5]], [[0.5, 0, 0.8]], [0.05])
+    ctl = hrc.SafetyController(robot, d_min=1.35e154)
+    with pytest.raises(hrc.NumericalError, match="phi inf"):
+        ctl.step(np.zeros(6), np.zeros(6), np.zeros(6), caps)
+    u, info = hrc.SafetyController(robot, d_min=1e150).step(np.zeros(6), np.zeros(6), np.zeros(6), caps)
+    assert info["phi"] == pytest.approx(1e300) and np.isfinite(u).all()
+
+
 def test_human_model_and_bad_shapes(robot):
     j = dict(pelvis=[1, 0, 0.2], neck=[1, 0, 0.65], head=[1, 0, 0.9], shoulder_left=[1, 0.2, 0.6],
              elbow_left=[0.9, 0.25, 0.35], wrist_left=[0.75, 0.25, 0.3], shoulder_right=[1, -0.2, 0.6],

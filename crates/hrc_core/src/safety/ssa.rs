@@ -231,8 +231,9 @@ impl SafetyController {
                 let rate_now = nvh - a.iter().zip(dq).map(|(x, y)| x * y).sum::<f64>();
                 let phi = self.cfg.d_min.powi(2) - pd.distance.max(0.0).powi(2) - k * rate_now;
                 // An overflowed rate or a NaN phi would compare false below and drop the pair's
-                // constraint silently: refuse instead.
-                if !rate_now.is_finite() || phi.is_nan() {
+                // constraint silently, and an infinite phi (d_min² or k_phi · rate past f64)
+                // would be reported as the safety index: refuse instead.
+                if !rate_now.is_finite() || !phi.is_finite() {
                     return Err(HrcError::Numerical(format!(
                         "the safety index of robot shape '{}' and human part '{}' overflows \
                          (distance rate {rate_now}, phi {phi}): velocities dq, v0, v1 or d_min, \
