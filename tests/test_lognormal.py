@@ -209,6 +209,16 @@ def test_bad_fit_input_raises(t, v, what):
         hrc.SigmaLognormal.fit(t, v)
 
 
+def test_an_overflowing_total_cost_of_a_fit_is_an_error():
+    # Each axis's cost is finite (~1e308 for velocities ~1.3e154), their sum was inf.
+    t = 0.01 * np.arange(8)
+    v = 1.34e154 * np.exp(-((np.arange(8) - 4.0) ** 2) / 8)
+    with pytest.raises(hrc.NumericalError, match="total cost"):
+        hrc.SigmaLognormal.fit(t, np.stack([v, 2 * v, 3 * v], axis=1), n_components=1, n_starts=1, max_iter=1)
+    one = hrc.SigmaLognormal.fit(t, v, n_components=1, n_starts=1, max_iter=1)
+    assert np.isfinite(one.cost)
+
+
 def test_bad_model_input_raises():
     with pytest.raises(hrc.HrcError):
         hrc.SigmaLognormal(np.array([[0.1, 0.0, 0.0, -0.2]]))  # sigma <= 0

@@ -152,8 +152,16 @@ impl PySigmaLognormal {
             run()
         }
         .py()?;
+        // Each axis's cost is finite, but their sum overflows for velocities near 1e154.
+        let cost: f64 = fits.iter().map(|f| f.cost).sum();
+        if !cost.is_finite() {
+            return Err(NumericalError::new_err(format!(
+                "numerical failure: the fit's total cost over the {d} axes overflows double \
+                 precision (velocities too large to fit)"
+            )));
+        }
         Ok(PySigmaLognormal {
-            cost: Some(fits.iter().map(|f| f.cost).sum()),
+            cost: Some(cost),
             iterations: fits.iter().map(|f| f.iterations).sum(),
             initial: Some(fits.iter().map(|f| f.initial.clone()).collect()),
             axes: fits.into_iter().map(|f| f.model).collect(),
