@@ -270,6 +270,18 @@ def test_adapter_iteration_counts_are_bounded(name):
     assert np.isfinite(ad.step(0.1, [0.01, 0.0, 0.0], [0.1, 0.0, 0.0]))
 
 
+@pytest.mark.parametrize("name", ["lam", "lam_goal", "gamma", "prior"])
+def test_adapter_weights_of_the_wrong_length_are_shape_errors(name):
+    # A 2- or 4-tuple was pyo3's ValueError, not an hrc error.
+    m = hrc.SigmaLognormal(np.tile(np.array([[0.1, -0.05, -1.0, 0.3]] * 3), (3, 1, 1)))
+    for value in ((1.0, 2.0), (1.0, 2.0, 3.0, 4.0), ()):
+        with pytest.raises(hrc.ShapeError, match="3 floats"):
+            hrc.LognormalAdapter(m, **{name: value})
+    with pytest.raises(TypeError):
+        hrc.LognormalAdapter(m, **{name: "abc"})
+    hrc.LognormalAdapter(m, **{name: (1.0, 2.0, 3.0)})
+
+
 def test_predictor_bad_input(trials):
     tr = trials[3]
     pred = LongTermPredictor(tr.model, tr.goal)

@@ -141,6 +141,29 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Count {
     }
 }
 
+/// Three floats given as a tuple, e.g. per-factor weights (C_s, t_s, D_s). A tuple of
+/// another length is a [`ShapeError`] (pyo3's own conversion raises a ValueError, outside
+/// hrc's errors); other types keep pyo3's TypeError.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Triple(pub [f64; 3]);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Triple {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        match obj.extract::<(f64, f64, f64)>() {
+            Ok((a, b, c)) => Ok(Triple([a, b, c])),
+            Err(e) => match obj.cast::<pyo3::types::PyTuple>() {
+                Ok(t) if t.len() != 3 => Err(ShapeError::new_err(format!(
+                    "expected a tuple of 3 floats, got {} value(s)",
+                    t.len()
+                ))),
+                _ => Err(e),
+            },
+        }
+    }
+}
+
 /// A fixed-length float vector, e.g. one sample or one configuration.
 pub fn float_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     if let Ok(v) = obj.extract::<f64>() {

@@ -6,7 +6,7 @@ use hrc_core::lognormal::{self as core, AdaptOptions, Adapter, AxisModel, FitOpt
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, Count};
+use crate::convert::{float_array, Count, Triple};
 use crate::errors::{IntoPy, InvalidArgumentError, NumericalError, ShapeError};
 
 /// (lower, upper) bound arrays.
@@ -459,18 +459,18 @@ fn vec3(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<[f64; 3]> {
 #[pymethods]
 impl PyLognormalAdapter {
     #[new]
-    #[pyo3(signature = (model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 1e-3), gamma=(1.0, 1.0, 0.01), iters_sample=Count(1), iters_goal=Count(10), threshold=1e-4, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0))]
+    #[pyo3(signature = (model, *, lam=Triple([1.0, 10.0, 0.1]), lam_goal=Triple([100.0, 100.0, 1e-3]), gamma=Triple([1.0, 1.0, 0.01]), iters_sample=Count(1), iters_goal=Count(10), threshold=1e-4, horizon=10.0, prior=Triple([0.0, 0.0, 0.0]), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         model: &PySigmaLognormal,
-        lam: (f64, f64, f64),
-        lam_goal: (f64, f64, f64),
-        gamma: (f64, f64, f64),
+        lam: Triple,
+        lam_goal: Triple,
+        gamma: Triple,
         iters_sample: Count,
         iters_goal: Count,
         threshold: f64,
         horizon: f64,
-        prior: (f64, f64, f64),
+        prior: Triple,
         threshold_fraction: f64,
         goal_scale: f64,
         forget: f64,
@@ -483,14 +483,14 @@ impl PyLognormalAdapter {
             )));
         }
         let opts = AdaptOptions {
-            lambda: [lam.0, lam.1, lam.2],
-            lambda_goal: [lam_goal.0, lam_goal.1, lam_goal.2],
-            gamma: [gamma.0, gamma.1, gamma.2],
+            lambda: lam.0,
+            lambda_goal: lam_goal.0,
+            gamma: gamma.0,
             iters_sample: iters_sample.0,
             iters_goal: iters_goal.0,
             threshold,
             horizon,
-            prior: [prior.0, prior.1, prior.2],
+            prior: prior.0,
             threshold_fraction,
             goal_scale,
             forget,
