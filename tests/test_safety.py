@@ -229,6 +229,20 @@ def test_an_overflowing_protective_distance_is_an_error_not_inf():
     assert v["state"] == "slow" and v["protective_distance"] == pytest.approx(1e299, rel=1e-12)
 
 
+def test_the_speed_limit_at_a_huge_separation_is_finite_or_an_error():
+    # S near f64::MAX: b² - 4 a2 c0 and the fallback's -2 c0 overflowed and the limit was
+    # inf, though the root ~sqrt(2 a S) is ~1e154.
+    big = np.finfo(float).max
+    for sep in (8.98846567431158e307, big):
+        m = hrc.SeparationMonitor(deceleration=1.0)
+        limit = m.speed_limit(sep)
+        assert np.isfinite(limit) and limit == pytest.approx(np.sqrt(2.0) * np.sqrt(sep), rel=1e-9)
+        assert np.isfinite(m.evaluate(sep, 0.0)["speed_limit"])
+    # A root beyond f64 itself (a deceleration of 1.8e308 m/s²) is an error, not inf.
+    with pytest.raises(hrc.NumericalError, match="speed limit"):
+        hrc.SeparationMonitor(deceleration=big).speed_limit(big)
+
+
 def test_an_infinite_safety_index_is_an_error(robot):
     # d_min = 1.35e154: d_min² overflows and step() reported phi = inf as its safety index.
     caps = hrc.Capsules([[0.5, 0, 0.5]], [[0.5, 0, 0.8]], [0.05])

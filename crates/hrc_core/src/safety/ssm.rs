@@ -126,8 +126,8 @@ impl SeparationMonitor {
             Ok(sp)
         } else {
             Err(HrcError::Numerical(format!(
-                "the protective distance overflows double precision at robot speed {v_r} m/s \
-                 (deceleration {} m/s², human speed {} m/s, reaction time {} s)",
+                "the protective distance overflows double precision at robot speed {v_r:e} m/s \
+                 (deceleration {:e} m/s², human speed {:e} m/s, reaction time {:e} s)",
                 self.cfg.deceleration, self.cfg.human_speed, self.cfg.reaction_time
             )))
         }
@@ -148,7 +148,14 @@ impl SeparationMonitor {
         }
         // A deceleration near 0 overflows b² and a2 (an infinite limit, full speed while too
         // close): the same root without cancellation, the discriminant's root as a hypot.
-        -2.0 * c0 / (b + b.hypot(2.0 * (-a2 * c0).sqrt()))
+        let den = b + b.hypot(2.0 * (-a2 * c0).sqrt());
+        let v = -2.0 * c0 / den;
+        if v.is_finite() {
+            return v;
+        }
+        // A separation near f64::MAX overflows -2 c0 (and b² - 4 a2 c0 above) although the
+        // root, ~sqrt(2 a S), is far below it: halve first.
+        -c0 / den * 2.0
     }
 
     /// The decision for the measured `separation` (m) and robot speed toward the human `v_r`.
@@ -161,6 +168,13 @@ impl SeparationMonitor {
         }
         let sp = self.checked_protective_distance(v_r)?;
         let limit = self.speed_limit(separation);
+        if !limit.is_finite() {
+            return Err(HrcError::Numerical(format!(
+                "the speed limit at separation {separation:e} m overflows double precision \
+                 (deceleration {:e} m/s²)",
+                self.cfg.deceleration
+            )));
+        }
         let (state, scale) = if separation >= sp {
             (SsmState::Run, 1.0)
         } else if limit < self.cfg.stop_speed {
