@@ -266,6 +266,47 @@ def test_separation_monitor():
         m.evaluate(1.0, -0.1)
 
 
+def test_an_overflowing_protective_distance_is_an_error_not_inf():
+    # v_r^2 / (2a) overflows for v_r near 1e154 m/s: S_p was inf, returned as a distance
+    # (and as evaluate()'s "protective_distance"); v_r / a overflows the same way for a tiny a.
+    m = hrc.SeparationMonitor()
+    for v_r in (1e200, np.finfo(float).max):
+        with pytest.raises(hrc.NumericalError, match="overflows"):
+            m.protective_distance(v_r)
+        with pytest.raises(hrc.NumericalError, match="overflows"):
+            m.evaluate(0.5, v_r)
+    with pytest.raises(hrc.NumericalError):
+        hrc.SeparationMonitor(deceleration=5e-324).protective_distance(1.0)
+    # Large but representable answers are unchanged.
+    assert m.protective_distance(1e150) == pytest.approx(1e299, rel=1e-12)  # v_r² / (2a)
+    v = m.evaluate(0.5, 1e150)
+    assert v["state"] == "slow" and v["protective_distance"] == pytest.approx(1e299, rel=1e-12)
+
+
+def test_the_speed_limit_at_a_huge_separation_is_finite_or_an_error():
+    # S near f64::MAX: b² - 4 a2 c0 and the fallback's -2 c0 overflowed and the limit was
+    # inf, though the root ~sqrt(2 a S) is ~1e154.
+    big = np.finfo(float).max
+    for sep in (8.98846567431158e307, big):
+        m = hrc.SeparationMonitor(deceleration=1.0)
+        limit = m.speed_limit(sep)
+        assert np.isfinite(limit) and limit == pytest.approx(np.sqrt(2.0) * np.sqrt(sep), rel=1e-9)
+        assert np.isfinite(m.evaluate(sep, 0.0)["speed_limit"])
+    # A root beyond f64 itself (a deceleration of 1.8e308 m/s²) is an error, not inf.
+    with pytest.raises(hrc.NumericalError, match="speed limit"):
+        hrc.SeparationMonitor(deceleration=big).speed_limit(big)
+
+
+def test_an_infinite_safety_index_is_an_error(robot):
+    # d_min = 1.35e154: d_min² overflows and step() reported phi = inf as its safety index.
+    caps = hrc.Capsules([[0.5, 0, 0.5]], [[0.5, 0, 0.8]], [0.05])
+    ctl = hrc.SafetyController(robot, d_min=1.35e154)
+    with pytest.raises(hrc.NumericalError, match="phi inf"):
+        ctl.step(np.zeros(6), np.zeros(6), np.zeros(6), caps)
+    u, info = hrc.SafetyController(robot, d_min=1e150).step(np.zeros(6), np.zeros(6), np.zeros(6), caps)
+    assert info["phi"] == pytest.approx(1e300) and np.isfinite(u).all()
+
+
 def test_human_model_and_bad_shapes(robot):
     j = dict(pelvis=[1, 0, 0.2], neck=[1, 0, 0.65], head=[1, 0, 0.9], shoulder_left=[1, 0.2, 0.6],
              elbow_left=[0.9, 0.25, 0.35], wrist_left=[0.75, 0.25, 0.3], shoulder_right=[1, -0.2, 0.6],

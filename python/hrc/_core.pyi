@@ -371,7 +371,8 @@ class LognormalAdapter:
         """``distance_fraction`` q > 0: t_f is the first time the adapted trajectory covers q
         of its total displacement (an action segmented by distance, e.g. within 3 % of its
         farthest point) instead of the speed crossing of ``threshold``; J3 (5.10) is dropped.
-        At most 100 components per axis (the curvature is dense 3N x 3N)."""
+        At most 100 components per axis (the curvature is dense 3N x 3N); ``iters_sample`` and
+        ``iters_goal`` at most 1000."""
     def update_sample(self, t: float, v: ArrayLike) -> None: ...
     def update_goal(self, t: float, v: ArrayLike, d_togo: ArrayLike, t_v: Optional[float] = None) -> float: ...
     def step(self, t: float, v: ArrayLike, d_togo: Optional[ArrayLike] = None, t_v: Optional[float] = None) -> float: ...
@@ -533,7 +534,9 @@ class SeparationMonitor:
     """
 
     def __init__(self, *, human_speed: float = 1.6, reaction_time: float = 0.1, deceleration: float = 5.0, intrusion: float = 0.0, human_uncertainty: float = 0.05, robot_uncertainty: float = 0.01, stop_speed: float = 0.01) -> None: ...
-    def protective_distance(self, v_r: float) -> float: ...
+    def protective_distance(self, v_r: float) -> float:
+        """S_p (m) at robot speed ``v_r`` >= 0 (m/s); NumericalError where it overflows
+        (so does :meth:`evaluate`)."""
     def speed_limit(self, separation: float) -> float:
         """Largest robot speed toward the human (m/s) with S_p <= separation."""
     def evaluate(self, separation: float, robot_speed: float) -> dict:
@@ -694,7 +697,8 @@ class KroneckerMsee:
 class NoiseEstimator:
     """Var(w) of (4.8): exponentially weighted mean (``memory``) of e eᵀ − Φ X_θ̃θ̃ Φᵀ over
     the a-priori errors, read with its eigenvalues floored at ``floor``; starts at ``init · I``
-    (a float) or at the symmetric ``init`` itself (an (n, n) array), default 1e-4 · I."""
+    (a float) or at the symmetric ``init`` itself (an (n, n) array), default 1e-4 · I.
+    ``n`` is at most 2048: every update projects the (n, n) estimate at O(n³) cost."""
 
     def __init__(self, n: int, *, memory: float = 0.98, init: Union[float, ArrayLike, None] = None, floor: float = 1e-8) -> None: ...
     def update(self, error: ArrayLike, param_part: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]:

@@ -28,13 +28,31 @@ pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyRes
         });
     }
     reject_non_real(obj, what)?;
-    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(|e| {
+    let not_floats = |e: PyErr| {
         ShapeError::new_err(format!(
             "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
             join(ndims),
             type_name(obj)
         ))
-    })?;
+    };
+    // An ndarray of another dtype or byte order is cast by numpy as a whole, keeping its
+    // shape. (The array-like conversion below tries a flat Vec<f64> first, which read an empty
+    // (0, k) float32 or int array as shape (0,): refused or accepted unlike its float64 copy.)
+    if obj.cast::<PyUntypedArray>().is_ok() {
+        let cast = obj
+            .call_method1("astype", (numpy::dtype::<f64>(obj.py()),))
+            .map_err(not_floats)?;
+        let arr = cast
+            .cast::<PyArrayDyn<f64>>()
+            .map_err(|e| not_floats(e.into()))?;
+        let shape = arr.shape().to_vec();
+        check_ndims(what, ndims, &shape)?;
+        return Ok(FloatArray {
+            data: copied(arr),
+            shape,
+        });
+    }
+    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(not_floats)?;
     let shape = arr.shape().to_vec();
     check_ndims(what, ndims, &shape)?;
     // `as_slice` also succeeds on a Fortran-ordered array, whose memory order is not C order
@@ -122,6 +140,29 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Count {
 
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
         saturating_count(&obj, "integer argument", "an integer >= 0").map(Count)
+    }
+}
+
+/// Three floats given as a tuple, e.g. per-factor weights (C_s, t_s, D_s). A tuple of
+/// another length is a [`ShapeError`] (pyo3's own conversion raises a ValueError, outside
+/// hrc's errors); other types keep pyo3's TypeError.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Triple(pub [f64; 3]);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Triple {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        match obj.extract::<(f64, f64, f64)>() {
+            Ok((a, b, c)) => Ok(Triple([a, b, c])),
+            Err(e) => match obj.cast::<pyo3::types::PyTuple>() {
+                Ok(t) if t.len() != 3 => Err(ShapeError::new_err(format!(
+                    "expected a tuple of 3 floats, got {} value(s)",
+                    t.len()
+                ))),
+                _ => Err(e),
+            },
+        }
     }
 }
 

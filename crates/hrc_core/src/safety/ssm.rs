@@ -111,6 +111,28 @@ impl SeparationMonitor {
             + c.robot_uncertainty
     }
 
+    /// S_p for robot speed `v_r`, checked: `v_r` must be >= 0 and finite, and S_p must not
+    /// overflow (a speed around 1e154 m/s, or a deceleration so small that `v_r / a` does);
+    /// a separation beyond f64 cannot be compared with any measurement.
+    pub fn checked_protective_distance(&self, v_r: f64) -> Result<f64> {
+        if !(v_r >= 0.0 && v_r.is_finite()) {
+            return Err(HrcError::invalid(
+                "robot speed",
+                format!("must be >= 0 and finite, got {v_r}"),
+            ));
+        }
+        let sp = self.protective_distance(v_r);
+        if sp.is_finite() {
+            Ok(sp)
+        } else {
+            Err(HrcError::Numerical(format!(
+                "the protective distance overflows double precision at robot speed {v_r:e} m/s \
+                 (deceleration {:e} m/s², human speed {:e} m/s, reaction time {:e} s)",
+                self.cfg.deceleration, self.cfg.human_speed, self.cfg.reaction_time
+            )))
+        }
+    }
+
     /// The largest v with S_p(v) <= separation (0 when even a standing robot is too close).
     pub fn speed_limit(&self, separation: f64) -> f64 {
         let c = &self.cfg;
@@ -126,7 +148,14 @@ impl SeparationMonitor {
         }
         // A deceleration near 0 overflows b² and a2 (an infinite limit, full speed while too
         // close): the same root without cancellation, the discriminant's root as a hypot.
-        -2.0 * c0 / (b + b.hypot(2.0 * (-a2 * c0).sqrt()))
+        let den = b + b.hypot(2.0 * (-a2 * c0).sqrt());
+        let v = -2.0 * c0 / den;
+        if v.is_finite() {
+            return v;
+        }
+        // A separation near f64::MAX overflows -2 c0 (and b² - 4 a2 c0 above) although the
+        // root, ~sqrt(2 a S), is far below it: halve first.
+        -c0 / den * 2.0
     }
 
     /// The decision for the measured `separation` (m) and robot speed toward the human `v_r`.
@@ -137,14 +166,15 @@ impl SeparationMonitor {
                 format!("must be finite, got {separation}"),
             ));
         }
-        if !(v_r >= 0.0 && v_r.is_finite()) {
-            return Err(HrcError::invalid(
-                "robot speed",
-                format!("must be >= 0 and finite, got {v_r}"),
-            ));
-        }
-        let sp = self.protective_distance(v_r);
+        let sp = self.checked_protective_distance(v_r)?;
         let limit = self.speed_limit(separation);
+        if !limit.is_finite() {
+            return Err(HrcError::Numerical(format!(
+                "the speed limit at separation {separation:e} m overflows double precision \
+                 (deceleration {:e} m/s²)",
+                self.cfg.deceleration
+            )));
+        }
         let (state, scale) = if separation >= sp {
             (SsmState::Run, 1.0)
         } else if limit < self.cfg.stop_speed {
