@@ -842,7 +842,8 @@ def profile(draw, T=None, d=None):
         t = 0.033 * np.arange(T)
     v = draw(st.floats(-3, 3) | FIN) * np.exp(-((np.arange(T) - T / 2) ** 2) / max(T, 1))
     if d is not None:
-        v = np.stack([v * (k + 1) for k in range(d)], axis=1)
+        with np.errstate(over="ignore"):  # an extreme draw may overflow: that is input too
+            v = np.stack([v * (k + 1) for k in range(d)], axis=1)
     return t, v
 
 
@@ -925,7 +926,8 @@ def spd_info(draw, n3):
     for _ in range(3):
         scale = draw(st.floats(1e-3, 1e3) | POS)
         m = draw(hnp.arrays(np.float64, (n3, n3), elements=st.floats(-1, 1)))
-        blocks.append(scale * (m @ m.T + np.eye(n3)))
+        with np.errstate(over="ignore"):  # an extreme draw may overflow: that is input too
+            blocks.append(scale * (m @ m.T + np.eye(n3)))
     return np.stack(blocks)
 
 
