@@ -19,6 +19,15 @@ pub struct FloatArray {
 /// Converts `obj` to float64 and checks its number of dimensions is in `ndims`.
 pub fn float_array(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize]) -> PyResult<FloatArray> {
     reject_masked(obj, what)?;
+    unmasked_float_array(obj, what, ndims)
+}
+
+/// [`float_array`] once `obj` is known not to be a masked array with a masked element.
+fn unmasked_float_array(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    ndims: &[usize],
+) -> PyResult<FloatArray> {
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
         let shape = arr.shape().to_vec();
         check_ndims(what, ndims, &shape)?;
@@ -172,7 +181,7 @@ pub fn float_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     if let Ok(v) = obj.extract::<f64>() {
         return Ok(vec![v]);
     }
-    Ok(float_array(obj, what, &[1])?.data)
+    Ok(unmasked_float_array(obj, what, &[1])?.data)
 }
 
 /// A numpy masked array with a masked element: an array subclass, so the conversions above

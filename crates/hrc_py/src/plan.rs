@@ -19,13 +19,10 @@ fn mapping_items<'py>(
         return Some(Ok(d.iter().collect()));
     }
     let m = obj.cast::<PyMapping>().ok()?;
-    Some((|| {
-        let mut out = Vec::new();
-        for item in m.items()?.iter() {
-            out.push(item.extract::<(Bound<'py, PyAny>, Bound<'py, PyAny>)>()?);
-        }
-        Ok(out)
-    })())
+    Some(
+        m.items()
+            .and_then(|items| items.iter().map(|item| item.extract()).collect()),
+    )
 }
 
 #[pyclass(module = "hrc._core", frozen, name = "PlanLibrary")]
