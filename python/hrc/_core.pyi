@@ -538,7 +538,8 @@ class SeparationMonitor:
         """S_p (m) at robot speed ``v_r`` >= 0 (m/s); NumericalError where it overflows
         (so does :meth:`evaluate`)."""
     def speed_limit(self, separation: float) -> float:
-        """Largest robot speed toward the human (m/s) with S_p <= separation."""
+        """Largest robot speed toward the human (m/s) with S_p <= separation; NumericalError
+        where it is beyond double precision."""
     def evaluate(self, separation: float, robot_speed: float) -> dict:
         """``{"state": "run" | "slow" | "stop", "protective_distance", "speed_limit", "scale"}``."""
     human_speed: float
