@@ -185,6 +185,88 @@ def test_qp_without_finite_limits_bounds_the_reference(vmax: float) -> None:
         assert slack == 0.0
 
 
+def _highs_qp(u_ref, w, a, b, vmax):
+    """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. a u <= b, |u| <= vmax by HiGHS's QP solver
+    (None when infeasible). Each row is divided by its norm first: the same feasible set,
+    and HiGHS's own scaling does not reach rows of 1e-6 or 1e8."""
+    highspy = pytest.importorskip("highspy")
+    norm = np.linalg.norm(a, axis=1)
+    a, b = a / norm[:, None], b / norm
+    n, m = len(u_ref), len(b)
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n, m
+    lp.col_cost_ = -w * u_ref
+    lp.col_lower_, lp.col_upper_ = -vmax, vmax
+    lp.row_lower_, lp.row_upper_ = np.full(m, -highspy.kHighsInf), b
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+    lp.a_matrix_.start_ = np.arange(0, n * m + 1, n)
+    lp.a_matrix_.index_ = np.tile(np.arange(n), m)
+    lp.a_matrix_.value_ = a.ravel()
+    hessian = highspy.HighsHessian()
+    hessian.dim_, hessian.format_ = n, highspy.HessianFormat.kTriangular
+    hessian.start_, hessian.index_, hessian.value_ = np.arange(n + 1), np.arange(n), w
+    model = highspy.HighsModel()
+    model.lp_, model.hessian_ = lp, hessian
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.passModel(model)
+    h.run()
+    status = h.getModelStatus()
+    if status == highspy.HighsModelStatus.kInfeasible:
+        return None
+    assert status == highspy.HighsModelStatus.kOptimal, h.modelStatusToString(status)
+    return np.array(h.getSolution().col_value)
+
+
+def _least_violation(a, b, vmax) -> float:
+    """min s s.t. a u <= b + s, |u| <= vmax, s >= 0 by HiGHS's LP solver (rows divided by
+    their largest norm: one common factor keeps the slack's meaning)."""
+    from scipy.optimize import linprog
+
+    c = np.linalg.norm(a, axis=1).max()
+    n, m = a.shape[1], len(b)
+    res = linprog(np.r_[np.zeros(n), 1.0], A_ub=np.c_[a / c, -np.ones(m)], b_ub=b / c,
+                  bounds=[(-v, v) for v in vmax] + [(0, None)], method="highs")
+    assert res.status == 0, res.message
+    return float(res.x[-1]) * c
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1.0, 1e4, 1e8])
+def test_qp_solves_badly_scaled_rows_against_highs(scale: float) -> None:
+    """Rows and bounds of 1e-6 to 1e8 (units a caller may well use) ended in clarabel's
+    InsufficientProgress/MaxIterations statuses or a false "infeasible" for the relaxed QP in
+    5-33 % of random problems. Against HiGHS: a feasible problem gives HiGHS's command (to
+    the solvers' tolerances) and slack 0; an infeasible one a command within the limits whose
+    violation, the slack, is the least violation s* (LP) up to what the relaxed QP's cost
+    trades for the command: s* <= slack <= s* + f(u_l)/rho_1 (+1e-6 (s* + row scale)), and
+    f(u) <= f(u_l), with u_l the nearest command of violation s*."""
+    rng = np.random.default_rng(5)
+    rho1 = 1e3
+    for _ in range(150):
+        n, m = int(rng.integers(1, 8)), int(rng.integers(1, 6))
+        u_ref, w, vmax = rng.normal(size=n), rng.uniform(0.5, 2.0, n), rng.uniform(0.5, 2.0, n)
+        a = rng.normal(size=(m, n)) * scale * 10.0 ** rng.uniform(-1, 1, size=(m, 1))
+        b = rng.normal(size=m) * scale * 10.0 ** rng.uniform(-1, 1, size=m)
+        u, slack = safety_qp(u_ref, a, b, vmax, w)
+        assert np.all(np.abs(u) <= vmax)
+        f = lambda x: 0.5 * float(np.sum(w * (x - u_ref) ** 2))  # noqa: E731
+        oracle = _highs_qp(u_ref, w, a, b, vmax)
+        if oracle is not None:
+            assert slack == 0.0
+            assert f(u) == pytest.approx(f(oracle), rel=1e-6, abs=1e-8)
+            np.testing.assert_allclose(u, oracle, atol=2e-4)  # sqrt of the tolerance on f
+            continue
+        s_star = _least_violation(a, b, vmax)
+        nearest = _highs_qp(u_ref, w, a, b + s_star * (1 + 1e-9), vmax)
+        assert nearest is not None
+        row_scale = np.abs(a).max()
+        rounding = 1e-14 * float(np.max(np.abs(a) @ np.abs(u) + np.abs(b)))
+        assert slack == pytest.approx(max(0.0, float(np.max(a @ u - b))), abs=rounding)
+        assert slack >= s_star * (1 - 1e-6) - 1e-9 * row_scale
+        assert slack <= s_star + f(nearest) / rho1 + 2e-6 * (s_star + 2 * row_scale)
+        assert f(u) <= f(nearest) * (1 + 1e-6) + 1e-8
+
+
 def test_ssa_decreases_phi_for_an_approaching_hand(robot):
     """Stepping the arm with the SSA command lowers phi (the decrease condition of [51])."""
     ctl = hrc.SafetyController(robot, d_min=0.2, k_phi=0.2, eta=0.05, dt=0.02)

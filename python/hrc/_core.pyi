@@ -562,6 +562,14 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
     limit infinite or zero. Beyond, the unequilibrated QP failed in the solver
     (NumericalError on valid input); it is an InvalidArgumentError.
 
+    When the rows cannot all hold within the limits, the command is the relaxed QP's
+    (slack s on every row, cost 1e3 s + 500 s^2), and ``slack`` is the largest violation
+    by that command, max_k (a_k . u - b_k)+. Each row is scaled by a power of two for
+    the solver (rows of 1e-6 to 1e200 solve), and a relaxed QP too badly scaled for it
+    is solved as its lexicographic limit: the least violation (an LP), then the command
+    nearest ``u_ref`` with that violation plus 1e-6 relative. The command is clamped
+    to ``vmax`` exactly.
+
     Raises
     ------
     ShapeError
@@ -570,8 +578,8 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
         Non-finite u_ref, A or b; weights not positive and finite; a NaN or negative limit;
         a reference beyond the bound above.
     NumericalError
-        The solver failed (extreme constraint rows, e.g. entries of 1e8 or offsets
-        |b| / |a| far beyond the velocity scale, can still do so).
+        The solver failed (not seen on random rows of 1e-6 to 1e200 with offsets
+        |b| / |a| up to 100 x the limits, but not ruled out).
     """
 # --- short-term prediction (ch. 4) -------------------------------------------------------
 

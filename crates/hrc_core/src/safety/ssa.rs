@@ -41,7 +41,10 @@
 //! The QP
 //! `min ½ (u − u_ref)ᵀ W (u − u_ref)  s.t.  A u ≤ b,  |u_i| ≤ v_max,i` is solved with clarabel.
 //! When the limits make it infeasible, a second QP with one slack `s ≥ 0` on the safety rows
-//! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command and reports the slack.
+//! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command; the slack reported is the
+//! largest violation by that command, `max_k (a_kᵀ u − b_k)⁺`. Each row is scaled by a power of
+//! two before the solve, and a relaxed QP whose cost range the solver cannot handle (large
+//! violations) is solved as its lexicographic limit (see `least_violation`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -404,25 +407,173 @@ pub fn solve_qp(
     if vmax.contains(&0.0) {
         return solve_with_locked_joints(u_ref, w, rows, vmax);
     }
+    let scaled = ScaledRows::new(rows, vmax);
+    let mut sol = solve_scaled(u_ref, w, &scaled, vmax)?;
+    // The interior-point solution may pass a bound by the solver's tolerance (~1e-9
+    // relative); a joint's velocity limit is a hard one.
+    for (x, v) in sol.0.iter_mut().zip(vmax) {
+        *x = x.clamp(-v, *v);
+    }
+    if sol.1 > 0.0 {
+        sol.1 = scaled.violation(&sol.0);
+    }
+    Ok(sol)
+}
+
+/// Cost `(ρ_1, ρ_2)` of the slack s in the relaxed QP: `ρ_1 s + ½ ρ_2 s²`.
+const SLACK_COST: (f64, f64) = (1e3, 1e3);
+
+/// The safety rows `a_kᵀ u ≤ b_k + s` as the solver sees them. Rows of entries far from 1
+/// (1e-6, 1e4 or 1e8) stalled clarabel, whose own equilibration is bounded (and off here, as
+/// these problems are small). So row k is divided by `c_k`, the power of two nearest its
+/// largest entry (exact in floating point: same feasible set), and the slack is measured in
+/// units of `σ = max_k c_k`: row k reads `(a_k / c_k)ᵀ u − (σ / c_k) s̃ ≤ b_k / c_k`, `s = σ s̃`.
+/// Rows that no command within the limits can violate (`Σ_j |a_kj| v_j ≤ b_k`) are dropped:
+/// they change neither problem.
+struct ScaledRows {
+    rows: Vec<(Vec<f64>, f64)>,
+    slack_col: Vec<f64>,
+    scale: Vec<f64>,
+    sigma: f64,
+}
+
+impl ScaledRows {
+    fn new(rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> Self {
+        let kept: Vec<(&Vec<f64>, f64, f64)> = rows
+            .iter()
+            .filter(|(a, b)| {
+                let reach: f64 = a
+                    .iter()
+                    .zip(vmax)
+                    .map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v })
+                    .sum();
+                reach > *b // never NaN: finite rows, limits >= 0, 0 x inf skipped
+            })
+            .map(|(a, b)| {
+                (
+                    a,
+                    *b,
+                    power_of_two_near(a.iter().fold(0.0, |m: f64, x| m.max(x.abs()))),
+                )
+            })
+            .collect();
+        let sigma = kept.iter().fold(0.0, |m: f64, r| m.max(r.2));
+        let sigma = if sigma > 0.0 { sigma } else { 1.0 };
+        ScaledRows {
+            rows: kept
+                .iter()
+                .map(|(a, b, c)| (a.iter().map(|x| x / c).collect(), b / c))
+                .collect(),
+            slack_col: kept.iter().map(|r| -sigma / r.2).collect(),
+            scale: kept.iter().map(|r| r.2).collect(),
+            sigma,
+        }
+    }
+
+    /// `max_k (a_kᵀ u − b_k)⁺` in the caller's units: the slack the command `u` needs.
+    fn violation(&self, u: &[f64]) -> f64 {
+        self.rows
+            .iter()
+            .zip(&self.scale)
+            .fold(0.0, |m: f64, ((a, b), c)| {
+                m.max(c * (a.iter().zip(u).map(|(x, y)| x * y).sum::<f64>() - b))
+            })
+    }
+
+    /// The rows with every bound relaxed by `s = σ s̃`.
+    fn relaxed_by(&self, s_tilde: f64) -> Vec<(Vec<f64>, f64)> {
+        self.rows
+            .iter()
+            .zip(&self.slack_col)
+            .map(|((a, b), k)| (a.clone(), b - k * s_tilde))
+            .collect()
+    }
+}
+
+/// The power of two nearest `x > 0` (1 for 0), within 2^±1000 so that its use stays finite.
+fn power_of_two_near(x: f64) -> f64 {
+    if x == 0.0 {
+        return 1.0;
+    }
+    2f64.powi(x.log2().round().clamp(-1000.0, 1000.0) as i32)
+}
+
+/// [`solve_qp`] on checked, scaled rows.
+fn solve_scaled(
+    u_ref: &[f64],
+    w: &[f64],
+    scaled: &ScaledRows,
+    vmax: &[f64],
+) -> Result<(Vec<f64>, f64)> {
+    let n = u_ref.len();
+    let rows = &scaled.rows;
     // The velocity bounds are rarely active: solve with the safety rows alone first; if that
     // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
     // constraints that the optimum meets cannot change a convex problem's optimum).
     // If the safety rows alone are infeasible, the bounded problem is too: go to the slack.
     let free = vec![f64::INFINITY; n];
-    let bounded = match qp(u_ref, w, rows, &free, None)? {
+    let bounded = match qp(u_ref, w, rows, &[], &free, Objective::Nearest)? {
         Some(u) if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) => return Ok((u, 0.0)),
-        Some(_) => qp(u_ref, w, rows, vmax, None)?,
+        Some(_) => qp(u_ref, w, rows, &[], vmax, Objective::Nearest)?,
         None => None,
     };
-    match bounded {
-        Some(u) => Ok((u, 0.0)),
-        None => {
-            let mut x = qp(u_ref, w, rows, vmax, Some((1e3, 1e3)))?
-                .ok_or_else(|| HrcError::Numerical("the relaxed safety QP did not solve".into()))?;
-            let s = x.pop().unwrap_or(0.0).max(0.0);
-            Ok((x, s))
-        }
+    if let Some(u) = bounded {
+        return Ok((u, 0.0));
     }
+    let (lin, quad) = SLACK_COST;
+    let sigma = scaled.sigma;
+    let cost = (lin * sigma, quad * sigma * sigma);
+    // The relaxed problem is never infeasible: a report of it, or a stall, is its cost's
+    // range (see least_violation).
+    match qp(
+        u_ref,
+        w,
+        rows,
+        &scaled.slack_col,
+        vmax,
+        Objective::Relaxed(cost),
+    ) {
+        Ok(Some(mut x)) => {
+            x.pop();
+            let slack = scaled.violation(&x);
+            Ok((x, slack))
+        }
+        Ok(None) | Err(HrcError::Numerical(_)) => least_violation(u_ref, w, scaled, vmax),
+        Err(e) => Err(e),
+    }
+}
+
+/// The relaxed QP's lexicographic limit, for when the solver cannot solve the relaxed QP
+/// itself. Its cost `½ ρ_2 s²` outweighs the command's by ~ρ_2 s*² (10¹² for a least
+/// violation s* of 5·10⁴, with rows and bounds of 10⁴): clarabel then reported the relaxed
+/// problem infeasible, which it never is (5 % of random problems at that scale). At such
+/// weights its optimum is, to within ~1/(ρ_2 s*), the command nearest `u_ref` among those of
+/// least violation, which is solved in two well-scaled steps: the least violation `s*` (an
+/// LP), then the nearest command with every row relaxed by `s*` plus `10⁻⁶ (s* + σ)` (so
+/// that the feasible set keeps an interior; σ is the largest row entry, to a power of two).
+fn least_violation(
+    u_ref: &[f64],
+    w: &[f64],
+    scaled: &ScaledRows,
+    vmax: &[f64],
+) -> Result<(Vec<f64>, f64)> {
+    let failed = || HrcError::Numerical("the relaxed safety QP did not solve".into());
+    let rows = &scaled.rows;
+    let s_star = qp(
+        u_ref,
+        w,
+        rows,
+        &scaled.slack_col,
+        vmax,
+        Objective::LeastViolation,
+    )?
+    .and_then(|x| x.last().copied())
+    .ok_or_else(failed)?
+    .max(0.0);
+    let relaxed = scaled.relaxed_by(s_star * (1.0 + 1e-6) + 1e-6);
+    let u = qp(u_ref, w, &relaxed, &[], vmax, Objective::Nearest)?.ok_or_else(failed)?;
+    let slack = scaled.violation(&u);
+    Ok((u, slack))
 }
 
 /// [`solve_qp`] with the joints of limit 0 held at exactly 0: the QP on the others, whose
@@ -451,32 +602,58 @@ fn solve_with_locked_joints(
     Ok((u, slack))
 }
 
-/// One clarabel solve. With `slack = Some((linear, quadratic))` a variable s >= 0 relaxes the
-/// safety rows; returns None when clarabel reports the problem infeasible.
+/// What one clarabel solve minimises, over the command u (and a slack s >= 0 on the safety
+/// rows, `a_kᵀ u <= b_k + s`, in the last two).
+#[derive(Clone, Copy)]
+enum Objective {
+    /// `½ (u − u_ref)ᵀ W (u − u_ref)`, no slack.
+    Nearest,
+    /// That plus `ρ_1 s + ½ ρ_2 s²`.
+    Relaxed((f64, f64)),
+    /// s alone (an LP): the least violation of the rows within the bounds.
+    LeastViolation,
+}
+
+/// One clarabel solve of `objective` (the slack, if any, is the last element of the
+/// solution); returns None when clarabel reports the problem infeasible.
 fn qp(
     u_ref: &[f64],
     w: &[f64],
     rows: &[(Vec<f64>, f64)],
+    slack_col: &[f64],
     vmax: &[f64],
-    slack: Option<(f64, f64)>,
+    objective: Objective,
 ) -> Result<Option<Vec<f64>>> {
     let n = u_ref.len();
-    let nv = n + slack.is_some() as usize;
+    let slack = !matches!(objective, Objective::Nearest);
+    let nv = n + slack as usize;
     // P diagonal (upper triangular CSC), q linear term.
-    let mut pdiag: Vec<f64> = w.to_vec();
-    let mut q: Vec<f64> = w.iter().zip(u_ref).map(|(wi, ui)| -wi * ui).collect();
-    if let Some((lin, quad)) = slack {
-        pdiag.push(quad);
-        q.push(lin);
+    let (mut pdiag, mut q): (Vec<f64>, Vec<f64>) = match objective {
+        Objective::LeastViolation => (vec![0.0; n], vec![0.0; n]),
+        _ => (
+            w.to_vec(),
+            w.iter().zip(u_ref).map(|(wi, ui)| -wi * ui).collect(),
+        ),
+    };
+    match objective {
+        Objective::Nearest => {}
+        Objective::Relaxed((lin, quad)) => {
+            pdiag.push(quad);
+            q.push(lin);
+        }
+        Objective::LeastViolation => {
+            pdiag.push(0.0);
+            q.push(1.0);
+        }
     }
     let p = CscMatrix::new(nv, nv, (0..=nv).collect(), (0..nv).collect(), pdiag);
     // A by columns: safety rows first, then bounds u_i <= v, -u_i <= v, then -s <= 0.
     let mut dense: Vec<Vec<f64>> = Vec::new();
     let mut b = Vec::new();
-    for (a, bk) in rows {
+    for (k, (a, bk)) in rows.iter().enumerate() {
         let mut r = a.clone();
-        if slack.is_some() {
-            r.push(-1.0);
+        if slack {
+            r.push(slack_col[k]);
         }
         dense.push(r);
         b.push(*bk);
@@ -491,7 +668,7 @@ fn qp(
             }
         }
     }
-    if slack.is_some() {
+    if slack {
         let mut r = vec![0.0; nv];
         r[n] = -1.0;
         dense.push(r);
@@ -521,7 +698,10 @@ fn qp(
         .map_err(|e| HrcError::Numerical(format!("clarabel setup: {e:?}")))?;
     solver.solve();
     match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(solver.solution.x.clone())),
+        SolverStatus::Solved => Ok(Some(solver.solution.x.clone())),
+        SolverStatus::AlmostSolved if !matches!(objective, Objective::Relaxed(_)) => {
+            Ok(Some(solver.solution.x.clone()))
+        }
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
         other => Err(HrcError::Numerical(format!(
             "the safety QP ended with status {other:?}; its data may be too badly scaled \
