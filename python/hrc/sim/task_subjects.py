@@ -113,6 +113,13 @@ def make_subjects(model: TaskModel, rng: np.random.Generator, n: int = 6) -> lis
     return subjects
 
 
+def _robot_action(r_action: Optional[int], r_mode: str) -> int:
+    """The action a busy, waiting or backing-off robot holds (it always holds one)."""
+    if r_action is None:
+        raise RuntimeError(f"internal error: the simulated robot is {r_mode!r} without an action")
+    return r_action
+
+
 @dataclass
 class TrialResult:
     completion_time: float
@@ -146,7 +153,8 @@ def run_trial(
     h_block = 0.0
     h_last: Optional[int] = None
     # Robot: mode in {"idle", "busy", "wait", "backoff"}.
-    r_mode, r_action, r_until = "idle", None, 0.0
+    r_mode, r_until = "idle", 0.0
+    r_action: Optional[int] = None  # set whenever r_mode is "busy", "wait" or "backoff"
     r_conflicted = False
     commitments = conflicts = 0
     t = 0.0
@@ -157,8 +165,9 @@ def run_trial(
             h_last = human[0]
             human = None
         if r_mode == "busy" and r_until <= t + eps:
-            done.add(r_action)  # type: ignore[arg-type]
-            robot_done.append(r_action)  # type: ignore[arg-type]
+            finished = _robot_action(r_action, r_mode)
+            done.add(finished)
+            robot_done.append(finished)
             r_mode, r_action = "idle", None
         if r_mode == "backoff" and r_until <= t + eps:
             r_mode, r_action = "idle", None
@@ -171,7 +180,7 @@ def run_trial(
                 a = subject.choose(model, done, h_last, unavailable, rng)
                 if a is None:
                     break
-                if r_mode == "busy" and (a == r_action or obj[a] == obj[r_action]):  # type: ignore[index]
+                if r_mode == "busy" and (a == r_action or obj[a] == obj[_robot_action(r_action, r_mode)]):
                     if rng.random() < subject.attention:
                         unavailable.add(a)
                         continue
@@ -179,7 +188,7 @@ def run_trial(
                     r_conflicted = True
                     h_block = t + t_conflict
                     break
-                if r_mode == "wait" and (a == r_action or obj[a] == obj[r_action]):  # type: ignore[index]
+                if r_mode == "wait" and (a == r_action or obj[a] == obj[_robot_action(r_action, r_mode)]):
                     conflicts += 0 if r_conflicted else 1
                     r_mode, r_until = "backoff", t + t_conflict
                 human = (a, t + subject.duration(model, a, rng))
@@ -187,12 +196,12 @@ def run_trial(
                 history.append(a)
                 break
         if r_mode == "wait":
-            a = r_action
+            a = _robot_action(r_action, r_mode)
             if a in done or (human is not None and human[0] == a):
                 r_mode, r_action = "idle", None
-            elif model.enabled(a, done) and (human is None or obj[human[0]] != obj[a]):  # type: ignore[arg-type]
-                r_mode, r_until = "busy", t + acts[a].robot_time  # type: ignore[index]
-                started.append(a)  # type: ignore[arg-type]
+            elif model.enabled(a, done) and (human is None or obj[human[0]] != obj[a]):
+                r_mode, r_until = "busy", t + acts[a].robot_time
+                started.append(a)
         if r_mode == "idle":
             view = SimView(
                 model,
