@@ -93,7 +93,7 @@ def run_task(plan: str, scheme: str, rng: np.random.Generator, cfg: CellConfig =
     seq = plans[plan]
     durations = [rng.uniform(*HUMAN_DURATION_S[desktop_task.HUMAN_ACTIONS[a].trajectory_type]) for a in seq]
     delivered: set[str] = set()
-    follower = None
+    follower: Optional[PlanFollower] = None  # the "ours" scheme's robot
     queue: list[str] = []
     if scheme == "ours":
         rec = hrc.PlanRecognizer(hrc.PlanLibrary(desktop_task.plan_library_dict()), beta=cfg.beta)
@@ -121,7 +121,7 @@ def run_task(plan: str, scheme: str, rng: np.random.Generator, cfg: CellConfig =
         # Perception of this frame (Algorithm 1 line 3-10): true object, noisy type.
         observed = desktop_task.action_label(action_sequences.classify(action.trajectory_type, rates, rng), action.obj)
         # Robot policy.
-        if scheme == "ours":
+        if follower is not None:
             decision = follower.observe(observed)
             if decision.doing != doing:
                 if doing is not None and progress > 0:

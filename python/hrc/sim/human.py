@@ -505,8 +505,8 @@ def _sensor(trial_pos, rotation, grip, subject: Subject, cell: WorkCell,
     kp = np.round(kp)
     # Lost hand: short bursts where neither the keypoints nor the hand joint are reported.
     lost = np.zeros(n, dtype=bool)
-    for k in np.flatnonzero(rng.random(n) < subject.dropout):
-        lost[k : k + int(rng.integers(2, 9))] = True
+    for first in np.flatnonzero(rng.random(n) < subject.dropout):
+        lost[first : first + int(rng.integers(2, 9))] = True
     lost[0] = False
     hand[lost] = np.nan
     kp[lost] = np.nan

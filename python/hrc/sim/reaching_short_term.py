@@ -40,9 +40,10 @@ Readings of the dissertation (it leaves the noise terms loose):
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from hrc import InvalidArgumentError, ShapeError
 
@@ -116,6 +117,7 @@ def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 
 def dataset(kind: str, rng: np.random.Generator, trials_per_motion: int = 50, **kw) -> list[tuple[int, np.ndarray]]:
     """``trials_per_motion`` trials of each of the two motions of ``kind`` ("TI" or "TV"),
     as (action label, (T, 3) trajectory) pairs, motions interleaved trial by trial."""
+    gen: Callable[..., npt.NDArray[np.float64]]  # ti_trial or tv_trial, called with the caller's keywords
     if kind == "TI":
         gen, params = ti_trial, TI_PARAMS
     elif kind == "TV":

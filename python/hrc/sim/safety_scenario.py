@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from typing import Optional, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from hrc._core import Capsules, Robot, SafetyController
 from hrc.safety.control import predicted_hand_capsules
@@ -135,7 +136,7 @@ class SimulatedHuman:
         sl, sr = self.shoulders()
         c = self.base + self.offset
         d = hand - sr
-        dist = max(np.linalg.norm(d), 1e-6)
+        dist = max(float(np.linalg.norm(d)), 1e-6)
         a, b = self.upper_arm, self.forearm
         dist = min(dist, a + b - 1e-6)
         # Elbow on the circle of the two-link solution, bent toward "down".
@@ -331,10 +332,10 @@ class Scenario:
             peak = rng.uniform(*c.aggressive_speed)
             start = int(rng.integers(5, 25))  # the hand sets off after 0.1-0.5 s
             thrust_steps, thrust_to, retract_from = 1, hand.copy(), hand.copy()
-            plan = []
-        else:
+        # Normal trials: legs (first step, end step, from, to); None is the rest position.
+        plan: list[tuple[int, int, Optional[npt.NDArray[np.float64]], Optional[npt.NDArray[np.float64]]]] = []
+        if not aggressive:
             # Reaches to parts in the shared area and back to rest.
-            plan = []
             t0 = int(rng.integers(5, 30))
             while t0 < steps:
                 target = np.array([rng.uniform(0.72, 0.85), rng.uniform(-0.35, 0.35), rng.uniform(0.0, 0.25)])
@@ -369,12 +370,12 @@ class Scenario:
                     s_phase = (k - start - thrust_steps - hold + 1) / thrust_steps
                     hand = human.reach_hand(minimum_jerk(retract_from, human.rest_hand(), s_phase))
             else:
-                for a, b, p_from, p_to in plan:
-                    if a <= k < b:
-                        if k == a:
+                for k0, k1, p_from, p_to in plan:
+                    if k0 <= k < k1:
+                        if k == k0:
                             leg_start = hand.copy()
                         tgt = human.rest_hand() if p_to is None else p_to
-                        hand = human.reach_hand(minimum_jerk(leg_start, tgt, (k - a + 1) / (b - a)))
+                        hand = human.reach_hand(minimum_jerk(leg_start, tgt, (k - k0 + 1) / (k1 - k0)))
                         break
             truth = human.joints(hand)
             true_caps = self.model.capsules(truth)
