@@ -250,15 +250,17 @@ class TargetEstimator:
                 raise UnknownNameError(f"values: unknown trajectory type '{m}'")
         self.values = {m: values[m] for m in self.types}
         self._codes = codes
-        t_default = q_default = None
         if type_given_object is None or object_transition is None:
             if compatible is None:
                 compatible = {m: self.objects for m in self.types}
             t_default, q_default = transition_models(self.types, self.objects, compatible, sigma, rule)
-        tm = t_default if type_given_object is None else \
-            real_array(type_given_object, "type_given_object")
-        q = q_default if object_transition is None else \
-            real_array(object_transition, "object_transition")
+            tm = t_default if type_given_object is None else \
+                real_array(type_given_object, "type_given_object")
+            q = q_default if object_transition is None else \
+                real_array(object_transition, "object_transition")
+        else:
+            tm = real_array(type_given_object, "type_given_object")
+            q = real_array(object_transition, "object_transition")
         if tm.shape != (nm, no, nm) or q.shape != (nm, no, no):
             raise ShapeError(
                 f"type_given_object and object_transition: expected ({nm}, {no}, {nm}) and "
