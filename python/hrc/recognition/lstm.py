@@ -379,7 +379,8 @@ class TrajectoryTypeClassifier:
             path = path.with_suffix(".npz")
         meta = {"types": list(self.types), "hidden": self.hidden, "input_size": self.input_size,
                 "seed": self.seed, "format": "hrc.TrajectoryTypeClassifier/1"}
-        np.savez(path, meta=np.array(json.dumps(meta)), mean=self.mean, std=self.std, **w)
+        # numpy's stub types savez's allow_pickle: bool beside **kwds, and mypy matches **w against it
+        np.savez(path, meta=np.array(json.dumps(meta)), mean=self.mean, std=self.std, **w)  # type: ignore[arg-type]
         return path
 
     @classmethod

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable, Mapping, Optional, Union
+from typing import TYPE_CHECKING, Callable, Mapping, Optional, Union
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -51,6 +51,9 @@ from hrc._core import (
 from hrc.recognition.features import FEATURE_SIZE, FeatureStream, check_frame
 from hrc.recognition.lstm import TrajectoryTypeClassifier
 from hrc.recognition.target import TargetEstimator, check_positions
+
+if TYPE_CHECKING:
+    from hrc._core import StepPatternName  # a stub-only alias (Literal of the pattern names)
 
 
 @dataclass(frozen=True)
@@ -232,7 +235,7 @@ class Pipeline:
         window: Optional[int] = None,
         majority: float = 0.6,
         object_rule: str = "persist",
-        step_pattern: str = "symmetric2",
+        step_pattern: StepPatternName = "symmetric2",
         lookahead: bool = True,
         lookahead_window: Optional[int] = None,
         lookahead_majority: float = 0.7,
