@@ -88,7 +88,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from typing import Any, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Optional, Sequence
 
 import numpy as np
 
@@ -105,8 +105,12 @@ PAPER_INIT_GAIN = 1000.0
 #: The largest action label accepted in magnitude (labels are small integers).
 MAX_ACTION = 1e6
 
-torch = require("torch")
-nn = torch.nn
+if TYPE_CHECKING:  # the checker reads torch's own types; at run time it is an optional extra
+    import torch
+    from torch import nn
+else:
+    torch = require("torch")
+    nn = torch.nn
 
 
 def _check_coordinates(p: np.ndarray, what: str) -> None:
@@ -120,12 +124,12 @@ def _check_action(action: Any, what: str = "action") -> float:
         a = float(action)
         if abs(a) <= MAX_ACTION:  # False for NaN too
             return a
-    a = _real_array(action, what)
-    if a.shape != ():
-        raise ShapeError(f"{what}: expected one number, got shape {a.shape}")
-    if not (np.isfinite(a) and abs(a) <= MAX_ACTION):
+    arr = _real_array(action, what)
+    if arr.shape != ():
+        raise ShapeError(f"{what}: expected one number, got shape {arr.shape}")
+    if not (np.isfinite(arr) and abs(arr) <= MAX_ACTION):
         raise InvalidArgumentError(f"{what} must be finite and at most {MAX_ACTION:g} in magnitude, got {action}")
-    return float(a)
+    return float(arr)
 
 
 def _check_positions(p: np.ndarray, what: str) -> np.ndarray:
@@ -187,6 +191,15 @@ class SemiAdaptableNet(nn.Module):
     #: MAX_HIDDEN neurons both layers stay within 2**27 float64 (1 GiB). Beyond, the
     #: network failed inside torch (TypeError, RuntimeError of its allocator).
     MAX_WINDOW = 256
+
+    # Buffers made by register_buffer in __init__ (declared so they read as tensors, not as
+    # nn.Module.__getattr__'s Tensor | Module).
+    in_mean: torch.Tensor
+    in_std: torch.Tensor
+    out_scale: torch.Tensor
+    relative: torch.Tensor
+    out_offset: torch.Tensor
+    residual_var: torch.Tensor
 
     def __init__(self, past: int = 3, future: int = 3, hidden: int = 40, output: str = "displacement") -> None:
         super().__init__()
@@ -320,11 +333,11 @@ class SemiAdaptableNet(nn.Module):
             batch_size = integer(batch_size, "batch_size (or None for the full batch)", 1)
         labels = [_check_action(a, "actions") for a in actions] if actions is not None else [0] * len(trajectories)
         ps, fs, acts = [], [], []
-        for traj, a in zip(trajectories, labels):
+        for traj, label in zip(trajectories, labels):
             p, f = windows(traj, past, future)
             ps.append(p)
             fs.append(f)
-            acts.append(np.full(len(p), float(a)))
+            acts.append(np.full(len(p), float(label)))
         p, f, a = np.concatenate(ps), np.concatenate(fs), np.concatenate(acts)
         if len(p) == 0:
             from hrc import EmptyInputError
@@ -424,6 +437,7 @@ class _Transactional:
     once the model was updated, the predictor refuses every later step (its model and its
     history would disagree) and says so."""
 
+    _hist: _History  # set by each subclass's __init__
     _failed: Optional[str] = None
     _touched = False
 
