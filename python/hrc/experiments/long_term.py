@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable, Optional, Union
 
 import numpy as np
 
@@ -208,7 +208,7 @@ def select_hyper(train: list[Trial], settings: dict, rate: float = RATE, folds: 
                             scores[(g, pad, cal, rel, dd)][0].extend(v[0] for v in r.values())
                             scores[(g, pad, cal, rel, dd)][1].extend(v[1] for v in r.values())
     score = {k: float(np.sqrt(np.mean(d) * np.mean(x))) for k, (d, x) in scores.items()}
-    g, pad, cal, rel, dd = min(score, key=score.get)
+    g, pad, cal, rel, dd = min(score, key=score.__getitem__)
     best = {"goal_scale": g, "pad": pad, "calibrate": cal, "relative": rel, "distance": dd}
     return best, {f"goal_scale={g:g},pad={p:g},calibrate={c},relative={r},distance={d}": v for (g, p, c, r, d), v in score.items()}
 
@@ -270,6 +270,7 @@ def run_ours(model: SigmaLognormal, trial: Trial, goal: bool, settings: dict, pr
         _, tf = predictor.step(t, x)
         if k in marks:
             last = predictor.last
+            assert last is not None  # set by every step that returns
             out[marks[k]] = errors(trial, k, last.times, last.positions, tf)
     return out
 
@@ -432,6 +433,7 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
             if k in marks:
                 c = cand[int(np.argmax(logp))]
                 last = preds[c].last
+                assert last is not None  # every predictor has taken this sample
                 p = marks[k]
                 n_cur = int(np.searchsorted(last.times, last.action_final_times[0], side="right"))
                 rc[p], rx[p] = errors(reach, k, last.times[:n_cur], last.positions[:n_cur], last.final_time)
@@ -451,7 +453,10 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
                     errs_x.append(float(np.linalg.norm(pr - ftr.x, axis=1).mean() * 1000))
                     t_start, t_end = t_fin, t_end + ftr.duration
                 fd[p], fx[p] = float(np.mean(errs_d)), float(np.mean(errs_x))
-        cur_d.append(rc), cur_x.append(rx), fut_d.append(fd), fut_x.append(fx)
+        cur_d.append(rc)
+        cur_x.append(rx)
+        fut_d.append(fd)
+        fut_x.append(fx)
         _ = true_part
     mean = lambda rs: {str(p): float(np.mean([r[p] for r in rs])) for p in PROGRESS}  # noqa: E731
     return {
@@ -465,7 +470,8 @@ def assembly(ctx: Context, settings: dict, n_train: int, n_test: int) -> dict:
 def residuals(ctx: Context, test: list[Trial]) -> tuple[dict, Optional[str]]:
     """Fig. 5.5 / D2: position residuals of a minimum-jerk and a 3-lognormal fit per test trial."""
     mj, ln = [], []
-    res_mj = res_ln = None
+    res_mj: Optional[np.ndarray] = None  # the first test trial's residuals (mm), for the figure
+    res_ln: Optional[np.ndarray] = None
     for i, tr in enumerate(test):
         T = min_jerk.search_duration(tr.t, tr.x, tr.x[-1], t_max=3 * tr.t[-1], t_min=0.1)
         p_mj = tr.x[0] + min_jerk.shape(tr.t / T)[:, None] * (tr.x[-1] - tr.x[0])
@@ -477,7 +483,8 @@ def residuals(ctx: Context, test: list[Trial]) -> tuple[dict, Optional[str]]:
         ln.append(np.abs(r2).mean())
         if i == 0:
             res_mj, res_ln = r1, r2
-    out = {
+    assert res_mj is not None and res_ln is not None, "residuals needs at least one test trial"
+    out: dict[str, Union[list[float], float]] = {
         "min_jerk_mm": [float(np.mean(mj)), float(np.std(mj))],
         "lognormal_mm": [float(np.mean(ln)), float(np.std(ln))],
     }
@@ -533,7 +540,7 @@ def real_data(settings: dict, folds: int = REAL_FOLDS, quick: bool = False) -> O
     for tr in trials:
         tt = np.arange(0.0, tr.t[-1] + 1e-9, 1.0 / rate)
         xx = np.array([np.interp(tt, tr.t, tr.x[:, a]) for a in range(3)]).T
-        uni.append(Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None))  # type: ignore[arg-type]
+        uni.append(Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None))
     pooled: dict[str, list] = {"ours": [], "min_jerk": []}
     per_fold = []
     for block in np.array_split(np.arange(len(uni)), folds):
@@ -544,9 +551,9 @@ def real_data(settings: dict, folds: int = REAL_FOLDS, quick: bool = False) -> O
         for m in pooled:
             pooled[m] += res[m]
     out: dict = {"trials": len(trials), "rate_hz": rate, "folds": folds, "per_fold": per_fold}
-    for m, res in pooled.items():
-        out[m] = {"duration_pct": table(res, 0), "distance_mm": table(res, 1),
-                  "duration_pct_std": table_std(res, 0), "distance_mm_std": table_std(res, 1)}
+    for m, results in pooled.items():
+        out[m] = {"duration_pct": table(results, 0), "distance_mm": table(results, 1),
+                  "duration_pct_std": table_std(results, 0), "distance_mm_std": table_std(results, 1)}
     return out
 
 
@@ -581,7 +588,9 @@ def _run_rate(model: SigmaLognormal, trial: Trial, settings: dict, rate: float, 
     for k, (t, x) in enumerate(zip(trial.t, trial.x)):
         _, tf = pred.step(t, x)
         if k in marks:
-            out[marks[k]] = errors(trial, k, pred.last.times, pred.last.positions, tf)
+            last = pred.last
+            assert last is not None  # set by every step that returns
+            out[marks[k]] = errors(trial, k, last.times, last.positions, tf)
     return out
 
 

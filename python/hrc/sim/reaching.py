@@ -72,7 +72,7 @@ class Trial:
     start: np.ndarray
     goal: np.ndarray
     duration: float
-    model: SigmaLognormal
+    model: Optional[SigmaLognormal]  # the generating model; None for a recorded trial
 
     @property
     def velocity(self) -> np.ndarray:
@@ -258,7 +258,7 @@ def read_reach_to_grasp(path: Path) -> list[Trial]:
         tt = t[i0 : i1 + 1] - t[i0]
         xx = x[i0 : i1 + 1]
         trials.append(
-            Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None)  # type: ignore[arg-type]
+            Trial(t=tt, x=xx, x_true=xx, start=xx[0], goal=xx[-1], duration=float(tt[-1]), model=None)
         )
     return trials
 
