@@ -91,6 +91,7 @@ from collections import deque
 from typing import TYPE_CHECKING, Any, Optional, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
@@ -512,7 +513,7 @@ class ShortTermPredictor(_Transactional):
         init_gain: float = PAPER_INIT_GAIN,
         max_trace: Optional[float] = None,
         window: int = 10,
-        theta0: Optional[np.ndarray] = None,
+        theta0: Optional[npt.ArrayLike] = None,
         noise_memory: float = 0.98,
         noise_init: Optional[float | np.ndarray] = None,
         noise_floor: float = 1e-8,
