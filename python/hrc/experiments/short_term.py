@@ -122,7 +122,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Mapping, Optional
 
 import numpy as np
 
@@ -312,7 +312,8 @@ def _run_stream(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool
 
 
 def _run_stream_body(model: Any, trials: list[tuple[int, np.ndarray]], with_cov: bool) -> dict[str, Any]:
-    sq, inside, norms, errors = [], [], [], []
+    sq, norms, errors = [], [], []
+    inside: list[float] = []  # per-position 0/1: inside the 95 % ellipsoid
     for out, future in scored_steps(model, trials):
         mean, cov = out if with_cov else (out, None)
         err = mean - future
@@ -419,12 +420,14 @@ def _datasets(ctx: Context, cfg: dict[str, Any],
         data["Kinect_sim"] = _kinect_sim(ctx.rng(3), cfg)
     real = os.environ.get("HRC_REAL_DATA")
     cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
-    have_cmu = cmu_dir is not None and cmu_dir.is_dir()
     if "CMU" not in kinds:
         return data
     cm = cfg["cmu"]
-    data["CMU"] = _cmu_trials(cmu_dir, cm["val_fraction"], cm["test_fraction"]) if have_cmu else None
-    data["CMU_cross"] = _cmu_cross(cmu_dir, cm["val_fraction"]) if have_cmu else None
+    if cmu_dir is not None and cmu_dir.is_dir():
+        data["CMU"] = _cmu_trials(cmu_dir, cm["val_fraction"], cm["test_fraction"])
+        data["CMU_cross"] = _cmu_cross(cmu_dir, cm["val_fraction"])
+    else:
+        data["CMU"] = data["CMU_cross"] = None
 
     return data
 
@@ -514,7 +517,8 @@ def run(ctx: Context) -> Outcome:
     other_output: dict[str, dict[str, Optional[float]]] = {k: {m: None for m in (*METHODS, "coverage95")} for k in KINDS}
     for d, kind in enumerate(KINDS):
         ctx.progress(d / (len(KINDS) + 0.5))
-        if data[kind] is None:
+        ds = data[kind]
+        if ds is None:
             msee[kind] = {m: None for m in METHODS}
             msee_half[kind] = {m: None for m in METHODS}
             coverage[kind] = None
@@ -528,7 +532,7 @@ def run(ctx: Context) -> Outcome:
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
         seed = ctx.seed * 10 + 2 * d
-        runs, net_rls, id_lr[kind], (gains[kind], forgettings[kind]), kappas[kind] = _evaluate(data[kind], cfg, seed, cfg["batch_size"])
+        runs, net_rls, id_lr[kind], (gains[kind], forgettings[kind]), kappas[kind] = _evaluate(ds, cfg, seed, cfg["batch_size"])
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
         msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
@@ -551,22 +555,24 @@ def run(ctx: Context) -> Outcome:
                        "covariance_scale": kappas[kind]}
         traces[kind] = {"rls_paa": runs["rls_paa"]["norms"], "identifier": runs["identifier"]["norms"]}
         if kind == "TI":
-            fig43 = _settling(ctx, net_rls, data[kind][3], cfg)
+            fig43 = _settling(ctx, net_rls, ds[3], cfg)
         if not ctx.quick:  # the other reading of (4.3): outputs relative to p(k)
-            oo, *_ = _evaluate(data[kind], cfg, seed, cfg["batch_size"], cfg["output_sensitivity"])
+            oo, *_ = _evaluate(ds, cfg, seed, cfg["batch_size"], cfg["output_sensitivity"])
             other_output[kind] = {m: oo[m]["msee_cm2"] for m in METHODS}
             other_output[kind]["coverage95"] = oo["rls_paa"]["coverage"]
         # the other reading of §4.4.3: full batch, one Adam step per epoch
         if ctx.quick or kind in ("CMU_cross", "Kinect_sim"):
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
-        fb, *_ = _evaluate(data[kind], cfg, seed, cfg["batch_size_full"])
+        fb, *_ = _evaluate(ds, cfg, seed, cfg["batch_size_full"])
         full_batch[kind] = {m: fb[m]["msee_cm2"] for m in METHODS}
         full_batch[kind]["coverage95"] = fb["rls_paa"]["coverage"]
     tv_jitter: dict[str, Optional[float]] = {m: None for m in (*METHODS, "coverage95")}
     if not ctx.quick:
         jcfg = {**cfg, "tv": {**cfg["tv"], "jitter_s": cfg["tv"]["jitter_s_sensitivity"]}}
-        jrun, *_ = _evaluate(_datasets(ctx, jcfg, kinds=("TV",))["TV"], cfg, ctx.seed * 10 + 2, cfg["batch_size"])
+        tv_data = _datasets(ctx, jcfg, kinds=("TV",))["TV"]
+        assert tv_data is not None  # simulated: always there
+        jrun, *_ = _evaluate(tv_data, cfg, ctx.seed * 10 + 2, cfg["batch_size"])
         tv_jitter = {m: jrun[m]["msee_cm2"] for m in METHODS}
         tv_jitter["coverage95"] = jrun["rls_paa"]["coverage"]
     ctx.progress(0.9)
@@ -627,7 +633,17 @@ def _error_traces(ctx: Context, traces: dict[str, dict[str, np.ndarray]]) -> str
     return ctx.save_figure(fig, "fig4_4_errors")
 
 
-def ordered(v: dict[str, Optional[float]]) -> Optional[bool]:
+def _methods_row(v: Mapping[str, Optional[float]]) -> Optional[tuple[float, float, float, float]]:
+    """``v``'s MSEE of METHODS (rls_paa, identifier, rls_paa_no_adapt, identifier_no_adapt);
+    None when not run (a row runs all four methods or none)."""
+    r, i, r0, i0 = (v[m] for m in METHODS)
+    if r is None:
+        return None
+    assert i is not None and r0 is not None and i0 is not None, f"a row with only some methods run: {v}"
+    return r, i, r0, i0
+
+
+def ordered(v: Mapping[str, Optional[float]]) -> Optional[bool]:
     """The ordering goal "RLS-PAA < identifier-based < no adaptation" as Table 4.2 pairs its
     columns: RLS-PAA below the identifier, and each adapted method below its *own* offline
     network (Table 4.2 trains one per method); None when not run.
@@ -636,31 +652,34 @@ def ordered(v: dict[str, Optional[float]]) -> Optional[bool]:
     (:func:`ordered_strict`) fails the paper's TI, TV and Kinect rows, so it cannot be the claim
     the table was offered for.
     """
-    if v["rls_paa"] is None:
+    row = _methods_row(v)
+    if row is None:
         return None
-    return (v["rls_paa"] < v["identifier"] and v["identifier"] < v["identifier_no_adapt"]
-            and v["rls_paa"] < v["rls_paa_no_adapt"])
+    rls, ident, rls_offline, ident_offline = row
+    return rls < ident and ident < ident_offline and rls < rls_offline
 
 
-def ordered_strict(v: dict[str, Optional[float]]) -> Optional[bool]:
+def ordered_strict(v: Mapping[str, Optional[float]]) -> Optional[bool]:
     """RLS-PAA < identifier-based < the better of the two offline networks; None when not run."""
-    if v["rls_paa"] is None:
+    row = _methods_row(v)
+    if row is None:
         return None
-    return v["rls_paa"] < v["identifier"] < min(v["rls_paa_no_adapt"], v["identifier_no_adapt"])
+    rls, ident, rls_offline, ident_offline = row
+    return rls < ident < min(rls_offline, ident_offline)
 
 
 def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, extra, data, figures, full_batch, tv_jitter,
              coverage_ci, differences, same_net, other_output) -> Outcome:
     rows = []
     for kind in KINDS:
-        paper = PAPER_MSEE.get("Kinect" if kind == "Kinect_sim" else kind, {})
+        paper_row = PAPER_MSEE.get("Kinect" if kind == "Kinect_sim" else kind, {})
         for m in METHODS:
-            rows.append([kind, m, paper.get(m), msee[kind][m], msee_half[kind].get(m)])
-        rows.append([kind, "rls_paa, F₀ = 1000 I", paper.get("rls_paa"),
+            rows.append([kind, m, paper_row.get(m), msee[kind][m], msee_half[kind].get(m)])
+        rows.append([kind, "rls_paa, F₀ = 1000 I", paper_row.get("rls_paa"),
                      extra[kind]["rls_paa_paper_gain"], msee_half[kind].get("rls_paa_paper_gain")])
-        rows.append([kind, f"rls_paa, λ1 = {cfg['forgetting']} fixed", paper.get("rls_paa"),
+        rows.append([kind, f"rls_paa, λ1 = {cfg['forgetting']} fixed", paper_row.get("rls_paa"),
                      extra[kind]["rls_paa_fixed_forgetting"], msee_half[kind].get("rls_paa_fixed_forgetting")])
-        rows.append([kind, "rls_paa, tr P ≤ n_f·δ (earlier guard)", paper.get("rls_paa"),
+        rows.append([kind, "rls_paa, tr P ≤ n_f·δ (earlier guard)", paper_row.get("rls_paa"),
                      extra[kind]["rls_paa_initial_trace_guard"], msee_half[kind].get("rls_paa_initial_trace_guard")])
     table = markdown_table(["dataset", "method", "paper MSEE (cm²)", "measured MSEE (cm²)",
                             "measured, 2nd half of stream"], rows, digits=3)
@@ -732,7 +751,7 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, ext
             "|RLS-PAA's offline network − the identifier's| against |RLS-PAA − identifier, both run "
             f"from RLS-PAA's network| (cm²): {', '.join(spread)}."
         )
-    gain = {"better": [], "indistinguishable": [], "worse": []}
+    gain: dict[str, list[str]] = {"better": [], "indistinguishable": [], "worse": []}
     for k in KINDS:
         d = differences[k]["rls_paa - rls_paa_no_adapt"]
         if d is not None:
