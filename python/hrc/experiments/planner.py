@@ -11,7 +11,7 @@ demonstrations), so its numbers do not depend on the level up to the subjects' r
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -25,12 +25,12 @@ from hrc.planning.baselines import (
 )
 from hrc.planning.task_model import TaskModel
 from hrc.planning.tasks import ROBOT_FORBIDDEN, SCENARIOS, demonstrations
-from hrc.sim.task_subjects import make_subjects, run_trial
+from hrc.sim.task_subjects import RobotPolicy, make_subjects, run_trial
 
 PLANNERS = ("ours", "random", "anticipatory", "shortest_time")
 LEVELS = ("0", "30", "50")
 
-PAPER_TIME = {
+PAPER_TIME: dict[str, dict[str, dict[str, Optional[float]]]] = {  # None: not reported
     "desktop_assembly": {
         "0": {"ours": 8.3, "random": 12.6, "anticipatory": 10.0, "shortest_time": 8.5},
         "30": {"ours": 7.5, "random": 15.0, "anticipatory": 13.4, "shortest_time": None},
@@ -89,7 +89,7 @@ def run(ctx: Context) -> Outcome:
                 demos = [demos_all[k] for k in keep]
                 model = TaskModel.from_demonstrations(demos, objects=truth.actions)
                 models_seen[name][lv].add(model.nested())
-                policies = {
+                policies: dict[str, RobotPolicy] = {
                     "ours": OursPolicy(model, cap),
                     "random": RandomPolicy(demos, cap),
                     "anticipatory": AnticipatoryPolicy(

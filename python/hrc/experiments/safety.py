@@ -29,9 +29,9 @@ import numpy as np
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
 from hrc.safety import lrmate200id7l
 from hrc.prediction.calibration import chi2_3_quantile
-from hrc.sim.safety_scenario import Scenario, ScenarioConfig, TrialRecord
+from hrc.sim.safety_scenario import ConstantVelocityPredictor, Scenario, ScenarioConfig, TrialRecord
 
-PAPER = {
+PAPER: dict[str, Any] = {
     "collisions": {"trials": 100, "with_prediction": 0, "without_prediction": 64},
     "min_distance_cm": {"with_prediction": [36.0, 2.0], "without_prediction": [34.9, 3.0]},
     "normal_trials": 72,
@@ -86,6 +86,8 @@ def run(ctx: Context) -> Outcome:
     n_norm = 10 if ctx.quick else 72
     cfg = ScenarioConfig()
     scenario = Scenario(lrmate200id7l(), cfg)  # its own predictor: constant velocity
+    constant_velocity = scenario.predictor
+    assert isinstance(constant_velocity, ConstantVelocityPredictor)  # the default of Scenario
     learn_cfg = (LearnedPredictorConfig(epochs=10, train_trials=(20, 10), validation_trials=(10, 5), seed=ctx.seed)
                  if ctx.quick else LearnedPredictorConfig(seed=ctx.seed))
     learned, training = train_hand_predictor(scenario, learn_cfg)
@@ -247,7 +249,7 @@ RLS-PAA with λ1 = {tc['forgetting']} and F₀ = {training.init_gain:g} I (chose
 held-out tracks). Held-out MSEE per axis over the {tc['future']} positions: RLS-PAA
 {vm['rls_paa']:.2f} cm², the offline network {vm['no_adapt']:.2f} cm², the last position held
 {vm['hold']:.2f} cm². The constant-velocity arm is the scenario's model-based predictor (the
-least-squares slope of the last {scenario.predictor.window} samples, covariance growing with the horizon).
+least-squares slope of the last {constant_velocity.window} samples, covariance growing with the horizon).
 
 The predictions in the loop, against the true hand (MSEE per axis over the
 {cfg.latency_steps + cfg.future_steps} predicted positions; the fraction of true positions
@@ -290,7 +292,7 @@ on the same simulator's people (other seeds), as the paper's on its own work cel
         "scenario": dataclasses.asdict(cfg),
         "predictor": {"with_prediction": {"kind": "chapter 4: SemiAdaptableNet + RLS-PAA (hrc.sim.safety_prediction)",
                                           **training.config},
-                      "with_constant_velocity": dataclasses.asdict(scenario.predictor)},
+                      "with_constant_velocity": dataclasses.asdict(constant_velocity)},
         "robot": "lrmate200id7l (shipped URDF, 7 capsules)",
         "human_model": dataclasses.asdict(scenario.model),
     }

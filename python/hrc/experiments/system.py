@@ -16,13 +16,14 @@ than ground truth; a 29.1 % reduction) and check the threshold sensitivity the b
 from __future__ import annotations
 
 from dataclasses import asdict, replace
+from typing import Any
 
 import numpy as np
 
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
 from hrc.sim import collaboration, desktop_task
 
-PAPER = {
+PAPER: dict[str, Any] = {
     "completion_time_s": {"none": [90.0, 10.9], "ours": [64.6, 10.6], "perfect": [63.4, None]},
     "reduction_pct": 29.1,
     "ours_minus_perfect_s": 1.2,
