@@ -22,9 +22,10 @@ Called by :mod:`hrc.experiments.plan_recognition` through :func:`table_3_2`.
 from __future__ import annotations
 
 import time
-from typing import Any, Optional, Sequence
+from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from hrc.experiments.framework import Context, markdown_table, verdict
 
@@ -144,9 +145,9 @@ def _replay_pr(pipe, records, labels) -> float:
     return hits / max(len(labels), 1)
 
 
-def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]],
-              subjects: Optional[Sequence[int]] = None
-              ) -> tuple[dict[str, float], list[dict[str, float]]]:
+def calibrate(clf, trials, fps: float, grid: Mapping[str, Sequence[Any]],
+              subjects: Optional[npt.ArrayLike] = None
+              ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Choose the plan stage's debouncing on validation subjects of the training population.
 
     The book feeds the recognizer every frame's action (Algorithm 1); the debouncing
@@ -195,7 +196,7 @@ def calibrate(clf, trials, fps: float, grid: dict[str, Sequence[float]],
     return {k: best[k] for k in keys}, table
 
 
-def _pipeline(clf, fps: float, point: dict[str, float], **kwargs):
+def _pipeline(clf, fps: float, point: Mapping[str, Any], **kwargs):
     from hrc.recognition import Pipeline
 
     return Pipeline.desktop_task(
@@ -294,7 +295,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         for p in rng_test.permutation(plan_names):
             trial = simulate_trial(str(p), subject, rng_test, fps=fps)
             t0 = time.perf_counter()
-            r = _run_trial(pipe, trial)
+            r: dict[str, Any] = _run_trial(pipe, trial)  # with the plan's name added below
             pipe_seconds += time.perf_counter() - t0
             r["plan"] = str(p)
             trials.append(r)
@@ -327,14 +328,14 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
     pr_trials = np.array([t["pr_accuracy"] for trials in per_trial for t in trials])
     r_trial, p_trial = _pearson(tt_trials, pr_trials)
 
-    paper = {
+    paper: dict[str, Any] = {
         "subjects": [{"tt_accuracy": a, "tt_std": b, "pr_accuracy": c, "pr_std": d}
                      for a, b, c, d in PAPER_TABLE_3_2],
         "pearson": PAPER_PEARSON,
         "tt_range": list(TT_RANGE),
         "pr_range": [0.905, 0.985],
     }
-    measured = {
+    measured: dict[str, Any] = {
         "subjects": per_subject,
         "pearson": r_subj,
         "pearson_p": p_subj,
@@ -358,7 +359,7 @@ def table_3_2(ctx: Context) -> tuple[dict[str, Any], dict[str, Any], dict[str, A
         "pr_accuracy_frames_input": float(np.mean(pr_literal)) if pr_literal else None,
         **wrong,
     }
-    config = {
+    config: dict[str, Any] = {
         "subjects": n_subjects,
         "trials_per_subject": len(plan_names),
         "fps": fps,
