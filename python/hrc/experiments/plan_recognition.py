@@ -17,7 +17,7 @@ Part 2, Table 3.2 (the simulated subjects and the full recognition pipeline) com
 from __future__ import annotations
 
 import importlib.util
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,11 +25,14 @@ import hrc
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
 from hrc.sim import action_sequences, desktop_task
 
+if TYPE_CHECKING:
+    from hrc._core import StepPatternName  # a stub-only alias (Literal of the pattern names)
+
 DELTAS = (0, -5, -10, -15, -20, -30, -40, -45)
 PAPER_CLAIM = 0.85  # plan recognition accuracy "remains higher than 85 %" at δ = -30
 
 
-def _run_delta(delta: int, trials_per_plan: int, beta: float, step: str, rng, frame_rate, duration):
+def _run_delta(delta: int, trials_per_plan: int, beta: float, step: StepPatternName, rng, frame_rate, duration):
     rates = action_sequences.shifted_rates(delta)
     library = hrc.PlanLibrary(desktop_task.plan_library_dict())
     recognizer = hrc.PlanRecognizer(library, beta=beta, step_pattern=step)
@@ -63,7 +66,7 @@ def _run_delta(delta: int, trials_per_plan: int, beta: float, step: str, rng, fr
     }
 
 
-def _posterior_trace(beta: float, step: str, rng, frame_rate, duration):
+def _posterior_trace(beta: float, step: StepPatternName, rng, frame_rate, duration):
     """One trial at δ = -30 whose plan changes after the first action (§3.4)."""
     rates = action_sequences.shifted_rates(-30)
     start = action_sequences.simulate_trial("cpu_fan>system_fan>cables", rates, rng,
@@ -124,7 +127,8 @@ def _table_3_2(ctx: Context):
 
 def run(ctx: Context) -> Outcome:
     trials_per_plan = 5 if ctx.quick else 15
-    beta, step, frame_rate, duration = 20.0, "symmetric2", 30.0, (1.0, 3.0)
+    beta, frame_rate, duration = 20.0, 30.0, (1.0, 3.0)
+    step: StepPatternName = "symmetric2"
     rng = ctx.rng(0)
     measured: dict[str, Any] = {
         "pr_accuracy_by_delta": {},
