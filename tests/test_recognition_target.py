@@ -84,7 +84,9 @@ def test_figure_3_4_blocks_from_the_books_sets():
                           st.floats(0, 0.5)), min_size=1, max_size=20),
        st.sampled_from(["figure", "persist"]))
 def test_belief_is_a_distribution(steps, rule):
-    from hrc.recognition.pipeline import Pipeline  # noqa: F401 - import check only
+    import importlib
+
+    importlib.import_module("hrc.recognition.pipeline")  # import check only
     from hrc.sim import desktop_task as task
     from hrc.sim.workcell import default_workcell
 
