@@ -238,7 +238,7 @@ def test_qp_solves_badly_scaled_rows_against_highs(scale: float) -> None:
     5-33 % of random problems. Against HiGHS: a feasible problem gives HiGHS's command (to
     the solvers' tolerances) and slack 0; an infeasible one a command within the limits whose
     violation, the slack, is the least violation s* (LP) up to what the relaxed QP's cost
-    trades for the command: s* <= slack <= s* + f(u_l)/rho_1 (+1e-6 (s* + row scale)), and
+    trades for the command: s* <= slack <= s* + f(u_l)/rho_1 (+1e-6 (s* + sigma)), and
     f(u) <= f(u_l), with u_l the nearest command of violation s*."""
     rng = np.random.default_rng(5)
     rho1 = 1e3
@@ -263,7 +263,9 @@ def test_qp_solves_badly_scaled_rows_against_highs(scale: float) -> None:
         rounding = 1e-14 * float(np.max(np.abs(a) @ np.abs(u) + np.abs(b)))
         assert slack == pytest.approx(max(0.0, float(np.max(a @ u - b))), abs=rounding)
         assert slack >= s_star * (1 - 1e-6) - 1e-9 * row_scale
-        assert slack <= s_star + f(nearest) / rho1 + 2e-6 * (s_star + 2 * row_scale)
+        # sigma: the slack's unit, the power of two nearest max(|b_k|, c_k v) (c_k <= sqrt 2 max|a_k|)
+        sigma = 2.0 * max(float(np.abs(b).max()), 2.0 * row_scale * float(vmax.max()))
+        assert slack <= s_star + f(nearest) / rho1 + 2e-6 * (s_star + sigma)
         assert f(u) <= f(nearest) * (1 + 1e-6) + 1e-8
 
 

@@ -332,23 +332,29 @@ pub const MAX_REFERENCE_RATIO: f64 = 100.0;
 /// of random cases; half of them at 10⁵), where no limit gave a scale to refuse them by.
 pub const NOMINAL_VELOCITY: f64 = 10.0;
 
-/// Refuses a reference far outside the problem's velocity scale, on every joint (see
-/// [`MAX_REFERENCE_RATIO`]): a joint without a finite limit is measured by the same scale
-/// as the others, so a reference of 10⁵ × their limits cannot ill-condition the QP either.
-fn check_reference(u_ref: &[f64], vmax: &[f64]) -> Result<()> {
+/// The problem's velocity scale: its largest finite positive limit, or [`NOMINAL_VELOCITY`]
+/// without one; and where it comes from, for messages.
+fn velocity_scale(vmax: &[f64]) -> (f64, &'static str) {
     let largest = vmax
         .iter()
         .copied()
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
-    let (scale, source) = if largest > 0.0 {
+    if largest > 0.0 {
         (largest, "the largest finite velocity limit")
     } else {
         (
             NOMINAL_VELOCITY,
             "the nominal velocity taken when no limit is finite and positive",
         )
-    };
+    }
+}
+
+/// Refuses a reference far outside the problem's velocity scale, on every joint (see
+/// [`MAX_REFERENCE_RATIO`]): a joint without a finite limit is measured by the same scale
+/// as the others, so a reference of 10⁵ × their limits cannot ill-condition the QP either.
+fn check_reference(u_ref: &[f64], vmax: &[f64]) -> Result<()> {
+    let (scale, source) = velocity_scale(vmax);
     let bound = MAX_REFERENCE_RATIO * scale;
     match u_ref.iter().position(|u| u.abs() > bound) {
         None => Ok(()),
@@ -425,68 +431,87 @@ const SLACK_COST: (f64, f64) = (1e3, 1e3);
 
 /// The safety rows `a_kᵀ u ≤ b_k + s` as the solver sees them. Rows of entries far from 1
 /// (1e-6, 1e4 or 1e8) stalled clarabel, whose own equilibration is bounded (and off here, as
-/// these problems are small). So row k is divided by `c_k`, the power of two nearest its
-/// largest entry (exact in floating point: same feasible set), and the slack is measured in
-/// units of `σ = max_k c_k`: row k reads `(a_k / c_k)ᵀ u − (σ / c_k) s̃ ≤ b_k / c_k`, `s = σ s̃`.
+/// these problems are small), so rows are divided by powers of two (exact in floating point):
+/// - without a slack each row by its own `c_k`, the power of two nearest its largest entry
+///   (the same feasible set);
+/// - with the slack every row by the same σ, so that `s = σ s̃` relaxes each row alike
+///   (row-wise factors would spread the slack's column over their range: a row of entries
+///   ~1e-12 beside rows of ~1 stalled the solver). σ is the power of two nearest the largest
+///   `|b_k|` or `c_k v`, v the velocity scale of [`check_reference`]: the largest violation
+///   a command can have or need is then ~1 in the slack's unit.
+///
 /// Rows that no command within the limits can violate (`Σ_j |a_kj| v_j ≤ b_k`) are dropped:
 /// they change neither problem.
 struct ScaledRows {
-    rows: Vec<(Vec<f64>, f64)>,
-    slack_col: Vec<f64>,
+    kept: Vec<(Vec<f64>, f64)>,
+    /// `Σ_j |a_kj| v_j`: the most a command within the limits can make of row k.
+    reach: Vec<f64>,
     scale: Vec<f64>,
     sigma: f64,
+    /// Some row is violated by every command within the limits (`Σ_j |a_kj| v_j < −b_k`).
+    hopeless: bool,
 }
 
 impl ScaledRows {
     fn new(rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> Self {
-        let kept: Vec<(&Vec<f64>, f64, f64)> = rows
+        let reach = |a: &[f64]| -> f64 {
+            // never NaN: finite rows, limits >= 0, 0 x inf skipped
+            a.iter()
+                .zip(vmax)
+                .map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v })
+                .sum()
+        };
+        let kept: Vec<(Vec<f64>, f64)> = rows
             .iter()
-            .filter(|(a, b)| {
-                let reach: f64 = a
-                    .iter()
-                    .zip(vmax)
-                    .map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v })
-                    .sum();
-                reach > *b // never NaN: finite rows, limits >= 0, 0 x inf skipped
-            })
-            .map(|(a, b)| {
-                (
-                    a,
-                    *b,
-                    power_of_two_near(a.iter().fold(0.0, |m: f64, x| m.max(x.abs()))),
-                )
-            })
+            .filter(|(a, b)| reach(a) > *b)
+            .cloned()
             .collect();
-        let sigma = kept.iter().fold(0.0, |m: f64, r| m.max(r.2));
-        let sigma = if sigma > 0.0 { sigma } else { 1.0 };
+        let scale: Vec<f64> = kept
+            .iter()
+            .map(|(a, _)| power_of_two_near(a.iter().fold(0.0, |m: f64, x| m.max(x.abs()))))
+            .collect();
+        let speed = velocity_scale(vmax).0;
+        let sigma = kept
+            .iter()
+            .zip(&scale)
+            .fold(0.0, |m: f64, ((_, b), c)| m.max(b.abs()).max(c * speed));
+        let sigma = power_of_two_near(sigma);
+        let reach: Vec<f64> = kept.iter().map(|(a, _)| reach(a)).collect();
         ScaledRows {
-            rows: kept
-                .iter()
-                .map(|(a, b, c)| (a.iter().map(|x| x / c).collect(), b / c))
-                .collect(),
-            slack_col: kept.iter().map(|r| -sigma / r.2).collect(),
-            scale: kept.iter().map(|r| r.2).collect(),
+            hopeless: kept.iter().zip(&reach).any(|((_, b), r)| *r < -b),
+            kept,
+            reach,
+            scale,
             sigma,
         }
     }
 
-    /// `max_k (a_kᵀ u − b_k)⁺` in the caller's units: the slack the command `u` needs.
-    fn violation(&self, u: &[f64]) -> f64 {
-        self.rows
+    /// Each row by its own factor, its bound raised by `shift` (in the caller's units); the
+    /// rows that the shift makes redundant within the limits are dropped.
+    fn row_wise(&self, shift: f64) -> Vec<(Vec<f64>, f64)> {
+        self.kept
             .iter()
             .zip(&self.scale)
-            .fold(0.0, |m: f64, ((a, b), c)| {
-                m.max(c * (a.iter().zip(u).map(|(x, y)| x * y).sum::<f64>() - b))
-            })
+            .zip(&self.reach)
+            .filter(|(((_, b), _), r)| **r > b + shift)
+            .map(|(((a, b), c), _)| (a.iter().map(|x| x / c).collect(), (b + shift) / c))
+            .collect()
     }
 
-    /// The rows with every bound relaxed by `s = σ s̃`.
-    fn relaxed_by(&self, s_tilde: f64) -> Vec<(Vec<f64>, f64)> {
-        self.rows
+    /// Every row by σ (the slack's rows: `s̃ = s / σ`).
+    fn uniform(&self) -> Vec<(Vec<f64>, f64)> {
+        let sigma = self.sigma;
+        self.kept
             .iter()
-            .zip(&self.slack_col)
-            .map(|((a, b), k)| (a.clone(), b - k * s_tilde))
+            .map(|(a, b)| (a.iter().map(|x| x / sigma).collect(), b / sigma))
             .collect()
+    }
+
+    /// `max_k (a_kᵀ u − b_k)⁺`: the slack the command `u` needs.
+    fn violation(&self, u: &[f64]) -> f64 {
+        self.kept.iter().fold(0.0, |m: f64, (a, b)| {
+            m.max(a.iter().zip(u).map(|(x, y)| x * y).sum::<f64>() - b)
+        })
     }
 }
 
@@ -498,7 +523,7 @@ fn power_of_two_near(x: f64) -> f64 {
     2f64.powi(x.log2().round().clamp(-1000.0, 1000.0) as i32)
 }
 
-/// [`solve_qp`] on checked, scaled rows.
+/// [`solve_qp`] on checked rows.
 fn solve_scaled(
     u_ref: &[f64],
     w: &[f64],
@@ -506,33 +531,30 @@ fn solve_scaled(
     vmax: &[f64],
 ) -> Result<(Vec<f64>, f64)> {
     let n = u_ref.len();
-    let rows = &scaled.rows;
-    // The velocity bounds are rarely active: solve with the safety rows alone first; if that
-    // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
-    // constraints that the optimum meets cannot change a convex problem's optimum).
-    // If the safety rows alone are infeasible, the bounded problem is too: go to the slack.
-    let free = vec![f64::INFINITY; n];
-    let bounded = match qp(u_ref, w, rows, &[], &free, Objective::Nearest)? {
-        Some(u) if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) => return Ok((u, 0.0)),
-        Some(_) => qp(u_ref, w, rows, &[], vmax, Objective::Nearest)?,
-        None => None,
-    };
-    if let Some(u) = bounded {
-        return Ok((u, 0.0));
+    // A row no command can meet makes the problem infeasible: straight to the slack (the
+    // solver took long, or stalled, to prove it).
+    if !scaled.hopeless {
+        let rows = scaled.row_wise(0.0);
+        // The velocity bounds are rarely active: solve with the safety rows alone first; if
+        // that optimum satisfies the bounds it is also the optimum of the bounded problem
+        // (adding constraints that the optimum meets cannot change a convex problem's
+        // optimum). If the safety rows alone are infeasible, the bounded problem is too.
+        let free = vec![f64::INFINITY; n];
+        let bounded = match qp(u_ref, w, &rows, &free, Objective::Nearest)? {
+            Some(u) if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) => return Ok((u, 0.0)),
+            Some(_) => qp(u_ref, w, &rows, vmax, Objective::Nearest)?,
+            None => None,
+        };
+        if let Some(u) = bounded {
+            return Ok((u, 0.0));
+        }
     }
     let (lin, quad) = SLACK_COST;
     let sigma = scaled.sigma;
     let cost = (lin * sigma, quad * sigma * sigma);
     // The relaxed problem is never infeasible: a report of it, or a stall, is its cost's
     // range (see least_violation).
-    match qp(
-        u_ref,
-        w,
-        rows,
-        &scaled.slack_col,
-        vmax,
-        Objective::Relaxed(cost),
-    ) {
+    match qp(u_ref, w, &scaled.uniform(), vmax, Objective::Relaxed(cost)) {
         Ok(Some(mut x)) => {
             x.pop();
             let slack = scaled.violation(&x);
@@ -550,7 +572,7 @@ fn solve_scaled(
 /// weights its optimum is, to within ~1/(ρ_2 s*), the command nearest `u_ref` among those of
 /// least violation, which is solved in two well-scaled steps: the least violation `s*` (an
 /// LP), then the nearest command with every row relaxed by `s*` plus `10⁻⁶ (s* + σ)` (so
-/// that the feasible set keeps an interior; σ is the largest row entry, to a power of two).
+/// that the feasible set keeps an interior; σ is the slack's unit of [`ScaledRows`]).
 fn least_violation(
     u_ref: &[f64],
     w: &[f64],
@@ -558,20 +580,12 @@ fn least_violation(
     vmax: &[f64],
 ) -> Result<(Vec<f64>, f64)> {
     let failed = || HrcError::Numerical("the relaxed safety QP did not solve".into());
-    let rows = &scaled.rows;
-    let s_star = qp(
-        u_ref,
-        w,
-        rows,
-        &scaled.slack_col,
-        vmax,
-        Objective::LeastViolation,
-    )?
-    .and_then(|x| x.last().copied())
-    .ok_or_else(failed)?
-    .max(0.0);
-    let relaxed = scaled.relaxed_by(s_star * (1.0 + 1e-6) + 1e-6);
-    let u = qp(u_ref, w, &relaxed, &[], vmax, Objective::Nearest)?.ok_or_else(failed)?;
+    let s_tilde = qp(u_ref, w, &scaled.uniform(), vmax, Objective::LeastViolation)?
+        .and_then(|x| x.last().copied())
+        .ok_or_else(failed)?
+        .max(0.0);
+    let shift = scaled.sigma * (s_tilde * (1.0 + 1e-6) + 1e-6);
+    let u = qp(u_ref, w, &scaled.row_wise(shift), vmax, Objective::Nearest)?.ok_or_else(failed)?;
     let slack = scaled.violation(&u);
     Ok((u, slack))
 }
@@ -620,7 +634,6 @@ fn qp(
     u_ref: &[f64],
     w: &[f64],
     rows: &[(Vec<f64>, f64)],
-    slack_col: &[f64],
     vmax: &[f64],
     objective: Objective,
 ) -> Result<Option<Vec<f64>>> {
@@ -650,10 +663,10 @@ fn qp(
     // A by columns: safety rows first, then bounds u_i <= v, -u_i <= v, then -s <= 0.
     let mut dense: Vec<Vec<f64>> = Vec::new();
     let mut b = Vec::new();
-    for (k, (a, bk)) in rows.iter().enumerate() {
+    for (a, bk) in rows {
         let mut r = a.clone();
         if slack {
-            r.push(slack_col[k]);
+            r.push(-1.0);
         }
         dense.push(r);
         b.push(*bk);
