@@ -1,0 +1,173 @@
+"""M3, :class:`ShortestTimePolicy`, against a plain copy of its first rollout as the oracle.
+
+The oracle re-sorts the pending events and scans every action for the enabled ones at each
+event, O(m^2) per rollout; the policy must choose the same actions and predict the same
+completion times, to the last bit, on random task models and states.
+"""
+
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+
+import hrc
+from hrc.planning.baselines import ShortestTimePolicy
+from hrc.planning.task_model import Action, TaskModel
+from hrc.sim.task_subjects import SimView
+
+
+# ---------------------------------------------------------------- the oracle
+def oracle_rollout(
+    policy: ShortestTimePolicy, done: set[int], human: Optional[tuple[int, float]], robot: tuple[int, float]
+) -> float:
+    """``ShortestTimePolicy._rollout`` as first written (kept verbatim but for ``self``)."""
+    acts = policy.model.actions
+    done = set(done)
+    taken = set(done) | {robot[0]} | ({human[0]} if human else set())
+    free_h = human[1] if human else 0.0
+    free_r = robot[1]
+    pending = [(free_h, "h", human[0] if human else None), (free_r, "r", robot[0])]
+    end = max(free_h, free_r)
+    while pending:
+        pending.sort(key=lambda e: e[0])
+        t, who, a = pending.pop(0)
+        if a is not None:
+            done.add(a)
+        end = max(end, t)
+        opts = [
+            b for b in acts
+            if b not in taken and policy.req[b] <= done and (who == "h" or b in policy.cap)
+        ]
+        if opts:
+            b = max(opts, key=lambda x: (policy.crit[x], -x))
+            taken.add(b)
+            dur = acts[b].human_time if who == "h" else acts[b].robot_time
+            pending.append((t + dur, who, b))
+        elif len(taken) < len(acts) and any(p[2] is not None for p in pending):
+            nxt = min(p[0] for p in pending)
+            pending.append((nxt, who, None))
+    return end
+
+
+def oracle_choose(policy: ShortestTimePolicy, view: SimView) -> tuple[Optional[int], list[tuple[int, tuple, float]]]:
+    """``ShortestTimePolicy.choose`` as first written, and every candidate's rollout
+    (action, robot argument, predicted end)."""
+    done = set(view.done)
+    h = view.human_action
+    after = done | ({h} if h is not None else set())
+    opts = [
+        a for a in policy.model.actions
+        if a in policy.cap and a not in done and a != h and policy.req[a] <= after
+    ]
+    if not opts:
+        return None, []
+    human = (h, view.human_remaining) if h is not None else None
+    best, best_t = None, float("inf")
+    scored = []
+    for a in sorted(opts):
+        start = 0.0 if policy.req[a] <= done else view.human_remaining
+        robot = (a, start + policy.model.actions[a].robot_time)
+        t = oracle_rollout(policy, done, human, robot)
+        scored.append((a, robot, t))
+        if t < best_t - 1e-12:
+            best, best_t = a, t
+    return best, scored
+
+
+# ---------------------------------------------------------------- random models and states
+TIMES = (0.0, 0.5, 1.0, 1.0, 1.5, 2.0, 3.0)  # few values: ties of times and critical paths
+
+
+def random_nested(rng: np.random.Generator, ids: list[int], depth: int = 0) -> str:
+    """A random nesting of ``ids`` (in the given order) in s/i/p nodes of 1-4 children."""
+    if len(ids) == 1 and rng.random() < 0.9:
+        return str(ids[0])
+    k = int(rng.integers(1, min(4, len(ids)) + 1)) if depth < 6 else len(ids)
+    cuts = sorted(rng.choice(np.arange(1, len(ids)), size=k - 1, replace=False).tolist()) if k > 1 else []
+    parts = np.split(np.array(ids), cuts)
+    rel = "sip"[int(rng.integers(3))]
+    return f"{rel}({','.join(random_nested(rng, p.tolist(), depth + 1) for p in parts)})"
+
+
+def random_time(rng: np.random.Generator) -> float:
+    return float(TIMES[int(rng.integers(len(TIMES)))]) if rng.random() < 0.7 else float(rng.uniform(0, 3))
+
+
+def random_model(rng: np.random.Generator, m: int) -> TaskModel:
+    ids = rng.permutation(np.arange(1, m + 1)).tolist()  # ids not in tree order: id ties matter
+    acts = {a: Action(a, "m", f"o{a}", random_time(rng), random_time(rng)) for a in ids}
+    return TaskModel.from_nested(random_nested(rng, ids), acts)
+
+
+def random_view(rng: np.random.Generator, model: TaskModel, policy: ShortestTimePolicy) -> SimView:
+    """A reachable state (a prefix of a plan, the human busy with an enabled action or idle),
+    or with probability 0.2 an arbitrary one (any done set, any human action)."""
+    acts = sorted(model.actions)
+    if rng.random() < 0.2:
+        done = {a for a in acts if rng.random() < 0.4}
+        rest = [a for a in acts if a not in done]
+        h = int(rng.choice(rest)) if rest and rng.random() < 0.7 else None
+    else:
+        done = set()
+        for _ in range(int(rng.integers(0, len(acts)))):
+            ready = [a for a in acts if a not in done and policy.req[a] <= done]
+            done.add(int(rng.choice(ready)))
+        ready = [a for a in acts if a not in done and policy.req[a] <= done]
+        h = int(rng.choice(ready)) if ready and rng.random() < 0.7 else None
+    remaining = random_time(rng) if h is not None else 0.0
+    return SimView(model, frozenset(done), tuple(sorted(done)), h, remaining, (), 0.0)
+
+
+def test_choose_and_rollouts_match_the_oracle_on_random_models() -> None:
+    """Chosen actions and every candidate's predicted completion time, exactly, over random
+    models (s/i/p nesting, ids out of tree order, times with ties and zeros), capabilities
+    and states (busy or idle human, reachable or arbitrary)."""
+    rng = np.random.default_rng(61)
+    compared = chosen = 0
+    for n in range(300):
+        m = int(rng.integers(1, 13)) if n % 25 else int(rng.integers(30, 61))
+        model = random_model(rng, m)
+        cap = {a for a in model.actions if rng.random() < 0.75} if rng.random() < 0.8 else set(model.actions)
+        policy = ShortestTimePolicy(model, cap)
+        for _ in range(4):
+            view = random_view(rng, model, policy)
+            best, scored = oracle_choose(policy, view)
+            assert policy.choose(view) == best, (model.nested(), sorted(cap), view)
+            human = (view.human_action, view.human_remaining) if view.human_action is not None else None
+            for a, robot, t in scored:
+                assert policy._rollout(set(view.done), human, robot) == t, (model.nested(), view, a)
+                compared += 1
+            chosen += best is not None
+    assert compared > 1500 and chosen > 600
+
+
+def test_choose_on_the_desktop_task_matches_the_oracle() -> None:
+    """The ground truth of §6.6 over every reachable state, human idle or busy."""
+    from hrc.planning.tasks import desktop_model
+
+    model = desktop_model()
+    policy = ShortestTimePolicy(model, set(range(1, 10)) - {7})
+    seen = set()
+    for plan in model.plans():
+        for k in range(len(plan) + 1):
+            for h in (None, *plan[k : k + 1]):
+                for remaining in (0.0, 0.4, 1.0):
+                    key = (frozenset(plan[:k]), h, remaining if h is not None else 0.0)
+                    if key in seen:
+                        continue
+                    seen.add(key)
+                    view = SimView(model, key[0], plan[:k], h, key[2], (), 0.0)
+                    assert policy.choose(view) == oracle_choose(policy, view)[0], key
+    assert len(seen) > 100
+
+
+def test_choose_with_nothing_to_do() -> None:
+    """No capability, every capable action done or taken, or none enabled even once the
+    human is done: None, as the oracle."""
+    acts = {a: Action(a, "m", f"o{a}") for a in (1, 2)}
+    model = hrc.TaskModel.from_nested("s(1,2)", acts)
+    for cap, done, h in (((), (), None), ({1, 2}, (1, 2), None), ({2}, (), None), ({1}, (1,), 2)):
+        policy = ShortestTimePolicy(model, cap)
+        view = SimView(model, frozenset(done), tuple(done), h, 0.5 if h else 0.0, (), 0.0)
+        assert policy.choose(view) is None and oracle_choose(policy, view)[0] is None
