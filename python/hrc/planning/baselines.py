@@ -21,7 +21,10 @@
 
 from __future__ import annotations
 
+import heapq
 from collections import defaultdict
+from dataclasses import dataclass
+from itertools import count
 from typing import Iterable, Mapping, Optional, Sequence
 
 import numpy as np
@@ -284,6 +287,130 @@ class AnticipatoryPolicy:
         return max(opts, key=lambda x: qs.get(x, 0.0) - self.CONFLICT_COST * penalty[x])
 
 
+@dataclass(frozen=True)
+class _Tree:
+    """A task model's shape as :class:`_Progress` reads it: the children of every inner node,
+    the sequential ones, every node's parent, and the inner nodes, children before parents."""
+
+    root: int
+    kids: dict[int, tuple[int, ...]]
+    seq: frozenset[int]
+    parent: dict[int, int]
+    bottom_up: tuple[int, ...]
+
+    @classmethod
+    def of(cls, model: TaskModel) -> "_Tree":
+        kids = {e.id: e.children for e in model.table}
+        order, stack = [], [model.root]
+        while stack:  # pre-order: a node before its descendants
+            node = stack.pop()
+            if node in kids:
+                order.append(node)
+                stack.extend(kids[node])
+        seq = frozenset(e.id for e in model.table if e.relation == "s")
+        parent = {c: p for p, cs in kids.items() for c in cs}
+        return cls(model.root, kids, seq, parent, tuple(reversed(order)))
+
+    def is_action(self, node: int) -> bool:
+        return node not in self.kids and (node in self.parent or node == self.root)
+
+
+class _Progress:
+    """Which nodes of a task model are complete (all their actions done) and which are open,
+    kept up to date as actions complete.
+
+    ``req(a) ⊆ done`` iff, at every sequential ancestor of ``a``, the children before the one
+    holding ``a`` are complete: then ``a`` is *open*. A sequential node keeps the index of its
+    first incomplete child (its front), so an action's completion updates its ancestors until
+    one stays incomplete, and opens the subtree a front moves to. Each node completes and
+    opens at most once, so a whole run costs O(n) for n nodes (n < 2m when every inner node
+    has two children or more), where checking the requisite sets costs their size, O(m^2)
+    for a chain of m actions.
+    """
+
+    def __init__(
+        self, tree: _Tree, complete: set[int], left: dict[int, int], front: dict[int, int], opened: set[int]
+    ) -> None:
+        self.tree = tree
+        self.complete = complete  # nodes whose actions are all done
+        self.left = left  # inner node -> how many of its children are incomplete
+        self.front = front  # sequential node -> index of its first incomplete child
+        self.opened = opened  # nodes opened (whether complete since or not)
+
+    @classmethod
+    def start(cls, tree: _Tree, done: Iterable[int]) -> tuple["_Progress", list[int]]:
+        """The progress with the actions ``done`` executed, and the actions it leaves enabled
+        (open and not done). Ids in ``done`` that are no action of the model are ignored:
+        they are nobody's requisite. O(n)."""
+        complete = {a for a in done if tree.is_action(a)}
+        left: dict[int, int] = {}
+        front: dict[int, int] = {}
+        for p in tree.bottom_up:
+            kids = tree.kids[p]
+            left[p] = sum(c not in complete for c in kids)
+            if not left[p]:
+                complete.add(p)
+            if p in tree.seq:
+                front[p] = next((k for k, c in enumerate(kids) if c not in complete), len(kids))
+        progress = cls(tree, complete, left, front, set())
+        return progress, progress._open(tree.root)
+
+    def copy(self) -> "_Progress":
+        return _Progress(self.tree, set(self.complete), dict(self.left), dict(self.front), set(self.opened))
+
+    def is_open(self, a: int) -> bool:
+        """Whether every requisite of ``a``, an action not done, is done."""
+        return a in self.opened
+
+    def finish(self, a: int) -> list[int]:
+        """Mark the action ``a`` done; returns the actions it opens (none if ``a`` was done or
+        is no action of the model)."""
+        tree = self.tree
+        if a in self.complete or not tree.is_action(a):
+            return []
+        self.complete.add(a)
+        opened: list[int] = []
+        node = a
+        while (p := tree.parent.get(node)) is not None:
+            self.left[p] -= 1
+            if p in tree.seq:
+                kids, f = tree.kids[p], self.front[p]
+                while f < len(kids) and kids[f] in self.complete:
+                    f += 1
+                if f != self.front[p]:
+                    self.front[p] = f
+                    if p in self.opened and f < len(kids):
+                        opened += self._open(kids[f])
+            if self.left[p]:
+                break
+            self.complete.add(p)
+            node = p
+        return opened
+
+    def _open(self, node: int) -> list[int]:
+        """Open ``node``'s subtree down to the fronts; returns the actions opened. Complete
+        nodes are skipped: nothing in them is ever enabled again."""
+        tree = self.tree
+        out: list[int] = []
+        stack = [node]
+        while stack:
+            x = stack.pop()
+            if x in self.complete or x in self.opened:
+                continue
+            self.opened.add(x)
+            if x in tree.seq:
+                stack.append(tree.kids[x][self.front[x]])  # incomplete: a front exists
+            elif x in tree.kids:
+                stack.extend(tree.kids[x])
+            else:
+                out.append(x)
+        return out
+
+
+#: A rollout's start (:meth:`ShortestTimePolicy._start`): the progress and the ready heaps.
+_Start = tuple[_Progress, list[tuple[float, int]], list[tuple[float, int]]]
+
+
 class ShortestTimePolicy:
     """M3: the robot action that minimizes the predicted completion time of the whole
     remaining task, on the ground-truth model.
@@ -305,6 +432,8 @@ class ShortestTimePolicy:
         self.req = req
         self.succ = {a: [b for b in acts if a in req[b]] for a in acts}
         self.crit = self._critical_paths(acts)
+        self._key = {a: (-self.crit[a], a) for a in acts}  # heap order: max crit, then min id
+        self._tree = _Tree.of(model)
 
     def _critical_paths(self, acts: list[int]) -> dict[int, float]:
         """The longest chain of (shorter-agent) times from each action through the actions
@@ -331,50 +460,99 @@ class ShortestTimePolicy:
     def reset(self, rng: np.random.Generator) -> None:
         pass
 
-    def _rollout(self, done: set[int], human: Optional[tuple[int, float]], robot: tuple[int, float]) -> float:
+    def _start(self, done: set[int]) -> _Start:
+        """What every rollout from ``done`` starts from: the progress, and the enabled actions
+        not done keyed ``(-crit, id)`` for the human and for the robot, sorted (so heaps)."""
+        progress, ready = _Progress.start(self._tree, done)
+        keys = sorted(self._key[b] for b in ready)
+        return progress, keys, [k for k in keys if k[1] in self.cap]
+
+    @staticmethod
+    def _take(ready: list[tuple[float, int]], taken: set[int]) -> Optional[int]:
+        """Pop the best action of a ready heap not taken yet, if any (lazy deletion: an action
+        the other agent took stays in this agent's heap until it surfaces)."""
+        while ready:
+            b = heapq.heappop(ready)[1]
+            if b not in taken:
+                return b
+        return None
+
+    def _rollout(
+        self,
+        done: set[int],
+        human: Optional[tuple[int, float]],
+        robot: tuple[int, float],
+        start: Optional[_Start] = None,
+    ) -> float:
+        """The predicted end of the task: the human busy with ``human = (action, end)`` (None:
+        idle), the robot with ``robot``, then each agent, whenever free, takes the enabled
+        action not taken with the longest critical path (then the smallest id); an agent with
+        nothing enabled idles until the next event, if an action is still running.
+
+        O(n + m log m) for m actions and n nodes, ``start`` (:meth:`_start` of ``done``)
+        given or not: every action enters each agent's ready heap once, the events are a
+        heap, and enabling is tracked on the tree (:class:`_Progress`). It was O(m^2): every
+        event re-sorted the events and scanned every action's requisites. Events of equal
+        times are taken in the order they were scheduled (as the stable sort of the list
+        they were appended to did), the human's before the robot's at the start.
+        """
         acts = self.model.actions
-        done = set(done)
+        progress, ready_h, ready_r = start if start is not None else self._start(set(done))
+        progress = progress.copy()
+        ready = {"h": list(ready_h), "r": list(ready_r)}
         taken = set(done) | {robot[0]} | ({human[0]} if human else set())
         free_h = human[1] if human else 0.0
         free_r = robot[1]
-        pending = [(free_h, "h", human[0] if human else None), (free_r, "r", robot[0])]
+        # (time, order of scheduling, agent, action or None when idle)
+        events = [(free_h, 0, "h", human[0] if human else None), (free_r, 1, "r", robot[0])]
+        heapq.heapify(events)
+        scheduled = count(2)
+        running = 1 + (human is not None)  # events that end an action
         end = max(free_h, free_r)
-        while pending:
-            pending.sort(key=lambda e: e[0])
-            t, who, a = pending.pop(0)
+        while events:
+            t, _, who, a = heapq.heappop(events)
             if a is not None:
-                done.add(a)
+                running -= 1
+                for b in progress.finish(a):
+                    if b not in taken:
+                        heapq.heappush(ready["h"], self._key[b])
+                        if b in self.cap:
+                            heapq.heappush(ready["r"], self._key[b])
             end = max(end, t)
-            opts = [
-                b for b in acts
-                if b not in taken and self.req[b] <= done and (who == "h" or b in self.cap)
-            ]
-            if opts:
-                b = max(opts, key=lambda x: (self.crit[x], -x))
+            b = self._take(ready[who], taken)
+            if b is not None:
                 taken.add(b)
                 dur = acts[b].human_time if who == "h" else acts[b].robot_time
-                pending.append((t + dur, who, b))
-            elif len(taken) < len(acts) and any(p[2] is not None for p in pending):
+                heapq.heappush(events, (t + dur, next(scheduled), who, b))
+                running += 1
+            elif len(taken) < len(acts) and running:
                 # Idle until the other agent finishes something.
-                nxt = min(p[0] for p in pending)
-                pending.append((nxt, who, None))
+                heapq.heappush(events, (events[0][0], next(scheduled), who, None))
         return end
 
     def choose(self, view: SimView) -> Optional[int]:
+        """The enabled robot action (or one the human's current action enables) whose
+        rollout ends first; candidates are scored by increasing id, and one replaces the best
+        only if it ends more than 1e-12 s earlier. O(m^2 log m): a rollout of O(m log m) per
+        candidate, all from one :meth:`_start` (it was O(m^3): 1.3-2 s at 200 parallel
+        actions, 9 min at 1000)."""
         done = set(view.done)
         h = view.human_action
-        after = done | ({h} if h is not None else set())
+        start = self._start(done)
+        after = start[0].copy()
+        if h is not None:
+            after.finish(h)
         opts = [
             a for a in self.model.actions
-            if a in self.cap and a not in done and a != h and self.req[a] <= after
+            if a in self.cap and a not in done and a != h and after.is_open(a)
         ]
         if not opts:
             return None
         human = (h, view.human_remaining) if h is not None else None
         best, best_t = None, float("inf")
         for a in sorted(opts):
-            start = 0.0 if self.req[a] <= done else view.human_remaining
-            t = self._rollout(done, human, (a, start + self.model.actions[a].robot_time))
+            wait = 0.0 if start[0].is_open(a) else view.human_remaining
+            t = self._rollout(done, human, (a, wait + self.model.actions[a].robot_time), start)
             if t < best_t - 1e-12:
                 best, best_t = a, t
         return best
