@@ -171,3 +171,35 @@ def test_choose_with_nothing_to_do() -> None:
         policy = ShortestTimePolicy(model, cap)
         view = SimView(model, frozenset(done), tuple(done), h, 0.5 if h else 0.0, (), 0.0)
         assert policy.choose(view) is None and oracle_choose(policy, view)[0] is None
+
+
+def test_choose_matches_the_oracle_on_wide_long_and_deep_models() -> None:
+    """Shapes the random models rarely reach: a wide parallel node, a long chain, a chain of
+    alternating s/p nodes 120 deep and two parallel blocks in sequence, all with tied times."""
+    rng = np.random.default_rng(62)
+
+    def alternating(ids: list[int]) -> str:
+        out = str(ids[-1])
+        for k, a in enumerate(reversed(ids[:-1])):
+            out = f"{'sp'[k % 2]}({a},{out})"
+        return out
+
+    def blocks(ids: list[int]) -> str:
+        half = len(ids) // 2
+        return f"s(p({','.join(map(str, ids[:half]))}),p({','.join(map(str, ids[half:]))}))"
+
+    shapes = {
+        "wide": lambda ids: f"p({','.join(map(str, ids))})",
+        "long": lambda ids: f"s({','.join(map(str, ids))})",
+        "deep": alternating,
+        "blocks": blocks,
+    }
+    for name, shape in shapes.items():
+        m = 80 if name != "deep" else 121
+        ids = rng.permutation(np.arange(1, m + 1)).tolist()
+        acts = {a: Action(a, "m", f"o{a}", random_time(rng), random_time(rng)) for a in ids}
+        model = TaskModel.from_nested(shape(ids), acts)
+        policy = ShortestTimePolicy(model, {a for a in ids if rng.random() < 0.8})
+        for _ in range(3):
+            view = random_view(rng, model, policy)
+            assert policy.choose(view) == oracle_choose(policy, view)[0], (name, view)
