@@ -241,3 +241,70 @@ def test_a_table_that_is_not_a_tree_is_refused() -> None:
         with pytest.raises(hrc.HrcError):
             TaskModel(acts, table, root)
     assert TaskModel(acts, [Entry(10, "s", (1, 2))], 10).plans() == [(1, 2)]
+
+
+# ---------------------------------------------------------------- the recursive definitions
+def recursive_atoms(model: TaskModel, node: int) -> list[int]:
+    """``TaskModel.atoms`` as first written: the oracle of the iterative one."""
+    if model.is_atom(node):
+        return [node]
+    return [a for c in model.children(node) for a in recursive_atoms(model, c)]
+
+
+def recursive_plans(model: TaskModel, node: int) -> list[tuple[int, ...]]:
+    """``TaskModel.plans`` as first written."""
+    from itertools import product
+
+    if model.is_atom(node):
+        return [(node,)]
+    kid_plans = [recursive_plans(model, c) for c in model.children(node)]
+    orders = [tuple(range(len(kid_plans)))]
+    if model.relation(node) in ("i", "p"):
+        orders = list(permutations(range(len(kid_plans))))
+    out = []
+    for order in orders:
+        for combo in product(*(kid_plans[k] for k in order)):
+            out.append(tuple(a for part in combo for a in part))
+    return out
+
+
+def recursive_nested(model: TaskModel, node: int) -> str:
+    """``TaskModel.nested`` as first written."""
+    if model.is_atom(node):
+        return str(node)
+    kids = list(model.children(node))
+    if model.relation(node) in ("i", "p"):
+        kids.sort(key=lambda c: min(recursive_atoms(model, c)))
+    return f"{model.relation(node)}({','.join(recursive_nested(model, c) for c in kids)})"
+
+
+def any_tree(rng: np.random.Generator, atoms: list[int], depth: int = 0) -> str:
+    """Any nesting of ``atoms`` (in order): s/i/p nodes of 1-4 children at any depth."""
+    if len(atoms) == 1 and rng.random() < 0.85:
+        return str(atoms[0])
+    k = int(rng.integers(1, min(4, len(atoms)) + 1)) if depth < 8 else len(atoms)
+    cuts = sorted(rng.choice(np.arange(1, len(atoms)), size=k - 1, replace=False).tolist()) if k > 1 else []
+    parts = [atoms[a:b] for a, b in zip([0, *cuts], [*cuts, len(atoms)])]
+    rel = "sip"[int(rng.integers(3))]
+    return f"{rel}({','.join(any_tree(rng, p, depth + 1) for p in parts)})"
+
+
+def test_atoms_plans_and_nested_match_their_recursive_definitions() -> None:
+    """Same lists in the same order, at every node of random models (unary nodes, ids out of
+    tree order); plans only where they are few."""
+    rng = np.random.default_rng(21)
+    compared = 0
+    for n in range(300):
+        m = int(rng.integers(1, 8)) if n % 10 else int(rng.integers(20, 61))
+        atoms = rng.permutation(np.arange(1, m + 1)).tolist()
+        model = TaskModel.from_nested(any_tree(rng, atoms), {a: Action(a, "do", f"obj{a}") for a in atoms})
+        for node in [model.root, *model.actions, *(e.id for e in model.table)]:
+            assert model.atoms(node) == recursive_atoms(model, node)
+            assert model.nested(node) == recursive_nested(model, node)
+            if m < 8:
+                assert model.plans(node) == recursive_plans(model, node)
+                compared += 1
+        assert model.nested() == model.nested(model.root)
+        if m < 8:
+            assert model.plans() == model.plans(model.root)
+    assert compared > 1500
