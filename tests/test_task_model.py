@@ -308,3 +308,32 @@ def test_atoms_plans_and_nested_match_their_recursive_definitions() -> None:
         if m < 8:
             assert model.plans() == model.plans(model.root)
     assert compared > 1500
+
+
+def deep_chain(depth: int) -> TaskModel:
+    """``s(1, s(2, ... s(depth, depth + 1)))``: ``depth`` nested entries, built through the
+    constructor (from_nested refuses a string nested this deeply), one plan."""
+    from hrc.planning.task_model import Entry
+
+    n = depth + 1
+    acts = {a: Action(a, "do", f"obj{a}") for a in range(1, n + 1)}
+    table, child = [], n
+    for a in range(n - 1, 0, -1):
+        table.append(Entry(n + len(table) + 1, "s", (a, child)))
+        child = table[-1].id
+    return TaskModel(acts, table, child)
+
+
+def test_a_model_deeper_than_the_recursion_limit() -> None:
+    """atoms and plans were recursions, one call per level: RecursionError on a model ~500
+    deep (the constructor took it)."""
+    import sys
+
+    depth = sys.getrecursionlimit() + 200
+    model = deep_chain(depth)
+    chain = list(range(1, depth + 2))
+    assert model.atoms(model.root) == chain
+    assert model.plans() == [tuple(chain)]
+    assert model.plans(model.children(model.root)[1]) == [tuple(chain[1:])]
+    assert list(model.req(depth + 1)) == [1] * depth + [0]
+    assert model.enabled(depth + 1, chain[:-1]) and not model.enabled(depth + 1, chain[:-2])

@@ -42,7 +42,7 @@ Readings where the algorithm is not specific:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import combinations
+from itertools import combinations, permutations, product
 from typing import Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -388,6 +388,37 @@ def learn_table(
     return final, root, fallbacks
 
 
+# ---------------------------------------------------------------- trees
+def _preorder(children: Mapping[int, tuple[int, ...]], node: int) -> list[int]:
+    """The nodes of ``node``'s subtree, each before its descendants, children left to right
+    (``children``: inner node -> its children; any other id is a leaf). An explicit stack,
+    so the depth of the tree is not bounded by Python's recursion limit. O(size)."""
+    out: list[int] = []
+    stack = [node]
+    while stack:
+        x = stack.pop()
+        out.append(x)
+        stack.extend(reversed(children.get(x, ())))
+    return out
+
+
+def _leaves(children: Mapping[int, tuple[int, ...]], node: int) -> list[int]:
+    """The leaves of ``node``'s subtree left to right (``node`` itself when a leaf). O(size)."""
+    return [x for x in _preorder(children, node) if x not in children]
+
+
+def _combine(relation: str, kid_plans: Sequence[Sequence[tuple[int, ...]]]) -> list[tuple[int, ...]]:
+    """The plans of a node from its children's: concatenated in order for ``s``, in every
+    order for ``i``/``p`` (permutations of the children, lexicographic); within an order,
+    every combination of the children's plans (``itertools.product`` order)."""
+    orders = permutations(range(len(kid_plans))) if relation in ("i", "p") else [tuple(range(len(kid_plans)))]
+    return [
+        tuple(a for part in combo for a in part)
+        for order in orders
+        for combo in product(*(kid_plans[k] for k in order))
+    ]
+
+
 # ---------------------------------------------------------------- the model
 def _check_tree(actions: Mapping[int, Action], table: Sequence[Entry], root: int) -> None:
     """Raises unless ``table`` is a tree over ``actions`` rooted at ``root``: known relations
@@ -567,10 +598,10 @@ class TaskModel:
         return self._parent.get(node)
 
     def atoms(self, node: int) -> list[int]:
-        """The atomic actions a node represents (``retrieveAtomicActions``), in tree order."""
-        if self.is_atom(node):
-            return [node]
-        return [a for c in self._children[node] for a in self.atoms(c)]
+        """The atomic actions a node represents (``retrieveAtomicActions``), in tree order.
+        O(size of the subtree), without recursion (it was one call per level: RecursionError
+        below ~500 nested nodes)."""
+        return _leaves(self._children, node)
 
     def _canonical(self, node: int) -> list[int]:
         """Children in display order: sequential as is, i/p by their smallest action id."""
@@ -682,21 +713,23 @@ class TaskModel:
         return bool(np.array_equal(r & d, r))
 
     def plans(self, node: Optional[int] = None) -> list[tuple[int, ...]]:
-        """Every action sequence the model allows (sequential actions uninterrupted, §6.4.1)."""
-        from itertools import permutations, product
+        """Every action sequence the model allows (sequential actions uninterrupted, §6.4.1).
 
+        All are listed: a sequential node's plans are the combinations of its children's, an
+        independent or parallel node's also in every order of its children, so ``n`` parallel
+        actions have ``n!`` plans (3.6 million for 10); order of the list: see
+        :func:`_combine`. Time and memory are of the size of the output. Built bottom-up with
+        an explicit stack (it was a recursion, RecursionError below ~500 nested nodes);
+        each node's plans are dropped once its parent's are built.
+        """
         node = self.root if node is None else node
-        if self.is_atom(node):
-            return [(node,)]
-        kid_plans = [self.plans(c) for c in self.children(node)]
-        orders = [tuple(range(len(kid_plans)))]
-        if self.relation(node) in ("i", "p"):
-            orders = list(permutations(range(len(kid_plans))))
-        out = []
-        for order in orders:
-            for combo in product(*(kid_plans[k] for k in order)):
-                out.append(tuple(a for part in combo for a in part))
-        return out
+        built: dict[int, list[tuple[int, ...]]] = {}
+        for x in reversed(_preorder(self._children, node)):  # children before their parent
+            if self.is_atom(x):
+                built[x] = [(x,)]
+            else:
+                built[x] = _combine(self.relation(x), [built.pop(c) for c in self._children[x]])
+        return built[node]
 
     def __repr__(self) -> str:
         return f"TaskModel({self.nested()})"
