@@ -278,6 +278,29 @@ def recursive_nested(model: TaskModel, node: int) -> str:
     return f"{model.relation(node)}({','.join(recursive_nested(model, c) for c in kids)})"
 
 
+def recursive_tree_text(model: TaskModel) -> str:
+    """``TaskModel.tree("text")`` as first written."""
+    names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
+    lines: list[str] = []
+
+    def walk(node: int, prefix: str, last: bool, top: bool) -> None:
+        label = (
+            f"{node} {model.actions[node].name}".rstrip()
+            if model.is_atom(node)
+            else f"[{node}] {names[model.relation(node)]}"
+        )
+        lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
+        kids = list(model.children(node))
+        if model.relation(node) in ("i", "p"):
+            kids.sort(key=lambda c: min(recursive_atoms(model, c)))
+        ext = "" if top else prefix + ("   " if last else "│  ")
+        for n, c in enumerate(kids):
+            walk(c, ext, n == len(kids) - 1, False)
+
+    walk(model.root, "", True, True)
+    return "\n".join(lines)
+
+
 def any_tree(rng: np.random.Generator, atoms: list[int], depth: int = 0) -> str:
     """Any nesting of ``atoms`` (in order): s/i/p nodes of 1-4 children at any depth."""
     if len(atoms) == 1 and rng.random() < 0.85:
@@ -289,7 +312,7 @@ def any_tree(rng: np.random.Generator, atoms: list[int], depth: int = 0) -> str:
     return f"{rel}({','.join(any_tree(rng, p, depth + 1) for p in parts)})"
 
 
-def test_atoms_plans_and_nested_match_their_recursive_definitions() -> None:
+def test_atoms_plans_nested_and_tree_match_their_recursive_definitions() -> None:
     """Same lists in the same order, at every node of random models (unary nodes, ids out of
     tree order); plans only where they are few."""
     rng = np.random.default_rng(21)
@@ -305,6 +328,7 @@ def test_atoms_plans_and_nested_match_their_recursive_definitions() -> None:
                 assert model.plans(node) == recursive_plans(model, node)
                 compared += 1
         assert model.nested() == model.nested(model.root)
+        assert model.tree() == recursive_tree_text(model)
         if m < 8:
             assert model.plans() == model.plans(model.root)
     assert compared > 1500
@@ -325,8 +349,8 @@ def deep_chain(depth: int) -> TaskModel:
 
 
 def test_a_model_deeper_than_the_recursion_limit() -> None:
-    """atoms and plans were recursions, one call per level: RecursionError on a model ~500
-    deep (the constructor took it)."""
+    """atoms, plans, nested (so repr) and the text tree were recursions, one call per level:
+    RecursionError on a model ~330-1000 deep (the constructor took it)."""
     import sys
 
     depth = sys.getrecursionlimit() + 200
@@ -337,3 +361,7 @@ def test_a_model_deeper_than_the_recursion_limit() -> None:
     assert model.plans(model.children(model.root)[1]) == [tuple(chain[1:])]
     assert list(model.req(depth + 1)) == [1] * depth + [0]
     assert model.enabled(depth + 1, chain[:-1]) and not model.enabled(depth + 1, chain[:-2])
+    nested = "".join(f"s({a}," for a in chain[:-1]) + str(chain[-1]) + ")" * depth
+    assert model.nested() == nested and repr(model) == f"TaskModel({nested})"
+    lines = model.tree().split("\n")
+    assert len(lines) == 2 * depth + 1 and lines[-1] == "   " * (depth - 1) + f"└─ {depth + 1} do obj{depth + 1}"

@@ -611,19 +611,30 @@ class TaskModel:
         return kids
 
     def nested(self, node: Optional[int] = None) -> str:
-        """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``."""
+        """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``.
+
+        Built bottom-up without recursion (it was one, RecursionError, also from ``repr``,
+        below ~330 nested nodes). :meth:`from_nested` reads back at most ~1000 levels.
+        """
         node = self.root if node is None else node
-        if self.is_atom(node):
-            return str(node)
-        return f"{self.relation(node)}({','.join(self.nested(c) for c in self._canonical(node))})"
+        text: dict[int, str] = {}
+        for x in reversed(_preorder(self._children, node)):  # children before their parent
+            if self.is_atom(x):
+                text[x] = str(x)
+            else:
+                text[x] = f"{self.relation(x)}({','.join(text.pop(c) for c in self._canonical(x))})"
+        return text[node]
 
     def tree(self, format: str = "text") -> str:
         """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``)."""
         names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
         if format == "text":
             lines: list[str] = []
-
-            def walk(node: int, prefix: str, last: bool, top: bool) -> None:
+            # Pre-order with an explicit stack (a recursion failed ~1000 levels deep): each
+            # entry is a node, the prefix of its line, whether it is the last child, the root.
+            stack = [(self.root, "", True, True)]
+            while stack:
+                node, prefix, last, top = stack.pop()
                 label = (
                     f"{node} {self.actions[node].name}".rstrip()
                     if self.is_atom(node)
@@ -632,10 +643,7 @@ class TaskModel:
                 lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
                 kids = self._canonical(node)
                 ext = "" if top else prefix + ("   " if last else "│  ")
-                for n, c in enumerate(kids):
-                    walk(c, ext, n == len(kids) - 1, False)
-
-            walk(self.root, "", True, True)
+                stack.extend((c, ext, n == len(kids) - 1, False) for n, c in reversed(list(enumerate(kids))))
             return "\n".join(lines)
         if format == "dot":
             out = ["digraph task {", "  node [fontname=Helvetica];"]
