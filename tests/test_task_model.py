@@ -365,3 +365,21 @@ def test_a_model_deeper_than_the_recursion_limit() -> None:
     assert model.nested() == nested and repr(model) == f"TaskModel({nested})"
     lines = model.tree().split("\n")
     assert len(lines) == 2 * depth + 1 and lines[-1] == "   " * (depth - 1) + f"└─ {depth + 1} do obj{depth + 1}"
+
+
+def test_two_demonstrations_can_nest_deeper_than_the_recursion_limit() -> None:
+    """Each action k either before or after all of 1..k-1 in the second demonstration gives
+    p(s(p(s(...,3),4),5),6)...: Algorithm 4 nests one node per action. Its parallel check
+    collected each child's actions by a recursion (RecursionError from ~500 actions)."""
+    import sys
+
+    n = sys.getrecursionlimit() + 100
+    second = [1]
+    for k in range(2, n + 1):
+        second = [k, *second] if k % 2 == 0 else [*second, k]
+    want = "1"
+    for k in range(2, n + 1):
+        want = f"{'p' if k % 2 == 0 else 's'}({want},{k})"
+    model = TaskModel.from_demonstrations([list(range(1, n + 1)), second])
+    assert model.nested() == want and model.fallbacks == 0
+    assert sorted(model.atoms(model.root)) == list(range(1, n + 1))

@@ -352,24 +352,23 @@ def learn_table(
     # Lines 20-25: independent entries whose children share no object become parallel.
     children_of = {e.id: e.children for e in table}
 
-    def atoms_of(x: int) -> list[int]:
-        if x not in children_of:
-            return [x]
-        return [a for c in children_of[x] for a in atoms_of(c)]
-
     # A sequential child of a sequential node is inlined: s(s(a,b),c) and s(a,b,c) allow the
     # same plans, and the chain s(a,b,c) is the sequential subtask of §6.5.
     rel = {e.id: e.relation for e in table}
     inlined: set[int] = set()
 
     def flat(e: Entry) -> Entry:
+        """``e`` with its sequential children inlined, and theirs, in order. An explicit
+        stack: two demonstrations can nest nodes deeper than the recursion limit."""
         if e.relation != "s":
             return e
         kids: list[int] = []
-        for c in e.children:
+        stack = list(reversed(e.children))
+        while stack:
+            c = stack.pop()
             if rel.get(c) == "s":
                 inlined.add(c)
-                kids.extend(flat(Entry(c, "s", children_of[c])).children)
+                stack.extend(reversed(children_of[c]))
             else:
                 kids.append(c)
         return Entry(e.id, "s", tuple(kids))
@@ -381,7 +380,7 @@ def learn_table(
     final = []
     for e in table:
         if e.relation == "i":
-            groups = [{objects[a] for a in atoms_of(c)} for c in e.children]
+            groups = [{objects[a] for a in _leaves(children_of, c)} for c in e.children]
             disjoint = all(not (g & h) for g, h in combinations(groups, 2))
             e = Entry(e.id, "p" if disjoint else "i", e.children)
         final.append(e)
