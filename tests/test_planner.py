@@ -283,3 +283,78 @@ def test_shortest_time_policy_on_a_long_flat_task(relation: str) -> None:
     if relation == "s":  # only the first action is enabled
         view = SimView(model, frozenset(), (), None, 0.0, (), 0.0)
         assert policy.choose(view) == 1
+
+
+def recursive_enabled_subtasks(model, state, exclude=()) -> list[tuple[int, ...]]:
+    """``hrc.planning.separation.enabled_subtasks`` as first written, the oracle."""
+    busy = set(exclude) | {x for x in (state.human_action, state.robot_action) if x is not None}
+    done = state.done
+
+    def walk(node: int) -> list[tuple[int, ...]]:
+        atoms = model.atoms(node)
+        if all(a in done for a in atoms):
+            return []
+        if model.is_atom(node):
+            return [] if node in busy else [(node,)]
+        kids = model.children(node)
+        if model.relation(node) == "s":
+            if all(model.is_atom(c) for c in kids):
+                rest = tuple(c for c in kids if c not in done)
+                return [] if any(c in busy for c in rest) else [rest]
+            first = next(c for c in kids if not all(a in done for a in model.atoms(c)))
+            return walk(first)
+        return [u for c in kids for u in walk(c)]
+
+    return walk(model.root)
+
+
+def random_nesting(rng: np.random.Generator, ids: list[int], depth: int = 0) -> str:
+    if len(ids) == 1 and rng.random() < 0.85:
+        return str(ids[0])
+    k = int(rng.integers(1, min(4, len(ids)) + 1)) if depth < 6 else len(ids)
+    cuts = sorted(rng.choice(np.arange(1, len(ids)), size=k - 1, replace=False).tolist()) if k > 1 else []
+    parts = [ids[a:b] for a, b in zip([0, *cuts], [*cuts, len(ids)])]
+    return f"{'sip'[int(rng.integers(3))]}({','.join(random_nesting(rng, p, depth + 1) for p in parts)})"
+
+
+def test_enabled_subtasks_match_the_recursive_definition() -> None:
+    """Same subtasks in the same order over random models and states (done sets, a busy
+    human, robot and excluded actions)."""
+    from hrc.planning.separation import enabled_subtasks
+    from hrc.planning.task_model import Action
+
+    rng = np.random.default_rng(31)
+    nonempty = 0
+    for _ in range(300):
+        m = int(rng.integers(1, 16))
+        ids = rng.permutation(np.arange(1, m + 1)).tolist()
+        model = hrc.TaskModel.from_nested(random_nesting(rng, ids), {a: Action(a, "m", f"o{a}") for a in ids})
+        for _ in range(4):
+            done = frozenset(a for a in ids if rng.random() < 0.4)
+            rest = [a for a in ids if a not in done]
+            human, robot = (int(rng.choice(rest)) if rest and rng.random() < 0.6 else None for _ in range(2))
+            st = TaskState(done, human, 0.5, robot if robot != human else None)
+            exclude = [a for a in rest if rng.random() < 0.1]
+            got = enabled_subtasks(model, st, exclude)
+            assert got == recursive_enabled_subtasks(model, st, exclude), (model.nested(), st, exclude)
+            nonempty += bool(got)
+    assert nonempty > 600
+
+
+def test_the_separation_planner_on_a_model_deeper_than_the_recursion_limit() -> None:
+    """enabled_subtasks walked the tree by a recursion: RecursionError ~500 levels deep.
+    Oracle: on s(1, s(2, ... s(n-1, n))) only the next action is enabled, so it is the plan."""
+    import sys
+
+    from hrc.planning.task_model import Action, Entry
+
+    n = sys.getrecursionlimit() + 200
+    acts = {a: Action(a, "m", f"o{a}") for a in range(1, n + 1)}
+    table, child = [], n
+    for a in range(n - 1, 0, -1):
+        table.append(Entry(n + len(table) + 1, "s", (a, child)))
+        child = table[-1].id
+    p = hrc.SeparationPlanner(hrc.TaskModel(acts, table, child))
+    assert p.plan(TaskState(frozenset(), None, 0.0)) == 1
+    assert p.plan(TaskState(frozenset(range(1, n - 1)), None, 0.0)) == n - 1
+    assert p.horizon(TaskState(frozenset(range(1, 4)), 4, 0.5)).subtasks == ()  # 5 waits for 4

@@ -148,26 +148,31 @@ def human_chain(model: TaskModel, state: TaskState) -> tuple[int, ...]:
 
 
 def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] = ()) -> list[tuple[int, ...]]:
-    """The lowest-level enabled subtasks not yet executed (see the module docstring)."""
+    """The lowest-level enabled subtasks not yet executed (see the module docstring), in tree
+    order. A walk from the root with an explicit stack (it was a recursion, RecursionError
+    ~500 levels deep); O(m·depth), as every node visited checks its actions."""
     busy = set(exclude) | {x for x in (state.human_action, state.robot_action) if x is not None}
     done = state.done
-
-    def walk(node: int) -> list[tuple[int, ...]]:
-        atoms = model.atoms(node)
-        if all(a in done for a in atoms):
-            return []
+    out: list[tuple[int, ...]] = []
+    stack = [model.root]
+    while stack:
+        node = stack.pop()
+        if all(a in done for a in model.atoms(node)):
+            continue
         if model.is_atom(node):
-            return [] if node in busy else [(node,)]
+            if node not in busy:
+                out.append((node,))
+            continue
         kids = model.children(node)
-        if model.relation(node) == "s":
-            if all(model.is_atom(c) for c in kids):
-                rest = tuple(c for c in kids if c not in done)
-                return [] if any(c in busy for c in rest) else [rest]
-            first = next(c for c in kids if not all(a in done for a in model.atoms(c)))
-            return walk(first)
-        return [u for c in kids for u in walk(c)]
-
-    return walk(model.root)
+        if model.relation(node) != "s":
+            stack.extend(reversed(kids))  # each child, left to right
+        elif all(model.is_atom(c) for c in kids):
+            rest = tuple(c for c in kids if c not in done)
+            if not any(c in busy for c in rest):
+                out.append(rest)
+        else:  # only the first unfinished child
+            stack.append(next(c for c in kids if not all(a in done for a in model.atoms(c))))
+    return out
 
 
 def _action_set(ids: Iterable[int], what: str) -> set[int]:
