@@ -599,7 +599,7 @@ class TaskModel:
     def atoms(self, node: int) -> list[int]:
         """The atomic actions a node represents (``retrieveAtomicActions``), in tree order.
         O(size of the subtree), without recursion (it was one call per level: RecursionError
-        below ~500 nested nodes)."""
+        ~500 levels deep)."""
         return _leaves(self._children, node)
 
     def _canonical(self, node: int) -> list[int]:
@@ -613,7 +613,8 @@ class TaskModel:
         """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``.
 
         Built bottom-up without recursion (it was one, RecursionError, also from ``repr``,
-        below ~330 nested nodes). :meth:`from_nested` reads back at most ~1000 levels.
+        ~330 levels deep). :meth:`from_nested` reads back only strings nested less deeply
+        than the recursion limit (an InvalidArgumentError beyond).
         """
         node = self.root if node is None else node
         text: dict[int, str] = {}
@@ -725,9 +726,10 @@ class TaskModel:
         All are listed: a sequential node's plans are the combinations of its children's, an
         independent or parallel node's also in every order of its children, so ``n`` parallel
         actions have ``n!`` plans (3.6 million for 10); order of the list: see
-        :func:`_combine`. Time and memory are of the size of the output. Built bottom-up with
-        an explicit stack (it was a recursion, RecursionError below ~500 nested nodes);
-        each node's plans are dropped once its parent's are built.
+        :func:`_combine`. Time and memory: the plans of every node, each built from its
+        children's and dropped once its parent's are (at least the output; O(m^2) for a
+        chain of m nested sequential nodes, one plan). Bottom-up with an explicit stack: it
+        was a recursion, RecursionError ~500 levels deep.
         """
         node = self.root if node is None else node
         built: dict[int, list[tuple[int, ...]]] = {}
