@@ -487,7 +487,7 @@ class ShortestTimePolicy:
         """The predicted end of the task: the human busy with ``human = (action, end)`` (None:
         idle), the robot with ``robot``, then each agent, whenever free, takes the enabled
         action not taken with the longest critical path (then the smallest id); an agent with
-        nothing enabled idles until the next event, if an action is still running.
+        nothing enabled idles until the next event while an action runs and one is left.
 
         O(n + m log m) for m actions and n nodes, ``start`` (:meth:`_start` of ``done``)
         given or not: every action enters each agent's ready heap once, the events are a
