@@ -241,3 +241,145 @@ def test_a_table_that_is_not_a_tree_is_refused() -> None:
         with pytest.raises(hrc.HrcError):
             TaskModel(acts, table, root)
     assert TaskModel(acts, [Entry(10, "s", (1, 2))], 10).plans() == [(1, 2)]
+
+
+# ---------------------------------------------------------------- the recursive definitions
+def recursive_atoms(model: TaskModel, node: int) -> list[int]:
+    """``TaskModel.atoms`` as first written: the oracle of the iterative one."""
+    if model.is_atom(node):
+        return [node]
+    return [a for c in model.children(node) for a in recursive_atoms(model, c)]
+
+
+def recursive_plans(model: TaskModel, node: int) -> list[tuple[int, ...]]:
+    """``TaskModel.plans`` as first written."""
+    from itertools import product
+
+    if model.is_atom(node):
+        return [(node,)]
+    kid_plans = [recursive_plans(model, c) for c in model.children(node)]
+    orders = [tuple(range(len(kid_plans)))]
+    if model.relation(node) in ("i", "p"):
+        orders = list(permutations(range(len(kid_plans))))
+    out = []
+    for order in orders:
+        for combo in product(*(kid_plans[k] for k in order)):
+            out.append(tuple(a for part in combo for a in part))
+    return out
+
+
+def recursive_nested(model: TaskModel, node: int) -> str:
+    """``TaskModel.nested`` as first written."""
+    if model.is_atom(node):
+        return str(node)
+    kids = list(model.children(node))
+    if model.relation(node) in ("i", "p"):
+        kids.sort(key=lambda c: min(recursive_atoms(model, c)))
+    return f"{model.relation(node)}({','.join(recursive_nested(model, c) for c in kids)})"
+
+
+def recursive_tree_text(model: TaskModel) -> str:
+    """``TaskModel.tree("text")`` as first written."""
+    names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
+    lines: list[str] = []
+
+    def walk(node: int, prefix: str, last: bool, top: bool) -> None:
+        label = (
+            f"{node} {model.actions[node].name}".rstrip()
+            if model.is_atom(node)
+            else f"[{node}] {names[model.relation(node)]}"
+        )
+        lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
+        kids = list(model.children(node))
+        if model.relation(node) in ("i", "p"):
+            kids.sort(key=lambda c: min(recursive_atoms(model, c)))
+        ext = "" if top else prefix + ("   " if last else "│  ")
+        for n, c in enumerate(kids):
+            walk(c, ext, n == len(kids) - 1, False)
+
+    walk(model.root, "", True, True)
+    return "\n".join(lines)
+
+
+def any_tree(rng: np.random.Generator, atoms: list[int], depth: int = 0) -> str:
+    """Any nesting of ``atoms`` (in order): s/i/p nodes of 1-4 children at any depth."""
+    if len(atoms) == 1 and rng.random() < 0.85:
+        return str(atoms[0])
+    k = int(rng.integers(1, min(4, len(atoms)) + 1)) if depth < 8 else len(atoms)
+    cuts = sorted(rng.choice(np.arange(1, len(atoms)), size=k - 1, replace=False).tolist()) if k > 1 else []
+    parts = [atoms[a:b] for a, b in zip([0, *cuts], [*cuts, len(atoms)])]
+    rel = "sip"[int(rng.integers(3))]
+    return f"{rel}({','.join(any_tree(rng, p, depth + 1) for p in parts)})"
+
+
+def test_atoms_plans_nested_and_tree_match_their_recursive_definitions() -> None:
+    """Same lists in the same order, at every node of random models (unary nodes, ids out of
+    tree order); plans only where they are few."""
+    rng = np.random.default_rng(21)
+    compared = 0
+    for n in range(300):
+        m = int(rng.integers(1, 8)) if n % 10 else int(rng.integers(20, 61))
+        atoms = rng.permutation(np.arange(1, m + 1)).tolist()
+        model = TaskModel.from_nested(any_tree(rng, atoms), {a: Action(a, "do", f"obj{a}") for a in atoms})
+        for node in [model.root, *model.actions, *(e.id for e in model.table)]:
+            assert model.atoms(node) == recursive_atoms(model, node)
+            assert model.nested(node) == recursive_nested(model, node)
+            if m < 8:
+                assert model.plans(node) == recursive_plans(model, node)
+                compared += 1
+        assert model.nested() == model.nested(model.root)
+        assert model.tree() == recursive_tree_text(model)
+        if m < 8:
+            assert model.plans() == model.plans(model.root)
+    assert compared > 1500
+
+
+def deep_chain(depth: int) -> TaskModel:
+    """``s(1, s(2, ... s(depth, depth + 1)))``: ``depth`` nested entries, built through the
+    constructor (from_nested refuses a string nested this deeply), one plan."""
+    from hrc.planning.task_model import Entry
+
+    n = depth + 1
+    acts = {a: Action(a, "do", f"obj{a}") for a in range(1, n + 1)}
+    table, child = [], n
+    for a in range(n - 1, 0, -1):
+        table.append(Entry(n + len(table) + 1, "s", (a, child)))
+        child = table[-1].id
+    return TaskModel(acts, table, child)
+
+
+def test_a_model_deeper_than_the_recursion_limit() -> None:
+    """atoms, plans, nested (so repr) and the text tree were recursions, one call per level:
+    RecursionError on a model ~330-1000 deep (the constructor took it)."""
+    import sys
+
+    depth = sys.getrecursionlimit() + 200
+    model = deep_chain(depth)
+    chain = list(range(1, depth + 2))
+    assert model.atoms(model.root) == chain
+    assert model.plans() == [tuple(chain)]
+    assert model.plans(model.children(model.root)[1]) == [tuple(chain[1:])]
+    assert list(model.req(depth + 1)) == [1] * depth + [0]
+    assert model.enabled(depth + 1, chain[:-1]) and not model.enabled(depth + 1, chain[:-2])
+    nested = "".join(f"s({a}," for a in chain[:-1]) + str(chain[-1]) + ")" * depth
+    assert model.nested() == nested and repr(model) == f"TaskModel({nested})"
+    lines = model.tree().split("\n")
+    assert len(lines) == 2 * depth + 1 and lines[-1] == "   " * (depth - 1) + f"└─ {depth + 1} do obj{depth + 1}"
+
+
+def test_two_demonstrations_can_nest_deeper_than_the_recursion_limit() -> None:
+    """Each action k either before or after all of 1..k-1 in the second demonstration gives
+    p(s(p(s(...,3),4),5),6)...: Algorithm 4 nests one node per action. Its parallel check
+    collected each child's actions by a recursion (RecursionError from ~500 actions)."""
+    import sys
+
+    n = sys.getrecursionlimit() + 100
+    second = [1]
+    for k in range(2, n + 1):
+        second = [k, *second] if k % 2 == 0 else [*second, k]
+    want = "1"
+    for k in range(2, n + 1):
+        want = f"{'p' if k % 2 == 0 else 's'}({want},{k})"
+    model = TaskModel.from_demonstrations([list(range(1, n + 1)), second])
+    assert model.nested() == want and model.fallbacks == 0
+    assert sorted(model.atoms(model.root)) == list(range(1, n + 1))

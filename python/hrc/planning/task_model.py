@@ -42,7 +42,7 @@ Readings where the algorithm is not specific:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import combinations
+from itertools import combinations, permutations, product
 from typing import Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -352,24 +352,23 @@ def learn_table(
     # Lines 20-25: independent entries whose children share no object become parallel.
     children_of = {e.id: e.children for e in table}
 
-    def atoms_of(x: int) -> list[int]:
-        if x not in children_of:
-            return [x]
-        return [a for c in children_of[x] for a in atoms_of(c)]
-
     # A sequential child of a sequential node is inlined: s(s(a,b),c) and s(a,b,c) allow the
     # same plans, and the chain s(a,b,c) is the sequential subtask of §6.5.
     rel = {e.id: e.relation for e in table}
     inlined: set[int] = set()
 
     def flat(e: Entry) -> Entry:
+        """``e`` with its sequential children inlined, and theirs, in order. An explicit
+        stack: two demonstrations can nest nodes deeper than the recursion limit."""
         if e.relation != "s":
             return e
         kids: list[int] = []
-        for c in e.children:
+        stack = list(reversed(e.children))
+        while stack:
+            c = stack.pop()
             if rel.get(c) == "s":
                 inlined.add(c)
-                kids.extend(flat(Entry(c, "s", children_of[c])).children)
+                stack.extend(reversed(children_of[c]))
             else:
                 kids.append(c)
         return Entry(e.id, "s", tuple(kids))
@@ -381,11 +380,42 @@ def learn_table(
     final = []
     for e in table:
         if e.relation == "i":
-            groups = [{objects[a] for a in atoms_of(c)} for c in e.children]
+            groups = [{objects[a] for a in _leaves(children_of, c)} for c in e.children]
             disjoint = all(not (g & h) for g, h in combinations(groups, 2))
             e = Entry(e.id, "p" if disjoint else "i", e.children)
         final.append(e)
     return final, root, fallbacks
+
+
+# ---------------------------------------------------------------- trees
+def _preorder(children: Mapping[int, tuple[int, ...]], node: int) -> list[int]:
+    """The nodes of ``node``'s subtree, each before its descendants, children left to right
+    (``children``: inner node -> its children; any other id is a leaf). An explicit stack,
+    so the depth of the tree is not bounded by Python's recursion limit. O(size)."""
+    out: list[int] = []
+    stack = [node]
+    while stack:
+        x = stack.pop()
+        out.append(x)
+        stack.extend(reversed(children.get(x, ())))
+    return out
+
+
+def _leaves(children: Mapping[int, tuple[int, ...]], node: int) -> list[int]:
+    """The leaves of ``node``'s subtree left to right (``node`` itself when a leaf). O(size)."""
+    return [x for x in _preorder(children, node) if x not in children]
+
+
+def _combine(relation: str, kid_plans: Sequence[Sequence[tuple[int, ...]]]) -> list[tuple[int, ...]]:
+    """The plans of a node from its children's: concatenated in order for ``s``, in every
+    order for ``i``/``p`` (permutations of the children, lexicographic); within an order,
+    every combination of the children's plans (``itertools.product`` order)."""
+    orders = permutations(range(len(kid_plans))) if relation in ("i", "p") else [tuple(range(len(kid_plans)))]
+    return [
+        tuple(a for part in combo for a in part)
+        for order in orders
+        for combo in product(*(kid_plans[k] for k in order))
+    ]
 
 
 # ---------------------------------------------------------------- the model
@@ -567,10 +597,10 @@ class TaskModel:
         return self._parent.get(node)
 
     def atoms(self, node: int) -> list[int]:
-        """The atomic actions a node represents (``retrieveAtomicActions``), in tree order."""
-        if self.is_atom(node):
-            return [node]
-        return [a for c in self._children[node] for a in self.atoms(c)]
+        """The atomic actions a node represents (``retrieveAtomicActions``), in tree order.
+        O(size of the subtree), without recursion (it was one call per level: RecursionError
+        ~500 levels deep)."""
+        return _leaves(self._children, node)
 
     def _canonical(self, node: int) -> list[int]:
         """Children in display order: sequential as is, i/p by their smallest action id."""
@@ -580,19 +610,31 @@ class TaskModel:
         return kids
 
     def nested(self, node: Optional[int] = None) -> str:
-        """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``."""
+        """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``.
+
+        Built bottom-up without recursion (it was one, RecursionError, also from ``repr``,
+        ~330 levels deep). :meth:`from_nested` reads back only strings nested less deeply
+        than the recursion limit (an InvalidArgumentError beyond).
+        """
         node = self.root if node is None else node
-        if self.is_atom(node):
-            return str(node)
-        return f"{self.relation(node)}({','.join(self.nested(c) for c in self._canonical(node))})"
+        text: dict[int, str] = {}
+        for x in reversed(_preorder(self._children, node)):  # children before their parent
+            if self.is_atom(x):
+                text[x] = str(x)
+            else:
+                text[x] = f"{self.relation(x)}({','.join(text.pop(c) for c in self._canonical(x))})"
+        return text[node]
 
     def tree(self, format: str = "text") -> str:
         """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``)."""
         names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
         if format == "text":
             lines: list[str] = []
-
-            def walk(node: int, prefix: str, last: bool, top: bool) -> None:
+            # Pre-order with an explicit stack (a recursion failed ~1000 levels deep): each
+            # entry is a node, the prefix of its line, whether it is the last child, the root.
+            stack = [(self.root, "", True, True)]
+            while stack:
+                node, prefix, last, top = stack.pop()
                 label = (
                     f"{node} {self.actions[node].name}".rstrip()
                     if self.is_atom(node)
@@ -601,10 +643,7 @@ class TaskModel:
                 lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
                 kids = self._canonical(node)
                 ext = "" if top else prefix + ("   " if last else "│  ")
-                for n, c in enumerate(kids):
-                    walk(c, ext, n == len(kids) - 1, False)
-
-            walk(self.root, "", True, True)
+                stack.extend((c, ext, n == len(kids) - 1, False) for n, c in reversed(list(enumerate(kids))))
             return "\n".join(lines)
         if format == "dot":
             out = ["digraph task {", "  node [fontname=Helvetica];"]
@@ -682,21 +721,24 @@ class TaskModel:
         return bool(np.array_equal(r & d, r))
 
     def plans(self, node: Optional[int] = None) -> list[tuple[int, ...]]:
-        """Every action sequence the model allows (sequential actions uninterrupted, §6.4.1)."""
-        from itertools import permutations, product
+        """Every action sequence the model allows (sequential actions uninterrupted, §6.4.1).
 
+        All are listed: a sequential node's plans are the combinations of its children's, an
+        independent or parallel node's also in every order of its children, so ``n`` parallel
+        actions have ``n!`` plans (3.6 million for 10); order of the list: see
+        :func:`_combine`. Time and memory: the plans of every node, each built from its
+        children's and dropped once its parent's are (at least the output; O(m^2) for a
+        chain of m nested sequential nodes, one plan). Bottom-up with an explicit stack: it
+        was a recursion, RecursionError ~500 levels deep.
+        """
         node = self.root if node is None else node
-        if self.is_atom(node):
-            return [(node,)]
-        kid_plans = [self.plans(c) for c in self.children(node)]
-        orders = [tuple(range(len(kid_plans)))]
-        if self.relation(node) in ("i", "p"):
-            orders = list(permutations(range(len(kid_plans))))
-        out = []
-        for order in orders:
-            for combo in product(*(kid_plans[k] for k in order)):
-                out.append(tuple(a for part in combo for a in part))
-        return out
+        built: dict[int, list[tuple[int, ...]]] = {}
+        for x in reversed(_preorder(self._children, node)):  # children before their parent
+            if self.is_atom(x):
+                built[x] = [(x,)]
+            else:
+                built[x] = _combine(self.relation(x), [built.pop(c) for c in self._children[x]])
+        return built[node]
 
     def __repr__(self) -> str:
         return f"TaskModel({self.nested()})"
