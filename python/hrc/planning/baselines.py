@@ -519,11 +519,11 @@ class ShortestTimePolicy:
                         if b in self.cap:
                             heapq.heappush(ready["r"], self._key[b])
             end = max(end, t)
-            b = self._take(ready[who], taken)
-            if b is not None:
-                taken.add(b)
-                dur = acts[b].human_time if who == "h" else acts[b].robot_time
-                heapq.heappush(events, (t + dur, next(scheduled), who, b))
+            nxt = self._take(ready[who], taken)
+            if nxt is not None:
+                taken.add(nxt)
+                dur = acts[nxt].human_time if who == "h" else acts[nxt].robot_time
+                heapq.heappush(events, (t + dur, next(scheduled), who, nxt))
                 running += 1
             elif len(taken) < len(acts) and running:
                 # Idle until the other agent finishes something.

@@ -149,16 +149,16 @@ def find_lcs(seqs: Sequence[Sequence[int]]) -> tuple[int, ...]:
     windows of every sequence, ``O(n·m·L·log m)``. Ties: the first window in ``seqs[0]``.
     Returns ``()`` when the sequences share no element.
     """
-    seqs = [tuple(s) for s in seqs]
-    if not seqs:
+    tuples = [tuple(s) for s in seqs]
+    if not tuples:
         return ()
-    if all(len(set(s)) == len(s) for s in seqs):
-        return _lcs_distinct(seqs)
-    lo, hi = 0, min(len(s) for s in seqs)
+    if all(len(set(s)) == len(s) for s in tuples):
+        return _lcs_distinct(tuples)
+    lo, hi = 0, min(len(s) for s in tuples)
     best: tuple[int, ...] = ()
     while lo < hi:
         mid = (lo + hi + 1) // 2
-        w = _has_common(seqs, mid)
+        w = _has_common(tuples, mid)
         if w is not None:
             lo, best = mid, w
         else:
@@ -647,9 +647,9 @@ class TaskModel:
             return "\n".join(lines)
         if format == "dot":
             out = ["digraph task {", "  node [fontname=Helvetica];"]
-            stack = [self.root]
-            while stack:
-                node = stack.pop()
+            todo = [self.root]
+            while todo:
+                node = todo.pop()
                 if self.is_atom(node):
                     out.append(f'  n{node} [shape=box, label="{node}: {self.actions[node].name}"];')
                 else:
@@ -657,7 +657,7 @@ class TaskModel:
                     for c in self._canonical(node):
                         style = "red" if self.relation(node) == "s" else "black"
                         out.append(f"  n{node} -> n{c} [color={style}];")
-                        stack.append(c)
+                        todo.append(c)
             out.append("}")
             return "\n".join(out)
         raise UnknownNameError(f"unknown tree format '{format}'; expected one of: text, dot")
