@@ -251,3 +251,43 @@ def test_masked_values_are_refused_not_read(name: str) -> None:
     # Nothing masked: the same answer as the plain array.
     assert call(np.ma.array(values)) == call(values)
     assert call(np.ma.array(values, mask=np.zeros(4, bool))) == call(values)
+
+
+def _float_entry_points() -> dict[str, Callable[[object], object]]:
+    """Float array arguments of the extension (the Rust conversion, flat and nested) and of
+    the Python classes, as calls taking the two values under test."""
+    from hrc._arrays import real_array
+
+    return {
+        "dtw query": lambda x: hrc.dtw(x, [0.0, 2.0]).distance,
+        "dtw query (2, 1)": lambda x: hrc.dtw(np.reshape(x, (2, 1)) if isinstance(x, np.ndarray)
+                                              else [[v] for v in x], [[0.0], [2.0]]).distance,
+        "solve_separation t1": lambda x: hrc.solve_separation(x, np.ones(2), 0.5),
+        "real_array": lambda x: real_array(x, "x").tolist(),
+        "real_array (2, 1)": lambda x: real_array(np.reshape(x, (2, 1)) if isinstance(x, np.ndarray)
+                                                  else [[v] for v in x], "x").tolist(),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_float_entry_points()))
+@pytest.mark.parametrize("text", [
+    np.array(["1.5", "2"], dtype=object), np.array([b"1.5", b"2"], dtype=object),
+    np.array([1.5, "2"], dtype=object), ["1.5", "2"], [1.5, b"2"], (1.5, "2"),
+])
+def test_text_is_refused_in_object_arrays_and_lists_as_in_text_arrays(name: str, text: object) -> None:
+    # A text-dtype array was refused, but float() parses the same text as elements of an
+    # object array (and numpy's float conversion of a list), so '1.5' was read as 1.5.
+    call = _float_entry_points()[name]
+    with pytest.raises(hrc.ShapeError, match="real numbers"):
+        call(np.array(["1.5", "2"]))
+    with pytest.raises(hrc.ShapeError, match="real numbers"):
+        call(text)
+
+
+@pytest.mark.parametrize("name", sorted(_float_entry_points()))
+def test_numbers_in_object_arrays_stay_accepted(name: str) -> None:
+    call = _float_entry_points()[name]
+    want = call(np.array([1.5, 2.0]))
+    for numbers in (np.array([1.5, 2], dtype=object), np.array([np.float32(1.5), np.int64(2)], dtype=object),
+                    [1.5, np.uint8(2)], [np.float64(1.5), 2]):
+        assert call(numbers) == want

@@ -16,8 +16,10 @@ import numpy as np
 from hrc._core import InvalidArgumentError, ShapeError
 
 # numpy kinds that are numbers without loss as float64: bool, signed, unsigned, float, and
-# object (Python numbers too large for int64; float() still refuses what is not a number).
+# object (Python numbers too large for int64; float() still refuses what is not a number,
+# but parses text, so an object array's elements are checked for it, see _text_element).
 _REAL_KINDS = frozenset("biufO")
+_TEXT = (str, bytes, bytearray)
 
 
 #: The largest position coordinate accepted from a measurement (m). A hand 10 km from the
@@ -47,8 +49,9 @@ def real_array(x: Any, what: str) -> np.ndarray:
     Raises
     ------
     hrc.ShapeError
-        A str or bytes, complex or string-typed values, ragged nesting or non-numbers; a
-        masked array with a masked element (one with none is read as its data).
+        A str or bytes, complex or string-typed values (also str or bytes elements of an
+        object array or a list), ragged nesting or non-numbers; a masked array with a masked
+        element (one with none is read as its data).
     """
     if isinstance(x, (str, bytes, bytearray)):
         raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
@@ -63,11 +66,24 @@ def real_array(x: Any, what: str) -> np.ndarray:
         if a.dtype.kind not in _REAL_KINDS:
             raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of "
                              f"{a.dtype} values")
+        if a.dtype.kind == "O":
+            _text_element(a, x, what)
         return np.asarray(a, dtype=float)
     except (TypeError, ValueError) as e:
         if isinstance(e, ShapeError):
             raise
         raise ShapeError(f"{what}: expected real numbers ({e})") from None
+
+
+def _text_element(a: np.ndarray, x: Any, what: str) -> None:
+    """Refuse a str or bytes element of the object array ``a`` (from ``x``): float() parses
+    '1.5' as 1.5, while the same text in a text-dtype array is refused. Object arrays are
+    converted one element at a time anyway, so the scan costs little more."""
+    for v in a.flat:
+        if isinstance(v, _TEXT):
+            raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of object "
+                             f"values with a {type(v).__name__} element ({v!r:.20}); text is "
+                             "not read as numbers")
 
 
 def real_number(x: Any, what: str) -> float:

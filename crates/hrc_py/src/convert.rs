@@ -3,8 +3,7 @@
 
 use numpy::ndarray::Dimension;
 use numpy::{
-    AllowTypeChange, Element, PyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-    PyUntypedArray, PyUntypedArrayMethods,
+    Element, PyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 
@@ -29,47 +28,67 @@ fn unmasked_float_array(
     ndims: &[usize],
 ) -> PyResult<FloatArray> {
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
-        let shape = arr.shape().to_vec();
-        check_ndims(what, ndims, &shape)?;
-        return Ok(FloatArray {
-            data: copied(arr),
-            shape,
-        });
+        return owned(arr, what, ndims);
     }
     reject_non_real(obj, what)?;
-    let not_floats = |e: PyErr| {
-        ShapeError::new_err(format!(
-            "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
-            join(ndims),
-            type_name(obj)
-        ))
-    };
-    // An ndarray of another dtype or byte order is cast by numpy as a whole, keeping its
-    // shape. (The array-like conversion below tries a flat Vec<f64> first, which read an empty
-    // (0, k) float32 or int array as shape (0,): refused or accepted unlike its float64 copy.)
     if obj.cast::<PyUntypedArray>().is_ok() {
-        let cast = obj
-            .call_method1("astype", (numpy::dtype::<f64>(obj.py()),))
-            .map_err(not_floats)?;
-        let arr = cast
-            .cast::<PyArrayDyn<f64>>()
-            .map_err(|e| not_floats(e.into()))?;
-        let shape = arr.shape().to_vec();
-        check_ndims(what, ndims, &shape)?;
-        return Ok(FloatArray {
-            data: copied(arr),
-            shape,
-        });
+        return cast_array(obj, obj, what, ndims);
     }
-    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(not_floats)?;
+    // A flat sequence of numbers, the common array-like: pyo3's conversion reads numbers only.
+    if let Ok(data) = obj.extract::<Vec<f64>>() {
+        let shape = vec![data.len()];
+        check_ndims(what, ndims, &shape)?;
+        return Ok(FloatArray { data, shape });
+    }
+    // Anything else (nested lists, scalars, objects with `__array__`) as numpy reads it, then
+    // checked as an array is: numpy's float conversion of `obj` itself would parse text.
+    let arr = obj
+        .py()
+        .import("numpy")?
+        .call_method1("asarray", (obj,))
+        .map_err(|e| not_floats(obj, what, ndims, e))?;
+    reject_non_real(&arr, what)?;
+    cast_array(&arr, obj, what, ndims)
+}
+
+/// The ndarray `arr` (given as `obj`) as float64. One of another dtype or byte order is cast by
+/// numpy as a whole, keeping its shape. (A conversion of the array-like that tries a flat
+/// `Vec<f64>` first read an empty (0, k) float32 or int array as shape (0,): refused or
+/// accepted unlike its float64 copy.)
+fn cast_array(
+    arr: &Bound<'_, PyAny>,
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    ndims: &[usize],
+) -> PyResult<FloatArray> {
+    if let Ok(floats) = arr.cast::<PyArrayDyn<f64>>() {
+        return owned(floats, what, ndims);
+    }
+    let cast = arr
+        .call_method1("astype", (numpy::dtype::<f64>(arr.py()),))
+        .map_err(|e| not_floats(obj, what, ndims, e))?;
+    let floats = cast
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|e| not_floats(obj, what, ndims, e.into()))?;
+    owned(floats, what, ndims)
+}
+
+/// A float64 array's shape, checked against `ndims`, and its elements.
+fn owned(arr: &Bound<'_, PyArrayDyn<f64>>, what: &str, ndims: &[usize]) -> PyResult<FloatArray> {
     let shape = arr.shape().to_vec();
     check_ndims(what, ndims, &shape)?;
-    // `as_slice` also succeeds on a Fortran-ordered array, whose memory order is not C order
-    let data = match arr.as_slice() {
-        Ok(s) if arr.is_c_contiguous() => s.to_vec(),
-        _ => arr.as_array().iter().copied().collect(),
-    };
-    Ok(FloatArray { data, shape })
+    Ok(FloatArray {
+        data: copied(arr),
+        shape,
+    })
+}
+
+fn not_floats(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize], e: PyErr) -> PyErr {
+    ShapeError::new_err(format!(
+        "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
+        join(ndims),
+        type_name(obj)
+    ))
 }
 
 /// The array's elements in C order, copied at once under the GIL without numpy's borrow
@@ -210,13 +229,10 @@ fn reject_masked(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
 }
 
 /// Inputs numpy would turn into floats by losing information: complex arrays (the imaginary
-/// part dropped with only a warning) and text or bytes (read as character codes).
+/// part dropped with only a warning), text or bytes (read as character codes), and text in an
+/// object array (parsed: '1.5' -> 1.5, while a text dtype is refused).
 fn reject_non_real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
-    use pyo3::types::{PyByteArray, PyBytes, PyString};
-    if obj.is_instance_of::<PyString>()
-        || obj.is_instance_of::<PyBytes>()
-        || obj.is_instance_of::<PyByteArray>()
-    {
+    if is_text(obj) {
         return Err(ShapeError::new_err(format!(
             "{what}: expected an array of real numbers, got {}",
             type_name(obj)
@@ -231,6 +247,33 @@ fn reject_non_real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
             return Err(ShapeError::new_err(format!(
                 "{what}: expected an array of real numbers, got dtype kind '{kind}' \
                  (complex, text, bytes or dates are not accepted)"
+            )));
+        }
+        if kind == "O" && obj.cast::<PyUntypedArray>().is_ok() {
+            reject_text_elements(obj, what)?;
+        }
+    }
+    Ok(())
+}
+
+fn is_text(obj: &Bound<'_, PyAny>) -> bool {
+    use pyo3::types::{PyByteArray, PyBytes, PyString};
+    obj.is_instance_of::<PyString>()
+        || obj.is_instance_of::<PyBytes>()
+        || obj.is_instance_of::<PyByteArray>()
+}
+
+/// A str or bytes element of the object array `arr`. Object arrays are converted one element
+/// at a time anyway, so the scan costs little more.
+fn reject_text_elements(arr: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    for v in arr.getattr("flat")?.try_iter()? {
+        let v = v?;
+        if is_text(&v) {
+            let shown: String = v.repr()?.to_string().chars().take(20).collect();
+            return Err(ShapeError::new_err(format!(
+                "{what}: expected an array of real numbers, got an object array with a {} \
+                 element ({shown}); text is not read as numbers",
+                type_name(&v)
             )));
         }
     }
