@@ -291,3 +291,57 @@ def test_numbers_in_object_arrays_stay_accepted(name: str) -> None:
     for numbers in (np.array([1.5, 2], dtype=object), np.array([np.float32(1.5), np.int64(2)], dtype=object),
                     [1.5, np.uint8(2)], [np.float64(1.5), 2]):
         assert call(numbers) == want
+
+
+def _label_entry_points() -> dict[str, Callable[[object], object]]:
+    """Integer label and id arguments (a sequence, or one value for the names ending in
+    "one"), as calls taking the labels or ids under test (values 0 and 1)."""
+    def classifier(y: object) -> object:
+        from hrc.recognition.lstm import TrajectoryTypeClassifier
+
+        clf = TrajectoryTypeClassifier(["a", "b"], hidden=2, input_size=2)
+        return clf.fit([np.zeros((2, 2))], [y], epochs=1) and None
+
+    nets: list = []
+
+    def action(a: object) -> object:
+        from hrc.prediction import SemiAdaptableNet
+
+        nets[:] = nets or [SemiAdaptableNet(past=1, future=1, hidden=2)]  # one random network
+        return nets[0].predict(np.zeros((1, 3)), a).tolist()
+
+    def recognizer(a: object) -> object:
+        return hrc.PlanRecognizer(hrc.PlanLibrary({"p": [0, 1], "q": [1, 1]})).update(a)
+
+    return {
+        "PlanLibrary plan": lambda y: hrc.PlanLibrary({"p": y})["p"],
+        "dtw mismatch query": lambda y: hrc.dtw(y, [0, 1], metric="mismatch").distance,
+        "solve_separation forbid_human": lambda y: hrc.solve_separation([1.0, 2.0], [2.0, 1.0], 0.5, forbid_human=y),
+        "TaskModel demonstration": lambda y: hrc.TaskModel.from_demonstrations([y]).nested(),
+        "classifier labels": classifier,
+        "PlanRecognizer.update one": recognizer,
+        "OpenEndDtw mismatch push one": lambda a: hrc.OpenEndDtw([0, 1], metric="mismatch").push(a).distance,
+        "SemiAdaptableNet action one": action,
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_label_entry_points()))
+def test_bools_are_not_labels_in_any_form(name: str) -> None:
+    # bool arrays were refused as labels while lists of Python bools were read as 0s and 1s
+    # (and a Python True as action 1): a bool is not a label or an id, in either form.
+    call = _label_entry_points()[name]
+    if name.endswith("one"):
+        given, bools = 1, (True, np.True_, np.array(True))
+    else:
+        given, bools = [0, 1], ([False, True], (False, True), [0, True], np.array([False, True]))
+    want = call(given)
+    for b in bools:
+        with pytest.raises(hrc.ShapeError, match="bool"):
+            call(b)
+    # Integers in any form, and integral floats where ids were read from floats, still are.
+    ints = ([np.int64(1), np.int32(1), np.uint8(1)] if name.endswith("one")
+            else [np.array([0, 1]), np.array([0, 1], dtype=np.int32), [np.int64(0), np.uint8(1)], range(2)])
+    if name in ("SemiAdaptableNet action one", "TaskModel demonstration"):
+        ints += [1.0, np.float64(1.0)] if name.endswith("one") else [[0.0, 1.0], np.array([0.0, 1.0])]
+    for v in ints:
+        assert call(v) == want

@@ -102,6 +102,30 @@ def real_number(x: Any, what: str) -> float:
     return float(a)
 
 
+def reject_bool(x: Any, what: str, expected: str = "integer labels") -> None:
+    """Refuse a bool where a label or id is expected, alone, as a bool array or as an element
+    of a list or tuple: numpy and ``int`` read True as 1, so a mask or flag passed by mistake
+    would become label 1 (the Rust bindings refuse bools as labels and indices alike).
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``x`` is a bool, a bool array, or a list or tuple with a bool element.
+    """
+    if isinstance(x, (bool, np.bool_)):
+        got = f"bool {x!r}"
+    elif isinstance(x, np.ndarray) and x.dtype == np.bool_:
+        got = "a bool array"
+    elif isinstance(x, (list, tuple)):
+        i = next((i for i, v in enumerate(x) if isinstance(v, (bool, np.bool_))), None)
+        if i is None:
+            return
+        got = f"bool {x[i]!r} at index {i}"
+    else:
+        return
+    raise ShapeError(f"{what}: expected {expected}, got {got} (a bool is not read as 0 or 1)")
+
+
 def integer(x: Any, what: str, minimum: Optional[int] = 0, maximum: Optional[int] = None) -> int:
     """An integer argument (a Python or numpy integer; a Python bool counts as 0 or 1, as for
     the Rust bindings' counts) that is at least ``minimum`` and at most ``maximum`` (None: no

@@ -3,7 +3,8 @@
 
 use numpy::ndarray::Dimension;
 use numpy::{
-    Element, PyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+    Element, PyArray, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 
@@ -125,12 +126,69 @@ pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
         return Ok(copied(arr));
     }
     reject_non_real(obj, what)?;
-    obj.extract::<Vec<i64>>().map_err(|_| {
+    integers(obj, what, "a 1-D sequence of integer labels")
+}
+
+/// The items of a sequence of integers (a list, a tuple, an integer array, a range, ...), each
+/// extracted as `T`. A bool is refused, alone or in a bool array: True is not label or index 1
+/// (a mask or a flag passed by mistake), and numpy's bool arrays were refused while a list of
+/// Python bools was read as 0s and 1s. `expected` describes the sequence for the messages.
+pub fn integers<'py, T>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<Vec<T>>
+where
+    T: for<'a> FromPyObject<'a, 'py>,
+{
+    let wrong =
+        |got: String| ShapeError::new_err(format!("{what}: expected {expected}, got {got}"));
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        if arr.dtype().kind() == b'b' {
+            return Err(wrong(format!("a bool array ({NOT_BOOL})")));
+        }
+    }
+    let items: Vec<Bound<'py, PyAny>> = obj.extract().map_err(|_| wrong(type_name(obj)))?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let v = item.extract::<T>();
+            if is_bool(item, v.is_err()) {
+                return Err(wrong(format!("bool {item} at index {i} ({NOT_BOOL})")));
+            }
+            v.map_err(|_| wrong(type_name(obj)))
+        })
+        .collect()
+}
+
+/// One integer label, a Python or numpy integer; a bool is refused as in [`integers`].
+pub fn label(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<i64> {
+    let v = obj.extract::<i64>();
+    if is_bool(obj, v.is_err()) {
+        return Err(ShapeError::new_err(format!(
+            "{what}: expected an integer label, got bool {obj} ({NOT_BOOL})"
+        )));
+    }
+    v.map_err(|_| {
         ShapeError::new_err(format!(
-            "{what}: expected a 1-D sequence of integer labels, got {}",
+            "{what}: expected an integer label, got {}",
             type_name(obj)
         ))
     })
+}
+
+const NOT_BOOL: &str = "a bool is not read as 0 or 1";
+
+/// A Python bool, or (only looked up when its integer conversion `failed`: numpy's bools have
+/// no `__index__`) a numpy bool.
+fn is_bool(obj: &Bound<'_, PyAny>, failed: bool) -> bool {
+    obj.is_instance_of::<pyo3::types::PyBool>()
+        || (failed && dtype_kind(obj).as_deref() == Some("b"))
+}
+
+/// `obj.dtype.kind` of an array or numpy scalar; None for other objects.
+fn dtype_kind(obj: &Bound<'_, PyAny>) -> Option<String> {
+    obj.getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+        .ok()
 }
 
 /// A count or size given as a Python integer (or an object with `__index__`, e.g. a numpy
@@ -238,11 +296,7 @@ fn reject_non_real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
             type_name(obj)
         )));
     }
-    if let Ok(kind) = obj
-        .getattr("dtype")
-        .and_then(|d| d.getattr("kind"))
-        .and_then(|k| k.extract::<String>())
-    {
+    if let Some(kind) = dtype_kind(obj) {
         if !matches!(kind.as_str(), "f" | "i" | "u" | "b" | "O") {
             return Err(ShapeError::new_err(format!(
                 "{what}: expected an array of real numbers, got dtype kind '{kind}' \

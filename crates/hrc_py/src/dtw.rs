@@ -251,12 +251,7 @@ impl PyOpenEndDtw {
     fn push(&mut self, x: &Bound<'_, PyAny>) -> PyResult<PyDtwResult> {
         let step = match (self.metric, self.inner.reference()) {
             (Metric::Mismatch, _) => {
-                let label: i64 = x.extract().map_err(|_| {
-                    ShapeError::new_err(format!(
-                        "query sample: expected an integer label, got {}",
-                        crate::convert::type_name(x)
-                    ))
-                })?;
+                let label = crate::convert::label(x, "query sample")?;
                 self.inner.push(SampleRef::Label(label))
             }
             (_, Series::Scalar(_)) => {

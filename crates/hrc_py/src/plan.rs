@@ -5,7 +5,7 @@ use hrc_core::plan::{PlanLibrary, PlanRecognizer};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyMapping};
 
-use crate::convert::{labels, type_name, Count};
+use crate::convert::{label, labels, type_name, Count};
 use crate::errors::{IntoPy, ShapeError};
 
 /// Named reference action sequences (plan name → integer action labels).
@@ -161,12 +161,7 @@ impl PyPlanRecognizer {
         py: Python<'py>,
         action: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let a: i64 = action.extract().map_err(|_| {
-            ShapeError::new_err(format!(
-                "action: expected an integer label, got {}",
-                type_name(action)
-            ))
-        })?;
+        let a = label(action, "action")?;
         self.inner.update(a).py()?;
         self.posterior_dict(py)
     }

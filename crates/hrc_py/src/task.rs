@@ -3,17 +3,16 @@
 use hrc_core::task;
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, type_name};
+use crate::convert::{float_array, integers, type_name};
 use crate::errors::{IntoPy, ShapeError};
 
-/// Indices from any sequence of non-negative Python integers.
+/// Indices from any sequence of non-negative integers (not bools, see [`integers`]).
 fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<usize>> {
-    obj.extract::<Vec<usize>>().map_err(|_| {
-        ShapeError::new_err(format!(
-            "{what}: expected a sequence of non-negative integer subtask indices, got {}",
-            type_name(obj)
-        ))
-    })
+    integers(
+        obj,
+        what,
+        "a sequence of non-negative integer subtask indices",
+    )
 }
 
 /// solve_separation(t1, t2, t_o, *, forbid_human=(), forbid_robot=()) -> (t, x_h)

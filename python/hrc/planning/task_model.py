@@ -47,6 +47,7 @@ from typing import Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+from hrc._arrays import reject_bool
 from hrc._core import EmptyInputError, InvalidArgumentError, ShapeError, UnknownNameError
 
 RELATIONS = ("s", "i", "p")
@@ -177,6 +178,7 @@ def _validate(sequences: object, what: str = "sequences") -> list[tuple[int, ...
         if isinstance(s, (str, bytes)) or not isinstance(s, Iterable):
             raise ShapeError(f"{what}[{n}]: expected a sequence of integer action ids")
         raw = tuple(s)
+        reject_bool(raw, f"{what}[{n}]", "integer action ids")
         try:
             t = tuple(map(int, raw))
         except (TypeError, ValueError):

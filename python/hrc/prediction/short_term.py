@@ -94,7 +94,7 @@ import numpy as np
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, reject_bool
 from hrc._arrays import real_array as _real_array
 from hrc._extras import require
 
@@ -116,10 +116,12 @@ def _check_coordinates(p: np.ndarray, what: str) -> None:
 
 
 def _check_action(action: Any, what: str = "action") -> float:
-    if isinstance(action, (int, float, np.integer, np.floating)):  # the per-step fast path
+    # the per-step fast path (a Python bool is an int, but not an action label)
+    if isinstance(action, (int, float, np.integer, np.floating)) and not isinstance(action, bool):
         a = float(action)
         if abs(a) <= MAX_ACTION:  # False for NaN too
             return a
+    reject_bool(action, what, "a number (the action label)")
     a = _real_array(action, what)
     if a.shape != ():
         raise ShapeError(f"{what}: expected one number, got shape {a.shape}")

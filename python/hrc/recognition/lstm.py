@@ -25,7 +25,7 @@ from typing import Optional, Sequence, Union
 
 import numpy as np
 
-from hrc._arrays import integer, real_array, real_number
+from hrc._arrays import integer, real_array, real_number, reject_bool
 from hrc._core import (
     EmptyInputError,
     FileReadError,
@@ -216,6 +216,7 @@ class TrajectoryTypeClassifier:
               enumerate(sequences)]
         ys = []
         for i, (x, y) in enumerate(zip(xs, labels)):
+            reject_bool(y, f"labels[{i}]", f"({x.shape[0]},) integers")
             y = np.asarray(y)
             if y.shape != (x.shape[0],) or not np.issubdtype(y.dtype, np.integer):
                 raise ShapeError(
