@@ -119,6 +119,20 @@ def test_bad_input_raises_a_clear_value_error(call, error, words) -> None:
         call()
 
 
+@pytest.mark.parametrize("name", ["a\ud800", "\udcff", "x\ud83d\ude00"])
+def test_a_name_without_utf8_form_is_said_to_be_one(name: str) -> None:
+    # A str with a lone surrogate (bytes decoded with errors="surrogateescape") failed pyo3's
+    # String extraction like a non-str did, and read "plan names must be str, got str".
+    utf8 = r"is not valid UTF-8 \(it contains a lone surrogate\); expected a str encodable as UTF-8"
+    with pytest.raises(hrc.InvalidArgumentError, match=r"plans: plan name '.*' " + utf8):
+        hrc.PlanLibrary({name: [1]})
+    with pytest.raises(hrc.InvalidArgumentError, match=r"prior: plan name '.*' " + utf8):
+        hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), prior={name: 1.0})
+    # A name that is not a str at all keeps its message.
+    with pytest.raises(hrc.ShapeError, match="plan names must be str, got bytes"):
+        hrc.PlanLibrary({name.encode("utf-8", "surrogatepass"): [1]})
+
+
 def test_overflowing_logits_give_the_limit_posterior_not_nan() -> None:
     """β·D_OE beyond f64 for every plan (a huge β with symmetric1's raw distances) made the
     softmax NaN; the posterior is the limit of the oracle as β grows: all mass on the least

@@ -191,6 +191,24 @@ fn dtype_kind(obj: &Bound<'_, PyAny>) -> Option<String> {
         .ok()
 }
 
+/// `obj` as UTF-8 text; None when it is not a str (the caller says what it expected). A str
+/// with a lone surrogate ('a\u{d800}', e.g. bytes decoded with errors="surrogateescape") has
+/// no UTF-8 form: an [`InvalidArgumentError`] saying so. (pyo3's String extraction fails on
+/// it as on a non-str, which read "plan names must be str, got str".)
+pub fn utf8(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Option<String>> {
+    let Ok(s) = obj.cast::<pyo3::types::PyString>() else {
+        return Ok(None);
+    };
+    match s.to_cow() {
+        Ok(text) => Ok(Some(text.into_owned())),
+        Err(_) => Err(InvalidArgumentError::new_err(format!(
+            "{what} {} is not valid UTF-8 (it contains a lone surrogate); expected a str \
+             encodable as UTF-8",
+            s.repr()?
+        ))),
+    }
+}
+
 /// A count or size given as a Python integer (or an object with `__index__`, e.g. a numpy
 /// integer). Negative values and non-integers are an [`InvalidArgumentError`] naming
 /// `expected`; integers beyond `usize` saturate to `usize::MAX` (more than any series holds,

@@ -5,7 +5,7 @@ use hrc_core::plan::{PlanLibrary, PlanRecognizer};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyMapping};
 
-use crate::convert::{label, labels, type_name, Count};
+use crate::convert::{label, labels, type_name, utf8, Count};
 use crate::errors::{IntoPy, ShapeError};
 
 /// Named reference action sequences (plan name → integer action labels).
@@ -42,7 +42,7 @@ impl PyPlanLibrary {
         })??;
         let mut entries = Vec::with_capacity(items.len());
         for (k, v) in items {
-            let name: String = k.extract().map_err(|_| {
+            let name = utf8(&k, "plans: plan name")?.ok_or_else(|| {
                 ShapeError::new_err(format!(
                     "plans: plan names must be str, got {}",
                     type_name(&k)
@@ -132,7 +132,7 @@ impl PyPlanRecognizer {
             Some(p) => Some(if let Some(items) = mapping_items(p) {
                 let mut w = vec![0.0; lib.len()];
                 for (k, v) in items? {
-                    let name: String = k.extract().map_err(|_| {
+                    let name = utf8(&k, "prior: plan name")?.ok_or_else(|| {
                         ShapeError::new_err("prior: dict keys must be plan names (str)")
                     })?;
                     let g = lib.index_of(&name).py()?;
