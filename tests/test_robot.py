@@ -186,6 +186,29 @@ def test_horizon_of_a_robot_without_joints():
     np.testing.assert_allclose(robot.horizon_distances(np.zeros((2, 0)), [caps, caps]), [0.8, 0.8], atol=1e-12)
 
 
+MAX_ELEMENTS = 2**28  # the core's limit on one output array (hrc_core::error::MAX_ELEMENTS)
+
+
+def test_batches_whose_output_exceeds_the_element_limit_are_refused(robot):
+    # 16 values per link pose: 100 MB of (B, 6) configurations asked fk for 2.4 GB of poses,
+    # and a robot without joints took (B, 0), no input at all, for 16 B values of fk and B
+    # distances: the allocation failed and aborted the process.
+    links = len(robot.link_names)
+    b = MAX_ELEMENTS // (16 * links) + 1
+    with pytest.raises(hrc.InvalidArgumentError, match=rf"{b} × {16 * links} elements is more than the limit"):
+        robot.fk(np.broadcast_to(np.zeros(6), (b, 6)))
+    xml = "<robot name='f'><link name='a'><collision><geometry><sphere radius='0.1'/></geometry></collision></link></robot>"
+    fixed = hrc.Robot.from_urdf_string(xml)
+    caps = hrc.Capsules([[1.0, 0, 0]], [[1.0, 0, 1]], [0.1])
+    with pytest.raises(hrc.InvalidArgumentError, match="more than the limit"):
+        fixed.fk(np.zeros((MAX_ELEMENTS // 16 + 1, 0)))
+    with pytest.raises(hrc.InvalidArgumentError, match="more than the limit"):
+        fixed.distances(np.zeros((MAX_ELEMENTS + 1, 0)), caps)
+    # Smaller batches are computed as before.
+    assert fixed.fk(np.zeros((3, 0)))["a"].shape == (3, 4, 4)
+    np.testing.assert_allclose(fixed.distances(np.zeros((3, 0)), caps), [0.8] * 3, atol=1e-12)
+
+
 def test_far_capsules_and_configurations_raise(robot):
     """Coordinates past 1e6 m used to give NaN/inf distances without an error."""
     with pytest.raises(hrc.InvalidArgumentError, match="1e6"):

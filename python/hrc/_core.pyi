@@ -440,13 +440,17 @@ class Robot:
     def limits(self) -> dict[str, np.ndarray]:
         """``{"lower", "upper", "velocity"}``, each (dof,); inf where the URDF gives none."""
     def fk(self, q: ArrayLike) -> dict[str, np.ndarray]:
-        """Link poses (link -> root): q (dof,) -> {link: (4, 4)}; Q (B, dof) -> {link: (B, 4, 4)}."""
+        """Link poses (link -> root): q (dof,) -> {link: (4, 4)}; Q (B, dof) -> {link: (B, 4, 4)}.
+        A batch whose poses would exceed 2**28 values (B x links x 16) raises
+        InvalidArgumentError before any is computed."""
     def jacobian(self, q: ArrayLike, link: str, point: ArrayLike) -> np.ndarray:
         """(3, dof) Jacobian of a point (root frame, m) attached to ``link``."""
     def distance(self, q: ArrayLike, capsules: "Capsules") -> "DistanceResult":
         """Every robot-shape x human-capsule signed distance at q (negative = penetration)."""
     def distances(self, q: ArrayLike, capsules: "Capsules") -> np.ndarray:
-        """Minimum signed distance per configuration of Q (B, dof) -> (B,); releases the GIL."""
+        """Minimum signed distance per configuration of Q (B, dof) -> (B,); releases the GIL.
+        B beyond 2**28 (possible for a robot without joints, Q (B, 0)) raises
+        InvalidArgumentError."""
     def horizon_distances(self, q: ArrayLike, horizon: Sequence["Capsules"]) -> np.ndarray:
         """q (dof,) or Q (H, dof) against H capsule sets (one per predicted step) -> (H,)."""
 

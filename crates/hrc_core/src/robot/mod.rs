@@ -14,8 +14,11 @@ pub mod urdf;
 pub use nalgebra::{Isometry3, Point3, Vector3};
 use nalgebra::{Matrix3xX, Translation3, Unit, UnitQuaternion};
 
-use crate::error::{ensure_finite, HrcError, Result};
+use crate::error::{checked_size, ensure_finite, HrcError, Result};
 pub use geometry::{CollisionShape, Geom};
+
+/// Values of one link pose as the homogeneous 4 x 4 matrix a batch is handed out as.
+pub const POSE_VALUES: usize = 16;
 
 /// Largest coordinate or size (m) accepted for geometry: URDF origins and shapes, human
 /// capsules, posed robot shapes. Far beyond any workspace and far below 1e154 m, where
@@ -165,8 +168,16 @@ impl Robot {
     }
 
     /// Forward kinematics batched over `qs` (B x dof, row-major): returns B x links poses.
+    /// Fails, before allocating, when the poses as matrices (B x links x [`POSE_VALUES`])
+    /// would exceed [`MAX_ELEMENTS`](crate::error::MAX_ELEMENTS): with a few joints (or none)
+    /// and many links, the output is far larger than the input.
     pub fn fk_batch(&self, qs: &[f64], batch: usize) -> Result<Vec<Vec<Isometry3<f64>>>> {
         self.check_batch(qs, batch)?;
+        checked_size(
+            "configurations Q (forward kinematics: configurations × 16 values per link pose)",
+            batch,
+            POSE_VALUES * self.links.len(),
+        )?;
         let dof = self.dof();
         let mut all = Vec::with_capacity(batch);
         for b in 0..batch {
@@ -302,6 +313,20 @@ mod tests {
         assert!(r.fk(&[0.0, 0.0]).is_err());
         assert!(r.fk(&[0.0, f64::NAN, 0.0]).is_err());
         assert_eq!(r.limits().lower[1], f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn a_batch_whose_poses_exceed_the_element_limit_is_refused_before_allocating() {
+        use crate::error::MAX_ELEMENTS;
+        // A robot without joints takes a (B, 0) batch: no values in, 16 B out.
+        let fixed =
+            urdf::from_str(r#"<robot name="f"><link name="a"/></robot>"#, "f.urdf", &[]).unwrap();
+        let e = fixed
+            .fk_batch(&[], MAX_ELEMENTS / POSE_VALUES + 1)
+            .unwrap_err();
+        assert!(matches!(e, HrcError::InvalidArgument { .. }), "{e}");
+        assert!(e.to_string().contains("more than the limit"), "{e}");
+        assert_eq!(fixed.fk_batch(&[], 3).unwrap().len(), 3);
     }
 
     #[test]

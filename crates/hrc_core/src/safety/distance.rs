@@ -9,7 +9,7 @@ use parry3d_f64::query::details::contact_support_map_support_map;
 use parry3d_f64::query::PointQuery;
 use parry3d_f64::shape::{Segment, SegmentPointLocation, SupportMap};
 
-use crate::error::{ensure_finite, ensure_len, HrcError, Result};
+use crate::error::{checked_size, ensure_finite, ensure_len, HrcError, Result};
 use crate::robot::{ensure_within, CollisionShape, Geom, Robot, MAX_COORDINATE};
 
 /// Human body parts as capsules: segment `p0[i]`-`p1[i]` swept by a ball of `radius[i]` (m).
@@ -461,10 +461,17 @@ fn min_posed(robot: &Robot, shape_poses: &[Isometry3<f64>], caps: &Capsules) -> 
     best
 }
 
-/// Minimum distance for each of `batch` configurations (`qs` is B x dof, row-major).
+/// Minimum distance for each of `batch` configurations (`qs` is B x dof, row-major). A batch
+/// beyond [`MAX_ELEMENTS`](crate::error::MAX_ELEMENTS) fails before allocating (a robot
+/// without joints takes a (B, 0) batch of no values at all).
 pub fn distances(robot: &Robot, qs: &[f64], batch: usize, caps: &Capsules) -> Result<Vec<f64>> {
     check_robot(robot)?;
     robot.check_batch(qs, batch)?;
+    checked_size(
+        "configurations Q (distances: one per configuration)",
+        batch,
+        1,
+    )?;
     let dof = robot.dof();
     let (mut lp, mut sp) = (Vec::new(), Vec::new());
     (0..batch)
@@ -685,6 +692,21 @@ mod tests {
         let eye: Vec<f64> = (0..9).map(|i| if i % 4 == 0 { 4.0 } else { 0.0 }).collect();
         assert!(uncertainty_radii(&eye, 1, 1e308).is_err());
         assert_eq!(uncertainty_radii(&eye, 1, 3.0).unwrap(), vec![6.0]);
+    }
+
+    #[test]
+    fn a_batch_beyond_the_element_limit_is_refused_before_allocating() {
+        let fixed = urdf::from_str(
+            r#"<robot name="f"><link name="a"><collision><geometry><sphere radius="0.1"/></geometry></collision></link></robot>"#,
+            "f.urdf",
+            &[],
+        )
+        .unwrap();
+        let human = caps([1.0, 0.0, 0.0], [1.0, 0.0, 0.5], 0.1);
+        let n = crate::error::MAX_ELEMENTS + 1;
+        let e = distances(&fixed, &[], n, &human).unwrap_err();
+        assert!(e.to_string().contains("more than the limit"), "{e}");
+        assert_eq!(distances(&fixed, &[], 2, &human).unwrap().len(), 2);
     }
 
     #[test]
