@@ -253,6 +253,52 @@ def test_masked_values_are_refused_not_read(name: str) -> None:
     assert call(np.ma.array(values, mask=np.zeros(4, bool))) == call(values)
 
 
+def _masked_rows_entry_points() -> dict[str, Callable[[object], object]]:
+    """(2, 4) float arguments of the extension and of the Python classes, as calls taking the
+    rows under test."""
+    from hrc._arrays import real_array
+
+    return {
+        "dtw query": lambda x: hrc.dtw(x, np.zeros((3, 4))).distance,
+        "dtw reference": lambda x: hrc.dtw(np.zeros((3, 4)), x).distance,
+        "OpenEndDtw reference": lambda x: hrc.OpenEndDtw(x).push(np.zeros(4)).distance,
+        "RlsPaa theta0": lambda x: hrc.RlsPaa(4, 2, theta0=x).theta.tolist(),
+        "real_array": lambda x: real_array(x, "x").tolist(),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_masked_rows_entry_points()))
+def test_masked_rows_of_a_list_are_refused_not_read(name: str) -> None:
+    # np.asarray (and the bindings' conversion of a nested list) stacks the rows' data and
+    # drops their masks, while the same masked array passed directly is refused.
+    call = _masked_rows_entry_points()[name]
+    rows = np.array([[1.0, 2.0, 3.0, 4.0], [5.0, 6.0, 7.0, 8.0]])
+    hidden = np.ma.array([5.0, 999.0, 7.0, 8.0], mask=[0, 1, 0, 0])
+    for given in ([rows[0], hidden], (rows[0], hidden), [np.ma.array(rows[0]), hidden]):
+        with pytest.raises(hrc.ShapeError, match=r"\[1\]: masked values are not supported \(1 of 4"):
+            call(given)
+    # Rows with nothing masked: the same answer as the array.
+    assert call([np.ma.array(rows[0]), np.ma.array(rows[1], mask=np.zeros(4, bool))]) == call(rows)
+    assert call(list(rows)) == call(rows) == call(rows.tolist())
+
+
+def test_masked_scalars_of_a_list_are_not_read_as_their_values() -> None:
+    from hrc._arrays import real_array
+
+    # A masked integer scalar: the bindings' labels read it through __index__, which ignores
+    # the mask, and numpy's int() raised numpy.ma.MaskError (no hrc error) from real_array.
+    masked_int = np.ma.array(5, mask=True)
+    with pytest.raises(hrc.ShapeError, match=r"plan 'a'\[0\]: masked values are not supported"):
+        hrc.PlanLibrary({"a": [masked_int, 2]})
+    with pytest.raises(hrc.ShapeError, match="masked values are not supported"):
+        real_array([masked_int, 2], "x")
+    # A masked float scalar goes through float() in both: NaN, with numpy's warning.
+    with pytest.warns(UserWarning, match="masked element to nan"):
+        assert np.isnan(real_array([np.ma.masked, 2.0], "x")[0])
+    with pytest.warns(UserWarning, match="masked element to nan"), pytest.raises(hrc.NonFiniteError):
+        hrc.dtw([np.ma.masked, 2.0], [1.0])
+
+
 def _float_entry_points() -> dict[str, Callable[[object], object]]:
     """Float array arguments of the extension (the Rust conversion, flat and nested) and of
     the Python classes, as calls taking the two values under test."""

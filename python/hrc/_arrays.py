@@ -51,18 +51,19 @@ def real_array(x: Any, what: str) -> np.ndarray:
     hrc.ShapeError
         A str or bytes, complex or string-typed values (also str or bytes elements of an
         object array or a list), ragged nesting or non-numbers; a masked array with a masked
-        element (one with none is read as its data).
+        element (one with none is read as its data), also as an element of a list or tuple.
     """
     if isinstance(x, (str, bytes, bytearray)):
         raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
-    # numpy's conversions read the values under a mask and drop the mask.
-    if isinstance(x, np.ma.MaskedArray) and np.ma.is_masked(x):
-        raise ShapeError(
-            f"{what}: masked values are not supported ({np.ma.count_masked(x)} of {x.size} "
-            "masked); pass x.filled(np.nan) to mark them as missing, or drop them"
-        )
+    if isinstance(x, np.ma.MaskedArray):
+        _reject_masked(x, what)
     try:
         a = np.asarray(x)
+        # numpy stacks the data of a list's elements that have dimensions, dropping their
+        # masks (a masked scalar element goes through float(): NaN, with numpy's warning).
+        # An ndarray is its own np.asarray, so it pays one identity test.
+        if a is not x and a.ndim > 1 and isinstance(x, (list, tuple)):
+            _masked_element(x, what)
         if a.dtype.kind not in _REAL_KINDS:
             raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of "
                              f"{a.dtype} values")
@@ -73,6 +74,31 @@ def real_array(x: Any, what: str) -> np.ndarray:
         if isinstance(e, ShapeError):
             raise
         raise ShapeError(f"{what}: expected real numbers ({e})") from None
+    except np.ma.MaskError:  # int() of a masked integer scalar element
+        raise ShapeError(f"{what}: masked values are not supported (a masked integer element); "
+                         "pass x.filled(np.nan) to mark them as missing, or drop them") from None
+
+
+def _reject_masked(x: Any, what: str) -> None:
+    """Refuse a masked array with a masked element: numpy's conversions read the values under
+    the mask and drop the mask."""
+    if isinstance(x, np.ma.MaskedArray) and np.ma.is_masked(x):
+        raise ShapeError(
+            f"{what}: masked values are not supported ({np.ma.count_masked(x)} of {x.size} "
+            "masked); pass x.filled(np.nan) to mark them as missing, or drop them"
+        )
+
+
+def _masked_element(x: Any, what: str) -> None:
+    """:func:`_reject_masked` for the elements of the list or tuple ``x`` that are masked
+    arrays, as the bindings do. The element types are collected first, at C speed (a list of
+    rows costs about a tenth of its conversion); only a masked array's type sends the scan
+    through the elements."""
+    if not any(issubclass(t, np.ma.MaskedArray) for t in set(map(type, x))):
+        return
+    for i, v in enumerate(x):
+        if isinstance(v, np.ma.MaskedArray):
+            _reject_masked(v, f"{what}[{i}]")
 
 
 def _text_element(a: np.ndarray, x: Any, what: str) -> None:

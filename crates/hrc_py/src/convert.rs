@@ -7,6 +7,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
 
 use crate::errors::{InvalidArgumentError, ShapeError};
 
@@ -43,6 +44,7 @@ fn unmasked_float_array(
     }
     // Anything else (nested lists, scalars, objects with `__array__`) as numpy reads it, then
     // checked as an array is: numpy's float conversion of `obj` itself would parse text.
+    reject_masked_elements(obj, what)?;
     let arr = obj
         .py()
         .import("numpy")?
@@ -152,6 +154,10 @@ where
             let v = item.extract::<T>();
             if is_bool(item, v.is_err()) {
                 return Err(wrong(format!("bool {item} at index {i} ({NOT_BOOL})")));
+            }
+            // A 0-d integer array converts through `__index__`, which ignores a mask.
+            if v.is_ok() && item.cast::<PyUntypedArray>().is_ok() {
+                reject_masked(item, &format!("{what}[{i}]"))?;
             }
             v.map_err(|_| wrong(type_name(obj)))
         })
@@ -302,6 +308,24 @@ fn reject_masked(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
          x.filled(np.nan) to mark them as missing, or drop them",
         arr.len()
     )))
+}
+
+/// Elements of a list or tuple that are masked arrays with dimensions and a masked value:
+/// numpy stacks such an element by its data and drops its mask. (A masked scalar element goes
+/// through float(), which reads it as NaN with numpy's warning, as in a flat list; the flat
+/// lists of numbers that [`unmasked_float_array`] reads first pay nothing for this.)
+fn reject_masked_elements(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    let check = |(i, item): (usize, Bound<'_, PyAny>)| match item.cast::<PyUntypedArray>() {
+        Ok(arr) if arr.ndim() > 0 => reject_masked(&item, &format!("{what}[{i}]")),
+        _ => Ok(()),
+    };
+    if let Ok(list) = obj.cast::<PyList>() {
+        list.iter().enumerate().try_for_each(check)
+    } else if let Ok(tuple) = obj.cast::<PyTuple>() {
+        tuple.iter().enumerate().try_for_each(check)
+    } else {
+        Ok(())
+    }
 }
 
 /// Inputs numpy would turn into floats by losing information: complex arrays (the imaginary
