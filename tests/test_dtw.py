@@ -269,7 +269,7 @@ def test_streaming_rejects_bad_samples_without_changing_state() -> None:
         (lambda: hrc.dtw([1.0], [1.0], window=-1), hrc.InvalidArgumentError, "window"),
         (lambda: hrc.dtw(np.zeros((2, 2)), [1.0], metric="precomputed"), hrc.InvalidArgumentError, "reference=None"),
         (lambda: hrc.dtw([1.0]), hrc.ShapeError, "reference"),
-        (lambda: hrc.dtw(["a"], ["b"]), hrc.ShapeError, "floats"),
+        (lambda: hrc.dtw(["a"], ["b"]), hrc.ShapeError, "real numbers, got list of <U1 values"),
         (lambda: hrc.dtw(np.arange(10.0), np.arange(2.0), window=1), hrc.InfeasibleError, "window"),
         (lambda: hrc.OpenEndDtw([]), hrc.EmptyInputError, "reference"),
         (lambda: hrc.OpenEndDtw(np.zeros((2, 2)), metric="precomputed"), hrc.InvalidArgumentError, "precomputed"),

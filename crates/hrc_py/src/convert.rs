@@ -32,7 +32,7 @@ fn unmasked_float_array(
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
         return owned(arr, what, ndims);
     }
-    reject_non_real(obj, what)?;
+    reject_non_real(obj, obj, what)?;
     if obj.cast::<PyUntypedArray>().is_ok() {
         return cast_array(obj, obj, what, ndims);
     }
@@ -50,7 +50,7 @@ fn unmasked_float_array(
         .import("numpy")?
         .call_method1("asarray", (obj,))
         .map_err(|e| not_floats(obj, what, ndims, e))?;
-    reject_non_real(&arr, what)?;
+    reject_non_real(&arr, obj, what)?;
     cast_array(&arr, obj, what, ndims)
 }
 
@@ -127,7 +127,7 @@ pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
     if let Ok(arr) = obj.cast::<PyArray1<i64>>() {
         return Ok(copied(arr));
     }
-    reject_non_real(obj, what)?;
+    reject_non_real(obj, obj, what)?;
     integers(obj, what, "a 1-D sequence of integer labels")
 }
 
@@ -331,7 +331,8 @@ fn reject_masked_elements(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
 /// Inputs numpy would turn into floats by losing information: complex arrays (the imaginary
 /// part dropped with only a warning), text or bytes (read as character codes), and text in an
 /// object array (parsed: '1.5' -> 1.5, while a text dtype is refused).
-fn reject_non_real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+/// `given` is what the caller passed (`obj` or what numpy made of it), named in the messages.
+fn reject_non_real(obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
     if is_text(obj) {
         return Err(ShapeError::new_err(format!(
             "{what}: expected an array of real numbers, got {}",
@@ -340,9 +341,11 @@ fn reject_non_real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
     }
     if let Some(kind) = dtype_kind(obj) {
         if !matches!(kind.as_str(), "f" | "i" | "u" | "b" | "O") {
+            let dtype = obj.getattr("dtype")?.str()?;
             return Err(ShapeError::new_err(format!(
-                "{what}: expected an array of real numbers, got dtype kind '{kind}' \
-                 (complex, text, bytes or dates are not accepted)"
+                "{what}: expected an array of real numbers, got {} of {dtype} values (dtype \
+                 kind '{kind}': complex, text, bytes or dates are not accepted)",
+                type_name(given)
             )));
         }
         if kind == "O" && obj.cast::<PyUntypedArray>().is_ok() {
