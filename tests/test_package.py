@@ -251,3 +251,143 @@ def test_masked_values_are_refused_not_read(name: str) -> None:
     # Nothing masked: the same answer as the plain array.
     assert call(np.ma.array(values)) == call(values)
     assert call(np.ma.array(values, mask=np.zeros(4, bool))) == call(values)
+
+
+def _masked_rows_entry_points() -> dict[str, Callable[[object], object]]:
+    """(2, 4) float arguments of the extension and of the Python classes, as calls taking the
+    rows under test."""
+    from hrc._arrays import real_array
+
+    return {
+        "dtw query": lambda x: hrc.dtw(x, np.zeros((3, 4))).distance,
+        "dtw reference": lambda x: hrc.dtw(np.zeros((3, 4)), x).distance,
+        "OpenEndDtw reference": lambda x: hrc.OpenEndDtw(x).push(np.zeros(4)).distance,
+        "RlsPaa theta0": lambda x: hrc.RlsPaa(4, 2, theta0=x).theta.tolist(),
+        "real_array": lambda x: real_array(x, "x").tolist(),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_masked_rows_entry_points()))
+def test_masked_rows_of_a_list_are_refused_not_read(name: str) -> None:
+    # np.asarray (and the bindings' conversion of a nested list) stacks the rows' data and
+    # drops their masks, while the same masked array passed directly is refused.
+    call = _masked_rows_entry_points()[name]
+    rows = np.array([[1.0, 2.0, 3.0, 4.0], [5.0, 6.0, 7.0, 8.0]])
+    hidden = np.ma.array([5.0, 999.0, 7.0, 8.0], mask=[0, 1, 0, 0])
+    for given in ([rows[0], hidden], (rows[0], hidden), [np.ma.array(rows[0]), hidden]):
+        with pytest.raises(hrc.ShapeError, match=r"\[1\]: masked values are not supported \(1 of 4"):
+            call(given)
+    # Rows with nothing masked: the same answer as the array.
+    assert call([np.ma.array(rows[0]), np.ma.array(rows[1], mask=np.zeros(4, bool))]) == call(rows)
+    assert call(list(rows)) == call(rows) == call(rows.tolist())
+
+
+def test_masked_scalars_of_a_list_are_not_read_as_their_values() -> None:
+    from hrc._arrays import real_array
+
+    # A masked integer scalar: the bindings' labels read it through __index__, which ignores
+    # the mask, and numpy's int() raised numpy.ma.MaskError (no hrc error) from real_array.
+    masked_int = np.ma.array(5, mask=True)
+    with pytest.raises(hrc.ShapeError, match=r"plan 'a'\[0\]: masked values are not supported"):
+        hrc.PlanLibrary({"a": [masked_int, 2]})
+    with pytest.raises(hrc.ShapeError, match="masked values are not supported"):
+        real_array([masked_int, 2], "x")
+    # A masked float scalar goes through float() in both: NaN, with numpy's warning.
+    with pytest.warns(UserWarning, match="masked element to nan"):
+        assert np.isnan(real_array([np.ma.masked, 2.0], "x")[0])
+    with pytest.warns(UserWarning, match="masked element to nan"), pytest.raises(hrc.NonFiniteError):
+        hrc.dtw([np.ma.masked, 2.0], [1.0])
+
+
+def _float_entry_points() -> dict[str, Callable[[object], object]]:
+    """Float array arguments of the extension (the Rust conversion, flat and nested) and of
+    the Python classes, as calls taking the two values under test."""
+    from hrc._arrays import real_array
+
+    return {
+        "dtw query": lambda x: hrc.dtw(x, [0.0, 2.0]).distance,
+        "dtw query (2, 1)": lambda x: hrc.dtw(np.reshape(x, (2, 1)) if isinstance(x, np.ndarray)
+                                              else [[v] for v in x], [[0.0], [2.0]]).distance,
+        "solve_separation t1": lambda x: hrc.solve_separation(x, np.ones(2), 0.5),
+        "real_array": lambda x: real_array(x, "x").tolist(),
+        "real_array (2, 1)": lambda x: real_array(np.reshape(x, (2, 1)) if isinstance(x, np.ndarray)
+                                                  else [[v] for v in x], "x").tolist(),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_float_entry_points()))
+@pytest.mark.parametrize("text", [
+    np.array(["1.5", "2"], dtype=object), np.array([b"1.5", b"2"], dtype=object),
+    np.array([1.5, "2"], dtype=object), ["1.5", "2"], [1.5, b"2"], (1.5, "2"),
+])
+def test_text_is_refused_in_object_arrays_and_lists_as_in_text_arrays(name: str, text: object) -> None:
+    # A text-dtype array was refused, but float() parses the same text as elements of an
+    # object array (and numpy's float conversion of a list), so '1.5' was read as 1.5.
+    call = _float_entry_points()[name]
+    with pytest.raises(hrc.ShapeError, match="real numbers"):
+        call(np.array(["1.5", "2"]))
+    with pytest.raises(hrc.ShapeError, match="real numbers"):
+        call(text)
+
+
+@pytest.mark.parametrize("name", sorted(_float_entry_points()))
+def test_numbers_in_object_arrays_stay_accepted(name: str) -> None:
+    call = _float_entry_points()[name]
+    want = call(np.array([1.5, 2.0]))
+    for numbers in (np.array([1.5, 2], dtype=object), np.array([np.float32(1.5), np.int64(2)], dtype=object),
+                    [1.5, np.uint8(2)], [np.float64(1.5), 2]):
+        assert call(numbers) == want
+
+
+def _label_entry_points() -> dict[str, Callable[[object], object]]:
+    """Integer label and id arguments (a sequence, or one value for the names ending in
+    "one"), as calls taking the labels or ids under test (values 0 and 1)."""
+    def classifier(y: object) -> object:
+        from hrc.recognition.lstm import TrajectoryTypeClassifier
+
+        clf = TrajectoryTypeClassifier(["a", "b"], hidden=2, input_size=2)
+        return clf.fit([np.zeros((2, 2))], [y], epochs=1) and None
+
+    nets: list = []
+
+    def action(a: object) -> object:
+        from hrc.prediction import SemiAdaptableNet
+
+        nets[:] = nets or [SemiAdaptableNet(past=1, future=1, hidden=2)]  # one random network
+        return nets[0].predict(np.zeros((1, 3)), a).tolist()
+
+    def recognizer(a: object) -> object:
+        return hrc.PlanRecognizer(hrc.PlanLibrary({"p": [0, 1], "q": [1, 1]})).update(a)
+
+    return {
+        "PlanLibrary plan": lambda y: hrc.PlanLibrary({"p": y})["p"],
+        "dtw mismatch query": lambda y: hrc.dtw(y, [0, 1], metric="mismatch").distance,
+        "solve_separation forbid_human": lambda y: hrc.solve_separation([1.0, 2.0], [2.0, 1.0], 0.5, forbid_human=y),
+        "TaskModel demonstration": lambda y: hrc.TaskModel.from_demonstrations([y]).nested(),
+        "classifier labels": classifier,
+        "PlanRecognizer.update one": recognizer,
+        "OpenEndDtw mismatch push one": lambda a: hrc.OpenEndDtw([0, 1], metric="mismatch").push(a).distance,
+        "SemiAdaptableNet action one": action,
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_label_entry_points()))
+def test_bools_are_not_labels_in_any_form(name: str) -> None:
+    # bool arrays were refused as labels while lists of Python bools were read as 0s and 1s
+    # (and a Python True as action 1): a bool is not a label or an id, in either form.
+    call = _label_entry_points()[name]
+    if name.endswith("one"):
+        given, bools = 1, (True, np.True_, np.array(True))
+    else:
+        given, bools = [0, 1], ([False, True], (False, True), [0, True], np.array([False, True]))
+    want = call(given)
+    for b in bools:
+        with pytest.raises(hrc.ShapeError, match="bool"):
+            call(b)
+    # Integers in any form, and integral floats where ids were read from floats, still are.
+    ints = ([np.int64(1), np.int32(1), np.uint8(1)] if name.endswith("one")
+            else [np.array([0, 1]), np.array([0, 1], dtype=np.int32), [np.int64(0), np.uint8(1)], range(2)])
+    if name in ("SemiAdaptableNet action one", "TaskModel demonstration"):
+        ints += [1.0, np.float64(1.0)] if name.endswith("one") else [[0.0, 1.0], np.array([0.0, 1.0])]
+    for v in ints:
+        assert call(v) == want

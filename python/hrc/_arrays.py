@@ -16,8 +16,10 @@ import numpy as np
 from hrc._core import InvalidArgumentError, ShapeError
 
 # numpy kinds that are numbers without loss as float64: bool, signed, unsigned, float, and
-# object (Python numbers too large for int64; float() still refuses what is not a number).
+# object (Python numbers too large for int64; float() still refuses what is not a number,
+# but parses text, so an object array's elements are checked for it, see _text_element).
 _REAL_KINDS = frozenset("biufO")
+_TEXT = (str, bytes, bytearray)
 
 
 #: The largest position coordinate accepted from a measurement (m). A hand 10 km from the
@@ -47,27 +49,67 @@ def real_array(x: Any, what: str) -> np.ndarray:
     Raises
     ------
     hrc.ShapeError
-        A str or bytes, complex or string-typed values, ragged nesting or non-numbers; a
-        masked array with a masked element (one with none is read as its data).
+        A str or bytes, complex or string-typed values (also str or bytes elements of an
+        object array or a list), ragged nesting or non-numbers; a masked array with a masked
+        element (one with none is read as its data), also as an element of a list or tuple.
     """
     if isinstance(x, (str, bytes, bytearray)):
         raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
-    # numpy's conversions read the values under a mask and drop the mask.
-    if isinstance(x, np.ma.MaskedArray) and np.ma.is_masked(x):
-        raise ShapeError(
-            f"{what}: masked values are not supported ({np.ma.count_masked(x)} of {x.size} "
-            "masked); pass x.filled(np.nan) to mark them as missing, or drop them"
-        )
+    if isinstance(x, np.ma.MaskedArray):
+        _reject_masked(x, what)
     try:
         a = np.asarray(x)
+        # numpy stacks the data of a list's elements that have dimensions, dropping their
+        # masks (a masked scalar element goes through float(): NaN, with numpy's warning).
+        # An ndarray is its own np.asarray, so it pays one identity test.
+        if a is not x and a.ndim > 1 and isinstance(x, (list, tuple)):
+            _masked_element(x, what)
         if a.dtype.kind not in _REAL_KINDS:
             raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of "
                              f"{a.dtype} values")
+        if a.dtype.kind == "O":
+            _text_element(a, x, what)
         return np.asarray(a, dtype=float)
     except (TypeError, ValueError) as e:
         if isinstance(e, ShapeError):
             raise
         raise ShapeError(f"{what}: expected real numbers ({e})") from None
+    except np.ma.MaskError:  # int() of a masked integer scalar element
+        raise ShapeError(f"{what}: masked values are not supported (a masked integer element); "
+                         "pass x.filled(np.nan) to mark them as missing, or drop them") from None
+
+
+def _reject_masked(x: Any, what: str) -> None:
+    """Refuse a masked array with a masked element: numpy's conversions read the values under
+    the mask and drop the mask."""
+    if isinstance(x, np.ma.MaskedArray) and np.ma.is_masked(x):
+        raise ShapeError(
+            f"{what}: masked values are not supported ({np.ma.count_masked(x)} of {x.size} "
+            "masked); pass x.filled(np.nan) to mark them as missing, or drop them"
+        )
+
+
+def _masked_element(x: Any, what: str) -> None:
+    """:func:`_reject_masked` for the elements of the list or tuple ``x`` that are masked
+    arrays, as the bindings do. The element types are collected first, at C speed (a list of
+    rows costs about a tenth of its conversion); only a masked array's type sends the scan
+    through the elements."""
+    if not any(issubclass(t, np.ma.MaskedArray) for t in set(map(type, x))):
+        return
+    for i, v in enumerate(x):
+        if isinstance(v, np.ma.MaskedArray):
+            _reject_masked(v, f"{what}[{i}]")
+
+
+def _text_element(a: np.ndarray, x: Any, what: str) -> None:
+    """Refuse a str or bytes element of the object array ``a`` (from ``x``): float() parses
+    '1.5' as 1.5, while the same text in a text-dtype array is refused. Object arrays are
+    converted one element at a time anyway, so the scan costs little more."""
+    for v in a.flat:
+        if isinstance(v, _TEXT):
+            raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of object "
+                             f"values with a {type(v).__name__} element ({v!r:.20}); text is "
+                             "not read as numbers")
 
 
 def real_number(x: Any, what: str) -> float:
@@ -84,6 +126,30 @@ def real_number(x: Any, what: str) -> float:
     if a.shape != ():
         raise ShapeError(f"{what}: expected one number, got shape {a.shape}")
     return float(a)
+
+
+def reject_bool(x: Any, what: str, expected: str = "integer labels") -> None:
+    """Refuse a bool where a label or id is expected, alone, as a bool array or as an element
+    of a list or tuple: numpy and ``int`` read True as 1, so a mask or flag passed by mistake
+    would become label 1 (the Rust bindings refuse bools as labels and indices alike).
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``x`` is a bool, a bool array, or a list or tuple with a bool element.
+    """
+    if isinstance(x, (bool, np.bool_)):
+        got = f"bool {x!r}"
+    elif isinstance(x, np.ndarray) and x.dtype == np.bool_:
+        got = "a bool array"
+    elif isinstance(x, (list, tuple)):
+        i = next((i for i, v in enumerate(x) if isinstance(v, (bool, np.bool_))), None)
+        if i is None:
+            return
+        got = f"bool {x[i]!r} at index {i}"
+    else:
+        return
+    raise ShapeError(f"{what}: expected {expected}, got {got} (a bool is not read as 0 or 1)")
 
 
 def integer(x: Any, what: str, minimum: Optional[int] = 0, maximum: Optional[int] = None) -> int:

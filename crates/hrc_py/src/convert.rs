@@ -3,10 +3,11 @@
 
 use numpy::ndarray::Dimension;
 use numpy::{
-    AllowTypeChange, Element, PyArray, PyArray1, PyArrayDyn, PyArrayLikeDyn, PyArrayMethods,
-    PyUntypedArray, PyUntypedArrayMethods,
+    Element, PyArray, PyArray1, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
 
 use crate::errors::{InvalidArgumentError, ShapeError};
 
@@ -29,47 +30,68 @@ fn unmasked_float_array(
     ndims: &[usize],
 ) -> PyResult<FloatArray> {
     if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
-        let shape = arr.shape().to_vec();
-        check_ndims(what, ndims, &shape)?;
-        return Ok(FloatArray {
-            data: copied(arr),
-            shape,
-        });
+        return owned(arr, what, ndims);
     }
-    reject_non_real(obj, what)?;
-    let not_floats = |e: PyErr| {
-        ShapeError::new_err(format!(
-            "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
-            join(ndims),
-            type_name(obj)
-        ))
-    };
-    // An ndarray of another dtype or byte order is cast by numpy as a whole, keeping its
-    // shape. (The array-like conversion below tries a flat Vec<f64> first, which read an empty
-    // (0, k) float32 or int array as shape (0,): refused or accepted unlike its float64 copy.)
+    reject_non_real(obj, obj, what)?;
     if obj.cast::<PyUntypedArray>().is_ok() {
-        let cast = obj
-            .call_method1("astype", (numpy::dtype::<f64>(obj.py()),))
-            .map_err(not_floats)?;
-        let arr = cast
-            .cast::<PyArrayDyn<f64>>()
-            .map_err(|e| not_floats(e.into()))?;
-        let shape = arr.shape().to_vec();
-        check_ndims(what, ndims, &shape)?;
-        return Ok(FloatArray {
-            data: copied(arr),
-            shape,
-        });
+        return cast_array(obj, obj, what, ndims);
     }
-    let arr: PyArrayLikeDyn<'_, f64, AllowTypeChange> = obj.extract().map_err(not_floats)?;
+    // A flat sequence of numbers, the common array-like: pyo3's conversion reads numbers only.
+    if let Ok(data) = obj.extract::<Vec<f64>>() {
+        let shape = vec![data.len()];
+        check_ndims(what, ndims, &shape)?;
+        return Ok(FloatArray { data, shape });
+    }
+    // Anything else (nested lists, scalars, objects with `__array__`) as numpy reads it, then
+    // checked as an array is: numpy's float conversion of `obj` itself would parse text.
+    reject_masked_elements(obj, what)?;
+    let arr = obj
+        .py()
+        .import("numpy")?
+        .call_method1("asarray", (obj,))
+        .map_err(|e| not_floats(obj, what, ndims, e))?;
+    reject_non_real(&arr, obj, what)?;
+    cast_array(&arr, obj, what, ndims)
+}
+
+/// The ndarray `arr` (given as `obj`) as float64. One of another dtype or byte order is cast by
+/// numpy as a whole, keeping its shape. (A conversion of the array-like that tries a flat
+/// `Vec<f64>` first read an empty (0, k) float32 or int array as shape (0,): refused or
+/// accepted unlike its float64 copy.)
+fn cast_array(
+    arr: &Bound<'_, PyAny>,
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    ndims: &[usize],
+) -> PyResult<FloatArray> {
+    if let Ok(floats) = arr.cast::<PyArrayDyn<f64>>() {
+        return owned(floats, what, ndims);
+    }
+    let cast = arr
+        .call_method1("astype", (numpy::dtype::<f64>(arr.py()),))
+        .map_err(|e| not_floats(obj, what, ndims, e))?;
+    let floats = cast
+        .cast::<PyArrayDyn<f64>>()
+        .map_err(|e| not_floats(obj, what, ndims, e.into()))?;
+    owned(floats, what, ndims)
+}
+
+/// A float64 array's shape, checked against `ndims`, and its elements.
+fn owned(arr: &Bound<'_, PyArrayDyn<f64>>, what: &str, ndims: &[usize]) -> PyResult<FloatArray> {
     let shape = arr.shape().to_vec();
     check_ndims(what, ndims, &shape)?;
-    // `as_slice` also succeeds on a Fortran-ordered array, whose memory order is not C order
-    let data = match arr.as_slice() {
-        Ok(s) if arr.is_c_contiguous() => s.to_vec(),
-        _ => arr.as_array().iter().copied().collect(),
-    };
-    Ok(FloatArray { data, shape })
+    Ok(FloatArray {
+        data: copied(arr),
+        shape,
+    })
+}
+
+fn not_floats(obj: &Bound<'_, PyAny>, what: &str, ndims: &[usize], e: PyErr) -> PyErr {
+    ShapeError::new_err(format!(
+        "{what}: expected an array of floats with {} dimension(s), got {} ({e})",
+        join(ndims),
+        type_name(obj)
+    ))
 }
 
 /// The array's elements in C order, copied at once under the GIL without numpy's borrow
@@ -105,13 +127,92 @@ pub fn labels(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<i64>> {
     if let Ok(arr) = obj.cast::<PyArray1<i64>>() {
         return Ok(copied(arr));
     }
-    reject_non_real(obj, what)?;
-    obj.extract::<Vec<i64>>().map_err(|_| {
+    reject_non_real(obj, obj, what)?;
+    integers(obj, what, "a 1-D sequence of integer labels")
+}
+
+/// The items of a sequence of integers (a list, a tuple, an integer array, a range, ...), each
+/// extracted as `T`. A bool is refused, alone or in a bool array: True is not label or index 1
+/// (a mask or a flag passed by mistake), and numpy's bool arrays were refused while a list of
+/// Python bools was read as 0s and 1s. `expected` describes the sequence for the messages.
+pub fn integers<'py, T>(obj: &Bound<'py, PyAny>, what: &str, expected: &str) -> PyResult<Vec<T>>
+where
+    T: for<'a> FromPyObject<'a, 'py>,
+{
+    let wrong =
+        |got: String| ShapeError::new_err(format!("{what}: expected {expected}, got {got}"));
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        if arr.dtype().kind() == b'b' {
+            return Err(wrong(format!("a bool array ({NOT_BOOL})")));
+        }
+    }
+    let items: Vec<Bound<'py, PyAny>> = obj.extract().map_err(|_| wrong(type_name(obj)))?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            let v = item.extract::<T>();
+            if is_bool(item, v.is_err()) {
+                return Err(wrong(format!("bool {item} at index {i} ({NOT_BOOL})")));
+            }
+            // A 0-d integer array converts through `__index__`, which ignores a mask.
+            if v.is_ok() && item.cast::<PyUntypedArray>().is_ok() {
+                reject_masked(item, &format!("{what}[{i}]"))?;
+            }
+            v.map_err(|_| wrong(type_name(obj)))
+        })
+        .collect()
+}
+
+/// One integer label, a Python or numpy integer; a bool is refused as in [`integers`].
+pub fn label(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<i64> {
+    let v = obj.extract::<i64>();
+    if is_bool(obj, v.is_err()) {
+        return Err(ShapeError::new_err(format!(
+            "{what}: expected an integer label, got bool {obj} ({NOT_BOOL})"
+        )));
+    }
+    v.map_err(|_| {
         ShapeError::new_err(format!(
-            "{what}: expected a 1-D sequence of integer labels, got {}",
+            "{what}: expected an integer label, got {}",
             type_name(obj)
         ))
     })
+}
+
+const NOT_BOOL: &str = "a bool is not read as 0 or 1";
+
+/// A Python bool, or (only looked up when its integer conversion `failed`: numpy's bools have
+/// no `__index__`) a numpy bool.
+fn is_bool(obj: &Bound<'_, PyAny>, failed: bool) -> bool {
+    obj.is_instance_of::<pyo3::types::PyBool>()
+        || (failed && dtype_kind(obj).as_deref() == Some("b"))
+}
+
+/// `obj.dtype.kind` of an array or numpy scalar; None for other objects.
+fn dtype_kind(obj: &Bound<'_, PyAny>) -> Option<String> {
+    obj.getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+        .ok()
+}
+
+/// `obj` as UTF-8 text; None when it is not a str (the caller says what it expected). A str
+/// with a lone surrogate ('a\u{d800}', e.g. bytes decoded with errors="surrogateescape") has
+/// no UTF-8 form: an [`InvalidArgumentError`] saying so. (pyo3's String extraction fails on
+/// it as on a non-str, which read "plan names must be str, got str".)
+pub fn utf8(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Option<String>> {
+    let Ok(s) = obj.cast::<pyo3::types::PyString>() else {
+        return Ok(None);
+    };
+    match s.to_cow() {
+        Ok(text) => Ok(Some(text.into_owned())),
+        Err(_) => Err(InvalidArgumentError::new_err(format!(
+            "{what} {} is not valid UTF-8 (it contains a lone surrogate); expected a str \
+             encodable as UTF-8",
+            s.repr()?
+        ))),
+    }
 }
 
 /// A count or size given as a Python integer (or an object with `__index__`, e.g. a numpy
@@ -209,28 +310,69 @@ fn reject_masked(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
     )))
 }
 
+/// Elements of a list or tuple that are masked arrays with dimensions and a masked value:
+/// numpy stacks such an element by its data and drops its mask. (A masked scalar element goes
+/// through float(), which reads it as NaN with numpy's warning, as in a flat list; the flat
+/// lists of numbers that [`unmasked_float_array`] reads first pay nothing for this.)
+fn reject_masked_elements(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    let check = |(i, item): (usize, Bound<'_, PyAny>)| match item.cast::<PyUntypedArray>() {
+        Ok(arr) if arr.ndim() > 0 => reject_masked(&item, &format!("{what}[{i}]")),
+        _ => Ok(()),
+    };
+    if let Ok(list) = obj.cast::<PyList>() {
+        list.iter().enumerate().try_for_each(check)
+    } else if let Ok(tuple) = obj.cast::<PyTuple>() {
+        tuple.iter().enumerate().try_for_each(check)
+    } else {
+        Ok(())
+    }
+}
+
 /// Inputs numpy would turn into floats by losing information: complex arrays (the imaginary
-/// part dropped with only a warning) and text or bytes (read as character codes).
-fn reject_non_real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
-    use pyo3::types::{PyByteArray, PyBytes, PyString};
-    if obj.is_instance_of::<PyString>()
-        || obj.is_instance_of::<PyBytes>()
-        || obj.is_instance_of::<PyByteArray>()
-    {
+/// part dropped with only a warning), text or bytes (read as character codes), and text in an
+/// object array (parsed: '1.5' -> 1.5, while a text dtype is refused).
+/// `given` is what the caller passed (`obj` or what numpy made of it), named in the messages.
+fn reject_non_real(obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    if is_text(obj) {
         return Err(ShapeError::new_err(format!(
             "{what}: expected an array of real numbers, got {}",
             type_name(obj)
         )));
     }
-    if let Ok(kind) = obj
-        .getattr("dtype")
-        .and_then(|d| d.getattr("kind"))
-        .and_then(|k| k.extract::<String>())
-    {
+    if let Some(kind) = dtype_kind(obj) {
         if !matches!(kind.as_str(), "f" | "i" | "u" | "b" | "O") {
+            let dtype = obj.getattr("dtype")?.str()?;
             return Err(ShapeError::new_err(format!(
-                "{what}: expected an array of real numbers, got dtype kind '{kind}' \
-                 (complex, text, bytes or dates are not accepted)"
+                "{what}: expected an array of real numbers, got {} of {dtype} values (dtype \
+                 kind '{kind}': complex, text, bytes or dates are not accepted)",
+                type_name(given)
+            )));
+        }
+        if kind == "O" && obj.cast::<PyUntypedArray>().is_ok() {
+            reject_text_elements(obj, what)?;
+        }
+    }
+    Ok(())
+}
+
+fn is_text(obj: &Bound<'_, PyAny>) -> bool {
+    use pyo3::types::{PyByteArray, PyBytes, PyString};
+    obj.is_instance_of::<PyString>()
+        || obj.is_instance_of::<PyBytes>()
+        || obj.is_instance_of::<PyByteArray>()
+}
+
+/// A str or bytes element of the object array `arr`. Object arrays are converted one element
+/// at a time anyway, so the scan costs little more.
+fn reject_text_elements(arr: &Bound<'_, PyAny>, what: &str) -> PyResult<()> {
+    for v in arr.getattr("flat")?.try_iter()? {
+        let v = v?;
+        if is_text(&v) {
+            let shown: String = v.repr()?.to_string().chars().take(20).collect();
+            return Err(ShapeError::new_err(format!(
+                "{what}: expected an array of real numbers, got an object array with a {} \
+                 element ({shown}); text is not read as numbers",
+                type_name(&v)
             )));
         }
     }
