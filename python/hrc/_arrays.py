@@ -20,6 +20,7 @@ from hrc._core import InvalidArgumentError, ShapeError
 # but parses text, so an object array's elements are checked for it, see _text_element).
 _REAL_KINDS = frozenset("biufO")
 _TEXT = (str, bytes, bytearray)
+_MASKED = np.ma.MaskedArray  # looked up once: real_array is on per-frame paths
 
 
 #: The largest position coordinate accepted from a measurement (m). A hand 10 km from the
@@ -55,7 +56,7 @@ def real_array(x: Any, what: str) -> np.ndarray:
     """
     if isinstance(x, (str, bytes, bytearray)):
         raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__}")
-    if isinstance(x, np.ma.MaskedArray):
+    if isinstance(x, _MASKED):
         _reject_masked(x, what)
     try:
         a = np.asarray(x)
@@ -64,10 +65,11 @@ def real_array(x: Any, what: str) -> np.ndarray:
         # An ndarray is its own np.asarray, so it pays one identity test.
         if a is not x and a.ndim > 1 and isinstance(x, (list, tuple)):
             _masked_element(x, what)
-        if a.dtype.kind not in _REAL_KINDS:
+        kind = a.dtype.kind
+        if kind not in _REAL_KINDS:
             raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of "
                              f"{a.dtype} values")
-        if a.dtype.kind == "O":
+        if kind == "O":
             _text_element(a, x, what)
         return np.asarray(a, dtype=float)
     except (TypeError, ValueError) as e:
@@ -82,7 +84,7 @@ def real_array(x: Any, what: str) -> np.ndarray:
 def _reject_masked(x: Any, what: str) -> None:
     """Refuse a masked array with a masked element: numpy's conversions read the values under
     the mask and drop the mask."""
-    if isinstance(x, np.ma.MaskedArray) and np.ma.is_masked(x):
+    if isinstance(x, _MASKED) and np.ma.is_masked(x):
         raise ShapeError(
             f"{what}: masked values are not supported ({np.ma.count_masked(x)} of {x.size} "
             "masked); pass x.filled(np.nan) to mark them as missing, or drop them"
@@ -91,13 +93,13 @@ def _reject_masked(x: Any, what: str) -> None:
 
 def _masked_element(x: Any, what: str) -> None:
     """:func:`_reject_masked` for the elements of the list or tuple ``x`` that are masked
-    arrays, as the bindings do. The element types are collected first, at C speed (a list of
-    rows costs about a tenth of its conversion); only a masked array's type sends the scan
-    through the elements."""
-    if not any(issubclass(t, np.ma.MaskedArray) for t in set(map(type, x))):
+    arrays, as the bindings do. The element types are collected first, at C speed (about 20
+    ns a row, a tenth of np.asarray of a list of [x, y, z] rows); only a masked array's type
+    sends the scan through the elements."""
+    if not any(issubclass(t, _MASKED) for t in set(map(type, x))):
         return
     for i, v in enumerate(x):
-        if isinstance(v, np.ma.MaskedArray):
+        if isinstance(v, _MASKED):
             _reject_masked(v, f"{what}[{i}]")
 
 

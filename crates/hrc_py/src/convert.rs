@@ -7,6 +7,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyList, PyTuple};
 
 use crate::errors::{InvalidArgumentError, ShapeError};
@@ -45,10 +46,10 @@ fn unmasked_float_array(
     // Anything else (nested lists, scalars, objects with `__array__`) as numpy reads it, then
     // checked as an array is: numpy's float conversion of `obj` itself would parse text.
     reject_masked_elements(obj, what)?;
-    let arr = obj
-        .py()
-        .import("numpy")?
-        .call_method1("asarray", (obj,))
+    static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+    let arr = ASARRAY
+        .import(obj.py(), "numpy", "asarray")?
+        .call1((obj,))
         .map_err(|e| not_floats(obj, what, ndims, e))?;
     reject_non_real(&arr, obj, what)?;
     cast_array(&arr, obj, what, ndims)
@@ -185,16 +186,20 @@ const NOT_BOOL: &str = "a bool is not read as 0 or 1";
 /// A Python bool, or (only looked up when its integer conversion `failed`: numpy's bools have
 /// no `__index__`) a numpy bool.
 fn is_bool(obj: &Bound<'_, PyAny>, failed: bool) -> bool {
-    obj.is_instance_of::<pyo3::types::PyBool>()
-        || (failed && dtype_kind(obj).as_deref() == Some("b"))
+    obj.is_instance_of::<pyo3::types::PyBool>() || (failed && dtype_kind(obj) == Some('b'))
 }
 
-/// `obj.dtype.kind` of an array or numpy scalar; None for other objects.
-fn dtype_kind(obj: &Bound<'_, PyAny>) -> Option<String> {
+/// `obj.dtype.kind` of an array (read directly) or of anything else with a dtype, e.g. a numpy
+/// scalar; None for other objects.
+fn dtype_kind(obj: &Bound<'_, PyAny>) -> Option<char> {
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        return Some(char::from(arr.dtype().kind()));
+    }
     obj.getattr("dtype")
         .and_then(|d| d.getattr("kind"))
         .and_then(|k| k.extract::<String>())
         .ok()
+        .and_then(|k| k.chars().next())
 }
 
 /// `obj` as UTF-8 text; None when it is not a str (the caller says what it expected). A str
@@ -340,7 +345,7 @@ fn reject_non_real(obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>, what: &str)
         )));
     }
     if let Some(kind) = dtype_kind(obj) {
-        if !matches!(kind.as_str(), "f" | "i" | "u" | "b" | "O") {
+        if !matches!(kind, 'f' | 'i' | 'u' | 'b' | 'O') {
             let dtype = obj.getattr("dtype")?.str()?;
             return Err(ShapeError::new_err(format!(
                 "{what}: expected an array of real numbers, got {} of {dtype} values (dtype \
@@ -348,7 +353,7 @@ fn reject_non_real(obj: &Bound<'_, PyAny>, given: &Bound<'_, PyAny>, what: &str)
                 type_name(given)
             )));
         }
-        if kind == "O" && obj.cast::<PyUntypedArray>().is_ok() {
+        if kind == 'O' && obj.cast::<PyUntypedArray>().is_ok() {
             reject_text_elements(obj, what)?;
         }
     }
