@@ -3,12 +3,13 @@
 Arrays are float64 and C-contiguous unless said otherwise; anything numpy can convert is
 accepted where an array is expected, except a ``numpy.ma`` masked array with a masked
 element, also as a row of a list or tuple (ShapeError: the values under the mask would be
-read; pass ``x.filled(np.nan)`` or drop them) and text: a text-dtype array, or a str or bytes element of an object array
-or a list, is a ShapeError ('1.5' is not read as 1.5). Integer labels and indices (plan
-actions, ``metric="mismatch"`` series, ``PlanRecognizer.update``, ``forbid_human``) are
-integers: a bool, alone, in a list or as a bool array, is a ShapeError, not 0 or 1.
-Every error on bad input is an :class:`HrcError` (a :class:`ValueError`) subclass naming
-what was wrong and what was expected.
+read; pass ``x.filled(np.nan)`` or drop them), and text: a text-dtype array, or a str or
+bytes element of an object array or a list, is a ShapeError ('1.5' is not read as 1.5).
+Integer labels and indices (plan actions, ``metric="mismatch"`` series,
+``PlanRecognizer.update``, ``forbid_human``) are integers: a bool, alone, in a list or as
+a bool array, is a ShapeError, not 0 or 1. Every error on bad input is an
+:class:`HrcError` (a :class:`ValueError`) subclass naming what was wrong and what was
+expected.
 """
 
 from os import PathLike
