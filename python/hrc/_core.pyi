@@ -575,9 +575,10 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
     (slack s on every row, cost 1e3 s + 500 s^2), and ``slack`` is the largest violation
     by that command, max_k (a_k . u - b_k)+. Each row is scaled by a power of two for
     the solver (rows of 1e-6 to 1e200 solve), and a relaxed QP too badly scaled for it
-    is solved as its lexicographic limit: the least violation (an LP), then the command
-    nearest ``u_ref`` with that violation plus 1e-6 relative. The command is clamped
-    to ``vmax`` exactly.
+    is solved as its lexicographic limit: the least violation s* (an LP), then the
+    command nearest ``u_ref`` with violation at most s* + 1e-6 (s* + sigma), sigma the
+    power of two nearest the largest |b_k| or max|a_k| x velocity scale. The command is
+    clamped to ``vmax`` exactly.
 
     Raises
     ------
