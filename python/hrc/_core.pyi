@@ -572,13 +572,15 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
     (NumericalError on valid input); it is an InvalidArgumentError.
 
     When the rows cannot all hold within the limits, the command is the relaxed QP's
-    (slack s on every row, cost 1e3 s + 500 s^2), and ``slack`` is the largest violation
-    by that command, max_k (a_k . u - b_k)+. Each row is scaled by a power of two for
-    the solver (rows of 1e-6 to 1e200 solve), and a relaxed QP too badly scaled for it
-    is solved as its lexicographic limit: the least violation s* (an LP), then the
-    command nearest ``u_ref`` with violation at most s* + 1e-6 (s* + sigma), sigma the
-    power of two nearest the largest |b_k| or max|a_k| x velocity scale. The command is
-    clamped to ``vmax`` exactly.
+    (slack s on every row, cost 1e3 s + 500 s^2), and ``slack`` its s. The QP is solved
+    on the rows as given first. Only if that fails (a solver status, a false "infeasible"
+    for the relaxed QP, or an answer off the limits or rows by more than 1e-6 relative)
+    is it solved again with each row scaled by a power of two; there a relaxed QP too
+    badly scaled for the solver is solved as its lexicographic limit: the least
+    violation s* (an LP), then the command nearest ``u_ref`` with violation at most
+    s* + 1e-6 (s* + sigma), sigma the power of two nearest the largest |b_k| or
+    max|a_k| x velocity scale. On that path ``slack`` is the command's violation,
+    max_k (a_k . u - b_k)+, and the command is clamped to ``vmax`` exactly.
 
     Raises
     ------

@@ -41,10 +41,10 @@
 //! The QP
 //! `min ½ (u − u_ref)ᵀ W (u − u_ref)  s.t.  A u ≤ b,  |u_i| ≤ v_max,i` is solved with clarabel.
 //! When the limits make it infeasible, a second QP with one slack `s ≥ 0` on the safety rows
-//! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command; the slack reported is the
-//! largest violation by that command, `max_k (a_kᵀ u − b_k)⁺`. Each row is scaled by a power of
-//! two before the solve, and a relaxed QP whose cost range the solver cannot handle (large
-//! violations) is solved as its lexicographic limit (see `least_violation`).
+//! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command and reports the slack.
+//! Where these solves fail (rows of 1e-6 or 1e4 and more), the problem is solved again with
+//! its rows scaled by powers of two, and a relaxed QP whose cost range the solver cannot
+//! handle (large violations) as its lexicographic limit (see `ScaledRows`, `least_violation`).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -413,6 +413,14 @@ pub fn solve_qp(
     if vmax.contains(&0.0) {
         return solve_with_locked_joints(u_ref, w, rows, vmax);
     }
+    // The direct solve first: what it solves is solved exactly as before the scaled path
+    // existed (the controller's O(1) rows always were). Only where it fails, in the solver or
+    // with a false "infeasible" for the relaxed QP, is the problem solved again, scaled.
+    match solve_direct(u_ref, w, rows, vmax) {
+        Ok(Some(sol)) if plausible(&sol, rows, vmax) => return Ok(sol),
+        Ok(_) | Err(HrcError::Numerical(_)) => {}
+        Err(e) => return Err(e),
+    }
     let scaled = ScaledRows::new(rows, vmax);
     let mut sol = solve_scaled(u_ref, w, &scaled, vmax)?;
     // The interior-point solution may pass a bound by the solver's tolerance (~1e-9
@@ -424,6 +432,60 @@ pub fn solve_qp(
         sol.1 = scaled.violation(&sol.0);
     }
     Ok(sol)
+}
+
+/// Whether a solution `(u, s)` keeps the limits and the rows (relaxed by s) to 10⁻⁶ relative.
+/// clarabel's "almost solved" answers on rows of 1e4 or more passed a limit by half of it.
+fn plausible(sol: &(Vec<f64>, f64), rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> bool {
+    let (u, s) = sol;
+    let tol = 1e-6;
+    u.iter().zip(vmax).all(|(x, v)| x.abs() <= v * (1.0 + tol))
+        && rows.iter().all(|(a, b)| {
+            let (dot, size) = a.iter().zip(u).fold((0.0, b.abs()), |(d, m), (x, y)| {
+                (d + x * y, m + (x * y).abs())
+            });
+            dot - b <= s + tol * (size + s)
+        })
+}
+
+/// The QP on the rows as given (no scaling; the solver's slack): None when the relaxed QP is
+/// reported infeasible, which it never is (the scaled path then solves it).
+fn solve_direct(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    vmax: &[f64],
+) -> Result<Option<(Vec<f64>, f64)>> {
+    if let Some(u) = nearest_within_limits(u_ref, w, rows, vmax)? {
+        return Ok(Some((u, 0.0)));
+    }
+    let relaxed = Objective::Relaxed {
+        cost: SLACK_COST,
+        strict: false,
+    };
+    Ok(qp(u_ref, w, rows, vmax, relaxed)?.map(|mut x| {
+        let s = x.pop().unwrap_or(0.0).max(0.0);
+        (x, s)
+    }))
+}
+
+/// The command nearest `u_ref` that keeps the rows and the limits; None if there is none.
+fn nearest_within_limits(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    vmax: &[f64],
+) -> Result<Option<Vec<f64>>> {
+    // The velocity bounds are rarely active: solve with the safety rows alone first; if that
+    // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
+    // constraints that the optimum meets cannot change a convex problem's optimum).
+    // If the safety rows alone are infeasible, the bounded problem is too.
+    let free = vec![f64::INFINITY; u_ref.len()];
+    match qp(u_ref, w, rows, &free, Objective::Nearest)? {
+        Some(u) if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) => Ok(Some(u)),
+        Some(_) => qp(u_ref, w, rows, vmax, Objective::Nearest),
+        None => Ok(None),
+    }
 }
 
 /// Cost `(ρ_1, ρ_2)` of the slack s in the relaxed QP: `ρ_1 s + ½ ρ_2 s²`.
@@ -530,22 +592,10 @@ fn solve_scaled(
     scaled: &ScaledRows,
     vmax: &[f64],
 ) -> Result<(Vec<f64>, f64)> {
-    let n = u_ref.len();
     // A row no command can meet makes the problem infeasible: straight to the slack (the
     // solver took long, or stalled, to prove it).
     if !scaled.hopeless {
-        let rows = scaled.row_wise(0.0);
-        // The velocity bounds are rarely active: solve with the safety rows alone first; if
-        // that optimum satisfies the bounds it is also the optimum of the bounded problem
-        // (adding constraints that the optimum meets cannot change a convex problem's
-        // optimum). If the safety rows alone are infeasible, the bounded problem is too.
-        let free = vec![f64::INFINITY; n];
-        let bounded = match qp(u_ref, w, &rows, &free, Objective::Nearest)? {
-            Some(u) if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) => return Ok((u, 0.0)),
-            Some(_) => qp(u_ref, w, &rows, vmax, Objective::Nearest)?,
-            None => None,
-        };
-        if let Some(u) = bounded {
+        if let Some(u) = nearest_within_limits(u_ref, w, &scaled.row_wise(0.0), vmax)? {
             return Ok((u, 0.0));
         }
     }
@@ -554,7 +604,8 @@ fn solve_scaled(
     let cost = (lin * sigma, quad * sigma * sigma);
     // The relaxed problem is never infeasible: a report of it, or a stall, is its cost's
     // range (see least_violation).
-    match qp(u_ref, w, &scaled.uniform(), vmax, Objective::Relaxed(cost)) {
+    let relaxed = Objective::Relaxed { cost, strict: true };
+    match qp(u_ref, w, &scaled.uniform(), vmax, relaxed) {
         Ok(Some(mut x)) => {
             x.pop();
             let slack = scaled.violation(&x);
@@ -622,8 +673,9 @@ fn solve_with_locked_joints(
 enum Objective {
     /// `½ (u − u_ref)ᵀ W (u − u_ref)`, no slack.
     Nearest,
-    /// That plus `ρ_1 s + ½ ρ_2 s²`.
-    Relaxed((f64, f64)),
+    /// That plus `ρ_1 s + ½ ρ_2 s²` (`cost`); `strict` refuses clarabel's AlmostSolved (on the
+    /// scaled path, whose fallback does better than a loose relaxed solution).
+    Relaxed { cost: (f64, f64), strict: bool },
     /// s alone (an LP): the least violation of the rows within the bounds.
     LeastViolation,
 }
@@ -650,7 +702,9 @@ fn qp(
     };
     match objective {
         Objective::Nearest => {}
-        Objective::Relaxed((lin, quad)) => {
+        Objective::Relaxed {
+            cost: (lin, quad), ..
+        } => {
             pdiag.push(quad);
             q.push(lin);
         }
@@ -712,7 +766,9 @@ fn qp(
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved => Ok(Some(solver.solution.x.clone())),
-        SolverStatus::AlmostSolved if !matches!(objective, Objective::Relaxed(_)) => {
+        SolverStatus::AlmostSolved
+            if !matches!(objective, Objective::Relaxed { strict: true, .. }) =>
+        {
             Ok(Some(solver.solution.x.clone()))
         }
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
