@@ -414,8 +414,9 @@ pub fn solve_qp(
         return solve_with_locked_joints(u_ref, w, rows, vmax);
     }
     // The direct solve first: what it solves is solved exactly as before the scaled path
-    // existed (the controller's O(1) rows always were). Only where it fails, in the solver or
-    // with a false "infeasible" for the relaxed QP, is the problem solved again, scaled.
+    // existed (as the controller's O(1) rows nearly always are). Only where it fails (in the
+    // solver, with a false "infeasible" for the relaxed QP, or off the limits or rows) is the
+    // problem solved again, scaled.
     match solve_direct(u_ref, w, rows, vmax) {
         Ok(Some(sol)) if plausible(&sol, rows, vmax) => return Ok(sol),
         Ok(_) | Err(HrcError::Numerical(_)) => {}
@@ -435,7 +436,8 @@ pub fn solve_qp(
 }
 
 /// Whether a solution `(u, s)` keeps the limits and the rows (relaxed by s) to 10⁻⁶ relative.
-/// clarabel's "almost solved" answers on rows of 1e4 or more passed a limit by half of it.
+/// clarabel's "almost solved" answers on rows of 1e4 or more passed a limit by more than half
+/// of it.
 fn plausible(sol: &(Vec<f64>, f64), rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> bool {
     let (u, s) = sol;
     let tol = 1e-6;
@@ -499,7 +501,7 @@ const SLACK_COST: (f64, f64) = (1e3, 1e3);
 /// - with the slack every row by the same σ, so that `s = σ s̃` relaxes each row alike
 ///   (row-wise factors would spread the slack's column over their range: a row of entries
 ///   ~1e-12 beside rows of ~1 stalled the solver). σ is the power of two nearest the largest
-///   `|b_k|` or `c_k v`, v the velocity scale of [`check_reference`]: the largest violation
+///   `|b_k|` or `c_k v`, v the problem's [`velocity_scale`]: the largest violation
 ///   a command can have or need is then ~1 in the slack's unit.
 ///
 /// Rows that no command within the limits can violate (`Σ_j |a_kj| v_j ≤ b_k`) are dropped:
@@ -523,11 +525,11 @@ impl ScaledRows {
                 .map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v })
                 .sum()
         };
-        let kept: Vec<(Vec<f64>, f64)> = rows
+        let (kept, reach): (Vec<(Vec<f64>, f64)>, Vec<f64>) = rows
             .iter()
-            .filter(|(a, b)| reach(a) > *b)
-            .cloned()
-            .collect();
+            .map(|row| (row.clone(), reach(&row.0)))
+            .filter(|((_, b), r)| r > b)
+            .unzip();
         let scale: Vec<f64> = kept
             .iter()
             .map(|(a, _)| power_of_two_near(a.iter().fold(0.0, |m: f64, x| m.max(x.abs()))))
@@ -538,7 +540,6 @@ impl ScaledRows {
             .zip(&scale)
             .fold(0.0, |m: f64, ((_, b), c)| m.max(b.abs()).max(c * speed));
         let sigma = power_of_two_near(sigma);
-        let reach: Vec<f64> = kept.iter().map(|(a, _)| reach(a)).collect();
         ScaledRows {
             hopeless: kept.iter().zip(&reach).any(|((_, b), r)| *r < -b),
             kept,
