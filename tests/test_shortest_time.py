@@ -1,8 +1,11 @@
-"""M3, :class:`ShortestTimePolicy`, against a plain copy of its first rollout as the oracle.
+"""M3, :class:`ShortestTimePolicy`, against a plain copy of its first construction and
+rollout as the oracle.
 
-The oracle re-sorts the pending events and scans every action for the enabled ones at each
-event, O(m^2) per rollout; the policy must choose the same actions and predict the same
-completion times, to the last bit, on random task models and states.
+The oracle builds every action's requisite and successor sets and the critical paths by a
+search over them, O(m^2) for a chain; it re-sorts the pending events and scans every action
+for the enabled ones at each event, O(m^2) per rollout. The policy must compute the same
+critical paths, choose the same actions and predict the same completion times, to the last
+bit, on random task models and states.
 """
 
 from __future__ import annotations
@@ -18,8 +21,54 @@ from hrc.sim.task_subjects import SimView
 
 
 # ---------------------------------------------------------------- the oracle
+class OracleConstruction:
+    """``ShortestTimePolicy.__init__`` as first written (kept verbatim but for the class):
+    requisites from ``model.req``, successors from them, the critical paths by a depth-first
+    search over the successors."""
+
+    def __init__(self, model: TaskModel, robot_capability) -> None:
+        from hrc.planning.baselines import _capability
+
+        self.model = model
+        self.cap = _capability(robot_capability, model.actions)
+        acts = sorted(model.actions)  # the order of model.req's indicator
+        req = {a: {b for b, r in zip(acts, model.req(a)) if r} for a in acts}
+        self.req = req
+        self.succ = {a: [b for b in acts if a in req[b]] for a in acts}
+        self.crit = self._critical_paths(acts)
+        self._key = {a: (-self.crit[a], a) for a in acts}  # heap order: max crit, then min id
+
+    def _critical_paths(self, acts: list[int]) -> dict[int, float]:
+        crit: dict[int, float] = {}
+        for start in acts:
+            stack = [start]
+            while stack:
+                a = stack[-1]
+                if a in crit:
+                    stack.pop()
+                    continue
+                todo = [b for b in self.succ[a] if b not in crit]
+                if todo:
+                    stack.extend(todo)
+                    continue
+                x = self.model.actions[a]
+                crit[a] = min(x.human_time, x.robot_time) + max((crit[b] for b in self.succ[a]), default=0.0)
+                stack.pop()
+        return {a: crit[a] for a in acts}
+
+
+def assert_same_construction(policy: ShortestTimePolicy, oracle: OracleConstruction, what: object) -> None:
+    """The policy's critical paths and heap keys are the oracle's, to the bit and in the same
+    (ascending id) order, and so are its requisite and successor sets (built on demand)."""
+    assert list(policy.crit.items()) == list(oracle.crit.items()), what
+    assert all(np.float64(policy.crit[a]).tobytes() == np.float64(oracle.crit[a]).tobytes() for a in oracle.crit), what
+    assert list(policy._key.items()) == list(oracle._key.items()), what
+    assert policy.cap == oracle.cap, what
+    assert policy.req == oracle.req and policy.succ == oracle.succ, what
+
+
 def oracle_rollout(
-    policy: ShortestTimePolicy, done: set[int], human: Optional[tuple[int, float]], robot: tuple[int, float]
+    policy: OracleConstruction, done: set[int], human: Optional[tuple[int, float]], robot: tuple[int, float]
 ) -> float:
     """``ShortestTimePolicy._rollout`` as first written (kept verbatim but for ``self``)."""
     acts = policy.model.actions
@@ -50,7 +99,7 @@ def oracle_rollout(
     return end
 
 
-def oracle_choose(policy: ShortestTimePolicy, view: SimView) -> tuple[Optional[int], list[tuple[int, tuple, float]]]:
+def oracle_choose(policy: OracleConstruction, view: SimView) -> tuple[Optional[int], list[tuple[int, tuple, float]]]:
     """``ShortestTimePolicy.choose`` as first written, and every candidate's rollout
     (action, robot argument, predicted end)."""
     done = set(view.done)
@@ -100,7 +149,7 @@ def random_model(rng: np.random.Generator, m: int) -> TaskModel:
     return TaskModel.from_nested(random_nested(rng, ids), acts)
 
 
-def random_view(rng: np.random.Generator, model: TaskModel, policy: ShortestTimePolicy) -> SimView:
+def random_view(rng: np.random.Generator, model: TaskModel, policy: OracleConstruction) -> SimView:
     """A reachable state (a prefix of a plan, the human busy with an enabled action or idle),
     or with probability 0.2 an arbitrary one (any done set, any human action)."""
     acts = sorted(model.actions)
@@ -120,9 +169,9 @@ def random_view(rng: np.random.Generator, model: TaskModel, policy: ShortestTime
 
 
 def test_choose_and_rollouts_match_the_oracle_on_random_models() -> None:
-    """Chosen actions and every candidate's predicted completion time, exactly, over random
-    models (s/i/p nesting, ids out of tree order, times with ties and zeros), capabilities
-    and states (busy or idle human, reachable or arbitrary)."""
+    """Critical paths, chosen actions and every candidate's predicted completion time,
+    exactly, over random models (s/i/p nesting, ids out of tree order, times with ties and
+    zeros), capabilities and states (busy or idle human, reachable or arbitrary)."""
     rng = np.random.default_rng(61)
     compared = chosen = 0
     for n in range(300):
@@ -130,9 +179,11 @@ def test_choose_and_rollouts_match_the_oracle_on_random_models() -> None:
         model = random_model(rng, m)
         cap = {a for a in model.actions if rng.random() < 0.75} if rng.random() < 0.8 else set(model.actions)
         policy = ShortestTimePolicy(model, cap)
+        oracle = OracleConstruction(model, cap)
+        assert_same_construction(policy, oracle, model.nested())
         for _ in range(4):
-            view = random_view(rng, model, policy)
-            best, scored = oracle_choose(policy, view)
+            view = random_view(rng, model, oracle)
+            best, scored = oracle_choose(oracle, view)
             assert policy.choose(view) == best, (model.nested(), sorted(cap), view)
             human = (view.human_action, view.human_remaining) if view.human_action is not None else None
             for a, robot, t in scored:
@@ -148,6 +199,8 @@ def test_choose_on_the_desktop_task_matches_the_oracle() -> None:
 
     model = desktop_model()
     policy = ShortestTimePolicy(model, set(range(1, 10)) - {7})
+    oracle = OracleConstruction(model, set(range(1, 10)) - {7})
+    assert_same_construction(policy, oracle, "desktop")
     seen = set()
     for plan in model.plans():
         for k in range(len(plan) + 1):
@@ -158,7 +211,7 @@ def test_choose_on_the_desktop_task_matches_the_oracle() -> None:
                         continue
                     seen.add(key)
                     view = SimView(model, key[0], plan[:k], h, key[2], (), 0.0)
-                    assert policy.choose(view) == oracle_choose(policy, view)[0], key
+                    assert policy.choose(view) == oracle_choose(oracle, view)[0], key
     assert len(seen) > 100
 
 
@@ -170,7 +223,7 @@ def test_choose_with_nothing_to_do() -> None:
     for cap, done, h in (((), (), None), ({1, 2}, (1, 2), None), ({2}, (), None), ({1}, (1,), 2)):
         policy = ShortestTimePolicy(model, cap)
         view = SimView(model, frozenset(done), tuple(done), h, 0.5 if h else 0.0, (), 0.0)
-        assert policy.choose(view) is None and oracle_choose(policy, view)[0] is None
+        assert policy.choose(view) is None and oracle_choose(OracleConstruction(model, cap), view)[0] is None
 
 
 def test_choose_matches_the_oracle_on_wide_long_and_deep_models() -> None:
@@ -199,7 +252,10 @@ def test_choose_matches_the_oracle_on_wide_long_and_deep_models() -> None:
         ids = rng.permutation(np.arange(1, m + 1)).tolist()
         acts = {a: Action(a, "m", f"o{a}", random_time(rng), random_time(rng)) for a in ids}
         model = TaskModel.from_nested(shape(ids), acts)
-        policy = ShortestTimePolicy(model, {a for a in ids if rng.random() < 0.8})
+        cap = {a for a in ids if rng.random() < 0.8}
+        policy = ShortestTimePolicy(model, cap)
+        oracle = OracleConstruction(model, cap)
+        assert_same_construction(policy, oracle, name)
         for _ in range(3):
-            view = random_view(rng, model, policy)
-            assert policy.choose(view) == oracle_choose(policy, view)[0], (name, view)
+            view = random_view(rng, model, oracle)
+            assert policy.choose(view) == oracle_choose(oracle, view)[0], (name, view)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import heapq
 from collections import defaultdict
 from dataclasses import dataclass
+from functools import cached_property
 from itertools import count
 from typing import Iterable, Mapping, Optional, Sequence
 
@@ -427,34 +428,59 @@ class ShortestTimePolicy:
     def __init__(self, model: TaskModel, robot_capability: Iterable[int]) -> None:
         self.model = model
         self.cap = _capability(robot_capability, model.actions)
-        acts = sorted(model.actions)  # the order of model.req's indicator
-        req = {a: {b for b, r in zip(acts, model.req(a)) if r} for a in acts}
-        self.req = req
-        self.succ = {a: [b for b in acts if a in req[b]] for a in acts}
+        acts = sorted(model.actions)
+        self._tree = _Tree.of(model)
         self.crit = self._critical_paths(acts)
         self._key = {a: (-self.crit[a], a) for a in acts}  # heap order: max crit, then min id
-        self._tree = _Tree.of(model)
+
+    @cached_property
+    def req(self) -> dict[int, set[int]]:
+        """Action -> its requisite actions (``model.req`` as a set). Built on first use, O(m^2)
+        for a chain of m actions: neither the construction nor the rollouts need it."""
+        acts = sorted(self.model.actions)  # the order of model.req's indicator
+        return {a: {b for b, r in zip(acts, self.model.req(a)) if r} for a in acts}
+
+    @cached_property
+    def succ(self) -> dict[int, list[int]]:
+        """Action -> the actions that require it, ascending. Built on first use, O(m^2)."""
+        req = self.req
+        return {a: [b for b in req if a in req[b]] for a in req}
 
     def _critical_paths(self, acts: list[int]) -> dict[int, float]:
         """The longest chain of (shorter-agent) times from each action through the actions
-        depending on it: ``crit(a) = t(a) + max over successors b of crit(b)``. Depth-first
-        with an explicit stack: a recursion was as deep as the longest chain (RecursionError
-        for a sequential node of ~400 actions)."""
+        depending on it: ``crit(a) = t(a) + max over successors b of crit(b)`` (0 without
+        successors), returned in the order of ``acts``.
+
+        The successors of an action are the actions of the later children of its sequential
+        ancestors, so one walk down the tree, a sequential node's children from the last,
+        passes each node the largest critical path among the actions that depend on all of
+        it (``out``) and gets back the largest among its own. O(n) for n nodes, with an
+        explicit stack. It was a depth-first search over the successor lists built from
+        every action's requisites, O(m^2) for a chain (2.8 s at 2000 actions); the maximum
+        of the same values is the same float, so the results are identical.
+        """
+        tree, actions = self._tree, self.model.actions
+        none = float("-inf")  # no successor (times are finite: see Action)
         crit: dict[int, float] = {}
-        for start in acts:
-            stack = [start]
-            while stack:
-                a = stack[-1]
-                if a in crit:
-                    stack.pop()
-                    continue
-                todo = [b for b in self.succ[a] if b not in crit]
-                if todo:
-                    stack.extend(todo)
-                    continue
-                x = self.model.actions[a]
-                crit[a] = min(x.human_time, x.robot_time) + max((crit[b] for b in self.succ[a]), default=0.0)
-                stack.pop()
+        # [node, out, index of the next child to visit (counting down), max crit below]
+        stack: list[list] = [[tree.root, none, None, none]]
+        while stack:
+            frame = stack[-1]
+            node, out = frame[0], frame[1]
+            kids = tree.kids.get(node)
+            if kids is None:  # an action
+                x = actions[node]
+                top = crit[node] = min(x.human_time, x.robot_time) + (out if out != none else 0.0)
+            elif frame[2] != 0:
+                k = frame[2] = (len(kids) if frame[2] is None else frame[2]) - 1
+                below = max(out, frame[3]) if node in tree.seq else out
+                stack.append([kids[k], below, None, none])
+                continue
+            else:
+                top = frame[3]
+            stack.pop()
+            if stack:
+                stack[-1][3] = max(stack[-1][3], top)
         return {a: crit[a] for a in acts}
 
     def reset(self, rng: np.random.Generator) -> None:
