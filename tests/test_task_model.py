@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import hrc
-from hrc.planning.task_model import Action, TaskModel, find_lcs
+from hrc.planning.task_model import Action, Entry, TaskModel, find_lcs
 from hrc.planning.tasks import (
     DESKTOP_NESTED,
     SCENARIOS,
@@ -215,12 +215,160 @@ def test_from_nested_rejects_malformed(bad: str) -> None:
         TaskModel.from_nested(bad, acts)
 
 
-def test_from_nested_needs_actions_and_survives_deep_nesting() -> None:
+def test_from_nested_needs_actions_and_reads_deep_nesting() -> None:
+    """A string nested 5000 deep was an InvalidArgumentError ("nested too deeply"): the
+    parser was a recursion, one call per level."""
     with pytest.raises(hrc.EmptyInputError):
         TaskModel.from_nested("s(1,2)", {})
     acts = {a: Action(a, "x", str(a)) for a in (1, 2)}
+    model = TaskModel.from_nested("s(" * 5000 + "1,2" + ")" * 5000, acts)
+    assert model.root == 5002 and model.table[0] == Entry(3, "s", (1, 2)) and len(model.table) == 5000
+    assert model.table[-1] == Entry(5002, "s", (5001,)) and model.plans() == [(1, 2)]
+
+
+def recursive_from_nested(nested: str, actions) -> TaskModel:
+    """``TaskModel.from_nested`` as written before it was made iterative (verbatim but for
+    ``cls``): the oracle of its results and of its errors."""
+    from hrc._core import EmptyInputError, InvalidArgumentError, UnknownNameError
+    from hrc.planning.task_model import RELATIONS
+
+    if not actions:
+        raise EmptyInputError("actions is empty: expected the actions the nested model uses")
+    pos = 0
+    table: list[Entry] = []
+    next_id = max(actions) + 1
+
+    def parse() -> int:
+        nonlocal pos, next_id
+        if nested[pos].isdigit():
+            k = pos
+            while pos < len(nested) and nested[pos].isdigit():
+                pos += 1
+            a = int(nested[k:pos])
+            if a not in actions:
+                raise UnknownNameError(f"action {a} in {nested!r} is not in `actions`")
+            return a
+        rel = nested[pos]
+        if rel not in RELATIONS or nested[pos + 1] != "(":
+            raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}")
+        pos += 2
+        kids = [parse()]
+        while nested[pos] == ",":
+            pos += 1
+            kids.append(parse())
+        if nested[pos] != ")":
+            raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}: expected ',' or ')'")
+        pos += 1
+        table.append(Entry(next_id, rel, tuple(kids)))
+        next_id += 1
+        return next_id - 1
+
+    nested = nested.replace(" ", "")
+    try:
+        root = parse()
+    except IndexError:
+        raise InvalidArgumentError(f"bad nested model {nested!r}: unbalanced parentheses") from None
+    except RecursionError:
+        raise InvalidArgumentError(f"nested model of {len(nested)} characters is nested too deeply") from None
+    if pos != len(nested):
+        raise InvalidArgumentError(f"bad nested model {nested!r}: trailing text at {pos}")
+    if sorted(set(a for e in table for a in e.children if a in actions) | ({root} & set(actions))) != sorted(actions):
+        raise InvalidArgumentError(f"nested model {nested!r} must use every action of `actions` exactly once")
+    return TaskModel(dict(actions), table, root)
+
+
+def outcome(parse, nested: str, actions) -> tuple:
+    """What ``parse`` makes of ``nested``: the model's table, root and actions, or the type
+    and message of what it raised."""
+    try:
+        model = parse(nested, actions)
+    except Exception as e:  # noqa: BLE001 - every exception is compared
+        return ("raised", type(e), str(e))
+    return ("model", model.table, model.root, model.actions, model.fallbacks)
+
+
+def test_from_nested_matches_the_recursive_parser() -> None:
+    """Same table (ids, relations, children, order), root and actions on random models written
+    by ``nested`` and as generated (spaces, unary nodes, ids out of tree order); the same
+    exception type and message on malformed strings: random edits of valid ones (deleted,
+    inserted, replaced, swapped characters, truncations) and random text."""
+    rng = np.random.default_rng(41)
+    alphabet = list("sipq(),[] x0123456789") + ["²", "٣", "10", "s(", "),"]
+    valid = raised = 0
+    kinds: set[type] = set()
+    for n in range(400):
+        m = int(rng.integers(1, 9)) if n % 10 else int(rng.integers(20, 41))
+        atoms = rng.permutation(np.arange(1, m + 1)).tolist()
+        acts = {a: Action(a, "do", f"obj{a}") for a in atoms}
+        text = any_tree(rng, atoms)
+        written = TaskModel.from_nested(text, acts).nested()
+        strings = [text, written, " ".join(text)]
+        for _ in range(12):
+            s = list(written if rng.random() < 0.5 else text)
+            for _ in range(int(rng.integers(1, 3))):
+                s = s or [str(rng.choice(alphabet))]
+                op = int(rng.integers(5))
+                k = int(rng.integers(len(s)))
+                if op == 0 and len(s) > 1:
+                    del s[k]
+                elif op == 1:
+                    s.insert(k, str(rng.choice(alphabet)))
+                elif op == 2:
+                    s[k] = str(rng.choice(alphabet))
+                elif op == 3:
+                    j = int(rng.integers(len(s)))
+                    s[k], s[j] = s[j], s[k]
+                else:
+                    s = s[:k]
+            strings.append("".join(s))
+        strings.append("".join(rng.choice(alphabet, size=int(rng.integers(0, 12))).tolist()))
+        sub = {a: acts[a] for a in atoms if rng.random() < 0.9} or acts  # some ids unknown
+        for s in strings:
+            for table in (acts, sub):
+                want = outcome(recursive_from_nested, s, table)
+                assert outcome(TaskModel.from_nested, s, table) == want, (s, sorted(table))
+                valid += want[0] == "model"
+                raised += want[0] == "raised"
+                if want[0] == "raised":
+                    kinds.add(want[1])
+    assert valid > 1000 and raised > 5000
+    assert {hrc.InvalidArgumentError, hrc.UnknownNameError, ValueError} <= kinds
+
+
+def test_from_nested_reads_back_a_model_3000_deep() -> None:
+    """``from_nested(m.nested())`` rebuilds ``m`` on models nested 3000 deep (the recursive
+    parser refused them, "nested too deeply"): a chain of sequential nodes, the same table;
+    s and p nodes alternating over an action and the rest, on either side, the same table
+    but for the order of a parallel node's children (``nested`` sorts them), and exactly the
+    recursive parser's model once the recursion limit lets it read the string."""
+    import sys
+
+    depth = 3000
+    chain = deep_chain(depth)
+    text = chain.nested()
+    back = TaskModel.from_nested(text, chain.actions)
+    assert back.table == chain.table and back.root == chain.root and back.nested() == text
     with pytest.raises(hrc.InvalidArgumentError, match="deeply"):
-        TaskModel.from_nested("s(" * 5000 + "1,2" + ")" * 5000, acts)
+        recursive_from_nested(text, chain.actions)
+    written = str(depth + 1)
+    for a in range(depth, 0, -1):
+        written = f"{'sp'[a % 2]}({a},{written})" if a % 3 else f"{'sp'[a % 2]}({written},{a})"
+    acts = {a: Action(a, "do", f"obj{a}") for a in range(1, depth + 2)}
+    model = TaskModel.from_nested(written, acts)
+    assert len(model.table) == depth and sorted(model.atoms(model.root)) == list(range(1, depth + 2))
+    again = TaskModel.from_nested(model.nested(), acts)
+    assert again.root == model.root and again.nested() == model.nested()
+    for e, f in zip(model.table, again.table, strict=True):
+        assert (e.id, e.relation) == (f.id, f.relation)
+        assert e.children == f.children if e.relation == "s" else sorted(e.children) == sorted(f.children)
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(4 * depth + 100)
+    try:
+        for s in (written, model.nested(), text):
+            table = acts if s is not text else chain.actions
+            assert outcome(TaskModel.from_nested, s, table) == outcome(recursive_from_nested, s, table)
+    finally:
+        sys.setrecursionlimit(limit)
 
 
 def test_a_table_that_is_not_a_tree_is_refused() -> None:
@@ -336,7 +484,7 @@ def test_atoms_plans_nested_and_tree_match_their_recursive_definitions() -> None
 
 def deep_chain(depth: int) -> TaskModel:
     """``s(1, s(2, ... s(depth, depth + 1)))``: ``depth`` nested entries, built through the
-    constructor (from_nested refuses a string nested this deeply), one plan."""
+    constructor (as ``from_nested`` numbers them: the innermost first), one plan."""
     from hrc.planning.task_model import Entry
 
     n = depth + 1

@@ -539,45 +539,68 @@ class TaskModel:
 
     @classmethod
     def from_nested(cls, nested: str, actions: Mapping[int, Action]) -> "TaskModel":
-        """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth)."""
+        """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth).
+
+        Spaces are ignored. Entries are numbered from ``max(actions) + 1`` in the order their
+        ``)`` closes them. Read left to right with an explicit stack of the open nodes, so
+        at any depth (it was a recursion, one call per level: an InvalidArgumentError beyond
+        ~990 levels, for strings :meth:`nested` writes).
+
+        Raises
+        ------
+        hrc.EmptyInputError
+            ``actions`` is empty.
+        hrc.UnknownNameError
+            An action id not in ``actions``.
+        hrc.InvalidArgumentError
+            A malformed string (naming the position), unbalanced parentheses, trailing text,
+            or not every action used exactly once.
+        """
         if not actions:
             raise EmptyInputError("actions is empty: expected the actions the nested model uses")
-        pos = 0
         table: list[Entry] = []
         next_id = max(actions) + 1
-
-        def parse() -> int:
-            nonlocal pos, next_id
-            if nested[pos].isdigit():
-                k = pos
-                while pos < len(nested) and nested[pos].isdigit():
-                    pos += 1
-                a = int(nested[k:pos])
-                if a not in actions:
-                    raise UnknownNameError(f"action {a} in {nested!r} is not in `actions`")
-                return a
-            rel = nested[pos]
-            if rel not in RELATIONS or nested[pos + 1] != "(":
-                raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}")
-            pos += 2
-            kids = [parse()]
-            while nested[pos] == ",":
-                pos += 1
-                kids.append(parse())
-            if nested[pos] != ")":
-                raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}: expected ',' or ')'")
-            pos += 1
-            table.append(Entry(next_id, rel, tuple(kids)))
-            next_id += 1
-            return next_id - 1
-
         nested = nested.replace(" ", "")
+        pos = 0
+        # The open nodes, outermost first: (relation, the children read so far).
+        open_nodes: list[tuple[str, list[int]]] = []
         try:
-            root = parse()
+            while True:
+                # A term starts at pos: an action id, or a relation and "(" (then its first child).
+                if nested[pos].isdigit():
+                    k = pos
+                    while pos < len(nested) and nested[pos].isdigit():
+                        pos += 1
+                    node = int(nested[k:pos])
+                    if node not in actions:
+                        raise UnknownNameError(f"action {node} in {nested!r} is not in `actions`")
+                else:
+                    rel = nested[pos]
+                    if rel not in RELATIONS or nested[pos + 1] != "(":
+                        raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}")
+                    pos += 2
+                    open_nodes.append((rel, []))
+                    continue
+                # A term ended: it is a child of the innermost open node, which either goes on
+                # (",": the next term) or closes (")": itself a term that ended).
+                while open_nodes:
+                    rel, kids = open_nodes[-1]
+                    kids.append(node)
+                    if nested[pos] == ",":
+                        pos += 1
+                        break
+                    if nested[pos] != ")":
+                        raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}: expected ',' or ')'")
+                    pos += 1
+                    open_nodes.pop()
+                    table.append(Entry(next_id, rel, tuple(kids)))
+                    node = next_id
+                    next_id += 1
+                else:
+                    break
         except IndexError:
             raise InvalidArgumentError(f"bad nested model {nested!r}: unbalanced parentheses") from None
-        except RecursionError:
-            raise InvalidArgumentError(f"nested model of {len(nested)} characters is nested too deeply") from None
+        root = node
         if pos != len(nested):
             raise InvalidArgumentError(f"bad nested model {nested!r}: trailing text at {pos}")
         if sorted(set(a for e in table for a in e.children if a in actions) | ({root} & set(actions))) != sorted(actions):
@@ -615,8 +638,7 @@ class TaskModel:
         """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``.
 
         Built bottom-up without recursion (it was one, RecursionError, also from ``repr``,
-        ~330 levels deep). :meth:`from_nested` reads back only strings nested less deeply
-        than the recursion limit (an InvalidArgumentError beyond).
+        ~330 levels deep). :meth:`from_nested` reads it back at any depth.
         """
         node = self.root if node is None else node
         text: dict[int, str] = {}
