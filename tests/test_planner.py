@@ -341,6 +341,83 @@ def test_enabled_subtasks_match_the_recursive_definition() -> None:
     assert nonempty > 600
 
 
+def iterative_enabled_subtasks(model, state, exclude=()) -> list[tuple[int, ...]]:
+    """``enabled_subtasks`` as it was before it was made O(n) (a walk checking every visited
+    node's actions, O(m·depth)): the oracle at any depth."""
+    busy = set(exclude) | {x for x in (state.human_action, state.robot_action) if x is not None}
+    done = state.done
+    out: list[tuple[int, ...]] = []
+    stack = [model.root]
+    while stack:
+        node = stack.pop()
+        if all(a in done for a in model.atoms(node)):
+            continue
+        if model.is_atom(node):
+            if node not in busy:
+                out.append((node,))
+            continue
+        kids = model.children(node)
+        if model.relation(node) != "s":
+            stack.extend(reversed(kids))  # each child, left to right
+        elif all(model.is_atom(c) for c in kids):
+            rest = tuple(c for c in kids if c not in done)
+            if not any(c in busy for c in rest):
+                out.append(rest)
+        else:  # only the first unfinished child
+            stack.append(next(c for c in kids if not all(a in done for a in model.atoms(c))))
+    return out
+
+
+def test_enabled_subtasks_match_the_previous_implementation() -> None:
+    """Same subtasks in the same order as the O(m·depth) walk on larger random models and on
+    models 300 and 1100 deep (s/i/p nodes over an action and the rest on either side), in
+    states along a plan and arbitrary ones (done sets, busy human and robot, exclusions)."""
+    from hrc.planning.separation import enabled_subtasks
+    from hrc.planning.task_model import Action
+
+    rng = np.random.default_rng(33)
+    models = []
+    for _ in range(60):
+        ids = rng.permutation(np.arange(1, int(rng.integers(10, 61)) + 1)).tolist()
+        models.append(hrc.TaskModel.from_nested(random_nesting(rng, ids), {a: Action(a, "m", f"o{a}") for a in ids}))
+    for depth in (300, 1100):
+        ids = rng.permutation(np.arange(1, depth + 2)).tolist()
+        text = str(ids[-1])
+        for a in reversed(ids[:-1]):
+            rel = "sip"[int(rng.integers(3))]
+            text = f"{rel}({a},{text})" if rng.random() < 0.5 else f"{rel}({text},{a})"
+        models.append(hrc.TaskModel.from_nested(text, {a: Action(a, "m", f"o{a}") for a in ids}))
+    def random_plan(model) -> list[int]:
+        """The actions in tree order, the children of each i/p node shuffled: a plan."""
+        plan, stack = [], [model.root]
+        while stack:
+            node = stack.pop()
+            kids = list(model.children(node))
+            if model.relation(node) in ("i", "p"):
+                rng.shuffle(kids)
+            stack.extend(reversed(kids))
+            plan += [node] if model.is_atom(node) else []
+        return plan
+
+    nonempty = 0
+    for model in models:
+        ids = sorted(model.actions)
+        for k in range(6):
+            if k % 2:
+                plan = random_plan(model)
+                done = frozenset(plan[: int(rng.integers(0, len(plan) + 1))])
+            else:
+                done = frozenset(a for a in ids if rng.random() < rng.random())
+            rest = [a for a in ids if a not in done]
+            human, robot = (int(rng.choice(rest)) if rest and rng.random() < 0.6 else None for _ in range(2))
+            st = TaskState(done, human, 0.5, robot if robot != human else None)
+            exclude = [a for a in rest if rng.random() < 0.05]
+            got = enabled_subtasks(model, st, exclude)
+            assert got == iterative_enabled_subtasks(model, st, exclude), (model.nested(), st, exclude)
+            nonempty += bool(got)
+    assert nonempty > 250
+
+
 def test_the_separation_planner_on_a_model_deeper_than_the_recursion_limit() -> None:
     """enabled_subtasks walked the tree by a recursion: RecursionError ~500 levels deep.
     Oracle: on s(1, s(2, ... s(n-1, n))) only the next action is enabled, so it is the plan."""

@@ -482,6 +482,101 @@ def test_atoms_plans_nested_and_tree_match_their_recursive_definitions() -> None
     assert compared > 1500
 
 
+def iterative_nested(model: TaskModel, node=None) -> str:
+    """``TaskModel.nested`` as it was before it was made O(size) (bottom-up, each i/p node
+    sorting its children by a walk of their subtrees, O(m·depth)): an oracle at any depth."""
+    from hrc.planning.task_model import _preorder
+
+    def canonical(x: int) -> list[int]:
+        kids = list(model.children(x))
+        if model.relation(x) in ("i", "p"):
+            kids.sort(key=lambda c: min(model.atoms(c)))
+        return kids
+
+    node = model.root if node is None else node
+    text: dict[int, str] = {}
+    for x in reversed(_preorder(model._children, node)):  # children before their parent
+        if model.is_atom(x):
+            text[x] = str(x)
+        else:
+            text[x] = f"{model.relation(x)}({','.join(text.pop(c) for c in canonical(x))})"
+    return text[node]
+
+
+def iterative_tree(model: TaskModel, format: str = "text") -> str:
+    """``TaskModel.tree`` as it was before it was made O(size of the text), the oracle."""
+
+    def canonical(x: int) -> list[int]:
+        kids = list(model.children(x))
+        if model.relation(x) in ("i", "p"):
+            kids.sort(key=lambda c: min(model.atoms(c)))
+        return kids
+
+    names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
+    if format == "text":
+        lines: list[str] = []
+        stack = [(model.root, "", True, True)]
+        while stack:
+            node, prefix, last, top = stack.pop()
+            label = (
+                f"{node} {model.actions[node].name}".rstrip()
+                if model.is_atom(node)
+                else f"[{node}] {names[model.relation(node)]}"
+            )
+            lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
+            kids = canonical(node)
+            ext = "" if top else prefix + ("   " if last else "│  ")
+            stack.extend((c, ext, n == len(kids) - 1, False) for n, c in reversed(list(enumerate(kids))))
+        return "\n".join(lines)
+    assert format == "dot"
+    out = ["digraph task {", "  node [fontname=Helvetica];"]
+    todo = [model.root]
+    while todo:
+        node = todo.pop()
+        if model.is_atom(node):
+            out.append(f'  n{node} [shape=box, label="{node}: {model.actions[node].name}"];')
+        else:
+            out.append(f'  n{node} [shape=ellipse, label="{names[model.relation(node)]}"];')
+            for c in canonical(node):
+                style = "red" if model.relation(node) == "s" else "black"
+                out.append(f"  n{node} -> n{c} [color={style}];")
+                todo.append(c)
+    out.append("}")
+    return "\n".join(out)
+
+
+def test_nested_and_tree_match_their_previous_implementations() -> None:
+    """``nested`` at every node, ``tree`` as text and dot, the same strings as the O(m·depth)
+    versions on random models (unary nodes, ids out of tree order, actions with and without
+    a name), and on models nested 300 and 1100 deep with s/i/p nodes over an action and the rest
+    on either side (the parallel children out of order)."""
+    rng = np.random.default_rng(23)
+    models = []
+    for n in range(200):
+        m = int(rng.integers(1, 10)) if n % 10 else int(rng.integers(20, 81))
+        atoms = rng.permutation(np.arange(1, m + 1)).tolist()
+        acts = {a: Action(a, "do" if a % 3 else "", f"obj{a}" if a % 4 else "") for a in atoms}
+        models.append(TaskModel.from_nested(any_tree(rng, atoms), acts))
+    for depth in (300, 1100):
+        ids = rng.permutation(np.arange(1, depth + 2)).tolist()
+        text = str(ids[-1])
+        for a in reversed(ids[:-1]):
+            rel = "sip"[int(rng.integers(3))]
+            text = f"{rel}({a},{text})" if rng.random() < 0.5 else f"{rel}({text},{a})"
+        models.append(TaskModel.from_nested(text, {a: Action(a, "do", f"obj{a}") for a in ids}))
+    compared = 0
+    for model in models:
+        nodes = [*model.actions, *(e.id for e in model.table)]
+        if len(nodes) > 200:
+            nodes = [model.root, *rng.choice(nodes, size=20, replace=False).tolist()]
+        for node in nodes:
+            assert model.nested(node) == iterative_nested(model, node), node
+            compared += 1
+        assert model.nested() == iterative_nested(model)
+        assert model.tree() == iterative_tree(model) and model.tree("dot") == iterative_tree(model, "dot")
+    assert compared > 1500
+
+
 def deep_chain(depth: int) -> TaskModel:
     """``s(1, s(2, ... s(depth, depth + 1)))``: ``depth`` nested entries, built through the
     constructor (as ``from_nested`` numbers them: the innermost first), one plan."""

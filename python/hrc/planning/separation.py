@@ -149,15 +149,25 @@ def human_chain(model: TaskModel, state: TaskState) -> tuple[int, ...]:
 
 def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] = ()) -> list[tuple[int, ...]]:
     """The lowest-level enabled subtasks not yet executed (see the module docstring), in tree
-    order. A walk from the root with an explicit stack (it was a recursion, RecursionError
-    ~500 levels deep); O(m·depth), as every node visited checks its actions."""
+    order. Which nodes are finished (all their actions done) is found bottom-up once, then a
+    walk from the root with an explicit stack (it was a recursion, RecursionError ~500
+    levels deep) reads it: O(n) for n nodes (every node visited had checked its actions,
+    O(m·depth))."""
     busy = set(exclude) | {x for x in (state.human_action, state.robot_action) if x is not None}
     done = state.done
+    order, stack = [], [model.root]
+    while stack:  # pre-order: a node before its descendants
+        node = stack.pop()
+        order.append(node)
+        stack.extend(model.children(node))
+    finished: dict[int, bool] = {}
+    for node in reversed(order):
+        finished[node] = node in done if model.is_atom(node) else all(finished[c] for c in model.children(node))
     out: list[tuple[int, ...]] = []
     stack = [model.root]
     while stack:
         node = stack.pop()
-        if all(a in done for a in model.atoms(node)):
+        if finished[node]:
             continue
         if model.is_atom(node):
             if node not in busy:
@@ -171,7 +181,7 @@ def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] 
             if not any(c in busy for c in rest):
                 out.append(rest)
         else:  # only the first unfinished child
-            stack.append(next(c for c in kids if not all(a in done for a in model.atoms(c))))
+            stack.append(next(c for c in kids if not finished[c]))
     return out
 
 

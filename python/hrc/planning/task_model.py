@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import combinations, permutations, product
-from typing import Iterable, Mapping, Optional, Sequence, Union
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -390,6 +390,10 @@ def learn_table(
 
 
 # ---------------------------------------------------------------- trees
+#: A marker on a walk's stack (:meth:`TaskModel.nested`): the entry below it is text.
+_TEXT = object()
+
+
 def _preorder(children: Mapping[int, tuple[int, ...]], node: int) -> list[int]:
     """The nodes of ``node``'s subtree, each before its descendants, children left to right
     (``children``: inner node -> its children; any other id is a leaf). An explicit stack,
@@ -627,32 +631,60 @@ class TaskModel:
         ~500 levels deep)."""
         return _leaves(self._children, node)
 
-    def _canonical(self, node: int) -> list[int]:
-        """Children in display order: sequential as is, i/p by their smallest action id."""
+    def _canonical(self, node: int, low: Optional[Mapping[int, int]] = None) -> list[int]:
+        """Children in display order: sequential as is, i/p by their smallest action id
+        (from ``low``, :meth:`_lowest` of a subtree holding ``node``, if given; else found
+        in the children's subtrees)."""
         kids = list(self.children(node))
         if self.relation(node) in ("i", "p"):
-            kids.sort(key=lambda c: min(self.atoms(c)))
+            kids.sort(key=(lambda c: min(self.atoms(c))) if low is None else low.__getitem__)
         return kids
+
+    def _lowest(self, node: int) -> dict[int, int]:
+        """Every node of ``node``'s subtree -> its smallest action id, bottom-up in O(size):
+        the sort keys of :meth:`_canonical` for the whole subtree (finding each in the
+        child's subtree made a walk O(m·depth))."""
+        low: dict[int, int] = {}
+        for x in reversed(_preorder(self._children, node)):  # children before their parent
+            kids = self._children.get(x)
+            low[x] = x if kids is None else min(low[c] for c in kids)
+        return low
 
     def nested(self, node: Optional[int] = None) -> str:
         """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``.
 
-        Built bottom-up without recursion (it was one, RecursionError, also from ``repr``,
-        ~330 levels deep). :meth:`from_nested` reads it back at any depth.
+        Written in one pre-order walk with an explicit stack, O(size of the subtree) (it was
+        a recursion, RecursionError, also from ``repr``, ~330 levels deep; then built
+        bottom-up, each node's text copying its children's and each i/p node finding its
+        children's smallest actions in their subtrees, O(m·depth)). :meth:`from_nested`
+        reads it back at any depth.
         """
         node = self.root if node is None else node
-        text: dict[int, str] = {}
-        for x in reversed(_preorder(self._children, node)):  # children before their parent
-            if self.is_atom(x):
-                text[x] = str(x)
+        low = self._lowest(node)
+        out: list[str] = []
+        # Nodes to write; _TEXT on top means the entry below it is text to write as is.
+        stack: list[Any] = [node]
+        while stack:
+            x = stack.pop()
+            if x is _TEXT:
+                out.append(stack.pop())
+            elif self.is_atom(x):
+                out.append(str(x))
             else:
-                text[x] = f"{self.relation(x)}({','.join(text.pop(c) for c in self._canonical(x))})"
-        return text[node]
+                out.append(f"{self.relation(x)}(")
+                stack += [")", _TEXT]
+                kids = self._canonical(x, low)
+                for k in range(len(kids) - 1, 0, -1):
+                    stack += [kids[k], ",", _TEXT]
+                stack.append(kids[0])
+        return "".join(out)
 
     def tree(self, format: str = "text") -> str:
-        """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``)."""
+        """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``).
+        O(size of the text): the children's order comes from :meth:`_lowest`."""
         names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
         if format == "text":
+            low = self._lowest(self.root)
             lines: list[str] = []
             # Pre-order with an explicit stack (a recursion failed ~1000 levels deep): each
             # entry is a node, the prefix of its line, whether it is the last child, the root.
@@ -665,11 +697,12 @@ class TaskModel:
                     else f"[{node}] {names[self.relation(node)]}"
                 )
                 lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
-                kids = self._canonical(node)
+                kids = self._canonical(node, low)
                 ext = "" if top else prefix + ("   " if last else "│  ")
                 stack.extend((c, ext, n == len(kids) - 1, False) for n, c in reversed(list(enumerate(kids))))
             return "\n".join(lines)
         if format == "dot":
+            low = self._lowest(self.root)
             out = ["digraph task {", "  node [fontname=Helvetica];"]
             todo = [self.root]
             while todo:
@@ -678,7 +711,7 @@ class TaskModel:
                     out.append(f'  n{node} [shape=box, label="{node}: {self.actions[node].name}"];')
                 else:
                     out.append(f'  n{node} [shape=ellipse, label="{names[self.relation(node)]}"];')
-                    for c in self._canonical(node):
+                    for c in self._canonical(node, low):
                         style = "red" if self.relation(node) == "s" else "black"
                         out.append(f"  n{node} -> n{c} [color={style}];")
                         todo.append(c)
