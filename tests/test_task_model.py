@@ -626,3 +626,50 @@ def test_two_demonstrations_can_nest_deeper_than_the_recursion_limit() -> None:
     model = TaskModel.from_demonstrations([list(range(1, n + 1)), second])
     assert model.nested() == want and model.fallbacks == 0
     assert sorted(model.atoms(model.root)) == list(range(1, n + 1))
+
+
+# ---------------------------------------------------------------- argument checks
+@pytest.mark.parametrize("field", ["human_time", "robot_time"])
+@pytest.mark.parametrize(
+    "bad", [float("nan"), np.float64("nan"), float("inf"), -float("inf"), -1.0, -1e-300, -2, "1.0", None, 1 + 0j, [1.0]]
+)
+def test_action_refuses_times_that_are_not_durations(field: str, bad) -> None:
+    """An action's human and robot times are completion times (s), summed by the planner's
+    MILP (6.1), M3's critical paths and the simulation: NaN, inf, negative or non-numbers
+    were accepted (NaN then ordered the critical paths by the order of comparisons)."""
+    with pytest.raises(hrc.InvalidArgumentError, match=f"Action 7: {field} is an empirical completion time; expected a finite number of seconds >= 0"):
+        Action(7, "m", "o", **{field: bad})
+
+
+def test_action_keeps_valid_times_as_given() -> None:
+    for v in (0, 0.0, 2, 1.5, np.float64(0.25), np.int64(3), 1e300):
+        x = Action(1, "m", "o", v, v)
+        assert x.human_time is v and x.robot_time is v
+    assert Action(1, "m", "o") == Action(1, "m", "o", 1.0, 1.0)
+
+
+@pytest.mark.parametrize("bad", [True, False, np.True_, [1, True], (2, np.False_), np.array([True, False]), [np.True_]])
+def test_prod_and_req_refuse_bools(bad) -> None:
+    """``int(True)`` is 1: prod(True), req([1, True]) read the flag as action 1. Refused as
+    the demonstrations refuse bools (ShapeError, "a bool is not read as 0 or 1"), also
+    through depends/independent/parallel/enabled."""
+    model = desktop_model()
+    for call in (model.prod, model.req):
+        with pytest.raises(hrc.ShapeError, match=rf"TaskModel\.{call.__name__}: expected an integer action id or a sequence of them, got .*bool"):
+            call(bad)
+    with pytest.raises(hrc.ShapeError, match="bool"):
+        model.prod(x for x in ([bad] if np.ndim(bad) == 0 else list(bad)))
+    for call in (lambda: model.depends(bad, 1), lambda: model.independent(1, bad), lambda: model.parallel(bad, 2)):
+        with pytest.raises(hrc.ShapeError, match="bool"):
+            call()
+    with pytest.raises(hrc.ShapeError, match="bool"):
+        model.enabled(3, [1, 2, True])
+
+
+def test_prod_and_req_on_ids_unchanged() -> None:
+    model = desktop_model()
+    assert list(model.prod(np.int64(2))) == list(model.prod(2)) == [0, 1, 0, 0, 0, 0, 0, 0, 0]
+    assert list(model.prod(range(1, 3))) == list(model.prod(np.array([1, 2]))) == [1, 1, 0, 0, 0, 0, 0, 0, 0]
+    assert list(model.req((x for x in [7]))) == [1, 1, 1, 1, 1, 1, 0, 0, 0]
+    with pytest.raises(hrc.UnknownNameError):
+        model.prod([1, 42])

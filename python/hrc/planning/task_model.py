@@ -64,7 +64,11 @@ class Action:
     motion, object
         The type of movement and the object of interaction.
     human_time, robot_time
-        Empirical completion times (s) of the human and of the robot (the attribute).
+        Empirical completion times (s) of the human and of the robot (the attribute): each a
+        finite real number >= 0, kept as given. They are durations, summed into the
+        subtask times ``t1``, ``t2`` of the MILP (6.1), into the critical paths of M3 and
+        into the simulated clock, so NaN (which no comparison orders), inf or a negative
+        time is an InvalidArgumentError here rather than a wrong plan later.
     """
 
     id: int
@@ -72,6 +76,19 @@ class Action:
     object: str
     human_time: float = 1.0
     robot_time: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("human_time", "robot_time"):
+            v = getattr(self, name)
+            try:
+                ok = not isinstance(v, (str, bytes, bytearray)) and bool(np.isfinite(float(v)) and float(v) >= 0)
+            except (TypeError, ValueError, OverflowError):
+                ok = False
+            if not ok:
+                raise InvalidArgumentError(
+                    f"Action {self.id!r}: {name} is an empirical completion time; expected a "
+                    f"finite number of seconds >= 0, got {v!r}"
+                )
 
     @property
     def name(self) -> str:
@@ -728,15 +745,23 @@ class TaskModel:
                 f"unknown action {a}; expected one of: {self._order}"
             ) from None
 
-    def _as_list(self, x: Union[int, Sequence[int]]) -> list[int]:
-        return [int(x)] if isinstance(x, (int, np.integer)) else [int(a) for a in x]
+    def _as_list(self, x: Union[int, Sequence[int]], what: str) -> list[int]:
+        """An action id or a sequence of them as a list of ints. A bool, alone or among them,
+        is a ShapeError naming ``what``: ``int(True)`` is 1, so a flag passed by mistake was
+        read as action 1 (as the demonstrations refuse it, :func:`_validate`)."""
+        reject_bool(x, what, "an integer action id or a sequence of them")
+        if isinstance(x, (int, np.integer)):
+            return [int(x)]
+        xs = list(x)
+        reject_bool(xs, what, "an integer action id or a sequence of them")
+        return [int(a) for a in xs]
 
     def prod(self, x: Union[int, Sequence[int]]) -> np.ndarray:
         """Resulting execution indicator of an action or sequence: its own actions executed
         (effects are additive, prod(abc) = prod(a)+prod(b)+prod(c)); shape (m,), 0/1, in
         ascending action-id order."""
         v = np.zeros(len(self._order), dtype=np.uint8)
-        for a in self._as_list(x):
+        for a in self._as_list(x, "TaskModel.prod"):
             v[self._index(a)] = 1
         return v
 
@@ -744,7 +769,7 @@ class TaskModel:
         """Requisite execution indicator: the actions that must be done before (every earlier
         sibling of a sequential ancestor); for a sequence, the union over its actions."""
         v = np.zeros(len(self._order), dtype=np.uint8)
-        for a in self._as_list(x):
+        for a in self._as_list(x, "TaskModel.req"):
             self._index(a)
             node = a
             while (p := self.parent(node)) is not None:
@@ -767,8 +792,8 @@ class TaskModel:
 
     def parallel(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
         """``a ∥ b``: independent and sharing no object of interaction (§6.2)."""
-        oa = {self.actions[x].object for x in self._as_list(a)}
-        ob = {self.actions[x].object for x in self._as_list(b)}
+        oa = {self.actions[x].object for x in self._as_list(a, "TaskModel.parallel")}
+        ob = {self.actions[x].object for x in self._as_list(b, "TaskModel.parallel")}
         return self.independent(a, b) and not (oa & ob)
 
     def enabled(self, a: int, done: Iterable[int]) -> bool:
