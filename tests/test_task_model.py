@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import hrc
-from hrc.planning.task_model import Action, TaskModel, find_lcs
+from hrc.planning.task_model import Action, Entry, TaskModel, find_lcs
 from hrc.planning.tasks import (
     DESKTOP_NESTED,
     SCENARIOS,
@@ -215,12 +215,160 @@ def test_from_nested_rejects_malformed(bad: str) -> None:
         TaskModel.from_nested(bad, acts)
 
 
-def test_from_nested_needs_actions_and_survives_deep_nesting() -> None:
+def test_from_nested_needs_actions_and_reads_deep_nesting() -> None:
+    """A string nested 5000 deep was an InvalidArgumentError ("nested too deeply"): the
+    parser was a recursion, one call per level."""
     with pytest.raises(hrc.EmptyInputError):
         TaskModel.from_nested("s(1,2)", {})
     acts = {a: Action(a, "x", str(a)) for a in (1, 2)}
+    model = TaskModel.from_nested("s(" * 5000 + "1,2" + ")" * 5000, acts)
+    assert model.root == 5002 and model.table[0] == Entry(3, "s", (1, 2)) and len(model.table) == 5000
+    assert model.table[-1] == Entry(5002, "s", (5001,)) and model.plans() == [(1, 2)]
+
+
+def recursive_from_nested(nested: str, actions) -> TaskModel:
+    """``TaskModel.from_nested`` as written before it was made iterative (verbatim but for
+    ``cls``): the oracle of its results and of its errors."""
+    from hrc._core import EmptyInputError, InvalidArgumentError, UnknownNameError
+    from hrc.planning.task_model import RELATIONS
+
+    if not actions:
+        raise EmptyInputError("actions is empty: expected the actions the nested model uses")
+    pos = 0
+    table: list[Entry] = []
+    next_id = max(actions) + 1
+
+    def parse() -> int:
+        nonlocal pos, next_id
+        if nested[pos].isdigit():
+            k = pos
+            while pos < len(nested) and nested[pos].isdigit():
+                pos += 1
+            a = int(nested[k:pos])
+            if a not in actions:
+                raise UnknownNameError(f"action {a} in {nested!r} is not in `actions`")
+            return a
+        rel = nested[pos]
+        if rel not in RELATIONS or nested[pos + 1] != "(":
+            raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}")
+        pos += 2
+        kids = [parse()]
+        while nested[pos] == ",":
+            pos += 1
+            kids.append(parse())
+        if nested[pos] != ")":
+            raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}: expected ',' or ')'")
+        pos += 1
+        table.append(Entry(next_id, rel, tuple(kids)))
+        next_id += 1
+        return next_id - 1
+
+    nested = nested.replace(" ", "")
+    try:
+        root = parse()
+    except IndexError:
+        raise InvalidArgumentError(f"bad nested model {nested!r}: unbalanced parentheses") from None
+    except RecursionError:
+        raise InvalidArgumentError(f"nested model of {len(nested)} characters is nested too deeply") from None
+    if pos != len(nested):
+        raise InvalidArgumentError(f"bad nested model {nested!r}: trailing text at {pos}")
+    if sorted(set(a for e in table for a in e.children if a in actions) | ({root} & set(actions))) != sorted(actions):
+        raise InvalidArgumentError(f"nested model {nested!r} must use every action of `actions` exactly once")
+    return TaskModel(dict(actions), table, root)
+
+
+def outcome(parse, nested: str, actions) -> tuple:
+    """What ``parse`` makes of ``nested``: the model's table, root and actions, or the type
+    and message of what it raised."""
+    try:
+        model = parse(nested, actions)
+    except Exception as e:  # noqa: BLE001 - every exception is compared
+        return ("raised", type(e), str(e))
+    return ("model", model.table, model.root, model.actions, model.fallbacks)
+
+
+def test_from_nested_matches_the_recursive_parser() -> None:
+    """Same table (ids, relations, children, order), root and actions on random models written
+    by ``nested`` and as generated (spaces, unary nodes, ids out of tree order); the same
+    exception type and message on malformed strings: random edits of valid ones (deleted,
+    inserted, replaced, swapped characters, truncations) and random text."""
+    rng = np.random.default_rng(41)
+    alphabet = list("sipq(),[] x0123456789") + ["²", "٣", "10", "s(", "),"]
+    valid = raised = 0
+    kinds: set[type] = set()
+    for n in range(400):
+        m = int(rng.integers(1, 9)) if n % 10 else int(rng.integers(20, 41))
+        atoms = rng.permutation(np.arange(1, m + 1)).tolist()
+        acts = {a: Action(a, "do", f"obj{a}") for a in atoms}
+        text = any_tree(rng, atoms)
+        written = TaskModel.from_nested(text, acts).nested()
+        strings = [text, written, " ".join(text)]
+        for _ in range(12):
+            s = list(written if rng.random() < 0.5 else text)
+            for _ in range(int(rng.integers(1, 3))):
+                s = s or [str(rng.choice(alphabet))]
+                op = int(rng.integers(5))
+                k = int(rng.integers(len(s)))
+                if op == 0 and len(s) > 1:
+                    del s[k]
+                elif op == 1:
+                    s.insert(k, str(rng.choice(alphabet)))
+                elif op == 2:
+                    s[k] = str(rng.choice(alphabet))
+                elif op == 3:
+                    j = int(rng.integers(len(s)))
+                    s[k], s[j] = s[j], s[k]
+                else:
+                    s = s[:k]
+            strings.append("".join(s))
+        strings.append("".join(rng.choice(alphabet, size=int(rng.integers(0, 12))).tolist()))
+        sub = {a: acts[a] for a in atoms if rng.random() < 0.9} or acts  # some ids unknown
+        for s in strings:
+            for table in (acts, sub):
+                want = outcome(recursive_from_nested, s, table)
+                assert outcome(TaskModel.from_nested, s, table) == want, (s, sorted(table))
+                valid += want[0] == "model"
+                raised += want[0] == "raised"
+                if want[0] == "raised":
+                    kinds.add(want[1])
+    assert valid > 1000 and raised > 5000
+    assert {hrc.InvalidArgumentError, hrc.UnknownNameError, ValueError} <= kinds
+
+
+def test_from_nested_reads_back_a_model_3000_deep() -> None:
+    """``from_nested(m.nested())`` rebuilds ``m`` on models nested 3000 deep (the recursive
+    parser refused them, "nested too deeply"): a chain of sequential nodes, the same table;
+    s and p nodes alternating over an action and the rest, on either side, the same table
+    but for the order of a parallel node's children (``nested`` sorts them), and exactly the
+    recursive parser's model once the recursion limit lets it read the string."""
+    import sys
+
+    depth = 3000
+    chain = deep_chain(depth)
+    text = chain.nested()
+    back = TaskModel.from_nested(text, chain.actions)
+    assert back.table == chain.table and back.root == chain.root and back.nested() == text
     with pytest.raises(hrc.InvalidArgumentError, match="deeply"):
-        TaskModel.from_nested("s(" * 5000 + "1,2" + ")" * 5000, acts)
+        recursive_from_nested(text, chain.actions)
+    written = str(depth + 1)
+    for a in range(depth, 0, -1):
+        written = f"{'sp'[a % 2]}({a},{written})" if a % 3 else f"{'sp'[a % 2]}({written},{a})"
+    acts = {a: Action(a, "do", f"obj{a}") for a in range(1, depth + 2)}
+    model = TaskModel.from_nested(written, acts)
+    assert len(model.table) == depth and sorted(model.atoms(model.root)) == list(range(1, depth + 2))
+    again = TaskModel.from_nested(model.nested(), acts)
+    assert again.root == model.root and again.nested() == model.nested()
+    for e, f in zip(model.table, again.table, strict=True):
+        assert (e.id, e.relation) == (f.id, f.relation)
+        assert e.children == f.children if e.relation == "s" else sorted(e.children) == sorted(f.children)
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(4 * depth + 100)
+    try:
+        for s in (written, model.nested(), text):
+            table = acts if s is not text else chain.actions
+            assert outcome(TaskModel.from_nested, s, table) == outcome(recursive_from_nested, s, table)
+    finally:
+        sys.setrecursionlimit(limit)
 
 
 def test_a_table_that_is_not_a_tree_is_refused() -> None:
@@ -334,9 +482,104 @@ def test_atoms_plans_nested_and_tree_match_their_recursive_definitions() -> None
     assert compared > 1500
 
 
+def iterative_nested(model: TaskModel, node=None) -> str:
+    """``TaskModel.nested`` as it was before it was made O(size) (bottom-up, each i/p node
+    sorting its children by a walk of their subtrees, O(m·depth)): an oracle at any depth."""
+    from hrc.planning.task_model import _preorder
+
+    def canonical(x: int) -> list[int]:
+        kids = list(model.children(x))
+        if model.relation(x) in ("i", "p"):
+            kids.sort(key=lambda c: min(model.atoms(c)))
+        return kids
+
+    node = model.root if node is None else node
+    text: dict[int, str] = {}
+    for x in reversed(_preorder(model._children, node)):  # children before their parent
+        if model.is_atom(x):
+            text[x] = str(x)
+        else:
+            text[x] = f"{model.relation(x)}({','.join(text.pop(c) for c in canonical(x))})"
+    return text[node]
+
+
+def iterative_tree(model: TaskModel, format: str = "text") -> str:
+    """``TaskModel.tree`` as it was before it was made O(size of the text), the oracle."""
+
+    def canonical(x: int) -> list[int]:
+        kids = list(model.children(x))
+        if model.relation(x) in ("i", "p"):
+            kids.sort(key=lambda c: min(model.atoms(c)))
+        return kids
+
+    names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
+    if format == "text":
+        lines: list[str] = []
+        stack = [(model.root, "", True, True)]
+        while stack:
+            node, prefix, last, top = stack.pop()
+            label = (
+                f"{node} {model.actions[node].name}".rstrip()
+                if model.is_atom(node)
+                else f"[{node}] {names[model.relation(node)]}"
+            )
+            lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
+            kids = canonical(node)
+            ext = "" if top else prefix + ("   " if last else "│  ")
+            stack.extend((c, ext, n == len(kids) - 1, False) for n, c in reversed(list(enumerate(kids))))
+        return "\n".join(lines)
+    assert format == "dot"
+    out = ["digraph task {", "  node [fontname=Helvetica];"]
+    todo = [model.root]
+    while todo:
+        node = todo.pop()
+        if model.is_atom(node):
+            out.append(f'  n{node} [shape=box, label="{node}: {model.actions[node].name}"];')
+        else:
+            out.append(f'  n{node} [shape=ellipse, label="{names[model.relation(node)]}"];')
+            for c in canonical(node):
+                style = "red" if model.relation(node) == "s" else "black"
+                out.append(f"  n{node} -> n{c} [color={style}];")
+                todo.append(c)
+    out.append("}")
+    return "\n".join(out)
+
+
+def test_nested_and_tree_match_their_previous_implementations() -> None:
+    """``nested`` at every node, ``tree`` as text and dot, the same strings as the O(m·depth)
+    versions on random models (unary nodes, ids out of tree order, actions with and without
+    a name), and on models nested 300 and 1100 deep with s/i/p nodes over an action and the rest
+    on either side (the parallel children out of order)."""
+    rng = np.random.default_rng(23)
+    models = []
+    for n in range(200):
+        m = int(rng.integers(1, 10)) if n % 10 else int(rng.integers(20, 81))
+        atoms = rng.permutation(np.arange(1, m + 1)).tolist()
+        acts = {a: Action(a, "do" if a % 3 else "", f"obj{a}" if a % 4 else "") for a in atoms}
+        models.append(TaskModel.from_nested(any_tree(rng, atoms), acts))
+    for depth in (300, 1100):
+        ids = rng.permutation(np.arange(1, depth + 2)).tolist()
+        text = str(ids[-1])
+        for a in reversed(ids[:-1]):
+            rel = "sip"[int(rng.integers(3))]
+            text = f"{rel}({a},{text})" if rng.random() < 0.5 else f"{rel}({text},{a})"
+        models.append(TaskModel.from_nested(text, {a: Action(a, "do", f"obj{a}") for a in ids}))
+    compared = 0
+    for model in models:
+        nodes = [*model.actions, *(e.id for e in model.table)]
+        if len(nodes) > 200:
+            nodes = [model.root, *rng.choice(nodes, size=20, replace=False).tolist()]
+        for node in nodes:
+            assert model.nested(node) == iterative_nested(model, node), node
+            compared += 1
+        assert model.nested() == iterative_nested(model)
+        assert model.tree() == iterative_tree(model) and model.tree("dot") == iterative_tree(model, "dot")
+    assert compared > 1500
+
+
 def deep_chain(depth: int) -> TaskModel:
     """``s(1, s(2, ... s(depth, depth + 1)))``: ``depth`` nested entries, built through the
-    constructor (from_nested refuses a string nested this deeply), one plan."""
+    constructor (as ``from_nested`` numbers them: the innermost first), one plan."""
     from hrc.planning.task_model import Entry
 
     n = depth + 1
@@ -383,3 +626,50 @@ def test_two_demonstrations_can_nest_deeper_than_the_recursion_limit() -> None:
     model = TaskModel.from_demonstrations([list(range(1, n + 1)), second])
     assert model.nested() == want and model.fallbacks == 0
     assert sorted(model.atoms(model.root)) == list(range(1, n + 1))
+
+
+# ---------------------------------------------------------------- argument checks
+@pytest.mark.parametrize("field", ["human_time", "robot_time"])
+@pytest.mark.parametrize(
+    "bad", [float("nan"), np.float64("nan"), float("inf"), -float("inf"), -1.0, -1e-300, -2, "1.0", None, 1 + 0j, [1.0]]
+)
+def test_action_refuses_times_that_are_not_durations(field: str, bad) -> None:
+    """An action's human and robot times are completion times (s), summed by the planner's
+    MILP (6.1), M3's critical paths and the simulation: NaN, inf, negative or non-numbers
+    were accepted (NaN then ordered the critical paths by the order of comparisons)."""
+    with pytest.raises(hrc.InvalidArgumentError, match=f"Action 7: {field} is an empirical completion time; expected a finite number of seconds >= 0"):
+        Action(7, "m", "o", **{field: bad})
+
+
+def test_action_keeps_valid_times_as_given() -> None:
+    for v in (0, 0.0, 2, 1.5, np.float64(0.25), np.int64(3), 1e300):
+        x = Action(1, "m", "o", v, v)
+        assert x.human_time is v and x.robot_time is v
+    assert Action(1, "m", "o") == Action(1, "m", "o", 1.0, 1.0)
+
+
+@pytest.mark.parametrize("bad", [True, False, np.True_, [1, True], (2, np.False_), np.array([True, False]), [np.True_]])
+def test_prod_and_req_refuse_bools(bad) -> None:
+    """``int(True)`` is 1: prod(True), req([1, True]) read the flag as action 1. Refused as
+    the demonstrations refuse bools (ShapeError, "a bool is not read as 0 or 1"), also
+    through depends/independent/parallel/enabled."""
+    model = desktop_model()
+    for call in (model.prod, model.req):
+        with pytest.raises(hrc.ShapeError, match=rf"TaskModel\.{call.__name__}: expected an integer action id or a sequence of them, got .*bool"):
+            call(bad)
+    with pytest.raises(hrc.ShapeError, match="bool"):
+        model.prod(x for x in ([bad] if np.ndim(bad) == 0 else list(bad)))
+    for call in (lambda: model.depends(bad, 1), lambda: model.independent(1, bad), lambda: model.parallel(bad, 2)):
+        with pytest.raises(hrc.ShapeError, match="bool"):
+            call()
+    with pytest.raises(hrc.ShapeError, match="bool"):
+        model.enabled(3, [1, 2, True])
+
+
+def test_prod_and_req_on_ids_unchanged() -> None:
+    model = desktop_model()
+    assert list(model.prod(np.int64(2))) == list(model.prod(2)) == [0, 1, 0, 0, 0, 0, 0, 0, 0]
+    assert list(model.prod(range(1, 3))) == list(model.prod(np.array([1, 2]))) == [1, 1, 0, 0, 0, 0, 0, 0, 0]
+    assert list(model.req((x for x in [7]))) == [1, 1, 1, 1, 1, 1, 0, 0, 0]
+    with pytest.raises(hrc.UnknownNameError):
+        model.prod([1, 42])

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import combinations, permutations, product
-from typing import Iterable, Mapping, Optional, Sequence, Union
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -64,7 +64,11 @@ class Action:
     motion, object
         The type of movement and the object of interaction.
     human_time, robot_time
-        Empirical completion times (s) of the human and of the robot (the attribute).
+        Empirical completion times (s) of the human and of the robot (the attribute): each a
+        finite real number >= 0, kept as given. They are durations, summed into the
+        subtask times ``t1``, ``t2`` of the MILP (6.1), into the critical paths of M3 and
+        into the simulated clock, so NaN (which no comparison orders), inf or a negative
+        time is an InvalidArgumentError here rather than a wrong plan later.
     """
 
     id: int
@@ -72,6 +76,19 @@ class Action:
     object: str
     human_time: float = 1.0
     robot_time: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("human_time", "robot_time"):
+            v = getattr(self, name)
+            try:
+                ok = not isinstance(v, (str, bytes, bytearray)) and bool(np.isfinite(float(v)) and float(v) >= 0)
+            except (TypeError, ValueError, OverflowError):
+                ok = False
+            if not ok:
+                raise InvalidArgumentError(
+                    f"Action {self.id!r}: {name} is an empirical completion time; expected a "
+                    f"finite number of seconds >= 0, got {v!r}"
+                )
 
     @property
     def name(self) -> str:
@@ -390,6 +407,10 @@ def learn_table(
 
 
 # ---------------------------------------------------------------- trees
+#: A marker on a walk's stack (:meth:`TaskModel.nested`): the entry below it is text.
+_TEXT = object()
+
+
 def _preorder(children: Mapping[int, tuple[int, ...]], node: int) -> list[int]:
     """The nodes of ``node``'s subtree, each before its descendants, children left to right
     (``children``: inner node -> its children; any other id is a leaf). An explicit stack,
@@ -539,45 +560,68 @@ class TaskModel:
 
     @classmethod
     def from_nested(cls, nested: str, actions: Mapping[int, Action]) -> "TaskModel":
-        """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth)."""
+        """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth).
+
+        Spaces are ignored. Entries are numbered from ``max(actions) + 1`` in the order their
+        ``)`` closes them. Read left to right with an explicit stack of the open nodes, so
+        at any depth (it was a recursion, one call per level: an InvalidArgumentError beyond
+        ~990 levels, for strings :meth:`nested` writes).
+
+        Raises
+        ------
+        hrc.EmptyInputError
+            ``actions`` is empty.
+        hrc.UnknownNameError
+            An action id not in ``actions``.
+        hrc.InvalidArgumentError
+            A malformed string (naming the position), unbalanced parentheses, trailing text,
+            or not every action used exactly once.
+        """
         if not actions:
             raise EmptyInputError("actions is empty: expected the actions the nested model uses")
-        pos = 0
         table: list[Entry] = []
         next_id = max(actions) + 1
-
-        def parse() -> int:
-            nonlocal pos, next_id
-            if nested[pos].isdigit():
-                k = pos
-                while pos < len(nested) and nested[pos].isdigit():
-                    pos += 1
-                a = int(nested[k:pos])
-                if a not in actions:
-                    raise UnknownNameError(f"action {a} in {nested!r} is not in `actions`")
-                return a
-            rel = nested[pos]
-            if rel not in RELATIONS or nested[pos + 1] != "(":
-                raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}")
-            pos += 2
-            kids = [parse()]
-            while nested[pos] == ",":
-                pos += 1
-                kids.append(parse())
-            if nested[pos] != ")":
-                raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}: expected ',' or ')'")
-            pos += 1
-            table.append(Entry(next_id, rel, tuple(kids)))
-            next_id += 1
-            return next_id - 1
-
         nested = nested.replace(" ", "")
+        pos = 0
+        # The open nodes, outermost first: (relation, the children read so far).
+        open_nodes: list[tuple[str, list[int]]] = []
         try:
-            root = parse()
+            while True:
+                # A term starts at pos: an action id, or a relation and "(" (then its first child).
+                if nested[pos].isdigit():
+                    k = pos
+                    while pos < len(nested) and nested[pos].isdigit():
+                        pos += 1
+                    node = int(nested[k:pos])
+                    if node not in actions:
+                        raise UnknownNameError(f"action {node} in {nested!r} is not in `actions`")
+                else:
+                    rel = nested[pos]
+                    if rel not in RELATIONS or nested[pos + 1] != "(":
+                        raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}")
+                    pos += 2
+                    open_nodes.append((rel, []))
+                    continue
+                # A term ended: it is a child of the innermost open node, which either goes on
+                # (",": the next term) or closes (")": itself a term that ended).
+                while open_nodes:
+                    rel, kids = open_nodes[-1]
+                    kids.append(node)
+                    if nested[pos] == ",":
+                        pos += 1
+                        break
+                    if nested[pos] != ")":
+                        raise InvalidArgumentError(f"bad nested model {nested!r} at {pos}: expected ',' or ')'")
+                    pos += 1
+                    open_nodes.pop()
+                    table.append(Entry(next_id, rel, tuple(kids)))
+                    node = next_id
+                    next_id += 1
+                else:
+                    break
         except IndexError:
             raise InvalidArgumentError(f"bad nested model {nested!r}: unbalanced parentheses") from None
-        except RecursionError:
-            raise InvalidArgumentError(f"nested model of {len(nested)} characters is nested too deeply") from None
+        root = node
         if pos != len(nested):
             raise InvalidArgumentError(f"bad nested model {nested!r}: trailing text at {pos}")
         if sorted(set(a for e in table for a in e.children if a in actions) | ({root} & set(actions))) != sorted(actions):
@@ -604,33 +648,60 @@ class TaskModel:
         ~500 levels deep)."""
         return _leaves(self._children, node)
 
-    def _canonical(self, node: int) -> list[int]:
-        """Children in display order: sequential as is, i/p by their smallest action id."""
+    def _canonical(self, node: int, low: Optional[Mapping[int, int]] = None) -> list[int]:
+        """Children in display order: sequential as is, i/p by their smallest action id
+        (from ``low``, :meth:`_lowest` of a subtree holding ``node``, if given; else found
+        in the children's subtrees)."""
         kids = list(self.children(node))
         if self.relation(node) in ("i", "p"):
-            kids.sort(key=lambda c: min(self.atoms(c)))
+            kids.sort(key=(lambda c: min(self.atoms(c))) if low is None else low.__getitem__)
         return kids
+
+    def _lowest(self, node: int) -> dict[int, int]:
+        """Every node of ``node``'s subtree -> its smallest action id, bottom-up in O(size):
+        the sort keys of :meth:`_canonical` for the whole subtree (finding each in the
+        child's subtree made a walk O(m·depth))."""
+        low: dict[int, int] = {}
+        for x in reversed(_preorder(self._children, node)):  # children before their parent
+            kids = self._children.get(x)
+            low[x] = x if kids is None else min(low[c] for c in kids)
+        return low
 
     def nested(self, node: Optional[int] = None) -> str:
         """The model as a nested string of relations and action ids, e.g. ``i(s(1,2),p(3,4))``.
 
-        Built bottom-up without recursion (it was one, RecursionError, also from ``repr``,
-        ~330 levels deep). :meth:`from_nested` reads back only strings nested less deeply
-        than the recursion limit (an InvalidArgumentError beyond).
+        Written in one pre-order walk with an explicit stack, O(size of the subtree) (it was
+        a recursion, RecursionError, also from ``repr``, ~330 levels deep; then built
+        bottom-up, each node's text copying its children's and each i/p node finding its
+        children's smallest actions in their subtrees, O(m·depth)). :meth:`from_nested`
+        reads it back at any depth.
         """
         node = self.root if node is None else node
-        text: dict[int, str] = {}
-        for x in reversed(_preorder(self._children, node)):  # children before their parent
-            if self.is_atom(x):
-                text[x] = str(x)
+        low = self._lowest(node)
+        out: list[str] = []
+        # Nodes to write; _TEXT on top means the entry below it is text to write as is.
+        stack: list[Any] = [node]
+        while stack:
+            x = stack.pop()
+            if x is _TEXT:
+                out.append(stack.pop())
+            elif self.is_atom(x):
+                out.append(str(x))
             else:
-                text[x] = f"{self.relation(x)}({','.join(text.pop(c) for c in self._canonical(x))})"
-        return text[node]
+                out.append(f"{self.relation(x)}(")
+                stack += [")", _TEXT]
+                kids = self._canonical(x, low)
+                for k in range(len(kids) - 1, 0, -1):
+                    stack += [kids[k], ",", _TEXT]
+                stack.append(kids[0])
+        return "".join(out)
 
     def tree(self, format: str = "text") -> str:
-        """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``)."""
+        """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``).
+        O(size of the text): the children's order comes from :meth:`_lowest`."""
         names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
         if format == "text":
+            low = self._lowest(self.root)
             lines: list[str] = []
             # Pre-order with an explicit stack (a recursion failed ~1000 levels deep): each
             # entry is a node, the prefix of its line, whether it is the last child, the root.
@@ -643,11 +714,12 @@ class TaskModel:
                     else f"[{node}] {names[self.relation(node)]}"
                 )
                 lines.append(label if top else prefix + ("└─ " if last else "├─ ") + label)
-                kids = self._canonical(node)
+                kids = self._canonical(node, low)
                 ext = "" if top else prefix + ("   " if last else "│  ")
                 stack.extend((c, ext, n == len(kids) - 1, False) for n, c in reversed(list(enumerate(kids))))
             return "\n".join(lines)
         if format == "dot":
+            low = self._lowest(self.root)
             out = ["digraph task {", "  node [fontname=Helvetica];"]
             todo = [self.root]
             while todo:
@@ -656,7 +728,7 @@ class TaskModel:
                     out.append(f'  n{node} [shape=box, label="{node}: {self.actions[node].name}"];')
                 else:
                     out.append(f'  n{node} [shape=ellipse, label="{names[self.relation(node)]}"];')
-                    for c in self._canonical(node):
+                    for c in self._canonical(node, low):
                         style = "red" if self.relation(node) == "s" else "black"
                         out.append(f"  n{node} -> n{c} [color={style}];")
                         todo.append(c)
@@ -673,15 +745,23 @@ class TaskModel:
                 f"unknown action {a}; expected one of: {self._order}"
             ) from None
 
-    def _as_list(self, x: Union[int, Sequence[int]]) -> list[int]:
-        return [int(x)] if isinstance(x, (int, np.integer)) else [int(a) for a in x]
+    def _as_list(self, x: Union[int, Sequence[int]], what: str) -> list[int]:
+        """An action id or a sequence of them as a list of ints. A bool, alone or among them,
+        is a ShapeError naming ``what``: ``int(True)`` is 1, so a flag passed by mistake was
+        read as action 1 (as the demonstrations refuse it, :func:`_validate`)."""
+        reject_bool(x, what, "an integer action id or a sequence of them")
+        if isinstance(x, (int, np.integer)):
+            return [int(x)]
+        xs = list(x)
+        reject_bool(xs, what, "an integer action id or a sequence of them")
+        return [int(a) for a in xs]
 
     def prod(self, x: Union[int, Sequence[int]]) -> np.ndarray:
         """Resulting execution indicator of an action or sequence: its own actions executed
         (effects are additive, prod(abc) = prod(a)+prod(b)+prod(c)); shape (m,), 0/1, in
         ascending action-id order."""
         v = np.zeros(len(self._order), dtype=np.uint8)
-        for a in self._as_list(x):
+        for a in self._as_list(x, "TaskModel.prod"):
             v[self._index(a)] = 1
         return v
 
@@ -689,7 +769,7 @@ class TaskModel:
         """Requisite execution indicator: the actions that must be done before (every earlier
         sibling of a sequential ancestor); for a sequence, the union over its actions."""
         v = np.zeros(len(self._order), dtype=np.uint8)
-        for a in self._as_list(x):
+        for a in self._as_list(x, "TaskModel.req"):
             self._index(a)
             node = a
             while (p := self.parent(node)) is not None:
@@ -712,8 +792,8 @@ class TaskModel:
 
     def parallel(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
         """``a ∥ b``: independent and sharing no object of interaction (§6.2)."""
-        oa = {self.actions[x].object for x in self._as_list(a)}
-        ob = {self.actions[x].object for x in self._as_list(b)}
+        oa = {self.actions[x].object for x in self._as_list(a, "TaskModel.parallel")}
+        ob = {self.actions[x].object for x in self._as_list(b, "TaskModel.parallel")}
         return self.independent(a, b) and not (oa & ob)
 
     def enabled(self, a: int, done: Iterable[int]) -> bool:
