@@ -12,6 +12,7 @@ absolute time stamps (s) and positions (m).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
@@ -27,6 +28,7 @@ from hrc._core import (
     ShapeError,
     SigmaLognormal,
 )
+from hrc._arrays import real_array, real_number
 
 #: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
 #: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
@@ -47,12 +49,22 @@ MAX_POINTS = 4000
 
 
 def _vec3(x: npt.ArrayLike, what: str) -> np.ndarray:
-    a = np.asarray(x, dtype=float)
+    """A position (3,) m: real (no complex, text, ragged or masked values), finite."""
+    a = real_array(x, what)
     if a.shape != (3,):
-        raise HrcError(f"{what}: expected shape (3,), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise HrcError(f"{what} must be finite, got {a}")
+        raise ShapeError(f"{what}: expected shape (3,) (a position in m), got {a.shape}")
+    x, y, z = a.tolist()  # scalar tests: np.isfinite and a reduction cost µs per sample
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise NonFiniteError(f"{what} must be finite, got {a}")
     return a
+
+
+def _time(x: object, what: str) -> float:
+    """A finite time (s) as a float (one real number: no complex, text or array)."""
+    v = real_number(x, what)
+    if not np.isfinite(v):
+        raise NonFiniteError(f"{what} must be finite, got {v}")
+    return v
 
 
 @dataclass
@@ -98,6 +110,19 @@ class LongTermPredictor:
     prior_info
         Starting curvature (3, 3N, 3N) of the current action's adaptation, e.g. from
         :func:`learn_prior`; ``diag(lam)`` if None.
+
+    Raises
+    ------
+    hrc.ShapeError
+        A goal (also a future action's) not 3 real numbers (complex, text, ragged or masked
+        values, another shape); ``start_time`` or ``dt`` not one real number.
+    hrc.NonFiniteError
+        A goal or ``start_time`` not finite.
+    hrc.InvalidArgumentError
+        ``dt`` not positive and finite.
+    hrc.HrcError
+        A model that is not a three-axis :class:`hrc.SigmaLognormal`; the adapter's own
+        errors for ``adapter`` and ``prior_info``.
     """
 
     def __init__(
@@ -130,20 +155,28 @@ class LongTermPredictor:
         for f, ad in zip(self.future, self._future_adapters):
             if f.prior_info is not None:
                 ad.set_prior_info(f.prior_info)
-        if start_time is not None and not np.isfinite(start_time):
-            raise HrcError("start_time must be finite")
+        if start_time is not None:
+            start_time = _time(start_time, "start_time")
         self.start_time = start_time
-        if dt is not None and not (np.isfinite(dt) and dt > 0):
-            raise InvalidArgumentError(f"invalid dt: must be > 0, got {dt}")
+        if dt is not None:
+            dt = real_number(dt, "dt")
+            if not (np.isfinite(dt) and dt > 0):
+                raise InvalidArgumentError(f"invalid dt: must be > 0, got {dt}")
         self.dt = dt
         self._last_t: Optional[float] = None
         self._last_x: Optional[np.ndarray] = None
         self.last: Optional[Prediction] = None
 
     def reset(self, start_time: Optional[float] = None, *, keep_adaptation: bool = False) -> None:
-        """Start a new action: forget the samples; keep beta if ``keep_adaptation`` (§5.4.6 H3)."""
-        if start_time is not None and not np.isfinite(start_time):
-            raise HrcError(f"start_time must be finite, got {start_time}")
+        """Start a new action: forget the samples; keep beta if ``keep_adaptation`` (§5.4.6 H3).
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.NonFiniteError
+            ``start_time`` not one real number, or not finite; the predictor is unchanged.
+        """
+        if start_time is not None:
+            start_time = _time(start_time, "start_time")
         if keep_adaptation:
             self.adapter.restart()
         else:
@@ -173,13 +206,19 @@ class LongTermPredictor:
 
         Raises
         ------
-        HrcError
-            On bad input, or when a predicted trajectory overflows (``NumericalError``); the
-            predictor is then unchanged (the sample may be given again).
+        hrc.ShapeError
+            ``t`` not one real number, ``position`` not 3 real numbers (complex, text, ragged
+            or masked values, another shape).
+        hrc.NonFiniteError
+            ``t`` or ``position`` not finite.
+        hrc.InvalidArgumentError
+            ``t`` not after the previous sample, or the first position equal to the goal.
+        hrc.NumericalError
+            A predicted trajectory or the velocity overflows.
+
+        On any of these the predictor is unchanged (the sample may be given again).
         """
-        t = float(t)
-        if not np.isfinite(t):
-            raise HrcError(f"t must be finite, got {t}")
+        t = _time(t, "t")
         x = _vec3(position, "position")
         if self._last_t is not None and t <= self._last_t:
             raise InvalidArgumentError(
@@ -266,10 +305,14 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
 
     Raises
     ------
-    HrcError
-        Unless ``t`` (T,) is finite and strictly increasing with T >= 2 and ``x`` is finite
-        (T, 3) (an action of one sample has no velocity: its residuals would be empty and
-        :func:`learn_prior` would return NaN).
+    hrc.ShapeError
+        ``t`` or ``x`` not real numbers (complex, text, ragged or masked values), ``t`` not
+        (T,) with T >= 2 or ``x`` not (T, 3) (an action of one sample has no velocity: its
+        residuals would be empty and :func:`learn_prior` would return NaN).
+    hrc.NonFiniteError
+        ``t`` or ``x`` not finite.
+    hrc.InvalidArgumentError
+        ``t`` not strictly increasing.
     """
     t, x = _action(t, x)
     ad = LognormalAdapter(model, **{**DEFAULT_ADAPT, **(settings or {})})
@@ -283,14 +326,15 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
 
 def _action(t: npt.ArrayLike, x: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """A recorded action's times (T,) and positions (T, 3), checked (see :func:`fit_beta`)."""
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
+    t = real_array(t, "t")
+    x = real_array(x, "x")
     if t.ndim != 1 or t.size < 2:
-        raise ShapeError(f"t: expected shape (T,) with T >= 2, got {t.shape}")
+        raise ShapeError(f"t: expected shape (T,) with T >= 2 (time stamps, s), got {t.shape}")
     if x.shape != (t.size, 3):
-        raise ShapeError(f"x: expected shape ({t.size}, 3), got {x.shape}")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
-        raise NonFiniteError("t and x must be finite")
+        raise ShapeError(f"x: expected shape ({t.size}, 3) (positions, m), got {x.shape}")
+    for what, a in (("t", t), ("x", x)):
+        if not np.all(np.isfinite(a)):
+            raise NonFiniteError(f"{what} must be finite")
     if np.any(np.diff(t) <= 0):
         raise InvalidArgumentError("invalid t: time must be strictly increasing")
     return t, x
@@ -311,6 +355,14 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
     (A structured prior, common time-scale/amplitude/shift modes of [96] plus ``diag(λ)``, was
     tried: it over-reacted to the early samples, 4.3-6.9 % duration error at 40-60 % vs
     2.8-3.6 % with this one on seed 0.)
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        Fewer than 2 trials.
+    hrc.HrcError
+        A trial ``(t, x)`` refused as by :func:`fit_beta`; ``NumericalError`` when the
+        learned information is not finite.
     """
     if len(trials) < 2:
         raise InvalidArgumentError(f"invalid trials: need at least 2 training trials, got {len(trials)}")
