@@ -53,8 +53,8 @@ def _vec3(x: npt.ArrayLike, what: str) -> np.ndarray:
     a = real_array(x, what)
     if a.shape != (3,):
         raise ShapeError(f"{what}: expected shape (3,) (a position in m), got {a.shape}")
-    x, y, z = a.tolist()  # scalar tests: np.isfinite and a reduction cost µs per sample
-    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+    a0, a1, a2 = a.tolist()  # scalar tests: np.isfinite and a reduction cost µs per sample
+    if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
         raise NonFiniteError(f"{what} must be finite, got {a}")
     return a
 
