@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import hrc
-from hrc import InvalidArgumentError, NonFiniteError, ShapeError
+from hrc import NonFiniteError, ShapeError
 
 # Values that are not real numbers, each with the message it must raise.
 NOT_REAL = [
@@ -162,3 +162,193 @@ def test_fit_beta_valid_input_unchanged():
     b0, r0 = fit_beta(_model(), np.asarray(t.tolist(), dtype=float), np.asarray(x.tolist(), dtype=float))
     b1, r1 = fit_beta(_model(), t.tolist(), x.tolist())
     assert np.array_equal(b0, b1) and np.array_equal(r0, r1)
+
+
+# ----------------------------------------------------------------------------- safety
+JOINTS = {n: np.array([0.05 * i, 0.2 - 0.03 * i, 0.3 + 0.1 * i]) for i, n in enumerate(
+    ["pelvis", "neck", "head", "shoulder_left", "elbow_left", "wrist_left", "shoulder_right", "elbow_right",
+     "wrist_right"])}
+
+
+def _as_matrix(bad, rows):
+    """A bad value of NOT_REAL made into a (rows, 3) argument."""
+    if isinstance(bad, str):
+        return [[bad] * 3] * rows
+    if isinstance(bad, np.ma.MaskedArray):
+        return np.ma.masked_array(np.tile(bad.data, (rows, 1)), mask=np.tile(bad.mask, (rows, 1)))
+    if isinstance(bad, list) and isinstance(bad[0], list):  # ragged
+        return [[0.1, 0.2, 0.3]] * (rows - 1) + [[0.1, 0.2]]
+    return np.array([bad] * rows)
+
+
+def _doubled(bad):
+    """A bad value of NOT_REAL (3 values) made into 6 values of the same kind."""
+    if isinstance(bad, str) or (isinstance(bad, list) and isinstance(bad[0], list)):
+        return bad  # a str and a ragged list are refused whatever their length
+    if isinstance(bad, np.ma.MaskedArray):
+        return np.ma.concatenate([bad, bad])
+    if isinstance(bad, np.ndarray):
+        return np.r_[bad, bad]
+    return bad * 2
+
+
+def _prediction_args():
+    from hrc.safety import HumanModel
+
+    caps = HumanModel().capsules(JOINTS)
+    mean = np.array([[0.6, 0.0, 0.5], [0.62, 0.01, 0.5]])
+    return caps, mean, np.eye(6) * 1e-4
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_predicted_hand_capsules_refuses_what_is_not_real(bad, msg):
+    """The mean, covariance and velocities lost an imaginary part or parsed text; text
+    velocities were stacked into a returned array of strings."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    with pytest.raises(ShapeError, match=f"mean: .*{msg}"):
+        predicted_hand_capsules(caps, "forearm_right", _as_matrix(bad, 2), cov)
+    with pytest.raises(ShapeError, match=f"covariance: .*{msg}"):
+        predicted_hand_capsules(caps, "forearm_right", mean, _as_matrix(bad, 6))
+    for what in ("velocity0", "velocity1"):
+        with pytest.raises(ShapeError, match=f"{what}: .*{msg}"):
+            predicted_hand_capsules(caps, "forearm_right", mean, cov, **{what: _as_matrix(bad, 6)})
+
+
+@pytest.mark.parametrize("bad", [0.1j, "0.1", [0.1]])
+def test_predicted_hand_capsules_dt_must_be_one_real_number(bad):
+    """np.isfinite('0.1') and 0.1j > 0 raised numpy's or Python's TypeError."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    with pytest.raises(ShapeError, match="dt: expected"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, dt=bad)
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_predicted_hand_capsules_refuses_what_is_not_finite(bad):
+    """A NaN velocity was returned as the controller's distance-rate input."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    m = mean.copy()
+    m[1, 2] = bad
+    with pytest.raises(NonFiniteError, match="mean: the predicted positions must be finite"):
+        predicted_hand_capsules(caps, "forearm_right", m, cov)
+    v = np.zeros((6, 3))
+    v[3, 0] = bad
+    for what in ("velocity0", "velocity1"):
+        with pytest.raises(NonFiniteError, match=f"{what}: the end-point velocities must be finite"):
+            predicted_hand_capsules(caps, "forearm_right", mean, cov, **{what: v})
+    with pytest.raises(ShapeError, match=r"mean: expected shape \(M, 3\) with M >= 1 \(predicted positions, m\), got \(6,\)"):
+        predicted_hand_capsules(caps, "forearm_right", mean.ravel(), cov)
+    with pytest.raises(ShapeError, match=r"velocity1: expected shape \(6, 3\).*got \(6, 2\)"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, velocity1=v[:, :2])
+
+
+def test_predicted_hand_capsules_valid_input_unchanged():
+    from hrc._core import Capsules, uncertainty_radii
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    vel = np.arange(18.0).reshape(6, 3) / 100
+    out, v0, v1 = predicted_hand_capsules(caps, "forearm_right", mean.tolist(), cov.tolist(), k=2,
+                                          dt=np.float64(0.02), velocity0=vel.tolist(), velocity1=vel)
+    i = caps.names.index("forearm_right")
+    radii = uncertainty_radii(np.asarray(cov, dtype=float), 2.0)
+    ref = Capsules(np.vstack([caps.p0, caps.p0[[i, i]]]), np.vstack([caps.p1, mean]),
+                   np.concatenate([caps.radius, caps.radius[i] + radii]))
+    assert np.array_equal(out.p0, ref.p0) and np.array_equal(out.p1, ref.p1)
+    assert np.array_equal(out.radius, ref.radius)
+    assert np.array_equal(v0, np.vstack([vel, np.zeros((2, 3))]))
+    assert np.array_equal(v1[:6], vel)
+    assert np.array_equal(v1[6:], np.diff(np.vstack([caps.p1[i], mean]), axis=0) / 0.02)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from hrc.safety import lrmate200id7l
+
+    return lrmate200id7l()
+
+
+def _separation_args(robot):
+    q = np.array([0.0, 0.3, -0.2, 0.0, -0.5, 0.0])
+    ee = robot.fk(q)["flange"][:3, 3]
+    caps = hrc.Capsules([ee + [0.35, 0, -0.1]], [ee + [0.35, 0, 0.2]], [0.05])
+    return hrc.SeparationMonitor(), q, caps
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_separation_check_refuses_joint_velocities_that_are_not_real(robot, bad, msg):
+    from hrc.safety import separation_check
+
+    m, q, caps = _separation_args(robot)
+    with pytest.raises(ShapeError, match=f"dq: .*{msg}"):
+        separation_check(m, robot, q, _doubled(bad), caps)
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_separation_check_refuses_joint_velocities_that_are_not_finite(robot, bad):
+    """max(0, NaN) is 0: a NaN joint velocity read as a robot at rest, so the protective
+    distance came out shorter than for the robot moving (a silent unsafe answer)."""
+    from hrc.safety import separation_check
+
+    m, q, caps = _separation_args(robot)
+    dq = np.full(6, 0.1)
+    dq[2] = bad
+    with pytest.raises(NonFiniteError, match="dq: the joint velocities must be finite"):
+        separation_check(m, robot, q, dq, caps)
+    with pytest.raises(ShapeError, match=r"dq: expected shape \(6,\), one joint velocity per joint.*got \(3,\)"):
+        separation_check(m, robot, q, dq[:3], caps)
+
+
+def test_separation_check_valid_input_unchanged(robot):
+    from hrc.safety import separation_check
+
+    m, q, caps = _separation_args(robot)
+    res = robot.distance(q, caps)
+    jac = robot.jacobian(q, res.pair[0], res.points[0])
+    dq = jac.T @ res.normal * 3.0
+    v = max(0.0, float(res.normal @ (jac @ np.asarray(dq.tolist(), dtype=float))))
+    out = separation_check(m, robot, q, dq.tolist(), caps)
+    assert out == {**m.evaluate(res.min, v), "separation": res.min, "robot_speed": v}
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_human_model_joints_and_extra_must_be_real(bad, msg):
+    """A complex joint lost its imaginary part, a text joint or extra radius was parsed."""
+    from hrc.safety import HumanModel
+
+    with pytest.raises(ShapeError, match=f"skeleton joint 'elbow_left': .*{msg}"):
+        HumanModel().capsules({**JOINTS, "elbow_left": bad})
+    with pytest.raises(ShapeError, match=f"extra: .*{msg}"):
+        HumanModel().capsules(JOINTS, extra=_doubled(bad))
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_human_model_joints_and_extra_must_be_finite(bad):
+    from hrc.safety import HumanModel
+
+    with pytest.raises(NonFiniteError, match="skeleton joint 'hand_right': expected 3 finite coordinates"):
+        HumanModel().capsules({**JOINTS, "hand_right": _with(bad, 1)})
+    with pytest.raises(ShapeError, match=r"skeleton joint 'neck': expected 3 finite coordinates \(m\), got shape \(2,\)"):
+        HumanModel().capsules({**JOINTS, "neck": [0.1, 0.2]})
+    with pytest.raises(NonFiniteError, match="extra: the radius increases must be finite"):
+        HumanModel().capsules(JOINTS, extra=_with(bad, 4, np.zeros(6)))
+    with pytest.raises(ShapeError, match=r"extra: expected shape \(6,\).*got \(2,\)"):
+        HumanModel().capsules(JOINTS, extra=[0.1, 0.2])
+
+
+def test_human_model_valid_input_unchanged():
+    from hrc.safety import HumanModel
+
+    hm = HumanModel()
+    extra = np.linspace(0.0, 0.05, 6)
+    a = hm.capsules({k: np.asarray(v.tolist(), dtype=float) for k, v in JOINTS.items()},
+                    extra=np.asarray(extra.tolist(), dtype=float))
+    b = hm.capsules({k: v.tolist() for k, v in JOINTS.items()}, extra=extra.tolist())
+    assert np.array_equal(a.p0, b.p0) and np.array_equal(a.p1, b.p1) and np.array_equal(a.radius, b.radius)
+    assert np.array_equal(b.radius, hm.capsules(JOINTS).radius + extra)
+    assert np.array_equal(hm.capsules(JOINTS, extra=0.01).radius, hm.capsules(JOINTS).radius + 0.01)

@@ -12,7 +12,9 @@ from typing import Optional
 
 import numpy as np
 
-from hrc._core import Capsules, HrcError, InvalidArgumentError, Robot, SeparationMonitor, ShapeError, uncertainty_radii
+from hrc._arrays import real_array, real_number
+from hrc._core import (Capsules, HrcError, InvalidArgumentError, NonFiniteError, Robot, SeparationMonitor, ShapeError,
+                       uncertainty_radii)
 
 
 def predicted_hand_capsules(
@@ -55,24 +57,34 @@ def predicted_hand_capsules(
 
     Raises
     ------
+    hrc.ShapeError
+        ``mean``, ``covariance``, ``velocity0``, ``velocity1`` or ``dt`` not real numbers
+        (complex, text, ragged or masked values); a mean not of shape (M, 3) with M >= 1,
+        velocities not of shape (n, 3), a covariance not (3M, 3M).
+    hrc.NonFiniteError
+        A mean, velocity or covariance entry that is not finite.
+    hrc.InvalidArgumentError
+        A ``dt`` that is not a positive finite time.
     hrc.HrcError
-        A mean not of shape (M, 3), an unknown part, a covariance not for M positions, a ``dt``
-        that is not a positive finite time, velocities not of shape (n, 3).
+        An unknown part, a covariance not for M positions.
     """
-    if dt is not None and not (np.isfinite(dt) and dt > 0):
-        raise InvalidArgumentError(f"dt: expected a positive finite prediction step (s), got {dt}")
+    if dt is not None:
+        dt = real_number(dt, "dt")
+        if not (np.isfinite(dt) and dt > 0):
+            raise InvalidArgumentError(f"dt: expected a positive finite prediction step (s), got {dt}")
     n = len(base)
-    for what, v in (("velocity0", velocity0), ("velocity1", velocity1)):
-        if v is not None and np.shape(v) != (n, 3):
-            raise ShapeError(f"{what}: expected shape ({n}, 3) like the base capsules, got {np.shape(v)}")
-    mean = np.asarray(mean, dtype=float)
+    velocity0 = _velocities(velocity0, n, "velocity0")
+    velocity1 = _velocities(velocity1, n, "velocity1")
+    mean = real_array(mean, "mean")
     if mean.ndim != 2 or mean.shape[1] != 3 or len(mean) == 0:
-        raise HrcError(f"mean: expected shape (M, 3) with M >= 1, got {mean.shape}")
+        raise ShapeError(f"mean: expected shape (M, 3) with M >= 1 (predicted positions, m), got {mean.shape}")
+    if not np.isfinite(mean).all():
+        raise NonFiniteError("mean: the predicted positions must be finite")
     names = base.names
     if part not in names:
         raise HrcError(f"unknown part '{part}'; expected one of: {', '.join(names)}")
     i = names.index(part)
-    radii = uncertainty_radii(np.asarray(covariance, dtype=float), k)
+    radii = uncertainty_radii(real_array(covariance, "covariance"), k)
     if len(radii) != len(mean):
         raise HrcError(f"covariance is for {len(radii)} positions but mean has {len(mean)}")
     m = len(mean)
@@ -88,6 +100,18 @@ def predicted_hand_capsules(
     return caps, v0, v1
 
 
+def _velocities(v: Optional[np.ndarray], n: int, what: str) -> Optional[np.ndarray]:
+    """End-point velocities (n, 3) m/s of the base capsules, checked (None stays None)."""
+    if v is None:
+        return None
+    v = real_array(v, what)
+    if v.shape != (n, 3):
+        raise ShapeError(f"{what}: expected shape ({n}, 3) like the base capsules (m/s), got {v.shape}")
+    if not np.isfinite(v).all():
+        raise NonFiniteError(f"{what}: the end-point velocities must be finite")
+    return v
+
+
 def separation_check(monitor: SeparationMonitor, robot: Robot, q: np.ndarray, dq: np.ndarray, capsules: Capsules) -> dict:
     """ISO/TS 15066 check of one configuration: the monitor's verdict for the current minimum
     separation and the robot's speed toward the human.
@@ -100,10 +124,24 @@ def separation_check(monitor: SeparationMonitor, robot: Robot, q: np.ndarray, dq
     dict
         The monitor's ``{"state", "protective_distance", "speed_limit", "scale"}`` plus
         ``"separation"`` (m) and ``"robot_speed"`` (m/s).
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``dq`` not real numbers (complex, text, ragged or masked values) or not of shape
+        (dof,); the robot's own errors for ``q`` and ``capsules``.
+    hrc.NonFiniteError
+        A ``dq`` that is not finite (``max(0, NaN)`` read it as a robot at rest).
     """
+    dq = real_array(dq, "dq")
+    if dq.shape != (robot.dof,):
+        raise ShapeError(f"dq: expected shape ({robot.dof},), one joint velocity per joint (rad/s or m/s), "
+                         f"got {dq.shape}")
+    if not np.isfinite(dq).all():
+        raise NonFiniteError("dq: the joint velocities must be finite")
     res = robot.distance(q, capsules)
     jac = robot.jacobian(q, res.pair[0], res.points[0])
-    v_r = max(0.0, float(res.normal @ (jac @ np.asarray(dq, dtype=float))))
+    v_r = max(0.0, float(res.normal @ (jac @ dq)))
     out = dict(monitor.evaluate(res.min, v_r))
     out.update(separation=res.min, robot_speed=v_r)
     return out

@@ -8,13 +8,15 @@ are adult envelopes (m), conservative rather than anthropometric means.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Mapping, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._core import Capsules, HrcError, InvalidArgumentError
+from hrc._arrays import real_array
+from hrc._core import Capsules, HrcError, InvalidArgumentError, NonFiniteError, ShapeError
 
 #: Capsule names in order.
 PARTS: tuple[str, ...] = (
@@ -63,7 +65,11 @@ class HumanModel:
         Raises
         ------
         hrc.HrcError
-            A joint is missing, not of shape (3,), or not finite.
+            A joint is missing.
+        hrc.ShapeError
+            A joint not 3 real numbers (complex, text, ragged or masked values, another shape).
+        hrc.NonFiniteError
+            A joint not finite.
         """
         pts = {}
         for name in JOINTS + ("hand_left", "hand_right"):
@@ -71,9 +77,12 @@ class HumanModel:
                 if name.startswith("hand_"):
                     continue
                 raise HrcError(f"skeleton joint '{name}' is missing; expected joints {', '.join(JOINTS)}")
-            p = np.asarray(joints[name], dtype=float)
-            if p.shape != (3,) or not np.all(np.isfinite(p)):
-                raise HrcError(f"skeleton joint '{name}': expected 3 finite coordinates, got {p!r}")
+            p = real_array(joints[name], f"skeleton joint '{name}'")
+            if p.shape != (3,):
+                raise ShapeError(f"skeleton joint '{name}': expected 3 finite coordinates (m), got shape {p.shape}")
+            x, y, z = p.tolist()  # scalar tests: np.isfinite and a reduction cost µs per joint
+            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+                raise NonFiniteError(f"skeleton joint '{name}': expected 3 finite coordinates (m), got {p!r}")
             pts[name] = p
         tips = {}
         for side in ("left", "right"):
@@ -89,8 +98,23 @@ class HumanModel:
         return p0, p1, r
 
     def capsules(self, joints: Mapping[str, ArrayLike], extra: Optional[np.ndarray] = None) -> Capsules:
-        """The six body capsules; ``extra`` (6,) grows the radii (e.g. uncertainty)."""
+        """The six body capsules; ``extra`` (6,) grows the radii (e.g. uncertainty), one
+        number grows them all.
+
+        Raises
+        ------
+        hrc.HrcError
+            As :meth:`segments`; ``extra`` not real numbers (complex, text, ragged or masked
+            values: ``ShapeError``), not of shape (6,) or () (``ShapeError``), not finite
+            (``NonFiniteError``), or making a radius negative (``InvalidArgumentError``).
+        """
         p0, p1, r = self.segments(joints)
         if extra is not None:
-            r = r + np.asarray(extra, dtype=float)
+            e = real_array(extra, "extra")
+            if e.shape not in ((), (len(PARTS),)):
+                raise ShapeError(f"extra: expected shape ({len(PARTS)},), one radius increase (m) per capsule "
+                                 f"in PARTS order, or one number, got {e.shape}")
+            if not np.isfinite(e).all():
+                raise NonFiniteError(f"extra: the radius increases must be finite, got {e}")
+            r = r + e
         return Capsules(p0, p1, r, names=list(PARTS))
