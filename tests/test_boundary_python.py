@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import hrc
-from hrc import NonFiniteError, ShapeError
+from hrc import InvalidArgumentError, NonFiniteError, ShapeError
 
 # Values that are not real numbers, each with the message it must raise.
 NOT_REAL = [
@@ -352,3 +352,89 @@ def test_human_model_valid_input_unchanged():
     assert np.array_equal(a.p0, b.p0) and np.array_equal(a.p1, b.p1) and np.array_equal(a.radius, b.radius)
     assert np.array_equal(b.radius, hm.capsules(JOINTS).radius + extra)
     assert np.array_equal(hm.capsules(JOINTS, extra=0.01).radius, hm.capsules(JOINTS).radius + 0.01)
+
+
+# ----------------------------------------------------------------------------- short term
+@pytest.fixture(scope="module")
+def net():
+    pytest.importorskip("torch")
+    from hrc.prediction import SemiAdaptableNet
+
+    return SemiAdaptableNet(past=3, future=2, hidden=5)
+
+
+def _windows(rows=2):
+    return np.arange(rows * 9, dtype=float).reshape(rows, 3, 3) / 100
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_net_inputs_and_origin_refuse_what_is_not_real(net, bad, msg):
+    """inputs and origin converted with np.asarray: an imaginary part dropped, text parsed."""
+    with pytest.raises(ShapeError, match=f"past: .*{msg}"):
+        net.inputs(_as_matrix(bad, 3), 0.0)
+    with pytest.raises(ShapeError, match=f"action: .*{msg}"):
+        net.inputs(_windows(3), bad)
+    with pytest.raises(ShapeError, match=f"p: .*{msg}"):
+        net.origin(bad)
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_net_inputs_and_origin_refuse_what_is_not_finite(net, bad):
+    w = _windows()
+    w[1, 2, 0] = bad
+    with pytest.raises(InvalidArgumentError, match="past: positions must be finite"):
+        net.inputs(w, 0.0)
+    with pytest.raises(InvalidArgumentError, match="action must be finite"):
+        net.inputs(_windows(), [0.0, bad])
+    with pytest.raises(InvalidArgumentError, match="p: positions must be finite"):
+        net.origin(_with(bad))
+
+
+def test_net_inputs_and_origin_check_shapes(net):
+    """A wrong window length failed in numpy's broadcasting against the standardization."""
+    with pytest.raises(ShapeError, match=r"past: expected shape \(\.\.\., 3, 3\), 3 positions \(m\) per window.*got \(2, 4, 3\)"):
+        net.inputs(np.zeros((2, 4, 3)), 0.0)
+    with pytest.raises(ShapeError, match=r"action: expected one label or labels broadcastable.*\(2,\), got shape \(3,\)"):
+        net.inputs(_windows(), [0.0, 1.0, 2.0])
+    with pytest.raises(ShapeError, match="action: expected numbers"):
+        net.inputs(_windows(), True)
+    with pytest.raises(ShapeError, match=r"p: expected shape \(\.\.\., 3\), positions in m, got \(2,\)"):
+        net.origin([0.1, 0.2])
+
+
+def test_net_inputs_and_origin_valid_input_unchanged(net):
+    from hrc.prediction.short_term import _encode
+
+    w = _windows()
+    a = [1.0, 0.0]
+    x = (_encode(np.asarray(w, dtype=float)) - net.in_mean.numpy()) / net.in_std.numpy()
+    ref = np.concatenate([x, np.array(a)[:, None], np.ones((2, 1))], axis=-1)
+    assert np.array_equal(net.inputs(w.tolist(), a), ref)
+    ref[:, -2] = 1.0
+    assert np.array_equal(net.inputs(w, 1), ref)
+    assert np.array_equal(net.origin(w[0].tolist()), np.asarray(w[0], dtype=float) * float(net.relative))
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_short_term_noise_init_must_be_real(net, bad, msg):
+    """An array noise_init went through np.asarray (complex lost its imaginary part, text was
+    parsed, a masked value's hidden data was used); a scalar one was named 'init'."""
+    from hrc.prediction import ShortTermPredictor
+
+    with pytest.raises(ShapeError, match=f"noise_init: .*{msg}"):
+        ShortTermPredictor(net, past=3, future=2, noise_init=_as_matrix(bad, 3 * net.future))
+    for scalar in ("1e-4", 1e-4 + 0j):
+        with pytest.raises(ShapeError, match="noise_init: expected real numbers"):
+            ShortTermPredictor(net, past=3, future=2, noise_init=scalar)
+
+
+def test_short_term_noise_init_valid_input_unchanged(net):
+    from hrc.prediction import ShortTermPredictor
+
+    m = 3 * net.future
+    init = np.diag(np.linspace(1e-4, 6e-4, m))
+    a = ShortTermPredictor(net, past=3, future=2, noise_init=np.asarray(init.tolist(), dtype=float))
+    b = ShortTermPredictor(net, past=3, future=2, noise_init=init.tolist())
+    c = ShortTermPredictor(net, past=3, future=2, noise_init=np.float32(2e-4))
+    assert np.array_equal(a.noise.value, b.noise.value)
+    assert np.array_equal(c.noise.value, float(np.float32(2e-4)) * np.eye(m))

@@ -228,8 +228,38 @@ class SemiAdaptableNet(nn.Module):
         self.double()
 
     # -- inputs --------------------------------------------------------------------------
-    def inputs(self, past: np.ndarray, action: np.ndarray | float) -> np.ndarray:
-        """``s_k`` (..., 3N + 2) from past positions (..., N, 3), newest first."""
+    def inputs(self, past: npt.ArrayLike, action: npt.ArrayLike) -> np.ndarray:
+        """``s_k`` (..., 3N + 2) from past positions (..., N, 3), newest first, and the action
+        labels (one number, or one per window: broadcast to ``past.shape[:-2]``).
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``past`` or ``action`` not real numbers (complex, text, ragged or masked values;
+            bools as labels), ``past`` not of shape (..., N, 3), ``action`` not broadcastable
+            to its windows.
+        hrc.InvalidArgumentError
+            Positions not finite or beyond ``MAX_COORDINATE`` m; labels not finite or beyond
+            ``MAX_ACTION`` in magnitude.
+        """
+        p = _real_array(past, "past")
+        if p.ndim < 2 or p.shape[-2:] != (self.past, 3):
+            raise ShapeError(f"past: expected shape (..., {self.past}, 3), {self.past} positions (m) per window, "
+                             f"newest first, got {p.shape}")
+        _check_coordinates(p, "past")
+        reject_bool(action, "action", "numbers (the action labels)")
+        a = _real_array(action, "action")
+        if not (np.all(np.isfinite(a)) and np.all(np.abs(a) <= MAX_ACTION)):
+            raise InvalidArgumentError(f"action must be finite and at most {MAX_ACTION:g} in magnitude, got {action!r:.60}")
+        try:
+            np.broadcast_to(a, p.shape[:-2])
+        except ValueError:
+            raise ShapeError(f"action: expected one label or labels broadcastable to the windows' shape "
+                             f"{p.shape[:-2]}, got shape {a.shape}") from None
+        return self._inputs(p, a)
+
+    def _inputs(self, past: np.ndarray, action: np.ndarray | float) -> np.ndarray:
+        """:meth:`inputs` of checked arguments (the training and per-step paths)."""
         x = (_encode(np.asarray(past, dtype=float)) - self.in_mean.numpy()) / self.in_std.numpy()
         a = np.broadcast_to(np.asarray(action, dtype=float), x.shape[:-1])[..., None]
         return np.concatenate([x, a, np.ones_like(a)], axis=-1)
@@ -248,8 +278,26 @@ class SemiAdaptableNet(nn.Module):
         """``"displacement"`` or ``"position"`` (the class notes)."""
         return "displacement" if float(self.relative) == 1.0 else "position"
 
-    def origin(self, p: np.ndarray) -> np.ndarray:
-        """The skip term's ``p(k)``: ``p`` itself for displacement outputs, zero for positions."""
+    def origin(self, p: npt.ArrayLike) -> np.ndarray:
+        """The skip term's ``p(k)`` for positions ``p`` (..., 3): ``p`` itself for displacement
+        outputs, zero for positions.
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``p`` not real numbers (complex, text, ragged or masked values) or not of shape
+            (..., 3).
+        hrc.InvalidArgumentError
+            Positions not finite or beyond ``MAX_COORDINATE`` m.
+        """
+        q = _real_array(p, "p")
+        if q.ndim < 1 or q.shape[-1] != 3:
+            raise ShapeError(f"p: expected shape (..., 3), positions in m, got {q.shape}")
+        _check_coordinates(q, "p")
+        return self._origin(q)
+
+    def _origin(self, p: np.ndarray) -> np.ndarray:
+        """:meth:`origin` of checked positions."""
         return np.asarray(p, dtype=float) * float(self.relative)
 
     # -- frozen numpy view for the online loop ---------------------------------------------
@@ -267,10 +315,10 @@ class SemiAdaptableNet(nn.Module):
         if past.shape[0] != self.past:
             raise ShapeError(f"past: expected {self.past} positions (N, 3), got shape {past.shape}")
         action = _check_action(action)
-        s = torch.from_numpy(self.inputs(past, action))
+        s = torch.from_numpy(self._inputs(past, action))
         with torch.no_grad():
             d = self(s).numpy() * float(self.out_scale) + self.out_offset.numpy()
-        return self.origin(np.asarray(past)[0]) + d.reshape(self.future, 3)
+        return self._origin(np.asarray(past)[0]) + d.reshape(self.future, 3)
 
     # -- training --------------------------------------------------------------------------
     @classmethod
@@ -351,13 +399,13 @@ class SemiAdaptableNet(nn.Module):
         enc = _encode(p)
         net.in_mean.copy_(torch.from_numpy(enc.mean(axis=0)))
         net.in_std.copy_(torch.from_numpy(np.maximum(enc.std(axis=0), 1e-6)))
-        disp = (f - net.origin(p[:, :1, :])).reshape(len(p), -1)
+        disp = (f - net._origin(p[:, :1, :])).reshape(len(p), -1)
         if output == "position":
             offset = disp.mean(axis=0)
             net.out_offset.copy_(torch.from_numpy(offset))
             disp = disp - offset
         net.out_scale.fill_(float(max(disp.std(), 1e-6)))
-        x = torch.from_numpy(net.inputs(p, a))
+        x = torch.from_numpy(net._inputs(p, a))
         y = torch.from_numpy(disp / float(net.out_scale))
         opt = torch.optim.Adam(net.parameters(), lr=lr)
         gen = torch.Generator().manual_seed(seed)
@@ -502,6 +550,16 @@ class ShortTermPredictor(_Transactional):
         κ > 0: the covariance issued is ``κ X_x̃x̃`` (not in the paper: a calibration of the
         ellipsoids' shape on held-out data, :func:`hrc.prediction.calibration.covariance_scale`);
         the internal Var(w) estimate and the mean do not depend on it. Default 1.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``theta0`` or ``noise_init`` not real numbers (complex, text, ragged or masked
+        values), or not of a shape named above.
+    hrc.InvalidArgumentError, hrc.NonFiniteError
+        Settings out of range; a ``noise_init`` that is negative or not finite.
+    hrc.UnknownNameError
+        An unknown ``msee`` form.
     """
 
     def __init__(
@@ -560,8 +618,9 @@ class ShortTermPredictor(_Transactional):
             self.msee = form(n_f, n_out, window=window)
         if noise_init is None:
             noise_init = float(net.residual_var)
-        elif not np.isscalar(noise_init):
-            noise_init = np.asarray(noise_init, dtype=float)
+        else:  # the estimator checks the shape and the values; here only that they are real
+            given = _real_array(noise_init, "noise_init")
+            noise_init = float(given) if given.ndim == 0 else given
         self.noise = NoiseEstimator(n_out, memory=noise_memory, init=noise_init, floor=noise_floor)
         self._noise_subtract = noise_subtract
         self._hist = _History(past, future)
@@ -704,7 +763,7 @@ class IdentifierPredictor(_Transactional):
 
     def _step(self, p: np.ndarray, a: float) -> np.ndarray:
         past = self._hist.push(p)
-        s = torch.from_numpy(self.net.inputs(past, a))
+        s = torch.from_numpy(self.net._inputs(past, a))
         ready = self._hist.target()
         if ready is not None and self.adapt:
             s_old, target = ready
