@@ -8,6 +8,7 @@ k * sqrt(lambda_max) of that position's 3x3 block of X (:func:`hrc._core.uncerta
 
 from __future__ import annotations
 
+import math
 from typing import Optional
 
 import numpy as np
@@ -70,7 +71,7 @@ def predicted_hand_capsules(
     """
     if dt is not None:
         dt = real_number(dt, "dt")
-        if not (np.isfinite(dt) and dt > 0):
+        if not (math.isfinite(dt) and dt > 0):
             raise InvalidArgumentError(f"dt: expected a positive finite prediction step (s), got {dt}")
     n = len(base)
     velocity0 = _velocities(velocity0, n, "velocity0")
@@ -78,8 +79,6 @@ def predicted_hand_capsules(
     mean = real_array(mean, "mean")
     if mean.ndim != 2 or mean.shape[1] != 3 or len(mean) == 0:
         raise ShapeError(f"mean: expected shape (M, 3) with M >= 1 (predicted positions, m), got {mean.shape}")
-    if not np.isfinite(mean).all():
-        raise NonFiniteError("mean: the predicted positions must be finite")
     names = base.names
     if part not in names:
         raise HrcError(f"unknown part '{part}'; expected one of: {', '.join(names)}")
@@ -91,7 +90,12 @@ def predicted_hand_capsules(
     p0 = np.vstack([base.p0, np.repeat(base.p0[i][None], m, axis=0)])
     p1 = np.vstack([base.p1, mean])
     r = np.concatenate([base.radius, base.radius[i] + radii])
-    caps = Capsules(p0, p1, r, names=list(names) + [f"{part}@{s + 1}" for s in range(m)])
+    try:  # Capsules refuses a NaN or inf end point: no test of its own on the per-step path
+        caps = Capsules(p0, p1, r, names=list(names) + [f"{part}@{s + 1}" for s in range(m)])
+    except NonFiniteError:
+        if not np.isfinite(mean).all():
+            raise NonFiniteError("mean: the predicted positions must be finite") from None
+        raise
     v0 = np.zeros((n + m, 3)) if velocity0 is None else np.vstack([velocity0, np.zeros((m, 3))])
     v1 = np.zeros((n + m, 3)) if velocity1 is None else np.vstack([velocity1, np.zeros((m, 3))])
     if dt is not None and m >= 1:
