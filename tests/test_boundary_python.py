@@ -438,3 +438,251 @@ def test_short_term_noise_init_valid_input_unchanged(net):
     c = ShortTermPredictor(net, past=3, future=2, noise_init=np.float32(2e-4))
     assert np.array_equal(a.noise.value, b.noise.value)
     assert np.array_equal(c.noise.value, float(np.float32(2e-4)) * np.eye(m))
+
+
+# ----------------------------------------------------------------------------- simulation
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_hand_model_refuses_what_is_not_real(bad, msg):
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    with pytest.raises(ShapeError, match=f"grip: .*{msg}"):
+        keypoints_local(bad)
+    with pytest.raises(ShapeError, match=f"yaw: .*{msg}"):
+        rotation_rpy(np.zeros(3), np.zeros(3), bad)
+    with pytest.raises(ShapeError, match=f"hand: .*{msg}"):
+        keypoints_world(_as_matrix(bad, 3), np.tile(np.eye(3), (3, 1, 1)), np.zeros(3))
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_hand_model_refuses_what_is_not_finite(bad):
+    """np.clip(NaN) is NaN: a NaN grip gave NaN keypoints without a word."""
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    with pytest.raises(NonFiniteError, match=r"grip: expected finite values \(hand closure in \[0, 1\]\)"):
+        keypoints_local(_with(bad, 1, np.zeros(3)))
+    with pytest.raises(NonFiniteError, match=r"roll: expected finite values \(rad\)"):
+        rotation_rpy(_with(bad, 0, np.zeros(3)), 0.0, 0.0)
+    with pytest.raises(InvalidArgumentError, match="scale: expected a positive finite hand size"):
+        keypoints_local(np.zeros(3), scale=bad)
+    with pytest.raises(NonFiniteError, match="rotation: expected finite values"):
+        keypoints_world(np.zeros((3, 3)), np.full((3, 3, 3), bad), np.zeros(3))
+
+
+def test_hand_model_checks_shapes():
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    with pytest.raises(ShapeError, match=r"grip: expected shape \(T,\), one hand closure per frame, got \(\)"):
+        keypoints_local(0.5)
+    with pytest.raises(ShapeError, match=r"roll, pitch, yaw: shapes \(2,\), \(3,\), \(\) do not broadcast"):
+        rotation_rpy(np.zeros(2), np.zeros(3), 0.0)
+    with pytest.raises(ShapeError, match=r"hand: expected shape \(3, 3\) \(T from grip\).*got \(2, 3\)"):
+        keypoints_world(np.zeros((2, 3)), np.tile(np.eye(3), (3, 1, 1)), np.zeros(3))
+    with pytest.raises(ShapeError, match=r"rotation: expected shape \(3, 3, 3\).*got \(3, 3\)"):
+        keypoints_world(np.zeros((3, 3)), np.eye(3), np.zeros(3))
+    with pytest.raises(ShapeError, match="scale: expected"):
+        keypoints_local(np.zeros(3), scale="1.0")
+
+
+def test_hand_model_valid_input_unchanged():
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    grip = np.array([0.0, 0.4, 1.3])  # clipped to [0, 1] as before
+    r = rotation_rpy([0.3, -1.0, 2.0], 0.1, np.array([1.0, 0.0, -2.5]))
+    assert np.array_equal(r, rotation_rpy(np.array([0.3, -1.0, 2.0]), np.full(3, 0.1), np.array([1.0, 0.0, -2.5])))
+    assert np.array_equal(keypoints_local(grip.tolist(), 1), keypoints_local(np.clip(grip, 0.0, 1.0)))
+    hand = np.arange(9.0).reshape(3, 3) / 10
+    ref = hand[:, None, :] + np.einsum("tij,tkj->tki", r, keypoints_local(grip, 1.1))
+    assert np.array_equal(keypoints_world(hand.tolist(), r, grip, 1.1), ref)
+
+
+def test_lognormal_stroke_refuses_bad_times_and_parameters():
+    """A NaN time read as before the onset (0 displacement, 0 speed); sigma = 0 divided by
+    zero; text times were parsed."""
+    from hrc.sim.human import lognormal_displacement, lognormal_speed
+
+    t = np.linspace(0.1, 1.0, 10)
+    for bad, msg in ((t + 1e-3j, "complex"), (t.astype(str), "<U"), ("0.5", "str")):
+        with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+            lognormal_displacement(bad, -0.5, 0.3)
+        with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+            lognormal_speed(bad, 0.4, -0.5, 0.3)
+    for bad in NOT_FINITE:
+        with pytest.raises(NonFiniteError, match="t: expected finite times"):
+            lognormal_displacement(_with(bad.values[0], 2, t), -0.5, 0.3)
+        with pytest.raises(InvalidArgumentError, match="must be finite"):
+            lognormal_speed(t, bad.values[0], -0.5, 0.3)
+    with pytest.raises(InvalidArgumentError, match="sigma: expected a positive log-time spread, got 0.0"):
+        lognormal_displacement(t, -0.5, 0.0)
+    with pytest.raises(ShapeError, match="mu: expected"):
+        lognormal_speed(t, 0.4, "-0.5", 0.3)
+
+
+def test_lognormal_stroke_valid_input_unchanged():
+    import math
+
+    from hrc.sim.human import lognormal_displacement, lognormal_speed
+
+    t = np.r_[0.0, np.linspace(0.05, 1.5, 30)]
+    mu, sigma = -0.6, 0.3
+    z = (np.log(t[1:]) - mu) / (sigma * math.sqrt(2.0))
+    assert np.array_equal(lognormal_displacement(t.tolist(), mu, sigma),
+                          np.r_[0.0, 0.5 * (1.0 + np.vectorize(math.erf)(z))])
+    speed = 0.4 / (sigma * math.sqrt(2.0 * math.pi) * t[1:]) * np.exp(-((np.log(t[1:]) - mu) ** 2) / (2.0 * sigma**2))
+    assert np.array_equal(lognormal_speed(t.tolist(), 0.4, mu, sigma), np.r_[0.0, speed])
+
+
+def test_reaching_motions_refuse_bad_parameters_and_positions():
+    from hrc.sim import reaching_short_term as rs
+
+    rng = np.random.default_rng(0)
+    params = np.array(rs.TV_PARAMS[0])
+    for bad, msg in ((params + 1e-3j, "complex"), (params.astype(str), "<U"),
+                     (np.ma.masked_array(params, mask=params > 1), "masked")):
+        with pytest.raises(ShapeError, match=f"params: .*{msg}"):
+            rs.tv_trial(bad, rng)
+        with pytest.raises(ShapeError, match=f"params: .*{msg}"):
+            rs.ti_trial(bad, rng)
+    p = rs.tv_trial(params, rng)
+    for bad, msg in ((p + 1e-3j, "complex"), (p.astype(str), "<U"), ([[0.1, 0.2], [0.3]], "inhomogeneous")):
+        with pytest.raises(ShapeError, match=f"positions: .*{msg}"):
+            rs.smooth(bad)
+    q = p.copy()
+    q[5, 1] = np.nan
+    with pytest.raises(NonFiniteError, match="positions: expected finite positions"):
+        rs.smooth(q)
+
+
+def test_reaching_motions_valid_input_unchanged():
+    from hrc.sim import reaching_short_term as rs
+
+    a = rs.tv_trial(rs.TV_PARAMS[1], np.random.default_rng(4), pace_drift=0.05)
+    b = rs.tv_trial(list(rs.TV_PARAMS[1]), np.random.default_rng(4), pace_drift=0.05)
+    assert np.array_equal(a, b)
+    ref = a.copy()
+    ref[1:] = 0.6 * a[:-1] + 0.4 * a[1:]
+    assert np.array_equal(rs.smooth(a.tolist()), ref)
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_scenario_predictors_refuse_histories_that_are_not_real(bad, msg):
+    """Both predictors converted the history with np.asarray (a complex history lost its
+    imaginary part, text was parsed) on the scenario's per-step path."""
+    from hrc.sim.safety_prediction import AdaptiveHandPredictor
+    from hrc.sim.safety_scenario import ConstantVelocityPredictor
+
+    class Never:
+        future = 3
+
+        def step(self, p, a):
+            raise AssertionError("reached the predictor")
+
+    hist = _as_matrix(bad, 4)
+    with pytest.raises(ShapeError, match=f"history: .*{msg}"):
+        ConstantVelocityPredictor().predict(hist, 0.02)
+    with pytest.raises(ShapeError, match=f"history: .*{msg}"):
+        AdaptiveHandPredictor(Never(), 0.02).predict(hist, 0.02)
+
+
+def test_constant_velocity_predictor_refuses_bad_history_dt_and_settings():
+    """A NaN in the window gave a NaN mean and covariance; dt = 0 divided by zero; window = 0
+    read the whole history (h[-0:])."""
+    from hrc.sim.safety_scenario import ConstantVelocityPredictor
+
+    cv = ConstantVelocityPredictor(window=4)
+    hist = np.linspace(0.0, 0.1, 24).reshape(8, 3)
+    for bad in (np.nan, np.inf):
+        h = hist.copy()
+        h[-2, 0] = bad
+        with pytest.raises(NonFiniteError, match="history: the last window of positions must be finite"):
+            cv.predict(h, 0.02)
+    h = hist.copy()
+    h[0, 0] = np.nan  # outside the window: not read
+    assert np.array_equal(cv.predict(h, 0.02)[0], cv.predict(hist, 0.02)[0])
+    for dt in (0.0, -0.02, np.nan):
+        with pytest.raises(InvalidArgumentError, match="dt: expected a positive finite sample period"):
+            cv.predict(hist, dt)
+    with pytest.raises(ShapeError, match="dt: expected"):
+        cv.predict(hist, "0.02")
+    with pytest.raises(ShapeError, match=r"history: expected shape \(T, 3\) with T >= 1 \(hand positions, m\), got \(8, 2\)"):
+        cv.predict(hist[:, :2], 0.02)
+    for kw in (dict(window=0), dict(horizon=0), dict(window=2.5), dict(noise=-0.01), dict(accel_psd=np.nan)):
+        with pytest.raises(InvalidArgumentError):
+            ConstantVelocityPredictor(**kw)
+
+
+def test_adaptive_hand_predictor_refuses_a_dt_that_is_not_a_number():
+    """abs(0.02j - 0.02) compared the modulus; a NaN dt passed abs(NaN) > tol (False)."""
+    from hrc.sim.safety_prediction import AdaptiveHandPredictor
+
+    class Echo:
+        future = 3
+
+        def step(self, p, a):
+            return p, a
+
+    ap = AdaptiveHandPredictor(Echo(), 0.02)
+    hist = np.linspace(0.0, 0.1, 24).reshape(8, 3)
+    with pytest.raises(ShapeError, match="dt: expected"):
+        ap.predict(hist, 0.02j)
+    with pytest.raises(InvalidArgumentError, match="dt: this predictor was trained at 0.02 s"):
+        ap.predict(hist, np.nan)
+    p, a = ap.predict(hist.tolist(), 0.02)
+    assert np.array_equal(p, hist[-1]) and a == 0.0
+
+
+def test_constant_velocity_predictor_valid_input_unchanged():
+    from hrc.sim.safety_scenario import ConstantVelocityPredictor
+
+    cv = ConstantVelocityPredictor(horizon=5, window=4, noise=0.01, accel_psd=1.0)
+    hist = np.random.default_rng(2).random((8, 3))
+    m0, c0 = cv.predict(hist, 0.02)
+    m1, c1 = cv.predict(hist.tolist(), np.float64(0.02))
+    assert np.array_equal(m0, m1) and np.array_equal(c0, c1)
+    # the closed form of the class docstring on the last window
+    h, dt = hist[-4:], 0.02
+    t = (np.arange(4) - 3) * dt
+    tc = t - t.mean()
+    v = (tc @ (h - h.mean(axis=0))) / (tc @ tc)
+    tau = dt * np.arange(1, 6)
+    np.testing.assert_allclose(m0, h.mean(axis=0) - v * t.mean() + tau[:, None] * v, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_camera_refuses_what_is_not_real(bad, msg):
+    from hrc.sim.workcell import PinholeCamera
+
+    with pytest.raises(ShapeError, match=f"target: .*{msg}"):
+        PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), bad)
+    cam = PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), np.array([0.3, 0.0, 0.1]))
+    with pytest.raises(ShapeError, match=f"points: .*{msg}"):
+        cam.project(_as_matrix(bad, 2))
+
+
+def test_camera_refuses_points_that_are_not_finite_or_3d():
+    """A NaN point projected to NaN pixels, which the docstring gives for 'behind the camera'."""
+    from hrc.sim.workcell import PinholeCamera
+
+    cam = PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), np.array([0.3, 0.0, 0.1]))
+    for bad in (np.nan, np.inf):
+        with pytest.raises(NonFiniteError, match="points: expected finite points"):
+            cam.project(np.array([[0.3, 0.0, 0.1], [bad, 0.0, 0.1]]))
+        with pytest.raises(NonFiniteError, match="up must be finite"):
+            PinholeCamera.look_at(np.zeros(3), np.ones(3), up=_with(bad, 0, (0.0, 0.0, 1.0)))
+    with pytest.raises(ShapeError, match=r"points: expected shape \(\.\.\., 3\).*got \(2, 2\)"):
+        cam.project(np.zeros((2, 2)))
+    with pytest.raises(ShapeError, match=r"position: expected shape \(3,\), a point in the world frame \(m\), got \(2,\)"):
+        PinholeCamera.look_at([1.0, 0.0], np.zeros(3))
+
+
+def test_camera_valid_input_unchanged():
+    from hrc.sim.workcell import PinholeCamera
+
+    a = PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), np.array([0.3, 0.0, 0.1]))
+    b = PinholeCamera.look_at([1.25, 0.05, 0.85], [0.3, 0.0, 0.1], up=[0, 0, 1])
+    assert np.array_equal(a.rotation, b.rotation) and np.array_equal(a.position, b.position)
+    pts = np.array([[0.3, 0.0, 0.1], [0.5, -0.2, 0.3], [3.0, 0.0, 0.5]])  # the last behind the camera
+    pc = (pts - a.position) @ a.rotation.T
+    uv = a.focal * pc[:, :2] / pc[:, 2:3] + np.array([a.cx, a.cy])
+    ref = np.where(pc[:, 2:3] > 1e-6, uv, np.nan)
+    assert np.array_equal(b.project(pts.tolist()), ref, equal_nan=True)
+    assert np.isnan(ref[2]).all()

@@ -9,7 +9,13 @@ its maximal joint angles; the thumb flexes towards the palm centre.
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
+
+from hrc._arrays import real_array, real_number
 
 N_KEYPOINTS = 21
 
@@ -37,11 +43,45 @@ _THUMB_CMC = np.array([-0.025, 0.025, -0.008])
 _THUMB_LENGTHS = np.array([0.040, 0.032, 0.025])  # CMC-MCP, MCP-IP, IP-tip
 
 
-def rotation_rpy(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotation Rz(yaw) Ry(pitch) Rx(roll) for arrays of angles (rad)."""
-    roll, pitch, yaw = np.broadcast_arrays(
-        np.asarray(roll, float), np.asarray(pitch, float), np.asarray(yaw, float)
-    )
+def _finite(x: Any, what: str, unit: str) -> np.ndarray:
+    """``x`` as float64, refusing complex, text, ragged, masked and non-finite values."""
+    from hrc import NonFiniteError
+
+    a = real_array(x, what)
+    if not np.isfinite(a).all():
+        raise NonFiniteError(f"{what}: expected finite values ({unit}), got {a.size - int(np.isfinite(a).sum())} "
+                             f"that are not")
+    return a
+
+
+def _scale(scale: Any) -> float:
+    from hrc import InvalidArgumentError
+
+    v = real_number(scale, "scale")
+    if not (math.isfinite(v) and v > 0):
+        raise InvalidArgumentError(f"scale: expected a positive finite hand size relative to the model hand, got {v}")
+    return v
+
+
+def rotation_rpy(roll: npt.ArrayLike, pitch: npt.ArrayLike, yaw: npt.ArrayLike) -> np.ndarray:
+    """(..., 3, 3) rotation Rz(yaw) Ry(pitch) Rx(roll) for arrays of angles (rad).
+
+    Raises
+    ------
+    hrc.ShapeError
+        Angles not real numbers (complex, text, ragged or masked values) or of shapes that do
+        not broadcast together.
+    hrc.NonFiniteError
+        An angle that is not finite.
+    """
+    from hrc import ShapeError
+
+    angles = [_finite(v, what, "rad") for v, what in ((roll, "roll"), (pitch, "pitch"), (yaw, "yaw"))]
+    try:
+        roll, pitch, yaw = np.broadcast_arrays(*angles)
+    except ValueError:
+        raise ShapeError(f"roll, pitch, yaw: shapes {', '.join(str(a.shape) for a in angles)} do not "
+                         "broadcast together") from None
     cr, sr = np.cos(roll), np.sin(roll)
     cp, sp = np.cos(pitch), np.sin(pitch)
     cy, sy = np.cos(yaw), np.sin(yaw)
@@ -58,17 +98,33 @@ def rotation_rpy(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.nda
     return r
 
 
-def keypoints_local(grip: np.ndarray, scale: float = 1.0) -> np.ndarray:
+def keypoints_local(grip: npt.ArrayLike, scale: float = 1.0) -> np.ndarray:
     """(T, 21, 3) keypoints in the hand frame for grip values in [0, 1] (0 open, 1 fist).
 
     Parameters
     ----------
     grip
-        (T,) hand closure.
+        (T,) hand closure (values outside [0, 1] are clipped to it).
     scale
-        Hand size relative to the model hand (subjects differ).
+        Hand size relative to the model hand (subjects differ), > 0.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``grip`` not real numbers (complex, text, ragged or masked values) or not of shape
+        (T,); ``scale`` not one real number.
+    hrc.NonFiniteError
+        A ``grip`` value that is not finite.
+    hrc.InvalidArgumentError
+        ``scale`` not positive and finite.
     """
-    g = np.clip(np.asarray(grip, dtype=float), 0.0, 1.0)
+    from hrc import ShapeError
+
+    grip = _finite(grip, "grip", "hand closure in [0, 1]")
+    if grip.ndim != 1:
+        raise ShapeError(f"grip: expected shape (T,), one hand closure per frame, got {grip.shape}")
+    scale = _scale(scale)
+    g = np.clip(grip, 0.0, 1.0)
     t = g.shape[0]
     out = np.empty((t, N_KEYPOINTS, 3))
     out[:, 0] = _WRIST
@@ -105,8 +161,29 @@ def keypoints_local(grip: np.ndarray, scale: float = 1.0) -> np.ndarray:
 
 
 def keypoints_world(
-    hand: np.ndarray, rotation: np.ndarray, grip: np.ndarray, scale: float = 1.0
+    hand: npt.ArrayLike, rotation: npt.ArrayLike, grip: npt.ArrayLike, scale: float = 1.0
 ) -> np.ndarray:
-    """(T, 21, 3) world keypoints of a hand at ``hand`` (T, 3) with orientation (T, 3, 3)."""
+    """(T, 21, 3) world keypoints of a hand at ``hand`` (T, 3) m with orientation (T, 3, 3)
+    and closure ``grip`` (T,) (see :func:`keypoints_local`).
+
+    Raises
+    ------
+    hrc.ShapeError
+        Arguments not real numbers (complex, text, ragged or masked values) or not of the
+        shapes above for one T.
+    hrc.NonFiniteError
+        Values that are not finite.
+    hrc.InvalidArgumentError
+        ``scale`` not positive and finite.
+    """
+    from hrc import ShapeError
+
+    h = _finite(hand, "hand", "m")
+    r = _finite(rotation, "rotation", "a rotation matrix per frame")
     local = keypoints_local(grip, scale)
-    return np.asarray(hand, float)[:, None, :] + np.einsum("tij,tkj->tki", rotation, local)
+    t = local.shape[0]
+    if h.shape != (t, 3):
+        raise ShapeError(f"hand: expected shape ({t}, 3) (T from grip), one position in m per frame, got {h.shape}")
+    if r.shape != (t, 3, 3):
+        raise ShapeError(f"rotation: expected shape ({t}, 3, 3) (T from grip), got {r.shape}")
+    return h[:, None, :] + np.einsum("tij,tkj->tki", r, local)

@@ -33,8 +33,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
+
+from hrc._arrays import real_array, real_number
 
 from hrc.sim.desktop_task import HUMAN_ACTIONS, OBJECTS, TRAJECTORY_TYPES, plans
 from hrc.sim.hand import keypoints_world, rotation_rpy
@@ -44,14 +48,39 @@ from hrc.sim.workcell import WorkCell, default_workcell
 KIND_TYPE, KIND_TRANSITION, KIND_RANDOM = 0, 1, 2
 
 
-def lognormal_displacement(t: np.ndarray, mu: float, sigma: float) -> np.ndarray:
+def _stroke(t: Any, mu: Any, sigma: Any, distance: Any = 1.0) -> tuple[np.ndarray, float, float, float]:
+    """The arguments of :func:`lognormal_displacement` and :func:`lognormal_speed`, checked."""
+    from hrc import InvalidArgumentError, NonFiniteError
+
+    a = real_array(t, "t")
+    if not np.isfinite(a).all():
+        raise NonFiniteError("t: expected finite times after the stroke's onset (s)")
+    v = [real_number(x, what) for x, what in ((mu, "mu"), (sigma, "sigma"), (distance, "distance"))]
+    if not all(math.isfinite(x) for x in v):
+        raise InvalidArgumentError(f"mu, sigma, distance must be finite, got {v[0]}, {v[1]}, {v[2]}")
+    if not v[1] > 0:
+        raise InvalidArgumentError(f"sigma: expected a positive log-time spread, got {v[1]}")
+    return a, v[0], v[1], v[2]
+
+
+def lognormal_displacement(t: npt.ArrayLike, mu: float, sigma: float) -> np.ndarray:
     """Fraction of the stroke done at time ``t`` after onset: the lognormal CDF.
 
     The speed of a sigma-lognormal stroke is |v(t)| = D / (sigma sqrt(2 pi) t)
     exp(-(ln t - mu)^2 / (2 sigma^2)) (eq. 5.1 with t0 = 0); its integral is
     D Phi((ln t - mu) / sigma).
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``t`` not real numbers (complex, text, ragged or masked values), ``mu`` or ``sigma``
+        not one real number.
+    hrc.NonFiniteError
+        A time that is not finite (NaN read as before the onset: 0).
+    hrc.InvalidArgumentError
+        ``mu`` or ``sigma`` not finite, ``sigma`` not positive.
     """
-    t = np.asarray(t, dtype=float)
+    t, mu, sigma, _ = _stroke(t, mu, sigma)
     out = np.zeros_like(t)
     pos = t > 0
     z = (np.log(t[pos]) - mu) / (sigma * math.sqrt(2.0))
@@ -59,9 +88,16 @@ def lognormal_displacement(t: np.ndarray, mu: float, sigma: float) -> np.ndarray
     return out
 
 
-def lognormal_speed(t: np.ndarray, distance: float, mu: float, sigma: float) -> np.ndarray:
-    """Speed profile |v(t)| of a sigma-lognormal stroke of length ``distance`` (m/s)."""
-    t = np.asarray(t, dtype=float)
+def lognormal_speed(t: npt.ArrayLike, distance: float, mu: float, sigma: float) -> np.ndarray:
+    """Speed profile |v(t)| of a sigma-lognormal stroke of length ``distance`` (m/s).
+
+    Raises
+    ------
+    hrc.HrcError
+        As :func:`lognormal_displacement`, and for a ``distance`` that is not one finite real
+        number.
+    """
+    t, mu, sigma, distance = _stroke(t, mu, sigma, distance)
     out = np.zeros_like(t)
     pos = t > 0
     tp = t[pos]

@@ -45,7 +45,8 @@ from typing import Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc import InvalidArgumentError, ShapeError
+from hrc import InvalidArgumentError, NonFiniteError, ShapeError
+from hrc._arrays import real_array
 
 #: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
 TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95))
@@ -55,7 +56,8 @@ DT = 0.05
 
 
 def _coeffs(params: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-    p = np.asarray(params, dtype=float)
+    """The six coefficients of a TV or TI motion; ShapeError unless 6 finite real numbers."""
+    p = real_array(params, "params")
     if p.shape != (6,) or not np.all(np.isfinite(p)):
         raise ShapeError(f"params: expected 6 finite values [a_x, b_x, a_y, b_y, a_z, b_z], got {p.shape}")
     return p[0::2], p[1::2]
@@ -66,7 +68,16 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
              pace_range: float = 0.5) -> np.ndarray:
     """One TV trial (T, 3) in metres, ``T = duration/dt + 1``; ``w(0) ~ U[−shift, shift]`` s
     per trial, drifting within the trial when ``pace_drift > 0`` (module notes), plus
-    ``U[−jitter, jitter]`` s per sample."""
+    ``U[−jitter, jitter]`` s per sample.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``params`` not 6 finite real numbers (complex, text, ragged or masked values).
+    hrc.InvalidArgumentError
+        ``duration``, ``dt``, ``shift``, ``jitter``, ``pace_drift`` or ``pace_range`` out of
+        range.
+    """
     if not (dt > 0 and duration > 0):
         raise InvalidArgumentError(f"duration and dt must be positive, got {duration}, {dt}")
     if not (shift >= 0 and jitter >= 0 and pace_drift >= 0):
@@ -94,7 +105,15 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
 
 def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 50,
              noise: float = 0.1, init: float = 0.5) -> np.ndarray:
-    """One TI trial (steps, 3) in metres; the recursion runs in decimetres."""
+    """One TI trial (steps, 3) in metres; the recursion runs in decimetres.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``params`` not 6 finite real numbers (complex, text, ragged or masked values).
+    hrc.InvalidArgumentError
+        ``steps``, ``noise`` or ``init`` out of range, or parameters that diverge.
+    """
     if steps < 1:
         raise InvalidArgumentError(f"steps must be at least 1, got {steps}")
     if not (0 <= noise <= 0.2 and 0 <= init <= 1.0):
@@ -134,10 +153,21 @@ def dataset(kind: str, rng: np.random.Generator, trials_per_motion: int = 50, **
 
 
 def smooth(positions: np.ndarray) -> np.ndarray:
-    """The low-pass filter of §4.4.1: ``p_s(k) = 0.6 p̂(k−1) + 0.4 p̂(k)`` (``p_s(0) = p̂(0)``)."""
-    p = np.asarray(positions, dtype=float)
+    """The low-pass filter of §4.4.1: ``p_s(k) = 0.6 p̂(k−1) + 0.4 p̂(k)`` (``p_s(0) = p̂(0)``).
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``positions`` not real numbers (complex, text, ragged or masked values) or not a
+        non-empty (T, d) array.
+    hrc.NonFiniteError
+        A position that is not finite (a lost sample would smear into its successor).
+    """
+    p = real_array(positions, "positions")
     if p.ndim != 2 or p.shape[0] == 0:
         raise ShapeError(f"positions: expected a non-empty (T, d) array, got shape {p.shape}")
+    if not np.isfinite(p).all():
+        raise NonFiniteError("positions: expected finite positions (m); split the track at lost samples")
     out = p.copy()
     out[1:] = 0.6 * p[:-1] + 0.4 * p[1:]
     return out

@@ -33,6 +33,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc import InvalidArgumentError, ShapeError
+from hrc._arrays import real_array, real_number
 from hrc.sim.safety_scenario import Scenario, TrialRecord
 
 #: Scored steps below which a validation stream chooses nothing (δ and κ stay at their defaults).
@@ -84,11 +85,23 @@ class AdaptiveHandPredictor:
         self.predictor.new_trial()
 
     def predict(self, history: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        if abs(dt - self.dt) > 1e-9 * self.dt:
+        """Observe ``history[-1]`` and predict (see the class).
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``history`` not real numbers (complex, text, ragged or masked values) or not of
+            shape (T, 3) with T >= 1; ``dt`` not one real number.
+        hrc.InvalidArgumentError
+            ``dt`` not the period the predictor was trained at; the predictor's own errors
+            for ``history[-1]`` (not finite, beyond ``MAX_COORDINATE``).
+        """
+        dt = real_number(dt, "dt")
+        if not abs(dt - self.dt) <= 1e-9 * self.dt:  # NaN too
             raise InvalidArgumentError(f"dt: this predictor was trained at {self.dt} s per sample, called with {dt} s")
-        h = np.asarray(history, dtype=float)
+        h = real_array(history, "history")
         if h.ndim != 2 or h.shape[1] != 3 or len(h) == 0:
-            raise ShapeError(f"history: expected shape (T, 3) with T >= 1, got {h.shape}")
+            raise ShapeError(f"history: expected shape (T, 3) with T >= 1 (hand positions, m), got {h.shape}")
         return self.predictor.step(h[-1], 0.0)
 
 

@@ -30,13 +30,15 @@ robot and ends the trial.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Optional, Protocol
 
 import numpy as np
 import numpy.typing as npt
 
-from hrc._core import Capsules, Robot, SafetyController
+from hrc._arrays import integer, real_array, real_number
+from hrc._core import Capsules, InvalidArgumentError, NonFiniteError, Robot, SafetyController, ShapeError
 from hrc.safety.control import predicted_hand_capsules
 from hrc.safety.human import HumanModel
 
@@ -72,8 +74,39 @@ class ConstantVelocityPredictor:
     noise: float = 0.01
     accel_psd: float = 1.0
 
+    def __post_init__(self) -> None:
+        # window = 0 read the whole history (h[-0:]); negative noise or accel_psd a covariance
+        # that is not one.
+        self.horizon = integer(self.horizon, "horizon", 1)
+        self.window = integer(self.window, "window", 1)
+        for name in ("noise", "accel_psd"):
+            v = real_number(getattr(self, name), name)
+            if not (np.isfinite(v) and v >= 0):
+                raise InvalidArgumentError(f"{name}: expected a finite value >= 0, got {v}")
+            setattr(self, name, v)
+
     def predict(self, history: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        h = np.asarray(history, dtype=float)[-self.window:]
+        """Mean (M, 3) and covariance (3M, 3M) of the next M positions after ``history[-1]``.
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``history`` not real numbers (complex, text, ragged or masked values) or not of
+            shape (T, 3) with T >= 1; ``dt`` not one real number.
+        hrc.NonFiniteError
+            A position of the last ``window`` that is not finite.
+        hrc.InvalidArgumentError
+            ``dt`` not a positive finite time.
+        """
+        dt = real_number(dt, "dt")
+        if not (math.isfinite(dt) and dt > 0):
+            raise InvalidArgumentError(f"dt: expected a positive finite sample period (s), got {dt}")
+        h = real_array(history, "history")
+        if h.ndim != 2 or h.shape[1] != 3 or len(h) == 0:
+            raise ShapeError(f"history: expected shape (T, 3) with T >= 1 (hand positions, m), got {h.shape}")
+        h = h[-self.window:]
+        if not np.isfinite(h).all():
+            raise NonFiniteError("history: the last window of positions must be finite")
         n = len(h)
         t = (np.arange(n) - (n - 1)) * dt  # last sample at t = 0
         if n >= 2:

@@ -18,10 +18,24 @@ tracker and the task's knowledge provides.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from hrc._arrays import real_array
 from hrc.sim.desktop_task import OBJECTS
+
+
+def _point(x: Any, what: str) -> np.ndarray:
+    """A point or direction (3,) m, real and finite."""
+    from hrc import NonFiniteError, ShapeError
+
+    a = real_array(x, what)
+    if a.shape != (3,):
+        raise ShapeError(f"{what}: expected shape (3,), a point in the world frame (m), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise NonFiniteError(f"{what} must be finite, got {a}")
+    return a
 
 
 @dataclass(frozen=True)
@@ -63,15 +77,24 @@ class PinholeCamera:
         width: int = 1920,
         height: int = 1080,
     ) -> "PinholeCamera":
-        """A camera at ``position`` whose optical axis points at ``target``."""
+        """A camera at ``position`` whose optical axis points at ``target``.
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.NonFiniteError
+            ``position``, ``target`` or ``up`` not 3 finite real numbers (complex, text,
+            ragged or masked values, another shape).
+        hrc.InvalidArgumentError
+            ``target`` at ``position``, or ``up`` parallel to the optical axis.
+        """
         from hrc import InvalidArgumentError
 
-        position = np.asarray(position, dtype=float)
-        z = np.asarray(target, dtype=float) - position
+        position = _point(position, "position")
+        z = _point(target, "target") - position
         if np.linalg.norm(z) == 0.0:
             raise InvalidArgumentError("camera target coincides with its position")
         z = z / np.linalg.norm(z)
-        x = np.cross(z, np.asarray(up, dtype=float))
+        x = np.cross(z, _point(up, "up"))
         if np.linalg.norm(x) < 1e-9:
             raise InvalidArgumentError("camera 'up' is parallel to the optical axis")
         x = x / np.linalg.norm(x)
@@ -87,8 +110,23 @@ class PinholeCamera:
         )
 
     def project(self, points: np.ndarray) -> np.ndarray:
-        """Project world points (..., 3) to pixels (..., 2); points behind the camera are NaN."""
-        p = np.asarray(points, dtype=float)
+        """Project world points (..., 3) to pixels (..., 2); points behind the camera are NaN.
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``points`` not real numbers (complex, text, ragged or masked values) or not of
+            shape (..., 3).
+        hrc.NonFiniteError
+            A point that is not finite (its NaN pixel would read as "behind the camera").
+        """
+        from hrc import NonFiniteError, ShapeError
+
+        p = real_array(points, "points")
+        if p.ndim < 1 or p.shape[-1] != 3:
+            raise ShapeError(f"points: expected shape (..., 3), points in the world frame (m), got {p.shape}")
+        if not np.isfinite(p).all():
+            raise NonFiniteError("points: expected finite points (m)")
         pc = (p - self.position) @ self.rotation.T
         z = pc[..., 2:3]
         with np.errstate(divide="ignore", invalid="ignore"):
