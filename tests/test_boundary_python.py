@@ -1,0 +1,688 @@
+"""Bad input at the Python entry points that converted their arguments with
+``np.asarray(x, dtype=float)`` themselves: that drops an imaginary part (with only numpy's
+warning), parses text, reads a masked value's hidden data and raises numpy's own errors on
+ragged input. Each entry point must now raise hrc's error naming the argument, and give on
+valid input exactly what the plain ``np.asarray`` conversion gave."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import hrc
+from hrc import InvalidArgumentError, NonFiniteError, ShapeError
+
+# Values that are not real numbers, each with the message it must raise.
+NOT_REAL = [
+    pytest.param(np.array([0.1, 0.2, 0.3]) + 1e-3j, "real numbers", id="complex"),
+    pytest.param(["0.1", "0.2", "0.3"], "real numbers", id="text-list"),
+    pytest.param(np.array([0.1, "0.2", 0.3], dtype=object), "text", id="text-object"),
+    pytest.param("0.1", "real numbers", id="str"),
+    pytest.param([[0.1, 0.2], [0.3]], "real numbers", id="ragged"),
+    pytest.param(np.ma.masked_array([0.1, 0.2, 0.3], mask=[0, 1, 0]), "masked", id="masked"),
+]
+NOT_FINITE = [pytest.param(np.nan, id="nan"), pytest.param(np.inf, id="inf")]
+
+
+@pytest.fixture(autouse=True)
+def _numpy_warnings_are_errors():
+    # A ComplexWarning or a masked-to-NaN warning means numpy converted the bad input.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        yield
+
+
+def _with(value, i=0, base=(0.1, 0.2, 0.3)):
+    """``base`` as a float array with element ``i`` replaced by ``value``."""
+    a = np.array(base, dtype=float)
+    a[i] = value
+    return a
+
+
+# ----------------------------------------------------------------------------- long term
+def _model():
+    return hrc.SigmaLognormal(np.array([[[0.2, -0.05, -1.0, 0.3], [0.02, -0.03, -0.5, 0.2],
+                                         [0.01, -0.04, -0.2, 0.15]]] * 3))
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_long_term_positions_must_be_real(bad, msg):
+    from hrc.prediction import LongTermPredictor
+
+    with pytest.raises(ShapeError, match=f"goal: .*{msg}"):
+        LongTermPredictor(_model(), bad)
+    with pytest.raises(ShapeError, match=f"future goal: .*{msg}"):
+        LongTermPredictor(_model(), [0.3, 0.2, 0.1], future=[(_model(), bad)])
+    pred = LongTermPredictor(_model(), [0.3, 0.2, 0.1])
+    with pytest.raises(ShapeError, match=f"position: .*{msg}"):
+        pred.step(0.0, bad)
+    assert pred.last is None
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_long_term_positions_must_be_finite_and_3d(bad):
+    from hrc.prediction import LongTermPredictor
+
+    with pytest.raises(NonFiniteError, match="goal must be finite"):
+        LongTermPredictor(_model(), _with(bad))
+    pred = LongTermPredictor(_model(), [0.3, 0.2, 0.1])
+    with pytest.raises(NonFiniteError, match="position must be finite"):
+        pred.step(0.0, _with(bad, 2))
+    with pytest.raises(ShapeError, match=r"position: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+        pred.step(0.0, [0.1, 0.2])
+    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\).*got \(1, 3\)"):
+        LongTermPredictor(_model(), [[0.3, 0.2, 0.1]])
+
+
+@pytest.mark.parametrize("bad", [1.0 + 0.5j, "0.5", np.array([0.5, 0.6]), None])
+def test_long_term_times_must_be_one_real_number(bad):
+    """float('0.5') parsed text; float(0.5j) raised Python's TypeError; np.isfinite('0.5')
+    numpy's; a complex start_time was stored and failed in the first step."""
+    from hrc.prediction import LongTermPredictor
+
+    pred = LongTermPredictor(_model(), [0.3, 0.2, 0.1], start_time=0.0)
+    if bad is not None:
+        with pytest.raises(ShapeError, match="t: expected"):
+            pred.step(bad, [0.0, 0.0, 0.0])
+        with pytest.raises(ShapeError, match="start_time: expected"):
+            LongTermPredictor(_model(), [0.3, 0.2, 0.1], start_time=bad)
+        with pytest.raises(ShapeError, match="start_time: expected"):
+            pred.reset(start_time=bad)
+        with pytest.raises(ShapeError, match="dt: expected"):
+            LongTermPredictor(_model(), [0.3, 0.2, 0.1], dt=bad)
+        assert pred.start_time == 0.0 and pred.last is None
+    with pytest.raises(NonFiniteError, match="t must be finite"):
+        pred.step(np.inf, [0.0, 0.0, 0.0])
+
+
+def test_long_term_valid_input_unchanged():
+    """Lists, ints and numpy scalars give bit for bit what float64 arrays give."""
+    from hrc.prediction import LongTermPredictor
+
+    goal = np.array([0.3, 0.2, 0.1])
+    a = LongTermPredictor(_model(), goal, start_time=0.0, dt=0.05)
+    b = LongTermPredictor(_model(), goal.tolist(), start_time=0, dt=np.float64(0.05))
+    for k, x in enumerate([[0, 0, 0], [0.01, 0.005, 0.002], [0.03, 0.02, 0.01]]):
+        ta, fa = a.step(k / 30.0, np.asarray(x, dtype=float))
+        tb, fb = b.step(np.float64(k / 30.0), x)
+        assert fa == fb and np.array_equal(ta, tb) and np.array_equal(a.last.times, b.last.times)
+
+
+def _action():
+    t = np.linspace(0.0, 0.9, 28)
+    s = t / 0.9
+    x = (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None] * np.array([0.3, 0.2, 0.1])
+    return t, x
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_fit_beta_refuses_times_that_are_not_real(bad, msg):
+    from hrc.prediction.long_term import fit_beta, learn_prior
+
+    t, x = _action()
+    with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+        fit_beta(_model(), bad, x[:3])
+    with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+        learn_prior(_model(), [(t, x), (bad, x[:3])])
+
+
+def test_fit_beta_refuses_positions_that_are_not_real():
+    from hrc.prediction.long_term import fit_beta
+
+    t, x = _action()
+    ragged = x.tolist()
+    ragged[2] = ragged[2][:2]
+    for bad, msg in ((x + 1e-3j, "complex"), (x.astype(str), "<U"), (ragged, "inhomogeneous"),
+                     (np.ma.masked_array(x, mask=x > 0.2), "masked")):
+        with pytest.raises(ShapeError, match=f"x: .*{msg}"):
+            fit_beta(_model(), t, bad)
+    with pytest.raises(ShapeError, match=r"x: expected shape \(28, 3\) \(positions, m\), got \(28, 2\)"):
+        fit_beta(_model(), t, x[:, :2])
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_fit_beta_names_the_array_that_is_not_finite(bad):
+    from hrc.prediction.long_term import fit_beta
+
+    t, x = _action()
+    with pytest.raises(NonFiniteError, match="^t must be finite"):
+        fit_beta(_model(), _with(bad, 3, t), x)
+    xb = x.copy()
+    xb[4, 1] = bad
+    with pytest.raises(NonFiniteError, match="^x must be finite"):
+        fit_beta(_model(), t, xb)
+
+
+def test_fit_beta_valid_input_unchanged():
+    from hrc.prediction.long_term import fit_beta
+
+    t, x = _action()
+    b0, r0 = fit_beta(_model(), np.asarray(t.tolist(), dtype=float), np.asarray(x.tolist(), dtype=float))
+    b1, r1 = fit_beta(_model(), t.tolist(), x.tolist())
+    assert np.array_equal(b0, b1) and np.array_equal(r0, r1)
+
+
+# ----------------------------------------------------------------------------- safety
+JOINTS = {n: np.array([0.05 * i, 0.2 - 0.03 * i, 0.3 + 0.1 * i]) for i, n in enumerate(
+    ["pelvis", "neck", "head", "shoulder_left", "elbow_left", "wrist_left", "shoulder_right", "elbow_right",
+     "wrist_right"])}
+
+
+def _as_matrix(bad, rows):
+    """A bad value of NOT_REAL made into a (rows, 3) argument."""
+    if isinstance(bad, str):
+        return [[bad] * 3] * rows
+    if isinstance(bad, np.ma.MaskedArray):
+        return np.ma.masked_array(np.tile(bad.data, (rows, 1)), mask=np.tile(bad.mask, (rows, 1)))
+    if isinstance(bad, list) and isinstance(bad[0], list):  # ragged
+        return [[0.1, 0.2, 0.3]] * (rows - 1) + [[0.1, 0.2]]
+    return np.array([bad] * rows)
+
+
+def _doubled(bad):
+    """A bad value of NOT_REAL (3 values) made into 6 values of the same kind."""
+    if isinstance(bad, str) or (isinstance(bad, list) and isinstance(bad[0], list)):
+        return bad  # a str and a ragged list are refused whatever their length
+    if isinstance(bad, np.ma.MaskedArray):
+        return np.ma.concatenate([bad, bad])
+    if isinstance(bad, np.ndarray):
+        return np.r_[bad, bad]
+    return bad * 2
+
+
+def _prediction_args():
+    from hrc.safety import HumanModel
+
+    caps = HumanModel().capsules(JOINTS)
+    mean = np.array([[0.6, 0.0, 0.5], [0.62, 0.01, 0.5]])
+    return caps, mean, np.eye(6) * 1e-4
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_predicted_hand_capsules_refuses_what_is_not_real(bad, msg):
+    """The mean, covariance and velocities lost an imaginary part or parsed text; text
+    velocities were stacked into a returned array of strings."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    with pytest.raises(ShapeError, match=f"mean: .*{msg}"):
+        predicted_hand_capsules(caps, "forearm_right", _as_matrix(bad, 2), cov)
+    with pytest.raises(ShapeError, match=f"covariance: .*{msg}"):
+        predicted_hand_capsules(caps, "forearm_right", mean, _as_matrix(bad, 6))
+    for what in ("velocity0", "velocity1"):
+        with pytest.raises(ShapeError, match=f"{what}: .*{msg}"):
+            predicted_hand_capsules(caps, "forearm_right", mean, cov, **{what: _as_matrix(bad, 6)})
+
+
+@pytest.mark.parametrize("bad", [0.1j, "0.1", [0.1]])
+def test_predicted_hand_capsules_dt_must_be_one_real_number(bad):
+    """np.isfinite('0.1') and 0.1j > 0 raised numpy's or Python's TypeError."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    with pytest.raises(ShapeError, match="dt: expected"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, dt=bad)
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_predicted_hand_capsules_refuses_what_is_not_finite(bad):
+    """A NaN velocity was returned as the controller's distance-rate input."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    m = mean.copy()
+    m[1, 2] = bad
+    with pytest.raises(NonFiniteError, match="mean: the predicted positions must be finite"):
+        predicted_hand_capsules(caps, "forearm_right", m, cov)
+    v = np.zeros((6, 3))
+    v[3, 0] = bad
+    for what in ("velocity0", "velocity1"):
+        with pytest.raises(NonFiniteError, match=f"{what}: the end-point velocities must be finite"):
+            predicted_hand_capsules(caps, "forearm_right", mean, cov, **{what: v})
+    with pytest.raises(ShapeError, match=r"mean: expected shape \(M, 3\) with M >= 1 \(predicted positions, m\), got \(6,\)"):
+        predicted_hand_capsules(caps, "forearm_right", mean.ravel(), cov)
+    with pytest.raises(ShapeError, match=r"velocity1: expected shape \(6, 3\).*got \(6, 2\)"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, velocity1=v[:, :2])
+
+
+def test_predicted_hand_capsules_valid_input_unchanged():
+    from hrc._core import Capsules, uncertainty_radii
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    vel = np.arange(18.0).reshape(6, 3) / 100
+    out, v0, v1 = predicted_hand_capsules(caps, "forearm_right", mean.tolist(), cov.tolist(), k=2,
+                                          dt=np.float64(0.02), velocity0=vel.tolist(), velocity1=vel)
+    i = caps.names.index("forearm_right")
+    radii = uncertainty_radii(np.asarray(cov, dtype=float), 2.0)
+    ref = Capsules(np.vstack([caps.p0, caps.p0[[i, i]]]), np.vstack([caps.p1, mean]),
+                   np.concatenate([caps.radius, caps.radius[i] + radii]))
+    assert np.array_equal(out.p0, ref.p0) and np.array_equal(out.p1, ref.p1)
+    assert np.array_equal(out.radius, ref.radius)
+    assert np.array_equal(v0, np.vstack([vel, np.zeros((2, 3))]))
+    assert np.array_equal(v1[:6], vel)
+    assert np.array_equal(v1[6:], np.diff(np.vstack([caps.p1[i], mean]), axis=0) / 0.02)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from hrc.safety import lrmate200id7l
+
+    return lrmate200id7l()
+
+
+def _separation_args(robot):
+    q = np.array([0.0, 0.3, -0.2, 0.0, -0.5, 0.0])
+    ee = robot.fk(q)["flange"][:3, 3]
+    caps = hrc.Capsules([ee + [0.35, 0, -0.1]], [ee + [0.35, 0, 0.2]], [0.05])
+    return hrc.SeparationMonitor(), q, caps
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_separation_check_refuses_joint_velocities_that_are_not_real(robot, bad, msg):
+    from hrc.safety import separation_check
+
+    m, q, caps = _separation_args(robot)
+    with pytest.raises(ShapeError, match=f"dq: .*{msg}"):
+        separation_check(m, robot, q, _doubled(bad), caps)
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_separation_check_refuses_joint_velocities_that_are_not_finite(robot, bad):
+    """max(0, NaN) is 0: a NaN joint velocity read as a robot at rest, so the protective
+    distance came out shorter than for the robot moving (a silent unsafe answer)."""
+    from hrc.safety import separation_check
+
+    m, q, caps = _separation_args(robot)
+    dq = np.full(6, 0.1)
+    dq[2] = bad
+    with pytest.raises(NonFiniteError, match="dq: the joint velocities must be finite"):
+        separation_check(m, robot, q, dq, caps)
+    with pytest.raises(ShapeError, match=r"dq: expected shape \(6,\), one joint velocity per joint.*got \(3,\)"):
+        separation_check(m, robot, q, dq[:3], caps)
+
+
+def test_separation_check_valid_input_unchanged(robot):
+    from hrc.safety import separation_check
+
+    m, q, caps = _separation_args(robot)
+    res = robot.distance(q, caps)
+    jac = robot.jacobian(q, res.pair[0], res.points[0])
+    dq = jac.T @ res.normal * 3.0
+    v = max(0.0, float(res.normal @ (jac @ np.asarray(dq.tolist(), dtype=float))))
+    out = separation_check(m, robot, q, dq.tolist(), caps)
+    assert out == {**m.evaluate(res.min, v), "separation": res.min, "robot_speed": v}
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_human_model_joints_and_extra_must_be_real(bad, msg):
+    """A complex joint lost its imaginary part, a text joint or extra radius was parsed."""
+    from hrc.safety import HumanModel
+
+    with pytest.raises(ShapeError, match=f"skeleton joint 'elbow_left': .*{msg}"):
+        HumanModel().capsules({**JOINTS, "elbow_left": bad})
+    with pytest.raises(ShapeError, match=f"extra: .*{msg}"):
+        HumanModel().capsules(JOINTS, extra=_doubled(bad))
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_human_model_joints_and_extra_must_be_finite(bad):
+    from hrc.safety import HumanModel
+
+    with pytest.raises(NonFiniteError, match="skeleton joint 'hand_right': expected 3 finite coordinates"):
+        HumanModel().capsules({**JOINTS, "hand_right": _with(bad, 1)})
+    with pytest.raises(ShapeError, match=r"skeleton joint 'neck': expected 3 finite coordinates \(m\), got shape \(2,\)"):
+        HumanModel().capsules({**JOINTS, "neck": [0.1, 0.2]})
+    with pytest.raises(NonFiniteError, match="extra: the radius increases must be finite"):
+        HumanModel().capsules(JOINTS, extra=_with(bad, 4, np.zeros(6)))
+    with pytest.raises(ShapeError, match=r"extra: expected shape \(6,\).*got \(2,\)"):
+        HumanModel().capsules(JOINTS, extra=[0.1, 0.2])
+
+
+def test_human_model_valid_input_unchanged():
+    from hrc.safety import HumanModel
+
+    hm = HumanModel()
+    extra = np.linspace(0.0, 0.05, 6)
+    a = hm.capsules({k: np.asarray(v.tolist(), dtype=float) for k, v in JOINTS.items()},
+                    extra=np.asarray(extra.tolist(), dtype=float))
+    b = hm.capsules({k: v.tolist() for k, v in JOINTS.items()}, extra=extra.tolist())
+    assert np.array_equal(a.p0, b.p0) and np.array_equal(a.p1, b.p1) and np.array_equal(a.radius, b.radius)
+    assert np.array_equal(b.radius, hm.capsules(JOINTS).radius + extra)
+    assert np.array_equal(hm.capsules(JOINTS, extra=0.01).radius, hm.capsules(JOINTS).radius + 0.01)
+
+
+# ----------------------------------------------------------------------------- short term
+@pytest.fixture(scope="module")
+def net():
+    pytest.importorskip("torch")
+    from hrc.prediction import SemiAdaptableNet
+
+    return SemiAdaptableNet(past=3, future=2, hidden=5)
+
+
+def _windows(rows=2):
+    return np.arange(rows * 9, dtype=float).reshape(rows, 3, 3) / 100
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_net_inputs_and_origin_refuse_what_is_not_real(net, bad, msg):
+    """inputs and origin converted with np.asarray: an imaginary part dropped, text parsed."""
+    with pytest.raises(ShapeError, match=f"past: .*{msg}"):
+        net.inputs(_as_matrix(bad, 3), 0.0)
+    with pytest.raises(ShapeError, match=f"action: .*{msg}"):
+        net.inputs(_windows(3), bad)
+    with pytest.raises(ShapeError, match=f"p: .*{msg}"):
+        net.origin(bad)
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_net_inputs_and_origin_refuse_what_is_not_finite(net, bad):
+    w = _windows()
+    w[1, 2, 0] = bad
+    with pytest.raises(InvalidArgumentError, match="past: positions must be finite"):
+        net.inputs(w, 0.0)
+    with pytest.raises(InvalidArgumentError, match="action must be finite"):
+        net.inputs(_windows(), [0.0, bad])
+    with pytest.raises(InvalidArgumentError, match="p: positions must be finite"):
+        net.origin(_with(bad))
+
+
+def test_net_inputs_and_origin_check_shapes(net):
+    """A wrong window length failed in numpy's broadcasting against the standardization."""
+    with pytest.raises(ShapeError, match=r"past: expected shape \(\.\.\., 3, 3\), 3 positions \(m\) per window.*got \(2, 4, 3\)"):
+        net.inputs(np.zeros((2, 4, 3)), 0.0)
+    with pytest.raises(ShapeError, match=r"action: expected one label or labels broadcastable.*\(2,\), got shape \(3,\)"):
+        net.inputs(_windows(), [0.0, 1.0, 2.0])
+    with pytest.raises(ShapeError, match="action: expected numbers"):
+        net.inputs(_windows(), True)
+    with pytest.raises(ShapeError, match=r"p: expected shape \(\.\.\., 3\), positions in m, got \(2,\)"):
+        net.origin([0.1, 0.2])
+
+
+def test_net_inputs_and_origin_valid_input_unchanged(net):
+    from hrc.prediction.short_term import _encode
+
+    w = _windows()
+    a = [1.0, 0.0]
+    x = (_encode(np.asarray(w, dtype=float)) - net.in_mean.numpy()) / net.in_std.numpy()
+    ref = np.concatenate([x, np.array(a)[:, None], np.ones((2, 1))], axis=-1)
+    assert np.array_equal(net.inputs(w.tolist(), a), ref)
+    ref[:, -2] = 1.0
+    assert np.array_equal(net.inputs(w, 1), ref)
+    assert np.array_equal(net.origin(w[0].tolist()), np.asarray(w[0], dtype=float) * float(net.relative))
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_short_term_noise_init_must_be_real(net, bad, msg):
+    """An array noise_init went through np.asarray (complex lost its imaginary part, text was
+    parsed, a masked value's hidden data was used); a scalar one was named 'init'."""
+    from hrc.prediction import ShortTermPredictor
+
+    with pytest.raises(ShapeError, match=f"noise_init: .*{msg}"):
+        ShortTermPredictor(net, past=3, future=2, noise_init=_as_matrix(bad, 3 * net.future))
+    for scalar in ("1e-4", 1e-4 + 0j):
+        with pytest.raises(ShapeError, match="noise_init: expected real numbers"):
+            ShortTermPredictor(net, past=3, future=2, noise_init=scalar)
+
+
+def test_short_term_noise_init_valid_input_unchanged(net):
+    from hrc.prediction import ShortTermPredictor
+
+    m = 3 * net.future
+    init = np.diag(np.linspace(1e-4, 6e-4, m))
+    a = ShortTermPredictor(net, past=3, future=2, noise_init=np.asarray(init.tolist(), dtype=float))
+    b = ShortTermPredictor(net, past=3, future=2, noise_init=init.tolist())
+    c = ShortTermPredictor(net, past=3, future=2, noise_init=np.float32(2e-4))
+    assert np.array_equal(a.noise.value, b.noise.value)
+    assert np.array_equal(c.noise.value, float(np.float32(2e-4)) * np.eye(m))
+
+
+# ----------------------------------------------------------------------------- simulation
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_hand_model_refuses_what_is_not_real(bad, msg):
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    with pytest.raises(ShapeError, match=f"grip: .*{msg}"):
+        keypoints_local(bad)
+    with pytest.raises(ShapeError, match=f"yaw: .*{msg}"):
+        rotation_rpy(np.zeros(3), np.zeros(3), bad)
+    with pytest.raises(ShapeError, match=f"hand: .*{msg}"):
+        keypoints_world(_as_matrix(bad, 3), np.tile(np.eye(3), (3, 1, 1)), np.zeros(3))
+
+
+@pytest.mark.parametrize("bad", NOT_FINITE)
+def test_hand_model_refuses_what_is_not_finite(bad):
+    """np.clip(NaN) is NaN: a NaN grip gave NaN keypoints without a word."""
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    with pytest.raises(NonFiniteError, match=r"grip: expected finite values \(hand closure in \[0, 1\]\)"):
+        keypoints_local(_with(bad, 1, np.zeros(3)))
+    with pytest.raises(NonFiniteError, match=r"roll: expected finite values \(rad\)"):
+        rotation_rpy(_with(bad, 0, np.zeros(3)), 0.0, 0.0)
+    with pytest.raises(InvalidArgumentError, match="scale: expected a positive finite hand size"):
+        keypoints_local(np.zeros(3), scale=bad)
+    with pytest.raises(NonFiniteError, match="rotation: expected finite values"):
+        keypoints_world(np.zeros((3, 3)), np.full((3, 3, 3), bad), np.zeros(3))
+
+
+def test_hand_model_checks_shapes():
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    with pytest.raises(ShapeError, match=r"grip: expected shape \(T,\), one hand closure per frame, got \(\)"):
+        keypoints_local(0.5)
+    with pytest.raises(ShapeError, match=r"roll, pitch, yaw: shapes \(2,\), \(3,\), \(\) do not broadcast"):
+        rotation_rpy(np.zeros(2), np.zeros(3), 0.0)
+    with pytest.raises(ShapeError, match=r"hand: expected shape \(3, 3\) \(T from grip\).*got \(2, 3\)"):
+        keypoints_world(np.zeros((2, 3)), np.tile(np.eye(3), (3, 1, 1)), np.zeros(3))
+    with pytest.raises(ShapeError, match=r"rotation: expected shape \(3, 3, 3\).*got \(3, 3\)"):
+        keypoints_world(np.zeros((3, 3)), np.eye(3), np.zeros(3))
+    with pytest.raises(ShapeError, match="scale: expected"):
+        keypoints_local(np.zeros(3), scale="1.0")
+
+
+def test_hand_model_valid_input_unchanged():
+    from hrc.sim.hand import keypoints_local, keypoints_world, rotation_rpy
+
+    grip = np.array([0.0, 0.4, 1.3])  # clipped to [0, 1] as before
+    r = rotation_rpy([0.3, -1.0, 2.0], 0.1, np.array([1.0, 0.0, -2.5]))
+    assert np.array_equal(r, rotation_rpy(np.array([0.3, -1.0, 2.0]), np.full(3, 0.1), np.array([1.0, 0.0, -2.5])))
+    assert np.array_equal(keypoints_local(grip.tolist(), 1), keypoints_local(np.clip(grip, 0.0, 1.0)))
+    hand = np.arange(9.0).reshape(3, 3) / 10
+    ref = hand[:, None, :] + np.einsum("tij,tkj->tki", r, keypoints_local(grip, 1.1))
+    assert np.array_equal(keypoints_world(hand.tolist(), r, grip, 1.1), ref)
+
+
+def test_lognormal_stroke_refuses_bad_times_and_parameters():
+    """A NaN time read as before the onset (0 displacement, 0 speed); sigma = 0 divided by
+    zero; text times were parsed."""
+    from hrc.sim.human import lognormal_displacement, lognormal_speed
+
+    t = np.linspace(0.1, 1.0, 10)
+    for bad, msg in ((t + 1e-3j, "complex"), (t.astype(str), "<U"), ("0.5", "str")):
+        with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+            lognormal_displacement(bad, -0.5, 0.3)
+        with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+            lognormal_speed(bad, 0.4, -0.5, 0.3)
+    for bad in NOT_FINITE:
+        with pytest.raises(NonFiniteError, match="t: expected finite times"):
+            lognormal_displacement(_with(bad.values[0], 2, t), -0.5, 0.3)
+        with pytest.raises(InvalidArgumentError, match="must be finite"):
+            lognormal_speed(t, bad.values[0], -0.5, 0.3)
+    with pytest.raises(InvalidArgumentError, match="sigma: expected a positive log-time spread, got 0.0"):
+        lognormal_displacement(t, -0.5, 0.0)
+    with pytest.raises(ShapeError, match="mu: expected"):
+        lognormal_speed(t, 0.4, "-0.5", 0.3)
+
+
+def test_lognormal_stroke_valid_input_unchanged():
+    import math
+
+    from hrc.sim.human import lognormal_displacement, lognormal_speed
+
+    t = np.r_[0.0, np.linspace(0.05, 1.5, 30)]
+    mu, sigma = -0.6, 0.3
+    z = (np.log(t[1:]) - mu) / (sigma * math.sqrt(2.0))
+    assert np.array_equal(lognormal_displacement(t.tolist(), mu, sigma),
+                          np.r_[0.0, 0.5 * (1.0 + np.vectorize(math.erf)(z))])
+    speed = 0.4 / (sigma * math.sqrt(2.0 * math.pi) * t[1:]) * np.exp(-((np.log(t[1:]) - mu) ** 2) / (2.0 * sigma**2))
+    assert np.array_equal(lognormal_speed(t.tolist(), 0.4, mu, sigma), np.r_[0.0, speed])
+
+
+def test_reaching_motions_refuse_bad_parameters_and_positions():
+    from hrc.sim import reaching_short_term as rs
+
+    rng = np.random.default_rng(0)
+    params = np.array(rs.TV_PARAMS[0])
+    for bad, msg in ((params + 1e-3j, "complex"), (params.astype(str), "<U"),
+                     (np.ma.masked_array(params, mask=params > 1), "masked")):
+        with pytest.raises(ShapeError, match=f"params: .*{msg}"):
+            rs.tv_trial(bad, rng)
+        with pytest.raises(ShapeError, match=f"params: .*{msg}"):
+            rs.ti_trial(bad, rng)
+    p = rs.tv_trial(params, rng)
+    for bad, msg in ((p + 1e-3j, "complex"), (p.astype(str), "<U"), ([[0.1, 0.2], [0.3]], "inhomogeneous")):
+        with pytest.raises(ShapeError, match=f"positions: .*{msg}"):
+            rs.smooth(bad)
+    q = p.copy()
+    q[5, 1] = np.nan
+    with pytest.raises(NonFiniteError, match="positions: expected finite positions"):
+        rs.smooth(q)
+
+
+def test_reaching_motions_valid_input_unchanged():
+    from hrc.sim import reaching_short_term as rs
+
+    a = rs.tv_trial(rs.TV_PARAMS[1], np.random.default_rng(4), pace_drift=0.05)
+    b = rs.tv_trial(list(rs.TV_PARAMS[1]), np.random.default_rng(4), pace_drift=0.05)
+    assert np.array_equal(a, b)
+    ref = a.copy()
+    ref[1:] = 0.6 * a[:-1] + 0.4 * a[1:]
+    assert np.array_equal(rs.smooth(a.tolist()), ref)
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_scenario_predictors_refuse_histories_that_are_not_real(bad, msg):
+    """Both predictors converted the history with np.asarray (a complex history lost its
+    imaginary part, text was parsed) on the scenario's per-step path."""
+    from hrc.sim.safety_prediction import AdaptiveHandPredictor
+    from hrc.sim.safety_scenario import ConstantVelocityPredictor
+
+    class Never:
+        future = 3
+
+        def step(self, p, a):
+            raise AssertionError("reached the predictor")
+
+    hist = _as_matrix(bad, 4)
+    with pytest.raises(ShapeError, match=f"history: .*{msg}"):
+        ConstantVelocityPredictor().predict(hist, 0.02)
+    with pytest.raises(ShapeError, match=f"history: .*{msg}"):
+        AdaptiveHandPredictor(Never(), 0.02).predict(hist, 0.02)
+
+
+def test_constant_velocity_predictor_refuses_bad_history_dt_and_settings():
+    """A NaN in the window gave a NaN mean and covariance; dt = 0 divided by zero; window = 0
+    read the whole history (h[-0:])."""
+    from hrc.sim.safety_scenario import ConstantVelocityPredictor
+
+    cv = ConstantVelocityPredictor(window=4)
+    hist = np.linspace(0.0, 0.1, 24).reshape(8, 3)
+    for bad in (np.nan, np.inf):
+        h = hist.copy()
+        h[-2, 0] = bad
+        with pytest.raises(NonFiniteError, match="history: the last window of positions must be finite"):
+            cv.predict(h, 0.02)
+    h = hist.copy()
+    h[0, 0] = np.nan  # outside the window: not read
+    assert np.array_equal(cv.predict(h, 0.02)[0], cv.predict(hist, 0.02)[0])
+    for dt in (0.0, -0.02, np.nan):
+        with pytest.raises(InvalidArgumentError, match="dt: expected a positive finite sample period"):
+            cv.predict(hist, dt)
+    with pytest.raises(ShapeError, match="dt: expected"):
+        cv.predict(hist, "0.02")
+    with pytest.raises(ShapeError, match=r"history: expected shape \(T, 3\) with T >= 1 \(hand positions, m\), got \(8, 2\)"):
+        cv.predict(hist[:, :2], 0.02)
+    for kw in (dict(window=0), dict(horizon=0), dict(window=2.5), dict(noise=-0.01), dict(accel_psd=np.nan)):
+        with pytest.raises(InvalidArgumentError):
+            ConstantVelocityPredictor(**kw)
+
+
+def test_adaptive_hand_predictor_refuses_a_dt_that_is_not_a_number():
+    """abs(0.02j - 0.02) compared the modulus; a NaN dt passed abs(NaN) > tol (False)."""
+    from hrc.sim.safety_prediction import AdaptiveHandPredictor
+
+    class Echo:
+        future = 3
+
+        def step(self, p, a):
+            return p, a
+
+    ap = AdaptiveHandPredictor(Echo(), 0.02)
+    hist = np.linspace(0.0, 0.1, 24).reshape(8, 3)
+    with pytest.raises(ShapeError, match="dt: expected"):
+        ap.predict(hist, 0.02j)
+    with pytest.raises(InvalidArgumentError, match="dt: this predictor was trained at 0.02 s"):
+        ap.predict(hist, np.nan)
+    p, a = ap.predict(hist.tolist(), 0.02)
+    assert np.array_equal(p, hist[-1]) and a == 0.0
+
+
+def test_constant_velocity_predictor_valid_input_unchanged():
+    from hrc.sim.safety_scenario import ConstantVelocityPredictor
+
+    cv = ConstantVelocityPredictor(horizon=5, window=4, noise=0.01, accel_psd=1.0)
+    hist = np.random.default_rng(2).random((8, 3))
+    m0, c0 = cv.predict(hist, 0.02)
+    m1, c1 = cv.predict(hist.tolist(), np.float64(0.02))
+    assert np.array_equal(m0, m1) and np.array_equal(c0, c1)
+    # the closed form of the class docstring on the last window
+    h, dt = hist[-4:], 0.02
+    t = (np.arange(4) - 3) * dt
+    tc = t - t.mean()
+    v = (tc @ (h - h.mean(axis=0))) / (tc @ tc)
+    tau = dt * np.arange(1, 6)
+    np.testing.assert_allclose(m0, h.mean(axis=0) - v * t.mean() + tau[:, None] * v, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_camera_refuses_what_is_not_real(bad, msg):
+    from hrc.sim.workcell import PinholeCamera
+
+    with pytest.raises(ShapeError, match=f"target: .*{msg}"):
+        PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), bad)
+    cam = PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), np.array([0.3, 0.0, 0.1]))
+    with pytest.raises(ShapeError, match=f"points: .*{msg}"):
+        cam.project(_as_matrix(bad, 2))
+
+
+def test_camera_refuses_points_that_are_not_finite_or_3d():
+    """A NaN point projected to NaN pixels, which the docstring gives for 'behind the camera'."""
+    from hrc.sim.workcell import PinholeCamera
+
+    cam = PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), np.array([0.3, 0.0, 0.1]))
+    for bad in (np.nan, np.inf):
+        with pytest.raises(NonFiniteError, match="points: expected finite points"):
+            cam.project(np.array([[0.3, 0.0, 0.1], [bad, 0.0, 0.1]]))
+        with pytest.raises(NonFiniteError, match="up must be finite"):
+            PinholeCamera.look_at(np.zeros(3), np.ones(3), up=_with(bad, 0, (0.0, 0.0, 1.0)))
+    with pytest.raises(ShapeError, match=r"points: expected shape \(\.\.\., 3\).*got \(2, 2\)"):
+        cam.project(np.zeros((2, 2)))
+    with pytest.raises(ShapeError, match=r"position: expected shape \(3,\), a point in the world frame \(m\), got \(2,\)"):
+        PinholeCamera.look_at([1.0, 0.0], np.zeros(3))
+
+
+def test_camera_valid_input_unchanged():
+    from hrc.sim.workcell import PinholeCamera
+
+    a = PinholeCamera.look_at(np.array([1.25, 0.05, 0.85]), np.array([0.3, 0.0, 0.1]))
+    b = PinholeCamera.look_at([1.25, 0.05, 0.85], [0.3, 0.0, 0.1], up=[0, 0, 1])
+    assert np.array_equal(a.rotation, b.rotation) and np.array_equal(a.position, b.position)
+    pts = np.array([[0.3, 0.0, 0.1], [0.5, -0.2, 0.3], [3.0, 0.0, 0.5]])  # the last behind the camera
+    pc = (pts - a.position) @ a.rotation.T
+    uv = a.focal * pc[:, :2] / pc[:, 2:3] + np.array([a.cx, a.cy])
+    ref = np.where(pc[:, 2:3] > 1e-6, uv, np.nan)
+    assert np.array_equal(b.project(pts.tolist()), ref, equal_nan=True)
+    assert np.isnan(ref[2]).all()
