@@ -185,10 +185,11 @@ def test_qp_without_finite_limits_bounds_the_reference(vmax: float) -> None:
         assert slack == 0.0
 
 
-def _highs_qp(u_ref, w, a, b, vmax):
-    """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. a u <= b, |u| <= vmax by HiGHS's QP solver
-    (None when infeasible). Each row is divided by its norm first: the same feasible set,
-    and HiGHS's own scaling does not reach rows of 1e-6 or 1e8."""
+def _highs_qp(u_ref, w, a, b, vmax, lower=None):
+    """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. a u <= b, -vmax <= u <= vmax (lower <= u
+    <= vmax with ``lower``) by HiGHS's QP solver (None when infeasible). Each row is divided
+    by its norm first: the same feasible set, and HiGHS's own scaling does not reach rows of
+    1e-6 or 1e8."""
     highspy = pytest.importorskip("highspy")
     norm = np.linalg.norm(a, axis=1)
     a, b = a / norm[:, None], b / norm
@@ -196,7 +197,7 @@ def _highs_qp(u_ref, w, a, b, vmax):
     lp = highspy.HighsLp()
     lp.num_col_, lp.num_row_ = n, m
     lp.col_cost_ = -w * u_ref
-    lp.col_lower_, lp.col_upper_ = -vmax, vmax
+    lp.col_lower_, lp.col_upper_ = -vmax if lower is None else lower, vmax
     lp.row_lower_, lp.row_upper_ = np.full(m, -highspy.kHighsInf), b
     lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
     lp.a_matrix_.start_ = np.arange(0, n * m + 1, n)
@@ -218,15 +219,18 @@ def _highs_qp(u_ref, w, a, b, vmax):
     return np.array(h.getSolution().col_value)
 
 
-def _least_violation(a, b, vmax) -> float:
-    """min s s.t. a u <= b + s, |u| <= vmax, s >= 0 by HiGHS's LP solver (rows divided by
-    their largest norm: one common factor keeps the slack's meaning)."""
+def _least_violation(a, b, vmax, lower=None) -> float:
+    """min s s.t. a u <= b + s, |u| <= vmax (lower <= u <= vmax), s >= 0 by HiGHS's LP
+    solver (rows divided by their largest norm: one common factor keeps the slack's
+    meaning)."""
     from scipy.optimize import linprog
 
     c = np.linalg.norm(a, axis=1).max()
     n, m = a.shape[1], len(b)
+    lower = -np.asarray(vmax) if lower is None else lower
+    box = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None) for lo, hi in zip(lower, vmax)]
     res = linprog(np.r_[np.zeros(n), 1.0], A_ub=np.c_[a / c, -np.ones(m)], b_ub=b / c,
-                  bounds=[(-v, v) for v in vmax] + [(0, None)], method="highs")
+                  bounds=box + [(0, None)], method="highs")
     assert res.status == 0, res.message
     return float(res.x[-1]) * c
 
@@ -268,6 +272,120 @@ def test_qp_solves_badly_scaled_rows_against_highs(scale: float) -> None:
         sigma = 2.0 * max(float(np.abs(b).max()), 2.0 * row_scale * float(vmax.max()))
         assert slack <= s_star + f(nearest) / rho1 + 2e-6 * (s_star + sigma)
         assert f(u) <= f(nearest) * (1 + 1e-6) + 1e-8
+
+
+def _random_box(rng, n):
+    """Per joint one of: symmetric, an offset finite box (maybe without 0), one side
+    infinite, locked at a value."""
+    lower, upper = np.empty(n), np.empty(n)
+    for i in range(n):
+        kind = rng.integers(4)
+        lo, hi = np.sort(rng.uniform(-2.0, 2.0, 2))
+        if kind == 0:
+            lo, hi = -hi if hi > 0 else lo, abs(hi) if hi > 0 else -lo
+        elif kind == 2:
+            lo, hi = (-np.inf, hi) if rng.integers(2) else (lo, np.inf)
+        elif kind == 3:
+            hi = lo
+        lower[i], upper[i] = lo, hi
+    return lower, upper
+
+
+def test_qp_box_matches_highs() -> None:
+    """The box lower <= u <= upper (the controller's joint limits): against HiGHS's QP on
+    feasible problems and its LP's least violation on infeasible ones, as the symmetric
+    case above; boxes with and without 0, one-sided and locked joints."""
+    rng = np.random.default_rng(11)
+    feasible = infeasible = 0
+    for _ in range(300):
+        n, m = int(rng.integers(1, 7)), int(rng.integers(1, 5))
+        lower, upper = _random_box(rng, n)
+        u_ref, w = rng.normal(size=n) * 2.0, rng.uniform(0.5, 2.0, n)
+        a, b = rng.normal(size=(m, n)), rng.normal(size=m)
+        u, slack = safety_qp(u_ref, a, b, upper, w, lower=lower)
+        assert np.all((lower <= u) & (u <= upper)), (lower, u, upper)
+        np.testing.assert_array_equal(u[lower == upper], lower[lower == upper])
+        f = lambda x: 0.5 * float(np.sum(w * (x - u_ref) ** 2))  # noqa: E731
+        oracle = _highs_qp(u_ref, w, a, b, upper, lower)
+        if oracle is not None:
+            feasible += 1
+            assert slack <= 1e-9 * float(np.max(np.abs(a) @ np.abs(u) + np.abs(b)))
+            assert f(u) == pytest.approx(f(oracle), rel=1e-6, abs=1e-8)
+            np.testing.assert_allclose(u, oracle, atol=2e-4)
+            continue
+        infeasible += 1
+        s_star = _least_violation(a, b, upper, lower)
+        nearest = _highs_qp(u_ref, w, a, b + s_star * (1 + 1e-9) + 1e-12, upper, lower)
+        assert nearest is not None
+        assert slack >= s_star * (1 - 1e-6) - 1e-9
+        assert slack <= s_star + f(nearest) / 1e3 + 1e-5 * (1 + s_star)
+        assert f(u) <= f(nearest) * (1 + 1e-6) + 1e-8
+    assert feasible > 50 and infeasible > 50, (feasible, infeasible)
+    # The symmetric box given as lower = -vmax is the velocity-limit QP, bit for bit.
+    for _ in range(50):
+        n = int(rng.integers(1, 7))
+        u_ref, vmax, a, b = rng.normal(size=n), rng.uniform(0.5, 2, n), rng.normal(size=(3, n)), rng.normal(size=3)
+        plain, box = safety_qp(u_ref, a, b, vmax), safety_qp(u_ref, a, b, vmax, lower=-vmax)
+        np.testing.assert_array_equal(plain[0], box[0])
+        assert plain[1] == box[1]
+    for lower, upper in [([1.0], [0.0]), ([np.nan], [1.0]), ([np.inf], [np.inf]), ([-np.inf], [-np.inf])]:
+        with pytest.raises(hrc.InvalidArgumentError, match="joint 0 has lower"):
+            safety_qp([0.0], [[1.0]], [0.0], upper, lower=lower)
+    with pytest.raises(hrc.ShapeError):
+        safety_qp([0.0, 0.0], [[1.0, 1.0]], [0.0], [1.0, 1.0], lower=[-1.0])
+
+
+def test_the_controller_keeps_every_joint_inside_its_range(robot):
+    """With joint limits (the default) no command takes a joint past its URDF range within
+    dt, near a human or not, and a joint outside its range is sent back; without them the
+    same references do. Property over random configurations near the limits."""
+    lim = robot.limits
+    lower, upper, vmax = lim["lower"], lim["upper"], lim["velocity"]
+    dt = 0.05
+    on = hrc.SafetyController(robot, dt=dt)
+    off = hrc.SafetyController(robot, dt=dt, joint_limits=False)
+    assert on.joint_limits and not off.joint_limits and "joint_limits=True" in repr(on)
+    rng = np.random.default_rng(12)
+    passed = 0
+    for _ in range(150):
+        # Each joint within 0.5 vmax dt of a limit (inside), or 0.02 rad outside it, or free.
+        side = rng.integers(3, size=6)
+        q = rng.uniform(lower * 0.5, upper * 0.5)
+        near = rng.uniform(0, 0.5, 6) * vmax * dt
+        q = np.where(side == 1, upper - near, np.where(side == 2, lower + near, q))
+        outside = rng.random(6) < 0.1
+        q = np.where(outside & (side == 1), upper + 0.02, np.where(outside & (side == 2), lower - 0.02, q))
+        u_ref = rng.uniform(-1, 1, 6) * vmax
+        ee = robot.fk(q)["flange"][:3, 3]
+        hand = ee + rng.normal(size=3) * 0.15
+        caps = hrc.Capsules([hand], [hand + [0, 0, 0.2]], [0.05])
+        u, info = on.step(q, np.zeros(6), u_ref, caps)
+        nxt = q + u * dt
+        inside = (lower <= q) & (q <= upper)
+        tol = 1e-9 * np.maximum(1.0, np.abs(q))
+        assert np.all(nxt[inside] <= upper[inside] + tol[inside])
+        assert np.all(nxt[inside] >= lower[inside] - tol[inside])
+        assert np.all(np.abs(u) <= vmax * (1 + 1e-9))
+        # Outside: the joint moves back toward its range at the velocity limit (0.02 rad is
+        # less than vmax dt for every joint of this arm, so the box holds the return speed).
+        above, below = q > upper, q < lower
+        assert np.all(u[above] < 0) and np.all(u[below] > 0)
+        u_free, info_free = off.step(q, np.zeros(6), u_ref, caps)
+        passed += bool(np.any((q + u_free * dt > upper + 1e-9) | (q + u_free * dt < lower - 1e-9)))
+        assert not info_free["joint_limited"]
+        if info["constraints"] == 0:
+            np.testing.assert_allclose(u, np.clip(u_ref, np.maximum(-vmax, (lower - q) / dt), np.minimum(vmax, (upper - q) / dt)).clip(-vmax, vmax), atol=0)
+    assert passed > 20  # the property is not vacuous: without the limits, joints do leave
+
+
+def test_a_robot_without_position_ranges_is_refused_with_joint_limits():
+    xml = """<robot name="r"><link name="a"/><link name="b"><collision><geometry><sphere radius="0.1"/></geometry></collision></link>
+      <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"""
+    r = hrc.Robot.from_urdf_string(xml)
+    with pytest.raises(hrc.InvalidArgumentError, match="joint 'j' has equal lower and upper position limits"):
+        hrc.SafetyController(r)
+    u, info = hrc.SafetyController(r, joint_limits=False).step([0.0], [0.0], [0.3], hrc.Capsules([[3.0, 0, 0]], [[3.0, 0, 1]], [0.1]))
+    assert u[0] == 0.3 and not info["joint_limited"]
 
 
 def test_ssa_decreases_phi_for_an_approaching_hand(robot):

@@ -518,12 +518,25 @@ class SafetyController:
     the next phi <= 0 (discrete invariance: a pair inside d_min with phi < 0 only because the
     arm is retreating does not get an approaching ``u_ref`` back); these rows enter the QP only
     when they would otherwise be violated.
+
+    Joint limits: with ``joint_limits=True`` (the default) the command also keeps every
+    joint inside its URDF position range over the period: joint i's bounds are
+    ``clamp((lower_i - q_i)/dt, -v_i, v_i) <= u_i <= clamp((upper_i - q_i)/dt, -v_i, v_i)``
+    ([51] has only the velocity limits; this is the same first-order reading as the safety
+    rows). A joint found outside its range is sent back at up to its velocity limit. The
+    slack relaxes the safety rows only, never these bounds. A robot with a joint whose lower
+    and upper limits are equal (URDF reads a missing ``lower``/``upper`` as 0) or at one
+    infinity raises InvalidArgumentError: give the joint a range, make it fixed, or pass
+    ``joint_limits=False`` (the velocity limits alone).
     """
 
-    def __init__(self, robot: Robot, *, d_min: float = 0.15, k_phi: float = 0.2, eta: float = 0.01, dt: float = 0.05, weights: Optional[ArrayLike] = None) -> None: ...
+    def __init__(self, robot: Robot, *, d_min: float = 0.15, k_phi: float = 0.2, eta: float = 0.01, dt: float = 0.05, weights: Optional[ArrayLike] = None, joint_limits: bool = True) -> None: ...
     def step(self, q: ArrayLike, dq: ArrayLike, u_ref: ArrayLike, capsules: Capsules, v0: Optional[ArrayLike] = None, v1: Optional[ArrayLike] = None) -> tuple[np.ndarray, dict]:
-        """Safe joint velocity (dof,) and ``{"phi", "distance", "distance_rate", "constraints", "slack", "modified"}``.
+        """Safe joint velocity (dof,) and ``{"phi", "distance", "distance_rate", "constraints", "slack", "modified", "joint_limited"}``.
 
+        ``modified``: the command differs from ``u_ref`` clamped to the bounds (velocity
+        and position); ``joint_limited``: a position limit cut the bounds at ``u_ref``
+        (``u_ref`` clamped to the velocity limits alone would leave some joint's range).
         ``dq`` is the velocity being applied; ``v0``, ``v1`` (n, 3) the capsules' end-point
         velocities (None: a static human). A ``u_ref`` entry above 100 x the largest finite
         velocity limit (100 x 10 = 1000 when no limit is finite and positive), on any joint,
@@ -535,6 +548,7 @@ class SafetyController:
     k_phi: float
     eta: float
     dt: float
+    joint_limits: bool
 
 class SeparationMonitor:
     """ISO/TS 15066 speed and separation monitoring.
@@ -559,12 +573,17 @@ def uncertainty_radii(covariance: ArrayLike, k: float = 2.0) -> np.ndarray:
     NumericalError when a block's eigenvalues overflow, InvalidArgumentError when k * sigma does.
     """
 
-def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
+def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, weights: Optional[ArrayLike] = None, *, lower: Optional[ArrayLike] = None) -> tuple[np.ndarray, float]:
     """min 1/2 (u - u_ref)^T W (u - u_ref) s.t. A u <= b, |u| <= vmax -> (u, slack).
 
+    With ``lower`` (n,) the bounds are the box ``lower <= u <= vmax`` instead (each pair
+    ordered, not NaN, and not both at the same infinity; the velocity scale below is then
+    the largest finite max(|lower_i|, |vmax_i|)): what ``SafetyController`` solves with its
+    position limits.
+
     ``weights`` (the diagonal of W, default ones) must be positive and finite. A joint of
-    limit 0 is locked: its command is exactly 0 and the QP runs on the others (slack: the
-    largest violation of ``b`` when every joint is locked). Every entry
+    limit 0 (of equal bounds) is locked: its command is exactly that value and the QP runs
+    on the others (slack: the largest violation of ``b`` when every joint is locked). Every entry
     of ``u_ref``, on joints with or without a finite limit, must be at most 100 x the problem's
     velocity scale: the largest finite positive ``vmax``, or 10 (rad/s or m/s, about the
     fastest joint of an industrial arm) when there is none, i.e. |u_ref| <= 1000 with every
@@ -587,8 +606,8 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
     ShapeError
         Mismatched lengths, or input that is not real numbers.
     NonFiniteError, InvalidArgumentError
-        Non-finite u_ref, A or b; weights not positive and finite; a NaN or negative limit;
-        a reference beyond the bound above.
+        Non-finite u_ref, A or b; weights not positive and finite; a NaN or negative limit
+        (a box pair out of order, NaN or at one infinity); a reference beyond the bound above.
     NumericalError
         The solver failed (not seen on random rows of 1e-6 to 1e200 with offsets
         |b| / |a| up to 100 x the limits, but not ruled out).

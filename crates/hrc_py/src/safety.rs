@@ -2,7 +2,7 @@
 //! `uncertainty_radii` and `safety_qp`.
 
 use hrc_core::safety::distance::uncertainty_radii as core_radii;
-use hrc_core::safety::ssa::{solve_qp, SafetyController, SsaConfig};
+use hrc_core::safety::ssa::{solve_qp, solve_qp_box, SafetyController, SsaConfig};
 use hrc_core::safety::ssm::{SeparationMonitor, SsmConfig, SsmState};
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
@@ -30,9 +30,11 @@ fn uncertainty_radii<'py>(
     Ok(core_radii(&a.data, r / 3, k).py()?.into_pyarray(py))
 }
 
-/// The SSA QP alone: min ½(u−u_ref)ᵀW(u−u_ref) s.t. A u ≤ b, |u| ≤ vmax -> (u, slack).
+/// The SSA QP alone: min ½(u−u_ref)ᵀW(u−u_ref) s.t. A u ≤ b, |u| ≤ vmax -> (u, slack);
+/// with `lower`, the box lower ≤ u ≤ vmax instead.
 #[pyfunction]
-#[pyo3(signature = (u_ref, a, b, vmax, weights=None))]
+#[pyo3(signature = (u_ref, a, b, vmax, weights=None, *, lower=None))]
+#[allow(clippy::too_many_arguments)]
 fn safety_qp<'py>(
     py: Python<'py>,
     u_ref: &Bound<'_, PyAny>,
@@ -40,6 +42,7 @@ fn safety_qp<'py>(
     b: &Bound<'_, PyAny>,
     vmax: &Bound<'_, PyAny>,
     weights: Option<&Bound<'_, PyAny>>,
+    lower: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
     let u = float_array(u_ref, "u_ref", &[1])?.data;
     let n = u.len();
@@ -74,7 +77,11 @@ fn safety_qp<'py>(
         .map(|r| r.to_vec())
         .zip(bv)
         .collect();
-    let (x, s) = solve_qp(&u, &w, &rows, &vm).py()?;
+    let (x, s) = match lower {
+        None => solve_qp(&u, &w, &rows, &vm),
+        Some(l) => solve_qp_box(&u, &w, &rows, &float_array(l, "lower", &[1])?.data, &vm),
+    }
+    .py()?;
     Ok((x.into_pyarray(py), s))
 }
 
@@ -87,7 +94,8 @@ pub struct PySafetyController {
 #[pymethods]
 impl PySafetyController {
     #[new]
-    #[pyo3(signature = (robot, *, d_min=0.15, k_phi=0.2, eta=0.01, dt=0.05, weights=None))]
+    #[pyo3(signature = (robot, *, d_min=0.15, k_phi=0.2, eta=0.01, dt=0.05, weights=None, joint_limits=true))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         robot: &PyRobot,
         d_min: f64,
@@ -95,6 +103,7 @@ impl PySafetyController {
         eta: f64,
         dt: f64,
         weights: Option<&Bound<'_, PyAny>>,
+        joint_limits: bool,
     ) -> PyResult<Self> {
         let weights = match weights {
             Some(w) => float_array(w, "weights", &[1])?.data,
@@ -106,6 +115,7 @@ impl PySafetyController {
             eta,
             dt,
             weights,
+            joint_limits,
         };
         Ok(PySafetyController {
             inner: SafetyController::new((*robot.inner).clone(), cfg).py()?,
@@ -113,7 +123,7 @@ impl PySafetyController {
     }
 
     /// One step: returns (u (dof,), info dict with phi, distance, distance_rate, constraints,
-    /// slack, modified). `v0`, `v1` (n, 3): velocities of the capsules' end points (m/s);
+    /// slack, modified, joint_limited). `v0`, `v1` (n, 3): velocities of the capsules' end points (m/s);
     /// None means a static human.
     #[pyo3(signature = (q, dq, u_ref, capsules, v0=None, v1=None))]
     #[allow(clippy::too_many_arguments)]
@@ -151,6 +161,7 @@ impl PySafetyController {
         d.set_item("constraints", s.constraints)?;
         d.set_item("slack", s.slack)?;
         d.set_item("modified", s.modified)?;
+        d.set_item("joint_limited", s.joint_limited)?;
         Ok((s.u.into_pyarray(py), d))
     }
 
@@ -181,10 +192,15 @@ impl PySafetyController {
     fn dt(&self) -> f64 {
         self.inner.config().dt
     }
+    #[getter]
+    fn joint_limits(&self) -> bool {
+        self.inner.config().joint_limits
+    }
     fn __repr__(&self) -> String {
         let c = self.inner.config();
+        let limits = if c.joint_limits { "True" } else { "False" };
         format!(
-            "SafetyController(d_min={}, k_phi={}, eta={}, dt={})",
+            "SafetyController(d_min={}, k_phi={}, eta={}, dt={}, joint_limits={limits})",
             c.d_min, c.k_phi, c.eta, c.dt
         )
     }

@@ -1,6 +1,7 @@
 //! The safe set algorithm (SSA) of Liu & Tomizuka (ref. [51]) for a joint-velocity-controlled
 //! arm: the smallest change of the efficiency controller's joint velocity `u_ref` that makes the
-//! safety index decrease wherever it is non-negative, under joint velocity limits.
+//! safety index decrease wherever it is non-negative, under the joint velocity and position
+//! limits.
 //!
 //! Safety index of a robot-shape / human-capsule pair with signed distance d and rate ḋ:
 //!
@@ -38,8 +39,15 @@
 //! rest enter the QP only if its solution violates them (the outer loop adds the violated rows
 //! and solves again; it ends because the row set only grows).
 //!
+//! Joint limits (documented choice). [51] bounds the command by the velocity limits only. A
+//! command held for dt also moves the joint by u dt, so with `joint_limits` (the default) the
+//! box of joint i is `clamp((lower_i − q_i)/dt, −v_i, v_i) ≤ u_i ≤ clamp((upper_i − q_i)/dt,
+//! −v_i, v_i)`: no command takes a joint past its position limit within a period, and a joint
+//! found outside its range is sent back at up to its velocity limit (the clamps keep the box
+//! non-empty). The safety rows never outrank these bounds: a slack relaxes the rows only.
+//!
 //! The QP
-//! `min ½ (u − u_ref)ᵀ W (u − u_ref)  s.t.  A u ≤ b,  |u_i| ≤ v_max,i` is solved with clarabel.
+//! `min ½ (u − u_ref)ᵀ W (u − u_ref)  s.t.  A u ≤ b,  lo_i ≤ u_i ≤ hi_i` is solved with clarabel.
 //! When the limits make it infeasible, a second QP with one slack `s ≥ 0` on the safety rows
 //! (cost ρ_1 s + ½ ρ_2 s²) returns the least-violating command and reports the slack.
 //! Where these solves fail (rows of 1e-6 or 1e4 and more), the problem is solved again with
@@ -69,6 +77,8 @@ pub struct SsaConfig {
     pub dt: f64,
     /// Weights W (diagonal, one per joint; empty = identity).
     pub weights: Vec<f64>,
+    /// Keep every joint within its position limits over the next period (see "Joint limits").
+    pub joint_limits: bool,
 }
 
 impl Default for SsaConfig {
@@ -79,6 +89,7 @@ impl Default for SsaConfig {
             eta: 0.01,
             dt: 0.05,
             weights: Vec::new(),
+            joint_limits: true,
         }
     }
 }
@@ -97,8 +108,12 @@ pub struct SsaStep {
     pub constraints: usize,
     /// Slack needed (0 when the constraints were met exactly).
     pub slack: f64,
-    /// True when the command differs from `u_ref` clamped to the limits.
+    /// True when the command differs from `u_ref` clamped to the limits (velocity and, with
+    /// `joint_limits`, position).
     pub modified: bool,
+    /// True when a position limit cut the box at `u_ref`: `u_ref` clamped to the velocity
+    /// limits alone would have taken some joint past its range within the period.
+    pub joint_limited: bool,
 }
 
 /// The SSA controller for one robot.
@@ -144,6 +159,9 @@ impl SafetyController {
                 "robot",
                 "has no movable joint to command",
             ));
+        }
+        if cfg.joint_limits {
+            check_position_limits(&robot)?;
         }
         let weights = if cfg.weights.is_empty() {
             vec![1.0; robot.dof()]
@@ -218,6 +236,8 @@ impl SafetyController {
         shape_poses(r, &poses, &mut sp);
         check_shape_poses(r, &sp)?;
         let (k, dt) = (self.cfg.k_phi, self.cfg.dt);
+        let (lo, hi) = self.command_box(q);
+        let bounds = Bounds { lo: &lo, hi: &hi };
         let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
         let mut lazy: Vec<(Vec<f64>, f64)> = Vec::new();
         let mut solved = false;
@@ -259,23 +279,19 @@ impl SafetyController {
                 } else {
                     // Keep the next phi <= 0 (see "Invariance" above); lazily imposed.
                     let bound = nvh - (self.cfg.d_min.powi(2) - dp * dp) / c;
-                    let reach: f64 = a
-                        .iter()
-                        .zip(&r.limits().velocity)
-                        .map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v })
-                        .sum();
-                    if reach > bound {
+                    if bounds.reach(a.as_slice()).1 > bound {
                         lazy.push((a.iter().copied().collect(), bound));
                     }
                 }
             }
         }
         let vmax = &r.limits().velocity;
-        let clamped: Vec<f64> = u_ref
+        let clamped = bounds.clamp(u_ref);
+        let joint_limited = clamped
             .iter()
-            .zip(vmax)
-            .map(|(u, v)| u.clamp(-v, *v))
-            .collect();
+            .zip(u_ref.iter().zip(vmax))
+            .any(|(c, (u, v))| *c != u.clamp(-v, *v));
+        let scale = velocity_scale(vmax);
         let mut u = clamped.clone();
         let mut slack = 0.0;
         loop {
@@ -293,7 +309,7 @@ impl SafetyController {
             if rows.is_empty() || (rows.len() == before && before > 0 && solved) {
                 break;
             }
-            let (x, s) = solve_qp(u_ref, &self.weights, &rows, vmax)?;
+            let (x, s) = solve_box(u_ref, &self.weights, &rows, bounds, scale)?;
             u = x;
             slack = s;
             solved = true;
@@ -307,7 +323,27 @@ impl SafetyController {
             constraints: rows.len(),
             slack,
             modified,
+            joint_limited,
         })
+    }
+
+    /// The command's box `(lo, hi)` at q: the velocity limits, narrowed with `joint_limits`
+    /// so that no joint passes its position range within dt (see "Joint limits").
+    fn command_box(&self, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let lim = self.robot.limits();
+        let dt = self.cfg.dt;
+        (0..q.len())
+            .map(|i| {
+                let v = lim.velocity[i];
+                if self.cfg.joint_limits {
+                    // Never NaN: q finite, dt > 0, limits not at infinity (checked in new).
+                    let to = |p: f64| ((p - q[i]) / dt).clamp(-v, v);
+                    (to(lim.lower[i]), to(lim.upper[i]))
+                } else {
+                    (-v, v)
+                }
+            })
+            .unzip()
     }
 
     /// The full distance result at q (for callers that want it beside the command).
@@ -318,6 +354,34 @@ impl SafetyController {
         check_shape_poses(&self.robot, &sp)?;
         Ok(distance_posed(&self.robot, &sp, human))
     }
+}
+
+/// Refuses position limits that the joint-limit box cannot use. Equal limits are what URDF
+/// gives a revolute or prismatic joint whose `<limit>` has no `lower`/`upper` (both default to
+/// 0), and what urdf-rs reads when `<limit>` is missing: holding such a joint still is rarely
+/// meant, so the caller chooses (fix the joint in the URDF, give it limits, or turn the
+/// position limits off).
+fn check_position_limits(robot: &Robot) -> Result<()> {
+    let lim = robot.limits();
+    for (i, name) in robot.joint_names().iter().enumerate() {
+        let (lo, hi) = (lim.lower[i], lim.upper[i]);
+        let reason = if lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+            format!("has its position range at infinity ([{lo}, {hi}])")
+        } else if lo == hi {
+            format!(
+                "has equal lower and upper position limits ({lo}), so joint_limits would hold \
+                 it still (URDF reads a missing lower/upper as 0): give it a range, make it a \
+                 fixed joint, or pass joint_limits=false"
+            )
+        } else {
+            continue;
+        };
+        return Err(HrcError::invalid(
+            "robot",
+            format!("joint '{name}' {reason}"),
+        ));
+    }
+    Ok(())
 }
 
 /// Largest accepted `|u_ref_i|`, in multiples of the problem's velocity scale (the largest
@@ -350,11 +414,17 @@ fn velocity_scale(vmax: &[f64]) -> (f64, &'static str) {
     }
 }
 
+/// A problem's velocity scale and where it comes from (see [`velocity_scale`]).
+type Scale = (f64, &'static str);
+
 /// Refuses a reference far outside the problem's velocity scale, on every joint (see
 /// [`MAX_REFERENCE_RATIO`]): a joint without a finite limit is measured by the same scale
 /// as the others, so a reference of 10⁵ × their limits cannot ill-condition the QP either.
 fn check_reference(u_ref: &[f64], vmax: &[f64]) -> Result<()> {
-    let (scale, source) = velocity_scale(vmax);
+    check_reference_at(u_ref, velocity_scale(vmax))
+}
+
+fn check_reference_at(u_ref: &[f64], (scale, source): Scale) -> Result<()> {
     let bound = MAX_REFERENCE_RATIO * scale;
     match u_ref.iter().position(|u| u.abs() > bound) {
         None => Ok(()),
@@ -370,6 +440,61 @@ fn check_reference(u_ref: &[f64], vmax: &[f64]) -> Result<()> {
     }
 }
 
+/// Per-joint bounds `lo_i ≤ u_i ≤ hi_i` on the command (±inf: none), `lo_i ≤ hi_i`. The
+/// velocity limits alone are the symmetric box `lo = −vmax`, `hi = vmax`.
+#[derive(Debug, Clone, Copy)]
+struct Bounds<'a> {
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+impl Bounds<'_> {
+    /// `(min, max)` of `aᵀ u` over the box; never NaN (finite rows, `lo ≤ hi`, 0 × inf
+    /// skipped). For the symmetric box these are `∓ Σ_j |a_j| vmax_j` exactly.
+    fn reach(&self, a: &[f64]) -> (f64, f64) {
+        let (mut low, mut high) = (0.0, 0.0);
+        for ((x, lo), hi) in a.iter().zip(self.lo).zip(self.hi) {
+            if *x > 0.0 {
+                low += x * lo;
+                high += x * hi;
+            } else if *x < 0.0 {
+                low += x * hi;
+                high += x * lo;
+            }
+        }
+        (low, high)
+    }
+
+    fn contains(&self, u: &[f64]) -> bool {
+        u.iter()
+            .zip(self.lo.iter().zip(self.hi))
+            .all(|(x, (lo, hi))| lo <= x && x <= hi)
+    }
+
+    /// Whether `u` is within the box to `tol` of each joint's larger bound magnitude.
+    fn contains_to(&self, u: &[f64], tol: f64) -> bool {
+        u.iter()
+            .zip(self.lo.iter().zip(self.hi))
+            .all(|(x, (lo, hi))| {
+                let m = tol * lo.abs().max(hi.abs());
+                lo - m <= *x && *x <= hi + m
+            })
+    }
+
+    fn clamp(&self, u: &[f64]) -> Vec<f64> {
+        u.iter()
+            .zip(self.lo.iter().zip(self.hi))
+            .map(|(x, (lo, hi))| x.clamp(*lo, *hi))
+            .collect()
+    }
+
+    /// A joint whose box is a single value (a zero velocity limit, or a joint that must move at
+    /// its limit to return into its range).
+    fn is_locked(&self, i: usize) -> bool {
+        self.lo[i] == self.hi[i]
+    }
+}
+
 /// `min ½ (u − u_ref)ᵀ W (u − u_ref)` s.t. `a_kᵀ u ≤ b_k` and `|u_i| ≤ vmax_i` (infinite limits
 /// are dropped). Returns the command and the slack on the safety rows (0 when feasible).
 ///
@@ -381,9 +506,65 @@ pub fn solve_qp(
     rows: &[(Vec<f64>, f64)],
     vmax: &[f64],
 ) -> Result<(Vec<f64>, f64)> {
+    check_problem(u_ref, w, rows, vmax.len())?;
+    if let Some(i) = vmax.iter().position(|v| v.is_nan() || *v < 0.0) {
+        return Err(HrcError::invalid(
+            "velocity limit",
+            format!("joint {i} has {}", vmax[i]),
+        ));
+    }
+    let lo: Vec<f64> = vmax.iter().map(|v| -v).collect();
+    let bounds = Bounds { lo: &lo, hi: vmax };
+    solve_box(u_ref, w, rows, bounds, velocity_scale(vmax))
+}
+
+/// [`solve_qp`] with the box `lower_i ≤ u_i ≤ upper_i` (±inf: none) in place of the
+/// symmetric velocity limits; the reference bound is measured by the largest finite bound
+/// magnitude `max(|lower_i|, |upper_i|)`.
+pub fn solve_qp_box(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    lower: &[f64],
+    upper: &[f64],
+) -> Result<(Vec<f64>, f64)> {
+    if lower.len() != upper.len() {
+        return Err(HrcError::shape(
+            "QP bounds",
+            format!("{} lower and upper bounds", upper.len()),
+            format!("{} lower bounds", lower.len()),
+        ));
+    }
+    check_problem(u_ref, w, rows, upper.len())?;
+    for (i, (lo, hi)) in lower.iter().zip(upper).enumerate() {
+        let usable = lo.is_finite() || hi.is_finite() || (*lo < 0.0 && *hi > 0.0);
+        if lo.is_nan() || hi.is_nan() || lo > hi || !usable {
+            return Err(HrcError::invalid(
+                "bounds",
+                format!(
+                    "joint {i} has lower {lo} and upper {hi}: expected lower <= upper, \
+                     neither NaN nor both at the same infinity"
+                ),
+            ));
+        }
+    }
+    let magnitude: Vec<f64> = lower
+        .iter()
+        .zip(upper)
+        .map(|(lo, hi)| lo.abs().max(hi.abs()))
+        .collect();
+    let bounds = Bounds {
+        lo: lower,
+        hi: upper,
+    };
+    solve_box(u_ref, w, rows, bounds, velocity_scale(&magnitude))
+}
+
+/// The checks every QP's data passes: lengths, finiteness, weights.
+fn check_problem(u_ref: &[f64], w: &[f64], rows: &[(Vec<f64>, f64)], joints: usize) -> Result<()> {
     let n = u_ref.len();
     ensure_len("u_ref", n, 1)?;
-    if w.len() != n || vmax.len() != n || rows.iter().any(|(a, _)| a.len() != n) {
+    if w.len() != n || joints != n || rows.iter().any(|(a, _)| a.len() != n) {
         return Err(HrcError::shape(
             "QP data",
             format!("{n} joints everywhere"),
@@ -403,32 +584,35 @@ pub fn solve_qp(
             format!("weights[{i}] = {} must be positive and finite", w[i]),
         ));
     }
-    if let Some(i) = vmax.iter().position(|v| v.is_nan() || *v < 0.0) {
-        return Err(HrcError::invalid(
-            "velocity limit",
-            format!("joint {i} has {}", vmax[i]),
-        ));
-    }
-    check_reference(u_ref, vmax)?;
-    if vmax.contains(&0.0) {
-        return solve_with_locked_joints(u_ref, w, rows, vmax);
+    Ok(())
+}
+
+/// The QP on checked data, with the reference measured by `scale`.
+fn solve_box(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    bounds: Bounds,
+    scale: Scale,
+) -> Result<(Vec<f64>, f64)> {
+    check_reference_at(u_ref, scale)?;
+    if (0..u_ref.len()).any(|i| bounds.is_locked(i)) {
+        return solve_with_locked_joints(u_ref, w, rows, bounds, scale);
     }
     // The direct solve first: what it solves is solved exactly as before the scaled path
     // existed (as the controller's O(1) rows nearly always are). Only where it fails (in the
     // solver, with a false "infeasible" for the relaxed QP, or off the limits or rows) is the
     // problem solved again, scaled.
-    match solve_direct(u_ref, w, rows, vmax) {
-        Ok(Some(sol)) if plausible(&sol, rows, vmax) => return Ok(sol),
+    // Either answer may pass a bound by the solver's tolerance (~1e-9 relative; the direct
+    // one is accepted to 1e-6): a joint's limit is a hard one, so it is clamped.
+    match solve_direct(u_ref, w, rows, bounds) {
+        Ok(Some(sol)) if plausible(&sol, rows, bounds) => return Ok((bounds.clamp(&sol.0), sol.1)),
         Ok(_) | Err(HrcError::Numerical(_)) => {}
         Err(e) => return Err(e),
     }
-    let scaled = ScaledRows::new(rows, vmax);
-    let mut sol = solve_scaled(u_ref, w, &scaled, vmax)?;
-    // The interior-point solution may pass a bound by the solver's tolerance (~1e-9
-    // relative); a joint's velocity limit is a hard one.
-    for (x, v) in sol.0.iter_mut().zip(vmax) {
-        *x = x.clamp(-v, *v);
-    }
+    let scaled = ScaledRows::new(rows, bounds, scale.0);
+    let mut sol = solve_scaled(u_ref, w, &scaled, bounds)?;
+    sol.0 = bounds.clamp(&sol.0);
     if sol.1 > 0.0 {
         sol.1 = scaled.violation(&sol.0);
     }
@@ -438,10 +622,10 @@ pub fn solve_qp(
 /// Whether a solution `(u, s)` keeps the limits and the rows (relaxed by s) to 10⁻⁶ relative.
 /// clarabel's "almost solved" answers on rows of 1e4 or more passed a limit by more than half
 /// of it.
-fn plausible(sol: &(Vec<f64>, f64), rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> bool {
+fn plausible(sol: &(Vec<f64>, f64), rows: &[(Vec<f64>, f64)], bounds: Bounds) -> bool {
     let (u, s) = sol;
     let tol = 1e-6;
-    u.iter().zip(vmax).all(|(x, v)| x.abs() <= v * (1.0 + tol))
+    bounds.contains_to(u, tol)
         && rows.iter().all(|(a, b)| {
             let (dot, size) = a.iter().zip(u).fold((0.0, b.abs()), |(d, m), (x, y)| {
                 (d + x * y, m + (x * y).abs())
@@ -456,16 +640,16 @@ fn solve_direct(
     u_ref: &[f64],
     w: &[f64],
     rows: &[(Vec<f64>, f64)],
-    vmax: &[f64],
+    bounds: Bounds,
 ) -> Result<Option<(Vec<f64>, f64)>> {
-    if let Some(u) = nearest_within_limits(u_ref, w, rows, vmax)? {
+    if let Some(u) = nearest_within_limits(u_ref, w, rows, bounds)? {
         return Ok(Some((u, 0.0)));
     }
     let relaxed = Objective::Relaxed {
         cost: SLACK_COST,
         strict: false,
     };
-    Ok(qp(u_ref, w, rows, vmax, relaxed)?.map(|mut x| {
+    Ok(qp(u_ref, w, rows, bounds, relaxed)?.map(|mut x| {
         let s = x.pop().unwrap_or(0.0).max(0.0);
         (x, s)
     }))
@@ -476,16 +660,20 @@ fn nearest_within_limits(
     u_ref: &[f64],
     w: &[f64],
     rows: &[(Vec<f64>, f64)],
-    vmax: &[f64],
+    bounds: Bounds,
 ) -> Result<Option<Vec<f64>>> {
-    // The velocity bounds are rarely active: solve with the safety rows alone first; if that
-    // optimum satisfies the bounds it is also the optimum of the bounded problem (adding
-    // constraints that the optimum meets cannot change a convex problem's optimum).
-    // If the safety rows alone are infeasible, the bounded problem is too.
-    let free = vec![f64::INFINITY; u_ref.len()];
-    match qp(u_ref, w, rows, &free, Objective::Nearest)? {
-        Some(u) if u.iter().zip(vmax).all(|(x, v)| x.abs() <= *v) => Ok(Some(u)),
-        Some(_) => qp(u_ref, w, rows, vmax, Objective::Nearest),
+    // The bounds are rarely active: solve with the safety rows alone first; if that optimum
+    // satisfies the bounds it is also the optimum of the bounded problem (adding constraints
+    // that the optimum meets cannot change a convex problem's optimum). If the safety rows
+    // alone are infeasible, the bounded problem is too.
+    let (lo, hi) = (
+        vec![f64::NEG_INFINITY; u_ref.len()],
+        vec![f64::INFINITY; u_ref.len()],
+    );
+    let free = Bounds { lo: &lo, hi: &hi };
+    match qp(u_ref, w, rows, free, Objective::Nearest)? {
+        Some(u) if bounds.contains(&u) => Ok(Some(u)),
+        Some(_) => qp(u_ref, w, rows, bounds, Objective::Nearest),
         None => Ok(None),
     }
 }
@@ -504,48 +692,45 @@ const SLACK_COST: (f64, f64) = (1e3, 1e3);
 ///   `|b_k|` or `c_k v`, v the problem's [`velocity_scale`]: the largest violation
 ///   a command can have or need is then ~1 in the slack's unit.
 ///
-/// Rows that no command within the limits can violate (`Σ_j |a_kj| v_j ≤ b_k`) are dropped:
+/// Rows that no command within the limits can violate (`max_box a_kᵀ u ≤ b_k`) are dropped:
 /// they change neither problem.
 struct ScaledRows {
     kept: Vec<(Vec<f64>, f64)>,
-    /// `Σ_j |a_kj| v_j`: the most a command within the limits can make of row k.
+    /// `max_box a_kᵀ u`: the most a command within the limits can make of row k.
     reach: Vec<f64>,
     scale: Vec<f64>,
     sigma: f64,
-    /// Some row is violated by every command within the limits (`Σ_j |a_kj| v_j < −b_k`).
+    /// Some row is violated by every command within the limits (`min_box a_kᵀ u > b_k`).
     hopeless: bool,
 }
 
 impl ScaledRows {
-    fn new(rows: &[(Vec<f64>, f64)], vmax: &[f64]) -> Self {
-        let reach = |a: &[f64]| -> f64 {
-            // never NaN: finite rows, limits >= 0, 0 x inf skipped
-            a.iter()
-                .zip(vmax)
-                .map(|(x, v)| if *x == 0.0 { 0.0 } else { x.abs() * v })
-                .sum()
-        };
-        let (kept, reach): (Vec<(Vec<f64>, f64)>, Vec<f64>) = rows
-            .iter()
-            .map(|row| (row.clone(), reach(&row.0)))
-            .filter(|((_, b), r)| r > b)
-            .unzip();
+    fn new(rows: &[(Vec<f64>, f64)], bounds: Bounds, speed: f64) -> Self {
+        let mut hopeless = false;
+        let mut kept = Vec::new();
+        let mut reach = Vec::new();
+        for row in rows {
+            let (low, high) = bounds.reach(&row.0);
+            if high > row.1 {
+                hopeless |= low > row.1;
+                kept.push(row.clone());
+                reach.push(high);
+            }
+        }
         let scale: Vec<f64> = kept
             .iter()
             .map(|(a, _)| power_of_two_near(a.iter().fold(0.0, |m: f64, x| m.max(x.abs()))))
             .collect();
-        let speed = velocity_scale(vmax).0;
         let sigma = kept
             .iter()
             .zip(&scale)
             .fold(0.0, |m: f64, ((_, b), c)| m.max(b.abs()).max(c * speed));
-        let sigma = power_of_two_near(sigma);
         ScaledRows {
-            hopeless: kept.iter().zip(&reach).any(|((_, b), r)| *r < -b),
+            hopeless,
             kept,
             reach,
             scale,
-            sigma,
+            sigma: power_of_two_near(sigma),
         }
     }
 
@@ -591,12 +776,12 @@ fn solve_scaled(
     u_ref: &[f64],
     w: &[f64],
     scaled: &ScaledRows,
-    vmax: &[f64],
+    bounds: Bounds,
 ) -> Result<(Vec<f64>, f64)> {
     // A row no command can meet makes the problem infeasible: straight to the slack (the
     // solver took long, or stalled, to prove it).
     if !scaled.hopeless {
-        if let Some(u) = nearest_within_limits(u_ref, w, &scaled.row_wise(0.0), vmax)? {
+        if let Some(u) = nearest_within_limits(u_ref, w, &scaled.row_wise(0.0), bounds)? {
             return Ok((u, 0.0));
         }
     }
@@ -606,13 +791,13 @@ fn solve_scaled(
     // The relaxed problem is never infeasible: a report of it, or a stall, is its cost's
     // range (see least_violation).
     let relaxed = Objective::Relaxed { cost, strict: true };
-    match qp(u_ref, w, &scaled.uniform(), vmax, relaxed) {
+    match qp(u_ref, w, &scaled.uniform(), bounds, relaxed) {
         Ok(Some(mut x)) => {
             x.pop();
             let slack = scaled.violation(&x);
             Ok((x, slack))
         }
-        Ok(None) | Err(HrcError::Numerical(_)) => least_violation(u_ref, w, scaled, vmax),
+        Ok(None) | Err(HrcError::Numerical(_)) => least_violation(u_ref, w, scaled, bounds),
         Err(e) => Err(e),
     }
 }
@@ -629,39 +814,71 @@ fn least_violation(
     u_ref: &[f64],
     w: &[f64],
     scaled: &ScaledRows,
-    vmax: &[f64],
+    bounds: Bounds,
 ) -> Result<(Vec<f64>, f64)> {
     let failed = || HrcError::Numerical("the relaxed safety QP did not solve".into());
-    let s_tilde = qp(u_ref, w, &scaled.uniform(), vmax, Objective::LeastViolation)?
-        .and_then(|x| x.last().copied())
-        .ok_or_else(failed)?
-        .max(0.0);
+    let s_tilde = qp(
+        u_ref,
+        w,
+        &scaled.uniform(),
+        bounds,
+        Objective::LeastViolation,
+    )?
+    .and_then(|x| x.last().copied())
+    .ok_or_else(failed)?
+    .max(0.0);
     let shift = scaled.sigma * (s_tilde * (1.0 + 1e-6) + 1e-6);
-    let u = qp(u_ref, w, &scaled.row_wise(shift), vmax, Objective::Nearest)?.ok_or_else(failed)?;
+    let u = qp(
+        u_ref,
+        w,
+        &scaled.row_wise(shift),
+        bounds,
+        Objective::Nearest,
+    )?
+    .ok_or_else(failed)?;
     let slack = scaled.violation(&u);
     Ok((u, slack))
 }
 
-/// [`solve_qp`] with the joints of limit 0 held at exactly 0: the QP on the others, whose
-/// rows keep only their columns. A locked joint's two bounds pinch its variable to a point,
-/// which left clarabel without an interior (NumericalError in ~0.2 % of random problems with
-/// every joint locked). With every joint locked the command is 0 and the slack the largest
-/// violation of `a_kᵀ 0 ≤ b_k`, the relaxed problem's exact optimum.
+/// [`solve_box`] with the locked joints (box of one value c_i) held at exactly c_i: the QP on
+/// the others, whose rows keep only their columns, the locked columns' `a_ki c_i` moved into
+/// the bounds. A locked joint's two bounds pinch its variable to a point, which left clarabel
+/// without an interior (NumericalError in ~0.2 % of random problems with every joint locked).
+/// With every joint locked the command is c and the slack the largest violation of
+/// `a_kᵀ c ≤ b_k`, the relaxed problem's exact optimum.
 fn solve_with_locked_joints(
     u_ref: &[f64],
     w: &[f64],
     rows: &[(Vec<f64>, f64)],
-    vmax: &[f64],
+    bounds: Bounds,
+    scale: Scale,
 ) -> Result<(Vec<f64>, f64)> {
-    let free: Vec<usize> = (0..vmax.len()).filter(|&i| vmax[i] > 0.0).collect();
-    let mut u = vec![0.0; vmax.len()];
+    let n = u_ref.len();
+    let free: Vec<usize> = (0..n).filter(|&i| !bounds.is_locked(i)).collect();
+    let locked: Vec<usize> = (0..n).filter(|&i| bounds.is_locked(i)).collect();
+    let mut u: Vec<f64> = (0..n)
+        .map(|i| {
+            if bounds.is_locked(i) {
+                bounds.hi[i]
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    // b_k − Σ_locked a_ki c_i (exactly b_k when every c_i is 0, as for a zero velocity limit).
+    let moved = |a: &[f64], b: f64| -> f64 { b - locked.iter().map(|&i| a[i] * u[i]).sum::<f64>() };
+    let reduced: Vec<(Vec<f64>, f64)> = rows
+        .iter()
+        .map(|(a, b)| (free.iter().map(|&i| a[i]).collect(), moved(a, *b)))
+        .collect();
     if free.is_empty() {
-        let slack = rows.iter().fold(0.0, |s: f64, (_, b)| s.max(-b));
+        let slack = reduced.iter().fold(0.0, |s: f64, (_, b)| s.max(-b));
         return Ok((u, slack));
     }
     let pick = |x: &[f64]| free.iter().map(|&i| x[i]).collect::<Vec<f64>>();
-    let reduced: Vec<(Vec<f64>, f64)> = rows.iter().map(|(a, b)| (pick(a), *b)).collect();
-    let (v, slack) = solve_qp(&pick(u_ref), &pick(w), &reduced, &pick(vmax))?;
+    let (lo, hi) = (pick(bounds.lo), pick(bounds.hi));
+    let sub = Bounds { lo: &lo, hi: &hi };
+    let (v, slack) = solve_box(&pick(u_ref), &pick(w), &reduced, sub, scale)?;
     for (&i, x) in free.iter().zip(v) {
         u[i] = x;
     }
@@ -687,7 +904,7 @@ fn qp(
     u_ref: &[f64],
     w: &[f64],
     rows: &[(Vec<f64>, f64)],
-    vmax: &[f64],
+    bounds: Bounds,
     objective: Objective,
 ) -> Result<Option<Vec<f64>>> {
     let n = u_ref.len();
@@ -715,7 +932,7 @@ fn qp(
         }
     }
     let p = CscMatrix::new(nv, nv, (0..=nv).collect(), (0..nv).collect(), pdiag);
-    // A by columns: safety rows first, then bounds u_i <= v, -u_i <= v, then -s <= 0.
+    // A by columns: safety rows first, then bounds u_i <= hi_i, -u_i <= -lo_i, then -s <= 0.
     let mut dense: Vec<Vec<f64>> = Vec::new();
     let mut b = Vec::new();
     for (a, bk) in rows {
@@ -727,12 +944,12 @@ fn qp(
         b.push(*bk);
     }
     for i in 0..n {
-        if vmax[i].is_finite() {
-            for sign in [1.0, -1.0] {
+        for (sign, bound) in [(1.0, bounds.hi[i]), (-1.0, -bounds.lo[i])] {
+            if bound.is_finite() {
                 let mut r = vec![0.0; nv];
                 r[i] = sign;
                 dense.push(r);
-                b.push(vmax[i]);
+                b.push(bound);
             }
         }
     }
@@ -799,9 +1016,13 @@ mod tests {
         assert_eq!(s, 0.0);
     }
 
-    /// A box on a prismatic joint along x (velocity limit 1 m/s) facing a static human capsule
-    /// on its −x side: ḋ = u exactly, so the invariance row has a closed form.
+    /// A box on a prismatic joint along x (velocity limit 1 m/s, range ±5 m) facing a static
+    /// human capsule on its −x side: ḋ = u exactly, so the invariance row has a closed form.
     fn slider() -> SafetyController {
+        slider_with(true)
+    }
+
+    fn slider_with(joint_limits: bool) -> SafetyController {
         let urdf = r#"<robot name="s">
           <link name="base"/>
           <link name="box"><collision><geometry><box size="0.2 0.4 0.6"/></geometry></collision></link>
@@ -816,6 +1037,7 @@ mod tests {
                 eta: 0.05,
                 dt: 0.02,
                 weights: vec![],
+                joint_limits,
             },
         )
         .unwrap()
@@ -847,6 +1069,142 @@ mod tests {
         let st = ctl.step(&[0.0], &[0.0], &[-0.2], &human, &z, &z).unwrap();
         assert_eq!(st.u, vec![-0.2]);
         assert_eq!(st.constraints, 0);
+    }
+
+    #[test]
+    fn the_position_limits_bound_the_command_over_one_period() {
+        // Range [-5, 5] m, 1 m/s, dt = 0.02 s; the human far on the -x side (no safety row).
+        let z = [0.0; 3];
+        let far = Capsules::new(&[-9.0, 0.0, -0.1], &[-9.0, 0.0, 0.1], &[0.05], None).unwrap();
+        let (on, off) = (slider_with(true), slider_with(false));
+        // (q, u_ref, u with limits): 0.01 m from the upper limit allows 0.5 m/s; beyond it
+        // the joint returns at its velocity limit whatever the reference; inside, no change.
+        for (q, u_ref, want, limited) in [
+            (4.99, 1.0, 0.5, true),
+            (4.99, -0.3, -0.3, false),
+            (-4.995, -1.0, -0.25, true),
+            (5.5, 0.7, -1.0, true),
+            (5.01, 0.0, -0.5, true),
+            (0.0, 2.0, 1.0, false),
+        ] {
+            let st = on.step(&[q], &[0.0], &[u_ref], &far, &z, &z).unwrap();
+            assert!(
+                (st.u[0] - want).abs() < 1e-12,
+                "q {q}, u_ref {u_ref}: {:?}",
+                st.u
+            );
+            assert_eq!(st.joint_limited, limited, "q {q}, u_ref {u_ref}");
+            assert!(
+                !st.modified,
+                "the clamp to the box is not a safety modification"
+            );
+            let free = off.step(&[q], &[0.0], &[u_ref], &far, &z, &z).unwrap();
+            assert_eq!(free.u[0], u_ref.clamp(-1.0, 1.0));
+            assert!(!free.joint_limited);
+        }
+    }
+
+    #[test]
+    fn a_safety_row_does_not_push_a_joint_past_its_limit() {
+        // The human, 0.1 m from the box (inside d_min = 0.2), walks toward it at 1 m/s: the
+        // decrease row asks for u >= 1 - (0.3 - 0.001) / 0.304 = 0.0164 m/s, but 1e-4 m
+        // below the upper limit the box allows 0.005 m/s: the limit holds, the slack takes
+        // the rest. Without the position limits the row is met.
+        let q = 4.9999;
+        let x = 1.75 + q; // box face at 1.9 + q, human radius 0.05
+        let human = Capsules::new(&[x, 0.0, -0.1], &[x, 0.0, 0.1], &[0.05], None).unwrap();
+        let v = [1.0, 0.0, 0.0];
+        let need = 1.0 - (0.3 - 0.001) / 0.304;
+        let st = slider().step(&[q], &[0.0], &[0.0], &human, &v, &v).unwrap();
+        assert!((st.u[0] - 0.005).abs() < 1e-9, "{:?}", st.u);
+        assert!((st.slack - (need - 0.005)).abs() < 1e-6, "{}", st.slack);
+        let free = slider_with(false)
+            .step(&[q], &[0.0], &[0.0], &human, &v, &v)
+            .unwrap();
+        assert!((free.u[0] - need).abs() < 1e-6, "{:?}", free.u);
+        assert_eq!(free.slack, 0.0);
+    }
+
+    #[test]
+    fn the_symmetric_box_solves_as_the_velocity_limits() {
+        // solve_qp is solve_qp_box on [-vmax, vmax]: bit-identical answers.
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..200 {
+            let n = 3;
+            let u_ref: Vec<f64> = (0..n).map(|_| 2.0 * next()).collect();
+            let vmax: Vec<f64> = (0..n).map(|_| next().abs() + 0.1).collect();
+            let rows: Vec<(Vec<f64>, f64)> = (0..3)
+                .map(|_| ((0..n).map(|_| next()).collect(), 0.5 * next()))
+                .collect();
+            let lo: Vec<f64> = vmax.iter().map(|v| -v).collect();
+            let a = solve_qp(&u_ref, &[1.0; 3], &rows, &vmax).unwrap();
+            let b = solve_qp_box(&u_ref, &[1.0; 3], &rows, &lo, &vmax).unwrap();
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn unusable_position_limits_are_refused() {
+        for (lo, hi, what) in [("0", "0", "equal"), ("inf", "inf", "infinity")] {
+            let urdf = format!(
+                r#"<robot name="s"><link name="base"/>
+                  <link name="box"><collision><geometry><box size="0.2 0.4 0.6"/></geometry></collision></link>
+                  <joint name="j" type="prismatic"><parent link="base"/><child link="box"/><axis xyz="1 0 0"/><limit lower="{lo}" upper="{hi}" velocity="1"/></joint>
+                </robot>"#
+            );
+            let robot = crate::robot::urdf::from_str(&urdf, "s.urdf", &[]).unwrap();
+            let cfg = SsaConfig::default();
+            match SafetyController::new(robot.clone(), cfg.clone()) {
+                Err(HrcError::InvalidArgument { reason, .. }) => {
+                    assert!(
+                        reason.contains("joint 'j'") && reason.contains(what),
+                        "{reason}"
+                    )
+                }
+                other => panic!("{lo}..{hi}: {other:?}"),
+            }
+            let off = SsaConfig {
+                joint_limits: false,
+                ..cfg
+            };
+            assert!(SafetyController::new(robot, off).is_ok());
+        }
+    }
+
+    #[test]
+    fn bad_boxes_are_refused() {
+        let rows = [(vec![1.0, 1.0], 0.0)];
+        for (lo, hi) in [
+            ([1.0, -1.0], [0.0, 1.0]),
+            ([f64::NAN, -1.0], [1.0, 1.0]),
+            ([f64::INFINITY, -1.0], [f64::INFINITY, 1.0]),
+            ([-1.0, f64::NEG_INFINITY], [1.0, f64::NEG_INFINITY]),
+        ] {
+            let r = solve_qp_box(&[0.0, 0.0], &[1.0; 2], &rows, &lo, &hi);
+            assert!(
+                matches!(r, Err(HrcError::InvalidArgument { .. })),
+                "{lo:?} {hi:?}: {r:?}"
+            );
+        }
+        // One-sided and locked boxes solve: u0 >= 0.5 (u0 = 0.5), u1 locked at -2.
+        let (u, s) = solve_qp_box(
+            &[0.0, 0.0],
+            &[1.0; 2],
+            &[(vec![1.0, 0.0], 10.0)],
+            &[0.5, -2.0],
+            &[f64::INFINITY, -2.0],
+        )
+        .unwrap();
+        assert!(
+            (u[0] - 0.5).abs() < 1e-7 && u[1] == -2.0 && s == 0.0,
+            "{u:?}"
+        );
     }
 
     #[test]
