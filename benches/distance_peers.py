@@ -127,10 +127,67 @@ def main() -> None:
     n = 500
     t = best_of(lambda: [safety_qp(u_ref, a, b, vmax) for _ in range(n)], 3) / n
     print(f"safety QP (clarabel) through Python: {t * 1e6:.1f} us per solve; budget 50 us: {'met' if t <= 50e-6 else 'MISSED'}")
+    peer = highs_qp_solver(u_ref, a, b, vmax)
+    if peer is None:
+        print("  (highspy not installed: no QP peer)")
+    else:
+        solve, answer = peer
+        tp = best_of(lambda: [solve() for _ in range(n)], 3) / n
+        ours = safety_qp(u_ref, a, b, vmax)[0]
+        print(f"  peer HiGHS QP (model passed and solved each time, one Highs object): {tp * 1e6:.1f} us; "
+              f"ratio peer / hrc {tp / t:.2f}x; max |u difference| {np.abs(answer() - ours).max():.1e}")
+
+    # One SafetyController step: FK, every robot-shape x capsule distance and Jacobian, the
+    # safety rows, the joint-limit box, the QP. The hand 0.12 m in front of the flange, moving
+    # toward it, so that rows are active.
+    ctl = hrc.SafetyController(robot)
+    qs = np.array([0.0, 0.3, -0.2, 0.0, -0.5, 0.0])
+    hand = robot.fk(qs)["flange"][:3, 3] + [0.12, 0.0, 0.0]
+    arm = hrc.Capsules([hand], [hand + [0.25, 0.0, 0.0]], [0.05])
+    vh = np.array([[-0.5, 0.0, 0.0]])
+    ref = np.array([0.0, 0.6, 0.0, 0.0, 0.0, 0.0])
+    _, info = ctl.step(qs, ref, ref, arm, vh, vh)
+    tc = best_of(lambda: [ctl.step(qs, ref, ref, arm, vh, vh) for _ in range(n)], 3) / n
+    print(f"SafetyController.step, {info['constraints']} active rows of {len(robot.shape_names)} x 1 pairs, "
+          f"through Python: {tc * 1e6:.1f} us")
+
+
+def highs_qp_solver(u_ref, a, b, vmax):
+    """A closure solving min 1/2 |u - u_ref|^2 s.t. a u <= b, |u| <= vmax with HiGHS's QP
+    solver (the model passed anew each call, as safety_qp builds its own), and one returning
+    its last answer; None without highspy."""
     try:
-        import highspy  # noqa: F401  (no QP peer measured here)
+        import highspy
     except ImportError:
-        pass
+        return None
+    n, m = len(u_ref), len(b)
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = n, m
+    lp.col_cost_ = -u_ref
+    lp.col_lower_, lp.col_upper_ = -vmax, vmax
+    lp.row_lower_, lp.row_upper_ = np.full(m, -highspy.kHighsInf), b
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
+    lp.a_matrix_.start_ = np.arange(0, n * m + 1, n)
+    lp.a_matrix_.index_ = np.tile(np.arange(n), m)
+    lp.a_matrix_.value_ = a.ravel()
+    hessian = highspy.HighsHessian()
+    hessian.dim_, hessian.format_ = n, highspy.HessianFormat.kTriangular
+    hessian.start_, hessian.index_, hessian.value_ = np.arange(n + 1), np.arange(n), np.ones(n)
+    model = highspy.HighsModel()
+    model.lp_, model.hessian_ = lp, hessian
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+
+    def solve():
+        h.clearModel()
+        h.passModel(model)
+        h.run()
+
+    def answer():
+        solve()
+        return np.array(h.getSolution().col_value)
+
+    return solve, answer
 
 
 if __name__ == "__main__":
