@@ -274,6 +274,67 @@ def test_qp_solves_badly_scaled_rows_against_highs(scale: float) -> None:
         assert f(u) <= f(nearest) * (1 + 1e-6) + 1e-8
 
 
+def _nearest_by_kkt(u_ref, a, b):
+    """min 1/2 |u - u_ref|^2 s.t. a u <= b (no bounds), exactly: the optimum is the projection
+    onto the rows of some active set S, u = u_ref - a_S^T lam with lam >= 0 and every row
+    kept; each of the 2^m sets is tried (rows normalised first, which changes no set: the
+    oracle is immune to their scale). None when no set gives a feasible point (infeasible)."""
+    from itertools import combinations
+
+    norm = np.linalg.norm(a, axis=1)
+    an, bn = a / norm[:, None], b / norm
+    m = len(bn)
+    for k in range(m + 1):
+        for active in combinations(range(m), k):
+            s_ = list(active)
+            if s_:
+                g = an[s_] @ an[s_].T
+                if np.linalg.cond(g) > 1e10:
+                    continue
+                lam = np.linalg.solve(g, an[s_] @ u_ref - bn[s_])
+                if np.any(lam < -1e-12):
+                    continue
+                u = u_ref - an[s_].T @ lam
+            else:
+                u = u_ref.copy()
+            if np.all(an @ u - bn <= 1e-9 * (1 + np.abs(bn) + np.abs(an) @ np.abs(u))):
+                return u
+    return None
+
+
+def test_qp_with_rows_of_mixed_magnitude_and_no_limits() -> None:
+    """Rows of 1e-12 to 1 beside bounds of 0.1 to 1, without finite limits: clarabel reported
+    DualInfeasible on 2-3.5 % of such problems (a row of 1e-11 with b = 0.3 is a constraint
+    1e10 away), a NumericalError on valid input. The rows are now given to the solver as a
+    working set; every problem solves. Oracle: the exact KKT point (active sets enumerated)
+    wherever it lies within the reference bound (100 x the nominal 10, i.e. |u| <= 1000);
+    beyond it (1e3 to 1e12 here, from rows of 1e-7 with bounds of -0.2), the documented
+    limit: the exact point, or a relaxed command whose slack is its violation. An
+    infeasible problem has slack > 0."""
+    rng = np.random.default_rng(8)
+    checked = far = 0
+    for _ in range(400):
+        n, m = int(rng.integers(1, 8)), int(rng.integers(1, 6))
+        u_ref = rng.normal(size=n)
+        a = rng.normal(size=(m, n)) * 10.0 ** rng.uniform(-12, 0, size=(m, 1))
+        b = rng.normal(size=m) * 10.0 ** rng.uniform(-1, 0, size=m)
+        u, slack = safety_qp(u_ref, a, b, np.full(n, np.inf))
+        assert np.all(np.isfinite(u)) and slack >= 0
+        size = float(np.max(np.abs(a) @ np.abs(u) + np.abs(b)))
+        assert slack == pytest.approx(max(0.0, float(np.max(a @ u - b))), rel=1e-6, abs=1e-6 * size)
+        exact = _nearest_by_kkt(u_ref, a, b)
+        if exact is None:
+            assert slack > 0
+            continue
+        if np.abs(exact).max() > 1000.0:
+            far += 1
+            continue
+        checked += 1
+        assert slack <= 1e-9 * size
+        np.testing.assert_allclose(u, exact, atol=1e-5 * max(1.0, float(np.abs(exact).max())))
+    assert checked > 100, (checked, far)
+
+
 def _random_box(rng, n):
     """Per joint one of: symmetric, an offset finite box (maybe without 0), one side
     infinite, locked at a value."""

@@ -598,8 +598,16 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
     badly scaled for the solver is solved as its lexicographic limit: the least
     violation s* (an LP), then the command nearest ``u_ref`` with violation at most
     s* + 1e-6 (s* + sigma), sigma the power of two nearest the largest |b_k| or
-    max|a_k| x velocity scale. On that path ``slack`` is the command's violation,
-    max_k (a_k . u - b_k)+, and the command is clamped to ``vmax`` exactly.
+    max|a_k| x velocity scale. That path gives the solver a working set of rows: those
+    ``u_ref`` (clamped to the bounds) violates, then those each answer violates, until none
+    is (exact; rows that never bind, such as a row of 1e-11 with b = 0.3, stalled the
+    solver). On that path ``slack`` is the command's violation, max_k (a_k . u - b_k)+.
+    Either answer is clamped to the bounds exactly.
+
+    Limit: without finite limits, a feasible problem whose nearest command lies 1e4 or
+    more times the velocity scale from ``u_ref`` (a row of 1e-7 with b = -0.2 needs
+    |u| ~ 2e6) may be answered by the relaxed QP (slack > 0): at that distance its cost
+    outweighs the slack's, and the solver cannot tell the problem from an infeasible one.
 
     Raises
     ------
@@ -609,8 +617,9 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
         Non-finite u_ref, A or b; weights not positive and finite; a NaN or negative limit
         (a box pair out of order, NaN or at one infinity); a reference beyond the bound above.
     NumericalError
-        The solver failed (not seen on random rows of 1e-6 to 1e200 with offsets
-        |b| / |a| up to 100 x the limits, but not ruled out).
+        The solver failed (not seen on random rows of 1e-200 to 1e300 with offsets
+        |b| / |a| up to 100 x the limits, nor on rows mixing 1e-12 and 1, but not ruled
+        out).
     """
 # --- short-term prediction (ch. 4) -------------------------------------------------------
 

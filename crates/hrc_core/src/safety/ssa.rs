@@ -414,6 +414,9 @@ fn velocity_scale(vmax: &[f64]) -> (f64, &'static str) {
     }
 }
 
+/// A safety row `(a_k, b_k)`: `a_kᵀ u ≤ b_k`.
+type Row = (Vec<f64>, f64);
+
 /// A problem's velocity scale and where it comes from (see [`velocity_scale`]).
 type Scale = (f64, &'static str);
 
@@ -500,6 +503,11 @@ impl Bounds<'_> {
 ///
 /// Fails with InvalidArgument for a reference beyond [`MAX_REFERENCE_RATIO`] x the largest
 /// finite positive limit (x [`NOMINAL_VELOCITY`] without one), on any joint.
+///
+/// Limit: without finite limits, a feasible problem whose nearest command lies ~10⁴ times
+/// the velocity scale or more from `u_ref` may be answered by the relaxed QP (slack > 0): its
+/// cost there outweighs the slack's by 10⁸ and more, and clarabel reports the problem of
+/// the rows alone infeasible.
 pub fn solve_qp(
     u_ref: &[f64],
     w: &[f64],
@@ -610,28 +618,70 @@ fn solve_box(
         Ok(_) | Err(HrcError::Numerical(_)) => {}
         Err(e) => return Err(e),
     }
-    let scaled = ScaledRows::new(rows, bounds, scale.0);
-    let mut sol = solve_scaled(u_ref, w, &scaled, bounds)?;
-    sol.0 = bounds.clamp(&sol.0);
-    if sol.1 > 0.0 {
-        sol.1 = scaled.violation(&sol.0);
-    }
-    Ok(sol)
+    solve_working_set(u_ref, w, rows, bounds, scale.0)
 }
+
+/// The scaled solve on a working set of rows: first those that `u_ref` clamped to the box
+/// violates, then, after each solve, the rows its answer violates (beyond [`plausible`]'s
+/// tolerance, relaxed by its slack), until none is. Exact: the answer minimises the
+/// problem of fewer rows, whose feasible set contains the full one's, and keeps every row,
+/// so it minimises the full problem. Rows that never bind are never given to the solver:
+/// a row of entries 1e-11 with a bound of 0.3 (a constraint 10¹⁰ away) made clarabel report
+/// DualInfeasible on problems without finite limits.
+fn solve_working_set(
+    u_ref: &[f64],
+    w: &[f64],
+    rows: &[(Vec<f64>, f64)],
+    bounds: Bounds,
+    speed: f64,
+) -> Result<(Vec<f64>, f64)> {
+    let start = bounds.clamp(u_ref);
+    let (mut work, mut rest): (Vec<Row>, Vec<Row>) = rows
+        .iter()
+        .cloned()
+        .partition(|row| !keeps(row, &start, 0.0));
+    loop {
+        let scaled = ScaledRows::new(&work, bounds, speed);
+        let (u, slack) = solve_scaled(u_ref, w, &scaled, bounds)?;
+        let u = bounds.clamp(&u);
+        let slack = if slack > 0.0 {
+            scaled.violation(&u)
+        } else {
+            0.0
+        };
+        let before = work.len();
+        let mut i = 0;
+        while i < rest.len() {
+            if keeps(&rest[i], &u, slack) {
+                i += 1;
+            } else {
+                work.push(rest.swap_remove(i));
+            }
+        }
+        if work.len() == before {
+            return Ok((u, slack));
+        }
+    }
+}
+
+/// Whether `u` keeps the row `aᵀ u ≤ b + s` to [`plausible`]'s tolerance.
+fn keeps((a, b): &(Vec<f64>, f64), u: &[f64], s: f64) -> bool {
+    let (dot, size) = a.iter().zip(u).fold((0.0, b.abs()), |(d, m), (x, y)| {
+        (d + x * y, m + (x * y).abs())
+    });
+    dot - b <= s + KEEP_TOLERANCE * (size + s)
+}
+
+/// Relative tolerance to which an answer keeps its bounds and rows (see [`plausible`]).
+const KEEP_TOLERANCE: f64 = 1e-6;
 
 /// Whether a solution `(u, s)` keeps the limits and the rows (relaxed by s) to 10⁻⁶ relative.
 /// clarabel's "almost solved" answers on rows of 1e4 or more passed a limit by more than half
 /// of it.
 fn plausible(sol: &(Vec<f64>, f64), rows: &[(Vec<f64>, f64)], bounds: Bounds) -> bool {
     let (u, s) = sol;
-    let tol = 1e-6;
-    bounds.contains_to(u, tol)
-        && rows.iter().all(|(a, b)| {
-            let (dot, size) = a.iter().zip(u).fold((0.0, b.abs()), |(d, m), (x, y)| {
-                (d + x * y, m + (x * y).abs())
-            });
-            dot - b <= s + tol * (size + s)
-        })
+    let tol = KEEP_TOLERANCE;
+    bounds.contains_to(u, tol) && rows.iter().all(|row| keeps(row, u, *s))
 }
 
 /// The QP on the rows as given (no scaling; the solver's slack): None when the relaxed QP is
