@@ -1392,6 +1392,7 @@ CONTROLLER = dict(
     eta=scalar(st.floats(0, 0.1) | POS),
     dt=scalar(st.floats(1e-3, 0.1) | POS),
     weights=A(st.none() | arrays([(6,)], st.floats(0.1, 3) | POS), st.one_of(arrays([(5,), (0,)]), arrays([(6,)], reals(-MAX, 0.0)), arrays([(6,)], nonfinite=True), st.sampled_from(JUNK))),
+    joint_limits=A(st.booleans(), st.sampled_from(JUNK)),
 )
 
 
@@ -1401,7 +1402,7 @@ def test_safety_controller(arm, kw, data):
     ctl = expect("SafetyController", core.SafetyController, arm, pure=False, **kw)
     if not ok(ctl):
         return
-    for attr in ("d_min", "k_phi", "eta", "dt"):
+    for attr in ("d_min", "k_phi", "eta", "dt", "joint_limits"):
         expect(f"SafetyController.{attr}", getattr, ctl, attr)
     repr(ctl)
     draw = data.draw
@@ -1475,6 +1476,8 @@ def qp_call(draw):
         b=array([(m,)], el, bad_shapes=[(m + 1,)]),
         vmax=array([(n,)], st.floats(0, 3) | NONNEG, bad_shapes=[(n + 1,)], bad_elements=reals(-MAX, -5e-324)),
         weights=A(st.none() | arrays([(n,)], st.floats(0.1, 3) | POS), st.one_of(arrays([(n,)], reals(-MAX, 0.0)), arrays([(n + 1,)]), st.sampled_from(JUNK))),
+        # The box's lower side: below, at or (refused) above vmax, one-sided at -inf.
+        lower=A(st.none() | arrays([(n,)], st.floats(-3, 3) | st.just(-np.inf)), st.one_of(arrays([(n + 1,)]), arrays([(n,)], nonfinite=True), st.sampled_from(JUNK))),
     )
     kw = draw(args(spec))
     vmax = kw["vmax"]
