@@ -24,6 +24,7 @@ from hrc._core import safety_qp
 from hrc.safety import lrmate200id7l, lrmate200id7l_urdf
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from _qp_peers import highs_qp_model, quiet_highs  # noqa: E402
 from _robot_peers import capsule_pose, coal, coal_shapes, pin, pin_model, random_configs  # noqa: E402
 
 B = 4096
@@ -160,23 +161,8 @@ def highs_qp_solver(u_ref, a, b, vmax):
         import highspy
     except ImportError:
         return None
-    n, m = len(u_ref), len(b)
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = n, m
-    lp.col_cost_ = -u_ref
-    lp.col_lower_, lp.col_upper_ = -vmax, vmax
-    lp.row_lower_, lp.row_upper_ = np.full(m, -highspy.kHighsInf), b
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
-    lp.a_matrix_.start_ = np.arange(0, n * m + 1, n)
-    lp.a_matrix_.index_ = np.tile(np.arange(n), m)
-    lp.a_matrix_.value_ = a.ravel()
-    hessian = highspy.HighsHessian()
-    hessian.dim_, hessian.format_ = n, highspy.HessianFormat.kTriangular
-    hessian.start_, hessian.index_, hessian.value_ = np.arange(n + 1), np.arange(n), np.ones(n)
-    model = highspy.HighsModel()
-    model.lp_, model.hessian_ = lp, hessian
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
+    model = highs_qp_model(highspy, u_ref, np.ones(len(u_ref)), a, b, -vmax, vmax)
+    h = quiet_highs(highspy)
 
     def solve():
         h.clearModel()

@@ -10,6 +10,7 @@ import hrc
 from hrc._core import safety_qp, uncertainty_radii
 from hrc.safety import HumanModel, lrmate200id7l, lrmate200id7l_urdf, predicted_hand_capsules, separation_check
 
+from _qp_peers import highs_qp_model, quiet_highs
 from _robot_peers import capsule_pose, coal, coal_distance, coal_shapes, pin, pin_model, random_configs
 
 
@@ -192,25 +193,9 @@ def _highs_qp(u_ref, w, a, b, vmax, lower=None):
     1e-6 or 1e8."""
     highspy = pytest.importorskip("highspy")
     norm = np.linalg.norm(a, axis=1)
-    a, b = a / norm[:, None], b / norm
-    n, m = len(u_ref), len(b)
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = n, m
-    lp.col_cost_ = -w * u_ref
-    lp.col_lower_, lp.col_upper_ = -vmax if lower is None else lower, vmax
-    lp.row_lower_, lp.row_upper_ = np.full(m, -highspy.kHighsInf), b
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kRowwise
-    lp.a_matrix_.start_ = np.arange(0, n * m + 1, n)
-    lp.a_matrix_.index_ = np.tile(np.arange(n), m)
-    lp.a_matrix_.value_ = a.ravel()
-    hessian = highspy.HighsHessian()
-    hessian.dim_, hessian.format_ = n, highspy.HessianFormat.kTriangular
-    hessian.start_, hessian.index_, hessian.value_ = np.arange(n + 1), np.arange(n), w
-    model = highspy.HighsModel()
-    model.lp_, model.hessian_ = lp, hessian
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.passModel(model)
+    lower = -vmax if lower is None else lower
+    h = quiet_highs(highspy)
+    h.passModel(highs_qp_model(highspy, u_ref, w, a / norm[:, None], b / norm, lower, vmax))
     h.run()
     status = h.getModelStatus()
     if status == highspy.HighsModelStatus.kInfeasible:

@@ -607,14 +607,16 @@ fn solve_box(
     if (0..u_ref.len()).any(|i| bounds.is_locked(i)) {
         return solve_with_locked_joints(u_ref, w, rows, bounds, scale);
     }
-    // The direct solve first: what it solves is solved exactly as before the scaled path
-    // existed (as the controller's O(1) rows nearly always are). Only where it fails (in the
-    // solver, with a false "infeasible" for the relaxed QP, or off the limits or rows) is the
-    // problem solved again, scaled.
-    // Either answer may pass a bound by the solver's tolerance (~1e-9 relative; the direct
-    // one is accepted to 1e-6): a joint's limit is a hard one, so it is clamped.
+    // The direct solve first: what it solves is solved as before the scaled path existed (as
+    // the controller's O(1) rows nearly always are). Only where it fails (in the solver, with
+    // a false "infeasible" for the relaxed QP, or off the limits or rows) is the problem
+    // solved again, scaled. Either answer may pass a bound by the solver's tolerance (~1e-9
+    // relative; the direct one is accepted to 1e-6): a joint's limit is a hard one, so the
+    // answer is clamped to the box.
     match solve_direct(u_ref, w, rows, bounds) {
-        Ok(Some(sol)) if plausible(&sol, rows, bounds) => return Ok((bounds.clamp(&sol.0), sol.1)),
+        Ok(Some(sol)) if plausible(&sol, rows, bounds) => {
+            return Ok((bounds.clamp(&sol.0), sol.1));
+        }
         Ok(_) | Err(HrcError::Numerical(_)) => {}
         Err(e) => return Err(e),
     }
