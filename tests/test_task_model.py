@@ -228,7 +228,8 @@ def test_from_nested_needs_actions_and_reads_deep_nesting() -> None:
 
 def recursive_from_nested(nested: str, actions) -> TaskModel:
     """``TaskModel.from_nested`` as written before it was made iterative (verbatim but for
-    ``cls``): the oracle of its results and of its errors."""
+    ``cls`` and for ids in ASCII digits only, ``in "0123456789"`` where it had
+    ``str.isdigit``): the oracle of its results and of its errors."""
     from hrc._core import EmptyInputError, InvalidArgumentError, UnknownNameError
     from hrc.planning.task_model import RELATIONS
 
@@ -240,9 +241,9 @@ def recursive_from_nested(nested: str, actions) -> TaskModel:
 
     def parse() -> int:
         nonlocal pos, next_id
-        if nested[pos].isdigit():
+        if nested[pos] in "0123456789":
             k = pos
-            while pos < len(nested) and nested[pos].isdigit():
+            while pos < len(nested) and nested[pos] in "0123456789":
                 pos += 1
             a = int(nested[k:pos])
             if a not in actions:
@@ -332,7 +333,7 @@ def test_from_nested_matches_the_recursive_parser() -> None:
                 if want[0] == "raised":
                     kinds.add(want[1])
     assert valid > 1000 and raised > 5000
-    assert {hrc.InvalidArgumentError, hrc.UnknownNameError, ValueError} <= kinds
+    assert kinds == {hrc.InvalidArgumentError, hrc.UnknownNameError}  # "²" was a bare ValueError
 
 
 def test_from_nested_reads_back_a_model_3000_deep() -> None:
@@ -673,3 +674,121 @@ def test_prod_and_req_on_ids_unchanged() -> None:
     assert list(model.req((x for x in [7]))) == [1, 1, 1, 1, 1, 1, 0, 0, 0]
     with pytest.raises(hrc.UnknownNameError):
         model.prod([1, 42])
+
+
+# ---------------------------------------------------------------- action ids
+IDS_NOT_READ = ["12", b"12", "1", [2.5], 2.5, np.float64(2.5), ["1", "2"], (1, "2"), np.array([2.5, 1.0]),
+                [float("inf")], float("nan"), [np.float64("nan")], None, [None], 1 + 0j, np.array(2.5)]
+
+
+@pytest.mark.parametrize("bad", IDS_NOT_READ, ids=repr)
+def test_indicators_refuse_text_and_non_integral_ids(bad) -> None:
+    """The string "12" was read as actions 1 and 2 (``list("12")``, then ``int``), [2.5] as
+    action 2 (``int`` truncates), inf was a bare OverflowError, 2.5 or None a bare TypeError:
+    each is a ShapeError naming the call, through every indicator."""
+    model = desktop_model()
+    for call in (model.prod, model.req):
+        with pytest.raises(hrc.ShapeError, match=rf"TaskModel\.{call.__name__}: expected an integer action id or a sequence of them, got "):
+            call(bad)
+    for call in (lambda: model.depends(bad, 1), lambda: model.independent(1, bad), lambda: model.parallel(bad, 2),
+                 lambda: model.parallel(2, bad), lambda: model.enabled(bad, []), lambda: model.enabled(7, bad)):
+        with pytest.raises(hrc.ShapeError, match="expected an integer action id or a sequence of them"):
+            call()
+
+
+def test_text_ids_say_text_is_not_read() -> None:
+    model = desktop_model()
+    with pytest.raises(hrc.ShapeError, match="got text '12'; text is not read as action ids"):
+        model.prod("12")
+    with pytest.raises(hrc.ShapeError, match=r"got '2' \(str\) at index 1; text is not read as action ids"):
+        model.req([1, "2"])
+    with pytest.raises(hrc.ShapeError, match=r"got 2\.5 \(float\) at index 0"):
+        model.prod([2.5])
+
+
+def test_integral_numbers_are_ids_as_in_the_demonstrations() -> None:
+    """The demonstrations read 2.0 and numpy integers as the ids 2 (``_validate``, unchanged;
+    the model learned from float demonstrations is the one from ints): the indicators read
+    them the same way (a single 2.0 or 0-d array was a bare TypeError)."""
+    plans = desktop_model().plans()[:40]
+    a = TaskModel.from_demonstrations(plans)
+    b = TaskModel.from_demonstrations([[float(x) for x in p] for p in plans])
+    c = TaskModel.from_demonstrations(np.array(plans, dtype=float))
+    assert a.table == b.table == c.table and a.root == b.root == c.root
+    model = desktop_model()
+    for x, want in [(2.0, 2), (np.float64(2.0), 2), (np.array(2), 2), (np.array(2.0), 2), (np.int32(2), 2),
+                    ([1.0, np.float32(2.0)], [1, 2]), (np.array([1.0, 2.0]), [1, 2]), ((np.uint8(1), 2.0), [1, 2])]:
+        assert np.array_equal(model.prod(x), model.prod(want)) and np.array_equal(model.req(x), model.req(want))
+    assert model.depends(7.0, [1.0, 2.0]) and model.parallel(1.0, np.array([3.0]))
+    assert model.enabled(7, np.array([1, 2, 3, 4, 5, 6])) and not model.enabled(7, np.array([1, 2, 3]))
+    assert model.enabled(3, np.array([], dtype=int)) and model.enabled(3, ()) and model.enabled(3, set())
+
+
+@pytest.mark.parametrize("bad", [[float("inf"), 1], [1, -np.inf]], ids=repr)
+def test_demonstrations_refuse_non_integral_ids(bad) -> None:
+    """inf was a bare OverflowError from ``int``."""
+    with pytest.raises(hrc.ShapeError, match=r"sequences\[0\]: action ids must be integers"):
+        TaskModel.from_demonstrations([bad])
+
+
+def test_unknown_ids_are_unknown_name_errors_in_every_indicator() -> None:
+    """``parallel`` looked the object of interaction up first: a bare KeyError."""
+    model = desktop_model()
+    calls = [lambda: model.parallel(1, 99), lambda: model.parallel([99], 1), lambda: model.parallel([1, 2], [3, 42]),
+             lambda: model.prod(99), lambda: model.req([1, 99]), lambda: model.depends(99, 1),
+             lambda: model.independent(1, 99), lambda: model.enabled(99, []), lambda: model.enabled(1, [99])]
+    for call in calls:
+        with pytest.raises(hrc.UnknownNameError, match=r"unknown action (99|42); expected one of: \[1, 2, 3, 4, 5, 6, 7, 8, 9\]"):
+            call()
+    assert model.parallel(1, 3) and not model.parallel(1, 2)
+
+
+@pytest.mark.parametrize(
+    "bad", [True, False, np.True_, -1, np.int64(-3), 2.5, float("nan"), float("inf"), "1", b"1", None, [1], 1 + 0j], ids=repr
+)
+def test_action_refuses_ids_that_are_not_numbers(bad) -> None:
+    """The id was not checked: a bool, text or 2.5 made an Action; a negative id one that
+    ``nested`` writes as "-1", which ``from_nested`` cannot read. Valid ids (integers >= 0,
+    as the demonstrations read them) are kept as given."""
+    with pytest.raises(hrc.InvalidArgumentError, match=r"id is the action's number; expected an integer >= 0 \(written as digits in a nested model\), got "):
+        Action(bad, "m", "o")
+    for v in (0, 1, 10**30, np.int64(3), np.uint8(4), 2.0, np.float64(5.0)):
+        assert Action(v, "m", "o").id is v
+    model = TaskModel.from_nested("s(0,p(1,2))", {a: Action(a, "m", f"o{a}") for a in (0, 1, 2)})
+    assert TaskModel.from_nested(model.nested(), model.actions).table == model.table
+
+
+def test_negative_demonstration_ids_are_refused() -> None:
+    """A model of negative ids was written as "p(-1,2)", which from_nested cannot read."""
+    with pytest.raises(hrc.InvalidArgumentError, match="Action -1: id is the action's number"):
+        TaskModel.from_demonstrations([[-1, 2], [2, -1]])
+
+
+def test_actions_must_be_actions_under_their_own_id() -> None:
+    """``{1: Action(2, ...)}``: the key was the id and the Action's own id was ignored."""
+    ok = {a: Action(a, "m", f"o{a}") for a in (1, 2)}
+    for acts in ({1: ok[1], 2: Action(3, "m", "o3")}, {1: ok[2], 2: ok[1]}):
+        with pytest.raises(hrc.InvalidArgumentError, match=r"actions\[\d\] is Action \d: expected each action under its own id"):
+            TaskModel.from_nested("s(1,2)", acts)
+        with pytest.raises(hrc.InvalidArgumentError, match="expected each action under its own id"):
+            TaskModel(acts, [Entry(3, "s", (1, 2))], 3)
+        with pytest.raises(hrc.InvalidArgumentError, match="expected each action under its own id"):
+            TaskModel.from_demonstrations([[1, 2]], objects=acts)
+    with pytest.raises(hrc.InvalidArgumentError, match=r"actions\[1\]: expected an Action, got str"):
+        TaskModel.from_nested("s(1,2)", {1: "o1", 2: ok[2]})
+    assert TaskModel.from_nested("s(1,2)", {np.int64(1): ok[1], 2.0: ok[2]}).plans() == [(1, 2)]
+
+
+@pytest.mark.parametrize("text", ["s(1,²)", "s(²,1)", "s(1²,3)", "s(1,٣)", "s(٣,1)", "p(1,3٣)", "s(1,３)", "٣"])
+def test_from_nested_reads_ascii_digits_only(text: str) -> None:
+    """'²' passed ``str.isdigit`` and failed ``int`` (a bare ValueError); the Arabic-Indic
+    '٣' (and the fullwidth '３') were read as action 3. Only 0-9 are digits of an id."""
+    acts = {a: Action(a, "m", f"o{a}") for a in (1, 3)}
+    with pytest.raises(hrc.InvalidArgumentError, match="bad nested model"):
+        TaskModel.from_nested(text, acts)
+
+
+@pytest.mark.parametrize("bad", [None, 12, b"s(1,2)", ["s(1,2)"]], ids=repr)
+def test_from_nested_needs_a_string(bad) -> None:
+    with pytest.raises(hrc.ShapeError, match="nested: expected a str"):
+        TaskModel.from_nested(bad, {a: Action(a, "m", f"o{a}") for a in (1, 2)})

@@ -41,6 +41,7 @@ Readings where the algorithm is not specific:
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from itertools import combinations, permutations, product
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
@@ -53,6 +54,31 @@ from hrc._core import EmptyInputError, InvalidArgumentError, ShapeError, Unknown
 RELATIONS = ("s", "i", "p")
 
 
+def _action_id(v: object) -> Optional[int]:
+    """``v`` as an action id (an int) if it is an integral number, else None.
+
+    The rule for every action id read by this module (demonstrations, :class:`Action`,
+    prod/req and the other indicators): a Python or numpy integer, or a number equal to an
+    integer, such as 2.0 (the demonstrations always took those, as label arrays are often
+    float). Not a bool (``int(True)`` is 1, see :func:`hrc._arrays.reject_bool`), not text
+    (``int("12")`` is 12, and ``list("12")`` is actions 1 and 2), not 2.5 (``int`` truncates
+    it to 2), NaN or inf.
+    """
+    if type(v) is int:  # the common case, first
+        return v
+    if isinstance(v, (bool, np.bool_, str, bytes, bytearray)):
+        return None
+    try:
+        return operator.index(v)  # type: ignore[arg-type]
+    except TypeError:
+        pass
+    try:
+        i = int(v)  # type: ignore[call-overload]
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return i if i == v else None
+
+
 @dataclass(frozen=True)
 class Action:
     """An atomic action ``[{motion, object}, attribute]`` (§6.2).
@@ -60,7 +86,11 @@ class Action:
     Attributes
     ----------
     id
-        Its number (e.g. 1-9 of Fig. 6.4).
+        Its number (e.g. 1-9 of Fig. 6.4): an integer >= 0, kept as given (a Python or numpy
+        integer, or an integral number such as 2.0, the ids the demonstrations take, see
+        :func:`_action_id`). Not negative: :meth:`TaskModel.nested` writes ids as digits,
+        which :meth:`TaskModel.from_nested` reads back. A bool, text, 2.5, NaN or a negative
+        id is an InvalidArgumentError.
     motion, object
         The type of movement and the object of interaction.
     human_time, robot_time
@@ -78,6 +108,12 @@ class Action:
     robot_time: float = 1.0
 
     def __post_init__(self) -> None:
+        i = _action_id(self.id)
+        if i is None or i < 0:
+            raise InvalidArgumentError(
+                f"Action {self.id!r}: id is the action's number; expected an integer >= 0 "
+                f"(written as digits in a nested model), got {self.id!r} ({type(self.id).__name__})"
+            )
         for name in ("human_time", "robot_time"):
             v = getattr(self, name)
             try:
@@ -196,13 +232,10 @@ def _validate(sequences: object, what: str = "sequences") -> list[tuple[int, ...
             raise ShapeError(f"{what}[{n}]: expected a sequence of integer action ids")
         raw = tuple(s)
         reject_bool(raw, f"{what}[{n}]", "integer action ids")
-        try:
-            t = tuple(map(int, raw))
-        except (TypeError, ValueError):
-            raise ShapeError(f"{what}[{n}]: action ids must be integers, got {list(raw)!r}") from None
-        if t != raw and any(isinstance(a, str) or a != b for a, b in zip(raw, t)):
+        t = tuple(map(_action_id, raw))
+        if None in t:  # inf was a bare OverflowError from int()
             raise ShapeError(f"{what}[{n}]: action ids must be integers, got {list(raw)!r}")
-        seqs.append(t)
+        seqs.append(t)  # type: ignore[arg-type]
     if not seqs:
         raise EmptyInputError(f"{what} is empty: expected at least 1 demonstration")
     m = len(seqs[0])
@@ -442,6 +475,25 @@ def _combine(relation: str, kid_plans: Sequence[Sequence[tuple[int, ...]]]) -> l
 
 
 # ---------------------------------------------------------------- the model
+#: The digits of an action id in a nested model: ASCII only ("²" passed str.isdigit() and
+#: failed int(); int() read the Arabic-Indic "٣" as 3).
+_DIGITS = frozenset("0123456789")
+
+
+def _check_actions(actions: Mapping[int, Action]) -> None:
+    """Raises unless ``actions`` maps ids to :class:`Action` values with that id (an
+    action's id was not compared with its key, so a mismatch went unnoticed)."""
+    for a, x in actions.items():
+        if not isinstance(x, Action):
+            raise InvalidArgumentError(
+                f"actions[{a!r}]: expected an Action, got {type(x).__name__}"
+            )
+        if _action_id(a) != _action_id(x.id):
+            raise InvalidArgumentError(
+                f"actions[{a!r}] is Action {x.id!r}: expected each action under its own id"
+            )
+
+
 def _check_tree(actions: Mapping[int, Action], table: Sequence[Entry], root: int) -> None:
     """Raises unless ``table`` is a tree over ``actions`` rooted at ``root``: known relations
     and children, no node under two parents (an action used twice), every action reached once
@@ -511,6 +563,7 @@ class TaskModel:
     _position: dict[int, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        _check_actions(self.actions)
         _check_tree(self.actions, self.table, self.root)
         self._children = {e.id: e.children for e in self.table}
         self._relation = {e.id: e.relation for e in self.table}
@@ -577,8 +630,11 @@ class TaskModel:
             A malformed string (naming the position), unbalanced parentheses, trailing text,
             or not every action used exactly once.
         """
+        if not isinstance(nested, str):
+            raise ShapeError(f"nested: expected a str such as 'i(s(1,2),p(3,4))', got {type(nested).__name__}")
         if not actions:
             raise EmptyInputError("actions is empty: expected the actions the nested model uses")
+        _check_actions(actions)
         table: list[Entry] = []
         next_id = max(actions) + 1
         nested = nested.replace(" ", "")
@@ -588,9 +644,9 @@ class TaskModel:
         try:
             while True:
                 # A term starts at pos: an action id, or a relation and "(" (then its first child).
-                if nested[pos].isdigit():
+                if nested[pos] in _DIGITS:
                     k = pos
-                    while pos < len(nested) and nested[pos].isdigit():
+                    while pos < len(nested) and nested[pos] in _DIGITS:
                         pos += 1
                     node = int(nested[k:pos])
                     if node not in actions:
@@ -745,16 +801,35 @@ class TaskModel:
                 f"unknown action {a}; expected one of: {self._order}"
             ) from None
 
-    def _as_list(self, x: Union[int, Sequence[int]], what: str) -> list[int]:
-        """An action id or a sequence of them as a list of ints. A bool, alone or among them,
-        is a ShapeError naming ``what``: ``int(True)`` is 1, so a flag passed by mistake was
-        read as action 1 (as the demonstrations refuse it, :func:`_validate`)."""
-        reject_bool(x, what, "an integer action id or a sequence of them")
-        if isinstance(x, (int, np.integer)):
-            return [int(x)]
-        xs = list(x)
-        reject_bool(xs, what, "an integer action id or a sequence of them")
-        return [int(a) for a in xs]
+    def _as_list(self, x: Any, what: str) -> list[int]:
+        """An action id or an iterable of them as a list of ints, by the rule of the
+        demonstrations (:func:`_action_id`): integers, numpy integers and integral numbers
+        such as 2.0 (read as 2). Anything else is a ShapeError naming ``what``: a bool,
+        alone or among them (``int(True)`` is 1, so a flag passed by mistake was read as
+        action 1), text (the string "12" was actions 1 and 2), a non-integral number (2.5
+        was truncated to action 2), NaN, inf. Ids not in the model: see :meth:`_index`."""
+        expected = "an integer action id or a sequence of them"
+        reject_bool(x, what, expected)
+        if isinstance(x, (str, bytes, bytearray)):
+            raise ShapeError(f"{what}: expected {expected}, got text {x!r:.40}; text is not read as action ids")
+        one = _action_id(x)
+        if one is not None:
+            return [one]
+        try:
+            xs = list(x)
+        except TypeError:  # not iterable: 2.5, None, a 0-d float array...
+            raise ShapeError(f"{what}: expected {expected}, got {x!r:.40} ({type(x).__name__})") from None
+        reject_bool(xs, what, expected)
+        out = []
+        for k, a in enumerate(xs):
+            v = _action_id(a)
+            if v is None:
+                raise ShapeError(
+                    f"{what}: expected {expected}, got {a!r:.40} ({type(a).__name__}) at index {k}"
+                    + ("; text is not read as action ids" if isinstance(a, (str, bytes, bytearray)) else "")
+                )
+            out.append(v)
+        return out
 
     def prod(self, x: Union[int, Sequence[int]]) -> np.ndarray:
         """Resulting execution indicator of an action or sequence: its own actions executed
@@ -792,13 +867,20 @@ class TaskModel:
 
     def parallel(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
         """``a ∥ b``: independent and sharing no object of interaction (§6.2)."""
-        oa = {self.actions[x].object for x in self._as_list(a, "TaskModel.parallel")}
-        ob = {self.actions[x].object for x in self._as_list(b, "TaskModel.parallel")}
+        xa, xb = self._as_list(a, "TaskModel.parallel"), self._as_list(b, "TaskModel.parallel")
+        for x in (*xa, *xb):  # an unknown id: the UnknownNameError of prod/req (was a KeyError)
+            self._index(x)
+        oa = {self.actions[x].object for x in xa}
+        ob = {self.actions[x].object for x in xb}
         return self.independent(a, b) and not (oa & ob)
 
     def enabled(self, a: int, done: Iterable[int]) -> bool:
         """Whether every requisite action of ``a`` is executed."""
-        d = self.prod(list(done)) if done else np.zeros(len(self._order), dtype=np.uint8)
+        # done: any iterable of ids (a numpy array was "truth value ... ambiguous"), read as
+        # prod reads them; empty is nothing done.
+        d = np.zeros(len(self._order), dtype=np.uint8)
+        for b in self._as_list(done, "TaskModel.enabled done"):
+            d[self._index(b)] = 1
         r = self.req(a)
         return bool(np.array_equal(r & d, r))
 
