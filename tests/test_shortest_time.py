@@ -259,3 +259,78 @@ def test_choose_matches_the_oracle_on_wide_long_and_deep_models() -> None:
         for _ in range(3):
             view = random_view(rng, model, oracle)
             assert policy.choose(view) == oracle_choose(oracle, view)[0], (name, view)
+
+
+# ---------------------------------------------------------------- interchangeable candidates
+LIKE_TIMES = (1.0, 2.0, 1, 0.0)  # few values (1 and 1.0 differ in type only): many like actions
+
+
+def like_model(rng: np.random.Generator, m: int) -> TaskModel:
+    """A random model whose actions mostly share their times: wide i/p nodes of like
+    siblings, out of id order, under s/i/p nodes."""
+    ids = rng.permutation(np.arange(1, m + 1)).tolist()
+    pair = [(LIKE_TIMES[int(rng.integers(len(LIKE_TIMES)))], LIKE_TIMES[int(rng.integers(len(LIKE_TIMES)))]) for _ in range(2)]
+    acts = {a: Action(a, "m", f"o{a}", *pair[int(rng.random() < 0.25)]) for a in ids}
+    if rng.random() < 0.3:
+        text = random_nested(rng, ids)
+    else:  # blocks of parallel/independent siblings in a sequence or a parallel node
+        cuts = sorted(rng.choice(np.arange(1, m), size=min(3, m - 1), replace=False).tolist()) if m > 1 else []
+        parts = [p.tolist() for p in np.split(np.array(ids), cuts)]
+        blocks = ["ip"[int(rng.integers(2))] + "(" + ",".join(map(str, p)) + ")" for p in parts]
+        text = "sp"[int(rng.integers(2))] + "(" + ",".join(blocks) + ")"
+    return TaskModel.from_nested(text, acts)
+
+
+def test_candidates_of_a_run_end_alike_and_choose_matches_the_oracle() -> None:
+    """``choose`` scores one rollout per run of interchangeable candidates (``_runs``): the
+    claim, that the old algorithm's rollouts of every candidate of a run end at the same
+    time to the bit, checked on the oracle's rollouts; and the choice is the oracle's, on
+    models of like actions (few times, wide i/p nodes) with random capabilities and states."""
+    rng = np.random.default_rng(63)
+    shared = chosen = 0
+    for n in range(250):
+        m = int(rng.integers(2, 20)) if n % 10 else int(rng.integers(30, 45))
+        model = like_model(rng, m)
+        cap = set(model.actions) if rng.random() < 0.5 else {a for a in model.actions if rng.random() < 0.7}
+        policy = ShortestTimePolicy(model, cap)
+        oracle = OracleConstruction(model, cap)
+        for _ in range(4):
+            view = random_view(rng, model, oracle)
+            best, scored = oracle_choose(oracle, view)
+            assert policy.choose(view) == best, (model.nested(), sorted(cap), view)
+            chosen += best is not None
+            h = view.human_action
+            run = policy._runs(set(view.done) | ({h} if h is not None else set()))
+            ends: dict[int, float] = {}
+            for a, _, t in scored:
+                if run[a] in ends:
+                    assert np.float64(ends[run[a]]).tobytes() == np.float64(t).tobytes(), (model.nested(), view, a)
+                    shared += 1
+                ends.setdefault(run[a], t)
+    assert shared > 500 and chosen > 700
+
+
+def test_choose_scores_one_rollout_per_run() -> None:
+    """A parallel node of like actions is one rollout (it was one per candidate: 2000
+    rollouts, 9 s, at 2000 actions); like actions split by one of other times are three runs,
+    and children of a sequential node are never shared."""
+    def rollouts(text: str, times, cap=None, done=()) -> tuple[int, Optional[int]]:
+        ids = sorted(int(x) for x in text.replace("(", ",").replace(")", ",").split(",") if x.isdigit())
+        model = TaskModel.from_nested(text, {a: Action(a, "m", f"o{a}", *times(a)) for a in ids})
+        policy = ShortestTimePolicy(model, set(ids) if cap is None else cap)
+        calls = []
+        run = policy._rollout
+        policy._rollout = lambda *args: calls.append(args[2][0]) or run(*args)  # type: ignore[method-assign]
+        view = SimView(model, frozenset(done), tuple(done), None, 0.0, (), 0.0)
+        got = policy.choose(view)
+        assert got == oracle_choose(OracleConstruction(model, policy.cap), view)[0]
+        return len(calls), got
+
+    wide = f"p({','.join(map(str, range(1, 81)))})"
+    assert rollouts(wide, lambda a: (2.0, 2.3)) == (1, 1)
+    assert rollouts(wide, lambda a: (2.0, 2.0 if a != 40 else 2.5)) == (3, 1)  # 1-39, 40, 41-80
+    assert rollouts(wide, lambda a: (1.0 + a % 2, 2.0))[0] == 2  # crit 2 (odd ids) first, then 1
+    assert rollouts(wide, lambda a: (2.0 + a % 2, 2.0))[0] == 80  # crit 2, times alternating: no run
+    assert rollouts(wide, lambda a: (2.0, 2.3), cap=set(range(1, 81, 2)))[0] == 40  # split by capability
+    assert rollouts("s(p(1,2,3,4),p(5,6,7))", lambda a: (1.0, 1.0), done=(1, 3)) == (1, 2)
+    assert rollouts("i(s(1,2),s(3,4),p(5,6))", lambda a: (1.0, 1.0))[0] == 3  # 1, 3, and 5-6

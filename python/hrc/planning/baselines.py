@@ -432,6 +432,8 @@ class ShortestTimePolicy:
         self._tree = _Tree.of(model)
         self.crit = self._critical_paths(acts)
         self._key = {a: (-self.crit[a], a) for a in acts}  # heap order: max crit, then min id
+        self._by_key = sorted(acts, key=self._key.__getitem__)
+        self._twin = self._twin_signatures(acts)
 
     @cached_property
     def req(self) -> dict[int, set[int]]:
@@ -482,6 +484,49 @@ class ShortestTimePolicy:
             if stack:
                 stack[-1][3] = max(stack[-1][3], top)
         return {a: crit[a] for a in acts}
+
+    def _twin_signatures(self, acts: list[int]) -> dict[int, Optional[tuple]]:
+        """Action -> what makes it interchangeable with another in a rollout (see
+        :meth:`_runs`): its parent when that is an independent or parallel node, its human
+        and robot times exactly as given (type and repr: an int time is summed exactly, -0.0
+        is not 0.0) and whether the robot can do it; None for a child of a sequential node
+        or the root, whose place in the tree is its own."""
+        tree, actions = self._tree, self.model.actions
+        out: dict[int, Optional[tuple]] = {}
+        for a in acts:
+            p = tree.parent.get(a)
+            x = actions[a]
+            out[a] = None if p is None or p in tree.seq else (
+                p, a in self.cap, type(x.human_time), repr(x.human_time), type(x.robot_time), repr(x.robot_time)
+            )
+        return out
+
+    def _runs(self, skip: set[int]) -> dict[int, int]:
+        """Every action not in ``skip`` (done, or the human's) -> the number of its *run*: a
+        maximal group of actions consecutive in the heap order ``(-crit, id)`` among those not
+        skipped, all children of the same independent or parallel node with the same times
+        and capability (:meth:`_twin_signatures`). O(m).
+
+        Two candidates ``c``, ``c'`` of one run have the same rollout end, to the bit: the
+        map taking ``c`` to ``c'`` and the rest of the run in order onto the rest (the
+        identity elsewhere) is a symmetry of the model (same parent, not sequential: the same
+        requisites, successors and critical path; the same times and capability) that keeps
+        the heap order of every action a rollout can still take (the run is consecutive in
+        it; done actions and the human's are never taken). So the rollout with the robot
+        starting ``c'`` takes the image of every choice of the one starting ``c``, at the same
+        times, computed by the same additions in the same order (events of equal times are
+        ordered by when they were scheduled, which the map keeps too)."""
+        run: dict[int, int] = {}
+        k, prev = -1, None
+        for a in self._by_key:
+            if a in skip:
+                continue
+            sig = self._twin[a]
+            if sig is None or sig != prev:
+                k += 1
+            run[a] = k
+            prev = sig
+        return run
 
     def reset(self, rng: np.random.Generator) -> None:
         pass
@@ -559,9 +604,12 @@ class ShortestTimePolicy:
     def choose(self, view: SimView) -> Optional[int]:
         """The enabled robot action (or one the human's current action enables) whose
         rollout ends first; candidates are scored by increasing id, and one replaces the best
-        only if it ends more than 1e-12 s earlier. O(m^2 log m): a rollout of O(m log m) per
-        candidate, all from one :meth:`_start` (it was O(m^3): 1.3-2 s at 200 parallel
-        actions, 9 min at 1000)."""
+        only if it ends more than 1e-12 s earlier. A rollout of O(m log m) per run of
+        interchangeable candidates (:meth:`_runs`: the others of a run end at the same time
+        to the bit, so its first rollout scores them all), all from one :meth:`_start`:
+        O(m^2 log m) when all candidates differ (it was O(m^3): 1.3-2 s at 200 parallel
+        actions, 9 min at 1000), O(m log m) for a parallel node of like actions (a rollout
+        per candidate: 9 s at 2000)."""
         done = set(view.done)
         h = view.human_action
         start = self._start(done)
@@ -575,10 +623,14 @@ class ShortestTimePolicy:
         if not opts:
             return None
         human = (h, view.human_remaining) if h is not None else None
+        run = self._runs(done | ({h} if h is not None else set()))
+        ends: dict[int, float] = {}  # run -> the rollout end of its first candidate scored
         best, best_t = None, float("inf")
         for a in sorted(opts):
-            wait = 0.0 if start[0].is_open(a) else view.human_remaining
-            t = self._rollout(done, human, (a, wait + self.model.actions[a].robot_time), start)
+            t = ends.get(run[a])
+            if t is None:
+                wait = 0.0 if start[0].is_open(a) else view.human_remaining
+                t = ends[run[a]] = self._rollout(done, human, (a, wait + self.model.actions[a].robot_time), start)
             if t < best_t - 1e-12:
                 best, best_t = a, t
         return best
