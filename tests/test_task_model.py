@@ -792,3 +792,22 @@ def test_from_nested_reads_ascii_digits_only(text: str) -> None:
 def test_from_nested_needs_a_string(bad) -> None:
     with pytest.raises(hrc.ShapeError, match="nested: expected a str"):
         TaskModel.from_nested(bad, {a: Action(a, "m", f"o{a}") for a in (1, 2)})
+
+
+@pytest.mark.parametrize("bad", [99, 0, -1, 2.5, "1", None, (1,), [1]], ids=repr)
+def test_structure_methods_refuse_unknown_nodes(bad) -> None:
+    """relation(99) was 'a', children(99) (), parent(99) None, atoms(99) [99], nested(99)
+    '99', plans(99) [(99,)], is_atom(99) True: answers for an action that is not there."""
+    model = desktop_model()
+    calls = [model.is_atom, model.relation, model.children, model.parent, model.atoms, model.nested, model.plans]
+    for call in calls if bad is not None else calls[:5]:  # nested(None), plans(None): the root
+        with pytest.raises(hrc.UnknownNameError, match=rf"TaskModel\.{call.__name__}: unknown node .*; expected an action id \(one of 9, 1\.\.9\) or a table entry id \(10\.\.16\)"):
+            call(bad)
+    for call in calls:
+        with pytest.raises(hrc.ShapeError, match="a bool is not read as 0 or 1"):
+            call(True)
+    # Known nodes, numpy and integral ids as the other methods read them: as before.
+    assert [model.relation(x) for x in (1, np.int64(7), 9.0, 16, 12)] == ["a", "a", "a", "i", "s"]
+    assert model.atoms(np.int64(12)) == [5, 6] and model.plans(12.0) == [(5, 6)] and model.nested(14) == "s(p(s(1,2),s(3,4),s(5,6)),7)"
+    assert model.parent(model.root) is None and model.parent(7) == 14 and model.children(1) == () and model.is_atom(1)
+    assert model.nested(None) == DESKTOP_NESTED and model.plans(None) == model.plans(16)

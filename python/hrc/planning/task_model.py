@@ -685,23 +685,45 @@ class TaskModel:
         return cls(dict(actions), table, root)
 
     # ---- structure
+    def _node(self, node: Any, what: str) -> None:
+        """Raises unless ``node`` is a node of the model, an action or a table entry (the
+        structure methods answered for any id as for an action: relation(99) was 'a',
+        plans(99) [(99,)]). A bool is a ShapeError, as in :meth:`_as_list`."""
+        reject_bool(node, what, "a node id (an action or a table entry)")
+        try:
+            if node in self._children or node in self.actions:
+                return
+        except TypeError:  # unhashable
+            pass
+        raise UnknownNameError(
+            f"{what}: unknown node {node!r:.40}; expected an action id (one of "
+            f"{len(self._order)}, {self._order[0]}..{self._order[-1]}) or a table entry id"
+            + (f" ({min(self._children)}..{max(self._children)})" if self._children else "")
+        )
+
     def is_atom(self, node: int) -> bool:
+        self._node(node, "TaskModel.is_atom")
         return node not in self._children
 
     def relation(self, node: int) -> str:
         """'s', 'i', 'p', or 'a' for an atomic action."""
+        self._node(node, "TaskModel.relation")
         return self._relation.get(node, "a")
 
     def children(self, node: int) -> tuple[int, ...]:
+        self._node(node, "TaskModel.children")
         return self._children.get(node, ())
 
     def parent(self, node: int) -> Optional[int]:
+        """The entry holding ``node``; None for the root."""
+        self._node(node, "TaskModel.parent")
         return self._parent.get(node)
 
     def atoms(self, node: int) -> list[int]:
         """The atomic actions a node represents (``retrieveAtomicActions``), in tree order.
         O(size of the subtree), without recursion (it was one call per level: RecursionError
         ~500 levels deep)."""
+        self._node(node, "TaskModel.atoms")
         return _leaves(self._children, node)
 
     def _canonical(self, node: int, low: Optional[Mapping[int, int]] = None) -> list[int]:
@@ -733,6 +755,7 @@ class TaskModel:
         reads it back at any depth.
         """
         node = self.root if node is None else node
+        self._node(node, "TaskModel.nested")
         low = self._lowest(node)
         out: list[str] = []
         # Nodes to write; _TEXT on top means the entry below it is text to write as is.
@@ -847,12 +870,13 @@ class TaskModel:
         for a in self._as_list(x, "TaskModel.req"):
             self._index(a)
             node = a
-            while (p := self.parent(node)) is not None:
-                if self.relation(p) == "s":
-                    kids = self.children(p)
+            # The tables, not parent()/relation()/children()/atoms(): the nodes are known.
+            while (p := self._parent.get(node)) is not None:
+                if self._relation[p] == "s":
+                    kids = self._children[p]
                     for c in kids[: kids.index(node)]:
-                        for b in self.atoms(c):
-                            v[self._index(b)] = 1
+                        for b in _leaves(self._children, c):
+                            v[self._position[b]] = 1
                 node = p
         return v
 
@@ -896,6 +920,7 @@ class TaskModel:
         was a recursion, RecursionError ~500 levels deep.
         """
         node = self.root if node is None else node
+        self._node(node, "TaskModel.plans")
         built: dict[int, list[tuple[int, ...]]] = {}
         for x in reversed(_preorder(self._children, node)):  # children before their parent
             if self.is_atom(x):
