@@ -689,6 +689,8 @@ class TaskModel:
         """Raises unless ``node`` is a node of the model, an action or a table entry (the
         structure methods answered for any id as for an action: relation(99) was 'a',
         plans(99) [(99,)]). A bool is a ShapeError, as in :meth:`_as_list`."""
+        if type(node) is int and (node in self._children or node in self.actions):
+            return  # the common case, first
         reject_bool(node, what, "a node id (an action or a table entry)")
         try:
             if node in self._children or node in self.actions:
@@ -701,16 +703,35 @@ class TaskModel:
             + (f" ({min(self._children)}..{max(self._children)})" if self._children else "")
         )
 
+    # is_atom, relation, children: an int node answered first, checked by the lookups
+    # themselves (walks call them once per node); anything else through _node.
     def is_atom(self, node: int) -> bool:
+        if type(node) is int:
+            if node in self._children:
+                return False
+            if node in self.actions:
+                return True
         self._node(node, "TaskModel.is_atom")
         return node not in self._children
 
     def relation(self, node: int) -> str:
         """'s', 'i', 'p', or 'a' for an atomic action."""
+        if type(node) is int:
+            r = self._relation.get(node)
+            if r is not None:
+                return r
+            if node in self.actions:
+                return "a"
         self._node(node, "TaskModel.relation")
         return self._relation.get(node, "a")
 
     def children(self, node: int) -> tuple[int, ...]:
+        if type(node) is int:
+            kids = self._children.get(node)
+            if kids is not None:
+                return kids
+            if node in self.actions:
+                return ()
         self._node(node, "TaskModel.children")
         return self._children.get(node, ())
 
@@ -831,6 +852,8 @@ class TaskModel:
         alone or among them (``int(True)`` is 1, so a flag passed by mistake was read as
         action 1), text (the string "12" was actions 1 and 2), a non-integral number (2.5
         was truncated to action 2), NaN, inf. Ids not in the model: see :meth:`_index`."""
+        if type(x) is int:  # the common case, first (enabled() and req() are hot)
+            return [x]
         expected = "an integer action id or a sequence of them"
         reject_bool(x, what, expected)
         if isinstance(x, (str, bytes, bytearray)):
@@ -842,11 +865,11 @@ class TaskModel:
             xs = list(x)
         except TypeError:  # not iterable: 2.5, None, a 0-d float array...
             raise ShapeError(f"{what}: expected {expected}, got {x!r:.40} ({type(x).__name__})") from None
-        reject_bool(xs, what, expected)
         out = []
         for k, a in enumerate(xs):
-            v = _action_id(a)
+            v = a if type(a) is int else _action_id(a)
             if v is None:
+                reject_bool(xs, what, expected)  # a bool anywhere: that message, as before
                 raise ShapeError(
                     f"{what}: expected {expected}, got {a!r:.40} ({type(a).__name__}) at index {k}"
                     + ("; text is not read as action ids" if isinstance(a, (str, bytes, bytearray)) else "")
