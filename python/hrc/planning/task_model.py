@@ -615,10 +615,12 @@ class TaskModel:
     def from_nested(cls, nested: str, actions: Mapping[int, Action]) -> "TaskModel":
         """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth).
 
-        Spaces are ignored. Entries are numbered from ``max(actions) + 1`` in the order their
-        ``)`` closes them. Read left to right with an explicit stack of the open nodes, so
-        at any depth (it was a recursion, one call per level: an InvalidArgumentError beyond
-        ~990 levels, for strings :meth:`nested` writes).
+        Spaces are ignored; an action id is written in the ASCII digits 0-9 (any other
+        character, such as "²" or "٣", is a malformed string at its position). ``actions``
+        maps each id to its :class:`Action`. Entries are numbered from ``max(actions) + 1``
+        in the order their ``)`` closes them. Read left to right with an explicit stack of
+        the open nodes, so at any depth (it was a recursion, one call per level: an
+        InvalidArgumentError beyond ~990 levels, for strings :meth:`nested` writes).
 
         Raises
         ------
@@ -628,7 +630,10 @@ class TaskModel:
             An action id not in ``actions``.
         hrc.InvalidArgumentError
             A malformed string (naming the position), unbalanced parentheses, trailing text,
-            or not every action used exactly once.
+            not every action used exactly once, or an ``actions`` value that is not an
+            Action with its key as id.
+        hrc.ShapeError
+            ``nested`` is not a str.
         """
         if not isinstance(nested, str):
             raise ShapeError(f"nested: expected a str such as 'i(s(1,2),p(3,4))', got {type(nested).__name__}")
