@@ -41,6 +41,7 @@ Readings where the algorithm is not specific:
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from itertools import combinations, permutations, product
 from typing import Any, Iterable, Mapping, Optional, Sequence, Union
@@ -53,6 +54,31 @@ from hrc._core import EmptyInputError, InvalidArgumentError, ShapeError, Unknown
 RELATIONS = ("s", "i", "p")
 
 
+def _action_id(v: object) -> Optional[int]:
+    """``v`` as an action id (an int) if it is an integral number, else None.
+
+    The rule for every action id read by this module (demonstrations, :class:`Action`,
+    prod/req and the other indicators): a Python or numpy integer, or a number equal to an
+    integer, such as 2.0 (the demonstrations always took those, as label arrays are often
+    float). Not a bool (``int(True)`` is 1, see :func:`hrc._arrays.reject_bool`), not text
+    (``int("12")`` is 12, and ``list("12")`` is actions 1 and 2), not 2.5 (``int`` truncates
+    it to 2), NaN or inf.
+    """
+    if type(v) is int:  # the common case, first
+        return v
+    if isinstance(v, (bool, np.bool_, str, bytes, bytearray)):
+        return None
+    try:
+        return operator.index(v)  # type: ignore[arg-type]
+    except TypeError:
+        pass
+    try:
+        i = int(v)  # type: ignore[call-overload]
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return i if i == v else None
+
+
 @dataclass(frozen=True)
 class Action:
     """An atomic action ``[{motion, object}, attribute]`` (§6.2).
@@ -60,7 +86,11 @@ class Action:
     Attributes
     ----------
     id
-        Its number (e.g. 1-9 of Fig. 6.4).
+        Its number (e.g. 1-9 of Fig. 6.4): an integer >= 0, kept as given (a Python or numpy
+        integer, or an integral number such as 2.0, the ids the demonstrations take, see
+        :func:`_action_id`). Not negative: :meth:`TaskModel.nested` writes ids as digits,
+        which :meth:`TaskModel.from_nested` reads back. A bool, text, 2.5, NaN or a negative
+        id is an InvalidArgumentError.
     motion, object
         The type of movement and the object of interaction.
     human_time, robot_time
@@ -78,6 +108,12 @@ class Action:
     robot_time: float = 1.0
 
     def __post_init__(self) -> None:
+        i = _action_id(self.id)
+        if i is None or i < 0:
+            raise InvalidArgumentError(
+                f"Action {self.id!r}: id is the action's number; expected an integer >= 0 "
+                f"(written as digits in a nested model), got {self.id!r} ({type(self.id).__name__})"
+            )
         for name in ("human_time", "robot_time"):
             v = getattr(self, name)
             try:
@@ -196,13 +232,10 @@ def _validate(sequences: object, what: str = "sequences") -> list[tuple[int, ...
             raise ShapeError(f"{what}[{n}]: expected a sequence of integer action ids")
         raw = tuple(s)
         reject_bool(raw, f"{what}[{n}]", "integer action ids")
-        try:
-            t = tuple(map(int, raw))
-        except (TypeError, ValueError):
-            raise ShapeError(f"{what}[{n}]: action ids must be integers, got {list(raw)!r}") from None
-        if t != raw and any(isinstance(a, str) or a != b for a, b in zip(raw, t)):
+        t = tuple(map(_action_id, raw))
+        if None in t:  # inf was a bare OverflowError from int()
             raise ShapeError(f"{what}[{n}]: action ids must be integers, got {list(raw)!r}")
-        seqs.append(t)
+        seqs.append(t)  # type: ignore[arg-type]
     if not seqs:
         raise EmptyInputError(f"{what} is empty: expected at least 1 demonstration")
     m = len(seqs[0])
@@ -442,6 +475,25 @@ def _combine(relation: str, kid_plans: Sequence[Sequence[tuple[int, ...]]]) -> l
 
 
 # ---------------------------------------------------------------- the model
+#: The digits of an action id in a nested model: ASCII only ("²" passed str.isdigit() and
+#: failed int(); int() read the Arabic-Indic "٣" as 3).
+_DIGITS = frozenset("0123456789")
+
+
+def _check_actions(actions: Mapping[int, Action]) -> None:
+    """Raises unless ``actions`` maps ids to :class:`Action` values with that id (an
+    action's id was not compared with its key, so a mismatch went unnoticed)."""
+    for a, x in actions.items():
+        if not isinstance(x, Action):
+            raise InvalidArgumentError(
+                f"actions[{a!r}]: expected an Action, got {type(x).__name__}"
+            )
+        if _action_id(a) != _action_id(x.id):
+            raise InvalidArgumentError(
+                f"actions[{a!r}] is Action {x.id!r}: expected each action under its own id"
+            )
+
+
 def _check_tree(actions: Mapping[int, Action], table: Sequence[Entry], root: int) -> None:
     """Raises unless ``table`` is a tree over ``actions`` rooted at ``root``: known relations
     and children, no node under two parents (an action used twice), every action reached once
@@ -511,6 +563,7 @@ class TaskModel:
     _position: dict[int, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        _check_actions(self.actions)
         _check_tree(self.actions, self.table, self.root)
         self._children = {e.id: e.children for e in self.table}
         self._relation = {e.id: e.relation for e in self.table}
@@ -562,10 +615,12 @@ class TaskModel:
     def from_nested(cls, nested: str, actions: Mapping[int, Action]) -> "TaskModel":
         """The model written as a nested string such as ``i(s(1,2),p(3,4))`` (ground truth).
 
-        Spaces are ignored. Entries are numbered from ``max(actions) + 1`` in the order their
-        ``)`` closes them. Read left to right with an explicit stack of the open nodes, so
-        at any depth (it was a recursion, one call per level: an InvalidArgumentError beyond
-        ~990 levels, for strings :meth:`nested` writes).
+        Spaces are ignored; an action id is written in the ASCII digits 0-9 (any other
+        character, such as "²" or "٣", is a malformed string at its position). ``actions``
+        maps each id to its :class:`Action`. Entries are numbered from ``max(actions) + 1``
+        in the order their ``)`` closes them. Read left to right with an explicit stack of
+        the open nodes, so at any depth (it was a recursion, one call per level: an
+        InvalidArgumentError beyond ~990 levels, for strings :meth:`nested` writes).
 
         Raises
         ------
@@ -575,10 +630,16 @@ class TaskModel:
             An action id not in ``actions``.
         hrc.InvalidArgumentError
             A malformed string (naming the position), unbalanced parentheses, trailing text,
-            or not every action used exactly once.
+            not every action used exactly once, or an ``actions`` value that is not an
+            Action with its key as id.
+        hrc.ShapeError
+            ``nested`` is not a str.
         """
+        if not isinstance(nested, str):
+            raise ShapeError(f"nested: expected a str such as 'i(s(1,2),p(3,4))', got {type(nested).__name__}")
         if not actions:
             raise EmptyInputError("actions is empty: expected the actions the nested model uses")
+        _check_actions(actions)
         table: list[Entry] = []
         next_id = max(actions) + 1
         nested = nested.replace(" ", "")
@@ -588,9 +649,9 @@ class TaskModel:
         try:
             while True:
                 # A term starts at pos: an action id, or a relation and "(" (then its first child).
-                if nested[pos].isdigit():
+                if nested[pos] in _DIGITS:
                     k = pos
-                    while pos < len(nested) and nested[pos].isdigit():
+                    while pos < len(nested) and nested[pos] in _DIGITS:
                         pos += 1
                     node = int(nested[k:pos])
                     if node not in actions:
@@ -629,23 +690,66 @@ class TaskModel:
         return cls(dict(actions), table, root)
 
     # ---- structure
+    def _node(self, node: Any, what: str) -> None:
+        """Raises unless ``node`` is a node of the model, an action or a table entry (the
+        structure methods answered for any id as for an action: relation(99) was 'a',
+        plans(99) [(99,)]). A bool is a ShapeError, as in :meth:`_as_list`."""
+        if type(node) is int and (node in self._children or node in self.actions):
+            return  # the common case, first
+        reject_bool(node, what, "a node id (an action or a table entry)")
+        try:
+            if node in self._children or node in self.actions:
+                return
+        except TypeError:  # unhashable
+            pass
+        raise UnknownNameError(
+            f"{what}: unknown node {node!r:.40}; expected an action id (one of "
+            f"{len(self._order)}, {self._order[0]}..{self._order[-1]}) or a table entry id"
+            + (f" ({min(self._children)}..{max(self._children)})" if self._children else "")
+        )
+
+    # is_atom, relation, children: an int node answered first, checked by the lookups
+    # themselves (walks call them once per node); anything else through _node.
     def is_atom(self, node: int) -> bool:
+        if type(node) is int:
+            if node in self._children:
+                return False
+            if node in self.actions:
+                return True
+        self._node(node, "TaskModel.is_atom")
         return node not in self._children
 
     def relation(self, node: int) -> str:
         """'s', 'i', 'p', or 'a' for an atomic action."""
+        if type(node) is int:
+            r = self._relation.get(node)
+            if r is not None:
+                return r
+            if node in self.actions:
+                return "a"
+        self._node(node, "TaskModel.relation")
         return self._relation.get(node, "a")
 
     def children(self, node: int) -> tuple[int, ...]:
+        if type(node) is int:
+            kids = self._children.get(node)
+            if kids is not None:
+                return kids
+            if node in self.actions:
+                return ()
+        self._node(node, "TaskModel.children")
         return self._children.get(node, ())
 
     def parent(self, node: int) -> Optional[int]:
+        """The entry holding ``node``; None for the root."""
+        self._node(node, "TaskModel.parent")
         return self._parent.get(node)
 
     def atoms(self, node: int) -> list[int]:
         """The atomic actions a node represents (``retrieveAtomicActions``), in tree order.
         O(size of the subtree), without recursion (it was one call per level: RecursionError
         ~500 levels deep)."""
+        self._node(node, "TaskModel.atoms")
         return _leaves(self._children, node)
 
     def _canonical(self, node: int, low: Optional[Mapping[int, int]] = None) -> list[int]:
@@ -677,6 +781,7 @@ class TaskModel:
         reads it back at any depth.
         """
         node = self.root if node is None else node
+        self._node(node, "TaskModel.nested")
         low = self._lowest(node)
         out: list[str] = []
         # Nodes to write; _TEXT on top means the entry below it is text to write as is.
@@ -745,16 +850,37 @@ class TaskModel:
                 f"unknown action {a}; expected one of: {self._order}"
             ) from None
 
-    def _as_list(self, x: Union[int, Sequence[int]], what: str) -> list[int]:
-        """An action id or a sequence of them as a list of ints. A bool, alone or among them,
-        is a ShapeError naming ``what``: ``int(True)`` is 1, so a flag passed by mistake was
-        read as action 1 (as the demonstrations refuse it, :func:`_validate`)."""
-        reject_bool(x, what, "an integer action id or a sequence of them")
-        if isinstance(x, (int, np.integer)):
-            return [int(x)]
-        xs = list(x)
-        reject_bool(xs, what, "an integer action id or a sequence of them")
-        return [int(a) for a in xs]
+    def _as_list(self, x: Any, what: str) -> list[int]:
+        """An action id or an iterable of them as a list of ints, by the rule of the
+        demonstrations (:func:`_action_id`): integers, numpy integers and integral numbers
+        such as 2.0 (read as 2). Anything else is a ShapeError naming ``what``: a bool,
+        alone or among them (``int(True)`` is 1, so a flag passed by mistake was read as
+        action 1), text (the string "12" was actions 1 and 2), a non-integral number (2.5
+        was truncated to action 2), NaN, inf. Ids not in the model: see :meth:`_index`."""
+        if type(x) is int:  # the common case, first (enabled() and req() are hot)
+            return [x]
+        expected = "an integer action id or a sequence of them"
+        reject_bool(x, what, expected)
+        if isinstance(x, (str, bytes, bytearray)):
+            raise ShapeError(f"{what}: expected {expected}, got text {x!r:.40}; text is not read as action ids")
+        one = _action_id(x)
+        if one is not None:
+            return [one]
+        try:
+            xs = list(x)
+        except TypeError:  # not iterable: 2.5, None, a 0-d float array...
+            raise ShapeError(f"{what}: expected {expected}, got {x!r:.40} ({type(x).__name__})") from None
+        out = []
+        for k, a in enumerate(xs):
+            v = a if type(a) is int else _action_id(a)
+            if v is None:
+                reject_bool(xs, what, expected)  # a bool anywhere: that message, as before
+                raise ShapeError(
+                    f"{what}: expected {expected}, got {a!r:.40} ({type(a).__name__}) at index {k}"
+                    + ("; text is not read as action ids" if isinstance(a, (str, bytes, bytearray)) else "")
+                )
+            out.append(v)
+        return out
 
     def prod(self, x: Union[int, Sequence[int]]) -> np.ndarray:
         """Resulting execution indicator of an action or sequence: its own actions executed
@@ -772,12 +898,13 @@ class TaskModel:
         for a in self._as_list(x, "TaskModel.req"):
             self._index(a)
             node = a
-            while (p := self.parent(node)) is not None:
-                if self.relation(p) == "s":
-                    kids = self.children(p)
+            # The tables, not parent()/relation()/children()/atoms(): the nodes are known.
+            while (p := self._parent.get(node)) is not None:
+                if self._relation[p] == "s":
+                    kids = self._children[p]
                     for c in kids[: kids.index(node)]:
-                        for b in self.atoms(c):
-                            v[self._index(b)] = 1
+                        for b in _leaves(self._children, c):
+                            v[self._position[b]] = 1
                 node = p
         return v
 
@@ -792,13 +919,20 @@ class TaskModel:
 
     def parallel(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
         """``a ∥ b``: independent and sharing no object of interaction (§6.2)."""
-        oa = {self.actions[x].object for x in self._as_list(a, "TaskModel.parallel")}
-        ob = {self.actions[x].object for x in self._as_list(b, "TaskModel.parallel")}
+        xa, xb = self._as_list(a, "TaskModel.parallel"), self._as_list(b, "TaskModel.parallel")
+        for x in (*xa, *xb):  # an unknown id: the UnknownNameError of prod/req (was a KeyError)
+            self._index(x)
+        oa = {self.actions[x].object for x in xa}
+        ob = {self.actions[x].object for x in xb}
         return self.independent(a, b) and not (oa & ob)
 
     def enabled(self, a: int, done: Iterable[int]) -> bool:
         """Whether every requisite action of ``a`` is executed."""
-        d = self.prod(list(done)) if done else np.zeros(len(self._order), dtype=np.uint8)
+        # done: any iterable of ids (a numpy array was "truth value ... ambiguous"), read as
+        # prod reads them; empty is nothing done.
+        d = np.zeros(len(self._order), dtype=np.uint8)
+        for b in self._as_list(done, "TaskModel.enabled done"):
+            d[self._index(b)] = 1
         r = self.req(a)
         return bool(np.array_equal(r & d, r))
 
@@ -814,6 +948,7 @@ class TaskModel:
         was a recursion, RecursionError ~500 levels deep.
         """
         node = self.root if node is None else node
+        self._node(node, "TaskModel.plans")
         built: dict[int, list[tuple[int, ...]]] = {}
         for x in reversed(_preorder(self._children, node)):  # children before their parent
             if self.is_atom(x):
