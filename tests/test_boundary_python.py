@@ -686,3 +686,167 @@ def test_camera_valid_input_unchanged():
     ref = np.where(pc[:, 2:3] > 1e-6, uv, np.nan)
     assert np.array_equal(b.project(pts.tolist()), ref, equal_nan=True)
     assert np.isnan(ref[2]).all()
+
+
+# ------------------------------------------------------------------- long-term baselines
+def _reach(k=16):
+    """Samples (k,) and (k, 3) of a minimum-jerk reach of 0.9 s towards a goal (3,)."""
+    from hrc.prediction import min_jerk
+
+    g = np.array([0.3, -0.1, 0.05])
+    t = np.linspace(0.0, 0.5, k)
+    return t, min_jerk.shape(t / 0.9)[:, None] * g, g
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_min_jerk_refuses_samples_that_are_not_real(bad, msg):
+    """np.asarray kept complex, text and masked values: np.isfinite raised numpy's TypeError on
+    text, a complex time raised Python's on t[0] < 0."""
+    from hrc.prediction import min_jerk
+
+    t, x, g = _reach(3)
+    for f in (min_jerk.search_duration, lambda *a: min_jerk.predict(*a, 0.02)):
+        with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+            f(bad, x, g)
+        with pytest.raises(ShapeError, match=f"x: .*{msg}"):
+            f(t, _as_matrix(bad, 3), g)
+        with pytest.raises(ShapeError, match=f"goal: .*{msg}"):
+            f(t, x, bad)
+
+
+def test_min_jerk_names_what_is_wrong_with_samples_and_settings():
+    from hrc.prediction import min_jerk
+
+    t, x, g = _reach()
+    bad = x.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(NonFiniteError, match="x: expected finite values, got 1 that are not"):
+        min_jerk.search_duration(t, bad, g)
+    with pytest.raises(NonFiniteError, match="goal: expected finite values"):
+        min_jerk.search_duration(t, x, _with(np.inf, 1, g))
+    with pytest.raises(ShapeError, match=r"t: expected a \(K,\) array of sample times \(s\), got shape \(16, 1\)"):
+        min_jerk.search_duration(t[:, None], x, g)
+    with pytest.raises(ShapeError, match=r"x: expected shape \(16, 3\), one position \(m\) per sample time, got \(16, 2\)"):
+        min_jerk.search_duration(t, x[:, :2], g)
+    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+        min_jerk.search_duration(t, x, g[:2])
+    for kw, name in ((dict(t_max="6"), "t_max"), (dict(t_min=[0.1, 0.2]), "t_min"), (dict(t_max=True), "t_max")):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            min_jerk.search_duration(t, x, g, **kw)
+    for dt in ("0.02", True, 0.02j, [0.02]):
+        with pytest.raises(ShapeError, match="dt: expected"):
+            min_jerk.predict(t, x, g, dt)
+    with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0, got nan"):
+        min_jerk.predict(t, x, g, None)
+
+
+def test_min_jerk_valid_input_unchanged():
+    from hrc.prediction import min_jerk
+
+    t, x, g = _reach()
+    # the grid search as it read the arrays before
+    def sse(T):
+        pred = x[0] + min_jerk.shape(t[None, :] / T[:, None])[..., None] * (g - x[0])
+        return ((pred - x[None]) ** 2).sum(axis=(1, 2))
+
+    grid = np.arange(max(float(t[-1]), 0.05), max(6.0, 3.0 * t[-1] + 0.1), 1e-2)
+    T0 = grid[int(np.argmin(sse(grid)))]
+    fine = np.arange(max(T0 - 0.01, float(t[-1]), 0.05), T0 + 0.01, 1e-4)
+    T = float(fine[int(np.argmin(sse(fine)))])
+    assert min_jerk.search_duration(t, x, g) == T
+    assert min_jerk.search_duration(t.tolist(), x.tolist(), g.tolist(), t_max=np.float64(6.0)) == T
+    times, pos, T1 = min_jerk.predict(t.tolist(), x.tolist(), g.tolist(), np.float64(0.02))
+    ref_times = np.arange(t[-1] + 0.02, max(T, t[-1] + 0.02) + 1e-12, 0.02)
+    assert T1 == T and np.array_equal(times, ref_times)
+    assert np.array_equal(pos, x[0] + min_jerk.shape(ref_times / T)[:, None] * (g - x[0]))
+
+
+def _field_trial():
+    t = np.linspace(0.0, 1.0, 31)
+    x = np.c_[t, t**2, np.sin(t)] * 0.3
+    return t, x, x[-1].copy()
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_vector_field_refuses_trials_and_samples_that_are_not_real(bad, msg):
+    """np.asarray kept complex, text and masked values: np.isfinite raised numpy's TypeError
+    on text; a complex trial built a complex field."""
+    from hrc.prediction.vector_field import VectorField
+
+    t, x, g = _field_trial()
+    good = (t, x, g)
+    for i, name in enumerate(("t", "x", "goal")):
+        trial = list(good)
+        trial[i] = bad if name != "x" else _as_matrix(bad, 3)
+        if name != "goal":
+            trial[0] = bad if name == "t" else t[:3]
+            trial[1] = _as_matrix(bad, 3) if name == "x" else x[:3]
+        with pytest.raises(ShapeError, match=f"trials\\[1\\] {name}: .*{msg}"):
+            VectorField([good, tuple(trial)])
+    vf = VectorField([good])
+    with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+        vf.predict(bad, x[:3], g, 0.02)
+    with pytest.raises(ShapeError, match=f"x: .*{msg}"):
+        vf.predict(t[:3], _as_matrix(bad, 3), g, 0.02)
+    with pytest.raises(ShapeError, match=f"goal: .*{msg}"):
+        vf.predict(t[:3], x[:3], bad, 0.02)
+    with pytest.raises(ShapeError, match=f"p: .*{msg}"):
+        vf.velocity(bad)
+
+
+def test_vector_field_names_what_is_wrong_with_trials_and_settings():
+    from hrc.prediction.vector_field import VectorField
+
+    t, x, g = _field_trial()
+    with pytest.raises(NonFiniteError, match=r"trials\[0\] goal: t, x and goal must be finite"):
+        VectorField([(t, x, _with(np.nan, 2, g))])
+    with pytest.raises(ShapeError, match=r"trials\[1\]: expected a \(t, x, goal\) triple, got tuple of length 2"):
+        VectorField([(t, x, g), (t, x)])
+    with pytest.raises(ShapeError, match=r"trials\[0\]: expected a \(t, x, goal\) triple, got ndarray"):
+        VectorField([t])
+    with pytest.raises(ShapeError, match="trials: expected a list of"):
+        VectorField(np.zeros((2, 3)))
+    with pytest.raises(ShapeError, match=r"trials\[0\]: expected t \(T,\), T >= 2, x \(T, 3\) and goal \(3,\)"):
+        VectorField([(t, x[:, :2], g)])
+    for kw, name in ((dict(bandwidth="0.02"), "bandwidth"), (dict(threshold=True), "threshold"),
+                     (dict(bandwidth=[0.02]), "bandwidth")):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            VectorField([(t, x, g)], **kw)
+    vf = VectorField([(t, x, g)])
+    for kw, name in ((dict(dt="0.02"), "dt"), (dict(dt=True), "dt"), (dict(dt=0.02, horizon="4"), "horizon")):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            vf.predict(t[:5], x[:5], g, **kw)
+    with pytest.raises(ShapeError, match=r"x: expected shape \(5, 3\), one position \(m\) per sample time, got \(4, 3\)"):
+        vf.predict(t[:5], x[:4], g, 0.02)
+    with pytest.raises(ShapeError, match=r"t: expected a non-empty \(K,\) array"):
+        vf.predict([], np.zeros((0, 3)), g, 0.02)
+    with pytest.raises(NonFiniteError, match="p: expected finite values"):
+        vf.velocity(_with(np.nan))
+
+
+def test_vector_field_valid_input_unchanged():
+    from hrc.prediction.vector_field import VectorField
+
+    t, x, g = _field_trial()
+    t2, x2 = t * 1.1, x[::-1].copy()
+    a = VectorField([(t, x, g), (t2, x2, x2[-1])], bandwidth=0.05)
+    b = VectorField([[t.tolist(), x.tolist(), g.tolist()], (t2.tolist(), x2.tolist(), x2[-1].tolist())],
+                    bandwidth=np.float64(0.05), threshold=np.float32(0.02))
+    # the field as built from the arrays before
+    assert np.array_equal(a.p, np.concatenate([x - g, x2 - x2[-1]]))
+    assert np.array_equal(a.v, np.concatenate([np.gradient(x, t, axis=0), np.gradient(x2, t2, axis=0)]))
+    assert np.array_equal(a.p, b.p) and np.array_equal(a.v, b.v) and a.h == b.h
+    ra = a.predict(t[:8], x[:8], g, 1.0 / 30)
+    rb = a.predict(t[:8].tolist(), x[:8].tolist(), g.tolist(), np.float64(1.0 / 30), horizon=4)
+    assert len(ra[0]) > 1 and ra[2] == rb[2]
+    assert np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1])
+    # the forward-Euler roll-out of the class docstring
+    p, tt, pos = x[7] - g, t[7], []
+    while tt < t[7] + 4.0:
+        v = a.velocity(p)
+        if np.linalg.norm(v) < a.threshold or float(v @ p) >= 0.0:
+            break
+        p, tt = p + v / 30, tt + 1.0 / 30
+        pos.append(p + g)
+    assert np.array_equal(ra[1], np.array(pos)) and ra[2] == tt
+    assert np.array_equal(a.velocity((x[3] - g).tolist()), a.velocity(x[3] - g))

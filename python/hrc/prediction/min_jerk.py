@@ -11,7 +11,9 @@ from __future__ import annotations
 from typing import Optional
 
 import numpy as np
+import numpy.typing as npt
 
+from hrc._arrays import real_array, real_number, reject_bool
 from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
 
@@ -30,19 +32,33 @@ MAX_TIME = 600.0
 MAX_GRID = 10**6
 
 
-def _check_samples(t: np.ndarray, x: np.ndarray, goal: np.ndarray) -> None:
-    t, x, goal = np.asarray(t), np.asarray(x), np.asarray(goal)
-    if t.ndim != 1 or t.size == 0:
+def _check_samples(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``t`` (K,), ``x`` (K, 3) and ``goal`` (3,) as float64 arrays (real, finite; times
+    increasing in [0, MAX_TIME] s)."""
+    t, x, goal = real_array(t, "t"), real_array(x, "x"), real_array(goal, "goal")
+    if t.ndim != 1:
+        raise ShapeError(f"t: expected a (K,) array of sample times (s), got shape {t.shape}")
+    if t.size == 0:
         raise EmptyInputError(f"t: expected a non-empty (K,) array, got shape {t.shape}")
-    if x.shape != (t.size, 3) or goal.shape != (3,):
-        raise ShapeError(f"x, goal: expected shapes ({t.size}, 3) and (3,), got {x.shape} and {goal.shape}")
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x)) and np.all(np.isfinite(goal))):
-        raise NonFiniteError("t, x and goal must be finite")
+    if x.shape != (t.size, 3):
+        raise ShapeError(f"x: expected shape ({t.size}, 3), one position (m) per sample time, got {x.shape}")
+    if goal.shape != (3,):
+        raise ShapeError(f"goal: expected shape (3,) (a position in m), got {goal.shape}")
+    for a, name in ((t, "t"), (x, "x"), (goal, "goal")):
+        if not np.all(np.isfinite(a)):
+            raise NonFiniteError(f"{name}: expected finite values, got {np.count_nonzero(~np.isfinite(a))} that are not")
     if t[0] < 0 or np.any(np.diff(t) < 0) or t[-1] > MAX_TIME:
         raise InvalidArgumentError(f"invalid t: expected increasing times in [0, {MAX_TIME}] s from the action start")
+    return t, x, goal
 
 
-def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float = 6.0, t_min: Optional[float] = None) -> float:
+def _number(v: object, what: str) -> float:
+    """A setting that is one real number (not a bool, text or array) as a float."""
+    reject_bool(v, what, "a number")
+    return real_number(v, what)
+
+
+def search_duration(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike, t_max: float = 6.0, t_min: Optional[float] = None) -> float:
     """Grid search (10 ms steps, then a 0.1 ms refinement) of the duration T in [t_min, t_max]
     (t_min defaults to the last sample time: the movement is still going on).
 
@@ -51,9 +67,15 @@ def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float
     HrcError
         Unless ``t`` (K,), K >= 1, is finite, non-negative and increasing, ``x`` finite (K, 3),
         ``goal`` finite (3,) and the bounds finite, spanning a non-empty range of at most
-        10^4 s.
+        10^4 s. Arrays or bounds that are not real numbers (complex, text, ragged or masked
+        values; a bool bound) raise ``ShapeError`` naming the argument.
     """
-    _check_samples(t, x, goal)
+    t, x, goal = _check_samples(t, x, goal)
+    return _search(t, x, goal, _number(t_max, "t_max"), None if t_min is None else _number(t_min, "t_min"))
+
+
+def _search(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float, t_min: Optional[float]) -> float:
+    """:func:`search_duration` of checked samples."""
     if not (np.isfinite(t_max) and (t_min is None or np.isfinite(t_min))):
         raise NonFiniteError(f"t_max and t_min must be finite, got {t_max}, {t_min}")
     if t_min is None:
@@ -74,11 +96,20 @@ def search_duration(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float
     return float(fine[int(np.argmin(sse(fine)))])
 
 
-def predict(t: np.ndarray, x: np.ndarray, goal: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """(times, positions, T) of the minimum-jerk prediction after ``t[-1]`` (``dt`` > 0)."""
+def predict(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """(times, positions, T) of the minimum-jerk prediction after ``t[-1]`` (``dt`` > 0).
+
+    Raises
+    ------
+    HrcError
+        As :func:`search_duration`; ``dt`` not one real number (``ShapeError``) or not finite
+        and > 0 (``InvalidArgumentError``).
+    """
+    dt = _number(dt, "dt")
     if not (np.isfinite(dt) and dt > 0):
         raise InvalidArgumentError(f"invalid dt: must be finite and > 0, got {dt}")
-    T = search_duration(t, x, goal)
+    t, x, goal = _check_samples(t, x, goal)
+    T = _search(t, x, goal, 6.0, None)
     times = np.arange(t[-1] + dt, max(T, t[-1] + dt) + 1e-12, dt)
     pos = x[0] + shape(times / T)[:, None] * (goal - x[0])
     return times, pos, T
