@@ -354,6 +354,43 @@ def test_human_model_valid_input_unchanged():
     assert np.array_equal(hm.capsules(JOINTS, extra=0.01).radius, hm.capsules(JOINTS).radius + 0.01)
 
 
+@pytest.mark.parametrize("name", ["torso_radius", "head_radius", "upper_arm_radius", "forearm_radius", "hand_length"])
+@pytest.mark.parametrize("bad, msg", [
+    pytest.param(True, r"got True \(bool\) \(a bool is not read as 0 or 1\)", id="bool"),
+    pytest.param(np.bool_(True), r"\(a bool is not read as 0 or 1\)", id="numpy-bool"),
+    pytest.param("0.1", r"got '0.1' \(str\)", id="str"),
+    pytest.param([0.1], r"got \[0.1\] \(list\)", id="list"),
+    pytest.param(0.1j, r"\(complex\)", id="complex"),
+    pytest.param(np.nan, "got nan", id="nan"),
+    pytest.param(-0.01, "got -0.01", id="negative"),
+    pytest.param(2e4, "got 20000.0", id="huge"),
+    pytest.param(10**400, "got 1000000", id="huge-int"),
+])
+def test_human_model_settings_must_be_lengths(name, bad, msg):
+    """HumanModel(torso_radius=True) was accepted as a radius of 1 m."""
+    from hrc.safety import HumanModel
+
+    expected = r">= 0" if name == "hand_length" else r"> 0"
+    with pytest.raises(InvalidArgumentError, match=rf"HumanModel.{name}: expected a finite length {expected} \(m\), "
+                                                   rf"at most 10000 m, .*{msg}"):
+        HumanModel(**{name: bad})
+
+
+def test_human_model_radii_must_be_positive_and_are_stored_as_floats():
+    """A zero radius shrank a body part to its bone (hand_length = 0 is the wrist as tip)."""
+    from hrc.safety import HumanModel
+
+    for name in ("torso_radius", "head_radius", "upper_arm_radius", "forearm_radius"):
+        with pytest.raises(InvalidArgumentError, match=f"HumanModel.{name}: expected a finite length > 0"):
+            HumanModel(**{name: 0.0})
+    hm = HumanModel(torso_radius=np.float32(0.2), head_radius=1, hand_length=0)
+    assert [type(getattr(hm, n)) for n in ("torso_radius", "head_radius", "hand_length")] == [float] * 3
+    assert hm.torso_radius == float(np.float32(0.2)) and hm.head_radius == 1.0 and hm.hand_length == 0.0
+    ref = np.array([np.float32(0.2), 1, 0.06, 0.06, 0.05, 0.05])  # the radii as read before
+    assert np.array_equal(hm.capsules(JOINTS).radius, ref)
+    assert HumanModel(torso_radius=np.float64(0.15)) == HumanModel()
+
+
 # ----------------------------------------------------------------------------- short term
 @pytest.fixture(scope="module")
 def net():

@@ -15,7 +15,7 @@ from typing import Mapping, Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._arrays import real_array
+from hrc._arrays import MAX_COORDINATE, real_array
 from hrc._core import Capsules, HrcError, InvalidArgumentError, NonFiniteError, ShapeError
 
 #: Capsule names in order.
@@ -44,7 +44,15 @@ JOINTS: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class HumanModel:
-    """Capsule radii (m) and the hand length used when no hand joint is tracked."""
+    """Capsule radii (m) and the hand length used when no hand joint is tracked.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        A radius that is not a real number (a bool, text, an array, complex), not finite, not
+        > 0 or beyond :data:`hrc._arrays.MAX_COORDINATE` m; the same for ``hand_length``,
+        which may be 0 (the hand tip at the wrist). The values are stored as floats.
+    """
 
     torso_radius: float = 0.15
     head_radius: float = 0.11
@@ -53,11 +61,24 @@ class HumanModel:
     hand_length: float = 0.09
 
     def __post_init__(self) -> None:
-        # A negative hand length would put the hand tip behind the wrist without a word.
+        # A negative hand length would put the hand tip behind the wrist without a word; a
+        # bool (a flag passed by mistake) was read as a radius of 1 m, a zero radius shrank a
+        # body part to its bone.
         for name in ("torso_radius", "head_radius", "upper_arm_radius", "forearm_radius", "hand_length"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v >= 0):
-                raise InvalidArgumentError(f"HumanModel.{name}: expected a finite length >= 0 (m), got {v!r}")
+            zero_ok = name == "hand_length"
+            expected = f"a finite length {'>= 0' if zero_ok else '> 0'} (m), at most {MAX_COORDINATE:g} m"
+            if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.floating, np.integer)):
+                why = " (a bool is not read as 0 or 1)" if isinstance(v, (bool, np.bool_)) else ""
+                raise InvalidArgumentError(f"HumanModel.{name}: expected {expected}, got {v!r:.40} "
+                                           f"({type(v).__name__}){why}")
+            try:
+                f = float(v)
+            except OverflowError:  # float(10**400)
+                f = math.inf
+            if not (math.isfinite(f) and (f >= 0.0 if zero_ok else f > 0.0) and f <= MAX_COORDINATE):
+                raise InvalidArgumentError(f"HumanModel.{name}: expected {expected}, got {v!r:.40}")
+            object.__setattr__(self, name, f)  # frozen: the checked float, not the caller's object
 
     def segments(self, joints: Mapping[str, ArrayLike]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """End points p0, p1 (6, 3) and radii (6,) of the capsules, in :data:`PARTS` order.
