@@ -589,6 +589,62 @@ def test_reaching_motions_refuse_bad_parameters_and_positions():
         rs.smooth(q)
 
 
+@pytest.mark.parametrize("setting", ["duration", "dt", "shift", "jitter", "pace_drift", "pace_range"])
+def test_tv_trial_settings_must_be_finite_numbers(setting):
+    """dt > 0 and the other range tests raised Python's TypeError on text; True was read as
+    1; an infinite duration or shift ended in an OverflowError."""
+    from hrc.sim import reaching_short_term as rs
+
+    rng = np.random.default_rng(0)
+    for bad in ("0.05", b"0.05", [0.05], 0.05j, None if setting == "dt" else True):
+        if bad is None:
+            continue
+        with pytest.raises(ShapeError, match=f"{setting}: expected"):
+            rs.tv_trial(rs.TV_PARAMS[0], rng, **{setting: bad})
+    with pytest.raises(InvalidArgumentError, match=f"{setting}: expected a finite number, got inf"):
+        rs.tv_trial(rs.TV_PARAMS[0], rng, **{setting: np.inf})
+
+
+def test_ti_trial_and_dataset_settings_must_be_numbers():
+    from hrc.sim import reaching_short_term as rs
+
+    rng = np.random.default_rng(0)
+    for setting in ("noise", "init"):
+        for bad in ("0.1", [0.1], True, 0.1j):
+            with pytest.raises(ShapeError, match=f"{setting}: expected"):
+                rs.ti_trial(rs.TI_PARAMS[0], rng, **{setting: bad})
+    for bad, msg in (("50", r"got '50' \(str\)"), (2.5, r"got 2.5 \(float\)"), (True, r"got bool True \(a bool is not read"), (0, "got 0")):
+        with pytest.raises(InvalidArgumentError, match=f"steps: expected an integer >= 1, {msg}"):
+            rs.ti_trial(rs.TI_PARAMS[0], rng, steps=bad)
+    with pytest.raises(InvalidArgumentError, match=r"duration / dt: expected at most 10000000 samples, got 1e\+10"):
+        rs.tv_trial(rs.TV_PARAMS[0], rng, duration=5e8, dt=0.05)
+    for bad in ("2", 2.5, True, -1):
+        with pytest.raises(InvalidArgumentError, match="trials_per_motion: expected an integer >= 0"):
+            rs.dataset("TI", rng, bad)
+
+
+def test_reaching_motion_settings_valid_input_unchanged():
+    from hrc.sim import reaching_short_term as rs
+
+    kw = dict(duration=5.0, dt=0.05, shift=1.0, jitter=0.005, pace_drift=0.05, pace_range=0.5)
+    a = rs.tv_trial(rs.TV_PARAMS[0], np.random.default_rng(7), **kw)
+    b = rs.tv_trial(rs.TV_PARAMS[0], np.random.default_rng(7), **{k: np.float64(v) for k, v in kw.items()})
+    c = rs.tv_trial(rs.TV_PARAMS[0], np.random.default_rng(7), duration=5, dt=0.05, shift=1, jitter=0.005,
+                    pace_drift=0.05, pace_range=0.5)
+    assert a.shape == (101, 3) and np.array_equal(a, b) and np.array_equal(a, c)
+    p = rs.ti_trial(rs.TI_PARAMS[1], np.random.default_rng(7), steps=np.int64(30), noise=np.float32(0.1), init=0)
+    # the recursion as run before, on the settings as given
+    rng = np.random.default_rng(7)
+    ax, bx = np.array(rs.TI_PARAMS[1][0::2]), np.array(rs.TI_PARAMS[1][1::2])
+    q = np.empty((30, 3))
+    q[0] = rng.uniform(-0, 0, 3)
+    for k in range(1, 30):
+        q[k] = ax * q[k - 1] ** 2 + bx * q[k - 1] + rng.uniform(-np.float32(0.1), np.float32(0.1), 3)
+    assert np.array_equal(p, q / 10.0)
+    d = rs.dataset("TV", np.random.default_rng(3), np.int64(2), jitter=0.0)
+    assert [lab for lab, _ in d] == [0, 1, 0, 1]
+
+
 def test_reaching_motions_valid_input_unchanged():
     from hrc.sim import reaching_short_term as rs
 

@@ -46,13 +46,31 @@ import numpy as np
 import numpy.typing as npt
 
 from hrc import InvalidArgumentError, NonFiniteError, ShapeError
-from hrc._arrays import real_array
+from hrc._arrays import integer, real_array, real_number, reject_bool
 
 #: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
 TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95))
 #: The two TI motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (dm).
 TI_PARAMS = ((0.06, 0.92, 0.0, 0.9, 0.0, 1.05), (0.061, 0.93, 0.0, 1.05, 0.0, 0.96))
 DT = 0.05
+#: Most samples of one TV trial (``duration / dt + 1``).
+MAX_SAMPLES = 10**7
+
+
+def _setting(v: object, name: str) -> float:
+    """A scalar setting as a float: one finite real number (not a bool, text or an array)."""
+    reject_bool(v, name, "a number")
+    f = real_number(v, name)
+    if not np.isfinite(f):
+        raise InvalidArgumentError(f"{name}: expected a finite number, got {f}")
+    return f
+
+
+def _count(v: object, name: str, minimum: int) -> int:
+    """An integer setting (not a bool) of at least ``minimum``."""
+    if isinstance(v, (bool, np.bool_)):
+        raise InvalidArgumentError(f"{name}: expected an integer >= {minimum}, got bool {v!r} (a bool is not read as 0 or 1)")
+    return integer(v, name, minimum=minimum)
 
 
 def _coeffs(params: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -73,11 +91,16 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
     Raises
     ------
     hrc.ShapeError
-        ``params`` not 6 finite real numbers (complex, text, ragged or masked values).
+        ``params`` not 6 finite real numbers (complex, text, ragged or masked values);
+        ``duration``, ``dt``, ``shift``, ``jitter``, ``pace_drift`` or ``pace_range`` not one
+        real number (a bool, text, an array).
     hrc.InvalidArgumentError
-        ``duration``, ``dt``, ``shift``, ``jitter``, ``pace_drift`` or ``pace_range`` out of
-        range.
+        One of those settings not finite or out of range; more than :data:`MAX_SAMPLES`
+        samples.
     """
+    duration, dt, shift = _setting(duration, "duration"), _setting(dt, "dt"), _setting(shift, "shift")
+    jitter, pace_drift = _setting(jitter, "jitter"), _setting(pace_drift, "pace_drift")
+    pace_range = _setting(pace_range, "pace_range")
     if not (dt > 0 and duration > 0):
         raise InvalidArgumentError(f"duration and dt must be positive, got {duration}, {dt}")
     if not (shift >= 0 and jitter >= 0 and pace_drift >= 0):
@@ -86,6 +109,8 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
         )
     if not 0 <= pace_range < 1:
         raise InvalidArgumentError(f"pace_range must lie in [0, 1), got {pace_range}")
+    if not duration / dt < MAX_SAMPLES:
+        raise InvalidArgumentError(f"duration / dt: expected at most {MAX_SAMPLES} samples, got {duration / dt:.3g}")
     a, b = _coeffs(params)
     n = int(round(duration / dt)) + 1
     w = np.empty(n)
@@ -110,12 +135,14 @@ def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 
     Raises
     ------
     hrc.ShapeError
-        ``params`` not 6 finite real numbers (complex, text, ragged or masked values).
+        ``params`` not 6 finite real numbers (complex, text, ragged or masked values);
+        ``noise`` or ``init`` not one real number (a bool, text, an array).
     hrc.InvalidArgumentError
-        ``steps``, ``noise`` or ``init`` out of range, or parameters that diverge.
+        ``steps`` not an integer >= 1 (a bool, 2.5, text), ``noise`` or ``init`` out of range,
+        or parameters that diverge.
     """
-    if steps < 1:
-        raise InvalidArgumentError(f"steps must be at least 1, got {steps}")
+    steps = _count(steps, "steps", 1)
+    noise, init = _setting(noise, "noise"), _setting(init, "init")
     if not (0 <= noise <= 0.2 and 0 <= init <= 1.0):
         raise InvalidArgumentError(
             f"noise must lie in [0, 0.2] dm and init in [0, 1] dm (beyond, trials diverge), got {noise}, {init}"
@@ -135,7 +162,16 @@ def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 
 
 def dataset(kind: str, rng: np.random.Generator, trials_per_motion: int = 50, **kw) -> list[tuple[int, np.ndarray]]:
     """``trials_per_motion`` trials of each of the two motions of ``kind`` ("TI" or "TV"),
-    as (action label, (T, 3) trajectory) pairs, motions interleaved trial by trial."""
+    as (action label, (T, 3) trajectory) pairs, motions interleaved trial by trial.
+
+    Raises
+    ------
+    hrc.UnknownNameError
+        ``kind`` neither "TI" nor "TV".
+    hrc.InvalidArgumentError
+        ``trials_per_motion`` not an integer >= 0; the trial function's errors for ``kw``.
+    """
+    trials_per_motion = _count(trials_per_motion, "trials_per_motion", 0)
     gen: Callable[..., npt.NDArray[np.float64]]  # ti_trial or tv_trial, called with the caller's keywords
     if kind == "TI":
         gen, params = ti_trial, TI_PARAMS
