@@ -110,6 +110,41 @@ def test_long_term_valid_input_unchanged():
         assert fa == fb and np.array_equal(ta, tb) and np.array_equal(a.last.times, b.last.times)
 
 
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_future_action_goal_must_be_real(bad, msg):
+    from hrc.prediction.long_term import FutureAction
+
+    with pytest.raises(ShapeError, match=f"future goal: .*{msg}"):
+        FutureAction(_model(), bad)
+    with pytest.raises(NonFiniteError, match="future goal must be finite"):
+        FutureAction(_model(), _with(np.nan, 1))
+    with pytest.raises(ShapeError, match=r"future goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+        FutureAction(_model(), [0.1, 0.2])
+
+
+def test_future_action_keeps_a_copy_of_its_goal():
+    """FutureAction kept the caller's list or array: changing it afterwards moved the goal
+    of the predicted action (past the check made when the predictor was built)."""
+    from hrc.prediction import LongTermPredictor
+    from hrc.prediction.long_term import FutureAction
+
+    m = _model()
+    as_list, as_array = [0.5, 0.1, 0.0], np.array([0.5, 0.1, 0.0])
+    fl, fa = FutureAction(m, as_list), FutureAction(m, as_array, {"threshold": 1e-3})
+    assert FutureAction(m).goal is None
+    assert fa.goal is not as_array and fa.goal.dtype == np.float64 and np.array_equal(fa.goal, as_array)
+    assert type(fl.goal) is np.ndarray and fl.goal.dtype == np.float64 and fl.goal.tolist() == [0.5, 0.1, 0.0]
+    assert FutureAction(m, [1, 0, 0]).goal.dtype == np.float64
+    ref = LongTermPredictor(m, [0.3, 0.2, 0.1], future=[(m, [0.5, 0.1, 0.0])], start_time=0.0, dt=0.05)
+    pred = LongTermPredictor(m, [0.3, 0.2, 0.1], future=[fl], start_time=0.0, dt=0.05)
+    as_list[0] = as_array[0] = 9.0  # the caller reuses its buffers
+    assert fl.goal[0] == 0.5 and fa.goal[0] == 0.5
+    for k, x in enumerate([[0, 0, 0], [0.01, 0.005, 0.002], [0.03, 0.02, 0.01]]):
+        tr, fr = ref.step(k / 30.0, x)
+        tp, fp = pred.step(k / 30.0, x)
+        assert fr == fp and np.array_equal(tr, tp) and ref.last.action_final_times == pred.last.action_final_times
+
+
 def _action():
     t = np.linspace(0.0, 0.9, 28)
     s = t / 0.9

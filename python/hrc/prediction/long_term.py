@@ -71,12 +71,26 @@ def _time(x: object, what: str) -> float:
 class FutureAction:
     """A predicted future action (Algorithm 3, lines 19-22): its offline model and goal,
     adapter settings of its own (e.g. its end threshold) over the predictor's, and its starting
-    curvature (3, 3N, 3N) (e.g. from :func:`learn_prior`; ``diag(lam)`` if None)."""
+    curvature (3, 3N, 3N) (e.g. from :func:`learn_prior`; ``diag(lam)`` if None).
+
+    ``goal`` is stored as a float64 copy of the caller's (a later change to the caller's list
+    or array does not move the goal).
+
+    Raises
+    ------
+    hrc.ShapeError, hrc.NonFiniteError
+        ``goal`` not 3 real numbers (complex, text, ragged or masked values, another shape),
+        or not finite.
+    """
 
     model: SigmaLognormal
     goal: Optional[np.ndarray] = None
     adapter: Optional[dict] = None
     prior_info: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        if self.goal is not None:
+            self.goal = np.array(_vec3(self.goal, "future goal"))  # a copy, not the caller's array
 
 
 @dataclass
