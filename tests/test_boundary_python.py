@@ -978,3 +978,140 @@ def test_vector_field_valid_input_unchanged():
         pos.append(p + g)
     assert np.array_equal(ra[1], np.array(pos)) and ra[2] == tt
     assert np.array_equal(a.velocity((x[3] - g).tolist()), a.velocity(x[3] - g))
+
+
+# ------------------------------------------------------------------ simulated reaching (ch. 5)
+def _reach_model():
+    from hrc.sim import reaching
+
+    return reaching.simulate_action(np.random.default_rng(0), reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"]).model
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_simulate_action_refuses_positions_that_are_not_real(bad, msg):
+    """start + noise raised numpy's UFuncTypeError on text; a complex goal lost its imaginary
+    part with numpy's warning only."""
+    from hrc.sim import reaching
+
+    rng = np.random.default_rng(0)
+    with pytest.raises(ShapeError, match=f"start: .*{msg}"):
+        reaching.simulate_action(rng, bad, reaching.LAYOUT["cpu_fan"])
+    with pytest.raises(ShapeError, match=f"goal: .*{msg}"):
+        reaching.reaching_trials(rng, reaching.LAYOUT["home"], bad, 2)
+
+
+def test_simulate_action_names_the_bad_position_or_setting():
+    """A NaN start ended in the lognormal model's error; speed 0 divided by zero, rate 0 gave
+    NaN samples, a NaN noise a NaN trial, threshold 0 ended the action at t_max, text raised
+    Python's TypeError, True was read as 1."""
+    from hrc.sim import reaching
+
+    rng = np.random.default_rng(0)
+    home, fan = reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"]
+    with pytest.raises(NonFiniteError, match=r"start: expected 3 finite coordinates \(m\)"):
+        reaching.simulate_action(rng, _with(np.nan, 2), fan)
+    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+        reaching.simulate_action(rng, home, [0.1, 0.2])
+    with pytest.raises(InvalidArgumentError, match="goal: a coordinate of 1e\\+05 m is beyond 10000 m"):
+        reaching.simulate_action(rng, home, [1e5, 0.0, 0.0])
+    for kw, msg in ((dict(speed=0), r"speed: expected a finite number > 0"), (dict(speed=-1.0), "speed: expected"),
+                    (dict(jitter=-0.01), r"jitter: expected a finite number >= 0 \(m\), got -0.01"),
+                    (dict(noise=np.nan), r"noise: expected a finite number >= 0 \(m\), got nan"),
+                    (dict(rate=0), r"rate: expected a finite number > 0 \(Hz\)"),
+                    (dict(rate=1e6), "rate: expected at most 10000 Hz"),
+                    (dict(threshold=0.0), r"threshold: expected a finite number > 0 \(m/s\), got 0.0")):
+        with pytest.raises(InvalidArgumentError, match=msg):
+            reaching.simulate_action(rng, home, fan, **kw)
+    for name in ("speed", "jitter", "noise", "rate", "threshold"):
+        for bad in ("1", True, [1.0], 1j):
+            with pytest.raises(ShapeError, match=f"{name}: expected"):
+                reaching.simulate_action(rng, home, fan, **{name: bad})
+    for n, msg in (("3", r"got '3' \(str\)"), (2.5, r"got 2.5 \(float\)"), (-1, "got -1"), (True, "got bool True")):
+        with pytest.raises(InvalidArgumentError, match=f"n: expected an integer >= 0, {msg}"):
+            reaching.reaching_trials(rng, home, fan, n)
+
+
+def test_speed_grids_refuse_bad_models_and_settings():
+    """t_max text raised numpy's TypeError, NaN its ValueError, 1e9 a MemoryError of 7 TiB,
+    a negative one a zero-size reduction; threshold 0 or NaN returned a time silently."""
+    from hrc.sim import reaching
+
+    m = _reach_model()
+    for f in (reaching.peak_speed, reaching.final_time, reaching.end_threshold):
+        with pytest.raises(hrc.HrcError, match="model: expected a three-axis hrc.SigmaLognormal, got NoneType"):
+            f(None)
+        with pytest.raises(hrc.HrcError, match="got SigmaLognormal of 1 axes"):
+            f(hrc.SigmaLognormal(np.array([[0.2, -0.05, -1.0, 0.3]])))
+    for f in (reaching.peak_speed, reaching.final_time):
+        for bad, cls, msg in (("10", ShapeError, "t_max: expected real numbers"), (True, ShapeError, "t_max: expected a number, got bool"),
+                              (np.nan, InvalidArgumentError, r"t_max: expected a finite number > 0 \(s\), got nan"),
+                              (-1.0, InvalidArgumentError, "t_max: expected a finite number > 0"),
+                              (1e9, InvalidArgumentError, r"t_max: expected at most 600 s \(a 1 ms grid\)")):
+            with pytest.raises(cls, match=msg):
+                f(m, bad)
+    for bad, cls in (("1e-4", ShapeError), (True, ShapeError), (0.0, InvalidArgumentError), (np.nan, InvalidArgumentError),
+                     (-1e-4, InvalidArgumentError)):
+        with pytest.raises(cls, match="threshold: expected"):
+            reaching.final_time(m, threshold=bad)
+
+
+def test_assembly_names_are_checked_and_targets_are_copies():
+    """An unknown plan or layout point raised a bare KeyError, a non-str name AttributeError,
+    an unknown part gave actions to nowhere; target() returned LAYOUT's own array, so a caller
+    that moved its copy moved the work cell."""
+    from hrc import UnknownNameError
+    from hrc.sim import reaching
+
+    with pytest.raises(UnknownNameError, match="unknown layout point 'x'; expected one of: home, cpu_fan"):
+        reaching.target("x")
+    with pytest.raises(UnknownNameError, match="unknown layout point 1"):
+        reaching.target(1)
+    with pytest.raises(UnknownNameError, match="unknown assembly plan 'x'; expected one of: cpu_fan>memory"):
+        reaching.simulate_assembly(np.random.default_rng(0), "x")
+    with pytest.raises(UnknownNameError, match="unknown part 'x'; expected one of: cpu_fan, memory, system_fan"):
+        reaching.assembly_actions("x")
+    p = reaching.target("cpu_fan")
+    p[0] = 9.0
+    assert reaching.LAYOUT["cpu_fan"][0] == 0.35 and reaching.target("cpu_fan")[0] == 0.35
+    assert np.array_equal(reaching.target("case_memory+"), reaching.LAYOUT["case_memory"] + [0.0, 0.0, -0.08])
+    assert reaching.assembly_actions("memory")[1] == ("obtain_memory", "memory", "case_memory")
+
+
+def test_read_reach_to_grasp_names_the_bad_line(tmp_path):
+    """A text field raised Python's ValueError, a short row IndexError, an empty file
+    IndexError, a header with no rows IndexError from data[:, 0]."""
+    from hrc import FileReadError
+    from hrc.sim import reaching
+
+    head = "trialN\tglobalTime\tindexXraw\tindexYraw\tindexZraw\tthumbXraw\tthumbYraw\tthumbZraw\tfingersOccluded\n"
+    row = "1\t0\t1\t2\t3\t4\t5\t6\t0\n"
+    for body, msg in (("", "the file is empty"), (head + row + "1\t2\t3\n", "line 3 has 3 fields, expected at least 9"),
+                      (head + row.replace("\t6\t", "\tx6\t"), "line 2, column thumbZraw: 'x6' is not a number")):
+        f = tmp_path / "rtg.txt"
+        f.write_text(body)
+        with pytest.raises(FileReadError, match=msg):
+            reaching.read_reach_to_grasp(f)
+    with pytest.raises(FileReadError, match="path: expected a str or pathlib.Path, got int"):
+        reaching.read_reach_to_grasp(1)
+    f.write_text(head)
+    assert reaching.read_reach_to_grasp(str(f)) == []
+
+
+def test_reaching_valid_input_unchanged():
+    from hrc.sim import reaching
+
+    home, fan = reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"]
+    a = reaching.simulate_action(np.random.default_rng(5), home, fan, speed=1.0, rate=30.0, threshold=1e-3)
+    b = reaching.simulate_action(np.random.default_rng(5), home.tolist(), fan.tolist(), speed=1, rate=np.float64(30),
+                                 threshold=np.float32(1e-3).item())
+    for k in ("t", "x", "x_true", "start", "goal"):
+        assert np.array_equal(getattr(a, k), getattr(b, k))
+    assert a.duration == b.duration
+    m = a.model
+    grid = np.arange(0.0, 10.0, 1e-3)
+    s = np.linalg.norm(m.evaluate(grid), axis=1)
+    assert reaching.peak_speed(m) == float(s.max()) == reaching.peak_speed(m, 10)
+    assert reaching.final_time(m, threshold=1e-3) == float(grid[np.nonzero(s >= 1e-3)[0][-1]])
+    assert reaching.end_threshold(m) == reaching.END_FRACTION * float(s.max())
+    tr = reaching.reaching_trials(np.random.default_rng(5), home, fan, np.int64(2), threshold=1e-3)
+    assert len(tr) == 2 and np.array_equal(tr[0].x, a.x)

@@ -21,8 +21,18 @@ from pathlib import Path
 from typing import Optional
 
 import numpy as np
+import numpy.typing as npt
 
-from hrc._core import FileReadError, SigmaLognormal
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number, reject_bool
+from hrc._core import (
+    FileReadError,
+    HrcError,
+    InvalidArgumentError,
+    NonFiniteError,
+    ShapeError,
+    SigmaLognormal,
+    UnknownNameError,
+)
 
 #: Part and case positions of the work cell (m), §5.4.1.
 LAYOUT: dict[str, np.ndarray] = {
@@ -50,15 +60,70 @@ THRESHOLD = 1e-4
 #: adapted model's peak) both use it.
 END_FRACTION = 0.05
 
+#: Longest span (s) of the 1 ms grids of :func:`peak_speed` and :func:`final_time` (a reach
+#: lasts about a second; 600 s is 6·10^5 grid points).
+MAX_T_MAX = 600.0
+#: Highest sensor rate (Hz) :func:`simulate_action` samples at.
+MAX_RATE = 10_000.0
+
+
+def _number(v: object, what: str, *, positive: bool, unit: str) -> float:
+    """A setting: one finite real number (not a bool, text or an array), > 0 or >= 0."""
+    reject_bool(v, what, "a number")
+    f = real_number(v, what)
+    if not (np.isfinite(f) and (f > 0 if positive else f >= 0)):
+        raise InvalidArgumentError(f"{what}: expected a finite number {'> 0' if positive else '>= 0'} ({unit}), got {f}")
+    return f
+
+
+def _three_axis(model: object) -> SigmaLognormal:
+    if not isinstance(model, SigmaLognormal) or model.n_axes != 3:
+        raise HrcError(f"model: expected a three-axis hrc.SigmaLognormal, got {type(model).__name__}"
+                       + (f" of {model.n_axes} axes" if isinstance(model, SigmaLognormal) else ""))
+    return model
+
+
+def _t_max(t_max: object) -> float:
+    t = _number(t_max, "t_max", positive=True, unit="s")
+    if t > MAX_T_MAX:
+        raise InvalidArgumentError(f"t_max: expected at most {MAX_T_MAX:g} s (a 1 ms grid), got {t}")
+    return t
+
+
+def _point(x: npt.ArrayLike, what: str) -> np.ndarray:
+    """A position (3,) m as float64: real, finite, within MAX_COORDINATE."""
+    a = real_array(x, what)
+    if a.shape != (3,):
+        raise ShapeError(f"{what}: expected shape (3,) (a position in m), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise NonFiniteError(f"{what}: expected 3 finite coordinates (m), got {a}")
+    check_magnitude(a, MAX_COORDINATE, what, "m")
+    return a
+
 
 def peak_speed(model: SigmaLognormal, t_max: float = 10.0) -> float:
-    """The largest speed of a three-axis ``model`` on a 1 ms grid over [0, ``t_max``) (m/s)."""
+    """The largest speed of a three-axis ``model`` on a 1 ms grid over [0, ``t_max``) (m/s).
+
+    Raises
+    ------
+    hrc.HrcError
+        ``model`` not a three-axis :class:`hrc.SigmaLognormal`.
+    hrc.ShapeError, hrc.InvalidArgumentError
+        ``t_max`` not one real number (a bool, text, an array), or not in (0, MAX_T_MAX] s.
+    """
+    model, t_max = _three_axis(model), _t_max(t_max)
     grid = np.arange(0.0, t_max, 1e-3)
     return float(np.linalg.norm(model.evaluate(grid), axis=1).max())
 
 
 def end_threshold(model: SigmaLognormal) -> float:
-    """The speed (m/s) below which an action of ``model`` has ended: ``END_FRACTION`` × peak."""
+    """The speed (m/s) below which an action of ``model`` has ended: ``END_FRACTION`` × peak.
+
+    Raises
+    ------
+    hrc.HrcError
+        ``model`` not a three-axis :class:`hrc.SigmaLognormal`.
+    """
     return END_FRACTION * peak_speed(model)
 
 
@@ -127,7 +192,18 @@ def noisy_axis_profile(rng: np.random.Generator, m: int = 46) -> tuple[np.ndarra
 
 
 def final_time(model: SigmaLognormal, t_max: float = 10.0, threshold: float = THRESHOLD) -> float:
-    """The stable zero crossing of ``model``'s speed (the last time it is >= ``threshold``)."""
+    """The stable zero crossing of ``model``'s speed (the last time it is >= ``threshold``).
+
+    Raises
+    ------
+    hrc.HrcError
+        ``model`` not a three-axis :class:`hrc.SigmaLognormal`.
+    hrc.ShapeError, hrc.InvalidArgumentError
+        ``t_max`` or ``threshold`` not one real number (a bool, text, an array); ``t_max`` not
+        in (0, MAX_T_MAX] s, ``threshold`` not finite and > 0 m/s (0 made every time "above").
+    """
+    model, t_max = _three_axis(model), _t_max(t_max)
+    threshold = _number(threshold, "threshold", positive=True, unit="m/s")
     grid = np.arange(0.0, t_max, 1e-3)
     s = np.linalg.norm(model.evaluate(grid), axis=1)
     above = np.nonzero(s >= threshold)[0]
@@ -136,8 +212,8 @@ def final_time(model: SigmaLognormal, t_max: float = 10.0, threshold: float = TH
 
 def simulate_action(
     rng: np.random.Generator,
-    start: np.ndarray,
-    goal: np.ndarray,
+    start: npt.ArrayLike,
+    goal: npt.ArrayLike,
     *,
     speed: float = 1.0,
     jitter: float = 0.01,
@@ -149,7 +225,27 @@ def simulate_action(
 
     The action ends where its noise-free speed falls below ``threshold`` (m/s) for good; by
     default :func:`end_threshold` (5 % of its peak speed), ``THRESHOLD`` for the paper's rule.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``start`` or ``goal`` not 3 real numbers (complex, text, ragged or masked values,
+        another shape); a setting not one real number (a bool, text, an array).
+    hrc.NonFiniteError
+        ``start`` or ``goal`` not finite.
+    hrc.InvalidArgumentError
+        A coordinate beyond MAX_COORDINATE m; ``speed``, ``rate`` or ``threshold`` not finite
+        and > 0, ``jitter`` or ``noise`` not finite and >= 0, ``rate`` above MAX_RATE Hz.
     """
+    start, goal = _point(start, "start"), _point(goal, "goal")
+    speed = _number(speed, "speed", positive=True, unit="relative to the nominal speed")
+    jitter = _number(jitter, "jitter", positive=False, unit="m")
+    noise = _number(noise, "noise", positive=False, unit="m")
+    rate = _number(rate, "rate", positive=True, unit="Hz")
+    if rate > MAX_RATE:
+        raise InvalidArgumentError(f"rate: expected at most {MAX_RATE:g} Hz, got {rate}")
+    if threshold is not None:
+        threshold = _number(threshold, "threshold", positive=True, unit="m/s")
     s = start + rng.normal(0, jitter, 3)
     g = goal + rng.normal(0, jitter, 3)
     p = _stroke_params(rng, g - s, speed * float(np.exp(rng.normal(0, 0.08))))
@@ -167,9 +263,19 @@ def simulate_action(
 
 
 def reaching_trials(
-    rng: np.random.Generator, start: np.ndarray, goal: np.ndarray, n: int, **kw: float
+    rng: np.random.Generator, start: npt.ArrayLike, goal: npt.ArrayLike, n: int, **kw: float
 ) -> list[Trial]:
-    """``n`` trials of one action (42 train + 7 test in §5.4.3)."""
+    """``n`` trials of one action (42 train + 7 test in §5.4.3).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``n`` not an integer >= 0 (a bool, 2.5, text); as :func:`simulate_action` otherwise.
+    """
+    if isinstance(n, (bool, np.bool_)):
+        raise InvalidArgumentError(f"n: expected an integer >= 0, got bool {n!r} (a bool is not read as 0 or 1)")
+    n = integer(n, "n")
+    start, goal = _point(start, "start"), _point(goal, "goal")
     return [simulate_action(rng, start, goal, **kw) for _ in range(n)]
 
 
@@ -179,8 +285,25 @@ ASSEMBLY_PLANS: dict[str, tuple[str, str]] = {
 }
 
 
+#: The parts of the assembly task (each has a case position ``case_PART`` in LAYOUT).
+ASSEMBLY_PARTS: tuple[str, ...] = tuple(k for k in LAYOUT if f"case_{k}" in LAYOUT)
+
+
+def _name(name: object, what: str, known: "tuple[str, ...] | list[str]") -> str:
+    if not isinstance(name, str) or name not in known:
+        raise UnknownNameError(f"unknown {what} {name!r}; expected one of: {', '.join(known)}")
+    return name
+
+
 def assembly_actions(part: str) -> list[tuple[str, str, str]]:
-    """The (name, from, to) actions of one subtask: reach, obtain, install."""
+    """The (name, from, to) actions of one subtask: reach, obtain, install.
+
+    Raises
+    ------
+    hrc.UnknownNameError
+        ``part`` not one of :data:`ASSEMBLY_PARTS`.
+    """
+    part = _name(part, "part", ASSEMBLY_PARTS)
     case = f"case_{part}"
     return [
         (f"reach_{part}", "", part),
@@ -190,15 +313,30 @@ def assembly_actions(part: str) -> list[tuple[str, str, str]]:
 
 
 def target(name: str) -> np.ndarray:
-    """A layout point; ``NAME+`` is the mounting point 8 cm below ``NAME`` (the install motion)."""
+    """A layout point (a new array); ``NAME+`` is the mounting point 8 cm below ``NAME`` (the
+    install motion).
+
+    Raises
+    ------
+    hrc.UnknownNameError
+        ``name`` not a key of :data:`LAYOUT`, with or without a trailing ``+``.
+    """
+    known = [*LAYOUT, *(f"{k}+" for k in LAYOUT)]
+    name = _name(name, "layout point", known)
     if name.endswith("+"):
         return LAYOUT[name[:-1]] + np.array([0.0, 0.0, -0.08])
-    return LAYOUT[name]
+    return LAYOUT[name].copy()  # the caller's to change: not LAYOUT's own array
 
 
 def simulate_assembly(rng: np.random.Generator, plan: str) -> list[tuple[str, Trial]]:
-    """One run of an assembly plan: six consecutive actions, each starting where the last ended."""
-    parts = ASSEMBLY_PLANS[plan]
+    """One run of an assembly plan: six consecutive actions, each starting where the last ended.
+
+    Raises
+    ------
+    hrc.UnknownNameError
+        ``plan`` not a key of :data:`ASSEMBLY_PLANS`.
+    """
+    parts = ASSEMBLY_PLANS[_name(plan, "assembly plan", list(ASSEMBLY_PLANS))]
     pos = LAYOUT["home"].copy()
     out = []
     for part in parts:
@@ -220,20 +358,44 @@ def read_reach_to_grasp(path: Path) -> list[Trial]:
     object and the return; the reach is cut from its onset (the 5-frame mean speed first above
     5 % of the reach's peak) to where the hand first comes within 3 % of its farthest distance
     from the start; the goal is the grip position there. ``model`` is None (no ground truth).
+
+    Raises
+    ------
+    hrc.FileReadError
+        ``path`` not a readable text file, a missing column, a row too short or a field that
+        is not a number (with its line), an empty file.
     """
+    if not isinstance(path, (str, Path)):
+        raise FileReadError(f"path: expected a str or pathlib.Path, got {type(path).__name__}")
     path = Path(path)
     try:
         raw = path.read_text().splitlines()
-    except OSError as e:
+    except (OSError, UnicodeDecodeError) as e:
         raise FileReadError(f"cannot read {path}: {e}") from e
+    if not raw:
+        raise FileReadError(f"cannot read {path}: the file is empty (expected a header line)")
     head = raw[0].split("\t")
     col = {h: i for i, h in enumerate(head)}
     need = ["trialN", "globalTime", "indexXraw", "indexYraw", "indexZraw", "thumbXraw", "thumbYraw", "thumbZraw", "fingersOccluded"]
     missing = [c for c in need if c not in col]
     if missing:
         raise FileReadError(f"cannot read {path}: missing columns {missing}")
-    rows = [r.split("\t") for r in raw[1:] if r.strip()]
-    data = np.array([[float(r[col[c]]) for c in need] for r in rows])
+    rows = [(i, r.split("\t")) for i, r in enumerate(raw[1:], start=2) if r.strip()]
+    idx = [col[c] for c in need]
+    try:
+        data = np.array([[float(r[j]) for j in idx] for _, r in rows]).reshape(-1, len(need))
+    except (ValueError, IndexError):  # find the line, off the path of a good file
+        for line, r in rows:
+            if len(r) <= max(idx):
+                raise FileReadError(f"cannot read {path}: line {line} has {len(r)} fields, expected at least "
+                                    f"{max(idx) + 1}") from None
+            for c, j in zip(need, idx):
+                try:
+                    float(r[j])
+                except ValueError:
+                    raise FileReadError(f"cannot read {path}: line {line}, column {c}: {r[j]!r:.30} is not a "
+                                        "number") from None
+        raise
     trials = []
     for k in np.unique(data[:, 0]):
         d = data[(data[:, 0] == k) & (data[:, 8] == 0)][1:]
@@ -279,5 +441,8 @@ __all__ = [
     "target",
     "final_time",
     "read_reach_to_grasp",
+    "ASSEMBLY_PARTS",
+    "MAX_T_MAX",
+    "MAX_RATE",
     "ASSEMBLY_PLANS",
 ]
