@@ -512,6 +512,64 @@ def test_short_term_noise_init_valid_input_unchanged(net):
     assert np.array_equal(c.noise.value, float(np.float32(2e-4)) * np.eye(m))
 
 
+@pytest.mark.parametrize("name", ["forgetting", "init_gain", "max_trace", "noise_memory", "noise_floor", "covariance_scale"])
+def test_short_term_predictor_settings_must_be_numbers(net, name):
+    """Text raised pyo3's or numpy's TypeError ('must be real number, not str', 'ufunc
+    isfinite not supported'); True was read as 1."""
+    from hrc.prediction import ShortTermPredictor
+
+    for bad in ("1", True, [1.0], 1j):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            ShortTermPredictor(net, past=3, future=2, **{name: bad})
+
+
+def test_short_term_predictors_check_net_flags_and_lr(net):
+    """net=None raised AttributeError; adapt='no' adapted (a truthy string); lr='0.01'
+    raised Python's TypeError, lr=True trained at 1."""
+    from hrc import HrcError
+    from hrc.prediction import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
+
+    for cls in (ShortTermPredictor, IdentifierPredictor):
+        with pytest.raises(HrcError, match="net: expected a trained hrc.prediction.SemiAdaptableNet, got NoneType"):
+            cls(None)
+        with pytest.raises(InvalidArgumentError, match=r"adapt: expected True or False, got 'no' \(str\)"):
+            cls(net, adapt="no") if cls is IdentifierPredictor else cls(net, past=3, future=2, adapt="no")
+    with pytest.raises(InvalidArgumentError, match=r"noise_subtract: expected True or False, got 0 \(int\)"):
+        ShortTermPredictor(net, past=3, future=2, noise_subtract=0)
+    for bad in ("0.01", True, [0.01]):
+        with pytest.raises(ShapeError, match="lr: expected"):
+            IdentifierPredictor(net, lr=bad)
+    traj = [np.cumsum(np.full((12, 3), 0.01), axis=0)]
+    for bad in ("1e-3", True, [1e-3]):
+        with pytest.raises(ShapeError, match="lr: expected"):
+            SemiAdaptableNet.fit(traj, lr=bad, epochs=1)
+    with pytest.raises(ShapeError, match="trajectories: expected a list of"):
+        SemiAdaptableNet.fit(None, epochs=1)
+    with pytest.raises(ShapeError, match="actions: expected a list of 1 labels, got int"):
+        SemiAdaptableNet.fit(traj, actions=3, epochs=1)
+
+
+def test_short_term_predictor_settings_valid_input_unchanged(net):
+    from hrc.prediction import IdentifierPredictor, ShortTermPredictor
+
+    kw = dict(forgetting=0.99, init_gain=500.0, max_trace=2e4, noise_memory=0.95, noise_floor=1e-7, covariance_scale=2.0)
+    a = ShortTermPredictor(net, past=3, future=2, **kw)
+    b = ShortTermPredictor(net, past=3, future=2, **{k: np.float64(v) for k, v in kw.items()}, adapt=np.bool_(True))
+    c = ShortTermPredictor(net, past=3, future=2, forgetting=0.99, init_gain=500, max_trace=20000, noise_memory=0.95,
+                           noise_floor=1e-7, covariance_scale=2)
+    assert a.covariance_scale == b.covariance_scale == c.covariance_scale == 2.0 and b.adapt
+    rng = np.random.default_rng(1)
+    for k in range(8):
+        p = rng.random(3) * 0.1
+        ra, rb, rc = a.step(p, 0), b.step(p, 0), c.step(p, 0)
+        for u, v in ((ra, rb), (ra, rc)):
+            assert np.array_equal(u[0], v[0]) and np.array_equal(u[1], v[1])
+    i1, i2 = IdentifierPredictor(net, lr=0.01), IdentifierPredictor(net, lr=np.float64(0.01))
+    for k in range(6):
+        p = rng.random(3) * 0.1
+        assert np.array_equal(i1.step(p, 0), i2.step(p, 0))
+
+
 # ----------------------------------------------------------------------------- simulation
 @pytest.mark.parametrize("bad, msg", NOT_REAL)
 def test_hand_model_refuses_what_is_not_real(bad, msg):

@@ -95,7 +95,7 @@ import numpy.typing as npt
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, reject_bool
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_number, reject_bool
 from hrc._arrays import real_array as _real_array
 from hrc._extras import require
 
@@ -118,6 +118,26 @@ def _check_coordinates(p: np.ndarray, what: str) -> None:
     if not np.all(np.isfinite(p)):
         raise InvalidArgumentError(f"{what}: positions must be finite")
     check_magnitude(p, MAX_COORDINATE, what, "m")
+
+
+def _setting(v: Any, what: str) -> float:
+    """A numeric setting as a float: one real number, not a bool, text or an array (the
+    range is the caller's, or the core's, to check)."""
+    reject_bool(v, what, "a number")
+    return real_number(v, what)
+
+
+def _flag(v: Any, what: str) -> bool:
+    """A True/False setting: any other object (the text "no", 0.0) is refused, not read as
+    its truth value."""
+    if not isinstance(v, (bool, np.bool_)):
+        raise InvalidArgumentError(f"{what}: expected True or False, got {v!r:.40} ({type(v).__name__})")
+    return bool(v)
+
+
+def _check_net(net: Any) -> None:
+    if not isinstance(net, SemiAdaptableNet):
+        raise HrcError(f"net: expected a trained hrc.prediction.SemiAdaptableNet, got {type(net).__name__}")
 
 
 def _check_action(action: Any, what: str = "action") -> float:
@@ -367,12 +387,17 @@ class SemiAdaptableNet(nn.Module):
         hrc.EmptyInputError, hrc.ShapeError, hrc.NumericalError
             No trajectory or training window, mismatched ``actions``, or training diverged.
         """
+        if not isinstance(trajectories, (list, tuple)):
+            raise ShapeError(f"trajectories: expected a list of (T, 3) arrays, got {type(trajectories).__name__}")
         if len(trajectories) == 0:
             from hrc import EmptyInputError
 
             raise EmptyInputError("trajectories is empty: expected at least one (T, 3) array")
+        if actions is not None and not isinstance(actions, (list, tuple, np.ndarray)):
+            raise ShapeError(f"actions: expected a list of {len(trajectories)} labels, got {type(actions).__name__}")
         if actions is not None and len(actions) != len(trajectories):
             raise ShapeError(f"actions: expected {len(trajectories)} labels, got {len(actions)}")
+        lr = _setting(lr, "lr")
         if not (np.isfinite(lr) and lr > 0):
             raise InvalidArgumentError(f"lr must be positive and finite, got {lr}")
         seed = integer(seed, "seed", 0, 2**63 - 1)  # torch seeds are int64
@@ -553,11 +578,16 @@ class ShortTermPredictor(_Transactional):
 
     Raises
     ------
+    hrc.HrcError
+        ``net`` not a :class:`SemiAdaptableNet`.
     hrc.ShapeError
         ``theta0`` or ``noise_init`` not real numbers (complex, text, ragged or masked
-        values), or not of a shape named above.
+        values), or not of a shape named above; ``forgetting``, ``init_gain``, ``max_trace``,
+        ``noise_memory``, ``noise_floor`` or ``covariance_scale`` not one real number (a bool,
+        text, an array).
     hrc.InvalidArgumentError, hrc.NonFiniteError
-        Settings out of range; a ``noise_init`` that is negative or not finite.
+        Settings out of range; ``adapt`` or ``noise_subtract`` not True or False; a
+        ``noise_init`` that is negative or not finite.
     hrc.UnknownNameError
         An unknown ``msee`` form.
     """
@@ -581,6 +611,13 @@ class ShortTermPredictor(_Transactional):
         msee: str = "rls",
         covariance_scale: float = 1.0,
     ) -> None:
+        _check_net(net)
+        forgetting, init_gain = _setting(forgetting, "forgetting"), _setting(init_gain, "init_gain")
+        if max_trace is not None:
+            max_trace = _setting(max_trace, "max_trace")
+        noise_memory, noise_floor = _setting(noise_memory, "noise_memory"), _setting(noise_floor, "noise_floor")
+        covariance_scale = _setting(covariance_scale, "covariance_scale")
+        adapt, noise_subtract = _flag(adapt, "adapt"), _flag(noise_subtract, "noise_subtract")
         if not (np.isfinite(covariance_scale) and covariance_scale > 0):
             raise InvalidArgumentError(f"covariance_scale must be positive and finite, got {covariance_scale}")
         self.covariance_scale = float(covariance_scale)
@@ -734,6 +771,8 @@ class IdentifierPredictor(_Transactional):
     def __init__(self, net: SemiAdaptableNet, *, lr: float = 0.01, adapt: bool = True) -> None:
         import copy
 
+        _check_net(net)
+        lr, adapt = _setting(lr, "lr"), _flag(adapt, "adapt")
         if not (lr > 0 and np.isfinite(lr)):
             raise InvalidArgumentError(f"lr must be positive, got {lr}")
         self.net = copy.deepcopy(net)
