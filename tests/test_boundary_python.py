@@ -261,6 +261,22 @@ def test_predicted_hand_capsules_dt_must_be_one_real_number(bad):
         predicted_hand_capsules(caps, "forearm_right", mean, cov, dt=bad)
 
 
+@pytest.mark.parametrize("bad", [2j, "2", [2.0], True, np.bool_(True)])
+def test_predicted_hand_capsules_k_must_be_one_real_number(bad):
+    """The core raised pyo3's TypeError ('must be real number, not str') and read True as a
+    confidence multiplier of 1."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    with pytest.raises(ShapeError, match="k: expected"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, k=bad)
+    with pytest.raises(InvalidArgumentError, match="invalid k: must be >= 0 and finite"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, k=np.nan)
+    a = predicted_hand_capsules(caps, "forearm_right", mean, cov, k=2.0)[0]
+    for k in (2, np.float32(2.0), np.int64(2), np.float64(2.0)):
+        assert np.array_equal(predicted_hand_capsules(caps, "forearm_right", mean, cov, k=k)[0].radius, a.radius)
+
+
 @pytest.mark.parametrize("bad", NOT_FINITE)
 def test_predicted_hand_capsules_refuses_what_is_not_finite(bad):
     """A NaN velocity was returned as the controller's distance-rate input."""

@@ -13,7 +13,7 @@ from typing import Optional
 
 import numpy as np
 
-from hrc._arrays import real_array, real_number
+from hrc._arrays import real_array, real_number, reject_bool
 from hrc._core import (Capsules, HrcError, InvalidArgumentError, NonFiniteError, Robot, SeparationMonitor, ShapeError,
                        uncertainty_radii)
 
@@ -59,8 +59,8 @@ def predicted_hand_capsules(
     Raises
     ------
     hrc.ShapeError
-        ``mean``, ``covariance``, ``velocity0``, ``velocity1`` or ``dt`` not real numbers
-        (complex, text, ragged or masked values); a mean not of shape (M, 3) with M >= 1,
+        ``mean``, ``covariance``, ``velocity0``, ``velocity1``, ``k`` or ``dt`` not real numbers
+        (complex, text, ragged or masked values; a bool ``k``); a mean not of shape (M, 3) with M >= 1,
         velocities not of shape (n, 3), a covariance not (3M, 3M).
     hrc.NonFiniteError
         A mean, velocity or covariance entry that is not finite.
@@ -69,6 +69,9 @@ def predicted_hand_capsules(
     hrc.HrcError
         An unknown part, a covariance not for M positions.
     """
+    if not isinstance(k, float):  # the per-step fast path: a float is the core's to range-check
+        reject_bool(k, "k", "a number (the confidence multiplier)")
+        k = real_number(k, "k")
     if dt is not None:
         dt = real_number(dt, "dt")
         if not (math.isfinite(dt) and dt > 0):
