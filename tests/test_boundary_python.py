@@ -1189,3 +1189,85 @@ def test_reaching_valid_input_unchanged():
     assert reaching.end_threshold(m) == reaching.END_FRACTION * float(s.max())
     tr = reaching.reaching_trials(np.random.default_rng(5), home, fan, np.int64(2), threshold=1e-3)
     assert len(tr) == 2 and np.array_equal(tr[0].x, a.x)
+
+
+# ----------------------------------------------------------------------------- recognition
+_EST_SETTINGS = dict(sigma=0.05, beta=2.0, v_ref=0.1, d_ref=0.2, d_cap=0.3, tau=0.05)
+
+
+def _estimator(**kw):
+    from hrc.recognition import TargetEstimator
+
+    return TargetEstimator(["reach", "other"], ["a", "b"], values={"reach": "cosine", "other": "distance"},
+                           compatible={"reach": ["a", "b"], "other": ["b"]}, **{**_EST_SETTINGS, **kw})
+
+
+@pytest.mark.parametrize("name", list(_EST_SETTINGS))
+def test_target_estimator_settings_must_be_numbers(name):
+    """math.isfinite raised Python's TypeError on text, float() parsed a text sigma, True
+    was read as 1."""
+    from hrc.recognition import transition_models
+
+    for bad in ("0.1", True, [0.1], 0.1j):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            _estimator(**{name: bad})
+    if name == "sigma":
+        for bad in ("0.1", True, [0.1]):
+            with pytest.raises(ShapeError, match="sigma: expected"):
+                transition_models(["reach"], ["a"], {"reach": ["a"]}, sigma=bad)
+
+
+def test_target_estimator_settings_valid_input_unchanged():
+    from hrc.recognition import transition_models
+
+    a = _estimator()
+    b = _estimator(**{k: np.float64(v) for k, v in _EST_SETTINGS.items()})
+    c = _estimator(beta=2, d_cap=np.float32(0.3).item())
+    assert np.array_equal(a.type_given_object, b.type_given_object) and np.array_equal(a.object_transition, b.object_transition)
+    pos = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    h = np.zeros(3)
+    for k in range(6):
+        h = h + np.array([0.02, 0.005 * k, 0.0])
+        ra, rb, rc = a.update(k % 2, h, pos), b.update(k % 2, h, pos), c.update(k % 2, h, pos)
+        assert np.array_equal(ra, rb) and np.array_equal(ra, rc)
+    t1, q1 = transition_models(["reach"], ["a", "b"], {"reach": ["a"]}, sigma=0.05)
+    t2, q2 = transition_models(["reach"], ["a", "b"], {"reach": ["a"]}, sigma=np.float64(0.05))
+    assert np.array_equal(t1, t2) and np.array_equal(q1, q2)
+
+
+@pytest.fixture(scope="module")
+def classifier():
+    pytest.importorskip("torch")
+    from hrc.recognition import TrajectoryTypeClassifier
+    from hrc.sim.desktop_task import TRAJECTORY_TYPES
+
+    rng = np.random.default_rng(0)
+    clf = TrajectoryTypeClassifier(TRAJECTORY_TYPES, hidden=4, seed=0)
+    clf.fit([rng.random((12, 45))], [rng.integers(0, len(TRAJECTORY_TYPES), 12)], epochs=1)
+    return clf
+
+
+@pytest.mark.parametrize("name", ["majority", "lookahead_majority", "min_object_probability", "min_type_probability", "fps"])
+def test_pipeline_settings_must_be_numbers(classifier, name):
+    """0.0 < '0.6' raised Python's TypeError; round(2.0 * '30') too, and round(NaN) its
+    ValueError; True was a majority of 1."""
+    from hrc.recognition import Pipeline
+
+    for bad in ("0.6", True, [0.6], 0.6j):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            Pipeline.desktop_task(classifier, **{name: bad})
+    if name == "fps":
+        for bad in (np.nan, 0.0, -30.0, 1e9):
+            with pytest.raises(InvalidArgumentError, match=r"fps: expected a frame rate in \(0, 10000\] Hz"):
+                Pipeline.desktop_task(classifier, fps=bad)
+
+
+def test_pipeline_settings_valid_input_unchanged(classifier):
+    from hrc.recognition import Pipeline
+
+    a = Pipeline.desktop_task(classifier, fps=30.0, majority=0.6, lookahead_majority=0.7, min_object_probability=0.5)
+    b = Pipeline.desktop_task(classifier, fps=np.float64(30), majority=np.float64(0.6), lookahead_majority=np.float32(0.7).item(),
+                              min_object_probability=np.float64(0.5), min_type_probability=0)
+    assert (a.window, a._needed, a.lookahead_window, a._look_needed) == (60, 36, 6, 5)
+    assert (b.window, b._needed, b.lookahead_window, b._look_needed) == (60, 36, 6, 5)
+    assert a.min_object_probability == b.min_object_probability == 0.5 and b.min_type_probability == 0.0

@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Callable, Mapping, Optional, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number, reject_bool
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
@@ -96,6 +96,13 @@ class Estimate:
     corrected_action: Optional[int]
 
 
+def _setting(v: object, what: str) -> float:
+    """A scalar setting as a float: one real number, not a bool, text or an array (a
+    comparison with text raised Python's TypeError)."""
+    reject_bool(v, what, "a number")
+    return real_number(v, what)
+
+
 class Pipeline:
     """frames -> type -> object -> action -> plan -> corrected action.
 
@@ -136,8 +143,12 @@ class Pipeline:
     ------
     hrc.InvalidArgumentError
         The classifier and the estimator disagree on the types, the classifier is
-        untrained or does not read the pipeline's 45 features; ``window`` or ``lookahead_window`` not an integer >= 1 (2.5 is not
-        truncated), a share or probability out of range.
+        untrained or does not read the pipeline's 45 features; ``window`` or
+        ``lookahead_window`` not an integer >= 1 (2.5 is not truncated), a share or
+        probability out of range.
+    hrc.ShapeError
+        ``majority``, ``lookahead_majority``, ``min_object_probability`` or
+        ``min_type_probability`` not one real number (a bool, text, an array).
     """
 
     def __init__(
@@ -164,6 +175,9 @@ class Pipeline:
             )
         window = integer(window, "window", 1)
         lookahead_window = integer(lookahead_window, "lookahead_window", 1)
+        majority, lookahead_majority = _setting(majority, "majority"), _setting(lookahead_majority, "lookahead_majority")
+        min_object_probability = _setting(min_object_probability, "min_object_probability")
+        min_type_probability = _setting(min_type_probability, "min_type_probability")
         if not (0.0 < majority <= 1.0):
             raise InvalidArgumentError("window must be >= 1 and majority in (0, 1]")
         self.plan_input = plan_input
@@ -282,6 +296,10 @@ class Pipeline:
             beta=object_beta,
             rule=object_rule,
         )
+        if window is None or lookahead_window is None:  # fps is read only for these defaults
+            fps = _setting(fps, "fps")
+            if not 0 < fps <= 1e4:
+                raise InvalidArgumentError(f"fps: expected a frame rate in (0, 10000] Hz, got {fps}")
         if window is None:
             window = max(1, round(2.0 * fps))
         if lookahead_window is None:

@@ -59,7 +59,7 @@ from typing import Mapping, Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number, reject_bool
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
@@ -68,6 +68,13 @@ from hrc._core import (
 )
 
 VALUE_FUNCTIONS = ("cosine", "sine", "distance", "constant")
+
+
+def _setting(v: object, what: str) -> float:
+    """A scalar setting as a float: one real number, not a bool, text or an array (float()
+    parsed '0.01'; math.isfinite raised Python's TypeError on text)."""
+    reject_bool(v, what, "a number")
+    return real_number(v, what)
 
 
 def check_positions(positions, n: int, what: str) -> np.ndarray:
@@ -115,8 +122,11 @@ def transition_models(
     ------
     hrc.UnknownNameError, hrc.InvalidArgumentError
         An unknown type or object in ``compatible``; sigma outside (0, 0.5).
+    hrc.ShapeError
+        ``sigma`` not one real number (a bool, text, an array).
     """
 
+    sigma = _setting(sigma, "sigma")
     if not (0.0 < sigma < 0.5):
         raise InvalidArgumentError(f"sigma must lie in (0, 0.5), got {sigma}")
     if rule not in ("figure", "persist"):
@@ -191,7 +201,8 @@ class TargetEstimator:
     ------
     hrc.InvalidArgumentError, hrc.UnknownNameError, hrc.ShapeError
         Bad (or non-finite) parameters, repeated or unknown names, tables of the wrong shape
-        or not normalized.
+        or not normalized; a numeric setting that is not one real number (a bool, text, an
+        array: ``ShapeError`` naming it).
     """
 
     def __init__(
@@ -221,6 +232,8 @@ class TargetEstimator:
             raise InvalidArgumentError(
                 f"types and objects must be distinct names, got {self.types} and {self.objects}"
             )
+        beta, v_ref, d_ref = _setting(beta, "beta"), _setting(v_ref, "v_ref"), _setting(d_ref, "d_ref")
+        d_cap, tau, sigma = _setting(d_cap, "d_cap"), _setting(tau, "tau"), _setting(sigma, "sigma")
         # Infinite values gave NaN likelihoods (beta) or silently dropped a term.
         if not all(math.isfinite(v) for v in (beta, v_ref, d_ref, d_cap, tau)):
             raise InvalidArgumentError(
