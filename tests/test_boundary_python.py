@@ -1271,3 +1271,23 @@ def test_pipeline_settings_valid_input_unchanged(classifier):
     assert (a.window, a._needed, a.lookahead_window, a._look_needed) == (60, 36, 6, 5)
     assert (b.window, b._needed, b.lookahead_window, b._look_needed) == (60, 36, 6, 5)
     assert a.min_object_probability == b.min_object_probability == 0.5 and b.min_type_probability == 0.0
+
+
+def test_type_and_object_names_are_not_split_from_a_string():
+    """TrajectoryTypeClassifier("fetching") built a classifier of 8 types f, e, t, c, h, i,
+    n, g; TargetEstimator and transition_models read "ab" as the objects a and b."""
+    from hrc.recognition import TargetEstimator, TrajectoryTypeClassifier, transition_models
+
+    with pytest.raises(InvalidArgumentError, match="types: expected a sequence of trajectory type names, got str 'fetching'"):
+        TrajectoryTypeClassifier("fetching")
+    with pytest.raises(InvalidArgumentError, match="types: expected a sequence of trajectory type names, got int"):
+        TrajectoryTypeClassifier(3)
+    with pytest.raises(InvalidArgumentError, match="objects: expected a sequence of names, got str 'ab'"):
+        TargetEstimator(["reach"], "ab", values={"reach": "cosine"})
+    with pytest.raises(InvalidArgumentError, match="types: expected a sequence of names, got bytes"):
+        TargetEstimator(b"r", ["a", "b"], values={"r": "cosine"})
+    with pytest.raises(InvalidArgumentError, match="objects: expected a sequence of names, got str 'ab'"):
+        transition_models(["reach"], "ab", {"reach": ["a"]})
+    assert TrajectoryTypeClassifier(("a", "b")).types == ("a", "b")
+    assert TrajectoryTypeClassifier([0, 1]).types == ("0", "1")
+    assert TargetEstimator(("reach",), ("a", "b"), values={"reach": "cosine"}).objects == ("a", "b")

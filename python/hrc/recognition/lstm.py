@@ -96,6 +96,9 @@ class TrajectoryTypeClassifier:
         input_size: int = FEATURE_SIZE,
         seed: int = 0,
     ) -> None:
+        if isinstance(types, (str, bytes)) or not hasattr(types, "__iter__"):  # "ab" was read as ("a", "b")
+            raise InvalidArgumentError(f"types: expected a sequence of trajectory type names, got "
+                                       f"{type(types).__name__} {types!r:.40}")
         types = tuple(str(t) for t in types)
         if len(types) < 2 or len(set(types)) != len(types):
             raise InvalidArgumentError(

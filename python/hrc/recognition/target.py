@@ -77,6 +77,13 @@ def _setting(v: object, what: str) -> float:
     return real_number(v, what)
 
 
+def _check_names(names: object, what: str) -> None:
+    """Refuse a str (or anything not iterable) where a sequence of names is expected: "ab"
+    was read as the two names "a" and "b"."""
+    if isinstance(names, (str, bytes)) or not hasattr(names, "__iter__"):
+        raise InvalidArgumentError(f"{what}: expected a sequence of names, got {type(names).__name__} {names!r:.40}")
+
+
 def check_positions(positions, n: int, what: str) -> np.ndarray:
     """(n, 3) finite object positions (m) within ``MAX_COORDINATE``, as float64.
 
@@ -126,6 +133,8 @@ def transition_models(
         ``sigma`` not one real number (a bool, text, an array).
     """
 
+    _check_names(types, "types")
+    _check_names(objects, "objects")
     sigma = _setting(sigma, "sigma")
     if not (0.0 < sigma < 0.5):
         raise InvalidArgumentError(f"sigma must lie in (0, 0.5), got {sigma}")
@@ -223,6 +232,8 @@ class TargetEstimator:
         object_transition: Optional[np.ndarray] = None,
         prior: Optional[ArrayLike] = None,
     ) -> None:
+        _check_names(types, "types")
+        _check_names(objects, "objects")
         self.types = tuple(types)
         self.objects = tuple(objects)
         nm, no = len(self.types), len(self.objects)
