@@ -1291,3 +1291,84 @@ def test_type_and_object_names_are_not_split_from_a_string():
     assert TrajectoryTypeClassifier(("a", "b")).types == ("a", "b")
     assert TrajectoryTypeClassifier([0, 1]).types == ("0", "1")
     assert TargetEstimator(("reach",), ("a", "b"), values={"reach": "cosine"}).objects == ("a", "b")
+
+
+def _dtw_trials():
+    t = np.linspace(0.0, 1.0, 31)
+    return [(t, np.c_[t, t**2, np.sin(t)] * 0.3), (t * 1.2, np.c_[t, t**2, t**3] * 0.25)]
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_dtw_duration_refuses_trials_and_samples_that_are_not_real(bad, msg):
+    """DtwDuration converted nothing: text ended in numpy's errors deep in np.interp, a
+    complex trial built a complex template."""
+    from hrc.prediction.dtw_duration import DtwDuration
+
+    good = _dtw_trials()
+    t3 = good[0][0][:3]
+    with pytest.raises(ShapeError, match=f"trials\\[1\\] t: .*{msg}"):
+        DtwDuration([good[0], (bad, good[0][1][:3])], 1 / 30)
+    with pytest.raises(ShapeError, match=f"trials\\[0\\] x: .*{msg}"):
+        DtwDuration([(t3, _as_matrix(bad, 3))], 1 / 30)
+    est = DtwDuration(good, 1 / 30)
+    with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+        est.predict(bad, good[0][1][:3], 1 / 30)
+    with pytest.raises(ShapeError, match=f"x: .*{msg}"):
+        est.predict(t3, _as_matrix(bad, 3), 1 / 30)
+
+
+def test_dtw_duration_names_what_is_wrong():
+    """dt = 0 raised ZeroDivisionError, a NaN sample gave a NaN template or prediction, no
+    trials numpy's 'mean of empty slice' and then a ValueError."""
+    from hrc import EmptyInputError
+    from hrc.prediction.dtw_duration import DtwDuration
+
+    good = _dtw_trials()
+    for dt in (0.0, -1.0, np.nan):
+        with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0"):
+            DtwDuration(good, dt)
+    for dt in ("0.03", True, [0.03]):
+        with pytest.raises(ShapeError, match="dt: expected"):
+            DtwDuration(good, dt)
+    with pytest.raises(InvalidArgumentError, match="invalid dt: the template would have 1e\\+09 samples"):
+        DtwDuration(good, 1.1e-9)
+    with pytest.raises(EmptyInputError, match="trials: expected at least one"):
+        DtwDuration([], 1 / 30)
+    with pytest.raises(ShapeError, match=r"trials\[0\]: expected a \(t, x\) pair, got ndarray"):
+        DtwDuration([good[0][0]], 1 / 30)
+    t, x = good[0]
+    bad = x.copy()
+    bad[4, 1] = np.nan
+    with pytest.raises(NonFiniteError, match=r"trials\[1\] t and trials\[1\] x must be finite"):
+        DtwDuration([good[0], (t, bad)], 1 / 30)
+    with pytest.raises(InvalidArgumentError, match=r"invalid trials\[0\] t: times must be strictly increasing"):
+        DtwDuration([(t[::-1], x)], 1 / 30)
+    with pytest.raises(ShapeError, match=r"trials\[0\] x: expected shape \(31, 3\).*got \(31, 2\)"):
+        DtwDuration([(t, x[:, :2])], 1 / 30)
+    est = DtwDuration(good, 1 / 30)
+    with pytest.raises(NonFiniteError, match="t and x must be finite"):
+        est.predict(t[:5], bad[:5], 1 / 30)
+    with pytest.raises(ShapeError, match=r"t: expected a \(K,\) array of times \(s\), K >= 1, got shape \(0,\)"):
+        est.predict([], np.zeros((0, 3)), 1 / 30)
+    with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0"):
+        est.predict(t[:5], x[:5], 0.0)
+
+
+def test_dtw_duration_valid_input_unchanged():
+    from hrc import oedtw
+    from hrc.prediction.dtw_duration import DtwDuration
+
+    good = _dtw_trials()
+    a = DtwDuration(good, 1 / 30)
+    b = DtwDuration([[t.tolist(), x.tolist()] for t, x in good], np.float64(1 / 30))
+    assert np.array_equal(a.template, b.template) and np.array_equal(a.times, b.times) and a.duration == b.duration
+    # the template as built before
+    T = float(np.mean([t[-1] for t, _ in good]))
+    u = np.linspace(0.0, 1.0, int(round(T * 30)) + 1)
+    ref = np.mean([np.array([np.interp(u * t[-1], t, x[:, i] - x[0, i]) for i in range(3)]).T for t, x in good], axis=0)
+    assert np.array_equal(a.template, ref)
+    t, x = good[0][0][:12], good[0][1][:12] * 1.1
+    ra, rb = a.predict(t, x, 1 / 30), b.predict(t.tolist(), x.tolist(), np.float64(1 / 30))
+    assert ra[2] == rb[2] and np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1])
+    j = max(int(oedtw(x - x[0], a.template, step_pattern="symmetric2").end), 1)
+    assert ra[2] == a.duration * (t[-1] / a.times[j])
