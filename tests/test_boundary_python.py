@@ -110,6 +110,41 @@ def test_long_term_valid_input_unchanged():
         assert fa == fb and np.array_equal(ta, tb) and np.array_equal(a.last.times, b.last.times)
 
 
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_future_action_goal_must_be_real(bad, msg):
+    from hrc.prediction.long_term import FutureAction
+
+    with pytest.raises(ShapeError, match=f"future goal: .*{msg}"):
+        FutureAction(_model(), bad)
+    with pytest.raises(NonFiniteError, match="future goal must be finite"):
+        FutureAction(_model(), _with(np.nan, 1))
+    with pytest.raises(ShapeError, match=r"future goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+        FutureAction(_model(), [0.1, 0.2])
+
+
+def test_future_action_keeps_a_copy_of_its_goal():
+    """FutureAction kept the caller's list or array: changing it afterwards moved the goal
+    of the predicted action (past the check made when the predictor was built)."""
+    from hrc.prediction import LongTermPredictor
+    from hrc.prediction.long_term import FutureAction
+
+    m = _model()
+    as_list, as_array = [0.5, 0.1, 0.0], np.array([0.5, 0.1, 0.0])
+    fl, fa = FutureAction(m, as_list), FutureAction(m, as_array, {"threshold": 1e-3})
+    assert FutureAction(m).goal is None
+    assert fa.goal is not as_array and fa.goal.dtype == np.float64 and np.array_equal(fa.goal, as_array)
+    assert type(fl.goal) is np.ndarray and fl.goal.dtype == np.float64 and fl.goal.tolist() == [0.5, 0.1, 0.0]
+    assert FutureAction(m, [1, 0, 0]).goal.dtype == np.float64
+    ref = LongTermPredictor(m, [0.3, 0.2, 0.1], future=[(m, [0.5, 0.1, 0.0])], start_time=0.0, dt=0.05)
+    pred = LongTermPredictor(m, [0.3, 0.2, 0.1], future=[fl], start_time=0.0, dt=0.05)
+    as_list[0] = as_array[0] = 9.0  # the caller reuses its buffers
+    assert fl.goal[0] == 0.5 and fa.goal[0] == 0.5
+    for k, x in enumerate([[0, 0, 0], [0.01, 0.005, 0.002], [0.03, 0.02, 0.01]]):
+        tr, fr = ref.step(k / 30.0, x)
+        tp, fp = pred.step(k / 30.0, x)
+        assert fr == fp and np.array_equal(tr, tp) and ref.last.action_final_times == pred.last.action_final_times
+
+
 def _action():
     t = np.linspace(0.0, 0.9, 28)
     s = t / 0.9
@@ -224,6 +259,22 @@ def test_predicted_hand_capsules_dt_must_be_one_real_number(bad):
     caps, mean, cov = _prediction_args()
     with pytest.raises(ShapeError, match="dt: expected"):
         predicted_hand_capsules(caps, "forearm_right", mean, cov, dt=bad)
+
+
+@pytest.mark.parametrize("bad", [2j, "2", [2.0], True, np.bool_(True)])
+def test_predicted_hand_capsules_k_must_be_one_real_number(bad):
+    """The core raised pyo3's TypeError ('must be real number, not str') and read True as a
+    confidence multiplier of 1."""
+    from hrc.safety import predicted_hand_capsules
+
+    caps, mean, cov = _prediction_args()
+    with pytest.raises(ShapeError, match="k: expected"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, k=bad)
+    with pytest.raises(InvalidArgumentError, match="invalid k: must be >= 0 and finite"):
+        predicted_hand_capsules(caps, "forearm_right", mean, cov, k=np.nan)
+    a = predicted_hand_capsules(caps, "forearm_right", mean, cov, k=2.0)[0]
+    for k in (2, np.float32(2.0), np.int64(2), np.float64(2.0)):
+        assert np.array_equal(predicted_hand_capsules(caps, "forearm_right", mean, cov, k=k)[0].radius, a.radius)
 
 
 @pytest.mark.parametrize("bad", NOT_FINITE)
@@ -354,6 +405,43 @@ def test_human_model_valid_input_unchanged():
     assert np.array_equal(hm.capsules(JOINTS, extra=0.01).radius, hm.capsules(JOINTS).radius + 0.01)
 
 
+@pytest.mark.parametrize("name", ["torso_radius", "head_radius", "upper_arm_radius", "forearm_radius", "hand_length"])
+@pytest.mark.parametrize("bad, msg", [
+    pytest.param(True, r"got True \(bool\) \(a bool is not read as 0 or 1\)", id="bool"),
+    pytest.param(np.bool_(True), r"\(a bool is not read as 0 or 1\)", id="numpy-bool"),
+    pytest.param("0.1", r"got '0.1' \(str\)", id="str"),
+    pytest.param([0.1], r"got \[0.1\] \(list\)", id="list"),
+    pytest.param(0.1j, r"\(complex\)", id="complex"),
+    pytest.param(np.nan, "got nan", id="nan"),
+    pytest.param(-0.01, "got -0.01", id="negative"),
+    pytest.param(2e4, "got 20000.0", id="huge"),
+    pytest.param(10**400, "got 1000000", id="huge-int"),
+])
+def test_human_model_settings_must_be_lengths(name, bad, msg):
+    """HumanModel(torso_radius=True) was accepted as a radius of 1 m."""
+    from hrc.safety import HumanModel
+
+    expected = r">= 0" if name == "hand_length" else r"> 0"
+    with pytest.raises(InvalidArgumentError, match=rf"HumanModel.{name}: expected a finite length {expected} \(m\), "
+                                                   rf"at most 10000 m, .*{msg}"):
+        HumanModel(**{name: bad})
+
+
+def test_human_model_radii_must_be_positive_and_are_stored_as_floats():
+    """A zero radius shrank a body part to its bone (hand_length = 0 is the wrist as tip)."""
+    from hrc.safety import HumanModel
+
+    for name in ("torso_radius", "head_radius", "upper_arm_radius", "forearm_radius"):
+        with pytest.raises(InvalidArgumentError, match=f"HumanModel.{name}: expected a finite length > 0"):
+            HumanModel(**{name: 0.0})
+    hm = HumanModel(torso_radius=np.float32(0.2), head_radius=1, hand_length=0)
+    assert [type(getattr(hm, n)) for n in ("torso_radius", "head_radius", "hand_length")] == [float] * 3
+    assert hm.torso_radius == float(np.float32(0.2)) and hm.head_radius == 1.0 and hm.hand_length == 0.0
+    ref = np.array([np.float32(0.2), 1, 0.06, 0.06, 0.05, 0.05])  # the radii as read before
+    assert np.array_equal(hm.capsules(JOINTS).radius, ref)
+    assert HumanModel(torso_radius=np.float64(0.15)) == HumanModel()
+
+
 # ----------------------------------------------------------------------------- short term
 @pytest.fixture(scope="module")
 def net():
@@ -438,6 +526,64 @@ def test_short_term_noise_init_valid_input_unchanged(net):
     c = ShortTermPredictor(net, past=3, future=2, noise_init=np.float32(2e-4))
     assert np.array_equal(a.noise.value, b.noise.value)
     assert np.array_equal(c.noise.value, float(np.float32(2e-4)) * np.eye(m))
+
+
+@pytest.mark.parametrize("name", ["forgetting", "init_gain", "max_trace", "noise_memory", "noise_floor", "covariance_scale"])
+def test_short_term_predictor_settings_must_be_numbers(net, name):
+    """Text raised pyo3's or numpy's TypeError ('must be real number, not str', 'ufunc
+    isfinite not supported'); True was read as 1."""
+    from hrc.prediction import ShortTermPredictor
+
+    for bad in ("1", True, [1.0], 1j):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            ShortTermPredictor(net, past=3, future=2, **{name: bad})
+
+
+def test_short_term_predictors_check_net_flags_and_lr(net):
+    """net=None raised AttributeError; adapt='no' adapted (a truthy string); lr='0.01'
+    raised Python's TypeError, lr=True trained at 1."""
+    from hrc import HrcError
+    from hrc.prediction import IdentifierPredictor, SemiAdaptableNet, ShortTermPredictor
+
+    for cls in (ShortTermPredictor, IdentifierPredictor):
+        with pytest.raises(HrcError, match="net: expected a trained hrc.prediction.SemiAdaptableNet, got NoneType"):
+            cls(None)
+        with pytest.raises(InvalidArgumentError, match=r"adapt: expected True or False, got 'no' \(str\)"):
+            cls(net, adapt="no") if cls is IdentifierPredictor else cls(net, past=3, future=2, adapt="no")
+    with pytest.raises(InvalidArgumentError, match=r"noise_subtract: expected True or False, got 0 \(int\)"):
+        ShortTermPredictor(net, past=3, future=2, noise_subtract=0)
+    for bad in ("0.01", True, [0.01]):
+        with pytest.raises(ShapeError, match="lr: expected"):
+            IdentifierPredictor(net, lr=bad)
+    traj = [np.cumsum(np.full((12, 3), 0.01), axis=0)]
+    for bad in ("1e-3", True, [1e-3]):
+        with pytest.raises(ShapeError, match="lr: expected"):
+            SemiAdaptableNet.fit(traj, lr=bad, epochs=1)
+    with pytest.raises(ShapeError, match="trajectories: expected a list of"):
+        SemiAdaptableNet.fit(None, epochs=1)
+    with pytest.raises(ShapeError, match="actions: expected a list of 1 labels, got int"):
+        SemiAdaptableNet.fit(traj, actions=3, epochs=1)
+
+
+def test_short_term_predictor_settings_valid_input_unchanged(net):
+    from hrc.prediction import IdentifierPredictor, ShortTermPredictor
+
+    kw = dict(forgetting=0.99, init_gain=500.0, max_trace=2e4, noise_memory=0.95, noise_floor=1e-7, covariance_scale=2.0)
+    a = ShortTermPredictor(net, past=3, future=2, **kw)
+    b = ShortTermPredictor(net, past=3, future=2, **{k: np.float64(v) for k, v in kw.items()}, adapt=np.bool_(True))
+    c = ShortTermPredictor(net, past=3, future=2, forgetting=0.99, init_gain=500, max_trace=20000, noise_memory=0.95,
+                           noise_floor=1e-7, covariance_scale=2)
+    assert a.covariance_scale == b.covariance_scale == c.covariance_scale == 2.0 and b.adapt
+    rng = np.random.default_rng(1)
+    for k in range(8):
+        p = rng.random(3) * 0.1
+        ra, rb, rc = a.step(p, 0), b.step(p, 0), c.step(p, 0)
+        for u, v in ((ra, rb), (ra, rc)):
+            assert np.array_equal(u[0], v[0]) and np.array_equal(u[1], v[1])
+    i1, i2 = IdentifierPredictor(net, lr=0.01), IdentifierPredictor(net, lr=np.float64(0.01))
+    for k in range(6):
+        p = rng.random(3) * 0.1
+        assert np.array_equal(i1.step(p, 0), i2.step(p, 0))
 
 
 # ----------------------------------------------------------------------------- simulation
@@ -550,6 +696,62 @@ def test_reaching_motions_refuse_bad_parameters_and_positions():
     q[5, 1] = np.nan
     with pytest.raises(NonFiniteError, match="positions: expected finite positions"):
         rs.smooth(q)
+
+
+@pytest.mark.parametrize("setting", ["duration", "dt", "shift", "jitter", "pace_drift", "pace_range"])
+def test_tv_trial_settings_must_be_finite_numbers(setting):
+    """dt > 0 and the other range tests raised Python's TypeError on text; True was read as
+    1; an infinite duration or shift ended in an OverflowError."""
+    from hrc.sim import reaching_short_term as rs
+
+    rng = np.random.default_rng(0)
+    for bad in ("0.05", b"0.05", [0.05], 0.05j, None if setting == "dt" else True):
+        if bad is None:
+            continue
+        with pytest.raises(ShapeError, match=f"{setting}: expected"):
+            rs.tv_trial(rs.TV_PARAMS[0], rng, **{setting: bad})
+    with pytest.raises(InvalidArgumentError, match=f"{setting}: expected a finite number, got inf"):
+        rs.tv_trial(rs.TV_PARAMS[0], rng, **{setting: np.inf})
+
+
+def test_ti_trial_and_dataset_settings_must_be_numbers():
+    from hrc.sim import reaching_short_term as rs
+
+    rng = np.random.default_rng(0)
+    for setting in ("noise", "init"):
+        for bad in ("0.1", [0.1], True, 0.1j):
+            with pytest.raises(ShapeError, match=f"{setting}: expected"):
+                rs.ti_trial(rs.TI_PARAMS[0], rng, **{setting: bad})
+    for bad, msg in (("50", r"got '50' \(str\)"), (2.5, r"got 2.5 \(float\)"), (True, r"got bool True \(a bool is not read"), (0, "got 0")):
+        with pytest.raises(InvalidArgumentError, match=f"steps: expected an integer >= 1, {msg}"):
+            rs.ti_trial(rs.TI_PARAMS[0], rng, steps=bad)
+    with pytest.raises(InvalidArgumentError, match=r"duration / dt: expected at most 10000000 samples, got 1e\+10"):
+        rs.tv_trial(rs.TV_PARAMS[0], rng, duration=5e8, dt=0.05)
+    for bad in ("2", 2.5, True, -1):
+        with pytest.raises(InvalidArgumentError, match="trials_per_motion: expected an integer >= 0"):
+            rs.dataset("TI", rng, bad)
+
+
+def test_reaching_motion_settings_valid_input_unchanged():
+    from hrc.sim import reaching_short_term as rs
+
+    kw = dict(duration=5.0, dt=0.05, shift=1.0, jitter=0.005, pace_drift=0.05, pace_range=0.5)
+    a = rs.tv_trial(rs.TV_PARAMS[0], np.random.default_rng(7), **kw)
+    b = rs.tv_trial(rs.TV_PARAMS[0], np.random.default_rng(7), **{k: np.float64(v) for k, v in kw.items()})
+    c = rs.tv_trial(rs.TV_PARAMS[0], np.random.default_rng(7), duration=5, dt=0.05, shift=1, jitter=0.005,
+                    pace_drift=0.05, pace_range=0.5)
+    assert a.shape == (101, 3) and np.array_equal(a, b) and np.array_equal(a, c)
+    p = rs.ti_trial(rs.TI_PARAMS[1], np.random.default_rng(7), steps=np.int64(30), noise=np.float32(0.1), init=0)
+    # the recursion as run before, on the settings as given
+    rng = np.random.default_rng(7)
+    ax, bx = np.array(rs.TI_PARAMS[1][0::2]), np.array(rs.TI_PARAMS[1][1::2])
+    q = np.empty((30, 3))
+    q[0] = rng.uniform(-0, 0, 3)
+    for k in range(1, 30):
+        q[k] = ax * q[k - 1] ** 2 + bx * q[k - 1] + rng.uniform(-np.float32(0.1), np.float32(0.1), 3)
+    assert np.array_equal(p, q / 10.0)
+    d = rs.dataset("TV", np.random.default_rng(3), np.int64(2), jitter=0.0)
+    assert [lab for lab, _ in d] == [0, 1, 0, 1]
 
 
 def test_reaching_motions_valid_input_unchanged():
@@ -686,3 +888,487 @@ def test_camera_valid_input_unchanged():
     ref = np.where(pc[:, 2:3] > 1e-6, uv, np.nan)
     assert np.array_equal(b.project(pts.tolist()), ref, equal_nan=True)
     assert np.isnan(ref[2]).all()
+
+
+# ------------------------------------------------------------------- long-term baselines
+def _reach(k=16):
+    """Samples (k,) and (k, 3) of a minimum-jerk reach of 0.9 s towards a goal (3,)."""
+    from hrc.prediction import min_jerk
+
+    g = np.array([0.3, -0.1, 0.05])
+    t = np.linspace(0.0, 0.5, k)
+    return t, min_jerk.shape(t / 0.9)[:, None] * g, g
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_min_jerk_refuses_samples_that_are_not_real(bad, msg):
+    """np.asarray kept complex, text and masked values: np.isfinite raised numpy's TypeError on
+    text, a complex time raised Python's on t[0] < 0."""
+    from hrc.prediction import min_jerk
+
+    t, x, g = _reach(3)
+    for f in (min_jerk.search_duration, lambda *a: min_jerk.predict(*a, 0.02)):
+        with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+            f(bad, x, g)
+        with pytest.raises(ShapeError, match=f"x: .*{msg}"):
+            f(t, _as_matrix(bad, 3), g)
+        with pytest.raises(ShapeError, match=f"goal: .*{msg}"):
+            f(t, x, bad)
+
+
+def test_min_jerk_names_what_is_wrong_with_samples_and_settings():
+    from hrc.prediction import min_jerk
+
+    t, x, g = _reach()
+    bad = x.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(NonFiniteError, match="x: expected finite values, got 1 that are not"):
+        min_jerk.search_duration(t, bad, g)
+    with pytest.raises(NonFiniteError, match="goal: expected finite values"):
+        min_jerk.search_duration(t, x, _with(np.inf, 1, g))
+    with pytest.raises(ShapeError, match=r"t: expected a \(K,\) array of sample times \(s\), got shape \(16, 1\)"):
+        min_jerk.search_duration(t[:, None], x, g)
+    with pytest.raises(ShapeError, match=r"x: expected shape \(16, 3\), one position \(m\) per sample time, got \(16, 2\)"):
+        min_jerk.search_duration(t, x[:, :2], g)
+    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+        min_jerk.search_duration(t, x, g[:2])
+    for kw, name in ((dict(t_max="6"), "t_max"), (dict(t_min=[0.1, 0.2]), "t_min"), (dict(t_max=True), "t_max")):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            min_jerk.search_duration(t, x, g, **kw)
+    for dt in ("0.02", True, 0.02j, [0.02]):
+        with pytest.raises(ShapeError, match="dt: expected"):
+            min_jerk.predict(t, x, g, dt)
+    with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0, got nan"):
+        min_jerk.predict(t, x, g, None)
+
+
+def test_min_jerk_valid_input_unchanged():
+    from hrc.prediction import min_jerk
+
+    t, x, g = _reach()
+    # the grid search as it read the arrays before
+    def sse(T):
+        pred = x[0] + min_jerk.shape(t[None, :] / T[:, None])[..., None] * (g - x[0])
+        return ((pred - x[None]) ** 2).sum(axis=(1, 2))
+
+    grid = np.arange(max(float(t[-1]), 0.05), max(6.0, 3.0 * t[-1] + 0.1), 1e-2)
+    T0 = grid[int(np.argmin(sse(grid)))]
+    fine = np.arange(max(T0 - 0.01, float(t[-1]), 0.05), T0 + 0.01, 1e-4)
+    T = float(fine[int(np.argmin(sse(fine)))])
+    assert min_jerk.search_duration(t, x, g) == T
+    assert min_jerk.search_duration(t.tolist(), x.tolist(), g.tolist(), t_max=np.float64(6.0)) == T
+    times, pos, T1 = min_jerk.predict(t.tolist(), x.tolist(), g.tolist(), np.float64(0.02))
+    ref_times = np.arange(t[-1] + 0.02, max(T, t[-1] + 0.02) + 1e-12, 0.02)
+    assert T1 == T and np.array_equal(times, ref_times)
+    assert np.array_equal(pos, x[0] + min_jerk.shape(ref_times / T)[:, None] * (g - x[0]))
+
+
+def _field_trial():
+    t = np.linspace(0.0, 1.0, 31)
+    x = np.c_[t, t**2, np.sin(t)] * 0.3
+    return t, x, x[-1].copy()
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_vector_field_refuses_trials_and_samples_that_are_not_real(bad, msg):
+    """np.asarray kept complex, text and masked values: np.isfinite raised numpy's TypeError
+    on text; a complex trial built a complex field."""
+    from hrc.prediction.vector_field import VectorField
+
+    t, x, g = _field_trial()
+    good = (t, x, g)
+    for i, name in enumerate(("t", "x", "goal")):
+        trial = list(good)
+        trial[i] = bad if name != "x" else _as_matrix(bad, 3)
+        if name != "goal":
+            trial[0] = bad if name == "t" else t[:3]
+            trial[1] = _as_matrix(bad, 3) if name == "x" else x[:3]
+        with pytest.raises(ShapeError, match=f"trials\\[1\\] {name}: .*{msg}"):
+            VectorField([good, tuple(trial)])
+    vf = VectorField([good])
+    with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+        vf.predict(bad, x[:3], g, 0.02)
+    with pytest.raises(ShapeError, match=f"x: .*{msg}"):
+        vf.predict(t[:3], _as_matrix(bad, 3), g, 0.02)
+    with pytest.raises(ShapeError, match=f"goal: .*{msg}"):
+        vf.predict(t[:3], x[:3], bad, 0.02)
+    with pytest.raises(ShapeError, match=f"p: .*{msg}"):
+        vf.velocity(bad)
+
+
+def test_vector_field_names_what_is_wrong_with_trials_and_settings():
+    from hrc.prediction.vector_field import VectorField
+
+    t, x, g = _field_trial()
+    with pytest.raises(NonFiniteError, match=r"trials\[0\] goal: t, x and goal must be finite"):
+        VectorField([(t, x, _with(np.nan, 2, g))])
+    with pytest.raises(ShapeError, match=r"trials\[1\]: expected a \(t, x, goal\) triple, got tuple of length 2"):
+        VectorField([(t, x, g), (t, x)])
+    with pytest.raises(ShapeError, match=r"trials\[0\]: expected a \(t, x, goal\) triple, got ndarray"):
+        VectorField([t])
+    with pytest.raises(ShapeError, match="trials: expected a list of"):
+        VectorField(np.zeros((2, 3)))
+    with pytest.raises(ShapeError, match=r"trials\[0\]: expected t \(T,\), T >= 2, x \(T, 3\) and goal \(3,\)"):
+        VectorField([(t, x[:, :2], g)])
+    for kw, name in ((dict(bandwidth="0.02"), "bandwidth"), (dict(threshold=True), "threshold"),
+                     (dict(bandwidth=[0.02]), "bandwidth")):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            VectorField([(t, x, g)], **kw)
+    vf = VectorField([(t, x, g)])
+    for kw, name in ((dict(dt="0.02"), "dt"), (dict(dt=True), "dt"), (dict(dt=0.02, horizon="4"), "horizon")):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            vf.predict(t[:5], x[:5], g, **kw)
+    with pytest.raises(ShapeError, match=r"x: expected shape \(5, 3\), one position \(m\) per sample time, got \(4, 3\)"):
+        vf.predict(t[:5], x[:4], g, 0.02)
+    with pytest.raises(ShapeError, match=r"t: expected a non-empty \(K,\) array"):
+        vf.predict([], np.zeros((0, 3)), g, 0.02)
+    with pytest.raises(NonFiniteError, match="p: expected finite values"):
+        vf.velocity(_with(np.nan))
+
+
+def test_vector_field_valid_input_unchanged():
+    from hrc.prediction.vector_field import VectorField
+
+    t, x, g = _field_trial()
+    t2, x2 = t * 1.1, x[::-1].copy()
+    a = VectorField([(t, x, g), (t2, x2, x2[-1])], bandwidth=0.05)
+    b = VectorField([[t.tolist(), x.tolist(), g.tolist()], (t2.tolist(), x2.tolist(), x2[-1].tolist())],
+                    bandwidth=np.float64(0.05), threshold=np.float32(0.02))
+    # the field as built from the arrays before
+    assert np.array_equal(a.p, np.concatenate([x - g, x2 - x2[-1]]))
+    assert np.array_equal(a.v, np.concatenate([np.gradient(x, t, axis=0), np.gradient(x2, t2, axis=0)]))
+    assert np.array_equal(a.p, b.p) and np.array_equal(a.v, b.v) and a.h == b.h
+    ra = a.predict(t[:8], x[:8], g, 1.0 / 30)
+    rb = a.predict(t[:8].tolist(), x[:8].tolist(), g.tolist(), np.float64(1.0 / 30), horizon=4)
+    assert len(ra[0]) > 1 and ra[2] == rb[2]
+    assert np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1])
+    # the forward-Euler roll-out of the class docstring
+    p, tt, pos = x[7] - g, t[7], []
+    while tt < t[7] + 4.0:
+        v = a.velocity(p)
+        if np.linalg.norm(v) < a.threshold or float(v @ p) >= 0.0:
+            break
+        p, tt = p + v / 30, tt + 1.0 / 30
+        pos.append(p + g)
+    assert np.array_equal(ra[1], np.array(pos)) and ra[2] == tt
+    assert np.array_equal(a.velocity((x[3] - g).tolist()), a.velocity(x[3] - g))
+
+
+# ------------------------------------------------------------------ simulated reaching (ch. 5)
+def _reach_model():
+    from hrc.sim import reaching
+
+    return reaching.simulate_action(np.random.default_rng(0), reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"]).model
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_simulate_action_refuses_positions_that_are_not_real(bad, msg):
+    """start + noise raised numpy's UFuncTypeError on text; a complex goal lost its imaginary
+    part with numpy's warning only."""
+    from hrc.sim import reaching
+
+    rng = np.random.default_rng(0)
+    with pytest.raises(ShapeError, match=f"start: .*{msg}"):
+        reaching.simulate_action(rng, bad, reaching.LAYOUT["cpu_fan"])
+    with pytest.raises(ShapeError, match=f"goal: .*{msg}"):
+        reaching.reaching_trials(rng, reaching.LAYOUT["home"], bad, 2)
+
+
+def test_simulate_action_names_the_bad_position_or_setting():
+    """A NaN start ended in the lognormal model's error; speed 0 divided by zero, rate 0 gave
+    NaN samples, a NaN noise a NaN trial, threshold 0 ended the action at t_max, text raised
+    Python's TypeError, True was read as 1."""
+    from hrc.sim import reaching
+
+    rng = np.random.default_rng(0)
+    home, fan = reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"]
+    with pytest.raises(NonFiniteError, match=r"start: expected 3 finite coordinates \(m\)"):
+        reaching.simulate_action(rng, _with(np.nan, 2), fan)
+    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+        reaching.simulate_action(rng, home, [0.1, 0.2])
+    with pytest.raises(InvalidArgumentError, match="goal: a coordinate of 1e\\+05 m is beyond 10000 m"):
+        reaching.simulate_action(rng, home, [1e5, 0.0, 0.0])
+    for kw, msg in ((dict(speed=0), r"speed: expected a finite number > 0"), (dict(speed=-1.0), "speed: expected"),
+                    (dict(jitter=-0.01), r"jitter: expected a finite number >= 0 \(m\), got -0.01"),
+                    (dict(noise=np.nan), r"noise: expected a finite number >= 0 \(m\), got nan"),
+                    (dict(rate=0), r"rate: expected a finite number > 0 \(Hz\)"),
+                    (dict(rate=1e6), "rate: expected at most 10000 Hz"),
+                    (dict(threshold=0.0), r"threshold: expected a finite number > 0 \(m/s\), got 0.0")):
+        with pytest.raises(InvalidArgumentError, match=msg):
+            reaching.simulate_action(rng, home, fan, **kw)
+    for name in ("speed", "jitter", "noise", "rate", "threshold"):
+        for bad in ("1", True, [1.0], 1j):
+            with pytest.raises(ShapeError, match=f"{name}: expected"):
+                reaching.simulate_action(rng, home, fan, **{name: bad})
+    for n, msg in (("3", r"got '3' \(str\)"), (2.5, r"got 2.5 \(float\)"), (-1, "got -1"), (True, "got bool True")):
+        with pytest.raises(InvalidArgumentError, match=f"n: expected an integer >= 0, {msg}"):
+            reaching.reaching_trials(rng, home, fan, n)
+
+
+def test_speed_grids_refuse_bad_models_and_settings():
+    """t_max text raised numpy's TypeError, NaN its ValueError, 1e9 a MemoryError of 7 TiB,
+    a negative one a zero-size reduction; threshold 0 or NaN returned a time silently."""
+    from hrc.sim import reaching
+
+    m = _reach_model()
+    for f in (reaching.peak_speed, reaching.final_time, reaching.end_threshold):
+        with pytest.raises(hrc.HrcError, match="model: expected a three-axis hrc.SigmaLognormal, got NoneType"):
+            f(None)
+        with pytest.raises(hrc.HrcError, match="got SigmaLognormal of 1 axes"):
+            f(hrc.SigmaLognormal(np.array([[0.2, -0.05, -1.0, 0.3]])))
+    for f in (reaching.peak_speed, reaching.final_time):
+        for bad, cls, msg in (("10", ShapeError, "t_max: expected real numbers"), (True, ShapeError, "t_max: expected a number, got bool"),
+                              (np.nan, InvalidArgumentError, r"t_max: expected a finite number > 0 \(s\), got nan"),
+                              (-1.0, InvalidArgumentError, "t_max: expected a finite number > 0"),
+                              (1e9, InvalidArgumentError, r"t_max: expected at most 600 s \(a 1 ms grid\)")):
+            with pytest.raises(cls, match=msg):
+                f(m, bad)
+    for bad, cls in (("1e-4", ShapeError), (True, ShapeError), (0.0, InvalidArgumentError), (np.nan, InvalidArgumentError),
+                     (-1e-4, InvalidArgumentError)):
+        with pytest.raises(cls, match="threshold: expected"):
+            reaching.final_time(m, threshold=bad)
+
+
+def test_assembly_names_are_checked_and_targets_are_copies():
+    """An unknown plan or layout point raised a bare KeyError, a non-str name AttributeError,
+    an unknown part gave actions to nowhere; target() returned LAYOUT's own array, so a caller
+    that moved its copy moved the work cell."""
+    from hrc import UnknownNameError
+    from hrc.sim import reaching
+
+    with pytest.raises(UnknownNameError, match="unknown layout point 'x'; expected one of: home, cpu_fan"):
+        reaching.target("x")
+    with pytest.raises(UnknownNameError, match="unknown layout point 1"):
+        reaching.target(1)
+    with pytest.raises(UnknownNameError, match="unknown assembly plan 'x'; expected one of: cpu_fan>memory"):
+        reaching.simulate_assembly(np.random.default_rng(0), "x")
+    with pytest.raises(UnknownNameError, match="unknown part 'x'; expected one of: cpu_fan, memory, system_fan"):
+        reaching.assembly_actions("x")
+    p = reaching.target("cpu_fan")
+    p[0] = 9.0
+    assert reaching.LAYOUT["cpu_fan"][0] == 0.35 and reaching.target("cpu_fan")[0] == 0.35
+    assert np.array_equal(reaching.target("case_memory+"), reaching.LAYOUT["case_memory"] + [0.0, 0.0, -0.08])
+    assert reaching.assembly_actions("memory")[1] == ("obtain_memory", "memory", "case_memory")
+
+
+def test_read_reach_to_grasp_names_the_bad_line(tmp_path):
+    """A text field raised Python's ValueError, a short row IndexError, an empty file
+    IndexError, a header with no rows IndexError from data[:, 0]."""
+    from hrc import FileReadError
+    from hrc.sim import reaching
+
+    head = "trialN\tglobalTime\tindexXraw\tindexYraw\tindexZraw\tthumbXraw\tthumbYraw\tthumbZraw\tfingersOccluded\n"
+    row = "1\t0\t1\t2\t3\t4\t5\t6\t0\n"
+    for body, msg in (("", "the file is empty"), (head + row + "1\t2\t3\n", "line 3 has 3 fields, expected at least 9"),
+                      (head + row.replace("\t6\t", "\tx6\t"), "line 2, column thumbZraw: 'x6' is not a number")):
+        f = tmp_path / "rtg.txt"
+        f.write_text(body)
+        with pytest.raises(FileReadError, match=msg):
+            reaching.read_reach_to_grasp(f)
+    with pytest.raises(FileReadError, match="path: expected a str or pathlib.Path, got int"):
+        reaching.read_reach_to_grasp(1)
+    f.write_text(head)
+    assert reaching.read_reach_to_grasp(str(f)) == []
+
+
+def test_reaching_valid_input_unchanged():
+    from hrc.sim import reaching
+
+    home, fan = reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"]
+    a = reaching.simulate_action(np.random.default_rng(5), home, fan, speed=1.0, rate=30.0, threshold=1e-3)
+    b = reaching.simulate_action(np.random.default_rng(5), home.tolist(), fan.tolist(), speed=1, rate=np.float64(30),
+                                 threshold=np.float32(1e-3).item())
+    for k in ("t", "x", "x_true", "start", "goal"):
+        assert np.array_equal(getattr(a, k), getattr(b, k))
+    assert a.duration == b.duration
+    m = a.model
+    grid = np.arange(0.0, 10.0, 1e-3)
+    s = np.linalg.norm(m.evaluate(grid), axis=1)
+    assert reaching.peak_speed(m) == float(s.max()) == reaching.peak_speed(m, 10)
+    assert reaching.final_time(m, threshold=1e-3) == float(grid[np.nonzero(s >= 1e-3)[0][-1]])
+    assert reaching.end_threshold(m) == reaching.END_FRACTION * float(s.max())
+    tr = reaching.reaching_trials(np.random.default_rng(5), home, fan, np.int64(2), threshold=1e-3)
+    assert len(tr) == 2 and np.array_equal(tr[0].x, a.x)
+
+
+# ----------------------------------------------------------------------------- recognition
+_EST_SETTINGS = dict(sigma=0.05, beta=2.0, v_ref=0.1, d_ref=0.2, d_cap=0.3, tau=0.05)
+
+
+def _estimator(**kw):
+    from hrc.recognition import TargetEstimator
+
+    return TargetEstimator(["reach", "other"], ["a", "b"], values={"reach": "cosine", "other": "distance"},
+                           compatible={"reach": ["a", "b"], "other": ["b"]}, **{**_EST_SETTINGS, **kw})
+
+
+@pytest.mark.parametrize("name", list(_EST_SETTINGS))
+def test_target_estimator_settings_must_be_numbers(name):
+    """math.isfinite raised Python's TypeError on text, float() parsed a text sigma, True
+    was read as 1."""
+    from hrc.recognition import transition_models
+
+    for bad in ("0.1", True, [0.1], 0.1j):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            _estimator(**{name: bad})
+    if name == "sigma":
+        for bad in ("0.1", True, [0.1]):
+            with pytest.raises(ShapeError, match="sigma: expected"):
+                transition_models(["reach"], ["a"], {"reach": ["a"]}, sigma=bad)
+
+
+def test_target_estimator_settings_valid_input_unchanged():
+    from hrc.recognition import transition_models
+
+    a = _estimator()
+    b = _estimator(**{k: np.float64(v) for k, v in _EST_SETTINGS.items()})
+    c = _estimator(beta=2, d_cap=np.float32(0.3).item())
+    assert np.array_equal(a.type_given_object, b.type_given_object) and np.array_equal(a.object_transition, b.object_transition)
+    pos = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    h = np.zeros(3)
+    for k in range(6):
+        h = h + np.array([0.02, 0.005 * k, 0.0])
+        ra, rb, rc = a.update(k % 2, h, pos), b.update(k % 2, h, pos), c.update(k % 2, h, pos)
+        assert np.array_equal(ra, rb) and np.array_equal(ra, rc)
+    t1, q1 = transition_models(["reach"], ["a", "b"], {"reach": ["a"]}, sigma=0.05)
+    t2, q2 = transition_models(["reach"], ["a", "b"], {"reach": ["a"]}, sigma=np.float64(0.05))
+    assert np.array_equal(t1, t2) and np.array_equal(q1, q2)
+
+
+@pytest.fixture(scope="module")
+def classifier():
+    pytest.importorskip("torch")
+    from hrc.recognition import TrajectoryTypeClassifier
+    from hrc.sim.desktop_task import TRAJECTORY_TYPES
+
+    rng = np.random.default_rng(0)
+    clf = TrajectoryTypeClassifier(TRAJECTORY_TYPES, hidden=4, seed=0)
+    clf.fit([rng.random((12, 45))], [rng.integers(0, len(TRAJECTORY_TYPES), 12)], epochs=1)
+    return clf
+
+
+@pytest.mark.parametrize("name", ["majority", "lookahead_majority", "min_object_probability", "min_type_probability", "fps"])
+def test_pipeline_settings_must_be_numbers(classifier, name):
+    """0.0 < '0.6' raised Python's TypeError; round(2.0 * '30') too, and round(NaN) its
+    ValueError; True was a majority of 1."""
+    from hrc.recognition import Pipeline
+
+    for bad in ("0.6", True, [0.6], 0.6j):
+        with pytest.raises(ShapeError, match=f"{name}: expected"):
+            Pipeline.desktop_task(classifier, **{name: bad})
+    if name == "fps":
+        for bad in (np.nan, 0.0, -30.0, 1e9):
+            with pytest.raises(InvalidArgumentError, match=r"fps: expected a frame rate in \(0, 10000\] Hz"):
+                Pipeline.desktop_task(classifier, fps=bad)
+
+
+def test_pipeline_settings_valid_input_unchanged(classifier):
+    from hrc.recognition import Pipeline
+
+    a = Pipeline.desktop_task(classifier, fps=30.0, majority=0.6, lookahead_majority=0.7, min_object_probability=0.5)
+    b = Pipeline.desktop_task(classifier, fps=np.float64(30), majority=np.float64(0.6), lookahead_majority=np.float32(0.7).item(),
+                              min_object_probability=np.float64(0.5), min_type_probability=0)
+    assert (a.window, a._needed, a.lookahead_window, a._look_needed) == (60, 36, 6, 5)
+    assert (b.window, b._needed, b.lookahead_window, b._look_needed) == (60, 36, 6, 5)
+    assert a.min_object_probability == b.min_object_probability == 0.5 and b.min_type_probability == 0.0
+
+
+def test_type_and_object_names_are_not_split_from_a_string():
+    """TrajectoryTypeClassifier("fetching") built a classifier of 8 types f, e, t, c, h, i,
+    n, g; TargetEstimator and transition_models read "ab" as the objects a and b."""
+    from hrc.recognition import TargetEstimator, TrajectoryTypeClassifier, transition_models
+
+    with pytest.raises(InvalidArgumentError, match="types: expected a sequence of trajectory type names, got str 'fetching'"):
+        TrajectoryTypeClassifier("fetching")
+    with pytest.raises(InvalidArgumentError, match="types: expected a sequence of trajectory type names, got int"):
+        TrajectoryTypeClassifier(3)
+    with pytest.raises(InvalidArgumentError, match="objects: expected a sequence of names, got str 'ab'"):
+        TargetEstimator(["reach"], "ab", values={"reach": "cosine"})
+    with pytest.raises(InvalidArgumentError, match="types: expected a sequence of names, got bytes"):
+        TargetEstimator(b"r", ["a", "b"], values={"r": "cosine"})
+    with pytest.raises(InvalidArgumentError, match="objects: expected a sequence of names, got str 'ab'"):
+        transition_models(["reach"], "ab", {"reach": ["a"]})
+    assert TrajectoryTypeClassifier(("a", "b")).types == ("a", "b")
+    assert TrajectoryTypeClassifier([0, 1]).types == ("0", "1")
+    assert TargetEstimator(("reach",), ("a", "b"), values={"reach": "cosine"}).objects == ("a", "b")
+
+
+def _dtw_trials():
+    t = np.linspace(0.0, 1.0, 31)
+    return [(t, np.c_[t, t**2, np.sin(t)] * 0.3), (t * 1.2, np.c_[t, t**2, t**3] * 0.25)]
+
+
+@pytest.mark.parametrize("bad, msg", NOT_REAL)
+def test_dtw_duration_refuses_trials_and_samples_that_are_not_real(bad, msg):
+    """DtwDuration converted nothing: text ended in numpy's errors deep in np.interp, a
+    complex trial built a complex template."""
+    from hrc.prediction.dtw_duration import DtwDuration
+
+    good = _dtw_trials()
+    t3 = good[0][0][:3]
+    with pytest.raises(ShapeError, match=f"trials\\[1\\] t: .*{msg}"):
+        DtwDuration([good[0], (bad, good[0][1][:3])], 1 / 30)
+    with pytest.raises(ShapeError, match=f"trials\\[0\\] x: .*{msg}"):
+        DtwDuration([(t3, _as_matrix(bad, 3))], 1 / 30)
+    est = DtwDuration(good, 1 / 30)
+    with pytest.raises(ShapeError, match=f"t: .*{msg}"):
+        est.predict(bad, good[0][1][:3], 1 / 30)
+    with pytest.raises(ShapeError, match=f"x: .*{msg}"):
+        est.predict(t3, _as_matrix(bad, 3), 1 / 30)
+
+
+def test_dtw_duration_names_what_is_wrong():
+    """dt = 0 raised ZeroDivisionError, a NaN sample gave a NaN template or prediction, no
+    trials numpy's 'mean of empty slice' and then a ValueError."""
+    from hrc import EmptyInputError
+    from hrc.prediction.dtw_duration import DtwDuration
+
+    good = _dtw_trials()
+    for dt in (0.0, -1.0, np.nan):
+        with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0"):
+            DtwDuration(good, dt)
+    for dt in ("0.03", True, [0.03]):
+        with pytest.raises(ShapeError, match="dt: expected"):
+            DtwDuration(good, dt)
+    with pytest.raises(InvalidArgumentError, match="invalid dt: the template would have 1e\\+09 samples"):
+        DtwDuration(good, 1.1e-9)
+    with pytest.raises(EmptyInputError, match="trials: expected at least one"):
+        DtwDuration([], 1 / 30)
+    with pytest.raises(ShapeError, match=r"trials\[0\]: expected a \(t, x\) pair, got ndarray"):
+        DtwDuration([good[0][0]], 1 / 30)
+    t, x = good[0]
+    bad = x.copy()
+    bad[4, 1] = np.nan
+    with pytest.raises(NonFiniteError, match=r"trials\[1\] t and trials\[1\] x must be finite"):
+        DtwDuration([good[0], (t, bad)], 1 / 30)
+    with pytest.raises(InvalidArgumentError, match=r"invalid trials\[0\] t: times must be strictly increasing"):
+        DtwDuration([(t[::-1], x)], 1 / 30)
+    with pytest.raises(ShapeError, match=r"trials\[0\] x: expected shape \(31, 3\).*got \(31, 2\)"):
+        DtwDuration([(t, x[:, :2])], 1 / 30)
+    est = DtwDuration(good, 1 / 30)
+    with pytest.raises(NonFiniteError, match="t and x must be finite"):
+        est.predict(t[:5], bad[:5], 1 / 30)
+    with pytest.raises(ShapeError, match=r"t: expected a \(K,\) array of times \(s\), K >= 1, got shape \(0,\)"):
+        est.predict([], np.zeros((0, 3)), 1 / 30)
+    with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0"):
+        est.predict(t[:5], x[:5], 0.0)
+
+
+def test_dtw_duration_valid_input_unchanged():
+    from hrc import oedtw
+    from hrc.prediction.dtw_duration import DtwDuration
+
+    good = _dtw_trials()
+    a = DtwDuration(good, 1 / 30)
+    b = DtwDuration([[t.tolist(), x.tolist()] for t, x in good], np.float64(1 / 30))
+    assert np.array_equal(a.template, b.template) and np.array_equal(a.times, b.times) and a.duration == b.duration
+    # the template as built before
+    T = float(np.mean([t[-1] for t, _ in good]))
+    u = np.linspace(0.0, 1.0, int(round(T * 30)) + 1)
+    ref = np.mean([np.array([np.interp(u * t[-1], t, x[:, i] - x[0, i]) for i in range(3)]).T for t, x in good], axis=0)
+    assert np.array_equal(a.template, ref)
+    t, x = good[0][0][:12], good[0][1][:12] * 1.1
+    ra, rb = a.predict(t, x, 1 / 30), b.predict(t.tolist(), x.tolist(), np.float64(1 / 30))
+    assert ra[2] == rb[2] and np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1])
+    j = max(int(oedtw(x - x[0], a.template, step_pattern="symmetric2").end), 1)
+    assert ra[2] == a.duration * (t[-1] / a.times[j])
