@@ -19,6 +19,7 @@ from hrc.planning.baselines import (
 from hrc.planning.separation import TaskState
 from hrc.planning.tasks import ROBOT_FORBIDDEN, SCENARIOS, demonstrations, desktop_actions, desktop_model
 from hrc.sim.task_subjects import make_subjects, run_trial
+from _task_trees import deep_nesting
 
 CAP = set(range(1, 10)) - {7}
 
@@ -382,11 +383,7 @@ def test_enabled_subtasks_match_the_previous_implementation() -> None:
         models.append(hrc.TaskModel.from_nested(random_nesting(rng, ids), {a: Action(a, "m", f"o{a}") for a in ids}))
     for depth in (300, 1100):
         ids = rng.permutation(np.arange(1, depth + 2)).tolist()
-        text = str(ids[-1])
-        for a in reversed(ids[:-1]):
-            rel = "sip"[int(rng.integers(3))]
-            text = f"{rel}({a},{text})" if rng.random() < 0.5 else f"{rel}({text},{a})"
-        models.append(hrc.TaskModel.from_nested(text, {a: Action(a, "m", f"o{a}") for a in ids}))
+        models.append(hrc.TaskModel.from_nested(deep_nesting(rng, ids), {a: Action(a, "m", f"o{a}") for a in ids}))
     def random_plan(model) -> list[int]:
         """The actions in tree order, the children of each i/p node shuffled: a plan."""
         plan, stack = [], [model.root]

@@ -16,6 +16,7 @@ from hrc.planning.tasks import (
     desktop_actions,
     desktop_model,
 )
+from _task_trees import deep_nesting
 
 
 def brute_lcs_len(seqs) -> int:
@@ -560,11 +561,7 @@ def test_nested_and_tree_match_their_previous_implementations() -> None:
         models.append(TaskModel.from_nested(any_tree(rng, atoms), acts))
     for depth in (300, 1100):
         ids = rng.permutation(np.arange(1, depth + 2)).tolist()
-        text = str(ids[-1])
-        for a in reversed(ids[:-1]):
-            rel = "sip"[int(rng.integers(3))]
-            text = f"{rel}({a},{text})" if rng.random() < 0.5 else f"{rel}({text},{a})"
-        models.append(TaskModel.from_nested(text, {a: Action(a, "do", f"obj{a}") for a in ids}))
+        models.append(TaskModel.from_nested(deep_nesting(rng, ids), {a: Action(a, "do", f"obj{a}") for a in ids}))
     compared = 0
     for model in models:
         nodes = [*model.actions, *(e.id for e in model.table)]

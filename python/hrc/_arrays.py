@@ -130,6 +130,19 @@ def real_number(x: Any, what: str) -> float:
     return float(a)
 
 
+def setting(x: Any, what: str) -> float:
+    """A numeric setting (a gain, a rate, a threshold) as a float: one real number, not a bool
+    (True is not read as 1), text or an array; its range is the caller's to check.
+
+    Raises
+    ------
+    hrc.ShapeError
+        A bool, or not one real number.
+    """
+    reject_bool(x, what, "a number")
+    return real_number(x, what)
+
+
 def reject_bool(x: Any, what: str, expected: str = "integer labels") -> None:
     """Refuse a bool where a label or id is expected, alone, as a bool array or as an element
     of a list or tuple: numpy and ``int`` read True as 1, so a mask or flag passed by mistake

@@ -13,7 +13,8 @@ from typing import Optional
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import real_array, real_number, reject_bool
+from hrc._arrays import real_array
+from hrc._arrays import setting as _number
 from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
 
@@ -50,12 +51,6 @@ def _check_samples(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike) -> t
     if t[0] < 0 or np.any(np.diff(t) < 0) or t[-1] > MAX_TIME:
         raise InvalidArgumentError(f"invalid t: expected increasing times in [0, {MAX_TIME}] s from the action start")
     return t, x, goal
-
-
-def _number(v: object, what: str) -> float:
-    """A setting that is one real number (not a bool, text or array) as a float."""
-    reject_bool(v, what, "a number")
-    return real_number(v, what)
 
 
 def search_duration(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike, t_max: float = 6.0, t_min: Optional[float] = None) -> float:

@@ -95,7 +95,8 @@ import numpy.typing as npt
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_number, reject_bool
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, reject_bool
+from hrc._arrays import setting as _setting
 from hrc._arrays import real_array as _real_array
 from hrc._extras import require
 
@@ -118,13 +119,6 @@ def _check_coordinates(p: np.ndarray, what: str) -> None:
     if not np.all(np.isfinite(p)):
         raise InvalidArgumentError(f"{what}: positions must be finite")
     check_magnitude(p, MAX_COORDINATE, what, "m")
-
-
-def _setting(v: Any, what: str) -> float:
-    """A numeric setting as a float: one real number, not a bool, text or an array (the
-    range is the caller's, or the core's, to check)."""
-    reject_bool(v, what, "a number")
-    return real_number(v, what)
 
 
 def _flag(v: Any, what: str) -> bool:

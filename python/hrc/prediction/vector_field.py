@@ -15,18 +15,13 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import real_array, real_number, reject_bool
+from hrc._arrays import real_array
+from hrc._arrays import setting as _number
 from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
 #: Most forward-Euler steps of one prediction (``horizon / dt``): a 4 s horizon at 1 kHz is
 #: 4000; a vanishing ``dt`` would otherwise loop for ever.
 MAX_STEPS = 1_000_000
-
-
-def _number(v: object, what: str) -> float:
-    """A setting that is one real number (not a bool, text or array) as a float."""
-    reject_bool(v, what, "a number")
-    return real_number(v, what)
 
 
 class VectorField:

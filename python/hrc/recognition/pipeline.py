@@ -41,7 +41,8 @@ from typing import TYPE_CHECKING, Callable, Mapping, Optional, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number, reject_bool
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
+from hrc._arrays import setting as _setting
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
@@ -94,13 +95,6 @@ class Estimate:
     plan: str
     plan_probabilities: dict[str, float]
     corrected_action: Optional[int]
-
-
-def _setting(v: object, what: str) -> float:
-    """A scalar setting as a float: one real number, not a bool, text or an array (a
-    comparison with text raised Python's TypeError)."""
-    reject_bool(v, what, "a number")
-    return real_number(v, what)
 
 
 class Pipeline:

@@ -59,7 +59,8 @@ from typing import Mapping, Optional, Sequence, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number, reject_bool
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
+from hrc._arrays import setting as _setting
 from hrc._core import (
     InvalidArgumentError,
     NonFiniteError,
@@ -68,13 +69,6 @@ from hrc._core import (
 )
 
 VALUE_FUNCTIONS = ("cosine", "sine", "distance", "constant")
-
-
-def _setting(v: object, what: str) -> float:
-    """A scalar setting as a float: one real number, not a bool, text or an array (float()
-    parsed '0.01'; math.isfinite raised Python's TypeError on text)."""
-    reject_bool(v, what, "a number")
-    return real_number(v, what)
 
 
 def _check_names(names: object, what: str) -> None:

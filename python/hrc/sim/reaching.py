@@ -23,7 +23,7 @@ from typing import Optional
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number, reject_bool
+from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, setting
 from hrc._core import (
     FileReadError,
     HrcError,
@@ -69,8 +69,7 @@ MAX_RATE = 10_000.0
 
 def _number(v: object, what: str, *, positive: bool, unit: str) -> float:
     """A setting: one finite real number (not a bool, text or an array), > 0 or >= 0."""
-    reject_bool(v, what, "a number")
-    f = real_number(v, what)
+    f = setting(v, what)
     if not (np.isfinite(f) and (f > 0 if positive else f >= 0)):
         raise InvalidArgumentError(f"{what}: expected a finite number {'> 0' if positive else '>= 0'} ({unit}), got {f}")
     return f

@@ -46,7 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hrc import InvalidArgumentError, NonFiniteError, ShapeError
-from hrc._arrays import integer, real_array, real_number, reject_bool
+from hrc._arrays import integer, real_array, setting
 
 #: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
 TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95))
@@ -59,8 +59,7 @@ MAX_SAMPLES = 10**7
 
 def _setting(v: object, name: str) -> float:
     """A scalar setting as a float: one finite real number (not a bool, text or an array)."""
-    reject_bool(v, name, "a number")
-    f = real_number(v, name)
+    f = setting(v, name)
     if not np.isfinite(f):
         raise InvalidArgumentError(f"{name}: expected a finite number, got {f}")
     return f
