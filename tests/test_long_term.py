@@ -561,3 +561,36 @@ def test_adapter_copy_is_independent():
     for a in (ad, c):
         a.update_sample(0.5, [0.5, 0.5, 0.5])
     assert np.array_equal(c.beta, ad.beta)
+
+
+def test_a_position_buffer_refilled_in_place_gives_the_same_predictions():
+    """A caller that reuses one array per frame (refilled in place) must get what fresh arrays
+    give. The predictor kept the caller's float64 array as its last sample, so the next
+    velocity (x - x_prev)/dt was 0 at every step; the goal and a FutureAction's goal were the
+    caller's arrays too."""
+    rng = np.random.default_rng(3)
+    tr = reaching.simulate_action(rng, reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"], noise=0.0)
+    nxt = reaching.simulate_action(rng, reaching.LAYOUT["cpu_fan"], reaching.LAYOUT["home"], noise=0.0)
+
+    def run(reuse: bool):
+        goal, nxt_goal = np.array(tr.goal, dtype=float), np.array(nxt.goal, dtype=float)
+        future = FutureAction(nxt.model, nxt_goal)
+        pred = LongTermPredictor(tr.model, goal, future=[future], dt=1.0 / RATE)
+        if reuse:  # the caller's arrays moved after construction: must not reach the predictor
+            goal[:] = 0.0
+            future.goal[:] = 0.0
+        buf = np.empty(3)
+        out = []
+        for t, x in list(zip(tr.t, tr.x))[:20]:
+            if reuse:
+                buf[:] = x
+                traj, tf = pred.step(t, buf)
+            else:
+                traj, tf = pred.step(t, np.array(x))
+            out.append((traj.copy(), tf))
+        return out
+
+    fresh, reused = run(False), run(True)
+    for (a, ta), (b, tb) in zip(fresh, reused):
+        np.testing.assert_array_equal(a, b)
+        assert ta == tb

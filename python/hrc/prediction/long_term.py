@@ -13,7 +13,7 @@ absolute time stamps (s) and positions (m).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -156,10 +156,12 @@ class LongTermPredictor:
         self.adapter = LognormalAdapter(model, **self.settings)
         if prior_info is not None:
             self.adapter.set_prior_info(prior_info)
-        self.goal = None if goal is None else _vec3(goal, "goal")
+        # Copies (goals, the future actions, the last sample below): a caller that reuses one
+        # array, refilled in place, must not move what the predictor holds.
+        self.goal = None if goal is None else _vec3(goal, "goal").copy()
         self.future: list[FutureAction] = []
         for f in future:
-            fa = f if isinstance(f, FutureAction) else FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
+            fa = replace(f) if isinstance(f, FutureAction) else FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
             if not isinstance(fa.model, SigmaLognormal) or fa.model.n_axes != 3:
                 raise HrcError("future: every model must be a three-axis hrc.SigmaLognormal")
             if fa.goal is not None:  # checked here, not first in the middle of a step
@@ -269,7 +271,7 @@ class LongTermPredictor:
             self.adapter = saved
             raise
         self.start_time = start_time
-        self._last_t, self._last_x = t, x
+        self._last_t, self._last_x = t, x.copy()
         return self.last.positions, self.last.final_time
 
     def _predict(self, tk: float, v: np.ndarray, tv: float, x: np.ndarray, start_time: float, dt_out: float) -> Prediction:
