@@ -145,6 +145,97 @@ def test_future_action_keeps_a_copy_of_its_goal():
         assert fr == fp and np.array_equal(tr, tp) and ref.last.action_final_times == pred.last.action_final_times
 
 
+
+@pytest.mark.parametrize("adapter, msg", [
+    pytest.param({"treshold": 1e-3}, r"adapter: unknown setting\(s\) 'treshold'; expected some of .*threshold", id="misspelt"),
+    pytest.param([("threshold", 1e-3)], "adapter: expected a dict", id="pairs"),
+    pytest.param({"lam": "1"}, "adapter: a value of the wrong type", id="text-triple"),
+    pytest.param({"threshold": "1e-3"}, "adapter: a value of the wrong type", id="text-number"),
+])
+def test_long_term_adapter_settings_are_checked(adapter, msg):
+    """A misspelt setting, a list of pairs or a value of the wrong type reached the core's
+    LognormalAdapter as Python's TypeError ("unexpected keyword argument"), also for a future
+    action's own settings and for fit_beta's."""
+    from hrc.prediction import LongTermPredictor
+    from hrc.prediction.long_term import FutureAction, fit_beta
+
+    with pytest.raises(InvalidArgumentError, match=msg):
+        LongTermPredictor(_model(), [0.3, 0.2, 0.1], adapter=adapter)
+    future_msg = msg.replace("adapter:", r"future\[1\]\.adapter:")
+    with pytest.raises(InvalidArgumentError, match=future_msg):
+        LongTermPredictor(_model(), [0.3, 0.2, 0.1],
+                          future=[(_model(), None), FutureAction(_model(), adapter=adapter)])
+    t, x = _action()
+    with pytest.raises(InvalidArgumentError, match=msg.replace("adapter:", "settings:")):
+        fit_beta(_model(), t, x, adapter)
+
+
+def test_long_term_known_adapter_settings_are_passed_on():
+    """Every keyword of the core's LognormalAdapter is accepted, and a setting given to the
+    predictor equals the same setting given to the adapter itself (the oracle)."""
+    from hrc.prediction.long_term import ADAPTER_KEYS, DEFAULT_ADAPT, LongTermPredictor
+
+    assert set(DEFAULT_ADAPT) <= ADAPTER_KEYS and "model" not in ADAPTER_KEYS
+    assert {"threshold_fraction", "goal_scale", "forget", "distance_fraction"} <= ADAPTER_KEYS
+    pred = LongTermPredictor(_model(), None, adapter={"threshold": 3e-3, "forget": 0.99}, start_time=0.0)
+    ref = hrc.LognormalAdapter(_model(), **{**DEFAULT_ADAPT, "threshold": 3e-3, "forget": 0.99})
+    xs = np.array([[0, 0, 0], [0.01, 0.005, 0.002], [0.03, 0.02, 0.01], [0.06, 0.04, 0.02]])
+    for k, x in enumerate(xs):
+        pred.step(k / 30.0, x)
+        # Algorithm 3 lines 3 and 8-11 as step() documents them: the model's own velocity at
+        # the first sample, then each interval's mean velocity at its midpoint.
+        t, dt = k / 30.0, k / 30.0 - (k - 1) / 30.0
+        if k == 0:
+            ref.step(t, ref.velocity(0.0)[0], t_v=t)
+        else:
+            ref.step(t, (x - xs[k - 1]) / dt, t_v=t - 0.5 * dt)
+    assert np.array_equal(pred.adapter.beta, ref.beta)
+
+
+@pytest.mark.parametrize("future, msg", [
+    pytest.param(5, r"future: expected a list", id="number"),
+    pytest.param("ab", r"future: expected a list", id="text"),
+    pytest.param([None], r"future\[0\]: expected a \(model, goal\) pair", id="none"),
+    pytest.param(["model"], r"future\[0\]: expected a \(model, goal\) pair", id="text-entry"),
+    pytest.param([()], r"future\[0\]: expected a \(model, goal\) pair", id="empty-pair"),
+])
+def test_long_term_future_must_be_pairs(future, msg):
+    """``future=5`` raised Python's TypeError, ``[m]`` "not subscriptable", ``[(m,)]`` an
+    IndexError."""
+    from hrc.prediction import LongTermPredictor
+
+    with pytest.raises(InvalidArgumentError, match=msg):
+        LongTermPredictor(_model(), [0.3, 0.2, 0.1], future=future)
+    with pytest.raises(InvalidArgumentError, match=r"future\[1\]: expected a \(model, goal\) pair or a FutureAction, got SigmaLognormal"):
+        LongTermPredictor(_model(), [0.3, 0.2, 0.1], future=[(_model(), None), _model()])
+    # A list pair is a pair, as before.
+    LongTermPredictor(_model(), [0.3, 0.2, 0.1], future=[[_model(), [0.5, 0.1, 0.0]]])
+
+
+@pytest.mark.parametrize("bad", ["no", 0, 1.0, None, np.array([True])])
+def test_long_term_keep_adaptation_is_true_or_false(bad):
+    """reset(keep_adaptation="no") kept the adaptation (the text is true); the predictor must
+    refuse it and stay as it was."""
+    from hrc.prediction import LongTermPredictor
+
+    pred = LongTermPredictor(_model(), [0.3, 0.2, 0.1], start_time=0.0)
+    pred.step(0.0, [0.0, 0.0, 0.0])
+    pred.step(1 / 30.0, [0.01, 0.005, 0.002])
+    t_before = pred.start_time
+    with pytest.raises(InvalidArgumentError, match="keep_adaptation: expected True or False"):
+        pred.reset(5.0, keep_adaptation=bad)
+    assert pred.start_time == t_before and pred.last is not None
+    pred.reset(5.0, keep_adaptation=np.True_)
+    assert pred.start_time == 5.0
+
+
+def test_long_term_dt_is_not_a_bool():
+    from hrc.prediction import LongTermPredictor
+
+    with pytest.raises(ShapeError, match="dt: expected a number, got bool True"):
+        LongTermPredictor(_model(), [0.3, 0.2, 0.1], dt=True)
+
+
 def _action():
     t = np.linspace(0.0, 0.9, 28)
     s = t / 0.9

@@ -143,6 +143,20 @@ def setting(x: Any, what: str) -> float:
     return real_number(x, what)
 
 
+def flag(v: Any, what: str) -> bool:
+    """A True/False setting: any other object (the text "no", 0.0, None) is refused, not read
+    as its truth value.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``v`` not a Python or numpy bool.
+    """
+    if not isinstance(v, (bool, np.bool_)):
+        raise InvalidArgumentError(f"{what}: expected True or False, got {v!r:.40} ({type(v).__name__})")
+    return bool(v)
+
+
 def reject_bool(x: Any, what: str, expected: str = "integer labels") -> None:
     """Refuse a bool where a label or id is expected, alone, as a bool array or as an element
     of a list or tuple: numpy and ``int`` read True as 1, so a mask or flag passed by mistake

@@ -12,9 +12,11 @@ absolute time stamps (s) and positions (m).
 
 from __future__ import annotations
 
+import inspect
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -28,7 +30,7 @@ from hrc._core import (
     ShapeError,
     SigmaLognormal,
 )
-from hrc._arrays import real_array, real_number
+from hrc._arrays import flag, real_array, real_number, setting
 
 #: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
 #: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
@@ -46,6 +48,34 @@ DEFAULT_ADAPT = dict(
 
 #: Most points returned for one action's predicted trajectory.
 MAX_POINTS = 4000
+
+
+#: The keyword arguments of :class:`hrc.LognormalAdapter` (what ``adapter=`` may set).
+ADAPTER_KEYS = frozenset(inspect.signature(LognormalAdapter).parameters) - {"model"}
+
+
+def _adapter_settings(base: dict, extra: Any, what: str) -> dict:
+    """``base`` overridden by the mapping ``extra`` (None: nothing), whose keys must be
+    :data:`ADAPTER_KEYS`: a misspelt key would otherwise reach the core as a TypeError."""
+    if extra is None:
+        return dict(base)
+    if not isinstance(extra, Mapping):
+        raise InvalidArgumentError(f"{what}: expected a dict of hrc.LognormalAdapter keyword "
+                                   f"arguments or None, got {type(extra).__name__}")
+    unknown = sorted(map(repr, set(extra) - ADAPTER_KEYS))
+    if unknown:
+        raise InvalidArgumentError(f"{what}: unknown setting(s) {', '.join(unknown)}; expected "
+                                   f"some of {', '.join(sorted(ADAPTER_KEYS))}")
+    return {**base, **extra}
+
+
+def _new_adapter(model: SigmaLognormal, settings: dict, what: str) -> LognormalAdapter:
+    """A :class:`hrc.LognormalAdapter` of ``settings``; a value of the wrong type (the text
+    "1" for a gain, a number for a triple) is an InvalidArgumentError naming ``what``."""
+    try:
+        return LognormalAdapter(model, **settings)
+    except TypeError as e:
+        raise InvalidArgumentError(f"{what}: a value of the wrong type ({e})") from None
 
 
 def _vec3(x: npt.ArrayLike, what: str) -> np.ndarray:
@@ -129,14 +159,16 @@ class LongTermPredictor:
     ------
     hrc.ShapeError
         A goal (also a future action's) not 3 real numbers (complex, text, ragged or masked
-        values, another shape); ``start_time`` or ``dt`` not one real number.
+        values, another shape); ``start_time`` or ``dt`` not one real number (``dt`` a bool).
     hrc.NonFiniteError
         A goal or ``start_time`` not finite.
     hrc.InvalidArgumentError
-        ``dt`` not positive and finite.
+        ``dt`` not positive and finite; ``adapter`` (also a future action's) not a dict, with a
+        key that is not :data:`ADAPTER_KEYS` or a value of the wrong type; ``future`` not a
+        list of ``(model, goal)`` pairs and :class:`FutureAction`.
     hrc.HrcError
         A model that is not a three-axis :class:`hrc.SigmaLognormal`; the adapter's own
-        errors for ``adapter`` and ``prior_info``.
+        errors for ``adapter`` values out of range and for ``prior_info``.
     """
 
     def __init__(
@@ -152,22 +184,34 @@ class LongTermPredictor:
     ) -> None:
         if not isinstance(model, SigmaLognormal) or model.n_axes != 3:
             raise HrcError("model: expected a three-axis hrc.SigmaLognormal")
-        self.settings = {**DEFAULT_ADAPT, **(adapter or {})}
-        self.adapter = LognormalAdapter(model, **self.settings)
+        self.settings = _adapter_settings(DEFAULT_ADAPT, adapter, "adapter")
+        self.adapter = _new_adapter(model, self.settings, "adapter")
         if prior_info is not None:
             self.adapter.set_prior_info(prior_info)
         # Copies (goals, the future actions, the last sample below): a caller that reuses one
         # array, refilled in place, must not move what the predictor holds.
         self.goal = None if goal is None else _vec3(goal, "goal").copy()
         self.future: list[FutureAction] = []
-        for f in future:
-            fa = replace(f) if isinstance(f, FutureAction) else FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
+        if not isinstance(future, (list, tuple)):
+            raise InvalidArgumentError(f"future: expected a list of (model, goal) pairs or "
+                                       f"FutureAction, got {type(future).__name__}")
+        for i, f in enumerate(future):
+            if isinstance(f, FutureAction):
+                fa = replace(f)
+            elif isinstance(f, (tuple, list)) and len(f) == 2:
+                fa = FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
+            else:
+                raise InvalidArgumentError(f"future[{i}]: expected a (model, goal) pair or a "
+                                           f"FutureAction, got {type(f).__name__}")
             if not isinstance(fa.model, SigmaLognormal) or fa.model.n_axes != 3:
                 raise HrcError("future: every model must be a three-axis hrc.SigmaLognormal")
             if fa.goal is not None:  # checked here, not first in the middle of a step
                 _vec3(fa.goal, "future goal")
             self.future.append(fa)
-        self._future_adapters = [LognormalAdapter(f.model, **{**self.settings, **(f.adapter or {})}) for f in self.future]
+        self._future_adapters = []
+        for i, f in enumerate(self.future):
+            what = f"future[{i}].adapter"
+            self._future_adapters.append(_new_adapter(f.model, _adapter_settings(self.settings, f.adapter, what), what))
         for f, ad in zip(self.future, self._future_adapters):
             if f.prior_info is not None:
                 ad.set_prior_info(f.prior_info)
@@ -175,7 +219,7 @@ class LongTermPredictor:
             start_time = _time(start_time, "start_time")
         self.start_time = start_time
         if dt is not None:
-            dt = real_number(dt, "dt")
+            dt = setting(dt, "dt")
             if not (np.isfinite(dt) and dt > 0):
                 raise InvalidArgumentError(f"invalid dt: must be > 0, got {dt}")
         self.dt = dt
@@ -190,10 +234,13 @@ class LongTermPredictor:
         ------
         hrc.ShapeError, hrc.NonFiniteError
             ``start_time`` not one real number, or not finite; the predictor is unchanged.
+        hrc.InvalidArgumentError
+            ``keep_adaptation`` not True or False (the text "no" is not read as its truth
+            value); the predictor is unchanged.
         """
         if start_time is not None:
             start_time = _time(start_time, "start_time")
-        if keep_adaptation:
+        if flag(keep_adaptation, "keep_adaptation"):
             self.adapter.restart()
         else:
             self.adapter.reset()
@@ -328,10 +375,11 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
     hrc.NonFiniteError
         ``t`` or ``x`` not finite.
     hrc.InvalidArgumentError
-        ``t`` not strictly increasing.
+        ``t`` not strictly increasing; ``settings`` not a dict of :data:`ADAPTER_KEYS` with
+        values of the right type.
     """
     t, x = _action(t, x)
-    ad = LognormalAdapter(model, **{**DEFAULT_ADAPT, **(settings or {})})
+    ad = _new_adapter(model, _adapter_settings(DEFAULT_ADAPT, settings, "settings"), "settings")
     tt = t - float(t[0])
     v = np.diff(x, axis=0) / np.diff(tt)[:, None]
     mid = 0.5 * (tt[1:] + tt[:-1])  # where each difference quotient's velocity belongs

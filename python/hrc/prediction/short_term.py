@@ -95,7 +95,7 @@ import numpy.typing as npt
 
 from hrc import (HrcError, InvalidArgumentError, KroneckerMsee, MseePropagator, NoiseEstimator, NumericalError,
                  RlsPaa, ShapeError)
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, reject_bool
+from hrc._arrays import MAX_COORDINATE, check_magnitude, flag, integer, reject_bool
 from hrc._arrays import setting as _setting
 from hrc._arrays import real_array as _real_array
 from hrc._extras import require
@@ -119,14 +119,6 @@ def _check_coordinates(p: np.ndarray, what: str) -> None:
     if not np.all(np.isfinite(p)):
         raise InvalidArgumentError(f"{what}: positions must be finite")
     check_magnitude(p, MAX_COORDINATE, what, "m")
-
-
-def _flag(v: Any, what: str) -> bool:
-    """A True/False setting: any other object (the text "no", 0.0) is refused, not read as
-    its truth value."""
-    if not isinstance(v, (bool, np.bool_)):
-        raise InvalidArgumentError(f"{what}: expected True or False, got {v!r:.40} ({type(v).__name__})")
-    return bool(v)
 
 
 def _check_net(net: Any) -> None:
@@ -611,7 +603,7 @@ class ShortTermPredictor(_Transactional):
             max_trace = _setting(max_trace, "max_trace")
         noise_memory, noise_floor = _setting(noise_memory, "noise_memory"), _setting(noise_floor, "noise_floor")
         covariance_scale = _setting(covariance_scale, "covariance_scale")
-        adapt, noise_subtract = _flag(adapt, "adapt"), _flag(noise_subtract, "noise_subtract")
+        adapt, noise_subtract = flag(adapt, "adapt"), flag(noise_subtract, "noise_subtract")
         if not (np.isfinite(covariance_scale) and covariance_scale > 0):
             raise InvalidArgumentError(f"covariance_scale must be positive and finite, got {covariance_scale}")
         self.covariance_scale = float(covariance_scale)
@@ -766,7 +758,7 @@ class IdentifierPredictor(_Transactional):
         import copy
 
         _check_net(net)
-        lr, adapt = _setting(lr, "lr"), _flag(adapt, "adapt")
+        lr, adapt = _setting(lr, "lr"), flag(adapt, "adapt")
         if not (lr > 0 and np.isfinite(lr)):
             raise InvalidArgumentError(f"lr must be positive, got {lr}")
         self.net = copy.deepcopy(net)
