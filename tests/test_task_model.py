@@ -60,6 +60,34 @@ def test_find_lcs_distinct_fast_path_matches_brute_force() -> None:
         assert all(any(s[k : k + len(psi)] == psi for k in range(len(s) - len(psi) + 1)) for s in seqs)
 
 
+
+@pytest.mark.parametrize("bad, msg", [
+    pytest.param("abc", r"seqs: expected a list of action sequences .*got str", id="str"),
+    pytest.param(None, r"seqs: expected a list of action sequences .*got NoneType", id="none"),
+    pytest.param([[1, 2], None], r"seqs\[1\]: expected a sequence of integer action ids, got NoneType", id="none-entry"),
+    pytest.param([[1, 2], "12"], r"seqs\[1\]: expected a sequence of integer action ids, got str", id="text-entry"),
+    pytest.param([[1.5, 2], [1, 2]], r"seqs\[0\]: action ids must be integers, got \[1.5, 2\]", id="non-integral"),
+    pytest.param([[1, True]], r"seqs\[0\]: expected integer action ids, got bool True", id="bool"),
+    pytest.param([[1, np.nan]], r"seqs\[0\]: action ids must be integers", id="nan"),
+])
+def test_find_lcs_refuses_what_is_not_action_ids(bad, msg) -> None:
+    """find_lcs("abc") compared the letters and returned (), None raised Python's TypeError,
+    [1.5, 2] and [1, 2] had the common run (2,): the one rule for action ids now applies."""
+    with pytest.raises(hrc.ShapeError, match=msg):
+        find_lcs(bad)
+
+
+def test_find_lcs_reads_integral_numbers_as_ids() -> None:
+    """Numpy integers and integral floats (label arrays) are the ids they equal; the answer is
+    the one for plain ints, as ints."""
+    seqs = [[3, 1, 2, 4], [1, 2, 4, 3], [4, 1, 2, 3]]
+    want = find_lcs(seqs)
+    assert want == (1, 2) and find_lcs([]) == () and find_lcs([[], [1]]) == ()
+    for conv in (np.array, lambda s: np.asarray(s, dtype=float), lambda s: tuple(np.int32(v) for v in s)):
+        got = find_lcs([conv(s) for s in seqs])
+        assert got == want and all(type(v) is int for v in got)
+
+
 def test_desktop_model_exactly() -> None:
     """Fig. 6.2/6.4: the model learned from every plan of the desktop assembly."""
     demos = demonstrations(desktop_model())

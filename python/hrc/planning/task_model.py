@@ -201,9 +201,22 @@ def find_lcs(seqs: Sequence[Sequence[int]]) -> tuple[int, ...]:
     each meta-action) take a linear scan of adjacencies, ``O(n·m)``; otherwise a binary search
     on the length (a common window of length L implies one of L-1), each test hashing the
     windows of every sequence, ``O(n·m·L·log m)``. Ties: the first window in ``seqs[0]``.
-    Returns ``()`` when the sequences share no element.
+    Returns ``()`` when the sequences share no element (or there are none).
+
+    Elements are action ids by this module's one rule (integers, or numbers equal to one such
+    as 2.0; see :func:`_action_id`); the sequences may differ in length and repeat elements.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``seqs`` or one of its sequences a str or not iterable (``find_lcs("abc")`` would
+        compare the letters); an element that is not an action id (a bool, text, 2.5, NaN).
     """
-    tuples = [tuple(s) for s in seqs]
+    return _find_lcs(_id_sequences(seqs, "seqs"))
+
+
+def _find_lcs(tuples: list[tuple[int, ...]]) -> tuple[int, ...]:
+    """:func:`find_lcs` of checked sequences (Algorithm 4's loop)."""
     if not tuples:
         return ()
     if all(len(set(s)) == len(s) for s in tuples):
@@ -221,21 +234,30 @@ def find_lcs(seqs: Sequence[Sequence[int]]) -> tuple[int, ...]:
 
 
 # ---------------------------------------------------------------- Algorithm 4
-def _validate(sequences: object, what: str = "sequences") -> list[tuple[int, ...]]:
-    """``sequences`` as integer tuples: at least one, each a complete plan (every action once,
-    the same actions in all); errors name the argument ``what``."""
+def _id_sequences(sequences: object, what: str) -> list[tuple[int, ...]]:
+    """``sequences`` (an iterable of iterables of action ids, see :func:`_action_id`) as
+    integer tuples; errors name the argument ``what``."""
     if isinstance(sequences, (str, bytes)) or not isinstance(sequences, Iterable):
-        raise ShapeError(f"{what}: expected a list of action sequences (lists of int)")
+        raise ShapeError(f"{what}: expected a list of action sequences (lists of int), got "
+                         f"{type(sequences).__name__}")
     seqs: list[tuple[int, ...]] = []
-    for n, s in enumerate(sequences):  # type: ignore[arg-type]
+    for n, s in enumerate(sequences):
         if isinstance(s, (str, bytes)) or not isinstance(s, Iterable):
-            raise ShapeError(f"{what}[{n}]: expected a sequence of integer action ids")
+            raise ShapeError(f"{what}[{n}]: expected a sequence of integer action ids, got "
+                             f"{type(s).__name__}")
         raw = tuple(s)
         reject_bool(raw, f"{what}[{n}]", "integer action ids")
         t = tuple(map(_action_id, raw))
         if None in t:  # inf was a bare OverflowError from int()
             raise ShapeError(f"{what}[{n}]: action ids must be integers, got {list(raw)!r}")
         seqs.append(t)  # type: ignore[arg-type]
+    return seqs
+
+
+def _validate(sequences: object, what: str = "sequences") -> list[tuple[int, ...]]:
+    """``sequences`` as integer tuples: at least one, each a complete plan (every action once,
+    the same actions in all); errors name the argument ``what``."""
+    seqs = _id_sequences(sequences, what)
     if not seqs:
         raise EmptyInputError(f"{what} is empty: expected at least 1 demonstration")
     m = len(seqs[0])
@@ -366,7 +388,7 @@ def learn_table(
     table: list[Entry] = []
     fallbacks = 0
     while len(seqs) > 1 or len(seqs[0]) > 1:
-        psi = find_lcs(seqs)
+        psi = _find_lcs(seqs)
         if len(psi) > 1:
             seqs = _refresh_sequential(seqs, psi, next_id)
             table.append(Entry(next_id, "s", psi))
