@@ -100,6 +100,51 @@ def test_plan_rejects_bad_state() -> None:
         hrc.SeparationPlanner(p.model, robot_capability=["close hood"])
 
 
+
+@pytest.mark.parametrize("bad, error, msg", [
+    pytest.param(None, hrc.InvalidArgumentError, r"horizon: expected an hrc.planning.Horizon .*got NoneType", id="none"),
+    pytest.param({"subtasks": ((3, 4),)}, hrc.InvalidArgumentError, r"horizon: expected an hrc.planning.Horizon .*got dict", id="dict"),
+    pytest.param(("chain", None), hrc.InvalidArgumentError, r"horizon.subtasks: expected a tuple of subtasks", id="subtasks-none"),
+    pytest.param(("chain", (5,)), hrc.InvalidArgumentError, r"horizon.subtasks: expected a tuple of subtasks", id="subtask-int"),
+    pytest.param(("chain", ("34",)), hrc.InvalidArgumentError, r"horizon.subtasks\[0\]: expected an integer action id .*'3'", id="subtask-text"),
+    pytest.param(("chain", ((3, 4.5),)), hrc.InvalidArgumentError, r"horizon.subtasks\[0\]: .*4.5", id="non-integral"),
+    pytest.param(("chain", ((3, 4), (99,))), hrc.UnknownNameError, r"horizon.subtasks: unknown action\(s\) \[99\]", id="unknown"),
+])
+def test_solve_checks_its_horizon(bad, error, msg) -> None:
+    """solve(None) and a Horizon with subtasks=None raised AttributeError/TypeError, an
+    unknown action a KeyError from the action table."""
+    from hrc.planning import Horizon
+
+    p = planner()
+    if isinstance(bad, tuple):
+        bad = Horizon((), 0.5, bad[1])
+    with pytest.raises(error, match=msg):
+        p.solve(bad)
+
+
+def test_solve_of_an_equal_horizon_built_by_hand() -> None:
+    """A horizon built by hand, with numpy or integral-float ids, is solved as the planner's
+    own (the brute-force optimum is the oracle)."""
+    from hrc.planning import Horizon
+
+    p = planner()
+    hz = p.horizon({"done": [], "human_action": 1, "human_remaining": 0.5})
+    t, x = p.solve(hz)
+    by_hand = Horizon(hz.human_chain, hz.t_o, tuple(tuple(np.asarray(u, dtype=float)) for u in hz.subtasks))
+    assert p.solve(by_hand) == (t, x)
+    acts = desktop_actions()
+    t1 = [sum(acts[a].human_time for a in u) for u in hz.subtasks]
+    t2 = [sum(acts[a].robot_time for a in u) for u in hz.subtasks]
+    fr = [j for j, u in enumerate(hz.subtasks) if not set(u) <= CAP]
+    assert t == pytest.approx(brute_makespan(t1, t2, hz.t_o, fr))
+
+
+@pytest.mark.parametrize("bad", [None, "i(1,2)", {1: "a"}])
+def test_the_planner_needs_a_task_model(bad) -> None:
+    with pytest.raises(hrc.InvalidArgumentError, match="model: expected an hrc.TaskModel"):
+        hrc.SeparationPlanner(bad)
+
+
 def test_overflowing_times_raise() -> None:
     """Times that add up past f64's range used to give a makespan of inf."""
     from hrc.planning.task_model import Action, TaskModel

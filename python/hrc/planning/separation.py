@@ -201,6 +201,14 @@ class SeparationPlanner:
         The sequential/parallel task model (its actions carry the human and robot times).
     human_capability, robot_capability
         The action sets ``C_h`` and ``C_r``; None means every action.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``model`` not a :class:`hrc.TaskModel`; a capability not an iterable of integer
+        action ids.
+    hrc.UnknownNameError
+        A capability naming an action the model does not have.
     """
 
     def __init__(
@@ -210,6 +218,8 @@ class SeparationPlanner:
         human_capability: Optional[Iterable[int]] = None,
         robot_capability: Optional[Iterable[int]] = None,
     ) -> None:
+        if not isinstance(model, TaskModel):
+            raise InvalidArgumentError(f"model: expected an hrc.TaskModel, got {type(model).__name__}")
         self.model = model
         every = set(model.actions)
         self.human_capability = every if human_capability is None else _action_set(human_capability, "human_capability")
@@ -240,7 +250,40 @@ class SeparationPlanner:
                 raise UnknownNameError(f"state.{what}: unknown action(s) {bad}; expected ids in {sorted(every)}")
 
     def solve(self, horizon: Horizon) -> tuple[float, list[bool]]:
-        """The MILP (6.1) over a horizon: completion time and the human's assignment."""
+        """The MILP (6.1) over a horizon: completion time and the human's assignment (True:
+        the human's) of each of ``horizon.subtasks``.
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``horizon`` not a :class:`Horizon`, its subtasks not sequences of integer action
+            ids.
+        hrc.UnknownNameError
+            A subtask naming an action the model does not have.
+        hrc.ShapeError, hrc.NonFiniteError
+            ``horizon.t_o`` not one finite number (from :func:`hrc.solve_separation`).
+        """
+        return self._solve(self._checked(horizon))
+
+    def _checked(self, horizon: Horizon) -> Horizon:
+        """``horizon`` with its subtasks read as tuples of known action ids."""
+        if not isinstance(horizon, Horizon):
+            raise InvalidArgumentError(f"horizon: expected an hrc.planning.Horizon (from "
+                                       f"SeparationPlanner.horizon), got {type(horizon).__name__}")
+        try:
+            subtasks = tuple(tuple(_action_id(a, f"horizon.subtasks[{k}]") for a in u)
+                             for k, u in enumerate(horizon.subtasks))
+        except TypeError:  # not iterable (a bad id is an InvalidArgumentError naming it)
+            raise InvalidArgumentError("horizon.subtasks: expected a tuple of subtasks, each a "
+                                       "tuple of integer action ids") from None
+        unknown = sorted({a for u in subtasks for a in u} - set(self.model.actions))
+        if unknown:
+            raise UnknownNameError(f"horizon.subtasks: unknown action(s) {unknown}; expected ids "
+                                   f"in {sorted(self.model.actions)}")
+        return Horizon(horizon.human_chain, horizon.t_o, subtasks)
+
+    def _solve(self, horizon: Horizon) -> tuple[float, list[bool]]:
+        """:meth:`solve` of a checked horizon (the one :meth:`horizon` made, in :meth:`plan`)."""
         acts = self.model.actions
         t1 = [sum(acts[a].human_time for a in u) for u in horizon.subtasks]
         t2 = [sum(acts[a].robot_time for a in u) for u in horizon.subtasks]
@@ -267,7 +310,7 @@ class SeparationPlanner:
         hz = self.horizon(state)
         if not hz.subtasks:
             return None
-        _, x_h = self.solve(hz)
+        _, x_h = self._solve(hz)
         acts = self.model.actions
         mine = [u for u, to_human in zip(hz.subtasks, x_h) if not to_human and set(u) <= self.robot_capability]
         if not mine:
