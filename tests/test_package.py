@@ -37,6 +37,39 @@ def test_cli_lists_and_rejects_unknown_experiments(capsys) -> None:
     assert "unknown experiment" in capsys.readouterr().err
 
 
+
+def test_cli_refuses_a_negative_seed_and_an_unwritable_folder(capsys, tmp_path) -> None:
+    """--seed -1 and an --out that cannot be created ended in a traceback (numpy's "expected
+    non-negative integer", FileNotFoundError) after the experiment had started; both are now
+    a usage error before any work, and nothing is written."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(["reproduce", "task-model", "--seed", "-1", "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert "--seed: expected an integer >= 0, got -1" in capsys.readouterr().err
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    for out in (blocker, blocker / "below"):
+        assert main(["reproduce", "task-model", "--out", str(out)]) == 2
+        assert f"cannot write the output folder {out}" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0 and capsys.readouterr().out.strip() == f"hrc {hrc.__version__}"
+
+
+@pytest.mark.parametrize("kw, msg", [
+    ({"seed": -1}, "seed: expected an integer >= 0, got -1"),
+    ({"seed": 1.5}, "seed: expected an integer >= 0, got 1.5"),
+    ({"quick": "yes"}, "quick: expected True or False"),
+])
+def test_run_experiment_checks_its_settings(tmp_path, kw, msg) -> None:
+    from hrc.experiments import run_experiment
+
+    with pytest.raises(hrc.InvalidArgumentError, match=msg):
+        run_experiment("task-model", tmp_path, **kw)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_reproduce_writes_the_documented_outputs(tmp_path) -> None:
     pytest.importorskip("matplotlib")
     assert main(["reproduce", "plan-recognition", "--quick", "--out", str(tmp_path), "--seed", "3"]) == 0

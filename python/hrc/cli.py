@@ -1,12 +1,14 @@
 """The ``hrc`` command.
 
 ``hrc reproduce [NAME ...] [--quick] [--out DIR] [--seed N]`` reruns the dissertation's
-experiments in simulation (see :mod:`hrc.experiments`); ``hrc list`` names them.
+experiments in simulation (see :mod:`hrc.experiments`); ``hrc list`` names them; ``hrc
+--version`` prints the version.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -35,6 +37,17 @@ def _progress_bar(label: str, width: int = 30):
     return update
 
 
+def _seed(text: str) -> int:
+    """``--seed``: an integer >= 0 (numpy's seed sequences take no negative entropy)."""
+    try:
+        seed = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {seed}")
+    return seed
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from hrc.experiments import EXPERIMENTS, run_experiment
 
@@ -48,6 +61,14 @@ def _reproduce(args: argparse.Namespace) -> int:
         )
         return 2
     out = Path(args.out)
+    try:  # before the first experiment, not after its minutes of work
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".hrc-write-test-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+    except OSError as err:
+        print(f"hrc reproduce: cannot write the output folder {out}: {err.strerror or err}", file=sys.stderr)
+        return 2
     failed = []
     for i, name in enumerate(names, 1):
         print(f"[{i}/{len(names)}] {name}", file=sys.stderr)
@@ -68,13 +89,16 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of the ``hrc`` command."""
+    from hrc import __version__
+
     parser = argparse.ArgumentParser(prog="hrc", description="Safe and efficient human-robot collaboration.")
+    parser.add_argument("--version", action="version", version=f"hrc {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser("reproduce", help="rerun the dissertation's experiments in simulation")
     rep.add_argument("names", nargs="*", metavar="NAME", help="experiments to run (default: all)")
     rep.add_argument("--quick", action="store_true", help="reduced runs, each under 30 s")
     rep.add_argument("--out", default="results", metavar="DIR", help="output folder (default: results)")
-    rep.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default: 0)")
+    rep.add_argument("--seed", type=_seed, default=0, metavar="N", help="random seed, an integer >= 0 (default: 0)")
     rep.set_defaults(func=_reproduce)
     lst = sub.add_parser("list", help="list the experiments")
     lst.set_defaults(func=lambda args: print("\n".join(__import__("hrc.experiments", fromlist=["EXPERIMENTS"]).EXPERIMENTS)) or 0)

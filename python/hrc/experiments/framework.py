@@ -141,10 +141,17 @@ def run_experiment(
     ------
     hrc.UnknownNameError
         If ``name`` is not an experiment.
+    hrc.InvalidArgumentError
+        ``seed`` not an integer >= 0 (numpy's seed sequences take no negative entropy),
+        ``quick`` not True or False.
+    OSError
+        ``out/name`` cannot be created.
     """
     from hrc import UnknownNameError
+    from hrc._arrays import flag, integer
     from hrc.experiments import EXPERIMENTS
 
+    seed, quick = integer(seed, "seed", 0), flag(quick, "quick")
     if name not in EXPERIMENTS:
         raise UnknownNameError(
             f"unknown experiment '{name}'; expected one of: {', '.join(EXPERIMENTS)}"
