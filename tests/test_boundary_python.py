@@ -458,6 +458,32 @@ def test_separation_check_valid_input_unchanged(robot):
     assert out == {**m.evaluate(res.min, v), "separation": res.min, "robot_speed": v}
 
 
+
+@pytest.mark.parametrize("slot, cls", [(0, "SeparationMonitor"), (1, "Robot"), (4, "Capsules")])
+@pytest.mark.parametrize("bad", [None, "lrmate", {"dof": 6}])
+def test_separation_check_names_an_argument_of_the_wrong_class(robot, slot, cls, bad):
+    """A robot of None raised AttributeError ('dof'), a monitor of None failed only after the
+    distance query, capsules of None a pyo3 TypeError."""
+    from hrc.safety import separation_check
+
+    m, q, caps = _separation_args(robot)
+    args = [m, robot, q, np.zeros(6), caps]
+    args[slot] = bad
+    what = {0: "monitor", 1: "robot", 4: "capsules"}[slot]
+    with pytest.raises(InvalidArgumentError, match=f"{what}: expected an hrc.{cls}, got {type(bad).__name__}"):
+        separation_check(*args)
+
+
+@pytest.mark.parametrize("bad", [None, [[0.0, 0.0, 0.0]]])
+def test_predicted_hand_capsules_needs_capsules(bad):
+    """base=None raised "object of type 'NoneType' has no len()"."""
+    from hrc.safety import predicted_hand_capsules
+
+    _, mean, cov = _prediction_args()
+    with pytest.raises(InvalidArgumentError, match=f"base: expected an hrc.Capsules, got {type(bad).__name__}"):
+        predicted_hand_capsules(bad, "forearm_right", mean, cov)
+
+
 @pytest.mark.parametrize("bad, msg", NOT_REAL)
 def test_human_model_joints_and_extra_must_be_real(bad, msg):
     """A complex joint lost its imaginary part, a text joint or extra radius was parsed."""

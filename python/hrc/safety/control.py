@@ -18,6 +18,12 @@ from hrc._core import (Capsules, HrcError, InvalidArgumentError, NonFiniteError,
                        uncertainty_radii)
 
 
+def _expect(obj: object, cls: type, what: str) -> None:
+    """Refuse an argument that is not a ``cls`` (it failed deep inside as an AttributeError)."""
+    if not isinstance(obj, cls):
+        raise InvalidArgumentError(f"{what}: expected an hrc.{cls.__name__}, got {type(obj).__name__}")
+
+
 def predicted_hand_capsules(
     base: Capsules,
     part: str,
@@ -65,10 +71,11 @@ def predicted_hand_capsules(
     hrc.NonFiniteError
         A mean, velocity or covariance entry that is not finite.
     hrc.InvalidArgumentError
-        A ``dt`` that is not a positive finite time.
+        A ``dt`` that is not a positive finite time; ``base`` not :class:`hrc.Capsules`.
     hrc.HrcError
         An unknown part, a covariance not for M positions.
     """
+    _expect(base, Capsules, "base")
     if not isinstance(k, float):  # the per-step fast path: a float is the core's to range-check
         reject_bool(k, "k", "a number (the confidence multiplier)")
         k = real_number(k, "k")
@@ -139,7 +146,13 @@ def separation_check(monitor: SeparationMonitor, robot: Robot, q: np.ndarray, dq
         (dof,); the robot's own errors for ``q`` and ``capsules``.
     hrc.NonFiniteError
         A ``dq`` that is not finite (``max(0, NaN)`` read it as a robot at rest).
+    hrc.InvalidArgumentError
+        ``monitor``, ``robot`` or ``capsules`` not a :class:`hrc.SeparationMonitor`,
+        :class:`hrc.Robot` or :class:`hrc.Capsules`.
     """
+    _expect(monitor, SeparationMonitor, "monitor")
+    _expect(robot, Robot, "robot")
+    _expect(capsules, Capsules, "capsules")
     dq = real_array(dq, "dq")
     if dq.shape != (robot.dof,):
         raise ShapeError(f"dq: expected shape ({robot.dof},), one joint velocity per joint (rad/s or m/s), "
