@@ -140,9 +140,12 @@ def test_solve_of_an_equal_horizon_built_by_hand() -> None:
 
 
 @pytest.mark.parametrize("bad", [None, "i(1,2)", {1: "a"}])
-def test_the_planner_needs_a_task_model(bad) -> None:
-    with pytest.raises(hrc.InvalidArgumentError, match="model: expected an hrc.TaskModel"):
-        hrc.SeparationPlanner(bad)
+def test_the_planners_need_a_task_model(bad) -> None:
+    """Each read ``model.actions`` (or ``.plans``) first: an AttributeError."""
+    for make in (lambda m: hrc.SeparationPlanner(m), lambda m: OursPolicy(m, CAP),
+                 lambda m: ShortestTimePolicy(m, CAP), durations_of, demonstrations):
+        with pytest.raises(hrc.InvalidArgumentError, match=f"model: expected an hrc.TaskModel, got {type(bad).__name__}"):
+            make(bad)
 
 
 def test_overflowing_times_raise() -> None:

@@ -33,7 +33,7 @@ import numpy as np
 from hrc._arrays import integer
 from hrc._core import InvalidArgumentError, UnknownNameError
 from hrc.planning.separation import SeparationPlanner, TaskState, _action_set
-from hrc.planning.task_model import TaskModel, _validate
+from hrc.planning.task_model import TaskModel, _validate, require_model
 from hrc.sim.task_subjects import SimView
 
 
@@ -426,7 +426,7 @@ class ShortestTimePolicy:
     name = "shortest_time"
 
     def __init__(self, model: TaskModel, robot_capability: Iterable[int]) -> None:
-        self.model = model
+        self.model = require_model(model)
         self.cap = _capability(robot_capability, model.actions)
         acts = sorted(model.actions)
         self._tree = _Tree.of(model)
@@ -659,7 +659,8 @@ def _durations(durations: Mapping[int, tuple[float, float]], acts: Iterable[int]
 
 
 def durations_of(model: TaskModel) -> dict[int, tuple[float, float]]:
-    return {a: (x.human_time, x.robot_time) for a, x in model.actions.items()}
+    """Each action's (human time, robot time) in s, as :class:`AnticipatoryPolicy` takes them."""
+    return {a: (x.human_time, x.robot_time) for a, x in require_model(model).actions.items()}
 
 
 __all__ = [

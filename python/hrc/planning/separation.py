@@ -30,7 +30,7 @@ from typing import Iterable, Mapping, Optional, Union
 import numpy as np
 
 from hrc._core import InvalidArgumentError, UnknownNameError, solve_separation
-from hrc.planning.task_model import TaskModel
+from hrc.planning.task_model import TaskModel, require_model
 
 
 def _action_id(a: object, what: str = "action id") -> int:
@@ -218,9 +218,7 @@ class SeparationPlanner:
         human_capability: Optional[Iterable[int]] = None,
         robot_capability: Optional[Iterable[int]] = None,
     ) -> None:
-        if not isinstance(model, TaskModel):
-            raise InvalidArgumentError(f"model: expected an hrc.TaskModel, got {type(model).__name__}")
-        self.model = model
+        self.model = require_model(model)
         every = set(model.actions)
         self.human_capability = every if human_capability is None else _action_set(human_capability, "human_capability")
         self.robot_capability = every if robot_capability is None else _action_set(robot_capability, "robot_capability")

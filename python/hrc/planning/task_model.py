@@ -981,3 +981,12 @@ class TaskModel:
 
     def __repr__(self) -> str:
         return f"TaskModel({self.nested()})"
+
+
+def require_model(model: object, what: str = "model") -> TaskModel:
+    """``model`` if it is a :class:`TaskModel`; otherwise an InvalidArgumentError naming
+    ``what`` (the planners read ``model.actions`` first, which failed as an AttributeError).
+    """
+    if not isinstance(model, TaskModel):
+        raise InvalidArgumentError(f"{what}: expected an hrc.TaskModel, got {type(model).__name__}")
+    return model

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from hrc.planning.task_model import Action, TaskModel
+from hrc.planning.task_model import Action, TaskModel, require_model
 
 DESKTOP_NESTED = "i(s(p(s(1,2),s(3,4),s(5,6)),7),s(8,9))"
 SHELF1_NESTED = "s(p(s(1,2),3,4),p(5,6,7),p(s(8,9),10))"
@@ -89,4 +89,4 @@ ROBOT_FORBIDDEN: dict[str, frozenset[int]] = {
 
 def demonstrations(model: TaskModel) -> list[tuple[int, ...]]:
     """The complete demonstration set: every plan of ``model``, in a fixed order."""
-    return model.plans()
+    return require_model(model).plans()
