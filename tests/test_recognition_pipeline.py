@@ -419,3 +419,27 @@ def test_non_integer_windows_and_indices_are_refused(setup):
     assert pipe.recognizer.steps == 0
     assert pipe.plan_step(np.int64(1), 0, 0.9, 0.9) == Pipeline.desktop_task(
         clf, window=4).plan_step(1, 0, 0.9, 0.9)
+
+
+def test_pipeline_parts_of_the_wrong_class_are_named(setup):
+    """A recognizer of None raised AttributeError ('library'), an estimator of None one on
+    '.types', an action_label returning text built a label array of strings."""
+    clf, _ = setup
+    pipe = Pipeline.desktop_task(clf)
+    parts = dict(classifier=clf, estimator=pipe.estimator, recognizer=pipe.recognizer,
+                 action_label=hrc.sim.desktop_task.action_label)
+    for what, name in (("classifier", "hrc.recognition.TrajectoryTypeClassifier"),
+                       ("estimator", "hrc.recognition.TargetEstimator"), ("recognizer", "hrc.PlanRecognizer")):
+        for bad in (None, "x", pipe.recognizer.library if what == "recognizer" else pipe.recognizer):
+            with pytest.raises(hrc.InvalidArgumentError, match=f"{what}: expected an {name}, got {type(bad).__name__}"):
+                Pipeline(**{**parts, what: bad})
+    with pytest.raises(hrc.InvalidArgumentError, match="lookahead: expected an hrc.PlanRecognizer or None, got str"):
+        Pipeline(**parts, lookahead="yes")
+    with pytest.raises(hrc.InvalidArgumentError, match="action_label: expected a function"):
+        Pipeline(**{**parts, "action_label": {("reach", "cpu"): 1}})
+    for bad in ("1", 1.5, True, None):
+        with pytest.raises(hrc.InvalidArgumentError, match=r"action_label\('.*', '.*'\): expected an integer"):
+            Pipeline(**{**parts, "action_label": lambda m, o, bad=bad: bad})
+    # Integral labels of numpy types are the labels they equal: the same pipeline.
+    by_numpy = Pipeline(**{**parts, "action_label": lambda m, o: np.int32(parts["action_label"](m, o))})
+    assert np.array_equal(by_numpy._labels, Pipeline(**parts)._labels)
