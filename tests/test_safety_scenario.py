@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+import hrc
 from hrc.safety import lrmate200id7l
-from hrc.sim.safety_scenario import ConstantVelocityPredictor, Scenario, SimulatedHuman
+from hrc.sim.safety_scenario import ConstantVelocityPredictor, Scenario, ScenarioConfig, SimulatedHuman
 
 
 def test_constant_velocity_predictor_is_exact_on_lines_and_its_covariance_grows():
@@ -58,3 +60,48 @@ def test_with_the_safety_controller_off_prediction_changes_nothing():
         assert a == b
         hits += a.collided
     assert hits >= 1
+
+
+@pytest.mark.parametrize("field, bad, msg", [
+    ("dt", -0.02, "dt: expected a finite number > 0, got -0.02"),
+    ("dt", True, "dt: expected a finite number > 0, got bool True"),
+    ("dt", "0.02", "dt: expected real numbers"),
+    ("eta", 0.0, "eta: expected a finite number > 0"),
+    ("noise", -0.01, "noise: expected a finite number >= 0"),
+    ("d_min", float("nan"), "d_min: expected a finite number >= 0, got nan"),
+    ("latency_steps", 2.5, r"latency_steps: expected an integer in \[0, 1000000\], got 2.5"),
+    ("future_steps", 0, r"future_steps: expected an integer in \[1, 1000000\], got 0"),
+    ("aggressive_speed", (1.6, 1.0), r"aggressive_speed: expected low <= high, got \(1.6, 1.0\)"),
+    ("normal_speed", 0.5, r"normal_speed: expected two speeds \(low, high\)"),
+    ("normal_speed", (0.0, 0.5), "normal_speed: expected a finite number > 0, got 0.0"),
+])
+def test_scenario_config_refuses_settings_out_of_range(field, bad, msg):
+    """ScenarioConfig took anything: dt=-1 or "x" only failed (or ran backwards) inside a
+    trial, latency_steps=2.5 broke the delay line."""
+    with pytest.raises(hrc.InvalidArgumentError, match=msg):
+        ScenarioConfig(**{field: bad})
+
+
+def test_scenario_config_reads_numpy_settings_as_the_python_ones():
+    cfg = ScenarioConfig(dt=np.float64(0.02), latency_steps=np.int64(5), aggressive_speed=[1.0, 1.6])
+    assert cfg == ScenarioConfig()
+    assert type(cfg.dt) is float and type(cfg.latency_steps) is int and cfg.aggressive_speed == (1.0, 1.6)
+
+
+def test_scenario_and_human_name_their_bad_arguments():
+    robot = lrmate200id7l()
+    for kwargs, msg in (({"robot": None}, "robot: expected an hrc.Robot, got NoneType"),
+                        ({"robot": robot, "config": {"dt": 0.02}}, "config: expected a ScenarioConfig or None, got dict"),
+                        ({"robot": robot, "predictor": "cv"}, r"predictor: expected an object with predict\(history, dt\)")):
+        with pytest.raises(hrc.InvalidArgumentError, match=msg):
+            Scenario(**kwargs)
+    with pytest.raises(hrc.InvalidArgumentError, match=r"base: expected a finite position \(3,\)"):
+        SimulatedHuman(base=np.array([1.0, 0.0]))
+    with pytest.raises(hrc.InvalidArgumentError, match="base: expected a finite position"):
+        SimulatedHuman(base=np.array([1.0, np.nan, 0.0]))
+    with pytest.raises(hrc.InvalidArgumentError, match="forearm: expected a finite number > 0"):
+        SimulatedHuman(base=np.zeros(3), forearm=-0.27)
+    base = np.array([1.0, 0.0, -0.2])
+    human = SimulatedHuman(base=base)
+    base[0] = 9.0  # the caller's array is not the human's
+    assert human.base[0] == 1.0

@@ -134,6 +134,14 @@ class SimulatedHuman:
 
     The torso may lean toward an out-of-reach target by up to ``lean`` metres; the elbow comes
     from two-link inverse kinematics with the elbow bent downward.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``base`` or ``offset`` not real numbers (complex, text, ragged or masked values).
+    hrc.InvalidArgumentError
+        ``base`` or ``offset`` not a finite (3,) position; a limb length not > 0, ``lean``
+        negative (or either not a finite number).
     """
 
     base: np.ndarray  # pelvis position (m) in the robot base frame
@@ -141,6 +149,16 @@ class SimulatedHuman:
     forearm: float = 0.27  # elbow to hand tip
     lean: float = 0.2
     offset: np.ndarray = field(default_factory=lambda: np.zeros(3))  # current torso lean
+
+    def __post_init__(self) -> None:
+        for name in ("base", "offset"):
+            v = real_array(getattr(self, name), name)
+            if v.shape != (3,) or not np.isfinite(v).all():
+                raise InvalidArgumentError(f"{name}: expected a finite position (3,) in m, got {v!r:.60}")
+            setattr(self, name, v.copy())
+        for name in ("upper_arm", "forearm"):
+            setattr(self, name, _config_number(getattr(self, name), name, positive=True))
+        self.lean = _config_number(self.lean, "lean", positive=False)
 
     def shoulders(self) -> tuple[np.ndarray, np.ndarray]:
         c = self.base + self.offset
@@ -208,7 +226,16 @@ def minimum_jerk(p0: np.ndarray, p1: np.ndarray, s: float) -> np.ndarray:
 # ---------------------------------------------------------------- the scenario
 @dataclass
 class ScenarioConfig:
-    """Every parameter of a trial (SI units)."""
+    """Every parameter of a trial (SI units).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        A setting that is not a finite real number (a bool, text), out of its range (a period,
+        speed, gain, duration or ``eta`` not > 0; ``noise``, ``k_sigma``, ``d_min``, ``k_phi``
+        or ``aggressive_hold`` negative), a step count not an integer (``latency_steps`` >= 0,
+        ``future_steps`` >= 1) or a speed range not two speeds 0 < low <= high.
+    """
 
     dt: float = 0.02  # control and perception period
     latency_steps: int = 5  # perception latency (0.1 s)
@@ -229,6 +256,48 @@ class ScenarioConfig:
     aggressive_hold: float = 0.3  # the hand stays at the target this long, then retracts
     normal_duration: float = 6.0
     normal_speed: tuple[float, float] = (0.3, 0.6)
+
+    def __post_init__(self) -> None:
+        for name in ("dt", "eta", "nominal_speed", "gain", "aggressive_duration", "normal_duration"):
+            setattr(self, name, _config_number(getattr(self, name), name, positive=True))
+        for name in ("noise", "k_sigma", "d_min", "k_phi", "aggressive_hold"):
+            setattr(self, name, _config_number(getattr(self, name), name, positive=False))
+        self.latency_steps = _config_steps(self.latency_steps, "latency_steps", 0)
+        self.future_steps = _config_steps(self.future_steps, "future_steps", 1)
+        self.aggressive_speed = _speed_range(self.aggressive_speed, "aggressive_speed")
+        self.normal_speed = _speed_range(self.normal_speed, "normal_speed")
+
+
+def _config_number(v: object, name: str, *, positive: bool) -> float:
+    """A finite real setting, > 0 if ``positive`` else >= 0 (a bool is not a number here)."""
+    bound = "> 0" if positive else ">= 0"
+    if isinstance(v, (bool, np.bool_)):
+        raise InvalidArgumentError(f"{name}: expected a finite number {bound}, got bool {v!r}")
+    try:
+        x = real_number(v, name)
+    except ShapeError as e:
+        raise InvalidArgumentError(str(e)) from None
+    if not (math.isfinite(x) and (x > 0 if positive else x >= 0)):
+        raise InvalidArgumentError(f"{name}: expected a finite number {bound}, got {x}")
+    return x
+
+
+def _config_steps(v: object, name: str, minimum: int) -> int:
+    """A step count: an integer (not a bool, not 2.5) of at least ``minimum``."""
+    if isinstance(v, (bool, np.bool_)):
+        raise InvalidArgumentError(f"{name}: expected an integer >= {minimum}, got bool {v!r}")
+    return integer(v, name, minimum, 10**6)
+
+
+def _speed_range(v: object, name: str) -> tuple[float, float]:
+    """Two speeds (m/s) 0 < low <= high, from which a trial draws its hand speed."""
+    pair = tuple(v) if isinstance(v, (tuple, list, np.ndarray)) else ()
+    if len(pair) != 2:
+        raise InvalidArgumentError(f"{name}: expected two speeds (low, high) in m/s, got {v!r:.60}")
+    lo, hi = _config_number(pair[0], name, positive=True), _config_number(pair[1], name, positive=True)
+    if lo > hi:
+        raise InvalidArgumentError(f"{name}: expected low <= high, got ({lo}, {hi})")
+    return (lo, hi)
 
 
 WAYPOINTS = np.array(
@@ -294,6 +363,13 @@ class Scenario:
     """Runs trials of the §4.4.6 scenario for one robot."""
 
     def __init__(self, robot: Robot, config: Optional[ScenarioConfig] = None, predictor: Optional[HandPredictor] = None):
+        if not isinstance(robot, Robot):
+            raise InvalidArgumentError(f"robot: expected an hrc.Robot, got {type(robot).__name__}")
+        if config is not None and not isinstance(config, ScenarioConfig):
+            raise InvalidArgumentError(f"config: expected a ScenarioConfig or None, got {type(config).__name__}")
+        if predictor is not None and not callable(getattr(predictor, "predict", None)):
+            raise InvalidArgumentError(f"predictor: expected an object with predict(history, dt) (a "
+                                       f"HandPredictor) or None, got {type(predictor).__name__}")
         self.robot = robot
         self.cfg = config or ScenarioConfig()
         c = self.cfg
