@@ -64,8 +64,6 @@ def test_with_the_safety_controller_off_prediction_changes_nothing():
 
 @pytest.mark.parametrize("field, bad, msg", [
     ("dt", -0.02, "dt: expected a finite number > 0, got -0.02"),
-    ("dt", True, "dt: expected a finite number > 0, got bool True"),
-    ("dt", "0.02", "dt: expected real numbers"),
     ("eta", 0.0, "eta: expected a finite number > 0"),
     ("noise", -0.01, "noise: expected a finite number >= 0"),
     ("d_min", float("nan"), "d_min: expected a finite number >= 0, got nan"),
@@ -80,6 +78,14 @@ def test_scenario_config_refuses_settings_out_of_range(field, bad, msg):
     trial, latency_steps=2.5 broke the delay line."""
     with pytest.raises(hrc.InvalidArgumentError, match=msg):
         ScenarioConfig(**{field: bad})
+
+
+@pytest.mark.parametrize("bad", [True, "0.02", [0.02]])
+def test_scenario_config_settings_are_one_number(bad):
+    with pytest.raises(hrc.ShapeError, match="dt: expected"):
+        ScenarioConfig(dt=bad)
+    with pytest.raises(hrc.InvalidArgumentError, match="future_steps: expected an integer"):
+        ScenarioConfig(future_steps=bad)  # a count, as hrc's integer() reads counts
 
 
 def test_scenario_config_reads_numpy_settings_as_the_python_ones():

@@ -37,7 +37,7 @@ from typing import Optional, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import integer, real_array, real_number
+from hrc._arrays import integer, real_array, real_number, setting
 from hrc._core import Capsules, InvalidArgumentError, NonFiniteError, Robot, SafetyController, ShapeError
 from hrc.safety.control import predicted_hand_capsules
 from hrc.safety.human import HumanModel
@@ -138,10 +138,11 @@ class SimulatedHuman:
     Raises
     ------
     hrc.ShapeError
-        ``base`` or ``offset`` not real numbers (complex, text, ragged or masked values).
+        ``base`` or ``offset`` not real numbers (complex, text, ragged or masked values), a
+        length not one real number.
     hrc.InvalidArgumentError
         ``base`` or ``offset`` not a finite (3,) position; a limb length not > 0, ``lean``
-        negative (or either not a finite number).
+        negative (or either not finite).
     """
 
     base: np.ndarray  # pelvis position (m) in the robot base frame
@@ -230,11 +231,13 @@ class ScenarioConfig:
 
     Raises
     ------
+    hrc.ShapeError
+        A setting that is not one real number (a bool, text, an array).
     hrc.InvalidArgumentError
-        A setting that is not a finite real number (a bool, text), out of its range (a period,
-        speed, gain, duration or ``eta`` not > 0; ``noise``, ``k_sigma``, ``d_min``, ``k_phi``
-        or ``aggressive_hold`` negative), a step count not an integer (``latency_steps`` >= 0,
-        ``future_steps`` >= 1) or a speed range not two speeds 0 < low <= high.
+        A setting not finite or out of its range (a period, speed, gain, duration or ``eta``
+        not > 0; ``noise``, ``k_sigma``, ``d_min``, ``k_phi`` or ``aggressive_hold``
+        negative), a step count not an integer (``latency_steps`` >= 0, ``future_steps`` >= 1;
+        not a bool) or a speed range not two speeds 0 < low <= high.
     """
 
     dt: float = 0.02  # control and perception period
@@ -269,14 +272,10 @@ class ScenarioConfig:
 
 
 def _config_number(v: object, name: str, *, positive: bool) -> float:
-    """A finite real setting, > 0 if ``positive`` else >= 0 (a bool is not a number here)."""
+    """A finite real setting (not a bool, text or an array: ShapeError), > 0 if ``positive``
+    else >= 0."""
     bound = "> 0" if positive else ">= 0"
-    if isinstance(v, (bool, np.bool_)):
-        raise InvalidArgumentError(f"{name}: expected a finite number {bound}, got bool {v!r}")
-    try:
-        x = real_number(v, name)
-    except ShapeError as e:
-        raise InvalidArgumentError(str(e)) from None
+    x = setting(v, name)
     if not (math.isfinite(x) and (x > 0 if positive else x >= 0)):
         raise InvalidArgumentError(f"{name}: expected a finite number {bound}, got {x}")
     return x
