@@ -167,3 +167,39 @@ def test_safety_experiment_contract(tmp_path):
     assert json.loads((tmp_path / "safety" / "results.json").read_text()) == res
     report = (tmp_path / "safety" / "report.md").read_text()
     assert f"{m['collisions']['with_prediction']}/{m['collisions']['trials']}" in report
+
+
+@pytest.mark.parametrize("kwargs, error, msg", [
+    ({"past": 0}, InvalidArgumentError, r"past: expected an integer in \[1, 1000000\], got 0"),
+    ({"epochs": 2.5}, InvalidArgumentError, "epochs: expected an integer"),
+    ({"lr": -1e-3}, InvalidArgumentError, "lr: expected a finite number > 0"),
+    ({"lr": "1e-3"}, ShapeError, "lr: expected"),
+    ({"forgetting": 1.5}, InvalidArgumentError, r"forgetting: expected a factor in \(0, 1\]"),
+    ({"train_trials": (0, 0)}, InvalidArgumentError, "train_trials: expected at least one trial"),
+    ({"validation_trials": 5}, InvalidArgumentError, r"validation_trials: expected \(aggressive, normal\) trial counts"),
+    ({"validation_trials": (-1, 2)}, InvalidArgumentError, "validation_trials: expected an integer"),
+    ({"init_gain_grid": ()}, InvalidArgumentError, "init_gain_grid: expected one or more initial gains"),
+    ({"init_gain_grid": (10.0, 0.0)}, InvalidArgumentError, "init_gain_grid: expected a finite number > 0, got 0.0"),
+    ({"seed": -1}, InvalidArgumentError, "seed: expected an integer >= 0, got -1"),
+    ({"seed": True}, ShapeError, "seed: expected an integer >= 0, got bool True"),
+])
+def test_learned_predictor_config_is_checked_when_built(kwargs, error, msg):
+    """train_trials=(0, 0) or an empty gain grid failed only after minutes of simulated
+    training tracks (or at min() of an empty dict); the rest inside torch or the predictor."""
+    from hrc.sim.safety_prediction import LearnedPredictorConfig
+
+    with pytest.raises(error, match=msg):
+        LearnedPredictorConfig(**kwargs)
+
+
+def test_learned_predictor_config_reads_numpy_and_lists_as_the_defaults():
+    from hrc.sim.safety_prediction import LearnedPredictorConfig, train_hand_predictor
+
+    same = LearnedPredictorConfig(past=np.int64(8), lr=np.float64(1e-3), train_trials=[60, 30],
+                                  init_gain_grid=[1000, 10, 0.1, 0.01, 0.001, 0.0001], seed=2**40)
+    assert same == LearnedPredictorConfig(seed=2**40) and same.train_trials == (60, 30)
+    assert all(type(g) is float for g in same.init_gain_grid)
+    with pytest.raises(InvalidArgumentError, match="scenario: expected a Scenario, got NoneType"):
+        train_hand_predictor(None)
+    with pytest.raises(InvalidArgumentError, match="config: expected a LearnedPredictorConfig or None, got dict"):
+        train_hand_predictor(Scenario(lrmate200id7l()), {"epochs": 1})

@@ -33,8 +33,8 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc import InvalidArgumentError, ShapeError
-from hrc._arrays import real_array, real_number
-from hrc.sim.safety_scenario import Scenario, TrialRecord
+from hrc._arrays import integer, real_array, real_number, reject_bool
+from hrc.sim.safety_scenario import Scenario, TrialRecord, _config_number, _config_steps
 
 #: Scored steps below which a validation stream chooses nothing (δ and κ stay at their defaults).
 MIN_VALIDATION_STEPS = 50
@@ -42,7 +42,20 @@ MIN_VALIDATION_STEPS = 50
 
 @dataclass
 class LearnedPredictorConfig:
-    """How the chapter-4 predictor of the scenario is trained and chosen (SI units)."""
+    """How the chapter-4 predictor of the scenario is trained and chosen (SI units).
+
+    Checked when built, not minutes later after the training tracks were simulated.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``lr``, ``forgetting`` or a gain of ``init_gain_grid`` not one real number.
+    hrc.InvalidArgumentError
+        ``past``, ``hidden``, ``epochs`` not integers in [1, 10**6] or ``seed`` not an integer
+        >= 0 (a bool ``seed`` is a ShapeError);
+        ``lr`` not > 0, ``forgetting`` not in (0, 1]; a trial count pair not two integers
+        >= 0 (training: not both 0); ``init_gain_grid`` empty or with a gain not > 0.
+    """
 
     past: int = 8  # N: 0.16 s at 50 Hz, §4.4.1's span
     hidden: int = 40  # n_h (§4.4.3)
@@ -53,6 +66,34 @@ class LearnedPredictorConfig:
     validation_trials: tuple[int, int] = (20, 10)  # held-out tracks that choose δ, Var(w)'s prior and κ
     init_gain_grid: tuple[float, ...] = (1000.0, 10.0, 0.1, 0.01, 0.001, 0.0001)
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("past", "hidden", "epochs"):
+            setattr(self, name, _config_steps(getattr(self, name), name, 1))
+        reject_bool(self.seed, "seed", "an integer >= 0")
+        self.seed = integer(self.seed, "seed", 0)
+        self.lr = _config_number(self.lr, "lr", positive=True)
+        self.forgetting = _config_number(self.forgetting, "forgetting", positive=True)
+        if self.forgetting > 1.0:
+            raise InvalidArgumentError(f"forgetting: expected a factor in (0, 1], got {self.forgetting}")
+        self.train_trials = _trial_counts(self.train_trials, "train_trials", at_least_one=True)
+        self.validation_trials = _trial_counts(self.validation_trials, "validation_trials", at_least_one=False)
+        grid = tuple(self.init_gain_grid) if isinstance(self.init_gain_grid, (tuple, list, np.ndarray)) else ()
+        if not grid:
+            raise InvalidArgumentError(f"init_gain_grid: expected one or more initial gains > 0, got "
+                                       f"{self.init_gain_grid!r:.60}")
+        self.init_gain_grid = tuple(_config_number(g, "init_gain_grid", positive=True) for g in grid)
+
+
+def _trial_counts(v: object, name: str, *, at_least_one: bool) -> tuple[int, int]:
+    """(aggressive, normal) trial counts: two integers >= 0 (at least one trial if asked)."""
+    pair = tuple(v) if isinstance(v, (tuple, list, np.ndarray)) else ()
+    if len(pair) != 2:
+        raise InvalidArgumentError(f"{name}: expected (aggressive, normal) trial counts, got {v!r:.60}")
+    counts = (_config_steps(pair[0], name, 0), _config_steps(pair[1], name, 0))
+    if at_least_one and counts == (0, 0):
+        raise InvalidArgumentError(f"{name}: expected at least one trial, got (0, 0)")
+    return counts
 
 
 class AdaptiveHandPredictor:
@@ -152,11 +193,20 @@ def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorCo
     it has at call time, on seed streams (``1000 + kind``) that the safety experiment's
     evaluation never draws. Returns the predictor (not yet installed in ``scenario``) and what
     was chosen.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``scenario`` not a :class:`Scenario`, ``config`` not a :class:`LearnedPredictorConfig`.
     """
     from hrc.prediction.calibration import (chi2_3_quantile, covariance_scale, horizon_distances, noise_prior,
                                             scored_count)
     from hrc.prediction.short_term import SemiAdaptableNet, ShortTermPredictor
 
+    if not isinstance(scenario, Scenario):
+        raise InvalidArgumentError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+    if config is not None and not isinstance(config, LearnedPredictorConfig):
+        raise InvalidArgumentError(f"config: expected a LearnedPredictorConfig or None, got {type(config).__name__}")
     cfg = config or LearnedPredictorConfig()
     sc = scenario.cfg
     future = sc.latency_steps + sc.future_steps
