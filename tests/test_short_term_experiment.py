@@ -97,3 +97,35 @@ def test_a_diverged_grid_value_never_wins_the_validation_choice():
 
     assert _best({(1.0, 0.99): float("nan"), (10.0, 0.99): 3.0, (0.1, 1.0): float("inf"), (1.0, 1.0): 2.5}) == (1.0, 1.0)
     assert _best({1e-2: float("nan"), 1e-5: 7.0}) == 1e-5
+
+
+def test_evaluations_in_worker_processes_equal_those_run_here(tmp_path):
+    """The experiment runs its evaluations in spawned worker processes (for wall time only):
+    every number, array and trained weight must equal the same evaluation run in this
+    process, bit for bit."""
+    torch = pytest.importorskip("torch")
+    from hrc.experiments.framework import Context
+    from hrc.experiments.short_term import _config, _datasets, _evaluate_all
+
+    ctx = Context(name="short-term", out_dir=tmp_path, seed=0, quick=True)
+    cfg = {**_config(True), "epochs": 2}
+    ti = _datasets(ctx, cfg, kinds=("TI",))["TI"]
+    jobs = {("TI", s): (ti, cfg, s, cfg["batch_size"]) for s in (0, 2)}
+    seen: list[float] = []
+    here = _evaluate_all(jobs, seen.append, workers=1)
+    there = _evaluate_all(jobs, seen.append, workers=2)
+    assert set(here) == set(there) == set(jobs) and seen[-1] == pytest.approx(0.9)
+    for key in jobs:
+        (runs_a, net_a, *rest_a), (runs_b, net_b, *rest_b) = here[key], there[key]
+        assert rest_a == rest_b and set(runs_a) == set(runs_b)
+        for method in runs_a:
+            for name, value in runs_a[method].items():
+                other = runs_b[method][name]
+                if isinstance(value, np.ndarray):
+                    assert np.array_equal(value, other, equal_nan=True), (key, method, name)
+                else:
+                    assert value == other or (value != value and other != other), (key, method, name)
+        for (na, a), (nb, b) in zip(net_a.state_dict().items(), net_b.state_dict().items()):
+            assert na == nb and torch.equal(a, b)
+    # Different seeds are different evaluations (the comparison above can fail).
+    assert here[("TI", 0)][0]["rls_paa"]["msee_cm2"] != here[("TI", 2)][0]["rls_paa"]["msee_cm2"]

@@ -493,12 +493,89 @@ def _evaluate(data: tuple, cfg: dict[str, Any], seed: int, batch_size: Optional[
     return runs, net_rls, lr, (gain, lam), kappa
 
 
+def _one_thread() -> None:
+    """Worker start: torch on one thread, as in the experiment's own process."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def _evaluate_job(job: tuple) -> tuple:
+    return _evaluate(*job)
+
+
+def _job_cost(job: tuple) -> float:
+    """A rough relative cost of one evaluation, to start the longest first (the wall time of
+    a pool is that of its last job): minibatch training is per sample, full-batch training
+    far cheaper; validation streams run once per grid value (~40), test streams ~12 times."""
+    (train, _, val, test), _, _, batch_size = job[:4]
+    samples = [sum(len(t) for t in train), sum(len(t) for _, t in val), sum(len(t) for _, t in test)]
+    return samples[0] * (1.0 if batch_size is not None else 0.2) + 40 * samples[1] + 12 * samples[2]
+
+
+def _evaluate_all(jobs: dict[Any, tuple], progress: Any, workers: Optional[int] = None) -> dict[Any, tuple]:
+    """:func:`_evaluate` of every job (its arguments), in worker processes.
+
+    Each evaluation is independent and seeded (its networks by ``torch.manual_seed`` and a
+    generator of its own, its data passed in), and runs on one torch thread in a process of its
+    own, so its numbers are those of a run in this process, bit for bit; only the wall time
+    changes. ``workers``: the CPU count (at most 8, at most the number of jobs) if None; 1 runs
+    every job here, in order.
+    """
+    import concurrent.futures as cf
+    import multiprocessing
+
+    if workers is None:
+        workers = min(os.cpu_count() or 1, 8, len(jobs))
+    out: dict[Any, tuple] = {}
+    if workers <= 1:
+        for n, (key, job) in enumerate(jobs.items()):
+            progress(0.9 * n / max(len(jobs), 1))
+            out[key] = _evaluate(*job)
+        return out
+    order = sorted(jobs, key=lambda k: -_job_cost(jobs[k]))
+    try:
+        # spawn, not fork: a forked torch (its thread pools, OpenMP) is not safe to use.
+        with cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                    initializer=_one_thread) as pool:
+            pending = {pool.submit(_evaluate_job, jobs[key]): key for key in order}
+            for n, done in enumerate(cf.as_completed(pending)):
+                out[pending[done]] = done.result()
+                progress(0.9 * (n + 1) / len(jobs))
+    except (OSError, cf.process.BrokenProcessPool):
+        # No worker processes here (semaphores or process creation refused, a worker killed):
+        # what is left runs in this process, with the same numbers.
+        rest = {k: jobs[k] for k in order if k not in out}
+        out.update(_evaluate_all(rest, progress, workers=1))
+    return out
+
+
 def run(ctx: Context) -> Outcome:
     import torch
 
     torch.set_num_threads(1)
     cfg = _config(ctx.quick)
     data = _datasets(ctx, cfg)
+    # Every network trained and every stream run, in worker processes (see _evaluate_all):
+    # per dataset the table's evaluation, the other reading of (4.3) and full-batch training;
+    # and TV with the sensitivity jitter.
+    jobs: dict[tuple[str, str], tuple] = {}
+    for d, kind in enumerate(KINDS):
+        ds = data[kind]
+        if ds is None:
+            continue
+        seed = ctx.seed * 10 + 2 * d
+        jobs[(kind, "main")] = (ds, cfg, seed, cfg["batch_size"])
+        if not ctx.quick:
+            jobs[(kind, "other_output")] = (ds, cfg, seed, cfg["batch_size"], cfg["output_sensitivity"])
+        if not (ctx.quick or kind in ("CMU_cross", "Kinect_sim")):
+            jobs[(kind, "full_batch")] = (ds, cfg, seed, cfg["batch_size_full"])
+    if not ctx.quick:
+        jcfg = {**cfg, "tv": {**cfg["tv"], "jitter_s": cfg["tv"]["jitter_s_sensitivity"]}}
+        tv_data = _datasets(ctx, jcfg, kinds=("TV",))["TV"]
+        assert tv_data is not None  # simulated: always there
+        jobs[("TV", "jitter")] = (tv_data, cfg, ctx.seed * 10 + 2, cfg["batch_size"])
+    evaluated = _evaluate_all(jobs, ctx.progress)
 
     msee: dict[str, dict[str, Optional[float]]] = {}
     msee_half: dict[str, dict[str, Optional[float]]] = {}
@@ -516,7 +593,6 @@ def run(ctx: Context) -> Outcome:
     full_batch: dict[str, dict[str, Optional[float]]] = {}
     other_output: dict[str, dict[str, Optional[float]]] = {k: {m: None for m in (*METHODS, "coverage95")} for k in KINDS}
     for d, kind in enumerate(KINDS):
-        ctx.progress(d / (len(KINDS) + 0.5))
         ds = data[kind]
         if ds is None:
             msee[kind] = {m: None for m in METHODS}
@@ -531,8 +607,7 @@ def run(ctx: Context) -> Outcome:
                            "covariance_scale": None}
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
-        seed = ctx.seed * 10 + 2 * d
-        runs, net_rls, id_lr[kind], (gains[kind], forgettings[kind]), kappas[kind] = _evaluate(ds, cfg, seed, cfg["batch_size"])
+        runs, net_rls, id_lr[kind], (gains[kind], forgettings[kind]), kappas[kind] = evaluated[(kind, "main")]
         msee[kind] = {m: runs[m]["msee_cm2"] for m in METHODS}
         msee_half[kind] = {m: runs[m]["msee_cm2_second_half"] for m in runs}
         coverage[kind] = runs["rls_paa"]["coverage"]
@@ -557,22 +632,19 @@ def run(ctx: Context) -> Outcome:
         if kind == "TI":
             fig43 = _settling(ctx, net_rls, ds[3], cfg)
         if not ctx.quick:  # the other reading of (4.3): outputs relative to p(k)
-            oo, *_ = _evaluate(ds, cfg, seed, cfg["batch_size"], cfg["output_sensitivity"])
+            oo, *_ = evaluated[(kind, "other_output")]
             other_output[kind] = {m: oo[m]["msee_cm2"] for m in METHODS}
             other_output[kind]["coverage95"] = oo["rls_paa"]["coverage"]
         # the other reading of §4.4.3: full batch, one Adam step per epoch
         if ctx.quick or kind in ("CMU_cross", "Kinect_sim"):
             full_batch[kind] = {m: None for m in (*METHODS, "coverage95")}
             continue
-        fb, *_ = _evaluate(ds, cfg, seed, cfg["batch_size_full"])
+        fb, *_ = evaluated[(kind, "full_batch")]
         full_batch[kind] = {m: fb[m]["msee_cm2"] for m in METHODS}
         full_batch[kind]["coverage95"] = fb["rls_paa"]["coverage"]
     tv_jitter: dict[str, Optional[float]] = {m: None for m in (*METHODS, "coverage95")}
     if not ctx.quick:
-        jcfg = {**cfg, "tv": {**cfg["tv"], "jitter_s": cfg["tv"]["jitter_s_sensitivity"]}}
-        tv_data = _datasets(ctx, jcfg, kinds=("TV",))["TV"]
-        assert tv_data is not None  # simulated: always there
-        jrun, *_ = _evaluate(tv_data, cfg, ctx.seed * 10 + 2, cfg["batch_size"])
+        jrun, *_ = evaluated[("TV", "jitter")]
         tv_jitter = {m: jrun[m]["msee_cm2"] for m in METHODS}
         tv_jitter["coverage95"] = jrun["rls_paa"]["coverage"]
     ctx.progress(0.9)
