@@ -99,7 +99,7 @@ def test_a_diverged_grid_value_never_wins_the_validation_choice():
     assert _best({1e-2: float("nan"), 1e-5: 7.0}) == 1e-5
 
 
-def test_evaluations_in_worker_processes_equal_those_run_here(tmp_path):
+def test_evaluations_in_worker_processes_equal_those_run_here(tmp_path, monkeypatch):
     """The experiment runs its evaluations in spawned worker processes (for wall time only):
     every number, array and trained weight must equal the same evaluation run in this
     process, bit for bit."""
@@ -129,3 +129,13 @@ def test_evaluations_in_worker_processes_equal_those_run_here(tmp_path):
             assert na == nb and torch.equal(a, b)
     # Different seeds are different evaluations (the comparison above can fail).
     assert here[("TI", 0)][0]["rls_paa"]["msee_cm2"] != here[("TI", 2)][0]["rls_paa"]["msee_cm2"]
+    # Where no worker process can be made, every job runs here instead, with the same numbers.
+    import concurrent.futures
+
+    def refused(*args, **kwargs):
+        raise PermissionError("sem_open: operation not permitted")
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", refused)
+    fallback = _evaluate_all(jobs, seen.append, workers=2)
+    assert {k: v[0]["rls_paa"]["msee_cm2"] for k, v in fallback.items()} == \
+        {k: v[0]["rls_paa"]["msee_cm2"] for k, v in here.items()}
