@@ -181,7 +181,7 @@ def test_safety_experiment_contract(tmp_path):
     ({"init_gain_grid": ()}, InvalidArgumentError, "init_gain_grid: expected one or more initial gains"),
     ({"init_gain_grid": (10.0, 0.0)}, InvalidArgumentError, "init_gain_grid: expected a finite number > 0, got 0.0"),
     ({"seed": -1}, InvalidArgumentError, "seed: expected an integer >= 0, got -1"),
-    ({"seed": True}, ShapeError, "seed: expected an integer >= 0, got bool True"),
+    ({"seed": True}, InvalidArgumentError, "seed: expected an integer >= 0, got bool True"),
 ])
 def test_learned_predictor_config_is_checked_when_built(kwargs, error, msg):
     """train_trials=(0, 0) or an empty gain grid failed only after minutes of simulated

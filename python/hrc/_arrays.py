@@ -143,6 +143,21 @@ def setting(x: Any, what: str) -> float:
     return real_number(x, what)
 
 
+def count(v: Any, what: str, minimum: int = 0, maximum: Optional[int] = None) -> int:
+    """An integer setting (a number of steps, trials, epochs) that is not a bool: ``True``
+    is not read as 1 (see :func:`integer`, which counts a bool as 0 or 1).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        A bool, not an integer, or outside [``minimum``, ``maximum``].
+    """
+    if isinstance(v, (bool, np.bool_)):
+        raise InvalidArgumentError(f"{what}: expected an integer >= {minimum}, got bool {v!r} (a bool is "
+                                   "not read as 0 or 1)")
+    return integer(v, what, minimum, maximum)
+
+
 def flag(v: Any, what: str) -> bool:
     """A True/False setting: any other object (the text "no", 0.0, None) is refused, not read
     as its truth value.

@@ -46,7 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hrc import InvalidArgumentError, NonFiniteError, ShapeError
-from hrc._arrays import integer, real_array, setting
+from hrc._arrays import count, real_array, setting
 
 #: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
 TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95))
@@ -63,13 +63,6 @@ def _setting(v: object, name: str) -> float:
     if not np.isfinite(f):
         raise InvalidArgumentError(f"{name}: expected a finite number, got {f}")
     return f
-
-
-def _count(v: object, name: str, minimum: int) -> int:
-    """An integer setting (not a bool) of at least ``minimum``."""
-    if isinstance(v, (bool, np.bool_)):
-        raise InvalidArgumentError(f"{name}: expected an integer >= {minimum}, got bool {v!r} (a bool is not read as 0 or 1)")
-    return integer(v, name, minimum=minimum)
 
 
 def _coeffs(params: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -140,7 +133,7 @@ def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 
         ``steps`` not an integer >= 1 (a bool, 2.5, text), ``noise`` or ``init`` out of range,
         or parameters that diverge.
     """
-    steps = _count(steps, "steps", 1)
+    steps = count(steps, "steps", 1)
     noise, init = _setting(noise, "noise"), _setting(init, "init")
     if not (0 <= noise <= 0.2 and 0 <= init <= 1.0):
         raise InvalidArgumentError(
@@ -170,7 +163,7 @@ def dataset(kind: str, rng: np.random.Generator, trials_per_motion: int = 50, **
     hrc.InvalidArgumentError
         ``trials_per_motion`` not an integer >= 0; the trial function's errors for ``kw``.
     """
-    trials_per_motion = _count(trials_per_motion, "trials_per_motion", 0)
+    trials_per_motion = count(trials_per_motion, "trials_per_motion", 0)
     gen: Callable[..., npt.NDArray[np.float64]]  # ti_trial or tv_trial, called with the caller's keywords
     if kind == "TI":
         gen, params = ti_trial, TI_PARAMS

@@ -33,8 +33,8 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc import InvalidArgumentError, ShapeError
-from hrc._arrays import integer, real_array, real_number, reject_bool
-from hrc.sim.safety_scenario import Scenario, TrialRecord, _config_number, _config_steps
+from hrc._arrays import count, real_array, real_number
+from hrc.sim.safety_scenario import Scenario, TrialRecord, _config_number
 
 #: Scored steps below which a validation stream chooses nothing (δ and κ stay at their defaults).
 MIN_VALIDATION_STEPS = 50
@@ -52,7 +52,7 @@ class LearnedPredictorConfig:
         ``lr``, ``forgetting`` or a gain of ``init_gain_grid`` not one real number.
     hrc.InvalidArgumentError
         ``past``, ``hidden``, ``epochs`` not integers in [1, 10**6] or ``seed`` not an integer
-        >= 0 (a bool ``seed`` is a ShapeError);
+        >= 0 (none of them a bool);
         ``lr`` not > 0, ``forgetting`` not in (0, 1]; a trial count pair not two integers
         >= 0 (training: not both 0); ``init_gain_grid`` empty or with a gain not > 0.
     """
@@ -69,9 +69,8 @@ class LearnedPredictorConfig:
 
     def __post_init__(self) -> None:
         for name in ("past", "hidden", "epochs"):
-            setattr(self, name, _config_steps(getattr(self, name), name, 1))
-        reject_bool(self.seed, "seed", "an integer >= 0")
-        self.seed = integer(self.seed, "seed", 0)
+            setattr(self, name, count(getattr(self, name), name, 1, 10**6))
+        self.seed = count(self.seed, "seed", 0)
         self.lr = _config_number(self.lr, "lr", positive=True)
         self.forgetting = _config_number(self.forgetting, "forgetting", positive=True)
         if self.forgetting > 1.0:
@@ -90,7 +89,7 @@ def _trial_counts(v: object, name: str, *, at_least_one: bool) -> tuple[int, int
     pair = tuple(v) if isinstance(v, (tuple, list, np.ndarray)) else ()
     if len(pair) != 2:
         raise InvalidArgumentError(f"{name}: expected (aggressive, normal) trial counts, got {v!r:.60}")
-    counts = (_config_steps(pair[0], name, 0), _config_steps(pair[1], name, 0))
+    counts = (count(pair[0], name, 0, 10**6), count(pair[1], name, 0, 10**6))
     if at_least_one and counts == (0, 0):
         raise InvalidArgumentError(f"{name}: expected at least one trial, got (0, 0)")
     return counts

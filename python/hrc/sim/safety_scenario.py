@@ -37,7 +37,7 @@ from typing import Optional, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import integer, real_array, real_number, setting
+from hrc._arrays import count, integer, real_array, real_number, setting
 from hrc._core import Capsules, InvalidArgumentError, NonFiniteError, Robot, SafetyController, ShapeError
 from hrc.safety.control import predicted_hand_capsules
 from hrc.safety.human import HumanModel
@@ -265,8 +265,8 @@ class ScenarioConfig:
             setattr(self, name, _config_number(getattr(self, name), name, positive=True))
         for name in ("noise", "k_sigma", "d_min", "k_phi", "aggressive_hold"):
             setattr(self, name, _config_number(getattr(self, name), name, positive=False))
-        self.latency_steps = _config_steps(self.latency_steps, "latency_steps", 0)
-        self.future_steps = _config_steps(self.future_steps, "future_steps", 1)
+        self.latency_steps = count(self.latency_steps, "latency_steps", 0, 10**6)
+        self.future_steps = count(self.future_steps, "future_steps", 1, 10**6)
         self.aggressive_speed = _speed_range(self.aggressive_speed, "aggressive_speed")
         self.normal_speed = _speed_range(self.normal_speed, "normal_speed")
 
@@ -279,13 +279,6 @@ def _config_number(v: object, name: str, *, positive: bool) -> float:
     if not (math.isfinite(x) and (x > 0 if positive else x >= 0)):
         raise InvalidArgumentError(f"{name}: expected a finite number {bound}, got {x}")
     return x
-
-
-def _config_steps(v: object, name: str, minimum: int) -> int:
-    """A step count: an integer (not a bool, not 2.5) of at least ``minimum``."""
-    if isinstance(v, (bool, np.bool_)):
-        raise InvalidArgumentError(f"{name}: expected an integer >= {minimum}, got bool {v!r}")
-    return integer(v, name, minimum, 10**6)
 
 
 def _speed_range(v: object, name: str) -> tuple[float, float]:
