@@ -143,7 +143,7 @@ def setting(x: Any, what: str) -> float:
     return real_number(x, what)
 
 
-def count(v: Any, what: str, minimum: int = 0, maximum: Optional[int] = None) -> int:
+def count(v: Any, what: str, minimum: Optional[int] = 0, maximum: Optional[int] = None) -> int:
     """An integer setting (a number of steps, trials, epochs) that is not a bool: ``True``
     is not read as 1 (see :func:`integer`, which counts a bool as 0 or 1).
 
@@ -153,9 +153,26 @@ def count(v: Any, what: str, minimum: int = 0, maximum: Optional[int] = None) ->
         A bool, not an integer, or outside [``minimum``, ``maximum``].
     """
     if isinstance(v, (bool, np.bool_)):
-        raise InvalidArgumentError(f"{what}: expected an integer >= {minimum}, got bool {v!r} (a bool is "
-                                   "not read as 0 or 1)")
+        expected = "an integer" if minimum is None else f"an integer >= {minimum}"
+        raise InvalidArgumentError(f"{what}: expected {expected}, got bool {v!r} (a bool is not read as "
+                                   "0 or 1)")
     return integer(v, what, minimum, maximum)
+
+
+def instance(obj: Any, cls: type, what: str, expected: Optional[str] = None, *, optional: bool = False) -> Any:
+    """``obj`` if it is a ``cls`` (or None, if ``optional``): an argument of the wrong class
+    otherwise fails deep inside, as an AttributeError on its first use.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``obj`` of another class, named with ``expected`` (default "an hrc.<cls>").
+    """
+    if isinstance(obj, cls) or (optional and obj is None):
+        return obj
+    expected = expected or f"an hrc.{cls.__name__}"
+    raise InvalidArgumentError(f"{what}: expected {expected}{' or None' if optional else ''}, got "
+                               f"{type(obj).__name__}")
 
 
 def flag(v: Any, what: str) -> bool:

@@ -29,6 +29,7 @@ from typing import Iterable, Mapping, Optional, Union
 
 import numpy as np
 
+from hrc._arrays import instance
 from hrc._core import InvalidArgumentError, UnknownNameError, solve_separation
 from hrc.planning.task_model import TaskModel, require_model
 
@@ -265,9 +266,7 @@ class SeparationPlanner:
 
     def _checked(self, horizon: Horizon) -> Horizon:
         """``horizon`` with its subtasks read as tuples of known action ids."""
-        if not isinstance(horizon, Horizon):
-            raise InvalidArgumentError(f"horizon: expected an hrc.planning.Horizon (from "
-                                       f"SeparationPlanner.horizon), got {type(horizon).__name__}")
+        instance(horizon, Horizon, "horizon", "an hrc.planning.Horizon (from SeparationPlanner.horizon)")
         try:
             subtasks = tuple(tuple(_action_id(a, f"horizon.subtasks[{k}]") for a in u)
                              for k, u in enumerate(horizon.subtasks))

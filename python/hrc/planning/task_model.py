@@ -48,7 +48,7 @@ from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from hrc._arrays import reject_bool
+from hrc._arrays import instance, reject_bool
 from hrc._core import EmptyInputError, InvalidArgumentError, ShapeError, UnknownNameError
 
 RELATIONS = ("s", "i", "p")
@@ -987,6 +987,4 @@ def require_model(model: object, what: str = "model") -> TaskModel:
     """``model`` if it is a :class:`TaskModel`; otherwise an InvalidArgumentError naming
     ``what`` (the planners read ``model.actions`` first, which failed as an AttributeError).
     """
-    if not isinstance(model, TaskModel):
-        raise InvalidArgumentError(f"{what}: expected an hrc.TaskModel, got {type(model).__name__}")
-    return model
+    return instance(model, TaskModel, what)

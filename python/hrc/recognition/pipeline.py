@@ -41,7 +41,7 @@ from typing import TYPE_CHECKING, Callable, Mapping, Optional, Union
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, real_number
+from hrc._arrays import MAX_COORDINATE, check_magnitude, count, instance, integer, real_array, real_number
 from hrc._arrays import setting as _setting
 from hrc._core import (
     InvalidArgumentError,
@@ -56,15 +56,6 @@ from hrc.recognition.target import TargetEstimator, check_positions
 
 if TYPE_CHECKING:
     from hrc._core import StepPatternName  # a stub-only alias (Literal of the pattern names)
-
-
-def _label(action_label: Callable[[str, str], int], m: str, o: str) -> int:
-    """``action_label(m, o)`` checked: an integer (not a bool, text or 2.5), as the plan
-    library's labels are."""
-    v = action_label(m, o)
-    if isinstance(v, (bool, np.bool_)):
-        raise InvalidArgumentError(f"action_label({m!r}, {o!r}): expected an integer action label, got {v!r}")
-    return integer(v, f"action_label({m!r}, {o!r})", None)
 
 
 @dataclass(frozen=True)
@@ -173,16 +164,10 @@ class Pipeline:
         min_type_probability: float = 0.0,
         off_library: str = "keep",
     ) -> None:
-        for what, obj, cls, name in (
-            ("classifier", classifier, TrajectoryTypeClassifier, "hrc.recognition.TrajectoryTypeClassifier"),
-            ("estimator", estimator, TargetEstimator, "hrc.recognition.TargetEstimator"),
-            ("recognizer", recognizer, PlanRecognizer, "hrc.PlanRecognizer"),
-        ):
-            if not isinstance(obj, cls):
-                raise InvalidArgumentError(f"{what}: expected an {name}, got {type(obj).__name__}")
-        if lookahead is not None and not isinstance(lookahead, PlanRecognizer):
-            raise InvalidArgumentError(f"lookahead: expected an hrc.PlanRecognizer or None, got "
-                                       f"{type(lookahead).__name__}")
+        instance(classifier, TrajectoryTypeClassifier, "classifier", "an hrc.recognition.TrajectoryTypeClassifier")
+        instance(estimator, TargetEstimator, "estimator", "an hrc.recognition.TargetEstimator")
+        instance(recognizer, PlanRecognizer, "recognizer")
+        instance(lookahead, PlanRecognizer, "lookahead", optional=True)
         if not callable(action_label):
             raise InvalidArgumentError(f"action_label: expected a function (type name, object "
                                        f"name) -> integer action label, got {type(action_label).__name__}")
@@ -236,7 +221,9 @@ class Pipeline:
         self.recognizer = recognizer
         self.action_label = action_label
         self._labels = np.array(
-            [[_label(action_label, m, o) for o in estimator.objects] for m in estimator.types],
+            # checked: integers (not bools, text or 2.5), as the plan library's labels are
+            [[count(action_label(m, o), f"action_label({m!r}, {o!r})", None) for o in estimator.objects]
+             for m in estimator.types],
             dtype=np.int64,
         )
         # What each (m, o) votes for in "segments" (see off_library).

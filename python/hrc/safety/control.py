@@ -13,15 +13,9 @@ from typing import Optional
 
 import numpy as np
 
-from hrc._arrays import real_array, real_number, reject_bool
+from hrc._arrays import instance, real_array, real_number, reject_bool
 from hrc._core import (Capsules, HrcError, InvalidArgumentError, NonFiniteError, Robot, SeparationMonitor, ShapeError,
                        uncertainty_radii)
-
-
-def _expect(obj: object, cls: type, what: str) -> None:
-    """Refuse an argument that is not a ``cls`` (it failed deep inside as an AttributeError)."""
-    if not isinstance(obj, cls):
-        raise InvalidArgumentError(f"{what}: expected an hrc.{cls.__name__}, got {type(obj).__name__}")
 
 
 def predicted_hand_capsules(
@@ -75,7 +69,7 @@ def predicted_hand_capsules(
     hrc.HrcError
         An unknown part, a covariance not for M positions.
     """
-    _expect(base, Capsules, "base")
+    instance(base, Capsules, "base")
     if not isinstance(k, float):  # the per-step fast path: a float is the core's to range-check
         reject_bool(k, "k", "a number (the confidence multiplier)")
         k = real_number(k, "k")
@@ -150,9 +144,9 @@ def separation_check(monitor: SeparationMonitor, robot: Robot, q: np.ndarray, dq
         ``monitor``, ``robot`` or ``capsules`` not a :class:`hrc.SeparationMonitor`,
         :class:`hrc.Robot` or :class:`hrc.Capsules`.
     """
-    _expect(monitor, SeparationMonitor, "monitor")
-    _expect(robot, Robot, "robot")
-    _expect(capsules, Capsules, "capsules")
+    instance(monitor, SeparationMonitor, "monitor")
+    instance(robot, Robot, "robot")
+    instance(capsules, Capsules, "capsules")
     dq = real_array(dq, "dq")
     if dq.shape != (robot.dof,):
         raise ShapeError(f"dq: expected shape ({robot.dof},), one joint velocity per joint (rad/s or m/s), "

@@ -33,7 +33,7 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc import InvalidArgumentError, ShapeError
-from hrc._arrays import count, real_array, real_number
+from hrc._arrays import count, instance, real_array, real_number
 from hrc.sim.safety_scenario import Scenario, TrialRecord, _config_number
 
 #: Scored steps below which a validation stream chooses nothing (δ and κ stay at their defaults).
@@ -202,10 +202,8 @@ def train_hand_predictor(scenario: Scenario, config: Optional[LearnedPredictorCo
                                             scored_count)
     from hrc.prediction.short_term import SemiAdaptableNet, ShortTermPredictor
 
-    if not isinstance(scenario, Scenario):
-        raise InvalidArgumentError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
-    if config is not None and not isinstance(config, LearnedPredictorConfig):
-        raise InvalidArgumentError(f"config: expected a LearnedPredictorConfig or None, got {type(config).__name__}")
+    instance(scenario, Scenario, "scenario", "a Scenario")
+    instance(config, LearnedPredictorConfig, "config", "a LearnedPredictorConfig", optional=True)
     cfg = config or LearnedPredictorConfig()
     sc = scenario.cfg
     future = sc.latency_steps + sc.future_steps

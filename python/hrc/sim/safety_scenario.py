@@ -37,7 +37,7 @@ from typing import Optional, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import count, integer, real_array, real_number, setting
+from hrc._arrays import count, instance, integer, real_array, real_number, setting
 from hrc._core import Capsules, InvalidArgumentError, NonFiniteError, Robot, SafetyController, ShapeError
 from hrc.safety.control import predicted_hand_capsules
 from hrc.safety.human import HumanModel
@@ -355,10 +355,8 @@ class Scenario:
     """Runs trials of the §4.4.6 scenario for one robot."""
 
     def __init__(self, robot: Robot, config: Optional[ScenarioConfig] = None, predictor: Optional[HandPredictor] = None):
-        if not isinstance(robot, Robot):
-            raise InvalidArgumentError(f"robot: expected an hrc.Robot, got {type(robot).__name__}")
-        if config is not None and not isinstance(config, ScenarioConfig):
-            raise InvalidArgumentError(f"config: expected a ScenarioConfig or None, got {type(config).__name__}")
+        instance(robot, Robot, "robot")
+        instance(config, ScenarioConfig, "config", "a ScenarioConfig", optional=True)
         if predictor is not None and not callable(getattr(predictor, "predict", None)):
             raise InvalidArgumentError(f"predictor: expected an object with predict(history, dt) (a "
                                        f"HandPredictor) or None, got {type(predictor).__name__}")
