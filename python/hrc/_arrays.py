@@ -8,6 +8,7 @@ errors, which say what was expected.
 
 from __future__ import annotations
 
+import math
 import operator
 from typing import Any, Optional
 
@@ -187,6 +188,25 @@ def flag(v: Any, what: str) -> bool:
     if not isinstance(v, (bool, np.bool_)):
         raise InvalidArgumentError(f"{what}: expected True or False, got {v!r:.40} ({type(v).__name__})")
     return bool(v)
+
+
+def finite_setting(x: Any, what: str, bound: Optional[str] = None) -> float:
+    """:func:`setting` that is also finite and, with ``bound`` "> 0" or ">= 0", on that side
+    of zero.
+
+    Raises
+    ------
+    hrc.ShapeError
+        A bool, or not one real number.
+    hrc.InvalidArgumentError
+        Not finite, or not within ``bound``.
+    """
+    v = setting(x, what)
+    if bound not in (None, "> 0", ">= 0"):
+        raise ValueError(f"finite_setting: bound must be None, '> 0' or '>= 0', got {bound!r}")
+    if not (math.isfinite(v) and (bound is None or (v > 0 if bound == "> 0" else v >= 0))):
+        raise InvalidArgumentError(f"{what}: expected a finite number{' ' + bound if bound else ''}, got {v}")
+    return v
 
 
 def reject_bool(x: Any, what: str, expected: str = "integer labels") -> None:

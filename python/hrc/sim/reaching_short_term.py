@@ -46,7 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hrc import InvalidArgumentError, NonFiniteError, ShapeError
-from hrc._arrays import count, real_array, setting
+from hrc._arrays import count, finite_setting, real_array
 
 #: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
 TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95))
@@ -55,14 +55,6 @@ TI_PARAMS = ((0.06, 0.92, 0.0, 0.9, 0.0, 1.05), (0.061, 0.93, 0.0, 1.05, 0.0, 0.
 DT = 0.05
 #: Most samples of one TV trial (``duration / dt + 1``).
 MAX_SAMPLES = 10**7
-
-
-def _setting(v: object, name: str) -> float:
-    """A scalar setting as a float: one finite real number (not a bool, text or an array)."""
-    f = setting(v, name)
-    if not np.isfinite(f):
-        raise InvalidArgumentError(f"{name}: expected a finite number, got {f}")
-    return f
 
 
 def _coeffs(params: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -90,9 +82,9 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
         One of those settings not finite or out of range; more than :data:`MAX_SAMPLES`
         samples.
     """
-    duration, dt, shift = _setting(duration, "duration"), _setting(dt, "dt"), _setting(shift, "shift")
-    jitter, pace_drift = _setting(jitter, "jitter"), _setting(pace_drift, "pace_drift")
-    pace_range = _setting(pace_range, "pace_range")
+    duration, dt, shift = finite_setting(duration, "duration"), finite_setting(dt, "dt"), finite_setting(shift, "shift")
+    jitter, pace_drift = finite_setting(jitter, "jitter"), finite_setting(pace_drift, "pace_drift")
+    pace_range = finite_setting(pace_range, "pace_range")
     if not (dt > 0 and duration > 0):
         raise InvalidArgumentError(f"duration and dt must be positive, got {duration}, {dt}")
     if not (shift >= 0 and jitter >= 0 and pace_drift >= 0):
@@ -134,7 +126,7 @@ def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 
         or parameters that diverge.
     """
     steps = count(steps, "steps", 1)
-    noise, init = _setting(noise, "noise"), _setting(init, "init")
+    noise, init = finite_setting(noise, "noise"), finite_setting(init, "init")
     if not (0 <= noise <= 0.2 and 0 <= init <= 1.0):
         raise InvalidArgumentError(
             f"noise must lie in [0, 0.2] dm and init in [0, 1] dm (beyond, trials diverge), got {noise}, {init}"

@@ -33,8 +33,8 @@ from typing import Any, Optional
 import numpy as np
 
 from hrc import InvalidArgumentError, ShapeError
-from hrc._arrays import count, instance, real_array, real_number
-from hrc.sim.safety_scenario import Scenario, TrialRecord, _config_number
+from hrc._arrays import count, finite_setting, instance, real_array, real_number
+from hrc.sim.safety_scenario import Scenario, TrialRecord
 
 #: Scored steps below which a validation stream chooses nothing (δ and κ stay at their defaults).
 MIN_VALIDATION_STEPS = 50
@@ -71,8 +71,8 @@ class LearnedPredictorConfig:
         for name in ("past", "hidden", "epochs"):
             setattr(self, name, count(getattr(self, name), name, 1, 10**6))
         self.seed = count(self.seed, "seed", 0)
-        self.lr = _config_number(self.lr, "lr", positive=True)
-        self.forgetting = _config_number(self.forgetting, "forgetting", positive=True)
+        self.lr = finite_setting(self.lr, "lr", "> 0")
+        self.forgetting = finite_setting(self.forgetting, "forgetting", "> 0")
         if self.forgetting > 1.0:
             raise InvalidArgumentError(f"forgetting: expected a factor in (0, 1], got {self.forgetting}")
         self.train_trials = _trial_counts(self.train_trials, "train_trials", at_least_one=True)
@@ -81,7 +81,7 @@ class LearnedPredictorConfig:
         if not grid:
             raise InvalidArgumentError(f"init_gain_grid: expected one or more initial gains > 0, got "
                                        f"{self.init_gain_grid!r:.60}")
-        self.init_gain_grid = tuple(_config_number(g, "init_gain_grid", positive=True) for g in grid)
+        self.init_gain_grid = tuple(finite_setting(g, "init_gain_grid", "> 0") for g in grid)
 
 
 def _trial_counts(v: object, name: str, *, at_least_one: bool) -> tuple[int, int]:

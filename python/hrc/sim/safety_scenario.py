@@ -37,7 +37,7 @@ from typing import Optional, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import count, instance, integer, real_array, real_number, setting
+from hrc._arrays import count, finite_setting, instance, integer, real_array, real_number
 from hrc._core import Capsules, InvalidArgumentError, NonFiniteError, Robot, SafetyController, ShapeError
 from hrc.safety.control import predicted_hand_capsules
 from hrc.safety.human import HumanModel
@@ -158,8 +158,8 @@ class SimulatedHuman:
                 raise InvalidArgumentError(f"{name}: expected a finite position (3,) in m, got {v!r:.60}")
             setattr(self, name, v.copy())
         for name in ("upper_arm", "forearm"):
-            setattr(self, name, _config_number(getattr(self, name), name, positive=True))
-        self.lean = _config_number(self.lean, "lean", positive=False)
+            setattr(self, name, finite_setting(getattr(self, name), name, "> 0"))
+        self.lean = finite_setting(self.lean, "lean", ">= 0")
 
     def shoulders(self) -> tuple[np.ndarray, np.ndarray]:
         c = self.base + self.offset
@@ -262,23 +262,13 @@ class ScenarioConfig:
 
     def __post_init__(self) -> None:
         for name in ("dt", "eta", "nominal_speed", "gain", "aggressive_duration", "normal_duration"):
-            setattr(self, name, _config_number(getattr(self, name), name, positive=True))
+            setattr(self, name, finite_setting(getattr(self, name), name, "> 0"))
         for name in ("noise", "k_sigma", "d_min", "k_phi", "aggressive_hold"):
-            setattr(self, name, _config_number(getattr(self, name), name, positive=False))
+            setattr(self, name, finite_setting(getattr(self, name), name, ">= 0"))
         self.latency_steps = count(self.latency_steps, "latency_steps", 0, 10**6)
         self.future_steps = count(self.future_steps, "future_steps", 1, 10**6)
         self.aggressive_speed = _speed_range(self.aggressive_speed, "aggressive_speed")
         self.normal_speed = _speed_range(self.normal_speed, "normal_speed")
-
-
-def _config_number(v: object, name: str, *, positive: bool) -> float:
-    """A finite real setting (not a bool, text or an array: ShapeError), > 0 if ``positive``
-    else >= 0."""
-    bound = "> 0" if positive else ">= 0"
-    x = setting(v, name)
-    if not (math.isfinite(x) and (x > 0 if positive else x >= 0)):
-        raise InvalidArgumentError(f"{name}: expected a finite number {bound}, got {x}")
-    return x
 
 
 def _speed_range(v: object, name: str) -> tuple[float, float]:
@@ -286,7 +276,7 @@ def _speed_range(v: object, name: str) -> tuple[float, float]:
     pair = tuple(v) if isinstance(v, (tuple, list, np.ndarray)) else ()
     if len(pair) != 2:
         raise InvalidArgumentError(f"{name}: expected two speeds (low, high) in m/s, got {v!r:.60}")
-    lo, hi = _config_number(pair[0], name, positive=True), _config_number(pair[1], name, positive=True)
+    lo, hi = finite_setting(pair[0], name, "> 0"), finite_setting(pair[1], name, "> 0")
     if lo > hi:
         raise InvalidArgumentError(f"{name}: expected low <= high, got ({lo}, {hi})")
     return (lo, hi)
