@@ -1055,8 +1055,10 @@ def test_min_jerk_names_what_is_wrong_with_samples_and_settings():
     for dt in ("0.02", True, 0.02j, [0.02]):
         with pytest.raises(ShapeError, match="dt: expected"):
             min_jerk.predict(t, x, g, dt)
-    with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0, got nan"):
+    with pytest.raises(ShapeError, match="dt: expected one number, got None"):  # was read as NaN
         min_jerk.predict(t, x, g, None)
+    with pytest.raises(InvalidArgumentError, match="invalid dt: must be finite and > 0, got nan"):
+        min_jerk.predict(t, x, g, np.nan)
 
 
 def test_min_jerk_valid_input_unchanged():
@@ -1489,3 +1491,15 @@ def test_dtw_duration_valid_input_unchanged():
     assert ra[2] == rb[2] and np.array_equal(ra[0], rb[0]) and np.array_equal(ra[1], rb[1])
     j = max(int(oedtw(x - x[0], a.template, step_pattern="symmetric2").end), 1)
     assert ra[2] == a.duration * (t[-1] / a.times[j])
+
+
+def test_none_is_not_a_number_for_a_setting():
+    """np.asarray(None, dtype=float) is NaN: a setting left as None read as NaN, and the error
+    said "got nan" (or, where NaN is allowed, there was none)."""
+    from hrc._arrays import finite_setting, real_number, setting
+
+    for check in (real_number, setting, finite_setting):
+        with pytest.raises(ShapeError, match="gain: expected one number, got None"):
+            check(None, "gain")
+    assert np.isnan(real_number(np.nan, "gain")) and real_number(np.float32(0.5), "gain") == 0.5
+    assert finite_setting(np.array(2.0), "gain", "> 0") == 2.0

@@ -121,10 +121,12 @@ def real_number(x: Any, what: str) -> float:
     Raises
     ------
     hrc.ShapeError
-        Not one real number.
+        Not one real number (None too: numpy reads it as NaN).
     """
     if isinstance(x, (int, float, np.integer, np.floating)):  # the per-frame fast path
         return float(x)
+    if x is None:
+        raise ShapeError(f"{what}: expected one number, got None")
     a = real_array(x, what)
     if a.shape != ():
         raise ShapeError(f"{what}: expected one number, got shape {a.shape}")
