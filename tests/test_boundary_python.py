@@ -149,8 +149,13 @@ def test_future_action_keeps_a_copy_of_its_goal():
 @pytest.mark.parametrize("adapter, msg", [
     pytest.param({"treshold": 1e-3}, r"adapter: unknown setting\(s\) 'treshold'; expected some of .*threshold", id="misspelt"),
     pytest.param([("threshold", 1e-3)], "adapter: expected a dict", id="pairs"),
-    pytest.param({"lam": "1"}, "adapter: a value of the wrong type", id="text-triple"),
-    pytest.param({"threshold": "1e-3"}, "adapter: a value of the wrong type", id="text-number"),
+    pytest.param({"lam": "1"}, "adapter: a value of the wrong type for 'lam' .expected a tuple of 3 floats",
+                 id="text-triple"),
+    pytest.param({"lam": (1.0, True, 0.1)}, "adapter: a value of the wrong type for 'lam' .tuple of 3 floats, "
+                 "element 1: expected one real number, got bool", id="bool-in-triple"),
+    pytest.param({"threshold": "1e-3"}, "adapter: a value of the wrong type for 'threshold' .invalid number "
+                 "argument: expected one real number, got str", id="text-number"),
+    pytest.param({"horizon": True}, "adapter: a value of the wrong type for 'horizon'", id="bool-number"),
 ])
 def test_long_term_adapter_settings_are_checked(adapter, msg):
     """A misspelt setting, a list of pairs or a value of the wrong type reached the core's

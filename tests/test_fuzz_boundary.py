@@ -11,10 +11,11 @@ lists, huge and negative integers and plain wrong types. The only outcomes allow
   does not depend on the memory layout or dtype of the arrays given (each successful pure
   call is repeated on C-contiguous float64 copies and must agree bit for bit);
 * an exception that is an ``hrc.HrcError`` with a message, or a ``TypeError`` from pyo3's
-  argument conversion (its ``__notes__`` name the argument). pyo3 also turns a Python int
-  beyond float64 given for a float argument into an ``OverflowError`` (``float(10**400)``
-  does the same), and a str with a lone surrogate into a ``UnicodeEncodeError``, both naming
-  the argument; those are accepted as conversion errors too.
+  argument conversion of an argument typed as an hrc class or a str (its ``__notes__`` name
+  the argument; float arguments are read by the bindings' own conversion, whose refusals are
+  ``hrc.ShapeError``). A str with a lone surrogate is a ``UnicodeEncodeError`` naming the
+  argument, and an ``OverflowError`` is still accepted for an integer conversion; those are
+  accepted as conversion errors too.
 
 A ``PanicException``, any other exception type, a crash or a hang fails. Stateful objects
 (``OpenEndDtw``, ``PlanRecognizer``, ``RlsPaa`` with the MSEE propagators and the noise
@@ -224,9 +225,9 @@ def args(draw, specs: dict):
 # ----------------------------------------------------------------------------- checks
 
 PYO3_NOTE = re.compile(r"while processing '(\w+)'")
-# pyo3's argument conversion, its note naming the argument: a wrong type (TypeError), an int
-# beyond float64 for a float (OverflowError, as float(10**400)), a str with a lone surrogate
-# for a str (UnicodeEncodeError: it has no UTF-8 form).
+# pyo3's argument conversion, its note naming the argument: a wrong type for a class or str
+# argument (TypeError), an OverflowError from an integer conversion, a str with a lone
+# surrogate for a str (UnicodeEncodeError: it has no UTF-8 form).
 CONVERSION_ERRORS = (TypeError, OverflowError, UnicodeEncodeError)
 
 

@@ -277,9 +277,17 @@ def test_adapter_weights_of_the_wrong_length_are_shape_errors(name):
     for value in ((1.0, 2.0), (1.0, 2.0, 3.0, 4.0), ()):
         with pytest.raises(hrc.ShapeError, match="3 floats"):
             hrc.LognormalAdapter(m, **{name: value})
-    with pytest.raises(TypeError):
+    # Text was pyo3's TypeError, True inside the tuple read as 1.0.
+    with pytest.raises(hrc.ShapeError, match="expected a tuple of 3 floats, got str"):
         hrc.LognormalAdapter(m, **{name: "abc"})
-    hrc.LognormalAdapter(m, **{name: (1.0, 2.0, 3.0)})
+    for bad, element in (((1.0, "2", 3.0), 1), ((True, 2.0, 3.0), 0), ((1.0, 2.0, 3j), 2)):
+        with pytest.raises(hrc.ShapeError, match=f"tuple of 3 floats, element {element}: expected one real number"):
+            hrc.LognormalAdapter(m, **{name: bad})
+    d = [0.01, 0.0, 0.0]
+    for same in ([1.0, 2.0, 3.0], (1, 2, np.float64(3.0)), (np.float32(1.0), np.int64(2), 3.0)):
+        a, b = hrc.LognormalAdapter(m, **{name: (1.0, 2.0, 3.0)}), hrc.LognormalAdapter(m, **{name: same})
+        assert a.step(0.2, d, [0.1, 0.0, 0.0]) == b.step(0.2, d, [0.1, 0.0, 0.0])
+        assert np.array_equal(a.beta, b.beta)
 
 
 def test_predictor_bad_input(trials):

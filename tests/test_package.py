@@ -424,3 +424,101 @@ def test_bools_are_not_labels_in_any_form(name: str) -> None:
         ints += [1.0, np.float64(1.0)] if name.endswith("one") else [[0.0, 1.0], np.array([0.0, 1.0])]
     for v in ints:
         assert call(v) == want
+
+
+def _number_arguments() -> dict:
+    """Every float argument of the extension, as a call taking its value (the rest valid)."""
+    from hrc._core import uncertainty_radii
+    from hrc.safety import lrmate200id7l
+
+    t = np.linspace(0.0, 1.0, 30)
+    v = 0.3 * np.exp(-((np.log(t + 0.05) + 1.0) ** 2) / (2 * 0.3**2))
+    model = hrc.SigmaLognormal.fit(t, np.stack([v, v, v], axis=1))
+    robot = lrmate200id7l()
+    monitor = hrc.SeparationMonitor()
+    d = np.array([0.1, 0.0, 0.0])
+
+    def adapter():
+        return hrc.LognormalAdapter(model)
+
+    out = {
+        "RlsPaa forgetting": lambda x: hrc.RlsPaa(4, 2, forgetting=x),
+        "RlsPaa lambda2": lambda x: hrc.RlsPaa(4, 2, lambda2=x),
+        "RlsPaa init_gain": lambda x: hrc.RlsPaa(4, 2, init_gain=x),
+        "RlsPaa max_trace": lambda x: hrc.RlsPaa(4, 2, max_trace=x),
+        "RlsPaa.constant_gain gain": lambda x: hrc.RlsPaa.constant_gain(4, 2, gain=x),
+        "NoiseEstimator memory": lambda x: hrc.NoiseEstimator(3, memory=x),
+        "NoiseEstimator floor": lambda x: hrc.NoiseEstimator(3, floor=x),
+        "PlanRecognizer beta": lambda x: hrc.PlanRecognizer(hrc.PlanLibrary({"a": [1]}), beta=x),
+        "uncertainty_radii k": lambda x: uncertainty_radii(np.eye(3), k=x),
+        "solve_separation t_o": lambda x: hrc.solve_separation([1.0, 2.0], [2.0, 1.0], x),
+        "OpenEndDtw.push x": lambda x: hrc.OpenEndDtw([0.0, 1.0]).push(x),
+        "SigmaLognormal.displacement t0": lambda x: model.displacement(x, 1.0),
+        "SigmaLognormal.displacement t1": lambda x: model.displacement(0.0, x),
+        "LognormalAdapter.update_sample t": lambda x: adapter().update_sample(x, d),
+        "LognormalAdapter.update_goal t": lambda x: adapter().update_goal(x, d, d),
+        "LognormalAdapter.update_goal t_v": lambda x: adapter().update_goal(0.5, d, d, t_v=x),
+        "LognormalAdapter.step t": lambda x: adapter().step(x, d),
+        "LognormalAdapter.step t_v": lambda x: adapter().step(0.5, d, d, t_v=x),
+        "LognormalAdapter.final_time t": lambda x: adapter().final_time(x),
+        "LognormalAdapter.displacement a": lambda x: adapter().displacement(x, 0.5),
+        "SafetyController.protective_distance v_r": lambda x: monitor.protective_distance(x),
+        "SeparationMonitor.speed_limit separation": lambda x: monitor.speed_limit(x),
+        "SeparationMonitor.evaluate separation": lambda x: monitor.evaluate(separation=x, robot_speed=0.1),
+        "SeparationMonitor.evaluate robot_speed": lambda x: monitor.evaluate(separation=1.0, robot_speed=x),
+    }
+    for name in ("threshold", "horizon", "threshold_fraction", "goal_scale", "forget", "distance_fraction"):
+        out[f"LognormalAdapter {name}"] = lambda x, name=name: hrc.LognormalAdapter(model, **{name: x})
+    for name in ("d_min", "k_phi", "eta", "dt"):
+        out[f"SafetyController {name}"] = lambda x, name=name: hrc.SafetyController(robot, **{name: x})
+    for name in ("human_speed", "reaction_time", "deceleration", "intrusion", "human_uncertainty",
+                 "robot_uncertainty", "stop_speed"):
+        out[f"SeparationMonitor {name}"] = lambda x, name=name: hrc.SeparationMonitor(**{name: x})
+    return out
+
+
+# A valid value of each argument (the defaults' neighbourhood; 0.5 is in range for all).
+_GOOD_NUMBER = 0.5
+
+
+@pytest.mark.parametrize("name", sorted(_number_arguments()))
+@pytest.mark.parametrize("value", ["0.5", b"0.5", True, np.True_, np.array([0.5]), [0.5], 0.5j, np.complex128(0.5),
+                                   np.array("0.5", dtype=object), None, 10**400],
+                         ids=["str", "bytes", "bool", "np.bool", "array(1,)", "list", "complex", "np.complex",
+                              "object0d", "None", "bigint"])
+def test_number_arguments_refuse_what_is_not_one_real_number(name: str, value: object) -> None:
+    """pyo3's float conversion read True as 1.0 (a forgetting factor, a human speed of 1 m/s)
+    and raised TypeError or OverflowError on text, lists and huge ints, outside hrc's errors."""
+    if value is None and ("max_trace" in name or "t_v" in name):
+        _number_arguments()[name](value)  # None is their documented "not given"
+        return
+    with pytest.raises(hrc.ShapeError, match="expected one real number") as err:
+        _number_arguments()[name](value)
+    if "push" not in name and "t_o" not in name:  # the two read by hand name the argument in the message
+        arg = name.split()[-1]
+        assert any(f"'{arg}'" in note for note in getattr(err.value, "__notes__", [])), err.value.__notes__
+
+
+@pytest.mark.parametrize("name", sorted(_number_arguments()))
+def test_number_arguments_accept_every_real_number_type_alike(name: str) -> None:
+    import fractions
+
+    call = _number_arguments()[name]
+
+    def outcome(x):
+        try:
+            r = call(x)
+        except hrc.HrcError as e:  # a value out of this argument's range: the same refusal
+            return type(e).__name__, str(e)
+        if isinstance(r, np.ndarray):
+            return r.tobytes()
+        if " at 0x" in repr(r):  # no repr of its own: its properties
+            return {k: repr(getattr(r, k)) for k in dir(r) if not k.startswith("_") and not callable(getattr(r, k))}
+        return repr(r)
+
+    for x in (_GOOD_NUMBER, 1.0):
+        expect = outcome(x)
+        for same in (np.float64(x), np.float32(x), np.array(x), fractions.Fraction(x)):
+            assert outcome(same) == expect, (same, x)
+        if x == 1.0:
+            assert outcome(1) == outcome(np.int64(1)) == expect

@@ -7,9 +7,12 @@ read; pass ``x.filled(np.nan)`` or drop them), and text: a text-dtype array, or 
 bytes element of an object array or a list, is a ShapeError ('1.5' is not read as 1.5).
 Integer labels and indices (plan actions, ``metric="mismatch"`` series,
 ``PlanRecognizer.update``, ``forbid_human``) are integers: a bool, alone, in a list or as
-a bool array, is a ShapeError, not 0 or 1. Every error on bad input is an
-:class:`HrcError` (a :class:`ValueError`) subclass naming what was wrong and what was
-expected.
+a bool array, is a ShapeError, not 0 or 1. A ``float`` argument is one real number (a
+Python or numpy int or float, a 0-d array): a bool, text, a complex number, a list or an
+array with dimensions is a ShapeError (pyo3's ``__notes__`` name the argument). Every error
+on bad input is an :class:`HrcError` (a :class:`ValueError`) subclass naming what was wrong
+and what was expected, except an object of the wrong class where an hrc class is expected
+(pyo3's TypeError, naming the argument).
 """
 
 from os import PathLike

@@ -258,9 +258,72 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Count {
     }
 }
 
-/// Three floats given as a tuple, e.g. per-factor weights (C_s, t_s, D_s). A tuple of
-/// another length is a [`ShapeError`] (pyo3's own conversion raises a ValueError, outside
-/// hrc's errors); other types keep pyo3's TypeError.
+/// One real number (a setting, a time, a speed, a sample): pyo3's own `f64` conversion reads
+/// `True` as 1.0 and raises a TypeError on text, outside hrc's errors. Here a bool (Python's or
+/// numpy's), text, an array with dimensions, a complex number and anything else that is not
+/// one real number are a [`ShapeError`] naming `what`, as the Python side's `setting()` does.
+/// NaN and inf pass: the callee's range checks say where they are invalid.
+pub fn real(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
+    // float and numpy.float64 (a float subclass): the per-call fast path
+    if let Ok(f) = obj.cast::<pyo3::types::PyFloat>() {
+        return Ok(f.value());
+    }
+    let wrong =
+        |got: String| ShapeError::new_err(format!("{what}: expected one real number, got {got}"));
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(wrong(format!("bool {obj} ({NOT_BOOL})")));
+    }
+    if obj.is_instance_of::<pyo3::types::PyInt>() {
+        return obj
+            .extract::<f64>()
+            .map_err(|_| wrong("an int too large for a float".into()));
+    }
+    match dtype_kind(obj) {
+        Some('b') => return Err(wrong(format!("bool {obj} ({NOT_BOOL})"))),
+        // complex (its float() drops the imaginary part), text, objects (float() parses text)
+        Some(k) if !"iuf".contains(k) => {
+            let kind = match k {
+                'c' => "complex".to_string(),
+                'U' | 'S' => "text".to_string(),
+                'O' => "Python objects".to_string(),
+                _ => format!("dtype kind '{k}'"),
+            };
+            return Err(wrong(format!("{} ({kind})", type_name(obj))));
+        }
+        _ => {}
+    }
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        if arr.ndim() > 0 {
+            let dims: Vec<String> = arr.shape().iter().map(|d| d.to_string()).collect();
+            let trail = if dims.len() == 1 { "," } else { "" };
+            return Err(wrong(format!(
+                "an array of shape ({}{trail})",
+                dims.join(", ")
+            )));
+        }
+    }
+    obj.extract::<f64>().map_err(|_| wrong(type_name(obj)))
+}
+
+/// A number argument extracted by [`real`], for `#[pyo3(from_py_with = real_arg)]` (pyo3's
+/// note names the argument; a default in the signature stays a plain float).
+pub fn real_arg(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    real(obj, "invalid number argument")
+}
+
+/// [`real_arg`] of an optional argument: None is None.
+pub fn optional_real_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        real_arg(obj).map(Some)
+    }
+}
+
+/// Three floats given as a tuple (or a list), e.g. per-factor weights (C_s, t_s, D_s). Another
+/// length, another type, or an element that is not one real number ([`real`]: a bool, text)
+/// is a [`ShapeError`] (pyo3's own conversion raised a ValueError or TypeError, outside hrc's
+/// errors, and read True as 1.0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Triple(pub [f64; 3]);
 
@@ -268,16 +331,27 @@ impl<'a, 'py> FromPyObject<'a, 'py> for Triple {
     type Error = PyErr;
 
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        match obj.extract::<(f64, f64, f64)>() {
-            Ok((a, b, c)) => Ok(Triple([a, b, c])),
-            Err(e) => match obj.cast::<pyo3::types::PyTuple>() {
-                Ok(t) if t.len() != 3 => Err(ShapeError::new_err(format!(
-                    "expected a tuple of 3 floats, got {} value(s)",
-                    t.len()
-                ))),
-                _ => Err(e),
-            },
+        let items: Vec<Bound<'py, PyAny>> = if let Ok(t) = obj.cast::<PyTuple>() {
+            t.iter().collect()
+        } else if let Ok(l) = obj.cast::<PyList>() {
+            l.iter().collect()
+        } else {
+            return Err(ShapeError::new_err(format!(
+                "expected a tuple of 3 floats, got {}",
+                type_name(&obj)
+            )));
+        };
+        if items.len() != 3 {
+            return Err(ShapeError::new_err(format!(
+                "expected a tuple of 3 floats, got {} value(s)",
+                items.len()
+            )));
         }
+        let mut out = [0.0; 3];
+        for (i, (o, item)) in out.iter_mut().zip(&items).enumerate() {
+            *o = real(item, &format!("tuple of 3 floats, element {i}"))?;
+        }
+        Ok(Triple(out))
     }
 }
 

@@ -255,12 +255,7 @@ impl PyOpenEndDtw {
                 self.inner.push(SampleRef::Label(label))
             }
             (_, Series::Scalar(_)) => {
-                let v: f64 = x.extract().map_err(|_| {
-                    ShapeError::new_err(format!(
-                        "query sample: expected a float (the reference is 1-D), got {}",
-                        crate::convert::type_name(x)
-                    ))
-                })?;
+                let v = crate::convert::real(x, "query sample (the reference is 1-D)")?;
                 self.inner.push(SampleRef::Scalar(v))
             }
             _ => {

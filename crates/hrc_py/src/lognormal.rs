@@ -6,7 +6,7 @@ use hrc_core::lognormal::{self as core, AdaptOptions, Adapter, AxisModel, FitOpt
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, Count, Triple};
+use crate::convert::{float_array, optional_real_arg, real_arg, Count, Triple};
 use crate::errors::{IntoPy, InvalidArgumentError, NumericalError, ShapeError};
 
 // `fit`'s text signature spells this default out
@@ -254,7 +254,12 @@ impl PySigmaLognormal {
     }
 
     /// Displacement `∫_{t0}^{t1} v dt` in closed form: a float (scalar model) or (d,).
-    fn displacement<'py>(&self, py: Python<'py>, t0: f64, t1: f64) -> PyResult<Py<PyAny>> {
+    fn displacement<'py>(
+        &self,
+        py: Python<'py>,
+        #[pyo3(from_py_with = real_arg)] t0: f64,
+        #[pyo3(from_py_with = real_arg)] t1: f64,
+    ) -> PyResult<Py<PyAny>> {
         check_finite("t0, t1", &[t0, t1])?;
         let v: Vec<f64> = self.axes.iter().map(|a| a.displacement(t0, t1)).collect();
         check_output("displacement", &v)?;
@@ -478,13 +483,13 @@ impl PyLognormalAdapter {
         gamma: Triple,
         iters_sample: Count,
         iters_goal: Count,
-        threshold: f64,
-        horizon: f64,
+        #[pyo3(from_py_with = real_arg)] threshold: f64,
+        #[pyo3(from_py_with = real_arg)] horizon: f64,
         prior: Triple,
-        threshold_fraction: f64,
-        goal_scale: f64,
-        forget: f64,
-        distance_fraction: f64,
+        #[pyo3(from_py_with = real_arg)] threshold_fraction: f64,
+        #[pyo3(from_py_with = real_arg)] goal_scale: f64,
+        #[pyo3(from_py_with = real_arg)] forget: f64,
+        #[pyo3(from_py_with = real_arg)] distance_fraction: f64,
     ) -> PyResult<Self> {
         if model.axes.len() != 3 {
             return Err(ShapeError::new_err(format!(
@@ -518,7 +523,11 @@ impl PyLognormalAdapter {
     }
 
     /// Lines 8-10: update beta with the measured velocity `v` (3,) at time `t` (eqs. 5.5-5.7).
-    fn update_sample(&mut self, t: f64, v: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn update_sample(
+        &mut self,
+        #[pyo3(from_py_with = real_arg)] t: f64,
+        v: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
         check_finite("t", &[t])?;
         let v = vec3(v, "v")?;
         self.inner.update_sample(t, v);
@@ -531,10 +540,10 @@ impl PyLognormalAdapter {
     #[pyo3(signature = (t, v, d_togo, t_v=None))]
     fn update_goal(
         &mut self,
-        t: f64,
+        #[pyo3(from_py_with = real_arg)] t: f64,
         v: &Bound<'_, PyAny>,
         d_togo: &Bound<'_, PyAny>,
-        t_v: Option<f64>,
+        #[pyo3(from_py_with = optional_real_arg)] t_v: Option<f64>,
     ) -> PyResult<f64> {
         let t_v = t_v.unwrap_or(t);
         check_finite("t", &[t, t_v])?;
@@ -548,10 +557,10 @@ impl PyLognormalAdapter {
     #[pyo3(signature = (t, v, d_togo=None, t_v=None))]
     fn step(
         &mut self,
-        t: f64,
+        #[pyo3(from_py_with = real_arg)] t: f64,
         v: &Bound<'_, PyAny>,
         d_togo: Option<&Bound<'_, PyAny>>,
-        t_v: Option<f64>,
+        #[pyo3(from_py_with = optional_real_arg)] t_v: Option<f64>,
     ) -> PyResult<f64> {
         let t_v = t_v.unwrap_or(t);
         check_finite("t", &[t, t_v])?;
@@ -565,7 +574,7 @@ impl PyLognormalAdapter {
     }
 
     /// The stable zero crossing of the adapted speed after `t` (threshold, line 11).
-    fn final_time(&self, t: f64) -> PyResult<f64> {
+    fn final_time(&self, #[pyo3(from_py_with = real_arg)] t: f64) -> PyResult<f64> {
         check_finite("t", &[t])?;
         Ok(self.inner.final_time(t))
     }
@@ -587,7 +596,7 @@ impl PyLognormalAdapter {
     fn displacement<'py>(
         &self,
         py: Python<'py>,
-        a: f64,
+        #[pyo3(from_py_with = real_arg)] a: f64,
         t: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let t = time_vector(t, "t")?;

@@ -5,7 +5,7 @@ use hrc_core::plan::{PlanLibrary, PlanRecognizer};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyMapping};
 
-use crate::convert::{label, labels, type_name, utf8, Count};
+use crate::convert::{label, labels, real_arg, type_name, utf8, Count};
 use crate::errors::{IntoPy, ShapeError};
 
 /// Named reference action sequences (plan name → integer action labels).
@@ -122,7 +122,7 @@ impl PyPlanRecognizer {
     #[pyo3(signature = (library, *, beta=1.0, prior=None, step_pattern="symmetric2"))]
     fn new(
         library: &PyPlanLibrary,
-        beta: f64,
+        #[pyo3(from_py_with = real_arg)] beta: f64,
         prior: Option<&Bound<'_, PyAny>>,
         step_pattern: &str,
     ) -> PyResult<Self> {

@@ -4,7 +4,7 @@ use hrc_core::rls::{KroneckerMsee, Msee, NoiseEstimate, RlsPaa};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, Count};
+use crate::convert::{float_array, optional_real_arg, real_arg, Count};
 use crate::errors::IntoPy;
 
 /// A 1-D float vector from any array-like (a 0-d scalar is refused by the length check later).
@@ -68,11 +68,11 @@ impl PyRlsPaa {
     fn new(
         n_features: Count,
         n_outputs: Count,
-        forgetting: f64,
-        lambda2: f64,
-        init_gain: f64,
+        #[pyo3(from_py_with = real_arg)] forgetting: f64,
+        #[pyo3(from_py_with = real_arg)] lambda2: f64,
+        #[pyo3(from_py_with = real_arg)] init_gain: f64,
         theta0: Option<&Bound<'_, PyAny>>,
-        max_trace: Option<f64>,
+        #[pyo3(from_py_with = optional_real_arg)] max_trace: Option<f64>,
     ) -> PyResult<Self> {
         let (n_features, n_outputs) = (n_features.0, n_outputs.0);
         let theta = theta0
@@ -97,7 +97,7 @@ impl PyRlsPaa {
     fn constant_gain(
         n_features: Count,
         n_outputs: Count,
-        gain: f64,
+        #[pyo3(from_py_with = real_arg)] gain: f64,
         theta0: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let (n_features, n_outputs) = (n_features.0, n_outputs.0);
@@ -391,7 +391,12 @@ pub struct PyNoise {
 impl PyNoise {
     #[new]
     #[pyo3(signature = (n, *, memory=0.98, init=None, floor=1e-8))]
-    fn new(n: Count, memory: f64, init: Option<&Bound<'_, PyAny>>, floor: f64) -> PyResult<Self> {
+    fn new(
+        n: Count,
+        #[pyo3(from_py_with = real_arg)] memory: f64,
+        init: Option<&Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = real_arg)] floor: f64,
+    ) -> PyResult<Self> {
         let n = n.0;
         // init: a scalar (init · I) or an (n, n) matrix; default 1e-4 · I
         let inner = match init {

@@ -8,7 +8,7 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::float_array;
+use crate::convert::{float_array, real_arg};
 use crate::errors::{IntoPy, ShapeError};
 use crate::robot::{PyCapsules, PyDistanceResult, PyRobot};
 
@@ -18,7 +18,7 @@ use crate::robot::{PyCapsules, PyDistanceResult, PyRobot};
 fn uncertainty_radii<'py>(
     py: Python<'py>,
     covariance: &Bound<'_, PyAny>,
-    k: f64,
+    #[pyo3(from_py_with = real_arg)] k: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let a = float_array(covariance, "covariance", &[2])?;
     let (r, c) = (a.shape[0], a.shape[1]);
@@ -98,10 +98,10 @@ impl PySafetyController {
     #[allow(clippy::too_many_arguments)]
     fn new(
         robot: &PyRobot,
-        d_min: f64,
-        k_phi: f64,
-        eta: f64,
-        dt: f64,
+        #[pyo3(from_py_with = real_arg)] d_min: f64,
+        #[pyo3(from_py_with = real_arg)] k_phi: f64,
+        #[pyo3(from_py_with = real_arg)] eta: f64,
+        #[pyo3(from_py_with = real_arg)] dt: f64,
         weights: Option<&Bound<'_, PyAny>>,
         joint_limits: bool,
     ) -> PyResult<Self> {
@@ -217,13 +217,13 @@ impl PySeparationMonitor {
     #[new]
     #[pyo3(signature = (*, human_speed=1.6, reaction_time=0.1, deceleration=5.0, intrusion=0.0, human_uncertainty=0.05, robot_uncertainty=0.01, stop_speed=0.01))]
     fn new(
-        human_speed: f64,
-        reaction_time: f64,
-        deceleration: f64,
-        intrusion: f64,
-        human_uncertainty: f64,
-        robot_uncertainty: f64,
-        stop_speed: f64,
+        #[pyo3(from_py_with = real_arg)] human_speed: f64,
+        #[pyo3(from_py_with = real_arg)] reaction_time: f64,
+        #[pyo3(from_py_with = real_arg)] deceleration: f64,
+        #[pyo3(from_py_with = real_arg)] intrusion: f64,
+        #[pyo3(from_py_with = real_arg)] human_uncertainty: f64,
+        #[pyo3(from_py_with = real_arg)] robot_uncertainty: f64,
+        #[pyo3(from_py_with = real_arg)] stop_speed: f64,
     ) -> PyResult<Self> {
         let cfg = SsmConfig {
             human_speed,
@@ -240,12 +240,12 @@ impl PySeparationMonitor {
     }
 
     /// S_p (m) for robot speed v_r (m/s).
-    fn protective_distance(&self, v_r: f64) -> PyResult<f64> {
+    fn protective_distance(&self, #[pyo3(from_py_with = real_arg)] v_r: f64) -> PyResult<f64> {
         self.inner.checked_protective_distance(v_r).py()
     }
 
     /// Largest allowed robot speed (m/s) at `separation` (m).
-    fn speed_limit(&self, separation: f64) -> PyResult<f64> {
+    fn speed_limit(&self, #[pyo3(from_py_with = real_arg)] separation: f64) -> PyResult<f64> {
         Ok(self.inner.evaluate(separation, 0.0).py()?.speed_limit)
     }
 
@@ -253,8 +253,8 @@ impl PySeparationMonitor {
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
-        separation: f64,
-        robot_speed: f64,
+        #[pyo3(from_py_with = real_arg)] separation: f64,
+        #[pyo3(from_py_with = real_arg)] robot_speed: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
         let v = self.inner.evaluate(separation, robot_speed).py()?;
         let d = PyDict::new(py);

@@ -3,8 +3,8 @@
 use hrc_core::task;
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, integers, type_name};
-use crate::errors::{IntoPy, ShapeError};
+use crate::convert::{float_array, integers, real};
+use crate::errors::IntoPy;
 
 /// Indices from any sequence of non-negative integers (not bools, see [`integers`]).
 fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<usize>> {
@@ -31,9 +31,7 @@ fn solve_separation(
 ) -> PyResult<(f64, Vec<bool>)> {
     let a = float_array(t1, "t1", &[1])?.data;
     let b = float_array(t2, "t2", &[1])?.data;
-    let t_o: f64 = t_o.extract().map_err(|_| {
-        ShapeError::new_err(format!("t_o: expected a float (s), got {}", type_name(t_o)))
-    })?;
+    let t_o = real(t_o, "t_o (s)")?;
     let fh = match forbid_human {
         Some(o) => indices(o, "forbid_human")?,
         None => Vec::new(),

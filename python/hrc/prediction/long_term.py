@@ -71,11 +71,14 @@ def _adapter_settings(base: dict, extra: Any, what: str) -> dict:
 
 def _new_adapter(model: SigmaLognormal, settings: dict, what: str) -> LognormalAdapter:
     """A :class:`hrc.LognormalAdapter` of ``settings``; a value of the wrong type (the text
-    "1" for a gain, a number for a triple) is an InvalidArgumentError naming ``what``."""
+    "1" for a gain, a number for a triple) is an InvalidArgumentError naming ``what`` and the
+    setting (the core's ShapeError names it in its note)."""
     try:
         return LognormalAdapter(model, **settings)
-    except TypeError as e:
-        raise InvalidArgumentError(f"{what}: a value of the wrong type ({e})") from None
+    except (TypeError, ShapeError) as e:
+        notes = [n.replace("while processing ", "") for n in getattr(e, "__notes__", [])]
+        key = f" for {notes[0]}" if notes else ""
+        raise InvalidArgumentError(f"{what}: a value of the wrong type{key} ({e})") from None
 
 
 def _vec3(x: npt.ArrayLike, what: str) -> np.ndarray:
