@@ -522,3 +522,15 @@ def test_number_arguments_accept_every_real_number_type_alike(name: str) -> None
             assert outcome(same) == expect, (same, x)
         if x == 1.0:
             assert outcome(1) == outcome(np.int64(1)) == expect
+
+
+def test_every_public_name_has_a_runtime_docstring() -> None:
+    # help(hrc.RlsPaa) and help(hrc.PlanLibrary) were empty: their docs lived in the stub only.
+    import importlib
+
+    for module in ("hrc", "hrc.prediction", "hrc.recognition", "hrc.planning", "hrc.safety"):
+        m = importlib.import_module(module)
+        for name in m.__all__:
+            obj = getattr(m, name)
+            if callable(obj):
+                assert len(inspect.getdoc(obj) or "") >= 20, f"{module}.{name}"

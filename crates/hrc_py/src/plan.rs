@@ -25,6 +25,14 @@ fn mapping_items<'py>(
     )
 }
 
+/// Named reference action sequences: plan name -> integer action labels.
+///
+/// Raises
+/// ------
+/// EmptyInputError
+///     No plan, or an empty plan.
+/// InvalidArgumentError
+///     A duplicate plan name.
 #[pyclass(module = "hrc._core", frozen, name = "PlanLibrary")]
 pub struct PyPlanLibrary {
     inner: PlanLibrary,

@@ -56,6 +56,28 @@ fn matrix_pair<'py>(py: Python<'py>, a: &[f64], b: &[f64], n: usize) -> PyResult
     Ok((matrix(py, a, n, n)?, matrix(py, b, n, n)?))
 }
 
+/// RLS-PAA with forgetting for x = (I ⊗ φᵀ) θ, the last layer of the semi-adaptable
+/// network (eqs. 4.3–4.7). The gain F = I ⊗ P is kept as P (n_features, n_features).
+///
+/// Parameters
+/// ----------
+/// n_features, n_outputs
+///     Feature length n_f (hidden width + bias) and output length n_out (3M).
+/// forgetting
+///     λ1 in (0, 1]. lambda2: λ2 in (0, 2]. init_gain: δ > 0, F₀ = δ I.
+/// theta0
+///     Initial θ, shape (n_outputs, n_features) (row o = column o of W) or flat; zero if None.
+/// max_trace
+///     Finite bound on tr P against wind-up (default n_features · init_gain): P is scaled
+///     down to it.
+///
+/// Notes
+/// -----
+/// An update that would overflow (in θ, P, the gain or the error) raises
+/// ``NumericalError`` and changes nothing, ``last_*`` included. Should rounding cost P its
+/// positive definiteness (φᵀPφ < 0, possible only for gains around 1e16 relative to the
+/// features), P is reset to F₀ = δ I before that update (covariance resetting; counted by
+/// ``resets``).
 #[pyclass(module = "hrc._core", name = "RlsPaa")]
 pub struct PyRlsPaa {
     pub inner: RlsPaa,
