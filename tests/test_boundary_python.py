@@ -1508,3 +1508,32 @@ def test_none_is_not_a_number_for_a_setting():
             check(None, "gain")
     assert np.isnan(real_number(np.nan, "gain")) and real_number(np.float32(0.5), "gain") == 0.5
     assert finite_setting(np.array(2.0), "gain", "> 0") == 2.0
+
+
+def test_a_bool_is_not_a_number_anywhere():
+    """real_number read True as 1.0: a time stamp of 1 s, a probability of 1, a hand scale
+    of 1, a stroke of 1 m; every caller now refuses it, as setting() did."""
+    from hrc._arrays import real_number
+    from hrc.prediction import LongTermPredictor
+    from hrc.recognition import FeatureStream
+    from hrc.sim.hand import keypoints_local
+    from hrc.sim.human import lognormal_displacement
+
+    for bad in (True, np.False_, np.array(True)):
+        with pytest.raises(ShapeError, match="t: expected a number, got (a )?bool"):
+            real_number(bad, "t")
+    t = np.linspace(0.0, 1.0, 5)
+    kp, h = np.zeros((21, 2)), np.zeros(3)
+    calls = {
+        "t": lambda b: FeatureStream().step(kp, h, b),
+        "start_time": lambda b: LongTermPredictor(_model(), [0.3, 0.2, 0.1], start_time=b),
+        "scale": lambda b: keypoints_local(np.zeros(3), scale=b),
+        "mu": lambda b: lognormal_displacement(t, b, 0.3),
+        "sigma": lambda b: lognormal_displacement(t, -1.0, b),
+    }
+    for name, call in calls.items():
+        with pytest.raises(ShapeError, match=f"{name}: expected a number, got bool True"):
+            call(True)
+        call(1)  # the integer 1 stays a number
+    assert FeatureStream().step(kp, h, np.int64(1)) is not None
+    assert np.array_equal(lognormal_displacement(t, -1, 1), lognormal_displacement(t, -1.0, np.float32(1.0)))

@@ -116,17 +116,20 @@ def _text_element(a: np.ndarray, x: Any, what: str) -> None:
 
 
 def real_number(x: Any, what: str) -> float:
-    """One real number as a float (see :func:`real_array`).
+    """One real number as a float (see :func:`real_array`): not a bool (True is not read as
+    1: a time stamp, a probability, a rate given a flag by mistake), text, None or an array.
 
     Raises
     ------
     hrc.ShapeError
-        Not one real number (None too: numpy reads it as NaN).
+        A bool (Python's or numpy's), or not one real number (None too: numpy reads it as
+        NaN).
     """
-    if isinstance(x, (int, float, np.integer, np.floating)):  # the per-frame fast path
-        return float(x)
+    if isinstance(x, (float, np.floating)) or (isinstance(x, (int, np.integer)) and not isinstance(x, bool)):
+        return float(x)  # the per-frame fast path
     if x is None:
         raise ShapeError(f"{what}: expected one number, got None")
+    reject_bool(x, what, "a number")
     a = real_array(x, what)
     if a.shape != ():
         raise ShapeError(f"{what}: expected one number, got shape {a.shape}")
@@ -134,15 +137,14 @@ def real_number(x: Any, what: str) -> float:
 
 
 def setting(x: Any, what: str) -> float:
-    """A numeric setting (a gain, a rate, a threshold) as a float: one real number, not a bool
-    (True is not read as 1), text or an array; its range is the caller's to check.
+    """A numeric setting (a gain, a rate, a threshold) as a float: :func:`real_number` (one
+    real number, not a bool, text or an array); its range is the caller's to check.
 
     Raises
     ------
     hrc.ShapeError
         A bool, or not one real number.
     """
-    reject_bool(x, what, "a number")
     return real_number(x, what)
 
 
