@@ -135,8 +135,44 @@ class Horizon:
     subtasks: tuple[tuple[int, ...], ...]
 
 
-def human_chain(model: TaskModel, state: TaskState) -> tuple[int, ...]:
-    """The human's current sequential subtask: current action and the rest of its chain."""
+def _model_and_state(model: object, state: object) -> tuple[TaskModel, TaskState]:
+    """The ``model`` and ``state`` of :func:`human_chain` and :func:`enabled_subtasks`,
+    checked as :class:`SeparationPlanner` checks its own (its model, :meth:`TaskState.coerce`,
+    the actions of the state known to the model)."""
+    m = model if type(model) is TaskModel else require_model(model)
+    st = state if type(state) is TaskState else TaskState.coerce(state)  # type: ignore[arg-type]  # coerce refuses other classes
+    acts = m.actions
+    h, r = st.human_action, st.robot_action
+    # A set difference with the dict is O(len(done)), at C speed (the planner calls this).
+    if (h is None or h in acts) and (r is None or r in acts) and not st.done.difference(acts):
+        return m, st
+    # SeparationPlanner._check's messages.
+    for what, ids in (("done", st.done), ("human_action", (h,)), ("robot_action", (r,))):
+        bad = {x for x in ids if x is not None and x not in acts}
+        if bad:
+            raise UnknownNameError(f"state.{what}: unknown action(s) {sorted(bad)}; expected ids in {sorted(acts)}")
+    return m, st
+
+
+def human_chain(model: TaskModel, state: Union[TaskState, Mapping[str, object]]) -> tuple[int, ...]:
+    """The human's current sequential subtask: current action and the rest of its chain.
+
+    ``state`` is a :class:`TaskState` or a dict of its fields (as for
+    :meth:`SeparationPlanner.horizon`).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``model`` not a :class:`hrc.TaskModel`; ``state`` not a :class:`TaskState` or a dict
+        of its fields, or a field of the wrong kind (see :class:`TaskState`).
+    hrc.UnknownNameError
+        ``state`` naming an action the model does not have, or a state dict with another key.
+    """
+    return _human_chain(*_model_and_state(model, state))
+
+
+def _human_chain(model: TaskModel, state: TaskState) -> tuple[int, ...]:
+    """:func:`human_chain` of a checked model and state."""
     a = state.human_action
     if a is None:
         return ()
@@ -148,13 +184,41 @@ def human_chain(model: TaskModel, state: TaskState) -> tuple[int, ...]:
     return (a,)
 
 
-def enabled_subtasks(model: TaskModel, state: TaskState, exclude: Iterable[int] = ()) -> list[tuple[int, ...]]:
+def enabled_subtasks(model: TaskModel, state: Union[TaskState, Mapping[str, object]], exclude: Iterable[int] = ()) -> list[tuple[int, ...]]:
     """The lowest-level enabled subtasks not yet executed (see the module docstring), in tree
     order. Which nodes are finished (all their actions done) is found bottom-up once, then a
     walk from the root with an explicit stack (it was a recursion, RecursionError ~500
     levels deep) reads it: O(n) for n nodes (every node visited had checked its actions,
-    O(m·depth))."""
-    busy = set(exclude) | {x for x in (state.human_action, state.robot_action) if x is not None}
+    O(m·depth)).
+
+    ``state`` is a :class:`TaskState` or a dict of its fields (as for
+    :meth:`SeparationPlanner.horizon`); ``exclude``, actions of the model also taken as busy
+    (the human's chain), an iterable of integer action ids.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``model`` not a :class:`hrc.TaskModel`; ``state`` not a :class:`TaskState` or a dict
+        of its fields, or a field of the wrong kind (see :class:`TaskState`); ``exclude``
+        not an iterable of integer action ids.
+    hrc.UnknownNameError
+        ``state`` or ``exclude`` naming an action the model does not have, or a state dict
+        with another key.
+    """
+    m, st = _model_and_state(model, state)
+    if type(exclude) is tuple and all(type(a) is int for a in exclude):  # the planner's chain
+        excluded = set(exclude)
+    else:
+        excluded = _action_set(exclude, "exclude")
+    unknown = excluded.difference(m.actions)
+    if unknown:
+        raise UnknownNameError(f"exclude: unknown action(s) {sorted(unknown)}; expected ids in {sorted(m.actions)}")
+    return _enabled_subtasks(m, st, excluded)
+
+
+def _enabled_subtasks(model: TaskModel, state: TaskState, exclude: set[int]) -> list[tuple[int, ...]]:
+    """:func:`enabled_subtasks` of a checked model, state and set of excluded actions."""
+    busy = exclude | {x for x in (state.human_action, state.robot_action) if x is not None}
     done = state.done
     order, stack = [], [model.root]
     while stack:  # pre-order: a node before its descendants
@@ -232,12 +296,12 @@ class SeparationPlanner:
         """The planning horizon of ``state`` (§6.5, Fig. 6.5)."""
         st = TaskState.coerce(state)
         self._check(st)
-        chain = human_chain(self.model, st)
+        chain = _human_chain(self.model, st)  # checked above
         acts = self.model.actions
         t_o = (max(st.human_remaining, 0.0) + sum(acts[a].human_time for a in chain[1:])) if chain else 0.0
         held = {acts[a].object for a in chain}
         subtasks = tuple(
-            u for u in enabled_subtasks(self.model, st, exclude=chain) if not ({acts[a].object for a in u} & held)
+            u for u in _enabled_subtasks(self.model, st, set(chain)) if not ({acts[a].object for a in u} & held)
         )
         return Horizon(chain, t_o, subtasks)
 

@@ -48,7 +48,7 @@ from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
-from hrc._arrays import instance, reject_bool
+from hrc._arrays import count, instance, reject_bool
 from hrc._core import EmptyInputError, InvalidArgumentError, ShapeError, UnknownNameError
 
 RELATIONS = ("s", "i", "p")
@@ -516,22 +516,39 @@ def _check_actions(actions: Mapping[int, Action]) -> None:
             )
 
 
-def _check_tree(actions: Mapping[int, Action], table: Sequence[Entry], root: int) -> None:
-    """Raises unless ``table`` is a tree over ``actions`` rooted at ``root``: known relations
-    and children, no node under two parents (an action used twice), every action reached once
-    from the root. Iterative, so a table with a cycle is an error, not a RecursionError."""
+def _check_tree(actions: Mapping[int, Action], table: Sequence[Entry], root: int) -> dict[int, int]:
+    """Raises unless ``table`` is a tree over ``actions`` rooted at ``root``: rows that are
+    :class:`Entry` with integer ids and a tuple (or list) of integer children (ids by
+    :func:`_action_id`'s rule), known relations and children, no node under two parents (an
+    action used twice), every action reached once from the root. Iterative, so a table with
+    a cycle is an error, not a RecursionError. Returns the parent of every child (the
+    model's ``_parent``). The kinds are checked in the loops that visit each row and child
+    anyway (the common case, an int, in one test)."""
     rows = {}
     for e in table:
+        if type(e) is not Entry:
+            instance(e, Entry, f"table[{_row(table, e)}]", "an hrc.planning.Entry(id, relation, children)")
+        if type(e.id) is not int and _action_id(e.id) is None:  # a bool, text, 2.5, None, a list
+            raise InvalidArgumentError(f"table[{_row(table, e)}].id: expected an integer (the meta-action's "
+                                       f"id), got {e.id!r:.40} ({type(e.id).__name__})")
+        kids = e.children
+        if type(kids) is not tuple and not isinstance(kids, (tuple, list)):
+            raise InvalidArgumentError(f"table[{_row(table, e)}].children: expected a tuple of action or "
+                                       f"entry ids, got {kids!r:.40} ({type(kids).__name__})")
         if e.relation not in RELATIONS:
             raise InvalidArgumentError(f"table entry {e.id}: relation {e.relation!r}; expected one of {RELATIONS}")
         if e.id in rows or e.id in actions:
             raise InvalidArgumentError(f"table entry {e.id}: the id is used twice (by another entry or an action)")
-        if not e.children:
+        if not kids:
             raise InvalidArgumentError(f"table entry {e.id} has no children")
-        rows[e.id] = e.children
+        rows[e.id] = kids
     parent: dict[int, int] = {}
     for node, kids in rows.items():
         for c in kids:
+            if type(c) is not int and _action_id(c) is None:
+                raise InvalidArgumentError(
+                    f"table[{list(rows).index(node)}].children: expected integer action or entry ids, got "
+                    f"{c!r:.40} ({type(c).__name__}) at index {_row(kids, c)}")
             if c not in rows and c not in actions:
                 raise UnknownNameError(f"table entry {node}: child {c} is neither an action nor an entry")
             if c in parent:
@@ -553,25 +570,67 @@ def _check_tree(actions: Mapping[int, Action], table: Sequence[Entry], root: int
             f"the table does not reach every action from root {root} exactly once (unreached "
             f"actions {missing}; a cycle or a detached entry)"
         )
+    return parent
+
+
+def _row(xs: Sequence[Any], x: Any) -> int:
+    """The index of the object ``x`` in ``xs`` (for a message: the loops do not count)."""
+    return next(k for k, y in enumerate(xs) if y is x)
+
+
+def _check_arguments(actions: object, table: object, root: object, fallbacks: object) -> None:
+    """Raises unless the :class:`TaskModel` constructor's arguments are of the right kind
+    (``None`` for each failed as an AttributeError or TypeError deep inside, a bool root was
+    read as action 1); the rows are checked by :func:`_check_tree`, the actions by
+    :func:`_check_actions`."""
+    if not isinstance(actions, Mapping):
+        raise InvalidArgumentError(f"actions: expected a dict of action id -> hrc.planning.Action, got "
+                                   f"{type(actions).__name__}")
+    if not actions:
+        raise EmptyInputError("actions is empty: expected the actions of the model")
+    if not isinstance(table, (list, tuple)):
+        raise InvalidArgumentError(f"table: expected a list of hrc.planning.Entry rows, got {type(table).__name__}")
+    if type(root) is not int and _action_id(root) is None:
+        raise InvalidArgumentError(f"root: expected the integer id of the root node (an entry or an action), "
+                                   f"got {root!r:.40} ({type(root).__name__})")
+    count(fallbacks, "fallbacks")
 
 
 @dataclass
 class TaskModel:
     """A sequential/parallel task model (§6.2): the table ``T`` and the actions.
 
-    Build it with :meth:`from_demonstrations` (Algorithm 4) or :meth:`from_nested`.
+    Build it with :meth:`from_demonstrations` (Algorithm 4) or :meth:`from_nested`, or
+    directly from a table written by hand: ``TaskModel(actions, table, root)``.
 
     Attributes
     ----------
     actions
-        Action id -> :class:`Action`.
+        Action id -> :class:`Action` (a dict or another mapping, not empty), each under its
+        own id.
     table
-        The rows of ``T`` (meta-action id, relation 's'/'i'/'p', children ids).
+        The rows of ``T``, a list (or tuple) of :class:`Entry`: meta-action id, relation
+        's'/'i'/'p', children ids (a tuple or list of action and entry ids). Ids follow the
+        rule of the actions' (integers, or numbers equal to one such as 2.0, see
+        :func:`_action_id`), kept as given; the table must be a tree over the actions.
     root
-        The id of the root node.
+        The id of the root node (an entry, or the single action when there is one).
     fallbacks
         How many independent nodes came from the stall fallback (0 for a run of Algorithm 4
-        proper; see the module docstring).
+        proper; see the module docstring): an integer >= 0.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``actions`` not a mapping of ids to :class:`Action` under their own id; ``table``
+        not a list of :class:`Entry`, an entry's id or a child id not an integer (a bool,
+        text, 2.5, None), its children not a tuple or list, an unknown relation, an entry
+        without children; ``root`` not an integer id; ``fallbacks`` not an integer >= 0;
+        a table that is not a tree reaching every action once from ``root``.
+    hrc.EmptyInputError
+        ``actions`` empty.
+    hrc.UnknownNameError
+        A child or ``root`` that is neither an action nor an entry.
     """
 
     actions: dict[int, Action]
@@ -585,11 +644,12 @@ class TaskModel:
     _position: dict[int, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        _check_arguments(self.actions, self.table, self.root, self.fallbacks)
         _check_actions(self.actions)
-        _check_tree(self.actions, self.table, self.root)
+        # {c: e.id for e in table for c in e.children}, as the tree check built it
+        self._parent = _check_tree(self.actions, self.table, self.root)
         self._children = {e.id: e.children for e in self.table}
         self._relation = {e.id: e.relation for e in self.table}
-        self._parent = {c: e.id for e in self.table for c in e.children}
         self._order = sorted(self.actions)
         # An action's index in the indicators, in O(1): req() looks up every earlier sibling,
         # which with a list search was O(m^2) per call on a long sequential node.

@@ -30,7 +30,7 @@ from hrc._core import (
     ShapeError,
     SigmaLognormal,
 )
-from hrc._arrays import flag, real_array, real_number, setting
+from hrc._arrays import flag, instance, real_array, real_number, setting
 
 #: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
 #: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
@@ -423,17 +423,39 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
     tried: it over-reacted to the early samples, 4.3-6.9 % duration error at 40-60 % vs
     2.8-3.6 % with this one on seed 0.)
 
+    Parameters
+    ----------
+    model
+        The action's offline model, a three-axis :class:`hrc.SigmaLognormal`.
+    trials
+        A list of at least 2 training trials, each a ``(t, x)`` pair: times (T,) s, T >= 2,
+        finite and strictly increasing, and positions (T, 3) m, finite.
+    settings
+        Keyword arguments of :class:`hrc.LognormalAdapter` over :data:`DEFAULT_ADAPT`, or None.
+
     Raises
     ------
     hrc.InvalidArgumentError
-        Fewer than 2 trials.
-    hrc.HrcError
-        A trial ``(t, x)`` refused as by :func:`fit_beta`; ``NumericalError`` when the
-        learned information is not finite.
+        ``model`` not a three-axis :class:`hrc.SigmaLognormal`; fewer than 2 trials; a trial's ``t`` not
+        strictly increasing (``trials[i] t: ...``); ``settings`` not a dict of
+        :data:`ADAPTER_KEYS` with values of the right type.
+    hrc.ShapeError
+        ``trials`` not a list (None, a str, an array), a trial not a ``(t, x)`` pair, its
+        ``t`` or ``x`` not real numbers (complex, text, ragged or masked values) or of the
+        wrong shape (named ``trials[i] t`` / ``trials[i] x``).
+    hrc.NonFiniteError
+        A trial's ``t`` or ``x`` not finite.
+    hrc.NumericalError
+        The learned information is not finite.
     """
+    if instance(model, SigmaLognormal, "model", "a three-axis hrc.SigmaLognormal").n_axes != 3:
+        raise InvalidArgumentError(f"model: expected a three-axis hrc.SigmaLognormal, got one of {model.n_axes} axes")
+    if isinstance(trials, (str, bytes, bytearray, np.ndarray)) or not hasattr(trials, "__len__"):
+        raise ShapeError(f"trials: expected a list of (t, x) training trials, got {type(trials).__name__}")
     if len(trials) < 2:
         raise InvalidArgumentError(f"invalid trials: need at least 2 training trials, got {len(trials)}")
-    fits = [fit_beta(model, t, x, settings) for t, x in trials]
+    checked = [_trial(trial, i) for i, trial in enumerate(trials)]
+    fits = [fit_beta(model, t, x, settings) for t, x in checked]
     betas = np.array([b for b, _ in fits])  # (n, 3, 3N)
     res = np.concatenate([r for _, r in fits])
     n3 = betas.shape[2]
@@ -449,6 +471,27 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
     if not np.all(np.isfinite(out)):
         raise NumericalError("numerical failure: the learned prior information is not finite")
     return out
+
+
+def _trial(trial: Any, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`learn_prior`'s ``trials[i]``, a ``(t, x)`` pair, checked as :func:`fit_beta`
+    checks its ``t`` and ``x`` (see :func:`_action`), with errors naming ``trials[i] t`` or
+    ``trials[i] x``."""
+    if not isinstance(trial, (tuple, list)) or len(trial) != 2:
+        raise ShapeError(f"trials[{i}]: expected a (t, x) pair of times (T,) s and positions (T, 3) m, got "
+                         f"{type(trial).__name__}" + (f" of length {len(trial)}" if isinstance(trial, (tuple, list)) else ""))
+    what = f"trials[{i}] "
+    t, x = real_array(trial[0], what + "t"), real_array(trial[1], what + "x")
+    if t.ndim != 1 or t.size < 2:
+        raise ShapeError(f"{what}t: expected shape (T,) with T >= 2 (time stamps, s), got {t.shape}")
+    if x.shape != (t.size, 3):
+        raise ShapeError(f"{what}x: expected shape ({t.size}, 3) (positions, m), got {x.shape}")
+    for name, a in (("t", t), ("x", x)):
+        if not np.all(np.isfinite(a)):
+            raise NonFiniteError(f"{what}{name} must be finite")
+    if np.any(np.diff(t) <= 0):
+        raise InvalidArgumentError(f"{what}t: time must be strictly increasing")
+    return t, x
 
 
 def _trajectory(ad: LognormalAdapter, tk: float, tf: float, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

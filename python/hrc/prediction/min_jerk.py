@@ -18,8 +18,30 @@ from hrc._arrays import setting as _number
 from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
 
-def shape(tau: np.ndarray) -> np.ndarray:
-    """The minimum-jerk position profile s(τ) on [0, 1] (clamped outside)."""
+def shape(tau: npt.ArrayLike) -> np.ndarray:
+    """The minimum-jerk position profile s(τ) on [0, 1] (clamped outside: ±inf give 0 and 1),
+    elementwise, of the shape of ``tau``; a float32 ``tau`` gives float32, other real input
+    float64.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``tau`` not real numbers (None, complex, text, ragged or masked values).
+    hrc.NonFiniteError
+        A NaN in ``tau`` (it has no place on the profile).
+    """
+    if tau is None:  # np.asarray reads it as NaN
+        raise ShapeError("tau: expected real numbers (times over the duration), got None")
+    a = real_array(tau, "tau")
+    if np.isnan(a).any():
+        raise NonFiniteError(f"tau: expected numbers that are not NaN (values outside [0, 1], ±inf "
+                             f"too, are clamped), got {np.count_nonzero(np.isnan(a))} NaN")
+    # A float array of another precision is profiled in it, as before the check.
+    return _shape(np.asanyarray(tau) if isinstance(tau, (np.ndarray, np.floating)) and tau.dtype.kind == "f" else a)
+
+
+def _shape(tau: np.ndarray) -> np.ndarray:
+    """:func:`shape` of checked times (the grid search's inner loop)."""
     tau = np.clip(tau, 0.0, 1.0)
     return tau**3 * (10 - 15 * tau + 6 * tau**2)
 
@@ -31,6 +53,10 @@ MAX_TIME = 600.0
 
 #: Most durations of the 10 ms grid (a range of 10^4 s).
 MAX_GRID = 10**6
+
+
+#: Most points of one :func:`predict` (its ``dt`` steps from the last sample to ``T``).
+MAX_POINTS = 10**6
 
 
 def _check_samples(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -79,7 +105,7 @@ def _search(t: np.ndarray, x: np.ndarray, goal: np.ndarray, t_max: float, t_min:
     d = goal - x0
 
     def sse(T: np.ndarray) -> np.ndarray:
-        pred = x0 + shape(t[None, :] / T[:, None])[..., None] * d
+        pred = x0 + _shape(t[None, :] / T[:, None])[..., None] * d
         return ((pred - x[None]) ** 2).sum(axis=(1, 2))
 
     lo, hi = max(t_min, 0.05), max(t_max, 3.0 * t[-1] + 0.1)
@@ -98,13 +124,18 @@ def predict(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike, dt: float) 
     ------
     HrcError
         As :func:`search_duration`; ``dt`` not one real number (``ShapeError``) or not finite
-        and > 0 (``InvalidArgumentError``).
+        and > 0 (``InvalidArgumentError``), or so small that the prediction would have more
+        than :data:`MAX_POINTS` points (``InvalidArgumentError``).
     """
     dt = _number(dt, "dt")
     if not (np.isfinite(dt) and dt > 0):
         raise InvalidArgumentError(f"invalid dt: must be finite and > 0, got {dt}")
     t, x, goal = _check_samples(t, x, goal)
     T = _search(t, x, goal, 6.0, None)
-    times = np.arange(t[-1] + dt, max(T, t[-1] + dt) + 1e-12, dt)
-    pos = x[0] + shape(times / T)[:, None] * (goal - x[0])
+    start, stop = t[-1] + dt, max(T, t[-1] + dt) + 1e-12
+    if (stop - start) / dt > MAX_POINTS:  # np.arange's size error, or gigabytes of points
+        raise InvalidArgumentError(f"dt: a step of {dt:.3g} s to T = {T:.4g} s would give "
+                                   f"{(stop - start) / dt:.3g} points, at most {MAX_POINTS}")
+    times = np.arange(start, stop, dt)
+    pos = x[0] + _shape(times / T)[:, None] * (goal - x[0])
     return times, pos, T

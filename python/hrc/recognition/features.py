@@ -24,9 +24,10 @@ import math
 from typing import Optional
 
 import numpy as np
+import numpy.typing as npt
 
 from hrc._arrays import MAX_COORDINATE, check_magnitude, real_array, real_number
-from hrc._core import InvalidArgumentError, ShapeError
+from hrc._core import InvalidArgumentError, NonFiniteError, ShapeError
 
 N_KEYPOINTS = 21
 FEATURE_SIZE = 2 * N_KEYPOINTS + 3
@@ -37,8 +38,53 @@ MAX_PIXEL = 1e6
 _MIN_SAFE_STEP = 2 * MAX_PIXEL / np.finfo(float).max
 
 
-def check_bounds(kp: np.ndarray, h: np.ndarray) -> None:
-    """Refuse keypoints beyond ``MAX_PIXEL`` px or a hand beyond ``MAX_COORDINATE`` m."""
+def check_bounds(kp: npt.ArrayLike, h: npt.ArrayLike) -> None:
+    """Refuse keypoints beyond ``MAX_PIXEL`` px or a hand beyond ``MAX_COORDINATE`` m.
+
+    Parameters
+    ----------
+    kp
+        The keypoints of a frame that gives a feature, (21, 2) or (42,) px, or of V such
+        frames, (V, 21, 2) or (V, 42).
+    h
+        Its hand position (3,) m, or the V frames' (V, 3).
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``kp`` or ``h`` not real numbers (None, complex, text, ragged or masked values) or of
+        another shape (``h`` not of ``kp``'s frames).
+    hrc.NonFiniteError
+        A NaN coordinate: a lost frame gives no feature, so it has no bound to check (and a
+        NaN made the check pass whatever the other coordinates).
+    hrc.InvalidArgumentError
+        A coordinate beyond the bound (an infinite one too).
+    """
+    for a, name in ((kp, "kp"), (h, "h")):
+        if a is None:  # np.asarray reads it as NaN
+            raise ShapeError(f"{name}: expected real numbers (coordinates), got None")
+    kp, h = real_array(kp, "kp"), real_array(h, "h")
+    if kp.shape in ((N_KEYPOINTS, 2), (2 * N_KEYPOINTS,)):
+        want: tuple[int, ...] = (3,)
+    elif kp.ndim in (2, 3) and kp.shape[1:] in ((N_KEYPOINTS, 2), (2 * N_KEYPOINTS,)):
+        want = (kp.shape[0], 3)
+    else:
+        raise ShapeError(f"kp: expected the keypoints (px) of a frame, (21, 2) or (42,), or of V "
+                         f"frames, (V, 21, 2) or (V, 42), got shape {kp.shape}")
+    if h.shape != want:
+        raise ShapeError(f"h: expected shape {want} (a hand position in m per keypoint frame), got "
+                         f"{h.shape}")
+    for a, name in ((kp, "kp"), (h, "h")):
+        if np.isnan(a).any():
+            raise NonFiniteError(f"{name}: expected coordinates of frames that give a feature, got "
+                                 f"{np.count_nonzero(np.isnan(a))} NaN (a lost frame gives none)")
+    check_magnitude(kp, MAX_PIXEL, "kp", "px")
+    check_magnitude(h, MAX_COORDINATE, "h", "m")
+
+
+def _check_bounds(kp: np.ndarray, h: np.ndarray) -> None:
+    """:func:`check_bounds` of checked arrays (the per-frame path), naming them
+    ``keypoints`` and ``hand`` as the stream's arguments."""
     check_magnitude(kp, MAX_PIXEL, "keypoints", "px")
     check_magnitude(h, MAX_COORDINATE, "hand", "m")
 
@@ -126,7 +172,7 @@ def sequence_features(
             f"frame {frame} at {tv[late[0] + 1]} s is not after the previous valid frame's "
             f"{tv[late[0]]} s"
         )
-    check_bounds(kv, hv)
+    _check_bounds(kv, hv)
     out = np.zeros((kv.shape[0], FEATURE_SIZE))
     if kv.shape[0] > 1:
         with np.errstate(over="ignore"):
@@ -177,7 +223,7 @@ class FeatureStream:
         """
         if not (np.isfinite(kp).all() and np.isfinite(h).all() and math.isfinite(t)):
             return None
-        check_bounds(kp, h)
+        _check_bounds(kp, h)
         x = np.empty(FEATURE_SIZE)
         if self._kp is None:
             x[: 2 * N_KEYPOINTS] = 0.0
