@@ -7,11 +7,18 @@ and otherwise replaced by one of the other types, uniformly. Frames are independ
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from hrc import InvalidArgumentError, UnknownNameError
+from hrc._arrays import finite_setting, instance, integer
 from hrc.sim import desktop_task
+
+#: Most frames of one simulated trial (``frame_rate * duration_s[1]`` per action).
+MAX_FRAMES = 10**7
 
 #: True-positive rates of the trajectory-type classifier measured in the book's experiments
 #: (§3.3.5): screwing 83.4 %, fetching 64.2 %, receiving 59.1 %, taping 84.2 %.
@@ -49,20 +56,90 @@ class Trial:
     observed_types: tuple[str, ...]
 
     def consistent_plans(self, frame: int) -> set[str]:
-        """The plans consistent with the actions begun up to ``frame`` (§3.3.3)."""
+        """The plans consistent with the actions begun up to ``frame`` (§3.3.3).
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``frame`` not an integer index of the trial's frames (negative counts from the
+            end; a bool is refused).
+        """
+        n = len(self.action_index)
+        if type(frame) is not int or not -n <= frame < n:
+            if isinstance(frame, (bool, np.bool_)):
+                raise InvalidArgumentError(f"frame: expected a frame index, got bool {frame!r}")
+            frame = integer(frame, "frame", -n, n - 1)
         seq = desktop_task.plans()[self.plan]
         return desktop_task.consistent_plans(tuple(seq[: int(self.action_index[frame]) + 1]))
 
 
+def _rate(rates: Mapping[str, Any], t: str, what: str = "rates") -> float:
+    """``rates[t]`` as a float in [0, 1]; ``rates`` already a mapping.
+
+    Raises ``hrc.InvalidArgumentError`` for a missing rate or one outside [0, 1] (or not
+    finite), ``hrc.ShapeError`` for one that is not one real number.
+    """
+    if t not in rates:
+        raise InvalidArgumentError(f"{what}: no rate for '{t}'; expected a rate in [0, 1] for each of "
+                                   f"{', '.join(desktop_task.TRAJECTORY_TYPES)}")
+    v = finite_setting(rates[t], f"{what}[{t!r}]")
+    if not 0.0 <= v <= 1.0:
+        raise InvalidArgumentError(f"{what}[{t!r}]: expected a true-positive rate in [0, 1], got {v}")
+    return v
+
+
+def _mapping(rates: Any, what: str) -> None:
+    if not isinstance(rates, Mapping):
+        raise InvalidArgumentError(f"{what}: expected a dict of trajectory type -> true-positive rate, got "
+                                   f"{type(rates).__name__}")
+
+
 def shifted_rates(delta_pct: float, base: dict[str, float] = BOOK_TRUE_POSITIVE_RATES) -> dict[str, float]:
-    """True-positive rates shifted by ``delta_pct`` percentage points, clipped to [0, 1]."""
-    return {k: float(np.clip(v + delta_pct / 100.0, 0.0, 1.0)) for k, v in base.items()}
+    """True-positive rates shifted by ``delta_pct`` percentage points, clipped to [0, 1].
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``delta_pct`` or a rate of ``base`` not one real number (a bool, text, an array).
+    hrc.InvalidArgumentError
+        ``delta_pct`` not finite; ``base`` not a dict (a mapping) of rates in [0, 1].
+    """
+    delta_pct = finite_setting(delta_pct, "delta_pct")
+    _mapping(base, "base")
+    return {k: float(np.clip(_rate(base, k, "base") + delta_pct / 100.0, 0.0, 1.0)) for k in base}
 
 
 def classify(true_type: str, rates: dict[str, float], rng: np.random.Generator) -> str:
     """A noisy classifier's output for one frame: ``true_type`` with probability
-    ``rates[true_type]``, otherwise one of the other trajectory types, uniformly."""
-    if rng.random() < rates[true_type]:
+    ``rates[true_type]``, otherwise one of the other trajectory types, uniformly.
+
+    Raises
+    ------
+    hrc.UnknownNameError
+        ``true_type`` not one of :data:`hrc.sim.desktop_task.TRAJECTORY_TYPES`.
+    hrc.InvalidArgumentError
+        ``rates`` not a dict (a mapping) with a rate in [0, 1] for ``true_type``; ``rng`` not
+        a numpy Generator.
+    hrc.ShapeError
+        That rate not one real number (a bool, text, an array).
+    """
+    if not isinstance(true_type, str) or true_type not in desktop_task.TRAJECTORY_TYPES:
+        raise UnknownNameError(f"true_type: unknown trajectory type {true_type!r}; expected one of: "
+                               + ", ".join(desktop_task.TRAJECTORY_TYPES))
+    # the per-frame path (collaboration.run_task): a dict holding a float and a Generator pass
+    # with a few type tests
+    rate = rates.get(true_type) if type(rates) is dict else None
+    if type(rate) is not float or not 0.0 <= rate <= 1.0:
+        _mapping(rates, "rates")
+        rate = _rate(rates, true_type)
+    if type(rng) is not np.random.Generator:
+        instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    return _classify(true_type, rate, rng)
+
+
+def _classify(true_type: str, rate: float, rng: np.random.Generator) -> str:
+    """:func:`classify` of checked arguments, ``rate`` the rate of ``true_type``."""
+    if rng.random() < rate:
         return true_type
     others = [o for o in desktop_task.TRAJECTORY_TYPES if o != true_type]
     return others[int(rng.integers(len(others)))]
@@ -95,27 +172,31 @@ def simulate_trial(
     Raises
     ------
     hrc.UnknownNameError
-        For an unknown plan.
+        For an unknown plan (or not a str).
+    hrc.ShapeError
+        A rate, ``frame_rate`` or a duration not one real number (a bool, text, an array).
     hrc.InvalidArgumentError
-        For rates outside [0, 1], a missing type, or a non-positive frame rate or duration.
+        For ``rates`` not a dict (a mapping) with a rate in [0, 1] for each trajectory type;
+        ``rng`` not a numpy Generator; a frame rate or duration not finite and positive,
+        ``duration_s`` not two durations low <= high; more than :data:`MAX_FRAMES` frames.
     """
-    from hrc import InvalidArgumentError, UnknownNameError
-
     table = desktop_task.plans()
-    if plan not in table:
-        raise UnknownNameError(f"unknown plan '{plan}'; expected one of: " + ", ".join(table))
+    if not isinstance(plan, str) or plan not in table:
+        raise UnknownNameError(f"plan: unknown plan {plan!r}; expected one of: " + ", ".join(table))
     types = desktop_task.TRAJECTORY_TYPES
-    missing = [t for t in types if t not in rates]
-    if missing or any(not 0.0 <= rates[t] <= 1.0 for t in types):
-        raise InvalidArgumentError(
-            f"invalid rates: expected a rate in [0, 1] for each of {', '.join(types)}, got {rates}"
-        )
-    lo, hi = duration_s
-    if not (frame_rate > 0 and 0 < lo <= hi):
-        raise InvalidArgumentError(
-            f"invalid timing: expected frame_rate > 0 and 0 < duration_s[0] <= duration_s[1], "
-            f"got frame_rate={frame_rate}, duration_s={duration_s}"
-        )
+    _mapping(rates, "rates")
+    rate = {t: _rate(rates, t) for t in types}
+    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    frame_rate = finite_setting(frame_rate, "frame_rate", "> 0")
+    pair = tuple(duration_s) if isinstance(duration_s, (tuple, list, np.ndarray)) else ()
+    if len(pair) != 2:
+        raise InvalidArgumentError(f"duration_s: expected two durations (low, high) in s, got {duration_s!r:.60}")
+    lo, hi = finite_setting(pair[0], "duration_s", "> 0"), finite_setting(pair[1], "duration_s", "> 0")
+    if lo > hi:
+        raise InvalidArgumentError(f"duration_s: expected low <= high, got ({lo}, {hi})")
+    if not hi * frame_rate * len(table[plan]) <= MAX_FRAMES:
+        raise InvalidArgumentError(f"frame_rate, duration_s: up to {hi * frame_rate * len(table[plan]):.3g} frames; "
+                                   f"expected at most {MAX_FRAMES}")
     index, true_types, objs = [], [], []
     for k, name in enumerate(table[plan]):
         action = desktop_task.HUMAN_ACTIONS[name]
@@ -123,7 +204,7 @@ def simulate_trial(
         index += [k] * frames
         true_types += [action.trajectory_type] * frames
         objs += [action.obj] * frames
-    observed_types = [classify(t, rates, rng) for t in true_types]
+    observed_types = [_classify(t, rate[t], rng) for t in true_types]
     true_labels = [desktop_task.action_label(t, o) for t, o in zip(true_types, objs)]
     observed = [desktop_task.action_label(t, o) for t, o in zip(observed_types, objs)]
     return Trial(

@@ -16,14 +16,17 @@ forearm and the ``rwrist`` bone.
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from numbers import Real
 from pathlib import Path
-from typing import Optional, Union
+from typing import Any, Optional, Union
 
 import numpy as np
 
 from hrc import FileReadError, InvalidArgumentError, NonFiniteError, ShapeError, UnknownNameError
+from hrc._arrays import finite_setting, instance, real_array
 
 PathLike = Union[str, Path]
 
@@ -32,6 +35,8 @@ _AXIS = {"x": 0, "y": 1, "z": 2}
 # legal in the ASF spec but absent from CMU files, would be silently ignored, so it is refused.
 _BONE_DOFS = ("rx", "ry", "rz")
 _ROOT_ORDER = ("tx", "ty", "tz", "rx", "ry", "rz")
+_F8 = np.dtype(float)  # the values of read_amc: the per-frame checks' fast path tests for it
+_NO_VALUES = np.zeros(0)  # a bone the frame leaves out (read only, never written)
 
 
 def _rot(axis: str, angle: float) -> np.ndarray:
@@ -44,9 +49,45 @@ def _rot(axis: str, angle: float) -> np.ndarray:
 
 
 def euler(angles: dict[str, float], order: str = "xyz") -> np.ndarray:
-    """Rotation applying the angles (rad) about fixed axes in ``order``: ``R = R_n ··· R_1``."""
+    """Rotation applying the angles (rad) about fixed axes in ``order``: ``R = R_n ··· R_1``.
+
+    ``angles`` maps an axis ``"x"``, ``"y"`` or ``"z"`` to its angle (an axis left out, or not
+    in ``order``, is not rotated about); ``order`` names each axis at most once, in either case
+    (``""`` is the identity).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``angles`` not a dict (a mapping); an angle not finite; ``order`` not a str, or naming
+        an axis twice.
+    hrc.ShapeError
+        An angle not one real number (a bool, text, an array).
+    hrc.UnknownNameError
+        A key of ``angles`` or a letter of ``order`` other than x, y, z.
+    """
+    if not isinstance(angles, Mapping):
+        raise InvalidArgumentError(f"angles: expected a dict of axis ('x', 'y', 'z') -> angle (rad), got "
+                                   f"{type(angles).__name__}")
+    checked: dict[str, float] = {}
+    for k, v in angles.items():
+        if not (isinstance(k, str) and k in _AXIS):
+            raise UnknownNameError(f"angles: unknown axis {k!r}; expected one of: x, y, z")
+        checked[k] = finite_setting(v, f"angles[{k!r}]")
+    if not isinstance(order, str):
+        raise InvalidArgumentError(f"order: expected a str of axes such as 'xyz', got {type(order).__name__}")
+    axes = order.lower()
+    bad = [a for a in axes if a not in _AXIS]
+    if bad:
+        raise UnknownNameError(f"order: unknown axis {bad[0]!r} in {order!r}; expected axes among x, y, z")
+    if len(set(axes)) != len(axes):
+        raise InvalidArgumentError(f"order: expected each axis at most once, got {order!r}")
+    return _euler(checked, axes)
+
+
+def _euler(angles: dict[str, float], order: str) -> np.ndarray:
+    """:func:`euler` of checked arguments (``order`` lower-case; the kinematics' own path)."""
     r = np.eye(3)
-    for ax in order.lower():
+    for ax in order:
         r = _rot(ax, angles.get(ax, 0.0)) @ r
     return r
 
@@ -104,6 +145,21 @@ class Skeleton:
         return out
 
 
+def _path(path: Any, what: str) -> None:
+    """Raise ``hrc.FileReadError`` unless ``path`` is a file path: a str or an os.PathLike
+    (such as a pathlib.Path) of a str."""
+    if isinstance(path, str):
+        return
+    if isinstance(path, os.PathLike):
+        try:
+            if isinstance(os.fspath(path), str):
+                return
+        except TypeError:
+            pass
+    raise FileReadError(f"{what}: expected a file path (a str or os.PathLike such as pathlib.Path), got "
+                        f"{type(path).__name__}")
+
+
 def _read(path: PathLike) -> list[str]:
     try:
         return Path(path).read_text(encoding="utf-8").splitlines()
@@ -111,6 +167,8 @@ def _read(path: PathLike) -> list[str]:
         raise FileReadError(f"cannot read {path}: {err}") from err
     except UnicodeDecodeError as err:
         raise FileReadError(f"cannot read {path}: expected UTF-8 (or ASCII) text ({err})") from err
+    except ValueError as err:  # a path with a NUL character: 'embedded null byte'
+        raise FileReadError(f"cannot read {path!r}: {err}") from err
 
 
 def _numbers(tokens: list[str], what: str, count: Optional[int] = None) -> list[float]:
@@ -145,7 +203,7 @@ def _axis_matrix(values: list[float], order: str, deg: bool) -> np.ndarray:
     ang = [float(v) for v in values]
     if deg:
         ang = list(np.deg2rad(ang))
-    return euler(dict(zip("xyz", ang)), order)
+    return _euler(dict(zip("xyz", ang)), order.lower())
 
 
 def _bone_field(cur: dict, parts: list[str], bones: dict[str, Bone], deg: bool) -> None:
@@ -182,9 +240,11 @@ def read_asf(path: PathLike) -> Skeleton:
     Raises
     ------
     hrc.FileReadError
-        If the file cannot be read (or is not UTF-8 text) or is not a valid ASF file; the
-        message names the line and what was expected.
+        If ``path`` is not a file path (a str or os.PathLike), the file cannot be read (or is
+        not UTF-8 text) or is not a valid ASF file; the message names the line and what was
+        expected.
     """
+    _path(path, "path")
     lines = [ln.split("#")[0].strip() for ln in _read(path)]
     section = ""
     length_unit = 1.0
@@ -282,9 +342,11 @@ def read_amc(path: PathLike) -> list[dict[str, np.ndarray]]:
     Raises
     ------
     hrc.FileReadError
-        If the file cannot be read (or is not UTF-8 text), holds no frame or is not a valid
-        AMC file; the message names the line or frame and what was expected.
+        If ``path`` is not a file path (a str or os.PathLike), the file cannot be read (or is
+        not UTF-8 text), holds no frame or is not a valid AMC file; the message names the line
+        or frame and what was expected.
     """
+    _path(path, "path")
     frames: list[dict[str, np.ndarray]] = []
     cur: Optional[dict[str, np.ndarray]] = None
     first = last = 0
@@ -326,18 +388,42 @@ def read_amc(path: PathLike) -> list[dict[str, np.ndarray]]:
     return frames
 
 
-def _check_count(where: str, name: str, values, dof: list[str]) -> None:
-    """Raise ``hrc.ShapeError`` unless bone ``name`` has one value per dof."""
+def _where(index: Optional[int]) -> tuple[str, str]:
+    """How the messages name a frame: the frame of :func:`forward_kinematics` (``index`` None)
+    or ``frames[index]`` of :func:`joint_trajectory`; (AMC place, argument)."""
+    return ("frame", "frame") if index is None else (f"frame index {index}", f"frames[{index}]")
+
+
+def _bone_values(index: Optional[int], name: str, values: Any, dof: list[str]) -> np.ndarray:
+    """The values of bone ``name`` as a float array (one per dof) in the frame ``index`` (see
+    :func:`_where`). Raises ``hrc.ShapeError`` unless they are real numbers, one per dof. A
+    float array (as :func:`read_amc` gives) passes with three attribute tests and no message
+    built: this is per frame and bone (the loops over frames test the same inline first)."""
+    if type(values) is not np.ndarray or values.dtype is not _F8 or values.ndim != 1:
+        what = _where(index)[1]
+        v = real_array(values, f"{what}[{name!r}]")
+        if v.ndim != 1:
+            raise ShapeError(f"{what}[{name!r}]: expected a 1-D sequence of values (one per dof), got "
+                             f"shape {v.shape}")
+        values = v
     if len(values) != len(dof):
-        raise ShapeError(f"AMC {where}: bone '{name}' has {len(values)} values; expected "
+        raise ShapeError(f"AMC {_where(index)[0]}: bone '{name}' has {len(values)} values; expected "
                          f"{len(dof)} for its dofs ({' '.join(dof) or 'none'})")
+    return values
 
 
-def _check_root(where: str, frame: dict[str, np.ndarray], order: list[str]) -> None:
-    """Raise ``hrc.ShapeError`` unless the frame has one root value per ASF root ``order``."""
+def _check_root(index: Optional[int], frame: Any, order: list[str]) -> np.ndarray:
+    """The root values of the frame ``index`` (see :func:`_where`).
+
+    Raises ``hrc.InvalidArgumentError`` unless the frame is a dict (a mapping) of values,
+    ``hrc.ShapeError`` unless it has one root value per ASF root ``order``.
+    """
+    if type(frame) is not dict and not isinstance(frame, Mapping):
+        raise InvalidArgumentError(f"{_where(index)[1]}: expected a dict of bone name -> values (a frame "
+                                   f"of read_amc), got {type(frame).__name__}")
     if "root" not in frame:
-        raise ShapeError(f"AMC {where}: no root values; expected {len(order)} ({' '.join(order)})")
-    _check_count(where, "root", frame["root"], order)
+        raise ShapeError(f"AMC {_where(index)[0]}: no root values; expected {len(order)} ({' '.join(order)})")
+    return _bone_values(index, "root", frame["root"], order)
 
 
 def forward_kinematics(skel: Skeleton, frame: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -345,27 +431,37 @@ def forward_kinematics(skel: Skeleton, frame: dict[str, np.ndarray]) -> dict[str
 
     Raises
     ------
+    hrc.InvalidArgumentError
+        If ``skel`` is not a :class:`Skeleton` or ``frame`` not a dict (a mapping) of bone
+        name -> values.
     hrc.ShapeError
-        If the frame lacks the root's values, or gives a bone other than one value per dof.
+        If the frame lacks the root's values, or gives a bone other than one value per dof
+        (or values that are not real numbers).
+    hrc.NonFiniteError
+        If a position is not finite (non-finite frame values, or an overflow).
     """
+    instance(skel, Skeleton, "skel", "an hrc.sim.cmu.Skeleton")
     deg = np.deg2rad if skel.angle_deg else (lambda v: v)
-    _check_root("frame", frame, skel.root_order)
-    root = frame["root"]
+    root = _check_root(None, frame, skel.root_order)
     vals = dict(zip(skel.root_order, root))
     pos = {"root": np.array([vals.get("tx", 0.0), vals.get("ty", 0.0), vals.get("tz", 0.0)]) * skel.scale}
     rot_order = "".join(k[1] for k in skel.root_order if k.startswith("r"))
-    rot = {"root": euler({k[1]: float(deg(v)) for k, v in vals.items() if k.startswith("r")}, rot_order)}
+    rot = {"root": _euler({k[1]: float(deg(v)) for k, v in vals.items() if k.startswith("r")}, rot_order)}
     for parent, name in skel.parent_first():
         bone = skel.bones[name]
         p = parent or "root"
-        values = frame.get(name, np.zeros(0))
-        if name in frame:
-            _check_count("frame", name, values, bone.dof)
+        values = frame.get(name, _NO_VALUES)
+        if values is not _NO_VALUES and (type(values) is not np.ndarray or values.dtype is not _F8
+                                         or values.ndim != 1 or len(values) != len(bone.dof)):
+            values = _bone_values(None, name, values, bone.dof)
         angles = {d[1]: float(deg(v)) for d, v in zip(bone.dof, values) if d.startswith("r")}
-        local = bone.axis @ euler(angles, "xyz") @ bone.axis.T
+        local = bone.axis @ _euler(angles, "xyz") @ bone.axis.T
         r = rot[p] @ local
         rot[name] = r
         pos[name] = pos[p] + bone.length * skel.scale * (r @ bone.direction)
+    if not np.isfinite(np.concatenate(list(pos.values()))).all():
+        raise NonFiniteError("frame: non-finite positions; expected finite frame values and bone lengths "
+                             "that do not overflow")
     return pos
 
 
@@ -395,25 +491,26 @@ def _values(frames: list[dict[str, np.ndarray]], name: str, dof: list[str]) -> n
     """
     out = np.zeros((len(frames), len(dof)))
     for i, f in enumerate(frames):
-        v = f.get(name)
-        if v is not None:
-            _check_count(f"frame index {i}", name, v, dof)
+        v = f.get(name, _NO_VALUES)
+        if v is not _NO_VALUES:
+            if type(v) is not np.ndarray or v.dtype is not _F8 or v.ndim != 1 or len(v) != len(dof):
+                v = _bone_values(i, name, v, dof)
             out[i] = v
     return out
 
 
-def _chain(skel: Skeleton, joint: str) -> list[str]:
+def _chain(skel: Skeleton, joint: str, what: str = "joint") -> list[str]:
     """The bones from the root's child down to ``joint`` (empty for ``"root"``).
 
     Raises ``hrc.UnknownNameError`` if ``joint`` is not a bone hanging from the root.
     """
-    if joint != "root" and joint not in skel.bones:
+    if not isinstance(joint, str) or (joint != "root" and joint not in skel.bones):
         raise UnknownNameError(
-            f"unknown joint '{joint}'; expected one of: root, {', '.join(skel.bones)}"
+            f"{what}: unknown joint {joint!r}; expected one of: root, {', '.join(skel.bones)}"
         )
     parent_of = {b: p for p, b in skel.parent_first()}
     if joint != "root" and joint not in parent_of:
-        raise UnknownNameError(f"joint '{joint}' is not connected to the root by the hierarchy")
+        raise UnknownNameError(f"{what}: joint '{joint}' is not connected to the root by the hierarchy")
     chain: list[str] = []
     bone: Optional[str] = None if joint == "root" else joint
     while bone is not None:
@@ -430,17 +527,24 @@ def joint_trajectory(skel: Skeleton, frames: list[dict[str, np.ndarray]], joint:
 
     Raises
     ------
+    hrc.InvalidArgumentError
+        If ``skel`` is not a :class:`Skeleton`, ``frames`` not a list (a sequence) of frames
+        or a frame not a dict (a mapping) of bone name -> values.
     hrc.UnknownNameError
-        If ``joint`` is not a bone of the skeleton connected to the root.
+        If ``joint`` is not a bone of the skeleton connected to the root (or not a str).
     hrc.ShapeError
         If a frame lacks the root's values, or gives a bone of the chain other than one value
-        per dof.
+        per dof (or values that are not real numbers).
     hrc.NonFiniteError
         If a position is not finite (non-finite frame values, or an overflow).
     """
+    instance(skel, Skeleton, "skel", "an hrc.sim.cmu.Skeleton")
+    if not isinstance(frames, Sequence) or isinstance(frames, (str, bytes, bytearray)):
+        raise InvalidArgumentError(f"frames: expected a list of frames (dicts of bone name -> values, as "
+                                   f"read_amc gives), got {type(frames).__name__}")
     chain = _chain(skel, joint)
     for i, f in enumerate(frames):
-        _check_root(f"frame index {i}", f, skel.root_order)
+        _check_root(i, f, skel.root_order)
     if not frames:
         return np.zeros((0, 3))
     count = len(frames)
@@ -463,8 +567,8 @@ def joint_trajectory(skel: Skeleton, frames: list[dict[str, np.ndarray]], joint:
 
 
 def _check_rate(what: str, value: float) -> None:
-    """Raise ``hrc.InvalidArgumentError`` unless ``value`` is a finite rate > 0."""
-    if not (isinstance(value, Real) and math.isfinite(value) and value > 0):
+    """Raise ``hrc.InvalidArgumentError`` unless ``value`` is a finite rate > 0 (not a bool)."""
+    if not (isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
         raise InvalidArgumentError(f"{what} must be a finite number > 0 (Hz), got {value!r}")
 
 
@@ -479,27 +583,33 @@ def wrist_trajectory(
     hrc.UnknownNameError
         If ``side`` is not ``"r"`` or ``"l"``, or the skeleton has no such wrist.
     hrc.InvalidArgumentError
-        If a rate is not a finite number > 0, or ``target_rate`` exceeds ``rate`` (frames
-        are only kept, never made up).
+        If a rate is not a finite number > 0 (or is a bool), ``target_rate`` exceeds ``rate``
+        (frames are only kept, never made up) or ``rate / target_rate`` overflows.
     hrc.FileReadError
-        If a file is not valid (see :func:`read_asf`, :func:`read_amc`).
+        If ``asf`` or ``amc`` is not a file path (a str or os.PathLike), or a file is not valid
+        (see :func:`read_asf`, :func:`read_amc`).
     hrc.ShapeError
         If the frames lack, or give the wrong number of values for, a bone of the wrist chain.
     """
-    if side not in ("r", "l"):
-        raise UnknownNameError(f"unknown side '{side}'; expected one of: r, l")
+    if not isinstance(side, str) or side not in ("r", "l"):
+        raise UnknownNameError(f"side: unknown side {side!r}; expected one of: r, l")
+    _path(asf, "asf")
+    _path(amc, "amc")
     _check_rate("rate", rate)
     _check_rate("target_rate", target_rate)
     if target_rate > rate:
         raise InvalidArgumentError(
             f"target_rate ({target_rate} Hz) must not exceed rate ({rate} Hz)"
         )
+    if not math.isfinite(rate / target_rate):  # round() of it would raise OverflowError
+        raise InvalidArgumentError(f"target_rate: rate / target_rate overflows ({rate} / {target_rate} Hz); "
+                                   "expected a ratio of at most 1.8e308")
     skel = read_asf(asf)
     frames = read_amc(amc)
     joint = f"{side}radius"
     # joint_trajectory takes a left-out bone as zero angles; from a file (every frame lists
     # the same bones) that means a skeleton/motion mismatch
-    lacking = [b for b in _chain(skel, joint) if skel.bones[b].dof and b not in frames[0]]
+    lacking = [b for b in _chain(skel, joint, "side") if skel.bones[b].dof and b not in frames[0]]
     if lacking:
         raise ShapeError(f"{amc}: the frames give no values for {', '.join(lacking)}; expected "
                          f"every bone with dofs on the {joint} chain")

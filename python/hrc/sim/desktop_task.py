@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from itertools import permutations
+from typing import Any
 
 TRAJECTORY_TYPES: tuple[str, ...] = ("fetching", "screwing", "receiving", "taping")
 OBJECTS: tuple[str, ...] = (
@@ -106,30 +107,60 @@ def action_label(trajectory_type: str, obj: str) -> int:
     Raises
     ------
     hrc.UnknownNameError
-        For a trajectory type or object the task does not know.
+        For a trajectory type or object the task does not know (or not a str).
     """
     from hrc import UnknownNameError
 
-    if trajectory_type not in TRAJECTORY_TYPES:
+    if not isinstance(trajectory_type, str) or trajectory_type not in TRAJECTORY_TYPES:
         raise UnknownNameError(
-            f"unknown trajectory type '{trajectory_type}'; expected one of: "
+            f"trajectory_type: unknown trajectory type {trajectory_type!r}; expected one of: "
             + ", ".join(TRAJECTORY_TYPES)
         )
-    if obj not in OBJECTS:
-        raise UnknownNameError(f"unknown object '{obj}'; expected one of: " + ", ".join(OBJECTS))
+    if not isinstance(obj, str) or obj not in OBJECTS:
+        raise UnknownNameError(f"obj: unknown object {obj!r}; expected one of: " + ", ".join(OBJECTS))
     return TRAJECTORY_TYPES.index(trajectory_type) * len(OBJECTS) + OBJECTS.index(obj)
 
 
+def _names(seq: Any, what: str, expected: str) -> tuple[Any, ...]:
+    """``seq`` as a tuple, refusing text (``"H1"`` would be read as the ids ``H`` and ``1``)
+    and what is not a sequence (raises ``hrc.InvalidArgumentError``)."""
+    from hrc import InvalidArgumentError
+
+    if isinstance(seq, (str, bytes, bytearray)):
+        raise InvalidArgumentError(f"{what}: expected a sequence of {expected}, got {type(seq).__name__} "
+                                   f"{seq!r:.40} (text is not split into names)")
+    try:
+        return tuple(seq)
+    except TypeError:
+        raise InvalidArgumentError(f"{what}: expected a sequence of {expected}, got {type(seq).__name__}") from None
+
+
 def plan_name(order: tuple[str, ...]) -> str:
-    """The name of the plan doing the subtasks in ``order``, e.g. ``cpu_fan>system_fan>cables``."""
-    return ">".join(order)
+    """The name of the plan doing the subtasks in ``order``, e.g. ``cpu_fan>system_fan>cables``.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``order`` not a sequence (a str is refused, not split) or not every subtask once.
+    hrc.UnknownNameError
+        An element of ``order`` that is not a subtask of :data:`SUBTASKS`.
+    """
+    from hrc import InvalidArgumentError, UnknownNameError
+
+    names = _names(order, "order", "subtask names (e.g. ('cpu_fan', 'system_fan', 'cables'))")
+    for i, s in enumerate(names):
+        if not isinstance(s, str) or s not in SUBTASKS:
+            raise UnknownNameError(f"order[{i}]: unknown subtask {s!r}; expected one of: " + ", ".join(SUBTASKS))
+    if sorted(names) != sorted(SUBTASKS):
+        raise InvalidArgumentError(f"order: expected each subtask ({', '.join(SUBTASKS)}) once, got {names}")
+    return ">".join(names)
 
 
 def plans() -> dict[str, tuple[str, ...]]:
     """The six plans: plan name -> human action ids in order."""
     out: dict[str, tuple[str, ...]] = {}
-    for order in permutations(SUBTASKS):
-        out[plan_name(order)] = tuple(h for s in order for h in SUBTASKS[s].human)
+    for order in permutations(SUBTASKS):  # plan_name's own checks are not needed for these
+        out[">".join(order)] = tuple(h for s in order for h in SUBTASKS[s].human)
     return out
 
 
@@ -148,13 +179,19 @@ def robot_actions_after(plan: str, j: int) -> list[str]:
     Raises
     ------
     hrc.UnknownNameError
-        For an unknown plan name.
+        For an unknown plan name (or not a str).
+    hrc.InvalidArgumentError
+        ``j`` not an integer >= -1 (a bool is refused).
     """
     from hrc import UnknownNameError
 
     table = plans()
-    if plan not in table:
-        raise UnknownNameError(f"unknown plan '{plan}'; expected one of: " + ", ".join(table))
+    if not isinstance(plan, str) or plan not in table:
+        raise UnknownNameError(f"plan: unknown plan {plan!r}; expected one of: " + ", ".join(table))
+    if type(j) is not int or j < -1:  # the per-observation path: an int passes with two tests
+        from hrc._arrays import count
+
+        j = count(j, "j", -1)
     seq = table[plan]
     pending = []
     for s in plan.split(">"):
@@ -167,5 +204,23 @@ def robot_actions_after(plan: str, j: int) -> list[str]:
 
 def consistent_plans(done: tuple[str, ...]) -> set[str]:
     """The plans whose action sequence begins with the action ids ``done`` (§3.3.3: an estimate
-    is correct when it is one of the plans consistent with the actions so far)."""
-    return {name for name, seq in plans().items() if seq[: len(done)] == tuple(done)}
+    is correct when it is one of the plans consistent with the actions so far).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``done`` not a sequence of action ids (a str is refused, not split into characters).
+    hrc.UnknownNameError
+        An element of ``done`` that is not an action id of :data:`HUMAN_ACTIONS`.
+    """
+    # a tuple (as Trial.consistent_plans passes per frame) needs no conversion
+    prefix = done if type(done) is tuple else _names(done, "done", "action ids (e.g. ('H1', 'H2'))")
+    out = {name for name, seq in plans().items() if seq[: len(prefix)] == prefix}
+    if not out:  # only then can an element be unknown: the consistent path checks nothing more
+        from hrc import UnknownNameError
+
+        for i, a in enumerate(prefix):
+            if not isinstance(a, str) or a not in HUMAN_ACTIONS:
+                raise UnknownNameError(f"done[{i}]: unknown action {a!r}; expected one of: "
+                                       + ", ".join(HUMAN_ACTIONS))
+    return out

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import real_array, real_number
+from hrc._arrays import finite_setting, instance, real_array, real_number
 
 from hrc.sim.desktop_task import HUMAN_ACTIONS, OBJECTS, TRAJECTORY_TYPES, plans
 from hrc.sim.hand import keypoints_world, rotation_rpy
@@ -160,6 +160,14 @@ class Subject:
     dropout: float = 0.004
 
 
+def _check_name(name: Any) -> None:
+    """Raise ``hrc.InvalidArgumentError`` unless the subject's ``name`` is a str."""
+    if not isinstance(name, str):
+        from hrc import InvalidArgumentError
+
+        raise InvalidArgumentError(f"name: expected a str (the subject's label), got {type(name).__name__}")
+
+
 def sample_subject(rng: np.random.Generator, name: str = "subject") -> Subject:
     """Draw a subject from the population the experiments use (documented ranges).
 
@@ -170,7 +178,14 @@ def sample_subject(rng: np.random.Generator, name: str = "subject") -> Subject:
     one episode every five actions (in our runs such subjects reached 88-91 % TT). The
     episodes of a trial stay random (Poisson, see ``maybe_distract``), so subjects with the
     same rate still differ from trial to trial.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``rng`` not a numpy Generator, ``name`` not a str.
     """
+    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    _check_name(name)
     return Subject(
         name=name,
         tempo=float(rng.uniform(0.8, 1.25)),
@@ -266,7 +281,15 @@ class Trial:
         the action's first frame of its own motion (KIND_TYPE) at which the noise-free hand
         moves faster than ``speed_threshold`` (m/s): the start of the reach (or of the move to
         the part or the cables) that begins the action.
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``speed_threshold`` not one real number (a bool, text, an array).
+        hrc.InvalidArgumentError
+            ``speed_threshold`` not finite or negative.
         """
+        speed_threshold = finite_setting(speed_threshold, "speed_threshold", ">= 0")
         dt = float(self.t[1] - self.t[0]) if len(self) > 1 else 1.0
         speed = np.r_[0.0, np.linalg.norm(np.diff(self.true_hand, axis=0), axis=1) / dt]
         out = np.zeros(len(self.actions), dtype=int)
@@ -549,6 +572,24 @@ def _sensor(trial_pos, rotation, grip, subject: Subject, cell: WorkCell,
     return hand, kp
 
 
+def _check_fps(fps: Any) -> float:
+    """``fps`` as a float: a frame rate in [20, 30] Hz, a Kinect's body-tracking rate.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``fps`` not one real number (a bool, text, an array).
+    hrc.InvalidArgumentError
+        ``fps`` outside [20, 30] (or NaN).
+    """
+    from hrc import InvalidArgumentError
+
+    v = finite_setting(fps, "fps")
+    if not (20.0 <= v <= 30.0):
+        raise InvalidArgumentError(f"fps must lie in [20, 30] Hz (a Kinect's rate), got {v}")
+    return v
+
+
 def simulate_trial(
     plan: str,
     subject: Subject,
@@ -575,17 +616,22 @@ def simulate_trial(
     Raises
     ------
     hrc.UnknownNameError
-        Unknown plan.
+        Unknown plan (or not a str).
+    hrc.ShapeError
+        ``fps`` not one real number (a bool, text, an array).
     hrc.InvalidArgumentError
-        ``fps`` outside [20, 30].
+        ``fps`` outside [20, 30]; ``subject`` not a :class:`Subject`, ``rng`` not a numpy
+        Generator, ``cell`` not a :class:`~hrc.sim.workcell.WorkCell` (or None).
     """
-    from hrc import InvalidArgumentError, UnknownNameError
+    from hrc import UnknownNameError
 
     table = plans()
-    if plan not in table:
-        raise UnknownNameError(f"unknown plan '{plan}'; expected one of: " + ", ".join(table))
-    if not (20.0 <= fps <= 30.0):
-        raise InvalidArgumentError(f"fps must lie in [20, 30] Hz (a Kinect's rate), got {fps}")
+    if not isinstance(plan, str) or plan not in table:
+        raise UnknownNameError(f"plan: unknown plan {plan!r}; expected one of: " + ", ".join(table))
+    instance(subject, Subject, "subject", "an hrc.sim.human.Subject")
+    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    instance(cell, WorkCell, "cell", "an hrc.sim.workcell.WorkCell", optional=True)
+    fps = _check_fps(fps)
     cell = cell or default_workcell()
     sim = _Simulator(subject, cell, rng, fps)
     sim.track.add(cell.rest[None, :], 0.0, 0.2, 0.0, 0.3, 0, KIND_TRANSITION,

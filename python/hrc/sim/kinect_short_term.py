@@ -27,8 +27,12 @@ Readings:
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from hrc import InvalidArgumentError
+from hrc._arrays import count, finite_setting, instance
 from hrc.sim.desktop_task import SUBTASKS, plans
 from hrc.sim.human import sample_subject, simulate_trial
 from hrc.sim.reaching_short_term import smooth
@@ -42,6 +46,23 @@ def _unbroken_runs(positions: np.ndarray, min_length: int) -> list[np.ndarray]:
     ok = np.all(np.isfinite(positions), axis=1)
     edges = np.flatnonzero(np.diff(np.concatenate([[0], ok.astype(np.int8), [0]])))
     return [positions[a:b] for a, b in zip(edges[0::2], edges[1::2]) if b - a >= min_length]
+
+
+def _check(rng: Any, fps: Any, min_length: Any) -> tuple[float, int]:
+    """The arguments both functions take, checked: (fps, min_length)."""
+    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    fps = finite_setting(fps, "fps")
+    if not 20.0 <= fps <= 30.0:
+        raise InvalidArgumentError(f"fps must lie in [20, 30] Hz (a Kinect's rate), got {fps}")
+    return fps, _at_least_one(min_length, "min_length", "frames")
+
+
+def _at_least_one(v: Any, what: str, unit: str) -> int:
+    """A count >= 1 (not a bool); the message says "at least 1" as it always did."""
+    v = count(v, what, None)
+    if v < 1:
+        raise InvalidArgumentError(f"{what}: must be at least 1 ({unit}), got {v}")
+    return v
 
 
 def subject_trajectories(rng: np.random.Generator, trials: int, *, fps: float = 20.0,
@@ -70,12 +91,15 @@ def subject_trajectories(rng: np.random.Generator, trials: int, *, fps: float = 
     Raises
     ------
     hrc.InvalidArgumentError
-        ``trials`` or ``min_length`` below 1, ``fps`` outside [20, 30].
+        ``rng`` not a numpy Generator; ``trials`` or ``min_length`` not an integer >= 1 (a
+        bool is refused); ``fps`` outside [20, 30]; ``name`` not a str.
+    hrc.ShapeError
+        ``fps`` not one real number (a bool, text, an array).
     """
-    from hrc import InvalidArgumentError
-
-    if trials < 1 or min_length < 1:
-        raise InvalidArgumentError(f"trials and min_length must be at least 1, got {trials} and {min_length}")
+    fps, min_length = _check(rng, fps, min_length)
+    trials = _at_least_one(trials, "trials", "plans")
+    if not isinstance(name, str):
+        raise InvalidArgumentError(f"name: expected a str (the subject's label), got {type(name).__name__}")
     subject = sample_subject(rng, name)
     names = list(plans())
     out: list[tuple[int, np.ndarray]] = []
@@ -94,6 +118,18 @@ def subject_trajectories(rng: np.random.Generator, trials: int, *, fps: float = 
 def dataset(rng: np.random.Generator, subjects: int, trials_per_subject: int, *, fps: float = 20.0,
             min_length: int = 6) -> list[list[tuple[int, np.ndarray]]]:
     """``subjects`` new people, ``trials_per_subject`` plans each: per subject, the list that
-    :func:`subject_trajectories` gives."""
+    :func:`subject_trajectories` gives.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``rng`` not a numpy Generator; ``subjects`` not an integer >= 0, ``trials_per_subject``
+        or ``min_length`` not an integer >= 1 (a bool is refused); ``fps`` outside [20, 30].
+    hrc.ShapeError
+        ``fps`` not one real number (a bool, text, an array).
+    """
+    fps, min_length = _check(rng, fps, min_length)
+    subjects = count(subjects, "subjects", 0)
+    trials_per_subject = _at_least_one(trials_per_subject, "trials_per_subject", "plans")
     return [subject_trajectories(rng, trials_per_subject, fps=fps, min_length=min_length, name=f"subject {i}")
             for i in range(subjects)]

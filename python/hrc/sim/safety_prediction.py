@@ -109,12 +109,21 @@ class AdaptiveHandPredictor:
         The chapter-4 predictor; its M must cover what the scenario asks for.
     dt
         The sample period it was trained at (s); a call at another period is an error.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``predictor`` without ``step(position, label)`` and ``future``; ``dt`` not a finite
+        period > 0.
+    hrc.ShapeError
+        ``dt`` not one real number (a bool, text, an array).
     """
 
     def __init__(self, predictor: Any, dt: float) -> None:
-        if not (np.isfinite(dt) and dt > 0):
-            raise InvalidArgumentError(f"dt must be positive and finite, got {dt}")
-        self.predictor, self.dt = predictor, float(dt)
+        if not (callable(getattr(predictor, "step", None)) and hasattr(predictor, "future")):
+            raise InvalidArgumentError(f"predictor: expected a ShortTermPredictor (an object with step(position, "
+                                       f"label) and future), got {type(predictor).__name__}")
+        self.predictor, self.dt = predictor, finite_setting(dt, "dt", "> 0")
 
     @property
     def horizon(self) -> int:
@@ -159,7 +168,18 @@ class TrainingSummary:
 
 def hand_tracks(scenario: Scenario, seed: int, n_aggressive: int, n_normal: int) -> list[np.ndarray]:
     """Perceived right-hand tracks (T, 3) of scenario trials drawn from ``seed``'s own streams
-    (the scenario's current predictor in the loop, with prediction on)."""
+    (the scenario's current predictor in the loop, with prediction on).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``scenario`` not a :class:`Scenario`; ``seed`` not an integer >= 0, a trial count not
+        an integer in [0, 10**6] (none of them a bool).
+    """
+    instance(scenario, Scenario, "scenario", "a Scenario")
+    seed = count(seed, "seed", 0)
+    n_aggressive = count(n_aggressive, "n_aggressive", 0, 10**6)
+    n_normal = count(n_normal, "n_normal", 0, 10**6)
     tracks = []
     for aggressive, n, stream in ((True, n_aggressive, 1), (False, n_normal, 2)):
         for i in range(n):

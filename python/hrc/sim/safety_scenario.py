@@ -219,9 +219,42 @@ class SimulatedHuman:
 
 
 def minimum_jerk(p0: np.ndarray, p1: np.ndarray, s: float) -> np.ndarray:
-    """Minimum-jerk interpolation at phase s in [0, 1]."""
+    """Minimum-jerk interpolation at phase s in [0, 1] (clamped to it) from ``p0`` to ``p1``.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``p0`` or ``p1`` not real numbers (complex, text, ragged or masked values) or not an
+        array of coordinates (a scalar, None), the two of different shapes; ``s`` not one real
+        number (a bool, text, an array).
+    hrc.InvalidArgumentError
+        ``s`` not finite.
+    hrc.NonFiniteError
+        ``p0`` or ``p1`` not finite, or their difference overflowing.
+    """
+    # the per-step path of a trial: float arrays and a float pass with a few type tests
+    if type(p0) is not np.ndarray or p0.dtype.char != "d" or not p0.ndim:
+        p0 = real_array(p0, "p0")
+        if not p0.ndim:  # also None, which numpy reads as NaN
+            raise ShapeError(f"p0: expected a position (one or more coordinates), got shape {p0.shape}")
+    if type(p1) is not np.ndarray or p1.dtype.char != "d" or not p1.ndim:
+        p1 = real_array(p1, "p1")
+        if not p1.ndim:
+            raise ShapeError(f"p1: expected a position (one or more coordinates), got shape {p1.shape}")
+    if p0.shape != p1.shape:
+        raise ShapeError(f"p0, p1: expected two positions of the same shape, got {p0.shape} and {p1.shape}")
+    if type(s) is not float or not math.isfinite(s):
+        s = finite_setting(s, "s")
     s = min(max(s, 0.0), 1.0)
-    return p0 + (p1 - p0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    out = p0 + (p1 - p0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+    # A non-finite p0 or p1 makes out non-finite, and then its sum; for a position the sum of
+    # the list is the cheap test (a sum that overflows is looked at element by element).
+    small = out.ndim == 1 and len(out) <= 8
+    if not (small and math.isfinite(sum(out.tolist()))) and not np.isfinite(out).all():
+        bad = next((n for n, p in (("p0", p0), ("p1", p1)) if not np.isfinite(p).all()), None)
+        raise NonFiniteError(f"{bad}: expected finite positions" if bad else
+                             "p0, p1: their difference overflows; expected positions of a moderate size")
+    return out
 
 
 # ---------------------------------------------------------------- the scenario

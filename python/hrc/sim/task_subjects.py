@@ -25,11 +25,14 @@ the human starts the first action) and the conflict counts.
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
-from typing import Optional, Protocol
+from typing import Any, Optional, Protocol
 
 import numpy as np
 
+from hrc import InvalidArgumentError, UnknownNameError
+from hrc._arrays import count, finite_setting, instance
 from hrc.planning.task_model import TaskModel
 
 
@@ -96,7 +99,17 @@ class Subject:
 
 
 def make_subjects(model: TaskModel, rng: np.random.Generator, n: int = 6) -> list[Subject]:
-    """``n`` simulated people for ``model`` (six in §6.6.3)."""
+    """``n`` simulated people for ``model`` (six in §6.6.3).
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``model`` not an :class:`hrc.TaskModel`, ``rng`` not a numpy Generator, ``n`` not an
+        integer >= 0 (a bool is refused).
+    """
+    instance(model, TaskModel, "model")
+    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    n = count(n, "n", 0)
     plans = model.plans()
     subjects = []
     for k in range(n):
@@ -129,6 +142,49 @@ class TrialResult:
     robot_done: list[int] = field(default_factory=list)
 
 
+def _capability(cap: Any, model: TaskModel) -> set[int]:
+    """``robot_capability`` as a set of the model's integer action ids.
+
+    Raises ``hrc.InvalidArgumentError`` for what is not an iterable of integer ids (a bool, a
+    str or 1.5 is not an id), ``hrc.UnknownNameError`` for an id the model does not have.
+    """
+    if isinstance(cap, (str, bytes, bytearray)):
+        raise InvalidArgumentError(f"robot_capability: expected an iterable of integer action ids, got "
+                                   f"{type(cap).__name__} {cap!r:.40}")
+    try:
+        items = list(cap)
+    except TypeError:
+        raise InvalidArgumentError(f"robot_capability: expected an iterable of integer action ids or None, got "
+                                   f"{type(cap).__name__}") from None
+    out = set()
+    for a in items:
+        try:
+            if isinstance(a, (bool, np.bool_)):
+                raise TypeError
+            out.add(operator.index(a))
+        except TypeError:
+            raise InvalidArgumentError(f"robot_capability: expected integer action ids, got {a!r:.40} "
+                                       f"({type(a).__name__})") from None
+    bad = sorted(out - set(model.actions))
+    if bad:
+        raise UnknownNameError(f"robot_capability: unknown action(s) {bad}; expected ids in {sorted(model.actions)}")
+    return out
+
+
+def _check_subject(subject: Any, model: TaskModel) -> None:
+    """Raise ``hrc.InvalidArgumentError`` unless ``subject`` is a :class:`Subject` with a
+    duration factor and a plan rank for every action of ``model``."""
+    instance(subject, Subject, "subject", "an hrc.sim.task_subjects.Subject")
+    for what, table in (("jitter", subject.jitter), ("preferred", subject.preferred)):
+        try:
+            missing = sorted(set(model.actions) - set(table))
+        except TypeError:  # not a collection (of hashable ids)
+            missing = sorted(model.actions)
+        if missing:
+            raise InvalidArgumentError(f"subject: its {what} lacks action(s) {missing} of the model; expected a "
+                                       "subject of make_subjects(model, rng)")
+
+
 def run_trial(
     model: TaskModel,
     subject: Subject,
@@ -139,9 +195,30 @@ def run_trial(
     t_conflict: float = 1.0,
     max_time: float = 600.0,
 ) -> TrialResult:
-    """Simulate one collaborative trial of ``model`` (the ground truth) with ``subject``."""
+    """Simulate one collaborative trial of ``model`` (the ground truth) with ``subject``.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``model`` not an :class:`hrc.TaskModel`; ``subject`` not a :class:`Subject` of the
+        model's actions; ``policy`` without ``reset(rng)`` and ``choose(view)``; ``rng`` not
+        a numpy Generator; ``robot_capability`` not None or an iterable of integer action
+        ids; ``t_conflict`` negative or ``max_time`` not > 0 (or either not finite).
+    hrc.ShapeError
+        ``t_conflict`` or ``max_time`` not one real number (a bool, text, an array).
+    hrc.UnknownNameError
+        ``robot_capability`` naming an action the model does not have.
+    """
+    instance(model, TaskModel, "model")
+    _check_subject(subject, model)
+    if not all(callable(getattr(policy, m, None)) for m in ("reset", "choose")):
+        raise InvalidArgumentError(f"policy: expected a RobotPolicy (an object with reset(rng) and "
+                                   f"choose(view)), got {type(policy).__name__}")
+    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    t_conflict = finite_setting(t_conflict, "t_conflict", ">= 0")
+    max_time = finite_setting(max_time, "max_time", "> 0")
     acts = model.actions
-    cap = set(acts) if robot_capability is None else robot_capability
+    cap = set(acts) if robot_capability is None else _capability(robot_capability, model)
     obj = {a: acts[a].object for a in acts}
     done: set[int] = set()
     started: list[int] = []
@@ -215,7 +292,8 @@ def run_trial(
             a = policy.choose(view)
             if a is not None:
                 if a not in acts or a in done or a not in cap or a in started:
-                    raise RuntimeError(f"policy {policy.name} chose an invalid action {a}")
+                    raise RuntimeError(f"policy {getattr(policy, 'name', type(policy).__name__)} chose an "
+                                       f"invalid action {a}")
                 commitments += 1
                 r_action, r_conflicted = a, False
                 if human is not None and obj[human[0]] == obj[a]:
