@@ -30,59 +30,9 @@ from hrc.sim import safety_prediction, safety_scenario
 
 RNG = "rng: expected a numpy.random.Generator, got NoneType"
 
-# root -> rhumerus (2) -> rradius (1) -> rwrist (0.5), along +x at rest; ``length 0.0254`` makes
-# one file unit one metre.
-ASF = """\
-:units
-  length 0.0254
-  angle deg
-:root
-   order TX TY TZ RX RY RZ
-   axis XYZ
-:bonedata
-  begin
-     name rhumerus
-     direction 1 0 0
-     length 2
-     axis 0 0 0  XYZ
-    dof rx ry rz
-  end
-  begin
-     name rradius
-     direction 1 0 0
-     length 1
-     axis 0 0 0  XYZ
-    dof rx
-  end
-  begin
-     name rwrist
-     direction 1 0 0
-     length 0.5
-     axis 0 0 0  XYZ
-    dof ry
-  end
-:hierarchy
-  begin
-    root rhumerus
-    rhumerus rradius
-    rradius rwrist
-  end
-"""
-
-AMC = """\
-:FULLY-SPECIFIED
-:DEGREES
-1
-root 1 0 0 0 0 0
-rhumerus 0 0 0
-rradius 0
-rwrist 0
-2
-root 1 0 0 0 0 0
-rhumerus 0 0 90
-rradius 10
-rwrist 0
-"""
+# The synthetic skeleton and motion of test_cmu: root -> rhumerus (2) -> rradius (1) -> rwrist
+# (0.5), along +x at rest, one file unit one metre.
+from test_cmu import AMC, ASF  # noqa: E402
 
 # Frame 2 by hand: rhumerus turns +x to +y (rz 90), rradius rotates about its own axis (rx 10),
 # which leaves its direction on +y.
@@ -846,3 +796,29 @@ def test_adaptive_hand_predictor_valid_input_unchanged():
         p, a = ap.predict(hist, dt)
         assert np.array_equal(p, hist[-1]) and a == 0.0
     assert AdaptiveHandPredictor(_Echo(), 1).dt == 1.0
+
+
+def test_every_simulation_with_an_rng_refuses_what_is_not_a_generator():
+    """A seed, None or a legacy RandomState failed on the first draw (AttributeError: no
+    'uniform'/'normal'/'integers'), after whatever the function had built."""
+    from hrc.sim import collaboration, reaching, reaching_short_term
+    from hrc.sim.safety_scenario import Scenario
+
+    from hrc.safety import lrmate200id7l
+
+    plan = next(iter(desktop_task.plans()))
+    calls = {
+        "tv_trial": lambda r: reaching_short_term.tv_trial(reaching_short_term.TV_PARAMS[0], r),
+        "ti_trial": lambda r: reaching_short_term.ti_trial(reaching_short_term.TI_PARAMS[0], r),
+        "dataset": lambda r: reaching_short_term.dataset("TI", r, 1),
+        "noisy_axis_profile": lambda r: reaching.noisy_axis_profile(r),
+        "simulate_assembly": lambda r: reaching.simulate_assembly(r, next(iter(reaching.ASSEMBLY_PLANS))),
+        "run_task": lambda r: collaboration.run_task(plan, collaboration.SCHEMES[0], r),
+        "Scenario.trial": lambda r: Scenario(lrmate200id7l()).trial(r, aggressive=False, use_prediction=False),
+    }
+    for call in calls.values():
+        call(np.random.default_rng(0))  # runs with a Generator
+    for name, call in calls.items():
+        for bad in (None, 0, np.random.RandomState(0)):
+            with pytest.raises(InvalidArgumentError, match=r"rng: expected a numpy\.random\.Generator, got"):
+                call(bad)

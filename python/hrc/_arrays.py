@@ -180,6 +180,20 @@ def instance(obj: Any, cls: type, what: str, expected: Optional[str] = None, *, 
                                f"{type(obj).__name__}")
 
 
+def generator(rng: Any, what: str = "rng") -> np.random.Generator:
+    """``rng`` if it is a numpy Generator (``np.random.default_rng(seed)``): a seed, None or
+    the legacy ``RandomState`` fails deep inside otherwise, on its first draw.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``rng`` not a ``numpy.random.Generator``.
+    """
+    if type(rng) is np.random.Generator:
+        return rng
+    return instance(rng, np.random.Generator, what, "a numpy.random.Generator")
+
+
 def flag(v: Any, what: str) -> bool:
     """A True/False setting: any other object (the text "no", 0.0, None) is refused, not read
     as its truth value.

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from hrc import InvalidArgumentError, UnknownNameError
-from hrc._arrays import finite_setting, instance, integer
+from hrc._arrays import finite_setting, generator, integer
 from hrc.sim import desktop_task
 
 #: Most frames of one simulated trial (``frame_rate * duration_s[1]`` per action).
@@ -132,9 +132,7 @@ def classify(true_type: str, rates: dict[str, float], rng: np.random.Generator) 
     if type(rate) is not float or not 0.0 <= rate <= 1.0:
         _mapping(rates, "rates")
         rate = _rate(rates, true_type)
-    if type(rng) is not np.random.Generator:
-        instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
-    return _classify(true_type, rate, rng)
+    return _classify(true_type, rate, generator(rng))
 
 
 def _classify(true_type: str, rate: float, rng: np.random.Generator) -> str:
@@ -186,7 +184,7 @@ def simulate_trial(
     types = desktop_task.TRAJECTORY_TYPES
     _mapping(rates, "rates")
     rate = {t: _rate(rates, t) for t in types}
-    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    generator(rng)
     frame_rate = finite_setting(frame_rate, "frame_rate", "> 0")
     pair = tuple(duration_s) if isinstance(duration_s, (tuple, list, np.ndarray)) else ()
     if len(pair) != 2:

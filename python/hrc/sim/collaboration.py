@@ -24,6 +24,7 @@ from typing import Optional
 import numpy as np
 
 import hrc
+from hrc._arrays import generator
 from hrc.planning.plan_following import PlanFollower
 from hrc.sim import action_sequences, desktop_task
 
@@ -83,6 +84,7 @@ def run_task(plan: str, scheme: str, rng: np.random.Generator, cfg: CellConfig =
     hrc.UnknownNameError
         For an unknown plan or scheme.
     """
+    rng = generator(rng)
     plans = desktop_task.plans()
     if plan not in plans:
         raise hrc.UnknownNameError(f"unknown plan '{plan}'; expected one of: " + ", ".join(plans))

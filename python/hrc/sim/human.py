@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import finite_setting, instance, real_array, real_number
+from hrc._arrays import finite_setting, generator, instance, real_array, real_number
 
 from hrc.sim.desktop_task import HUMAN_ACTIONS, OBJECTS, TRAJECTORY_TYPES, plans
 from hrc.sim.hand import keypoints_world, rotation_rpy
@@ -184,7 +184,7 @@ def sample_subject(rng: np.random.Generator, name: str = "subject") -> Subject:
     hrc.InvalidArgumentError
         ``rng`` not a numpy Generator, ``name`` not a str.
     """
-    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    generator(rng)
     _check_name(name)
     return Subject(
         name=name,
@@ -629,7 +629,7 @@ def simulate_trial(
     if not isinstance(plan, str) or plan not in table:
         raise UnknownNameError(f"plan: unknown plan {plan!r}; expected one of: " + ", ".join(table))
     instance(subject, Subject, "subject", "an hrc.sim.human.Subject")
-    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    generator(rng)
     instance(cell, WorkCell, "cell", "an hrc.sim.workcell.WorkCell", optional=True)
     fps = _check_fps(fps)
     cell = cell or default_workcell()

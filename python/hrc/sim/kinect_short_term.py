@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from hrc import InvalidArgumentError
-from hrc._arrays import count, finite_setting, instance
+from hrc._arrays import count, finite_setting, generator
 from hrc.sim.desktop_task import SUBTASKS, plans
 from hrc.sim.human import sample_subject, simulate_trial
 from hrc.sim.reaching_short_term import smooth
@@ -50,7 +50,7 @@ def _unbroken_runs(positions: np.ndarray, min_length: int) -> list[np.ndarray]:
 
 def _check(rng: Any, fps: Any, min_length: Any) -> tuple[float, int]:
     """The arguments both functions take, checked: (fps, min_length)."""
-    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    generator(rng)
     fps = finite_setting(fps, "fps")
     if not 20.0 <= fps <= 30.0:
         raise InvalidArgumentError(f"fps must lie in [20, 30] Hz (a Kinect's rate), got {fps}")

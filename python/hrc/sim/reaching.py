@@ -23,7 +23,7 @@ from typing import Optional
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, integer, real_array, setting
+from hrc._arrays import MAX_COORDINATE, check_magnitude, generator, integer, real_array, setting
 from hrc._core import (
     FileReadError,
     HrcError,
@@ -175,6 +175,7 @@ def noisy_axis_profile(rng: np.random.Generator, m: int = 46) -> tuple[np.ndarra
     0.85 s at a random speed, sigma about 0.28 / 0.18 / 0.14, t0 just before the first sample;
     ``m`` samples over 1.4 s with Gaussian noise of 1-5 % of the peak speed.
     """
+    rng = generator(rng)
     s = np.exp(rng.normal(0, 0.15))
     d = rng.choice([-1, 1]) * rng.uniform(0.05, 0.5)
     frac = np.clip(np.array([0.86, 0.11, 0.03]) + rng.normal(0, [0.03, 0.02, 0.01]), 0.01, None)
@@ -335,6 +336,7 @@ def simulate_assembly(rng: np.random.Generator, plan: str) -> list[tuple[str, Tr
     hrc.UnknownNameError
         ``plan`` not a key of :data:`ASSEMBLY_PLANS`.
     """
+    rng = generator(rng)
     parts = ASSEMBLY_PLANS[_name(plan, "assembly plan", list(ASSEMBLY_PLANS))]
     pos = LAYOUT["home"].copy()
     out = []

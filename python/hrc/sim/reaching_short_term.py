@@ -46,7 +46,7 @@ import numpy as np
 import numpy.typing as npt
 
 from hrc import InvalidArgumentError, NonFiniteError, ShapeError
-from hrc._arrays import count, finite_setting, real_array
+from hrc._arrays import count, finite_setting, generator, real_array
 
 #: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
 TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95))
@@ -82,6 +82,7 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
         One of those settings not finite or out of range; more than :data:`MAX_SAMPLES`
         samples.
     """
+    rng = generator(rng)
     duration, dt, shift = finite_setting(duration, "duration"), finite_setting(dt, "dt"), finite_setting(shift, "shift")
     jitter, pace_drift = finite_setting(jitter, "jitter"), finite_setting(pace_drift, "pace_drift")
     pace_range = finite_setting(pace_range, "pace_range")
@@ -125,6 +126,7 @@ def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 
         ``steps`` not an integer >= 1 (a bool, 2.5, text), ``noise`` or ``init`` out of range,
         or parameters that diverge.
     """
+    rng = generator(rng)
     steps = count(steps, "steps", 1)
     noise, init = finite_setting(noise, "noise"), finite_setting(init, "init")
     if not (0 <= noise <= 0.2 and 0 <= init <= 1.0):
@@ -155,6 +157,7 @@ def dataset(kind: str, rng: np.random.Generator, trials_per_motion: int = 50, **
     hrc.InvalidArgumentError
         ``trials_per_motion`` not an integer >= 0; the trial function's errors for ``kw``.
     """
+    rng = generator(rng)
     trials_per_motion = count(trials_per_motion, "trials_per_motion", 0)
     gen: Callable[..., npt.NDArray[np.float64]]  # ti_trial or tv_trial, called with the caller's keywords
     if kind == "TI":

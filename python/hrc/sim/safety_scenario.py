@@ -37,7 +37,7 @@ from typing import Optional, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import count, finite_setting, instance, integer, real_array, real_number
+from hrc._arrays import count, finite_setting, generator, instance, integer, real_array, real_number
 from hrc._core import Capsules, InvalidArgumentError, NonFiniteError, Robot, SafetyController, ShapeError
 from hrc.safety.control import predicted_hand_capsules
 from hrc.safety.human import HumanModel
@@ -437,6 +437,7 @@ class Scenario:
         positions and every prediction made. With prediction, a predictor that has
         ``new_trial()`` is told the trial starts.
         """
+        rng = generator(rng)
         c = self.cfg
         self._prediction = None
         self._record = record

@@ -32,7 +32,7 @@ from typing import Any, Optional, Protocol
 import numpy as np
 
 from hrc import InvalidArgumentError, UnknownNameError
-from hrc._arrays import count, finite_setting, instance
+from hrc._arrays import count, finite_setting, generator, instance
 from hrc.planning.task_model import TaskModel
 
 
@@ -108,7 +108,7 @@ def make_subjects(model: TaskModel, rng: np.random.Generator, n: int = 6) -> lis
         integer >= 0 (a bool is refused).
     """
     instance(model, TaskModel, "model")
-    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    generator(rng)
     n = count(n, "n", 0)
     plans = model.plans()
     subjects = []
@@ -214,7 +214,7 @@ def run_trial(
     if not all(callable(getattr(policy, m, None)) for m in ("reset", "choose")):
         raise InvalidArgumentError(f"policy: expected a RobotPolicy (an object with reset(rng) and "
                                    f"choose(view)), got {type(policy).__name__}")
-    instance(rng, np.random.Generator, "rng", "a numpy.random.Generator")
+    generator(rng)
     t_conflict = finite_setting(t_conflict, "t_conflict", ">= 0")
     max_time = finite_setting(max_time, "max_time", "> 0")
     acts = model.actions
