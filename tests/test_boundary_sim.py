@@ -822,3 +822,36 @@ def test_every_simulation_with_an_rng_refuses_what_is_not_a_generator():
         for bad in (None, 0, np.random.RandomState(0)):
             with pytest.raises(InvalidArgumentError, match=r"rng: expected a numpy\.random\.Generator, got"):
                 call(bad)
+
+
+def test_collaboration_cell_config_and_run_task_check_their_arguments():
+    """CellConfig took anything (a frame rate of 0 divided by zero inside the run, text ran
+    into TypeError); run_task read a list plan as a TypeError (unhashable) and any cfg."""
+    from hrc.sim import collaboration as col
+
+    for kw, error, msg in [
+        (dict(frame_rate=0.0), InvalidArgumentError, "frame_rate: expected a finite number > 0, got 0.0"),
+        (dict(frame_rate="30"), ShapeError, "frame_rate: expected"),
+        (dict(beta=True), ShapeError, "beta: expected a number, got bool"),
+        (dict(recover_s=-1.0), InvalidArgumentError, "recover_s: expected a finite number >= 0"),
+        (dict(threshold=1.5), InvalidArgumentError, r"threshold: expected a posterior probability in \[0, 1\]"),
+        (dict(delta_pct=float("nan")), InvalidArgumentError, "delta_pct: expected a finite number, got nan"),
+        (dict(deliver_s=6.0), InvalidArgumentError, r"deliver_s: expected two durations \(low, high\)"),
+        (dict(deliver_s=(8.0, 6.0)), InvalidArgumentError, r"deliver_s: expected low <= high, got \(8.0, 6.0\)"),
+        (dict(deliver_s=(-1.0, 6.0)), InvalidArgumentError, "deliver_s: expected a finite number >= 0"),
+    ]:
+        with pytest.raises(error, match=msg):
+            col.CellConfig(**kw)
+    plan = next(iter(desktop_task.plans()))
+    rng = np.random.default_rng(0)
+    with pytest.raises(UnknownNameError, match=r"plan: unknown plan \['x'\]; expected one of"):
+        col.run_task(["x"], col.SCHEMES[0], rng)
+    with pytest.raises(UnknownNameError, match="scheme: unknown scheme None; expected one of"):
+        col.run_task(plan, None, rng)
+    with pytest.raises(InvalidArgumentError, match="cfg: expected an hrc.sim.collaboration.CellConfig, got dict"):
+        col.run_task(plan, col.SCHEMES[0], rng, {"frame_rate": 30.0})
+    # valid settings as before: ints and numpy scalars are the same numbers
+    a = col.run_task(plan, col.SCHEMES[0], np.random.default_rng(1), col.CellConfig(frame_rate=10.0))
+    b = col.run_task(plan, col.SCHEMES[0], np.random.default_rng(1),
+                     col.CellConfig(frame_rate=np.int64(10), deliver_s=[6, np.float32(8.0)], beta=20))
+    assert a == b

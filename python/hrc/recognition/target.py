@@ -386,7 +386,7 @@ class TargetEstimator:
         pos = check_positions(positions, len(self.objects), "positions")
         dt = real_number(dt, "dt")
         if not 0 < dt < math.inf:
-            raise InvalidArgumentError(f"dt must be positive and finite, got {dt}")
+            raise InvalidArgumentError(f"dt: expected a positive finite time step (s), got {dt}")
         h = real_array(hand, "hand")
         if h.shape != (3,):
             raise ShapeError(f"hand: expected a (3,) position, got shape {h.shape}")

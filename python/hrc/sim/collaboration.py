@@ -24,7 +24,7 @@ from typing import Optional
 import numpy as np
 
 import hrc
-from hrc._arrays import generator
+from hrc._arrays import finite_setting, generator, instance
 from hrc.planning.plan_following import PlanFollower
 from hrc.sim import action_sequences, desktop_task
 
@@ -42,7 +42,17 @@ HUMAN_DURATION_S: dict[str, tuple[float, float]] = {
 
 @dataclass(frozen=True)
 class CellConfig:
-    """Parameters of the simulated cell (seconds unless said otherwise)."""
+    """Parameters of the simulated cell (seconds unless said otherwise).
+
+    Raises
+    ------
+    hrc.ShapeError
+        A setting not one real number (a bool, text, an array).
+    hrc.InvalidArgumentError
+        ``frame_rate`` or ``beta`` not finite and > 0, ``recover_s`` not finite and >= 0,
+        ``deliver_s`` not two finite durations 0 <= low <= high, ``threshold`` outside
+        [0, 1], ``delta_pct`` not finite.
+    """
 
     frame_rate: float = 30.0
     deliver_s: tuple[float, float] = (6.0, 8.0)
@@ -50,6 +60,20 @@ class CellConfig:
     threshold: float = 0.7
     beta: float = 20.0
     delta_pct: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, bound in (("frame_rate", "> 0"), ("recover_s", ">= 0"), ("threshold", ">= 0"), ("beta", "> 0"),
+                            ("delta_pct", None)):
+            object.__setattr__(self, name, finite_setting(getattr(self, name), name, bound))
+        if self.threshold > 1.0:
+            raise hrc.InvalidArgumentError(f"threshold: expected a posterior probability in [0, 1], got {self.threshold}")
+        pair = self.deliver_s
+        if not (isinstance(pair, (tuple, list)) and len(pair) == 2):
+            raise hrc.InvalidArgumentError(f"deliver_s: expected two durations (low, high) in s, got {pair!r:.60}")
+        lo, hi = (finite_setting(v, "deliver_s", ">= 0") for v in pair)
+        if lo > hi:
+            raise hrc.InvalidArgumentError(f"deliver_s: expected low <= high, got ({lo}, {hi})")
+        object.__setattr__(self, "deliver_s", (lo, hi))
 
 
 @dataclass(frozen=True)
@@ -82,14 +106,17 @@ def run_task(plan: str, scheme: str, rng: np.random.Generator, cfg: CellConfig =
     Raises
     ------
     hrc.UnknownNameError
-        For an unknown plan or scheme.
+        For an unknown plan or scheme (or one that is not a str).
+    hrc.InvalidArgumentError
+        ``rng`` not a numpy Generator, ``cfg`` not a :class:`CellConfig`.
     """
     rng = generator(rng)
+    instance(cfg, CellConfig, "cfg", "an hrc.sim.collaboration.CellConfig")
     plans = desktop_task.plans()
-    if plan not in plans:
-        raise hrc.UnknownNameError(f"unknown plan '{plan}'; expected one of: " + ", ".join(plans))
-    if scheme not in SCHEMES:
-        raise hrc.UnknownNameError(f"unknown scheme '{scheme}'; expected one of: " + ", ".join(SCHEMES))
+    if not isinstance(plan, str) or plan not in plans:
+        raise hrc.UnknownNameError(f"plan: unknown plan {plan!r}; expected one of: " + ", ".join(plans))
+    if not isinstance(scheme, str) or scheme not in SCHEMES:
+        raise hrc.UnknownNameError(f"scheme: unknown scheme {scheme!r}; expected one of: " + ", ".join(SCHEMES))
     dt = 1.0 / cfg.frame_rate
     rates = action_sequences.shifted_rates(cfg.delta_pct)
     seq = plans[plan]
