@@ -391,19 +391,20 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
     return ad.beta, v - ad.velocity(mid)
 
 
-def _action(t: npt.ArrayLike, x: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """A recorded action's times (T,) and positions (T, 3), checked (see :func:`fit_beta`)."""
-    t = real_array(t, "t")
-    x = real_array(x, "x")
+def _action(t: npt.ArrayLike, x: npt.ArrayLike, what: str = "") -> tuple[np.ndarray, np.ndarray]:
+    """A recorded action's times (T,) and positions (T, 3), checked (see :func:`fit_beta`);
+    the messages name them ``{what}t`` and ``{what}x``."""
+    t = real_array(t, what + "t")
+    x = real_array(x, what + "x")
     if t.ndim != 1 or t.size < 2:
-        raise ShapeError(f"t: expected shape (T,) with T >= 2 (time stamps, s), got {t.shape}")
+        raise ShapeError(f"{what}t: expected shape (T,) with T >= 2 (time stamps, s), got {t.shape}")
     if x.shape != (t.size, 3):
-        raise ShapeError(f"x: expected shape ({t.size}, 3) (positions, m), got {x.shape}")
-    for what, a in (("t", t), ("x", x)):
+        raise ShapeError(f"{what}x: expected shape ({t.size}, 3) (positions, m), got {x.shape}")
+    for name, a in (("t", t), ("x", x)):
         if not np.all(np.isfinite(a)):
-            raise NonFiniteError(f"{what} must be finite")
+            raise NonFiniteError(f"{what}{name} must be finite")
     if np.any(np.diff(t) <= 0):
-        raise InvalidArgumentError("invalid t: time must be strictly increasing")
+        raise InvalidArgumentError(f"{what}t: time must be strictly increasing")
     return t, x
 
 
@@ -475,23 +476,12 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
 
 def _trial(trial: Any, i: int) -> tuple[np.ndarray, np.ndarray]:
     """:func:`learn_prior`'s ``trials[i]``, a ``(t, x)`` pair, checked as :func:`fit_beta`
-    checks its ``t`` and ``x`` (see :func:`_action`), with errors naming ``trials[i] t`` or
+    checks its ``t`` and ``x`` (:func:`_action`), with errors naming ``trials[i] t`` or
     ``trials[i] x``."""
     if not isinstance(trial, (tuple, list)) or len(trial) != 2:
         raise ShapeError(f"trials[{i}]: expected a (t, x) pair of times (T,) s and positions (T, 3) m, got "
                          f"{type(trial).__name__}" + (f" of length {len(trial)}" if isinstance(trial, (tuple, list)) else ""))
-    what = f"trials[{i}] "
-    t, x = real_array(trial[0], what + "t"), real_array(trial[1], what + "x")
-    if t.ndim != 1 or t.size < 2:
-        raise ShapeError(f"{what}t: expected shape (T,) with T >= 2 (time stamps, s), got {t.shape}")
-    if x.shape != (t.size, 3):
-        raise ShapeError(f"{what}x: expected shape ({t.size}, 3) (positions, m), got {x.shape}")
-    for name, a in (("t", t), ("x", x)):
-        if not np.all(np.isfinite(a)):
-            raise NonFiniteError(f"{what}{name} must be finite")
-    if np.any(np.diff(t) <= 0):
-        raise InvalidArgumentError(f"{what}t: time must be strictly increasing")
-    return t, x
+    return _action(trial[0], trial[1], f"trials[{i}] ")
 
 
 def _trajectory(ad: LognormalAdapter, tk: float, tf: float, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
