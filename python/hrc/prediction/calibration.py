@@ -228,9 +228,14 @@ def horizon_distances(predictor: Any, stream: Stream) -> np.ndarray:
     hrc.ShapeError, hrc.NonFiniteError
         As for :func:`scored_steps`.
     """
+    return _horizon_distances(predictor, _stream(stream))
+
+
+def _horizon_distances(predictor: Any, stream: list[tuple[Any, np.ndarray]]) -> np.ndarray:
+    """:func:`horizon_distances` on a checked ``stream`` (the predictor is checked here)."""
     n, m = _horizons(predictor)
     out = []
-    for step, future in _scored_steps(predictor, _stream(stream), n, m):
+    for step, future in _scored_steps(predictor, stream, n, m):
         mean, cov = _prediction(step, m)
         out.append(_block_distances(cov, mean - future))
     return np.array(out).reshape(-1, m)
@@ -282,7 +287,7 @@ def covariance_scale(make_predictor: Callable[[], Any], stream: Stream, *, level
                                    f"{type(make_predictor).__name__}")
     level, min_steps = _level(level), count(min_steps, "min_steps", 1)
     stream = _stream(stream)
-    d2 = horizon_distances(make_predictor(), stream)
+    d2 = _horizon_distances(make_predictor(), stream)
     if len(d2) < min_steps:
         return 1.0
     if not np.all(np.isfinite(d2)):
@@ -322,6 +327,6 @@ def noise_prior(net: Any, stream: Stream) -> np.ndarray:
     stream = _stream(stream)
     offline = ShortTermPredictor(net, past=net.past, future=net.future, adapt=False)
     n = 3 * net.future
-    errs = [(mean - future).ravel() for (mean, _), future in scored_steps(offline, stream)]
+    errs = [(mean - future).ravel() for (mean, _), future in _scored_steps(offline, stream, net.past, net.future)]
     e = np.array(errs, dtype=float).reshape(-1, n)
     return (e.T @ e + n * float(net.residual_var) * np.eye(n)) / (len(e) + n)
