@@ -137,8 +137,8 @@ class Horizon:
 
 def _model_and_state(model: object, state: object) -> tuple[TaskModel, TaskState]:
     """The ``model`` and ``state`` of :func:`human_chain` and :func:`enabled_subtasks`,
-    checked as :class:`SeparationPlanner` checks its own (its model, :meth:`TaskState.coerce`,
-    the actions of the state known to the model)."""
+    and of :meth:`SeparationPlanner.horizon`, checked: the model, :meth:`TaskState.coerce`,
+    the actions of the state known to the model."""
     m = model if type(model) is TaskModel else require_model(model)
     st = state if type(state) is TaskState else TaskState.coerce(state)  # type: ignore[arg-type]  # coerce refuses other classes
     acts = m.actions
@@ -146,7 +146,6 @@ def _model_and_state(model: object, state: object) -> tuple[TaskModel, TaskState
     # A set difference with the dict is O(len(done)), at C speed (the planner calls this).
     if (h is None or h in acts) and (r is None or r in acts) and not st.done.difference(acts):
         return m, st
-    # SeparationPlanner._check's messages.
     for what, ids in (("done", st.done), ("human_action", (h,)), ("robot_action", (r,))):
         bad = {x for x in ids if x is not None and x not in acts}
         if bad:
@@ -294,8 +293,7 @@ class SeparationPlanner:
 
     def horizon(self, state: Union[TaskState, Mapping[str, object]]) -> Horizon:
         """The planning horizon of ``state`` (§6.5, Fig. 6.5)."""
-        st = TaskState.coerce(state)
-        self._check(st)
+        _, st = _model_and_state(self.model, state)
         chain = _human_chain(self.model, st)  # checked above
         acts = self.model.actions
         t_o = (max(st.human_remaining, 0.0) + sum(acts[a].human_time for a in chain[1:])) if chain else 0.0
@@ -304,13 +302,6 @@ class SeparationPlanner:
             u for u in _enabled_subtasks(self.model, st, set(chain)) if not ({acts[a].object for a in u} & held)
         )
         return Horizon(chain, t_o, subtasks)
-
-    def _check(self, st: TaskState) -> None:
-        every = set(self.model.actions)
-        for what, xs in (("done", st.done), ("human_action", [st.human_action]), ("robot_action", [st.robot_action])):
-            bad = sorted(x for x in xs if x is not None and x not in every)
-            if bad:
-                raise UnknownNameError(f"state.{what}: unknown action(s) {bad}; expected ids in {sorted(every)}")
 
     def solve(self, horizon: Horizon) -> tuple[float, list[bool]]:
         """The MILP (6.1) over a horizon: completion time and the human's assignment (True:

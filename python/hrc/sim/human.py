@@ -572,7 +572,7 @@ def _sensor(trial_pos, rotation, grip, subject: Subject, cell: WorkCell,
     return hand, kp
 
 
-def _check_fps(fps: Any) -> float:
+def check_fps(fps: Any) -> float:
     """``fps`` as a float: a frame rate in [20, 30] Hz, a Kinect's body-tracking rate.
 
     Raises
@@ -631,7 +631,7 @@ def simulate_trial(
     instance(subject, Subject, "subject", "an hrc.sim.human.Subject")
     generator(rng)
     instance(cell, WorkCell, "cell", "an hrc.sim.workcell.WorkCell", optional=True)
-    fps = _check_fps(fps)
+    fps = check_fps(fps)
     cell = cell or default_workcell()
     sim = _Simulator(subject, cell, rng, fps)
     sim.track.add(cell.rest[None, :], 0.0, 0.2, 0.0, 0.3, 0, KIND_TRANSITION,

@@ -32,9 +32,9 @@ from typing import Any
 import numpy as np
 
 from hrc import InvalidArgumentError
-from hrc._arrays import count, finite_setting, generator
+from hrc._arrays import count, generator
 from hrc.sim.desktop_task import SUBTASKS, plans
-from hrc.sim.human import sample_subject, simulate_trial
+from hrc.sim.human import check_fps, sample_subject, simulate_trial
 from hrc.sim.reaching_short_term import smooth
 
 #: The two trajectory types: label -> subtask of :data:`hrc.sim.desktop_task.SUBTASKS`.
@@ -51,10 +51,7 @@ def _unbroken_runs(positions: np.ndarray, min_length: int) -> list[np.ndarray]:
 def _check(rng: Any, fps: Any, min_length: Any) -> tuple[float, int]:
     """The arguments both functions take, checked: (fps, min_length)."""
     generator(rng)
-    fps = finite_setting(fps, "fps")
-    if not 20.0 <= fps <= 30.0:
-        raise InvalidArgumentError(f"fps must lie in [20, 30] Hz (a Kinect's rate), got {fps}")
-    return fps, _at_least_one(min_length, "min_length", "frames")
+    return check_fps(fps), _at_least_one(min_length, "min_length", "frames")
 
 
 def _at_least_one(v: Any, what: str, unit: str) -> int:
@@ -98,9 +95,7 @@ def subject_trajectories(rng: np.random.Generator, trials: int, *, fps: float = 
     """
     fps, min_length = _check(rng, fps, min_length)
     trials = _at_least_one(trials, "trials", "plans")
-    if not isinstance(name, str):
-        raise InvalidArgumentError(f"name: expected a str (the subject's label), got {type(name).__name__}")
-    subject = sample_subject(rng, name)
+    subject = sample_subject(rng, name)  # checks the name
     names = list(plans())
     out: list[tuple[int, np.ndarray]] = []
     for _ in range(trials):
