@@ -10,12 +10,11 @@ lists, huge and negative integers and plain wrong types. The only outcomes allow
   documented exceptions are named where they are checked, see ``NAN_ALLOWED``), and that
   does not depend on the memory layout or dtype of the arrays given (each successful pure
   call is repeated on C-contiguous float64 copies and must agree bit for bit);
-* an exception that is an ``hrc.HrcError`` with a message, or a ``TypeError`` from pyo3's
-  argument conversion of an argument typed as an hrc class or a str (its ``__notes__`` name
-  the argument; float arguments are read by the bindings' own conversion, whose refusals are
-  ``hrc.ShapeError``). A str with a lone surrogate is a ``UnicodeEncodeError`` naming the
-  argument, and an ``OverflowError`` is still accepted for an integer conversion; those are
-  accepted as conversion errors too.
+* an exception that is an ``hrc.HrcError`` with a message. An argument of the wrong type is
+  one too, whatever the argument: a float, a str, a bool, a path, a sequence or an object of
+  an hrc class (the bindings' own conversions refuse it, and pyo3's ``__notes__`` name the
+  argument). A ``TypeError``, ``OverflowError`` or ``UnicodeEncodeError`` from pyo3's own
+  conversion fails, as any other exception does.
 
 A ``PanicException``, any other exception type, a crash or a hang fails. Stateful objects
 (``OpenEndDtw``, ``PlanRecognizer``, ``RlsPaa`` with the MSEE propagators and the noise
@@ -224,13 +223,6 @@ def args(draw, specs: dict):
 
 # ----------------------------------------------------------------------------- checks
 
-PYO3_NOTE = re.compile(r"while processing '(\w+)'")
-# pyo3's argument conversion, its note naming the argument: a wrong type for a class or str
-# argument (TypeError), an OverflowError from an integer conversion, a str with a lone
-# surrogate for a str (UnicodeEncodeError: it has no UTF-8 form).
-CONVERSION_ERRORS = (TypeError, OverflowError, UnicodeEncodeError)
-
-
 def _log(label: str, args, kwargs) -> None:
     if LOG:
         with np.printoptions(threshold=50, precision=17):
@@ -267,13 +259,6 @@ def _run(label: str, fn, *args, **kwargs):
     except core.HrcError as e:
         assert str(e).strip(), f"{label}: {type(e).__name__} without a message"
         return Raised(e)
-    except CONVERSION_ERRORS as e:
-        notes = getattr(e, "__notes__", None) or []
-        if any(PYO3_NOTE.search(n) for n in notes):
-            return Raised(e)
-        raise AssertionError(
-            f"{label} raised {type(e).__name__} outside pyo3's argument conversion: {e}"
-        ) from e
     except (KeyboardInterrupt, SystemExit):
         raise
     except BaseException as e:  # pyo3's PanicException derives from BaseException
@@ -630,8 +615,9 @@ def test_plan_library(kw, probes):
     for p in probes:
         r = expect("PlanLibrary.__getitem__", lambda p: lib[p], p)
         c = expect("PlanLibrary.__contains__", lambda p: p in lib, p)
-        if ok(c):
-            assert c == (p in names) and ok(r) == c
+        # an object that is not a str is not a plan name: not in the library, nor a key
+        assert ok(c), c
+        assert c == (isinstance(p, str) and p in names) and ok(r) == c
 
 
 @st.composite
@@ -1368,7 +1354,7 @@ OBJECT_JUNK = JUNK + (core.PlanLibrary({"a": [1]}), core.Capsules([[0, 0, 0]], [
 @FUZZ
 @given(st.sampled_from(OBJECT_JUNK))
 def test_object_arguments_of_the_wrong_class(arm, junk):
-    # Arguments typed as an hrc class: anything else is pyo3's TypeError naming it.
+    # Arguments typed as an hrc class: anything else is an hrc.InvalidArgumentError.
     model = core.SigmaLognormal(np.tile([[0.1, -0.05, -1.0, 0.3]], (3, 1, 1)))
     rls = core.RlsPaa(2, 1)
     calls = [

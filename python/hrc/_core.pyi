@@ -9,10 +9,14 @@ Integer labels and indices (plan actions, ``metric="mismatch"`` series,
 ``PlanRecognizer.update``, ``forbid_human``) are integers: a bool, alone, in a list or as
 a bool array, is a ShapeError, not 0 or 1. A ``float`` argument is one real number (a
 Python or numpy int or float, a 0-d array): a bool, text, a complex number, a list or an
-array with dimensions is a ShapeError (pyo3's ``__notes__`` name the argument). Every error
-on bad input is an :class:`HrcError` (a :class:`ValueError`) subclass naming what was wrong
-and what was expected, except an object of the wrong class where an hrc class is expected
-(pyo3's TypeError, naming the argument).
+array with dimensions is a ShapeError (pyo3's ``__notes__`` name the argument). A ``str``
+argument (a name, a URDF document) that is not a str, or is a str with no UTF-8 form, a
+``bool`` flag that is not a Python or numpy bool (1, None, a 0-d array), and an argument
+typed as an hrc class (``Robot``, ``Capsules``, ``PlanLibrary``, ...) given another object
+are an InvalidArgumentError; a path that is not a str or an ``os.PathLike`` of a str is a
+FileReadError. Every error on bad input is an :class:`HrcError` (a :class:`ValueError`)
+subclass naming what was wrong and what was expected; pyo3's ``__notes__`` name the argument
+when its conversion refused it.
 """
 
 from os import PathLike

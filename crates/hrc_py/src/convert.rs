@@ -10,7 +10,11 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyList, PyTuple};
 
-use crate::errors::{InvalidArgumentError, ShapeError};
+use std::path::PathBuf;
+
+use pyo3::PyClass;
+
+use crate::errors::{FileReadError, InvalidArgumentError, ShapeError};
 
 /// A float array converted from any array-like, C-contiguous, with its shape.
 pub struct FloatArray {
@@ -472,4 +476,141 @@ pub fn type_name(obj: &Bound<'_, PyAny>) -> String {
         .name()
         .map(|n| n.to_string())
         .unwrap_or_else(|_| "an unknown type".into())
+}
+
+/// A str argument (a name, a URDF document), for `#[pyo3(from_py_with = text_arg)]`: another
+/// type, or a str with no UTF-8 form, is an [`InvalidArgumentError`] (pyo3's note names the
+/// argument) instead of pyo3's TypeError or UnicodeEncodeError.
+pub fn text_arg(obj: &Bound<'_, PyAny>) -> PyResult<String> {
+    utf8(obj, "text argument")?.ok_or_else(|| {
+        InvalidArgumentError::new_err(format!("expected a str, got {}", type_name(obj)))
+    })
+}
+
+/// [`text_arg`] of an optional argument: None is None.
+pub fn optional_text_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        text_arg(obj).map(Some)
+    }
+}
+
+/// A True/False argument, for `#[pyo3(from_py_with = flag_arg)]`: a Python or numpy bool. Any
+/// other object (1, 0.0, "no", None) is an [`InvalidArgumentError`], not read as its truth
+/// value, as the Python side's `flag()` does.
+pub fn flag_arg(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if let Ok(b) = obj.cast::<pyo3::types::PyBool>() {
+        return Ok(b.is_true());
+    }
+    if dtype_kind(obj) == Some('b') && obj.cast::<PyUntypedArray>().is_err() {
+        return obj.is_truthy();
+    }
+    let shown: String = obj.repr()?.to_string().chars().take(40).collect();
+    Err(InvalidArgumentError::new_err(format!(
+        "expected True or False, got {shown} ({})",
+        type_name(obj)
+    )))
+}
+
+/// A file path argument: a str or an `os.PathLike` of a str (such as a `pathlib.Path`).
+/// Anything else is a [`FileReadError`], as for the Python side's file readers, instead of
+/// pyo3's TypeError.
+pub fn path_arg(obj: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
+    let wrong = || {
+        FileReadError::new_err(format!(
+            "expected a file path (a str or os.PathLike such as pathlib.Path), got {}",
+            type_name(obj)
+        ))
+    };
+    let text = obj.is_instance_of::<pyo3::types::PyString>()
+        || obj
+            .py()
+            .import("os")?
+            .call_method1("fspath", (obj,))
+            .is_ok_and(|p| p.is_instance_of::<pyo3::types::PyString>());
+    if !text {
+        return Err(wrong());
+    }
+    obj.extract::<PathBuf>().map_err(|_| wrong())
+}
+
+/// [`path_arg`] of an optional argument: None is None.
+pub fn optional_path_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<PathBuf>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        path_arg(obj).map(Some)
+    }
+}
+
+/// An argument that must be an object of the core's class `T` (a `Robot`, `Capsules`, a
+/// `PlanLibrary`), for `#[pyo3(from_py_with = instance_arg::<T>)]`: another object is an
+/// [`InvalidArgumentError`] (pyo3's note names the argument), as the Python side's
+/// `instance()` does, instead of pyo3's TypeError.
+pub fn instance_arg<'py, T: PyClass>(obj: &Bound<'py, PyAny>) -> PyResult<PyRef<'py, T>> {
+    match obj.cast::<T>() {
+        Ok(o) => Ok(o.try_borrow()?),
+        Err(_) => Err(InvalidArgumentError::new_err(format!(
+            "expected an hrc.{}, got {}",
+            <T as PyClass>::NAME,
+            type_name(obj)
+        ))),
+    }
+}
+
+/// A sequence (not a str) of objects of the core's class `T`, each checked as by
+/// [`instance_arg`], the bad one named by its index.
+pub fn instances_arg<'py, T: PyClass>(obj: &Bound<'py, PyAny>) -> PyResult<Vec<PyRef<'py, T>>> {
+    let wrong = |got: String| {
+        InvalidArgumentError::new_err(format!(
+            "expected a sequence of hrc.{}, got {got}",
+            <T as PyClass>::NAME
+        ))
+    };
+    if is_text(obj) {
+        return Err(wrong(type_name(obj)));
+    }
+    let items: Vec<Bound<'py, PyAny>> = obj.extract().map_err(|_| wrong(type_name(obj)))?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            instance_arg::<T>(item).map_err(|e| {
+                wrong(format!(
+                    "{} at index {i}",
+                    if item.cast::<T>().is_ok() {
+                        e.to_string()
+                    } else {
+                        type_name(item)
+                    }
+                ))
+            })
+        })
+        .collect()
+}
+
+/// A sequence (not a str) of str, e.g. names, for
+/// `#[pyo3(from_py_with = optional_texts_arg)]`; None is None. Another object, or an element
+/// that is not a str, is an [`InvalidArgumentError`] naming its index.
+pub fn optional_texts_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<Vec<String>>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let wrong = |got: String| {
+        InvalidArgumentError::new_err(format!("expected a sequence of str, got {got}"))
+    };
+    if is_text(obj) {
+        return Err(wrong(type_name(obj)));
+    }
+    let items: Vec<Bound<'_, PyAny>> = obj.extract().map_err(|_| wrong(type_name(obj)))?;
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| {
+            utf8(item, &format!("element {i}"))?
+                .ok_or_else(|| wrong(format!("{} at index {i}", type_name(item))))
+        })
+        .collect::<PyResult<Vec<String>>>()
+        .map(Some)
 }

@@ -4,11 +4,17 @@ use hrc_core::dtw::{self as core, DtwOptions, SampleRef, Series, StepPattern};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, float_vector, labels, saturating_count, FloatArray};
+use crate::convert::{
+    flag_arg, float_array, float_vector, labels, optional_text_arg, saturating_count, text_arg,
+    FloatArray,
+};
 use crate::errors::{IntoPy, InvalidArgumentError, ShapeError, UnknownNameError};
 
 /// Above this many cells a batch alignment runs with the GIL released.
 const DETACH_CELLS: usize = 200_000;
+
+/// The default step pattern, as in dtw-python.
+const SYMMETRIC2: &str = "symmetric2";
 
 const METRICS: [&str; 3] = ["euclidean", "mismatch", "precomputed"];
 
@@ -172,22 +178,23 @@ fn align(
 
 /// Closed-end DTW; see the stub for the full documentation.
 #[pyfunction]
-#[pyo3(signature = (query, reference=None, *, step_pattern="symmetric2", metric=None, window=None, path=false))]
+#[pyo3(signature = (query, reference=None, *, step_pattern=SYMMETRIC2.into(), metric=None, window=None, path=false),
+        text_signature = "(query, reference=None, *, step_pattern='symmetric2', metric=None, window=None, path=False)")]
 pub fn dtw(
     py: Python<'_>,
     query: &Bound<'_, PyAny>,
     reference: Option<&Bound<'_, PyAny>>,
-    step_pattern: &str,
-    metric: Option<&str>,
+    #[pyo3(from_py_with = text_arg)] step_pattern: String,
+    #[pyo3(from_py_with = optional_text_arg)] metric: Option<String>,
     window: Option<&Bound<'_, PyAny>>,
-    path: bool,
+    #[pyo3(from_py_with = flag_arg)] path: bool,
 ) -> PyResult<PyDtwResult> {
     align(
         py,
         query,
         reference,
-        step_pattern,
-        metric,
+        &step_pattern,
+        metric.as_deref(),
         window,
         path,
         false,
@@ -196,22 +203,23 @@ pub fn dtw(
 
 /// Open-end DTW; see the stub for the full documentation.
 #[pyfunction]
-#[pyo3(signature = (query, reference=None, *, step_pattern="symmetric2", metric=None, window=None, path=false))]
+#[pyo3(signature = (query, reference=None, *, step_pattern=SYMMETRIC2.into(), metric=None, window=None, path=false),
+        text_signature = "(query, reference=None, *, step_pattern='symmetric2', metric=None, window=None, path=False)")]
 pub fn oedtw(
     py: Python<'_>,
     query: &Bound<'_, PyAny>,
     reference: Option<&Bound<'_, PyAny>>,
-    step_pattern: &str,
-    metric: Option<&str>,
+    #[pyo3(from_py_with = text_arg)] step_pattern: String,
+    #[pyo3(from_py_with = optional_text_arg)] metric: Option<String>,
     window: Option<&Bound<'_, PyAny>>,
-    path: bool,
+    #[pyo3(from_py_with = flag_arg)] path: bool,
 ) -> PyResult<PyDtwResult> {
     align(
         py,
         query,
         reference,
-        step_pattern,
-        metric,
+        &step_pattern,
+        metric.as_deref(),
         window,
         path,
         true,
@@ -228,14 +236,15 @@ pub struct PyOpenEndDtw {
 #[pymethods]
 impl PyOpenEndDtw {
     #[new]
-    #[pyo3(signature = (reference, *, step_pattern="symmetric2", metric=None, window=None))]
+    #[pyo3(signature = (reference, *, step_pattern=SYMMETRIC2.into(), metric=None, window=None),
+            text_signature = "(reference, *, step_pattern='symmetric2', metric=None, window=None)")]
     fn new(
         reference: &Bound<'_, PyAny>,
-        step_pattern: &str,
-        metric: Option<&str>,
+        #[pyo3(from_py_with = text_arg)] step_pattern: String,
+        #[pyo3(from_py_with = optional_text_arg)] metric: Option<String>,
         window: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let metric = parse_metric(metric)?;
+        let metric = parse_metric(metric.as_deref())?;
         if metric == Metric::Precomputed {
             return Err(InvalidArgumentError::new_err(
                 "OpenEndDtw needs a reference series; metric='precomputed' is for batch calls",
@@ -243,7 +252,8 @@ impl PyOpenEndDtw {
         }
         let window = parse_window(window)?;
         let reference = series(reference, "reference", metric)?;
-        let inner = core::StreamingOeDtw::new(reference, parse_step(step_pattern)?, window).py()?;
+        let inner =
+            core::StreamingOeDtw::new(reference, parse_step(&step_pattern)?, window).py()?;
         Ok(PyOpenEndDtw { inner, metric })
     }
 

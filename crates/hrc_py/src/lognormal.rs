@@ -6,7 +6,7 @@ use hrc_core::lognormal::{self as core, AdaptOptions, Adapter, AxisModel, FitOpt
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, optional_real_arg, real_arg, Count, Triple};
+use crate::convert::{float_array, instance_arg, optional_real_arg, real_arg, Count, Triple};
 use crate::errors::{IntoPy, InvalidArgumentError, NumericalError, ShapeError};
 
 // `fit`'s text signature spells this default out
@@ -43,6 +43,12 @@ fn time_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         return Ok(vec![v]);
     }
     Ok(float_array(obj, what, &[1])?.data)
+}
+
+/// `initial_guesses`' log-time widths: a 1-D array-like of floats (pyo3's own list
+/// conversion read True as 1.0 and raised a TypeError on text).
+fn sigmas_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    Ok(float_array(obj, "sigmas", &[1])?.data)
 }
 
 fn check_finite(what: &str, v: &[f64]) -> PyResult<()> {
@@ -379,7 +385,7 @@ impl PySigmaLognormal {
         t: &Bound<'_, PyAny>,
         v: &Bound<'_, PyAny>,
         n_components: Count,
-        sigmas: Vec<f64>,
+        #[pyo3(from_py_with = sigmas_arg)] sigmas: Vec<f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n_components = n_components.0;
         let t = float_array(t, "t", &[1])?.data;
@@ -477,7 +483,7 @@ impl PyLognormalAdapter {
             text_signature = "(model, *, lam=(1.0, 10.0, 0.1), lam_goal=(100.0, 100.0, 0.001), gamma=(1.0, 1.0, 0.01), iters_sample=1, iters_goal=10, threshold=0.0001, horizon=10.0, prior=(0.0, 0.0, 0.0), threshold_fraction=0.0, goal_scale=1000.0, forget=1.0, distance_fraction=0.0)")]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        model: &PySigmaLognormal,
+        #[pyo3(from_py_with = instance_arg::<PySigmaLognormal>)] model: PyRef<'_, PySigmaLognormal>,
         lam: Triple,
         lam_goal: Triple,
         gamma: Triple,

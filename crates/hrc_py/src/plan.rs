@@ -5,7 +5,9 @@ use hrc_core::plan::{PlanLibrary, PlanRecognizer};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyMapping};
 
-use crate::convert::{label, labels, real_arg, type_name, utf8, Count};
+use crate::convert::{
+    instance_arg, label, labels, real, real_arg, text_arg, type_name, utf8, Count,
+};
 use crate::errors::{IntoPy, ShapeError};
 
 /// Named reference action sequences (plan name → integer action labels).
@@ -71,13 +73,17 @@ impl PyPlanLibrary {
     }
 
     /// The reference action sequence of plan `name`.
-    fn __getitem__(&self, name: &str) -> PyResult<Vec<i64>> {
-        let g = self.inner.index_of(name).py()?;
+    fn __getitem__(&self, #[pyo3(from_py_with = text_arg)] name: String) -> PyResult<Vec<i64>> {
+        let g = self.inner.index_of(&name).py()?;
         Ok(self.inner.plan(g).to_vec())
     }
 
-    fn __contains__(&self, name: &str) -> bool {
-        self.inner.index_of(name).is_ok()
+    /// Whether `name` is a plan of the library; an object that is not a str is not one.
+    fn __contains__(&self, name: &Bound<'_, PyAny>) -> bool {
+        utf8(name, "plan name")
+            .ok()
+            .flatten()
+            .is_some_and(|n| self.inner.index_of(&n).is_ok())
     }
 
     fn __len__(&self) -> usize {
@@ -127,12 +133,13 @@ impl PyPlanRecognizer {
 #[pymethods]
 impl PyPlanRecognizer {
     #[new]
-    #[pyo3(signature = (library, *, beta=1.0, prior=None, step_pattern="symmetric2"))]
+    #[pyo3(signature = (library, *, beta=1.0, prior=None, step_pattern="symmetric2".into()),
+            text_signature = "(library, *, beta=1.0, prior=None, step_pattern='symmetric2')")]
     fn new(
-        library: &PyPlanLibrary,
+        #[pyo3(from_py_with = instance_arg::<PyPlanLibrary>)] library: PyRef<'_, PyPlanLibrary>,
         #[pyo3(from_py_with = real_arg)] beta: f64,
         prior: Option<&Bound<'_, PyAny>>,
-        step_pattern: &str,
+        #[pyo3(from_py_with = text_arg)] step_pattern: String,
     ) -> PyResult<Self> {
         let lib = library.inner.clone();
         let prior = match prior {
@@ -144,20 +151,29 @@ impl PyPlanRecognizer {
                         ShapeError::new_err("prior: dict keys must be plan names (str)")
                     })?;
                     let g = lib.index_of(&name).py()?;
-                    w[g] = v.extract().map_err(|_| {
-                        ShapeError::new_err(format!("prior: weight of '{name}' must be a float"))
-                    })?;
+                    w[g] = real(&v, &format!("prior: weight of '{name}'"))?;
                 }
                 w
             } else {
-                p.extract::<Vec<f64>>().map_err(|_| {
-                    ShapeError::new_err(
-                        "prior: expected a mapping (dict) plan -> weight or a sequence of weights in library order",
-                    )
-                })?
+                let items: Vec<Bound<'_, PyAny>> = p
+                    .extract()
+                    .ok()
+                    .filter(|_| !p.is_instance_of::<pyo3::types::PyString>())
+                    .ok_or_else(|| {
+                        ShapeError::new_err(format!(
+                            "prior: expected a mapping (dict) plan -> weight or a sequence of \
+                             weights in library order, got {}",
+                            type_name(p)
+                        ))
+                    })?;
+                items
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| real(v, &format!("prior[{i}]")))
+                    .collect::<PyResult<Vec<f64>>>()?
             }),
         };
-        let step = StepPattern::parse(step_pattern).py()?;
+        let step = StepPattern::parse(&step_pattern).py()?;
         Ok(PyPlanRecognizer {
             inner: PlanRecognizer::new(lib, beta, prior, step).py()?,
         })
@@ -200,14 +216,14 @@ impl PyPlanRecognizer {
     }
 
     /// The actions of `plan` after its match point (the whole plan before any update).
-    fn next_actions(&self, plan: &str) -> PyResult<Vec<i64>> {
-        let g = self.inner.library().index_of(plan).py()?;
+    fn next_actions(&self, #[pyo3(from_py_with = text_arg)] plan: String) -> PyResult<Vec<i64>> {
+        let g = self.inner.library().index_of(&plan).py()?;
         Ok(self.inner.next_actions(g).to_vec())
     }
 
     /// The 0-based index j* where `plan` is matched so far; None before any update.
-    fn match_end(&self, plan: &str) -> PyResult<Option<usize>> {
-        let g = self.inner.library().index_of(plan).py()?;
+    fn match_end(&self, #[pyo3(from_py_with = text_arg)] plan: String) -> PyResult<Option<usize>> {
+        let g = self.inner.library().index_of(&plan).py()?;
         Ok(self.inner.match_end(g))
     }
 

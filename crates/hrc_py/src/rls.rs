@@ -4,7 +4,7 @@ use hrc_core::rls::{KroneckerMsee, Msee, NoiseEstimate, RlsPaa};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
-use crate::convert::{float_array, optional_real_arg, real_arg, Count};
+use crate::convert::{float_array, instance_arg, optional_real_arg, real_arg, Count};
 use crate::errors::IntoPy;
 
 /// A 1-D float vector from any array-like (a 0-d scalar is refused by the length check later).
@@ -267,7 +267,7 @@ impl PyMsee {
     fn propagate<'py>(
         &mut self,
         py: Python<'py>,
-        rls: PyRef<'_, PyRlsPaa>,
+        #[pyo3(from_py_with = instance_arg::<PyRlsPaa>)] rls: PyRef<'_, PyRlsPaa>,
         phi: &Bound<'_, PyAny>,
         noise: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -283,7 +283,7 @@ impl PyMsee {
     fn propagate_predict<'py>(
         &mut self,
         py: Python<'py>,
-        rls: PyRef<'_, PyRlsPaa>,
+        #[pyo3(from_py_with = instance_arg::<PyRlsPaa>)] rls: PyRef<'_, PyRlsPaa>,
         phi: &Bound<'_, PyAny>,
         noise: &Bound<'_, PyAny>,
         phi_next: &Bound<'_, PyAny>,
@@ -352,7 +352,7 @@ impl PyKroneckerMsee {
     fn propagate_predict<'py>(
         &mut self,
         py: Python<'py>,
-        rls: PyRef<'_, PyRlsPaa>,
+        #[pyo3(from_py_with = instance_arg::<PyRlsPaa>)] rls: PyRef<'_, PyRlsPaa>,
         phi: &Bound<'_, PyAny>,
         noise: &Bound<'_, PyAny>,
         phi_next: &Bound<'_, PyAny>,

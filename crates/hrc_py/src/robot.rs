@@ -11,7 +11,10 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::convert::{float_array, type_name};
+use crate::convert::{
+    float_array, instance_arg, instances_arg, optional_path_arg, optional_texts_arg, path_arg,
+    text_arg, type_name,
+};
 use crate::errors::{IntoPy, ShapeError};
 
 /// Batches above this many configurations release the GIL.
@@ -81,7 +84,7 @@ impl PyRobot {
     #[pyo3(signature = (path, *, package_dirs=None))]
     fn from_urdf(
         py: Python<'_>,
-        path: PathBuf,
+        #[pyo3(from_py_with = path_arg)] path: PathBuf,
         package_dirs: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let dirs = self::package_dirs(package_dirs)?;
@@ -95,13 +98,13 @@ impl PyRobot {
     #[staticmethod]
     #[pyo3(signature = (xml, *, package_dirs=None, base_dir=None))]
     fn from_urdf_string(
-        xml: &str,
+        #[pyo3(from_py_with = text_arg)] xml: String,
         package_dirs: Option<&Bound<'_, PyAny>>,
-        base_dir: Option<PathBuf>,
+        #[pyo3(from_py_with = optional_path_arg)] base_dir: Option<PathBuf>,
     ) -> PyResult<Self> {
         let dirs = self::package_dirs(package_dirs)?;
         let label = base_dir.unwrap_or_default().join("<string>");
-        let robot = urdf::from_str(xml, &label.display().to_string(), &dirs).py()?;
+        let robot = urdf::from_str(&xml, &label.display().to_string(), &dirs).py()?;
         Ok(PyRobot {
             inner: Arc::new(robot),
         })
@@ -183,7 +186,7 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         q: &Bound<'_, PyAny>,
-        link: &str,
+        #[pyo3(from_py_with = text_arg)] link: String,
         point: &Bound<'_, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let qv = float_array(q, "q", &[1])?.data;
@@ -194,7 +197,7 @@ impl PyRobot {
                 p.len()
             )));
         }
-        let li = self.inner.link_index(link).py()?;
+        let li = self.inner.link_index(&link).py()?;
         let j = self
             .inner
             .point_jacobian(&qv, li, &Point3::new(p[0], p[1], p[2]))
@@ -208,7 +211,11 @@ impl PyRobot {
     }
 
     /// Every robot-shape x human-capsule signed distance at configuration q.
-    fn distance(&self, q: &Bound<'_, PyAny>, capsules: &PyCapsules) -> PyResult<PyDistanceResult> {
+    fn distance(
+        &self,
+        q: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = instance_arg::<PyCapsules>)] capsules: PyRef<'_, PyCapsules>,
+    ) -> PyResult<PyDistanceResult> {
         let qv = float_array(q, "q", &[1])?.data;
         let res = distance::distance(&self.inner, &qv, &capsules.inner).py()?;
         Ok(PyDistanceResult::new(&self.inner, &capsules.inner, res))
@@ -219,7 +226,7 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         q: &Bound<'_, PyAny>,
-        capsules: &PyCapsules,
+        #[pyo3(from_py_with = instance_arg::<PyCapsules>)] capsules: PyRef<'_, PyCapsules>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (data, b, _) = self.configs(q, "Q")?;
         let (r, c) = (self.inner.clone(), capsules.inner.clone());
@@ -239,7 +246,7 @@ impl PyRobot {
         &self,
         py: Python<'py>,
         q: &Bound<'_, PyAny>,
-        horizon: Vec<PyRef<'py, PyCapsules>>,
+        #[pyo3(from_py_with = instances_arg::<PyCapsules>)] horizon: Vec<PyRef<'py, PyCapsules>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (data, _, _) = self.configs(q, "Q")?;
         let caps: Vec<Capsules> = horizon.iter().map(|c| c.inner.clone()).collect();
@@ -283,7 +290,7 @@ impl PyCapsules {
         p0: &Bound<'_, PyAny>,
         p1: &Bound<'_, PyAny>,
         radius: &Bound<'_, PyAny>,
-        names: Option<Vec<String>>,
+        #[pyo3(from_py_with = optional_texts_arg)] names: Option<Vec<String>>,
     ) -> PyResult<Self> {
         let (a, na) = points(p0, "p0")?;
         let (b, nb) = points(p1, "p1")?;

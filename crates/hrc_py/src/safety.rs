@@ -8,7 +8,7 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{float_array, real_arg};
+use crate::convert::{flag_arg, float_array, instance_arg, real_arg};
 use crate::errors::{IntoPy, ShapeError};
 use crate::robot::{PyCapsules, PyDistanceResult, PyRobot};
 
@@ -97,13 +97,13 @@ impl PySafetyController {
     #[pyo3(signature = (robot, *, d_min=0.15, k_phi=0.2, eta=0.01, dt=0.05, weights=None, joint_limits=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        robot: &PyRobot,
+        #[pyo3(from_py_with = instance_arg::<PyRobot>)] robot: PyRef<'_, PyRobot>,
         #[pyo3(from_py_with = real_arg)] d_min: f64,
         #[pyo3(from_py_with = real_arg)] k_phi: f64,
         #[pyo3(from_py_with = real_arg)] eta: f64,
         #[pyo3(from_py_with = real_arg)] dt: f64,
         weights: Option<&Bound<'_, PyAny>>,
-        joint_limits: bool,
+        #[pyo3(from_py_with = flag_arg)] joint_limits: bool,
     ) -> PyResult<Self> {
         let weights = match weights {
             Some(w) => float_array(w, "weights", &[1])?.data,
@@ -133,7 +133,7 @@ impl PySafetyController {
         q: &Bound<'_, PyAny>,
         dq: &Bound<'_, PyAny>,
         u_ref: &Bound<'_, PyAny>,
-        capsules: &PyCapsules,
+        #[pyo3(from_py_with = instance_arg::<PyCapsules>)] capsules: PyRef<'_, PyCapsules>,
         v0: Option<&Bound<'_, PyAny>>,
         v1: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
@@ -166,7 +166,11 @@ impl PySafetyController {
     }
 
     /// The distance result at q against `capsules`.
-    fn distance(&self, q: &Bound<'_, PyAny>, capsules: &PyCapsules) -> PyResult<PyDistanceResult> {
+    fn distance(
+        &self,
+        q: &Bound<'_, PyAny>,
+        #[pyo3(from_py_with = instance_arg::<PyCapsules>)] capsules: PyRef<'_, PyCapsules>,
+    ) -> PyResult<PyDistanceResult> {
         let qv = float_array(q, "q", &[1])?.data;
         let r = self.inner.distance(&qv, &capsules.inner).py()?;
         Ok(PyDistanceResult::new(
