@@ -399,7 +399,41 @@ CASES = [
         c.subject, jitter={a: 1.0 for a in list(c.truth.actions)[:-1]})), InvalidArgumentError,
         r"subject: its jitter lacks action\(s\) \[\d+\] of the model; expected a subject of make_subjects\(model, rng\)"),
     case("run_trial-subject-preferred-none", lambda c: c.run_trial(subject=dataclasses.replace(c.subject, preferred=None)),
-         InvalidArgumentError, "subject: its preferred lacks action"),
+         InvalidArgumentError, "Subject.preferred: expected a sequence of action ids, got NoneType"),
+    # ---- hand-built subjects (task_subjects.Subject; a negative noise was numpy's "scale < 0"
+    # inside the trial, a deviation of 2 ran as 1)
+    *(case(f"task-Subject-{k}-{t}", lambda c, k=k, b=b: dataclasses.replace(c.subject, **{k: b}), e, m)
+      for k, b, t, e, m in (
+          ("speed", 0.0, "0", InvalidArgumentError, "Subject.speed: expected a finite number > 0, got 0.0"),
+          ("speed", math.nan, "nan", InvalidArgumentError, "Subject.speed: expected a finite number > 0, got nan"),
+          ("speed", "1", "str", ShapeError, "Subject.speed: expected"),
+          ("deviation", 2.0, "2", InvalidArgumentError, r"Subject.deviation: expected a finite number in \[0, 1\]"),
+          ("attention", -0.1, "-0.1", InvalidArgumentError, r"Subject.attention: expected a finite number in \[0, 1\]"),
+          ("noise", -0.1, "-0.1", InvalidArgumentError, "Subject.noise: expected a finite number >= 0"),
+          ("noise", True, "bool", ShapeError, "Subject.noise: expected a number, got bool"),
+          ("name", None, "None", InvalidArgumentError, "Subject.name: expected a str, got NoneType"),
+          ("jitter", [1.0], "list", InvalidArgumentError, "Subject.jitter: expected a dict action id -> duration factor"),
+          ("jitter", {1: 0.0}, "zero", InvalidArgumentError, r"Subject.jitter\[1\]: expected a finite number > 0"),
+          ("jitter", {True: 1.0}, "bool-key", InvalidArgumentError, "Subject.jitter key: expected an integer, got bool"),
+          ("preferred", "12", "str", InvalidArgumentError, "Subject.preferred: expected a sequence of action ids, got str"),
+          ("preferred", (1, 2.5), "float", InvalidArgumentError, r"Subject.preferred\[1\]: expected an integer"),
+      )),
+    # ---- hand-built subjects (human.Subject; a negative tempo was "math domain error", a
+    # negative noise numpy's "scale < 0", a dropout of 2 ran as 1)
+    *(case(f"human-Subject-{k}-{t}", lambda c, k=k, b=b: human.Subject("x", **{k: b}), e, m)
+      for k, b, t, e, m in (
+          ("tempo", -1.0, "-1", InvalidArgumentError, "Subject.tempo: expected a finite number > 0, got -1.0"),
+          ("tempo", math.inf, "inf", InvalidArgumentError, "Subject.tempo: expected a finite number > 0, got inf"),
+          ("sigma", 0.0, "0", InvalidArgumentError, "Subject.sigma: expected a finite number > 0"),
+          ("curvature", math.nan, "nan", InvalidArgumentError, "Subject.curvature: expected a finite number, got nan"),
+          ("position_noise", -1e-3, "-1e-3", InvalidArgumentError, "Subject.position_noise: expected a finite number >= 0"),
+          ("keypoint_noise", "2", "str", ShapeError, "Subject.keypoint_noise: expected"),
+          ("distraction", -1.0, "-1", InvalidArgumentError, "Subject.distraction: expected a finite number >= 0"),
+          ("dropout", 2.0, "2", InvalidArgumentError, r"Subject.dropout: expected a finite number in \[0, 1\], got 2.0"),
+          ("hand_scale", True, "bool", ShapeError, "Subject.hand_scale: expected a number, got bool"),
+      )),
+    case("human-Subject-name-int", lambda c: human.Subject(3), InvalidArgumentError,
+         "name: expected a str .*got int"),
     *(case(f"run_trial-policy-{t}", lambda c, b=b: c.run_trial(policy=b), InvalidArgumentError,
            r"policy: expected a RobotPolicy \(an object with reset\(rng\) and choose\(view\)\), got " + t)
       for b, t in ((None, "NoneType"), ("policy", "str"), (object(), "object"))),
@@ -733,6 +767,30 @@ def test_make_subjects_valid_input_unchanged(task):
     assert s.speed == float(rng.uniform(0.8, 1.25))
     assert s.jitter == {a: float(np.exp(rng.normal(0.0, 0.12))) for a in truth.actions}
     assert s.preferred == plans[int(rng.integers(len(plans)))]
+
+
+def test_hand_built_subjects_read_numbers_in_any_form_alike(task):
+    """A hand-built subject's numbers as ints, numpy scalars or a list of ids behave as the
+    floats and tuple make_subjects / sample_subject store (the trials are the same)."""
+    from hrc.sim.human import Subject, simulate_trial
+    from hrc.sim.task_subjects import make_subjects, run_trial
+
+    truth, cap, policy = task
+    s = make_subjects(truth, np.random.default_rng(0), 1)[0]
+    same = dataclasses.replace(s, speed=np.float64(s.speed), deviation=np.float32(0.25), attention=1,
+                               jitter={np.int64(a): np.float64(f) for a, f in s.jitter.items()},
+                               preferred=list(np.array(s.preferred)))
+    want = dataclasses.replace(s, deviation=float(np.float32(0.25)), attention=1.0)
+    assert same == want and type(same.speed) is float and type(same.preferred) is tuple
+    assert all(type(a) is int and type(f) is float for a, f in same.jitter.items())
+    assert run_trial(truth, same, policy, np.random.default_rng(1), robot_capability=cap) == \
+        run_trial(truth, want, policy, np.random.default_rng(1), robot_capability=cap)
+    a = Subject("x", tempo=np.float64(1.1), dropout=0, lift=np.int64(0), distraction=0)
+    b = Subject("x", tempo=1.1, dropout=0.0, lift=0.0, distraction=0.0)
+    assert a == b and type(a.dropout) is float
+    ta = simulate_trial("system_fan>cables>cpu_fan", a, np.random.default_rng(3))
+    tb = simulate_trial("system_fan>cables>cpu_fan", b, np.random.default_rng(3))
+    assert np.array_equal(ta.hand, tb.hand, equal_nan=True) and np.array_equal(ta.true_hand, tb.true_hand)
 
 
 def test_run_trial_valid_input_unchanged(task):

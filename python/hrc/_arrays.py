@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import operator
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -210,7 +210,7 @@ def flag(v: Any, what: str) -> bool:
 
 def finite_setting(x: Any, what: str, bound: Optional[str] = None) -> float:
     """:func:`setting` that is also finite and, with ``bound`` "> 0" or ">= 0", on that side
-    of zero.
+    of zero, or with ``bound`` "in [0, 1]", a probability or fraction.
 
     Raises
     ------
@@ -220,11 +220,19 @@ def finite_setting(x: Any, what: str, bound: Optional[str] = None) -> float:
         Not finite, or not within ``bound``.
     """
     v = setting(x, what)
-    if bound not in (None, "> 0", ">= 0"):
-        raise ValueError(f"finite_setting: bound must be None, '> 0' or '>= 0', got {bound!r}")
-    if not (math.isfinite(v) and (bound is None or (v > 0 if bound == "> 0" else v >= 0))):
+    within = _BOUNDS.get(bound) if bound is not None else (lambda _: True)
+    if within is None:
+        raise ValueError(f"finite_setting: bound must be None or one of {sorted(_BOUNDS)}, got {bound!r}")
+    if not (math.isfinite(v) and within(v)):
         raise InvalidArgumentError(f"{what}: expected a finite number{' ' + bound if bound else ''}, got {v}")
     return v
+
+
+_BOUNDS: dict[str, Callable[[float], bool]] = {
+    "> 0": lambda v: v > 0,
+    ">= 0": lambda v: v >= 0,
+    "in [0, 1]": lambda v: 0 <= v <= 1,
+}
 
 
 def reject_bool(x: Any, what: str, expected: str = "integer labels") -> None:

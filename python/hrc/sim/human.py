@@ -159,6 +159,32 @@ class Subject:
     keypoint_noise: float = 2.0
     dropout: float = 0.004
 
+    def __post_init__(self) -> None:
+        """Checks a hand-built subject as :func:`sample_subject` draws one: each parameter a
+        finite number on its side of zero (a negative tempo failed as "math domain error", a
+        negative noise as numpy's "scale < 0", a dropout of 2 ran as if it were 1).
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``name`` not a str; a parameter not finite or outside its range.
+        hrc.ShapeError
+            A parameter that is not one real number (a bool, text).
+        """
+        _check_name(self.name)
+        for what, bound in _SUBJECT_BOUNDS.items():
+            # frozen: store the checked float (a numpy scalar or an int given) in place
+            object.__setattr__(self, what, finite_setting(getattr(self, what), f"Subject.{what}", bound))
+
+
+# The range of each Subject parameter (None: any finite number, e.g. a signed curvature).
+_SUBJECT_BOUNDS = {
+    "tempo": "> 0", "sigma": "> 0", "curvature": None, "lift": None, "screw_amplitude": ">= 0",
+    "screw_frequency": ">= 0", "tape_radius": ">= 0", "tape_frequency": ">= 0", "hand_scale": "> 0",
+    "distraction": ">= 0", "distraction_duration": "> 0", "position_noise": ">= 0",
+    "keypoint_noise": ">= 0", "dropout": "in [0, 1]",
+}
+
 
 def _check_name(name: Any) -> None:
     """Raise ``hrc.InvalidArgumentError`` unless the subject's ``name`` is a str."""

@@ -71,6 +71,36 @@ class Subject:
     attention: float
     noise: float = 0.08
 
+    def __post_init__(self) -> None:
+        """Checks a hand-built subject as :func:`make_subjects` draws one (a negative noise
+        failed inside a trial as numpy's "scale < 0", a deviation of 2 ran as if it were 1).
+        Whether ``jitter`` and ``preferred`` cover a model's actions, ``run_trial`` checks.
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``name`` not a str; ``speed`` or a ``jitter`` factor not finite and > 0;
+            ``deviation`` or ``attention`` not in [0, 1]; ``noise`` not finite and >= 0;
+            ``jitter`` not a dict action id -> factor; ``preferred`` not a sequence of action
+            ids (integers; a bool is refused).
+        hrc.ShapeError
+            A number that is not one real number (a bool, text).
+        """
+        if not isinstance(self.name, str):
+            raise InvalidArgumentError(f"Subject.name: expected a str, got {type(self.name).__name__}")
+        for what, bound in (("speed", "> 0"), ("deviation", "in [0, 1]"), ("attention", "in [0, 1]"),
+                            ("noise", ">= 0")):
+            setattr(self, what, finite_setting(getattr(self, what), f"Subject.{what}", bound))
+        if not isinstance(self.jitter, dict):
+            raise InvalidArgumentError(f"Subject.jitter: expected a dict action id -> duration factor, got "
+                                       f"{type(self.jitter).__name__}")
+        self.jitter = {count(a, "Subject.jitter key", None): finite_setting(f, f"Subject.jitter[{a!r}]", "> 0")
+                       for a, f in self.jitter.items()}
+        if isinstance(self.preferred, (str, bytes)) or not hasattr(self.preferred, "__iter__"):
+            raise InvalidArgumentError(f"Subject.preferred: expected a sequence of action ids, got "
+                                       f"{type(self.preferred).__name__}")
+        self.preferred = tuple(count(a, f"Subject.preferred[{i}]", None) for i, a in enumerate(self.preferred))
+
     def duration(self, model: TaskModel, a: int, rng: np.random.Generator) -> float:
         return model.actions[a].human_time * self.speed * self.jitter[a] * float(np.exp(rng.normal(0.0, self.noise)))
 
