@@ -559,35 +559,15 @@ pub fn instance_arg<'py, T: PyClass>(obj: &Bound<'py, PyAny>) -> PyResult<PyRef<
     }
 }
 
-/// A sequence (not a str) of objects of the core's class `T`, each checked as by
-/// [`instance_arg`], the bad one named by its index.
+/// A sequence (not a str) of objects of the core's class `T`, for
+/// `#[pyo3(from_py_with = instances_arg::<T>)]`; another object, or an element of another
+/// class, is an [`InvalidArgumentError`] naming its index.
 pub fn instances_arg<'py, T: PyClass>(obj: &Bound<'py, PyAny>) -> PyResult<Vec<PyRef<'py, T>>> {
-    let wrong = |got: String| {
-        InvalidArgumentError::new_err(format!(
-            "expected a sequence of hrc.{}, got {got}",
-            <T as PyClass>::NAME
-        ))
-    };
-    if is_text(obj) {
-        return Err(wrong(type_name(obj)));
-    }
-    let items: Vec<Bound<'py, PyAny>> = obj.extract().map_err(|_| wrong(type_name(obj)))?;
-    items
-        .iter()
-        .enumerate()
-        .map(|(i, item)| {
-            instance_arg::<T>(item).map_err(|e| {
-                wrong(format!(
-                    "{} at index {i}",
-                    if item.cast::<T>().is_ok() {
-                        e.to_string()
-                    } else {
-                        type_name(item)
-                    }
-                ))
-            })
-        })
-        .collect()
+    let expected = format!("a sequence of hrc.{}", <T as PyClass>::NAME);
+    sequence_of(obj, &expected, |_, item| match item.cast::<T>() {
+        Ok(o) => Ok(Some(o.try_borrow()?)),
+        Err(_) => Ok(None),
+    })
 }
 
 /// A sequence (not a str) of str, e.g. names, for
@@ -597,20 +577,31 @@ pub fn optional_texts_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<Vec<String>
     if obj.is_none() {
         return Ok(None);
     }
-    let wrong = |got: String| {
-        InvalidArgumentError::new_err(format!("expected a sequence of str, got {got}"))
-    };
+    sequence_of(obj, "a sequence of str", |i, item| {
+        utf8(item, &format!("element {i}"))
+    })
+    .map(Some)
+}
+
+/// The items of a sequence argument (a list, a tuple, ...; not a str or bytes), each converted
+/// by `convert`, which gives None for an item of the wrong type. The object, or the first such
+/// item, is an [`InvalidArgumentError`] saying `expected`.
+fn sequence_of<'py, U>(
+    obj: &Bound<'py, PyAny>,
+    expected: &str,
+    convert: impl Fn(usize, &Bound<'py, PyAny>) -> PyResult<Option<U>>,
+) -> PyResult<Vec<U>> {
+    let wrong =
+        |got: String| InvalidArgumentError::new_err(format!("expected {expected}, got {got}"));
     if is_text(obj) {
         return Err(wrong(type_name(obj)));
     }
-    let items: Vec<Bound<'_, PyAny>> = obj.extract().map_err(|_| wrong(type_name(obj)))?;
+    let items: Vec<Bound<'py, PyAny>> = obj.extract().map_err(|_| wrong(type_name(obj)))?;
     items
         .iter()
         .enumerate()
         .map(|(i, item)| {
-            utf8(item, &format!("element {i}"))?
-                .ok_or_else(|| wrong(format!("{} at index {i}", type_name(item))))
+            convert(i, item)?.ok_or_else(|| wrong(format!("{} at index {i}", type_name(item))))
         })
-        .collect::<PyResult<Vec<String>>>()
-        .map(Some)
+        .collect()
 }
