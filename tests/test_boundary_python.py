@@ -65,14 +65,14 @@ def test_long_term_positions_must_be_real(bad, msg):
 def test_long_term_positions_must_be_finite_and_3d(bad):
     from hrc.prediction import LongTermPredictor
 
-    with pytest.raises(NonFiniteError, match="goal must be finite"):
+    with pytest.raises(NonFiniteError, match=r"goal: expected 3 finite coordinates \(m\), got array"):
         LongTermPredictor(_model(), _with(bad))
     pred = LongTermPredictor(_model(), [0.3, 0.2, 0.1])
-    with pytest.raises(NonFiniteError, match="position must be finite"):
+    with pytest.raises(NonFiniteError, match=r"position: expected 3 finite coordinates \(m\), got array"):
         pred.step(0.0, _with(bad, 2))
-    with pytest.raises(ShapeError, match=r"position: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+    with pytest.raises(ShapeError, match=r"position: expected 3 finite coordinates \(m\), got shape \(2,\)"):
         pred.step(0.0, [0.1, 0.2])
-    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\).*got \(1, 3\)"):
+    with pytest.raises(ShapeError, match=r"goal: expected 3 finite coordinates \(m\), got shape \(1, 3\)"):
         LongTermPredictor(_model(), [[0.3, 0.2, 0.1]])
 
 
@@ -116,9 +116,9 @@ def test_future_action_goal_must_be_real(bad, msg):
 
     with pytest.raises(ShapeError, match=f"future goal: .*{msg}"):
         FutureAction(_model(), bad)
-    with pytest.raises(NonFiniteError, match="future goal must be finite"):
+    with pytest.raises(NonFiniteError, match=r"future goal: expected 3 finite coordinates \(m\), got array"):
         FutureAction(_model(), _with(np.nan, 1))
-    with pytest.raises(ShapeError, match=r"future goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+    with pytest.raises(ShapeError, match=r"future goal: expected 3 finite coordinates \(m\), got shape \(2,\)"):
         FutureAction(_model(), [0.1, 0.2])
 
 
@@ -990,11 +990,11 @@ def test_camera_refuses_points_that_are_not_finite_or_3d():
     for bad in (np.nan, np.inf):
         with pytest.raises(NonFiniteError, match="points: expected finite points"):
             cam.project(np.array([[0.3, 0.0, 0.1], [bad, 0.0, 0.1]]))
-        with pytest.raises(NonFiniteError, match="up must be finite"):
+        with pytest.raises(NonFiniteError, match=r"up: expected 3 finite coordinates \(m\), got array"):
             PinholeCamera.look_at(np.zeros(3), np.ones(3), up=_with(bad, 0, (0.0, 0.0, 1.0)))
     with pytest.raises(ShapeError, match=r"points: expected shape \(\.\.\., 3\).*got \(2, 2\)"):
         cam.project(np.zeros((2, 2)))
-    with pytest.raises(ShapeError, match=r"position: expected shape \(3,\), a point in the world frame \(m\), got \(2,\)"):
+    with pytest.raises(ShapeError, match=r"position: expected 3 finite coordinates \(m\), got shape \(2,\)"):
         PinholeCamera.look_at([1.0, 0.0], np.zeros(3))
 
 
@@ -1046,13 +1046,13 @@ def test_min_jerk_names_what_is_wrong_with_samples_and_settings():
     bad[3, 1] = np.nan
     with pytest.raises(NonFiniteError, match="x: expected finite values, got 1 that are not"):
         min_jerk.search_duration(t, bad, g)
-    with pytest.raises(NonFiniteError, match="goal: expected finite values"):
+    with pytest.raises(NonFiniteError, match=r"goal: expected 3 finite coordinates \(m\), got array"):
         min_jerk.search_duration(t, x, _with(np.inf, 1, g))
     with pytest.raises(ShapeError, match=r"t: expected a \(K,\) array of sample times \(s\), got shape \(16, 1\)"):
         min_jerk.search_duration(t[:, None], x, g)
     with pytest.raises(ShapeError, match=r"x: expected shape \(16, 3\), one position \(m\) per sample time, got \(16, 2\)"):
         min_jerk.search_duration(t, x[:, :2], g)
-    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+    with pytest.raises(ShapeError, match=r"goal: expected 3 finite coordinates \(m\), got shape \(2,\)"):
         min_jerk.search_duration(t, x, g[:2])
     for kw, name in ((dict(t_max="6"), "t_max"), (dict(t_min=[0.1, 0.2]), "t_min"), (dict(t_max=True), "t_max")):
         with pytest.raises(ShapeError, match=f"{name}: expected"):
@@ -1208,7 +1208,7 @@ def test_simulate_action_names_the_bad_position_or_setting():
     home, fan = reaching.LAYOUT["home"], reaching.LAYOUT["cpu_fan"]
     with pytest.raises(NonFiniteError, match=r"start: expected 3 finite coordinates \(m\)"):
         reaching.simulate_action(rng, _with(np.nan, 2), fan)
-    with pytest.raises(ShapeError, match=r"goal: expected shape \(3,\) \(a position in m\), got \(2,\)"):
+    with pytest.raises(ShapeError, match=r"goal: expected 3 finite coordinates \(m\), got shape \(2,\)"):
         reaching.simulate_action(rng, home, [0.1, 0.2])
     with pytest.raises(InvalidArgumentError, match="goal: a coordinate of 1e\\+05 m is beyond 10000 m"):
         reaching.simulate_action(rng, home, [1e5, 0.0, 0.0])

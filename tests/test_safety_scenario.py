@@ -101,10 +101,12 @@ def test_scenario_and_human_name_their_bad_arguments():
                         ({"robot": robot, "predictor": "cv"}, r"predictor: expected an object with predict\(history, dt\)")):
         with pytest.raises(hrc.InvalidArgumentError, match=msg):
             Scenario(**kwargs)
-    with pytest.raises(hrc.InvalidArgumentError, match=r"base: expected a finite position \(3,\)"):
+    with pytest.raises(hrc.ShapeError, match=r"base: expected 3 finite coordinates \(m\), got shape \(2,\)"):
         SimulatedHuman(base=np.array([1.0, 0.0]))
-    with pytest.raises(hrc.InvalidArgumentError, match="base: expected a finite position"):
+    with pytest.raises(hrc.NonFiniteError, match=r"base: expected 3 finite coordinates \(m\), got array"):
         SimulatedHuman(base=np.array([1.0, np.nan, 0.0]))
+    with pytest.raises(hrc.NonFiniteError, match=r"offset: expected 3 finite coordinates"):
+        SimulatedHuman(base=np.zeros(3), offset=[0.0, 0.0, np.inf])
     with pytest.raises(hrc.InvalidArgumentError, match="forearm: expected a finite number > 0"):
         SimulatedHuman(base=np.zeros(3), forearm=-0.27)
     base = np.array([1.0, 0.0, -0.2])

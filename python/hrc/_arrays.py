@@ -14,7 +14,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from hrc._core import InvalidArgumentError, ShapeError
+from hrc._core import InvalidArgumentError, NonFiniteError, ShapeError
 
 # numpy kinds that are numbers without loss as float64: bool, signed, unsigned, float, and
 # object (Python numbers too large for int64; float() still refuses what is not a number,
@@ -113,6 +113,26 @@ def _text_element(a: np.ndarray, x: Any, what: str) -> None:
             raise ShapeError(f"{what}: expected real numbers, got {type(x).__name__} of object "
                              f"values with a {type(v).__name__} element ({v!r:.20}); text is "
                              "not read as numbers")
+
+
+def finite_position(x: Any, what: str) -> np.ndarray:
+    """A position (3,) in m as float64: 3 real numbers (no complex, text, ragged or masked
+    values), finite. The array may be the caller's own: copy it to keep it.
+
+    Raises
+    ------
+    hrc.ShapeError
+        Not 3 real numbers.
+    hrc.NonFiniteError
+        A coordinate not finite.
+    """
+    a = real_array(x, what)
+    if a.shape != (3,):
+        raise ShapeError(f"{what}: expected 3 finite coordinates (m), got shape {a.shape}")
+    x0, x1, x2 = a.tolist()  # scalar tests: np.isfinite and a reduction cost µs per call
+    if not (math.isfinite(x0) and math.isfinite(x1) and math.isfinite(x2)):
+        raise NonFiniteError(f"{what}: expected 3 finite coordinates (m), got {a!r}")
+    return a
 
 
 def real_number(x: Any, what: str) -> float:

@@ -13,7 +13,6 @@ absolute time stamps (s) and positions (m).
 from __future__ import annotations
 
 import inspect
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, Optional, Sequence
@@ -30,7 +29,7 @@ from hrc._core import (
     ShapeError,
     SigmaLognormal,
 )
-from hrc._arrays import flag, instance, real_array, real_number, setting
+from hrc._arrays import finite_position, flag, instance, real_array, real_number, setting
 
 #: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
 #: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
@@ -81,17 +80,6 @@ def _new_adapter(model: SigmaLognormal, settings: dict, what: str) -> LognormalA
         raise InvalidArgumentError(f"{what}: a value of the wrong type{key} ({e})") from None
 
 
-def _vec3(x: npt.ArrayLike, what: str) -> np.ndarray:
-    """A position (3,) m: real (no complex, text, ragged or masked values), finite."""
-    a = real_array(x, what)
-    if a.shape != (3,):
-        raise ShapeError(f"{what}: expected shape (3,) (a position in m), got {a.shape}")
-    a0, a1, a2 = a.tolist()  # scalar tests: np.isfinite and a reduction cost µs per sample
-    if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
-        raise NonFiniteError(f"{what} must be finite, got {a}")
-    return a
-
-
 def _time(x: object, what: str) -> float:
     """A finite time (s) as a float (one real number: no complex, text or array)."""
     v = real_number(x, what)
@@ -123,7 +111,7 @@ class FutureAction:
 
     def __post_init__(self) -> None:
         if self.goal is not None:
-            self.goal = np.array(_vec3(self.goal, "future goal"))  # a copy, not the caller's array
+            self.goal = np.array(finite_position(self.goal, "future goal"))  # a copy, not the caller's array
 
 
 @dataclass
@@ -193,7 +181,7 @@ class LongTermPredictor:
             self.adapter.set_prior_info(prior_info)
         # Copies (goals, the future actions, the last sample below): a caller that reuses one
         # array, refilled in place, must not move what the predictor holds.
-        self.goal = None if goal is None else _vec3(goal, "goal").copy()
+        self.goal = None if goal is None else finite_position(goal, "goal").copy()
         self.future: list[FutureAction] = []
         if not isinstance(future, (list, tuple)):
             raise InvalidArgumentError(f"future: expected a list of (model, goal) pairs or "
@@ -202,14 +190,14 @@ class LongTermPredictor:
             if isinstance(f, FutureAction):
                 fa = replace(f)
             elif isinstance(f, (tuple, list)) and len(f) == 2:
-                fa = FutureAction(f[0], None if f[1] is None else _vec3(f[1], "future goal"))
+                fa = FutureAction(f[0], None if f[1] is None else finite_position(f[1], "future goal"))
             else:
                 raise InvalidArgumentError(f"future[{i}]: expected a (model, goal) pair or a "
                                            f"FutureAction, got {type(f).__name__}")
             if not isinstance(fa.model, SigmaLognormal) or fa.model.n_axes != 3:
                 raise HrcError("future: every model must be a three-axis hrc.SigmaLognormal")
             if fa.goal is not None:  # checked here, not first in the middle of a step
-                _vec3(fa.goal, "future goal")
+                finite_position(fa.goal, "future goal")
             self.future.append(fa)
         self._future_adapters = []
         for i, f in enumerate(self.future):
@@ -285,7 +273,7 @@ class LongTermPredictor:
         On any of these the predictor is unchanged (the sample may be given again).
         """
         t = _time(t, "t")
-        x = _vec3(position, "position")
+        x = finite_position(position, "position")
         if self._last_t is not None and t <= self._last_t:
             raise InvalidArgumentError(
                 f"invalid t: time must be strictly increasing, got {t} after {self._last_t}"

@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import real_array
+from hrc._arrays import finite_position, real_array
 from hrc._arrays import setting as _number
 from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
@@ -62,16 +62,15 @@ MAX_POINTS = 10**6
 def _check_samples(t: npt.ArrayLike, x: npt.ArrayLike, goal: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``t`` (K,), ``x`` (K, 3) and ``goal`` (3,) as float64 arrays (real, finite; times
     increasing in [0, MAX_TIME] s)."""
-    t, x, goal = real_array(t, "t"), real_array(x, "x"), real_array(goal, "goal")
+    t, x = real_array(t, "t"), real_array(x, "x")
     if t.ndim != 1:
         raise ShapeError(f"t: expected a (K,) array of sample times (s), got shape {t.shape}")
     if t.size == 0:
         raise EmptyInputError(f"t: expected a non-empty (K,) array, got shape {t.shape}")
     if x.shape != (t.size, 3):
         raise ShapeError(f"x: expected shape ({t.size}, 3), one position (m) per sample time, got {x.shape}")
-    if goal.shape != (3,):
-        raise ShapeError(f"goal: expected shape (3,) (a position in m), got {goal.shape}")
-    for a, name in ((t, "t"), (x, "x"), (goal, "goal")):
+    goal = finite_position(goal, "goal")
+    for a, name in ((t, "t"), (x, "x")):
         if not np.all(np.isfinite(a)):
             raise NonFiniteError(f"{name}: expected finite values, got {np.count_nonzero(~np.isfinite(a))} that are not")
     if t[0] < 0 or np.any(np.diff(t) < 0) or t[-1] > MAX_TIME:

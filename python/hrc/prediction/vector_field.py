@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import real_array
+from hrc._arrays import finite_position, real_array
 from hrc._arrays import setting as _number
 from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
@@ -112,16 +112,15 @@ class VectorField:
             raise InvalidArgumentError(f"invalid dt/horizon: need dt > 0 and horizon >= 0, finite; got {dt}, {horizon}")
         if horizon / dt > MAX_STEPS:
             raise InvalidArgumentError(f"invalid dt: horizon / dt = {horizon / dt:.3g} steps, at most {MAX_STEPS}")
-        t, x, goal = real_array(t, "t"), real_array(x, "x"), real_array(goal, "goal")
+        t, x = real_array(t, "t"), real_array(x, "x")
         if t.ndim != 1 or t.size == 0:
             raise ShapeError(f"t: expected a non-empty (K,) array of sample times (s), got shape {t.shape}")
         if x.shape != (t.size, 3):
             raise ShapeError(f"x: expected shape ({t.size}, 3), one position (m) per sample time, got {x.shape}")
-        if goal.shape != (3,):
-            raise ShapeError(f"goal: expected shape (3,) (a position in m), got {goal.shape}")
+        goal = finite_position(goal, "goal")
         # A NaN position passed every stopping test and was integrated to a NaN trajectory.
-        if not (np.isfinite(t[-1]) and np.all(np.isfinite(x[-1])) and np.all(np.isfinite(goal))):
-            raise NonFiniteError("t[-1], x[-1] and goal must be given and finite")
+        if not (np.isfinite(t[-1]) and np.all(np.isfinite(x[-1]))):
+            raise NonFiniteError("t[-1] and x[-1] must be given and finite")
         p = x[-1] - goal
         times, pos = [], []
         tt = t[-1]

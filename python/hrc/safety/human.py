@@ -15,7 +15,7 @@ from typing import Mapping, Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from hrc._arrays import MAX_COORDINATE, real_array
+from hrc._arrays import MAX_COORDINATE, finite_position, real_array
 from hrc._core import Capsules, HrcError, InvalidArgumentError, NonFiniteError, ShapeError
 
 #: Capsule names in order.
@@ -98,12 +98,7 @@ class HumanModel:
                 if name.startswith("hand_"):
                     continue
                 raise HrcError(f"skeleton joint '{name}' is missing; expected joints {', '.join(JOINTS)}")
-            p = real_array(joints[name], f"skeleton joint '{name}'")
-            if p.shape != (3,):
-                raise ShapeError(f"skeleton joint '{name}': expected 3 finite coordinates (m), got shape {p.shape}")
-            x, y, z = p.tolist()  # scalar tests: np.isfinite and a reduction cost µs per joint
-            if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-                raise NonFiniteError(f"skeleton joint '{name}': expected 3 finite coordinates (m), got {p!r}")
+            p = finite_position(joints[name], f"skeleton joint '{name}'")
             pts[name] = p
         tips = {}
         for side in ("left", "right"):

@@ -23,13 +23,11 @@ from typing import Optional
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, generator, integer, real_array, setting
+from hrc._arrays import MAX_COORDINATE, check_magnitude, finite_position, generator, integer, setting
 from hrc._core import (
     FileReadError,
     HrcError,
     InvalidArgumentError,
-    NonFiniteError,
-    ShapeError,
     SigmaLognormal,
     UnknownNameError,
 )
@@ -91,11 +89,7 @@ def _t_max(t_max: object) -> float:
 
 def _point(x: npt.ArrayLike, what: str) -> np.ndarray:
     """A position (3,) m as float64: real, finite, within MAX_COORDINATE."""
-    a = real_array(x, what)
-    if a.shape != (3,):
-        raise ShapeError(f"{what}: expected shape (3,) (a position in m), got {a.shape}")
-    if not np.isfinite(a).all():
-        raise NonFiniteError(f"{what}: expected 3 finite coordinates (m), got {a}")
+    a = finite_position(x, what)
     check_magnitude(a, MAX_COORDINATE, what, "m")
     return a
 

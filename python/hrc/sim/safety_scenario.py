@@ -37,7 +37,7 @@ from typing import Optional, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import count, finite_setting, generator, instance, integer, real_array, real_number
+from hrc._arrays import count, finite_position, finite_setting, generator, instance, integer, real_array, real_number
 from hrc._core import Capsules, InvalidArgumentError, NonFiniteError, Robot, SafetyController, ShapeError
 from hrc.safety.control import predicted_hand_capsules
 from hrc.safety.human import HumanModel
@@ -138,11 +138,12 @@ class SimulatedHuman:
     Raises
     ------
     hrc.ShapeError
-        ``base`` or ``offset`` not real numbers (complex, text, ragged or masked values), a
-        length not one real number.
+        ``base`` or ``offset`` not 3 real numbers (complex, text, ragged or masked values,
+        another shape), a length not one real number.
+    hrc.NonFiniteError
+        ``base`` or ``offset`` not finite.
     hrc.InvalidArgumentError
-        ``base`` or ``offset`` not a finite (3,) position; a limb length not > 0, ``lean``
-        negative (or either not finite).
+        A limb length not > 0, ``lean`` negative (or either not finite).
     """
 
     base: np.ndarray  # pelvis position (m) in the robot base frame
@@ -153,10 +154,7 @@ class SimulatedHuman:
 
     def __post_init__(self) -> None:
         for name in ("base", "offset"):
-            v = real_array(getattr(self, name), name)
-            if v.shape != (3,) or not np.isfinite(v).all():
-                raise InvalidArgumentError(f"{name}: expected a finite position (3,) in m, got {v!r:.60}")
-            setattr(self, name, v.copy())
+            setattr(self, name, finite_position(getattr(self, name), name).copy())
         for name in ("upper_arm", "forearm"):
             setattr(self, name, finite_setting(getattr(self, name), name, "> 0"))
         self.lean = finite_setting(self.lean, "lean", ">= 0")

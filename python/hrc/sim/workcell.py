@@ -18,24 +18,10 @@ tracker and the task's knowledge provides.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
-
 import numpy as np
 
-from hrc._arrays import real_array
+from hrc._arrays import finite_position, real_array
 from hrc.sim.desktop_task import OBJECTS
-
-
-def _point(x: Any, what: str) -> np.ndarray:
-    """A point or direction (3,) m, real and finite."""
-    from hrc import NonFiniteError, ShapeError
-
-    a = real_array(x, what)
-    if a.shape != (3,):
-        raise ShapeError(f"{what}: expected shape (3,), a point in the world frame (m), got {a.shape}")
-    if not np.isfinite(a).all():
-        raise NonFiniteError(f"{what} must be finite, got {a}")
-    return a
 
 
 @dataclass(frozen=True)
@@ -89,12 +75,12 @@ class PinholeCamera:
         """
         from hrc import InvalidArgumentError
 
-        position = _point(position, "position")
-        z = _point(target, "target") - position
+        position = finite_position(position, "position")
+        z = finite_position(target, "target") - position
         if np.linalg.norm(z) == 0.0:
             raise InvalidArgumentError("camera target coincides with its position")
         z = z / np.linalg.norm(z)
-        x = np.cross(z, _point(up, "up"))
+        x = np.cross(z, finite_position(up, "up"))
         if np.linalg.norm(x) < 1e-9:
             raise InvalidArgumentError("camera 'up' is parallel to the optical axis")
         x = x / np.linalg.norm(x)
