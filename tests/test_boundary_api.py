@@ -123,10 +123,10 @@ def test_learn_prior_names_the_trial_that_is_wrong():
     good = _action()
     t, x = good
     for trial, msg in (
-        (None, r"trials\[1\]: expected a \(t, x\) pair of times \(T,\) s and positions \(T, 3\) m, got NoneType"),
-        (3.0, r"trials\[1\]: expected a \(t, x\) pair .*got float"),
-        ((t, x, t), r"trials\[1\]: expected a \(t, x\) pair .*got tuple of length 3"),
-        ([t], r"trials\[1\]: expected a \(t, x\) pair .*got list of length 1"),
+        (None, r"trials\[1\]: expected a \(t, x\) pair, got NoneType"),
+        (3.0, r"trials\[1\]: expected a \(t, x\) pair, got float"),
+        ((t, x, t), r"trials\[1\]: expected a \(t, x\) pair, got tuple of length 3"),
+        ([t], r"trials\[1\]: expected a \(t, x\) pair, got list of length 1"),
         ((None, x), r"trials\[1\] t: expected shape \(T,\) with T >= 2 \(time stamps, s\), got \(\)"),
         ((t[:1], x[:1]), r"trials\[1\] t: expected shape \(T,\) with T >= 2"),
         ((t, x[:, :2]), r"trials\[1\] x: expected shape \(28, 3\) \(positions, m\), got \(28, 2\)"),
@@ -149,7 +149,7 @@ def test_learn_prior_names_the_trial_that_is_wrong():
 def test_learn_prior_keeps_its_other_refusals():
     from hrc.prediction.long_term import learn_prior
 
-    with pytest.raises(InvalidArgumentError, match="invalid trials: need at least 2 training trials, got 1"):
+    with pytest.raises(EmptyInputError, match=r"trials: expected at least 2 training trials \(t, x\), got 1"):
         learn_prior(_model(), [_action()])
     with pytest.raises(InvalidArgumentError, match="settings: expected a dict of hrc.LognormalAdapter keyword arguments or None, got str"):
         learn_prior(_model(), _trials(), "x")

@@ -1456,7 +1456,7 @@ def test_dtw_duration_names_what_is_wrong():
             DtwDuration(good, dt)
     with pytest.raises(InvalidArgumentError, match="invalid dt: the template would have 1e\\+09 samples"):
         DtwDuration(good, 1.1e-9)
-    with pytest.raises(EmptyInputError, match="trials: expected at least one"):
+    with pytest.raises(EmptyInputError, match=r"trials: expected at least 1 training trial \(t, x\), got 0"):
         DtwDuration([], 1 / 30)
     with pytest.raises(ShapeError, match=r"trials\[0\]: expected a \(t, x\) pair, got ndarray"):
         DtwDuration([good[0][0]], 1 / 30)

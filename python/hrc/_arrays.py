@@ -14,7 +14,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from hrc._core import InvalidArgumentError, NonFiniteError, ShapeError
+from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
 
 # numpy kinds that are numbers without loss as float64: bool, signed, unsigned, float, and
 # object (Python numbers too large for int64; float() still refuses what is not a number,
@@ -133,6 +133,36 @@ def finite_position(x: Any, what: str) -> np.ndarray:
     if not (math.isfinite(x0) and math.isfinite(x1) and math.isfinite(x2)):
         raise NonFiniteError(f"{what}: expected 3 finite coordinates (m), got {a!r}")
     return a
+
+
+def training_trials(trials: Any, fields: tuple[str, ...], minimum: int = 1) -> list:
+    """A model's training trials as given: a list (a tuple, ...) of at least ``minimum``
+    trials, each a tuple or list of one item per name in ``fields`` (("t", "x"), ...). The
+    caller checks the items, naming them ``trials[i] <field>``.
+
+    Raises
+    ------
+    hrc.ShapeError
+        ``trials`` not a sized sequence (None, a str, an array); a trial not a tuple or list
+        of ``len(fields)`` items.
+    hrc.EmptyInputError
+        Fewer than ``minimum`` trials.
+    """
+    kind = f"({', '.join(fields)})"
+    if isinstance(trials, (str, bytes, bytearray, np.ndarray)) or not hasattr(trials, "__len__"):
+        raise ShapeError(f"trials: expected a list of {kind} training trials, got {type(trials).__name__}")
+    if len(trials) < minimum:
+        raise EmptyInputError(f"trials: expected at least {minimum} training trial{'s' if minimum > 1 else ''} "
+                              f"{kind}, got {len(trials)}")
+    for i, trial in enumerate(trials):
+        if not isinstance(trial, (tuple, list)) or len(trial) != len(fields):
+            length = f" of length {len(trial)}" if isinstance(trial, (tuple, list)) else ""
+            raise ShapeError(f"trials[{i}]: expected a {kind} {_TUPLE_NAMES.get(len(fields), 'tuple')}, got "
+                             f"{type(trial).__name__}{length}")
+    return list(trials)
+
+
+_TUPLE_NAMES = {2: "pair", 3: "triple"}
 
 
 def real_number(x: Any, what: str) -> float:

@@ -15,8 +15,8 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import real_array, real_number, reject_bool
-from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError, oedtw
+from hrc._arrays import real_array, real_number, reject_bool, training_trials
+from hrc._core import InvalidArgumentError, NonFiniteError, ShapeError, oedtw
 
 #: Most template samples (``mean duration / dt + 1``) and most predicted samples.
 MAX_SAMPLES = 1_000_000
@@ -58,15 +58,9 @@ class DtwDuration:
             finite real number > 0; more than :data:`MAX_SAMPLES` template samples.
         """
         dt = _step(dt)
-        if isinstance(trials, (str, bytes, np.ndarray)) or not hasattr(trials, "__len__"):
-            raise ShapeError(f"trials: expected a list of (t, x) training trials, got {type(trials).__name__}")
-        if len(trials) == 0:
-            raise EmptyInputError("trials: expected at least one training trial (t, x)")
         checked = []
-        for i, trial in enumerate(trials):
-            if not isinstance(trial, (tuple, list)) or len(trial) != 2:
-                raise ShapeError(f"trials[{i}]: expected a (t, x) pair, got {type(trial).__name__}")
-            t, x = _samples(trial[0], trial[1], f"trials[{i}] ", 2)
+        for i, (t, x) in enumerate(training_trials(trials, ("t", "x"))):
+            t, x = _samples(t, x, f"trials[{i}] ", 2)
             if t[-1] <= 0:
                 raise InvalidArgumentError(f"invalid trials[{i}] t: the trial must end after t = 0, got {t[-1]}")
             checked.append((t, x))

@@ -29,7 +29,7 @@ from hrc._core import (
     ShapeError,
     SigmaLognormal,
 )
-from hrc._arrays import finite_position, flag, instance, real_array, real_number, setting
+from hrc._arrays import finite_position, flag, instance, real_array, real_number, setting, training_trials
 
 #: Default settings of the adaptation (the paper's gamma and threshold; ``lam`` the starting
 #: curvature diag(lam), a hand-set ridge documented in the core's AdaptOptions, replaced by
@@ -425,9 +425,11 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
     Raises
     ------
     hrc.InvalidArgumentError
-        ``model`` not a three-axis :class:`hrc.SigmaLognormal`; fewer than 2 trials; a trial's ``t`` not
-        strictly increasing (``trials[i] t: ...``); ``settings`` not a dict of
-        :data:`ADAPTER_KEYS` with values of the right type.
+        ``model`` not a three-axis :class:`hrc.SigmaLognormal`; a trial's ``t`` not strictly
+        increasing (``trials[i] t: ...``); ``settings`` not a dict of :data:`ADAPTER_KEYS`
+        with values of the right type.
+    hrc.EmptyInputError
+        Fewer than 2 trials.
     hrc.ShapeError
         ``trials`` not a list (None, a str, an array), a trial not a ``(t, x)`` pair, its
         ``t`` or ``x`` not real numbers (complex, text, ragged or masked values) or of the
@@ -439,11 +441,7 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
     """
     if instance(model, SigmaLognormal, "model", "a three-axis hrc.SigmaLognormal").n_axes != 3:
         raise InvalidArgumentError(f"model: expected a three-axis hrc.SigmaLognormal, got one of {model.n_axes} axes")
-    if isinstance(trials, (str, bytes, bytearray, np.ndarray)) or not hasattr(trials, "__len__"):
-        raise ShapeError(f"trials: expected a list of (t, x) training trials, got {type(trials).__name__}")
-    if len(trials) < 2:
-        raise InvalidArgumentError(f"invalid trials: need at least 2 training trials, got {len(trials)}")
-    checked = [_trial(trial, i) for i, trial in enumerate(trials)]
+    checked = [_action(t, x, f"trials[{i}] ") for i, (t, x) in enumerate(training_trials(trials, ("t", "x"), 2))]
     fits = [fit_beta(model, t, x, settings) for t, x in checked]
     betas = np.array([b for b, _ in fits])  # (n, 3, 3N)
     res = np.concatenate([r for _, r in fits])
@@ -460,16 +458,6 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
     if not np.all(np.isfinite(out)):
         raise NumericalError("numerical failure: the learned prior information is not finite")
     return out
-
-
-def _trial(trial: Any, i: int) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`learn_prior`'s ``trials[i]``, a ``(t, x)`` pair, checked as :func:`fit_beta`
-    checks its ``t`` and ``x`` (:func:`_action`), with errors naming ``trials[i] t`` or
-    ``trials[i] x``."""
-    if not isinstance(trial, (tuple, list)) or len(trial) != 2:
-        raise ShapeError(f"trials[{i}]: expected a (t, x) pair of times (T,) s and positions (T, 3) m, got "
-                         f"{type(trial).__name__}" + (f" of length {len(trial)}" if isinstance(trial, (tuple, list)) else ""))
-    return _action(trial[0], trial[1], f"trials[{i}] ")
 
 
 def _trajectory(ad: LognormalAdapter, tk: float, tf: float, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -15,9 +15,9 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import finite_position, real_array
+from hrc._arrays import finite_position, real_array, training_trials
 from hrc._arrays import setting as _number
-from hrc._core import EmptyInputError, InvalidArgumentError, NonFiniteError, ShapeError
+from hrc._core import InvalidArgumentError, NonFiniteError, ShapeError
 
 #: Most forward-Euler steps of one prediction (``horizon / dt``): a 4 s horizon at 1 kHz is
 #: 4000; a vanishing ``dt`` would otherwise loop for ever.
@@ -48,15 +48,8 @@ class VectorField:
         # A zero bandwidth made every weight NaN, so the field was silently zero everywhere.
         if not (np.isfinite(bandwidth) and bandwidth > 0 and np.isfinite(threshold) and threshold >= 0):
             raise InvalidArgumentError(f"invalid bandwidth/threshold: need bandwidth > 0 and threshold >= 0, finite; got {bandwidth}, {threshold}")
-        if isinstance(trials, (str, bytes, bytearray, np.ndarray)) or not hasattr(trials, "__len__"):
-            raise ShapeError(f"trials: expected a list of (t, x, goal) training trials, got {type(trials).__name__}")
-        if len(trials) == 0:
-            raise EmptyInputError("trials: expected at least one training trial (t, x, goal)")
         checked = []
-        for i, trial in enumerate(trials):
-            if not isinstance(trial, (tuple, list)) or len(trial) != 3:
-                raise ShapeError(f"trials[{i}]: expected a (t, x, goal) triple, got {type(trial).__name__}"
-                                 + (f" of length {len(trial)}" if isinstance(trial, (tuple, list)) else ""))
+        for i, trial in enumerate(training_trials(trials, ("t", "x", "goal"))):
             t, x, g = (real_array(a, f"trials[{i}] {name}") for a, name in zip(trial, ("t", "x", "goal")))
             if t.ndim != 1 or t.size < 2 or x.shape != (t.size, 3) or g.shape != (3,):
                 raise ShapeError(f"trials[{i}]: expected t (T,), T >= 2, x (T, 3) and goal (3,), got {t.shape}, {x.shape}, {g.shape}")
