@@ -707,6 +707,10 @@ def test_plan_name_and_plans_valid_input_unchanged():
     want = {">".join(o): tuple(h for s in o for h in task.SUBTASKS[s].human) for o in permutations(task.SUBTASKS)}
     assert task.plans() == want and list(task.plans()) == list(want)
     assert all(task.plan_name(tuple(name.split(">"))) == name for name in want)
+    # the plans are built once; each caller gets its own dict to change
+    mine = task.plans()
+    mine.clear()
+    assert task.plans() == want and task.consistent_plans(("H1",)) == {n for n, q in want.items() if q[0] == "H1"}
 
 
 def test_action_label_and_robot_actions_after_valid_input_unchanged():

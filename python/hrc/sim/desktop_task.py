@@ -156,12 +156,20 @@ def plan_name(order: tuple[str, ...]) -> str:
     return ">".join(names)
 
 
-def plans() -> dict[str, tuple[str, ...]]:
-    """The six plans: plan name -> human action ids in order."""
+def _all_plans() -> dict[str, tuple[str, ...]]:
     out: dict[str, tuple[str, ...]] = {}
     for order in permutations(SUBTASKS):  # plan_name's own checks are not needed for these
         out[">".join(order)] = tuple(h for s in order for h in SUBTASKS[s].human)
     return out
+
+
+# built once: the per-frame scoring of a trial asks for the plans at every frame
+_PLANS = _all_plans()
+
+
+def plans() -> dict[str, tuple[str, ...]]:
+    """The six plans: plan name -> human action ids in order (a new dict, the caller's own)."""
+    return dict(_PLANS)
 
 
 def plan_library_dict() -> dict[str, list[int]]:
@@ -215,7 +223,7 @@ def consistent_plans(done: tuple[str, ...]) -> set[str]:
     """
     # a tuple (as Trial.consistent_plans passes per frame) needs no conversion
     prefix = done if type(done) is tuple else _names(done, "done", "action ids (e.g. ('H1', 'H2'))")
-    out = {name for name, seq in plans().items() if seq[: len(prefix)] == prefix}
+    out = {name for name, seq in _PLANS.items() if seq[: len(prefix)] == prefix}
     if not out:  # only then can an element be unknown: the consistent path checks nothing more
         from hrc import UnknownNameError
 
