@@ -45,8 +45,8 @@ fn time_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     Ok(float_array(obj, what, &[1])?.data)
 }
 
-/// `initial_guesses`' log-time widths: a 1-D array-like of floats (pyo3's own list
-/// conversion read True as 1.0 and raised a TypeError on text).
+/// `initial_guesses`' log-time widths: a 1-D array-like of floats, read as every float array
+/// argument is (pyo3's own list conversion raised its TypeError on text, outside hrc's errors).
 fn sigmas_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     Ok(float_array(obj, "sigmas", &[1])?.data)
 }
