@@ -270,15 +270,16 @@ def finite_setting(x: Any, what: str, bound: Optional[str] = None) -> float:
         Not finite, or not within ``bound``.
     """
     v = setting(x, what)
-    within = _BOUNDS.get(bound) if bound is not None else (lambda _: True)
+    within = _BOUNDS.get(bound)
     if within is None:
-        raise ValueError(f"finite_setting: bound must be None or one of {sorted(_BOUNDS)}, got {bound!r}")
+        raise ValueError(f"finite_setting: bound must be one of {list(_BOUNDS)}, got {bound!r}")
     if not (math.isfinite(v) and within(v)):
         raise InvalidArgumentError(f"{what}: expected a finite number{' ' + bound if bound else ''}, got {v}")
     return v
 
 
-_BOUNDS: dict[str, Callable[[float], bool]] = {
+_BOUNDS: dict[Optional[str], Callable[[float], bool]] = {
+    None: lambda v: True,
     "> 0": lambda v: v > 0,
     ">= 0": lambda v: v >= 0,
     "in [0, 1]": lambda v: 0 <= v <= 1,
