@@ -170,6 +170,17 @@ def test_reset_returns_exactly_to_the_prior() -> None:
         assert rec.posterior == before
 
 
+@pytest.mark.parametrize("step", ["symmetric1", "symmetric2", "asymmetric"])
+def test_prior_and_step_pattern_read_back_as_given(step: str) -> None:
+    lib = hrc.PlanLibrary({"a": [1, 2], "b": [2, 1], "c": [3]})
+    rec = hrc.PlanRecognizer(lib, beta=2.0, prior={"c": 2.0, "a": 1.0, "b": 1.0}, step_pattern=step)
+    assert rec.step_pattern == step
+    assert rec.prior == {"a": 0.25, "b": 0.25, "c": 0.5}
+    rec.update(1)
+    assert rec.prior == {"a": 0.25, "b": 0.25, "c": 0.5}  # the prior, not the posterior
+    assert hrc.PlanRecognizer(lib).prior == pytest.approx({"a": 1 / 3, "b": 1 / 3, "c": 1 / 3}, rel=1e-15)
+
+
 def test_any_mapping_serves_as_the_plan_table_and_the_prior() -> None:
     # the stub promises Mapping; a read-only view (or any collections.abc.Mapping) is read as
     # the dict it views, in its iteration order

@@ -297,6 +297,28 @@ def test_a_lookahead_over_another_library_is_refused(library, beta, match):
         Pipeline(**parts, lookahead=hrc.PlanRecognizer(hrc.PlanLibrary(library), beta=beta))
 
 
+@pytest.mark.parametrize("kwargs,match", [
+    (dict(step_pattern="asymmetric"), "step pattern 'asymmetric' differs from the recognizer's 'symmetric2'"),
+    (dict(prior=[3.0] + [1.0] * (len(LIB) - 1)), "prior .* differs"),
+])
+def test_a_lookahead_with_another_step_pattern_or_prior_is_refused(kwargs, match):
+    """Another step pattern or prior makes the lookahead's posterior a different model's, not
+    the committed one's continuation; both could not be read back before."""
+    parts = _parts()
+    with pytest.raises(hrc.InvalidArgumentError, match=f"lookahead: {match}"):
+        Pipeline(**parts, lookahead=hrc.PlanRecognizer(hrc.PlanLibrary(LIB), beta=BETA, **kwargs))
+
+
+def test_a_prior_given_at_another_scale_is_the_same_lookahead():
+    """Valid input: weights (1, 2, ...) and (10, 20, ...) are one prior once normalized."""
+    weights = np.arange(1.0, len(LIB) + 1)
+    parts = _parts()
+    parts["recognizer"] = hrc.PlanRecognizer(hrc.PlanLibrary(LIB), beta=BETA, prior=list(weights))
+    look = hrc.PlanRecognizer(hrc.PlanLibrary(LIB), beta=BETA, prior=list(weights * 10.0 / 3.0))
+    Pipeline(**parts, lookahead=look)
+    assert look.prior == pytest.approx(dict(zip(LIB, weights / weights.sum())), rel=1e-12)
+
+
 def test_the_recognizer_itself_is_not_a_lookahead():
     parts = _parts()
     with pytest.raises(hrc.InvalidArgumentError, match="lookahead: expected a second"):

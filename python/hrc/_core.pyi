@@ -267,6 +267,12 @@ class PlanRecognizer:
     @property
     def beta(self) -> float: ...
     @property
+    def prior(self) -> dict[str, float]:
+        """P(g) per plan, normalized to sum 1 (uniform when none was given)."""
+    @property
+    def step_pattern(self) -> StepPatternName:
+        """The DTW step pattern every plan is matched with."""
+    @property
     def steps(self) -> int: ...
     @property
     def library(self) -> PlanLibrary: ...

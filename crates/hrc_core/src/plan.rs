@@ -148,6 +148,16 @@ impl PlanRecognizer {
         self.beta
     }
 
+    /// The prior P(g) in library order, normalized to sum 1.
+    pub fn prior(&self) -> &[f64] {
+        &self.prior
+    }
+
+    /// The DTW step pattern every plan is matched with.
+    pub fn step_pattern(&self) -> StepPattern {
+        self.streams[0].step_pattern()
+    }
+
     /// Observes one action and returns the posterior over plans (library order).
     pub fn update(&mut self, action: i64) -> Result<&[f64]> {
         for (g, stream) in self.streams.iter_mut().enumerate() {

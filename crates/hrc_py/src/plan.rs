@@ -245,6 +245,22 @@ impl PyPlanRecognizer {
         self.inner.beta()
     }
 
+    /// The prior P(g) as a dict plan → probability (normalized).
+    #[getter]
+    fn prior<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (name, p) in self.inner.library().names().iter().zip(self.inner.prior()) {
+            d.set_item(name, *p)?;
+        }
+        Ok(d)
+    }
+
+    /// The DTW step pattern's dtw-python name.
+    #[getter]
+    fn step_pattern(&self) -> &'static str {
+        self.inner.step_pattern().name()
+    }
+
     /// The number of actions observed since creation or the last reset.
     #[getter]
     fn steps(&self) -> usize {

@@ -35,6 +35,7 @@ returned :class:`Estimate` has ``valid=False``.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Callable, Mapping, Optional, Union
@@ -62,14 +63,14 @@ if TYPE_CHECKING:
 def _check_lookahead(recognizer: PlanRecognizer, lookahead: Optional[PlanRecognizer]) -> None:
     """Refuse a lookahead recognizer that would not read the plans as ``recognizer`` does:
     over another library its plan names are not the pipeline's (a KeyError in ``_pick``, or
-    a plan of the other library as the estimate), with another beta its posterior is not the
-    committed one's continuation.
+    a plan of the other library as the estimate), with another beta, prior or step pattern its
+    posterior is not the committed one's continuation.
 
     Raises
     ------
     hrc.InvalidArgumentError
         ``lookahead`` is ``recognizer``, or differs from it in plan names, their order, a
-        plan's sequence or beta.
+        plan's sequence, beta, prior or step pattern.
     """
     if lookahead is None:
         return
@@ -88,6 +89,14 @@ def _check_lookahead(recognizer: PlanRecognizer, lookahead: Optional[PlanRecogni
     if lookahead.beta != recognizer.beta:
         raise InvalidArgumentError(f"lookahead: beta {lookahead.beta} differs from the "
                                    f"recognizer's {recognizer.beta}")
+    if lookahead.step_pattern != recognizer.step_pattern:
+        raise InvalidArgumentError(f"lookahead: step pattern {lookahead.step_pattern!r} differs "
+                                   f"from the recognizer's {recognizer.step_pattern!r}")
+    # Weights given at other scales normalize to the same prior up to rounding.
+    if not all(math.isclose(lookahead.prior[g], p, rel_tol=1e-12, abs_tol=1e-300)
+               for g, p in recognizer.prior.items()):
+        raise InvalidArgumentError(f"lookahead: prior {lookahead.prior} differs from the "
+                                   f"recognizer's {recognizer.prior}")
 
 
 @dataclass(frozen=True)
