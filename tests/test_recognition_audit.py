@@ -396,6 +396,40 @@ def test_plan_follower_keeps_the_checked_threshold_as_a_float():
         assert type(f.threshold) is float and f.threshold == 0.7
 
 
+def test_plan_follower_finishes_only_what_the_robot_is_doing():
+    """finished() of another action (or of a list: a TypeError in set.add) left the buffer
+    and doing inconsistent: the completed action stayed what the robot was doing."""
+    f = PlanFollower(_recognizer(), task.robot_actions_after)
+    with pytest.raises(hrc.InvalidArgumentError, match=r"finished: expected the action the robot is doing \(None\)"):
+        f.finished("R1")
+    d = None
+    for a in _label("H1", "H1", "H2"):
+        d = f.observe(a)
+    assert d is not None and d.doing is not None
+    for wrong in ("no such action", ["R1"], None):
+        with pytest.raises(hrc.InvalidArgumentError, match="finished: expected the action the robot is doing"):
+            f.finished(wrong)
+    assert f.doing == d.doing and not f.completed  # nothing changed
+    nxt = f.finished(d.doing)
+    assert d.doing in f.completed and nxt == (f.buffer[0] if f.buffer else None)
+
+
+@pytest.mark.parametrize("returned", [None, "R1", [1, 2], {"R1"}])
+def test_plan_follower_refuses_a_wrong_robot_actions_after_result(returned):
+    """None raised a TypeError, "R1" was read as the actions R and 1, a set lost its order."""
+    f = PlanFollower(_recognizer(), lambda plan, j: returned)
+    with pytest.raises(hrc.InvalidArgumentError, match="robot_actions_after.*expected a list of robot action names"):
+        f.observe(_label("H1")[0])
+
+
+def test_plan_follower_accepts_a_tuple_of_actions():
+    """Valid input: the same decisions from a tuple as from the list."""
+    stream = _label("H1", "H1", "H2", "H4", "H4", "H7")
+    a = PlanFollower(_recognizer(), task.robot_actions_after)
+    b = PlanFollower(_recognizer(), lambda plan, j: tuple(task.robot_actions_after(plan, j)))
+    assert [a.observe(x) for x in stream] == [b.observe(x) for x in stream]
+
+
 # ----------------------------------------------------------------------------- 5: argument types
 @pytest.mark.parametrize("call,err,match", [
     (lambda: transition_models(["f"], ["a"], None), hrc.InvalidArgumentError, "compatible: expected a mapping"),
@@ -420,6 +454,26 @@ def test_wrong_argument_types_are_hrc_errors(call, err, match):
     """Each raised AttributeError or TypeError (or read "ab" as the objects a and b)."""
     with pytest.raises(err, match=match):
         call()
+
+
+@pytest.mark.parametrize("kwargs,err,match", [
+    (dict(sigma=-1.0), hrc.InvalidArgumentError, r"sigma must lie in \(0, 0.5\), got -1.0"),
+    (dict(sigma=float("nan")), hrc.InvalidArgumentError, "sigma must lie in"),
+    (dict(sigma="0.01"), hrc.ShapeError, "sigma"),
+    (dict(rule="nope"), hrc.UnknownNameError, "unknown rule 'nope'"),
+    (dict(rule=["figure"]), hrc.InvalidArgumentError, r"rule: expected 'figure' or 'persist' \(str\), got list"),
+])
+def test_sigma_and_rule_are_checked_when_both_tables_are_given(kwargs, err, match):
+    """With both tables given, sigma (which the experiments report) and rule went unchecked."""
+    tm, q = _tables()
+    with pytest.raises(err, match=match):
+        TargetEstimator(["f", "g"], ["a", "b"], values={"f": "cosine", "g": "distance"},
+                        type_given_object=tm, object_transition=q, **kwargs)
+
+
+def test_transition_models_refuses_a_rule_that_is_not_text():
+    with pytest.raises(hrc.InvalidArgumentError, match="rule: expected"):
+        transition_models(["f"], ["a"], {"f": ["a"]}, rule=np.array(["figure", "persist"]))
 
 
 def _tables():

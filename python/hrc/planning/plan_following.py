@@ -108,10 +108,23 @@ class PlanFollower:
     def _pending(self, plan: str) -> list[str]:
         j = self.recognizer.match_end(plan)
         todo = self.robot_actions_after(plan, -1 if j is None else j)
+        # A wrong return value (None, one name, numbers) failed later as a TypeError, or was
+        # read letter by letter as actions.
+        if not isinstance(todo, (list, tuple)) or not all(isinstance(a, str) for a in todo):
+            raise hrc.InvalidArgumentError(
+                f"robot_actions_after({plan!r}, {j}): expected a list of robot action names "
+                f"(str), got {todo!r}")
         return [a for a in todo if a not in self.completed]
 
     def observe(self, action: int) -> Decision:
-        """Update with one perceived action label (Algorithm 1, lines 11-26)."""
+        """Update with one perceived action label (Algorithm 1, lines 11-26).
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``action`` not an integer label (the recognizer's check), or ``robot_actions_after``
+            returned something other than a list of robot action names.
+        """
         self.recognizer.update(action)
         best = self.recognizer.best(2)
         (g1, p1) = best[0]
@@ -128,7 +141,17 @@ class PlanFollower:
         return Decision(list(self.buffer), self.doing, switched, best)
 
     def finished(self, action: str) -> Optional[str]:
-        """The robot finished ``action``; return the next one to do, if any (lines 29-35)."""
+        """The robot finished ``action``; return the next one to do, if any (lines 29-35).
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``action`` is not the action the robot is doing (``doing``): lines 29-35 finish the
+            current action, and any other would leave the buffer and ``doing`` inconsistent.
+        """
+        if not isinstance(action, str) or action != self.doing:
+            raise hrc.InvalidArgumentError(
+                f"finished: expected the action the robot is doing ({self.doing!r}), got {action!r}")
         self.completed.add(action)
         self.buffer = [a for a in self.buffer if a != action]
         self.doing = self.buffer[0] if self.buffer else None

@@ -123,6 +123,28 @@ def check_positions(positions, n: int, what: str) -> np.ndarray:
     return p
 
 
+def _check_floor_and_rule(sigma: float, rule: str) -> float:
+    """The transition floor σ as a float in (0, 0.5), after checking ``rule``.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``sigma`` outside (0, 0.5), ``rule`` not a str.
+    hrc.UnknownNameError
+        ``rule`` neither "figure" nor "persist".
+    hrc.ShapeError
+        ``sigma`` not one real number.
+    """
+    sigma = _setting(sigma, "sigma")
+    if not (0.0 < sigma < 0.5):
+        raise InvalidArgumentError(f"sigma must lie in (0, 0.5), got {sigma}")
+    if not isinstance(rule, str):
+        raise InvalidArgumentError(f"rule: expected 'figure' or 'persist' (str), got {type(rule).__name__}")
+    if rule not in ("figure", "persist"):
+        raise UnknownNameError(f"unknown rule '{rule}'; expected 'figure' or 'persist'")
+    return sigma
+
+
 def transition_models(
     types: Sequence[str],
     objects: Sequence[str],
@@ -161,11 +183,7 @@ def transition_models(
     types = _check_names(types, "types")
     objects = _check_names(objects, "objects")
     compatible = _check_mapping(compatible, "compatible", "a mapping type -> objects it acts on")
-    sigma = _setting(sigma, "sigma")
-    if not (0.0 < sigma < 0.5):
-        raise InvalidArgumentError(f"sigma must lie in (0, 0.5), got {sigma}")
-    if rule not in ("figure", "persist"):
-        raise UnknownNameError(f"unknown rule '{rule}'; expected 'figure' or 'persist'")
+    sigma = _check_floor_and_rule(sigma, rule)
     nm, no = len(types), len(objects)
     c = np.zeros((nm, no), dtype=bool)
     for m, objs in compatible.items():
@@ -210,9 +228,10 @@ class TargetEstimator:
         Type -> objects the type acts on; builds the Fig. 3.4 tables (see
         :func:`transition_models`). Ignored where a table is given explicitly.
     sigma
-        Transition floor σ of Fig. 3.4 (0.01).
+        Transition floor σ of Fig. 3.4 (0.01), in (0, 0.5).
     rule
-        ``"figure"`` or ``"persist"``, see :func:`transition_models`.
+        ``"figure"`` or ``"persist"``, see :func:`transition_models`. Like ``sigma``, checked
+        even where both tables are given and neither is used.
     beta
         Boltzmann rationality β of eq. 3.3 (the book gives no value; default 4: a frame
         moving straight at one object and straight away from another favours the first by
@@ -276,7 +295,9 @@ class TargetEstimator:
                 f"types and objects must be distinct names, got {self.types} and {self.objects}"
             )
         beta, v_ref, d_ref = _setting(beta, "beta"), _setting(v_ref, "v_ref"), _setting(d_ref, "d_ref")
-        d_cap, tau, sigma = _setting(d_cap, "d_cap"), _setting(tau, "tau"), _setting(sigma, "sigma")
+        d_cap, tau = _setting(d_cap, "d_cap"), _setting(tau, "tau")
+        # Checked even where both tables are given (and they go unused): sigma is reported.
+        sigma = _check_floor_and_rule(sigma, rule)
         # Infinite values gave NaN likelihoods (beta) or silently dropped a term.
         if not all(math.isfinite(v) for v in (beta, v_ref, d_ref, d_cap, tau)):
             raise InvalidArgumentError(
