@@ -507,6 +507,27 @@ def test_noise_init_must_be_a_covariance(init):
         hrc.NoiseEstimator(len(a), init=a)
 
 
+@pytest.mark.parametrize("part", BAD_COVARIANCES)
+def test_noise_update_refuses_a_parameter_part_that_is_not_a_covariance(part):
+    """Φ X_θ̃θ̃ Φᵀ was symmetrized and subtracted whatever it was; refused, the estimate
+    is unchanged."""
+    assert not _is_covariance(np.array(part))
+    est = hrc.NoiseEstimator(2, memory=0.5, init=0.3)
+    with pytest.raises(hrc.InvalidArgumentError, match=r"param_part: expected a (symmetric|positive semi-definite) covariance"):
+        est.update([0.1, 0.2], part)
+    np.testing.assert_array_equal(est.value, 0.3 * np.eye(2))
+
+
+@pytest.mark.parametrize("part", GOOD_COVARIANCES)
+def test_noise_update_with_a_covariance_part_is_the_ewma(part):
+    """Valid input: the EWMA of e eᵀ − part (floored), as before."""
+    est = hrc.NoiseEstimator(2, memory=0.5, init=1.0)
+    e = np.array([0.3, -0.2])
+    expected = 0.5 * np.eye(2) + 0.5 * (np.outer(e, e) - 0.5 * (np.array(part) + np.array(part).T))
+    w, v = np.linalg.eigh(expected)
+    np.testing.assert_allclose(est.update(e, part), (v * np.maximum(w, 1e-8)) @ v.T, rtol=1e-10, atol=1e-15)
+
+
 def test_noise_init_valid_input_unchanged():
     init = np.array([[2.0, 0.5], [0.5, 1.0]])
     est = hrc.NoiseEstimator(2, memory=0.5, init=init)

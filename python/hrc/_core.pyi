@@ -809,6 +809,7 @@ class NoiseEstimator:
     def update(self, error: ArrayLike, param_part: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]:
         """One error (n,) and Φ X_θ̃θ̃ Φᵀ (n, n) (None: zeros); returns the new estimate (n, n).
         An error so large that e eᵀ overflows raises ``NumericalError``; the estimate is then
-        unchanged."""
+        unchanged. ``param_part`` must be symmetric positive semi-definite, to the tolerance of
+        the ``init`` check (``InvalidArgumentError`` otherwise)."""
     @property
     def value(self) -> npt.NDArray[np.float64]: ...

@@ -1,6 +1,6 @@
 //! Bindings of `hrc_core::rls`: `RlsPaa` and `MseePropagator`.
 
-use hrc_core::rls::{KroneckerMsee, Msee, NoiseEstimate, RlsPaa};
+use hrc_core::rls::{check_covariance, KroneckerMsee, Msee, NoiseEstimate, RlsPaa};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyBool;
@@ -434,8 +434,8 @@ impl PyNoise {
         Ok(Self { inner: inner.py()? })
     }
 
-    /// One a-priori error (n,) and the parameter part of its MSEE (n, n) or None (zeros);
-    /// returns the new estimate (n, n).
+    /// One a-priori error (n,) and the parameter part of its MSEE (n, n; symmetric PSD) or
+    /// None (zeros); returns the new estimate (n, n).
     #[pyo3(signature = (error, param_part=None))]
     fn update<'py>(
         &mut self,
@@ -445,8 +445,14 @@ impl PyNoise {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let e = vector(error, "error")?;
         let n = e.len();
+        // Φ X_θ̃θ̃ Φᵀ is a covariance: an asymmetric or indefinite one was symmetrized and
+        // subtracted silently. (The predictors' own calls skip the check: theirs is built so.)
         let pp = match param_part {
-            Some(obj) => square(obj, "param_part", n)?,
+            Some(obj) => {
+                let pp = square(obj, "param_part", n)?;
+                check_covariance("param_part", &pp, n).py()?;
+                pp
+            }
             None => vec![0.0; n * n],
         };
         let out = self.inner.update(&e, &pp).py()?;
