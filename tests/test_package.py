@@ -70,6 +70,33 @@ def test_run_experiment_checks_its_settings(tmp_path, kw, msg) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("name", [["task-model"], None, 3])
+def test_run_experiment_refuses_a_name_that_is_not_text(tmp_path, name) -> None:
+    """A list was a TypeError (unhashable) in the lookup of the experiment."""
+    from hrc.experiments import run_experiment
+
+    with pytest.raises(hrc.UnknownNameError, match="experiment name: expected one of: plan-recognition"):
+        run_experiment(name, tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_lazy_prediction_names_are_listed_by_dir() -> None:
+    import hrc.prediction
+
+    assert set(hrc.prediction.__all__) <= set(dir(hrc.prediction))
+
+
+def test_public_annotations_resolve_at_run_time() -> None:
+    """typing.get_type_hints raised NameError for a stub-only alias (StepPatternName)."""
+    import typing
+
+    from hrc.recognition import Pipeline
+
+    hints = typing.get_type_hints(Pipeline.desktop_task)
+    assert hints["step_pattern"] == typing.Literal["symmetric1", "symmetric2", "asymmetric"]
+    assert typing.get_type_hints(Pipeline.__init__)["lookahead"] == typing.Optional[hrc.PlanRecognizer]
+
+
 def test_reproduce_writes_the_documented_outputs(tmp_path) -> None:
     pytest.importorskip("matplotlib")
     assert main(["reproduce", "plan-recognition", "--quick", "--out", str(tmp_path), "--seed", "3"]) == 0

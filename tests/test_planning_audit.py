@@ -69,6 +69,13 @@ def test_nested_writes_integral_float_ids_as_the_digits_from_nested_reads() -> N
 
 
 # ---------------------------------------------------------------- arguments of Algorithm 4
+@pytest.mark.parametrize("actions", ["x", [1, 2], None])
+def test_from_nested_refuses_actions_that_are_not_a_mapping(actions) -> None:
+    """'x' and a list raised AttributeError ('str' object has no attribute 'items')."""
+    with pytest.raises(hrc.InvalidArgumentError, match="actions: expected a dict of action id"):
+        TaskModel.from_nested("s(1,2)", actions)
+
+
 @pytest.mark.parametrize("call, match", [
     (lambda: TaskModel.from_demonstrations([[1, 2], [2, 1]], objects="ab"), "objects: expected a dict"),
     (lambda: TaskModel.from_demonstrations([[1, 2], [2, 1]], objects=5), "objects: expected a dict"),

@@ -110,6 +110,18 @@ def test_dtw_refuses_negative_times(dtw, t):
         dtw.predict(t, np.zeros((len(t), 3)), 0.05)
 
 
+@pytest.mark.parametrize("scale", [1e5, 1e200])
+def test_dtw_refuses_positions_beyond_the_coordinate_bound(dtw, scale):
+    """A position of 1e200 m overflowed the alignment cost (a NumericalError that blamed the
+    DTW); 1e5 m was aligned as if it were a reach. Both are measurement errors, refused as
+    every other position input refuses them, in predict and in the training trials."""
+    t, x = _uniform_reach()
+    with pytest.raises(InvalidArgumentError, match=r"x: a coordinate of .* m is beyond 10000 m"):
+        dtw.predict(t[:4], x[:4] + scale, 1 / RATE)
+    with pytest.raises(InvalidArgumentError, match=r"trials\[0\] x: a coordinate of"):
+        DtwDuration([(t, x + scale)], 1 / RATE)
+
+
 def _old_dtw_predict(est, t, x, dt):
     """DtwDuration.predict as computed before (for a match past the template's start)."""
     res = oedtw(x - x[0], est.template, step_pattern="symmetric2")

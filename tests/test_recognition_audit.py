@@ -476,6 +476,34 @@ def test_transition_models_refuses_a_rule_that_is_not_text():
         transition_models(["f"], ["a"], {"f": ["a"]}, rule=np.array(["figure", "persist"]))
 
 
+_P2 = np.array([[0.5, 0.0, 0.0], [0.0, 0.5, 0.0]])
+
+
+@pytest.mark.parametrize("args,err,match", [
+    ((0, np.zeros(3), np.zeros(3), np.zeros(3), 0.03), hrc.ShapeError, r"positions: expected \(2, 3\)"),
+    ((5, np.zeros(3), None, _P2, 0.05), hrc.UnknownNameError, r"index 5 outside \[0, 2\)"),
+    (("x", np.zeros(3), None, _P2, 0.05), hrc.UnknownNameError, "unknown trajectory type 'x'"),
+    ((0, "x", None, _P2, 0.05), hrc.ShapeError, "hand: expected real numbers"),
+    ((0, [], None, _P2, 0.05), hrc.ShapeError, r"hand: expected a \(3,\) position"),
+    ((0, np.zeros(3), [np.nan] * 3, _P2, 0.05), hrc.NonFiniteError, "hand_prev"),
+    ((0, np.zeros(3), None, _P2, 0.0), hrc.InvalidArgumentError, "dt: expected a positive"),
+    ((0, np.full(3, 1e5), None, _P2, 0.05), hrc.InvalidArgumentError, "hand: a coordinate of"),
+])
+def test_the_public_value_function_checks_its_arguments(args, err, match):
+    """value() raised numpy's AxisError, IndexError, UFuncTypeError or a broadcast ValueError."""
+    est = TargetEstimator(["f", "g"], ["a", "b"], values={"f": "cosine", "g": "distance"})
+    with pytest.raises(err, match=match):
+        est.value(*args)
+
+
+def test_the_public_value_function_is_eq_3_3():
+    """Closed forms: moving straight at object a (cosine 1) at full speed; the distance value
+    is -|p - h| / d_ref."""
+    est = TargetEstimator(["f", "g"], ["a", "b"], values={"f": "cosine", "g": "distance"}, v_ref=0.1)
+    np.testing.assert_allclose(est.value("f", [0.01, 0, 0], [0.0, 0, 0], _P2, 0.05)[0], 1.0)
+    np.testing.assert_allclose(est.value(1, [0.0, 0, 0], None, _P2, 0.05), -0.5 / est.d_ref * np.ones(2))
+
+
 def _tables():
     return transition_models(["f", "g"], ["a", "b"], {"f": ["a"], "g": ["a", "b"]}, rule="figure")
 

@@ -152,6 +152,10 @@ def run_experiment(
     from hrc.experiments import EXPERIMENTS
 
     seed, quick = integer(seed, "seed", 0), flag(quick, "quick")
+    if not isinstance(name, str):  # a list was a TypeError (unhashable) in the lookup
+        raise UnknownNameError(
+            f"experiment name: expected one of: {', '.join(EXPERIMENTS)} (str), got {type(name).__name__}"
+        )
     if name not in EXPERIMENTS:
         raise UnknownNameError(
             f"unknown experiment '{name}'; expected one of: {', '.join(EXPERIMENTS)}"

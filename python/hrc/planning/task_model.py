@@ -527,9 +527,12 @@ def _combine(relation: str, kid_plans: Sequence[Sequence[tuple[int, ...]]]) -> l
 _DIGITS = frozenset("0123456789")
 
 
-def _check_actions(actions: Mapping[int, Action]) -> None:
-    """Raises unless ``actions`` maps ids to :class:`Action` values with that id (an
-    action's id was not compared with its key, so a mismatch went unnoticed)."""
+def _check_actions(actions: object) -> None:
+    """Raises unless ``actions`` is a mapping of ids to :class:`Action` values with that id
+    (an action's id was not compared with its key, so a mismatch went unnoticed)."""
+    if not isinstance(actions, Mapping):
+        raise InvalidArgumentError(f"actions: expected a dict of action id -> hrc.planning.Action, got "
+                                   f"{type(actions).__name__}")
     for a, x in actions.items():
         if not isinstance(x, Action):
             raise InvalidArgumentError(
@@ -608,9 +611,7 @@ def _check_arguments(actions: object, table: object, root: object, fallbacks: ob
     (``None`` for each failed as an AttributeError or TypeError deep inside, a bool root was
     read as action 1); the rows are checked by :func:`_check_tree`, the actions by
     :func:`_check_actions`."""
-    if not isinstance(actions, Mapping):
-        raise InvalidArgumentError(f"actions: expected a dict of action id -> hrc.planning.Action, got "
-                                   f"{type(actions).__name__}")
+    _check_actions(actions)
     if not actions:
         raise EmptyInputError("actions is empty: expected the actions of the model")
     if not isinstance(table, (list, tuple)):
@@ -670,7 +671,6 @@ class TaskModel:
 
     def __post_init__(self) -> None:
         _check_arguments(self.actions, self.table, self.root, self.fallbacks)
-        _check_actions(self.actions)
         # {c: e.id for e in table for c in e.children}, as the tree check built it
         self._parent = _check_tree(self.actions, self.table, self.root)
         self._children = {e.id: e.children for e in self.table}
@@ -744,16 +744,16 @@ class TaskModel:
             An action id not in ``actions``.
         hrc.InvalidArgumentError
             A malformed string (naming the position), unbalanced parentheses, trailing text,
-            not every action used exactly once, or an ``actions`` value that is not an
-            Action with its key as id.
+            not every action used exactly once, ``actions`` not a mapping, or an ``actions``
+            value that is not an Action with its key as id.
         hrc.ShapeError
             ``nested`` is not a str.
         """
         if not isinstance(nested, str):
             raise ShapeError(f"nested: expected a str such as 'i(s(1,2),p(3,4))', got {type(nested).__name__}")
+        _check_actions(actions)
         if not actions:
             raise EmptyInputError("actions is empty: expected the actions the nested model uses")
-        _check_actions(actions)
         table: list[Entry] = []
         next_id = max(actions) + 1
         nested = nested.replace(" ", "")

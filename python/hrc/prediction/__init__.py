@@ -19,4 +19,9 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'hrc.prediction' has no attribute '{name}'")
 
 
+def __dir__() -> list[str]:
+    """The module's names, the lazily imported short-term ones included (tab completion)."""
+    return sorted({*globals(), *_SHORT_TERM})
+
+
 __all__ = [*_SHORT_TERM, "LongTermPredictor"]

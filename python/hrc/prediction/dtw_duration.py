@@ -30,7 +30,7 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import real_array, real_number, reject_bool, training_trials
+from hrc._arrays import MAX_COORDINATE, check_magnitude, real_array, real_number, reject_bool, training_trials
 from hrc._core import InvalidArgumentError, NonFiniteError, ShapeError, oedtw
 
 #: Most template samples (``mean duration / dt + 1``) and most predicted samples.
@@ -55,6 +55,7 @@ def _samples(t: npt.ArrayLike, x: npt.ArrayLike, what: str, min_len: int) -> tup
         raise ShapeError(f"{what}x: expected shape ({t.size}, 3), one position (m) per time, got {x.shape}")
     if not (np.isfinite(t).all() and np.isfinite(x).all()):
         raise NonFiniteError(f"{what}t and {what}x must be finite")
+    check_magnitude(x, MAX_COORDINATE, f"{what}x", "m")  # as every position input: 1e200 overflowed the DTW
     if (t[1:] <= t[:-1]).any():  # np.diff costs 7 µs of a 25 µs predict
         raise InvalidArgumentError(f"invalid {what}t: times must be strictly increasing")
     return t, x
@@ -69,7 +70,8 @@ class DtwDuration:
         ------
         hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError, hrc.EmptyInputError
             ``trials`` not a non-empty list of ``(t, x)`` pairs with ``t`` (T,), T >= 2,
-            finite, strictly increasing and ending after 0, and ``x`` finite (T, 3); ``dt`` not one
+            finite, strictly increasing and ending after 0, and ``x`` finite (T, 3), within
+            ``MAX_COORDINATE`` m; ``dt`` not one
             finite real number > 0; more than :data:`MAX_SAMPLES` template samples, or fewer
             than 2 (``dt`` not below twice the trials' mean duration: ``InvalidArgumentError``).
         """
@@ -104,8 +106,8 @@ class DtwDuration:
         Raises
         ------
         hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
-            ``t`` (K,), K >= 1, and ``x`` (K, 3) not finite real numbers, ``t`` not strictly
-            increasing times from 0 (a negative time: ``InvalidArgumentError``); ``dt`` not one
+            ``t`` (K,), K >= 1, and ``x`` (K, 3) not finite real numbers, a coordinate beyond
+            ``MAX_COORDINATE`` m, ``t`` not strictly increasing times from 0 (a negative time: ``InvalidArgumentError``); ``dt`` not one
             finite real number > 0; more than :data:`MAX_SAMPLES` predicted samples.
         """
         dt = _step(dt)

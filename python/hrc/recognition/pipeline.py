@@ -38,7 +38,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable, Mapping, Optional, Union
+from typing import Callable, Mapping, Optional, Union
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -52,12 +52,11 @@ from hrc._core import (
     ShapeError,
     UnknownNameError,
 )
+from hrc._types import StepPatternName
 from hrc.recognition.features import FEATURE_SIZE, FeatureStream, check_frame
 from hrc.recognition.lstm import TrajectoryTypeClassifier
 from hrc.recognition.target import TargetEstimator, check_positions
-
-if TYPE_CHECKING:
-    from hrc._core import StepPatternName  # a stub-only alias (Literal of the pattern names)
+from hrc.sim.workcell import WorkCell
 
 
 def _check_lookahead(recognizer: PlanRecognizer, lookahead: Optional[PlanRecognizer]) -> None:
@@ -197,14 +196,14 @@ class Pipeline:
         self,
         classifier: TrajectoryTypeClassifier,
         estimator: TargetEstimator,
-        recognizer,  # hrc.PlanRecognizer
+        recognizer: PlanRecognizer,
         action_label: Callable[[str, str], int],
         *,
         object_positions: Optional[np.ndarray] = None,
         plan_input: str = "segments",
         window: int = 15,
         majority: float = 0.6,
-        lookahead=None,  # hrc.PlanRecognizer
+        lookahead: Optional[PlanRecognizer] = None,
         lookahead_window: int = 10,
         lookahead_majority: float = 0.7,
         min_object_probability: float = 0.0,
@@ -302,7 +301,7 @@ class Pipeline:
         *,
         plan_beta: float = 20.0,
         object_beta: float = 2.0,
-        cell=None,  # hrc.sim.workcell.WorkCell
+        cell: Optional[WorkCell] = None,
         plan_input: str = "segments",
         fps: float = 30.0,
         window: Optional[int] = None,
@@ -339,7 +338,7 @@ class Pipeline:
         """
         from hrc import PlanLibrary, PlanRecognizer
         from hrc.sim import desktop_task as task
-        from hrc.sim.workcell import WorkCell, default_workcell
+        from hrc.sim.workcell import default_workcell
 
         instance(cell, WorkCell, "cell", "an hrc.sim.workcell.WorkCell", optional=True)
         cell = default_workcell() if cell is None else cell
@@ -407,7 +406,7 @@ class Pipeline:
         self._corrected: Optional[int] = None
         self._committed_corrected: Optional[int] = None
         self._post: dict[str, float] = self.recognizer.posterior
-        self._committed_pick = self._plan = max(self._post, key=self._post.get)
+        self._committed_pick = self._plan = max(self._post, key=self._post.__getitem__)
         self._look_pick = self._plan
 
     def _check_positions(self, positions: np.ndarray) -> np.ndarray:
@@ -454,7 +453,7 @@ class Pipeline:
         return Estimate(
             t=t, valid=False, trajectory_type=None, type_probabilities=np.full(nm, 1.0 / nm),
             obj=None, object_probabilities=self.estimator.belief.copy(), action=None,
-            plan=max(post, key=post.get), plan_probabilities=post, corrected_action=None,
+            plan=max(post, key=post.__getitem__), plan_probabilities=post, corrected_action=None,
         )
 
     @staticmethod

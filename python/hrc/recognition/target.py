@@ -123,6 +123,23 @@ def check_positions(positions, n: int, what: str) -> np.ndarray:
     return p
 
 
+def check_hand(hand, what: str) -> np.ndarray:
+    """One finite (3,) hand position (m) within ``MAX_COORDINATE``, as float64.
+
+    Raises
+    ------
+    hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
+        Not real or not (3,); not finite; a coordinate beyond ``MAX_COORDINATE`` m.
+    """
+    h = real_array(hand, what)
+    if h.shape != (3,):
+        raise ShapeError(f"{what}: expected a (3,) position, got shape {h.shape}")
+    if not np.isfinite(h).all():
+        raise NonFiniteError(f"{what}: the hand position must be finite")
+    check_magnitude(h, MAX_COORDINATE, what, "m")
+    return h
+
+
 def _check_floor_and_rule(sigma: float, rule: str) -> float:
     """The transition floor σ as a float in (0, 0.5), after checking ``rule``.
 
@@ -373,9 +390,42 @@ class TargetEstimator:
         self._h_prev: Optional[np.ndarray] = None  # smoothed h_{k-1}
 
     # ---------------------------------------------------------------- pieces of eq. 3.2
-    def value(self, m: int, hand: np.ndarray, hand_prev: Optional[np.ndarray],
-              positions: np.ndarray, dt: float) -> np.ndarray:
-        """(n_o,) value V(h_k, o; m) of every object (eq. 3.3)."""
+    def value(self, m: Union[int, str], hand: ArrayLike, hand_prev: Optional[ArrayLike],
+              positions: ArrayLike, dt: float) -> np.ndarray:
+        """The value V(h_k, o; m) of every object (eq. 3.3), shape (n_o,).
+
+        Parameters
+        ----------
+        m
+            Trajectory type, by name or index.
+        hand, hand_prev
+            The hand now and one frame before (m), shape (3,); ``hand_prev`` None at the
+            first frame (the value is then the proximity alone).
+        positions
+            Object positions (m), shape (n_o, 3).
+        dt
+            The frame interval (s), > 0.
+
+        Raises
+        ------
+        hrc.UnknownNameError
+            An unknown type name or an index out of range.
+        hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
+            A position of the wrong shape, not real or not finite; a coordinate beyond
+            ``MAX_COORDINATE`` m; dt not positive and finite.
+        """
+        mi = self._type_index(m)
+        pos = check_positions(positions, len(self.objects), "positions")
+        dt = real_number(dt, "dt")
+        if not 0 < dt < math.inf:
+            raise InvalidArgumentError(f"dt: expected a positive finite time step (s), got {dt}")
+        h = check_hand(hand, "hand")
+        prev = None if hand_prev is None else check_hand(hand_prev, "hand_prev")
+        return self._value(mi, h, prev, pos, dt)
+
+    def _value(self, m: int, hand: np.ndarray, hand_prev: Optional[np.ndarray],
+               positions: np.ndarray, dt: float) -> np.ndarray:
+        """:meth:`value` on validated input."""
         code = self._codes[m]
         if code == 3:
             return np.zeros(len(self.objects))
@@ -467,7 +517,7 @@ class TargetEstimator:
         else:
             predicted = self.belief @ self.object_transition[self._m_prev]
             type_term = self.type_given_object[self._m_prev, :, mi]
-        v = self.value(mi, h, self._h_prev, pos, dt)
+        v = self._value(mi, h, self._h_prev, pos, dt)
         like = np.exp(self.beta * (v - v.max()))
         post = type_term * like * predicted
         s = post.sum()
