@@ -27,16 +27,49 @@ when its conversion refused it.
 """
 
 from os import PathLike
-from typing import Literal, Mapping, Optional, Sequence, Union
+from typing import Literal, Mapping, Optional, Sequence, Union, final
 
 import numpy as np
 import numpy.typing as npt
+from numpy.typing import ArrayLike
+
+from hrc._types import MetricName, StepPatternName
 
 __version__: str
 
-ArrayLike = npt.ArrayLike
-StepPatternName = Literal["symmetric1", "symmetric2", "asymmetric"]
-MetricName = Literal["euclidean", "mismatch", "precomputed"]
+__all__ = [
+    "__version__",
+    "HrcError",
+    "ShapeError",
+    "EmptyInputError",
+    "NonFiniteError",
+    "InvalidArgumentError",
+    "UnknownNameError",
+    "InfeasibleError",
+    "NumericalError",
+    "UrdfError",
+    "FileReadError",
+    "dtw",
+    "oedtw",
+    "DtwResult",
+    "OpenEndDtw",
+    "PlanLibrary",
+    "PlanRecognizer",
+    "RlsPaa",
+    "MseePropagator",
+    "KroneckerMsee",
+    "NoiseEstimator",
+    "SigmaLognormal",
+    "LognormalAdapter",
+    "Robot",
+    "Capsules",
+    "DistanceResult",
+    "SafetyController",
+    "SeparationMonitor",
+    "uncertainty_radii",
+    "safety_qp",
+    "solve_separation",
+]
 
 # ---------------------------------------------------------------- errors
 # The classes' ``__module__`` is ``"hrc._core"`` (also exported by ``hrc``): they pickle.
@@ -71,6 +104,7 @@ class FileReadError(HrcError):
     """A file that cannot be read."""
 
 # ---------------------------------------------------------------- DTW (dissertation §3.2.3)
+@final
 class DtwResult:
     """The result of an alignment.
 
@@ -164,6 +198,7 @@ def oedtw(
     in :func:`dtw`.
     """
 
+@final
 class OpenEndDtw:
     """Streaming open-end DTW against a fixed reference.
 
@@ -178,14 +213,14 @@ class OpenEndDtw:
         As in :func:`dtw` (``"precomputed"`` is not available).
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         reference: ArrayLike,
         *,
         step_pattern: StepPatternName = "symmetric2",
         metric: Optional[Literal["euclidean", "mismatch"]] = None,
         window: Optional[int] = None,
-    ) -> None: ...
+    ) -> OpenEndDtw: ...
     def push(self, x: Union[float, int, ArrayLike]) -> DtwResult:
         """Append one query sample (float, (d,) vector, or int label); return the result on the
         prefix.
@@ -203,6 +238,7 @@ class OpenEndDtw:
     def step_pattern(self) -> str: ...
 
 # ---------------------------------------------------------------- plan inference (§3.2.3-3.2.4)
+@final
 class PlanLibrary:
     """Named reference action sequences: plan name -> integer action labels.
 
@@ -214,7 +250,7 @@ class PlanLibrary:
         A duplicate plan name.
     """
 
-    def __init__(self, plans: Mapping[str, Sequence[int]]) -> None: ...
+    def __new__(cls, plans: Mapping[str, Sequence[int]]) -> PlanLibrary: ...
     @property
     def names(self) -> list[str]: ...
     def __getitem__(self, name: str, /) -> list[int]: ...
@@ -222,6 +258,7 @@ class PlanLibrary:
     def __len__(self) -> int: ...
     def to_dict(self) -> dict[str, list[int]]: ...
 
+@final
 class PlanRecognizer:
     """Online plan inference: P(g | a_1:k) ∝ exp(-beta * D_OE(a_1:k, R_g)) * P(g).
 
@@ -242,14 +279,14 @@ class PlanRecognizer:
         DTW step pattern of the matching.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         library: PlanLibrary,
         *,
         beta: float = 1.0,
         prior: Optional[Union[Mapping[str, float], Sequence[float]]] = None,
         step_pattern: StepPatternName = "symmetric2",
-    ) -> None: ...
+    ) -> PlanRecognizer: ...
     def update(self, action: int) -> dict[str, float]:
         """Observe one action label; return the posterior plan -> probability."""
     @property
@@ -317,6 +354,7 @@ def solve_separation(
     """
 
 # ---------------------------------------------------------------- long-term prediction (ch. 5)
+@final
 class SigmaLognormal:
     """Sigma-lognormal velocity model (eq. 5.1): N weighted lognormals per axis.
 
@@ -326,7 +364,7 @@ class SigmaLognormal:
         (N, 4) for one axis or (d, N, 4); columns (D, t0, mu, sigma), sigma > 0.
     """
 
-    def __init__(self, params: ArrayLike) -> None: ...
+    def __new__(cls, params: ArrayLike) -> SigmaLognormal: ...
     @staticmethod
     def fit(
         t: ArrayLike, v: ArrayLike, *, n_components: int = 3, n_starts: int = 3, max_iter: int = 30
@@ -374,11 +412,12 @@ class SigmaLognormal:
     @staticmethod
     def from_internal(q: ArrayLike) -> npt.NDArray[np.float64]: ...
 
+@final
 class LognormalAdapter:
     """Online adaptation of a three-axis model (Algorithm 3, lines 8-15, eqs. 5.5-5.13)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: SigmaLognormal,
         *,
         lam: tuple[float, float, float] = (1.0, 10.0, 0.1),
@@ -393,7 +432,7 @@ class LognormalAdapter:
         goal_scale: float = 1000.0,
         forget: float = 1.0,
         distance_fraction: float = 0.0,
-    ) -> None:
+    ) -> LognormalAdapter:
         """``distance_fraction`` q > 0: t_f is the first time the adapted trajectory covers q
         of its total displacement (an action segmented by distance, e.g. within 3 % of its
         farthest point) instead of the speed crossing of ``threshold``; J3 (5.10) is dropped.
@@ -420,6 +459,7 @@ class LognormalAdapter:
         error no axis is changed."""
 # ---------------------------------------------------------------- safety (issue 7): robot, distance, SSA, SSM
 
+@final
 class Robot:
     """A kinematic tree with collision geometry, loaded from URDF.
 
@@ -486,6 +526,7 @@ class Robot:
     def horizon_distances(self, q: ArrayLike, horizon: Sequence["Capsules"]) -> np.ndarray:
         """q (dof,) or Q (H, dof) against H capsule sets (one per predicted step) -> (H,)."""
 
+@final
 class Capsules:
     """Human body parts: segments ``p0[i]``-``p1[i]`` (n, 3) swept by ``radius[i]`` (n,), m.
 
@@ -495,7 +536,7 @@ class Capsules:
     queries must be within the same bound.
     """
 
-    def __init__(self, p0: ArrayLike, p1: ArrayLike, radius: ArrayLike, names: Optional[Sequence[str]] = None) -> None: ...
+    def __new__(cls, p0: ArrayLike, p1: ArrayLike, radius: ArrayLike, names: Optional[Sequence[str]] = None) -> Capsules: ...
     def __len__(self) -> int: ...
     @property
     def p0(self) -> np.ndarray: ...
@@ -509,6 +550,7 @@ class Capsules:
         """A copy with radius[i] + extra[i] (a scalar applies to all; a bool is a ShapeError,
         not 1 m)."""
 
+@final
 class DistanceResult:
     """Distances of one configuration.
 
@@ -526,13 +568,24 @@ class DistanceResult:
         (3,) unit normal from the robot toward the human.
     matrix : numpy.ndarray
         (robot shapes, human parts) signed distances.
+    shape_names : list[str]
+        The robot's collision shapes, in the rows' order.
+    part_names : list[str]
+        The human parts, in the columns' order.
+
+    Every attribute is read-only.
     """
 
-    min: float
-    pair: tuple[str, str]
-    shape: str
-    shape_names: list[str]
-    part_names: list[str]
+    @property
+    def min(self) -> float: ...
+    @property
+    def pair(self) -> tuple[str, str]: ...
+    @property
+    def shape(self) -> str: ...
+    @property
+    def shape_names(self) -> list[str]: ...
+    @property
+    def part_names(self) -> list[str]: ...
     @property
     def points(self) -> np.ndarray: ...
     @property
@@ -540,6 +593,7 @@ class DistanceResult:
     @property
     def matrix(self) -> np.ndarray: ...
 
+@final
 class SafetyController:
     """The safe set algorithm (ref. [51]) on joint velocities.
 
@@ -563,7 +617,7 @@ class SafetyController:
     ``joint_limits=False`` (the velocity limits alone).
     """
 
-    def __init__(self, robot: Robot, *, d_min: float = 0.15, k_phi: float = 0.2, eta: float = 0.01, dt: float = 0.05, weights: Optional[ArrayLike] = None, joint_limits: bool = True) -> None: ...
+    def __new__(cls, robot: Robot, *, d_min: float = 0.15, k_phi: float = 0.2, eta: float = 0.01, dt: float = 0.05, weights: Optional[ArrayLike] = None, joint_limits: bool = True) -> SafetyController: ...
     def step(self, q: ArrayLike, dq: ArrayLike, u_ref: ArrayLike, capsules: Capsules, v0: Optional[ArrayLike] = None, v1: Optional[ArrayLike] = None) -> tuple[np.ndarray, dict]:
         """Safe joint velocity (dof,) and ``{"phi", "distance", "distance_rate", "constraints", "slack", "modified", "joint_limited"}``.
 
@@ -588,13 +642,14 @@ class SafetyController:
     @property
     def joint_limits(self) -> bool: ...
 
+@final
 class SeparationMonitor:
     """ISO/TS 15066 speed and separation monitoring.
 
     S_p = v_h (T_r + T_s) + v_r T_r + v_r^2 / (2 a) + C + Z_d + Z_r with T_s = v_r / a.
     """
 
-    def __init__(self, *, human_speed: float = 1.6, reaction_time: float = 0.1, deceleration: float = 5.0, intrusion: float = 0.0, human_uncertainty: float = 0.05, robot_uncertainty: float = 0.01, stop_speed: float = 0.01) -> None: ...
+    def __new__(cls, *, human_speed: float = 1.6, reaction_time: float = 0.1, deceleration: float = 5.0, intrusion: float = 0.0, human_uncertainty: float = 0.05, robot_uncertainty: float = 0.01, stop_speed: float = 0.01) -> SeparationMonitor: ...
     def protective_distance(self, v_r: float) -> float:
         """S_p (m) at robot speed ``v_r`` >= 0 (m/s); NumericalError where it overflows
         (so does :meth:`evaluate`)."""
@@ -668,6 +723,7 @@ def safety_qp(u_ref: ArrayLike, a: ArrayLike, b: ArrayLike, vmax: ArrayLike, wei
     """
 # --- short-term prediction (ch. 4) -------------------------------------------------------
 
+@final
 class RlsPaa:
     """RLS-PAA with forgetting for x = (I ⊗ φᵀ) θ, the last layer of the semi-adaptable
     network (eqs. 4.3–4.7). The gain F = I ⊗ P is kept as P (n_features, n_features).
@@ -694,8 +750,8 @@ class RlsPaa:
     ``resets``).
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         n_features: int,
         n_outputs: int,
         *,
@@ -704,7 +760,7 @@ class RlsPaa:
         init_gain: float = 1000.0,
         theta0: Optional[ArrayLike] = None,
         max_trace: Optional[float] = None,
-    ) -> None: ...
+    ) -> RlsPaa: ...
     @staticmethod
     def constant_gain(
         n_features: int, n_outputs: int, *, gain: float, theta0: Optional[ArrayLike] = None
@@ -742,6 +798,7 @@ class RlsPaa:
     def resets(self) -> int:
         """Number of covariance resets (class notes)."""
 
+@final
 class MseePropagator:
     """MSEE propagation (4.8)–(4.11): X_θ̃θ̃ (n, n) and E[θ̃], n = n_outputs · n_features;
     δθ is the mean of the last ``window`` parameter changes. O(n²) per step.
@@ -757,7 +814,7 @@ class MseePropagator:
     ``InvalidArgumentError`` saying which, and the step changes nothing.
     """
 
-    def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
+    def __new__(cls, n_features: int, n_outputs: int, *, window: int = 10) -> MseePropagator: ...
     def propagate(self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike) -> npt.NDArray[np.float64]:
         """One step after ``rls.update(phi, ...)``; ``noise`` is Var(w) (n_outputs, n_outputs).
         Returns Φ X_θ̃θ̃ Φᵀ before the step (n_outputs, n_outputs)."""
@@ -775,13 +832,14 @@ class MseePropagator:
     @property
     def delta_theta(self) -> npt.NDArray[np.float64]: ...
 
+@final
 class KroneckerMsee:
     """MSEE propagation (4.8)–(4.11) in Kronecker form X_θ̃θ̃ = V ⊗ Q + E[θ̃]E[θ̃]ᵀ, exact for
     a constant Var(w) = V; Q is (n_features, n_features), O(n_features²) per step. A step
     that overflows raises ``NumericalError`` and is undone; steps follow updates, and
     ``noise`` must be a covariance, as for ``MseePropagator``."""
 
-    def __init__(self, n_features: int, n_outputs: int, *, window: int = 10) -> None: ...
+    def __new__(cls, n_features: int, n_outputs: int, *, window: int = 10) -> KroneckerMsee: ...
     def propagate_predict(
         self, rls: RlsPaa, phi: ArrayLike, noise: ArrayLike, phi_next: ArrayLike
     ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
@@ -795,6 +853,7 @@ class KroneckerMsee:
     @property
     def param_bias(self) -> npt.NDArray[np.float64]: ...
 
+@final
 class NoiseEstimator:
     """Var(w) of (4.8): exponentially weighted mean (``memory``) of e eᵀ − Φ X_θ̃θ̃ Φᵀ over
     the a-priori errors, read with its eigenvalues floored at ``floor``; starts at ``init · I``
@@ -805,7 +864,7 @@ class NoiseEstimator:
     default 1e-4 · I. ``n`` is at most 2048: every update projects the (n, n) estimate at
     O(n³) cost."""
 
-    def __init__(self, n: int, *, memory: float = 0.98, init: Union[float, ArrayLike, None] = None, floor: float = 1e-8) -> None: ...
+    def __new__(cls, n: int, *, memory: float = 0.98, init: Union[float, ArrayLike, None] = None, floor: float = 1e-8) -> NoiseEstimator: ...
     def update(self, error: ArrayLike, param_part: Optional[ArrayLike] = None) -> npt.NDArray[np.float64]:
         """One error (n,) and Φ X_θ̃θ̃ Φᵀ (n, n) (None: zeros); returns the new estimate (n, n).
         An error so large that e eᵀ overflows raises ``NumericalError``; the estimate is then

@@ -17,16 +17,14 @@ Part 2, Table 3.2 (the simulated subjects and the full recognition pipeline) com
 from __future__ import annotations
 
 import importlib.util
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 import hrc
+from hrc._types import StepPatternName
 from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
 from hrc.sim import action_sequences, desktop_task
-
-if TYPE_CHECKING:
-    from hrc._core import StepPatternName  # a stub-only alias (Literal of the pattern names)
 
 DELTAS = (0, -5, -10, -15, -20, -30, -40, -45)
 PAPER_CLAIM = 0.85  # plan recognition accuracy "remains higher than 85 %" at δ = -30
