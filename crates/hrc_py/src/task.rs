@@ -15,8 +15,6 @@ fn indices(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<usize>> {
     )
 }
 
-/// solve_separation(t1, t2, t_o, *, forbid_human=(), forbid_robot=()) -> (t, x_h)
-///
 /// The exact optimum of the separation MILP (6.1): the completion time `t` of the planning
 /// horizon and the human's assignment vector `x_h` (list of bool; the robot's is its negation).
 #[pyfunction]

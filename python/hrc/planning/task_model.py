@@ -362,7 +362,6 @@ def learn_table(
     sequences: Sequence[Sequence[int]],
     objects: Mapping[int, str],
     trace: Optional[list[tuple[Entry, list[tuple[int, ...]]]]] = None,
-    _validated: bool = False,
 ) -> tuple[list[Entry], int, int]:
     """Algorithm 4: the table ``T`` of meta-actions from the demonstration set ``Ξ``.
 
@@ -390,9 +389,18 @@ def learn_table(
         repeated actions, demonstrations that are not a sequential/parallel task; ``objects``
         not a mapping or one of its objects not a str, ``trace`` neither a list nor None.
     """
+    return _learn_table(_validate(sequences), objects, trace)
+
+
+def _learn_table(
+    sequences: list[tuple[int, ...]],
+    objects: Mapping[int, str],
+    trace: Optional[list[tuple[Entry, list[tuple[int, ...]]]]],
+) -> tuple[list[Entry], int, int]:
+    """:func:`learn_table` on demonstrations :func:`_validate` has checked."""
     # Ξ is a set (§6.4): taken in sorted order, so that the ties below (the first window, the
     # first pair) and the model do not depend on the order the demonstrations were listed in.
-    seqs = sorted(_dedupe(sequences if _validated else _validate(sequences)))  # type: ignore[arg-type]
+    seqs = sorted(_dedupe(sequences))
     if not isinstance(objects, Mapping):
         raise InvalidArgumentError(f"objects: expected a dict of action id -> object of interaction (str), "
                                    f"got {type(objects).__name__}")
@@ -722,7 +730,7 @@ class TaskModel:
                 raise InvalidArgumentError(f"objects[{a}]: expected a str (the object of interaction) or an "
                                            f"hrc.planning.Action, got {v!r:.40} ({type(v).__name__})")
             actions[a] = v if isinstance(v, Action) else Action(a, "", v)
-        table, root, fallbacks = learn_table(seqs, {a: actions[a].object for a in actions}, _validated=True)
+        table, root, fallbacks = _learn_table(seqs, {a: actions[a].object for a in actions}, None)
         return cls(actions, table, root, fallbacks)
 
     @classmethod
