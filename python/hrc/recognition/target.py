@@ -414,11 +414,7 @@ class TargetEstimator:
             A position of the wrong shape, not real or not finite; a coordinate beyond
             ``MAX_COORDINATE`` m; dt not positive and finite.
         """
-        mi = self._type_index(m)
-        pos = check_positions(positions, len(self.objects), "positions")
-        dt = real_number(dt, "dt")
-        if not 0 < dt < math.inf:
-            raise InvalidArgumentError(f"dt: expected a positive finite time step (s), got {dt}")
+        mi, pos, dt = self._frame_arguments(m, positions, dt)
         h = check_hand(hand, "hand")
         prev = None if hand_prev is None else check_hand(hand_prev, "hand_prev")
         return self._value(mi, h, prev, pos, dt)
@@ -461,6 +457,15 @@ class TargetEstimator:
             raise UnknownNameError(f"trajectory type index {mi} outside [0, {len(self.types)})")
         return mi
 
+    def _frame_arguments(self, m: Union[int, str], positions: ArrayLike, dt: float) -> tuple[int, np.ndarray, float]:
+        """The type index, the (n_o, 3) object positions and dt > 0 of one frame, checked."""
+        mi = self._type_index(m)
+        pos = check_positions(positions, len(self.objects), "positions")
+        dt = real_number(dt, "dt")
+        if not 0 < dt < math.inf:
+            raise InvalidArgumentError(f"dt: expected a positive finite time step (s), got {dt}")
+        return mi, pos, dt
+
     def update(
         self,
         m: Union[int, str],
@@ -491,11 +496,7 @@ class TargetEstimator:
             ``MAX_COORDINATE`` m; dt not positive and finite. A refused call changes nothing.
         """
 
-        mi = self._type_index(m)
-        pos = check_positions(positions, len(self.objects), "positions")
-        dt = real_number(dt, "dt")
-        if not 0 < dt < math.inf:
-            raise InvalidArgumentError(f"dt: expected a positive finite time step (s), got {dt}")
+        mi, pos, dt = self._frame_arguments(m, positions, dt)
         h = real_array(hand, "hand")
         if h.shape != (3,):
             raise ShapeError(f"hand: expected a (3,) position, got shape {h.shape}")
