@@ -116,6 +116,28 @@ class TaskState:
 
     @classmethod
     def coerce(cls, state: Union["TaskState", Mapping[str, object]]) -> "TaskState":
+        """``state`` as a :class:`TaskState` (what the planner's methods accept).
+
+        Parameters
+        ----------
+        state
+            A :class:`TaskState`, returned as is, or a mapping of some of its fields
+            (``done``, ``human_action``, ``human_remaining``, ``robot_action``; the others
+            take their defaults), e.g. ``{"done": [1, 2], "human_action": 3}``.
+
+        Returns
+        -------
+        TaskState
+            The state, its fields checked and normalized (see the class attributes).
+
+        Raises
+        ------
+        hrc.UnknownNameError
+            A mapping with another key.
+        hrc.InvalidArgumentError
+            ``state`` neither a :class:`TaskState` nor a mapping; a field of the wrong kind
+            (see the class attributes).
+        """
         if isinstance(state, TaskState):
             return state
         if isinstance(state, Mapping):
@@ -131,7 +153,22 @@ class TaskState:
 
 @dataclass(frozen=True)
 class Horizon:
-    """A planning horizon: the human's chain, its remaining time and the candidate subtasks."""
+    """A planning horizon: the human's chain, its remaining time and the candidate subtasks.
+
+    Attributes
+    ----------
+    human_chain
+        The human's current sequential subtask (:func:`human_chain`): the current action
+        first, then the rest of its chain; ``()`` when the human is idle.
+    t_o
+        Its remaining time (s): what is left of the current action plus the human's times of
+        the rest of the chain; 0 when idle (``t_o`` of the MILP (6.1)).
+    subtasks
+        The candidate subtasks, each a tuple of action ids (see the module docstring).
+
+    Not checked on its own: :meth:`SeparationPlanner.solve` checks the subtasks, and
+    :func:`hrc.solve_separation` ``t_o``.
+    """
 
     human_chain: tuple[int, ...]
     t_o: float
@@ -309,7 +346,29 @@ class SeparationPlanner:
             )
 
     def horizon(self, state: Union[TaskState, Mapping[str, object]]) -> Horizon:
-        """The planning horizon of ``state`` (§6.5, Fig. 6.5)."""
+        """The planning horizon of ``state`` (§6.5, Fig. 6.5).
+
+        Parameters
+        ----------
+        state
+            A :class:`TaskState` or a mapping of its fields (:meth:`TaskState.coerce`).
+
+        Returns
+        -------
+        Horizon
+            The human's chain and ``t_o``, and the enabled subtasks (:func:`enabled_subtasks`,
+            the chain's actions taken as busy) that share no object of interaction with the
+            chain, in tree order. Capabilities do not filter them: :meth:`solve` reads them.
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``state`` not a :class:`TaskState` or a mapping of its fields, or a field of the
+            wrong kind (see :class:`TaskState`).
+        hrc.UnknownNameError
+            ``state`` naming an action the model does not have, or a mapping with another
+            key.
+        """
         _, st = _model_and_state(self.model, state)
         chain = _human_chain(self.model, st)  # checked above
         acts = self.model.actions
@@ -324,11 +383,27 @@ class SeparationPlanner:
         """The MILP (6.1) over a horizon: completion time and the human's assignment (True:
         the human's) of each of ``horizon.subtasks``.
 
+        Parameters
+        ----------
+        horizon
+            A :class:`Horizon`, usually from :meth:`horizon`. Each subtask's ``t1`` (``t2``)
+            is the sum of its actions' ``human_time`` (``robot_time``); a subtask with an
+            action outside ``C_h`` (``C_r``) is forbidden to the human (robot).
+            ``human_chain`` is not read.
+
+        Returns
+        -------
+        (t, x_h)
+            ``t`` (s), the optimal completion time of the horizon,
+            ``max(t_o + Σ_{x_h} t1, Σ_{not x_h} t2)``; ``x_h``, a list of bool, one per
+            subtask (True: the human's, False: the robot's). No subtasks: ``(t_o, [])``.
+
         Raises
         ------
         hrc.InvalidArgumentError
             ``horizon`` not a :class:`Horizon`, its subtasks not sequences of integer action
-            ids.
+            ids; ``horizon.t_o`` negative; more than 40 subtasks both agents can do (see the
+            class notes).
         hrc.UnknownNameError
             A subtask naming an action the model does not have.
         hrc.ShapeError, hrc.NonFiniteError
@@ -373,6 +448,19 @@ class SeparationPlanner:
 
     def plan(self, state: Union[TaskState, Mapping[str, object]]) -> Optional[int]:
         """The robot's next action for ``state``, or None to wait (receding horizon).
+
+        Parameters
+        ----------
+        state
+            A :class:`TaskState` or a mapping of its fields (:meth:`TaskState.coerce`), taken
+            when the robot is free.
+
+        Returns
+        -------
+        int or None
+            The first action of the longest (robot time) subtask the optimum of :meth:`solve`
+            gives the robot (ties: the first in tree order); None when the horizon is empty
+            or every subtask goes to the human.
 
         Raises
         ------

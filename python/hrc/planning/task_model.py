@@ -141,12 +141,28 @@ class Action:
 
     @property
     def name(self) -> str:
+        """The label ``"motion object"``, e.g. ``"insert CPU fan"``, stripped: the object alone
+        when ``motion`` is empty (as :meth:`TaskModel.from_demonstrations` makes actions from
+        object names), "" when both are."""
         return f"{self.motion} {self.object}".strip()
 
 
 @dataclass(frozen=True)
 class Entry:
-    """One row of the table ``T``: meta-action ``id`` aggregates ``children`` by ``relation``."""
+    """One row of the table ``T``: meta-action ``id`` aggregates ``children`` by ``relation``.
+
+    Attributes
+    ----------
+    id
+        The meta-action's integer id, distinct from every action id (Algorithm 4 numbers the
+        entries from ``max(action ids) + 1``).
+    relation
+        ``"s"`` (sequential), ``"i"`` (independent) or ``"p"`` (parallel), §6.2.
+    children
+        Ids of the aggregated actions and entries, a tuple (in order for ``"s"``).
+
+    An entry is not checked on its own: :class:`TaskModel` checks its table (see its Raises).
+    """
 
     id: int
     relation: str
@@ -218,6 +234,16 @@ def find_lcs(seqs: Sequence[Sequence[int]]) -> tuple[int, ...]:
 
     Elements are action ids by this module's one rule (integers, or numbers equal to one such
     as 2.0; see :func:`_action_id`); the sequences may differ in length and repeat elements.
+
+    Parameters
+    ----------
+    seqs
+        The sequences, an iterable of iterables of action ids (``Ξ``, or a pair of them).
+
+    Returns
+    -------
+    tuple of int
+        The common window, as the ids are read (2.0 is 2); ``()`` as above.
 
     Raises
     ------
@@ -703,8 +729,13 @@ class TaskModel:
             Demonstrations: lists of integer action ids, all of the same length and actions.
         objects
             Action id -> its object of interaction (str), or -> :class:`Action` (object and
-            durations). None: every action its own object (then every independent node is
-            parallel).
+            durations). None (default): every action its own object (then every independent
+            node is parallel). Actions made from a str have no motion and times of 1 s.
+
+        Returns
+        -------
+        TaskModel
+            The learned model; :attr:`fallbacks` counts the stall fallbacks used.
 
         Raises
         ------
@@ -743,6 +774,19 @@ class TaskModel:
         in the order their ``)`` closes them. Read left to right with an explicit stack of
         the open nodes, so at any depth (it was a recursion, one call per level: an
         InvalidArgumentError beyond ~990 levels, for strings :meth:`nested` writes).
+
+        Parameters
+        ----------
+        nested
+            The model, e.g. ``"i(s(1,2),p(3,4))"``: ``s``/``i``/``p`` nodes and action ids, every
+            action of ``actions`` exactly once.
+        actions
+            Action id -> :class:`Action` (not empty), each under its own id.
+
+        Returns
+        -------
+        TaskModel
+            The model, with ``fallbacks`` 0.
 
         Raises
         ------
@@ -833,6 +877,25 @@ class TaskModel:
     # is_atom, relation, children: an int node answered first, checked by the lookups
     # themselves (walks call them once per node); anything else through _node.
     def is_atom(self, node: int) -> bool:
+        """Whether ``node`` is an atomic action (not a table entry).
+
+        Parameters
+        ----------
+        node
+            An action id or a table entry id (an integer, or a number equal to one).
+
+        Returns
+        -------
+        bool
+            True for an action, False for an entry.
+
+        Raises
+        ------
+        hrc.UnknownNameError
+            ``node`` neither an action nor an entry of the model (an unhashable value too).
+        hrc.ShapeError
+            ``node`` a bool.
+        """
         if type(node) is int:
             if node in self._children:
                 return False
@@ -842,7 +905,23 @@ class TaskModel:
         return node not in self._children
 
     def relation(self, node: int) -> str:
-        """'s', 'i', 'p', or 'a' for an atomic action."""
+        """The relation of a node: ``'s'``, ``'i'`` or ``'p'`` for an entry, ``'a'`` for an action.
+
+        Parameters
+        ----------
+        node
+            An action or table entry id.
+
+        Returns
+        -------
+        str
+            One of ``'s'``, ``'i'``, ``'p'``, ``'a'``.
+
+        Raises
+        ------
+        hrc.UnknownNameError, hrc.ShapeError
+            As :meth:`is_atom`.
+        """
         if type(node) is int:
             r = self._relation.get(node)
             if r is not None:
@@ -853,6 +932,24 @@ class TaskModel:
         return self._relation.get(node, "a")
 
     def children(self, node: int) -> tuple[int, ...]:
+        """The children of a node, as its table entry lists them.
+
+        Parameters
+        ----------
+        node
+            An action or table entry id.
+
+        Returns
+        -------
+        tuple of int
+            The entry's children in table order (the order of execution for ``'s'``; not
+            the display order of :meth:`nested`); ``()`` for an action.
+
+        Raises
+        ------
+        hrc.UnknownNameError, hrc.ShapeError
+            As :meth:`is_atom`.
+        """
         if type(node) is int:
             kids = self._children.get(node)
             if kids is not None:
@@ -863,14 +960,47 @@ class TaskModel:
         return self._children.get(node, ())
 
     def parent(self, node: int) -> Optional[int]:
-        """The entry holding ``node``; None for the root."""
+        """The entry holding ``node``.
+
+        Parameters
+        ----------
+        node
+            An action or table entry id.
+
+        Returns
+        -------
+        int or None
+            The id of the entry whose children include ``node``; None for the root.
+
+        Raises
+        ------
+        hrc.UnknownNameError, hrc.ShapeError
+            As :meth:`is_atom`.
+        """
         self._node(node, "TaskModel.parent")
         return self._parent.get(node)
 
     def atoms(self, node: int) -> list[int]:
         """The atomic actions a node represents (``retrieveAtomicActions``), in tree order.
         O(size of the subtree), without recursion (it was one call per level: RecursionError
-        ~500 levels deep)."""
+        ~500 levels deep).
+
+        Parameters
+        ----------
+        node
+            An action or table entry id.
+
+        Returns
+        -------
+        list of int
+            The action ids of the subtree, left to right in table order; ``[node]`` for an
+            action.
+
+        Raises
+        ------
+        hrc.UnknownNameError, hrc.ShapeError
+            As :meth:`is_atom`.
+        """
         self._node(node, "TaskModel.atoms")
         return _leaves(self._children, node)
 
@@ -901,6 +1031,22 @@ class TaskModel:
         bottom-up, each node's text copying its children's and each i/p node finding its
         children's smallest actions in their subtrees, O(m·depth)). :meth:`from_nested`
         reads it back at any depth.
+
+        Parameters
+        ----------
+        node
+            The node to write (an action or table entry id); None (default): the root.
+
+        Returns
+        -------
+        str
+            No spaces; the children of ``i``/``p`` nodes ordered by their smallest action id,
+            those of ``s`` nodes in execution order; an integral id such as 2.0 written ``2``.
+
+        Raises
+        ------
+        hrc.UnknownNameError, hrc.ShapeError
+            As :meth:`is_atom`.
         """
         node = self.root if node is None else node
         self._node(node, "TaskModel.nested")
@@ -925,7 +1071,26 @@ class TaskModel:
 
     def tree(self, format: str = "text") -> str:
         """The model drawn as indented text (``format="text"``) or Graphviz dot (``"dot"``).
-        O(size of the text): the children's order comes from :meth:`_lowest`."""
+        O(size of the text): the children's order comes from :meth:`_lowest`.
+
+        Parameters
+        ----------
+        format
+            ``"text"`` (default): one line per node, box-drawing branches, an action as
+            ``"id name"``, an entry as ``"[id] relation"``. ``"dot"``: a ``digraph`` with
+            boxed actions and the edges of sequential nodes in red.
+
+        Returns
+        -------
+        str
+            The drawing, one line per node (text) or statement (dot), without a
+            trailing newline.
+
+        Raises
+        ------
+        hrc.UnknownNameError
+            Any other ``format``.
+        """
         names = {"s": "sequential ->", "i": "independent ⊥", "p": "parallel ||"}
         if format == "text":
             low = self._lowest(self.root)
@@ -1007,7 +1172,27 @@ class TaskModel:
     def prod(self, x: Union[int, Sequence[int]]) -> np.ndarray:
         """Resulting execution indicator of an action or sequence: its own actions executed
         (effects are additive, prod(abc) = prod(a)+prod(b)+prod(c)); shape (m,), 0/1, in
-        ascending action-id order."""
+        ascending action-id order.
+
+        Parameters
+        ----------
+        x
+            An action id or a sequence (any iterable) of them, by the rule of
+            :func:`_action_id` (2.0 is action 2).
+
+        Returns
+        -------
+        numpy.ndarray
+            (m,) uint8, 1 at the actions of ``x`` (a repeated action counts once).
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``x`` or an element of it not an action id: a bool, text, 2.5, NaN, inf, None.
+        hrc.UnknownNameError
+            An action id the model does not have (an entry id too: indicators are over
+            actions).
+        """
         v = np.zeros(len(self._order), dtype=np.uint8)
         for a in self._as_list(x, "TaskModel.prod"):
             v[self._index(a)] = 1
@@ -1015,7 +1200,23 @@ class TaskModel:
 
     def req(self, x: Union[int, Sequence[int]]) -> np.ndarray:
         """Requisite execution indicator: the actions that must be done before (every earlier
-        sibling of a sequential ancestor); for a sequence, the union over its actions."""
+        sibling of a sequential ancestor); for a sequence, the union over its actions.
+
+        Parameters
+        ----------
+        x
+            An action id or a sequence of them, as for :meth:`prod`.
+
+        Returns
+        -------
+        numpy.ndarray
+            (m,) uint8 in ascending action-id order, 1 at the requisite actions.
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.UnknownNameError
+            As :meth:`prod`.
+        """
         v = np.zeros(len(self._order), dtype=np.uint8)
         for a in self._as_list(x, "TaskModel.req"):
             self._index(a)
@@ -1031,16 +1232,64 @@ class TaskModel:
         return v
 
     def depends(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
-        """``a ⊥̸ b``: ``req(a) ∧ prod(b) = prod(b)`` (§6.2)."""
+        """``a ⊥̸ b``: ``req(a) ∧ prod(b) = prod(b)`` (§6.2).
+
+        Parameters
+        ----------
+        a, b
+            Action ids or sequences of them, as for :meth:`prod`.
+
+        Returns
+        -------
+        bool
+            True when every action of ``b`` is requisite to ``a`` (an empty ``b`` too).
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.UnknownNameError
+            As :meth:`prod`.
+        """
         pb = self.prod(b)
         return bool(np.array_equal(self.req(a) & pb, pb))
 
     def independent(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
-        """``a ⊥ b``: ``req(a) ∧ prod(b) = 0`` and ``req(b) ∧ prod(a) = 0`` (§6.2)."""
+        """``a ⊥ b``: ``req(a) ∧ prod(b) = 0`` and ``req(b) ∧ prod(a) = 0`` (§6.2).
+
+        Parameters
+        ----------
+        a, b
+            Action ids or sequences of them, as for :meth:`prod`.
+
+        Returns
+        -------
+        bool
+            True when neither requires an action of the other.
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.UnknownNameError
+            As :meth:`prod`.
+        """
         return not (self.req(a) & self.prod(b)).any() and not (self.req(b) & self.prod(a)).any()
 
     def parallel(self, a: Union[int, Sequence[int]], b: Union[int, Sequence[int]]) -> bool:
-        """``a ∥ b``: independent and sharing no object of interaction (§6.2)."""
+        """``a ∥ b``: independent and sharing no object of interaction (§6.2).
+
+        Parameters
+        ----------
+        a, b
+            Action ids or sequences of them, as for :meth:`prod`.
+
+        Returns
+        -------
+        bool
+            :meth:`independent` and no :attr:`Action.object` of ``a`` equal to one of ``b``.
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.UnknownNameError
+            As :meth:`prod`.
+        """
         xa, xb = self._as_list(a, "TaskModel.parallel"), self._as_list(b, "TaskModel.parallel")
         for x in (*xa, *xb):  # an unknown id: the UnknownNameError of prod/req (was a KeyError)
             self._index(x)
@@ -1049,7 +1298,26 @@ class TaskModel:
         return self.independent(a, b) and not (oa & ob)
 
     def enabled(self, a: int, done: Iterable[int]) -> bool:
-        """Whether every requisite action of ``a`` is executed."""
+        """Whether every requisite action of ``a`` is executed: ``req(a) ∧ s = req(a)`` (§6.2).
+
+        Parameters
+        ----------
+        a
+            An action id or a sequence of them, as for :meth:`prod`.
+        done
+            The executed actions (the execution indicator ``s``): an action id or any
+            iterable of them (a list, a set, a numpy array); empty is nothing done.
+
+        Returns
+        -------
+        bool
+            True when :meth:`req` of ``a`` is within ``done``.
+
+        Raises
+        ------
+        hrc.ShapeError, hrc.UnknownNameError
+            ``a`` or ``done`` as in :meth:`prod`.
+        """
         # done: any iterable of ids (a numpy array was "truth value ... ambiguous"), read as
         # prod reads them; empty is nothing done.
         d = np.zeros(len(self._order), dtype=np.uint8)
@@ -1068,6 +1336,22 @@ class TaskModel:
         children's and dropped once its parent's are (at least the output; O(m^2) for a
         chain of m nested sequential nodes, one plan). Bottom-up with an explicit stack: it
         was a recursion, RecursionError ~500 levels deep.
+
+        Parameters
+        ----------
+        node
+            The subtree to expand (an action or table entry id); None (default): the root.
+
+        Returns
+        -------
+        list of tuple of int
+            Every plan of the subtree, each a tuple of action ids; ``[(node,)]`` for an
+            action.
+
+        Raises
+        ------
+        hrc.UnknownNameError, hrc.ShapeError
+            As :meth:`is_atom`.
         """
         node = self.root if node is None else node
         self._node(node, "TaskModel.plans")

@@ -165,6 +165,19 @@ def windows(traj: np.ndarray, past: int, future: int) -> tuple[np.ndarray, np.nd
     ``future`` (K, M, 3), for every k with ``N − 1 ≤ k ≤ T − 1 − M`` (none, K = 0, for a
     trajectory shorter than N + M).
 
+    Parameters
+    ----------
+    traj
+        (T, 3) positions (m), oldest first.
+    past, future
+        N and M, integers >= 1.
+
+    Returns
+    -------
+    past, future
+        (K, N, 3) and (K, M, 3) float64 windows, ``K = max(0, T − N − M + 1)``:
+        ``past[k, i] = traj[k + N − 1 − i]``, ``future[k, j] = traj[k + N + j]``.
+
     Raises
     ------
     hrc.ShapeError
@@ -257,6 +270,20 @@ class SemiAdaptableNet(nn.Module):
         """``s_k`` (..., 3N + 2) from past positions (..., N, 3), newest first, and the action
         labels (one number, or one per window: broadcast to ``past.shape[:-2]``).
 
+        Parameters
+        ----------
+        past
+            (..., N, 3) past positions (m), newest first.
+        action
+            The action label a of (4.2): one number, or an array broadcastable to the windows
+            ``past.shape[:-2]``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., 3N + 2) float64: the encoded window ``[p(k), p(k−i) − p(k)]`` standardized
+            with the training statistics (module notes), then ``a`` and the constant 1.
+
         Raises
         ------
         hrc.ShapeError
@@ -290,12 +317,36 @@ class SemiAdaptableNet(nn.Module):
         return np.concatenate([x, a, np.ones_like(a)], axis=-1)
 
     def features(self, s: "torch.Tensor") -> "torch.Tensor":
-        """``max(0, g(U, s))``, the fixed features of the last layer."""
+        """``max(0, g(U, s))``, the fixed features of the last layer.
+
+        Parameters
+        ----------
+        s
+            (..., 3N + 2) float64 tensor of inputs ``s_k`` (from :meth:`inputs`).
+
+        Returns
+        -------
+        torch.Tensor
+            (..., n_h) hidden activations (without the last layer's constant 1). Not
+            checked: torch's own errors for a wrong shape or dtype.
+        """
         return torch.relu(self.hidden_layer(s))
 
     def forward(self, s: "torch.Tensor") -> "torch.Tensor":
         """Scaled outputs ``(x − r·1 ⊗ p(k) − out_offset) / out_scale`` (…, 3M), r = 1 for
-        ``output="displacement"``, 0 for ``"position"``."""
+        ``output="displacement"``, 0 for ``"position"``.
+
+        Parameters
+        ----------
+        s
+            (..., 3N + 2) float64 tensor of inputs ``s_k`` (from :meth:`inputs`).
+
+        Returns
+        -------
+        torch.Tensor
+            (..., 3M) scaled outputs, ordered p(k+1)x, p(k+1)y, p(k+1)z, p(k+2)x, …; use
+            :meth:`predict` for positions in m. Not checked, as :meth:`features`.
+        """
         return self.out(self.features(s))
 
     @property
@@ -306,6 +357,16 @@ class SemiAdaptableNet(nn.Module):
     def origin(self, p: npt.ArrayLike) -> np.ndarray:
         """The skip term's ``p(k)`` for positions ``p`` (..., 3): ``p`` itself for displacement
         outputs, zero for positions.
+
+        Parameters
+        ----------
+        p
+            (..., 3) positions (m).
+
+        Returns
+        -------
+        numpy.ndarray
+            (..., 3) float64: ``p`` (``output="displacement"``) or zeros (``"position"``).
 
         Raises
         ------
@@ -328,14 +389,43 @@ class SemiAdaptableNet(nn.Module):
     # -- frozen numpy view for the online loop ---------------------------------------------
     def numpy_layers(self) -> tuple[np.ndarray, np.ndarray]:
         """``U`` (n_h, 3N + 2) and the last layer in metres ``θ`` (3M, n_h + 1) = [W | b]
-        (the output offset folded into b)."""
+        (the output offset folded into b).
+
+        Returns
+        -------
+        U, theta
+            float64 copies: ``U`` acts on the standardized inputs of :meth:`inputs`;
+            ``θ`` maps ``φ = [max(0, U s), 1]`` to the displacements (or positions) in m.
+        """
         u = self.hidden_layer.weight.detach().numpy().copy()
         w = self.out.weight.detach().numpy() * float(self.out_scale)
         b = self.out.bias.detach().numpy() * float(self.out_scale) + self.out_offset.numpy()
         return u, np.concatenate([w, b[:, None]], axis=1)
 
     def predict(self, past: np.ndarray, action: float) -> np.ndarray:
-        """Future positions (M, 3) from past positions (N, 3), newest first."""
+        """Future positions (M, 3) from past positions (N, 3), newest first.
+
+        Parameters
+        ----------
+        past
+            (N, 3) past positions (m), newest first.
+        action
+            The action label: one finite number, at most ``MAX_ACTION`` in magnitude.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, 3) float64 predicted positions ``p(k+1) … p(k+M)`` in m, world frame.
+
+        Raises
+        ------
+        hrc.ShapeError
+            ``past`` not real numbers or not (N, 3); ``action`` not one number (a bool,
+            text, an array).
+        hrc.InvalidArgumentError
+            Positions not finite or beyond ``MAX_COORDINATE`` m; an action label not finite
+            or beyond ``MAX_ACTION``.
+        """
         past = _check_positions(past, "past")
         if past.shape[0] != self.past:
             raise ShapeError(f"past: expected {self.past} positions (N, 3), got shape {past.shape}")
@@ -373,9 +463,22 @@ class SemiAdaptableNet(nn.Module):
         Parameters
         ----------
         trajectories
-            A list of (T, 3) arrays of positions (m).
+            A list (or tuple) of (T, 3) arrays of positions (m); each gives its
+            ``T − N − M + 1`` windows (:func:`windows`), none if shorter than N + M.
         actions
-            The action label of each trajectory (default 0).
+            The action label a of (4.2) of each trajectory, one finite number per trajectory
+            (a list, tuple or array); None (default): 0 for every one.
+        past, future
+            N and M of the network (§4.4.3: 3 and 3, the defaults); see the class.
+        hidden
+            n_h, the hidden layer's width (default 40, §4.4.3).
+        epochs
+            Passes over the training windows, an integer >= 1 (default 100, §4.4.3).
+        lr
+            Adam's learning rate, positive and finite (default 1e-3, §4.4.3).
+        batch_size
+            Windows per step, an integer >= 1 (default 32; not in the paper), or None for
+            the full batch (one step per epoch).
         seed
             Seeds the initialization and the batch order, in [0, 2**63).
         output
@@ -383,14 +486,26 @@ class SemiAdaptableNet(nn.Module):
             are centred on their training mean before scaling (an affine map of the last
             layer: the same functions, better conditioned).
 
+        Returns
+        -------
+        SemiAdaptableNet
+            The trained network, float64, with its input statistics, output scale and offset,
+            and ``residual_var`` (the mean squared training residual, m², the prior of
+            Var(w); module notes) set.
+
         Raises
         ------
         hrc.InvalidArgumentError
             ``past``, ``future``, ``hidden`` as in the class; ``epochs``, ``batch_size`` not
             integers >= 1 (``batch_size`` may be None), ``seed`` not one in range, ``lr`` not
-            positive and finite.
+            positive and finite; positions not finite or beyond ``MAX_COORDINATE`` m, an
+            action label not finite or beyond ``MAX_ACTION``.
+        hrc.UnknownNameError
+            An unknown ``output``.
         hrc.EmptyInputError, hrc.ShapeError, hrc.NumericalError
-            No trajectory or training window, mismatched ``actions``, or training diverged.
+            No trajectory or training window; ``trajectories`` not a list or tuple, a
+            trajectory not (T, 3), mismatched ``actions``, ``lr`` not one number; or training
+            diverged.
         """
         if not isinstance(trajectories, (list, tuple)):
             raise ShapeError(f"trajectories: expected a list of (T, 3) arrays, got {type(trajectories).__name__}")
@@ -703,6 +818,18 @@ class ShortTermPredictor(_Transactional):
         """φ_k = [max(0, U s_k), 1] (n_h + 1) of the past positions ``past`` (N, 3), newest
         first, and the action label.
 
+        Parameters
+        ----------
+        past
+            (N, 3) past positions (m), newest first.
+        action
+            The action label: one finite number.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_h + 1,) float64 features, the last one the constant 1.
+
         Raises
         ------
         hrc.ShapeError
@@ -734,6 +861,23 @@ class ShortTermPredictor(_Transactional):
     def step(self, position: Any, action: Any) -> tuple[np.ndarray, np.ndarray]:
         """Observe p(k) and the action label; return ``x̂(k+1|k)`` as (M, 3) and
         ``X_x̃x̃(k+1|k)`` (3M, 3M), ordered p(k+1)x, p(k+1)y, p(k+1)z, p(k+2)x, …
+
+        With ``adapt``, the prediction issued M steps ago is paired with the measured
+        positions and the last layer updated by RLS-PAA (4.6)–(4.7) before this prediction
+        (Algorithm 2; not for predictions from a padded window, module notes).
+
+        Parameters
+        ----------
+        position
+            p(k), the measured hand position (3,) in m.
+        action
+            The current action label: one finite number, at most ``MAX_ACTION`` in magnitude.
+
+        Returns
+        -------
+        mean, covariance
+            (M, 3) float64 predicted positions (m) and the (3M, 3M) float64 MSEE (m²),
+            times ``covariance_scale``.
 
         Raises
         ------
@@ -812,7 +956,28 @@ def _ensure_finite_output(values: np.ndarray, out: Optional[np.ndarray] = None) 
 class IdentifierPredictor(_Transactional):
     """The identifier-based baseline of ref. [78] (§4.4.2): every weight of a copy of the
     network is adapted online by gradient descent on the squared error of the delayed
-    prediction (one step of size ``lr`` per measurement, same pairing as RLS-PAA)."""
+    prediction (one step of size ``lr`` per measurement, same pairing as RLS-PAA).
+
+    Parameters
+    ----------
+    net
+        A trained :class:`SemiAdaptableNet`; it is deep-copied, so the original is not
+        changed. N and M are the network's.
+    lr
+        The SGD step size (no momentum), positive and finite (default 0.01; the paper gives
+        none). The loss is the sum of squared errors of the scaled outputs, as in training.
+    adapt
+        False: the offline network alone, no update (True or False; default True).
+
+    Raises
+    ------
+    hrc.HrcError
+        ``net`` not a :class:`SemiAdaptableNet`.
+    hrc.ShapeError
+        ``lr`` not one real number (a bool, text, an array).
+    hrc.InvalidArgumentError
+        ``lr`` not positive and finite; ``adapt`` not True or False.
+    """
 
     def __init__(self, net: SemiAdaptableNet, *, lr: float = 0.01, adapt: bool = True) -> None:
         import copy
@@ -844,6 +1009,18 @@ class IdentifierPredictor(_Transactional):
 
     def step(self, position: Any, action: Any) -> np.ndarray:
         """Observe p(k); return the predicted future positions (M, 3).
+
+        Parameters
+        ----------
+        position
+            p(k), the measured hand position (3,) in m.
+        action
+            The current action label: one finite number, at most ``MAX_ACTION`` in magnitude.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M, 3) float64 predicted positions ``p(k+1) … p(k+M)`` in m.
 
         Raises
         ------

@@ -99,6 +99,19 @@ def _overflow(dt: float) -> InvalidArgumentError:
 def check_frame(keypoints: np.ndarray, hand: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Validate one frame's shapes; return float64 (21, 2) and (3,) arrays.
 
+    Parameters
+    ----------
+    keypoints
+        The 21 finger keypoints (px), (21, 2) or flat (42,) as x0, y0, x1, ...; NaN allowed
+        (a lost hand).
+    hand
+        The hand position (3,) in the world frame (m); NaN allowed.
+
+    Returns
+    -------
+    keypoints, hand
+        (21, 2) and (3,) float64 arrays (values not checked: see :func:`check_bounds`).
+
     Raises
     ------
     hrc.ShapeError
@@ -185,18 +198,43 @@ def sequence_features(
 
 
 class FeatureStream:
-    """The causal, frame-by-frame form of :func:`sequence_features`."""
+    """The causal, frame-by-frame form of :func:`sequence_features`.
+
+    Its state is the previous valid frame's keypoints and time stamp; a new stream (or one
+    after :meth:`reset`) gives w = 0 at its first valid frame.
+    """
 
     def __init__(self) -> None:
         self._kp: Optional[np.ndarray] = None
         self._t = 0.0
 
     def reset(self) -> None:
+        """Forget the previous valid frame (start of a new recording): the next valid frame
+        gives w = 0, and its time stamp is not compared with the earlier ones."""
         self._kp = None
 
     def step(self, keypoints: np.ndarray, hand: np.ndarray, t: float) -> Optional[np.ndarray]:
         """The (45,) feature of this frame, or None for a lost hand or a non-finite time
         stamp (the state is kept; module notes).
+
+        Parameters
+        ----------
+        keypoints
+            The 21 finger keypoints (px), (21, 2) or (42,); any NaN or inf makes the frame
+            lost.
+        hand
+            The hand position (3,) in the world frame (m); any non-finite value makes the
+            frame lost.
+        t
+            The time stamp (s), after the previous valid frame's; NaN or inf makes the frame
+            lost.
+
+        Returns
+        -------
+        numpy.ndarray or None
+            (45,) float64 ``x_k = {w_k, h_k}``: the 42 keypoint velocities (px/s, x and y
+            per keypoint) since the previous valid frame (0 at the first one), then the hand
+            (m). None for a lost frame.
 
         Raises
         ------

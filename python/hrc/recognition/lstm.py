@@ -151,10 +151,13 @@ class TrajectoryTypeClassifier:
     # ---------------------------------------------------------------- state
     @property
     def n_types(self) -> int:
+        """n_m, the number of trajectory types (``len(types)``, the size of the output)."""
         return len(self.types)
 
     @property
     def trained(self) -> bool:
+        """Whether the classifier has weights (from :meth:`fit` or :meth:`load`): the
+        inference methods and :meth:`save` refuse an untrained one."""
         return self._weights is not None
 
     def reset(self) -> None:
@@ -212,15 +215,28 @@ class TrajectoryTypeClassifier:
         Parameters
         ----------
         sequences
-            (T_i, 45) feature sequences (lengths may differ; shorter ones are padded and the
-            padding is masked out of the loss, which a causal LSTM makes exact).
+            (T_i, input_size) finite feature sequences (45 wide by default; lengths may
+            differ: shorter ones are padded and the padding is masked out of the loss,
+            which a causal LSTM makes exact).
         labels
-            (T_i,) integer type indices per frame.
+            (T_i,) integer type indices per frame, in [0, n_m), one array per sequence (not
+            bools).
+        epochs
+            Passes over the training set, an integer >= 1 (default 15, §3.3.4).
+        batch_size
+            Sequences per mini-batch, an integer >= 1 (default 10, §3.3.4); the order is
+            shuffled every epoch from ``seed``.
+        lr
+            Adam's learning rate, in (0, float32 max] (default 0.01, §3.3.4's initial
+            learning rate; kept constant).
 
         Returns
         -------
         list of float
-            Mean training cross-entropy per epoch (also kept in ``history``).
+            Mean training cross-entropy per frame (nats), one per epoch (also kept in
+            ``history``). Training starts from the initialization of ``seed`` with the
+            features standardized on these sequences: a second fit does not continue the
+            first.
 
         Raises
         ------
@@ -343,6 +359,18 @@ class TrajectoryTypeClassifier:
         Each row depends only on the frames up to it (causal), and equals what
         :meth:`step` returns frame by frame from a reset state.
 
+        Parameters
+        ----------
+        x
+            (T, input_size) finite features (45: :mod:`hrc.recognition.features`), T >= 1,
+            unstandardized (the stored training mean and deviation are applied).
+
+        Returns
+        -------
+        numpy.ndarray
+            (T, n_m) float64, each row summing to 1, columns in ``types`` order. The online
+            state (:meth:`step`) is not touched.
+
         Raises
         ------
         hrc.ShapeError, hrc.EmptyInputError, hrc.NonFiniteError, hrc.InvalidArgumentError
@@ -369,11 +397,38 @@ class TrajectoryTypeClassifier:
         return p
 
     def predict(self, x: np.ndarray) -> np.ndarray:
-        """(T,) most probable type index per frame (see :meth:`predict_proba`)."""
+        """(T,) most probable type index per frame.
+
+        Parameters
+        ----------
+        x
+            (T, input_size) features, as for :meth:`predict_proba`.
+
+        Returns
+        -------
+        numpy.ndarray
+            (T,) int64 indices into ``types`` (ties: the first).
+
+        Raises
+        ------
+        hrc.HrcError
+            As :meth:`predict_proba`.
+        """
         return np.argmax(self.predict_proba(x), axis=1)
 
     def step(self, x: np.ndarray) -> np.ndarray:
         """Advance the online state by one frame; return the (n_m,) type probabilities.
+
+        Parameters
+        ----------
+        x
+            One (input_size,) finite feature (45: :class:`hrc.recognition.FeatureStream`),
+            unstandardized.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_m,) float64 probabilities summing to 1, in ``types`` order.
 
         Raises
         ------
@@ -429,6 +484,12 @@ class TrajectoryTypeClassifier:
     def save(self, path: Union[str, Path]) -> Path:
         """Write the weights, normalization and type names to an ``.npz`` file (no pickle).
 
+        Parameters
+        ----------
+        path
+            The file: a str or an ``os.PathLike`` of a str; a suffix other than ``.npz`` is
+            replaced by it. An existing file is overwritten.
+
         Returns
         -------
         pathlib.Path
@@ -457,6 +518,18 @@ class TrajectoryTypeClassifier:
     @classmethod
     def load(cls, path: Union[str, Path]) -> "TrajectoryTypeClassifier":
         """Read a classifier written by :meth:`save`.
+
+        Parameters
+        ----------
+        path
+            The ``.npz`` file (a str or an ``os.PathLike``), read as given: no suffix is
+            added.
+
+        Returns
+        -------
+        TrajectoryTypeClassifier
+            A trained classifier with the stored types, sizes, seed, normalization and
+            weights, its online state reset (``history`` is not stored: empty).
 
         Raises
         ------

@@ -328,13 +328,65 @@ class Pipeline:
         Table 3.2 experiment chooses them by a stated rule on validation subjects of the
         training population (:func:`hrc.experiments.pr_subjects.calibrate`).
 
+        Parameters
+        ----------
+        classifier
+            A trained :class:`TrajectoryTypeClassifier` over the task's trajectory types
+            (:data:`hrc.sim.desktop_task.TRAJECTORY_TYPES`, in that order) reading 45 features.
+        plan_beta
+            β of the plan likelihood ``exp(-β · D_OE)`` (§3.2.3; the book gives no value),
+            > 0, of the recognizer and of its lookahead (default 20).
+        object_beta
+            β of the Boltzmann likelihood (eq. 3.3) of :class:`TargetEstimator`, > 0
+            (default 2).
+        cell
+            The work cell whose object interaction points (m) start the pipeline
+            (``cell.object_positions({}, {})``: nothing acted on or delivered yet); None
+            (default): :func:`hrc.sim.workcell.default_workcell`.
+        plan_input
+            ``"segments"`` (default) or ``"frames"``: see the module docstring.
+        fps
+            The frame rate (Hz) the default windows are counted in, in (0, 1e4]; read (and
+            checked) only when ``window`` or ``lookahead_window`` is None. Default 30.
+        window
+            Debouncing window (frames, >= 1); None (default): ``max(1, round(2 · fps))``.
+        majority
+            Share of ``window`` an action needs, in (0, 1] (default 0.6).
+        object_rule
+            The object transition of :func:`transition_models`, ``"persist"`` (default) or
+            ``"figure"``.
+        step_pattern
+            DTW step pattern of the open-end matching (``"symmetric1"``, ``"symmetric2"``,
+            the default, or ``"asymmetric"``).
+        lookahead
+            True (default): a second ``hrc.PlanRecognizer`` over the same library, beta and
+            step pattern gives the tentative estimate of ``"segments"``; False: none.
+        lookahead_window
+            The tentative candidate's window (frames, >= 1); None (default):
+            ``max(1, round(0.2 · fps))``.
+        lookahead_majority
+            Share of ``lookahead_window`` the candidate needs, in (0, 1] (default 0.7).
+        min_object_probability, min_type_probability
+            In [0, 1) (defaults 0.5 and 0): see :class:`Pipeline`.
+        off_library
+            ``"keep"`` (default), ``"drop"`` or ``"object"``: see :class:`Pipeline`.
+
+        Returns
+        -------
+        Pipeline
+            Over the task's plan library (:func:`hrc.sim.desktop_task.plan_library_dict`)
+            and action labels (:func:`hrc.sim.desktop_task.action_label`), reset.
+
         Raises
         ------
         hrc.InvalidArgumentError
             ``cell`` not an ``hrc.sim.workcell.WorkCell`` or None; ``fps`` not in (0, 1e4];
-            and as :class:`Pipeline` and :class:`TargetEstimator`.
+            ``plan_beta`` not finite and > 0 (``hrc.PlanRecognizer``); and as
+            :class:`Pipeline` and :class:`TargetEstimator`.
         hrc.ShapeError, hrc.UnknownNameError
-            As :class:`Pipeline`.
+            As :class:`Pipeline` (a numeric setting that is not one real number; an unknown
+            ``plan_input`` or ``off_library``); an unknown ``step_pattern`` or
+            ``object_rule``.
         """
         from hrc import PlanLibrary, PlanRecognizer
         from hrc.sim import desktop_task as task
@@ -613,6 +665,12 @@ class Pipeline:
         objects
             Object positions now: (n_o, 3) in the estimator's order, or a dict of the objects
             that moved (name -> (3,)); None keeps the last ones.
+
+        Returns
+        -------
+        Estimate
+            This frame's estimate; for a lost frame the previous one held, with this ``t``
+            and ``valid=False`` (the object positions given are still taken).
 
         Raises
         ------

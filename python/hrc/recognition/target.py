@@ -108,6 +108,20 @@ def _check_mapping(x: object, what: str, expected: str) -> Mapping:
 def check_positions(positions, n: int, what: str) -> np.ndarray:
     """(n, 3) finite object positions (m) within ``MAX_COORDINATE``, as float64.
 
+    Parameters
+    ----------
+    positions
+        The positions, array-like (n, 3), m.
+    n
+        The number of objects expected.
+    what
+        The argument's name in error messages.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n, 3) float64 (``positions`` itself when it already is one: copy before changing).
+
     Raises
     ------
     hrc.ShapeError, hrc.NonFiniteError, hrc.InvalidArgumentError
@@ -125,6 +139,18 @@ def check_positions(positions, n: int, what: str) -> np.ndarray:
 
 def check_hand(hand, what: str) -> np.ndarray:
     """One finite (3,) hand position (m) within ``MAX_COORDINATE``, as float64.
+
+    Parameters
+    ----------
+    hand
+        The position, array-like (3,), m.
+    what
+        The argument's name in error messages.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) float64.
 
     Raises
     ------
@@ -176,6 +202,21 @@ def transition_models(
     (persistence: 1 - σ on the diagonal) after every type, so that a single misclassified
     frame does not move the belief off the object it was on (the type term then does all the
     selecting, and the belief's proportions among the objects of the true type survive).
+
+    Parameters
+    ----------
+    types
+        The n_m trajectory type names, in the classifier's output order.
+    objects
+        The n_o object names.
+    compatible
+        Type -> the objects it acts on (a sequence of names from ``objects``). A type left
+        out acts on no object: it has the floor σ in ``P(m_k | m_{k-1}, o_k)`` for every
+        object, and after it (``rule="figure"``) the object transition is uniform.
+    sigma
+        The floor σ of Fig. 3.4, in (0, 0.5) (default 0.01, the figure's).
+    rule
+        ``"figure"`` (default) or ``"persist"``, as above.
 
     Returns
     -------

@@ -143,11 +143,26 @@ def separation_check(monitor: SeparationMonitor, robot: Robot, q: np.ndarray, dq
     The robot speed is that of the robot's closest point along the normal toward the human,
     ``max(0, n · J(q) dq)`` (m/s); scale the commanded velocity by the returned ``"scale"``.
 
+    Parameters
+    ----------
+    monitor
+        The :class:`hrc.SeparationMonitor` (its ISO/TS 15066 parameters).
+    robot
+        The :class:`hrc.Robot`.
+    q
+        (dof,) joint configuration (rad, or m for prismatic joints).
+    dq
+        (dof,) joint velocities (rad/s or m/s), the commanded (or measured) velocity.
+    capsules
+        The human's body capsules (:meth:`hrc.safety.HumanModel.capsules`, or
+        :func:`predicted_hand_capsules` with the prediction).
+
     Returns
     -------
     dict
-        The monitor's ``{"state", "protective_distance", "speed_limit", "scale"}`` plus
-        ``"separation"`` (m) and ``"robot_speed"`` (m/s).
+        The monitor's ``{"state", "protective_distance", "speed_limit", "scale"}``
+        (:meth:`hrc.SeparationMonitor.evaluate`) plus ``"separation"``, the minimum signed
+        robot-human distance (m, negative for a penetration), and ``"robot_speed"`` (m/s).
 
     Raises
     ------
@@ -159,6 +174,8 @@ def separation_check(monitor: SeparationMonitor, robot: Robot, q: np.ndarray, dq
     hrc.InvalidArgumentError
         ``monitor``, ``robot`` or ``capsules`` not a :class:`hrc.SeparationMonitor`,
         :class:`hrc.Robot` or :class:`hrc.Capsules`.
+    hrc.NumericalError
+        A robot speed so large that the protective distance overflows (the monitor's).
     """
     instance(monitor, SeparationMonitor, "monitor")
     instance(robot, Robot, "robot")

@@ -47,6 +47,20 @@ JOINTS: tuple[str, ...] = (
 class HumanModel:
     """Capsule radii (m) and the hand length used when no hand joint is tracked.
 
+    Parameters
+    ----------
+    torso_radius
+        Radius of the torso capsule (pelvis -> neck), m (default 0.15).
+    head_radius
+        Radius of the head capsule (neck -> head top), m (default 0.11).
+    upper_arm_radius
+        Radius of both upper-arm capsules (shoulder -> elbow), m (default 0.06).
+    forearm_radius
+        Radius of both forearm-and-hand capsules (elbow -> hand tip), m (default 0.05).
+    hand_length
+        Wrist-to-hand-tip length along the forearm, m, used for a side without a
+        ``hand_left`` / ``hand_right`` joint (default 0.09).
+
     Raises
     ------
     hrc.InvalidArgumentError
@@ -84,6 +98,19 @@ class HumanModel:
     def segments(self, joints: Mapping[str, ArrayLike]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """End points p0, p1 (6, 3) and radii (6,) of the capsules, in :data:`PARTS` order.
 
+        Parameters
+        ----------
+        joints
+            Skeleton joint name -> (3,) position (m), world frame: every joint of
+            :data:`JOINTS`, and optionally ``hand_left`` / ``hand_right`` (the hand tips;
+            without one, the wrist extended by ``hand_length`` along the forearm, or the
+            wrist itself when the elbow and wrist coincide). Other keys are ignored.
+
+        Returns
+        -------
+        p0, p1, radius
+            (6, 3), (6, 3) float64 end points (m) and the (6,) radii (m) of this model.
+
         Raises
         ------
         hrc.InvalidArgumentError
@@ -120,6 +147,19 @@ class HumanModel:
     def capsules(self, joints: Mapping[str, ArrayLike], extra: Optional[np.ndarray] = None) -> Capsules:
         """The six body capsules; ``extra`` (6,) grows the radii (e.g. uncertainty), one
         number grows them all.
+
+        Parameters
+        ----------
+        joints
+            Skeleton joint name -> (3,) position (m), as for :meth:`segments`.
+        extra
+            Radius increases (m): (6,) in :data:`PARTS` order, or one number for all; may be
+            negative as long as every radius stays >= 0. None (default): none.
+
+        Returns
+        -------
+        hrc.Capsules
+            Six capsules named by :data:`PARTS`, end points as :meth:`segments` gives them.
 
         Raises
         ------

@@ -28,5 +28,17 @@ def lrmate200id7l_urdf() -> Path:
 
 
 def lrmate200id7l() -> Robot:
-    """The LR Mate 200iD/7L loaded from :func:`lrmate200id7l_urdf` (6 dof, 8 capsules enclosing the arm's meshes)."""
+    """The LR Mate 200iD/7L loaded from :func:`lrmate200id7l_urdf` (6 dof, 8 capsules enclosing the arm's meshes).
+
+    Returns
+    -------
+    hrc.Robot
+        A new robot model on every call.
+
+    Raises
+    ------
+    hrc.UrdfError, hrc.FileReadError
+        Only for a broken installation (the shipped file missing or altered), as
+        :meth:`hrc.Robot.from_urdf`.
+    """
     return Robot.from_urdf(lrmate200id7l_urdf())
