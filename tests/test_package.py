@@ -57,6 +57,74 @@ def test_cli_refuses_a_negative_seed_and_an_unwritable_folder(capsys, tmp_path) 
     assert exit_info.value.code == 0 and capsys.readouterr().out.strip() == f"hrc {hrc.__version__}"
 
 
+def _stub_experiments(monkeypatch, fail: Optional[dict] = None) -> list:
+    """Replace run_experiment by a recorder (the CLI's checks are what is tested, not the
+    experiments); ``fail`` maps a name to the error its run raises."""
+    import hrc.experiments
+
+    calls: list = []
+
+    def run(name, out, *, seed, quick, progress):
+        calls.append((name, seed))
+        if fail and name in fail:
+            raise fail[name]
+        return {"seconds": 0.0}
+
+    monkeypatch.setattr(hrc.experiments, "run_experiment", run)
+    return calls
+
+
+def test_cli_checks_real_data_and_output_folders_before_the_first_experiment(monkeypatch, capsys, tmp_path) -> None:
+    """HRC_REAL_DATA set to a missing folder was read as unset (rc 0, "is not set" in the
+    report); OUT/NAME a file, or OUT/NAME/results.json a folder, was a traceback after the
+    run. Both are now exit 2 before any experiment runs."""
+    calls = _stub_experiments(monkeypatch)
+    out = tmp_path / "out"
+    missing = tmp_path / "no-data"
+    monkeypatch.setenv("HRC_REAL_DATA", str(missing))
+    assert main(["reproduce", "task-model", "long-term", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"hrc reproduce: long-term: HRC_REAL_DATA={missing}: no such folder" in err
+    assert calls == [] and not out.exists()
+    monkeypatch.setenv("HRC_REAL_DATA", str(tmp_path))  # there, but without human_motion/cmu
+    assert main(["reproduce", "short-term", "--out", str(out)]) == 2
+    assert "short-term reads the folder human_motion/cmu, which is not there" in capsys.readouterr().err
+    monkeypatch.delenv("HRC_REAL_DATA")
+    out.mkdir()
+    (out / "long-term").write_text("")
+    assert main(["reproduce", "task-model", "long-term", "--out", str(out)]) == 2
+    assert f"cannot write the output folder {out / 'long-term'}: is a file, not a folder" in capsys.readouterr().err
+    (out / "long-term").unlink()
+    (out / "planner" / "results.json").mkdir(parents=True)
+    assert main(["reproduce", "planner", "--out", str(out)]) == 2
+    assert "is a folder, not a file" in capsys.readouterr().err
+    assert calls == []
+    assert main(["reproduce", "task-model", "--out", str(out)]) == 0 and calls == [("task-model", 0)]
+
+
+def test_cli_reports_a_failing_experiment_and_runs_the_others(monkeypatch, capsys, tmp_path) -> None:
+    """An OSError or hrc error during an experiment was a traceback that skipped the rest."""
+    calls = _stub_experiments(monkeypatch, {"task-model": PermissionError(13, "Permission denied", "x.png"),
+                                            "planner": hrc.NumericalError("the fit diverged")})
+    assert main(["reproduce", "task-model", "planner", "system", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert "  task-model: [Errno 13] Permission denied: 'x.png'" in err and "  planner: the fit diverged" in err
+    assert "hrc reproduce: failed: task-model, planner" in err
+    assert [c[0] for c in calls] == ["task-model", "planner", "system"]
+
+
+def test_cli_seed_is_bounded_to_32_bits(monkeypatch, capsys, tmp_path) -> None:
+    """A seed of 2**63 or more was accepted, and failed inside an experiment's fit."""
+    calls = _stub_experiments(monkeypatch)
+    assert main(["reproduce", "system", "--seed", str(2**32 - 1), "--out", str(tmp_path)]) == 0
+    assert calls == [("system", 2**32 - 1)]
+    with pytest.raises(SystemExit) as exit_info:
+        main(["reproduce", "system", "--seed", str(2**32), "--out", str(tmp_path)])
+    assert exit_info.value.code == 2
+    assert "--seed: expected an integer < 2**32 (at most 4294967295), got 4294967296" in capsys.readouterr().err
+    assert len(calls) == 1
+
+
 @pytest.mark.parametrize("kw, msg", [
     ({"seed": -1}, "seed: expected an integer >= 0, got -1"),
     ({"seed": 1.5}, "seed: expected an integer >= 0, got 1.5"),

@@ -122,6 +122,91 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, {platform.system()}"
 
 
+#: Largest seed :func:`run_experiment` (and ``hrc reproduce --seed``) accepts: seeds are
+#: 32-bit, [0, 2**32). The experiments derive further seeds from it (short-term trains its
+#: networks with ``10 * seed + 2 * d``, the safety predictor with the seed itself) for fits that
+#: take seeds below 2**63; a larger seed failed there, after minutes of work.
+MAX_SEED = 2**32 - 1
+
+#: The environment variable naming the folder of the real recordings (its ``human_motion/``).
+REAL_DATA_VAR = "HRC_REAL_DATA"
+
+#: What each experiment reads under $HRC_REAL_DATA, checked before it runs (a trailing "/"
+#: marks a folder).
+REAL_DATA_PATHS: dict[str, str] = {
+    "long-term": "human_motion/kinesis_reach_to_grasp/rtgData.txt",
+    "short-term": "human_motion/cmu/",
+}
+
+
+def check_seed(seed: Any) -> int:
+    """``seed`` as an int in [0, :data:`MAX_SEED`].
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        Not an integer (a bool, 1.5, text), negative (numpy's seed sequences take no negative
+        entropy) or above :data:`MAX_SEED`.
+    """
+    from hrc import InvalidArgumentError
+    from hrc._arrays import integer
+
+    seed = integer(seed, "seed", 0)
+    if seed > MAX_SEED:
+        raise InvalidArgumentError(f"seed: expected an integer >= 0 and < 2**32 (at most {MAX_SEED}), got {seed}")
+    return seed
+
+
+def real_data_path(name: str) -> Optional[Path]:
+    """The real recordings experiment ``name`` reads (:data:`REAL_DATA_PATHS`) under
+    ``$HRC_REAL_DATA``: None when the variable is unset (or empty: the experiment then says
+    which rows it could not run), and for an experiment that reads none.
+
+    Raises
+    ------
+    hrc.FileReadError
+        ``HRC_REAL_DATA`` set to a folder that does not exist, or one that lacks the file or
+        folder the experiment reads (a typo in the path was silently read as "not set").
+    """
+    from hrc import FileReadError
+
+    root = os.environ.get(REAL_DATA_VAR)
+    rel = REAL_DATA_PATHS.get(name)
+    if not root or rel is None:
+        return None
+    if not Path(root).is_dir():
+        raise FileReadError(f"{REAL_DATA_VAR}={root}: no such folder; expected the folder holding "
+                            f"human_motion/ (or leave {REAL_DATA_VAR} unset to skip the real-data rows)")
+    path, folder = Path(root) / rel, rel.endswith("/")
+    if not (path.is_dir() if folder else path.is_file()):
+        raise FileReadError(f"{REAL_DATA_VAR}={root}: {name} reads the {'folder' if folder else 'file'} "
+                            f"{rel.rstrip('/')}, which is not there ({path})")
+    return path
+
+
+def output_folder(out: Any, name: str) -> Path:
+    """Create ``out/name`` and check that the experiment's outputs can be written there, before
+    any work (a file in the way failed only when the results were written).
+
+    Raises
+    ------
+    OSError
+        ``out/name`` cannot be created or written, or ``results.json`` or ``report.md`` in it
+        is a folder.
+    """
+    out_dir = Path(out) / name
+    if out_dir.exists() and not out_dir.is_dir():  # mkdir's own error says only "File exists"
+        raise NotADirectoryError(20, "is a file, not a folder", str(out_dir))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for fname in ("results.json", "report.md"):
+        if (out_dir / fname).is_dir():
+            raise IsADirectoryError(21, "is a folder, not a file", str(out_dir / fname))
+    probe = out_dir / f".hrc-write-test-{os.getpid()}"
+    probe.touch()
+    probe.unlink()
+    return out_dir
+
+
 def run_experiment(
     name: str,
     out: Path,
@@ -142,16 +227,20 @@ def run_experiment(
     hrc.UnknownNameError
         If ``name`` is not an experiment.
     hrc.InvalidArgumentError
-        ``seed`` not an integer >= 0 (numpy's seed sequences take no negative entropy),
-        ``quick`` not True or False.
+        ``seed`` not an integer in [0, 2**32) (:func:`check_seed`), ``quick`` not True or
+        False.
+    hrc.FileReadError
+        ``HRC_REAL_DATA`` set to a folder that is not there or lacks what the experiment
+        reads (:func:`real_data_path`), found before the experiment runs.
     OSError
-        ``out/name`` cannot be created.
+        ``out/name`` cannot be created or written (:func:`output_folder`), found before the
+        experiment runs; a figure or result file that cannot be written.
     """
     from hrc import UnknownNameError
-    from hrc._arrays import flag, integer
+    from hrc._arrays import flag
     from hrc.experiments import EXPERIMENTS
 
-    seed, quick = integer(seed, "seed", 0), flag(quick, "quick")
+    seed, quick = check_seed(seed), flag(quick, "quick")
     if not isinstance(name, str):  # a list was a TypeError (unhashable) in the lookup
         raise UnknownNameError(
             f"experiment name: expected one of: {', '.join(EXPERIMENTS)} (str), got {type(name).__name__}"
@@ -160,9 +249,9 @@ def run_experiment(
         raise UnknownNameError(
             f"unknown experiment '{name}'; expected one of: {', '.join(EXPERIMENTS)}"
         )
+    real_data_path(name)  # a wrong HRC_REAL_DATA now, not after the simulated rows
     module = importlib.import_module(f"hrc.experiments.{EXPERIMENTS[name]}")
-    out_dir = Path(out) / name
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = output_folder(out, name)
     ctx = Context(name=name, out_dir=out_dir, seed=seed, quick=quick)
     if progress is not None:
         ctx.progress = progress

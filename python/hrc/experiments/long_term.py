@@ -17,14 +17,12 @@ between the predicted positions and the observed ones at every later sample of t
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import Callable, Optional, Union
 
 import numpy as np
 
 from hrc._core import SigmaLognormal
-from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
+from hrc.experiments.framework import Context, Outcome, markdown_table, real_data_path, verdict
 from hrc.prediction import dtw_duration, min_jerk, vector_field
 from hrc.prediction.long_term import DEFAULT_ADAPT, FutureAction, LongTermPredictor, learn_prior
 from hrc.sim import reaching
@@ -526,12 +524,19 @@ def real_data(settings: dict, folds: int = REAL_FOLDS, quick: bool = False) -> O
     set of 7 trials moved the table by several points whenever anything upstream changed
     (a different offline fit, a different CV pick); every trial tested once gives the row a
     spread that can be read: ``ours``/``min_jerk`` pool all trials, ``per_fold`` keeps each
-    fold's table and choices."""
-    root = os.environ.get("HRC_REAL_DATA")
-    if not root:
-        return None
-    path = Path(root) / "human_motion" / "kinesis_reach_to_grasp" / "rtgData.txt"
-    if not path.exists():
+    fold's table and choices.
+
+    None when ``HRC_REAL_DATA`` is unset (the report says the row was not run).
+
+    Raises
+    ------
+    hrc.FileReadError
+        ``HRC_REAL_DATA`` set to a folder that is not there or lacks
+        ``human_motion/kinesis_reach_to_grasp/rtgData.txt``
+        (:func:`hrc.experiments.framework.real_data_path`).
+    """
+    path = real_data_path("long-term")
+    if path is None:
         return None
     trials = reaching.read_reach_to_grasp(path)
     rate = float(np.median([1.0 / np.median(np.diff(t.t)) for t in trials]))

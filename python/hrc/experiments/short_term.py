@@ -126,7 +126,7 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from hrc.experiments.framework import Context, Outcome, markdown_table, verdict
+from hrc.experiments.framework import Context, Outcome, markdown_table, real_data_path, verdict
 from hrc.prediction.calibration import block_distances, covariance_scale, noise_prior, scored_count, scored_steps
 
 PAPER_MSEE = {  # Table 4.2 (cm²)
@@ -418,12 +418,12 @@ def _datasets(ctx: Context, cfg: dict[str, Any],
                       trials[n - n_val : n], trials[n:])
     if "Kinect_sim" in kinds:
         data["Kinect_sim"] = _kinect_sim(ctx.rng(3), cfg)
-    real = os.environ.get("HRC_REAL_DATA")
-    cmu_dir = Path(real) / "human_motion" / "cmu" if real else None
     if "CMU" not in kinds:
         return data
+    # None when HRC_REAL_DATA is unset; a FileReadError when it names no human_motion/cmu
+    cmu_dir = real_data_path("short-term")
     cm = cfg["cmu"]
-    if cmu_dir is not None and cmu_dir.is_dir():
+    if cmu_dir is not None:
         data["CMU"] = _cmu_trials(cmu_dir, cm["val_fraction"], cm["test_fraction"])
         data["CMU_cross"] = _cmu_cross(cmu_dir, cm["val_fraction"])
     else:
@@ -759,7 +759,8 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, ext
     for kind in KINDS:
         v = msee[kind]
         if v["rls_paa"] is None:
-            goals.append(f"- **Not run**: {kind} (set HRC_REAL_DATA to the folder holding human_motion/cmu)")
+            goals.append(f"- **Not run**: {kind} (HRC_REAL_DATA is not set; set it to the folder holding "
+                         "human_motion/cmu)")
             continue
         strict = "also" if ordered_strict(v) else "not"
         goals.append(verdict(bool(ordered(v)),

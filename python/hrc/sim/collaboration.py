@@ -108,7 +108,10 @@ def run_task(plan: str, scheme: str, rng: np.random.Generator, cfg: CellConfig =
     hrc.UnknownNameError
         For an unknown plan or scheme (or one that is not a str).
     hrc.InvalidArgumentError
-        ``rng`` not a numpy Generator, ``cfg`` not a :class:`CellConfig`.
+        ``rng`` not a numpy Generator, ``cfg`` not a :class:`CellConfig`; a ``frame_rate``
+        at which the run's time limit (20 times the longest durations of the plan's actions,
+        plus 100 s) holds more than :data:`~hrc.sim.action_sequences.MAX_FRAMES` frames
+        (frame_rate=1e300 never returned).
     """
     rng = generator(rng)
     instance(cfg, CellConfig, "cfg", "an hrc.sim.collaboration.CellConfig")
@@ -117,9 +120,16 @@ def run_task(plan: str, scheme: str, rng: np.random.Generator, cfg: CellConfig =
         raise hrc.UnknownNameError(f"plan: unknown plan {plan!r}; expected one of: " + ", ".join(plans))
     if not isinstance(scheme, str) or scheme not in SCHEMES:
         raise hrc.UnknownNameError(f"scheme: unknown scheme {scheme!r}; expected one of: " + ", ".join(SCHEMES))
+    seq = plans[plan]
+    # The loop runs one frame per dt up to `limit` below; bound it before any draw.
+    most = (20 * sum(HUMAN_DURATION_S[desktop_task.HUMAN_ACTIONS[a].trajectory_type][1] for a in seq) + 100.0) \
+        * cfg.frame_rate
+    if not most <= action_sequences.MAX_FRAMES:
+        raise hrc.InvalidArgumentError(f"cfg.frame_rate: {cfg.frame_rate:g} Hz gives up to {most:.3g} frames; expected "
+                                       f"at most {action_sequences.MAX_FRAMES} (a frame rate up to "
+                                       f"{cfg.frame_rate * action_sequences.MAX_FRAMES / most:.4g} Hz)")
     dt = 1.0 / cfg.frame_rate
     rates = action_sequences.shifted_rates(cfg.delta_pct)
-    seq = plans[plan]
     durations = [rng.uniform(*HUMAN_DURATION_S[desktop_task.HUMAN_ACTIONS[a].trajectory_type]) for a in seq]
     delivered: set[str] = set()
     follower: Optional[PlanFollower] = None  # the "ours" scheme's robot

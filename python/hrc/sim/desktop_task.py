@@ -219,10 +219,17 @@ def consistent_plans(done: tuple[str, ...]) -> set[str]:
     hrc.InvalidArgumentError
         ``done`` not a sequence of action ids (a str is refused, not split into characters).
     hrc.UnknownNameError
-        An element of ``done`` that is not an action id of :data:`HUMAN_ACTIONS`.
+        An element of ``done`` that is not an action id of :data:`HUMAN_ACTIONS` (or not a
+        str: a row of a 2-D array was compared elementwise, numpy's ambiguous truth value).
     """
     # a tuple (as Trial.consistent_plans passes per frame) needs no conversion
     prefix = done if type(done) is tuple else _names(done, "done", "action ids (e.g. ('H1', 'H2'))")
+    bad = next((i for i, a in enumerate(prefix) if not isinstance(a, str)), None)
+    if bad is not None:  # before the comparison below, which reads an array elementwise
+        from hrc import UnknownNameError
+
+        raise UnknownNameError(f"done[{bad}]: unknown action {prefix[bad]!r:.40} ({type(prefix[bad]).__name__}); "
+                               f"expected one of: {', '.join(HUMAN_ACTIONS)} (a str)")
     out = {name for name, seq in _PLANS.items() if seq[: len(prefix)] == prefix}
     if not out:  # only then can an element be unknown: the consistent path checks nothing more
         from hrc import UnknownNameError

@@ -48,6 +48,11 @@ from hrc.sim.workcell import WorkCell, default_workcell
 KIND_TYPE, KIND_TRANSITION, KIND_RANDOM = 0, 1, 2
 
 
+#: Largest log-time spread ``sigma`` and log-time delay ``|mu|`` of a lognormal stroke (a
+#: human stroke's sigma is 0.1-0.5, its mu a few units; a sigma of 1e200 overflowed sigma**2).
+MAX_SIGMA, MAX_ABS_MU = 10.0, 100.0
+
+
 def _stroke(t: Any, mu: Any, sigma: Any, distance: Any = 1.0) -> tuple[np.ndarray, float, float, float]:
     """The arguments of :func:`lognormal_displacement` and :func:`lognormal_speed`, checked."""
     from hrc import InvalidArgumentError, NonFiniteError
@@ -60,6 +65,10 @@ def _stroke(t: Any, mu: Any, sigma: Any, distance: Any = 1.0) -> tuple[np.ndarra
         raise InvalidArgumentError(f"mu, sigma, distance must be finite, got {v[0]}, {v[1]}, {v[2]}")
     if not v[1] > 0:
         raise InvalidArgumentError(f"sigma: expected a positive log-time spread, got {v[1]}")
+    if v[1] > MAX_SIGMA:
+        raise InvalidArgumentError(f"sigma: expected a log-time spread of at most {MAX_SIGMA:g}, got {v[1]}")
+    if not abs(v[0]) <= MAX_ABS_MU:
+        raise InvalidArgumentError(f"mu: expected a log-time delay in [-{MAX_ABS_MU:g}, {MAX_ABS_MU:g}], got {v[0]}")
     return a, v[0], v[1], v[2]
 
 
@@ -78,13 +87,15 @@ def lognormal_displacement(t: npt.ArrayLike, mu: float, sigma: float) -> np.ndar
     hrc.NonFiniteError
         A time that is not finite (NaN read as before the onset: 0).
     hrc.InvalidArgumentError
-        ``mu`` or ``sigma`` not finite, ``sigma`` not positive.
+        ``mu`` or ``sigma`` not finite, ``sigma`` not in (0, MAX_SIGMA], ``|mu|`` above
+        MAX_ABS_MU.
     """
     t, mu, sigma, _ = _stroke(t, mu, sigma)
     out = np.zeros_like(t)
     pos = t > 0
     z = (np.log(t[pos]) - mu) / (sigma * math.sqrt(2.0))
-    out[pos] = 0.5 * (1.0 + np.vectorize(math.erf)(z))
+    # otypes: without it, vectorize refuses an empty z (every t <= 0, or no t at all)
+    out[pos] = 0.5 * (1.0 + np.vectorize(math.erf, otypes=[float])(z))
     return out
 
 
@@ -363,11 +374,13 @@ class Trial:
         Raises
         ------
         hrc.UnknownNameError
-            Unknown ``reading``.
+            Unknown ``reading`` (or not a str: an array was numpy's ambiguous truth value).
         """
         from hrc import UnknownNameError
         from hrc.sim.desktop_task import consistent_plans
 
+        if not isinstance(reading, str):
+            raise UnknownNameError(f"reading: expected 'visible' or 'step' (a str), got {type(reading).__name__}")
         if reading == "visible":
             done = self.begun()
         elif reading == "step":

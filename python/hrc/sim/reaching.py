@@ -23,7 +23,7 @@ from typing import Optional
 import numpy as np
 import numpy.typing as npt
 
-from hrc._arrays import MAX_COORDINATE, check_magnitude, finite_position, generator, integer, setting
+from hrc._arrays import MAX_COORDINATE, check_magnitude, count, finite_position, generator, integer, setting
 from hrc._core import (
     FileReadError,
     HrcError,
@@ -63,6 +63,8 @@ END_FRACTION = 0.05
 MAX_T_MAX = 600.0
 #: Highest sensor rate (Hz) :func:`simulate_action` samples at.
 MAX_RATE = 10_000.0
+#: Most samples of one :func:`noisy_axis_profile` (a fitting benchmark uses tens).
+MAX_PROFILE_SAMPLES = 10**6
 
 
 def _number(v: object, what: str, *, positive: bool, unit: str) -> float:
@@ -168,8 +170,15 @@ def noisy_axis_profile(rng: np.random.Generator, m: int = 46) -> tuple[np.ndarra
     sign), a corrective stroke of opposite sign in 30 % of profiles, peaks near 0.32 / 0.60 /
     0.85 s at a random speed, sigma about 0.28 / 0.18 / 0.14, t0 just before the first sample;
     ``m`` samples over 1.4 s with Gaussian noise of 1-5 % of the peak speed.
+
+    Raises
+    ------
+    hrc.InvalidArgumentError
+        ``rng`` not a numpy Generator; ``m`` not an integer in [2, MAX_PROFILE_SAMPLES] (a
+        bool, 2.5; 0 samples failed in numpy's max, 10**29 in its allocation).
     """
     rng = generator(rng)
+    m = count(m, "m", 2, MAX_PROFILE_SAMPLES)
     s = np.exp(rng.normal(0, 0.15))
     d = rng.choice([-1, 1]) * rng.uniform(0.05, 0.5)
     frac = np.clip(np.array([0.86, 0.11, 0.03]) + rng.normal(0, [0.03, 0.02, 0.01]), 0.01, None)
@@ -228,9 +237,11 @@ def simulate_action(
     hrc.NonFiniteError
         ``start`` or ``goal`` not finite.
     hrc.InvalidArgumentError
-        A coordinate beyond MAX_COORDINATE m; ``speed``, ``rate`` or ``threshold`` not finite
-        and > 0, ``jitter`` or ``noise`` not finite and >= 0, ``rate`` above MAX_RATE Hz.
+        ``rng`` not a numpy Generator (a seed or None failed on its first draw); a coordinate
+        beyond MAX_COORDINATE m; ``speed``, ``rate`` or ``threshold`` not finite and > 0,
+        ``jitter`` or ``noise`` not finite and >= 0, ``rate`` above MAX_RATE Hz.
     """
+    rng = generator(rng)
     start, goal = _point(start, "start"), _point(goal, "goal")
     speed = _number(speed, "speed", positive=True, unit="relative to the nominal speed")
     jitter = _number(jitter, "jitter", positive=False, unit="m")
@@ -264,8 +275,10 @@ def reaching_trials(
     Raises
     ------
     hrc.InvalidArgumentError
-        ``n`` not an integer >= 0 (a bool, 2.5, text); as :func:`simulate_action` otherwise.
+        ``rng`` not a numpy Generator (checked even for ``n`` = 0); ``n`` not an integer >= 0
+        (a bool, 2.5, text); as :func:`simulate_action` otherwise.
     """
+    rng = generator(rng)
     if isinstance(n, (bool, np.bool_)):
         raise InvalidArgumentError(f"n: expected an integer >= 0, got bool {n!r} (a bool is not read as 0 or 1)")
     n = integer(n, "n")
@@ -439,5 +452,6 @@ __all__ = [
     "ASSEMBLY_PARTS",
     "MAX_T_MAX",
     "MAX_RATE",
+    "MAX_PROFILE_SAMPLES",
     "ASSEMBLY_PLANS",
 ]

@@ -45,7 +45,7 @@ from typing import Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from hrc import InvalidArgumentError, NonFiniteError, ShapeError
+from hrc import InvalidArgumentError, NonFiniteError, NumericalError, ShapeError
 from hrc._arrays import count, finite_setting, generator, real_array
 
 #: The two TV motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (m).
@@ -53,8 +53,12 @@ TV_PARAMS = ((0.4, -2.0, 0.0, 0.9, 0.0, 1.05), (0.41, -1.9, 1.0, 0.9, 0.0, 0.95)
 #: The two TI motion kinds [a_x, b_x, a_y, b_y, a_z, b_z] (dm).
 TI_PARAMS = ((0.06, 0.92, 0.0, 0.9, 0.0, 1.05), (0.061, 0.93, 0.0, 1.05, 0.0, 0.96))
 DT = 0.05
-#: Most samples of one TV trial (``duration / dt + 1``).
+#: Most samples of one TV trial (``duration / dt + 1``) or TI trial (``steps``).
 MAX_SAMPLES = 10**7
+#: Largest time shift ``shift`` and per-sample jitter ``jitter`` of a TV trial (s), and its
+#: largest ``pace_drift`` per sample: the experiments use a 1 s shift and up to 5 ms of
+#: jitter; a shift of 1e300 s put inf and NaN in the positions (numpy's overflow warnings).
+MAX_TIME_OFFSET = 1e3
 
 
 def _coeffs(params: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
@@ -79,8 +83,12 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
         ``duration``, ``dt``, ``shift``, ``jitter``, ``pace_drift`` or ``pace_range`` not one
         real number (a bool, text, an array).
     hrc.InvalidArgumentError
-        One of those settings not finite or out of range; more than :data:`MAX_SAMPLES`
-        samples.
+        One of those settings not finite or out of range (``shift``, ``jitter`` and
+        ``pace_drift`` in [0, MAX_TIME_OFFSET], ``pace_range`` in [0, 1)); more than
+        :data:`MAX_SAMPLES` samples.
+    hrc.NumericalError
+        Positions that are not finite (a ``duration`` and ``dt`` so large that ``t²``
+        overflows).
     """
     rng = generator(rng)
     duration, dt, shift = finite_setting(duration, "duration"), finite_setting(dt, "dt"), finite_setting(shift, "shift")
@@ -92,6 +100,9 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
         raise InvalidArgumentError(
             f"shift, jitter and pace_drift must be non-negative, got {shift}, {jitter}, {pace_drift}"
         )
+    for what, v in (("shift", shift), ("jitter", jitter), ("pace_drift", pace_drift)):
+        if v > MAX_TIME_OFFSET:
+            raise InvalidArgumentError(f"{what}: expected at most {MAX_TIME_OFFSET:g}, got {v}")
     if not 0 <= pace_range < 1:
         raise InvalidArgumentError(f"pace_range must lie in [0, 1), got {pace_range}")
     if not duration / dt < MAX_SAMPLES:
@@ -110,7 +121,12 @@ def tv_trial(params: Sequence[float], rng: np.random.Generator, *, duration: flo
             pace, step = 2.0 - pace, -step  # mirror the pace about 1: w stays in [−1, 1] s
         w[k] = w[k - 1] + step
     t = np.arange(n) * dt + w + rng.uniform(-jitter, jitter, n)
-    return a * t[:, None] ** 2 + b * t[:, None]
+    with np.errstate(over="ignore", invalid="ignore"):  # checked below, with a clear error
+        out = a * t[:, None] ** 2 + b * t[:, None]
+    if not np.isfinite(out).all():
+        raise NumericalError(f"tv_trial: positions overflow at t up to {float(np.abs(t).max()):.3g} s; expected a "
+                             "duration and dt of a moderate size")
+    return out
 
 
 def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 50,
@@ -123,11 +139,13 @@ def ti_trial(params: Sequence[float], rng: np.random.Generator, *, steps: int = 
         ``params`` not 6 finite real numbers (complex, text, ragged or masked values);
         ``noise`` or ``init`` not one real number (a bool, text, an array).
     hrc.InvalidArgumentError
-        ``steps`` not an integer >= 1 (a bool, 2.5, text), ``noise`` or ``init`` out of range,
-        or parameters that diverge.
+        ``steps`` not an integer in [1, MAX_SAMPLES] (a bool, 2.5, text; 10**29 failed in
+        numpy's allocation), ``noise`` or ``init`` out of range, or parameters that diverge.
     """
     rng = generator(rng)
     steps = count(steps, "steps", 1)
+    if steps > MAX_SAMPLES:  # 10**29 failed in numpy's allocation
+        raise InvalidArgumentError(f"steps: expected at most {MAX_SAMPLES} samples, got {steps}")
     noise, init = finite_setting(noise, "noise"), finite_setting(init, "init")
     if not (0 <= noise <= 0.2 and 0 <= init <= 1.0):
         raise InvalidArgumentError(
@@ -153,11 +171,16 @@ def dataset(kind: str, rng: np.random.Generator, trials_per_motion: int = 50, **
     Raises
     ------
     hrc.UnknownNameError
-        ``kind`` neither "TI" nor "TV".
+        ``kind`` neither "TI" nor "TV" (or not a str: an array was numpy's ambiguous truth
+        value).
     hrc.InvalidArgumentError
         ``trials_per_motion`` not an integer >= 0; the trial function's errors for ``kw``.
     """
     rng = generator(rng)
+    if not isinstance(kind, str):
+        from hrc import UnknownNameError
+
+        raise UnknownNameError(f"kind: expected 'TI' or 'TV' (a str), got {type(kind).__name__}")
     trials_per_motion = count(trials_per_motion, "trials_per_motion", 0)
     gen: Callable[..., npt.NDArray[np.float64]]  # ti_trial or tv_trial, called with the caller's keywords
     if kind == "TI":

@@ -52,7 +52,9 @@ class LearnedPredictorConfig:
         ``lr``, ``forgetting`` or a gain of ``init_gain_grid`` not one real number.
     hrc.InvalidArgumentError
         ``past``, ``hidden``, ``epochs`` not integers in [1, 10**6] or ``seed`` not an integer
-        >= 0 (none of them a bool);
+        in [0, 2**63 - 2] (none of them a bool; the network's fit takes seeds below 2**63 and
+        the validation tracks use ``seed + 1``: a larger seed failed after the tracks were
+        simulated);
         ``lr`` not > 0, ``forgetting`` not in (0, 1]; a trial count pair not two integers
         >= 0 (training: not both 0); ``init_gain_grid`` empty or with a gain not > 0.
     """
@@ -71,6 +73,8 @@ class LearnedPredictorConfig:
         for name in ("past", "hidden", "epochs"):
             setattr(self, name, count(getattr(self, name), name, 1, 10**6))
         self.seed = count(self.seed, "seed", 0)
+        if self.seed > 2**63 - 2:  # the fit's bound; seed + 1 draws the validation tracks
+            raise InvalidArgumentError(f"seed: expected an integer <= 2**63 - 2, got {self.seed}")
         self.lr = finite_setting(self.lr, "lr", "> 0")
         self.forgetting = finite_setting(self.forgetting, "forgetting", "> 0")
         if self.forgetting > 1.0:

@@ -256,6 +256,13 @@ def minimum_jerk(p0: np.ndarray, p1: np.ndarray, s: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------- the scenario
+#: Most steps of ``dt`` in a trial (its duration), a hold or one reach of the hand
+#: (:class:`ScenarioConfig` refuses more).
+MAX_TRIAL_STEPS = 10**6
+#: Farthest the simulated hand thrusts (m), bounding the steps of an aggressive reach.
+MAX_REACH_M = 3.0
+
+
 @dataclass
 class ScenarioConfig:
     """Every parameter of a trial (SI units).
@@ -268,7 +275,9 @@ class ScenarioConfig:
         A setting not finite or out of its range (a period, speed, gain, duration or ``eta``
         not > 0; ``noise``, ``k_sigma``, ``d_min``, ``k_phi`` or ``aggressive_hold``
         negative), a step count not an integer (``latency_steps`` >= 0, ``future_steps`` >= 1;
-        not a bool) or a speed range not two speeds 0 < low <= high.
+        not a bool) or a speed range not two speeds 0 < low <= high; a trial, a hold or a
+        reach leg of more than :data:`MAX_TRIAL_STEPS` steps of ``dt`` (``dt=1e-300`` never
+        returned; the defaults give 300).
     """
 
     dt: float = 0.02  # control and perception period
@@ -300,6 +309,16 @@ class ScenarioConfig:
         self.future_steps = count(self.future_steps, "future_steps", 1, 10**6)
         self.aggressive_speed = _speed_range(self.aggressive_speed, "aggressive_speed")
         self.normal_speed = _speed_range(self.normal_speed, "normal_speed")
+        # A trial steps every dt for its duration; a hold, a normal leg (~0.6 m) and the
+        # aggressive thrust (under MAX_REACH_M) take their own steps: bound them all.
+        for what, span in (("aggressive_duration", self.aggressive_duration),
+                           ("normal_duration", self.normal_duration),
+                           ("aggressive_hold", self.aggressive_hold),
+                           ("normal_speed", 1.875 * 0.6 / self.normal_speed[0]),
+                           ("aggressive_speed", 1.875 * MAX_REACH_M / self.aggressive_speed[0])):
+            if not span / self.dt <= MAX_TRIAL_STEPS:
+                raise InvalidArgumentError(f"dt, {what}: {span / self.dt:.3g} steps of dt = {self.dt:g} s; expected "
+                                           f"at most {MAX_TRIAL_STEPS}")
 
 
 def _speed_range(v: object, name: str) -> tuple[float, float]:

@@ -102,6 +102,24 @@ class Subject:
         self.preferred = tuple(count(a, f"Subject.preferred[{i}]", None) for i, a in enumerate(self.preferred))
 
     def duration(self, model: TaskModel, a: int, rng: np.random.Generator) -> float:
+        """How long this subject takes for action ``a`` of ``model`` this time (s): its nominal
+        human time times the subject's speed and jitter, times a lognormal trial noise.
+
+        Raises
+        ------
+        hrc.InvalidArgumentError
+            ``model`` not an :class:`hrc.TaskModel`, ``a`` not an integer action id (a bool
+            is refused), ``rng`` not a numpy Generator (None failed on its first draw).
+        hrc.UnknownNameError
+            ``a`` not an action of ``model``, or one the subject has no duration factor for
+            (a KeyError before).
+        """
+        instance(model, TaskModel, "model")
+        generator(rng)
+        _action_id(a, model.actions, "a")
+        if a not in self.jitter:
+            raise UnknownNameError(f"a: subject {self.name!r} has no duration factor for action {a}; expected a "
+                                   "subject of make_subjects(model, rng)")
         return model.actions[a].human_time * self.speed * self.jitter[a] * float(np.exp(rng.normal(0.0, self.noise)))
 
     def choose(
@@ -154,6 +172,21 @@ def make_subjects(model: TaskModel, rng: np.random.Generator, n: int = 6) -> lis
             )
         )
     return subjects
+
+
+def _action_id(a: Any, actions: Any, what: str) -> None:
+    """Raise unless ``a`` is an integer id (not a bool) of ``actions`` (a dict by id):
+    ``hrc.InvalidArgumentError`` for what is no integer (a str, a list: a TypeError in the
+    lookup), ``hrc.UnknownNameError`` for an id the model does not have."""
+    if isinstance(a, (bool, np.bool_)):
+        raise InvalidArgumentError(f"{what}: expected an integer action id, got bool {a!r}")
+    try:
+        operator.index(a)
+    except TypeError:
+        raise InvalidArgumentError(f"{what}: expected an integer action id, got {a!r:.40} "
+                                   f"({type(a).__name__})") from None
+    if a not in actions:
+        raise UnknownNameError(f"{what}: unknown action {a}; expected one of {sorted(actions)}")
 
 
 def _robot_action(r_action: Optional[int], r_mode: str) -> int:
@@ -238,6 +271,11 @@ def run_trial(
         ``t_conflict`` or ``max_time`` not one real number (a bool, text, an array).
     hrc.UnknownNameError
         ``robot_capability`` naming an action the model does not have.
+    hrc.InvalidArgumentError, hrc.UnknownNameError
+        During the trial: the policy's ``choose(view)`` returned what is not None or an
+        action id of the model (UnknownNameError for an unknown id), or an action that is
+        done, already started or not in ``robot_capability`` (was a RuntimeError; a list
+        was a TypeError).
     """
     instance(model, TaskModel, "model")
     _check_subject(subject, model)
@@ -321,9 +359,13 @@ def run_trial(
             )
             a = policy.choose(view)
             if a is not None:
-                if a not in acts or a in done or a not in cap or a in started:
-                    raise RuntimeError(f"policy {getattr(policy, 'name', type(policy).__name__)} chose an "
-                                       f"invalid action {a}")
+                who = f"policy {getattr(policy, 'name', type(policy).__name__)!s:.40}"
+                _action_id(a, acts, f"{who}: choose(view)")  # an id at all, and the model's
+                if a in done or a not in cap or a in started:
+                    why = ("is done" if a in done else "is not one the robot can do (robot_capability)"
+                           if a not in cap else "has already started")
+                    raise InvalidArgumentError(f"{who}: choose(view) returned action {a}, which {why}; expected None "
+                                               "or an enabled, unstarted action the robot can do")
                 commitments += 1
                 r_action, r_conflicted = a, False
                 if human is not None and obj[human[0]] == obj[a]:
