@@ -210,9 +210,11 @@ def test_bad_fit_input_raises(t, v, what):
 
 
 def test_an_overflowing_total_cost_of_a_fit_is_an_error():
-    # Each axis's cost is finite (~1e308 for velocities ~1.3e154), their sum was inf.
+    # Each axis's cost is finite (up to ~4e307 for velocities ~4e154, the fit's relative cost
+    # about 0.025), their sum is inf. (At 1.34e154 the fit once stopped at its start, whose
+    # larger cost overflowed the sum; fitted in its own scale it no longer does.)
     t = 0.01 * np.arange(8)
-    v = 1.34e154 * np.exp(-((np.arange(8) - 4.0) ** 2) / 8)
+    v = 4e154 * np.exp(-((np.arange(8) - 4.0) ** 2) / 8)
     with pytest.raises(hrc.NumericalError, match="total cost"):
         hrc.SigmaLognormal.fit(t, np.stack([v, 2 * v, 3 * v], axis=1), n_components=1, n_starts=1, max_iter=1)
     one = hrc.SigmaLognormal.fit(t, v, n_components=1, n_starts=1, max_iter=1)

@@ -402,7 +402,10 @@ class SigmaLognormal:
     def beta_jacobian(self, t: ArrayLike, beta: ArrayLike, axis: int = 0) -> npt.NDArray[np.float64]:
         """(T, 3N) derivative of the adapted velocity w.r.t. beta = (C_s, t_s, D_s) (5.2-5.4)."""
     def adapted(self, beta: ArrayLike) -> SigmaLognormal:
-        """The model after (5.2)-(5.4); NonFiniteError if a parameter overflows."""
+        """The model after (5.2)-(5.4): ``beta`` of shape (3N,) for a scalar model (params
+        (N, 4)), else (d, 3N), a row (C_s, t_s, D_s) x N per axis; another shape (also a
+        transposed one with as many values) is a ShapeError naming the expected shape.
+        NonFiniteError if a parameter overflows."""
     @staticmethod
     def fit_bounds(t: ArrayLike, v: ArrayLike, n_components: int = 3) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Box bounds of the fit in internal parameters (D, t0, mu + ln sigma, ln sigma)."""
@@ -410,7 +413,10 @@ class SigmaLognormal:
     def initial_guesses(t: ArrayLike, v: ArrayLike, n_components: int = 3, sigmas: Sequence[float] = [0.3, 0.18, 0.5]) -> npt.NDArray[np.float64]:
         """Peak-based starts (k, 4N) in internal parameters."""
     @staticmethod
-    def from_internal(q: ArrayLike) -> npt.NDArray[np.float64]: ...
+    def from_internal(q: ArrayLike) -> npt.NDArray[np.float64]:
+        """Internal parameters (4N,), (D, t0, w, s) per component (one axis: a row of
+        ``initial`` or of ``initial_guesses``), to model parameters (4N,), (D, t0, mu, sigma)
+        per component; another shape is a ShapeError."""
 
 @final
 class LognormalAdapter:
@@ -437,7 +443,13 @@ class LognormalAdapter:
         of its total displacement (an action segmented by distance, e.g. within 3 % of its
         farthest point) instead of the speed crossing of ``threshold``; J3 (5.10) is dropped.
         At most 100 components per axis (the curvature is dense 3N x 3N); ``iters_sample`` and
-        ``iters_goal`` at most 1000."""
+        ``iters_goal`` at most 1000, the iterations of Algorithm 3's loops of lines 8-10 and
+        12-15: 0 runs none (``iters_sample=0``: ``update_sample`` leaves beta and the samples'
+        curvature as they are; ``iters_goal=0``: no goal update).
+
+        ``final_time`` (and the end the goal update recomputes) is the earliest time after which
+        the adapted speed stays below the threshold for good, late narrow strokes included
+        (a closed-form bound, a scan, and a branch-and-bound proof over the rest)."""
     def update_sample(self, t: float, v: ArrayLike) -> None: ...
     def update_goal(self, t: float, v: ArrayLike, d_togo: ArrayLike, t_v: Optional[float] = None) -> float: ...
     def step(self, t: float, v: ArrayLike, d_togo: Optional[ArrayLike] = None, t_v: Optional[float] = None) -> float: ...

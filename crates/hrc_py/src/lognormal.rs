@@ -323,15 +323,34 @@ impl PySigmaLognormal {
         out.into_pyarray(py).reshape([t.len(), w])
     }
 
-    /// The model adapted by beta (eqs. 5.2-5.4): (3N,) for a scalar model, else (d, 3N).
+    /// The model adapted by beta (eqs. 5.2-5.4): (3N,) for a scalar model, else (d, 3N), a
+    /// row (C_s, t_s, D_s) × N per axis.
     fn adapted(&self, beta: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let b = float_array(beta, "beta", &[1, 2])?;
         let n3 = 3 * self.n_components();
-        if b.data.len() != n3 * self.axes.len() {
+        let d = self.axes.len();
+        let expected = if self.scalar {
+            format!("({n3},) for a scalar model")
+        } else {
+            format!("(d, 3N) = ({d}, {n3}) for a model of {d} axes")
+        };
+        let b = float_array(beta, "beta", &[1, 2]).map_err(|e| {
+            if e.is_instance_of::<ShapeError>(beta.py()) {
+                let why = e.value(beta.py()).to_string();
+                ShapeError::new_err(format!("beta: expected shape {expected} ({why})"))
+            } else {
+                e
+            }
+        })?;
+        // The shape, not only the count: a transposed (3N, d) beta (a column per axis) has as
+        // many values and was read as rows, mixing the axes' factors.
+        let ok = if self.scalar {
+            b.shape == [n3]
+        } else {
+            b.shape == [d, n3]
+        };
+        if !ok {
             return Err(ShapeError::new_err(format!(
-                "beta: expected {} values ((d, 3N) = ({}, {n3})), got shape {:?}",
-                n3 * self.axes.len(),
-                self.axes.len(),
+                "beta: expected shape {expected} (C_s, t_s, D_s per component), got {:?}",
                 b.shape
             )));
         }
@@ -398,7 +417,8 @@ impl PySigmaLognormal {
         flat.into_pyarray(py).reshape([g.len(), 4 * n_components])
     }
 
-    /// Internal fit parameters (…, 4) (D, t0, w, s) to model parameters (D, t0, mu, sigma).
+    /// Internal fit parameters (4N,), (D, t0, w, s) per component, to model parameters (4N,),
+    /// (D, t0, mu, sigma) per component (one axis: a row of `initial` or `initial_guesses`).
     #[staticmethod]
     fn from_internal<'py>(
         py: Python<'py>,

@@ -45,7 +45,9 @@ DEFAULT_ADAPT = dict(
     horizon=10.0,
 )
 
-#: Most points returned for one action's predicted trajectory.
+#: Most points returned for one action's predicted trajectory: an action longer than
+#: ``MAX_POINTS · dt`` is sampled at ``MAX_POINTS`` uniformly spaced times over ``(t, t_f]``
+#: instead of every ``dt`` (coarser, but covering the whole action up to ``t_f``).
 MAX_POINTS = 4000
 
 
@@ -116,7 +118,12 @@ class FutureAction:
 
 @dataclass
 class Prediction:
-    """The last prediction: times (K,), positions (K, 3), final times of each action."""
+    """The last prediction: times (K,), positions (K, 3), final times of each action.
+
+    Each action's times run every ``dt`` from its start (the current time for the current
+    action) up to its final time, the last one at the final time itself; an action that would
+    need more than :data:`MAX_POINTS` of them gets :data:`MAX_POINTS` times uniformly spaced
+    up to its final time instead."""
 
     times: np.ndarray
     positions: np.ndarray
@@ -254,7 +261,10 @@ class LongTermPredictor:
         -------
         trajectory
             (K, 3) predicted positions at ``t + dt, t + 2 dt, …`` up to the current action's
-            ``t_f`` and then through each future action (see :attr:`last` for the times).
+            ``t_f`` (the last one at ``t_f``) and then through each future action (see
+            :attr:`last` for the times). An action longer than ``MAX_POINTS · dt`` is sampled
+            at :data:`MAX_POINTS` times uniformly spaced over ``(t, t_f]`` (its own start to
+            its end for a future action) instead.
         t_f
             Predicted absolute final time of the current action.
 
@@ -366,9 +376,11 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
     hrc.NonFiniteError
         ``t`` or ``x`` not finite.
     hrc.InvalidArgumentError
-        ``t`` not strictly increasing; ``settings`` not a dict of :data:`ADAPTER_KEYS` with
-        values of the right type.
+        ``model`` not a three-axis :class:`hrc.SigmaLognormal`; ``t`` not strictly
+        increasing; ``settings`` not a dict of :data:`ADAPTER_KEYS` with values of the right
+        type.
     """
+    _three_axis(model)
     t, x = _action(t, x)
     ad = _new_adapter(model, _adapter_settings(DEFAULT_ADAPT, settings, "settings"), "settings")
     tt = t - float(t[0])
@@ -377,6 +389,14 @@ def fit_beta(model: SigmaLognormal, t: np.ndarray, x: np.ndarray, settings: Opti
     for tk, vk in zip(mid, v):
         ad.update_sample(float(tk), vk)
     return ad.beta, v - ad.velocity(mid)
+
+
+def _three_axis(model: Any) -> None:
+    """InvalidArgumentError unless ``model`` is a three-axis :class:`hrc.SigmaLognormal` (checked
+    first: the adapter built from another one failed as "a value of the wrong type" of the
+    settings)."""
+    if instance(model, SigmaLognormal, "model", "a three-axis hrc.SigmaLognormal").n_axes != 3:
+        raise InvalidArgumentError(f"model: expected a three-axis hrc.SigmaLognormal, got one of {model.n_axes} axes")
 
 
 def _action(t: npt.ArrayLike, x: npt.ArrayLike, what: str = "") -> tuple[np.ndarray, np.ndarray]:
@@ -439,8 +459,7 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
     hrc.NumericalError
         The learned information is not finite.
     """
-    if instance(model, SigmaLognormal, "model", "a three-axis hrc.SigmaLognormal").n_axes != 3:
-        raise InvalidArgumentError(f"model: expected a three-axis hrc.SigmaLognormal, got one of {model.n_axes} axes")
+    _three_axis(model)
     checked = [_action(t, x, f"trials[{i}] ") for i, (t, x) in enumerate(training_trials(trials, ("t", "x"), 2))]
     fits = [fit_beta(model, t, x, settings) for t, x in checked]
     betas = np.array([b for b, _ in fits])  # (n, 3, 3N)
@@ -461,12 +480,20 @@ def learn_prior(model: SigmaLognormal, trials: Sequence[tuple[np.ndarray, np.nda
 
 
 def _trajectory(ad: LognormalAdapter, tk: float, tf: float, x: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lines 16-18: ``x(t) = x(t_k) + ∫_{t_k}^t v̂ ds`` at ``t_k + dt, …`` up to ``t_f`` (included)."""
+    """Lines 16-18: ``x(t) = x(t_k) + ∫_{t_k}^t v̂ ds`` at ``t_k + dt, …`` up to ``t_f`` (included),
+    or at :data:`MAX_POINTS` uniformly spaced times over ``(t_k, t_f]`` when ``dt`` would need
+    more (truncating at ``MAX_POINTS`` steps of ``dt`` jumped from there to ``t_f``: 4 s of a
+    10 s action, then one point 6 s later)."""
     if tf <= tk:
         return np.array([tk]), x[None, :].copy()
-    n = int(min(MAX_POINTS, max(1, np.ceil((tf - tk) / dt))))
-    times = tk + dt * np.arange(1, n + 1)
-    times[-1] = min(times[-1], tf) if n < MAX_POINTS else tf
+    steps = np.ceil((tf - tk) / dt)  # inf for an overflowing ratio: the cap binds
+    if steps <= MAX_POINTS:
+        n = int(max(1, steps))
+        times = tk + dt * np.arange(1, n + 1)
+    else:
+        n = MAX_POINTS
+        times = tk + (tf - tk) * (np.arange(1, n + 1) / n)
+    times[-1] = tf
     return times, x + ad.displacement(tk, times)
 
 

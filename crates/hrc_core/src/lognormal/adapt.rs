@@ -27,9 +27,11 @@ pub struct AdaptOptions {
     /// Forgetting factor `μ ∈ (0, 1]` of the samples' curvature: `A_k = A_0 + μ (A_{k-1} - A_0)
     /// + g gᵀ` (1: every sample of the action counts alike; the prior `A_0` is never forgotten).
     pub forget: f64,
-    /// Iterations of lines 8-10 (at most [`MAX_ADAPT_ITERS`]).
+    /// Iterations of lines 8-10 (at most [`MAX_ADAPT_ITERS`]; 0: Algorithm 3's loop runs no
+    /// iteration, i.e. [`Adapter::update_sample`] leaves the samples' estimate and curvature
+    /// as they are: an adaptation by the goal alone).
     pub iters_sample: usize,
-    /// Iterations of lines 12-15 (at most [`MAX_ADAPT_ITERS`]).
+    /// Iterations of lines 12-15 (at most [`MAX_ADAPT_ITERS`]; 0: no goal update).
     pub iters_goal: usize,
     /// Speed threshold of the stable zero crossing (m/s; the paper: 0.1 mm/s).
     pub threshold: f64,
@@ -326,11 +328,13 @@ impl Adapter {
     /// (the minimizer of `Σ_i e_i² + Σ_j λ_j (β_j - β⁰_j)²`, linearized; `λ_j` = noise variance
     /// over the prior variance of factor `j`). Safeguard: a step that does not shrink `|e|`
     /// (the linearization failed) is halved, at most 4 times, else the sample is skipped.
+    /// `iters_sample` iterations (relinearized); none at 0 (the sample is not used), as
+    /// Algorithm 3's loop of lines 8-10 runs `iters_sample` times.
     pub fn update_sample(&mut self, t: f64, v: [f64; 3]) {
         #[allow(clippy::needless_range_loop)] // k indexes axes, betas, curvature and v alike
         for k in 0..3 {
             let n3 = self.beta_hat[k].len();
-            for it in 0..self.opts.iters_sample.max(1) {
+            for it in 0..self.opts.iters_sample {
                 let e = velocity_beta(&self.axes[k], &self.beta_hat[k], t) - v[k];
                 if e == 0.0 {
                     break;
@@ -382,10 +386,31 @@ impl Adapter {
     /// The stable zero crossing of the adapted speed after `t_k` (lines 11 and 14).
     ///
     /// Reading of "stable zero crossing with a threshold": the earliest `t_f ≥ t_k` after which
-    /// the speed `‖v̂‖` stays below `threshold` for good. Past the closed-form bound
-    /// [`AxisModel::fall_time`] at level `threshold/(3N)` no component can lift the speed above
-    /// the threshold; from there a backward scan finds the last sample above it and bisection
-    /// refines the crossing. Capped at `t_k + horizon`; `t_k` when the speed is already below.
+    /// the speed `‖v̂‖` stays below `threshold` for good. Capped at `t_k + horizon`; `t_k` when
+    /// the speed is already below for good.
+    ///
+    /// Method: (i) past the closed-form bound `t_up` ([`AxisModel::fall_time`] at level
+    /// `threshold/(3N)`) every component is below `threshold/(3N)`, so the speed is below the
+    /// threshold; (ii) a backward scan from `t_up` in steps of 1/64 of `[t_k, t_up]` finds the
+    /// last sample above the threshold and bisection refines that crossing to 10 µs, the
+    /// candidate `t_c`; (iii) a branch-and-bound search proves the speed below the threshold on
+    /// `(t_c, t_up]`, from bounds that hold over a whole interval `[a, b]`: per axis
+    /// `|v̂_k| ≤ min(Σ_i max|v_i|, (|v̂_k(a)| + |v̂_k(b)| + (b - a) Σ_i max|v_i'|)/2)` (each
+    /// `|v_i|` is unimodal with its mode at `t0 + e^{μ-σ²}`, and each `|v_i'|` rises and falls
+    /// twice, with its peaks at the inflection points `t0 + e^{μ - 3σ²/2 ± σ√(σ²/4 + 1)}`, so
+    /// both maxima are closed forms or endpoint values). The search starts from intervals
+    /// growing geometrically from `t_c` (a crossing, where no bound clears an interval that
+    /// starts there); intervals whose bound is below the threshold are cleared, the others
+    /// halved, latest half first, down to 1/16 of the narrowest component's width
+    /// `σ e^{μ-σ²}` (where the speed is sampled at the ends). Should a sample
+    /// there reach the threshold (a burst that the scan stepped over, e.g. a late corrective
+    /// stroke narrower than the step), the latest such sample and the sampled point after it
+    /// bracket the true end, and bisection refines it. So the scan's crossing, the one of every
+    /// ordinary profile, is kept as it was, and a burst is missed only if it is narrower than
+    /// the sampling there (1/16 of the narrowest component) and never reached by the bounds.
+    /// The search visits at most 2¹⁴ intervals (about 10 on a fitted reach, roughly doubling
+    /// the scan's cost); beyond that it ends at the latest interval not yet cleared (a late
+    /// end rather than a missed burst).
     pub fn final_time(&self, t_k: f64) -> f64 {
         // The adapted models once (each adaptation costs a logarithm per component).
         let ms = self.adapted_models();
@@ -520,43 +545,255 @@ impl Adapter {
         if speed(t_up) >= thr {
             return t_up; // still moving at the cap
         }
-        // Scan step 1/64 of the range (~15 ms for a 1 s action): the fitted components are at
-        // least two sample intervals wide (a quarter of that after the smallest C_s), so a
-        // re-crossing shorter than the step is not expected; bisection then refines to 10 µs.
-        let h = ((t_up - t_k) / 64.0).max(1e-3);
-        let mut hi = t_up;
-        let mut lo = hi - h;
-        loop {
-            if lo <= t_k {
-                lo = t_k;
-                if speed(lo) < thr {
-                    return t_k;
-                }
-                break;
-            }
-            if speed(lo) >= thr {
-                break;
-            }
-            hi = lo;
-            // Beyond ~1e13 s a step of 1 ms can be below the resolution of `lo`: go to t_k
-            // (and bisect from there) instead of stepping on the spot for ever.
-            let next = lo - h;
-            lo = if next < lo { next } else { t_k };
+        let t_c = scan_crossing(&speed, thr, t_k, t_up);
+        // Prove the scan's crossing the last one, or find the burst it stepped over.
+        match last_burst(ms, thr, t_c, t_up) {
+            Burst::None => t_c,
+            Burst::Budget(b) => b,
+            Burst::Bracket(lo, hi) => bisect_crossing(&speed, thr, lo, hi),
         }
-        for _ in 0..30 {
-            let mid = midpoint(lo, hi);
-            if speed(mid) >= thr {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-            if hi - lo < 1e-5 {
-                break;
-            }
+    }
+}
+
+/// The outcome of [`last_burst`].
+enum Burst {
+    /// The speed stays below the threshold over the whole interval.
+    None,
+    /// The latest time found at or above the threshold and the sampled time after it below
+    /// it; the speed is below the threshold from there on.
+    Bracket(f64, f64),
+    /// The search's budget ran out; the speed is below the threshold after this time.
+    Budget(f64),
+}
+
+/// Per-component constants of the interval bounds of [`last_burst`].
+struct CompBound {
+    c: Component,
+    /// `t` of the mode of `|v_i|` and its value there.
+    mode: f64,
+    peak: f64,
+    /// `t` of the two peaks of `|v_i'|` (the inflection points) and their values.
+    infl: [(f64, f64); 2],
+}
+
+impl CompBound {
+    fn new(c: &Component) -> Self {
+        let s2 = c.sigma * c.sigma;
+        let ln_ad = c.d.abs().ln();
+        let ln_norm = (c.sigma * SQRT_2PI).ln();
+        // Positions t0 + e^{μ + w} (an overflow puts them past any interval; an underflow at
+        // t0, where the closed-form peak still bounds every interval that holds t0).
+        let at = |w: f64| c.t0 + (c.mu + w).min(709.0).exp();
+        // Λ at its mode (w = -σ²): e^{σ²/2 - μ}/(σ√(2π)).
+        let peak = (ln_ad + 0.5 * s2 - c.mu - ln_norm).exp();
+        // |v'| = |D| Λ |ζ|/(σ² x) with ζ = w + σ² = -σ²/2 ± σ√(σ²/4 + 1) at the inflections.
+        let r = c.sigma * (0.25 * s2 + 1.0).sqrt();
+        let infl = [-0.5 * s2 - r, -0.5 * s2 + r].map(|zeta| {
+            let w = zeta - s2;
+            let ln = ln_ad - w * w / (2.0 * s2) - ln_norm - 2.0 * (c.mu + w) + zeta.abs().ln()
+                - 2.0 * c.sigma.ln();
+            (at(w), ln.exp())
+        });
+        CompBound {
+            c: *c,
+            mode: at(-s2),
+            peak,
+            infl,
         }
-        hi
     }
 
+    /// `(v_i(t), |v_i'(t)|)`, `v_i` as [`Component::velocity`] computes it.
+    fn at(&self, t: f64) -> (f64, f64) {
+        let c = &self.c;
+        let x = t - c.t0;
+        if x <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let z = (x.ln() - c.mu) / c.sigma;
+        let e = -0.5 * z * z;
+        if e < -700.0 {
+            return (0.0, 0.0);
+        }
+        let v = c.d * (e.exp() / (c.sigma * SQRT_2PI * x));
+        (v, (v * (1.0 + z / c.sigma) / x).abs())
+    }
+
+    /// Upper bounds of `|v_i|` and `|v_i'|` over `[a, b]` from their values at the ends
+    /// `(va, sa)`, `(vb, sb)` ([`CompBound::at`]): the interior peaks or the ends (before `t0`
+    /// both are 0, and the ends' values are 0 there too).
+    fn on(&self, a: f64, b: f64, (va, sa): (f64, f64), (vb, sb): (f64, f64)) -> (f64, f64) {
+        let inside = |t: f64| t >= a && t <= b;
+        let m0 = if inside(self.mode) {
+            self.peak
+        } else {
+            va.abs().max(vb.abs())
+        };
+        let mut m1 = sa.max(sb);
+        for &(t, p) in &self.infl {
+            if inside(t) {
+                m1 = m1.max(p);
+            }
+        }
+        (m0, m1)
+    }
+}
+
+/// Most intervals [`last_burst`] visits.
+const BURST_BUDGET: usize = 1 << 14;
+
+/// The latest time in `(from, to]` at which the speed of `ms` reaches `thr`, by branch and
+/// bound (see [`Adapter::final_time`]); `speed(to) < thr` is known.
+fn last_burst(ms: &[AxisModel; 3], thr: f64, from: f64, to: f64) -> Burst {
+    if to.is_nan() || to <= from {
+        return Burst::None;
+    }
+    let comps: Vec<CompBound> = ms
+        .iter()
+        .flat_map(|m| &m.components)
+        .map(CompBound::new)
+        .collect();
+    let lens = [ms[0].len(), ms[1].len(), ms[2].len()];
+    let narrowest = comps
+        .iter()
+        .filter(|b| b.c.d != 0.0)
+        .map(|b| b.c.sigma * (b.c.mu - b.c.sigma * b.c.sigma).min(709.0).exp())
+        .fold(f64::INFINITY, f64::min);
+    // The sampling step: a 16th of the narrowest component, no finer than a few ulp of the
+    // times (where halving cannot split an interval any more).
+    let ulp = from.abs().max(to.abs()) * f64::EPSILON;
+    let leaf = (narrowest / 16.0).max(4.0 * ulp);
+    let nc = comps.len();
+    let eval = |t: f64, out: &mut Vec<(f64, f64)>| out.extend(comps.iter().map(|c| c.at(t)));
+    // The axes' velocities from a point's component values (summed as AxisModel::velocity).
+    let axis_v = |vals: &[(f64, f64)]| -> [f64; 3] {
+        let mut out = [0.0; 3];
+        let mut i = 0;
+        for (o, &n) in out.iter_mut().zip(&lens) {
+            *o = vals[i..i + n].iter().map(|x| x.0).sum();
+            i += n;
+        }
+        out
+    };
+    let bound = |a: f64, b: f64, va: &[(f64, f64)], vb: &[(f64, f64)]| -> f64 {
+        let (xa, xb) = (axis_v(va), axis_v(vb));
+        let w = 0.5 * b - 0.5 * a;
+        let mut s2 = 0.0;
+        let mut i = 0;
+        for (k, &n) in lens.iter().enumerate() {
+            let (mut b0, mut b1) = (0.0, 0.0);
+            for j in i..i + n {
+                let (x, y) = comps[j].on(a, b, va[j], vb[j]);
+                b0 += x;
+                b1 += y;
+            }
+            i += n;
+            // |v(t)| ≤ min(|v(a)| + (t - a) L, |v(b)| + (b - t) L) ≤ their mean, L = Σ max|v_i'|;
+            // f64::min ignores a NaN (inf · 0) of the linear bound.
+            let bk = b0.min(0.5 * (xa[k].abs() + xb[k].abs()) + w * b1);
+            s2 += bk * bk;
+        }
+        s2.sqrt()
+    };
+    // Right-first depth-first search over a sorted list of points `pts` (with the component
+    // values at each, `nc` per point in `vals`): the current interval is the last two points,
+    // and everything after it is cleared (bounded or sampled below the threshold); `below` is
+    // the earliest sampled time after it with the speed below the threshold.
+    // The first intervals grow geometrically from `from` (leaf, 2 leaf, 4 leaf, …): `from` is a
+    // crossing, where no bound clears an interval that starts there, and halving [from, to]
+    // would bisect towards it through a chain of such intervals.
+    let mut pts = vec![from];
+    let mut step = leaf;
+    while from + step < to && pts.len() < 1100 {
+        pts.push(from + step);
+        step *= 2.0;
+    }
+    pts.push(to);
+    let mut vals: Vec<(f64, f64)> = Vec::with_capacity((pts.len() + 64) * nc);
+    for &t in &pts {
+        eval(t, &mut vals);
+    }
+    let mut scratch = Vec::with_capacity(nc);
+    let mut below = to;
+    let mut visits = 0;
+    while pts.len() >= 2 {
+        let k = pts.len() - 1;
+        let (a, b) = (pts[k - 1], pts[k]);
+        visits += 1;
+        if visits > BURST_BUDGET {
+            return Burst::Budget(b);
+        }
+        let (va, vb) = vals[(k - 1) * nc..(k + 1) * nc].split_at(nc);
+        if b < below {
+            let xb = axis_v(vb);
+            if xb.iter().map(|x| x.powi(2)).sum::<f64>().sqrt() >= thr {
+                return Burst::Bracket(b, below);
+            }
+            below = b;
+        }
+        let m = midpoint(a, b);
+        // Cleared by the bound; or a sampled leaf (b sampled above; a is sampled as the next
+        // interval's end, or is `from`, the scan's crossing, below the threshold).
+        if bound(a, b, va, vb) < thr || b - a <= leaf || m <= a || m >= b {
+            pts.pop();
+            vals.truncate(k * nc);
+            continue;
+        }
+        scratch.clear();
+        eval(m, &mut scratch);
+        pts.insert(k, m);
+        vals.splice(k * nc..k * nc, scratch.iter().copied());
+    }
+    Burst::None
+}
+
+/// The scan of [`Adapter::final_time`] (ii): the last crossing of `thr` found stepping back
+/// from `t_up` (where `speed < thr`) in steps of 1/64 of `[t_k, t_up]`, refined by
+/// bisection; `t_k` when no step reaches the threshold.
+fn scan_crossing(speed: &impl Fn(f64) -> f64, thr: f64, t_k: f64, t_up: f64) -> f64 {
+    // Scan step 1/64 of the range (~15 ms for a 1 s action): the fitted components are at
+    // least two sample intervals wide (a quarter of that after the smallest C_s), so a
+    // re-crossing shorter than the step is not expected; bisection then refines to 10 µs.
+    let h = ((t_up - t_k) / 64.0).max(1e-3);
+    let mut hi = t_up;
+    let mut lo = hi - h;
+    loop {
+        if lo <= t_k {
+            lo = t_k;
+            if speed(lo) < thr {
+                return t_k;
+            }
+            break;
+        }
+        if speed(lo) >= thr {
+            break;
+        }
+        hi = lo;
+        // Beyond ~1e13 s a step of 1 ms can be below the resolution of `lo`: go to t_k
+        // (and bisect from there) instead of stepping on the spot for ever.
+        let next = lo - h;
+        lo = if next < lo { next } else { t_k };
+    }
+    bisect_crossing(speed, thr, lo, hi)
+}
+
+/// Bisection of a crossing of `thr` between `lo` (speed at or above it) and `hi` (below) to
+/// 10 µs (at most 30 halvings); returns the end below.
+fn bisect_crossing(speed: &impl Fn(f64) -> f64, thr: f64, mut lo: f64, mut hi: f64) -> f64 {
+    for _ in 0..30 {
+        let mid = midpoint(lo, hi);
+        if speed(mid) >= thr {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-5 {
+            break;
+        }
+    }
+    hi
+}
+
+impl Adapter {
     /// `K_x(t_f, β_x) = γ1 J1 + γ2 J2 + γ3 J3` for one axis, (5.8)-(5.10), plus the optional
     /// extra prior `Σ ρ_j (β_j - β⁰_j)²`.
     #[cfg_attr(not(test), allow(dead_code))]
@@ -1131,5 +1368,143 @@ mod tests {
             ..AdaptOptions::default()
         };
         assert!(Adapter::new([m.clone(), m.clone(), m], bad).is_err());
+    }
+
+    /// The speed of `ad` on a dense grid: the last grid time at or above `thr` in `[a, b]`.
+    fn last_above_on_grid(ad: &Adapter, thr: f64, a: f64, b: f64, n: usize) -> Option<f64> {
+        let speed = |t: f64| ad.velocity(t).iter().map(|x| x * x).sum::<f64>().sqrt();
+        (0..=n)
+            .rev()
+            .map(|i| a + (b - a) * i as f64 / n as f64)
+            .find(|&t| speed(t) >= thr)
+    }
+
+    /// A late narrow corrective stroke (2 ms wide at 2.9 s) lies between two samples of the
+    /// backward scan (steps of ~45 ms): the end came out at 0.606 s, the main stroke's, while
+    /// the speed is above the threshold until 2.927 s. Oracle: a 50 µs grid.
+    #[test]
+    fn final_time_finds_a_late_narrow_burst() {
+        let tiny = [1e-9, -0.1, -1.2, 0.3, 1e-9, -0.1, -1.2, 0.3];
+        let x =
+            AxisModel::from_params(&[0.3, -0.1, -1.2, 0.3, 0.01, 2.9, 0.02f64.ln(), 0.1]).unwrap();
+        let y = AxisModel::from_params(&tiny).unwrap();
+        for thr in [1e-4, 1e-2, 0.5] {
+            let opts = AdaptOptions {
+                threshold: thr,
+                ..AdaptOptions::default()
+            };
+            let ad = Adapter::new([x.clone(), y.clone(), y.clone()], opts).unwrap();
+            let tf = ad.final_time(0.0);
+            let grid = last_above_on_grid(&ad, thr, 0.0, 10.0, 200_000).unwrap();
+            assert!(
+                tf > 2.9 && (tf - grid).abs() < 1e-4,
+                "thr {thr}: {tf} vs {grid}"
+            );
+            // The same end through the goal update's search (no goal iteration).
+            let mut g = Adapter::new(
+                [x.clone(), y.clone(), y.clone()],
+                AdaptOptions {
+                    iters_goal: 0,
+                    ..opts
+                },
+            )
+            .unwrap();
+            assert_eq!(g.update_goal(0.0, [0.0; 3], [0.0; 3]), tf);
+        }
+    }
+
+    /// On ordinary models the end is the scan's crossing, unchanged (oracle: a dense grid).
+    #[test]
+    fn final_time_of_ordinary_models_matches_a_dense_grid() {
+        let m = three();
+        for (beta, thr) in [
+            (identity_beta(3), 1e-4),
+            (vec![1.2, 0.05, 0.9, 0.8, -0.02, 1.1, 1.1, 0.0, 1.0], 1e-3),
+            (vec![0.25, 0.0, 1.0, 0.25, 0.01, 1.0, 0.25, 0.0, 1.0], 1e-2),
+        ] {
+            let opts = AdaptOptions {
+                threshold: thr,
+                ..AdaptOptions::default()
+            };
+            let a = m.adapted(&beta);
+            let ad = Adapter::new([a.clone(), a.clone(), a], opts).unwrap();
+            let tf = ad.final_time(0.0);
+            let grid = last_above_on_grid(&ad, thr, 0.0, 10.0, 500_000).unwrap();
+            assert!((tf - grid).abs() < 3e-5, "{tf} vs {grid}");
+        }
+    }
+
+    /// `iters_sample = 0` runs no update (Algorithm 3's loop of lines 8-10 zero times); it ran
+    /// one.
+    #[test]
+    fn zero_sample_iterations_leave_beta() {
+        let m = three();
+        let opts = AdaptOptions {
+            iters_sample: 0,
+            ..AdaptOptions::default()
+        };
+        let mut ad = Adapter::new([m.clone(), m.clone(), m.clone()], opts).unwrap();
+        let before = ad.clone();
+        ad.update_sample(0.3, [1.0, 1.0, 1.0]);
+        assert_eq!(ad, before);
+        let mut one = Adapter::new([m.clone(), m.clone(), m], AdaptOptions::default()).unwrap();
+        one.update_sample(0.3, [1.0, 1.0, 1.0]);
+        assert_ne!(one.beta, before.beta);
+    }
+
+    /// The interval bounds of the end search hold (oracle: a dense grid of each component's
+    /// `|v|` and a central difference of it) on components from narrow to wide, on intervals
+    /// before, around and after the mode and the inflections.
+    #[test]
+    fn interval_bounds_hold_on_a_dense_grid() {
+        for &(d, t0, mu, sigma) in &[
+            (0.3, -0.1, -1.2, 0.3),
+            (-0.05, 0.2, -4.0, 0.1),
+            (2.0, 1.0, 0.5, 0.8),
+            (1e-3, 2.9, -3.9, 0.05),
+            (-1.0, 0.0, -1.0, 1.5),
+        ] {
+            let c = Component { d, t0, mu, sigma };
+            let cb = CompBound::new(&c);
+            let w = sigma * (mu - sigma * sigma).exp();
+            let mode = t0 + (mu - sigma * sigma).exp();
+            for (a, b) in [
+                (t0 - w, mode),
+                (mode - 0.3 * w, mode + 0.2 * w),
+                (mode - 3.0 * w, mode + 3.0 * w),
+                (mode + 0.5 * w, mode + 8.0 * w),
+                (t0 - 1.0, t0 + 0.01 * w),
+            ] {
+                let (m0, m1) = cb.on(a, b, cb.at(a), cb.at(b));
+                let n = 20_000;
+                let (mut g0, mut g1) = (0.0f64, 0.0f64);
+                for i in 0..=n {
+                    let t = a + (b - a) * i as f64 / n as f64;
+                    g0 = g0.max(c.velocity(t).abs());
+                    // The step as represented around t (t ± h rounds to t's grid).
+                    // (a step within the scale of x = t - t0 as well: Λ varies on that scale).
+                    let h = 1e-6 * if t > t0 { w.min(t - t0) } else { w };
+                    let (tp, tm) = (t + h, t - h);
+                    let fd = (c.velocity(tp) - c.velocity(tm)) / (tp - tm);
+                    g1 = g1.max(fd.abs());
+                    let (v, s) = cb.at(t);
+                    assert_eq!(v, c.velocity(t));
+                    if tm > t0 {
+                        // Relative to the slope scale |v|/w (the difference loses digits near 0).
+                        assert!(
+                            (s - fd.abs()).abs() <= 1e-5 * (s + v.abs() / w) + 1e-12 * cb.peak / w,
+                            "{c:?} {t} {s} vs {fd}"
+                        );
+                    }
+                }
+                assert!(m0 >= g0 * (1.0 - 1e-12), "{c:?} [{a}, {b}]: {m0} < {g0}");
+                assert!(m1 >= g1 * (1.0 - 1e-5), "{c:?} [{a}, {b}]: {m1} < {g1}");
+                // And not loose where an interior peak exists (the closed forms are the peaks).
+                assert!(
+                    m0 <= g0 * (1.0 + 1e-6) + 1e-300,
+                    "{c:?} [{a}, {b}]: {m0} vs {g0}"
+                );
+            }
+        }
     }
 }

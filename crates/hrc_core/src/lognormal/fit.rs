@@ -1304,6 +1304,12 @@ fn lm_run(
             w.shi[i] = (hi[i] - p[i]).min(w.smax[i]).max(0.0);
         }
         let (h, g) = (&w.jtj, &w.jtr);
+        // The ridge that keeps the damped system positive definite, relative to each column's
+        // scale (scale-equivariant: velocities ×c scale JᵀJ, Jᵀr and S alike, so the steps do
+        // not change). An absolute 1e-12 over-damped profiles of 1e-6 m/s (their shape columns'
+        // JᵀJ ~ 1e-12) into a relative cost of 2e-5 instead of 1e-20. A column that is zero at
+        // every step so far (a dead component) takes a relative 1e-12 of the largest scale.
+        let floor = w.scale[..np].iter().fold(0.0f64, |a, &s| a.max(s)) * 1e-12;
         w.clamped.iter_mut().for_each(|d| *d = None);
         let mut ok = true;
         for _pass in 0..4 {
@@ -1320,7 +1326,10 @@ fn lm_run(
                     w.a[ii * nff + jj] = h[i * np + w.sub[jj]];
                 }
                 let sc = w.scale[i];
-                w.a[ii * nff + ii] += st.lambda * sc + 1e-12 * (1.0 + sc);
+                let ridge = if sc > 0.0 { 1e-12 * sc } else { floor };
+                // All columns zero: Jᵀr is zero too and any positive ridge gives the zero step.
+                let ridge = if ridge > 0.0 { ridge } else { 1.0 };
+                w.a[ii * nff + ii] += st.lambda * sc + ridge;
                 let mut rhs = -g[i];
                 for (j, c) in w.clamped.iter().enumerate() {
                     if let Some(dj) = c {
@@ -1547,6 +1556,11 @@ pub const MAX_STARTS: usize = 1000;
 /// `max_iter = 300`: ours ≤ scipy's bounded trf in 81 % of 200 noisy profiles, against 66 %
 /// when the budget ended with the lead).
 ///
+/// Scale-equivariant in the velocity: the fit of `c v` is the fit of `v` with `D` times `c`
+/// and the cost times `c²` (bit for bit when `c` is a power of two; the LM ridge is relative
+/// to each column's scale, and `v` is fitted in units of its largest binade, so neither tiny
+/// nor huge velocities under- or overflow the normal equations).
+///
 /// Errors: unequal lengths, fewer than `4N + 1` samples, NaN/inf, time not strictly increasing,
 /// `N` outside `1..=`[`MAX_COMPONENTS`], `4 N m` above [`MAX_BASIS`], `n_starts` outside
 /// `1..=`[`MAX_STARTS`], `max_iter = 0`.
@@ -1562,6 +1576,41 @@ pub fn fit_axis(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
     if opts.max_iter == 0 {
         return Err(HrcError::invalid("max_iter", "must be at least 1"));
     }
+    // Fit `v / 2^k`, `2^k` the binade of max |v|, and scale back: every step of the fit is
+    // homogeneous in v, and a power of two scales exactly, so this changes no result of an
+    // ordinary profile; at 1e-100 or 1e153 m/s the products g², JᵀJ under- or overflowed
+    // (the fit stopped at its start, 33× above the optimum).
+    let vmax = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let k = if vmax > 0.0 {
+        vmax.log2().floor() as i32
+    } else {
+        0
+    };
+    if k == 0 {
+        return fit_axis_scaled(t, v, opts);
+    }
+    let vs: Vec<f64> = v.iter().map(|&x| scale_pow2(x, -k)).collect();
+    let mut r = fit_axis_scaled(t, &vs, opts)?;
+    for c in &mut r.model.components {
+        c.d = scale_pow2(c.d, k);
+    }
+    for q in r.initial.chunks_exact_mut(4) {
+        q[0] = scale_pow2(q[0], k);
+    }
+    r.cost = scale_pow2(scale_pow2(r.cost, k), k);
+    Ok(r)
+}
+
+/// `x 2^k` (exact unless the result is subnormal or overflows) for any `|k| ≤ 2044`, in two
+/// factors that are normal floats: `2^-1074` alone is 0 as `powi` computes it.
+fn scale_pow2(x: f64, k: i32) -> f64 {
+    let h = k / 2;
+    x * 2f64.powi(h) * 2f64.powi(k - h)
+}
+
+/// [`fit_axis`] on validated input whose largest `|v|` is near 1.
+fn fit_axis_scaled(t: &[f64], v: &[f64], opts: &FitOptions) -> Result<FitResult> {
+    let n = opts.n_components;
     const SIGMAS: [f64; 6] = [0.3, 0.18, 0.5, 0.12, 0.8, 0.25];
     let sigmas: Vec<f64> = (0..opts.n_starts)
         .map(|k| SIGMAS[k % SIGMAS.len()])
@@ -1927,5 +1976,38 @@ mod tests {
             }
         )
         .is_err());
+    }
+
+    /// The fit is scale-equivariant in v: bit for bit under powers of two (the steps are
+    /// homogeneous), and a noise-free profile scaled to 1e-8 or 1e153 m/s is recovered (the
+    /// absolute ridge over-damped the first, JᵀJ overflowed on the second).
+    #[test]
+    fn fit_is_scale_equivariant() {
+        let (t, v) = profile();
+        let o = FitOptions::default();
+        let base = fit_axis(&t, &v, &o).unwrap();
+        for k in [-60, -3, 1, 40] {
+            let c = 2f64.powi(k);
+            let vs: Vec<f64> = v.iter().map(|x| x * c).collect();
+            let f = fit_axis(&t, &vs, &o).unwrap();
+            for (a, b) in f.model.components.iter().zip(&base.model.components) {
+                assert_eq!((a.d / c, a.t0, a.mu, a.sigma), (b.d, b.t0, b.mu, b.sigma));
+            }
+            assert_eq!(f.cost / (c * c), base.cost);
+        }
+        let truth = AxisModel::from_params(&[
+            0.3, -0.1, -1.2, 0.3, 0.05, -0.05, -0.6, 0.2, -0.03, -0.1, -0.105, 0.15,
+        ])
+        .unwrap();
+        let o = FitOptions {
+            max_iter: 300,
+            ..FitOptions::default()
+        };
+        for c in [1e-8, 1e153] {
+            let v: Vec<f64> = t.iter().map(|&s| truth.velocity(s) * c).collect();
+            let f = fit_axis(&t, &v, &o).unwrap();
+            let scale: f64 = v.iter().map(|x| (x / c).powi(2)).sum();
+            assert!(f.cost / (c * c) < 1e-18 * scale, "{c}: cost {}", f.cost);
+        }
     }
 }
