@@ -410,12 +410,13 @@ impl Adapter {
     /// the sampling there (1/16 of the narrowest component) and never reached by the bounds.
     /// The search visits at most 2¹⁴ intervals (about 10 on a fitted reach, roughly doubling
     /// the scan's cost); beyond that it ends at the latest interval not yet cleared (a late
-    /// end rather than a missed burst).
+    /// end rather than a missed burst). [`Adapter::update_goal`]'s iterations read the scan's
+    /// crossing alone, and prove the end they return once.
     pub fn final_time(&self, t_k: f64) -> f64 {
         // The adapted models once (each adaptation costs a logarithm per component).
         let ms = self.adapted_models();
         let thr = self.end_threshold(&ms);
-        self.end_time(&ms, thr, t_k)
+        self.end_time(&ms, thr, t_k, true)
     }
 
     fn adapted_models(&self) -> [AxisModel; 3] {
@@ -444,11 +445,18 @@ impl Adapter {
 
     /// The end of the action modelled by `ms` after `t_k`: [`Adapter::distance_end`] with
     /// `distance_fraction > 0`, else the stable speed crossing of `thr`.
-    fn end_time(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
+    /// With `prove` false, the speed crossing is the scan's (steps (i)-(ii) of
+    /// [`Adapter::final_time`]) without the search (iii) for a later burst: the goal update's
+    /// inner iterations use it, and prove the end they return once (see
+    /// [`Adapter::update_goal_at`]).
+    fn end_time(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64, prove: bool) -> f64 {
         if self.opts.distance_fraction > 0.0 {
             self.distance_end(ms, t_k)
+        } else if prove {
+            let t_c = self.scan_end(ms, thr, t_k);
+            self.proven_end(ms, thr, t_k, t_c)
         } else {
-            self.crossing(ms, thr, t_k)
+            self.scan_end(ms, thr, t_k)
         }
     }
 
@@ -529,30 +537,48 @@ impl Adapter {
         (t_k + self.opts.horizon).min(f64::MAX)
     }
 
-    /// The stable crossing of `thr` by the speed of `ms` after `t_k` (see [`Adapter::final_time`]).
-    fn crossing(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
+    /// Step (i) of [`Adapter::final_time`]: past this time no component can lift the speed of
+    /// `ms` to `thr` (capped at `t_k + horizon`).
+    fn crossing_bound(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
         let mut t_up = t_k;
         for m in ms {
             let level = thr / (3.0 * m.len() as f64);
             t_up = t_up.max(m.fall_time(level));
         }
-        let t_cap = self.cap(t_k);
-        let t_up = t_up.min(t_cap);
+        t_up.min(self.cap(t_k))
+    }
+
+    /// Steps (i)-(ii) of [`Adapter::final_time`]: the scan's crossing of `thr` after `t_k`.
+    fn scan_end(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64) -> f64 {
+        let t_up = self.crossing_bound(ms, thr, t_k);
         if t_up <= t_k {
             return t_k;
         }
-        let speed = |s: f64| ms.iter().map(|m| m.velocity(s).powi(2)).sum::<f64>().sqrt();
+        let speed = |s: f64| speed_of(ms, s);
         if speed(t_up) >= thr {
             return t_up; // still moving at the cap
         }
-        let t_c = scan_crossing(&speed, thr, t_k, t_up);
-        // Prove the scan's crossing the last one, or find the burst it stepped over.
+        scan_crossing(&speed, thr, t_k, t_up)
+    }
+
+    /// Step (iii) of [`Adapter::final_time`]: `t_c` (from [`Adapter::scan_end`]) proven the last
+    /// crossing of `thr`, or the end of the burst the scan stepped over.
+    fn proven_end(&self, ms: &[AxisModel; 3], thr: f64, t_k: f64, t_c: f64) -> f64 {
+        let t_up = self.crossing_bound(ms, thr, t_k);
+        if t_c >= t_up {
+            return t_c; // t_k with nothing after it, or still moving at the cap
+        }
         match last_burst(ms, thr, t_c, t_up) {
             Burst::None => t_c,
             Burst::Budget(b) => b,
-            Burst::Bracket(lo, hi) => bisect_crossing(&speed, thr, lo, hi),
+            Burst::Bracket(lo, hi) => bisect_crossing(&|s: f64| speed_of(ms, s), thr, lo, hi),
         }
     }
+}
+
+/// The speed ‖v̂(s)‖ of the three axes `ms`.
+fn speed_of(ms: &[AxisModel; 3], s: f64) -> f64 {
+    ms.iter().map(|m| m.velocity(s).powi(2)).sum::<f64>().sqrt()
 }
 
 /// The outcome of [`last_burst`].
@@ -901,7 +927,10 @@ impl Adapter {
         } else {
             self.end_threshold(&ms)
         };
-        let mut t_f = self.end_time(&ms, thr, t_k);
+        // The iterations read the scan's end (each proof costs about as much as the scan);
+        // the end returned is proven once, on the models it belongs to, after the loop.
+        let mut t_f = self.end_time(&ms, thr, t_k, false);
+        let mut ms_f = ms;
         let anchor = self.beta_hat.clone();
         for _ in 0..self.opts.iters_goal {
             let mut changed = false;
@@ -990,13 +1019,17 @@ impl Adapter {
             }
             // The end threshold stays the one of the model after lines 8-10 within this step
             // (the goal steps barely move the peak; recomputing it costs ~15 µs each).
-            let ms = self.adapted_models();
-            t_f = self.end_time(&ms, thr, t_k);
+            ms_f = self.adapted_models();
+            t_f = self.end_time(&ms_f, thr, t_k, false);
             if !changed {
                 break;
             }
         }
-        t_f
+        if self.opts.distance_fraction > 0.0 {
+            t_f
+        } else {
+            self.proven_end(&ms_f, thr, t_k, t_f)
+        }
     }
 }
 
