@@ -28,6 +28,7 @@ from hrc.sim import action_sequences, desktop_task
 
 DELTAS = (0, -5, -10, -15, -20, -30, -40, -45)
 PAPER_CLAIM = 0.85  # plan recognition accuracy "remains higher than 85 %" at δ = -30
+PAPER_TT = 0.30  # ... where the trajectory types are right "about 30 %" of the time
 
 
 def _run_delta(delta: int, trials_per_plan: int, beta: float, step: StepPatternName, rng, frame_rate, duration):
@@ -164,6 +165,12 @@ def run(ctx: Context) -> Outcome:
     }
     files = _figures(ctx, measured, trace)
     pr30 = measured["pr_accuracy_by_delta"]["-30"]
+    tt30 = measured["tt_accuracy_by_delta"]["-30"]
+    # The paper's condition is the TT accuracy (about 30 %), not δ itself: also judge the δ whose
+    # measured TT accuracy is nearest to it.
+    d_tt = min(DELTAS, key=lambda d: abs(measured["tt_accuracy_by_delta"][str(d)] - PAPER_TT))
+    pr_tt = measured["pr_accuracy_by_delta"][str(d_tt)]
+    tt_tt = measured["tt_accuracy_by_delta"][str(d_tt)]
     rows = [
         [
             d,
@@ -189,7 +196,18 @@ def run(ctx: Context) -> Outcome:
             digits=1,
         ),
         "",
-        verdict(pr30 > PAPER_CLAIM, f"plan recognition above 85 % at δ = -30 (measured {100 * pr30:.1f} %)."),
+        f"Paper: {paper['note']}",
+        "",
+        verdict(
+            pr30 > PAPER_CLAIM,
+            f"plan recognition above 85 % at δ = -30 (measured {100 * pr30:.1f} %; trajectory-type "
+            f"accuracy there {100 * tt30:.1f} %, paper about {100 * PAPER_TT:.0f} %).",
+        ),
+        verdict(
+            pr_tt > PAPER_CLAIM,
+            f"plan recognition above 85 % where the trajectory-type accuracy is nearest the paper's "
+            f"{100 * PAPER_TT:.0f} % (δ = {d_tt}: TT {100 * tt_tt:.1f} %, PR {100 * pr_tt:.1f} %).",
+        ),
         "",
         f"![Fig. 3.6]({files[0]})",
         "",

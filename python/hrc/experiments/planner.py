@@ -140,12 +140,16 @@ def run(ctx: Context) -> Outcome:
     lines.append("")
     lines.append("Paired t-tests of ours against each baseline (p-values), all levels pooled:\n")
     prow = []
+    p_vs_m3: dict[str, float] = {}
     for n in SCENARIOS:
         ours = [x for lv in LEVELS for x in times[n][lv]["ours"]]
         cells: list[Any] = [n]
         for p in PLANNERS[1:]:
             other = [x for lv in LEVELS for x in times[n][lv][p]]
-            cells.append(f"{paired_p(ours, other):.2g}")
+            pv = paired_p(ours, other)
+            if p == "shortest_time":
+                p_vs_m3[n] = pv
+            cells.append(f"{pv:.2g}")
         prow.append(cells)
     lines.append(markdown_table(["scenario", "vs M1", "vs M2", "vs M3"], prow))
     lines.append("")
@@ -192,14 +196,16 @@ def run(ctx: Context) -> Outcome:
     for n in SCENARIOS:
         for lv in LEVELS:
             t = mean_time[n][lv]
-            within = t["ours"] <= 1.05 * t["shortest_time"]
+            gap = t["ours"] / t["shortest_time"] - 1.0  # signed: < 0 when ours is faster
+            within = abs(gap) <= 0.05
             faster = t["ours"] < t["random"] and t["ours"] < t["anticipatory"]
             all_ok &= within and faster
             lines.append(
                 verdict(
                     within,
-                    f"{n}, {lv} %: ours within 5 % of M3 ({t['ours']:.2f} s vs {t['shortest_time']:.2f} s, "
-                    f"{100 * (t['ours'] / t['shortest_time'] - 1):+.1f} %)",
+                    f"{n}, {lv} %: ours within ±5 % of M3 (ours {100 * abs(gap):.1f} % "
+                    f"{'faster' if gap < 0 else 'slower'} than M3: {t['ours']:.2f} s vs "
+                    f"{t['shortest_time']:.2f} s)",
                 )
             )
             lines.append(
@@ -209,6 +215,23 @@ def run(ctx: Context) -> Outcome:
                     f"{t['anticipatory']:.2f} s)",
                 )
             )
+    for n in SCENARIOS:
+        pv = p_vs_m3[n]
+        ours_mean = float(np.mean([mean_time[n][lv]["ours"] for lv in LEVELS]))
+        m3_mean = float(np.mean([mean_time[n][lv]["shortest_time"] for lv in LEVELS]))
+        side = "faster" if ours_mean < m3_mean else "slower"
+        lines.append(
+            verdict(
+                pv > 0.1,
+                f"{n}: no significant difference between ours and M3, all levels pooled "
+                f"(paper §6.6.8 H1: p > 0.1; measured paired t-test p = {pv:.2g}"
+                + (
+                    f": not reproduced, ours is significantly {side} than M3)"
+                    if pv <= 0.1
+                    else ")"
+                ),
+            )
+        )
     fewest = min(PLANNERS, key=lambda p: conf_pct[p]) == "ours"
     lines.append(
         verdict(

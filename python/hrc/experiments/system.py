@@ -5,8 +5,12 @@ three policies: no plan recognition (reactive), the true plan given, and ours (o
 plan inference with Algorithm 1's decision rule). Perception misclassifies trajectory types
 at the book's measured true-positive rates. We compare task completion times with the book's
 (Fig. 3.5: 90.0 ± 10.9 s without plan recognition, 64.6 ± 10.6 s with ours, ours 1.2 s slower
-than ground truth; a 29.1 % reduction) and check the threshold sensitivity the book reports
-(same results from 0.70 down to 0.58).
+than ground truth; a 29.1 % reduction). Beside the book's threshold-sensitivity aside (§3.3.5:
+plan recognition results the same from 0.70 down to 0.58) we measure the completion time of ours at
+thresholds 0.58, 0.70 and 0.85. In hrc the threshold acts only on the robot's decisions
+(:class:`hrc.planning.plan_following.PlanFollower`), not on the recognizer, so the book's
+quantity is threshold-independent here by construction; the report says so and judges the
+completion time, the quantity we measure.
 
 ``measured`` keys: ``completion_time_s`` {"none"|"perfect"|"ours": [mean, std]},
 ``reduction_pct`` (ours vs none), ``ours_minus_perfect_s``, ``waiting_s`` {scheme: mean},
@@ -66,6 +70,14 @@ def run(ctx: Context) -> Outcome:
         ["ours (PR = 2)", *ct["ours"], *PAPER["completion_time_s"]["ours"]],
     ]
     sens = measured["threshold_sensitivity"]
+    # The book's aside compares 0.70 (its default) with 0.58. Standard error of the difference of
+    # the two mean completion times (per-trial std / sqrt(n), independent-samples bound); the
+    # times count as the same if they differ by at most two of it (about 95 %).
+    n_runs = len(plans) * trials
+    lo, hi = sens["0.58"], sens["0.70"]
+    diff = lo[0] - hi[0]
+    se_diff = float(np.hypot(lo[1], hi[1]) / np.sqrt(n_runs))
+    same_time = abs(diff) <= 2.0 * se_diff
     report = "\n".join(
         [
             "## Fig. 3.5: task completion time with and without plan recognition (H1)",
@@ -90,9 +102,32 @@ def run(ctx: Context) -> Outcome:
                 "ours within 10 % of the ground-truth plan.",
             ),
             "",
-            "Threshold sensitivity (mean ± std completion time, s): "
+            "## Threshold sensitivity of Algorithm 1 (§3.3.5, aside)",
+            "",
+            "Paper: the plan recognition results remained the same when the threshold was dropped "
+            "from 0.70 to 0.58 (measured offline on the recorded experiment data).",
+            "",
+            "Measured, ours (mean ± std completion time over "
+            f"{n_runs} runs, s): "
             + ", ".join(f"{k}: {v[0]:.1f} ± {v[1]:.1f}" for k, v in sens.items())
             + ".",
+            "",
+            "In hrc the threshold is a parameter of the robot's decision rule only "
+            "(`PlanFollower`: act on the most likely plan when P(g1 | a) > threshold); the plan "
+            "recognizer (`PlanRecognizer`, built from the plan library and beta) never sees it. "
+            "For the same perceived actions its posterior, and so the plan recognition result, is "
+            "the same at every threshold by construction: the book's claim holds trivially and "
+            "is not tested by this run. What the threshold changes is when the robot acts, and so "
+            f"the completion time: {diff:+.1f} s from 0.70 to 0.58 (standard error of the "
+            f"difference {se_diff:.2f} s).",
+            "",
+            verdict(
+                same_time,
+                f"completion time of ours the same at thresholds 0.70 and 0.58, i.e. within two "
+                f"standard errors of the difference ({hi[0]:.1f} s vs {lo[0]:.1f} s, "
+                f"{diff:+.1f} s, 2 SE = {2.0 * se_diff:.2f} s); this is the robot-side quantity, "
+                "not the book's plan recognition results, which are not comparable.",
+            ),
         ]
     )
     config = {"trials_per_plan": trials, "cell": asdict(cfg), "human_duration_s": collaboration.HUMAN_DURATION_S}
