@@ -608,6 +608,51 @@ def _baseline_rate(trial: Trial, rate: float) -> dict:
 
 
 # ------------------------------------------------------------------------------- report
+def _below(row: dict, bound: float, after: int) -> tuple[bool, str]:
+    """Whether every progress point of ``row`` (keyed by str progress) beyond ``after`` % is
+    below ``bound``, and those values as text."""
+    vals = [row[str(p)] for p in PROGRESS if p > after]
+    return all(v < bound for v in vals), ", ".join(f"{v:.1f}" for v in vals)
+
+
+def _h2_verdicts(asm: dict) -> list[str]:
+    """§5.4.5 H2's claims on Table 5.4: the current action's duration error below 5 % after
+    30 % progress and its distance error below 10 mm after 60 %; the future actions' duration
+    error within 14 % after 30 %; every distance error below 25 mm (the safety distance)."""
+    cur_d, cur_d_txt = _below(asm["duration_current_pct"], 5.0, 30)
+    cur_x, cur_x_txt = _below(asm["distance_current_mm"], 10.0, 60)
+    fut_d, fut_d_txt = _below(asm["duration_future_pct"], 14.0, 30)
+    dist = [asm[k][str(p)] for k in ("distance_current_mm", "distance_future_mm") for p in PROGRESS]
+    return [
+        verdict(cur_d, f"H2: duration error of the current action below 5 % after 30 % progress (ours: {cur_d_txt})"),
+        verdict(cur_x, f"H2: distance error of the current action below 10 mm after 60 % progress (ours: {cur_x_txt})"),
+        verdict(fut_d, f"H2: duration error of the future actions within 14 % after 30 % progress (ours: {fut_d_txt})"),
+        verdict(max(dist) < 25.0, f"H2: every distance error below 25 mm, current and future actions "
+                f"(ours: largest {max(dist):.1f} mm)"),
+    ]
+
+
+def _h3_verdicts(new: dict, per_trial: list[list[float]]) -> list[str]:
+    """§5.4.5 H3's claims on Table 5.5 and Fig. 5.4: the duration error below 10 % after 30 %
+    progress and below 5 % after 50 %; every distance error within 20 mm, below 10 mm after
+    50 %; the error "drops drastically after the first trial" (read: every later trial's mean
+    distance error over the progress points below the first trial's)."""
+    d10, d10_txt = _below(new["duration_pct"], 10.0, 30)
+    d5, d5_txt = _below(new["duration_pct"], 5.0, 50)
+    x10, x10_txt = _below(new["distance_mm"], 10.0, 50)
+    dist = [new["distance_mm"][str(p)] for p in PROGRESS]
+    means = [float(np.mean(t)) for t in per_trial]
+    drop = len(means) > 1 and all(m < means[0] for m in means[1:])
+    return [
+        verdict(d10, f"H3: duration error below 10 % after 30 % progress (ours: {d10_txt})"),
+        verdict(d5, f"H3: duration error below 5 % after 50 % progress (ours: {d5_txt})"),
+        verdict(max(dist) <= 20.0, f"H3: every distance error within 20 mm (ours: largest {max(dist):.1f} mm)"),
+        verdict(x10, f"H3: distance error below 10 mm after 50 % progress (ours: {x10_txt})"),
+        verdict(drop, "H3 (Fig. 5.4): every later trial's mean distance error below the first trial's "
+                f"(ours, trials 1-{len(means)}: {', '.join(f'{m:.1f}' for m in means)} mm)"),
+    ]
+
+
 def _fig54(ctx: Context, per_trial: list[list[float]]) -> Optional[str]:
     try:
         import matplotlib
@@ -710,6 +755,8 @@ def run(ctx: Context) -> Outcome:
         "",
         f"![Fig. 5.4]({fig54})" if fig54 else "(matplotlib missing: Fig. 5.4 not drawn)",
         "",
+        *_h3_verdicts(new, per_trial),
+        "",
         "## Computer assembly, intent unknown (H2): Table 5.4",
         "",
         markdown_table(hdr, [
@@ -717,6 +764,8 @@ def run(ctx: Context) -> Outcome:
             for k in PAPER_ASSEMBLY
             for src, vals in (("ours now", [asm[k][str(p)] for p in PROGRESS]), ("paper", PAPER_ASSEMBLY[k]))
         ], digits=1),
+        "",
+        *_h2_verdicts(asm),
         "",
         "## Residuals (D2): Fig. 5.5",
         "",

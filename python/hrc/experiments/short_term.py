@@ -762,12 +762,12 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, ext
             goals.append(f"- **Not run**: {kind} (HRC_REAL_DATA is not set; set it to the folder holding "
                          "human_motion/cmu)")
             continue
-        strict = "also" if ordered_strict(v) else "not"
+        strict = "holds too" if ordered_strict(v) else "does not hold"
         goals.append(verdict(bool(ordered(v)),
                              f"{kind}: RLS-PAA < identifier-based, each below its own offline network "
                              f"(RLS-PAA {v['rls_paa']:.3f} vs {v['rls_paa_no_adapt']:.3f}, identifier "
-                             f"{v['identifier']:.3f} vs {v['identifier_no_adapt']:.3f} cm²; {strict} below "
-                             "the better offline network, the stricter reading)"))
+                             f"{v['identifier']:.3f} vs {v['identifier_no_adapt']:.3f} cm²; the stricter "
+                             f"reading, RLS-PAA < identifier-based < the better offline network, {strict})"))
         if kind in ("TI", "TV"):
             goals.append(verdict(v["rls_paa"] <= PAPER_MSEE[kind]["rls_paa"],
                                  f"{kind}: RLS-PAA at or below the paper's {PAPER_MSEE[kind]['rls_paa']} cm² "
@@ -853,10 +853,19 @@ def _outcome(ctx, cfg, msee, msee_half, coverage, id_lr, gains, forgettings, ext
     same_mean = all(extra[k]["rls_paa_literal"] == msee[k]["rls_paa"] for k in KINDS if msee[k]["rls_paa"] is not None)
     diff_rows = [[k, *(_fmt_difference(differences[k][n]) for n, *_ in DIFFERENCES)] for k in KINDS]
     steps = {k: (None if data[k] is None else sum(len(t) for _, t in data[k][3])) for k in data}
+    summed = "; ".join(
+        f"{k} RLS-PAA {3 * msee[k]['rls_paa']:.3f} cm², "
+        f"{'at or below' if 3 * msee[k]['rls_paa'] <= PAPER_MSEE[k]['rls_paa'] else 'above'} the paper's "
+        f"{PAPER_MSEE[k]['rls_paa']}" for k in ("TI", "TV") if msee[k]["rls_paa"] is not None)
     report = f"""
 ## Table 4.2 — MSEE of the predictions
 
 {table}
+
+MSEE is the mean squared error *per axis* (cm²): the mean of the squared x, y and z errors of
+all M = 3 predicted positions at every scored test step. Table 4.2 says only "in all x, y, z
+axes"; the squared Euclidean error (the three axes summed) would be three times each number:
+{summed}.
 
 The paper's Kinect recordings were never published; the Kinect_sim row runs the same
 experiment on the work-cell simulator that stands in for them in chapter 3 (people doing the
