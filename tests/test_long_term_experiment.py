@@ -69,3 +69,40 @@ def test_goal_scale_from_trials_is_the_noise_variance_ratio():
     assert goal_scale_from_trials(trials, goal, rate=30.0, noise=1e-3) == pytest.approx(expect)
     exact = [Trial(t=tr.t, x=np.array([tr.x[0], goal]), x_true=None, start=tr.start, goal=goal, duration=1.0, model=None) for tr in trials]  # type: ignore[arg-type]
     assert goal_scale_from_trials(exact, goal) == GOAL_SCALES[-1]
+
+
+def _row(values):
+    return {str(p): v for p, v in zip(PROGRESS, values)}
+
+
+def _paper_assembly_as_ours():
+    return {k: _row(v) for k, v in lt.PAPER_ASSEMBLY.items()}
+
+
+def test_h2_verdicts_judge_the_paper_s_own_table_as_it_describes_it():
+    """The paper's Table 5.4 meets every H2 claim §5.4.5 makes of it; each claim fails when one
+    value beyond its bound is put in the right place (and only then)."""
+    lines = lt._h2_verdicts(_paper_assembly_as_ours())
+    assert len(lines) == 4 and all(line.startswith("- **Met**") for line in lines), lines
+    for key, index, value, claim in [("duration_current_pct", 2, 5.1, 0), ("distance_current_mm", 5, 10.5, 1),
+                                     ("duration_future_pct", 8, 14.5, 2), ("distance_future_mm", 0, 25.0, 3)]:
+        asm = _paper_assembly_as_ours()
+        asm[key][str(PROGRESS[index])] = value
+        verdicts = lt._h2_verdicts(asm)
+        assert [v.startswith("- **Missed**") for v in verdicts] == [i == claim for i in range(4)], (key, verdicts)
+    # a value at 10 % or 30 % progress is before the "after 30 %" claims
+    asm = _paper_assembly_as_ours()
+    asm["duration_current_pct"]["30"] = 20.0
+    assert lt._h2_verdicts(asm)[0].startswith("- **Met**")
+
+
+def test_h3_verdicts_judge_the_paper_s_table_and_the_trial_drop():
+    new = {"duration_pct": _row(lt.PAPER_NEW_TASK["duration_pct"]), "distance_mm": _row(lt.PAPER_NEW_TASK["distance_mm"])}
+    falling = [[40.0] * 9] + [[10.0] * 9] * 6
+    lines = lt._h3_verdicts(new, falling)
+    assert len(lines) == 5 and all(line.startswith("- **Met**") for line in lines), lines
+    # a later trial no better than the first: the drop after the first trial is missed
+    rising = [[10.0] * 9, [12.0] * 9] + [[5.0] * 9] * 5
+    assert [v.startswith("- **Missed**") for v in lt._h3_verdicts(new, rising)] == [False] * 4 + [True]
+    new["distance_mm"]["10"] = 20.5
+    assert [v.startswith("- **Missed**") for v in lt._h3_verdicts(new, falling)] == [False, False, True, False, False]

@@ -34,3 +34,13 @@ def test_planner_experiment_contract(tmp_path) -> None:
     assert all(0.0 <= v <= 100.0 for v in conf.values())
     report = (tmp_path / "planner" / "report.md").read_text()
     assert "Met" in report or "Missed" in report
+    # "within ±5 % of M3" is two-sided: Met exactly when |ours / M3 - 1| <= 5 %, whichever way
+    # (a one-sided test called ours 12 % faster "within 5 %")
+    lines = [line for line in report.splitlines() if "within ±5 % of M3" in line]
+    assert len(lines) == 9
+    for line in lines:
+        scenario, level = line.split("**: ")[1].split(", ")[0], line.split(", ")[1].split(" %")[0]
+        row = ct[scenario][level]
+        gap = row["ours"] / row["shortest_time"] - 1.0
+        assert line.startswith("- **Met**") == (abs(gap) <= 0.05), (line, gap)
+        assert ("faster" in line) == (gap < 0)
