@@ -279,9 +279,7 @@ def reaching_trials(
         (a bool, 2.5, text); as :func:`simulate_action` otherwise.
     """
     rng = generator(rng)
-    if isinstance(n, (bool, np.bool_)):
-        raise InvalidArgumentError(f"n: expected an integer >= 0, got bool {n!r} (a bool is not read as 0 or 1)")
-    n = integer(n, "n")
+    n = integer(n, "n")  # refuses a bool, with the message the check here used to give
     start, goal = _point(start, "start"), _point(goal, "goal")
     return [simulate_action(rng, start, goal, **kw) for _ in range(n)]
 
